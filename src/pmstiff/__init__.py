@@ -1,0 +1,26 @@
+"""pmstiff: elastostatic stiffness of parallel manipulators, built on Pinocchio.
+
+SI units throughout the Python API (m, rad, N, N·m, Pa; κ in J⁻¹). Spatial
+6-vectors are linear part first, as in Pinocchio. Heavy parts (Pinocchio model,
+viewer, finite elements) are imported on first use.
+"""
+
+from __future__ import annotations
+
+from .design import Design
+from .errors import (ConvergenceError, DesignError, InputError, PmStiffError,
+                     SingularPoseError, UnreachablePoseError)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Design", "Manipulator", "load", "PmStiffError", "DesignError", "UnreachablePoseError",
+    "SingularPoseError", "InputError", "ConvergenceError", "__version__",
+]
+
+
+def __getattr__(name: str):
+    if name in ("Manipulator", "load"):
+        from . import model
+        return getattr(model, name)
+    raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

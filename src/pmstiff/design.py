@@ -1,0 +1,199 @@
+"""Design parameters of a 2UPR–2PRU manipulator, in SI units.
+
+``Design()`` is the paper's Table 1; ``Design.prototype()`` is the small design
+of the helical-trajectory check (paper Section 2.2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import sys
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from .errors import DesignError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+_POSITIVE = ("l1", "l2", "l3", "l4", "l", "d", "E", "G")
+_UNITS = {"l1": "m", "l2": "m", "l3": "m", "l4": "m", "l": "m", "d": "m", "h": "m",
+          "E": "Pa", "G": "Pa", "nu": "", "shear_coefficient": "",
+          "z_range": "m", "beta_limit": "rad", "gamma_limit": "rad", "name": ""}
+
+
+@dataclass(frozen=True)
+class Design:
+    """Geometry and material of a 2UPR–2PRU manipulator (SI units).
+
+    Attributes:
+        l1: oA1 = oA2, half-width of the platform along v (m).
+        l2: OB1 = OB2, half-distance of the UPR base joints along y (m).
+        l3: oA3 = oA4, half-width of the platform along u (m).
+        l4: OB3' = OB4', distance of the PRU slider guides from O along x (m).
+        l: B3A3 = B4A4, length of the PRU links (m).
+        d: diameter of the solid circular section of every limb link (m).
+        E: Young's modulus (Pa). G: shear modulus (Pa). nu: Poisson's ratio.
+        shear_coefficient: effective shear area A_s = k·A; ``None`` gives
+            Cowper's k = 6(1+ν)/(7+6ν) for a solid circle (the paper does not state k).
+        h: tool offset oo' along the platform normal w (m).
+        z_range: operational heights (z_min, z_max) of o used for joint limits (m).
+        beta_limit, gamma_limit: orientation range ±limit (rad), Table 1's ±2π/9.
+        name: a label for reports.
+
+    Raises:
+        DesignError: a field is not a finite number in its physical range.
+    """
+
+    l1: float = 0.250
+    l2: float = 0.400
+    l3: float = 0.200
+    l4: float = 0.320
+    l: float = 0.670
+    d: float = 0.050
+    E: float = 210e9
+    G: float = 80e9
+    nu: float = 0.33
+    shear_coefficient: float | None = None
+    h: float = 0.0
+    z_range: tuple[float, float] = (0.450, 0.750)
+    beta_limit: float = 2 * math.pi / 9
+    gamma_limit: float = 2 * math.pi / 9
+    name: str = field(default="Table 1 (paper)")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "name":
+                if not isinstance(value, str):
+                    raise DesignError(f"design field 'name' = {value!r}: expected a string")
+                continue
+            if f.name == "shear_coefficient" and value is None:
+                continue
+            if f.name == "z_range":
+                _check_z_range(value)
+                object.__setattr__(self, "z_range", tuple(float(v) for v in value))
+                continue
+            _check_number(f.name, value)
+        for name in _POSITIVE:
+            if not getattr(self, name) > 0:
+                raise DesignError(
+                    f"design field {name!r} = {getattr(self, name)!r} {_UNITS[name]}: expected > 0")
+        if not 0 < self.nu < 0.5:
+            raise DesignError(f"design field 'nu' = {self.nu!r}: expected 0 < nu < 0.5")
+        if self.shear_coefficient is not None and not 0 < self.shear_coefficient <= 1:
+            raise DesignError(f"design field 'shear_coefficient' = {self.shear_coefficient!r}: "
+                              "expected 0 < k <= 1 (or None for Cowper's value)")
+        for name in ("beta_limit", "gamma_limit"):
+            if not 0 < getattr(self, name) < math.pi / 2:
+                raise DesignError(f"design field {name!r} = {getattr(self, name)!r} rad: "
+                                  "expected 0 < limit < pi/2")
+
+    # -- derived section properties -------------------------------------------------
+    @property
+    def k_shear(self) -> float:
+        """Shear coefficient in use: the field, or Cowper's 6(1+ν)/(7+6ν)."""
+        if self.shear_coefficient is not None:
+            return float(self.shear_coefficient)
+        return 6 * (1 + self.nu) / (7 + 6 * self.nu)
+
+    @property
+    def area(self) -> float:
+        """Section area A = πd²/4 (m²)."""
+        return math.pi * self.d**2 / 4
+
+    @property
+    def inertia(self) -> float:
+        """Second moment of area I = πd⁴/64 (m⁴), either bending axis."""
+        return math.pi * self.d**4 / 64
+
+    @property
+    def polar_inertia(self) -> float:
+        """Polar moment J = πd⁴/32 (m⁴), the torsion constant of a solid circle."""
+        return math.pi * self.d**4 / 32
+
+    # -- constructors and files ------------------------------------------------------
+    @classmethod
+    def prototype(cls) -> "Design":
+        """The small design of the paper's helix check (l1 = 27, l2 = 80, l3 = 34,
+        l4 = 70, l = 85, h = 30 mm); section and heights are ours (d = 5 mm)."""
+        return cls(l1=0.027, l2=0.080, l3=0.034, l4=0.070, l=0.085, d=0.005, h=0.030,
+                   z_range=(0.085, 0.155), name="helix prototype (paper Sec. 2.2)")
+
+    def replace(self, **changes) -> "Design":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Plain fields (SI), ``shear_coefficient`` omitted when None."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        if out["shear_coefficient"] is None:
+            del out["shear_coefficient"]
+        out["z_range"] = list(out["z_range"])
+        return out
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The design as TOML text in SI units; written to ``path`` when given."""
+        lines = ["# pmstiff design, SI units (m, Pa, rad)"]
+        for key, value in self.to_dict().items():
+            if isinstance(value, str):
+                lines.append(f"{key} = {_toml_string(value)}")
+            elif isinstance(value, list):
+                lines.append(f"{key} = [{', '.join(repr(float(v)) for v in value)}]")
+            else:
+                unit = _UNITS[key]
+                lines.append(f"{key} = {float(value)!r}" + (f"  # {unit}" if unit else ""))
+        text = "\n".join(lines) + "\n"
+        if path is not None:
+            Path(path).write_text(text, encoding="utf-8")
+        return text
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Design":
+        """Read a design written by :meth:`to_toml` (missing fields keep Table 1's value).
+
+        Raises:
+            DesignError: the file is missing, is not TOML, or has an unknown or bad field.
+        """
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise DesignError(f"design file {str(path)!r} does not exist") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise DesignError(f"design file {str(path)!r} is not valid TOML: {exc}") from None
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise DesignError(f"design file {str(path)!r} has unknown field(s) {unknown}: "
+                              f"expected some of {sorted(known)}")
+        if "z_range" in data:
+            data["z_range"] = tuple(data["z_range"]) if isinstance(data["z_range"], list) else data["z_range"]
+        return cls(**data)
+
+    def digest(self) -> str:
+        """A short hash of the fields, to name a design in reports."""
+        return hashlib.sha256(self.to_toml().encode()).hexdigest()[:12]
+
+
+def _check_number(name: str, value) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise DesignError(f"design field {name!r} = {value!r}: expected a finite number "
+                          f"({_UNITS.get(name) or 'dimensionless'})")
+
+
+def _check_z_range(value) -> None:
+    if not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise DesignError(f"design field 'z_range' = {value!r}: expected (z_min, z_max) in m")
+    for v in value:
+        _check_number("z_range", v)
+    if not 0 < value[0] < value[1]:
+        raise DesignError(f"design field 'z_range' = {tuple(value)!r} m: expected 0 < z_min < z_max")
+
+
+def _toml_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -1,0 +1,225 @@
+"""Closed-form kinematics of the 2UPR–2PRU manipulator (paper Eqs. 1–4).
+
+Everything is batch-first: ``z, beta, gamma`` broadcast against each other and
+every result carries their broadcast shape ``(...)`` in front. Points and
+directions are in the base frame O-xyz (m).
+
+Limb order is 1, 2 (UPR), 3, 4 (PRU). The joints of each limb, in URDF order:
+UPR ``u1`` (about y at B), ``u2`` (about the turned x, i.e. u), ``p`` (stroke
+q = |B A|), ``r`` (about u at A); PRU ``p`` (slider height q along z), ``r``
+(about y at the slider B), ``u1`` (about y at A), ``u2`` (about u at A).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design import Design
+from .errors import InputError, UnreachablePoseError
+
+LIMBS = ("upr1", "upr2", "pru3", "pru4")
+#: Eq. 4 radicands within this fraction of l² of zero count as the singularity, not out of reach.
+SINGULAR_MARGIN = 1e-10
+
+JOINTS = {
+    "upr1": ("u1", "u2", "p", "r"),
+    "upr2": ("u1", "u2", "p", "r"),
+    "pru3": ("p", "r", "u1", "u2"),
+    "pru4": ("p", "r", "u1", "u2"),
+}
+
+
+def rotation(beta, gamma) -> np.ndarray:
+    """Platform orientation R = Ry(β)·Rx(γ) (paper Eq. 1), shape ``(..., 3, 3)``."""
+    beta, gamma = np.broadcast_arrays(np.asarray(beta, float), np.asarray(gamma, float))
+    cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
+    zero = np.zeros_like(cb)
+    return np.stack([
+        np.stack([cb, sb * sg, sb * cg], -1),
+        np.stack([zero, cg, -sg], -1),
+        np.stack([-sb, cb * sg, cb * cg], -1),
+    ], -2)
+
+
+def angles_from_rotation(R) -> tuple[np.ndarray, np.ndarray]:
+    """(β, γ) of R = Ry(β)·Rx(γ), the inverse of :func:`rotation` (rad)."""
+    R = np.asarray(R, float)
+    return np.arctan2(-R[..., 2, 0], R[..., 0, 0]), np.arctan2(-R[..., 1, 2], R[..., 1, 1])
+
+
+def platform_centre(z, beta) -> np.ndarray:
+    """p = (z·tanβ, 0, z) of o in O-xyz (m), shape ``(..., 3)``."""
+    z, beta = np.broadcast_arrays(np.asarray(z, float), np.asarray(beta, float))
+    return np.stack([z * np.tan(beta), np.zeros_like(z), z], -1)
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """The closed-form assembly of a batch of poses (all in O-xyz, SI).
+
+    Attributes:
+        z, beta, gamma: the poses, broadcast, shape ``(...)`` (m, rad, rad).
+        R: ``(..., 3, 3)`` platform orientation. p: ``(..., 3)`` centre o (m).
+        A, B: ``(..., 4, 3)`` the platform-side and base-side joint points of each
+            limb link (m); for PRU limbs B is the slider point.
+        q: ``(..., 4)`` actuator values: UPR strokes |B A|, PRU slider heights (m).
+        joints: ``(..., 4, 4)`` every joint value of every limb in URDF order (rad, m).
+        link_length: ``(..., 4)`` length of each flexible link |B A| (m).
+        reachable: ``(...)`` False where a limb cannot reach (values there are NaN).
+        margin: ``(..., 2)`` the radicand of Eq. 4 for limbs 3 and 4 (m²); zero at the
+            inverse-kinematic singularity (PRU link parallel to x).
+    """
+
+    z: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+    R: np.ndarray
+    p: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    q: np.ndarray
+    joints: np.ndarray
+    link_length: np.ndarray
+    reachable: np.ndarray
+    margin: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.z.shape
+
+
+def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Broadcast and validate a batch of poses.
+
+    Raises:
+        InputError: not numbers, not broadcastable, not finite, z <= 0 or |β| >= 90°.
+    """
+    try:
+        z, beta, gamma = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (z, beta, gamma)))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"pose (z, beta, gamma) = ({z!r}, {beta!r}, {gamma!r}): expected "
+                         f"numbers or broadcastable arrays ({exc})") from None
+    for name, v in (("z", z), ("beta", beta), ("gamma", gamma)):
+        bad = ~np.isfinite(v)
+        if bad.any():
+            raise InputError(f"pose {name} = {v[bad].flat[0]!r}: expected a finite number")
+    if (z <= 0).any():
+        raise InputError(f"pose z = {z[z <= 0].flat[0]!r} m: expected z > 0 (platform above the base)")
+    big = np.abs(beta) >= np.pi / 2
+    if big.any():
+        raise InputError(f"pose beta = {beta[big].flat[0]!r} rad: expected |beta| < pi/2")
+    big = np.abs(gamma) >= np.pi / 2
+    if big.any():
+        raise InputError(f"pose gamma = {gamma[big].flat[0]!r} rad: expected |gamma| < pi/2")
+    return z, beta, gamma
+
+
+def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> Assembly:
+    """Inverse displacement (paper Eq. 4) and every joint value, for a batch of poses.
+
+    Args:
+        design: the manipulator.
+        z, beta, gamma: height of o (m) and the two rotations (rad), broadcastable.
+        on_unreachable: ``"raise"`` or ``"nan"`` (NaN values, ``reachable`` False).
+
+    Raises:
+        UnreachablePoseError: a pose needs a PRU link longer than ``design.l``
+            (``on_unreachable="raise"``); the message names the limb and the pose.
+        InputError: malformed pose arrays or an unknown ``on_unreachable``.
+    """
+    if on_unreachable not in ("raise", "nan"):
+        raise InputError(f"on_unreachable = {on_unreachable!r}: expected 'raise' or 'nan'")
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    R = rotation(beta, gamma)
+    p = platform_centre(z, beta)
+    local = np.array([[0, -design.l1, 0], [0, design.l1, 0],
+                      [-design.l3, 0, 0], [design.l3, 0, 0]], float)
+    A = p[..., None, :] + np.einsum("...ij,kj->...ki", R, local)          # paper Eq. 2, 3
+    # Radicand of Eq. 4 for the PRU limbs: l² minus the squared horizontal span.
+    span = A[..., 2:, 0] - np.array([-design.l4, design.l4])
+    margin = design.l**2 - span**2
+    margin = np.where(np.abs(margin) < SINGULAR_MARGIN * design.l**2, 0.0, margin)
+    reachable = (margin >= 0).all(-1)
+    if on_unreachable == "raise" and not reachable.all():
+        _raise_unreachable(design, z, beta, gamma, margin)
+    root = np.sqrt(np.where(margin >= 0, margin, np.nan))
+    q34 = A[..., 2:, 2] - root                                            # paper Eq. 4, slider below A
+    B = np.empty_like(A)
+    B[..., 0, :] = (0.0, -design.l2, 0.0)
+    B[..., 1, :] = (0.0, design.l2, 0.0)
+    B[..., 2, 0], B[..., 3, 0] = -design.l4, design.l4
+    B[..., 2:, 1] = 0.0
+    B[..., 2:, 2] = q34
+    link = A - B
+    q12 = np.linalg.norm(link[..., :2, :], axis=-1)                       # paper Eq. 4, UPR strokes
+    q = np.concatenate([q12, q34], -1)
+    link_length = np.concatenate([q12, np.full_like(q34, design.l)], -1)
+    s = link / link_length[..., None]
+    joints = np.empty(z.shape + (4, 4))
+    # UPR: link direction Ry(θ1)·Rx(θ2)·e_z, θ1 = β; tip Ry(θ1)·Rx(θ2+θ3) = R.
+    theta2 = np.arctan2(-s[..., :2, 1], s[..., :2, 0] * np.sin(beta)[..., None]
+                        + s[..., :2, 2] * np.cos(beta)[..., None])
+    joints[..., :2, 0] = beta[..., None]
+    joints[..., :2, 1] = theta2
+    joints[..., :2, 2] = q12
+    joints[..., :2, 3] = gamma[..., None] - theta2
+    # PRU: link direction Ry(θR)·e_z; tip Ry(θR + θU1)·Rx(θU2) = R.
+    theta_r = np.arctan2(s[..., 2:, 0], s[..., 2:, 2])
+    joints[..., 2:, 0] = q34
+    joints[..., 2:, 1] = theta_r
+    joints[..., 2:, 2] = beta[..., None] - theta_r
+    joints[..., 2:, 3] = gamma[..., None]
+    return Assembly(z=z, beta=beta, gamma=gamma, R=R, p=p, A=A, B=B, q=q, joints=joints,
+                    link_length=link_length, reachable=reachable, margin=margin)
+
+
+def inverse_displacement(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> np.ndarray:
+    """Actuator values (q1, q2, q3, q4) of paper Eq. 4, shape ``(..., 4)`` (m).
+
+    q1, q2 are the UPR strokes |B_i A_i|; q3, q4 the PRU slider heights.
+
+    Raises:
+        UnreachablePoseError: see :func:`assemble`.
+    """
+    return assemble(design, z, beta, gamma, on_unreachable).q
+
+
+def helix_poses(design: Design, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The helical tool-tip trajectory of paper Eq. 5 and the poses that follow it.
+
+    Args:
+        t: times (s); the paper runs t in [0, 20].
+
+    Returns:
+        (tool, z, beta, gamma): tool-tip points o' ``(..., 3)`` (m) and the poses.
+        Inverse of o' = p + R·(0, 0, h): γ = −asin(y/h), β = atan(x/z'), z = z' − h·cosβ·cosγ.
+
+    Raises:
+        InputError: the design has no tool offset (h = 0) to turn the helix into poses.
+    """
+    if not design.h > 0:
+        raise InputError(f"design h = {design.h!r} m: the helix check needs a tool offset h > 0")
+    t = np.asarray(t, float)
+    w = np.pi / 2                                                          # paper Eq. 5 (rad/s)
+    tool = np.stack([0.005 * np.cos(w * t), 0.005 * np.sin(w * t), 0.120 + 0.002 * w * t], -1)
+    gamma = -np.arcsin(tool[..., 1] / design.h)
+    beta = np.arctan(tool[..., 0] / tool[..., 2])
+    z = tool[..., 2] - design.h * np.cos(beta) * np.cos(gamma)
+    return tool, z, beta, gamma
+
+
+def tool_tip(design: Design, z, beta, gamma) -> np.ndarray:
+    """Tool tip o' = p + R·(0, 0, h) in O-xyz (m), shape ``(..., 3)``."""
+    return platform_centre(z, beta) + rotation(beta, gamma)[..., :, 2] * design.h
+
+
+def _raise_unreachable(design, z, beta, gamma, margin) -> None:
+    bad = np.argwhere(margin < 0)[0]
+    idx, limb = tuple(bad[:-1]), int(bad[-1]) + 3
+    span = np.sqrt(design.l**2 - margin[idx + (limb - 3,)])
+    raise UnreachablePoseError(
+        f"pose z = {z[idx]:.6g} m ({1e3 * z[idx]:.6g} mm), beta = {np.degrees(beta[idx]):.6g} deg, "
+        f"gamma = {np.degrees(gamma[idx]):.6g} deg is out of reach: limb {limb} (PRU) needs a "
+        f"horizontal span of {span:.6g} m but its link is l = {design.l:.6g} m")

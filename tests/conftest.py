@@ -1,0 +1,56 @@
+"""Shared test helpers.
+
+``PMSTIFF_REQUIRE_ALL=1`` (set by .ci/run) turns a skip for a missing optional
+system package or module into a failure, so CI really runs every test.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from pmstiff import Design
+from pmstiff.kinematics import assemble
+
+REQUIRE_ALL = os.environ.get("PMSTIFF_REQUIRE_ALL") == "1"
+
+
+def need(reason: str) -> None:
+    """Skip with ``reason``, or fail when PMSTIFF_REQUIRE_ALL=1."""
+    if REQUIRE_ALL:
+        pytest.fail(f"PMSTIFF_REQUIRE_ALL=1 but {reason}")
+    pytest.skip(reason)
+
+
+def require_module(name: str, hint: str):
+    try:
+        return importlib.import_module(name)
+    except Exception as exc:  # ImportError, or OSError from a missing shared library
+        need(f"missing {name} ({exc.__class__.__name__}: {exc}); {hint}")
+
+
+def require_binary(name: str, hint: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        need(f"missing system program {name!r}; {hint}")
+    return path
+
+
+def random_poses(design: Design, count: int, seed: int = 1):
+    """Reachable poses drawn uniformly in the design's ranges (m, rad)."""
+    rng = np.random.default_rng(seed)
+    z = rng.uniform(*design.z_range, 4 * count)
+    b = rng.uniform(-design.beta_limit, design.beta_limit, 4 * count)
+    g = rng.uniform(-design.gamma_limit, design.gamma_limit, 4 * count)
+    ok = assemble(design, z, b, g, on_unreachable="nan").reachable
+    assert ok.sum() >= count
+    return z[ok][:count], b[ok][:count], g[ok][:count]
+
+
+@pytest.fixture(scope="session")
+def design() -> Design:
+    return Design()

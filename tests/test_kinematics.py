@@ -1,0 +1,100 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from scipy.spatial.transform import Rotation
+
+from pmstiff import Design, InputError, UnreachablePoseError
+from pmstiff.kinematics import (angles_from_rotation, assemble, helix_poses, inverse_displacement,
+                                rotation, tool_tip)
+from tests.strategies import reachable_pose
+
+
+def eq4(d, z, b, g):
+    """Paper Eq. 4 typed as printed."""
+    sec, tan = 1 / np.cos(b), np.tan(b)
+    return np.array([
+        np.sqrt((z * sec - d.l1 * np.sin(g))**2 + (d.l2 - d.l1 * np.cos(g))**2),
+        np.sqrt((z * sec + d.l1 * np.sin(g))**2 + (d.l1 * np.cos(g) - d.l2)**2),
+        z + d.l3 * np.sin(b) - np.sqrt(d.l**2 - (z * tan + d.l4 - d.l3 * np.cos(b))**2),
+        z - d.l3 * np.sin(b) - np.sqrt(d.l**2 - (z * tan - d.l4 + d.l3 * np.cos(b))**2),
+    ])
+
+
+@settings(max_examples=300, deadline=None)
+@given(reachable_pose())
+def test_inverse_displacement_is_eq4(pose):
+    d = Design()
+    assert np.abs(inverse_displacement(d, *pose) - eq4(d, *pose)).max() < 1e-12
+
+
+@settings(max_examples=200, deadline=None)
+@given(reachable_pose())
+def test_assembly_geometry(pose):
+    d = Design()
+    z, b, g = pose
+    a = assemble(d, z, b, g)
+    R = Rotation.from_euler("YX", [b, g]).as_matrix()                 # intrinsic y then x
+    assert np.abs(a.R - R).max() < 1e-15
+    assert np.abs(a.p - [z * np.tan(b), 0, z]).max() < 1e-15
+    link = np.linalg.norm(a.A - a.B, axis=-1)
+    assert np.abs(link[:2] - a.q[:2]).max() < 1e-15
+    assert np.abs(link[2:] - d.l).max() < 1e-12                       # PRU links keep their length
+    assert np.abs(a.B[2:, :2] - [[-d.l4, 0], [d.l4, 0]]).max() == 0   # sliders on x = ∓l4
+    # Every joint angle rebuilds the platform orientation along its chain.
+    for i in range(2):
+        t1, t2, q, t3 = a.joints[i]
+        Rc = (Rotation.from_euler("YX", [t1, t2]) * Rotation.from_euler("X", t3)).as_matrix()
+        assert np.abs(Rc - R).max() < 1e-13
+        assert np.abs(a.B[i] + Rotation.from_euler("YX", [t1, t2]).apply([0, 0, q]) - a.A[i]).max() < 1e-13
+    for i in range(2, 4):
+        q, tr, tu1, tu2 = a.joints[i]
+        Rc = (Rotation.from_euler("Y", tr) * Rotation.from_euler("YX", [tu1, tu2])).as_matrix()
+        assert np.abs(Rc - R).max() < 1e-13
+        assert a.B[i, 2] == q
+        assert np.abs(a.B[i] + Rotation.from_euler("Y", tr).apply([0, 0, d.l]) - a.A[i]).max() < 1e-13
+    assert np.allclose(angles_from_rotation(a.R), (b, g), atol=1e-15)
+
+
+def test_batch_equals_scalar():
+    d = Design()
+    z = np.linspace(0.45, 0.75, 7)[:, None]
+    b = np.radians(np.linspace(-30, 30, 5))
+    a = assemble(d, z, b, 0.1)
+    assert a.q.shape == (7, 5, 4)
+    for i in range(7):
+        for j in range(5):
+            assert np.array_equal(a.q[i, j], inverse_displacement(d, z[i, 0], b[j], 0.1))
+
+
+def test_unreachable_names_limb_and_pose():
+    d = Design()
+    with pytest.raises(UnreachablePoseError, match=r"limb 3 \(PRU\).*") as err:
+        inverse_displacement(d, 0.75, np.radians(40), 0.0)
+    assert "z = 0.75 m" in str(err.value) and "beta = 40 deg" in str(err.value)
+    with pytest.raises(UnreachablePoseError, match=r"limb 4 \(PRU\)"):
+        inverse_displacement(d, 0.75, np.radians(-40), 0.0)
+    a = assemble(d, 0.75, np.radians([-40, 0, 40]), 0.0, on_unreachable="nan")
+    assert a.reachable.tolist() == [False, True, False]
+    assert np.isnan(a.q[0]).any() and np.isfinite(a.q[1]).all()
+
+
+@pytest.mark.parametrize("args", [
+    (0.6, "x", 0.0), (0.0, 0.1, 0.1), (-0.5, 0, 0), (0.6, np.pi / 2, 0), (0.6, 0, 2.0),
+    (np.nan, 0, 0), ([0.5, 0.6], [0.1, 0.2, 0.3], 0),
+])
+def test_bad_pose_input(args):
+    with pytest.raises(InputError, match="expected"):
+        assemble(Design(), *args)
+    with pytest.raises(InputError, match="on_unreachable"):
+        assemble(Design(), 0.6, 0, 0, on_unreachable="ignore")
+
+
+def test_helix_poses_follow_paper_eq5():
+    p = Design.prototype()
+    t = np.linspace(0, 20, 81)
+    tool, z, b, g = helix_poses(p, t)
+    assert np.abs(tool_tip(p, z, b, g) - tool).max() < 1e-15
+    w = np.pi / 2
+    assert np.allclose(tool[:, 0], 0.005 * np.cos(w * t)) and np.allclose(tool[:, 2], 0.120 + 0.001 * np.pi * t)
+    with pytest.raises(InputError, match="h = 0"):
+        helix_poses(Design(), t)

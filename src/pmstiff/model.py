@@ -1,0 +1,394 @@
+"""The Pinocchio model of the 2UPR–2PRU manipulator: tree, closures, actuation.
+
+:class:`Manipulator` builds (lazily, once) the Pinocchio ``model`` of the URDF
+tree of :mod:`pmstiff.urdf`, its visual geometry, the three 6D loop closures of
+the YAML sidecar and the actuated joint indices. Its methods give every quantity
+the stiffness code needs from Pinocchio alone: configurations, closure errors,
+a numerical forward kinematics, the limbs' joint twists at o and the end points
+of the flexible links. All poses are batch-first ``(z, beta, gamma)`` in SI.
+
+One ``pin.Data`` is kept per manipulator: a :class:`Manipulator` is not
+thread-safe; use one per thread.
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from . import urdf
+from .design import Design
+from .errors import ConvergenceError, InputError
+from .kinematics import JOINTS, LIMBS, angles_from_rotation, assemble
+
+URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+_FK_TOL = 1e-12          # closure residual (m | rad) accepted by forward_kinematics
+_FK_MAX_ITER = 60
+_SVD_RTOL = 1e-10        # singular values below rtol·s_max are dropped (rank-deficient closures)
+
+
+class Manipulator:
+    """A 2UPR–2PRU manipulator on Pinocchio (tree + 6D closures), SI units.
+
+    Args:
+        design: the geometry and material; ``None`` is the paper's Table 1. For
+            ``Design()`` the checked-in ``urdf/`` files are used when present and
+            written for that design; any other design is generated in memory.
+
+    Raises:
+        InputError: ``design`` is not a :class:`~pmstiff.design.Design`.
+    """
+
+    def __init__(self, design: Design | None = None) -> None:
+        if design is not None and not isinstance(design, Design):
+            raise InputError(f"design = {design!r}: expected a pmstiff.Design or None")
+        self.design = Design() if design is None else design
+
+    def __repr__(self) -> str:
+        built = f"nq={self.model.nq}" if "model" in self.__dict__ else "not built"
+        source = self.source if "_texts" in self.__dict__ else "?"
+        return f"Manipulator(design={self.design.name!r}, {built}, source={source})"
+
+    # -- sources -----------------------------------------------------------------------
+    @functools.cached_property
+    def _texts(self) -> tuple[str, str, str]:
+        if self.design == Design():
+            paths = URDF_DIR / urdf.URDF_NAME, URDF_DIR / urdf.CLOSURES_NAME
+            if all(p.is_file() for p in paths):
+                urdf_text, closures_text = (p.read_text(encoding="utf-8") for p in paths)
+                # Stale files (Design() changed since they were written) are ignored.
+                if yaml.safe_load(closures_text).get("design") == self.design.to_dict():
+                    return urdf_text, closures_text, str(URDF_DIR)
+        return (*urdf.generate(self.design), "generated")
+
+    @property
+    def urdf_text(self) -> str:
+        """The URDF of the open tree."""
+        return self._texts[0]
+
+    @property
+    def closures_text(self) -> str:
+        """The YAML sidecar: closures, actuated joints, flexible links, design."""
+        return self._texts[1]
+
+    @property
+    def source(self) -> str:
+        """Where the texts came from: the ``urdf/`` folder, or ``"generated"``."""
+        return self._texts[2]
+
+    @functools.cached_property
+    def closures(self) -> dict:
+        """The parsed YAML sidecar."""
+        return yaml.safe_load(self.closures_text)
+
+    # -- Pinocchio objects ---------------------------------------------------------------
+    @functools.cached_property
+    def model(self) -> pin.Model:
+        """The Pinocchio model of the tree (nq = nv = 16)."""
+        return pin.buildModelFromXML(self.urdf_text)
+
+    @functools.cached_property
+    def data(self) -> pin.Data:
+        """The working ``pin.Data`` of :attr:`model` used by every method."""
+        return self.model.createData()
+
+    @functools.cached_property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry (primitives only) of the tree."""
+        return pin.buildGeomFromUrdfString(self.model, self.urdf_text, pin.GeometryType.VISUAL)
+
+    @functools.cached_property
+    def constraint_models(self) -> list[pin.RigidConstraintModel]:
+        """The 6D closures of the sidecar's ``closed_loop`` pairs (LOCAL frames)."""
+        out = []
+        for (name1, name2), kind in zip(self.closures["closed_loop"], self.closures["type"]):
+            if kind != "6D":
+                raise InputError(f"closure type {kind!r} of {name1}-{name2}: expected '6D'")
+            f1, f2 = (self.model.frames[self._frame_id(n)] for n in (name1, name2))
+            cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, self.model,
+                                          f1.parentJoint, f1.placement,
+                                          f2.parentJoint, f2.placement, pin.ReferenceFrame.LOCAL)
+            cm.name = f"{name1}-{name2}"
+            out.append(cm)
+        return out
+
+    @functools.cached_property
+    def _constraint_datas(self) -> list:
+        return [cm.createData() for cm in self.constraint_models]
+
+    @functools.cached_property
+    def actuation(self) -> np.ndarray:
+        """``(4,)`` indices in q (= in v) of the actuated joints, upr1, upr2, pru3, pru4."""
+        return np.array([self.model.joints[self.model.getJointId(n)].idx_q
+                         for n in self.closures["actuated"]], dtype=int)
+
+    # -- names ------------------------------------------------------------------------------
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The 16 movable joints, limb by limb in URDF order."""
+        return tuple(urdf.joint_names())
+
+    def joints_of(self, limb: str) -> tuple[str, ...]:
+        """The four joints of ``limb`` (``"upr1"`` … ``"pru4"``), URDF order.
+
+        Raises:
+            InputError: unknown limb name.
+        """
+        if limb not in LIMBS:
+            raise InputError(f"limb {limb!r}: expected one of {LIMBS}")
+        return tuple(f"{limb}_{j}" for j in JOINTS[limb])
+
+    @property
+    def platform_frame(self) -> str:
+        """The frame of the platform at o (on chain upr1)."""
+        return self.closures["platform"]
+
+    @property
+    def tip_frames(self) -> tuple[str, ...]:
+        """Each limb's tip frame at o with the platform orientation."""
+        return tuple(self.closures["flexible_links"][limb]["tip"] for limb in LIMBS)
+
+    @property
+    def from_frames(self) -> tuple[str, ...]:
+        """Each flexible link's base-side end frame, at B_i."""
+        return tuple(self.closures["flexible_links"][limb]["from"] for limb in LIMBS)
+
+    @property
+    def to_frames(self) -> tuple[str, ...]:
+        """Each flexible link's platform-side end frame, at A_i."""
+        return tuple(self.closures["flexible_links"][limb]["to"] for limb in LIMBS)
+
+    def _frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            raise InputError(f"frame {name!r} is not in the model: expected one of "
+                             f"{[f.name for f in self.model.frames]}")
+        return self.model.getFrameId(name)
+
+    @functools.cached_property
+    def _q_index(self) -> np.ndarray:
+        """idx_q of the 16 joints in :func:`pmstiff.urdf.joint_names` order."""
+        return np.array([self.model.joints[self.model.getJointId(n)].idx_q
+                         for n in self.joint_names], dtype=int)
+
+    @functools.cached_property
+    def _limb_columns(self) -> np.ndarray:
+        """``(4, 4)`` idx_v of each limb's joints, URDF order."""
+        return np.array([[self.model.joints[self.model.getJointId(f"{limb}_{j}")].idx_v
+                          for j in JOINTS[limb]] for limb in LIMBS], dtype=int)
+
+    @functools.cached_property
+    def _ids(self) -> dict:
+        # Plain ints: Boost.Python refuses numpy.int64 where Pinocchio wants a frame id.
+        ids = {key: tuple(int(self._frame_id(n)) for n in names)
+               for key, names in (("tip", self.tip_frames), ("from", self.from_frames),
+                                  ("to", self.to_frames))}
+        ids["platform"] = self._frame_id(self.platform_frame)
+        return ids
+
+    # -- kinematics -------------------------------------------------------------------------
+    def inverse_kinematics(self, z, beta, gamma, on_unreachable: str = "raise") -> np.ndarray:
+        """Actuator values (paper Eq. 4): UPR strokes, PRU slider heights, ``(..., 4)`` m.
+
+        Raises:
+            UnreachablePoseError: a PRU limb cannot reach (the message names it).
+            InputError: malformed poses.
+        """
+        return assemble(self.design, z, beta, gamma, on_unreachable).q
+
+    def configuration(self, z, beta, gamma) -> np.ndarray:
+        """The Pinocchio configuration of the closed-form assembly, ``(..., nq)`` (rad | m).
+
+        Raises:
+            UnreachablePoseError, InputError: as :func:`pmstiff.kinematics.assemble`.
+        """
+        joints = assemble(self.design, z, beta, gamma).joints
+        q = np.zeros(joints.shape[:-2] + (self.model.nq,))
+        q[..., self._q_index] = joints.reshape(joints.shape[:-2] + (16,))
+        return q
+
+    def _each_pose(self, z, beta, gamma):
+        """Configurations of a batch, flattened to ``(N, nq)``, and the batch shape."""
+        q = self.configuration(z, beta, gamma)
+        return q.reshape(-1, self.model.nq), q.shape[:-1]
+
+    def closure_residual(self, z, beta, gamma) -> float | np.ndarray:
+        """Largest closure error of the four chains at the closed-form configuration.
+
+        Compares the ``platform`` frame with every other tip frame: translation (m)
+        and ``|log3(R1ᵀ R2)|`` (rad). A float for one pose, ``(...)`` for a batch.
+
+        Raises:
+            UnreachablePoseError, InputError: as :meth:`configuration`.
+        """
+        model, data, ids = self.model, self.data, self._ids
+        qs, shape = self._each_pose(z, beta, gamma)
+        out = np.empty(len(qs))
+        for n, q in enumerate(qs):
+            pin.forwardKinematics(model, data, q)
+            M1 = pin.updateFramePlacement(model, data, ids["platform"])
+            worst = 0.0
+            for fid in ids["tip"][1:]:
+                M2 = pin.updateFramePlacement(model, data, fid)
+                worst = max(worst, np.abs(M2.translation - M1.translation).max(),
+                            np.linalg.norm(pin.log3(M1.rotation.T @ M2.rotation)))
+            out[n] = worst
+        return float(out[0]) if shape == () else out.reshape(shape)
+
+    def _closure_error(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Stacked log6(c1Mc2) of the closures ``(18,)`` and its derivative ``(18, nv)``."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)              # also runs forwardKinematics
+        err, jac = np.empty(6 * len(self.constraint_models)), np.empty((6 * len(self.constraint_models), model.nv))
+        for k, (cm, cd) in enumerate(zip(self.constraint_models, self._constraint_datas)):
+            cm.calc(model, data, cd)                           # SPEC: else the Jacobian is stale
+            M = cd.c1Mc2
+            err[6 * k:6 * k + 6] = pin.log6(M).vector
+            # Jc·v is the velocity of c1 relative to c2, in c1; hence
+            # d log6(c1Mc2)/dq = -Jlog6(M)·Ad(M⁻¹)·Jc (checked against differences).
+            Jc = pin.getConstraintJacobian(model, data, cm, cd)
+            jac[6 * k:6 * k + 6] = -pin.Jlog6(M) @ M.inverse().action @ Jc
+        return err, jac
+
+    @functools.cached_property
+    def home(self) -> np.ndarray:
+        """``(nq,)`` start of :meth:`forward_kinematics`: z = mean(z_range), β = γ = 0."""
+        return self.configuration(float(np.mean(self.design.z_range)), 0.0, 0.0)
+
+    def forward_kinematics(self, q_actuators) -> tuple:
+        """Pose (z, β, γ) of given actuator values, by closing the loops numerically.
+
+        Independent of paper Eq. 4: the actuated joints are fixed, the 12 passive
+        joints solve the 18 closure equations (rank-deficient by design) by damped
+        Gauss–Newton with an SVD pseudo-inverse, from :attr:`home`.
+
+        Args:
+            q_actuators: ``(..., 4)`` UPR strokes and PRU slider heights (m).
+
+        Returns:
+            (z, beta, gamma) in m, rad, rad: floats for one input, ``(...)`` arrays
+            for a batch.
+
+        Raises:
+            InputError: not an array of 4 finite numbers, or a UPR stroke <= 0.
+            ConvergenceError: the loops do not close to 1e-12 (e.g. inconsistent
+                actuator values: four actuators for three degrees of freedom).
+        """
+        qa = _check_actuators(q_actuators)
+        flat = qa.reshape(-1, 4)
+        out = np.empty((len(flat), 3))
+        for n, values in enumerate(flat):
+            out[n] = self._solve_fk(values)
+        if qa.ndim == 1:
+            return tuple(float(v) for v in out[0])
+        return tuple(out[:, k].reshape(qa.shape[:-1]) for k in range(3))
+
+    def _solve_fk(self, values: np.ndarray) -> np.ndarray:
+        # Every joint has one coordinate, so idx_q = idx_v and one index serves q and v.
+        passive = np.setdiff1d(np.arange(self.model.nv), self.actuation)
+        q = self.home.copy()
+        q[self.actuation] = values
+        err, jac = self._closure_error(q)
+        norm, lam = np.linalg.norm(err), 1e-9
+        for _ in range(_FK_MAX_ITER):
+            if norm < _FK_TOL:
+                break
+            U, s, Vt = np.linalg.svd(jac[:, passive], full_matrices=False)
+            keep = s > _SVD_RTOL * s[0]
+            s, U, Vt = s[keep], U[:, keep], Vt[keep]
+            step = -Vt.T @ ((s / (s**2 + lam)) * (U.T @ err))
+            trial = q.copy()
+            trial[passive] += step
+            trial_err, trial_jac = self._closure_error(trial)
+            trial_norm = np.linalg.norm(trial_err)
+            if trial_norm < norm:                              # accept; trust Gauss–Newton more
+                q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
+                lam = max(lam * 0.1, 1e-15)
+            else:                                              # reject; damp (Levenberg–Marquardt)
+                lam *= 100.0
+                if lam > 1e6:
+                    break
+        if not norm < _FK_TOL:
+            raise ConvergenceError(
+                f"forward kinematics of q = {values.tolist()!r} m did not converge: closure "
+                f"residual {norm:.3g} (m | rad) > {_FK_TOL:g}; expected actuator values of an "
+                "assembled pose (four actuators drive three degrees of freedom)")
+        pin.forwardKinematics(self.model, self.data, q)
+        M = pin.updateFramePlacement(self.model, self.data, self._ids["platform"])
+        beta, gamma = angles_from_rotation(M.rotation)
+        return np.array([M.translation[2], beta, gamma])
+
+    def limb_jacobians(self, z, beta, gamma) -> np.ndarray:
+        """Twists of each limb's joints at o, base axes, linear first: ``(..., 4, 6, 4)``.
+
+        Limb k's block is the LOCAL_WORLD_ALIGNED Jacobian of its tip frame restricted
+        to its four joint columns (URDF order): m/rad | m/m for linear rows, rad/rad |
+        rad/m for angular rows.
+
+        Raises:
+            UnreachablePoseError, InputError: as :meth:`configuration`.
+        """
+        model, data = self.model, self.data
+        tips, cols = self._ids["tip"], self._limb_columns
+        qs, shape = self._each_pose(z, beta, gamma)
+        out = np.empty((len(qs), 4, 6, 4))
+        for n, q in enumerate(qs):
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            for k in range(4):
+                J = pin.getFrameJacobian(model, data, tips[k], pin.LOCAL_WORLD_ALIGNED)
+                out[n, k] = J[:, cols[k]]
+        return out.reshape(shape + (4, 6, 4))
+
+    def link_endpoints(self, z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """End points of the flexible links and the platform centre, from Pinocchio.
+
+        Returns:
+            (A, B, o): ``(..., 4, 3)`` platform-side (``to``) and base-side (``from``)
+            frame origins of each limb's link, and ``(..., 3)`` the ``platform``
+            frame origin, all in O-xyz (m).
+
+        Raises:
+            UnreachablePoseError, InputError: as :meth:`configuration`.
+        """
+        model, data, ids = self.model, self.data, self._ids
+        qs, shape = self._each_pose(z, beta, gamma)
+        A, B, o = np.empty((len(qs), 4, 3)), np.empty((len(qs), 4, 3)), np.empty((len(qs), 3))
+        for n, q in enumerate(qs):
+            pin.forwardKinematics(model, data, q)
+            for k in range(4):
+                A[n, k] = pin.updateFramePlacement(model, data, ids["to"][k]).translation
+                B[n, k] = pin.updateFramePlacement(model, data, ids["from"][k]).translation
+            o[n] = pin.updateFramePlacement(model, data, ids["platform"]).translation
+        return A.reshape(shape + (4, 3)), B.reshape(shape + (4, 3)), o.reshape(shape + (3,))
+
+
+def load(design: Design | None = None) -> tuple[pin.Model, pin.GeometryModel,
+                                                 list[pin.RigidConstraintModel], np.ndarray]:
+    """Pinocchio objects of a 2UPR–2PRU manipulator, in the style of robot loaders.
+
+    Returns:
+        (model, visual_model, constraint_models, actuation): the tree model, its
+        visual geometry, the three 6D closures, and ``(4,)`` the q indices of the
+        actuated joints (upr1, upr2, pru3, pru4).
+    """
+    robot = Manipulator(design)
+    return robot.model, robot.visual_model, robot.constraint_models, robot.actuation
+
+
+def _check_actuators(q_actuators) -> np.ndarray:
+    try:
+        qa = np.asarray(q_actuators, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"actuator values {q_actuators!r}: expected 4 numbers (m)") from None
+    if qa.ndim == 0 or qa.shape[-1] != 4:
+        raise InputError(f"actuator values of shape {qa.shape} ({q_actuators!r}): "
+                         "expected shape (..., 4): q1, q2 (UPR strokes), q3, q4 (PRU sliders) in m")
+    if not np.isfinite(qa).all():
+        raise InputError(f"actuator values {qa.tolist()!r}: expected finite numbers (m)")
+    if (qa[..., :2] <= 0).any():
+        raise InputError(f"actuator values {qa.tolist()!r}: expected UPR strokes q1, q2 > 0 (m)")
+    return qa

@@ -67,13 +67,16 @@ def _cmd_urdf(args) -> int:
 
 
 def _cmd_deform(args) -> int:
-    from .stiffness import evaluate
+    from .stiffness import kappa_and_deformation, stiffness
     design = _design(args)
     w = parse_wrench(args.wrench)
     z, b, g = args.z / 1e3, np.radians(args.beta), np.radians(args.gamma)
-    res = evaluate(design, z, b, g, args.method)
-    D = np.linalg.solve(res.K_M, w)
-    kappa = 1.0 / float(w @ D)
+    manip = design
+    if args.method == "pinocchio":
+        from .model import Manipulator
+        manip = Manipulator(design)
+    kappa, D = kappa_and_deformation(manip, z, b, g, w, args.method)
+    kappa, condition = float(kappa), float(np.linalg.cond(stiffness(manip, z, b, g, args.method)))
     paper = D * np.array([1e3, 1e3, 1e3, 1, 1, 1])
     if args.json:
         print(json.dumps({
@@ -81,14 +84,42 @@ def _cmd_deform(args) -> int:
             "pose": {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma},
             "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
             "deformation": {"translation_mm": paper[:3].tolist(), "rotation_rad": paper[3:].tolist()},
-            "kappa_per_J": kappa, "condition_K_M": float(res.condition)}, indent=2))
+            "kappa_per_J": kappa, "condition_K_M": condition}, indent=2))
         return 0
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
           f"method: {args.method}")
     print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
     print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*paper[:3]))
     print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*paper[3:]))
-    print(f"kappa = {kappa:.6g} J^-1   (cond K_M = {float(res.condition):.3g})")
+    print(f"kappa = {kappa:.6g} J^-1   (cond K_M = {condition:.3g})")
+    return 0
+
+
+def _cmd_map(args) -> int:
+    from . import plots, workspace
+    design = _design(args)
+    w = parse_wrench(args.wrench)
+    if args.method == "pinocchio":
+        from .model import Manipulator
+        manip = Manipulator(design)
+    else:
+        manip = design
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+    grid = workspace.orientation_grid(manip, args.z / 1e3, w, args.step, args.limit, args.method,
+                                      progress=not args.quiet)
+    if not np.isfinite(grid.kappa).any():
+        raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable")
+    plots.kappa_map(grid, out)
+    sb = ", ".join(f"{np.degrees(b):+.3f}" for b in grid.singular_beta
+                   if abs(b) <= np.radians(args.limit) + np.radians(args.step))
+    print(f"kappa at z = {args.z:g} mm over beta, gamma in [-{args.limit:g}, {args.limit:g}] deg "
+          f"(step {args.step:g} deg, {args.method}): min {np.nanmin(grid.kappa):.5g}, "
+          f"max {np.nanmax(grid.kappa):.5g}, mean {np.nanmean(grid.kappa):.5g} J^-1")
+    print(f"out of reach: {int((~grid.reachable).sum())} of {grid.kappa.size} poses; "
+          f"singular beta: {sb or 'none in range'} deg")
+    print(f"wrote {out}")
     return 0
 
 
@@ -115,6 +146,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_deform)
+
+    p = sub.add_parser("map", help="heat map of κ over the orientation workspace at one height")
+    _add_design(p)
+    p.add_argument("--z", type=float, required=True, help="height of o (mm)")
+    p.add_argument("--wrench", required=True, help=WRENCH_HELP)
+    p.add_argument("--out", default="kappa_map.png", metavar="FILE.png", help="figure to write")
+    p.add_argument("--step", type=float, default=1.0, help="grid step (deg, default 1)")
+    p.add_argument("--limit", type=float, default=40.0, help="grid half-range (deg, default 40)")
+    p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_map)
     return parser
 
 

@@ -43,3 +43,43 @@ def helix_actuators(t, q, path: str | Path, error_mm=None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
+    """Heat map of κ (J⁻¹) over β, γ (deg), unreachable poses hatched grey, the
+    singular lines (a PRU link parallel to x) dashed. ``grid``: an OrientationGrid."""
+    plt = _pyplot()
+    import matplotlib.patches as mpatches
+    fig, ax = plt.subplots(figsize=(5.6, 4.6))
+    step_b = grid.beta_deg[1] - grid.beta_deg[0] if grid.beta_deg.size > 1 else 1.0
+    step_g = grid.gamma_deg[1] - grid.gamma_deg[0] if grid.gamma_deg.size > 1 else 1.0
+    extent = (grid.beta_deg[0] - step_b / 2, grid.beta_deg[-1] + step_b / 2,
+              grid.gamma_deg[0] - step_g / 2, grid.gamma_deg[-1] + step_g / 2)
+    ax.add_patch(mpatches.Rectangle((extent[0], extent[2]), extent[1] - extent[0], extent[3] - extent[2],
+                                    facecolor="0.85", edgecolor="0.6", hatch="///", zorder=0))
+    im = ax.imshow(np.ma.masked_invalid(grid.kappa).T, origin="lower", extent=extent,
+                   aspect="auto", cmap="viridis", zorder=1, interpolation="nearest")
+    cb = fig.colorbar(im, ax=ax)
+    cb.set_label("κ (J⁻¹)")
+    shown = False
+    for s in np.degrees(grid.singular_beta):
+        if extent[0] - 5 <= s <= extent[1] + 5:
+            ax.axvline(s, color="magenta", ls="--", lw=1.5, zorder=2,
+                       label=None if shown else f"singular: PRU link ∥ x (β = ±{abs(s):.2f}°)")
+            shown = True
+    ax.set_xlim(extent[0], extent[1])
+    ax.set_ylim(extent[2], extent[3])
+    ax.set_xlabel("β (deg)")
+    ax.set_ylabel("γ (deg)")
+    w = grid.wrench
+    ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=10)
+    ax.text(0.01, -0.16, f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, "
+            f"[{', '.join(f'{v:g}' for v in w[3:])}] N·m;  grey hatch: out of reach",
+            transform=ax.transAxes, fontsize=7)
+    if shown:
+        ax.legend(loc="upper right", fontsize=7)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import data, kinematics, plots
 from .design import Design
-from .stiffness import deformation, evaluate
+from .stiffness import deformation, evaluate, stiffness_index
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
@@ -163,6 +163,109 @@ def compliance_section(manip) -> Section:
     return sec
 
 
+def _fmt_stats(st: dict) -> str:
+    return f"{st['min']:.4g} | {st['max']:.4g} | {st['mean']:.4g}"
+
+
+def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section]:
+    """Paper Figs. 8, 9, the singularities and Table 4 (Table 1 design)."""
+    from . import workspace
+    tables = data.paper_tables()
+    f8 = tables["figure8_loads"]
+    z8 = f8["z"] / 1e3
+    fig8 = Section(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
+    fig8.lines += ["Full grid β, γ ∈ [−40°, 40°] in 1° steps (the paper shows the top-left quarter). "
+                   "Grey hatch: out of reach; dashed: singular line.", ""]
+    for key in "abcdefg":
+        g = workspace.orientation_grid(manip, z8, f8[key])
+        path = plots.kappa_map(g, out / f"fig8{key}.png", f"Fig. 8{key}: W_M = {f8[key]} (N, N·m)")
+        fig8.files.append(path)
+        fig8.lines += [f"**8{key}** W_M = {f8[key]}: κ from {np.nanmin(g.kappa):.4g} to "
+                       f"{np.nanmax(g.kappa):.4g} J⁻¹", "", f"![Fig. 8{key}]({path.name})", ""]
+    fig8.summary.append(f"Fig. 8 a-g: 7 maps at z = {f8['z']:g} mm")
+
+    sing = Section("Singularities")
+    sb = workspace.singular_beta(manip, z8)
+    inside = sb[np.abs(sb) <= manip.design.beta_limit + np.radians(1)]
+    sigma = workspace.limb_rank_margin(manip, z8, inside)
+    away = workspace.limb_rank_margin(manip, z8, np.array([0.0]))
+    sing.lines += [f"A PRU link parallel to x (the square root of Eq. 4 vanishes) at z = {f8['z']:g} mm: "
+                   f"β = {', '.join(f'{np.degrees(b):+.4f}°' for b in inside)} (paper: "
+                   f"{', '.join(f'{b:+g}°' for b in f8['singular_beta_deg'])}); the singularity does not "
+                   "depend on γ. Beyond these lines the PRU limbs cannot reach. Confirmed from the Pinocchio "
+                   "twist matrices of the PRU limbs (smallest singular value, lengths scaled by l): "
+                   f"{', '.join(f'{v:.1e}' for v in np.min(sigma, -1))} at the singular poses against "
+                   f"{np.min(away):.3f} at β = 0.", "",
+                   "κ on approach to the singular line (γ = 0), J⁻¹, for the single loads of Fig. 8:", "",
+                   "| β − β_s (deg) | " + " | ".join(f"8{k} {f8[k]}" for k in "abcdef") + " |",
+                   "|---" * 7 + "|"]
+    bs = inside[inside > 0][0] if (inside > 0).any() else inside[0]
+    for delta in (10.0, 5.0, 1.0, 0.1, 0.01, 0.001):
+        b = bs - np.sign(bs) * np.radians(delta)
+        ks = [float(stiffness_index(manip, z8, b, 0.0, f8[k])) for k in "abcdef"]
+        sing.lines.append(f"| {-np.sign(bs) * delta:+g} | " + " | ".join(f"{k:.5g}" for k in ks) + " |")
+    sing.lines += ["", "In this model κ stays finite and continuous up to the singular line: with the "
+                   "actuators locked, each PRU limb still transmits three independent wrenches there, so "
+                   "K_M keeps full rank (condition number of order 10³–10⁴). At the singular pose itself "
+                   "pmstiff raises SingularPoseError, since the actuator no longer controls the limb."]
+    sing.summary.append("singular beta at z = 600 mm: "
+                        + ", ".join(f"{np.degrees(b):+.3f} deg" for b in inside))
+
+    fig9 = Section("Figure 9: κ at four heights, combined load")
+    w9 = tables["table4_kappa"]["wrench"]
+    for k, zmm in zip("abcd", tables["figure9_heights"]):
+        g = workspace.orientation_grid(manip, zmm / 1e3, w9)
+        path = plots.kappa_map(g, out / f"fig9{k}.png", f"Fig. 9{k}: z = {zmm:g} mm, W_M = {w9}")
+        fig9.files.append(path)
+        unreachable = int((~g.reachable).sum())
+        fig9.lines += [f"**9{k}** z = {zmm:g} mm: κ from {np.nanmin(g.kappa):.4g} to {np.nanmax(g.kappa):.4g} "
+                       f"J⁻¹; {unreachable} of {g.kappa.size} grid poses out of reach", "",
+                       f"![Fig. 9{k}]({path.name})", ""]
+    fig9.summary.append("Fig. 9 a-d: 4 maps")
+
+    t4 = Section("Table 4: κ in the selected and other orientation ranges")
+    heights = [float(h) for h in tables["figure9_heights"]]
+    rows = workspace.table4(manip, [h / 1e3 for h in heights], w9, progress=progress)
+    t4.lines += ["Selected ranges: β ∈ [−40°, 0°] with γ ∈ [−40°, −20°] or [20°, 40°], borders "
+                 "inclusive; other: the rest of the ±40° grid (1° steps). Poses out of reach are excluded "
+                 "and counted. κ in J⁻¹.", "",
+                 "| z (mm) | range | poses (excluded) | pmstiff min | max | mean | paper min | max | mean |",
+                 "|---|---|---|---|---|---|---|---|---|"]
+    for h, r in zip(heights, rows):
+        ref = tables["table4_kappa"][f"{h:g}"]
+        for name in ("selected", "other"):
+            st = r[name]
+            t4.lines.append(f"| {h:g} | {name} | {st['count']} ({st['excluded']}) | {_fmt_stats(st)} | "
+                            f"{' | '.join(f'{v:.4g}' for v in ref[name])} |")
+    t4.lines += ["", "Selected/other ratio (min, max, mean) — pmstiff against the paper:", "",
+                 "| z (mm) | pmstiff | paper |", "|---|---|---|"]
+    for h, r in zip(heights, rows):
+        ref = tables["table4_kappa"][f"{h:g}"]
+        paper_ratio = [a / b for a, b in zip(ref["selected"], ref["other"])]
+        ours = ", ".join(f"{100 * r['ratio'][k]:.1f} %" for k in ("min", "max", "mean"))
+        theirs = ", ".join(f"{100 * v:.1f} %" for v in paper_ratio)
+        t4.lines.append(f"| {h:g} | {ours} | {theirs} |")
+    means = [r["selected"]["mean"] for r in rows]
+    dev = np.array([[abs(r[n][k] / v - 1) for n in ("selected", "other")
+                     for k, v in zip(("min", "max", "mean"), tables["table4_kappa"][f"{h:g}"][n])]
+                    for h, r in zip(heights, rows)])
+    mean_dev = dev[:, [2, 5]]
+    higher = all(r["ratio"]["mean"] > 1 for r in rows)
+    falling = bool(np.all(np.diff(means) < 0))
+    t4.lines += ["", f"pmstiff against the paper's Table 4: entries differ by {100 * dev.min():.1f}–"
+                 f"{100 * dev.max():.1f} % (means: {100 * mean_dev.min():.1f}–{100 * mean_dev.max():.1f} %), "
+                 "while the same model reproduces Table 3 to about 1 %; the paper's grid, border and "
+                 "unreachable-pose conventions for this table are not stated, and none tried reproduces it "
+                 "as a whole. Trends: the mean κ of the selected ranges is "
+                 + ("above" if higher else "not everywhere above") + " that of the other ranges at every "
+                 "height, and the selected mean " + ("falls" if falling else "does not fall monotonically")
+                 + " with height (" + " → ".join(f"{m:.3g}" for m in means) + " J⁻¹)."]
+    t4.summary.append("Table 4 selected mean kappa: " + ", ".join(
+        f"{h:g} mm {m:.4g} (paper {tables['table4_kappa'][f'{h:g}']['selected'][2]:g})"
+        for h, m in zip(heights, means)))
+    return [fig8, sing, fig9, t4]
+
+
 def render(design: Design, sections: list[Section]) -> str:
     head = ["# pmstiff report", "",
             f"Design: **{design.name}** (hash `{design.digest()}`): l1 = {1e3 * design.l1:g} mm, "
@@ -184,6 +287,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     sections = [kinematics_section(manip, out)]
     if manip.design == Design():
         sections += [table3_section(manip), compliance_section(manip)]
+        sections += workspace_sections(manip, out)
     path = out / "report.md"
     path.write_text(render(manip.design, sections), encoding="utf-8")
     summary = [f"design: {manip.design.name} ({manip.design.digest()})"]

@@ -98,6 +98,8 @@ def pinocchio_wrenches(J, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     ok = np.zeros(flat.shape[0], bool)
     actuated = np.tile([2, 2, 0, 0], flat.shape[0] // 4)
     for k in range(flat.shape[0]):
+        if not np.isfinite(flat[k]).all():
+            continue                                   # an unreachable pose: stays NaN, not ok
         constraint = reciprocal_wrenches(flat[k], tol)
         passive = np.delete(flat[k], actuated[k], axis=1)
         free = reciprocal_wrenches(passive, tol)
@@ -233,7 +235,9 @@ def compliance(manip, z, beta, gamma, method: str = "analytic", on_invalid: str 
     return np.where(ok[..., None, None], np.linalg.inv(np.where(ok[..., None, None], K, np.eye(6))), np.nan)
 
 
-def _kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid):
+def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic",
+                          on_invalid: str = "raise") -> tuple[np.ndarray, np.ndarray]:
+    """(κ ``(...)`` J⁻¹, D_M ``(..., 6)`` m | rad) in one pass; see :func:`stiffness_index`."""
     _check_method(method)
     _check_invalid(on_invalid)
     w = check_wrench(wrench)
@@ -265,7 +269,7 @@ def deformation(manip, z, beta, gamma, wrench, method: str = "analytic",
         InputError: malformed or zero wrench. UnreachablePoseError, SingularPoseError:
         see :func:`evaluate` (unless ``on_invalid="nan"``).
     """
-    return _kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid)[1]
+    return kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid)[1]
 
 
 def stiffness_index(manip, z, beta, gamma, wrench, method: str = "analytic",
@@ -276,4 +280,4 @@ def stiffness_index(manip, z, beta, gamma, wrench, method: str = "analytic",
         InputError: malformed or zero wrench. UnreachablePoseError, SingularPoseError:
         see :func:`evaluate` (unless ``on_invalid="nan"``).
     """
-    return _kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid)[0]
+    return kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid)[0]

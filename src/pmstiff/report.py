@@ -142,9 +142,11 @@ def table3_section(manip) -> Section:
                   "state its shear coefficient; pmstiff uses Cowper's k = 6(1+ν)/(7+6ν)."]
     sec.summary.append(f"Table 3: largest deviation from paper theory {100 * worst:.2f} % "
                        f"(case 1: {100 * abs(case1['err_theory']):.3f} %)")
-    sec.summary += [f"  case {r['case']} {r['component']}: {r['ours']:.5g} (paper {r['theory']:.5g}"
-                    f"{', misprint' if r['misprint'] else ''})" for r in rows
-                    if r["err_theory"] is not None and r["component"] in (COMPONENTS[0], COMPONENTS[2])]
+    sec.summary.append("  case  component   pmstiff      paper theory  error     paper FEA     error")
+    sec.summary += [f"  {r['case']:>4}  {r['component']:<10} {r['ours']:>11.4e}  {r['theory']:>11.4e}"
+                    f"{'*' if r['misprint'] else ' '} {_pct(r['err_theory']):>9}  {r['fea']:>11.4e}"
+                    f"{'*' if r['misprint'] else ' '} {_pct(r['err_fea']):>9}" for r in rows]
+    sec.summary.append("  * printed exponent taken as a misprint (x0.1), see the report")
     return sec
 
 

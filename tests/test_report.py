@@ -1,0 +1,73 @@
+import re
+
+import numpy as np
+import pytest
+
+from pmstiff import Design, Manipulator
+from pmstiff import report, workspace
+from pmstiff.data import paper_tables
+from pmstiff.kinematics import helix_poses
+from pmstiff.stiffness import deformation
+
+
+def test_helix_tool_tip_error_below_1e_9_mm():
+    t, q, err = report.helix_check(np.linspace(0, 20, 41))
+    assert 1e3 * err.max() < 1e-9
+    # q(t) from Eq. 4 at the start of the helix: tool tip (5, 0, 120) mm.
+    _, z, b, g = helix_poses(Design.prototype(), 0.0)
+    assert np.array_equal(q[0], Manipulator(Design.prototype()).inverse_kinematics(z, b, g))
+    assert np.all(q[:, :2] > 0.05) and np.all(np.abs(np.diff(q, axis=0)) < 0.01)   # smooth, in mm range
+
+
+def test_table3_rows_carry_model_and_paper_numbers():
+    rows = report.table3_rows(Design())
+    assert len(rows) == 24
+    case3 = paper_tables()["table2_cases"][2]
+    D = deformation(Design(), 0.6, case3["beta"], case3["gamma"], case3["wrench"])
+    got = [r["ours"] for r in rows if r["case"] == 3]
+    assert np.allclose(got, D * report.TO_PAPER, rtol=1e-14)
+    flagged = [(r["case"], r["component"]) for r in rows if r["misprint"]]
+    assert flagged == [(4, "δφ (rad)")]
+    for r in rows:
+        if r["err_theory"] is not None:
+            assert abs(r["err_theory"]) < 1.5e-2, r
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    path, summary = report.build(out)
+    return out, path.read_text(), summary
+
+
+def test_report_files_and_figures(built):
+    out, text, summary = built
+    maps = sorted(p.name for p in out.glob("fig*.png"))
+    assert maps == [f"fig8{k}.png" for k in "abcdefg"] + [f"fig9{k}.png" for k in "abcd"]
+    assert all((out / m).read_bytes()[:4] == b"\x89PNG" for m in maps)
+    for m in maps + ["helix_actuators.png"]:
+        assert f"]({m})" in text
+    assert Design().digest() in text and summary[-1].endswith("report.md")
+
+
+def test_report_table4_is_the_workspace_statistics(built):
+    _, text, _ = built
+    rows = workspace.table4(Design(), [0.45], np.full(6, 100.0))
+    st = rows[0]["selected"]
+    line = next(l for l in text.splitlines() if l.startswith("| 450 | selected |"))
+    assert f"{st['min']:.4g} | {st['max']:.4g} | {st['mean']:.4g}" in line
+    ref = paper_tables()["table4_kappa"]["450"]["selected"]
+    assert line.endswith(" | ".join(f"{v:.4g}" for v in ref) + " |")
+
+
+def test_report_kinematics_numbers_within_bounds(built):
+    _, text, _ = built
+    closure = float(re.search(r"closure residual of the Eq. 4 configuration \(m, rad\) \| 200 \| (\S+)", text)[1])
+    helix = float(re.search(r"helix tool tip, FK of q\(t\) \(mm\) \| 401 \| (\S+)", text)[1])
+    assert closure < 1e-10 and helix < 1e-9
+
+
+def test_report_for_another_design(tmp_path):
+    path, summary = report.build(tmp_path, Design(l=0.7, name="long links"))
+    text = path.read_text()
+    assert "long links" in text and "Table 3" not in text        # the paper's tables are for Table 1

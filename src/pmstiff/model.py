@@ -27,6 +27,7 @@ from .kinematics import JOINTS, LIMBS, angles_from_rotation, assemble
 
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 _FK_TOL = 1e-12          # closure residual (m | rad) accepted by forward_kinematics
+_FK_POLISH = 1e-15       # keep iterating below _FK_TOL while steps still help, up to this
 _FK_MAX_ITER = 60
 _SVD_RTOL = 1e-10        # singular values below rtol·s_max are dropped (rank-deficient closures)
 
@@ -294,7 +295,7 @@ class Manipulator:
         err, jac = self._closure_error(q)
         norm, lam = np.linalg.norm(err), 1e-9
         for _ in range(_FK_MAX_ITER):
-            if norm < _FK_TOL:
+            if norm < _FK_POLISH:
                 break
             U, s, Vt = np.linalg.svd(jac[:, passive], full_matrices=False)
             keep = s > _SVD_RTOL * s[0]
@@ -307,6 +308,8 @@ class Manipulator:
             if trial_norm < norm:                              # accept; trust Gauss–Newton more
                 q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
                 lam = max(lam * 0.1, 1e-15)
+            elif norm < _FK_TOL:                               # converged; polishing stalled
+                break
             else:                                              # reject; damp (Levenberg–Marquardt)
                 lam *= 100.0
                 if lam > 1e6:

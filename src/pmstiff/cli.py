@@ -157,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_map)
+
+    from . import validate
+    validate.register(sub)
     return parser
 
 

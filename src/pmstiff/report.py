@@ -290,6 +290,8 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     if manip.design == Design():
         sections += [table3_section(manip), compliance_section(manip)]
         sections += workspace_sections(manip, out)
+        from . import validate
+        sections += validate.sections(manip.design, fea=True, nonlinear=True)
     path = out / "report.md"
     path.write_text(render(manip.design, sections), encoding="utf-8")
     summary = [f"design: {manip.design.name} ({manip.design.digest()})"]

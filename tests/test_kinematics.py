@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 
 from pmstiff import Design, InputError, UnreachablePoseError
 from pmstiff.kinematics import (angles_from_rotation, assemble, helix_poses, inverse_displacement,
-                                rotation, tool_tip)
+                                tool_tip)
 from tests.strategies import reachable_pose
 
 

@@ -33,7 +33,8 @@ def test_pinocchio_wrench_spans_equal_the_paper_screws(pose):
         # The actuation force is reciprocal to the passive twists, not to the P joint.
         passive = np.delete(J[i], ACTUATED[i], axis=1)
         assert np.abs(W_paper[i][:, 0] @ passive).max() < 1e-12 * scale
-        assert abs(W_paper[i][:, 0] @ J[i][:, ACTUATED[i]]) > 0.05
+        # s·e_z for a PRU limb: at least sqrt(1e-4) away from the singularity (strategy margin).
+        assert abs(W_paper[i][:, 0] @ J[i][:, ACTUATED[i]]) > 0.005
         assert subspace_angles(W_paper[i], res.W_L[i]).max() < 1e-9
         assert subspace_angles(W_paper[i][:, 1:], reciprocal_wrenches(J[i])).max() < 1e-9
 

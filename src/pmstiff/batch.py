@@ -48,7 +48,7 @@ def _stiffness_one(z, beta, gamma, prm, K):
             L = np.sqrt(dx * dx + dy * dy + dz * dz)
             sx, sy, sz = dx / L, dy / L, dz / L
             # y1 = z1 × x1 with z1 = s, x1 = u (paper Eq. 7).
-            bx, by, bz = sy * uz, sz * ux - sx * uz, -sy * ux
+            bx, bz = sy * uz, -sy * ux                                          # (y1)_y unused: n_y = 0
             w2 = (ux, 0.0, uz, rby * uz, rbz * ux - rbx * uz, -rby * ux)        # force along u at B
         else:
             sgn = -1.0 if limb == 2 else 1.0
@@ -64,7 +64,7 @@ def _stiffness_one(z, beta, gamma, prm, K):
             L = l
             sx, sy, sz = span / l, 0.0, root / l
             # x3 = y3 × z3 with y3 = y (paper Eq. 13).
-            bx, by, bz = sz, 0.0, -sx
+            bx, bz = sz, -sx
             w2 = (0.0, 1.0, 0.0, -raz, 0.0, rax)                                 # force along y at A
         w1 = (sx, sy, sz, rby * sz - rbz * sy, rbz * sx - rbx * sz, rbx * sy - rby * sx)
         nb = nx * bx + nz * bz

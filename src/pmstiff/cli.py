@@ -158,8 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_map)
 
-    from . import validate
+    from . import validate, viewer
     validate.register(sub)
+    viewer.register(sub)
     return parser
 
 

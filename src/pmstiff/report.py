@@ -288,7 +288,8 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     manip = Manipulator(design)
     sections = [kinematics_section(manip, out)]
     if manip.design == Design():
-        sections += [table3_section(manip), compliance_section(manip)]
+        from . import viewer
+        sections += [table3_section(manip), compliance_section(manip), viewer.report_section(manip, out)]
         sections += workspace_sections(manip, out)
         from . import validate
         sections += validate.sections(manip.design, fea=True, nonlinear=True)

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design
 from .errors import InputError
 from .screws import check_wrench
 from .stiffness import _design, _pinocchio, _check_method

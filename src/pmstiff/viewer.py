@@ -1,0 +1,367 @@
+"""3-D view of a deformed pose in meshcat: ``pmstiff view``, stills for the report.
+
+The scene: the URDF visuals (Pinocchio's MeshcatVisualizer) with the links and the
+undeformed platform ghosted, the platform moved by scale·D_M (translation scale·δ,
+rotation exp(scale·δθ) about o), each limb's Timoshenko cantilever centre line
+(:mod:`pmstiff.beam_shape`) magnified by the same scale, arrows for the external
+force and moment at o (optionally the limbs' shares at A_i) and a legend (text
+sprites; an HTML overlay in saved pages). meshcat 0.3.2's server listens on every
+interface and its ``Visualizer.close()`` raises, so :class:`Server` runs the bridge
+bound to 127.0.0.1 and stops it itself. A saved page (``vis.static_html()``) needs
+no server; headless Chromium turns it into a PNG (:func:`still`).
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import os
+import selectors
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, PmStiffError
+from .kinematics import LIMBS
+from .scene import _arrow, _camera, _legend, _robot, _translation, _tube, _visual_points, project
+from .stills import BrowserNotFoundError, browser, render_png, report_section, still
+
+__all__ = ["Server", "Viewer", "show", "animate_helix", "still", "render_png", "browser", "project",
+           "report_section", "register", "BrowserNotFoundError"]
+
+# Run as ``python -c``: the bridge with its web server on 127.0.0.1 (0.3.2's listen() has no
+# address); it stops when its parent (argv[1]) dies, so a killed client leaves no server.
+_SERVER = r"""
+import os, sys, tornado.ioloop
+from meshcat.servers import zmqserver as zs
+class LoopbackBridge(zs.ZMQWebSocketBridge):
+    def make_app(self):
+        app = super().make_app()
+        listen = app.listen
+        app.listen = lambda port, **kw: listen(port, address="127.0.0.1", **kw)
+        return app
+bridge = LoopbackBridge(host="127.0.0.1")
+print("zmq_url=" + bridge.zmq_url + "\nweb_url=" + bridge.web_url, flush=True)
+sys.stdout = open(os.devnull, "w")
+parent = int(sys.argv[1])
+tornado.ioloop.PeriodicCallback(lambda: os.getppid() != parent and bridge.ioloop.stop(), 500).start()
+try:
+    bridge.run()
+except KeyboardInterrupt:
+    pass
+"""
+_GHOSTS = ("upr1_B_0", "upr1_piston_0", "upr2_B_0", "upr2_piston_0", "pru3_B_0", "pru4_B_0", "platform_0")
+_COLOURS = dict(platform=0xE07B22, line=0xC8102E, force=0xB22222, moment=0x1F4EB4,
+                limb_force=0x2E8B57, limb_moment=0x8A2BE2)
+
+
+class Server:
+    """meshcat 0.3.2's zmq/web bridge as a subprocess, both ports on 127.0.0.1 only.
+
+    Attributes: ``proc`` (Popen), ``zmq_url`` (tcp://127.0.0.1:port), ``web_url`` (http://…).
+
+    Raises:
+        PmStiffError: the server did not report its URLs within ``timeout`` (s).
+    """
+
+    def __init__(self, timeout: float = 30.0) -> None:
+        self._log = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, str(os.getpid())],
+                                     stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)       # Ctrl-C reaches us, we stop it
+        atexit.register(self.close)
+        text, sel = b"", selectors.DefaultSelector()
+        sel.register(self.proc.stdout, selectors.EVENT_READ)
+        deadline = time.monotonic() + timeout
+        while text.count(b"\n") < 2 and time.monotonic() < deadline and self.proc.poll() is None:
+            if sel.select(0.2):            # raw reads: a buffered readline would hide line 2
+                text += os.read(self.proc.stdout.fileno(), 4096)
+        sel.close()
+        urls = dict(line.partition("=")[::2] for line in text.decode().split())
+        if not {"zmq_url", "web_url"} <= set(urls):
+            self._log.seek(0)
+            err = self._log.read().decode(errors="replace")[-2000:]
+            self.close()
+            raise PmStiffError(f"the meshcat server did not start within {timeout:g} s: {err!r}")
+        self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
+
+    def close(self) -> None:
+        """Terminate the process (SIGTERM; SIGKILL after 5 s) and reap it. Idempotent."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for f in (self.proc.stdout, self._log):
+            if not f.closed:
+                f.close()
+        atexit.unregister(self.close)
+
+
+class Viewer:
+    """A shown scene: live (``url`` http://127.0.0.1:…/static/) or saved (``url`` file://…).
+
+    Attributes:
+        vis: the ``meshcat.Visualizer`` (None once closed). server: its :class:`Server`.
+        html: the saved page or None. info: what was drawn: ``legend`` lines, ``camera``,
+            ``centre_lines`` (4, n, 3) m, ``platform`` (4, 4) pose of the deformed box,
+            ``limb_wrenches`` (4, 6) N, N·m at o, arrow scales ``force_m_per_N``, ``moment_m_per_Nm``.
+    """
+
+    def __init__(self, vis, server: Server) -> None:
+        self.vis, self.server, self.info, self.html = vis, server, {}, None
+        self.url: str = server.web_url
+
+    def save(self, html: str | Path, controls: bool = True) -> Path:
+        """Write the self-contained page of the scene, the legend as an HTML overlay;
+        ``controls=False`` hides meshcat's control panel (for stills).
+
+        Raises:
+            InputError: the viewer is closed, or ``html`` cannot be written.
+        """
+        import html as markup
+        import meshcat.geometry as mg
+        if self.vis is None:
+            raise InputError("the viewer is closed: expected a live viewer to save")
+        path, legend = Path(html), self.info.get("legend", [])
+        self.vis["pmstiff/legend"].delete()              # sprites are blurry beside HTML text
+        page = self.vis.static_html()
+        if "camera" in self.info:
+            _legend(self.vis, mg, legend, self.info["camera"])
+        text = "<br>".join(markup.escape(t).replace("  ", "&nbsp;&nbsp;") for t in legend)
+        page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
+                            'font:13px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
+                            f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
+        try:
+            path.write_text(page, encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"html = {str(path)!r}: cannot write the page ({exc})") from None
+        self.html = path
+        return path
+
+    def close(self) -> None:
+        """Disconnect and stop the server process (idempotent)."""
+        if self.vis is not None:
+            self.vis.window.zmq_socket.close(linger=0)
+            self.vis = None
+        self.server.close()
+
+    @property
+    def closed(self) -> bool:
+        """True once the server process has stopped."""
+        return self.server.proc.poll() is not None
+
+    def __enter__(self) -> "Viewer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _start(build, html, open_browser: bool) -> Viewer:
+    """Start a server and a client, ``build(vis, mg) -> info``, then save/open as asked."""
+    try:
+        with warnings.catch_warnings():              # 0.3.2 imports zmq.eventloop.ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.geometry as mg
+    except ImportError as exc:                       # pragma: no cover - meshcat is a dependency
+        raise ImportError(f"pmstiff.viewer needs meshcat ({exc}): pip install 'meshcat>=0.3.2'") from exc
+    server, viewer = Server(), None
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):          # meshcat prints its URL
+            viewer = Viewer(meshcat.Visualizer(zmq_url=server.zmq_url), server)
+        viewer.info = build(viewer.vis, mg)
+        if html is not None:
+            viewer.save(html)
+            viewer.close()
+            viewer.url = Path(html).resolve().as_uri()
+    except BaseException:                               # Ctrl-C while building included
+        viewer.close() if viewer is not None else server.close()
+        raise
+    if open_browser:
+        import webbrowser
+        webbrowser.open(viewer.url, new=2)
+    return viewer
+
+
+def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = None,
+         limb_wrenches: bool = False, open_browser: bool = False) -> Viewer:
+    """Draw a pose, its deformation under ``wrench`` and the deflected limbs in meshcat.
+
+    Args:
+        manip: a :class:`~pmstiff.model.Manipulator` (or a :class:`~pmstiff.design.Design`).
+        pose: (z, beta, gamma) in m, rad, rad.
+        wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), not zero.
+        scale: magnification of D_M and of the beam deflections (dimensionless, >= 0).
+        html: write the self-contained page there and stop the server.
+        limb_wrenches: also draw each limb's share of the load at A_i.
+        open_browser: open ``url`` in the default browser.
+
+    Returns:
+        the :class:`Viewer`: live (close it, or use ``with``) unless ``html`` is given.
+
+    Raises:
+        InputError: bad pose, wrench or scale. UnreachablePoseError, SingularPoseError:
+        see :func:`pmstiff.stiffness.evaluate`. PmStiffError: the server did not start.
+    """
+    from .design import Design
+    from .model import Manipulator
+    from .stiffness import deformation, evaluate
+    manip = Manipulator(manip) if isinstance(manip, Design) else manip
+    try:
+        z, beta, gamma = (float(v) for v in pose)
+    except (TypeError, ValueError):
+        raise InputError(f"pose = {pose!r}: expected (z, beta, gamma) in m, rad, rad") from None
+    if not (np.isfinite(scale) and scale >= 0):
+        raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
+    w = np.asarray(wrench, float)
+    D = deformation(manip, z, beta, gamma, w)
+    stiff = evaluate(manip, z, beta, gamma)
+    return _start(lambda vis, mg: _scene(vis, mg, manip, (z, beta, gamma), w, D, stiff,
+                                         float(scale), limb_wrenches), html, open_browser)
+
+
+def _scene(vis, mg, manip, pose, w, D, stiff, scale: float, limb_wrenches: bool) -> dict:
+    import pinocchio as pin
+    from .beam_shape import limb_centre_lines, limb_wrenches as shares, wrench_at
+    viz = _robot(vis, manip, manip.configuration(*pose))
+    for name in _GHOSTS:
+        vis[f"pinocchio/visuals/{name}"].set_property(
+            "color", [0.2, 0.45, 0.8, 0.25] if name == "platform_0" else [0.45, 0.45, 0.5, 0.3])
+    A, B, o = manip.link_endpoints(*pose)
+    gid = manip.visual_model.getGeometryId("platform_0")
+    box, oMg = manip.visual_model.geometryObjects[gid].geometry, viz.visual_data.oMg[gid]
+    E = pin.exp3(scale * D[3:])                                 # rotation about o, magnified
+    T = _translation(o + scale * D[:3] + E @ (oMg.translation - o))
+    T[:3, :3] = E @ oMg.rotation
+    vis["pmstiff/platform"].set_object(mg.Box(2 * box.halfSide),
+                                       mg.MeshPhongMaterial(color=_COLOURS["platform"], opacity=0.8))
+    vis["pmstiff/platform"].set_transform(T)
+    lines, _ = limb_centre_lines(manip.design, A, B, o, stiff.W_L, stiff.C_L, D, scale)
+    for name, line in zip(LIMBS, lines):
+        vis[f"pmstiff/centre_lines/{name}"].set_object(_tube(mg, line, 0.3 * manip.design.d),
+                                                       mg.MeshPhongMaterial(color=_COLOURS["line"]))
+    size = float(np.ptp(np.vstack([A, B, o[None]]), axis=0).max())
+    limb_w = shares(stiff.W_L, stiff.C_L, D)
+    f_A, m_A = wrench_at(limb_w, o, A)
+    extra = limb_wrenches * 1                                   # limb arrows share the scales
+    per_N = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, :3], f_A[:4 * extra]]), axis=-1).max(), 1e-300)
+    per_Nm = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, 3:], m_A[:4 * extra]]), axis=-1).max(), 1e-300)
+    r, tips = 0.008 * size, [_visual_points(viz)]              # framing ignores the scale
+    arrows = [("arrows/force", o - w[:3] * per_N, w[:3] * per_N, r, "force", 1),   # F ends at o
+              ("arrows/moment", o, w[3:] * per_Nm, r, "moment", 2)]
+    for k in range(4 * extra):
+        arrows += [(f"limb_wrenches/{LIMBS[k]}/force", A[k], f_A[k] * per_N, 0.6 * r, "limb_force", 1),
+                   (f"limb_wrenches/{LIMBS[k]}/moment", A[k], m_A[k] * per_Nm, 0.6 * r, "limb_moment", 2)]
+    for path, start, vec, radius, colour, heads in arrows:
+        if np.linalg.norm(vec) > 1e-6 * size:
+            _arrow(vis[f"pmstiff/{path}"], mg, start, vec, np.linalg.norm(vec), radius, _COLOURS[colour], heads)
+            tips.append(np.array([start, start + vec]))
+    view = _camera(vis, np.vstack(tips))
+    legend = [f"× {scale:g}: deformation, limb deflection", "ghost: undeformed platform",
+              f"|δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad",
+              f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N", f"    arrow 1 m ≙ {1 / per_N:.4g} N",
+              f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m", f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m",
+              "red: limb centre lines (Timoshenko)"] + ["green / violet: limb force / moment at A_i"] * extra
+    _legend(vis, mg, legend, view)
+    return dict(legend=legend, camera=view, scale=scale, D_M=D, centre_lines=lines, platform=T,
+                limb_wrenches=limb_w, force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
+
+
+def animate_helix(html: str | Path | None = None, design=None, t=None, fps: float = 10.0,
+                  open_browser: bool = False) -> Viewer:
+    """The prototype following the helix of paper Eq. 5, as a meshcat animation.
+
+    Args:
+        html: write the self-contained page (animation included) and stop the server.
+        design: a design with a tool offset h > 0; default ``Design.prototype()``.
+        t: times (s), default 201 samples of [0, 20]; one frame each, played at ``fps``
+            frames/s (10: real time for the default), looped.
+
+    Raises:
+        InputError: h = 0 or bad times. UnreachablePoseError: the helix leaves the workspace.
+    """
+    import meshcat.animation as ma
+    import pinocchio as pin
+    from .design import Design
+    from .kinematics import helix_poses
+    from .model import Manipulator
+    manip = Manipulator(Design.prototype() if design is None else design)
+    t = np.linspace(0.0, 20.0, 201) if t is None else np.asarray(t, float).ravel()
+    tool, z, beta, gamma = helix_poses(manip.design, t)
+    qs = manip.configuration(z, beta, gamma).reshape(-1, manip.model.nq)
+
+    def build(vis, mg) -> dict:
+        viz, d = _robot(vis, manip, qs[0]), manip.design.d
+        vis["pmstiff/helix"].set_object(_tube(mg, tool, 0.15 * d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
+        vis["pmstiff/tool"].set_object(mg.Sphere(0.8 * d), mg.MeshPhongMaterial(color=_COLOURS["moment"]))
+        anim, corners = ma.Animation(default_framerate=fps), [tool]
+        for k, q in enumerate(qs):
+            pin.forwardKinematics(manip.model, viz.data, q)
+            pin.updateGeometryPlacements(manip.model, viz.data, viz.visual_model, viz.visual_data)
+            with anim.at_frame(vis, k) as frame:
+                for g, M in zip(viz.visual_model.geometryObjects, viz.visual_data.oMg):
+                    frame[f"pinocchio/visuals/{g.name}"].set_transform(M.homogeneous)
+                frame["pmstiff/tool"].set_transform(_translation(tool[k]))
+            if k in (0, len(qs) // 2, len(qs) - 1):
+                corners.append(_visual_points(viz))
+        vis.set_animation(anim, play=True, repetitions=1000)
+        legend = [f"helix of paper Eq. 5, t = {t[0]:g}…{t[-1]:g} s", f"design: {manip.design.name}",
+                  "red: tool-tip path, blue: tool tip o'"]
+        view = _camera(vis, np.vstack(corners))
+        _legend(vis, mg, legend, view)
+        return dict(legend=legend, camera=view, t=t, tool=tool, frames=len(qs))
+
+    return _start(build, html, open_browser)
+
+
+def register(subparsers) -> None:
+    """Add ``view`` to the ``pmstiff`` sub-commands (units: mm, deg, N, N·m)."""
+    p = subparsers.add_parser("view", help="meshcat 3-D view of a deformed pose (or the helix)")
+    p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
+    p.add_argument("--z", type=float, help="height of o (mm)")
+    p.add_argument("--beta", type=float, help="rotation β about y (deg)")
+    p.add_argument("--gamma", type=float, help="rotation γ about u (deg)")
+    p.add_argument("--wrench", default="100,100,100,100,100,100",
+                   help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3")
+    p.add_argument("--scale", type=float, default=2000.0, help="magnification of displacements (2000)")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
+    p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
+    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    from .cli import parse_wrench
+    from .design import Design
+    from .model import Manipulator
+    design = Design.from_toml(args.design) if args.design else None
+    if args.trajectory == "helix":
+        viewer = animate_helix(args.html, design)
+    elif None in (args.z, args.beta, args.gamma):
+        raise InputError("view needs --z (mm), --beta and --gamma (deg), or --trajectory helix")
+    else:
+        pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
+        viewer = show(Manipulator(design), pose, parse_wrench(args.wrench), args.scale, args.html,
+                      args.limb_wrenches)
+    if args.html:
+        print(f"wrote {args.html}")
+        return 0
+    print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while not viewer.closed:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
+    return 0

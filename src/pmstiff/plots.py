@@ -57,10 +57,15 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
               grid.gamma_deg[0] - step_g / 2, grid.gamma_deg[-1] + step_g / 2)
     ax.add_patch(mpatches.Rectangle((extent[0], extent[2]), extent[1] - extent[0], extent[3] - extent[2],
                                     facecolor="0.85", edgecolor="0.6", hatch="///", zorder=0))
+    from matplotlib.colors import LogNorm
+    finite = grid.kappa[np.isfinite(grid.kappa)]
+    # A wide range (near the singular lines under some loads) reads better on a log scale.
+    log = finite.size > 0 and finite.min() > 0 and finite.max() / finite.min() > 20
     im = ax.imshow(np.ma.masked_invalid(grid.kappa).T, origin="lower", extent=extent,
-                   aspect="auto", cmap="viridis", zorder=1, interpolation="nearest")
+                   aspect="auto", cmap="viridis", zorder=1, interpolation="nearest",
+                   norm=LogNorm(finite.min(), finite.max()) if log else None)
     cb = fig.colorbar(im, ax=ax)
-    cb.set_label("κ (J⁻¹)")
+    cb.set_label("κ (J⁻¹, log scale)" if log else "κ (J⁻¹)")
     shown = False
     for s in np.degrees(grid.singular_beta):
         if extent[0] - 5 <= s <= extent[1] + 5:

@@ -12,11 +12,18 @@ import shutil
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from pmstiff import Design
 from pmstiff.kinematics import assemble
 
 REQUIRE_ALL = os.environ.get("PMSTIFF_REQUIRE_ALL") == "1"
+
+# CI replays the same examples every run (a landing should not hang on a new random draw);
+# developers' runs keep drawing new ones.
+settings.register_profile("ci", derandomize=True, deadline=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 def need(reason: str) -> None:

@@ -21,9 +21,7 @@ from . import data
 from .design import Design
 from .errors import InputError
 from .kinematics import assemble
-
-TO_PAPER = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])        # m → mm; rad stays
-COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
+from .report import COMPONENTS, TO_PAPER
 #: Mattiasson (1981), tip-loaded elastica at P·L²/(E·I) = 1: horizontal shortening u/L,
 #: deflection v/L, tip rotation (rad).
 MATTIASSON_1 = (0.05643, 0.30172, 0.46135)
@@ -215,9 +213,11 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
                              (f"{len(rand)} random reachable poses", rand))]
     lines += _table(("poses", "largest translation error", "largest rotation error", "bound"), rows)
     conv = fea.convergence_study(design, *[cases[2][k] for k in ("z", "beta", "gamma", "wrench")])
+    coeff = np.median([max(m["err_translation"], m["err_rotation"]) * m["penalty"]
+                       for m in conv["penalty"] if m["penalty"] <= 1e5])
     lines += ["", "Convergence at case 3 (relative errors). ElasticTimoshenkoBeam is exact for "
               "end-loaded beams, so the mesh does not matter; the joint springs give an error "
-              "≈ 2/penalty until round-off takes over:", ""]
+              f"≈ {coeff:.2g}/penalty until round-off takes over:", ""]
     lines += _table(("elements per link", "translation", "rotation"),
                     [(m["elements"], f"{m['err_translation']:.2e}", f"{m['err_rotation']:.2e}")
                      for m in conv["mesh"]])

@@ -68,6 +68,12 @@ def test_report_kinematics_numbers_within_bounds(built):
 
 
 def test_report_for_another_design(tmp_path):
-    path, summary = report.build(tmp_path, Design(l=0.7, name="long links"))
+    d = Design(l=0.7, name="long links")
+    path, summary = report.build(tmp_path, d)
     text = path.read_text()
-    assert "long links" in text and "Table 3" not in text        # the paper's tables are for Table 1
+    assert "long links" in text and d.digest() in text
+    assert "Table 3" not in text and "Table 4" not in text       # the paper's tables are for Table 1
+    assert sorted(p.name for p in tmp_path.glob("kappa_z*.png")) == [f"kappa_z{k}.png" for k in range(1, 5)]
+    g = workspace.orientation_grid(d, d.z_range[0], np.full(6, 100.0), 1.0, 40.0)
+    line = next(l for l in text.splitlines() if l.startswith("| 450 |"))
+    assert f"| {np.nanmin(g.kappa):.4g} | {np.nanmax(g.kappa):.4g} |" in line

@@ -268,6 +268,33 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
     return [fig8, sing, fig9, t4]
 
 
+def design_workspace_section(manip, out: Path) -> Section:
+    """κ maps of any design: the combined load of Fig. 9 at four heights across its z_range,
+    over its orientation range, with the singular lines and whole-grid statistics."""
+    from . import workspace
+    d = manip.design
+    w = data.paper_tables()["table4_kappa"]["wrench"]
+    limit = float(np.floor(np.degrees(min(d.beta_limit, d.gamma_limit))))
+    sec = Section("κ over the workspace")
+    sec.lines += [f"W_M = {w} (N, N·m) at o; β, γ ∈ [−{limit:g}°, {limit:g}°] in 1° steps; heights "
+                  "spread over the design's z_range. Grey hatch: out of reach; dashed: singular line.", "",
+                  "| z (mm) | κ min | max | mean (J⁻¹) | out of reach | singular β (deg) |",
+                  "|---|---|---|---|---|---|"]
+    figures = []
+    for k, z in enumerate(np.linspace(*d.z_range, 4)):
+        g = workspace.orientation_grid(manip, float(z), w, 1.0, limit)
+        st = workspace.region_stats(g.kappa, np.ones(g.kappa.shape, bool))
+        sb = [f"{np.degrees(b):+.2f}" for b in g.singular_beta if abs(b) <= np.radians(limit + 1)]
+        sec.lines.append(f"| {1e3 * z:.4g} | {_fmt_stats(st)} | {st['excluded']} of {g.kappa.size} | "
+                         f"{', '.join(sb) or 'none in range'} |")
+        path = plots.kappa_map(g, out / f"kappa_z{k + 1}.png", f"κ at z = {1e3 * z:.4g} mm, W_M = {w}")
+        sec.files.append(path)
+        figures += [f"![κ at z = {1e3 * z:.4g} mm]({path.name})", ""]
+        sec.summary.append(f"kappa at z = {1e3 * z:.4g} mm: {_fmt_stats(st).replace(' |', ',')} J^-1")
+    sec.lines += [""] + figures
+    return sec
+
+
 def render(design: Design, sections: list[Section]) -> str:
     head = ["# pmstiff report", "",
             f"Design: **{design.name}** (hash `{design.digest()}`): l1 = {1e3 * design.l1:g} mm, "
@@ -293,6 +320,10 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
         sections += workspace_sections(manip, out)
         from . import validate
         sections += validate.sections(manip.design, fea=True, nonlinear=True)
+    else:
+        from . import validate
+        sections += [design_workspace_section(manip, out)]
+        sections += validate.sections(manip.design, fea=True, nonlinear=False)
     path = out / "report.md"
     path.write_text(render(manip.design, sections), encoding="utf-8")
     summary = [f"design: {manip.design.name} ({manip.design.digest()})"]

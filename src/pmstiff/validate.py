@@ -189,7 +189,8 @@ def _table(head: tuple, rows) -> list[str]:
 
 def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], list[str]]:
     from . import fea
-    cases = linear_table(design, table2_poses())
+    # The paper's Table 2 poses and ANSYS values belong to its Table 1 design.
+    cases = linear_table(design, table2_poses()) if design == Design() else []
     rand = linear_table(design, random_poses(design, count, seed))
     lines = ["OpenSees frame model (ElasticTimoshenkoBeam links, 8 elements each, shear area k·A; "
              "joints as zeroLength elements with stiff springs on the constrained directions only; "
@@ -204,18 +205,20 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
         rows += [(r["case"], comp, f"{a[j]:.6g}", f"{f[j]:.6g}",
                   f"{r['paper_fea'][j]:.5g}" + (" ¹" if (r["case"], j) == (4, 4) else ""))
                  for j, comp in enumerate(COMPONENTS)]
-    lines += _table(("case", "component", "analytic", "FE (OpenSees)", "paper FEA (ANSYS)"), rows)
-    lines += ["", "¹ Printed in the paper as 4.16e-1, a misprint for about 4.16e-2 "
-              "(see the Table 3 section).", ""]
+    if cases:
+        lines += _table(("case", "component", "analytic", "FE (OpenSees)", "paper FEA (ANSYS)"), rows)
+        lines += ["", "¹ Printed in the paper as 4.16e-1, a misprint for about 4.16e-2 "
+                  "(see the Table 3 section).", ""]
     rows = [(name, f"{max(r['err_translation'] for r in rs):.2e}",
              f"{max(r['err_rotation'] for r in rs):.2e}", "1e-4")
             for name, rs in (("Table 2 cases 1–4", cases),
-                             (f"{len(rand)} random reachable poses", rand))]
+                             (f"{len(rand)} random reachable poses", rand)) if rs]
     lines += _table(("poses", "largest translation error", "largest rotation error", "bound"), rows)
-    conv = fea.convergence_study(design, *[cases[2][k] for k in ("z", "beta", "gamma", "wrench")])
+    probe = cases[2] if cases else rand[0]
+    conv = fea.convergence_study(design, *[probe[k] for k in ("z", "beta", "gamma", "wrench")])
     coeff = np.median([max(m["err_translation"], m["err_rotation"]) * m["penalty"]
                        for m in conv["penalty"] if m["penalty"] <= 1e5])
-    lines += ["", "Convergence at case 3 (relative errors). ElasticTimoshenkoBeam is exact for "
+    lines += ["", f"Convergence at {'case 3' if cases else probe['label']} (relative errors). ElasticTimoshenkoBeam is exact for "
               "end-loaded beams, so the mesh does not matter; the joint springs give an error "
               f"≈ {coeff:.2g}/penalty until round-off takes over:", ""]
     lines += _table(("elements per link", "translation", "rotation"),
@@ -232,7 +235,7 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
               f"{1e3 * t_an:.3f} ms (single-pose calls; the analytic model also runs in batches)."]
     worst = max(max(r["err_translation"], r["err_rotation"]) for r in allr)
     summary = [f"FE vs analytic (linear): largest relative error {worst:.2e} over {len(allr)} "
-               f"poses (Table 2 + random); FE {1e3 * t_fe:.2f} ms/pose, analytic "
+               f"poses ({'Table 2 + ' if cases else ''}random); FE {1e3 * t_fe:.2f} ms/pose, analytic "
                f"{1e3 * t_an:.3f} ms/pose"]
     return lines, summary
 

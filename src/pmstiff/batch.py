@@ -24,11 +24,12 @@ from .screws import check_wrench
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, error_model="numpy")
 def _stiffness_one(z, beta, gamma, prm, K):
     """Fill K (6, 6) with K_M at one pose; return the status code."""
     l1, l2, l3, l4, l, EA, GAs, EI, GJ, tol = (prm[0], prm[1], prm[2], prm[3], prm[4],
                                                prm[5], prm[6], prm[7], prm[8], prm[9])
+    iEA, iGAs, iEI, iGJ, il = 1.0 / EA, 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / l   # multiply, not divide
     cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
     px = z * sb / cb
     ux, uz = cb, -sb                                   # u = R·e_x, u_y = 0
@@ -46,7 +47,8 @@ def _stiffness_one(z, beta, gamma, prm, K):
             rbx, rby, rbz = -px, sgn * l2, -z                                    # B − p
             dx, dy, dz = rax - rbx, ray - rby, raz - rbz
             L = np.sqrt(dx * dx + dy * dy + dz * dz)
-            sx, sy, sz = dx / L, dy / L, dz / L
+            iL = 1.0 / L
+            sx, sy, sz = dx * iL, dy * iL, dz * iL
             # y1 = z1 × x1 with z1 = s, x1 = u (paper Eq. 7).
             bx, bz = sy * uz, -sy * ux                                          # (y1)_y unused: n_y = 0
             w2 = (ux, 0.0, uz, rby * uz, rbz * ux - rbx * uz, -rby * ux)        # force along u at B
@@ -61,8 +63,8 @@ def _stiffness_one(z, beta, gamma, prm, K):
                 return 2
             root = np.sqrt(margin)
             rbx, rby, rbz = sgn * l4 - px, 0.0, raz - root                      # slider below A
-            L = l
-            sx, sy, sz = span / l, 0.0, root / l
+            L, iL = l, il
+            sx, sy, sz = span * il, 0.0, root * il
             # x3 = y3 × z3 with y3 = y (paper Eq. 13).
             bx, bz = sz, -sx
             w2 = (0.0, 1.0, 0.0, -raz, 0.0, rax)                                 # force along y at A
@@ -70,12 +72,11 @@ def _stiffness_one(z, beta, gamma, prm, K):
         nb = nx * bx + nz * bz
         ns = nx * sx + nz * sz
         # Paper Eqs. 11 / 16: C_L = [[c11, 0, 0], [0, c22, c23], [0, c23, c33]].
-        c11 = L / EA
-        c22 = L / GAs + L * L * L / (3.0 * EI)
-        c23 = -nb * L * L / (2.0 * EI)
-        c33 = nb * nb * L / EI + ns * ns * L / GJ
-        det = c22 * c33 - c23 * c23
-        k11, k22, k23, k33 = 1.0 / c11, c33 / det, -c23 / det, c22 / det
+        c22 = L * iGAs + L * L * L * iEI / 3.0
+        c23 = -nb * L * L * iEI / 2.0
+        c33 = nb * nb * L * iEI + ns * ns * L * iGJ
+        idet = 1.0 / (c22 * c33 - c23 * c23)
+        k11, k22, k23, k33 = EA * iL, c33 * idet, -c23 * idet, c22 * idet   # 1/c11 with c11 = L/EA
         for i in range(6):
             f1, f2 = k11 * w1[i], k22 * w2[i]
             for j in range(i, 6):
@@ -95,9 +96,10 @@ def _stiffness_one(z, beta, gamma, prm, K):
     return 0
 
 
-@njit(cache=True)
-def _cholesky(K, Lc):
-    """Lower Cholesky factor of the symmetric 6×6 K into Lc; False if not positive definite."""
+@njit(cache=True, error_model="numpy")
+def _cholesky(K, Lc, idiag):
+    """Lower Cholesky factor of the symmetric 6×6 K into Lc, 1/diag(Lc) into idiag;
+    False if K is not positive definite."""
     for j in range(6):
         d = K[j, j]
         for k in range(j):
@@ -105,27 +107,29 @@ def _cholesky(K, Lc):
         if not d > 0.0:
             return False
         Lc[j, j] = np.sqrt(d)
+        idiag[j] = 1.0 / Lc[j, j]
         for i in range(j + 1, 6):
             v = K[i, j]
             for k in range(j):
                 v -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = v / Lc[j, j]
+            Lc[i, j] = v * idiag[j]
         for i in range(j):
             Lc[i, j] = 0.0
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _kappa_kernel(z, beta, gamma, w, prm, kappa, D, status, want_D):
     K = np.empty((6, 6))
     Lc = np.empty((6, 6))
     y = np.empty(6)
+    idiag = np.empty(6)
     n = z.shape[0]
     multi = w.shape[0] > 1
     for k in range(n):
         wk = w[k] if multi else w[0]
         code = _stiffness_one(z[k], beta[k], gamma[k], prm, K)
-        if code == 0 and not _cholesky(K, Lc):
+        if code == 0 and not _cholesky(K, Lc, idiag):
             code = 2
         status[k] = code
         if code != 0:
@@ -139,7 +143,7 @@ def _kappa_kernel(z, beta, gamma, w, prm, kappa, D, status, want_D):
             v = wk[i]
             for j in range(i):
                 v -= Lc[i, j] * y[j]
-            y[i] = v / Lc[i, i]
+            y[i] = v * idiag[i]
             s += y[i] * y[i]
         kappa[k] = 1.0 / s
         if want_D:
@@ -147,10 +151,10 @@ def _kappa_kernel(z, beta, gamma, w, prm, kappa, D, status, want_D):
                 v = y[i]
                 for j in range(i + 1, 6):
                     v -= Lc[j, i] * D[k, j]
-                D[k, i] = v / Lc[i, i]
+                D[k, i] = v * idiag[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _stiffness_kernel(z, beta, gamma, prm, out, status):
     for k in range(z.shape[0]):
         status[k] = _stiffness_one(z[k], beta[k], gamma[k], prm, out[k])

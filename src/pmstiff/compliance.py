@@ -42,22 +42,29 @@ def beam_compliance(design: Design, A, B, origin) -> np.ndarray:
     axis = A - B
     L = np.linalg.norm(axis, axis=-1)
     s = axis / L[..., None]
-    ss = s[..., :, None] * s[..., None, :]
-    eye = np.eye(3)
+    r0 = origin - A
+    shape = np.broadcast_shapes(s.shape, r0.shape)
+    s, r0 = np.broadcast_to(s, shape), np.broadcast_to(r0, shape)
+    L = np.broadcast_to(L, shape[:-1])
     E, G = design.E, design.G
-    Df = (eye - ss) / (G * design.k_shear * design.area) + ss / (E * design.area)
-    Dm = (eye - ss) / (E * design.inertia) + ss / (G * design.polar_inertia)
-    # Moment at A − v·s of the wrench at o: m + S(v)·f, S(v) = skew(o − A) + v·skew(s).
-    S0, S1 = _skew(origin - A), _skew(s)
+    fa, fs = 1 / (E * design.area), 1 / (G * design.k_shear * design.area)     # axial, shear
+    mb, mt = 1 / (E * design.inertia), 1 / (G * design.polar_inertia)          # bending, torsion
+    outer = lambda a, b: a[..., :, None] * b[..., None, :]
+    eye = np.eye(3)
+    ss = outer(s, s)
     Lc = L[..., None, None]
-    S0t, S1t = np.swapaxes(S0, -1, -2), np.swapaxes(S1, -1, -2)
-    int_S = Lc * S0 + Lc**2 / 2 * S1
-    int_StDmS = (Lc * S0t @ Dm @ S0 + Lc**2 / 2 * (S0t @ Dm @ S1 + S1t @ Dm @ S0)
-                 + Lc**3 / 3 * S1t @ Dm @ S1)
-    C = np.empty(L.shape + (6, 6))
-    top = Lc * Df + int_StDmS
-    C[..., :3, :3] = (top + np.swapaxes(top, -1, -2)) / 2
-    C[..., 3:, :3] = Dm @ int_S
+    # Section moment m + r(v) × f with r(v) = (o − A) + v·s; the compliance of the moment is
+    # Dm = mb·(I − ssᵀ) + mt·ssᵀ, and skew(r)ᵀ·Dm·skew(r) = mb·(|r|²I − r·rᵀ) + (mt − mb)·c·cᵀ
+    # with c = s × r = s × (o − A) constant along the beam: integrate the powers of v.
+    c = np.cross(s, r0)
+    rs = np.einsum("...i,...i->...", r0, s)[..., None, None]
+    int_r2 = Lc * np.einsum("...i,...i->...", r0, r0)[..., None, None] + Lc**2 * rs + Lc**3 / 3
+    int_rr = Lc * outer(r0, r0) + Lc**2 / 2 * (outer(r0, s) + outer(s, r0)) + Lc**3 / 3 * ss
+    Dm = mb * (eye - ss) + mt * ss
+    C = np.empty(shape[:-1] + (6, 6))
+    C[..., :3, :3] = (Lc * (fs * (eye - ss) + fa * ss) + mb * (int_r2 * eye - int_rr)
+                      + (mt - mb) * Lc * outer(c, c))
+    C[..., 3:, :3] = Dm @ _skew(Lc[..., 0] * r0 + Lc[..., 0] ** 2 / 2 * s)
     C[..., :3, 3:] = np.swapaxes(C[..., 3:, :3], -1, -2)
     C[..., 3:, 3:] = Lc * Dm
     return C

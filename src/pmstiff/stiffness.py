@@ -236,7 +236,7 @@ def compliance(manip, z, beta, gamma, method: str = "analytic", on_invalid: str 
 
 
 def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic",
-                          on_invalid: str = "raise") -> tuple[np.ndarray, np.ndarray]:
+                          on_invalid: str = "raise", _with_deformation: bool = True):
     """(κ ``(...)`` J⁻¹, D_M ``(..., 6)`` m | rad) in one pass; see :func:`stiffness_index`."""
     _check_method(method)
     _check_invalid(on_invalid)
@@ -245,10 +245,10 @@ def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic
         raise InputError("wrench = (0, 0, 0, 0, 0, 0): expected a non-zero load")
     if method == "analytic":
         from . import batch
-        kappa, D, status = batch.kappa(_design(manip), z, beta, gamma, w, with_deformation=True)
+        out = batch.kappa(_design(manip), z, beta, gamma, w, with_deformation=_with_deformation)
         if on_invalid == "raise":
-            _raise_status(_design(manip), z, beta, gamma, status)
-        return kappa, D
+            _raise_status(_design(manip), z, beta, gamma, out[-1])
+        return out[0], (out[1] if _with_deformation else None)
     K = evaluate(manip, z, beta, gamma, method, on_invalid, on_invalid).K_M
     shape = np.broadcast_shapes(K.shape[:-2], w.shape[:-1])
     K, w = np.broadcast_to(K, shape + (6, 6)), np.broadcast_to(w, shape + (6,))
@@ -280,4 +280,5 @@ def stiffness_index(manip, z, beta, gamma, wrench, method: str = "analytic",
         InputError: malformed or zero wrench. UnreachablePoseError, SingularPoseError:
         see :func:`evaluate` (unless ``on_invalid="nan"``).
     """
-    return kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid)[0]
+    # κ alone skips the back substitution of the compiled path (paper Eq. 22 needs L⁻¹·W only).
+    return kappa_and_deformation(manip, z, beta, gamma, wrench, method, on_invalid, False)[0]

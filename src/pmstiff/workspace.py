@@ -119,9 +119,9 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     bd = gd = grid_axis_deg(step_deg, limit_deg)
     beta, gamma = np.radians(bd), np.radians(gd)
     B, G = np.meshgrid(beta, gamma, indexing="ij")
-    from . import batch, kinematics
-    reachable = kinematics.assemble(design, z, B, G, on_unreachable="nan").reachable
+    from . import batch
     K, status = batch.stiffness(design, z, B, G)
+    reachable = status != batch.UNREACHABLE
     if method == "pinocchio":
         from .stiffness import evaluate
         rows = range(len(beta))

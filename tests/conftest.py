@@ -10,12 +10,10 @@ import importlib
 import os
 import shutil
 
-import numpy as np
 import pytest
 from hypothesis import settings
 
 from pmstiff import Design
-from pmstiff.kinematics import assemble
 
 REQUIRE_ALL = os.environ.get("PMSTIFF_REQUIRE_ALL") == "1"
 
@@ -45,17 +43,6 @@ def require_binary(name: str, hint: str) -> str:
     if path is None:
         need(f"missing system program {name!r}; {hint}")
     return path
-
-
-def random_poses(design: Design, count: int, seed: int = 1):
-    """Reachable poses drawn uniformly in the design's ranges (m, rad)."""
-    rng = np.random.default_rng(seed)
-    z = rng.uniform(*design.z_range, 4 * count)
-    b = rng.uniform(-design.beta_limit, design.beta_limit, 4 * count)
-    g = rng.uniform(-design.gamma_limit, design.gamma_limit, 4 * count)
-    ok = assemble(design, z, b, g, on_unreachable="nan").reachable
-    assert ok.sum() >= count
-    return z[ok][:count], b[ok][:count], g[ok][:count]
 
 
 @pytest.fixture(scope="session")

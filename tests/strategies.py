@@ -11,11 +11,12 @@ from pmstiff.kinematics import assemble
 
 
 @st.composite
-def reachable_pose(draw, design: Design = Design()):
-    """(z, β, γ) in the design's ranges, reachable and away from the PRU singularity."""
+def reachable_pose(draw, design: Design = Design(), margin: float = 1e-4):
+    """(z, β, γ) in the design's ranges, reachable, with every Eq. 4 radicand above
+    ``margin``·l² (away from the PRU singularity)."""
     z = draw(st.floats(*design.z_range))
     b = draw(st.floats(-design.beta_limit, design.beta_limit))
     g = draw(st.floats(-design.gamma_limit, design.gamma_limit))
     asm = assemble(design, z, b, g, on_unreachable="nan")
-    assume(bool(asm.reachable) and float(np.min(asm.margin)) > 1e-4 * design.l**2)
+    assume(bool(asm.reachable) and float(np.min(asm.margin)) > margin * design.l**2)
     return z, b, g

@@ -9,7 +9,8 @@ import pytest
 from pmstiff import ConvergenceError, InputError
 from pmstiff.data import paper_tables
 from pmstiff.stiffness import deformation as analytic
-from tests.conftest import random_poses, require_module
+from pmstiff.kinematics import random_reachable_poses
+from tests.conftest import require_module
 
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 CASES = paper_tables()["table2_cases"]
@@ -38,7 +39,7 @@ def test_linear_fe_matches_analytic_table2_and_random(design):
     for case in CASES:
         D = fea.deformation(design, *pose(case))
         assert rel(D, analytic(design, *pose(case))) < 2e-5, case["case"]   # bound 1e-4
-    z, b, g = random_poses(design, 6, seed=7)
+    z, b, g = random_reachable_poses(design, 6, seed=7)
     w = np.random.default_rng(3).uniform(-100, 100, (6, 6))
     D = fea.deformation(design, z, b, g, w)                                 # batch of 6 solves
     ref = analytic(design, z, b, g, w)

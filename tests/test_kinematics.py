@@ -98,3 +98,15 @@ def test_helix_poses_follow_paper_eq5():
     assert np.allclose(tool[:, 0], 0.005 * np.cos(w * t)) and np.allclose(tool[:, 2], 0.120 + 0.001 * np.pi * t)
     with pytest.raises(InputError, match="h = 0"):
         helix_poses(Design(), t)
+
+
+def test_random_reachable_poses():
+    from pmstiff.kinematics import random_reachable_poses
+    d = Design()
+    z, b, g = random_reachable_poses(d, 500, seed=3, margin=1e-3)
+    a = assemble(d, z, b, g)                                          # raises if any is out of reach
+    assert z.shape == (500,) and (a.margin > 1e-3 * d.l**2).all()
+    assert (z >= d.z_range[0]).all() and (np.abs(b) <= d.beta_limit).all()
+    assert np.array_equal(random_reachable_poses(d, 5, seed=3)[0], random_reachable_poses(d, 5, seed=3)[0])
+    with pytest.raises(InputError, match="reachable"):
+        random_reachable_poses(d, 5, margin=1.5)                      # radicand ≤ l² always

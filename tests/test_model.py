@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings
 
 from pmstiff.design import Design
 from pmstiff.errors import ConvergenceError, InputError, UnreachablePoseError
-from pmstiff.kinematics import LIMBS, assemble, rotation
+from pmstiff.kinematics import LIMBS, assemble, random_reachable_poses, rotation
 from pmstiff.model import URDF_DIR, Manipulator, load
+from tests.strategies import reachable_pose
 
 TABLE1, PROTOTYPE = Design(), Design.prototype()
 
@@ -29,30 +29,12 @@ def proto():
     return Manipulator(PROTOTYPE)
 
 
-@st.composite
-def reachable_pose(draw, design: Design = TABLE1):
-    z = draw(st.floats(*design.z_range))
-    beta = draw(st.floats(-design.beta_limit, design.beta_limit))
-    gamma = draw(st.floats(-design.gamma_limit, design.gamma_limit))
-    assume(assemble(design, z, beta, gamma, on_unreachable="nan").reachable)
-    return z, beta, gamma
-
-
-def random_reachable(design: Design, n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    z = rng.uniform(*design.z_range, 10 * n)
-    beta = rng.uniform(-design.beta_limit, design.beta_limit, 10 * n)
-    gamma = rng.uniform(-design.gamma_limit, design.gamma_limit, 10 * n)
-    ok = assemble(design, z, beta, gamma, on_unreachable="nan").reachable
-    return z[ok][:n], beta[ok][:n], gamma[ok][:n]
-
-
 _SETTINGS = settings(max_examples=200, deadline=None,
                      suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much])
 
 
 @_SETTINGS
-@given(pose=reachable_pose())
+@given(pose=reachable_pose(margin=0.0))
 def test_closed_form_configuration_closes_every_loop(robot, pose):
     z, beta, gamma = pose
     assert robot.closure_residual(z, beta, gamma) < 1e-10
@@ -71,7 +53,7 @@ def test_closed_form_configuration_closes_every_loop(robot, pose):
 
 
 @_SETTINGS
-@given(pose=reachable_pose())
+@given(pose=reachable_pose(margin=0.0))
 def test_link_endpoints_equal_closed_form(robot, pose):
     z, beta, gamma = pose
     asm = assemble(TABLE1, z, beta, gamma)
@@ -85,7 +67,7 @@ def test_link_endpoints_equal_closed_form(robot, pose):
 
 
 def test_batch_equals_scalar(robot):
-    z, beta, gamma = (v.reshape(2, 3) for v in random_reachable(TABLE1, 6, seed=1))
+    z, beta, gamma = (v.reshape(2, 3) for v in random_reachable_poses(TABLE1, 6, seed=1))
     residual = robot.closure_residual(z, beta, gamma)
     J = robot.limb_jacobians(z, beta, gamma)
     A, B, o = robot.link_endpoints(z, beta, gamma)
@@ -113,7 +95,7 @@ def test_configuration_places_joints_by_name(robot):
 @pytest.mark.parametrize("design,seed", [(TABLE1, 2), (PROTOTYPE, 3)], ids=["table1", "prototype"])
 def test_forward_kinematics_inverts_inverse_kinematics(design, seed):
     manip = Manipulator(design)
-    z, beta, gamma = random_reachable(design, 10, seed)
+    z, beta, gamma = random_reachable_poses(design, 10, seed)
     assert len(z) == 10
     q = manip.inverse_kinematics(z, beta, gamma)
     for n in range(10):

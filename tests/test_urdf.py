@@ -20,7 +20,7 @@ import yourdfpy
 from pmstiff import urdf
 from pmstiff.design import Design
 from pmstiff.errors import DesignError
-from pmstiff.kinematics import JOINTS, LIMBS, assemble
+from pmstiff.kinematics import JOINTS, LIMBS, assemble, random_reachable_poses
 
 REPO_URDF = Path(__file__).resolve().parents[1] / "urdf"
 EXPECTED_NAMES = [
@@ -46,18 +46,6 @@ def texts():
 @pytest.fixture(scope="module")
 def model(texts):
     return pin.buildModelFromXML(texts[0])
-
-
-def random_reachable(design: Design, n: int, seed: int):
-    """``n`` random reachable poses (z, beta, gamma) in the design's ranges."""
-    rng = np.random.default_rng(seed)
-    m = 8 * n
-    z = rng.uniform(*design.z_range, m)
-    beta = rng.uniform(-design.beta_limit, design.beta_limit, m)
-    gamma = rng.uniform(-design.gamma_limit, design.gamma_limit, m)
-    ok = assemble(design, z, beta, gamma, on_unreachable="nan").reachable
-    assert ok.sum() >= n
-    return z[ok][:n], beta[ok][:n], gamma[ok][:n]
 
 
 def test_checked_in_files_equal_regenerated(texts):
@@ -130,7 +118,7 @@ def frames_agree(urdf_text: str, model: pin.Model, configs: list[dict], frames: 
 
 def test_yourdfpy_and_pinocchio_agree_on_frames(texts, model):
     design = Design()
-    z, beta, gamma = random_reachable(design, 12, seed=3)
+    z, beta, gamma = random_reachable_poses(design, 12, seed=3)
     joints = assemble(design, z, beta, gamma).joints.reshape(-1, 16)
     configs = [dict(zip(EXPECTED_NAMES, row)) for row in joints]
     frames = ["platform"] + [f"{limb}_{end}" for limb in LIMBS for end in ("tip", "A", "B")]
@@ -195,7 +183,7 @@ def test_unreachable_design_is_refused():
 
 def test_link_end_frames_at_joint_points(model):
     design = Design()
-    z, beta, gamma = random_reachable(design, 10, seed=5)
+    z, beta, gamma = random_reachable_poses(design, 10, seed=5)
     asm = assemble(design, z, beta, gamma)
     data = model.createData()
     for n, q in enumerate(asm.joints.reshape(-1, 16)):
@@ -212,7 +200,7 @@ def test_link_end_frames_at_joint_points(model):
 @pytest.mark.parametrize("design", [Design(), Design.prototype()], ids=["table1", "prototype"])
 def test_joint_limits_hold_reachable_poses(design):
     model = pin.buildModelFromXML(urdf.generate(design)[0])
-    z, beta, gamma = random_reachable(design, 3000, seed=11)
+    z, beta, gamma = random_reachable_poses(design, 3000, seed=11)
     # the box corners and edges, where extremes sit
     corners = np.stack(np.meshgrid(design.z_range, [-design.beta_limit, 0, design.beta_limit],
                                    [-design.gamma_limit, 0, design.gamma_limit]), -1).reshape(-1, 3)

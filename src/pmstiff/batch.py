@@ -29,7 +29,7 @@ def _stiffness_one(z, beta, gamma, prm, K):
     """Fill K (6, 6) with K_M at one pose; return the status code."""
     l1, l2, l3, l4, l, EA, GAs, EI, GJ, tol = (prm[0], prm[1], prm[2], prm[3], prm[4],
                                                prm[5], prm[6], prm[7], prm[8], prm[9])
-    iEA, iGAs, iEI, iGJ, il = 1.0 / EA, 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / l   # multiply, not divide
+    iGAs, iEI, iGJ, il = 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / l   # multiply, not divide
     cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
     px = z * sb / cb
     ux, uz = cb, -sb                                   # u = R·e_x, u_y = 0

@@ -210,6 +210,37 @@ def helix_poses(design: Design, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     return tool, z, beta, gamma
 
 
+def random_reachable_poses(design: Design, count: int, seed: int = 0, margin: float = 0.0):
+    """``count`` reachable poses drawn uniformly in the design's ranges (m, rad).
+
+    Args:
+        count: how many poses. seed: of the random generator.
+        margin: keep poses whose Eq. 4 radicands all exceed ``margin``·l² (0: any
+            reachable pose off the singularity).
+
+    Returns:
+        (z, beta, gamma), each ``(count,)``.
+
+    Raises:
+        InputError: fewer than ``count`` such poses in 100 rounds of draws.
+    """
+    rng = np.random.default_rng(seed)
+    found, got = [], 0
+    for _ in range(100):
+        n = 4 * count + 16
+        z = rng.uniform(*design.z_range, n)
+        b = rng.uniform(-design.beta_limit, design.beta_limit, n)
+        g = rng.uniform(-design.gamma_limit, design.gamma_limit, n)
+        asm = assemble(design, z, b, g, on_unreachable="nan")
+        ok = asm.reachable & (asm.margin > margin * design.l**2).all(-1)
+        found.append((z[ok], b[ok], g[ok]))
+        got += int(ok.sum())
+        if got >= count:
+            return tuple(np.concatenate(parts)[:count] for parts in zip(*found))
+    raise InputError(f"design {design.name!r}: only {got} of {count} random poses are reachable "
+                     f"with margin {margin:g}·l²; expected a design that reaches part of its ranges")
+
+
 def tool_tip(design: Design, z, beta, gamma) -> np.ndarray:
     """Tool tip o' = p + R·(0, 0, h) in O-xyz (m), shape ``(..., 3)``."""
     return platform_centre(z, beta) + rotation(beta, gamma)[..., :, 2] * design.h

@@ -30,16 +30,6 @@ class Section:
     files: list[Path] = field(default_factory=list)
 
 
-def random_reachable_poses(design: Design, count: int, seed: int = 0):
-    """``count`` reachable poses drawn uniformly in the design's ranges (m, rad)."""
-    rng = np.random.default_rng(seed)
-    z = rng.uniform(*design.z_range, 4 * count)
-    b = rng.uniform(-design.beta_limit, design.beta_limit, 4 * count)
-    g = rng.uniform(-design.gamma_limit, design.gamma_limit, 4 * count)
-    ok = kinematics.assemble(design, z, b, g, on_unreachable="nan").reachable
-    return z[ok][:count], b[ok][:count], g[ok][:count]
-
-
 def helix_check(t=None):
     """Paper Eq. 5 helix on the prototype: q(t) by Eq. 4, back to the tool tip by
     Pinocchio forward kinematics. Returns (t, q (N, 4) m, error (N,) m)."""
@@ -55,7 +45,7 @@ def helix_check(t=None):
 
 def kinematics_section(manip, out: Path) -> Section:
     sec = Section("Kinematics checks")
-    z, b, g = random_reachable_poses(manip.design, 200)
+    z, b, g = kinematics.random_reachable_poses(manip.design, 200)
     closure = float(np.max(manip.closure_residual(z, b, g)))
     fk_err = 0.0
     for k in range(20):

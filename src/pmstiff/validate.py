@@ -20,7 +20,7 @@ import numpy as np
 from . import data
 from .design import Design
 from .errors import InputError
-from .kinematics import assemble
+from .kinematics import random_reachable_poses
 from .report import COMPONENTS, TO_PAPER
 #: Mattiasson (1981), tip-loaded elastica at P·L²/(E·I) = 1: horizontal shortening u/L,
 #: deflection v/L, tip rotation (rad).
@@ -37,15 +37,10 @@ def table2_poses() -> list[dict]:
 def random_poses(design: Design, count: int = 20, seed: int = 0) -> list[dict]:
     """Reachable poses drawn uniformly (z in ``design.z_range``, β, γ in ±limits), each with a
     random load, components uniform in ±100 N and ±100 N·m (SI dicts as :func:`table2_poses`)."""
-    rng = np.random.default_rng(seed)
-    z = rng.uniform(*design.z_range, 4 * count)
-    b = rng.uniform(-design.beta_limit, design.beta_limit, 4 * count)
-    g = rng.uniform(-design.gamma_limit, design.gamma_limit, 4 * count)
-    asm = assemble(design, z, b, g, on_unreachable="nan")
-    keep = np.nonzero(asm.reachable & (np.abs(asm.margin) > 1e-3 * design.l**2).all(-1))[0][:count]
-    w = rng.uniform(-100.0, 100.0, (len(keep), 6))
-    return [{"label": f"random {k + 1}", "case": None, "z": float(z[i]), "beta": float(b[i]),
-             "gamma": float(g[i]), "wrench": w[k]} for k, i in enumerate(keep)]
+    z, b, g = random_reachable_poses(design, count, seed, margin=1e-3)
+    w = np.random.default_rng([seed, 1]).uniform(-100.0, 100.0, (count, 6))
+    return [{"label": f"random {k + 1}", "case": None, "z": float(z[k]), "beta": float(b[k]),
+             "gamma": float(g[k]), "wrench": w[k]} for k in range(count)]
 
 
 def linear_table(design: Design, poses, elements: int = 8, penalty: float | None = None) -> list[dict]:

@@ -13,7 +13,7 @@ import numpy as np
 
 import pmstiff
 from pmstiff import Design, Manipulator
-from pmstiff.stiffness import evaluate, stiffness_index
+from pmstiff.machines.upr_pru.stiffness import evaluate, stiffness_index
 
 
 def machine() -> str:

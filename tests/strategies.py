@@ -7,7 +7,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 from pmstiff import Design
-from pmstiff.kinematics import assemble
+from pmstiff.machines.upr_pru.kinematics import assemble
 
 
 @st.composite

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from pmstiff import Design, InputError, SingularPoseError, UnreachablePoseError
-from pmstiff import batch
-from pmstiff.stiffness import deformation, evaluate, stiffness, stiffness_index
+from pmstiff.machines.upr_pru import batch
+from pmstiff.machines.upr_pru.stiffness import deformation, evaluate, stiffness, stiffness_index
 
 
 def poses(n=3000, seed=7):

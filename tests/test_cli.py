@@ -6,7 +6,7 @@ import pytest
 from pmstiff import Design
 from pmstiff.cli import main, parse_wrench
 from pmstiff.data import paper_tables
-from pmstiff.stiffness import deformation, stiffness_index
+from pmstiff.machines.upr_pru.stiffness import deformation, stiffness_index
 
 
 def test_deform_json_in_paper_units(capsys):
@@ -73,7 +73,7 @@ def test_map_and_design_file(tmp_path, capsys):
                  "--out", str(png), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert png.stat().st_size > 10000 and png.read_bytes()[:4] == b"\x89PNG"
-    from pmstiff import workspace
+    from pmstiff.machines.upr_pru import workspace
     g = workspace.orientation_grid(Design(l=0.7), 0.6, [100, 0, 0, 0, 0, 0], step_deg=10)
     assert f"max {np.nanmax(g.kappa):.5g}" in out
 

@@ -8,8 +8,8 @@ import pytest
 
 from pmstiff import ConvergenceError, InputError
 from pmstiff.data import paper_tables
-from pmstiff.stiffness import deformation as analytic
-from pmstiff.kinematics import random_reachable_poses
+from pmstiff.machines.upr_pru.stiffness import deformation as analytic
+from pmstiff.machines.upr_pru.kinematics import random_reachable_poses
 from tests.conftest import require_module
 
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"

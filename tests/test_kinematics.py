@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Design, InputError, UnreachablePoseError
-from pmstiff.kinematics import (angles_from_rotation, assemble, helix_poses, inverse_displacement,
+from pmstiff.machines.upr_pru.kinematics import (angles_from_rotation, assemble, helix_poses, inverse_displacement,
                                 tool_tip)
 from tests.strategies import reachable_pose
 
@@ -101,7 +101,7 @@ def test_helix_poses_follow_paper_eq5():
 
 
 def test_random_reachable_poses():
-    from pmstiff.kinematics import random_reachable_poses
+    from pmstiff.machines.upr_pru.kinematics import random_reachable_poses
     d = Design()
     z, b, g = random_reachable_poses(d, 500, seed=3, margin=1e-3)
     a = assemble(d, z, b, g)                                          # raises if any is out of reach

@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from pmstiff import Design, Manipulator
-from pmstiff import report, workspace
+from pmstiff import report
+from pmstiff.machines.upr_pru import workspace
 from pmstiff.data import paper_tables
-from pmstiff.kinematics import helix_poses
-from pmstiff.stiffness import deformation
+from pmstiff.machines.upr_pru.kinematics import helix_poses
+from pmstiff.machines.upr_pru.stiffness import deformation
 
 
 def test_helix_tool_tip_error_below_1e_9_mm():

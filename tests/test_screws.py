@@ -10,9 +10,10 @@ from hypothesis import given, settings
 from scipy.linalg import subspace_angles
 
 from pmstiff import Design, InputError, Manipulator
-from pmstiff.kinematics import assemble
-from pmstiff.screws import analytic_wrenches, line_wrench, reciprocal_wrenches
-from pmstiff.stiffness import evaluate
+from pmstiff.machines.upr_pru.kinematics import assemble
+from pmstiff.core.screws import line_wrench, reciprocal_wrenches
+from pmstiff.machines.upr_pru.screws import analytic_wrenches
+from pmstiff.machines.upr_pru.stiffness import evaluate
 from tests.strategies import reachable_pose
 
 ROBOT = Manipulator()

@@ -5,9 +5,9 @@ from scipy.spatial.transform import Rotation
 
 from pmstiff import Design, InputError, SingularPoseError, UnreachablePoseError
 from pmstiff.data import MISPRINTS, paper_tables, table3
-from pmstiff.kinematics import assemble
+from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.report import COLUMNS, TO_PAPER
-from pmstiff.stiffness import (assemble_stiffness, deformation, evaluate, stiffness,
+from pmstiff.machines.upr_pru.stiffness import (assemble_stiffness, deformation, evaluate, stiffness,
                                stiffness_index)
 from tests.strategies import reachable_pose
 

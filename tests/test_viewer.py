@@ -22,11 +22,11 @@ import pytest
 from scipy.linalg import expm
 
 from pmstiff import Design, InputError
-from pmstiff.beam_shape import cantilever, limb_wrenches, wrench_at
-from pmstiff.compliance import beam_compliance
+from pmstiff.machines.upr_pru.beam_shape import cantilever, limb_wrenches, wrench_at
+from pmstiff.machines.upr_pru.compliance import beam_compliance
 from pmstiff.data import paper_tables
-from pmstiff.kinematics import helix_poses
-from pmstiff.stiffness import deformation, evaluate
+from pmstiff.machines.upr_pru.kinematics import helix_poses
+from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
 from tests.conftest import require_binary
 
 CASE3 = paper_tables()["table2_cases"][2]
@@ -89,7 +89,7 @@ def test_cantilever_rejects_bad_input(design):
 # -- scene --------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def manip():
-    from pmstiff.model import Manipulator
+    from pmstiff.machines.upr_pru.model import Manipulator
     return Manipulator()
 
 
@@ -200,7 +200,7 @@ def test_scene_geometry_numbers(manip, tmp_path):
 def test_helix_animation_page(tmp_path):
     import umsgpack
     from pmstiff import viewer
-    from pmstiff.model import Manipulator
+    from pmstiff.machines.upr_pru.model import Manipulator
     v = viewer.animate_helix(html=tmp_path / "h.html")
     assert v.closed and v.info["frames"] == 201
     blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", (tmp_path / "h.html").read_text())

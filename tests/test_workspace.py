@@ -5,9 +5,9 @@ import pytest
 from scipy.optimize import brentq
 
 from pmstiff import Design, InputError, Manipulator
-from pmstiff import workspace as ws
-from pmstiff.kinematics import assemble
-from pmstiff.stiffness import stiffness_index
+from pmstiff.machines.upr_pru import workspace as ws
+from pmstiff.machines.upr_pru.kinematics import assemble
+from pmstiff.machines.upr_pru.stiffness import stiffness_index
 
 W = np.full(6, 100.0)
 

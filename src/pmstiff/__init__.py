@@ -7,7 +7,7 @@ viewer, finite elements) are imported on first use.
 
 from __future__ import annotations
 
-from .design import Design
+from .machines.upr_pru.design import Design
 from .errors import (ConvergenceError, DesignError, InputError, PmStiffError,
                      SingularPoseError, UnreachablePoseError)
 
@@ -21,6 +21,6 @@ __all__ = [
 
 def __getattr__(name: str):
     if name in ("Manipulator", "load"):
-        from . import model
+        from .machines.upr_pru import model
         return getattr(model, name)
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .design import Design
+from .machines.upr_pru.design import Design
 from .errors import InputError, PmStiffError
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
@@ -59,7 +59,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_urdf(args) -> int:
-    from . import urdf
+    from .machines.upr_pru import urdf
     paths = urdf.write(_design(args), args.out)
     for p in paths:
         print(f"wrote {p}")
@@ -67,13 +67,13 @@ def _cmd_urdf(args) -> int:
 
 
 def _cmd_deform(args) -> int:
-    from .stiffness import kappa_and_deformation, stiffness
+    from .machines.upr_pru.stiffness import kappa_and_deformation, stiffness
     design = _design(args)
     w = parse_wrench(args.wrench)
     z, b, g = args.z / 1e3, np.radians(args.beta), np.radians(args.gamma)
     manip = design
     if args.method == "pinocchio":
-        from .model import Manipulator
+        from .machines.upr_pru.model import Manipulator
         manip = Manipulator(design)
     kappa, D = kappa_and_deformation(manip, z, b, g, w, args.method)
     kappa, condition = float(kappa), float(np.linalg.cond(stiffness(manip, z, b, g, args.method)))
@@ -96,11 +96,12 @@ def _cmd_deform(args) -> int:
 
 
 def _cmd_map(args) -> int:
-    from . import plots, workspace
+    from . import plots
+    from .machines.upr_pru import workspace
     design = _design(args)
     w = parse_wrench(args.wrench)
     if args.method == "pinocchio":
-        from .model import Manipulator
+        from .machines.upr_pru.model import Manipulator
         manip = Manipulator(design)
     else:
         manip = design

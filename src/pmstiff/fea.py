@@ -23,10 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .design import Design
+from .machines.upr_pru.design import Design
 from .errors import InputError, SingularPoseError
-from .kinematics import Assembly, assemble
-from .screws import check_wrench
+from .machines.upr_pru.kinematics import Assembly, assemble
+from .core.screws import check_wrench
 
 INSTALL_HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 #: Joint-axis frames (local x, local y') and the constrained local DOFs of each joint
@@ -235,7 +235,7 @@ def convergence_study(design: Design, z: float, beta: float, gamma: float, wrenc
     Raises:
         ImportError, UnreachablePoseError, InputError: see :func:`deformation`.
     """
-    from .stiffness import deformation as analytic
+    from .machines.upr_pru.stiffness import deformation as analytic
     ref = analytic(design, z, beta, gamma, wrench)
     out = {"analytic": ref, "mesh": [], "penalty": []}
     for n in elements:

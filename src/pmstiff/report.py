@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import data, kinematics, plots
-from .design import Design
-from .stiffness import deformation, evaluate, stiffness_index
+from . import data, plots
+from .machines.upr_pru import kinematics
+from .machines.upr_pru.design import Design
+from .machines.upr_pru.stiffness import deformation, evaluate, stiffness_index
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
@@ -33,7 +34,7 @@ class Section:
 def helix_check(t=None):
     """Paper Eq. 5 helix on the prototype: q(t) by Eq. 4, back to the tool tip by
     Pinocchio forward kinematics. Returns (t, q (N, 4) m, error (N,) m)."""
-    from .model import Manipulator
+    from .machines.upr_pru.model import Manipulator
     proto = Manipulator(Design.prototype())
     t = np.linspace(0.0, 20.0, 401) if t is None else np.asarray(t, float)
     tool, z, b, g = kinematics.helix_poses(proto.design, t)
@@ -161,7 +162,7 @@ def _fmt_stats(st: dict) -> str:
 
 def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section]:
     """Paper Figs. 8, 9, the singularities and Table 4 (Table 1 design)."""
-    from . import workspace
+    from .machines.upr_pru import workspace
     tables = data.paper_tables()
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
@@ -261,7 +262,7 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
 def design_workspace_section(manip, out: Path) -> Section:
     """κ maps of any design: the combined load of Fig. 9 at four heights across its z_range,
     over its orientation range, with the singular lines and whole-grid statistics."""
-    from . import workspace
+    from .machines.upr_pru import workspace
     d = manip.design
     w = data.paper_tables()["table4_kappa"]["wrench"]
     limit = float(np.floor(np.degrees(min(d.beta_limit, d.gamma_limit))))
@@ -299,7 +300,7 @@ def render(design: Design, sections: list[Section]) -> str:
 
 def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Path, list[str]]:
     """Write ``out_dir/report.md`` and its figures; return its path and summary lines."""
-    from .model import Manipulator
+    from .machines.upr_pru.model import Manipulator
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     manip = Manipulator(design)

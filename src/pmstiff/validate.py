@@ -1,7 +1,7 @@
 """Finite-element validation of the stiffness model: tables for the report and the CLI.
 
 Linear: the OpenSees frame model (:mod:`pmstiff.fea`) against the strain-energy
-model (:mod:`pmstiff.stiffness`) at Table 2's four cases and at random reachable
+model (:mod:`pmstiff.machines.upr_pru.stiffness`) at Table 2's four cases and at random reachable
 poses, beside the paper's ANSYS values. Nonlinear: the corotational model
 (:mod:`pmstiff.fea_nonlinear`) checked on large-deflection cantilevers, then the
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
@@ -18,9 +18,9 @@ import time
 import numpy as np
 
 from . import data
-from .design import Design
+from .machines.upr_pru.design import Design
 from .errors import InputError
-from .kinematics import random_reachable_poses
+from .machines.upr_pru.kinematics import random_reachable_poses
 from .report import COMPONENTS, TO_PAPER
 #: Mattiasson (1981), tip-loaded elastica at P·L²/(E·I) = 1: horizontal shortening u/L,
 #: deflection v/L, tip rotation (rad).
@@ -60,7 +60,7 @@ def linear_table(design: Design, poses, elements: int = 8, penalty: float | None
         ImportError: openseespy is missing. UnreachablePoseError, InputError: a bad pose.
     """
     from . import fea
-    from .stiffness import deformation
+    from .machines.upr_pru.stiffness import deformation
     penalty = fea.DEFAULT_PENALTY if penalty is None else penalty
     ansys = data.table3("fea_ansys_beam188")
     rows = []
@@ -147,7 +147,7 @@ def nonlinear_study(design: Design, elements: int = 8, factors=None, mesh=(4, 8,
         of reach for this design.
     """
     from . import fea, fea_nonlinear as nl
-    from .stiffness import deformation
+    from .machines.upr_pru.stiffness import deformation
     case = table2_poses()[3]
     pose = (case["z"], case["beta"], case["gamma"], case["wrench"])
     out = {"cantilever": cantilever_checks(design), "pose": case}

@@ -3,7 +3,7 @@
 The scene: the URDF visuals (Pinocchio's MeshcatVisualizer) with the links and the
 undeformed platform ghosted, the platform moved by scale·D_M (translation scale·δ,
 rotation exp(scale·δθ) about o), each limb's Timoshenko cantilever centre line
-(:mod:`pmstiff.beam_shape`) magnified by the same scale, arrows for the external
+(:mod:`pmstiff.machines.upr_pru.beam_shape`) magnified by the same scale, arrows for the external
 force and moment at o (optionally the limbs' shares at A_i) and a legend (text
 sprites; an HTML overlay in saved pages). meshcat 0.3.2's server listens on every
 interface and its ``Visualizer.close()`` raises, so :class:`Server` runs the bridge
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, PmStiffError
-from .kinematics import LIMBS
+from .machines.upr_pru.kinematics import LIMBS
 from .scene import _arrow, _camera, _legend, _robot, _translation, _tube, _visual_points, project
 from .stills import BrowserNotFoundError, browser, render_png, report_section, still
 
@@ -198,7 +198,7 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
     """Draw a pose, its deformation under ``wrench`` and the deflected limbs in meshcat.
 
     Args:
-        manip: a :class:`~pmstiff.model.Manipulator` (or a :class:`~pmstiff.design.Design`).
+        manip: a :class:`~pmstiff.machines.upr_pru.model.Manipulator` (or a :class:`~pmstiff.machines.upr_pru.design.Design`).
         pose: (z, beta, gamma) in m, rad, rad.
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), not zero.
         scale: magnification of D_M and of the beam deflections (dimensionless, >= 0).
@@ -211,11 +211,11 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
 
     Raises:
         InputError: bad pose, wrench or scale. UnreachablePoseError, SingularPoseError:
-        see :func:`pmstiff.stiffness.evaluate`. PmStiffError: the server did not start.
+        see :func:`pmstiff.machines.upr_pru.stiffness.evaluate`. PmStiffError: the server did not start.
     """
-    from .design import Design
-    from .model import Manipulator
-    from .stiffness import deformation, evaluate
+    from .machines.upr_pru.design import Design
+    from .machines.upr_pru.model import Manipulator
+    from .machines.upr_pru.stiffness import deformation, evaluate
     manip = Manipulator(manip) if isinstance(manip, Design) else manip
     try:
         z, beta, gamma = (float(v) for v in pose)
@@ -232,7 +232,7 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
 
 def _scene(vis, mg, manip, pose, w, D, stiff, scale: float, limb_wrenches: bool) -> dict:
     import pinocchio as pin
-    from .beam_shape import limb_centre_lines, limb_wrenches as shares, wrench_at
+    from .machines.upr_pru.beam_shape import limb_centre_lines, limb_wrenches as shares, wrench_at
     viz = _robot(vis, manip, manip.configuration(*pose))
     for name in _GHOSTS:
         vis[f"pinocchio/visuals/{name}"].set_property(
@@ -292,9 +292,9 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
     """
     import meshcat.animation as ma
     import pinocchio as pin
-    from .design import Design
-    from .kinematics import helix_poses
-    from .model import Manipulator
+    from .machines.upr_pru.design import Design
+    from .machines.upr_pru.kinematics import helix_poses
+    from .machines.upr_pru.model import Manipulator
     manip = Manipulator(Design.prototype() if design is None else design)
     t = np.linspace(0.0, 20.0, 201) if t is None else np.asarray(t, float).ravel()
     tool, z, beta, gamma = helix_poses(manip.design, t)
@@ -342,8 +342,8 @@ def register(subparsers) -> None:
 
 def _cmd_view(args) -> int:
     from .cli import parse_wrench
-    from .design import Design
-    from .model import Manipulator
+    from .machines.upr_pru.design import Design
+    from .machines.upr_pru.model import Manipulator
     design = Design.from_toml(args.design) if args.design else None
     if args.trajectory == "helix":
         viewer = animate_helix(args.html, design)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .design import Design
-from .errors import DesignError
+from ...errors import DesignError
 from .kinematics import JOINTS, LIMBS, assemble
 
 URDF_NAME = "2upr2pru.urdf"

@@ -19,7 +19,7 @@ from numba import njit
 
 from .design import Design
 from .kinematics import SINGULAR_MARGIN, check_pose_arrays
-from .screws import check_wrench
+from ...core.screws import check_wrench
 
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
 
@@ -193,7 +193,7 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
     """
     w = check_wrench(wrench)
     if not np.any(w, axis=-1).all():
-        from .errors import InputError
+        from ...errors import InputError
         raise InputError("wrench = (0, 0, 0, 0, 0, 0): the stiffness index needs a non-zero load")
     shape, (z, b, g) = _flat_poses(z, beta, gamma, (w.shape[:-1],))
     w = np.ascontiguousarray(np.broadcast_to(w, shape + (6,)).reshape(-1, 6)) if w.ndim > 1 \

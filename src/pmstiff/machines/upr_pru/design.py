@@ -13,7 +13,7 @@ import sys
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from .errors import DesignError
+from ...errors import DesignError
 
 if sys.version_info >= (3, 11):
     import tomllib

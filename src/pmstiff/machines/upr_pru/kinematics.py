@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import Design
-from .errors import InputError, UnreachablePoseError
+from ...errors import InputError, UnreachablePoseError
 
 LIMBS = ("upr1", "upr2", "pru3", "pru4")
 #: Eq. 4 radicands within this fraction of l² of zero count as the singularity, not out of reach.

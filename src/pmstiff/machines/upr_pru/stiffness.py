@@ -20,9 +20,10 @@ import numpy as np
 
 from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
 from .design import Design
-from .errors import InputError, SingularPoseError
+from ...errors import InputError, SingularPoseError
 from .kinematics import Assembly, assemble
-from .screws import analytic_wrenches, check_wrench, reciprocal_wrenches
+from .screws import analytic_wrenches
+from ...core.screws import check_wrench, reciprocal_wrenches
 
 METHODS = ("analytic", "pinocchio")
 #: K_M with a larger condition number is treated as singular.

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .screws import check_wrench
+from ...errors import InputError
+from ...core.screws import check_wrench
 from .stiffness import _design, _pinocchio, _check_method
 
 #: Table 4's selected ranges (deg, borders inclusive): β ∈ [-40, 0] with γ ∈ [-40, -20] or [20, 40].

@@ -22,10 +22,10 @@ import yaml
 
 from . import urdf
 from .design import Design
-from .errors import ConvergenceError, InputError
+from ...errors import ConvergenceError, InputError
 from .kinematics import JOINTS, LIMBS, angles_from_rotation, assemble
 
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+URDF_DIR = Path(__file__).resolve().parents[4] / "urdf"
 _FK_TOL = 1e-12          # closure residual (m | rad) accepted by forward_kinematics
 _FK_POLISH = 1e-15       # keep iterating below _FK_TOL while steps still help, up to this
 _FK_MAX_ITER = 60

@@ -1,19 +1,15 @@
-"""Wrenches and twists: the paper's unit wrenches and a generic reciprocal complement.
+"""Wrenches and twists: unit line and couple wrenches, reciprocal complements, load checks.
 
 One 6-vector order throughout pmstiff, Pinocchio's: linear part first.
-A twist is (v; ω), a wrench (f; m), both at o with base axes; their reciprocal
-product is f·v + m·ω = wᵀ·t.
-
-Each limb matrix ``W_L`` holds three columns in the paper's order: the actuation
-force, the constraint force, the constraint couple (paper Eq. 18).
+A twist is (v; ω), a wrench (f; m), both at one point with base axes; their
+reciprocal product is f·v + m·ω = wᵀ·t.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
-from .kinematics import Assembly
+from ..errors import InputError
 
 
 def line_wrench(direction, point, origin) -> np.ndarray:
@@ -30,25 +26,6 @@ def couple_wrench(direction) -> np.ndarray:
     """Unit couple about ``direction``: (0; n), shape ``(..., 6)``."""
     direction = np.asarray(direction, float)
     return np.concatenate([np.zeros_like(direction), direction], -1)
-
-
-def analytic_wrenches(asm: Assembly) -> np.ndarray:
-    """The paper's twelve unit wrenches, at o with base axes, shape ``(..., 4, 6, 3)``.
-
-    UPR i: actuation force along B_iA_i through B_i; constraint force along u
-    through B_i; constraint couple along n = y × u. PRU i: actuation force along
-    B_iA_i through B_i; constraint force along y through A_i; couple along n.
-    """
-    p = asm.p[..., None, :]
-    s = (asm.A - asm.B) / asm.link_length[..., None]
-    u = np.broadcast_to(asm.R[..., None, :, 0], s.shape)                  # platform u axis
-    y = np.broadcast_to(np.array([0.0, 1.0, 0.0]), s.shape)
-    n = np.cross(y, u)                                                    # unit: u ⟂ y always
-    actuation = line_wrench(s, asm.B, p)
-    force_point = np.concatenate([asm.B[..., :2, :], asm.A[..., 2:, :]], -2)
-    force_dir = np.concatenate([u[..., :2, :], y[..., 2:, :]], -2)
-    constraint = line_wrench(force_dir, force_point, p)
-    return np.stack([actuation, constraint, couple_wrench(n)], -1)
 
 
 def reciprocal_wrenches(J, tol: float = 1e-9) -> np.ndarray:

@@ -1,0 +1,1 @@
+"""The generic core: knows descriptions, Pinocchio models and elasticity, names no machine."""

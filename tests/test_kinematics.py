@@ -70,7 +70,7 @@ def test_unreachable_names_limb_and_pose():
     d = Design()
     with pytest.raises(UnreachablePoseError, match=r"limb 3 \(PRU\).*") as err:
         inverse_displacement(d, 0.75, np.radians(40), 0.0)
-    assert "z = 0.75 m" in str(err.value) and "beta = 40 deg" in str(err.value)
+    assert "z = 0.75 m" in str(err.value) and "beta = 0.698132 rad (40 deg)" in str(err.value)
     with pytest.raises(UnreachablePoseError, match=r"limb 4 \(PRU\)"):
         inverse_displacement(d, 0.75, np.radians(-40), 0.0)
     a = assemble(d, 0.75, np.radians([-40, 0, 40]), 0.0, on_unreachable="nan")

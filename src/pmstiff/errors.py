@@ -1,7 +1,9 @@
-"""One error family for the whole project.
+"""One error family for the whole project, and its warning category.
 
 Every message names the value that was received and what was expected, so a
-user can fix the input without reading a traceback.
+user can fix the input without reading a traceback. Pose lengths and angles in
+messages go through :mod:`pmstiff.units`, so the same error reads in SI from
+the Python API and in the command line's units (mm, deg) from ``pmstiff``.
 """
 
 from __future__ import annotations
@@ -24,8 +26,14 @@ class SingularPoseError(PmStiffError, ValueError):
 
 
 class InputError(PmStiffError, ValueError):
-    """A wrench, pose array or file is malformed."""
+    """A wrench, pose array, option or file is malformed."""
 
 
 class ConvergenceError(PmStiffError, RuntimeError):
     """A numerical solve (forward kinematics) did not converge."""
+
+
+class PmStiffWarning(UserWarning):
+    """Input that is valid but suspicious: a design that looks written in mm, a pose
+    outside the design's operating range. The command line prints one
+    ``pmstiff: warning: ...`` line per warning."""

@@ -52,19 +52,72 @@ def reciprocal_wrenches(J, tol: float = 1e-9) -> np.ndarray:
     return u[:, rank:]
 
 
-def check_wrench(wrench) -> np.ndarray:
-    """Validate an external load W_M = (F; M) at o, base axes (N, N·m): ``(..., 6)``.
+#: Smallest and largest magnitude (N | N·m) of a nonzero wrench component. Inside this range
+#: κ = 1/(W_Mᵀ·C_M·W_M) and D_M = C_M·W_M stay representable for every design pmstiff accepts
+#: (compliances within about 1e-40…1e40 in SI); outside it they under- or overflow.
+WRENCH_RANGE = (1e-100, 1e100)
+_WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+def check_wrench(wrench, nonzero: bool = False) -> np.ndarray:
+    """Validate an external load W_M = (F; M) at o, base axes (N, N·m): ``(..., 6)`` floats.
+
+    Args:
+        wrench: real numbers, last axis of length 6.
+        nonzero: refuse a wrench whose six components are all zero (κ needs a load).
 
     Raises:
-        InputError: not numeric, last axis not 6, or not finite.
+        InputError: not real numbers (strings, booleans and complex numbers are refused, not
+            converted), last axis not 6, not finite, a nonzero component whose magnitude is
+            outside :data:`WRENCH_RANGE`, or an all-zero wrench with ``nonzero``.
     """
+    expected = "expected 6 real numbers (Fx, Fy, Fz, Mx, My, Mz) in N and N·m"
     try:
-        w = np.asarray(wrench, dtype=float)
+        raw = np.asarray(wrench)
     except (TypeError, ValueError):
-        raise InputError(f"wrench {wrench!r}: expected 6 numbers (Fx, Fy, Fz, Mx, My, Mz)") from None
+        raise InputError(f"wrench {_short(wrench)}: {expected}") from None
+    if raw.dtype.kind == "O":                       # ragged or mixed: try element by element
+        try:
+            raw = np.array(raw.tolist(), dtype=float) if all(
+                isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                for v in np.ravel(raw)) else None
+        except (TypeError, ValueError):
+            raw = None
+        if raw is None:
+            raise InputError(f"wrench {_short(wrench)}: {expected}")
+    if raw.dtype.kind == "c":
+        raise InputError(f"wrench {_short(wrench)}: complex numbers are not a load; {expected}")
+    if raw.dtype.kind not in "iuf":
+        raise InputError(f"wrench {_short(wrench)} ({raw.dtype.name} values): {expected}")
+    w = raw.astype(float)
     if w.ndim == 0 or w.shape[-1] != 6:
-        raise InputError(f"wrench of shape {w.shape}: expected 6 numbers (Fx, Fy, Fz, Mx, My, Mz) "
-                         "on the last axis")
+        raise InputError(f"wrench of shape {w.shape}: {expected} on the last axis")
     if not np.isfinite(w).all():
-        raise InputError(f"wrench {w.tolist() if w.size <= 12 else '...'}: expected finite numbers")
+        raise InputError(f"wrench {_short(w)}: expected finite numbers")
+    mag = np.abs(w)
+    bad = (mag != 0) & ((mag < WRENCH_RANGE[0]) | (mag > WRENCH_RANGE[1]))
+    if bad.any():
+        k = tuple(np.argwhere(bad)[0])
+        raise InputError(
+            f"wrench component {_WRENCH_NAMES[k[-1]]} = {float(w[k]):.6g} {'N' if k[-1] < 3 else 'N·m'}: "
+            f"expected 0 or a magnitude in [{WRENCH_RANGE[0]:g}, {WRENCH_RANGE[1]:g}] (beyond it the "
+            "stiffness index and the deformation are not representable)")
+    if nonzero and not np.any(w, axis=-1).all():
+        raise InputError("wrench = (0, 0, 0, 0, 0, 0): expected a non-zero load (the stiffness "
+                         "index kappa = 1/(W_M^T C_M W_M) needs one)")
     return w
+
+
+def _short(value) -> str:
+    """A short, plain rendering of a received value for a message."""
+    try:
+        a = np.asarray(value)
+        if a.dtype.kind in "biufc" and a.size <= 12:
+            return "(" + ", ".join(f"{v:.6g}" if not isinstance(v, bool) else str(v)
+                                   for v in a.ravel().tolist()) + ")"
+        if a.dtype.kind in "biufc":
+            return f"array of shape {a.shape}"
+    except Exception:
+        pass
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."

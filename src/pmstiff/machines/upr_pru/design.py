@@ -9,11 +9,13 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import numbers
 import sys
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from ...errors import DesignError
+from ...errors import DesignError, PmStiffWarning
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -21,6 +23,17 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 _POSITIVE = ("l1", "l2", "l3", "l4", "l", "d", "E", "G")
+_LENGTHS = ("l1", "l2", "l3", "l4", "l", "d")
+_MODULI = ("E", "G")
+#: Lengths (m) a design may have at all: 1 µm to 1 km. Beyond, the closed forms lose every
+#: digit (l³ and d⁴ leave the float range) and the geometry is no machine; a DesignError.
+LENGTH_RANGE = (1e-6, 1e3)
+#: Moduli (Pa) a design may have at all: from 1 Pa (a soft gel) to 1e13 Pa (ten times diamond).
+MODULUS_RANGE = (1.0, 1e13)
+#: Plausible but suspicious, a PmStiffWarning: a length above this (m), or a modulus below
+#: this (Pa): the signs of a design written in mm (l1 = 250) or in MPa (E = 210000).
+SUSPICIOUS_LENGTH = 100.0
+SUSPICIOUS_MODULUS = 1e6
 _UNITS = {"l1": "m", "l2": "m", "l3": "m", "l4": "m", "l": "m", "d": "m", "h": "m",
           "E": "Pa", "G": "Pa", "nu": "", "shear_coefficient": "",
           "z_range": "m", "beta_limit": "rad", "gamma_limit": "rad", "name": ""}
@@ -45,8 +58,17 @@ class Design:
         beta_limit, gamma_limit: orientation range ±limit (rad), Table 1's ±2π/9.
         name: a label for reports.
 
+    Lengths must lie in :data:`LENGTH_RANGE` (1 µm … 1 km; ``h`` may be 0 or
+    negative, within ±1 km), E and G in :data:`MODULUS_RANGE`. Any real number type is
+    accepted (``float``, ``int``, ``numpy.float32``, ...) and stored as ``float``.
+
     Raises:
-        DesignError: a field is not a finite number in its physical range.
+        DesignError: a field is not a real number in its physical range (the message
+            names the field); booleans, strings and complex numbers are refused.
+
+    Warns:
+        PmStiffWarning: a length above 100 m or a modulus below 1e6 Pa (a design written
+            in mm or MPa rather than SI).
     """
 
     l1: float = 0.250
@@ -79,10 +101,23 @@ class Design:
                 object.__setattr__(self, "z_range", tuple(float(v) for v in value))
                 continue
             _check_number(f.name, value)
+            object.__setattr__(self, f.name, float(value))
         for name in _POSITIVE:
             if not getattr(self, name) > 0:
                 raise DesignError(
-                    f"design field {name!r} = {getattr(self, name)!r} {_UNITS[name]}: expected > 0")
+                    f"design field {name!r} = {_g(getattr(self, name))} {_UNITS[name]}: expected > 0")
+        for names, (lo, hi) in ((_LENGTHS, LENGTH_RANGE), (_MODULI, MODULUS_RANGE)):
+            for name in names:
+                if not lo <= getattr(self, name) <= hi:
+                    raise DesignError(f"design field {name!r} = {_g(getattr(self, name))} "
+                                      f"{_UNITS[name]}: expected {lo:g} <= {name} <= {hi:g} "
+                                      f"{_UNITS[name]} (design files are in SI units)")
+        if not abs(self.h) <= LENGTH_RANGE[1]:
+            raise DesignError(f"design field 'h' = {_g(self.h)} m: expected |h| <= "
+                              f"{LENGTH_RANGE[1]:g} m (design files are in SI units)")
+        if not self.z_range[1] <= LENGTH_RANGE[1]:
+            raise DesignError(f"design field 'z_range' = ({_g(self.z_range[0])}, "
+                              f"{_g(self.z_range[1])}) m: expected z_max <= {LENGTH_RANGE[1]:g} m")
         if not 0 < self.nu < 0.5:
             raise DesignError(f"design field 'nu' = {self.nu!r}: expected 0 < nu < 0.5")
         if self.shear_coefficient is not None and not 0 < self.shear_coefficient <= 1:
@@ -90,8 +125,25 @@ class Design:
                               "expected 0 < k <= 1 (or None for Cowper's value)")
         for name in ("beta_limit", "gamma_limit"):
             if not 0 < getattr(self, name) < math.pi / 2:
-                raise DesignError(f"design field {name!r} = {getattr(self, name)!r} rad: "
+                raise DesignError(f"design field {name!r} = {_g(getattr(self, name))} rad: "
                                   "expected 0 < limit < pi/2")
+        self._warn_units()
+
+    def _warn_units(self) -> None:
+        long = [n for n in _LENGTHS + ("h",) if abs(getattr(self, n)) > SUSPICIOUS_LENGTH]
+        if self.z_range[1] > SUSPICIOUS_LENGTH:
+            long.append("z_range")
+        if long:
+            warnings.warn(PmStiffWarning(
+                f"design {self.name!r}: {', '.join(f'{n} = {_g(_value(self, n))} m' for n in long)}"
+                f" is over {SUSPICIOUS_LENGTH:g} m; design files are in SI units (m), not mm"),
+                stacklevel=4)
+        soft = [n for n in _MODULI if getattr(self, n) < SUSPICIOUS_MODULUS]
+        if soft:
+            warnings.warn(PmStiffWarning(
+                f"design {self.name!r}: {', '.join(f'{n} = {_g(getattr(self, n))} Pa' for n in soft)}"
+                f" is under {SUSPICIOUS_MODULUS:g} Pa; design files are in SI units (Pa), not MPa"),
+                stacklevel=4)
 
     # -- derived section properties -------------------------------------------------
     @property
@@ -159,13 +211,22 @@ class Design:
         Raises:
             DesignError: the file is missing, is not TOML, or has an unknown or bad field.
         """
+        if not isinstance(path, (str, Path)) or str(path) == "":
+            raise DesignError(f"design file {path!r}: expected a path (str or pathlib.Path) "
+                              "to a TOML file")
         path = Path(path)
+        if path.is_dir():
+            raise DesignError(f"design file {str(path)!r} is a folder: expected a TOML file")
         try:
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise DesignError(f"design file {str(path)!r} does not exist") from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise DesignError(f"design file {str(path)!r} is not valid TOML: {exc}") from None
+            raise DesignError(f"design file {str(path)!r} is not valid TOML: "
+                              f"{str(exc).splitlines()[0]}") from None
+        except OSError as exc:
+            raise DesignError(f"design file {str(path)!r} cannot be read: "
+                              f"{exc.strerror or exc}") from None
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -180,9 +241,21 @@ class Design:
         return hashlib.sha256(self.to_toml().encode()).hexdigest()[:12]
 
 
+def _g(x) -> str:
+    return repr(float(x))                 # plain: "0.25", "-3.0", "1e+308", never np.float64(...)
+
+
+def _value(design: Design, name: str):
+    return design.z_range[1] if name == "z_range" else getattr(design, name)
+
+
 def _check_number(name: str, value) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise DesignError(f"design field {name!r} = {value!r}: expected a finite number "
+    # numbers.Real covers float, int and numpy's float/int scalars; bool is an int but no length.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise DesignError(f"design field {name!r} = {value!r}: expected a real number "
+                          f"({_UNITS.get(name) or 'dimensionless'})")
+    if not math.isfinite(float(value)):
+        raise DesignError(f"design field {name!r} = {float(value)!r}: expected a finite number "
                           f"({_UNITS.get(name) or 'dimensionless'})")
 
 
@@ -192,7 +265,8 @@ def _check_z_range(value) -> None:
     for v in value:
         _check_number("z_range", v)
     if not 0 < value[0] < value[1]:
-        raise DesignError(f"design field 'z_range' = {tuple(value)!r} m: expected 0 < z_min < z_max")
+        raise DesignError(f"design field 'z_range' = ({_g(value[0])}, {_g(value[1])}) m: "
+                          "expected 0 < z_min < z_max")
 
 
 def _toml_string(text: str) -> str:

@@ -12,16 +12,20 @@ q = |B A|), ``r`` (about u at A); PRU ``p`` (slider height q along z), ``r``
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .design import Design
-from ...errors import InputError, UnreachablePoseError
+from .design import LENGTH_RANGE, Design
+from ... import units
+from ...errors import InputError, PmStiffWarning, UnreachablePoseError
 
 LIMBS = ("upr1", "upr2", "pru3", "pru4")
 #: Eq. 4 radicands within this fraction of l² of zero count as the singularity, not out of reach.
 SINGULAR_MARGIN = 1e-10
+#: Highest pose height accepted (m): the largest length a design may have (1 km).
+Z_MAX = LENGTH_RANGE[1]
 
 JOINTS = {
     "upr1": ("u1", "u2", "p", "r"),
@@ -67,7 +71,9 @@ class Assembly:
         q: ``(..., 4)`` actuator values: UPR strokes |B A|, PRU slider heights (m).
         joints: ``(..., 4, 4)`` every joint value of every limb in URDF order (rad, m).
         link_length: ``(..., 4)`` length of each flexible link |B A| (m).
-        reachable: ``(...)`` False where a limb cannot reach (values there are NaN).
+        reachable: ``(...)`` False where a limb cannot reach: a PRU link too short for
+            its horizontal span, or a UPR stroke shorter than the link diameter d
+            (q, B, joints and link_length are NaN there).
         margin: ``(..., 2)`` the radicand of Eq. 4 for limbs 3 and 4 (m²); zero at the
             inverse-kinematic singularity (PRU link parallel to x).
     """
@@ -91,29 +97,58 @@ class Assembly:
 
 
 def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Broadcast and validate a batch of poses.
+    """Broadcast and validate a batch of poses (m, rad, rad).
 
     Raises:
-        InputError: not numbers, not broadcastable, not finite, z <= 0 or |β| >= 90°.
+        InputError: not real numbers (strings, booleans and complex numbers are refused),
+            not broadcastable, not finite, z outside (0, 1000] m, or |β|, |γ| >= 90°.
     """
+    arrays = []
+    for name, v in (("z", z), ("beta", beta), ("gamma", gamma)):
+        try:
+            a = np.asarray(v)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or a.dtype.kind not in "iuf":
+            kind = "complex numbers" if a is not None and a.dtype.kind == "c" else repr(v)
+            if len(kind) > 60:
+                kind = kind[:57] + "..."
+            raise InputError(f"pose {name} = {kind}: expected real numbers "
+                             f"({'m' if name == 'z' else 'rad'})")
+        arrays.append(a.astype(float))
     try:
-        z, beta, gamma = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (z, beta, gamma)))
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"pose (z, beta, gamma) = ({z!r}, {beta!r}, {gamma!r}): expected "
-                         f"numbers or broadcastable arrays ({exc})") from None
+        z, beta, gamma = np.broadcast_arrays(*arrays)
+    except ValueError:
+        raise InputError(f"pose arrays of shapes z {arrays[0].shape}, beta {arrays[1].shape}, "
+                         f"gamma {arrays[2].shape}: expected broadcastable shapes") from None
     for name, v in (("z", z), ("beta", beta), ("gamma", gamma)):
         bad = ~np.isfinite(v)
         if bad.any():
-            raise InputError(f"pose {name} = {v[bad].flat[0]!r}: expected a finite number")
-    if (z <= 0).any():
-        raise InputError(f"pose z = {z[z <= 0].flat[0]!r} m: expected z > 0 (platform above the base)")
-    big = np.abs(beta) >= np.pi / 2
-    if big.any():
-        raise InputError(f"pose beta = {beta[big].flat[0]!r} rad: expected |beta| < pi/2")
-    big = np.abs(gamma) >= np.pi / 2
-    if big.any():
-        raise InputError(f"pose gamma = {gamma[big].flat[0]!r} rad: expected |gamma| < pi/2")
+            raise InputError(f"pose {name} = {units.number(v[bad].flat[0])}: expected a finite number")
+    bad = ~((z > 0) & (z <= Z_MAX))
+    if bad.any():
+        raise InputError(f"pose z = {units.length(z[bad].flat[0])}: expected z > 0 (platform "
+                         f"above the base) and z <= {units.length(Z_MAX)}")
+    for name, v in (("beta", beta), ("gamma", gamma)):
+        big = np.abs(v) >= np.pi / 2
+        if big.any():
+            raise InputError(f"pose {name} = {units.angle(v[big].flat[0])}: expected "
+                             f"|{name}| < {units.angle(np.pi / 2)}")
     return z, beta, gamma
+
+
+def warn_outside_z_range(design: Design, z, stacklevel: int = 2) -> None:
+    """Warn (:class:`~pmstiff.errors.PmStiffWarning`) when a height lies outside ``design.z_range``.
+
+    The model holds there, but the design's joint limits and URDF do not cover the pose.
+    """
+    z = np.asarray(z, float)
+    lo, hi = design.z_range
+    out = (z < lo) | (z > hi)
+    if out.any():
+        warnings.warn(PmStiffWarning(
+            f"pose z = {units.length(z[out].flat[0])} is outside the design's z_range "
+            f"[{units.length(lo)}, {units.length(hi)}]"), stacklevel=stacklevel + 1)
 
 
 def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> Assembly:
@@ -124,9 +159,14 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
         z, beta, gamma: height of o (m) and the two rotations (rad), broadcastable.
         on_unreachable: ``"raise"`` or ``"nan"`` (NaN values, ``reachable`` False).
 
+    A UPR stroke shorter than the link diameter ``design.d`` counts as out of reach: the
+    limb's beam model (and any real actuator) needs a link longer than it is thick, and
+    at zero stroke the actuation direction is undefined.
+
     Raises:
-        UnreachablePoseError: a pose needs a PRU link longer than ``design.l``
-            (``on_unreachable="raise"``); the message names the limb and the pose.
+        UnreachablePoseError: a pose needs a PRU link longer than ``design.l``, or a UPR
+            stroke shorter than ``design.d`` (``on_unreachable="raise"``); the message
+            names the limb and the pose.
         InputError: malformed pose arrays or an unknown ``on_unreachable``.
     """
     if on_unreachable not in ("raise", "nan"):
@@ -140,10 +180,11 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
     # Radicand of Eq. 4 for the PRU limbs: l² minus the squared horizontal span.
     span = A[..., 2:, 0] - np.array([-design.l4, design.l4])
     margin = design.l**2 - span**2
-    margin = np.where(np.abs(margin) < SINGULAR_MARGIN * design.l**2, 0.0, margin)
-    reachable = (margin >= 0).all(-1)
+    margin = np.where(np.abs(margin) <= SINGULAR_MARGIN * design.l**2, 0.0, margin)
+    strokes = upr_strokes(design, z, beta, gamma)
+    reachable = (margin >= 0).all(-1) & (strokes >= design.d).all(-1)
     if on_unreachable == "raise" and not reachable.all():
-        _raise_unreachable(design, z, beta, gamma, margin)
+        _raise_unreachable(design, z, beta, gamma, margin, strokes)
     root = np.sqrt(np.where(margin >= 0, margin, np.nan))
     q34 = A[..., 2:, 2] - root                                            # paper Eq. 4, slider below A
     B = np.empty_like(A)
@@ -156,7 +197,8 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
     q12 = np.linalg.norm(link[..., :2, :], axis=-1)                       # paper Eq. 4, UPR strokes
     q = np.concatenate([q12, q34], -1)
     link_length = np.concatenate([q12, np.full_like(q34, design.l)], -1)
-    s = link / link_length[..., None]
+    with np.errstate(divide="ignore", invalid="ignore"):                  # a zero UPR stroke: NaN
+        s = link / link_length[..., None]
     joints = np.empty(z.shape + (4, 4))
     # UPR: link direction Ry(θ1)·Rx(θ2)·e_z, θ1 = β; tip Ry(θ1)·Rx(θ2+θ3) = R.
     theta2 = np.arctan2(-s[..., :2, 1], s[..., :2, 0] * np.sin(beta)[..., None]
@@ -171,8 +213,28 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
     joints[..., 2:, 1] = theta_r
     joints[..., 2:, 2] = beta[..., None] - theta_r
     joints[..., 2:, 3] = gamma[..., None]
+    out = ~reachable
+    if out.any():
+        q[out], B[out], joints[out], link_length[out] = np.nan, np.nan, np.nan, np.nan
     return Assembly(z=z, beta=beta, gamma=gamma, R=R, p=p, A=A, B=B, q=q, joints=joints,
                     link_length=link_length, reachable=reachable, margin=margin)
+
+
+def upr_strokes(design: Design, z, beta, gamma) -> np.ndarray:
+    """UPR strokes q1, q2 = |B_i A_i| (paper Eq. 4), ``(..., 2)`` (m), without the full assembly.
+
+    A_i − B_i = p ∓ l1·v ± l2·e_y with v = R·e_y (paper Eqs. 2–3); for large batches.
+    """
+    z, beta, gamma = (np.asarray(v, float) for v in (z, beta, gamma))
+    cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
+    px = z * sb / cb
+    out = []
+    for sgn in (-1.0, 1.0):
+        dx = px + sgn * design.l1 * sb * sg
+        dy = sgn * (design.l1 * cg - design.l2)
+        dz = z + sgn * design.l1 * cb * sg
+        out.append(np.sqrt(dx * dx + dy * dy + dz * dz))
+    return np.stack(np.broadcast_arrays(*out), -1)
 
 
 def inverse_displacement(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> np.ndarray:
@@ -246,11 +308,18 @@ def tool_tip(design: Design, z, beta, gamma) -> np.ndarray:
     return platform_centre(z, beta) + rotation(beta, gamma)[..., :, 2] * design.h
 
 
-def _raise_unreachable(design, z, beta, gamma, margin) -> None:
-    bad = np.argwhere(margin < 0)[0]
-    idx, limb = tuple(bad[:-1]), int(bad[-1]) + 3
+def _raise_unreachable(design, z, beta, gamma, margin, strokes) -> None:
+    bad = (np.concatenate([strokes < design.d, margin < 0], -1)).reshape(-1, 4)
+    pose = int(np.argmax(bad.any(-1)))
+    idx = np.unravel_index(pose, z.shape) if z.ndim else ()
+    limb = int(np.argmax(bad[pose])) + 1
+    where = (f"pose z = {units.length(z[idx])}, beta = {units.angle(beta[idx])}, "
+             f"gamma = {units.angle(gamma[idx])} is out of reach: ")
+    if limb <= 2:
+        raise UnreachablePoseError(
+            where + f"limb {limb} (UPR) needs a stroke q{limb} = {units.length(strokes[idx + (limb - 1,)])}, "
+            f"shorter than its link diameter d = {units.length(design.d)} (A{limb} almost at B{limb})")
     span = np.sqrt(design.l**2 - margin[idx + (limb - 3,)])
     raise UnreachablePoseError(
-        f"pose z = {z[idx]:.6g} m ({1e3 * z[idx]:.6g} mm), beta = {np.degrees(beta[idx]):.6g} deg, "
-        f"gamma = {np.degrees(gamma[idx]):.6g} deg is out of reach: limb {limb} (PRU) needs a "
-        f"horizontal span of {span:.6g} m but its link is l = {design.l:.6g} m")
+        where + f"limb {limb} (PRU) needs a horizontal span of {units.length(span)} but its "
+        f"link is l = {units.length(design.l)}")

@@ -20,14 +20,19 @@ import numpy as np
 
 from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
 from .design import Design
-from ...errors import InputError, SingularPoseError
-from .kinematics import Assembly, assemble
-from .screws import analytic_wrenches
+from ... import units
+from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
+from ...errors import InputError, SingularPoseError
+from .kinematics import LIMBS, Assembly, assemble, check_pose_arrays, upr_strokes, warn_outside_z_range
+from .screws import analytic_wrenches
 
 METHODS = ("analytic", "pinocchio")
-#: K_M with a larger condition number is treated as singular.
-SINGULAR_CONDITION = 1e12
+#: Batches with fewer poses than this run ``method="analytic"`` in numpy (the reference path of
+#: :func:`evaluate`) rather than the compiled kernel: one pose should not pay numba's import
+#: and first compile (about 1 s). Both apply the same reach and singularity rules.
+SMALL_BATCH = 64
+_LIMB_KIND = ("UPR", "UPR", "PRU", "PRU")
 
 
 @dataclass(frozen=True)
@@ -38,10 +43,14 @@ class Stiffness:
         K_M: ``(..., 6, 6)`` overall stiffness at o, base axes (paper Eq. 21).
         W_L: ``(..., 4, 6, 3)`` limb wrench bases (unit screws for "analytic").
         C_L: ``(..., 4, 3, 3)`` limb compliances in that basis.
-        condition: ``(...)`` 2-norm condition number of K_M.
+        condition: ``(...)`` balanced condition number of K_M
+            (:func:`pmstiff.core.conditioning.balanced_condition`); inf at a limb
+            singularity, NaN where unreachable.
         reachable: ``(...)`` False where a limb cannot reach (K_M is NaN there).
         singular: ``(...)`` True at an inverse-kinematic singularity (a PRU link
-            parallel to x) or where K_M is numerically singular (K_M is NaN there).
+            parallel to x), where a limb's joint twists lose rank, or where the balanced
+            condition number exceeds :data:`~pmstiff.core.conditioning.SINGULAR_CONDITION`
+            (K_M is NaN there).
     """
 
     K_M: np.ndarray
@@ -58,7 +67,15 @@ class Stiffness:
 
 
 def _design(manip) -> Design:
-    return manip if isinstance(manip, Design) else manip.design
+    """The design of a Design or a Manipulator (anything with a ``.design`` Design)."""
+    if isinstance(manip, Design):
+        return manip
+    design = getattr(manip, "design", None)
+    if isinstance(design, Design):
+        return design
+    text = repr(manip)
+    raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "
+                     "pmstiff.Design or a pmstiff.Manipulator")
 
 
 @functools.lru_cache(maxsize=8)
@@ -72,8 +89,13 @@ def _pinocchio(manip):
 
 
 def _check_method(method: str) -> None:
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise InputError(f"method = {method!r}: expected one of {METHODS}")
+
+
+def _check_flag(name: str, value) -> None:
+    if not isinstance(value, str) or value not in ("raise", "nan"):
+        raise InputError(f"{name} = {value!r}: expected 'raise' or 'nan'")
 
 
 def assemble_stiffness(W_L, C_L) -> np.ndarray:
@@ -92,6 +114,12 @@ def pinocchio_wrenches(J, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
     to the three passive twists and not to the actuated one. Where the ranks
     are not 4 and 3 (a singular limb) the mask is False and W is NaN.
     """
+    W, ok = _limb_wrenches(J, tol)
+    return W, ok.all(-1)
+
+
+def _limb_wrenches(J, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pinocchio_wrenches` with the ok mask per limb, ``(..., 4)``."""
     J = np.asarray(J, float)
     shape = J.shape[:-2]
     flat = J.reshape((-1, 6, 4))
@@ -111,52 +139,72 @@ def pinocchio_wrenches(J, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
         actuation = free @ vt[-1]
         W[k] = np.column_stack([actuation, constraint])
         ok[k] = True
-    return W.reshape(shape + (6, 3)), ok.reshape(shape).all(-1)
+    return W.reshape(shape + (6, 3)), ok.reshape(shape)
 
 
 def evaluate(manip, z, beta, gamma, method: str = "analytic",
              on_unreachable: str = "raise", on_singular: str = "raise") -> Stiffness:
-    """K_M and its ingredients for a batch of poses.
+    """K_M and its ingredients for a batch of poses (the numpy reference path).
 
     Args:
-        manip: a :class:`~pmstiff.design.Design` or :class:`~pmstiff.model.Manipulator`.
-        z, beta, gamma: poses (m, rad, rad), broadcastable.
+        manip: a :class:`~pmstiff.Design` or :class:`~pmstiff.Manipulator`.
+        z, beta, gamma: poses (m, rad, rad), broadcastable, shape ``(...)``.
         method: ``"analytic"`` (paper screws) or ``"pinocchio"`` (frame Jacobians).
         on_unreachable, on_singular: ``"raise"`` or ``"nan"`` (NaN and a mask).
 
+    Returns:
+        :class:`Stiffness` with arrays of the poses' broadcast shape.
+
     Raises:
         UnreachablePoseError: a limb cannot reach (``on_unreachable="raise"``).
-        SingularPoseError: a pose is singular (``on_singular="raise"``).
-        InputError: bad method, flag or pose arrays.
+        SingularPoseError: a pose is singular (``on_singular="raise"``): a PRU link
+            parallel to x, a limb whose joint twists lose rank, or a balanced condition
+            number of K_M above :data:`~pmstiff.core.conditioning.SINGULAR_CONDITION`.
+            The message names the pose and, where one is to blame, the limb.
+        InputError: bad manipulator, method, flag or pose arrays.
+
+    Warns:
+        PmStiffWarning: a pose height outside ``design.z_range``.
     """
-    _check_method(method)
-    if on_singular not in ("raise", "nan"):
-        raise InputError(f"on_singular = {on_singular!r}: expected 'raise' or 'nan'")
     design = _design(manip)
+    _check_method(method)
+    _check_flag("on_unreachable", on_unreachable)
+    _check_flag("on_singular", on_singular)
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    warn_outside_z_range(design, z, stacklevel=3)
+    return _evaluate(manip, design, z, beta, gamma, method, on_unreachable, on_singular)
+
+
+def _evaluate(manip, design: Design, z, beta, gamma, method, on_unreachable, on_singular) -> Stiffness:
     asm = assemble(design, z, beta, gamma, on_unreachable)
-    at_singularity = (asm.margin == 0).any(-1) & asm.reachable
-    if method == "analytic":
-        W = analytic_wrenches(asm)
-        C_beam = limb_beam_compliance(design, asm)
-        limbs_ok = asm.reachable
-    else:
-        W, C_beam, limbs_ok = _pinocchio_parts(_pinocchio(manip), asm)
-    good = asm.reachable & ~at_singularity & limbs_ok
-    W = np.where(good[..., None, None, None], W, np.nan)
-    C_L = limb_compliance(C_beam, W)
-    safe = np.where(good[..., None, None, None], C_L, np.eye(3))
-    K = assemble_stiffness(np.where(good[..., None, None, None], W, 0.0), safe)
-    condition = np.where(good, np.linalg.cond(np.where(good[..., None, None], K, np.eye(6))), np.nan)
-    singular = asm.reachable & ~(good & (condition < SINGULAR_CONDITION))
+    # Limbs at fault, (..., 4): a PRU link parallel to x (Eq. 4 radicand zero); with
+    # Pinocchio also a limb whose joint twists lose rank.
+    limb_bad = np.zeros(asm.shape + (4,), bool)
+    limb_bad[..., 2:] = (asm.margin == 0) & asm.reachable[..., None]
+    good = asm.reachable & ~limb_bad.any(-1)
+    with np.errstate(all="ignore"):            # NaN rows of bad poses are masked below
+        if method == "analytic":
+            W = analytic_wrenches(asm)
+            C_beam = limb_beam_compliance(design, asm)
+        else:
+            W, C_beam, limbs_ok = _pinocchio_parts(_pinocchio(manip), asm, good)
+            limb_bad |= ~limbs_ok & good[..., None]
+            good &= limbs_ok.all(-1)
+        W = np.where(good[..., None, None, None], W, np.nan)
+        C_L = limb_compliance(C_beam, W)
+        safe = np.where(good[..., None, None, None], C_L, np.eye(3))
+        K = assemble_stiffness(np.where(good[..., None, None, None], W, 0.0), safe)
+    condition = np.where(good, balanced_condition(np.where(good[..., None, None], K, np.eye(6))),
+                         np.where(asm.reachable, np.inf, np.nan))
+    singular = asm.reachable & ~(good & (condition <= SINGULAR_CONDITION))
     K = np.where((asm.reachable & ~singular)[..., None, None], K, np.nan)
     if on_singular == "raise" and singular.any():
-        _raise_singular(asm, singular, condition)
+        _raise_singular(design, asm, singular, condition, limb_bad)
     return Stiffness(K_M=K, W_L=W, C_L=C_L, condition=condition,
                      reachable=asm.reachable, singular=singular)
 
 
-def _pinocchio_parts(manip, asm: Assembly):
-    ok_pose = asm.reachable
+def _pinocchio_parts(manip, asm: Assembly, ok_pose):
     J = np.full(asm.shape + (4, 6, 4), np.nan)
     A = np.full(asm.shape + (4, 3), np.nan)
     B = np.full_like(A, np.nan)
@@ -165,35 +213,84 @@ def _pinocchio_parts(manip, asm: Assembly):
         z, b, g = asm.z[ok_pose], asm.beta[ok_pose], asm.gamma[ok_pose]
         J[ok_pose] = manip.limb_jacobians(z, b, g)
         A[ok_pose], B[ok_pose], o[ok_pose] = manip.link_endpoints(z, b, g)
-    W, limbs_ok = pinocchio_wrenches(J)
+    W, limbs_ok = _limb_wrenches(J)
     C_beam = beam_compliance(manip.design, A, B, o[..., None, :])
-    return W, C_beam, limbs_ok & ok_pose
+    return W, C_beam, limbs_ok | ~ok_pose[..., None]
 
 
-def _raise_singular(asm: Assembly, singular, condition) -> None:
+def _pose_text(asm_or_z, beta=None, gamma=None, idx=()) -> str:
+    if beta is None:
+        z, beta, gamma = asm_or_z.z[idx], asm_or_z.beta[idx], asm_or_z.gamma[idx]
+    else:
+        z = asm_or_z
+    return f"pose z = {units.length(z)}, beta = {units.angle(beta)}, gamma = {units.angle(gamma)}"
+
+
+def _raise_singular(design: Design, asm: Assembly, singular, condition, limb_bad) -> None:
     idx = tuple(np.argwhere(singular)[0]) if singular.ndim else ()
-    detail = ("a PRU link is parallel to x (inverse-kinematic singularity)"
-              if not np.isfinite(condition[idx]) else f"cond(K_M) = {condition[idx]:.3g}")
-    raise SingularPoseError(
-        f"pose z = {asm.z[idx]:.6g} m ({1e3 * asm.z[idx]:.6g} mm), beta = {np.degrees(asm.beta[idx]):.6g} deg, "
-        f"gamma = {np.degrees(asm.gamma[idx]):.6g} deg is singular: {detail}; "
-        "expected a pose away from the singular curves")
+    bad = limb_bad[idx]
+    if bad.any():
+        k = int(np.argmax(bad))
+        if k >= 2 and asm.margin[idx + (k - 2,)] == 0:
+            detail = (f"limb {k + 1} (PRU): a PRU link is parallel to x (inverse-kinematic "
+                      "singularity, paper Eq. 4)")
+        else:
+            detail = (f"limb {k + 1} ({_LIMB_KIND[k]}): its joint twists lose rank, so its wrench "
+                      "space is undefined")
+    else:
+        detail = (f"balanced cond(K_M) = {units.number(condition[idx], 3)} > "
+                  f"{SINGULAR_CONDITION:g} (K_M is numerically singular)")
+    raise SingularPoseError(f"{_pose_text(asm, idx=idx)} is singular: {detail}; "
+                            "expected a pose away from the singular configurations")
 
 
-def _check_invalid(on_invalid: str) -> None:
-    if on_invalid not in ("raise", "nan"):
-        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
-
-
-def _raise_status(design: Design, z, beta, gamma, status) -> None:
+def _raise_status(manip, z, beta, gamma, status) -> None:
     """Raise the error of the first invalid pose of a compiled batch, with its message."""
     if not np.any(status != 0):
         return
     idx = tuple(np.argwhere(status != 0)[0]) if status.ndim else ()
-    z, beta, gamma = (np.broadcast_to(np.asarray(v, float), status.shape)[idx] for v in (z, beta, gamma))
-    evaluate(design, z, beta, gamma)                      # raises with the limb and pose named
-    raise SingularPoseError(f"pose z = {z:.6g} m, beta = {np.degrees(beta):.6g} deg, gamma = "
-                            f"{np.degrees(gamma):.6g} deg is singular: K_M is not positive definite")
+    z, beta, gamma = (float(np.broadcast_to(v, status.shape)[idx]) for v in (z, beta, gamma))
+    _evaluate(manip, _design(manip), z, beta, gamma, "analytic", "raise", "raise")
+    raise SingularPoseError(f"{_pose_text(z, beta, gamma)} is singular: K_M is not positive "
+                            "definite or too ill-conditioned; expected a pose away from the "
+                            "singular configurations")
+
+
+def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
+    """Check the common arguments; the design, the broadcast poses and their batch shape."""
+    design = _design(manip)
+    _check_method(method)
+    _check_flag("on_invalid", on_invalid)
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    try:
+        shape = np.broadcast_shapes(z.shape, *extra_shapes)
+    except ValueError:
+        raise InputError(f"poses of shape {z.shape} and wrench of shape {extra_shapes[0] + (6,)}: "
+                         "expected broadcastable batch shapes (the wrench's last axis is its "
+                         "6 components)") from None
+    warn_outside_z_range(design, z, stacklevel=4)
+    return design, z, beta, gamma, shape
+
+
+def _kernel_checks(design: Design, z, beta, gamma, status, K=None):
+    """Reach and singularity rules the compiled kernel leaves to Python, applied in place.
+
+    UPR strokes shorter than d are out of reach (:func:`~.kinematics.assemble`); with K
+    given, a balanced condition number above SINGULAR_CONDITION is singular. The kernel
+    itself flags the PRU reach and the Eq. 4 singularity (and, in the compiled κ path,
+    its own balanced-condition test).
+    """
+    short = (upr_strokes(design, z, beta, gamma) < design.d).any(-1) & (status == 0)
+    status[np.broadcast_to(short, status.shape)] = 1
+    if K is not None:
+        ok = status == 0
+        if ok.any():
+            with np.errstate(all="ignore"):
+                bad = ok.copy()
+                bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
+            status[bad] = 2
+        K[status != 0] = np.nan
+    return status
 
 
 def wrench_matrices(manip, z, beta, gamma, method: str = "analytic") -> np.ndarray:
@@ -211,21 +308,22 @@ def wrench_matrices(manip, z, beta, gamma, method: str = "analytic") -> np.ndarr
 def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str = "raise") -> np.ndarray:
     """Overall stiffness K_M (paper Eq. 21), ``(..., 6, 6)``, SI.
 
-    ``method="analytic"`` runs the compiled closed forms (:mod:`pmstiff.batch`);
-    ``"pinocchio"`` the generic path of :func:`evaluate`. With ``on_invalid="nan"``
-    unreachable and singular poses give NaN instead of raising.
+    ``method="analytic"`` runs the paper's closed forms: in numpy (:func:`evaluate`)
+    for fewer than :data:`SMALL_BATCH` poses, compiled (:mod:`~.batch`) otherwise, with
+    the same rules; ``"pinocchio"`` the generic path of :func:`evaluate`. With
+    ``on_invalid="nan"`` unreachable and singular poses give NaN instead of raising.
 
     Raises:
         UnreachablePoseError, SingularPoseError, InputError: see :func:`evaluate`.
     """
-    _check_method(method)
-    _check_invalid(on_invalid)
-    if method == "pinocchio":
-        return evaluate(manip, z, beta, gamma, method, on_invalid, on_invalid).K_M
+    design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid)
+    if method == "pinocchio" or z.size < SMALL_BATCH:
+        return _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
     from . import batch
-    K, status = batch.stiffness(_design(manip), z, beta, gamma)
+    K, status = batch.stiffness(design, z, beta, gamma)
+    status = _kernel_checks(design, z, beta, gamma, np.array(status), K)
     if on_invalid == "raise":
-        _raise_status(_design(manip), z, beta, gamma, status)
+        _raise_status(manip, z, beta, gamma, status)
     return K
 
 
@@ -233,30 +331,39 @@ def compliance(manip, z, beta, gamma, method: str = "analytic", on_invalid: str 
     """Overall compliance C_M = K_M⁻¹, ``(..., 6, 6)``, SI. Raises as :func:`stiffness`."""
     K = stiffness(manip, z, beta, gamma, method, on_invalid)
     ok = np.isfinite(K).all((-1, -2))
-    return np.where(ok[..., None, None], np.linalg.inv(np.where(ok[..., None, None], K, np.eye(6))), np.nan)
+    C = np.linalg.inv(np.where(ok[..., None, None], K, np.eye(6)))
+    return np.where(ok[..., None, None], (C + np.swapaxes(C, -1, -2)) / 2, np.nan)
 
 
 def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic",
                           on_invalid: str = "raise", _with_deformation: bool = True):
-    """(κ ``(...)`` J⁻¹, D_M ``(..., 6)`` m | rad) in one pass; see :func:`stiffness_index`."""
-    _check_method(method)
-    _check_invalid(on_invalid)
-    w = check_wrench(wrench)
-    if not np.any(w, axis=-1).all():
-        raise InputError("wrench = (0, 0, 0, 0, 0, 0): expected a non-zero load")
-    if method == "analytic":
+    """(κ ``(...)`` J⁻¹, D_M ``(..., 6)`` m | rad) in one pass; see :func:`stiffness_index`.
+
+    Raises:
+        InputError: malformed or zero wrench, shapes that do not broadcast.
+        UnreachablePoseError, SingularPoseError: see :func:`evaluate`.
+    """
+    w = check_wrench(wrench, nonzero=True)
+    design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid, w.shape[:-1])
+    if method == "analytic" and int(np.prod(shape)) >= SMALL_BATCH:
         from . import batch
-        out = batch.kappa(_design(manip), z, beta, gamma, w, with_deformation=_with_deformation)
+        # The compiled κ path applies the balanced-condition limit itself (batch.py).
+        out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation)
+        status = _kernel_checks(design, z, beta, gamma, np.array(out[-1]))
+        bad = status != 0
+        kappa = np.where(bad, np.nan, out[0])
+        D = np.where(bad[..., None], np.nan, out[1]) if _with_deformation else None
         if on_invalid == "raise":
-            _raise_status(_design(manip), z, beta, gamma, out[-1])
-        return out[0], (out[1] if _with_deformation else None)
-    K = evaluate(manip, z, beta, gamma, method, on_invalid, on_invalid).K_M
-    shape = np.broadcast_shapes(K.shape[:-2], w.shape[:-1])
+            _raise_status(manip, z, beta, gamma, status)
+        return kappa, D
+    K = _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
     K, w = np.broadcast_to(K, shape + (6, 6)), np.broadcast_to(w, shape + (6,))
     ok = np.isfinite(K).all((-1, -2))
-    D = np.linalg.solve(np.where(ok[..., None, None], K, np.eye(6)), w[..., None])[..., 0]
-    D = np.where(ok[..., None], D, np.nan)
-    return 1.0 / np.einsum("...i,...i->...", w, D), D
+    with np.errstate(all="ignore"):
+        D = np.linalg.solve(np.where(ok[..., None, None], K, np.eye(6)), w[..., None])[..., 0]
+        D = np.where(ok[..., None], D, np.nan)
+        kappa = 1.0 / np.einsum("...i,...i->...", w, D)                  # paper Eq. 22
+    return kappa, D
 
 
 def deformation(manip, z, beta, gamma, wrench, method: str = "analytic",

@@ -1,54 +1,55 @@
-"""The ``pmstiff`` command. Paper units on the command line (mm, degrees, N, N·m)."""
+"""The ``pmstiff`` command. Paper units on the command line (mm, degrees, N, N·m).
+
+Errors print one line ``pmstiff: error: ...`` in the command line's units and exit
+with status 2; warnings of the library (:class:`~pmstiff.errors.PmStiffWarning`)
+print one ``pmstiff: warning: ...`` line each after a successful run. Nothing else
+reaches stderr: numpy's floating-point warnings are handled where they arise, and
+OpenSees's farewell line at interpreter exit is discarded.
+"""
 
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
+import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from . import __version__, outputs, units
+from .cli_args import (WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m,
+                       parse_wrench, positive_float)
+from .core.screws import check_wrench
+from .errors import InputError, PmStiffError, PmStiffWarning
 from .machines.upr_pru.design import Design
-from .errors import InputError, PmStiffError
 
-WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
+__all__ = ["main", "build_parser", "parse_wrench"]
+
+TO_PAPER = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])      # D_M: m → mm, rad stays rad
+
+
+class _ArgumentError(Exception):
+    """argparse refused the command line (its message, one line)."""
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, exit 2
-        self.exit(2, f"pmstiff: error: {message}\n")
-
-
-def parse_wrench(text: str) -> np.ndarray:
-    """``"Fx,Fy,Fz,Mx,My,Mz"`` (N, N·m) → array of 6 floats.
-
-    Raises:
-        InputError: not six comma-separated finite numbers.
-    """
-    parts = [p for p in text.replace(" ", "").split(",")]
-    try:
-        values = np.array([float(p) for p in parts])
-    except ValueError:
-        values = None
-    if values is None or values.size != 6 or not np.isfinite(values).all():
-        raise InputError(f"wrench {text!r}: expected six comma-separated numbers {WRENCH_HELP}")
-    return values
+    def error(self, message: str):  # one line, exit 2 (main catches it)
+        raise _ArgumentError(message)
 
 
 def _design(args) -> Design:
     return Design.from_toml(args.design) if getattr(args, "design", None) else Design()
 
 
-def _add_design(p) -> None:
-    p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
-
-
-def _add_pose(p) -> None:
-    p.add_argument("--z", type=float, required=True, help="height of o (mm)")
-    p.add_argument("--beta", type=float, required=True, help="rotation β about y (deg)")
-    p.add_argument("--gamma", type=float, required=True, help="rotation γ about u (deg)")
+def _finite(payload, what: str) -> None:
+    """Refuse to print a non-finite number (the library should have raised already)."""
+    values = np.asarray(payload, float)
+    if not np.isfinite(values).all():
+        raise InputError(f"the {what} at this pose is not a finite number: expected a pose "
+                         "and load with a representable result")
 
 
 def _cmd_report(args) -> int:
@@ -60,59 +61,95 @@ def _cmd_report(args) -> int:
 
 def _cmd_urdf(args) -> int:
     from .machines.upr_pru import urdf
-    paths = urdf.write(_design(args), args.out)
+    design = _design(args)
+    texts = urdf.generate(design)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / urdf.URDF_NAME, out / urdf.CLOSURES_NAME]
+    for path, text in zip(paths, texts):
+        outputs.atomic_write(path, text)
     for p in paths:
         print(f"wrote {p}")
     return 0
 
 
+def _block_units(kind: str) -> list[list[str]]:
+    """Units of the 3×3 blocks of K_M and C_M in CLI units (D_M in mm and rad)."""
+    if kind == "K_M":
+        return [["N/mm", "N/rad"], ["N·m/mm", "N·m/rad"]]
+    return [["mm/N", "mm/(N·m)"], ["rad/N", "rad/(N·m)"]]
+
+
+def _matrix_lines(name: str, M: np.ndarray) -> list[str]:
+    u = _block_units(name)
+    lines = [f"{name} (blocks: rows 1-3 {u[0][0]} | {u[0][1]}, rows 4-6 {u[1][0]} | {u[1][1]}):"]
+    lines += ["  " + " ".join(f"{v:13.6e}" for v in row) for row in M]
+    return lines
+
+
 def _cmd_deform(args) -> int:
-    from .machines.upr_pru.stiffness import kappa_and_deformation, stiffness
+    from .machines.upr_pru.stiffness import evaluate
     design = _design(args)
-    w = parse_wrench(args.wrench)
-    z, b, g = args.z / 1e3, np.radians(args.beta), np.radians(args.gamma)
+    w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
+    z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
     manip = design
     if args.method == "pinocchio":
         from .machines.upr_pru.model import Manipulator
         manip = Manipulator(design)
-    kappa, D = kappa_and_deformation(manip, z, b, g, w, args.method)
-    kappa, condition = float(kappa), float(np.linalg.cond(stiffness(manip, z, b, g, args.method)))
-    paper = D * np.array([1e3, 1e3, 1e3, 1, 1, 1])
+    res = evaluate(manip, z, b, g, args.method)        # raises at unreachable or singular poses
+    K = res.K_M
+    D = np.linalg.solve(K, w)                           # D_M = K_M⁻¹·W_M, κ (paper Eq. 22)
+    kappa = 1.0 / float(w @ D)
+    C = np.linalg.inv(K)
+    C = (C + C.T) / 2
+    # CLI units: D_M in mm and rad, so K_M maps (mm, rad) to (N, N·m) and C_M back.
+    K_cli, C_cli = K / TO_PAPER[None, :], C * TO_PAPER[:, None]
+    kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
+    _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
     if args.json:
         print(json.dumps({
-            "design": design.name, "method": args.method,
+            "design": {"name": design.name, "digest": design.digest()}, "method": args.method,
             "pose": {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma},
             "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
             "deformation": {"translation_mm": paper[:3].tolist(), "rotation_rad": paper[3:].tolist()},
-            "kappa_per_J": kappa, "condition_K_M": condition}, indent=2))
+            "kappa_per_J": kappa, "condition_K_M": condition,
+            "K_M": {"matrix": K_cli.tolist(), "block_units": _block_units("K_M")},
+            "C_M": {"matrix": C_cli.tolist(), "block_units": _block_units("C_M")},
+        }, indent=2, allow_nan=False))
         return 0
+    print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
           f"method: {args.method}")
     print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
     print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*paper[:3]))
     print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*paper[3:]))
-    print(f"kappa = {kappa:.6g} J^-1   (cond K_M = {condition:.3g})")
+    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    print("\n".join(_matrix_lines("K_M", K_cli) + _matrix_lines("C_M", C_cli)))
     return 0
 
 
 def _cmd_map(args) -> int:
     from . import plots
     from .machines.upr_pru import workspace
+    from .machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
     design = _design(args)
     w = parse_wrench(args.wrench)
+    z = mm_to_m(args.z)
+    check_pose_arrays(z, 0.0, 0.0)
+    warn_outside_z_range(design, z)
     if args.method == "pinocchio":
         from .machines.upr_pru.model import Manipulator
         manip = Manipulator(design)
     else:
         manip = design
     out = Path(args.out)
-    if not out.parent.is_dir():
-        raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
-    grid = workspace.orientation_grid(manip, args.z / 1e3, w, args.step, args.limit, args.method,
+    grid = workspace.orientation_grid(manip, z, w, args.step, args.limit, args.method,
                                       progress=not args.quiet)
     if not np.isfinite(grid.kappa).any():
-        raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable")
-    plots.kappa_map(grid, out)
+        raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "
+                         "(all out of reach or singular)")
+    with outputs.atomic_path(out) as tmp:
+        plots.kappa_map(grid, tmp)
     sb = ", ".join(f"{np.degrees(b):+.3f}" for b in grid.singular_beta
                    if abs(b) <= np.radians(args.limit) + np.radians(args.step))
     print(f"kappa at z = {args.z:g} mm over beta, gamma in [-{args.limit:g}, {args.limit:g}] deg "
@@ -125,39 +162,41 @@ def _cmd_map(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of every sub-command (errors raise, :func:`main` prints them)."""
     parser = _Parser(prog="pmstiff", description="Elastostatic stiffness of the 2UPR-2PRU "
                      "parallel manipulator. Command-line units: mm, degrees, N, N·m.")
     parser.add_argument("--version", action="version", version=f"pmstiff {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("report", help="reproduce the paper's checks into DIR/report.md")
-    _add_design(p)
+    add_design(p)
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
-    p.set_defaults(func=_cmd_report)
+    p.set_defaults(func=_cmd_report, out_kind="folder")
 
     p = sub.add_parser("urdf", help="write the URDF and its closure YAML")
-    _add_design(p)
+    add_design(p)
     p.add_argument("--out", default="urdf", metavar="DIR", help="output folder (default: urdf)")
-    p.set_defaults(func=_cmd_urdf)
+    p.set_defaults(func=_cmd_urdf, out_kind="folder")
 
-    p = sub.add_parser("deform", help="platform deformation D_M and stiffness index κ at a pose")
-    _add_design(p)
-    _add_pose(p)
+    p = sub.add_parser("deform", help="platform deformation D_M, K_M, C_M and stiffness index κ at a pose")
+    add_design(p)
+    add_pose(p)
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_deform)
 
     p = sub.add_parser("map", help="heat map of κ over the orientation workspace at one height")
-    _add_design(p)
-    p.add_argument("--z", type=float, required=True, help="height of o (mm)")
+    add_design(p)
+    p.add_argument("--z", type=finite_float, required=True, help="height of o (mm)")
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
-    p.add_argument("--out", default="kappa_map.png", metavar="FILE.png", help="figure to write")
-    p.add_argument("--step", type=float, default=1.0, help="grid step (deg, default 1)")
-    p.add_argument("--limit", type=float, default=40.0, help="grid half-range (deg, default 40)")
+    p.add_argument("--out", default="kappa_map.png", metavar="FILE",
+                   help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; default kappa_map.png)")
+    p.add_argument("--step", type=positive_float, default=1.0, help="grid step (deg, default 1)")
+    p.add_argument("--limit", type=positive_float, default=40.0, help="grid half-range (deg, default 40)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_map)
+    p.set_defaults(func=_cmd_map, out_kind="map")
 
     from . import validate, viewer
     validate.register(sub)
@@ -165,18 +204,84 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_outputs(args) -> None:
+    """Refuse a bad output path before any work (see :mod:`pmstiff.outputs`)."""
+    kind = getattr(args, "out_kind", None)
+    if kind == "folder":
+        outputs.check_folder(args.out, "--out")
+    elif kind == "map":
+        outputs.check_file(args.out, outputs.MAP_EXTENSIONS, "--out")
+    if getattr(args, "html", None) is not None:
+        outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+_QUIET_EXIT = False
+
+
+def _silence_opensees_at_exit() -> None:
+    """OpenSees prints "Process 0 Terminating" on stderr when the interpreter exits; once
+    openseespy is loaded, point fd 2 at /dev/null as the very last thing we do."""
+    global _QUIET_EXIT
+    if _QUIET_EXIT or not any(name.startswith("openseespy") for name in sys.modules):
+        return
+
+    def quiet() -> None:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:
+                pass
+        try:
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, 2)
+        except OSError:
+            pass
+
+    atexit.register(quiet)
+    _QUIET_EXIT = True
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code (2 on bad input, one line on stderr)."""
+    """Run the command line; returns the exit code (2 on bad input, one line on stderr).
+
+    ``--help`` and ``--version`` exit through ``SystemExit(0)`` as argparse does. Set
+    ``PMSTIFF_DEBUG=1`` to get the traceback of an unexpected error.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except PmStiffError as exc:
-        print(f"pmstiff: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("pmstiff: interrupted", file=sys.stderr)
-        return 130
+    code, error = 0, None
+    with units.display("cli"), warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            args = parser.parse_args(argv)
+            _check_outputs(args)
+            with np.errstate(all="ignore"):
+                code = args.func(args)
+        except _ArgumentError as exc:
+            code, error = 2, str(exc)
+        except PmStiffError as exc:
+            code, error = 2, str(exc)
+        except KeyboardInterrupt:
+            print("pmstiff: interrupted", file=sys.stderr)
+            code = 130
+        except Exception as exc:  # a bad input that escaped the checks: still one line
+            if os.environ.get("PMSTIFF_DEBUG") == "1":
+                raise
+            code, error = 2, f"{type(exc).__name__}: {exc} (unexpected; please report it)"
+    if error is not None:
+        print(f"pmstiff: error: {_one_line(error)}", file=sys.stderr)
+    elif code == 0:
+        seen = set()
+        for w in caught:
+            text = _one_line(w.message)
+            if issubclass(w.category, PmStiffWarning) and text not in seen:
+                seen.add(text)
+                print(f"pmstiff: warning: {text}", file=sys.stderr)
+    _silence_opensees_at_exit()
+    return code
 
 
 if __name__ == "__main__":  # pragma: no cover

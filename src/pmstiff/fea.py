@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .machines.upr_pru.design import Design
+from .machines.upr_pru.design import Design, as_design
 from .errors import InputError, SingularPoseError
 from .machines.upr_pru.kinematics import Assembly, assemble
 from .core.screws import check_wrench
@@ -153,12 +153,12 @@ def _pose_deformation(ops, design: Design, asm: Assembly, k: tuple, wrench: np.n
     return out
 
 
-def deformation(design: Design, z, beta, gamma, wrench, elements: int = 8,
+def deformation(design, z, beta, gamma, wrench, elements: int = 8,
                 penalty: float = DEFAULT_PENALTY) -> np.ndarray:
     """Platform deformation by the linear frame FE model, ``(..., 6)`` (m, rad).
 
     Args:
-        design: the manipulator.
+        design: the manipulator, a :class:`~pmstiff.Design` or a :class:`~pmstiff.Manipulator`.
         z, beta, gamma: poses (m, rad, rad), broadcastable; one FE solve per pose.
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), ``(..., 6)``.
         elements: Timoshenko beam elements per limb link.
@@ -171,13 +171,19 @@ def deformation(design: Design, z, beta, gamma, wrench, elements: int = 8,
     Raises:
         ImportError: openseespy is missing (with the install hint).
         UnreachablePoseError: a pose is out of reach. SingularPoseError: the FE model
-            cannot be solved. InputError: malformed pose, wrench or options.
+            cannot be solved. InputError: malformed design, pose, wrench or options, or
+            batch shapes that do not broadcast.
     """
+    design = as_design(design)
     elements, penalty = check_options(elements, penalty)
     w = check_wrench(wrench)
     asm = assemble(design, z, beta, gamma)
+    try:
+        shape = np.broadcast_shapes(asm.shape, w.shape[:-1])
+    except ValueError:
+        raise InputError(f"poses of shape {asm.shape} and wrench of shape {w.shape}: expected "
+                         "broadcastable batch shapes") from None
     ops = opensees()
-    shape = np.broadcast_shapes(asm.shape, w.shape[:-1])
     asm = _broadcast_assembly(asm, shape)
     w = np.broadcast_to(w, shape + (6,))
     out = np.empty(shape + (6,))

@@ -18,10 +18,14 @@ import time
 import numpy as np
 
 from . import data
+from .cli_args import int_in
 from .machines.upr_pru.design import Design
 from .errors import InputError
 from .machines.upr_pru.kinematics import random_reachable_poses
 from .report import COMPONENTS, TO_PAPER
+
+#: Most random poses ``validate --poses`` takes (each is one FE solve, a few ms).
+MAX_POSES = 10000
 #: Mattiasson (1981), tip-loaded elastica at P·L²/(E·I) = 1: horizontal shortening u/L,
 #: deflection v/L, tip rotation (rad).
 MATTIASSON_1 = (0.05643, 0.30172, 0.46135)
@@ -326,16 +330,17 @@ def sections(design: Design, fea: bool = True, nonlinear: bool = False, count: i
 
 
 def _run(args) -> int:
-    import sys
     from .fea import INSTALL_HINT, opensees
+    # Options and design first: a bad input costs no OpenSees start.
+    if args.poses < 1:
+        raise InputError(f"--poses {args.poses}: expected at least 1")
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: expected a whole number >= 0")
+    design = Design.from_toml(args.design) if args.design else Design()
     try:
         opensees()
     except ImportError:
-        print(f"pmstiff: error: the FE checks need openseespy: {INSTALL_HINT}", file=sys.stderr)
-        return 2
-    if args.poses < 1:
-        raise InputError(f"--poses {args.poses}: expected at least 1")
-    design = Design.from_toml(args.design) if args.design else Design()
+        raise InputError(f"the FE checks need openseespy: {INSTALL_HINT}") from None
     for sec in sections(design, fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear,
                         count=args.poses, seed=args.seed):
         print(f"## {sec.title}\n")
@@ -351,7 +356,8 @@ def register(subparsers) -> None:
                    help="design file (SI units); default: paper Table 1")
     p.add_argument("--fea", action="store_true", help="linear FE against the analytic model (default)")
     p.add_argument("--nonlinear", action="store_true", help="large-deformation study (corotational FE)")
-    p.add_argument("--poses", type=int, default=20,
-                   help="random poses for the linear check (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random poses (default 0)")
+    p.add_argument("--poses", type=int_in(1, MAX_POSES), default=20,
+                   help=f"random poses for the linear check (1 to {MAX_POSES}, default 20)")
+    p.add_argument("--seed", type=int_in(0, 2**63 - 1), default=0,
+                   help="seed of the random poses (a whole number >= 0, default 0)")
     p.set_defaults(func=_run)

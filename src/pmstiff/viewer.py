@@ -341,7 +341,7 @@ def register(subparsers) -> None:
 
 
 def _cmd_view(args) -> int:
-    from .cli import parse_wrench
+    from .cli_args import parse_wrench
     from .machines.upr_pru.design import Design
     from .machines.upr_pru.model import Manipulator
     design = Design.from_toml(args.design) if args.design else None

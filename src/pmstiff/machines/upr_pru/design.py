@@ -241,6 +241,23 @@ class Design:
         return hashlib.sha256(self.to_toml().encode()).hexdigest()[:12]
 
 
+def as_design(manip) -> Design:
+    """The :class:`Design` of a Design or of a Manipulator (anything whose ``.design`` is one).
+
+    Raises:
+        InputError: ``manip`` is neither.
+    """
+    if isinstance(manip, Design):
+        return manip
+    design = getattr(manip, "design", None)
+    if isinstance(design, Design):
+        return design
+    from ...errors import InputError
+    text = repr(manip)
+    raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "
+                     "pmstiff.Design or a pmstiff.Manipulator")
+
+
 def _g(x) -> str:
     return repr(float(x))                 # plain: "0.25", "-3.0", "1e+308", never np.float64(...)
 

@@ -93,6 +93,7 @@ class Assembly:
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """The batch shape ``(...)`` of the poses."""
         return self.z.shape
 
 
@@ -318,7 +319,7 @@ def _raise_unreachable(design, z, beta, gamma, margin, strokes) -> None:
     if limb <= 2:
         raise UnreachablePoseError(
             where + f"limb {limb} (UPR) needs a stroke q{limb} = {units.length(strokes[idx + (limb - 1,)])}, "
-            f"shorter than its link diameter d = {units.length(design.d)} (A{limb} almost at B{limb})")
+            f"shorter than its link diameter d = {units.length(design.d)}")
     span = np.sqrt(design.l**2 - margin[idx + (limb - 3,)])
     raise UnreachablePoseError(
         where + f"limb {limb} (PRU) needs a horizontal span of {units.length(span)} but its "

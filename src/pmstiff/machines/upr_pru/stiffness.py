@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
-from .design import Design
+from .design import Design, as_design
 from ... import units
 from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
@@ -66,16 +66,7 @@ class Stiffness:
         return self.reachable & ~self.singular
 
 
-def _design(manip) -> Design:
-    """The design of a Design or a Manipulator (anything with a ``.design`` Design)."""
-    if isinstance(manip, Design):
-        return manip
-    design = getattr(manip, "design", None)
-    if isinstance(design, Design):
-        return design
-    text = repr(manip)
-    raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "
-                     "pmstiff.Design or a pmstiff.Manipulator")
+_design = as_design
 
 
 @functools.lru_cache(maxsize=8)

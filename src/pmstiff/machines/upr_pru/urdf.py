@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .design import Design
-from ...errors import DesignError
+from ...errors import DesignError, InputError
 from .kinematics import JOINTS, LIMBS, assemble
 
 URDF_NAME = "2upr2pru.urdf"
@@ -60,20 +60,25 @@ def generate(design: Design) -> tuple[str, str]:
 def write(design: Design, out_dir: str | Path) -> tuple[Path, Path]:
     """Write ``2upr2pru.urdf`` and ``2upr2pru.closures.yaml`` into ``out_dir``.
 
-    The directory is created if needed; existing files are overwritten.
+    The directory is created if needed; existing files are overwritten. Both texts are
+    generated before anything is written.
 
     Returns:
         (urdf_path, closures_path).
 
     Raises:
         DesignError: as :func:`generate`.
+        InputError: the folder cannot be created or a file cannot be written.
     """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     urdf_text, closures_text = generate(design)
+    out_dir = Path(out_dir)
     urdf_path, closures_path = out_dir / URDF_NAME, out_dir / CLOSURES_NAME
-    urdf_path.write_text(urdf_text, encoding="utf-8", newline="\n")
-    closures_path.write_text(closures_text, encoding="utf-8", newline="\n")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        urdf_path.write_text(urdf_text, encoding="utf-8", newline="\n")
+        closures_path.write_text(closures_text, encoding="utf-8", newline="\n")
+    except OSError as exc:
+        raise InputError(f"cannot write the URDF into {str(out_dir)!r}: {exc.strerror or exc}") from None
     return urdf_path, closures_path
 
 
@@ -106,7 +111,8 @@ def joint_limits(design: Design) -> dict[str, tuple[float, float]]:
     if not asm.reachable.any():
         raise DesignError(f"design {design.name!r}: no reachable pose in z_range = {design.z_range} m, "
                           f"|beta| <= {design.beta_limit:.6g} rad, |gamma| <= {design.gamma_limit:.6g} rad; "
-                          "expected PRU links long enough to reach (l >= horizontal span)")
+                          "expected limbs that reach (PRU links l at least their horizontal span, "
+                          "UPR strokes at least the link diameter d)")
     values = [asm.joints[asm.reachable]]                                  # (N, 4, 4)
     ok = asm.reachable
     edge = ok[:, 1:, :] != ok[:, :-1, :]                                  # reach changes along β

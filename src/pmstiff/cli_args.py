@@ -1,0 +1,107 @@
+"""Command-line arguments: parsing, checking and the CLI's units (mm, deg, N, N·m).
+
+Shared by :mod:`pmstiff.cli` and the sub-commands registered elsewhere
+(:mod:`pmstiff.viewer`, :mod:`pmstiff.validate`), so none of them imports the CLI.
+Argument types raise ``argparse.ArgumentTypeError``, which argparse turns into one
+``pmstiff: error: argument --x: ...`` line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from .core.screws import check_wrench
+from .errors import InputError
+
+WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
+MM = 1e-3                     # m per mm
+DEG = math.pi / 180           # rad per deg
+
+
+def mm_to_m(value_mm: float) -> float:
+    """A CLI length (mm) in SI (m)."""
+    return float(value_mm) * MM
+
+
+def deg_to_rad(value_deg: float) -> float:
+    """A CLI angle (deg) in SI (rad)."""
+    return float(value_deg) * DEG
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
+    value = _number(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    value = finite_float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number > 0")
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    value = finite_float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number >= 0")
+    return value
+
+
+def int_in(low: int, high: int):
+    """argparse type: an integer in [low, high]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{value}: expected a whole number from {low} to {high}")
+        return value
+    parse.__name__ = f"int in [{low}, {high}]"
+    return parse
+
+
+def parse_wrench(text: str) -> np.ndarray:
+    """``"Fx,Fy,Fz,Mx,My,Mz"`` (N, N·m) → array of 6 floats.
+
+    Raises:
+        InputError: not six comma-separated finite numbers, or a component the library
+            refuses (:func:`pmstiff.core.screws.check_wrench`).
+    """
+    parts = [p for p in str(text).replace(" ", "").split(",")]
+    values = None
+    if len(parts) == 6:
+        try:
+            values = np.array([float(p) for p in parts])
+        except ValueError:
+            values = None
+    if values is None or not np.isfinite(values).all():
+        raise InputError(f"wrench {text!r}: expected six comma-separated numbers {WRENCH_HELP}")
+    return check_wrench(values)
+
+
+def add_design(p) -> None:
+    """``--design FILE.toml``."""
+    p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
+
+
+def add_pose(p) -> None:
+    """``--z`` (mm), ``--beta``, ``--gamma`` (deg), all required finite numbers."""
+    p.add_argument("--z", type=finite_float, required=True, help="height of o (mm)")
+    p.add_argument("--beta", type=finite_float, required=True, help="rotation β about y (deg)")
+    p.add_argument("--gamma", type=finite_float, required=True, help="rotation γ about u (deg)")

@@ -169,9 +169,10 @@ def test_closures_yaml(texts, model):
 
 def test_yaml_floats_stay_floats():
     # PyYAML (YAML 1.1) reads "1e-05" as a string: the writer must add a dot
-    design = Design(E=1e16, d=2e-5)
+    # (E above 1e13 Pa is refused by Design, so the large case is its top, 1e13.)
+    design = Design(E=1e13, d=2e-5)
     doc = yaml.safe_load(urdf.generate(design)[1])
-    assert doc["design"]["E"] == 1e16 and isinstance(doc["design"]["E"], float)
+    assert doc["design"]["E"] == 1e13 and isinstance(doc["design"]["E"], float)
     assert doc["design"]["d"] == 2e-5 and isinstance(doc["design"]["d"], float)
     assert doc["flexible_links"]["pru3"]["section"]["d"] == 2e-5
 

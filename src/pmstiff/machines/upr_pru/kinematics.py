@@ -73,7 +73,7 @@ class Assembly:
         link_length: ``(..., 4)`` length of each flexible link |B A| (m).
         reachable: ``(...)`` False where a limb cannot reach: a PRU link too short for
             its horizontal span, or a UPR stroke shorter than the link diameter d
-            (q, B, joints and link_length are NaN there).
+            (that limb's q, B, joints and link_length are NaN).
         margin: ``(..., 2)`` the radicand of Eq. 4 for limbs 3 and 4 (m²); zero at the
             inverse-kinematic singularity (PRU link parallel to x).
     """
@@ -214,9 +214,12 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
     joints[..., 2:, 1] = theta_r
     joints[..., 2:, 2] = beta[..., None] - theta_r
     joints[..., 2:, 3] = gamma[..., None]
-    out = ~reachable
-    if out.any():
-        q[out], B[out], joints[out], link_length[out] = np.nan, np.nan, np.nan, np.nan
+    short = strokes < design.d                                            # a collapsed UPR limb
+    if short.any():
+        q[..., :2][short] = np.nan
+        B[..., :2, :][short] = np.nan
+        joints[..., :2, :][short] = np.nan
+        link_length[..., :2][short] = np.nan
     return Assembly(z=z, beta=beta, gamma=gamma, R=R, p=p, A=A, B=B, q=q, joints=joints,
                     link_length=link_length, reachable=reachable, margin=margin)
 

@@ -10,25 +10,36 @@ import numpy as np
 
 
 def _translation(p) -> np.ndarray:
+    """``(4, 4)`` homogeneous translation by ``p`` (m)."""
     T = np.eye(4)
     T[:3, 3] = p
     return T
 
 
-def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1) -> None:
-    """Cylinder + cone(s) from ``start`` (m) along ``vector``, ``length`` m long (2 heads: moment)."""
+def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1,
+           on_top: bool = False) -> None:
+    """Cylinder + cone(s) from ``start`` (m) along ``vector``, ``length`` m long (2 heads: moment).
+
+    ``on_top``: drawn over the scene (no depth test, rendered last), so that no body hides it."""
     y = np.asarray(vector, float) / np.linalg.norm(vector)         # meshcat cylinders run along y
     x = np.cross(y, [0.0, 0.0, 1.0] if abs(y[2]) < 0.9 else [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
     T = _translation(start)
     T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
     node.set_transform(T)
-    head, mat = min(6 * radius, 0.4 * length), mg.MeshPhongMaterial(color=colour)
-    node["shaft"].set_object(mg.Cylinder(length - head, radius), mat)
-    node["shaft"].set_transform(_translation([0, (length - head) / 2, 0]))
-    for k in range(heads):
-        node[f"head{k}"].set_object(mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.2 * radius), mat)
-        node[f"head{k}"].set_transform(_translation([0, length - head / 2 - 0.7 * k * head, 0]))
+    head = min(6 * radius, 0.4 * length)
+    # three.js draws transparent objects after opaque ones, in renderOrder: with no depth test
+    # an arrow drawn last shows through the platform and the links.
+    mat = (mg.MeshPhongMaterial(color=colour, transparent=True, opacity=1.0, depthTest=False)
+           if on_top else mg.MeshPhongMaterial(color=colour))
+    parts = [("shaft", mg.Cylinder(length - head, radius), (length - head) / 2)]
+    parts += [(f"head{k}", mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.2 * radius),
+               length - head / 2 - 0.7 * k * head) for k in range(heads)]
+    for name, geometry, y in parts:
+        node[name].set_object(geometry, mat)
+        node[name].set_transform(_translation([0, y, 0]))
+        if on_top:
+            node[name].set_property("renderOrder", 10)
 
 
 def _tube(mg, points: np.ndarray, radius: float, sides: int = 10):
@@ -124,6 +135,8 @@ def project(camera: dict, points, window: tuple[int, int] = (800, 600)) -> np.nd
 
 
 def _robot(vis, manip, q):
+    """Pinocchio's MeshcatVisualizer of ``manip``'s visuals at ``q`` under ``pinocchio/``, on a
+    white-to-grey background without the grid."""
     from pinocchio.visualize import MeshcatVisualizer
     with contextlib.redirect_stdout(io.StringIO()):
         viz = MeshcatVisualizer(manip.model, manip.visual_model, manip.visual_model)

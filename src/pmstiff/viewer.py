@@ -32,7 +32,7 @@ from .machines.upr_pru.kinematics import LIMBS
 from .scene import _arrow, _camera, _legend, _robot, _translation, _tube, _visual_points, project
 from .stills import BrowserNotFoundError, browser, render_png, report_section, still
 
-__all__ = ["Server", "Viewer", "show", "animate_helix", "still", "render_png", "browser", "project",
+__all__ = ["Server", "Viewer", "show", "title", "animate_helix", "still", "render_png", "browser", "project",
            "report_section", "register", "BrowserNotFoundError"]
 
 # Run as ``python -c``: the bridge with its web server on 127.0.0.1 (0.3.2's listen() has no
@@ -56,7 +56,7 @@ try:
 except KeyboardInterrupt:
     pass
 """
-_GHOSTS = ("upr1_B_0", "upr1_piston_0", "upr2_B_0", "upr2_piston_0", "pru3_B_0", "pru4_B_0", "platform_0")
+_LINKS = ("upr1_B_0", "upr1_piston_0", "upr2_B_0", "upr2_piston_0", "pru3_B_0", "pru4_B_0")   # the beams
 _COLOURS = dict(platform=0xE07B22, line=0xC8102E, force=0xB22222, moment=0x1F4EB4,
                 limb_force=0x2E8B57, limb_moment=0x8A2BE2)
 
@@ -137,6 +137,9 @@ class Viewer:
         if "camera" in self.info:
             _legend(self.vis, mg, legend, self.info["camera"])
         text = "<br>".join(markup.escape(t).replace("  ", "&nbsp;&nbsp;") for t in legend)
+        if "title" in self.info:                        # the browser tab names machine and pose
+            page = page.replace("<title>MeshCat</title>",
+                                f"<title>{markup.escape(self.info['title'])} — pmstiff</title>", 1)
         page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
                             'font:13px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
                             f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
@@ -195,13 +198,18 @@ def _start(build, html, open_browser: bool) -> Viewer:
 
 def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = None,
          limb_wrenches: bool = False, open_browser: bool = False) -> Viewer:
-    """Draw a pose, its deformation under ``wrench`` and the deflected limbs in meshcat.
+    """Draw a pose and the elastically deformed mechanism under ``wrench`` in meshcat.
+
+    Ghost: the undeformed mechanism. Solid: the deformed one, magnified ``scale`` times to
+    first order (:func:`~pmstiff.machines.upr_pru.beam_shape.deformed_shape`): the platform
+    moved by D_M, each limb's passive joints moved by their share of it and its link drawn as
+    its deflected beam, so limbs and joints meet the deformed platform.
 
     Args:
         manip: a :class:`~pmstiff.machines.upr_pru.model.Manipulator` (or a :class:`~pmstiff.machines.upr_pru.design.Design`).
         pose: (z, beta, gamma) in m, rad, rad.
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), not zero.
-        scale: magnification of D_M and of the beam deflections (dimensionless, >= 0).
+        scale: magnification of every displacement (dimensionless, >= 0).
         html: write the self-contained page there and stop the server.
         limb_wrenches: also draw each limb's share of the load at A_i.
         open_browser: open ``url`` in the default browser.
@@ -210,9 +218,11 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
         the :class:`Viewer`: live (close it, or use ``with``) unless ``html`` is given.
 
     Raises:
-        InputError: bad pose, wrench or scale. UnreachablePoseError, SingularPoseError:
-        see :func:`pmstiff.machines.upr_pru.stiffness.evaluate`. PmStiffError: the server did not start.
+        InputError: bad pose, wrench or scale (also a scale so large that the drawing is not
+        finite; nothing is written then). UnreachablePoseError, SingularPoseError: see
+        :func:`pmstiff.machines.upr_pru.stiffness.evaluate`. PmStiffError: the server did not start.
     """
+    from .machines.upr_pru.beam_shape import deformed_shape
     from .machines.upr_pru.design import Design
     from .machines.upr_pru.model import Manipulator
     from .machines.upr_pru.stiffness import deformation, evaluate
@@ -221,35 +231,77 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
         z, beta, gamma = (float(v) for v in pose)
     except (TypeError, ValueError):
         raise InputError(f"pose = {pose!r}: expected (z, beta, gamma) in m, rad, rad") from None
+    try:
+        scale = float(scale)
+    except (TypeError, ValueError):
+        raise InputError(f"scale = {scale!r}: expected a finite number >= 0") from None
     if not (np.isfinite(scale) and scale >= 0):
         raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
     w = np.asarray(wrench, float)
     D = deformation(manip, z, beta, gamma, w)
     stiff = evaluate(manip, z, beta, gamma)
-    return _start(lambda vis, mg: _scene(vis, mg, manip, (z, beta, gamma), w, D, stiff,
-                                         float(scale), limb_wrenches), html, open_browser)
+    shape = deformed_shape(manip, z, beta, gamma, D, stiff.W_L, stiff.C_L, scale)   # before any server
+    return _start(lambda vis, mg: _scene(vis, mg, manip, (z, beta, gamma), w, D, stiff, shape,
+                                         limb_wrenches), html, open_browser)
 
 
-def _scene(vis, mg, manip, pose, w, D, stiff, scale: float, limb_wrenches: bool) -> dict:
+def title(manip, pose) -> str:
+    """The scene's title: the machine, its design and the pose in mm and deg."""
+    z, beta, gamma = pose
+    return (f"2UPR–2PRU ({manip.design.name}): z = {1e3 * z:.6g} mm, β = {np.degrees(beta):.6g}°, "
+            f"γ = {np.degrees(gamma):.6g}°")
+
+
+def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
+    """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
+    (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
+    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+    verts, faces = [], []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            quad = np.zeros((4, 3))
+            quad[:, axis] = side
+            quad[:, [(axis + 1) % 3, (axis + 2) % 3]] = signs if side > 0 else signs[::-1]
+            base = len(verts) * 4
+            verts.append(quad * half)
+            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    local = np.vstack(verts)
+    world = local @ oMg[:3, :3].T + oMg[:3, 3]
+    return mg.TriangularMeshGeometry(world @ motion[:3, :3].T + motion[:3, 3] - origin, np.array(faces))
+
+
+def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dict:
     import pinocchio as pin
-    from .machines.upr_pru.beam_shape import limb_centre_lines, limb_wrenches as shares, wrench_at
+    from .machines.upr_pru.beam_shape import limb_wrenches as shares, wrench_at
+    scale = shape.scale
     viz = _robot(vis, manip, manip.configuration(*pose))
-    for name in _GHOSTS:
-        vis[f"pinocchio/visuals/{name}"].set_property(
-            "color", [0.2, 0.45, 0.8, 0.25] if name == "platform_0" else [0.45, 0.45, 0.5, 0.3])
+    for g in manip.visual_model.geometryObjects:                 # the undeformed mechanism: ghost
+        vis[f"pinocchio/visuals/{g.name}"].set_property(
+            "color", [0.2, 0.45, 0.8, 0.25] if g.name == "platform_0" else [0.45, 0.45, 0.5, 0.25])
+    with contextlib.redirect_stdout(io.StringIO()):
+        viz.loadViewerModel(rootNodeName="deformed")              # the same visuals, moved below
+    for gid, g in enumerate(manip.visual_model.geometryObjects):
+        node, oMg = vis[f"deformed/visuals/{g.name}"], viz.visual_data.oMg[gid]
+        if g.name in _LINKS or g.name == "platform_0":            # drawn as beams, as a mesh
+            node.delete()
+            continue
+        t = scale * shape.body_twist[g.parentJoint]
+        T = _translation(shape.moved(oMg.translation, g.parentJoint))
+        T[:3, :3] = pin.exp3(t[3:]) @ oMg.rotation               # joints are drawn at their centres
+        node.set_transform(T)
     A, B, o = manip.link_endpoints(*pose)
     gid = manip.visual_model.getGeometryId("platform_0")
-    box, oMg = manip.visual_model.geometryObjects[gid].geometry, viz.visual_data.oMg[gid]
-    E = pin.exp3(scale * D[3:])                                 # rotation about o, magnified
-    T = _translation(o + scale * D[:3] + E @ (oMg.translation - o))
-    T[:3, :3] = E @ oMg.rotation
-    vis["pmstiff/platform"].set_object(mg.Box(2 * box.halfSide),
-                                       mg.MeshPhongMaterial(color=_COLOURS["platform"], opacity=0.8))
-    vis["pmstiff/platform"].set_transform(T)
-    lines, _ = limb_centre_lines(manip.design, A, B, o, stiff.W_L, stiff.C_L, D, scale)
-    for name, line in zip(LIMBS, lines):
-        vis[f"pmstiff/centre_lines/{name}"].set_object(_tube(mg, line, 0.3 * manip.design.d),
-                                                       mg.MeshPhongMaterial(color=_COLOURS["line"]))
+    box, oMg = manip.visual_model.geometryObjects[gid].geometry, viz.visual_data.oMg[gid].homogeneous
+    o_moved = shape.platform[:3, :3] @ o + shape.platform[:3, 3]
+    vis["pmstiff/platform"].set_object(_box_mesh(mg, box.halfSide, oMg, shape.platform, o_moved),
+                                       mg.MeshPhongMaterial(color=_COLOURS["platform"], opacity=0.8,
+                                                            transparent=True))
+    vis["pmstiff/platform"].set_transform(_translation(o_moved))
+    lines = shape.centre_lines
+    for name, line in zip(LIMBS, lines):                          # vertices near the tip: float32
+        node = vis[f"pmstiff/centre_lines/{name}"]
+        node.set_object(_tube(mg, line - line[-1], 0.4 * manip.design.d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
+        node.set_transform(_translation(line[-1]))
     size = float(np.ptp(np.vstack([A, B, o[None]]), axis=0).max())
     limb_w = shares(stiff.W_L, stiff.C_L, D)
     f_A, m_A = wrench_at(limb_w, o, A)
@@ -257,24 +309,34 @@ def _scene(vis, mg, manip, pose, w, D, stiff, scale: float, limb_wrenches: bool)
     per_N = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, :3], f_A[:4 * extra]]), axis=-1).max(), 1e-300)
     per_Nm = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, 3:], m_A[:4 * extra]]), axis=-1).max(), 1e-300)
     r, tips = 0.008 * size, [_visual_points(viz)]              # framing ignores the scale
-    arrows = [("arrows/force", o - w[:3] * per_N, w[:3] * per_N, r, "force", 1),   # F ends at o
+    # The force ends on the platform's circumscribed sphere (not inside the box); the arrows are
+    # drawn over the scene, so a load behind the platform stays visible.
+    gap = float(np.linalg.norm(box.halfSide))
+    f_dir = w[:3] / max(np.linalg.norm(w[:3]), 1e-300)
+    arrows = [("arrows/force", o - w[:3] * per_N - gap * f_dir, w[:3] * per_N, r, "force", 1),
               ("arrows/moment", o, w[3:] * per_Nm, r, "moment", 2)]
     for k in range(4 * extra):
         arrows += [(f"limb_wrenches/{LIMBS[k]}/force", A[k], f_A[k] * per_N, 0.6 * r, "limb_force", 1),
                    (f"limb_wrenches/{LIMBS[k]}/moment", A[k], m_A[k] * per_Nm, 0.6 * r, "limb_moment", 2)]
+    drawn = {}
     for path, start, vec, radius, colour, heads in arrows:
         if np.linalg.norm(vec) > 1e-6 * size:
-            _arrow(vis[f"pmstiff/{path}"], mg, start, vec, np.linalg.norm(vec), radius, _COLOURS[colour], heads)
+            _arrow(vis[f"pmstiff/{path}"], mg, start, vec, np.linalg.norm(vec), radius, _COLOURS[colour], heads,
+                   on_top=True)
             tips.append(np.array([start, start + vec]))
+            drawn[path] = (start, start + vec)
     view = _camera(vis, np.vstack(tips))
-    legend = [f"× {scale:g}: deformation, limb deflection", "ghost: undeformed platform",
+    heading = title(manip, pose)
+    legend = [heading, f"× {scale:g}: deformation, limb deflection, joint motion (first order)",
+              "ghost: undeformed mechanism",
               f"|δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad",
               f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N", f"    arrow 1 m ≙ {1 / per_N:.4g} N",
               f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m", f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m",
-              "red: limb centre lines (Timoshenko)"] + ["green / violet: limb force / moment at A_i"] * extra
+              "red: limb links, deflected beams (Timoshenko)"] + ["green / violet: limb force / moment at A_i"] * extra
     _legend(vis, mg, legend, view)
-    return dict(legend=legend, camera=view, scale=scale, D_M=D, centre_lines=lines, platform=T,
-                limb_wrenches=limb_w, force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
+    return dict(legend=legend, title=heading, camera=view, scale=scale, D_M=D, centre_lines=lines,
+                platform=shape.platform, shape=shape, arrows=drawn, limb_wrenches=limb_w,
+                force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
 
 
 def animate_helix(html: str | Path | None = None, design=None, t=None, fps: float = 10.0,

@@ -158,3 +158,132 @@ def limb_centre_lines(design: Design, A, B, o, W_L, C_L, D_M, scale: float = 1.0
     f, m = wrench_at(w, o, A)
     field = cantilever(design, B, A, f, m, n)
     return field.deflected(scale), field
+
+
+_RESIDUAL_TOL = 1e-9     # relative residual of D_M − t_k = J_k·dq_k accepted (round-off level)
+
+
+@dataclass(frozen=True)
+class DeformedShape:
+    """The elastically deformed mechanism at one pose, magnified by ``scale`` for drawing.
+
+    Each limb's platform twist is D_M = J_k·dq_k + t_k (first order): J_k its four joint twists
+    at o (Pinocchio), dq_k its joint motions, t_k its beam's tip deflection twist carried to o.
+    Every drawn point is X + scale·u(X), u the first-order displacement field, as a finite-element
+    post-processor draws a deformed shape: on a rigid body with twist (v, ω) at o,
+    u = v + ω × (X − o); on a beam, the motion of its clamp (the body before the joint at A)
+    plus the cantilever field of :func:`cantilever`. The joints at A turn about A, so the beam's
+    tip and the platform's joint A_i move alike: limbs and platform meet exactly (to round-off)
+    at any magnification, and every part is magnified by the same ``scale``. The price of a
+    first-order picture: a body turned by scale·|ω| is drawn stretched by √(1 + (scale·|ω|)²).
+
+    Attributes:
+        scale: the magnification (dimensionless).
+        dq: ``(4, 4)`` joint motions per limb, URDF order (rad | m), not magnified.
+        residual: ``(4,)`` relative residual |J·dq − (D_M − t)| / |D_M| (rotations × the
+            mechanism's size), round-off level.
+        beam_twist: ``(4, 6)`` the beams' tip deflection twists t_k at o, base axes (m, rad).
+        body_twist: ``(njoints, 6)`` twist at o of each Pinocchio joint body (m, rad), not
+            magnified; the platform's is D_M, the base's 0.
+        platform: ``(4, 4)`` affine map of the platform's points, X ↦ X + scale·(δ + δθ × (X − o)).
+        B, A: ``(4, 3)`` the moved beam ends (m).
+        centre_lines: ``(4, n, 3)`` drawn beam centre lines from the moved B to the moved A (m).
+        deflection: ``(4,)`` magnified displacement of each A_i, scale·|δ + δθ × (A_i − o)| (m).
+        origin: ``(3,)`` o, where the twists are given (m).
+    """
+
+    scale: float
+    dq: np.ndarray
+    residual: np.ndarray
+    beam_twist: np.ndarray
+    body_twist: np.ndarray
+    platform: np.ndarray
+    B: np.ndarray
+    A: np.ndarray
+    centre_lines: np.ndarray
+    deflection: np.ndarray
+    origin: np.ndarray
+
+    def moved(self, points, joint: int) -> np.ndarray:
+        """Drawn position X + scale·(v + ω × (X − o)) of ``(..., 3)`` points (m) on joint body ``joint``."""
+        X = np.asarray(points, float)
+        t = self.scale * self.body_twist[joint]
+        return X + t[:3] + np.cross(t[3:], X - self.origin)
+
+
+def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, scale: float = 1.0,
+                   n: int = 30) -> DeformedShape:
+    """Passive joint motions and the drawn (magnified, first-order) deformed mechanism at one pose.
+
+    Args:
+        manip: a :class:`~pmstiff.machines.upr_pru.model.Manipulator`.
+        z, beta, gamma: the pose (m, rad, rad).
+        D_M: ``(6,)`` platform deformation at o, base axes (m, rad), from the stiffness solution.
+        W_L, C_L: ``(4, 6, 3)``, ``(4, 3, 3)`` the pose's limb wrench bases and compliances.
+        scale: magnification of every displacement (>= 0). n: stations per beam (>= 2).
+
+    Returns:
+        the :class:`DeformedShape`.
+
+    Raises:
+        InputError: bad shapes, a negative scale, or a scale so large that the drawn
+            coordinates are not finite. PmStiffError: the joint motions do not reproduce D_M
+            (residual above round-off: W_L, C_L or D_M do not belong to this pose).
+    """
+    from ...errors import PmStiffError
+    from .kinematics import JOINTS, LIMBS
+    D = np.asarray(D_M, float)
+    if D.shape != (6,) or not np.isfinite(D).all():
+        raise InputError(f"D_M of shape {D.shape}: expected a finite (6,) deformation (m, rad)")
+    if not (isinstance(scale, (int, float, np.floating, np.integer)) and np.isfinite(scale) and scale >= 0):
+        raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
+    model, scale = manip.model, float(scale)
+    J = manip.limb_jacobians(z, beta, gamma)                        # (4, 6, 4) twists at o
+    A, B, o = manip.link_endpoints(z, beta, gamma)
+    w = limb_wrenches(W_L, C_L, D)
+    f, m = wrench_at(w, o, A)
+    field = cantilever(manip.design, B, A, f, m, n)
+    theta_L = field.theta[:, -1]
+    t = np.concatenate([field.u[:, -1] + np.cross(theta_L, o - A), theta_L], axis=-1)
+    # Passive motions: W_kᵀ·(D_M − C_beam·W_k·f_k) = W_kᵀ·D_M − C_L·f_k = 0, so D_M − t_k is
+    # reciprocal to the limb's wrenches, i.e. a motion of its passive joints (paper Eq. 21's
+    # kinematics); the locked actuator's dq comes out ~0. Rotations weighted by the size.
+    size = float(np.ptp(np.vstack([A, B]), axis=0).max())
+    S = np.r_[np.ones(3), np.full(3, size)]
+    dq, residual = np.empty((4, 4)), np.empty(4)
+    for k in range(4):
+        rhs = D - t[k]
+        dq[k] = np.linalg.lstsq(S[:, None] * J[k], S * rhs, rcond=None)[0]
+        residual[k] = np.linalg.norm(S * (J[k] @ dq[k] - rhs)) / max(np.linalg.norm(S * D), 1e-300)
+    if not (residual <= _RESIDUAL_TOL).all():
+        raise PmStiffError(f"limb joint motions leave a residual {residual.max():.3g} of D_M "
+                           f"(expected <= {_RESIDUAL_TOL:g}): W_L, C_L and D_M do not belong to this pose")
+    frames = manip.closures["flexible_links"]
+    twist = np.zeros((model.njoints, 6))
+    lines = np.empty((4, n, 3))
+    with np.errstate(all="ignore"):                                 # overflow is checked below
+        for k, limb in enumerate(LIMBS):
+            ids = [int(model.getJointId(f"{limb}_{j}")) for j in JOINTS[limb]]
+            fA = model.frames[int(model.getFrameId(frames[limb]["to"]))]
+            first = ids.index(int(fA.parentJoint))                  # the first joint at A
+            for i, j in enumerate(ids):                             # the beam sits before A
+                twist[j] = J[k][:, :i + 1] @ dq[k, :i + 1] + (t[k] if i >= first else 0.0)
+            clamp = scale * twist[ids[first - 1]]
+            X = field.points[k]
+            lines[k] = X + clamp[:3] + np.cross(clamp[3:], X - o) + scale * field.u[k]
+        sD = scale * D
+        P = np.eye(4)                                               # X ↦ X + sδ + sδθ × (X − o)
+        P[:3, :3] += _skew3(sD[3:])
+        P[:3, 3] = sD[:3] - _skew3(sD[3:]) @ o
+        deflection = np.linalg.norm(sD[:3] + np.cross(sD[3:], A - o), axis=-1)
+    if not all(np.isfinite(v).all() for v in (lines, P, deflection, scale * twist)):
+        raise InputError(f"scale = {scale:g}: the magnified deformation is not finite; expected a "
+                         "smaller magnification")
+    return DeformedShape(scale=scale, dq=dq, residual=residual, beam_twist=t, body_twist=twist,
+                         platform=P, B=lines[:, 0].copy(), A=lines[:, -1].copy(), centre_lines=lines,
+                         deflection=deflection, origin=o)
+
+
+def _skew3(v) -> np.ndarray:
+    """[v]× with [v]×·x = v × x, ``(3, 3)``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

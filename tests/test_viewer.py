@@ -22,6 +22,7 @@ import pytest
 from scipy.linalg import expm
 
 from pmstiff import Design, InputError
+from pmstiff.errors import PmStiffError
 from pmstiff.machines.upr_pru.beam_shape import cantilever, limb_wrenches, wrench_at
 from pmstiff.machines.upr_pru.compliance import beam_compliance
 from pmstiff.data import paper_tables
@@ -163,38 +164,150 @@ def test_live_server_listens_on_loopback_only_and_stops(manip):
         socket.create_connection(("127.0.0.1", web), timeout=2).close()
 
 
+def _page_commands(path) -> list[dict]:
+    """The meshcat commands packed into a saved page (what the browser replays)."""
+    import umsgpack
+    blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", Path(path).read_text())
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _vertices(obj: dict) -> np.ndarray:
+    pos = obj["geometries"][0]["data"]["attributes"]["position"]
+    raw = pos["array"].data if hasattr(pos["array"], "data") else pos["array"]
+    return np.frombuffer(raw, dtype=np.float32).reshape(-1, pos["itemSize"]).astype(float)
+
+
+def _expected_platform_joints(manip, pose, wrench, scale):
+    """A_i + scale·(δ + δθ × (A_i − o)): the platform joints moved with the platform, from D_M."""
+    A, _, o = manip.link_endpoints(*pose)
+    D = deformation(manip, *pose, wrench)
+    return A + scale * (D[:3] + np.cross(D[3:], A - o)), scale * np.linalg.norm(
+        D[:3] + np.cross(D[3:], A - o), axis=-1)
+
+
+POSES_LOADS = [(POSE3, CASE3["wrench"]),
+               ((0.55, 0.1, -0.3), [0.0, 0.0, -500.0, 10.0, 0.0, 0.0]),
+               ((0.70, -0.4, 0.2), [300.0, -50.0, 20.0, 0.0, 5.0, -7.0]),
+               ((0.48, 0.6, 0.65), [-40.0, 80.0, 0.0, 0.0, 0.0, 30.0])]
+
+
+@pytest.mark.parametrize("pose, wrench", POSES_LOADS)
+def test_deformed_shape_limbs_meet_the_deformed_platform(manip, pose, wrench):
+    """The limbs' drawn ends are the platform's joints moved with D_M, at any magnification;
+    the passive motions reproduce D_M, leave the actuators still and agree with Pinocchio."""
+    from pmstiff.machines.upr_pru.beam_shape import deformed_shape
+    s, D = evaluate(manip, *pose), deformation(manip, *pose, wrench)
+    A, B, o = manip.link_endpoints(*pose)
+    for scale in (1.0, 2000.0, 1e5):
+        shape = deformed_shape(manip, *pose, D, s.W_L, s.C_L, scale)
+        target, magnified = _expected_platform_joints(manip, pose, wrench, scale)
+        np.testing.assert_allclose(shape.deflection, magnified, rtol=1e-12)
+        gap = np.linalg.norm(shape.centre_lines[:, -1] - target, axis=-1)
+        assert (gap <= 1e-6 * magnified).all(), (scale, gap / magnified)
+        moved = shape.platform[:3, :3] @ A.T + shape.platform[:3, 3, None]     # the platform's map
+        np.testing.assert_allclose(moved.T, target, rtol=0, atol=1e-9 * magnified.max())
+        for k, frame in enumerate(manip.to_frames):                # the joint bodies at A_i
+            joint = manip.model.frames[manip.model.getFrameId(frame)].parentJoint
+            gap = np.linalg.norm(shape.moved(A[k], joint) - target[k])
+            assert gap <= 1e-6 * magnified[k]
+    assert shape.residual.max() < 1e-12
+    # The locked actuators do not move (upr: p is third, pru: p is first).
+    actuated = shape.dq[[0, 1, 2, 3], [2, 2, 0, 0]]
+    assert np.abs(actuated).max() <= 1e-9 * np.abs(shape.dq).max()
+    assert np.abs(shape.dq).max() > 1e-7                            # a real motion, not zero
+    # Beam twist t_k = C_beam·w_k (compliance.py), and D_M − t_k is a passive motion: reciprocal
+    # to the limb's wrenches, W_kᵀ·(D_M − t_k) = 0.
+    w = limb_wrenches(s.W_L, s.C_L, D)
+    for k in range(4):
+        t = beam_compliance(manip.design, A[k], B[k], o) @ w[k]
+        np.testing.assert_allclose(shape.beam_twist[k], t, rtol=1e-9, atol=1e-12 * np.abs(t).max())
+        assert np.abs(s.W_L[k].T @ (D - t)).max() <= 1e-9 * np.abs(s.W_L[k].T @ D).max()
+    # Bodies before the beam: their twists are Pinocchio's, by central differences of the
+    # forward kinematics at q ± ε·dq (independent of limb_jacobians).
+    model, q, eps = manip.model, manip.configuration(*pose), 1e-2
+    v = np.zeros(model.nv)
+    v[manip._limb_columns.ravel()] = eps * shape.dq.ravel()
+    d0, dp, dm = model.createData(), model.createData(), model.createData()
+    pin.forwardKinematics(model, d0, q)
+    pin.forwardKinematics(model, dp, pin.integrate(model, q, v))
+    pin.forwardKinematics(model, dm, pin.integrate(model, q, -v))
+    for name in ("upr1_u2", "upr2_p", "pru3_r", "pru4_r"):
+        j = model.getJointId(name)
+        twist = (pin.log6(dp.oMi[j] * d0.oMi[j].inverse()).vector
+                 - pin.log6(dm.oMi[j] * d0.oMi[j].inverse()).vector) / (2 * eps)   # at O
+        twist_o = np.r_[twist[:3] + np.cross(twist[3:], o), twist[3:]]
+        np.testing.assert_allclose(twist_o, shape.body_twist[j], rtol=0, atol=1e-8 * np.abs(shape.dq).max())
+
+
+def test_deformed_shape_refuses_a_non_finite_magnification(manip):
+    from pmstiff.machines.upr_pru.beam_shape import deformed_shape
+    s, D = evaluate(manip, *POSE3), deformation(manip, *POSE3, CASE3["wrench"])
+    with pytest.raises(InputError, match="scale = 1e.308: the magnified deformation is not finite"):
+        deformed_shape(manip, *POSE3, D, s.W_L, s.C_L, 1e308)
+    with pytest.raises(InputError, match="scale = -1"):
+        deformed_shape(manip, *POSE3, D, s.W_L, s.C_L, -1.0)
+    other = evaluate(manip, 0.5, 0.1, 0.1)                               # limbs of another pose
+    with pytest.raises(PmStiffError, match="residual"):
+        deformed_shape(manip, *POSE3, D, other.W_L, other.C_L)
+
+
 def test_scene_geometry_numbers(manip, tmp_path):
+    """The saved page, as the browser replays it: each limb's drawn beam ends on its platform
+    joint, both where the deformed platform puts them; the undeformed mechanism is a ghost."""
     from pmstiff import viewer
     scale = 2000.0
     v = viewer.show(manip, POSE3, CASE3["wrench"], scale, html=tmp_path / "s.html", limb_wrenches=True)
     assert v.closed and _children_running_meshcat() == [] and v.url == (tmp_path / "s.html").as_uri()
     page = (tmp_path / "s.html").read_text()
     assert "MeshCat.Viewer" in page and "arrow 1 m ≙" in page and "http://127.0.0.1" not in page
-    # Centre lines: start at B, end at A + scale·(tip displacement of C_beam·w, compliance.py).
+    heading = "2UPR–2PRU (Table 1 (paper)): z = 600 mm, β = 30°, γ = 30°"
+    assert f"<title>{heading} — pmstiff</title>" in page and v.info["legend"][0] == heading
+    cmds = _page_commands(tmp_path / "s.html")
+    T = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
+    obj = {c["path"]: c["object"] for c in cmds if c["type"] == "set_object"}
+    assert all(np.isfinite(M).all() for M in T.values())
+    assert all(np.isfinite(_vertices(ob)).all() for ob in obj.values()
+               if ob.get("geometries") and "attributes" in ob["geometries"][0].get("data", {}))
+    target, magnified = _expected_platform_joints(manip, POSE3, CASE3["wrench"], scale)
     A, B, o = manip.link_endpoints(*POSE3)
-    s, D = evaluate(manip, *POSE3), deformation(manip, *POSE3, CASE3["wrench"])
-    lines = v.info["centre_lines"]
-    assert lines.shape == (4, 30, 3)
-    np.testing.assert_allclose(lines[:, 0], B, atol=1e-15)
-    for k, w in enumerate(limb_wrenches(s.W_L, s.C_L, D)):
-        twist = beam_compliance(manip.design, A[k], B[k], o) @ w
-        np.testing.assert_allclose(lines[k, -1], A[k] + scale * (twist[:3] + np.cross(twist[3:], A[k] - o)),
-                                   rtol=0, atol=1e-12)
-    assert np.linalg.norm(lines[:, -1] - A, axis=-1).min() > 1e-3      # visible: > 1 mm drawn
-    # Deformed platform = rigid motion (exp(scale·δθ) about o, then scale·δ) of the ghost box.
+    for k, limb in enumerate(("upr1", "upr2", "pru3", "pru4")):
+        path = f"/meshcat/pmstiff/centre_lines/{limb}"
+        ring = _vertices(obj[path])[-10:]                          # the tube's last ring (10 sides)
+        tip = T[path][:3, 3] + ring.mean(0)
+        start = T[path][:3, 3] + _vertices(obj[path])[:10].mean(0)
+        joint = T[f"/meshcat/deformed/visuals/{limb}_A_0"][:3, 3]   # the drawn platform joint
+        assert np.linalg.norm(tip - joint) <= 1e-6 * magnified[k]
+        assert np.linalg.norm(joint - target[k]) <= 1e-6 * magnified[k]
+        np.testing.assert_allclose(start, B[k], atol=1e-7)         # B_i: on the locked actuator
+        assert magnified[k] > 0.02                                   # visibly moved: > 20 mm
+        ghost = T[f"/meshcat/pinocchio/visuals/{limb}_A_0"][:3, 3]
+        np.testing.assert_allclose(ghost, A[k], atol=1e-12)
+    # The deformed platform's mesh is the undeformed box moved by the map X ↦ X + scale·(δ + δθ ×
+    # (X − o)) that carries A_i to the targets: map every drawn vertex back, find a box corner.
+    D = deformation(manip, *POSE3, CASE3["wrench"])
+    P = np.eye(3) + scale * np.cross(np.eye(3), D[3:])                  # X ↦ P·X + c, [δθ]×
+    c = scale * D[:3] - (P - np.eye(3)) @ o
+    drawn = _vertices(obj["/meshcat/pmstiff/platform"]) + T["/meshcat/pmstiff/platform"][:3, 3]
+    back = np.linalg.solve(P, (drawn - c).T).T
     data, gdata = manip.model.createData(), pin.GeometryData(manip.visual_model)
     pin.forwardKinematics(manip.model, data, manip.configuration(*POSE3))
     pin.updateGeometryPlacements(manip.model, data, manip.visual_model, gdata)
-    ghost = gdata.oMg[manip.visual_model.getGeometryId("platform_0")].homogeneous
-    motion = v.info["platform"] @ np.linalg.inv(ghost)
-    skew = np.cross(np.eye(3), scale * D[3:])
-    np.testing.assert_allclose(motion[:3, :3], expm(skew), atol=1e-12)
-    np.testing.assert_allclose(motion[:3, :3] @ o + motion[:3, 3], o + scale * D[:3], atol=1e-12)
+    gid = manip.visual_model.getGeometryId("platform_0")
+    ghost, half = gdata.oMg[gid], manip.visual_model.geometryObjects[gid].geometry.halfSide
+    corners = (np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1).T * half) @ ghost.rotation.T \
+        + ghost.translation
+    nearest = np.linalg.norm(back[:, None] - corners[None], axis=-1).min(1)
+    assert len(drawn) == 24 and nearest.max() < 1e-6                  # float32 vertices
     # Arrow scale: the largest of |F| and the limb forces gets 0.35 of the mechanism's size.
+    s, D = evaluate(manip, *POSE3), deformation(manip, *POSE3, CASE3["wrench"])
     size = np.ptp(np.vstack([A, B, o]), axis=0).max()
     largest = max(np.linalg.norm(CASE3["wrench"][:3]), *np.linalg.norm(wrench_at(
         limb_wrenches(s.W_L, s.C_L, D), o, A)[0], axis=-1))
     assert v.info["force_m_per_N"] == pytest.approx(0.35 * size / largest, rel=1e-12)
+    # The force arrow ends outside the platform (its circumscribed sphere), drawn over the scene.
+    start, end = v.info["arrows"]["arrows/force"]
+    assert np.linalg.norm(end - o) == pytest.approx(np.linalg.norm(half), rel=1e-12)
+    assert obj["/meshcat/pmstiff/arrows/force/shaft"]["materials"][0]["depthTest"] is False
 
 
 def test_helix_animation_page(tmp_path):
@@ -228,6 +341,11 @@ def test_cli_view_html(tmp_path):
                               "0,0,-500,0,0,0", "--scale", "500", "--html", str(tmp_path / "v.html")])
     assert args.func(args) == 0 and (tmp_path / "v.html").stat().st_size > 500_000
     assert "× 500: deformation" in (tmp_path / "v.html").read_text()
+    args = parser.parse_args(["view", "--z", "600", "--beta", "10", "--gamma", "-5", "--scale", "1e308",
+                              "--html", str(tmp_path / "big.html")])
+    with pytest.raises(InputError, match=r"scale = 1e\+308: the magnified deformation is not finite"):
+        args.func(args)
+    assert not (tmp_path / "big.html").exists() and _children_running_meshcat() == []
     with pytest.raises(InputError, match="--trajectory helix"):
         args = parser.parse_args(["view", "--z", "600"])
         args.func(args)

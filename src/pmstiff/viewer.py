@@ -333,6 +333,10 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
               f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N", f"    arrow 1 m ≙ {1 / per_N:.4g} N",
               f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m", f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m",
               "red: limb links, deflected beams (Timoshenko)"] + ["green / violet: limb force / moment at A_i"] * extra
+    turn = scale * float(np.linalg.norm(shape.body_twist[:, 3:], axis=-1).max())
+    if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
+        legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
+                      f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
     _legend(vis, mg, legend, view)
     return dict(legend=legend, title=heading, camera=view, scale=scale, D_M=D, centre_lines=lines,
                 platform=shape.platform, shape=shape, arrows=drawn, limb_wrenches=limb_w,

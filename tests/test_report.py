@@ -3,7 +3,7 @@ import re
 import numpy as np
 import pytest
 
-from pmstiff import Design, Manipulator
+from pmstiff import Design, InputError, Manipulator
 from pmstiff import report
 from pmstiff.machines.upr_pru import workspace
 from pmstiff.data import paper_tables
@@ -78,3 +78,61 @@ def test_report_for_another_design(tmp_path):
     g = workspace.orientation_grid(d, d.z_range[0], np.full(6, 100.0), 1.0, 40.0)
     line = next(l for l in text.splitlines() if l.startswith("| 450 |"))
     assert f"| {np.nanmin(g.kappa):.4g} | {np.nanmax(g.kappa):.4g} |" in line
+
+
+def test_compliance_matrices_print_the_symmetric_part():
+    from pmstiff.machines.upr_pru.stiffness import evaluate
+    case = paper_tables()["table2_cases"][2]
+    C = evaluate(Design(), 0.6, case["beta"], case["gamma"]).C_L
+    S = report.symmetric_rounded(C)
+    assert np.array_equal(S, np.swapaxes(S, -1, -2))                   # exactly symmetric
+    np.testing.assert_allclose(S, C, rtol=0, atol=1e-10 * np.abs(C).max())
+    small = np.abs((C + np.swapaxes(C, -1, -2)) / 2) < 1e-10 * np.abs(C).max(axis=(-2, -1), keepdims=True)
+    assert small.any() and (S[small] == 0).all() and (S[~small] != 0).all()
+    sec = report.compliance_section(Manipulator())
+    rows = [l for l in sec.lines if re.fullmatch(r"(\s*-?\d\.\d{6}e[+-]\d\d){3}", l)]
+    assert len(rows) == 12
+    printed = np.array([[float(v) for v in r.split()] for r in rows]).reshape(4, 3, 3)
+    assert np.array_equal(printed, np.swapaxes(printed, -1, -2))
+    assert "symmetric part" in " ".join(sec.lines)
+
+
+def _fake_report(folder):
+    folder.mkdir()
+    (folder / "report.md").write_text("# old report\n\n![old](old_fig.png)\n")
+    (folder / "old_fig.png").write_bytes(b"old figure")
+    (folder / "notes.txt").write_text("the user's own file")
+
+
+def test_report_stopped_midway_leaves_the_previous_report(tmp_path, monkeypatch):
+    out = tmp_path / "rep"
+    _fake_report(out)
+
+    def boom(manip, where):
+        assert (where / "helix_actuators.png").is_file()              # written before the failure
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report, "design_workspace_section", boom)
+    with pytest.raises(KeyboardInterrupt):
+        report.build(out, Design(l=0.7, name="other"))
+    assert (out / "report.md").read_text() == "# old report\n\n![old](old_fig.png)\n"
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "old_fig.png", "report.md"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]      # no temporary folder left
+
+
+def test_report_replaces_the_previous_report_and_only_it(tmp_path, monkeypatch):
+    out = tmp_path / "rep"
+    _fake_report(out)
+    monkeypatch.setattr(report, "design_workspace_section", lambda manip, where: report.Section("stub"))
+    from pmstiff import validate
+    monkeypatch.setattr(validate, "sections", lambda *a, **k: [])
+    path, summary = report.build(out, Design(l=0.7, name="other"))
+    text = path.read_text()
+    linked = set(re.findall(r"\]\(([^)]+)\)", text))
+    assert linked == {"helix_actuators.png"} and "other" in text
+    assert sorted(p.name for p in out.iterdir()) == [".pmstiff-report", "helix_actuators.png",
+                                                     "notes.txt", "report.md"]
+    assert (out / ".pmstiff-report").read_text().split() == ["report.md", "helix_actuators.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+    with pytest.raises(InputError, match="found a file"):
+        report.build(out / "notes.txt")

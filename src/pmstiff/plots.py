@@ -45,44 +45,111 @@ def helix_actuators(t, q, path: str | Path, error_mm=None) -> Path:
     return path
 
 
+def _log_ticks(lo: float, hi: float) -> list[float]:
+    """Colour-bar ticks for [lo, hi] on a log scale, one rule for every map: the 1-2-5 steps of
+    each decade, or 1…9 when fewer than three of those fall inside."""
+    decades = range(int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi))) + 1)
+    for mantissas in ((1, 2, 5), (1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9)):
+        ticks = [m * 10.0**e for e in decades for m in mantissas if lo <= m * 10.0**e <= hi]
+        if len(ticks) >= 3:
+            return ticks
+    return [lo, np.sqrt(lo * hi), hi]
+
+
+def _pm(values) -> str:
+    """Angles (deg) as ``±a°`` where they come in symmetric pairs."""
+    values, out = sorted(values, key=abs), []
+    while values:
+        b = values.pop(0)
+        twin = next((v for v in values if abs(v + b) < 1e-9 * max(1.0, abs(b))), None)
+        if twin is not None and b != 0:
+            values.remove(twin)
+            out.append(f"±{abs(b):.2f}°")
+        else:
+            out.append(f"{b:+.2f}°")
+    return ", ".join(out)
+
+
 def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
-    """Heat map of κ (J⁻¹) over β, γ (deg), unreachable poses hatched grey, the
-    singular lines (a PRU link parallel to x) dashed. ``grid``: an OrientationGrid."""
+    """Heat map of κ (J⁻¹) over β, γ (deg) with one rule for every map: a log colour scale
+    (κ > 0 spans decades near the singular lines), 1-2-5 colour-bar ticks, β and γ ticks every
+    10°. Poses out of reach are hatched grey and counted under the plot; the singular lines
+    (a PRU link parallel to x) are dashed, with the β range widened by 3° so that a line on the
+    grid's border stays in view, and marked by ▼ and its value above the frame; singular lines
+    outside the plotted range are named as such. ``grid``: an OrientationGrid.
+
+    Args:
+        grid: a :class:`~pmstiff.machines.upr_pru.workspace.OrientationGrid`.
+        path: the PNG to write. title: the plot title (default: the height).
+
+    Returns:
+        ``path`` as a Path.
+    """
     plt = _pyplot()
     import matplotlib.patches as mpatches
-    fig, ax = plt.subplots(figsize=(5.6, 4.6))
+    from matplotlib.colors import LogNorm
+    from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator
+    fig, ax = plt.subplots(figsize=(5.6, 4.8))
     step_b = grid.beta_deg[1] - grid.beta_deg[0] if grid.beta_deg.size > 1 else 1.0
     step_g = grid.gamma_deg[1] - grid.gamma_deg[0] if grid.gamma_deg.size > 1 else 1.0
     extent = (grid.beta_deg[0] - step_b / 2, grid.beta_deg[-1] + step_b / 2,
               grid.gamma_deg[0] - step_g / 2, grid.gamma_deg[-1] + step_g / 2)
-    ax.add_patch(mpatches.Rectangle((extent[0], extent[2]), extent[1] - extent[0], extent[3] - extent[2],
-                                    facecolor="0.85", edgecolor="0.6", hatch="///", zorder=0))
-    from matplotlib.colors import LogNorm
-    finite = grid.kappa[np.isfinite(grid.kappa)]
-    # A wide range (near the singular lines under some loads) reads better on a log scale.
-    log = finite.size > 0 and finite.min() > 0 and finite.max() / finite.min() > 20
-    im = ax.imshow(np.ma.masked_invalid(grid.kappa).T, origin="lower", extent=extent,
-                   aspect="auto", cmap="viridis", zorder=1, interpolation="nearest",
-                   norm=LogNorm(finite.min(), finite.max()) if log else None)
-    cb = fig.colorbar(im, ax=ax)
-    cb.set_label("κ (J⁻¹, log scale)" if log else "κ (J⁻¹)")
-    shown = False
-    for s in np.degrees(grid.singular_beta):
-        if extent[0] - 5 <= s <= extent[1] + 5:
-            ax.axvline(s, color="magenta", ls="--", lw=1.5, zorder=2,
-                       label=None if shown else f"singular: PRU link ∥ x (β = ±{abs(s):.2f}°)")
-            shown = True
-    ax.set_xlim(extent[0], extent[1])
+    xlim = (extent[0] - 3.0, extent[1] + 3.0)
+    unreachable = ~np.asarray(grid.reachable, bool)
+    kappa = np.where(unreachable, np.nan, grid.kappa)
+    finite = kappa[np.isfinite(kappa) & (kappa > 0)]
+    im = None
+    if finite.size:
+        lo, hi = float(finite.min()), float(finite.max())
+        if hi <= lo * (1 + 1e-9):                                   # a flat map still gets a bar
+            lo, hi = lo / 1.05, hi * 1.05
+        im = ax.imshow(np.ma.masked_invalid(kappa).T, origin="lower", extent=extent, aspect="auto",
+                       cmap="viridis", zorder=1, interpolation="nearest", norm=LogNorm(lo, hi))
+        cb = fig.colorbar(im, ax=ax)
+        cb.set_label("κ (J⁻¹), log scale")
+        cb.ax.yaxis.set_major_locator(FixedLocator(_log_ticks(lo, hi)))
+        cb.ax.yaxis.set_minor_locator(NullLocator())
+        cb.ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
+    # Out of reach: hatched grey cells, drawn over the map (they are NaN there anyway).
+    cells = np.argwhere(unreachable)
+    for i, j in cells:
+        ax.add_patch(mpatches.Rectangle((grid.beta_deg[i] - step_b / 2, grid.gamma_deg[j] - step_g / 2),
+                                        step_b, step_g, facecolor="0.8", edgecolor="0.3", hatch="////",
+                                        lw=0.0, zorder=2))
+    other_nan = ~np.isfinite(grid.kappa) & ~unreachable             # singular poses on the grid
+    for i, j in np.argwhere(other_nan):
+        ax.add_patch(mpatches.Rectangle((grid.beta_deg[i] - step_b / 2, grid.gamma_deg[j] - step_g / 2),
+                                        step_b, step_g, facecolor="white", edgecolor="none", zorder=2))
+    ax.axvspan(xlim[0], extent[0], color="0.97", zorder=0)         # outside the computed grid
+    ax.axvspan(extent[1], xlim[1], color="0.97", zorder=0)
+    sing = np.degrees(np.asarray(grid.singular_beta, float))
+    shown = [b for b in sing if xlim[0] <= b <= xlim[1]]
+    outside = [b for b in sing if not xlim[0] <= b <= xlim[1]]
+    for n, b in enumerate(shown):
+        ax.axvline(b, color="magenta", ls="--", lw=1.2, zorder=3,
+                   label=None if n else "singular: PRU link ∥ x")
+        ax.annotate(f"{b:+.2f}°", (b, 1.0), xycoords=("data", "axes fraction"), xytext=(0, 9),
+                    textcoords="offset points", ha="center", va="bottom", fontsize=7, color="magenta")
+        ax.plot([b], [1.0], marker="v", color="magenta", ms=6, transform=ax.get_xaxis_transform(),
+                clip_on=False, zorder=4)
+    ax.set_xlim(*xlim)
     ax.set_ylim(extent[2], extent[3])
+    ax.xaxis.set_major_locator(MultipleLocator(10))
+    ax.yaxis.set_major_locator(MultipleLocator(10))
     ax.set_xlabel("β (deg)")
     ax.set_ylabel("γ (deg)")
     w = grid.wrench
-    ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=10)
-    ax.text(0.01, -0.16, f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, "
-            f"[{', '.join(f'{v:g}' for v in w[3:])}] N·m;  grey hatch: out of reach",
-            transform=ax.transAxes, fontsize=7)
+    ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=10, pad=20)
+    notes = [f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, [{', '.join(f'{v:g}' for v in w[3:])}] N·m; "
+             f"κ colour: log scale",
+             f"grey hatch: {len(cells)} of {unreachable.size} grid poses out of reach"
+             + (f"; {int(other_nan.sum())} singular (white)" if other_nan.any() else "")
+             + ("; singular β outside the plot: " + _pm(outside) if outside else "")]
+    ax.text(0.0, -0.14, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="top")
+    handles = [mpatches.Patch(facecolor="0.8", edgecolor="0.3", hatch="////", label="out of reach")]
     if shown:
-        ax.legend(loc="upper right", fontsize=7)
+        handles = ax.get_legend_handles_labels()[0] + handles
+    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -45,6 +45,7 @@ def helix_check(t=None):
 
 
 def kinematics_section(manip, out: Path) -> Section:
+    """Inverse/forward kinematics checks and the helix actuator plot (paper Fig. 2) into ``out``."""
     sec = Section("Kinematics checks")
     z, b, g = kinematics.random_reachable_poses(manip.design, 200)
     closure = float(np.max(manip.closure_residual(z, b, g)))
@@ -106,6 +107,7 @@ def _pct(x):
 
 
 def table3_section(manip) -> Section:
+    """Paper Table 3: D_M of the four load cases against the paper's theory and FEA columns."""
     sec = Section("Table 3: platform deformation in the four cases of Table 2")
     rows = table3_rows(manip)
     cases = data.paper_tables()["table2_cases"]
@@ -141,16 +143,37 @@ def table3_section(manip) -> Section:
     return sec
 
 
+_ROUNDOFF = 1e-10      # relative to max|C_L|: entries below are products' round-off
+
+
+def symmetric_rounded(C, rel: float = _ROUNDOFF) -> np.ndarray:
+    """The symmetric part of a matrix with round-off-level entries (below ``rel``·max|C|) set to 0.
+
+    Args:
+        C: ``(..., n, n)``; rel: the relative threshold.
+
+    Returns:
+        ``(..., n, n)`` (C + Cᵀ)/2 with the small entries exactly 0.
+    """
+    C = np.asarray(C, float)
+    S = (C + np.swapaxes(C, -1, -2)) / 2
+    scale = np.abs(S).max(axis=(-2, -1), keepdims=True)
+    return np.where(np.abs(S) < rel * scale, 0.0, S)
+
+
 def compliance_section(manip) -> Section:
+    """Paper Eqs. 11 and 16: the four limb compliances C_L at Table 2 case 3 (symmetric part)."""
     sec = Section("Limb compliance matrices, Table 2 case 3")
     c = data.paper_tables()["table2_cases"][2]
     res = evaluate(manip, c["z"] / 1e3, c["beta"], c["gamma"])
     names = ("UPR 1", "UPR 2", "PRU 3", "PRU 4")
     sec.lines += ["Paper Eqs. 11 and 16 in the basis (actuation force, constraint force, constraint "
-                  "couple); entries in m/N, 1/N and rad/(N·m).", ""]
+                  "couple); entries in m/N, 1/N and rad/(N·m). C_L is symmetric: printed is its "
+                  "symmetric part (C_L + C_Lᵀ)/2, with entries below "
+                  f"{_ROUNDOFF:g} × max|C_L| (round-off of the products Wᵀ·C_beam·W) shown as 0.", ""]
     for i, name in enumerate(names):
         sec.lines += [f"**{name}**", "", "```"]
-        sec.lines += ["  ".join(f"{v: .6e}" for v in row) for row in res.C_L[i]]
+        sec.lines += ["  ".join(f"{v: .6e}" for v in row) for row in symmetric_rounded(res.C_L[i])]
         sec.lines += ["```", ""]
     sec.lines.append(f"Condition number of K_M at this pose: {res.condition:.4g}.")
     return sec
@@ -168,13 +191,17 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
     z8 = f8["z"] / 1e3
     fig8 = Section(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
     fig8.lines += ["Full grid β, γ ∈ [−40°, 40°] in 1° steps (the paper shows the top-left quarter). "
-                   "Grey hatch: out of reach; dashed: singular line.", ""]
+                   "Grey hatch: out of reach; dashed: singular line (its β marked above the frame; the "
+                   "β axis runs 3° past the grid so that a line on its border stays in view). Every map "
+                   "has a log colour scale with 1-2-5 ticks (1…9 within a narrow range) and 10° axis ticks.",
+                   ""]
     for key in "abcdefg":
         g = workspace.orientation_grid(manip, z8, f8[key])
         path = plots.kappa_map(g, out / f"fig8{key}.png", f"Fig. 8{key}: W_M = {f8[key]} (N, N·m)")
         fig8.files.append(path)
-        fig8.lines += [f"**8{key}** W_M = {f8[key]}: κ from {np.nanmin(g.kappa):.4g} to "
-                       f"{np.nanmax(g.kappa):.4g} J⁻¹", "", f"![Fig. 8{key}]({path.name})", ""]
+        fig8.lines += [f"**8{key}** W_M = {f8[key]} (N, N·m): κ from {np.nanmin(g.kappa):.4g} to "
+                       f"{np.nanmax(g.kappa):.4g} J⁻¹; {int((~g.reachable).sum())} of {g.kappa.size} grid "
+                       "poses out of reach (hatched)", "", f"![Fig. 8{key}]({path.name})", ""]
     fig8.summary.append(f"Fig. 8 a-g: 7 maps at z = {f8['z']:g} mm")
 
     sing = Section("Singularities")
@@ -206,9 +233,11 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
 
     fig9 = Section("Figure 9: κ at four heights, combined load")
     w9 = tables["table4_kappa"]["wrench"]
+    fig9.lines += [f"W_M = {w9} (N, N·m); the same map rules as Fig. 8. Singular lines outside the "
+                   "plotted β range are named under each map, not drawn.", ""]
     for k, zmm in zip("abcd", tables["figure9_heights"]):
         g = workspace.orientation_grid(manip, zmm / 1e3, w9)
-        path = plots.kappa_map(g, out / f"fig9{k}.png", f"Fig. 9{k}: z = {zmm:g} mm, W_M = {w9}")
+        path = plots.kappa_map(g, out / f"fig9{k}.png", f"Fig. 9{k}: z = {zmm:g} mm, W_M = {w9} (N, N·m)")
         fig9.files.append(path)
         unreachable = int((~g.reachable).sum())
         fig9.lines += [f"**9{k}** z = {zmm:g} mm: κ from {np.nanmin(g.kappa):.4g} to {np.nanmax(g.kappa):.4g} "
@@ -278,7 +307,8 @@ def design_workspace_section(manip, out: Path) -> Section:
         sb = [f"{np.degrees(b):+.2f}" for b in g.singular_beta if abs(b) <= np.radians(limit + 1)]
         sec.lines.append(f"| {1e3 * z:.4g} | {_fmt_stats(st)} | {st['excluded']} of {g.kappa.size} | "
                          f"{', '.join(sb) or 'none in range'} |")
-        path = plots.kappa_map(g, out / f"kappa_z{k + 1}.png", f"κ at z = {1e3 * z:.4g} mm, W_M = {w}")
+        path = plots.kappa_map(g, out / f"kappa_z{k + 1}.png",
+                               f"κ at z = {1e3 * z:.4g} mm, W_M = {w} (N, N·m)")
         sec.files.append(path)
         figures += [f"![κ at z = {1e3 * z:.4g} mm]({path.name})", ""]
         sec.summary.append(f"kappa at z = {1e3 * z:.4g} mm: {_fmt_stats(st).replace(' |', ',')} J^-1")
@@ -287,6 +317,7 @@ def design_workspace_section(manip, out: Path) -> Section:
 
 
 def render(design: Design, sections: list[Section]) -> str:
+    """The Markdown text of a report: the design's header, then each section."""
     head = ["# pmstiff report", "",
             f"Design: **{design.name}** (hash `{design.digest()}`): l1 = {1e3 * design.l1:g} mm, "
             f"l2 = {1e3 * design.l2:g} mm, l3 = {1e3 * design.l3:g} mm, l4 = {1e3 * design.l4:g} mm, "
@@ -298,27 +329,72 @@ def render(design: Design, sections: list[Section]) -> str:
     return "\n".join(head + body)
 
 
+_MANIFEST = ".pmstiff-report"      # the files of the report in a folder, one name a line
+
+
 def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Path, list[str]]:
-    """Write ``out_dir/report.md`` and its figures; return its path and summary lines."""
+    """Write ``out_dir/report.md`` and its figures; return its path and summary lines.
+
+    The report is built in a temporary folder beside ``out_dir`` and moved in when complete:
+    the previous report's files (its manifest ``.pmstiff-report``, or the files its report.md
+    links) are removed, the new ones moved in, report.md last. A build stopped midway leaves
+    the previous report as it was and no temporary folder; other files in ``out_dir`` stay.
+
+    Raises:
+        InputError: ``out_dir`` is a file, or its parent folder cannot be written.
+    """
+    import shutil
+    import tempfile
+    from .errors import InputError
     from .machines.upr_pru.model import Manipulator
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    manip = Manipulator(design)
-    sections = [kinematics_section(manip, out)]
-    if manip.design == Design():
-        from . import viewer
-        sections += [table3_section(manip), compliance_section(manip), viewer.report_section(manip, out)]
-        sections += workspace_sections(manip, out)
-        from . import validate
-        sections += validate.sections(manip.design, fea=True, nonlinear=True)
-    else:
-        from . import validate
-        sections += [design_workspace_section(manip, out)]
-        sections += validate.sections(manip.design, fea=True, nonlinear=False)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"out = {str(out)!r}: expected a folder for the report, found a file")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name or 'report'}.tmp-", dir=out.parent)).resolve()
+    except OSError as exc:
+        raise InputError(f"out = {str(out)!r}: cannot write a report there ({exc})") from None
+    try:
+        manip = Manipulator(design)
+        sections = [kinematics_section(manip, tmp)]
+        if manip.design == Design():
+            from . import viewer
+            sections += [table3_section(manip), compliance_section(manip), viewer.report_section(manip, tmp)]
+            sections += workspace_sections(manip, tmp)
+            from . import validate
+            sections += validate.sections(manip.design, fea=True, nonlinear=True)
+        else:
+            from . import validate
+            sections += [design_workspace_section(manip, tmp)]
+            sections += validate.sections(manip.design, fea=True, nonlinear=False)
+        (tmp / "report.md").write_text(render(manip.design, sections), encoding="utf-8")
+        _install(tmp, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     path = out / "report.md"
-    path.write_text(render(manip.design, sections), encoding="utf-8")
     summary = [f"design: {manip.design.name} ({manip.design.digest()})"]
     for s in sections:
-        summary += s.summary
+        summary += [line.replace(str(tmp), str(out.resolve())) for line in s.summary]
     summary.append(f"report written to {path}")
     return path, summary
+
+
+def _install(tmp: Path, out: Path) -> None:
+    """Replace the report in ``out`` by the complete one in ``tmp`` (report.md last)."""
+    import os
+    import re
+    new = sorted(p.name for p in tmp.iterdir() if p.is_file() and p.name != "report.md")
+    out.mkdir(parents=True, exist_ok=True)
+    old: set[str] = set()
+    if (out / _MANIFEST).is_file():
+        old |= set((out / _MANIFEST).read_text(encoding="utf-8").split())
+    if (out / "report.md").is_file():
+        old |= set(re.findall(r"\]\(([^)/\\]+)\)", (out / "report.md").read_text(encoding="utf-8")))
+    (out / "report.md").unlink(missing_ok=True)          # no report.md beside figures it does not describe
+    for name in old - set(new) - {"report.md", _MANIFEST}:
+        if (out / name).is_file():
+            (out / name).unlink()
+    (tmp / _MANIFEST).write_text("".join(f"{n}\n" for n in ["report.md", *new]), encoding="utf-8")
+    for name in [*new, _MANIFEST, "report.md"]:
+        os.replace(tmp / name, out / name)

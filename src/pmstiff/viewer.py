@@ -163,9 +163,11 @@ class Viewer:
         return self.server.proc.poll() is not None
 
     def __enter__(self) -> "Viewer":
+        """The viewer itself; leaving the ``with`` block closes it."""
         return self
 
     def __exit__(self, *exc) -> None:
+        """Close the viewer (stops its server), whatever the exception."""
         self.close()
 
 

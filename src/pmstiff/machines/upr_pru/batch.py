@@ -1,136 +1,57 @@
-"""Compiled batch evaluation of K_M, D_M and κ on the paper's closed forms.
+"""Compiled, parallel batch evaluation of K_M, D_M and κ on the paper's closed forms.
 
-The same model as :func:`pmstiff.stiffness.evaluate` with ``method="analytic"``,
-written per pose in scalar form so numba compiles it to one loop over the
-batch: Eq. 4 for the assembly, the paper's unit screws, the closed-form limb
-compliances of Eqs. 11 and 16 inverted as 3×3 matrices with one decoupled axial
-entry, K_M of Eq. 21 accumulated as rank-one updates, and a 6×6 Cholesky
-factorisation K_M = L·Lᵀ, so that κ = 1/|L⁻¹·W_M|² (Eq. 22) needs only the
-forward substitution. Tests hold it to the generic path to 1e-10.
+The same model as :func:`pmstiff.machines.upr_pru.stiffness.evaluate` with
+``method="analytic"``; the per-pose formulas are in :mod:`.kernel`. Batches run
+in parallel over all cores (numba ``prange`` over blocks of poses, each block
+with its own scratch) and are streamed in chunks, so that the memory is the
+outputs and nothing more. Tests hold it to the generic path to 1e-10.
 
-Status codes per pose: 0 valid, 1 unreachable, 2 singular (a PRU link parallel
-to x, or K_M not positive definite). Values there are NaN.
+Status codes per pose: 0 valid, 1 unreachable, 2 singular: a PRU link parallel
+to x, or K_M not positive definite, or its balanced condition number above
+:data:`pmstiff.core.conditioning.SINGULAR_CONDITION` (the one threshold every
+path applies). Values there are NaN.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import threading
+from dataclasses import dataclass
 
-from .design import Design
-from .kinematics import SINGULAR_MARGIN, check_pose_arrays
+import numpy as np
+from numba import njit, prange
+
+from ...core.conditioning import SINGULAR_CONDITION
 from ...core.screws import check_wrench
+from ...errors import InputError
+from .design import Design
+from .kernel import FASTMATH as _FM, assemble_one, balanced_condition_one, block_eigmax, factor_one, kappa_one
+from .kinematics import SINGULAR_MARGIN, check_pose_arrays
 
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
+#: Poses per kernel call of the flat path: bounds the copies of broadcast inputs.
+CHUNK = 1 << 18
+_BLOCK = 512                 # poses per parallel task; scratch is allocated once per task
+# numba's workqueue layer aborts on concurrent launches; one launch at a time per process
+# (each launch already uses every core).
+_LOCK = threading.Lock()
 
 
-@njit(cache=True, error_model="numpy")
-def _stiffness_one(z, beta, gamma, prm, K):
-    """Fill K (6, 6) with K_M at one pose; return the status code."""
-    l1, l2, l3, l4, l, EA, GAs, EI, GJ, tol = (prm[0], prm[1], prm[2], prm[3], prm[4],
-                                               prm[5], prm[6], prm[7], prm[8], prm[9])
-    iGAs, iEI, iGJ, il = 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / l   # multiply, not divide
-    cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
-    px = z * sb / cb
-    ux, uz = cb, -sb                                   # u = R·e_x, u_y = 0
-    vx, vy, vz = sb * sg, cg, cb * sg                  # v = R·e_y
-    nx, nz = -sb, -cb                                  # n = y × u, n_y = 0
-    for i in range(6):
-        for j in range(6):
-            K[i, j] = 0.0
-    k33_sum = 0.0
-    a0 = 0.0; a1 = 0.0; a2 = 0.0; a3 = 0.0; a4 = 0.0; a5 = 0.0   # Σ k23·w2 (couples' partner)
-    for limb in range(4):
-        if limb < 2:
-            sgn = -1.0 if limb == 0 else 1.0
-            rax, ray, raz = sgn * l1 * vx, sgn * l1 * vy, sgn * l1 * vz          # A − p
-            rbx, rby, rbz = -px, sgn * l2, -z                                    # B − p
-            dx, dy, dz = rax - rbx, ray - rby, raz - rbz
-            L = np.sqrt(dx * dx + dy * dy + dz * dz)
-            iL = 1.0 / L
-            sx, sy, sz = dx * iL, dy * iL, dz * iL
-            # y1 = z1 × x1 with z1 = s, x1 = u (paper Eq. 7).
-            bx, bz = sy * uz, -sy * ux                                          # (y1)_y unused: n_y = 0
-            w2 = (ux, 0.0, uz, rby * uz, rbz * ux - rbx * uz, -rby * ux)        # force along u at B
-        else:
-            sgn = -1.0 if limb == 2 else 1.0
-            rax, ray, raz = sgn * l3 * ux, 0.0, sgn * l3 * uz
-            span = px + rax - sgn * l4
-            margin = l * l - span * span
-            if margin < -tol:
-                return 1
-            if margin <= tol:
-                return 2
-            root = np.sqrt(margin)
-            rbx, rby, rbz = sgn * l4 - px, 0.0, raz - root                      # slider below A
-            L, iL = l, il
-            sx, sy, sz = span * il, 0.0, root * il
-            # x3 = y3 × z3 with y3 = y (paper Eq. 13).
-            bx, bz = sz, -sx
-            w2 = (0.0, 1.0, 0.0, -raz, 0.0, rax)                                 # force along y at A
-        w1 = (sx, sy, sz, rby * sz - rbz * sy, rbz * sx - rbx * sz, rbx * sy - rby * sx)
-        nb = nx * bx + nz * bz
-        ns = nx * sx + nz * sz
-        # Paper Eqs. 11 / 16: C_L = [[c11, 0, 0], [0, c22, c23], [0, c23, c33]].
-        c22 = L * iGAs + L * L * L * iEI / 3.0
-        c23 = -nb * L * L * iEI / 2.0
-        c33 = nb * nb * L * iEI + ns * ns * L * iGJ
-        idet = 1.0 / (c22 * c33 - c23 * c23)
-        k11, k22, k23, k33 = EA * iL, c33 * idet, -c23 * idet, c22 * idet   # 1/c11 with c11 = L/EA
-        for i in range(6):
-            f1, f2 = k11 * w1[i], k22 * w2[i]
-            for j in range(i, 6):
-                K[i, j] += f1 * w1[j] + f2 * w2[j]
-        a0 += k23 * w2[0]; a1 += k23 * w2[1]; a2 += k23 * w2[2]
-        a3 += k23 * w2[3]; a4 += k23 * w2[4]; a5 += k23 * w2[5]
-        k33_sum += k33
-    # Couple terms: k23·(w2·w3ᵀ + w3·w2ᵀ) + k33·w3·w3ᵀ with w3 = (0; n).
-    a = (a0, a1, a2, a3, a4, a5)
-    n6 = (0.0, 0.0, 0.0, nx, 0.0, nz)
-    for i in range(6):
-        for j in range(i, 6):
-            K[i, j] += a[i] * n6[j] + n6[i] * a[j] + k33_sum * n6[i] * n6[j]
-    for i in range(6):
-        for j in range(i):
-            K[i, j] = K[j, i]
-    return 0
-
-
-@njit(cache=True, error_model="numpy")
-def _cholesky(K, Lc, idiag):
-    """Lower Cholesky factor of the symmetric 6×6 K into Lc, 1/diag(Lc) into idiag;
-    False if K is not positive definite."""
-    for j in range(6):
-        d = K[j, j]
-        for k in range(j):
-            d -= Lc[j, k] * Lc[j, k]
-        if not d > 0.0:
-            return False
-        Lc[j, j] = np.sqrt(d)
-        idiag[j] = 1.0 / Lc[j, j]
-        for i in range(j + 1, 6):
-            v = K[i, j]
-            for k in range(j):
-                v -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = v * idiag[j]
-        for i in range(j):
-            Lc[i, j] = 0.0
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def _kappa_kernel(z, beta, gamma, w, prm, kappa, D, status, want_D):
+# Each parallel task runs a serial block function: the per-pose code is inlined there
+# (numba's parfor analysis does not take the inlined tuples), scratch is per task.
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _flat_block(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
+    multi = w.shape[0] > 1
     K = np.empty((6, 6))
     Lc = np.empty((6, 6))
+    Li = np.empty((6, 6))
+    Kb = np.empty((6, 6))
     y = np.empty(6)
-    idiag = np.empty(6)
-    n = z.shape[0]
-    multi = w.shape[0] > 1
-    for k in range(n):
-        wk = w[k] if multi else w[0]
-        code = _stiffness_one(z[k], beta[k], gamma[k], prm, K)
-        if code == 0 and not _cholesky(K, Lc, idiag):
-            code = 2
+    for k in range(start, stop):
+        iw = k if multi else 0
+        b, g = beta[k], gamma[k]
+        code = assemble_one(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, K)
+        if code == 0:
+            code = factor_one(K, Lc, Li, Kb, limit)
         status[k] = code
         if code != 0:
             kappa[k] = np.nan
@@ -138,51 +59,139 @@ def _kappa_kernel(z, beta, gamma, w, prm, kappa, D, status, want_D):
                 for i in range(6):
                     D[k, i] = np.nan
             continue
-        s = 0.0
-        for i in range(6):
-            v = wk[i]
-            for j in range(i):
-                v -= Lc[i, j] * y[j]
-            y[i] = v * idiag[i]
-            s += y[i] * y[i]
-        kappa[k] = 1.0 / s
+        # The wrench is scaled to max |w_i| = 1: κ and D_M scale back without overflow.
+        m = wmax[iw]
+        kappa[k] = 1.0 / kappa_one(Li, w[iw], y) / m / m
         if want_D:
-            for i in range(5, -1, -1):
-                v = y[i]
-                for j in range(i + 1, 6):
-                    v -= Lc[j, i] * D[k, j]
-                D[k, i] = v * idiag[i]
+            for i in range(6):
+                v = 0.0
+                for j in range(i, 6):
+                    v += Li[j, i] * y[j]
+                D[k, i] = v * m
 
 
-@njit(cache=True, error_model="numpy")
-def _stiffness_kernel(z, beta, gamma, prm, out, status):
-    for k in range(z.shape[0]):
-        status[k] = _stiffness_one(z[k], beta[k], gamma[k], prm, out[k])
-        if status[k] != 0:
+@njit(parallel=True, cache=True)
+def _flat_kernel(z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
+    n = z.shape[0]
+    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+        _flat_block(blk * _BLOCK, min(n, (blk + 1) * _BLOCK), z, beta, gamma, w, wmax, prm,
+                    kappa, D, status, want_D, limit)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _stiffness_block(start, stop, z, beta, gamma, prm, out, status, check, limit):
+    Lc = np.empty((6, 6))
+    Li = np.empty((6, 6))
+    Kb = np.empty((6, 6))
+    for k in range(start, stop):
+        b, g = beta[k], gamma[k]
+        K = out[k]
+        code = assemble_one(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, K)
+        if code == 0 and check:
+            code = factor_one(K, Lc, Li, Kb, limit)
+        status[k] = code
+        if code != 0:
             for i in range(6):
                 for j in range(6):
-                    out[k, i, j] = np.nan
+                    K[i, j] = np.nan
+
+
+@njit(parallel=True, cache=True)
+def _stiffness_kernel(z, beta, gamma, prm, out, status, check, limit):
+    n = z.shape[0]
+    for blk in prange((n + _BLOCK - 1) // _BLOCK):
+        _stiffness_block(blk * _BLOCK, min(n, (blk + 1) * _BLOCK), z, beta, gamma, prm, out, status,
+                         check, limit)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
+              want_cond, want_comp, limit):
+    ng = kappa.shape[2]
+    K = np.empty((6, 6))
+    Lc = np.empty((6, 6))
+    Li = np.empty((6, 6))
+    Kb = np.empty((6, 6))
+    y = np.empty(6)
+    for ig in range(ng):
+        code = assemble_one(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, K)
+        if code == 0:
+            code = factor_one(K, Lc, Li, Kb, limit)
+        status[iz, ib, ig] = code
+        if code != 0:
+            kappa[iz, ib, ig] = np.nan
+            if want_cond:
+                cond[iz, ib, ig] = np.nan
+            if want_comp:
+                ct[iz, ib, ig] = np.nan
+                cr[iz, ib, ig] = np.nan
+            continue
+        kappa[iz, ib, ig] = 1.0 / kappa_one(Li, w, y) / wmax / wmax
+        if want_cond:
+            cond[iz, ib, ig] = balanced_condition_one(K, Kb)
+        if want_comp:
+            ct[iz, ib, ig] = block_eigmax(Li, 0)
+            cr[iz, ib, ig] = block_eigmax(Li, 3)
+
+
+@njit(parallel=True, cache=True)
+def _grid_kernel(zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
+                 want_cond, want_comp, limit):
+    nz, nb = kappa.shape[0], kappa.shape[1]
+    for row in prange(nz * nb):
+        _grid_row(row // nb, row % nb, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
+                  want_cond, want_comp, limit)
 
 
 def _params(design: Design) -> np.ndarray:
-    return np.array([design.l1, design.l2, design.l3, design.l4, design.l,
-                     design.E * design.area, design.G * design.k_shear * design.area,
-                     design.E * design.inertia, design.G * design.polar_inertia,
-                     SINGULAR_MARGIN * design.l**2])
+    EA, GAs = design.E * design.area, design.G * design.k_shear * design.area
+    EI, GJ = design.E * design.inertia, design.G * design.polar_inertia
+    return np.array([design.l1, design.l2, design.l3, design.l4, design.l, EA, GAs, EI, GJ,
+                     SINGULAR_MARGIN * design.l**2, 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / design.l])
 
 
-def _flat_poses(z, beta, gamma, extra=()):
-    z, beta, gamma = check_pose_arrays(z, beta, gamma)
-    shape = np.broadcast_shapes(z.shape, *extra)
-    flat = [np.ascontiguousarray(np.broadcast_to(v, shape)).ravel() for v in (z, beta, gamma)]
-    return shape, flat
+def _scaled_wrench(wrench):
+    """Wrench rows scaled to max |w_i| = 1 and their scales; InputError on a zero load."""
+    w = check_wrench(wrench)
+    wmax = np.abs(w).max(-1)
+    if not (wmax > 0).all():
+        raise InputError("wrench = (0, 0, 0, 0, 0, 0): the stiffness index needs a non-zero load")
+    return w / wmax[..., None], wmax
+
+
+def _chunks(shape, arrays, trailing=()):
+    """Yield (start, stop, flat chunks) of arrays broadcast to ``shape`` (+ their trailing axes)."""
+    n = int(np.prod(shape))
+    views = [np.broadcast_to(a, shape + t) for a, t in zip(arrays, trailing or ((),) * len(arrays))]
+    for s in range(0, n, CHUNK):
+        e = min(n, s + CHUNK)
+        out = []
+        for v in views:
+            tail = v.shape[len(shape):]
+            if v.flags.c_contiguous:
+                flat = v.reshape((n,) + tail)[s:e]
+            else:                                          # a broadcast view: copy this chunk only
+                flat = np.empty((e - s,) + tail)
+                idx = np.unravel_index(np.arange(s, e), shape)
+                flat[...] = v[idx]
+            out.append(_readonly(flat))
+        yield s, e, out
+
+
+def _readonly(a) -> np.ndarray:
+    """A C-contiguous float64 read-only view: one compiled signature for every input kind
+    (and no numba FutureWarning on views of ``np.broadcast_arrays``)."""
+    a = np.ascontiguousarray(a, dtype=np.float64).view()
+    a.flags.writeable = False
+    return a
 
 
 def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False):
     """κ (J⁻¹) over a batch of poses, with a status per pose (0 valid, 1 unreachable, 2 singular).
 
     Args:
-        wrench: W_M at o, base axes (N, N·m), ``(6,)`` or ``(..., 6)`` broadcast with the poses.
+        z, beta, gamma: poses (m, rad, rad), broadcast together and with the wrench.
+        wrench: W_M at o, base axes (N, N·m), ``(6,)`` or ``(..., 6)``.
         with_deformation: also return D_M ``(..., 6)`` (m, rad).
 
     Returns:
@@ -191,25 +200,103 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
     Raises:
         InputError: malformed poses or wrench, or a zero wrench.
     """
-    w = check_wrench(wrench)
-    if not np.any(w, axis=-1).all():
-        from ...errors import InputError
-        raise InputError("wrench = (0, 0, 0, 0, 0, 0): the stiffness index needs a non-zero load")
-    shape, (z, b, g) = _flat_poses(z, beta, gamma, (w.shape[:-1],))
-    w = np.ascontiguousarray(np.broadcast_to(w, shape + (6,)).reshape(-1, 6)) if w.ndim > 1 \
-        else w.reshape(1, 6)
-    n = z.size
+    w, wmax = _scaled_wrench(wrench)
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    shape = np.broadcast_shapes(z.shape, w.shape[:-1])
+    n = int(np.prod(shape))
     out_k, status = np.empty(n), np.empty(n, np.int8)
     D = np.empty((n, 6)) if with_deformation else np.empty((1, 6))
-    _kappa_kernel(z, b, g, w, _params(design), out_k, D, status, with_deformation)
+    prm = _params(design)
+    arrays = (z, beta, gamma) + ((w, wmax) if w.ndim > 1 else ())
+    trailing = ((), (), ()) + (((6,), ()) if w.ndim > 1 else ())
+    for s, e, parts in _chunks(shape, arrays, trailing):
+        zc, bc, gc = parts[:3]
+        wc, mc = (parts[3], parts[4]) if w.ndim > 1 else (w.reshape(1, 6), np.atleast_1d(wmax))
+        with _LOCK:
+            _flat_kernel(zc, bc, gc, _readonly(wc), _readonly(mc), prm,
+                         out_k[s:e], D[s:e] if with_deformation else D, status[s:e], with_deformation,
+                         SINGULAR_CONDITION)
     if with_deformation:
         return out_k.reshape(shape), D.reshape(shape + (6,)), status.reshape(shape)
     return out_k.reshape(shape), status.reshape(shape)
 
 
-def stiffness(design: Design, z, beta, gamma):
-    """K_M ``(..., 6, 6)`` (SI) and status ``(...)`` over a batch of poses; NaN where status ≠ 0."""
-    shape, (z, b, g) = _flat_poses(z, beta, gamma)
+def stiffness(design: Design, z, beta, gamma, _check: bool = True):
+    """K_M ``(..., 6, 6)`` (SI) and status ``(...)`` over a batch of poses; NaN where status ≠ 0.
+
+    Raises:
+        InputError: malformed poses.
+    """
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    shape = z.shape
     out, status = np.empty((z.size, 6, 6)), np.empty(z.size, np.int8)
-    _stiffness_kernel(z, b, g, _params(design), out, status)
+    prm = _params(design)
+    for s, e, (zc, bc, gc) in _chunks(shape, (z, beta, gamma)):
+        with _LOCK:
+            _stiffness_kernel(zc, bc, gc, prm, out[s:e], status[s:e], _check, SINGULAR_CONDITION)
     return out.reshape(shape + (6, 6)), status.reshape(shape)
+
+
+@dataclass(frozen=True)
+class GridResult:
+    """κ and its companions on the grid z × β × γ, arrays ``(nz, nb, ng)``.
+
+    Attributes:
+        kappa: stiffness index (J⁻¹), NaN where status ≠ 0. status: 0, 1 or 2 (int8).
+        condition: balanced condition number cond₂(S·K_M·S), or None if not asked.
+        compliance_t, compliance_r: largest eigenvalue of the translational (m/N) and
+            rotational (rad/(N·m)) 3×3 blocks of C_M = K_M⁻¹, or None if not asked.
+    """
+
+    kappa: np.ndarray
+    status: np.ndarray
+    condition: np.ndarray | None = None
+    compliance_t: np.ndarray | None = None
+    compliance_r: np.ndarray | None = None
+
+
+def _axis(name: str, values, positive: bool = False) -> np.ndarray:
+    try:
+        a = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {values!r}: expected a 1-D array of numbers") from None
+    if a.ndim != 1 or not np.isfinite(a).all():
+        raise InputError(f"{name} of shape {a.shape}: expected a 1-D array of finite numbers")
+    if positive and not (a > 0).all():
+        raise InputError(f"{name} = {a.min():.6g} m: expected positive heights")
+    if not positive and not (np.abs(a) < np.pi / 2).all():
+        raise InputError(f"{name} = {np.degrees(np.abs(a).max()):.6g} deg: expected |angle| < 90 deg")
+    return np.ascontiguousarray(a)
+
+
+def kappa_grid(design: Design, z, beta, gamma, wrench, condition: bool = False,
+               compliance: bool = False) -> GridResult:
+    """κ on the product grid of heights z ``(nz,)`` (m), β ``(nb,)`` and γ ``(ng,)`` (rad).
+
+    Nothing but the outputs is allocated (no meshgrid), so the memory is 9 bytes per
+    pose, plus 8 per extra field asked for.
+
+    Args:
+        wrench: one W_M ``(6,)`` at o, base axes (N, N·m).
+        condition: also return the balanced condition number of K_M (an eigenvalue
+            solve per pose: slower).
+        compliance: also return the largest eigenvalues of C_M's 3×3 blocks.
+
+    Raises:
+        InputError: malformed axes or wrench, or a zero wrench.
+    """
+    w, wmax = _scaled_wrench(wrench)
+    if w.shape != (6,):
+        raise InputError(f"wrench of shape {w.shape}: expected one load of 6 numbers")
+    zs, b, g = _axis("z", z, True), _axis("beta", beta), _axis("gamma", gamma)
+    shape = (zs.size, b.size, g.size)
+    kappa_ = np.empty(shape)
+    status = np.empty(shape, np.int8)
+    dummy = np.empty((1, 1, 1))
+    cond = np.empty(shape) if condition else dummy
+    ct, cr = (np.empty(shape), np.empty(shape)) if compliance else (dummy, dummy)
+    with _LOCK:
+        _grid_kernel(zs, np.cos(b), np.sin(b), np.cos(g), np.sin(g), w, float(wmax), _params(design),
+                     kappa_, status, cond, ct, cr, condition, compliance, SINGULAR_CONDITION)
+    return GridResult(kappa_, status, cond if condition else None,
+                      ct if compliance else None, cr if compliance else None)

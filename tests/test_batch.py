@@ -51,3 +51,89 @@ def test_public_functions_use_it_and_keep_errors():
     with pytest.raises(SingularPoseError, match="parallel to x"):
         deformation(d, 0.6, b3, 0.2, w)
     assert np.isnan(deformation(d, 0.6, [b3, 0.0], 0.2, w, on_invalid="nan")[0]).all()
+
+
+def _expected_status(design, z, b, g):
+    """The status the one threshold decides: kinematics first, then core.conditioning on raw K_M."""
+    from pmstiff.core.conditioning import is_singular
+    K_raw, raw = batch.stiffness(design, z, b, g, _check=False)
+    return np.where(raw != 0, raw, np.where(is_singular(K_raw), batch.SINGULAR, batch.VALID)), raw
+
+
+def test_status_is_the_conditioning_decision():
+    from scipy.optimize import brentq
+    d = Design()
+    zr, br, gr = poses(2000, seed=3)
+    # Towards z → 0 (UPR links along y: K_M loses rank) and towards the PRU singular β at 600 mm.
+    z0 = np.logspace(-7, -1, 61)
+    b3 = brentq(lambda x: d.l**2 - (0.6 * np.tan(x) - d.l3 * np.cos(x) + d.l4)**2, 0.6, 0.8)
+    bs = b3 - np.logspace(-14, -1, 80)
+    z = np.concatenate([zr, z0, np.full(bs.size, 0.6)])
+    b = np.concatenate([br, np.zeros(z0.size), bs])
+    g = np.concatenate([gr, np.zeros(z0.size), np.full(bs.size, 0.2)])
+    expected, raw = _expected_status(d, z, b, g)
+    k, st = batch.kappa(d, z, b, g, np.full(6, 100.0))
+    _, st_K = batch.stiffness(d, z, b, g)
+    assert np.array_equal(st, expected) and np.array_equal(st_K, expected)
+    by_condition = (raw == 0) & (expected == batch.SINGULAR)
+    assert by_condition.sum() >= 5 and (expected == batch.VALID).sum() > 1000
+    assert st[np.searchsorted(z0, 1e-5) + zr.size] == batch.SINGULAR       # z = 1e-5 m, β = γ = 0
+    assert np.isnan(k[st != 0]).all() and np.isfinite(k[st == 0]).all()
+
+
+def test_grid_kernel_against_flat_kernel_and_numpy():
+    from pmstiff.core.conditioning import balanced_condition
+    d = Design()
+    zs, bs, gs = np.array([0.45, 0.6, 0.75]), np.radians(np.arange(-40, 41, 8.0)), np.radians([-30, 0, 17.5])
+    w = np.array([100.0, -50.0, 30.0, 5.0, 12.0, -8.0])
+    r = batch.kappa_grid(d, zs, bs, gs, w, condition=True, compliance=True)
+    Z, B, G = np.meshgrid(zs, bs, gs, indexing="ij")
+    k, st = batch.kappa(d, Z, B, G, w)
+    assert np.array_equal(r.status, st) and (st == 0).sum() > 50 and (st == 1).sum() > 5
+    ok = st == 0
+    assert np.abs(r.kappa[ok] / k[ok] - 1).max() < 1e-12 and np.isnan(r.kappa[~ok]).all()
+    K, _ = batch.stiffness(d, Z, B, G)
+    assert np.abs(r.condition[ok] / balanced_condition(K[ok]) - 1).max() < 1e-9
+    C = np.linalg.inv(K[ok])
+    assert np.abs(r.compliance_t[ok] / np.linalg.eigvalsh(C[:, :3, :3])[:, -1] - 1).max() < 1e-9
+    assert np.abs(r.compliance_r[ok] / np.linalg.eigvalsh(C[:, 3:, 3:])[:, -1] - 1).max() < 1e-9
+
+
+def test_scale_invariant_wrench_and_no_warnings_on_tiny_batches():
+    import warnings
+    d = Design()
+    w = np.array([100.0, 0, 50, 0, 10, 0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        k1, D1, _ = batch.kappa(d, 0.6, 0.1, 0.2, w, with_deformation=True)
+        k2, D2, _ = batch.kappa(d, 0.6, 0.1, 0.2, w * 1e-150, with_deformation=True)
+        k3, st3 = batch.kappa(d, np.array([]), 0.0, 0.0, w)
+        K4, st4 = batch.stiffness(d, np.zeros((0, 3)) + 0.6, 0.0, 0.0)
+        r5 = batch.kappa_grid(d, [0.6], [0.1], [], w)
+        r6 = batch.kappa_grid(d, [0.6], [0.1], [0.2], w)
+    assert k2 == pytest.approx(k1 * 1e300, rel=1e-13) and np.allclose(D2 * 1e150, D1, rtol=1e-13, atol=0)
+    assert k3.shape == st3.shape == (0,) and K4.shape == (0, 3, 6, 6) and r5.kappa.shape == (1, 1, 0)
+    assert r6.kappa[0, 0, 0] == pytest.approx(float(k1), rel=1e-13)
+
+
+def test_threads_give_identical_bits():
+    import numba
+    d = Design()
+    z, b, g = poses(5000, seed=11)
+    w = np.full(6, 100.0)
+    n0 = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        k1, D1, s1 = batch.kappa(d, z, b, g, w, with_deformation=True)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        k2, D2, s2 = batch.kappa(d, z, b, g, w, with_deformation=True)
+    finally:
+        numba.set_num_threads(n0)
+    assert np.array_equal(s1, s2) and np.array_equal(k1, k2, equal_nan=True)
+    assert np.array_equal(D1, D2, equal_nan=True)
+
+
+@pytest.mark.parametrize("bad", [np.ones((2, 2)), "x", None, [np.nan]])
+def test_grid_axes_are_checked(bad):
+    with pytest.raises(InputError):
+        batch.kappa_grid(Design(), bad, [0.0], [0.0], np.ones(6))

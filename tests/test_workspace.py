@@ -98,3 +98,79 @@ def test_grid_bad_input(kwargs, match):
     args = {"wrench": W, **kwargs}
     with pytest.raises(InputError, match=match):
         ws.orientation_grid(Design(), 0.6, **args)
+
+
+@pytest.mark.parametrize("name, value", [
+    ("z", np.array([0.5, 0.6])), ("z", "0.6"), ("z", None), ("step_deg", np.array([1.0, 2.0])),
+    ("step_deg", "1"), ("step_deg", None), ("limit_deg", [40.0]), ("z", True),
+])
+def test_grid_scalars_must_be_numbers(name, value):
+    args = {"z": 0.6, "step_deg": 10.0, "limit_deg": 40.0, name: value}
+    with pytest.raises(InputError, match=name):
+        ws.orientation_grid(Design(), args.pop("z"), W, **args)
+
+
+@pytest.mark.parametrize("step", [0.001, 0.01, 0.03])
+def test_absurd_steps_are_refused_before_allocating(step):
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        with pytest.raises(InputError, match=r"poses per map.*at most 4e\+06"):
+            ws.orientation_grid(Design(), 0.6, W, step_deg=step)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1e6
+    n = 2 * int(np.floor(40 / step + 1e-9)) + 1
+    assert ws.grid_size(step, 40.0) == n and n * n > ws.MAX_GRID_POSES
+
+
+def test_grid_condition_is_the_balanced_one_and_huge_loads_are_refused():
+    from pmstiff.core.conditioning import balanced_condition
+    from pmstiff.machines.upr_pru.stiffness import stiffness
+    d = Design()
+    g = ws.orientation_grid(d, 0.6, W, step_deg=20.0)
+    B, G = np.meshgrid(g.beta, g.gamma, indexing="ij")
+    K = stiffness(d, 0.6, B, G, on_invalid="nan")
+    ok = np.isfinite(g.kappa)
+    assert np.abs(g.condition[ok] / balanced_condition(K[ok]) - 1).max() < 1e-9
+    with pytest.raises(InputError, match="floating-point range"):
+        ws.orientation_grid(d, 0.6, [1e-300, 0, 0, 0, 0, 0], step_deg=20.0)
+    tiny = ws.orientation_grid(d, 0.6, [1e-100, 0, 0, 0, 0, 0], step_deg=20.0)
+    ref = ws.orientation_grid(d, 0.6, [1.0, 0, 0, 0, 0, 0], step_deg=20.0)
+    assert np.allclose(tiny.kappa[ok] * 1e-200, ref.kappa[ok], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz", ".nc", ".png", ".svg"])
+def test_map_files_hold_the_grid(tmp_path, suffix):
+    from pmstiff import mapfile
+    g = ws.orientation_grid(Design(), 0.75, W, step_deg=10.0)
+    path = mapfile.write_map(g, tmp_path / f"m{suffix}")
+    assert [p.name for p in tmp_path.iterdir()] == [f"m{suffix}"]        # no temporary left
+    B, G = np.meshgrid(g.beta_deg, g.gamma_deg, indexing="ij")
+    if suffix == ".csv":
+        data = np.genfromtxt(path, delimiter=",", skip_header=2)
+        assert np.array_equal(data[:, 0], B.ravel()) and np.array_equal(data[:, 1], G.ravel())
+        assert np.allclose(data[:, 2], g.kappa.ravel(), rtol=1e-15, equal_nan=True)
+        assert np.array_equal(data[:, 3], g.reachable.ravel()) and np.array_equal(data[:, 4], g.singular.ravel())
+    elif suffix == ".npz":
+        with np.load(path) as f:
+            assert np.array_equal(f["kappa_per_J"], g.kappa, equal_nan=True)
+            assert np.array_equal(f["reachable"], g.reachable) and float(f["z_mm"]) == 750.0
+    elif suffix == ".nc":
+        import xarray as xr
+        with xr.open_dataset(path) as ds:
+            assert np.array_equal(ds.kappa.values, g.kappa, equal_nan=True)
+            assert np.array_equal(ds.reachable.values.astype(bool), g.reachable)
+            assert ds.beta_deg.values.tolist() == g.beta_deg.tolist() and ds.attrs["z_mm"] == 750.0
+            assert (~g.reachable).sum() > 0
+    else:
+        head = path.read_bytes()[:8]
+        assert head.startswith(b"\x89PNG") if suffix == ".png" else b"<?xml" in head or b"<svg" in head
+
+
+def test_map_file_suffix_checked():
+    from pmstiff import mapfile
+    for bad in ("a.xyz", "noext", ""):
+        with pytest.raises(InputError, match="expected a file name ending"):
+            mapfile.check_suffix(bad)

@@ -96,7 +96,7 @@ def _cmd_deform(args) -> int:
 
 
 def _cmd_map(args) -> int:
-    from . import plots
+    from . import mapfile
     from .machines.upr_pru import workspace
     design = _design(args)
     w = parse_wrench(args.wrench)
@@ -106,13 +106,15 @@ def _cmd_map(args) -> int:
     else:
         manip = design
     out = Path(args.out)
+    mapfile.check_suffix(out)
+    workspace.check_grid(args.step, args.limit)
     if not out.parent.is_dir():
         raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
     grid = workspace.orientation_grid(manip, args.z / 1e3, w, args.step, args.limit, args.method,
                                       progress=not args.quiet)
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable")
-    plots.kappa_map(grid, out)
+    mapfile.write_map(grid, out)
     sb = ", ".join(f"{np.degrees(b):+.3f}" for b in grid.singular_beta
                    if abs(b) <= np.radians(args.limit) + np.radians(args.step))
     print(f"kappa at z = {args.z:g} mm over beta, gamma in [-{args.limit:g}, {args.limit:g}] deg "
@@ -152,7 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design(p)
     p.add_argument("--z", type=float, required=True, help="height of o (mm)")
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
-    p.add_argument("--out", default="kappa_map.png", metavar="FILE.png", help="figure to write")
+    p.add_argument("--out", default="kappa_map.png", metavar="FILE",
+                   help="figure (.png, .pdf, .svg) or data (.csv, .npz, .nc) to write")
     p.add_argument("--step", type=float, default=1.0, help="grid step (deg, default 1)")
     p.add_argument("--limit", type=float, default=40.0, help="grid half-range (deg, default 40)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")

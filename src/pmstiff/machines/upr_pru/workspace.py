@@ -15,6 +15,10 @@ from ...errors import InputError
 from ...core.screws import check_wrench
 from .stiffness import _design, _pinocchio, _check_method
 
+#: Largest orientation grid one map may hold (poses): a 1 MB-per-row-free budget of about
+#: 18 bytes per pose (κ, condition, masks), i.e. ~70 MB; a ±40° map at 0.04° steps.
+MAX_GRID_POSES = 4_000_000
+
 #: Table 4's selected ranges (deg, borders inclusive): β ∈ [-40, 0] with γ ∈ [-40, -20] or [20, 40].
 SELECTED_RANGES = (((-40.0, 0.0), (-40.0, -20.0)), ((-40.0, 0.0), (20.0, 40.0)))
 
@@ -30,7 +34,8 @@ class OrientationGrid:
         reachable: ``(nb, ng)`` every limb reaches.
         singular: ``(nb, ng)`` the singular curve (a PRU link parallel to x) crosses the
             cell, i.e. lies within half a step in β, or the pose is exactly singular.
-        condition: ``(nb, ng)`` condition number of K_M (NaN where κ is).
+        condition: ``(nb, ng)`` balanced condition number cond₂(S·K_M·S) of
+            :mod:`pmstiff.core.conditioning` (NaN where κ is).
         singular_beta: β of the inverse-kinematic singularities at this height (rad).
     """
 
@@ -48,14 +53,47 @@ class OrientationGrid:
     singular_beta: np.ndarray
 
 
+def _real(name: str, value, unit: str) -> float:
+    """A real scalar (Python or numpy number, 0-d array) as float, else InputError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        if not (isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"):
+            raise InputError(f"{name} = {value!r}: expected one number ({unit})")
+    v = float(value)
+    if not np.isfinite(v):
+        raise InputError(f"{name} = {v:g} {unit}: expected a finite number")
+    return v
+
+
+def grid_size(step_deg: float, limit_deg: float) -> int:
+    """Points of :func:`grid_axis_deg` per axis, computed without allocating.
+
+    Raises:
+        InputError: a step or limit that is not a number, not positive, or |limit| ≥ 90°.
+    """
+    step_deg = _real("step_deg", step_deg, "deg")
+    limit_deg = _real("limit_deg", limit_deg, "deg")
+    if not step_deg > 0:
+        raise InputError(f"step_deg = {step_deg:g}: expected a positive number of degrees")
+    if not 0 < limit_deg < 90:
+        raise InputError(f"limit_deg = {limit_deg:g}: expected 0 < limit < 90 degrees")
+    return 2 * int(np.floor(limit_deg / step_deg + 1e-9)) + 1
+
+
+def check_grid(step_deg: float, limit_deg: float, max_poses: int = MAX_GRID_POSES) -> int:
+    """Poses of a (β, γ) grid; InputError, before anything is allocated, above ``max_poses``."""
+    n = grid_size(step_deg, limit_deg)
+    if n * n > max_poses:
+        smallest = 2 * limit_deg / (np.sqrt(max_poses) - 1)
+        raise InputError(f"step {float(step_deg):g} deg over ±{float(limit_deg):g} deg gives {n} × {n} = "
+                         f"{float(n) * n:.3g} poses per map: expected at most {max_poses:.3g} poses per map "
+                         f"(a step of at least {np.ceil(smallest * 1e3) / 1e3:g} deg)")
+    return n * n
+
+
 def grid_axis_deg(step_deg: float, limit_deg: float) -> np.ndarray:
     """−limit … +limit in steps (deg), both ends included, rounded to kill drift."""
-    if not (np.isfinite(step_deg) and step_deg > 0):
-        raise InputError(f"step_deg = {step_deg!r}: expected a positive number of degrees")
-    if not (np.isfinite(limit_deg) and 0 < limit_deg < 90):
-        raise InputError(f"limit_deg = {limit_deg!r}: expected 0 < limit < 90 degrees")
-    n = int(np.floor(limit_deg / step_deg + 1e-9))
-    return np.round(np.arange(-n, n + 1) * step_deg, 10)
+    n = (grid_size(step_deg, limit_deg) - 1) // 2
+    return np.round(np.arange(-n, n + 1) * float(step_deg), 10)
 
 
 def singular_beta(manip, z: float) -> np.ndarray:
@@ -113,28 +151,34 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     w = check_wrench(wrench)
     if w.shape != (6,) or not np.any(w):
         raise InputError(f"wrench {w.tolist()}: expected one non-zero load of 6 numbers")
-    if not (np.isfinite(z) and z > 0):
-        raise InputError(f"z = {z!r} m: expected a positive height")
+    z = _real("z", z, "m")
+    if not z > 0:
+        raise InputError(f"z = {z:g} m: expected a positive height")
+    check_grid(step_deg, limit_deg)                       # refuse before any allocation
     design = _design(manip)
     bd = gd = grid_axis_deg(step_deg, limit_deg)
     beta, gamma = np.radians(bd), np.radians(gd)
-    B, G = np.meshgrid(beta, gamma, indexing="ij")
     from . import batch
-    K, status = batch.stiffness(design, z, B, G)
+    r = batch.kappa_grid(design, [z], beta, gamma, w, condition=True)
+    kappa, status, condition = r.kappa[0], r.status[0], r.condition[0]
     reachable = status != batch.UNREACHABLE
     if method == "pinocchio":
+        from ...core.conditioning import balanced_condition
         from .stiffness import evaluate
         rows = range(len(beta))
         if progress:
             from tqdm import tqdm
             rows = tqdm(rows, desc=f"κ map z = {1e3 * z:g} mm (pinocchio)", unit="row")
         for i in rows:
-            K[i] = evaluate(manip, z, B[i], G[i], "pinocchio", "nan", "nan").K_M
-    valid = np.isfinite(K).all((-1, -2))
-    Kv = np.where(valid[..., None, None], K, np.eye(6))
-    D = np.linalg.solve(Kv, np.broadcast_to(w, K.shape[:-1])[..., None])[..., 0]
-    kappa = np.where(valid, 1.0 / np.einsum("...i,i->...", D, w), np.nan)
-    condition = np.where(valid, np.linalg.cond(Kv), np.nan)
+            K = evaluate(manip, z, beta[i], gamma, "pinocchio", "nan", "nan").K_M
+            ok = np.isfinite(K).all((-1, -2))
+            D = np.linalg.solve(np.where(ok[:, None, None], K, np.eye(6)), np.broadcast_to(w, (gamma.size, 6))[..., None])
+            kappa[i] = np.where(ok, 1.0 / (D[..., 0] @ w), np.nan)
+            condition[i] = np.where(ok, balanced_condition(K), np.nan)
+    valid = np.isfinite(condition)
+    if valid.any() and not (np.isfinite(kappa[valid]) & (kappa[valid] > 0)).all():
+        raise InputError(f"wrench {w.tolist()}: κ = 1/(W_Mᵀ·C_M·W_M) leaves the floating-point range "
+                         "for a load this small or large; expected a load within about 1e-100 … 1e100 N")
     sb = singular_beta(design, z)
     near = np.zeros(beta.shape, bool)
     for s in sb:

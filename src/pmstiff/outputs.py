@@ -19,7 +19,7 @@ from .errors import InputError
 #: Figure formats of ``pmstiff map --out`` (matplotlib picks the format from the suffix).
 FIGURE_EXTENSIONS = (".png", ".pdf", ".svg")
 #: Data formats of ``pmstiff map --out`` (the map's numbers rather than a picture).
-MAP_DATA_EXTENSIONS: tuple[str, ...] = ()
+MAP_DATA_EXTENSIONS = (".csv", ".npz", ".nc")
 #: Everything ``pmstiff map --out`` accepts.
 MAP_EXTENSIONS = FIGURE_EXTENSIONS + MAP_DATA_EXTENSIONS
 #: ``pmstiff view --html``.

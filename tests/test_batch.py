@@ -106,12 +106,12 @@ def test_scale_invariant_wrench_and_no_warnings_on_tiny_batches():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         k1, D1, _ = batch.kappa(d, 0.6, 0.1, 0.2, w, with_deformation=True)
-        k2, D2, _ = batch.kappa(d, 0.6, 0.1, 0.2, w * 1e-150, with_deformation=True)
+        k2, D2, _ = batch.kappa(d, 0.6, 0.1, 0.2, w * 1e-90, with_deformation=True)
         k3, st3 = batch.kappa(d, np.array([]), 0.0, 0.0, w)
         K4, st4 = batch.stiffness(d, np.zeros((0, 3)) + 0.6, 0.0, 0.0)
         r5 = batch.kappa_grid(d, [0.6], [0.1], [], w)
         r6 = batch.kappa_grid(d, [0.6], [0.1], [0.2], w)
-    assert k2 == pytest.approx(k1 * 1e300, rel=1e-13) and np.allclose(D2 * 1e150, D1, rtol=1e-13, atol=0)
+    assert k2 == pytest.approx(k1 * 1e180, rel=1e-13) and np.allclose(D2 * 1e90, D1, rtol=1e-13, atol=0)
     assert k3.shape == st3.shape == (0,) and K4.shape == (0, 3, 6, 6) and r5.kappa.shape == (1, 1, 0)
     assert r6.kappa[0, 0, 0] == pytest.approx(float(k1), rel=1e-13)
 

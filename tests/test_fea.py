@@ -105,7 +105,9 @@ def test_missing_openseespy_gives_install_hint(monkeypatch):
     parser = argparse.ArgumentParser()
     validate.register(parser.add_subparsers())
     args = parser.parse_args(["validate", "--fea"])
-    assert args.func(args) == 2
+    from pmstiff.errors import InputError
+    with pytest.raises(InputError, match=r"need openseespy: pip install 'pmstiff\[fea\]'"):
+        args.func(args)
 
 
 # -- nonlinear model ---------------------------------------------------------------------

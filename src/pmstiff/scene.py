@@ -147,3 +147,21 @@ def _robot(vis, manip, q):
     vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
     vis["/Grid"].set_property("visible", False)
     return viz
+
+
+def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
+    """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
+    (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
+    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+    verts, faces = [], []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            quad = np.zeros((4, 3))
+            quad[:, axis] = side
+            quad[:, [(axis + 1) % 3, (axis + 2) % 3]] = signs if side > 0 else signs[::-1]
+            base = len(verts) * 4
+            verts.append(quad * half)
+            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    local = np.vstack(verts)
+    world = local @ oMg[:3, :3].T + oMg[:3, 3]
+    return mg.TriangularMeshGeometry(world @ motion[:3, :3].T + motion[:3, 3] - origin, np.array(faces))

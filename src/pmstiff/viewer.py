@@ -1,109 +1,38 @@
 """3-D view of a deformed pose in meshcat: ``pmstiff view``, stills for the report.
 
-The scene: the URDF visuals (Pinocchio's MeshcatVisualizer) with the links and the
-undeformed platform ghosted, the platform moved by scale·D_M (translation scale·δ,
-rotation exp(scale·δθ) about o), each limb's Timoshenko cantilever centre line
-(:mod:`pmstiff.machines.upr_pru.beam_shape`) magnified by the same scale, arrows for the external
-force and moment at o (optionally the limbs' shares at A_i) and a legend (text
-sprites; an HTML overlay in saved pages). meshcat 0.3.2's server listens on every
-interface and its ``Visualizer.close()`` raises, so :class:`Server` runs the bridge
-bound to 127.0.0.1 and stops it itself. A saved page (``vis.static_html()``) needs
-no server; headless Chromium turns it into a PNG (:func:`still`).
+The scene: the undeformed mechanism as a ghost (Pinocchio's MeshcatVisualizer) and the
+elastically deformed one, magnified to first order by one ``scale``
+(:func:`pmstiff.machines.upr_pru.beam_shape.deformed_shape`): the platform moved by D_M, each
+limb's joints moved by the passive motions of the stiffness solution, its link drawn as its
+deflected Timoshenko beam from the moved B_i to the moved A_i, so limbs and joints meet the
+platform. Arrows (drawn over the scene) show the external force and moment at o, optionally
+the limbs' shares at A_i; a legend and the page title name the machine and the pose.
+:class:`~pmstiff.meshcat_server.Server` runs meshcat's bridge on 127.0.0.1 only. A saved page
+(``vis.static_html()``) needs no server; headless Chromium turns it into a PNG (:func:`still`).
 """
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import io
-import os
-import selectors
-import subprocess
-import sys
-import tempfile
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, PmStiffError
+from .errors import InputError
 from .machines.upr_pru.kinematics import LIMBS
-from .scene import _arrow, _camera, _legend, _robot, _translation, _tube, _visual_points, project
+from .meshcat_server import Server
+from .scene import _arrow, _box_mesh, _camera, _legend, _robot, _translation, _tube, _visual_points, project
 from .stills import BrowserNotFoundError, browser, render_png, report_section, still
 
 __all__ = ["Server", "Viewer", "show", "title", "animate_helix", "still", "render_png", "browser", "project",
            "report_section", "register", "BrowserNotFoundError"]
 
-# Run as ``python -c``: the bridge with its web server on 127.0.0.1 (0.3.2's listen() has no
-# address); it stops when its parent (argv[1]) dies, so a killed client leaves no server.
-_SERVER = r"""
-import os, sys, tornado.ioloop
-from meshcat.servers import zmqserver as zs
-class LoopbackBridge(zs.ZMQWebSocketBridge):
-    def make_app(self):
-        app = super().make_app()
-        listen = app.listen
-        app.listen = lambda port, **kw: listen(port, address="127.0.0.1", **kw)
-        return app
-bridge = LoopbackBridge(host="127.0.0.1")
-print("zmq_url=" + bridge.zmq_url + "\nweb_url=" + bridge.web_url, flush=True)
-sys.stdout = open(os.devnull, "w")
-parent = int(sys.argv[1])
-tornado.ioloop.PeriodicCallback(lambda: os.getppid() != parent and bridge.ioloop.stop(), 500).start()
-try:
-    bridge.run()
-except KeyboardInterrupt:
-    pass
-"""
 _LINKS = ("upr1_B_0", "upr1_piston_0", "upr2_B_0", "upr2_piston_0", "pru3_B_0", "pru4_B_0")   # the beams
 _COLOURS = dict(platform=0xE07B22, line=0xC8102E, force=0xB22222, moment=0x1F4EB4,
                 limb_force=0x2E8B57, limb_moment=0x8A2BE2)
-
-
-class Server:
-    """meshcat 0.3.2's zmq/web bridge as a subprocess, both ports on 127.0.0.1 only.
-
-    Attributes: ``proc`` (Popen), ``zmq_url`` (tcp://127.0.0.1:port), ``web_url`` (http://…).
-
-    Raises:
-        PmStiffError: the server did not report its URLs within ``timeout`` (s).
-    """
-
-    def __init__(self, timeout: float = 30.0) -> None:
-        self._log = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, str(os.getpid())],
-                                     stdout=subprocess.PIPE, stderr=self._log, stdin=subprocess.DEVNULL,
-                                     start_new_session=True)       # Ctrl-C reaches us, we stop it
-        atexit.register(self.close)
-        text, sel = b"", selectors.DefaultSelector()
-        sel.register(self.proc.stdout, selectors.EVENT_READ)
-        deadline = time.monotonic() + timeout
-        while text.count(b"\n") < 2 and time.monotonic() < deadline and self.proc.poll() is None:
-            if sel.select(0.2):            # raw reads: a buffered readline would hide line 2
-                text += os.read(self.proc.stdout.fileno(), 4096)
-        sel.close()
-        urls = dict(line.partition("=")[::2] for line in text.decode().split())
-        if not {"zmq_url", "web_url"} <= set(urls):
-            self._log.seek(0)
-            err = self._log.read().decode(errors="replace")[-2000:]
-            self.close()
-            raise PmStiffError(f"the meshcat server did not start within {timeout:g} s: {err!r}")
-        self.zmq_url, self.web_url = urls["zmq_url"], urls["web_url"]
-
-    def close(self) -> None:
-        """Terminate the process (SIGTERM; SIGKILL after 5 s) and reap it. Idempotent."""
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        for f in (self.proc.stdout, self._log):
-            if not f.closed:
-                f.close()
-        atexit.unregister(self.close)
 
 
 class Viewer:
@@ -252,24 +181,6 @@ def title(manip, pose) -> str:
     z, beta, gamma = pose
     return (f"2UPR–2PRU ({manip.design.name}): z = {1e3 * z:.6g} mm, β = {np.degrees(beta):.6g}°, "
             f"γ = {np.degrees(gamma):.6g}°")
-
-
-def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
-    """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
-    (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
-    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
-    verts, faces = [], []
-    for axis in range(3):
-        for side in (-1.0, 1.0):
-            quad = np.zeros((4, 3))
-            quad[:, axis] = side
-            quad[:, [(axis + 1) % 3, (axis + 2) % 3]] = signs if side > 0 else signs[::-1]
-            base = len(verts) * 4
-            verts.append(quad * half)
-            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
-    local = np.vstack(verts)
-    world = local @ oMg[:3, :3].T + oMg[:3, 3]
-    return mg.TriangularMeshGeometry(world @ motion[:3, :3].T + motion[:3, 3] - origin, np.array(faces))
 
 
 def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dict:

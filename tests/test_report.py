@@ -136,3 +136,42 @@ def test_report_replaces_the_previous_report_and_only_it(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
     with pytest.raises(InputError, match="found a file"):
         report.build(out / "notes.txt")
+
+
+def _drawn_map(monkeypatch, grid, tmp_path):
+    """Draw a κ map and keep its figure (instead of closing it) for inspection."""
+    import matplotlib.pyplot as plt
+    from pmstiff import plots
+    kept = []
+    monkeypatch.setattr(plt, "close", kept.append)
+    plots.kappa_map(grid, tmp_path / "m.png", "t")
+    (fig,) = kept
+    return fig
+
+
+@pytest.mark.parametrize("z, load, sing_in, sing_out, unreachable", [
+    (0.60, [100, 0, 0, 0, 0, 0], ["-39.99°", "+39.99°"], "±55.62°", 162),
+    (0.60, [0, 0, 0, 0, 0, 100], ["-39.99°", "+39.99°"], "±55.62°", 162),
+    (0.55, [100] * 6, [], "±42.17°, ±58.12°", 0)])
+def test_kappa_maps_follow_one_rule(monkeypatch, tmp_path, z, load, sing_in, sing_out, unreachable):
+    from matplotlib.colors import LogNorm
+    g = workspace.orientation_grid(Design(), z, np.array(load, float))
+    assert int((~g.reachable).sum()) == unreachable
+    fig = _drawn_map(monkeypatch, g, tmp_path)
+    ax, cax = fig.axes
+    assert isinstance(ax.images[0].norm, LogNorm) and "log scale" in cax.get_ylabel()
+    ticks = cax.get_yticks()
+    lo, hi = np.nanmin(g.kappa), np.nanmax(g.kappa)
+    inside = ticks[(ticks >= lo) & (ticks <= hi)]
+    mant = np.round(inside / 10.0 ** np.floor(np.log10(inside)), 6)
+    assert len(inside) >= 3 and (set(mant) <= {1, 2, 5} or set(mant) <= {1, 1.5, 2, 3, 4, 5, 6, 7, 8, 9})
+    np.testing.assert_allclose(np.diff(ax.get_xticks()), 10.0)       # β, γ ticks every 10°
+    np.testing.assert_allclose(np.diff(ax.get_yticks()), 10.0)
+    lo_x, hi_x = ax.get_xlim()
+    assert lo_x < -40.5 and hi_x > 40.5                                # border lines in view
+    marks = [t.get_text() for t in ax.texts if t.get_text().endswith("°") and len(t.get_text()) < 9]
+    assert marks == sing_in
+    notes = " ".join(t.get_text() for t in ax.texts)
+    assert f"{unreachable} of 6561 grid poses out of reach" in notes
+    assert f"singular β outside the grid: {sing_out}" in notes
+    assert len([p for p in ax.patches if p.get_hatch()]) == unreachable

@@ -74,9 +74,9 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     """Heat map of κ (J⁻¹) over β, γ (deg) with one rule for every map: a log colour scale
     (κ > 0 spans decades near the singular lines), 1-2-5 colour-bar ticks, β and γ ticks every
     10°. Poses out of reach are hatched grey and counted under the plot; the singular lines
-    (a PRU link parallel to x) are dashed, with the β range widened by 3° so that a line on the
-    grid's border stays in view, and marked by ▼ and its value above the frame; singular lines
-    outside the plotted range are named as such. ``grid``: an OrientationGrid.
+    (a PRU link parallel to x) are dashed, the β axis running 1.5° past the grid so that a line on
+    its border stays in view, and marked by ▼ and their value above the frame; singular lines
+    outside the grid are not drawn but named under the plot.
 
     Args:
         grid: a :class:`~pmstiff.machines.upr_pru.workspace.OrientationGrid`.
@@ -94,7 +94,7 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     step_g = grid.gamma_deg[1] - grid.gamma_deg[0] if grid.gamma_deg.size > 1 else 1.0
     extent = (grid.beta_deg[0] - step_b / 2, grid.beta_deg[-1] + step_b / 2,
               grid.gamma_deg[0] - step_g / 2, grid.gamma_deg[-1] + step_g / 2)
-    xlim = (extent[0] - 3.0, extent[1] + 3.0)
+    xlim = (extent[0] - 1.5, extent[1] + 1.5)          # a line on the grid's border stays in view
     unreachable = ~np.asarray(grid.reachable, bool)
     kappa = np.where(unreachable, np.nan, grid.kappa)
     finite = kappa[np.isfinite(kappa) & (kappa > 0)]
@@ -123,8 +123,9 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     ax.axvspan(xlim[0], extent[0], color="0.97", zorder=0)         # outside the computed grid
     ax.axvspan(extent[1], xlim[1], color="0.97", zorder=0)
     sing = np.degrees(np.asarray(grid.singular_beta, float))
-    shown = [b for b in sing if xlim[0] <= b <= xlim[1]]
-    outside = [b for b in sing if not xlim[0] <= b <= xlim[1]]
+    inside = lambda b: extent[0] - 0.5 <= b <= extent[1] + 0.5       # on the grid or its border
+    shown = [b for b in sing if inside(b)]
+    outside = [b for b in sing if not inside(b)]
     for n, b in enumerate(shown):
         ax.axvline(b, color="magenta", ls="--", lw=1.2, zorder=3,
                    label=None if n else "singular: PRU link ∥ x")
@@ -139,12 +140,12 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     ax.set_xlabel("β (deg)")
     ax.set_ylabel("γ (deg)")
     w = grid.wrench
-    ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=10, pad=20)
+    ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=9, pad=20)
     notes = [f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, [{', '.join(f'{v:g}' for v in w[3:])}] N·m; "
              f"κ colour: log scale",
              f"grey hatch: {len(cells)} of {unreachable.size} grid poses out of reach"
              + (f"; {int(other_nan.sum())} singular (white)" if other_nan.any() else "")
-             + ("; singular β outside the plot: " + _pm(outside) if outside else "")]
+             + ("; singular β outside the grid: " + _pm(outside) if outside else "")]
     ax.text(0.0, -0.14, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="top")
     handles = [mpatches.Patch(facecolor="0.8", edgecolor="0.3", hatch="////", label="out of reach")]
     if shown:

@@ -192,7 +192,7 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
     fig8 = Section(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
     fig8.lines += ["Full grid β, γ ∈ [−40°, 40°] in 1° steps (the paper shows the top-left quarter). "
                    "Grey hatch: out of reach; dashed: singular line (its β marked above the frame; the "
-                   "β axis runs 3° past the grid so that a line on its border stays in view). Every map "
+                   "β axis runs 1.5° past the grid so that a line on its border stays in view). Every map "
                    "has a log colour scale with 1-2-5 ticks (1…9 within a narrow range) and 10° axis ticks.",
                    ""]
     for key in "abcdefg":
@@ -234,7 +234,7 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
     fig9 = Section("Figure 9: κ at four heights, combined load")
     w9 = tables["table4_kappa"]["wrench"]
     fig9.lines += [f"W_M = {w9} (N, N·m); the same map rules as Fig. 8. Singular lines outside the "
-                   "plotted β range are named under each map, not drawn.", ""]
+                   "β range of the grid are not drawn; they are named under each map as outside.", ""]
     for k, zmm in zip("abcd", tables["figure9_heights"]):
         g = workspace.orientation_grid(manip, zmm / 1e3, w9)
         path = plots.kappa_map(g, out / f"fig9{k}.png", f"Fig. 9{k}: z = {zmm:g} mm, W_M = {w9} (N, N·m)")

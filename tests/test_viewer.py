@@ -304,9 +304,14 @@ def test_scene_geometry_numbers(manip, tmp_path):
     largest = max(np.linalg.norm(CASE3["wrench"][:3]), *np.linalg.norm(wrench_at(
         limb_wrenches(s.W_L, s.C_L, D), o, A)[0], axis=-1))
     assert v.info["force_m_per_N"] == pytest.approx(0.35 * size / largest, rel=1e-12)
-    # The force arrow ends outside the platform (its circumscribed sphere), drawn over the scene.
+    # The force arrow points at o and ends on the platform box's surface, drawn over the scene.
     start, end = v.info["arrows"]["arrows/force"]
-    assert np.linalg.norm(end - o) == pytest.approx(np.linalg.norm(half), rel=1e-12)
+    F = np.asarray(CASE3["wrench"][:3], float)
+    np.testing.assert_allclose(np.cross(end - o, F), 0.0, atol=1e-12)
+    assert np.dot(o - end, F) > 0 and np.linalg.norm(end - start) == pytest.approx(
+        np.linalg.norm(F) * v.info["force_m_per_N"], rel=1e-12)
+    local = ghost.rotation.T @ (end - ghost.translation)
+    assert np.max(np.abs(local) / half) == pytest.approx(1.0, rel=1e-12)
     assert obj["/meshcat/pmstiff/arrows/force/shaft"]["materials"][0]["depthTest"] is False
 
 

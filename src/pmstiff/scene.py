@@ -104,15 +104,20 @@ def _visual_points(viz) -> np.ndarray:
 
 
 def _camera(vis, points: np.ndarray, direction=(1.0, -1.25, 0.55), fov_deg: float = 40.0,
-            aspect: float = 4 / 3, margin: float = 1.1) -> dict:
-    """Aim the default camera at the centre of the points' box from ``direction``, all in view."""
-    target = (points.min(0) + points.max(0)) / 2
+            aspect: float = 4 / 3, margin: float = 1.1, offset: tuple[float, float] = (0.0, 0.0)) -> dict:
+    """Aim the default camera at the centre of the points' box from ``direction``, all in view.
+
+    ``offset``: where the box's centre appears, as fractions (right, down) of the half view
+    (e.g. (0.15, 0.12) leaves the top left to a legend); the camera backs off to keep all in view.
+    """
+    centre = (points.min(0) + points.max(0)) / 2
     back = np.asarray(direction, float) / np.linalg.norm(direction)         # target → camera
     right = np.cross([0.0, 0.0, 1.0], back)
     right /= np.linalg.norm(right)
-    up, rel, tv = np.cross(back, right), points - target, np.tan(np.radians(fov_deg) / 2)
-    dist = margin * max(np.max(rel @ back + np.abs(rel @ up) / tv),
-                        np.max(rel @ back + np.abs(rel @ right) / (tv * aspect)))
+    up, rel, tv = np.cross(back, right), points - centre, np.tan(np.radians(fov_deg) / 2)
+    dist = margin * (1 + max(offset)) * max(np.max(rel @ back + np.abs(rel @ up) / tv),
+                                            np.max(rel @ back + np.abs(rel @ right) / (tv * aspect)))
+    target = centre - offset[0] * dist * tv * aspect * right + offset[1] * dist * tv * up
     # The orbit controls look at the world origin whatever /Cameras/default's pose: move the
     # scene (grid, axes) so that the target is there. The camera sits in …/rotated, Rx(π/2)
     # (three.js is y-up): world (X, Y, Z) is (X, Z, −Y) there.

@@ -70,7 +70,7 @@ class Viewer:
             page = page.replace("<title>MeshCat</title>",
                                 f"<title>{markup.escape(self.info['title'])} — pmstiff</title>", 1)
         page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
-                            'font:13px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
+                            'font:12px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
                             f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
         try:
             path.write_text(page, encoding="utf-8")
@@ -183,6 +183,15 @@ def title(manip, pose) -> str:
             f"γ = {np.degrees(gamma):.6g}°")
 
 
+def _exit_distance(point, direction, oMb: np.ndarray, half) -> float:
+    """Distance (m) from ``point`` inside the box (pose ``oMb``, half sides ``half``) along the
+    unit ``direction`` to its surface (the slab method)."""
+    c = oMb[:3, :3].T @ (np.asarray(point, float) - oMb[:3, 3])
+    d = oMb[:3, :3].T @ np.asarray(direction, float)
+    hit = [(np.sign(di) * hi - ci) / di for ci, di, hi in zip(c, d, np.asarray(half, float)) if abs(di) > 1e-12]
+    return float(min(hit)) if hit else 0.0
+
+
 def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dict:
     import pinocchio as pin
     from .machines.upr_pru.beam_shape import limb_wrenches as shares, wrench_at
@@ -222,10 +231,10 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
     per_N = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, :3], f_A[:4 * extra]]), axis=-1).max(), 1e-300)
     per_Nm = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, 3:], m_A[:4 * extra]]), axis=-1).max(), 1e-300)
     r, tips = 0.008 * size, [_visual_points(viz)]              # framing ignores the scale
-    # The force ends on the platform's circumscribed sphere (not inside the box); the arrows are
-    # drawn over the scene, so a load behind the platform stays visible.
-    gap = float(np.linalg.norm(box.halfSide))
+    # The force points at o and ends where its line leaves the platform box (not inside it); the
+    # arrows are drawn over the scene, so a load behind the platform stays visible.
     f_dir = w[:3] / max(np.linalg.norm(w[:3]), 1e-300)
+    gap = _exit_distance(o, -f_dir, oMg, box.halfSide)
     arrows = [("arrows/force", o - w[:3] * per_N - gap * f_dir, w[:3] * per_N, r, "force", 1),
               ("arrows/moment", o, w[3:] * per_Nm, r, "moment", 2)]
     for k in range(4 * extra):
@@ -238,13 +247,15 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
                    on_top=True)
             tips.append(np.array([start, start + vec]))
             drawn[path] = (start, start + vec)
-    view = _camera(vis, np.vstack(tips))
+    view = _camera(vis, np.vstack(tips), offset=(0.14, 0.12))        # the legend at the top left
     heading = title(manip, pose)
     legend = [heading, f"× {scale:g}: deformation, limb deflection, joint motion (first order)",
               "ghost: undeformed mechanism",
               f"|δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad",
-              f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N", f"    arrow 1 m ≙ {1 / per_N:.4g} N",
-              f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m", f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m",
+              f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N",
+              f"    arrow 1 m ≙ {1 / per_N:.4g} N" if w[:3].any() else "    F = 0: no arrow",
+              f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m",
+              f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m" if w[3:].any() else "    M = 0: no arrow",
               "red: limb links, deflected beams (Timoshenko)"] + ["green / violet: limb force / moment at A_i"] * extra
     turn = scale * float(np.linalg.norm(shape.body_twist[:, 3:], axis=-1).max())
     if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)

@@ -72,9 +72,17 @@ class Viewer:
         page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
                             'font:12px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
                             f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
-        try:
-            path.write_text(page, encoding="utf-8")
+        import os
+        import tempfile
+        tmp = None
+        try:                                            # complete or absent: write beside, rename
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(page)
+            os.replace(tmp, path)
         except OSError as exc:
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
             raise InputError(f"html = {str(path)!r}: cannot write the page ({exc})") from None
         self.html = path
         return path
@@ -305,11 +313,11 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
             if k in (0, len(qs) // 2, len(qs) - 1):
                 corners.append(_visual_points(viz))
         vis.set_animation(anim, play=True, repetitions=1000)
-        legend = [f"helix of paper Eq. 5, t = {t[0]:g}…{t[-1]:g} s", f"design: {manip.design.name}",
-                  "red: tool-tip path, blue: tool tip o'"]
+        heading = f"2UPR–2PRU ({manip.design.name}): helix of paper Eq. 5, t = {t[0]:g}…{t[-1]:g} s"
+        legend = [heading, "red: tool-tip path, blue: tool tip o'"]
         view = _camera(vis, np.vstack(corners))
         _legend(vis, mg, legend, view)
-        return dict(legend=legend, camera=view, t=t, tool=tool, frames=len(qs))
+        return dict(legend=legend, title=heading, camera=view, t=t, tool=tool, frames=len(qs))
 
     return _start(build, html, open_browser)
 

@@ -16,6 +16,10 @@ load follows from the platform deformation D_M: f_L = C_L⁻¹·W_Lᵀ·D_M (its
 magnitudes in the W_L basis) and the wrench at o is W_L·f_L (sum over limbs:
 K_M·D_M = W_M, the external wrench).
 
+:func:`deformed_shape` puts it together for drawing one pose: each limb's passive joint
+motions dq from D_M = J·dq + (its beam's tip deflection twist at o), and every point of the
+mechanism at X + scale·u(X), so that the limbs meet the deformed platform exactly.
+
 All arrays are batch-first and broadcast; SI units (m, rad, N, N·m).
 """
 
@@ -246,8 +250,8 @@ def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, sc
     theta_L = field.theta[:, -1]
     t = np.concatenate([field.u[:, -1] + np.cross(theta_L, o - A), theta_L], axis=-1)
     # Passive motions: W_kᵀ·(D_M − C_beam·W_k·f_k) = W_kᵀ·D_M − C_L·f_k = 0, so D_M − t_k is
-    # reciprocal to the limb's wrenches, i.e. a motion of its passive joints (paper Eq. 21's
-    # kinematics); the locked actuator's dq comes out ~0. Rotations weighted by the size.
+    # reciprocal to the limb's wrenches, i.e. a motion of its passive joints (the screw model
+    # behind paper Eq. 21); the locked actuator's dq comes out ~0. Rotations weighted by the size.
     size = float(np.ptp(np.vstack([A, B]), axis=0).max())
     S = np.r_[np.ones(3), np.full(3, size)]
     dq, residual = np.empty((4, 4)), np.empty(4)
@@ -276,7 +280,8 @@ def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, sc
         P[:3, :3] += _skew3(sD[3:])
         P[:3, 3] = sD[:3] - _skew3(sD[3:]) @ o
         deflection = np.linalg.norm(sD[:3] + np.cross(sD[3:], A - o), axis=-1)
-    if not all(np.isfinite(v).all() for v in (lines, P, deflection, scale * twist)):
+        drawn = (lines, P, deflection, scale * twist)
+    if not all(np.isfinite(v).all() for v in drawn):
         raise InputError(f"scale = {scale:g}: the magnified deformation is not finite; expected a "
                          "smaller magnification")
     return DeformedShape(scale=scale, dq=dq, residual=residual, beam_twist=t, body_twist=twist,

@@ -95,17 +95,17 @@ def test_bad_options(design):
         fea.deformation(design, *pose(CASES[2]), penalty=-1.0)
 
 
-def test_missing_openseespy_gives_install_hint(monkeypatch):
+def test_missing_openseespy_gives_install_hint(monkeypatch, capsys):
     from pmstiff import fea
+    from pmstiff.cli import main
     monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
     monkeypatch.setitem(sys.modules, "openseespy", None)
     with pytest.raises(ImportError, match=r"pip install 'pmstiff\[fea\]'.*libblas3 liblapack3"):
         fea.opensees()
-    from pmstiff import validate
-    parser = argparse.ArgumentParser()
-    validate.register(parser.add_subparsers())
-    args = parser.parse_args(["validate", "--fea"])
-    assert args.func(args) == 2
+    # The command says so in one error line (an InputError since 0.2, printed by main).
+    assert main(["validate", "--fea"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("pmstiff: error: the FE checks need openseespy")
 
 
 # -- nonlinear model ---------------------------------------------------------------------

@@ -41,7 +41,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _design(args) -> Design:
-    return Design.from_toml(args.design) if getattr(args, "design", None) else Design()
+    return Design() if getattr(args, "design", None) is None else Design.from_toml(args.design)
 
 
 def _finite(payload, what: str) -> None:

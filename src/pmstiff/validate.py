@@ -336,7 +336,7 @@ def _run(args) -> int:
         raise InputError(f"--poses {args.poses}: expected at least 1")
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected a whole number >= 0")
-    design = Design.from_toml(args.design) if args.design else Design()
+    design = Design() if args.design is None else Design.from_toml(args.design)
     try:
         opensees()
     except ImportError:

@@ -204,26 +204,28 @@ def test_good_command_lines_finite(files, capsys):
 
 
 def test_warnings_are_one_line_each_after_success(files, capsys):
-    Design(l1=250.0).to_toml("mm.toml")
+    with pytest.warns(PmStiffWarning):
+        Design(l1=250.0).to_toml("mm.toml")
     code, out, err = run(["deform", "--design", "mm.toml", "--z", "300", "--beta", "0",
                           "--gamma", "0", "--wrench", "1,0,0,0,0,0"], capsys)
     lines = err.splitlines()
-    if code == 2:                                   # an error replaces the warnings
-        assert len(lines) == 1 and lines[0].startswith("pmstiff: error: ")
-    else:
-        assert code == 0
-        assert sorted(l.split(":")[1] for l in lines) == [" warning", " warning"]
-        assert any("l1 = 250.0 m is over 100 m" in l for l in lines)
-        assert any("z = 300 mm is outside the design's z_range [450 mm, 750 mm]" in l for l in lines)
+    assert code == 0 and np.isfinite([float(v) for v in out.split("dx = ")[1].split()[:1]]).all()
+    assert [l.split(": ")[1] for l in lines] == ["warning", "warning"]
+    assert "l1 = 250.0 m is over 100 m" in lines[0]
+    assert "z = 300 mm is outside the design's z_range [450 mm, 750 mm]" in lines[1]
+    # An error replaces the warnings: still one line.
+    code, out, err = run(["deform", "--design", "mm.toml", "--z", "300", "--beta", "0",
+                          "--gamma", "0", "--wrench", "0,0,0,0,0,0"], capsys)
+    assert code == 2 and err.count("\n") == 1 and err.startswith("pmstiff: error: ")
 
 
 # -- the API -------------------------------------------------------------------------------
 
 def test_singular_by_balanced_condition_on_every_path():
     d = Design()
-    res = evaluate(d, [1e-5, 0.6], 0.0, 0.0, on_singular="nan")
-    assert res.singular.tolist() == [False or res.condition[0] > SINGULAR_CONDITION, False]
-    assert res.condition[0] > SINGULAR_CONDITION and res.singular[0]
+    with pytest.warns(PmStiffWarning):
+        res = evaluate(d, [1e-5, 0.6], 0.0, 0.0, on_singular="nan")
+    assert res.singular.tolist() == [True, False] and res.condition[0] > SINGULAR_CONDITION
     assert res.condition[1] == pytest.approx(float(balanced_condition(res.K_M[1])), rel=1e-12)
     with pytest.warns(PmStiffWarning, match="outside the design's z_range"):
         for method in ("analytic", "pinocchio"):

@@ -13,6 +13,7 @@ def poses(n=3000, seed=7):
     return rng.uniform(0.4, 0.8, n), rng.uniform(-0.75, 0.75, n), rng.uniform(-0.75, 0.75, n)
 
 
+@pytest.mark.filterwarnings("ignore::pmstiff.errors.PmStiffWarning")  # poses past z_range on purpose
 @pytest.mark.parametrize("design", [Design(), Design(l1=0.2, l2=0.3, l3=0.15, l4=0.3, l=0.6,
                                                      d=0.03, shear_coefficient=0.7)])
 def test_batch_equals_generic(design):

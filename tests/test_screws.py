@@ -49,6 +49,7 @@ def test_both_methods_give_the_same_stiffness(pose):
     assert np.abs(Kp - Kp.T).max() == 0 and np.linalg.eigvalsh(Kp).min() > 0
 
 
+@pytest.mark.filterwarnings("ignore::pmstiff.errors.PmStiffWarning")  # poses past z_range on purpose
 def test_both_methods_on_another_design_batch():
     d = Design(l1=0.2, l2=0.3, l3=0.15, l4=0.3, l=0.6, d=0.03)
     z, b, g = np.array([0.4, 0.5, 0.55]), np.array([0.2, -0.3, 0.0]), np.array([-0.1, 0.4, 0.0])

@@ -129,7 +129,7 @@ def _cmd_deform(args) -> int:
 
 
 def _cmd_map(args) -> int:
-    from . import plots
+    from . import mapfile
     from .machines.upr_pru import workspace
     from .machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
     design = _design(args)
@@ -148,8 +148,7 @@ def _cmd_map(args) -> int:
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "
                          "(all out of reach or singular)")
-    with outputs.atomic_path(out) as tmp:
-        plots.kappa_map(grid, tmp)
+    mapfile.write_map(grid, out)
     sb = ", ".join(f"{np.degrees(b):+.3f}" for b in grid.singular_beta
                    if abs(b) <= np.radians(args.limit) + np.radians(args.step))
     print(f"kappa at z = {args.z:g} mm over beta, gamma in [-{args.limit:g}, {args.limit:g}] deg "

@@ -163,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_map)
 
     from . import validate, viewer
+    from .explore import cli as explore_cli
+    explore_cli.register(sub)
     validate.register(sub)
     viewer.register(sub)
     return parser

@@ -70,21 +70,37 @@ def _write_csv(grid, f) -> None:
     np.savetxt(f, cols, delimiter=",", fmt=["%.10g", "%.10g", "%.17g", "%d", "%d", "%.6g"])
 
 
+def atomic_write(path: str | Path, write) -> Path:
+    """Call ``write(tmp)`` on a temporary file beside ``path`` (same suffix), then rename it
+    to ``path``: the file is complete or absent.
+
+    Raises:
+        InputError: the folder does not exist.
+    """
+    path = Path(path)
+    folder = path.parent
+    if not folder.is_dir():
+        raise InputError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=folder)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
 def write_map(grid, path: str | Path, title: str | None = None) -> Path:
     """Write the map to ``path``, figure or data by its suffix; returns the path.
 
     Raises:
         InputError: unknown suffix, or the folder does not exist.
     """
-    path = Path(path)
     suffix = check_suffix(path)
-    folder = path.parent
-    if not folder.is_dir():
-        raise InputError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=folder)
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
+
+    def write(tmp: Path) -> None:
         if suffix in FIGURE_SUFFIXES:
             from . import plots
             plots.kappa_map(grid, tmp, title)
@@ -98,7 +114,4 @@ def write_map(grid, path: str | Path, title: str | None = None) -> Path:
                          z_mm=1e3 * grid.z, wrench_N_Nm=grid.wrench)
         else:
             grid_dataset(grid).to_netcdf(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return atomic_write(path, write)

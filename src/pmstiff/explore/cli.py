@@ -1,0 +1,194 @@
+"""``pmstiff sweep`` and ``pmstiff optimize`` (paper units on the command line: mm, deg, N, N·m).
+
+Design files for ``sweep --designs``:
+
+- TOML: one ``[[design]]`` table per design, fields as in a ``--design`` file (SI units:
+  m, Pa, rad; missing fields keep Table 1's value).
+- CSV: a header row of field names (``l1, l2, l3, l4, l, d, E, G, nu, shear_coefficient,
+  h, z_min, z_max, beta_limit, gamma_limit, name``, any subset), then one design per row
+  in SI units; an empty cell keeps Table 1's value.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+import time
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DesignError, InputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def _design_from_table(table: dict, where: str):
+    from ..machines.upr_pru.design import Design
+    known = {f.name for f in fields(Design)} | {"z_min", "z_max"}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise DesignError(f"{where}: unknown field(s) {unknown}: expected some of {sorted(known)}")
+    table = dict(table)
+    if "z_min" in table or "z_max" in table:
+        z0, z1 = Design().z_range
+        table["z_range"] = (table.pop("z_min", z0), table.pop("z_max", z1))
+    elif isinstance(table.get("z_range"), list):
+        table["z_range"] = tuple(table["z_range"])
+    try:
+        return Design(**table)
+    except DesignError as exc:
+        raise DesignError(f"{where}: {exc}") from None
+
+
+def load_designs(path: str | Path) -> list:
+    """Designs from a TOML (``[[design]]`` tables) or CSV (one row per design) file, SI units.
+
+    Raises:
+        DesignError: missing or unreadable file, bad syntax, unknown or bad field.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DesignError(f"designs file {str(path)!r} does not exist or is not a file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignError(f"designs file {str(path)!r} cannot be read: {exc}") from None
+    suffix = path.suffix.lower()
+    if suffix == ".toml":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise DesignError(f"designs file {str(path)!r} is not valid TOML: {exc}") from None
+        tables = data.get("design")
+        if set(data) - {"design"} or not isinstance(tables, list) or not tables \
+                or not all(isinstance(t, dict) for t in tables):
+            raise DesignError(f"designs file {str(path)!r}: expected one or more [[design]] tables "
+                              "and nothing else")
+        return [_design_from_table(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
+    if suffix == ".csv":
+        rows = list(csv.DictReader(text.splitlines()))
+        if not rows:
+            raise DesignError(f"designs file {str(path)!r}: expected a header row and one row per design")
+        out = []
+        for i, row in enumerate(rows):
+            table = {}
+            for key, value in row.items():
+                key = (key or "").strip()
+                value = (value or "").strip()
+                if value == "":
+                    continue
+                if key == "name":
+                    table[key] = value
+                    continue
+                try:
+                    table[key] = float(value)
+                except ValueError:
+                    raise DesignError(f"{path} row {i + 2}: field {key!r} = {value!r}: expected a number "
+                                      "(SI units)") from None
+            out.append(_design_from_table(table, f"{path} row {i + 2}"))
+        return out
+    raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
+
+
+def parse_heights(text: str) -> np.ndarray:
+    """``"450,600,750"`` or ``"450:750:50"`` (mm, both ends included) → heights in m.
+
+    Raises:
+        InputError: not numbers, a bad range, or a non-positive height.
+    """
+    try:
+        if ":" in text:
+            a, b, s = (float(v) for v in text.split(":"))
+            if not (np.isfinite([a, b, s]).all() and s > 0 and b >= a and (b - a) / s < 1e5):
+                raise ValueError
+            mm = a + s * np.arange(int(np.floor((b - a) / s + 1e-9)) + 1)
+        else:
+            mm = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise InputError(f"--z {text!r}: expected heights in mm as 'z1,z2,...' or 'start:stop:step'") from None
+    if mm.size == 0 or not (np.isfinite(mm) & (mm > 0)).all():
+        raise InputError(f"--z {text!r}: expected positive heights in mm")
+    return np.round(mm, 9) / 1e3
+
+
+def _cmd_sweep(args) -> int:
+    from ..cli import parse_wrench
+    from . import cluster
+    from .sweep import sweep
+    designs = load_designs(args.designs)
+    out = Path(args.out)
+    if out.suffix.lower() != ".nc":
+        raise InputError(f"--out {str(out)!r}: expected a netCDF file name ending in .nc")
+    if not out.parent.is_dir():
+        raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+    cluster.check_scheduler(args.scheduler)
+    ds = sweep(designs, parse_heights(args.z), parse_wrench(args.wrench), args.step, args.limit,
+               scheduler=args.scheduler, progress=not args.quiet)
+    from ..mapfile import atomic_write
+    atomic_write(out, ds.to_netcdf)
+    for i in range(ds.sizes["design"]):
+        d = ds.isel(design=i)
+        print(f"design {i} {str(d.name.values)!r} ({str(d.digest.values)}): kappa mean {float(d.kappa_mean):.5g}, "
+              f"min {float(d.kappa_min):.5g}, max {float(d.kappa_max):.5g} J^-1; reachable "
+              f"{100 * float(d.reachable_fraction):.1f}%, valid {100 * float(d.valid_fraction):.1f}%")
+    print(f"wrote {out} ({ds.sizes['design']} designs × {ds.sizes['z']} heights × "
+          f"{ds.sizes['beta']} × {ds.sizes['gamma']} orientations)")
+    return 0
+
+
+def _cmd_optimize(args) -> int:
+    from . import cluster
+    from .optimize import optimize
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r}: expected a folder, found a file")
+    cluster.check_scheduler(args.scheduler)
+    t0 = time.perf_counter()
+    res = optimize(generations=args.generations, population=args.population, seed=args.seed,
+                   step_deg=args.step, heights=parse_heights(args.z), scheduler=args.scheduler,
+                   progress=not args.quiet)
+    elapsed = time.perf_counter() - t0
+    out.mkdir(parents=True, exist_ok=True)
+    paths = res.write(out)
+    print(f"NSGA-II, seed {args.seed}: {res.evaluations} design evaluations in {elapsed:.1f} s; "
+          f"{len(res.pareto)} Pareto designs")
+    for line in res.summary():
+        print(line)
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
+def register(sub) -> None:
+    """Add ``sweep`` and ``optimize`` to the ``pmstiff`` subcommands."""
+    from ..cli import WRENCH_HELP
+    p = sub.add_parser("sweep", help="κ of many designs over heights and orientations, to netCDF")
+    p.add_argument("--designs", required=True, metavar="FILE",
+                   help="designs: .toml ([[design]] tables) or .csv (one row per design), SI units")
+    p.add_argument("--out", default="sweep.nc", metavar="FILE.nc", help="netCDF file to write")
+    p.add_argument("--z", default="450:750:50", help="heights (mm): 'z1,z2,...' or 'start:stop:step' "
+                   "(default 450:750:50)")
+    p.add_argument("--wrench", default="100,100,100,100,100,100", help=WRENCH_HELP + " (default: Table 4's)")
+    p.add_argument("--step", type=float, default=1.0, help="orientation grid step (deg, default 1)")
+    p.add_argument("--limit", type=float, default=40.0, help="orientation half-range (deg, default 40)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("optimize", help="NSGA-II dimensional synthesis: Pareto front of κ, reach, mass")
+    p.add_argument("--out", default="optimize", metavar="DIR", help="folder for pareto.png and pareto.csv")
+    p.add_argument("--generations", type=int, default=8, help="NSGA-II generations (default 8)")
+    p.add_argument("--population", type=int, default=16, help="population size (default 16)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--step", type=float, default=10.0, help="orientation grid step (deg, default 10)")
+    p.add_argument("--z", default="450:750:100", help="heights (mm, default 450:750:100)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_optimize)

@@ -119,7 +119,7 @@ def test_scale_invariant_wrench_and_no_warnings_on_tiny_batches():
 def test_threads_give_identical_bits():
     import numba
     d = Design()
-    z, b, g = poses(5000, seed=11)
+    z, b, g = poses(2 * batch.PARALLEL_MIN_POSES + 7, seed=11)
     w = np.full(6, 100.0)
     n0 = numba.get_num_threads()
     try:
@@ -131,6 +131,16 @@ def test_threads_give_identical_bits():
         numba.set_num_threads(n0)
     assert np.array_equal(s1, s2) and np.array_equal(k1, k2, equal_nan=True)
     assert np.array_equal(D1, D2, equal_nan=True)
+    # Serial small chunks (broadcast inputs copied chunk by chunk) give the same bits.
+    import pmstiff.machines.upr_pru.batch as bm
+    old = bm.CHUNK
+    try:
+        bm.CHUNK = 1000
+        k3, s3 = batch.kappa(d, z[:, None], b[:, None], g[:, None], np.broadcast_to(w, (1, 2, 6)))
+    finally:
+        bm.CHUNK = old
+    assert k3.shape == (z.size, 2) and np.array_equal(k3[:, 1], k1, equal_nan=True)
+    assert np.array_equal(s3[:, 0], s1)
 
 
 @pytest.mark.parametrize("bad", [np.ones((2, 2)), "x", None, [np.nan]])

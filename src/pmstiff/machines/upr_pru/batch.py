@@ -30,6 +30,9 @@ from .kinematics import SINGULAR_MARGIN, check_pose_arrays
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
 #: Poses per kernel call of the flat path: bounds the copies of broadcast inputs.
 CHUNK = 1 << 18
+#: Smaller batches run on one thread: waking a thread pool costs more than they take
+#: (milliseconds on a busy machine).
+PARALLEL_MIN_POSES = 32_768
 _BLOCK = 512                 # poses per parallel task; scratch is allocated once per task
 # numba's workqueue layer aborts on concurrent launches; one launch at a time per process
 # (each launch already uses every core).
@@ -134,6 +137,15 @@ def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct,
             cr[iz, ib, ig] = block_eigmax(Li, 3)
 
 
+@njit(cache=True)
+def _grid_serial(zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
+                 want_cond, want_comp, limit):
+    nz, nb = kappa.shape[0], kappa.shape[1]
+    for row in range(nz * nb):
+        _grid_row(row // nb, row % nb, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
+                  want_cond, want_comp, limit)
+
+
 @njit(parallel=True, cache=True)
 def _grid_kernel(zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
                  want_cond, want_comp, limit):
@@ -212,10 +224,13 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
     for s, e, parts in _chunks(shape, arrays, trailing):
         zc, bc, gc = parts[:3]
         wc, mc = (parts[3], parts[4]) if w.ndim > 1 else (w.reshape(1, 6), np.atleast_1d(wmax))
-        with _LOCK:
-            _flat_kernel(zc, bc, gc, _readonly(wc), _readonly(mc), prm,
-                         out_k[s:e], D[s:e] if with_deformation else D, status[s:e], with_deformation,
-                         SINGULAR_CONDITION)
+        args = (zc, bc, gc, _readonly(wc), _readonly(mc), prm, out_k[s:e], D[s:e] if with_deformation else D,
+                status[s:e], with_deformation, SINGULAR_CONDITION)
+        if e - s < PARALLEL_MIN_POSES:
+            _flat_block(0, e - s, *args)
+        else:
+            with _LOCK:
+                _flat_kernel(*args)
     if with_deformation:
         return out_k.reshape(shape), D.reshape(shape + (6,)), status.reshape(shape)
     return out_k.reshape(shape), status.reshape(shape)
@@ -232,8 +247,12 @@ def stiffness(design: Design, z, beta, gamma, _check: bool = True):
     out, status = np.empty((z.size, 6, 6)), np.empty(z.size, np.int8)
     prm = _params(design)
     for s, e, (zc, bc, gc) in _chunks(shape, (z, beta, gamma)):
-        with _LOCK:
-            _stiffness_kernel(zc, bc, gc, prm, out[s:e], status[s:e], _check, SINGULAR_CONDITION)
+        args = (zc, bc, gc, prm, out[s:e], status[s:e], _check, SINGULAR_CONDITION)
+        if e - s < PARALLEL_MIN_POSES:
+            _stiffness_block(0, e - s, *args)
+        else:
+            with _LOCK:
+                _stiffness_kernel(*args)
     return out.reshape(shape + (6, 6)), status.reshape(shape)
 
 
@@ -295,8 +314,12 @@ def kappa_grid(design: Design, z, beta, gamma, wrench, condition: bool = False,
     dummy = np.empty((1, 1, 1))
     cond = np.empty(shape) if condition else dummy
     ct, cr = (np.empty(shape), np.empty(shape)) if compliance else (dummy, dummy)
-    with _LOCK:
-        _grid_kernel(zs, np.cos(b), np.sin(b), np.cos(g), np.sin(g), w, float(wmax), _params(design),
-                     kappa_, status, cond, ct, cr, condition, compliance, SINGULAR_CONDITION)
+    args = (zs, np.cos(b), np.sin(b), np.cos(g), np.sin(g), w, float(wmax), _params(design),
+            kappa_, status, cond, ct, cr, condition, compliance, SINGULAR_CONDITION)
+    if kappa_.size < PARALLEL_MIN_POSES:
+        _grid_serial(*args)
+    else:
+        with _LOCK:
+            _grid_kernel(*args)
     return GridResult(kappa_, status, cond if condition else None,
                       ct if compliance else None, cr if compliance else None)

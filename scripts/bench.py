@@ -1,6 +1,9 @@
-"""Poses per second of κ (stiffness_index) on one core, for each path of pmstiff.
+"""Poses per second of κ (stiffness_index) for each path of pmstiff, on 1 and N threads.
 
-Run through ``scripts/bench`` (which pins every thread pool to one thread).
+Run through ``scripts/bench`` (numpy's BLAS pools pinned to one thread; numba's pool
+left at the core count, and set per case with ``numba.set_num_threads``). Every figure
+is the best of a few repeats after a warm-up (compilation excluded); the per-pose
+Python loop that the compiled path is compared with is timed in the same run.
 """
 
 from __future__ import annotations
@@ -8,11 +11,15 @@ from __future__ import annotations
 import os
 import platform
 import time
+from dataclasses import dataclass
+from typing import Callable
 
+import numba
 import numpy as np
 
 import pmstiff
 from pmstiff import Design, Manipulator
+from pmstiff.machines.upr_pru import batch
 from pmstiff.machines.upr_pru.stiffness import evaluate, stiffness_index
 
 
@@ -24,7 +31,8 @@ def machine() -> str:
     except (OSError, StopIteration):
         pass
     return (f"{cpu}; {os.cpu_count()} logical cores; {platform.system()} {platform.machine()}; "
-            f"Python {platform.python_version()}, numpy {np.__version__}, pmstiff {pmstiff.__version__}")
+            f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
+            f"threading layer {numba.config.THREADING_LAYER}, pmstiff {pmstiff.__version__}")
 
 
 def best_rate(fn, n: int, repeat: int = 5) -> float:
@@ -46,35 +54,85 @@ def poses(design: Design, n: int, seed: int = 0):
 
 
 def generic_kappa(design, z, b, g, w):
-    """The per-pose numpy formulation: evaluate() (screws, C_L, batched inv) then solve."""
+    """The batched numpy formulation: evaluate() (screws, C_L, batched inv) then solve."""
     K = evaluate(design, z, b, g, on_unreachable="nan", on_singular="nan").K_M
     ok = np.isfinite(K).all((-1, -2))
     D = np.linalg.solve(np.where(ok[:, None, None], K, np.eye(6)), np.broadcast_to(w, (len(z), 6))[..., None])
     return np.where(ok, 1 / np.einsum("ni,i->n", D[..., 0], w), np.nan)
 
 
+def python_loop_kappa(design, z, b, g, w):
+    """One pose at a time through the public API: what a user's Python loop costs."""
+    return np.array([float(stiffness_index(design, zi, bi, gi, w, on_invalid="nan"))
+                     for zi, bi, gi in zip(z, b, g)])
+
+
+@dataclass
+class Case:
+    """One line of the benchmark: a label, a function of n poses, the pose count, threads."""
+
+    label: str
+    run: Callable[[], object]
+    n: int
+    threads: int | None = None        # None: the path does not use numba's pool
+    repeat: int = 5
+
+
+def cases(design: Design, w: np.ndarray) -> list[Case]:
+    """The benchmark's cases; a new path (e.g. the generic Mechanism engine) adds one here."""
+    n = 1_000_000
+    z, b, g = poses(design, n)
+    n_all = numba.config.NUMBA_NUM_THREADS
+    out = [Case(f"compiled batch (stiffness_index), {t} thread{'s' * (t > 1)}, {n:,} poses",
+                lambda: stiffness_index(design, z, b, g, w, on_invalid="nan"), n, t)
+           for t in sorted({1, n_all})]
+    ang = np.radians(np.arange(-40, 40.001, 0.1))
+    out += [Case(f"compiled product grid (kappa_grid), {t} thread{'s' * (t > 1)}, {3 * ang.size**2:,} poses",
+                 lambda: batch.kappa_grid(design, [0.45, 0.6, 0.75], ang, ang, w), 3 * ang.size**2, t)
+            for t in sorted({1, n_all})]
+    n_g = 100_000
+    out.append(Case(f"generic numpy path (evaluate + solve), {n_g:,} poses",
+                    lambda: generic_kappa(design, z[:n_g], b[:n_g], g[:n_g], w), n_g, repeat=3))
+    n_p = 2_000
+    out.append(Case(f"per-pose Python loop over stiffness_index, {n_p:,} poses",
+                    lambda: python_loop_kappa(design, z[:n_p], b[:n_p], g[:n_p], w), n_p, repeat=3))
+    m = Manipulator(design)
+    n_q = 1_000
+    zp, bp, gp = poses(design, n_q, seed=1)
+    out.append(Case(f"pinocchio (frame Jacobians + SVD), {n_q:,} poses",
+                    lambda: stiffness_index(m, zp, bp, gp, w, method="pinocchio", on_invalid="nan"),
+                    n_q, repeat=3))
+    return out
+
+
 def main() -> None:
     design = Design()
     w = np.full(6, 100.0)
     print(f"machine: {machine()}")
-    print(f"threads: OMP/OPENBLAS/NUMBA = {os.environ.get('OMP_NUM_THREADS', '?')} (one core)")
+    print(f"threads: OMP/OPENBLAS = {os.environ.get('OMP_NUM_THREADS', '?')}, "
+          f"numba pool {numba.config.NUMBA_NUM_THREADS}")
+    rates = {}
+    for case in cases(design, w):
+        if case.threads is not None:
+            numba.set_num_threads(case.threads)
+        rate = best_rate(case.run, case.n, case.repeat)
+        rates[case.label] = (case, rate)
+        print(f"{case.label}: {rate:,.0f} poses/s")
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    flat = [(c, r) for c, r in rates.values() if c.label.startswith("compiled batch")]
+    (c1, r1), (cn, rn) = flat[0], flat[-1]
+    loop = next(r for c, r in rates.values() if c.label.startswith("per-pose Python loop"))
+    generic = next(r for c, r in rates.values() if c.label.startswith("generic numpy"))
+    print(f"speed-up on {cn.threads} threads over 1: {rn / r1:.2f}x")
+    print(f"ratio compiled (1 thread) / per-pose Python loop: {r1 / loop:,.0f}x; "
+          f"compiled (1 thread) / generic numpy path: {r1 / generic:.1f}x")
     n = 100_000
     z, b, g = poses(design, n)
-    fast = best_rate(lambda: stiffness_index(design, z, b, g, w, on_invalid="nan"), n)
-    generic = best_rate(lambda: generic_kappa(design, z, b, g, w), n, repeat=3)
     k_fast = stiffness_index(design, z, b, g, w, on_invalid="nan")
     k_gen = generic_kappa(design, z, b, g, w)
-    ok = np.isfinite(k_gen)
-    agree = float(np.max(np.abs(k_fast[ok] / k_gen[ok] - 1)))
-    print(f"analytic, compiled batch (stiffness_index), {n} poses: {fast:,.0f} poses/s")
-    print(f"analytic, generic numpy path (evaluate + solve), {n} poses: {generic:,.0f} poses/s")
-    print(f"ratio compiled / generic: {fast / generic:.1f}x; largest relative difference {agree:.1e}")
-    m = Manipulator(design)
-    n_p = 1_000
-    zp, bp, gp = poses(design, n_p, seed=1)
-    pin_rate = best_rate(lambda: stiffness_index(m, zp, bp, gp, w, method="pinocchio", on_invalid="nan"),
-                         n_p, repeat=3)
-    print(f"pinocchio (frame Jacobians + SVD), {n_p} poses: {pin_rate:,.0f} poses/s")
+    ok = np.isfinite(k_gen) & np.isfinite(k_fast)
+    print(f"numba threading layer in use: {numba.threading_layer()}")
+    print(f"largest relative difference compiled / generic: {np.max(np.abs(k_fast[ok] / k_gen[ok] - 1)):.1e}")
 
 
 if __name__ == "__main__":

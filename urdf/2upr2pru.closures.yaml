@@ -6,6 +6,8 @@ closed_loop: [[platform, upr2_tip], [platform, pru3_tip], [platform, pru4_tip]]
 type: [6D, 6D, 6D]
 actuated: [upr1_p, upr2_p, pru3_p, pru4_p]
 platform: platform
+# paper Eq. 1: R = Ry(beta)·Rx(gamma), p = (z·tan(beta), 0, z)
+task: {coordinates: [z, ry, rx], rotation_order: yxz}
 flexible_links:
   upr1:
     from: upr1_B

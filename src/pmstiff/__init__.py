@@ -8,13 +8,13 @@ viewer, finite elements) are imported on first use.
 from __future__ import annotations
 
 from .machines.upr_pru.design import Design
-from .errors import (ConvergenceError, DesignError, InputError, PmStiffError,
+from .errors import (ConvergenceError, DesignError, InputError, PmStiffError, PmStiffWarning,
                      SingularPoseError, UnreachablePoseError)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Design", "Manipulator", "load", "PmStiffError", "DesignError", "UnreachablePoseError",
+    "Design", "Manipulator", "Mechanism", "load", "PmStiffError", "PmStiffWarning", "DesignError", "UnreachablePoseError",
     "SingularPoseError", "InputError", "ConvergenceError", "__version__",
 ]
 
@@ -23,4 +23,7 @@ def __getattr__(name: str):
     if name in ("Manipulator", "load"):
         from .machines.upr_pru import model
         return getattr(model, name)
+    if name == "Mechanism":
+        from .core.mechanism import Mechanism
+        return Mechanism
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

@@ -29,3 +29,7 @@ class InputError(PmStiffError, ValueError):
 
 class ConvergenceError(PmStiffError, RuntimeError):
     """A numerical solve (forward kinematics) did not converge."""
+
+
+class PmStiffWarning(UserWarning):
+    """A value that is legal but looks wrong (a length in mm, a modulus in MPa)."""

@@ -86,6 +86,13 @@ class Manipulator:
         """The parsed YAML sidecar."""
         return yaml.safe_load(self.closures_text)
 
+    @functools.cached_property
+    def mechanism(self):
+        """This manipulator as a generic :class:`pmstiff.Mechanism` (same URDF and sidecar)."""
+        from ...core.mechanism import Mechanism
+        return Mechanism.from_texts(self.urdf_text, self.closures_text,
+                                    source=f"{urdf.CLOSURES_NAME} ({self.source})")
+
     # -- Pinocchio objects ---------------------------------------------------------------
     @functools.cached_property
     def model(self) -> pin.Model:

@@ -289,6 +289,8 @@ def _closures_text(design: Design) -> str:
              "type: [6D, 6D, 6D]",
              "actuated: [" + ", ".join(f"{limb}_p" for limb in LIMBS) + "]",
              "platform: platform",
+             "# paper Eq. 1: R = Ry(beta)·Rx(gamma), p = (z·tan(beta), 0, z)",
+             "task: {coordinates: [z, ry, rx], rotation_order: yxz}",
              "flexible_links:"]
     section = f"{{shape: solid_circle, d: {_yf(design.d)}, shear_coefficient: {_yf(design.k_shear)}}}"
     material = f"{{E: {_yf(design.E)}, G: {_yf(design.G)}, nu: {_yf(design.nu)}}}"

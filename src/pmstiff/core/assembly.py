@@ -1,0 +1,128 @@
+"""Closing the loops: closure equations, task coordinates, damped Gauss–Newton.
+
+Closure residuals (exact derivatives, so Gauss–Newton converges quadratically):
+- ``6d``: r = log3(R1ᵀ·R2) (rad) and p2 − p1 (m); d log3(R)/dt = Jlog3(R)·R2ᵀ·(ω2 − ω1).
+- ``3d``: r = p2 − p1.
+
+Lower-mobility machines have redundant 6D closure rows, so the step is an SVD pseudo-inverse
+with a relative tolerance, damped (Levenberg–Marquardt) when a step does not reduce the
+residual; configurations are moved with ``pin.integrate`` (nq ≠ nv with spherical joints).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from ..errors import ConvergenceError
+
+MAX_ITER = 80
+SVD_RTOL = 1e-10
+
+
+def closure_error(mech, q: np.ndarray, task: dict | None = None):
+    """Stacked residual ``(m,)`` (m | rad), its derivative ``(m, nv)`` and ``(m,)`` True on length rows.
+
+    ``task`` ``{coordinate: target}`` appends the task coordinates' errors.
+    """
+    fb = mech._frame_batch(q[None], mech._kin_frames, jacobians=True)
+    p, R, J = fb.p[0], fb.R[0], fb.J[0]
+    res, jac, lin = [], [], []
+    for k1, k2, kind in mech._closure_index:
+        if kind == "6d":
+            Rrel = R[k1].T @ R[k2]
+            res.append(pin.log3(Rrel))
+            jac.append(pin.Jlog3(Rrel) @ R[k2].T @ (J[k2, 3:] - J[k1, 3:]))
+            lin.append(np.zeros(3, bool))
+        res.append(p[k2] - p[k1])
+        jac.append(J[k2, :3] - J[k1, :3])
+        lin.append(np.ones(3, bool))
+    if task:
+        kt = mech._task_index
+        values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
+        for name, target in task.items():
+            i = _COORD.index(name)
+            err = values[i] - target
+            if i >= 3:
+                err = (err + np.pi) % (2 * np.pi) - np.pi
+            res.append(np.atleast_1d(err))
+            jac.append(rates[i][None])
+            lin.append(np.array([i < 3]))
+    if not res:
+        return np.zeros(0), np.zeros((0, mech.model.nv)), np.zeros(0, bool)
+    return np.concatenate(res), np.concatenate(jac), np.concatenate(lin)
+
+
+_COORD = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: str):
+    """All six coordinates (x, y, z, rx, ry, rz) of a frame and their derivatives ``(6, nv)``.
+
+    R = R_a(a)·R_b(b)·R_c(c) for ``order`` "abc" (intrinsic); the angle about axis x is rx etc.
+    """
+    angles = Rotation.from_matrix(R).as_euler(order.upper())
+    values = np.empty(6)
+    values[:3] = p
+    for axis, angle in zip(order, angles):
+        values[3 + "xyz".index(axis)] = angle
+    if J is None:
+        return values, None
+    # ω = e_a·ȧ + R_a·e_b·ḃ + R_a·R_b·e_c·ċ (world axes): invert for the angle rates.
+    e = np.eye(3)
+    Ra = Rotation.from_euler(order[0], angles[0]).as_matrix()
+    Rb = Rotation.from_euler(order[1], angles[1]).as_matrix()
+    idx = ["xyz".index(a) for a in order]
+    E = np.stack([e[idx[0]], Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], 1)
+    angle_rates = np.linalg.solve(E, J[3:])
+    rates = np.empty((6, J.shape[1]))
+    rates[:3] = J[:3]
+    for k, axis in enumerate(order):
+        rates[3 + "xyz".index(axis)] = angle_rates[k]
+    return values, rates
+
+
+def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str) -> np.ndarray:
+    """Close the loops from ``q0`` moving only the velocity coordinates where ``free_v``.
+
+    Raises:
+        ConvergenceError: the residual stays above the tolerance (names ``what``).
+    """
+    model = mech.model
+    tol = 1e-12 * max(1.0, mech.length_scale)
+    L = mech.length_scale
+    scale = mech._v_scale[free_v]
+    q = q0.copy()
+    err, jac, lin = closure_error(mech, q, task)
+    if err.size == 0:
+        return q
+    rows = np.where(lin, 1.0 / L, 1.0)          # residual in units of rotation (m / m)
+    norm, lam = np.linalg.norm(err), 1e-12
+    for _ in range(MAX_ITER):
+        A = rows[:, None] * jac[:, free_v] * scale[None, :]
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+        if s.size == 0 or s[0] == 0:
+            break
+        keep = s > SVD_RTOL * s[0]
+        s, U, Vt = s[keep], U[:, keep], Vt[keep]
+        step = np.zeros(model.nv)
+        step[free_v] = -scale * (Vt.T @ ((s / (s**2 + lam * s[0] ** 2)) * (U.T @ (rows * err))))
+        trial = pin.integrate(model, q, step)
+        trial_err, trial_jac, _ = closure_error(mech, trial, task)
+        trial_norm = np.linalg.norm(trial_err)
+        if trial_norm < norm:
+            q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
+            lam = max(lam * 0.1, 1e-16)
+            if norm == 0.0:
+                break
+        elif norm < tol:
+            break
+        else:
+            lam *= 100.0
+            if lam > 1e4:
+                break
+    if not norm < tol:
+        raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
+                               f"(m | rad) > {tol:.3g}; expected values of an assembled pose")
+    return q

@@ -1,0 +1,449 @@
+"""The machine description: a URDF and its YAML sidecar (docs/format.md), parsed and checked.
+
+:func:`parse` turns the YAML text into a frozen :class:`Description`; :func:`check_names`
+checks every frame and joint it names against the URDF model's names. Every error names the
+file, the key and what was expected. No Pinocchio here: the model is built in
+:mod:`pmstiff.core.model`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..errors import InputError, PmStiffWarning
+from .elastic import Material, Section, make_section, positive
+
+JOINT_TYPES = ("SPHERICAL", "FIXED", "CARDAN", "UJOINT_XY", "UJOINT_XZ", "UJOINT_YX", "UJOINT_YZ",
+               "UJOINT_ZX", "UJOINT_ZY")
+TASK_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
+_TOP_KEYS = ("urdf", "name", "closed_loop", "type", "name_mot", "actuated", "joint_name", "joint_type",
+             "platform", "task", "home", "elastic", "flexible_links", "design")
+_ELASTIC_KEYS = ("materials", "sections", "members", "joints", "actuators")
+_MEMBER_KEYS = ("name", "from", "to", "section", "material", "segments", "section_y", "tip", "joints")
+_LONG, _SOFT = 100.0, 1e6          # m, Pa: larger / smaller values look like mm / MPa (format.md 3.6)
+
+
+@dataclass(frozen=True)
+class Closure:
+    """Two frames that coincide when the loops are closed: ``6d`` welds them, ``3d`` joins origins."""
+
+    frame1: str
+    frame2: str
+    kind: str
+
+
+@dataclass(frozen=True)
+class Task:
+    """The platform coordinates the actuators control (format.md 2.3)."""
+
+    frame: str
+    coordinates: tuple[str, ...]
+    rotation_order: str
+
+
+@dataclass(frozen=True)
+class Member:
+    """A straight flexible beam from frame ``from_frame`` to ``to_frame`` (format.md 3.1).
+
+    ``segments``: ``((length m | None, Section), ...)`` from ``from_frame``; ``None`` takes the
+    rest of the member's length. ``section_y``: the section's y axis in the ``from`` frame,
+    or ``None`` for the default.
+    """
+
+    name: str
+    from_frame: str
+    to_frame: str
+    segments: tuple[tuple[float | None, Section], ...]
+    material: Material
+    section_y: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class JointCompliance:
+    """Bearing stiffness of a joint: 6×6 (N/m, N, N·m/rad) in the joint's frame, ``inf`` = rigid axis."""
+
+    joint: str
+    stiffness: tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class Description:
+    """Everything a YAML sidecar says, validated (names not yet checked against the URDF)."""
+
+    name: str
+    source: str
+    urdf_text: str
+    urdf_source: str
+    closures: tuple[Closure, ...]
+    actuators: tuple[str, ...]
+    joint_types: tuple[tuple[str, str], ...]
+    platform: str | None
+    task: Task | None
+    home: tuple[tuple[str, float], ...]
+    members: tuple[Member, ...]
+    joint_compliances: tuple[JointCompliance, ...]
+    actuator_stiffness: tuple[tuple[str, float], ...]
+    has_elastic: bool
+    metadata: dict = field(default_factory=dict, compare=False, hash=False)
+
+
+def load_yaml(yaml_text: str, source: str) -> dict:
+    """The YAML mapping of a sidecar.
+
+    Raises:
+        InputError: not YAML, or not a mapping.
+    """
+    try:
+        data = yaml.safe_load(yaml_text)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{source}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: got a {type(data).__name__}; expected a YAML mapping of keys "
+                         "(closed_loop, name_mot, platform, ...; docs/format.md)")
+    return data
+
+
+def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
+          base_dir: str | Path | None = None, urdf_source: str | None = None) -> Description:
+    """Parse a sidecar. Without ``urdf_text``, the file named by its ``urdf`` key is read.
+
+    Args:
+        yaml_text: the sidecar.
+        source: its name in error messages (the file path).
+        urdf_text: the URDF, or ``None`` to read ``base_dir / <urdf key>``.
+        base_dir: where relative paths of the sidecar start (default: the current directory).
+        urdf_source: the URDF's name in messages.
+
+    Raises:
+        InputError: any malformed key (the message names ``source`` and the key).
+    """
+    data = load_yaml(yaml_text, source)
+    unknown = sorted(k for k in data if k not in _TOP_KEYS and not str(k).startswith("x-"))
+    if unknown:
+        raise InputError(f"{source}: unknown key(s) {unknown}; expected keys among {list(_TOP_KEYS)} "
+                         "(or `x-...` for notes)")
+    where = lambda key: f"{source}: key `{key}`"                              # noqa: E731
+    if urdf_text is None:
+        if "urdf" not in data:
+            raise InputError(f"{source}: no URDF given and no key `urdf`; expected the URDF path "
+                             "(relative to the YAML) or Mechanism.load(urdf, yaml)")
+        path = Path(base_dir or ".") / _string(data["urdf"], where("urdf"))
+        try:
+            urdf_text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise InputError(f"{where('urdf')}: cannot read {str(path)!r} ({exc.strerror}); expected "
+                             "a URDF file path relative to the YAML file") from None
+        urdf_source = str(path)
+    closures = _closures(data, where)
+    if ("name_mot" in data) == ("actuated" in data):
+        raise InputError(f"{source}: expected exactly one of the keys `name_mot` or `actuated` "
+                         "(the actuated joints, in order)")
+    act_key = "name_mot" if "name_mot" in data else "actuated"
+    actuators = tuple(_names(data[act_key], where(act_key)))
+    if len(set(actuators)) != len(actuators):
+        raise InputError(f"{where(act_key)}: {list(actuators)} names a joint twice; expected distinct joints")
+    names = _names(data.get("joint_name", []), where("joint_name"))
+    types = _names(data.get("joint_type", []), where("joint_type"))
+    if len(names) != len(types):
+        raise InputError(f"{source}: `joint_name` has {len(names)} entries and `joint_type` {len(types)}; "
+                         "expected lists of equal length")
+    for k, t in enumerate(types):
+        if t.upper() not in JOINT_TYPES:
+            raise InputError(f"{where(f'joint_type[{k}]')}: got {t!r}; expected one of {list(JOINT_TYPES)}")
+    platform = data.get("platform")
+    if platform is not None:
+        platform = _string(platform, where("platform"))
+    task = _task(data.get("task"), platform, where)
+    home = _home(data.get("home", {}), where)
+    elastic = data.get("elastic")
+    members, joints, act_k = _elastic(elastic, data.get("flexible_links"), source)
+    meta = {k: v for k, v in data.items() if k == "design" or str(k).startswith("x-")}
+    return Description(
+        name=str(data.get("name", "")), source=source, urdf_text=urdf_text,
+        urdf_source=urdf_source or "<urdf>", closures=closures, actuators=actuators,
+        joint_types=tuple((n, t.upper()) for n, t in zip(names, types)), platform=platform, task=task,
+        home=home, members=members, joint_compliances=joints, actuator_stiffness=act_k,
+        has_elastic=elastic is not None or data.get("flexible_links") is not None, metadata=meta)
+
+
+def check_names(desc: Description, frames: set[str], joints: set[str], urdf_joints: set[str]) -> None:
+    """Every frame and joint the sidecar names exists in the (rebuilt) model.
+
+    Args:
+        frames: frame names of the model; joints: its movable joint names; urdf_joints: every
+            joint name of the URDF (``joint_name`` may name fixed ones).
+
+    Raises:
+        InputError: naming the file, the key and the unknown name.
+    """
+    src = desc.source
+
+    def frame(name: str, key: str) -> None:
+        if name not in frames:
+            raise InputError(f"{src}: key `{key}`: frame {name!r} is not in the URDF {desc.urdf_source}; "
+                             f"expected a link or joint name ({_some(frames)})")
+
+    def joint(name: str, key: str) -> None:
+        if name not in joints:
+            raise InputError(f"{src}: key `{key}`: joint {name!r} is not a movable joint of the URDF "
+                             f"{desc.urdf_source}; expected one of {sorted(joints)}")
+
+    for k, n in enumerate(desc.joint_types):
+        if n[0] not in urdf_joints:
+            raise InputError(f"{src}: key `joint_name[{k}]`: joint {n[0]!r} is not in the URDF "
+                             f"{desc.urdf_source}; expected one of {sorted(urdf_joints)}")
+    for k, c in enumerate(desc.closures):
+        frame(c.frame1, f"closed_loop[{k}][0]")
+        frame(c.frame2, f"closed_loop[{k}][1]")
+    for k, a in enumerate(desc.actuators):
+        joint(a, f"name_mot[{k}]")
+    if desc.platform is not None:
+        frame(desc.platform, "platform")
+    if desc.task is not None:
+        frame(desc.task.frame, "task.frame")
+    for name, _ in desc.home:
+        joint(name, f"home.{name}")
+    for k, m in enumerate(desc.members):
+        frame(m.from_frame, f"elastic.members[{k}].from ({m.name})")
+        frame(m.to_frame, f"elastic.members[{k}].to ({m.name})")
+    for jc in desc.joint_compliances:
+        joint(jc.joint, f"elastic.joints.{jc.joint}")
+    for name, _ in desc.actuator_stiffness:
+        joint(name, f"elastic.actuators.{name}")
+        if name not in desc.actuators:
+            raise InputError(f"{src}: key `elastic.actuators.{name}`: joint {name!r} is not actuated; "
+                             f"expected one of name_mot {list(desc.actuators)}")
+
+
+# -- pieces ---------------------------------------------------------------------------------
+def _some(names: set[str]) -> str:
+    names = sorted(names)
+    return ", ".join(names[:12]) + (", ..." if len(names) > 12 else "")
+
+
+def _string(value, where: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise InputError(f"{where}: got {value!r}; expected a name (a non-empty string)")
+    return value
+
+
+def _names(value, where: str) -> list[str]:
+    if not isinstance(value, (list, tuple)):
+        raise InputError(f"{where}: got {value!r}; expected a list of names")
+    return [_string(v, f"{where}[{k}]") for k, v in enumerate(value)]
+
+
+def _number(value, where: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: got {value!r}; expected a number in SI units") from None
+    if isinstance(value, bool) or math.isnan(x):
+        raise InputError(f"{where}: got {value!r}; expected a number in SI units")
+    return x
+
+
+def _closures(data: dict, where) -> tuple[Closure, ...]:
+    pairs = data.get("closed_loop")
+    if pairs is None:
+        raise InputError(f"{where('closed_loop')}: missing; expected a list of frame-name pairs "
+                         "(an empty list for a serial machine)")
+    if not isinstance(pairs, list):
+        raise InputError(f"{where('closed_loop')}: got {pairs!r}; expected a list of frame-name pairs")
+    kinds = data.get("type", ["6d"] * len(pairs))
+    if not isinstance(kinds, list) or len(kinds) != len(pairs):
+        raise InputError(f"{where('type')}: got {kinds!r}; expected a list of {len(pairs)} entries "
+                         "'6d' or '3d', one per closed_loop pair")
+    out = []
+    for k, (pair, kind) in enumerate(zip(pairs, kinds)):
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise InputError(f"{where(f'closed_loop[{k}]')}: got {pair!r}; expected a pair [frame_a, frame_b]")
+        a, b = (_string(n, where(f"closed_loop[{k}]")) for n in pair)
+        if not isinstance(kind, str) or kind.lower() not in ("6d", "3d"):
+            raise InputError(f"{where(f'type[{k}]')}: got {kind!r}; expected '6d' or '3d' (any case)")
+        out.append(Closure(a, b, kind.lower()))
+    return tuple(out)
+
+
+def _task(spec, platform, where) -> Task | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise InputError(f"{where('task')}: got {spec!r}; expected a mapping with `coordinates`")
+    extra = sorted(set(spec) - {"frame", "coordinates", "rotation_order"})
+    if extra:
+        raise InputError(f"{where('task')}: unknown key(s) {extra}; expected frame, coordinates, rotation_order")
+    frame = spec.get("frame", platform)
+    if frame is None:
+        raise InputError(f"{where('task.frame')}: missing and no `platform`; expected a frame name")
+    coords = _names(spec.get("coordinates", []), where("task.coordinates"))
+    if not coords or any(c not in TASK_COORDINATES for c in coords) or len(set(coords)) != len(coords):
+        raise InputError(f"{where('task.coordinates')}: got {coords!r}; expected distinct names among "
+                         f"{list(TASK_COORDINATES)}")
+    order = spec.get("rotation_order", "xyz")
+    if not isinstance(order, str) or sorted(order) != ["x", "y", "z"]:
+        raise InputError(f"{where('task.rotation_order')}: got {order!r}; expected a permutation of 'xyz'")
+    return Task(_string(frame, where("task.frame")), tuple(coords), order)
+
+
+def _home(spec, where) -> tuple[tuple[str, float], ...]:
+    if not isinstance(spec, dict):
+        raise InputError(f"{where('home')}: got {spec!r}; expected a mapping joint name: value (rad | m)")
+    return tuple((_string(k, where("home")), _number(v, where(f"home.{k}"))) for k, v in spec.items())
+
+
+def _warn_long(x: float, where: str) -> float:
+    if x > _LONG:
+        warnings.warn(f"{where}: {x:g} m is longer than {_LONG:g} m; SI units expected (a length in mm?)",
+                      PmStiffWarning, stacklevel=4)
+    return x
+
+
+def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
+    if isinstance(spec, str):
+        if spec not in named:
+            raise InputError(f"{where}: material {spec!r} is not in elastic.materials; expected one of "
+                             f"{sorted(named)}")
+        return named[spec]
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: got {spec!r}; expected a material name or {{E: Pa, nu: -}}")
+    extra = sorted(set(spec) - {"E", "G", "nu"})
+    if extra or "E" not in spec:
+        raise InputError(f"{where}: got keys {sorted(spec)}; expected E (Pa) with nu or G (Pa)")
+    E = positive(spec["E"], f"{where}.E")
+    G = positive(spec["G"], f"{where}.G") if "G" in spec else None
+    nu = _number(spec["nu"], f"{where}.nu") if "nu" in spec else None
+    if nu is not None and not -1.0 < nu < 0.5:
+        raise InputError(f"{where}.nu: got {nu!r}; expected Poisson's ratio in (-1, 0.5)")
+    if G is None and nu is None:
+        raise InputError(f"{where}: expected E with nu or with G")
+    for key, value in (("E", E), ("G", G)):
+        if value is not None and value < _SOFT:
+            warnings.warn(f"{where}.{key}: {value:g} Pa is below {_SOFT:g} Pa; SI units expected "
+                          "(a modulus in MPa?)", PmStiffWarning, stacklevel=4)
+    return Material.from_moduli(name, E, nu, G)
+
+
+def _section(spec, where: str, named: dict) -> Section:
+    if isinstance(spec, str):
+        if spec not in named:
+            raise InputError(f"{where}: section {spec!r} is not in elastic.sections; expected one of "
+                             f"{sorted(named)}")
+        return named[spec]
+    sec = make_section(spec, where)
+    for key, value in sec.dims:
+        _warn_long(value, f"{where}.{key}")
+    return sec
+
+
+def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Member:
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: got {spec!r}; expected a mapping with from, to, section, material")
+    extra = sorted(set(spec) - set(_MEMBER_KEYS))
+    if extra:
+        raise InputError(f"{where}: unknown key(s) {extra}; expected {list(_MEMBER_KEYS)}")
+    for key in ("from", "to", "material"):
+        if key not in spec:
+            raise InputError(f"{where}: missing key `{key}` (format.md 3.1)")
+    if ("section" in spec) == ("segments" in spec):
+        raise InputError(f"{where}: expected exactly one of `section` (uniform) or `segments` (stepped)")
+    if "section" in spec:
+        segments = ((None, _section(spec["section"], f"{where}.section", sections)),)
+    else:
+        segs = spec["segments"]
+        if not isinstance(segs, list) or not segs:
+            raise InputError(f"{where}.segments: got {segs!r}; expected a list of {{length: m, section: ...}}")
+        out = []
+        for k, seg in enumerate(segs):
+            w = f"{where}.segments[{k}]"
+            if not isinstance(seg, dict) or "section" not in seg or set(seg) - {"length", "section"}:
+                raise InputError(f"{w}: got {seg!r}; expected {{length: m, section: ...}}")
+            if "length" not in seg and k != len(segs) - 1:
+                raise InputError(f"{w}: missing `length`; only the last segment may omit it")
+            length = _warn_long(positive(seg["length"], f"{w}.length"), f"{w}.length") if "length" in seg else None
+            out.append((length, _section(seg["section"], f"{w}.section", sections)))
+        segments = tuple(out)
+    y = spec.get("section_y")
+    if y is not None:
+        if not isinstance(y, (list, tuple)) or len(y) != 3:
+            raise InputError(f"{where}.section_y: got {y!r}; expected a vector [x, y, z] in the `from` frame")
+        y = tuple(_number(c, f"{where}.section_y") for c in y)
+        if math.hypot(*y) == 0:
+            raise InputError(f"{where}.section_y: got a zero vector; expected a direction")
+    return Member(name, _string(spec["from"], f"{where}.from"), _string(spec["to"], f"{where}.to"),
+                  segments, _material(spec["material"], f"{where}.material", materials), y)
+
+
+def _mapping(spec, where: str) -> dict:
+    if spec is None:
+        return {}
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: got {spec!r}; expected a mapping")
+    return spec
+
+
+def _elastic(elastic, legacy, source: str):
+    el = _mapping(elastic, f"{source}: key `elastic`")
+    extra = sorted(set(el) - set(_ELASTIC_KEYS))
+    if extra:
+        raise InputError(f"{source}: key `elastic`: unknown key(s) {extra}; expected {list(_ELASTIC_KEYS)}")
+    w = lambda key: f"{source}: key `elastic.{key}`"                         # noqa: E731
+    materials = {}
+    for name, spec in _mapping(el.get("materials"), w("materials")).items():
+        materials[name] = _material(spec, w(f"materials.{name}"), {}, str(name))
+    sections = {name: _section(spec, w(f"sections.{name}"), {})
+                for name, spec in _mapping(el.get("sections"), w("sections")).items()}
+    members = []
+    raw = el.get("members", [])
+    if not isinstance(raw, list):
+        raise InputError(f"{w('members')}: got {raw!r}; expected a list of members")
+    for k, spec in enumerate(raw):
+        name = spec.get("name") if isinstance(spec, dict) else None
+        members.append(_member(spec, _string(name, f"{w(f'members[{k}]')}.name"), w(f"members[{k}]"),
+                               materials, sections))
+    for name, spec in _mapping(legacy, f"{source}: key `flexible_links`").items():
+        members.append(_member(spec, str(name), f"{source}: key `flexible_links.{name}`", materials, sections))
+    seen = set()
+    for m in members:
+        if m.name in seen:
+            raise InputError(f"{source}: member name {m.name!r} used twice; expected unique member names")
+        seen.add(m.name)
+    joints = []
+    for name, spec in _mapping(el.get("joints"), w("joints")).items():
+        joints.append(JointCompliance(str(name), _joint_stiffness(spec, w(f"joints.{name}"))))
+    act = tuple((str(name), positive(k, w(f"actuators.{name}")))
+                for name, k in _mapping(el.get("actuators"), w("actuators")).items())
+    return tuple(members), tuple(joints), act
+
+
+def _joint_stiffness(spec, where: str) -> tuple[tuple[float, ...], ...]:
+    if not isinstance(spec, dict) or set(spec) != {"stiffness"}:
+        raise InputError(f"{where}: got {spec!r}; expected {{stiffness: [kx, ky, kz, krx, kry, krz]}} "
+                         "or {stiffness: 6x6 matrix}")
+    K = spec["stiffness"]
+    if isinstance(K, list) and len(K) == 6 and all(not isinstance(r, list) for r in K):
+        diag = [positive(v, f"{where}.stiffness[{i}]") if not _is_inf(v) else math.inf for i, v in enumerate(K)]
+        return tuple(tuple(diag[i] if i == j else 0.0 for j in range(6)) for i in range(6))
+    if isinstance(K, list) and len(K) == 6 and all(isinstance(r, list) and len(r) == 6 for r in K):
+        import numpy as np
+        M = np.array([[_number(v, f"{where}.stiffness[{i}][{j}]") for j, v in enumerate(r)]
+                      for i, r in enumerate(K)])
+        if not np.isfinite(M).all() or not np.allclose(M, M.T, rtol=1e-9, atol=0):
+            raise InputError(f"{where}.stiffness: expected a finite symmetric 6x6 matrix")
+        if np.linalg.eigvalsh(M)[0] <= 0:
+            raise InputError(f"{where}.stiffness: expected a positive definite 6x6 matrix")
+        return tuple(tuple(float(v) for v in r) for r in M)
+    raise InputError(f"{where}.stiffness: got {K!r}; expected 6 numbers (N/m, N·m/rad; .inf for rigid) "
+                     "or a 6x6 matrix")
+
+
+def _is_inf(v) -> bool:
+    try:
+        return math.isinf(float(v)) and float(v) > 0
+    except (TypeError, ValueError):
+        return False

@@ -1,0 +1,259 @@
+"""Sections, materials and the Timoshenko compliance of straight (possibly stepped) members.
+
+A member is a straight beam from point ``a`` (its ``from`` end, clamped for the energy) to
+point ``b`` (its ``to`` end). A wrench w = (f; m) given at a point P (base axes) loads the
+section at p = a + v·s (s the unit axis a → b) with the wrench moved from P to p,
+(f; m + (P − p) × f) — the internal forces taken from the ``to`` side. In the section's
+principal axes (x along s, y, z) the strain energy density is
+
+    N²/2EA + Vy²/2G·ky·A + Vz²/2G·kz·A + T²/2GJ + My²/2E·Iy + Mz²/2E·Iz,
+
+and U = ½·wᵀ·C·w with C = ∫ Tᵀ·D·T dv. T is linear in v, so the integrand is quadratic and a
+two-point Gauss–Legendre rule per uniform segment integrates it exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+_GAUSS_X = np.array([-1.0, 1.0]) / math.sqrt(3.0)     # two-point Gauss–Legendre on [-1, 1]
+_GAUSS_W = np.array([1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic elastic material: E, G (Pa), and ν when known."""
+
+    name: str
+    E: float
+    G: float
+    nu: float
+
+    @staticmethod
+    def from_moduli(name: str, E: float, nu: float | None = None, G: float | None = None) -> "Material":
+        """E with ν or G. With both, G is the shear modulus and ν only sets default shear coefficients.
+
+        Raises:
+            InputError: missing or non-physical values.
+        """
+        if G is None and nu is None:
+            raise InputError(f"material {name!r}: expected E with nu or with G")
+        if G is None:
+            G = E / (2.0 * (1.0 + nu))
+        if nu is None:
+            nu = E / (2.0 * G) - 1.0
+        return Material(name, float(E), float(G), float(nu))
+
+
+@dataclass(frozen=True)
+class Section:
+    """A uniform cross-section: area A (m²), second moments Iy, Iz and torsion constant J (m⁴).
+
+    ``ky``, ``kz`` are the shear coefficients (shear area kA along section y, z); ``None``
+    means the shape's default, which depends on ν (:meth:`shear_coefficients`).
+    ``dims`` keeps the shape's defining sizes (m), e.g. ``(("d", 0.05),)``.
+    """
+
+    shape: str
+    A: float
+    Iy: float
+    Iz: float
+    J: float
+    ky: float | None = None
+    kz: float | None = None
+    dims: tuple = ()
+
+    @property
+    def round(self) -> bool:
+        """True when every direction normal to the axis is principal (Iy = Iz, ky = kz)."""
+        return self.shape in ("solid_circle", "hollow_circle")
+
+    def shear_coefficients(self, nu: float) -> tuple[float, float]:
+        """(ky, kz) for Poisson ratio ``nu``: the given values, else the shape's default."""
+        d = dict(self.dims)
+        if self.shape in ("solid_circle", "hollow_circle"):
+            # Cowper (1966) for a hollow circle, m = d_inner/d; m = 0 is the solid circle.
+            m2 = (d.get("d_inner", 0.0) / d["d"]) ** 2
+            k = 6 * (1 + nu) * (1 + m2) ** 2 / ((7 + 6 * nu) * (1 + m2) ** 2 + (20 + 12 * nu) * m2)
+            default = (k, k)
+        elif self.shape == "solid_rectangle":
+            k = 10 * (1 + nu) / (12 + 11 * nu)
+            default = (k, k)
+        elif self.shape == "hollow_rectangle":
+            # Shear along y is carried by the two walls parallel to y (length b), along z by those of length h.
+            default = (min(1.0, 2 * d["t"] * d["b"] / self.A), min(1.0, 2 * d["t"] * d["h"] / self.A))
+        else:
+            default = (1.0, 1.0)
+        return (default[0] if self.ky is None else self.ky, default[1] if self.kz is None else self.kz)
+
+
+def _rect_torsion(b: float, h: float) -> float:
+    """Saint-Venant torsion constant of a solid b × h rectangle (series, 60 odd terms)."""
+    a, c = max(b, h), min(b, h)
+    n = np.arange(1, 120, 2, dtype=float)
+    series = np.sum(np.tanh(n * math.pi * a / (2 * c)) / n**5)
+    return a * c**3 / 3 * (1 - 192 / math.pi**5 * (c / a) * series)
+
+
+def make_section(spec: dict, where: str) -> Section:
+    """A :class:`Section` from its YAML mapping (format.md 3.2); ``where`` names file and key.
+
+    Raises:
+        InputError: unknown shape, missing, extra or non-positive sizes.
+    """
+    if not isinstance(spec, dict):
+        raise InputError(f"{where}: got {spec!r}; expected a mapping with `shape` (format.md 3.2)")
+    spec = dict(spec)
+    shape = spec.pop("shape", "explicit" if "A" in spec else None)
+    k_all = spec.pop("shear_coefficient", None)
+    needs = {"solid_circle": ("d",), "hollow_circle": ("d",), "solid_rectangle": ("b", "h"),
+             "hollow_rectangle": ("b", "h", "t"), "explicit": ("A", "Iy", "Iz", "J")}
+    optional = {"hollow_circle": ("t", "d_inner"), "explicit": ("ky", "kz")}
+    if shape not in needs:
+        raise InputError(f"{where}.shape: got {shape!r}; expected one of {sorted(needs)}")
+    allowed = set(needs[shape]) | set(optional.get(shape, ()))
+    extra = sorted(set(spec) - allowed)
+    if extra:
+        raise InputError(f"{where}: unknown key(s) {extra} for shape {shape!r}; expected {sorted(allowed)}")
+    vals = {}
+    for key in sorted(allowed):
+        if key in spec:
+            vals[key] = positive(spec[key], f"{where}.{key}")
+        elif key in needs[shape]:
+            raise InputError(f"{where}: missing key `{key}` for shape {shape!r} (format.md 3.2)")
+    k = None if k_all is None else positive(k_all, f"{where}.shear_coefficient")
+    if shape == "solid_circle":
+        d = vals["d"]
+        A, I = math.pi * d**2 / 4, math.pi * d**4 / 64
+        return Section(shape, A, I, I, 2 * I, k, k, (("d", d),))
+    if shape == "hollow_circle":
+        d = vals["d"]
+        if ("t" in vals) == ("d_inner" in vals):
+            raise InputError(f"{where}: expected exactly one of `t` (wall) or `d_inner` for a hollow_circle")
+        di = vals.get("d_inner", d - 2 * vals.get("t", 0.0))
+        if not 0 < di < d:
+            raise InputError(f"{where}: inner diameter {di!r} m; expected 0 < d_inner < d = {d!r} m")
+        A, I = math.pi * (d**2 - di**2) / 4, math.pi * (d**4 - di**4) / 64
+        return Section(shape, A, I, I, 2 * I, k, k, (("d", d), ("d_inner", di)))
+    if shape == "solid_rectangle":
+        b, h = vals["b"], vals["h"]
+        return Section(shape, b * h, b * h**3 / 12, h * b**3 / 12, _rect_torsion(b, h), k, k,
+                       (("b", b), ("h", h)))
+    if shape == "hollow_rectangle":
+        b, h, t = vals["b"], vals["h"], vals["t"]
+        if not 2 * t < min(b, h):
+            raise InputError(f"{where}.t: got {t!r} m; expected a wall thinner than half of b and h")
+        bi, hi = b - 2 * t, h - 2 * t
+        # Bredt: J = 4·Am²·t / perimeter of the wall's mid-line.
+        J = 2 * t * (b - t) ** 2 * (h - t) ** 2 / ((b - t) + (h - t))
+        return Section(shape, b * h - bi * hi, (b * h**3 - bi * hi**3) / 12, (h * b**3 - hi * bi**3) / 12,
+                       J, k, k, (("b", b), ("h", h), ("t", t)))
+    ky = vals.get("ky", 1.0 if k is None else k)
+    kz = vals.get("kz", 1.0 if k is None else k)
+    return Section(shape, vals["A"], vals["Iy"], vals["Iz"], vals["J"], ky, kz, ())
+
+
+def positive(value, where: str) -> float:
+    """A finite number > 0 (strings that read as numbers are accepted, as PyYAML leaves '1e9').
+
+    Raises:
+        InputError: naming ``where`` and the value.
+    """
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: got {value!r}; expected a positive number in SI units") from None
+    if isinstance(value, bool) or not math.isfinite(x) or x <= 0:
+        raise InputError(f"{where}: got {value!r}; expected a finite positive number in SI units")
+    return x
+
+
+def section_frame(a, b, y_hint) -> np.ndarray:
+    """Principal axes of members a → b, ``(..., 3, 3)`` columns (x = axis, y, z), base axes.
+
+    ``y_hint`` ``(..., 3)`` is projected normal to the axis; where it is nearly along the axis
+    (|cos| > 0.99) the next basis vector of the hint's frame is not available, so the caller
+    passes a fallback already (see :func:`default_y`).
+    """
+    a, b, y_hint = (np.asarray(v, float) for v in (a, b, y_hint))
+    axis = b - a
+    s = axis / np.linalg.norm(axis, axis=-1)[..., None]
+    y = y_hint - np.sum(y_hint * s, -1)[..., None] * s
+    y = y / np.linalg.norm(y, axis=-1)[..., None]
+    return np.stack([s, y, np.cross(s, y)], -1)
+
+
+def member_compliance(a, b, point, frame, segments, material: Material) -> np.ndarray:
+    """Timoshenko compliance of a member clamped at ``a``, for a wrench at ``point``, base axes.
+
+    Args:
+        a, b: ``(N, 3)`` end points (m): ``from`` and ``to``.
+        point: ``(N, 3)`` where the wrench is given (m).
+        frame: ``(N, 3, 3)`` principal axes (columns x = axis, y, z), from :func:`section_frame`.
+        segments: ``[(length | None, Section), ...]`` from ``a`` to ``b``; ``None`` takes the rest.
+        material: E, G, ν.
+
+    Returns:
+        ``(N, 6, 6)`` symmetric compliance, blocks m/N, 1/N, rad/(N·m).
+
+    Raises:
+        InputError: the segments' lengths do not fit in the member at some pose.
+    """
+    a, b, point, R = (np.asarray(v, float) for v in (a, b, point, frame))
+    L = np.linalg.norm(b - a, axis=-1)
+    s = R[..., :, 0]
+    C = np.zeros(a.shape[:-1] + (6, 6))
+    start = np.zeros_like(L)
+    for k, (length, sec) in enumerate(segments):
+        end = L if length is None else start + length
+        if length is not None and k == len(segments) - 1:
+            end = L                                       # the last segment always reaches `to`
+        if (end < start - 1e-12 * L).any() or (length is not None and (start + length > L * (1 + 1e-12)).any()):
+            raise InputError(f"segment {k} of a stepped member: lengths add up to more than the member's "
+                             f"length {float(L.min()):.6g} m at some configuration")
+        ky, kz = sec.shear_coefficients(material.nu)
+        D = np.array([1 / (material.E * sec.A), 1 / (material.G * ky * sec.A), 1 / (material.G * kz * sec.A),
+                      1 / (material.G * sec.J), 1 / (material.E * sec.Iy), 1 / (material.E * sec.Iz)])
+        half = (end - start) / 2
+        for xg, wg in zip(_GAUSS_X, _GAUSS_W):
+            v = start + half * (1 + xg)
+            p = a + v[..., None] * s
+            T = _section_map(point - p, R)
+            C += (wg * half)[..., None, None] * np.einsum("...ki,k,...kj->...ij", T, D, T)
+        start = end
+    return (C + np.swapaxes(C, -1, -2)) / 2
+
+
+def _section_map(r, R) -> np.ndarray:
+    """``(N, 6, 6)`` map of a wrench at p + r (base axes) to section forces (N, Vy, Vz, T, My, Mz)."""
+    Rt = np.swapaxes(R, -1, -2)
+    T = np.zeros(r.shape[:-1] + (6, 6))
+    T[..., :3, :3] = Rt
+    T[..., 3:, 3:] = Rt
+    T[..., 3:, :3] = Rt @ skew(r)
+    return T
+
+
+def skew(v) -> np.ndarray:
+    """``(..., 3, 3)`` cross-product matrices: skew(v)·u = v × u."""
+    v = np.asarray(v, float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def twist_transport(r) -> np.ndarray:
+    """``(..., 6, 6)`` X with t_p = X·t_c for a twist moved by r = p − c: v_p = v_c + ω × r."""
+    r = np.asarray(r, float)
+    X = np.zeros(r.shape[:-1] + (6, 6))
+    X[..., :3, :3] = np.eye(3)
+    X[..., 3:, 3:] = np.eye(3)
+    X[..., :3, 3:] = -skew(r)
+    return X

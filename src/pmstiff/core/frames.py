@@ -1,0 +1,76 @@
+"""Frame quantities of a batch of configurations: Pinocchio per pose, numpy for the rest.
+
+One ``computeJointJacobians`` per pose gives every joint's twist at the world origin
+(``data.J``, world axes); a frame's LOCAL_WORLD_ALIGNED Jacobian (twist at the frame origin,
+base axes) is that matrix moved to the origin, v_p = v_0 + ω × p, restricted to the joints
+that support the frame. This costs one Pinocchio call per pose whatever the number of frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .elastic import skew
+
+
+@dataclass(frozen=True)
+class FrameBatch:
+    """Placements and Jacobians of chosen frames at ``N`` configurations.
+
+    ``p`` ``(N, F, 3)`` origins (m), ``R`` ``(N, F, 3, 3)`` rotations, ``J`` ``(N, F, 6, nv)``
+    LOCAL_WORLD_ALIGNED Jacobians (linear rows first), ``joint_p`` ``(N, K, 3)`` and
+    ``joint_R`` ``(N, K, 3, 3)`` placements of chosen joints.
+    """
+
+    p: np.ndarray
+    R: np.ndarray
+    J: np.ndarray
+    joint_p: np.ndarray
+    joint_R: np.ndarray
+
+
+def support_mask(model: pin.Model, frame_ids) -> np.ndarray:
+    """``(F, nv)`` True on the velocity columns of the joints that move each frame."""
+    mask = np.zeros((len(frame_ids), model.nv), bool)
+    for k, fid in enumerate(frame_ids):
+        for j in model.supports[model.frames[fid].parentJoint]:
+            if j > 0:
+                jm = model.joints[j]
+                mask[k, jm.idx_v:jm.idx_v + jm.nv] = True
+    return mask
+
+
+def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: np.ndarray,
+             joint_ids=(), jacobians: bool = True) -> FrameBatch:
+    """Frame placements (and Jacobians) at every configuration of ``qs`` ``(N, nq)``."""
+    qs = np.asarray(qs, float).reshape(-1, model.nq)
+    N, F, K = len(qs), len(frame_ids), len(joint_ids)
+    p, R = np.empty((N, F, 3)), np.empty((N, F, 3, 3))
+    Jw = np.empty((N, 6, model.nv))
+    jp, jR = np.empty((N, K, 3)), np.empty((N, K, 3, 3))
+    oMf, oMi = data.oMf, data.oMi
+    for n in range(N):
+        if jacobians:
+            pin.computeJointJacobians(model, data, qs[n])
+            Jw[n] = data.J
+        else:
+            pin.forwardKinematics(model, data, qs[n])
+        pin.updateFramePlacements(model, data)
+        for k, fid in enumerate(frame_ids):
+            M = oMf[fid]
+            p[n, k] = M.translation
+            R[n, k] = M.rotation
+        for k, jid in enumerate(joint_ids):
+            M = oMi[jid]
+            jp[n, k] = M.translation
+            jR[n, k] = M.rotation
+    if not jacobians:
+        return FrameBatch(p, R, np.empty((N, F, 6, model.nv)), jp, jR)
+    # LOCAL_WORLD_ALIGNED at p: linear rows v_0 + ω × p = v_0 − skew(p)·ω.
+    J = np.broadcast_to(Jw[:, None], (N, F, 6, model.nv)).copy()
+    J[:, :, :3] -= skew(p) @ Jw[:, None, 3:]
+    J *= mask[None, :, None, :]
+    return FrameBatch(p, R, J, jp, jR)

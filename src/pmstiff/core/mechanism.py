@@ -1,0 +1,460 @@
+"""`Mechanism`: a parallel manipulator from a URDF and its YAML sidecar (docs/format.md).
+
+The public object of the generic engine: loading and checking the description, the
+Pinocchio tree with its closures and actuation, closed-loop kinematics (assembly, residual,
+mobility, task coordinates) and, through :mod:`pmstiff.core.stiffness`, the elastostatic
+stiffness. ``q`` is always Pinocchio's configuration vector of :attr:`Mechanism.model`.
+
+One ``pin.Data`` is kept per mechanism: a :class:`Mechanism` is not thread-safe; use one per
+thread (or per Dask task).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError
+from . import assembly, description as desc_mod, frames, model as model_mod
+from .description import Closure, Description, Member
+
+MOBILITY_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Mobility:
+    """Degrees of freedom of the platform: ``free`` with the actuators free, ``locked`` with them locked."""
+
+    free: int
+    locked: int
+
+
+class Mechanism:
+    """A closed-loop mechanism: tree, closures, actuators, platform, elastic data.
+
+    Build it with :meth:`load` or :meth:`from_texts`.
+    """
+
+    def __init__(self, description: Description) -> None:
+        self.description = description
+        self.name = description.name or self.model.name
+        self._check_topology()
+
+    # -- construction --------------------------------------------------------------------------
+    @classmethod
+    def load(cls, first: str | Path, second: str | Path | None = None) -> "Mechanism":
+        """``Mechanism.load("robot.urdf", "robot.yaml")`` or ``Mechanism.load("robot.yaml")``.
+
+        With one argument the YAML names its URDF (key ``urdf``, relative to the YAML file).
+
+        Raises:
+            InputError: a file cannot be read, or the description is malformed (the message
+                names the file and the key).
+        """
+        if second is None:
+            urdf_path, yaml_path = None, Path(first)
+        else:
+            urdf_path, yaml_path = Path(first), Path(second)
+            if urdf_path.suffix.lower() in (".yaml", ".yml") and yaml_path.suffix.lower() == ".urdf":
+                urdf_path, yaml_path = yaml_path, urdf_path
+        yaml_text = _read(yaml_path, "YAML sidecar")
+        urdf_text = None if urdf_path is None else _read(urdf_path, "URDF")
+        return cls.from_texts(urdf_text, yaml_text, base_dir=yaml_path.parent, source=str(yaml_path),
+                              urdf_source=None if urdf_path is None else str(urdf_path))
+
+    @classmethod
+    def from_texts(cls, urdf_text: str | None, yaml_text: str, base_dir: str | Path | None = None,
+                   source: str = "<yaml>", urdf_source: str | None = None) -> "Mechanism":
+        """A mechanism from the URDF and YAML texts (for generators: nothing is written).
+
+        ``urdf_text=None`` reads the URDF the YAML names, relative to ``base_dir``.
+
+        Raises:
+            InputError: as :meth:`load`.
+        """
+        d = desc_mod.parse(yaml_text, source, urdf_text, base_dir, urdf_source or f"{source} (URDF)")
+        return cls(d)
+
+    def __repr__(self) -> str:
+        return (f"Mechanism({self.name!r}, nq={self.model.nq}, nv={self.model.nv}, "
+                f"closures={len(self.closures)}, actuators={len(self.actuators)})")
+
+    # -- the Pinocchio objects -------------------------------------------------------------------
+    @functools.cached_property
+    def model(self) -> pin.Model:
+        """The Pinocchio model of the tree, joints rebuilt by ``joint_name``/``joint_type``."""
+        d = self.description
+        return model_mod.build_model(d.urdf_text, d.joint_types, d.urdf_source)
+
+    @functools.cached_property
+    def data(self) -> pin.Data:
+        """The working ``pin.Data`` of :attr:`model`."""
+        return self.model.createData()
+
+    @property
+    def actuators(self) -> tuple[str, ...]:
+        """Actuated joint names, in ``name_mot`` order (the order of actuator values)."""
+        return self.description.actuators
+
+    @property
+    def closures(self) -> tuple[Closure, ...]:
+        """Loop closures: frame pairs and kind (``6d`` | ``3d``)."""
+        return self.description.closures
+
+    @property
+    def platform_frame(self) -> str | None:
+        """The frame at the platform's reference point o (stiffness is given there)."""
+        return self.description.platform
+
+    @property
+    def task(self):
+        """The task specification (:class:`~pmstiff.core.description.Task`) or ``None``."""
+        return self.description.task
+
+    @property
+    def task_coordinates(self) -> tuple[str, ...]:
+        """Names of the task coordinates (subset of x, y, z, rx, ry, rz); empty when none."""
+        return () if self.task is None else self.task.coordinates
+
+    @property
+    def members(self) -> tuple[Member, ...]:
+        """Flexible members (beams between two frames)."""
+        return self.description.members
+
+    @functools.cached_property
+    def joint_compliances(self) -> dict[str, np.ndarray]:
+        """``{joint: (6, 6) stiffness}`` (N/m, N, N·m/rad) in the joint frame; ``inf`` = rigid axis."""
+        return {jc.joint: np.array(jc.stiffness) for jc in self.description.joint_compliances}
+
+    @functools.cached_property
+    def actuator_stiffness(self) -> dict[str, float]:
+        """``{actuated joint: k}`` (N/m | N·m/rad) of compliant actuators; the others are rigid."""
+        return dict(self.description.actuator_stiffness)
+
+    @property
+    def has_elastic(self) -> bool:
+        """Whether any member, joint or actuator compliance is given."""
+        return bool(self.members or self.joint_compliances or self.actuator_stiffness)
+
+    @functools.cached_property
+    def length_scale(self) -> float:
+        """A size of the machine (m): scales lengths against rotations in rank decisions."""
+        return model_mod.length_scale(self.model)
+
+    @functools.cached_property
+    def _v_scale(self) -> np.ndarray:
+        return model_mod.velocity_scale(self.model, self.length_scale)
+
+    def frame_id(self, name: str) -> int:
+        """Index of a frame of :attr:`model`.
+
+        Raises:
+            InputError: unknown frame.
+        """
+        if not self.model.existFrame(name):
+            raise InputError(f"frame {name!r} is not in {self.name}; expected a link or joint name "
+                             f"({', '.join(f.name for f in list(self.model.frames)[1:13])}, ...)")
+        return model_mod.frame_id(self.model, name)
+
+    @functools.cached_property
+    def actuator_v(self) -> np.ndarray:
+        """``(n_act,)`` velocity indices (idx_v) of the actuated joints."""
+        return np.array([self.model.joints[self.model.getJointId(a)].idx_v for a in self.actuators], int)
+
+    # -- checks ------------------------------------------------------------------------------------
+    def _check_topology(self) -> None:
+        d, model = self.description, self.model
+        names = {f.name for f in model.frames}
+        movable = {model.names[j] for j in range(1, model.njoints)}
+        d_urdf = set(model_mod.urdf_joints(d.urdf_text, d.urdf_source))
+        desc_mod.check_names(d, names, movable, d_urdf)
+        for k, a in enumerate(self.actuators):
+            if model.joints[model.getJointId(a)].nv != 1:
+                raise InputError(f"{d.source}: key `name_mot[{k}]`: joint {a!r} has "
+                                 f"{model.joints[model.getJointId(a)].nv} degrees of freedom; expected "
+                                 "a revolute or prismatic actuator")
+        for k, c in enumerate(self.closures):
+            if c.frame1 == c.frame2:
+                raise InputError(f"{d.source}: key `closed_loop[{k}]`: [{c.frame1}, {c.frame2}] closes a "
+                                 "frame on itself; expected two different frames")
+        for k, m in enumerate(self.members):
+            jf = model.frames[self.frame_id(m.from_frame)].parentJoint
+            jt = model.frames[self.frame_id(m.to_frame)].parentJoint
+            if jf not in model_mod.chain_of(model, jt) + (0,):
+                raise InputError(
+                    f"{d.source}: member {m.name!r} (elastic.members[{k}] or flexible_links): frames "
+                    f"{m.from_frame!r} and {m.to_frame!r} are not on one chain; expected `from` on the base "
+                    f"side of `to` (its body the body of `to` or an ancestor)")
+
+    # -- placements and coordinates -----------------------------------------------------------------
+    def _check_q(self, q, batch: bool = False) -> np.ndarray:
+        try:
+            qa = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"configuration {q!r}: expected {self.model.nq} numbers") from None
+        if qa.ndim == 0 or qa.shape[-1] != self.model.nq or (qa.ndim > 1 and not batch):
+            raise InputError(f"configuration of shape {qa.shape}: expected ({self.model.nq},) "
+                             + ("or (N, nq)" if batch else "") + f" for {self.name}")
+        if not np.isfinite(qa).all():
+            raise InputError("configuration: expected finite numbers (rad | m)")
+        return qa
+
+    @functools.cached_property
+    def _kin_frames(self) -> tuple[int, ...]:
+        ids = []
+        for c in self.closures:
+            ids += [self.frame_id(c.frame1), self.frame_id(c.frame2)]
+        if self.task is not None:
+            ids.append(self.frame_id(self.task.frame))
+        if self.platform_frame is not None:
+            ids.append(self.frame_id(self.platform_frame))
+        return tuple(dict.fromkeys(ids))
+
+    @functools.cached_property
+    def _closure_index(self) -> tuple[tuple[int, int, str], ...]:
+        k = {fid: i for i, fid in enumerate(self._kin_frames)}
+        return tuple((k[self.frame_id(c.frame1)], k[self.frame_id(c.frame2)], c.kind) for c in self.closures)
+
+    @functools.cached_property
+    def _task_index(self) -> int:
+        return self._kin_frames.index(self.frame_id(self.task.frame))
+
+    @functools.lru_cache(maxsize=8)
+    def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
+        return frames.support_mask(self.model, frame_ids)
+
+    def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=()) -> frames.FrameBatch:
+        return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
+                               joint_ids, jacobians)
+
+    def placement(self, frame: str, q) -> pin.SE3:
+        """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)``.
+
+        Raises:
+            InputError: unknown frame or malformed ``q``.
+        """
+        fid, q = self.frame_id(frame), self._check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, fid).copy()
+
+    def closure_residual(self, q) -> float:
+        """Largest closure error at ``q``: m for positions, rad for orientations.
+
+        Raises:
+            InputError: malformed ``q``.
+        """
+        err = assembly.closure_error(self, self._check_q(q))[0]
+        return float(np.abs(err).max()) if err.size else 0.0
+
+    def task_values(self, q) -> dict[str, float]:
+        """``{coordinate: value}`` of the YAML's task coordinates at ``q`` (m | rad).
+
+        Raises:
+            InputError: the description has no ``task``, or malformed ``q``.
+        """
+        if self.task is None:
+            raise InputError(f"{self.description.source}: no key `task`; expected task: {{coordinates: "
+                             "[...]}} to use task coordinates")
+        M = self.placement(self.task.frame, q)
+        values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
+        return {c: float(values[assembly._COORD.index(c)]) for c in self.task.coordinates}
+
+    def actuator_values(self, q) -> np.ndarray:
+        """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order."""
+        q = self._check_q(q)
+        return np.array([model_mod.joint_value(self.model, a, q) for a in self.actuators])
+
+    # -- assembly ----------------------------------------------------------------------------------
+    @functools.cached_property
+    def start(self) -> np.ndarray:
+        """``(nq,)`` the solver's start: ``home`` values, else 0 (mid-limits when 0 is outside)."""
+        model = self.model
+        q = pin.neutral(model)
+        lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            if jm.nq == 1 and np.isfinite(lo[jm.idx_q]) and np.isfinite(hi[jm.idx_q]) \
+                    and not lo[jm.idx_q] <= 0 <= hi[jm.idx_q]:
+                q[jm.idx_q] = (lo[jm.idx_q] + hi[jm.idx_q]) / 2
+        for name, value in self.description.home:
+            i, vals = model_mod.joint_values(model, name, value)
+            q[i:i + len(vals)] = vals
+        return q
+
+    @functools.cached_property
+    def home(self) -> np.ndarray:
+        """``(nq,)`` an assembled configuration near :attr:`start` (every joint free).
+
+        Raises:
+            ConvergenceError: the loops cannot be closed from the start configuration.
+        """
+        free = np.ones(self.model.nv, bool)
+        return assembly.solve(self, self.start, free, None, "assembly from the home configuration")
+
+    def assemble(self, actuators=None, task: dict | None = None, q0=None) -> np.ndarray:
+        """Close the loops with the actuators, or the task coordinates, fixed.
+
+        Args:
+            actuators: ``(n_act,)`` values (m | rad) in ``name_mot`` order.
+            task: ``{coordinate: value}`` for every task coordinate the YAML names.
+            q0: ``(nq,)`` start (default :attr:`home`).
+
+        Returns:
+            ``(nq,)`` a configuration whose closure residual is below 1e-12 (m | rad).
+
+        Raises:
+            InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
+            ConvergenceError: the loops do not close (unreachable or inconsistent values).
+        """
+        if (actuators is None) == (task is None):
+            raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
+        q = self.home.copy() if q0 is None else self._check_q(q0).copy()
+        free = np.ones(self.model.nv, bool)
+        if actuators is not None:
+            try:
+                values = np.asarray(actuators, float).reshape(-1)
+            except (TypeError, ValueError):
+                raise InputError(f"actuators = {actuators!r}: expected {len(self.actuators)} numbers") from None
+            if values.size != len(self.actuators) or not np.isfinite(values).all():
+                raise InputError(f"actuators = {np.asarray(actuators).tolist()!r}: expected "
+                                 f"{len(self.actuators)} finite values (m | rad) for {list(self.actuators)}")
+            for name, value in zip(self.actuators, values):
+                i, vals = model_mod.joint_values(self.model, name, float(value))
+                q[i:i + len(vals)] = vals
+            free[self.actuator_v] = False
+            what = f"assembly for actuators {[float(v) for v in values]}"
+            return assembly.solve(self, q, free, None, what)
+        if self.task is None:
+            raise InputError(f"{self.description.source}: no key `task`; expected task: {{coordinates: "
+                             "[...]}} to assemble from task coordinates")
+        if not isinstance(task, dict) or set(task) != set(self.task.coordinates):
+            raise InputError(f"task = {task!r}: expected a value for each of {list(self.task.coordinates)}")
+        target = {}
+        for k, v in task.items():
+            try:
+                target[k] = float(v)
+            except (TypeError, ValueError):
+                raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
+        return assembly.solve(self, q, free, target, f"assembly for task {target}")
+
+    # -- mobility ----------------------------------------------------------------------------------
+    def _closure_jacobian(self, q) -> np.ndarray:
+        return assembly.closure_error(self, q)[1]
+
+    def mobility(self, q=None) -> Mobility:
+        """Platform degrees of freedom at ``q`` (default :attr:`home`), actuators free and locked.
+
+        The rank of the platform frame's twist over the joint motions that keep every loop
+        closed (SVD on length-scaled Jacobians, relative tolerance 1e-9).
+
+        Raises:
+            InputError: no ``platform`` frame, or malformed ``q``.
+        """
+        if self.platform_frame is None:
+            raise InputError(f"{self.description.source}: no key `platform`; expected the platform frame")
+        q = self.home if q is None else self._check_q(q)
+        err, Jc, lin = assembly.closure_error(self, q)
+        fb = self._frame_batch(q[None], (self.frame_id(self.platform_frame),))
+        Je = fb.J[0, 0]
+        L, cols = self.length_scale, self._v_scale
+        rows_c = np.where(lin, 1 / L, 1.0)
+        rows_e = np.array([1 / L] * 3 + [1.0] * 3)
+        out = []
+        for locked in (False, True):
+            keep = np.ones(self.model.nv, bool)
+            if locked:
+                keep[self.actuator_v] = False
+            A = rows_c[:, None] * Jc[:, keep] * cols[keep]
+            N = _null_space(A)
+            B = rows_e[:, None] * Je[:, keep] * cols[keep] @ N
+            out.append(_rank(B))
+        return Mobility(free=out[0], locked=out[1])
+
+    # -- text ------------------------------------------------------------------------------------------
+    def describe_missing_elastic(self) -> str | None:
+        """``None`` when elastic data exist, else which keys to add (docs/format.md section 3)."""
+        if self.has_elastic:
+            return None
+        return (f"{self.description.source}: no elastic data (keys `elastic.members`, `elastic.joints`, "
+                "`elastic.actuators` or `flexible_links`); the kinematics work, the stiffness needs members "
+                "with section and material (docs/format.md section 3)")
+
+    def summary(self) -> str:
+        """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members."""
+        from .summary import summary
+        return summary(self)
+
+    # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
+    @functools.cached_property
+    def _stiffness(self):
+        from .stiffness import StiffnessModel
+        return StiffnessModel(self)
+
+    def stiffness(self, q) -> np.ndarray:
+        """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
+
+        ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``.
+
+        Raises:
+            InputError: no elastic data (the message names the keys to add), malformed ``q``.
+            SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
+                :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
+        """
+        return self._stiffness.stiffness(q)
+
+    def compliance(self, q) -> np.ndarray:
+        """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)); Raises as :meth:`stiffness`."""
+        return self._stiffness.compliance(q)
+
+    def deformation(self, q, wrench) -> np.ndarray:
+        """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o.
+
+        Raises:
+            InputError: malformed wrench; otherwise as :meth:`stiffness`.
+        """
+        return self._stiffness.deformation(q, wrench)
+
+    def stiffness_index(self, q, wrench):
+        """κ = 1 / (W_Mᵀ·C_M·W_M) (J⁻¹): a float, or ``(N,)`` for a batch. Raises as :meth:`deformation`."""
+        return self._stiffness.stiffness_index(q, wrench)
+
+    def solve(self, q, wrench):
+        """The full linear solution under a wrench: :class:`pmstiff.core.stiffness.Solution`."""
+        return self._stiffness.solve(q, wrench)
+
+    def limb_wrenches(self, q):
+        """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.
+
+        Raises:
+            InputError: a limb is not a serial chain with its own members.
+        """
+        from .limbs import limb_wrenches
+        return limb_wrenches(self, self._check_q(q))
+
+
+def _read(path: Path, what: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read the {what} {str(path)!r} ({exc.strerror}); expected a readable file") \
+            from None
+
+
+def _null_space(A: np.ndarray, rtol: float = MOBILITY_RTOL) -> np.ndarray:
+    if A.shape[0] == 0:
+        return np.eye(A.shape[1])
+    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    r = int((s > rtol * max(s[0] if s.size else 0.0, 1e-300)).sum()) if s.size and s[0] > 0 else 0
+    return Vt[r:].T
+
+
+def _rank(B: np.ndarray, rtol: float = MOBILITY_RTOL) -> int:
+    if B.size == 0:
+        return 0
+    s = np.linalg.svd(B, compute_uv=False)
+    # B is in units of rotation per unit of scaled coordinate (O(1)): an absolute floor as well.
+    return int((s > rtol * max(1.0, s[0])).sum())

@@ -1,0 +1,179 @@
+"""The Pinocchio model of a description: joint rebuilding, topology, frame Jacobians per pose.
+
+URDF knows no spherical or universal joint. A sidecar's ``joint_name``/``joint_type`` (Gepetto's
+convention) turns URDF joints into ``SPHERICAL`` (quaternion, nq 4, nv 3), ``FIXED`` or a
+universal joint ``UJOINT_ab`` (Pinocchio's JointModelUniversal: about the joint frame's axis a,
+then the moved axis b). FIXED is done in the URDF text; the others make the joint a
+``continuous`` placeholder first, so that it exists whatever its URDF type, and then replace
+its joint model while every joint and frame keeps its index.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError
+
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def urdf_joints(urdf_text: str, source: str) -> dict[str, str]:
+    """``{joint name: URDF type}`` of every joint in the URDF text.
+
+    Raises:
+        InputError: not parseable XML.
+    """
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError as exc:
+        raise InputError(f"{source}: not a valid URDF (XML error: {exc})") from None
+    return {j.get("name"): j.get("type") for j in root.iter("joint")}
+
+
+def build_model(urdf_text: str, joint_types: tuple[tuple[str, str], ...], source: str) -> pin.Model:
+    """The Pinocchio model of the URDF tree with the rebuilt joints.
+
+    Raises:
+        InputError: the URDF does not parse, has a floating/planar joint, or a rebuilt joint
+            is missing.
+    """
+    kinds = urdf_joints(urdf_text, source)
+    for name, kind in kinds.items():
+        if kind in ("floating", "planar"):
+            raise InputError(f"{source}: joint {name!r} of type {kind!r}; expected revolute, continuous, "
+                             "prismatic or fixed (docs/format.md section 1)")
+    replace = {}
+    if joint_types:
+        root = ET.fromstring(urdf_text)
+        by_name = {j.get("name"): j for j in root.iter("joint")}
+        for name, kind in joint_types:
+            j = by_name[name]
+            if kind == "FIXED":
+                j.set("type", "fixed")
+                continue
+            j.set("type", "continuous")
+            for tag in ("axis", "limit"):
+                for e in j.findall(tag):
+                    j.remove(e)
+            if kind == "SPHERICAL":
+                replace[name] = pin.JointModelSpherical()
+            else:
+                a, b = ("XY" if kind == "CARDAN" else kind.split("_")[1])
+                replace[name] = pin.JointModelUniversal(np.array(_AXES[a]), np.array(_AXES[b]))
+        urdf_text = ET.tostring(root, encoding="unicode")
+    try:
+        model = pin.buildModelFromXML(urdf_text)
+    except (RuntimeError, ValueError) as exc:
+        raise InputError(f"{source}: Pinocchio cannot read the URDF ({exc})") from None
+    return _replace_joints(model, replace) if replace else model
+
+
+def _replace_joints(model: pin.Model, replace: dict) -> pin.Model:
+    new = pin.Model()
+    new.name = model.name
+    for j in range(1, model.njoints):
+        name = model.names[j]
+        jm = model.joints[j]
+        if name in replace:
+            r = replace[name]
+            jid = new.addJoint(model.parents[j], r, model.jointPlacements[j], name)
+        else:
+            iq, nq, iv, nv = jm.idx_q, jm.nq, jm.idx_v, jm.nv
+            jid = new.addJoint(model.parents[j], jm, model.jointPlacements[j], name,
+                               model.effortLimit[iv:iv + nv], model.velocityLimit[iv:iv + nv],
+                               model.lowerPositionLimit[iq:iq + nq], model.upperPositionLimit[iq:iq + nq])
+        assert jid == j
+        new.appendBodyToJoint(jid, model.inertias[j], pin.SE3.Identity())
+    for f in list(model.frames)[1:]:
+        new.addFrame(pin.Frame(f.name, f.parentJoint, f.parentFrame, f.placement, f.type, f.inertia), False)
+    return new
+
+
+def frame_id(model: pin.Model, name: str) -> int:
+    """Frame index of ``name`` (a plain int: Boost.Python refuses numpy ints)."""
+    return int(model.getFrameId(name))
+
+
+def chain_of(model: pin.Model, joint: int) -> tuple[int, ...]:
+    """Movable joints from the root to ``joint`` (included), root first."""
+    return tuple(int(j) for j in model.supports[joint] if j > 0)
+
+
+def subtree(model: pin.Model, joint: int) -> frozenset[int]:
+    """``joint`` and every joint below it."""
+    return frozenset(int(j) for j in model.subtrees[joint])
+
+
+def carried_by_member(model: pin.Model, from_id: int, to_id: int, tol: float) -> tuple[frozenset, frozenset]:
+    """What a member's deflection at frame ``to_id`` moves (docs/format.md 3.1).
+
+    Returns:
+        (joints, frames): the joints whose bodies (and frames) it carries, and frames on the
+        body of ``to`` that it carries besides (same-body members: frames at the point ``to``).
+    """
+    f_to = model.frames[to_id]
+    j_from, j_to = int(model.frames[from_id].parentJoint), int(f_to.parentJoint)
+    if j_from != j_to:
+        return subtree(model, j_to), frozenset()
+    p = f_to.placement.translation
+    joints = set()
+    for j in range(1, model.njoints):
+        if model.parents[j] == j_to and np.linalg.norm(model.jointPlacements[j].translation - p) <= tol:
+            joints |= subtree(model, j)
+    frames = frozenset(k for k, f in enumerate(model.frames)
+                       if int(f.parentJoint) == j_to and np.linalg.norm(f.placement.translation - p) <= tol)
+    return frozenset(joints), frames
+
+
+def is_carried(model: pin.Model, carried: tuple[frozenset, frozenset], fid: int) -> bool:
+    """Whether the frame ``fid`` moves with a deflection that carries ``carried``."""
+    joints, frames = carried
+    return int(model.frames[fid].parentJoint) in joints or fid in frames
+
+
+def length_scale(model: pin.Model) -> float:
+    """A size of the machine (m): the largest joint or frame offset in the tree, 1 when none."""
+    sizes = [np.linalg.norm(model.jointPlacements[j].translation) for j in range(1, model.njoints)]
+    sizes += [np.linalg.norm(f.placement.translation) for f in model.frames]
+    big = max(sizes, default=0.0)
+    return float(big) if big > 0 else 1.0
+
+
+def velocity_scale(model: pin.Model, length: float) -> np.ndarray:
+    """``(nv,)`` scale of each velocity coordinate: ``length`` for prismatic axes, 1 for rotations.
+
+    A prismatic coordinate times this has the unit of a rotation (m / m), so SVD tolerances
+    on ``J·diag(scale)`` with linear rows divided by ``length`` do not depend on units.
+    """
+    out = np.ones(model.nv)
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.shortname().startswith("JointModelP"):         # PX, PY, PZ, PrismaticUnaligned
+            out[jm.idx_v:jm.idx_v + jm.nv] = length
+    return out
+
+
+def joint_values(model: pin.Model, name: str, value: float) -> tuple[int, np.ndarray]:
+    """``(idx_q, q entries)`` that set a one-DoF joint to ``value`` (rad | m).
+
+    Raises:
+        InputError: the joint has more than one degree of freedom.
+    """
+    jm = model.joints[model.getJointId(name)]
+    if jm.nv != 1:
+        raise InputError(f"joint {name!r} has {jm.nv} degrees of freedom; expected a revolute, "
+                         "continuous or prismatic joint for an actuator or a `home` value")
+    if jm.nq == 2:                                            # continuous: (cos, sin)
+        return jm.idx_q, np.array([np.cos(value), np.sin(value)])
+    return jm.idx_q, np.array([value])
+
+
+def joint_value(model: pin.Model, name: str, q: np.ndarray) -> float:
+    """The value (rad | m) of a one-DoF joint in ``q``."""
+    jm = model.joints[model.getJointId(name)]
+    if jm.nq == 2:
+        return float(np.arctan2(q[jm.idx_q + 1], q[jm.idx_q]))
+    return float(q[jm.idx_q])

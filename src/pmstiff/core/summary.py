@@ -1,0 +1,72 @@
+"""The text of ``pmstiff check``: what a description means once loaded."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import PmStiffError
+
+
+def summary(mech) -> str:
+    """Limbs, joints, closures, mobility at the home pose, members and their compliances."""
+    model = mech.model
+    lines = [f"mechanism {mech.name!r} ({mech.description.source})",
+             f"  tree: {model.njoints - 1} joints, nq = {model.nq}, nv = {model.nv}, "
+             f"{len(model.frames)} frames"]
+    lines.append("  limbs (chains from the base):")
+    for leaf in _leaves(model):
+        chain = [model.names[j] for j in model.supports[leaf] if j > 0]
+        kinds = "".join(_kind(model, model.getJointId(n)) for n in chain)
+        lines.append(f"    {kinds:<8} {' -> '.join(chain)}")
+    lines.append(f"  actuators: {', '.join(mech.actuators) or 'none'}")
+    lines.append("  closures:")
+    for c in mech.closures:
+        lines.append(f"    {c.kind}: {c.frame1} = {c.frame2}")
+    lines.append(f"  platform frame: {mech.platform_frame}")
+    if mech.task is not None:
+        lines.append(f"  task coordinates: {', '.join(mech.task.coordinates)} "
+                     f"(rotation order {mech.task.rotation_order}, frame {mech.task.frame})")
+    try:
+        q = mech.home
+        lines.append(f"  home pose: closure residual {mech.closure_residual(q):.2e} (m | rad)")
+        if mech.platform_frame is not None:
+            mob = mech.mobility(q)
+            lines.append(f"  mobility at home: {mob.free} DoF with actuators free, {mob.locked} locked")
+    except PmStiffError as exc:
+        lines.append(f"  home pose: not assembled ({exc})")
+        q = None
+    missing = mech.describe_missing_elastic()
+    if missing:
+        lines.append(f"  elastic data: none. {missing}")
+        return "\n".join(lines) + "\n"
+    lines.append("  flexible members:")
+    for m in mech.members:
+        lines.append(f"    {m.name}: {m.from_frame} -> {m.to_frame}, {len(m.segments)} segment(s), "
+                     f"E = {m.material.E:.4g} Pa, G = {m.material.G:.4g} Pa")
+        if q is not None:
+            try:
+                from .stiffness import member_summary
+                lines.append("      " + member_summary(mech, m, q))
+            except PmStiffError as exc:
+                lines.append(f"      ({exc})")
+    for name, K in mech.joint_compliances.items():
+        lines.append(f"  compliant joint {name}: stiffness diag {np.diag(K).tolist()} (N/m, N·m/rad)")
+    for name, k in mech.actuator_stiffness.items():
+        lines.append(f"  compliant actuator {name}: k = {k:.4g} (N/m | N·m/rad)")
+    return "\n".join(lines) + "\n"
+
+
+def _leaves(model) -> list[int]:
+    parents = {int(model.parents[j]) for j in range(1, model.njoints)}
+    return [j for j in range(1, model.njoints) if j not in parents]
+
+
+def _kind(model, j: int) -> str:
+    short = model.joints[j].shortname()
+    if "Spherical" in short:
+        return "S"
+    if "Universal" in short:
+        return "U"
+    if short.startswith("JointModelP"):
+        return "P"
+    return "R"

@@ -23,6 +23,7 @@ from ..errors import InputError
 
 _GAUSS_X = np.array([-1.0, 1.0]) / math.sqrt(3.0)     # two-point Gauss–Legendre on [-1, 1]
 _GAUSS_W = np.array([1.0, 1.0])
+_EYE = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -188,6 +189,33 @@ def section_frame(a, b, y_hint) -> np.ndarray:
     return np.stack([s, y, np.cross(s, y)], -1)
 
 
+def section_axes(m, a, b, R_from, length: float, source: str) -> np.ndarray:
+    """``(N, 3, 3)`` principal axes of member ``m`` from ``a`` to ``b`` (docs/format.md 3.1 ``section_y``).
+
+    ``R_from`` ``(N, 3, 3)`` is the ``from`` frame's rotation, or ``None`` when every section of
+    the member is round (then any axes normal to the beam will do).
+
+    Raises:
+        InputError: the member has zero length.
+    """
+    s = b - a
+    L = np.linalg.norm(s, axis=-1)
+    if (L <= 1e-12 * length).any():
+        raise InputError(f"{source}: member {m.name!r}: frames {m.from_frame!r} and {m.to_frame!r} coincide; "
+                         "expected a member of positive length")
+    if R_from is None:
+        x = np.broadcast_to(np.array([1.0, 0.0, 0.0]), s.shape)
+        along = np.abs(s[..., 0]) > 0.99 * L
+        y = np.where(along[:, None], np.array([0.0, 1.0, 0.0]), x)
+    elif m.section_y is not None:
+        y = R_from @ np.array(m.section_y)
+    else:
+        x = R_from[..., 0]
+        along = np.abs(np.sum(x * s, -1)) > 0.99 * L
+        y = np.where(along[:, None], R_from[..., 1], x)
+    return section_frame(a, b, y)
+
+
 def member_compliance(a, b, point, frame, segments, material: Material) -> np.ndarray:
     """Timoshenko compliance of a member clamped at ``a``, for a wrench at ``point``, base axes.
 
@@ -207,36 +235,53 @@ def member_compliance(a, b, point, frame, segments, material: Material) -> np.nd
     a, b, point, R = (np.asarray(v, float) for v in (a, b, point, frame))
     L = np.linalg.norm(b - a, axis=-1)
     s = R[..., :, 0]
-    C = np.zeros(a.shape[:-1] + (6, 6))
+    Cff = np.zeros(a.shape[:-1] + (3, 3))
+    Cmf = np.zeros_like(Cff)
+    Cmm = np.zeros_like(Cff)
     start = np.zeros_like(L)
     for k, (length, sec) in enumerate(segments):
-        end = L if length is None else start + length
-        if length is not None and k == len(segments) - 1:
-            end = L                                       # the last segment always reaches `to`
-        if (end < start - 1e-12 * L).any() or (length is not None and (start + length > L * (1 + 1e-12)).any()):
+        end = L if (length is None or k == len(segments) - 1) else start + length
+        if length is not None and (start + length > L * (1 + 1e-12)).any():
             raise InputError(f"segment {k} of a stepped member: lengths add up to more than the member's "
                              f"length {float(L.min()):.6g} m at some configuration")
         ky, kz = sec.shear_coefficients(material.nu)
-        D = np.array([1 / (material.E * sec.A), 1 / (material.G * ky * sec.A), 1 / (material.G * kz * sec.A),
-                      1 / (material.G * sec.J), 1 / (material.E * sec.Iy), 1 / (material.E * sec.Iz)])
+        df = np.array([1 / (material.E * sec.A), 1 / (material.G * ky * sec.A), 1 / (material.G * kz * sec.A)])
+        dm = np.array([1 / (material.G * sec.J), 1 / (material.E * sec.Iy), 1 / (material.E * sec.Iz)])
+        # Section energy in base axes: f·(R·Df·Rᵀ)·f + m_p·(R·Dm·Rᵀ)·m_p, m_p = m + (P − p) × f = m + S·f,
+        # so the integrand is [[Mf + Sᵀ·Mm·S, Sᵀ·Mm], [Mm·S, Mm]].
         half = (end - start) / 2
+        round_ = sec.round and ky == kz
+        if round_:
+            # R·D·Rᵀ = d_t·I + (d_a − d_t)·s·sᵀ: outer products only (no stacked matmuls).
+            ss = s[..., :, None] * s[..., None, :]
+            Mf = df[1] * _EYE + (df[0] - df[1]) * ss
+            Mm = dm[1] * _EYE + (dm[0] - dm[1]) * ss
+        else:
+            Mf, Mm = (R * df) @ np.swapaxes(R, -1, -2), (R * dm) @ np.swapaxes(R, -1, -2)
         for xg, wg in zip(_GAUSS_X, _GAUSS_W):
             v = start + half * (1 + xg)
-            p = a + v[..., None] * s
-            T = _section_map(point - p, R)
-            C += (wg * half)[..., None, None] * np.einsum("...ki,k,...kj->...ij", T, D, T)
+            r = point - (a + v[..., None] * s)
+            w = (wg * half)[..., None, None]
+            if round_:
+                c = np.cross(s, r)                           # sᵀ·S = (s × r)ᵀ
+                MS = dm[1] * skew(r) + (dm[0] - dm[1]) * s[..., :, None] * c[..., None, :]
+                rr = np.sum(r * r, -1)[..., None, None]
+                StMS = dm[1] * (rr * _EYE - r[..., :, None] * r[..., None, :]) \
+                    + (dm[0] - dm[1]) * c[..., :, None] * c[..., None, :]
+            else:
+                S = skew(r)
+                MS = Mm @ S
+                StMS = np.swapaxes(S, -1, -2) @ MS
+            Cff += w * (Mf + StMS)
+            Cmf += w * MS
+            Cmm += w * Mm
         start = end
-    return (C + np.swapaxes(C, -1, -2)) / 2
-
-
-def _section_map(r, R) -> np.ndarray:
-    """``(N, 6, 6)`` map of a wrench at p + r (base axes) to section forces (N, Vy, Vz, T, My, Mz)."""
-    Rt = np.swapaxes(R, -1, -2)
-    T = np.zeros(r.shape[:-1] + (6, 6))
-    T[..., :3, :3] = Rt
-    T[..., 3:, 3:] = Rt
-    T[..., 3:, :3] = Rt @ skew(r)
-    return T
+    C = np.empty(a.shape[:-1] + (6, 6))
+    C[..., :3, :3] = (Cff + np.swapaxes(Cff, -1, -2)) / 2
+    C[..., 3:, :3] = Cmf
+    C[..., :3, 3:] = np.swapaxes(Cmf, -1, -2)
+    C[..., 3:, 3:] = (Cmm + np.swapaxes(Cmm, -1, -2)) / 2
+    return C
 
 
 def skew(v) -> np.ndarray:

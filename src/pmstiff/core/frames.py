@@ -22,7 +22,8 @@ class FrameBatch:
 
     ``p`` ``(N, F, 3)`` origins (m), ``R`` ``(N, F, 3, 3)`` rotations, ``J`` ``(N, F, 6, nv)``
     LOCAL_WORLD_ALIGNED Jacobians (linear rows first), ``joint_p`` ``(N, K, 3)`` and
-    ``joint_R`` ``(N, K, 3, 3)`` placements of chosen joints.
+    ``joint_R`` ``(N, K, 3, 3)`` placements of chosen joints, ``J_world`` ``(N, 6, nv)`` every
+    joint's twist at the world origin (Pinocchio's ``data.J``).
     """
 
     p: np.ndarray
@@ -30,6 +31,7 @@ class FrameBatch:
     J: np.ndarray
     joint_p: np.ndarray
     joint_R: np.ndarray
+    J_world: np.ndarray
 
 
 def support_mask(model: pin.Model, frame_ids) -> np.ndarray:
@@ -44,14 +46,22 @@ def support_mask(model: pin.Model, frame_ids) -> np.ndarray:
 
 
 def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: np.ndarray,
-             joint_ids=(), jacobians: bool = True) -> FrameBatch:
-    """Frame placements (and Jacobians) at every configuration of ``qs`` ``(N, nq)``."""
+             joint_ids=(), jacobians: bool = True, frame_jacobians: bool = True,
+             rotations: bool = True) -> FrameBatch:
+    """Frame placements (and Jacobians) at every configuration of ``qs`` ``(N, nq)``.
+
+    ``jacobians=False`` skips every Jacobian; ``frame_jacobians=False`` keeps only ``J_world``;
+    ``rotations=False`` leaves ``R`` unset (uninitialised memory: do not read it).
+    """
     qs = np.asarray(qs, float).reshape(-1, model.nq)
     N, F, K = len(qs), len(frame_ids), len(joint_ids)
     p, R = np.empty((N, F, 3)), np.empty((N, F, 3, 3))
     Jw = np.empty((N, 6, model.nv))
     jp, jR = np.empty((N, K, 3)), np.empty((N, K, 3, 3))
-    oMf, oMi = data.oMf, data.oMi
+    # References into data.oMf / data.oMi stay valid while data lives (checked): fetching them
+    # once per batch saves a Boost.Python indexing call per frame and pose.
+    fref = [data.oMf[int(f)] for f in frame_ids]
+    jref = [data.oMi[int(j)] for j in joint_ids]
     for n in range(N):
         if jacobians:
             pin.computeJointJacobians(model, data, qs[n])
@@ -59,18 +69,18 @@ def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: 
         else:
             pin.forwardKinematics(model, data, qs[n])
         pin.updateFramePlacements(model, data)
-        for k, fid in enumerate(frame_ids):
-            M = oMf[fid]
-            p[n, k] = M.translation
-            R[n, k] = M.rotation
-        for k, jid in enumerate(joint_ids):
-            M = oMi[jid]
+        pn, Rn = p[n], R[n]
+        for k, M in enumerate(fref):
+            pn[k] = M.translation
+            if rotations:
+                Rn[k] = M.rotation
+        for k, M in enumerate(jref):
             jp[n, k] = M.translation
             jR[n, k] = M.rotation
-    if not jacobians:
-        return FrameBatch(p, R, np.empty((N, F, 6, model.nv)), jp, jR)
+    if not (jacobians and frame_jacobians):
+        return FrameBatch(p, R, np.empty((N, F, 6, 0)), jp, jR, Jw)
     # LOCAL_WORLD_ALIGNED at p: linear rows v_0 + ω × p = v_0 − skew(p)·ω.
     J = np.broadcast_to(Jw[:, None], (N, F, 6, model.nv)).copy()
     J[:, :, :3] -= skew(p) @ Jw[:, None, 3:]
     J *= mask[None, :, None, :]
-    return FrameBatch(p, R, J, jp, jR)
+    return FrameBatch(p, R, J, jp, jR, Jw)

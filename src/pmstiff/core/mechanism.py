@@ -227,9 +227,9 @@ class Mechanism:
     def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
         return frames.support_mask(self.model, frame_ids)
 
-    def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=()) -> frames.FrameBatch:
+    def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
         return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
-                               joint_ids, jacobians)
+                               joint_ids, jacobians, **flags)
 
     def placement(self, frame: str, q) -> pin.SE3:
         """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)``.
@@ -394,33 +394,37 @@ class Mechanism:
         from .stiffness import StiffnessModel
         return StiffnessModel(self)
 
-    def stiffness(self, q) -> np.ndarray:
+    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 
-        ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``.
+        ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``. ``method``: ``"energy"`` (strain energy
+        minimised over every closure-keeping motion, any mechanism), ``"limbs"`` (screw view, serial
+        limbs only; the same K_M, faster) or ``"auto"`` (limbs when the limbs are serial, per pose
+        falling back to the energy method). ``on_invalid="nan"`` gives NaN at singular poses
+        instead of raising.
 
         Raises:
             InputError: no elastic data (the message names the keys to add), malformed ``q``.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
                 :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
         """
-        return self._stiffness.stiffness(q)
+        return self._stiffness.stiffness(q, on_invalid, method)
 
-    def compliance(self, q) -> np.ndarray:
+    def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)); Raises as :meth:`stiffness`."""
-        return self._stiffness.compliance(q)
+        return self._stiffness.compliance(q, on_invalid, method)
 
-    def deformation(self, q, wrench) -> np.ndarray:
+    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o.
 
         Raises:
             InputError: malformed wrench; otherwise as :meth:`stiffness`.
         """
-        return self._stiffness.deformation(q, wrench)
+        return self._stiffness.deformation(q, wrench, on_invalid, method)
 
-    def stiffness_index(self, q, wrench):
+    def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
         """κ = 1 / (W_Mᵀ·C_M·W_M) (J⁻¹): a float, or ``(N,)`` for a batch. Raises as :meth:`deformation`."""
-        return self._stiffness.stiffness_index(q, wrench)
+        return self._stiffness.stiffness_index(q, wrench, on_invalid, method)
 
     def solve(self, q, wrench):
         """The full linear solution under a wrench: :class:`pmstiff.core.stiffness.Solution`."""

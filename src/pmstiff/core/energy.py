@@ -1,19 +1,23 @@
-"""K_M from the strain energy, minimised over every closure-keeping motion (null-space form).
+"""K_M from the strain energy minimised over every closure-keeping motion, in compliance form.
 
-Unknowns x (one pose): joint velocities of the passive joints and of compliant actuators, and
-the virtual deflections of members and compliant joints. Closure J_c·x = 0, platform twist
-δ = J_e·x, energy ½·xᵀ·H·x with H zero on the passive joints. The platform compliance is
+Unknowns (one pose): passive joint velocities q̇ (no energy) and elastic coordinates θ (compliant
+actuators' velocities, members' deflection twists, compliant joints' deflections) with block
+compliance C (energy ½·θᵀ·C⁻¹·θ). With A_p, A_e the columns of [closure rows; platform rows]:
 
-    C_M = B·G⁻¹·Bᵀ,   G = Nᵀ·H·N,   B = J_e·N,   N a basis of ker J_c,
+    A_p·q̇ + A_e·θ = [0; δ].
 
-the Schur complement of the KKT system of min ½xᵀHx s.t. J_c·x = 0, J_e·x = δ, without ever
-inverting H (SPEC.md: the direct KKT inverse loses four digits because H spans 1e-9…1e9).
+Wrenches W (m+6 rows) with Wᵀ·A_p = 0 remove the passive motions: Wᵀ·A_e·θ = W_eᵀ·δ, W_e the
+platform rows of W. Redundant rows (combinations with Wᵀ·A_e = 0: the repeated 6D closures of a
+lower-mobility machine) are dropped; with V the remaining independent constraints,
+min ½·θᵀ·C⁻¹·θ s.t. V·θ = Φ·δ gives
 
-Zero-energy motions are the closure-keeping motions with no elastic component. Those that do not
-move the platform (a rod spinning between two spherical joints) are removed; one that moves the
-platform is a mobility of the locked machine: singular. Ranks are decided on a length-scaled,
-hence unit-free, matrix. Poses are solved as batched stacks; a pose whose ranks differ from the
-others simply has zero (padded) columns in its bases, with unit diagonal entries in G.
+    K_M = Φᵀ·(V·C·Vᵀ)⁻¹·Φ.
+
+This is the KKT Schur complement solved without ever forming H = C⁻¹: a joint stiffness of 1e28
+only adds a compliance of 1e-28 (the stiffness form, G = Nᵀ·H·N, loses every digit there).
+Passive motions that move nothing (a rod spinning between two spherical joints) are simply
+rank deficiency of A_p. A passive motion that moves the platform leaves K_M singular. Ranks are
+decided on length-scaled (unit-free) matrices with relative tolerances.
 """
 
 from __future__ import annotations
@@ -22,80 +26,85 @@ from dataclasses import dataclass
 
 import numpy as np
 
-RANK_RTOL = 1e-9          # relative: singular values of the scaled closure Jacobian
-ZERO_ENERGY_TOL = 1e-9    # absolute: on orthonormal bases, elastic part of a closure-keeping motion
-MOVES_TOL = 1e-8          # absolute: scaled platform twist of a zero-energy motion
+RANK_RTOL = 1e-9          # relative: singular values of scaled Jacobians
+RIGID_TOL = 1e-8          # absolute (orthonormal scaled bases): platform part of a redundant constraint
 
 
 @dataclass(frozen=True)
 class Reduced:
-    """Per-pose pieces of the null-space solution (``N`` poses, ``n`` unknowns).
+    """Per-pose pieces of the solution (``N`` poses).
 
-    ``C_M`` ``(N, 6, 6)``; ``basis`` ``(N, n, n)`` closure-keeping, energy-carrying motions in
-    physical units (zero padded columns); ``G`` ``(N, n, n)`` their energy Hessian (unit padding);
-    ``B`` ``(N, 6, n)`` their platform twists; ``mobile`` ``(N,)`` True where a zero-energy
-    motion moves the platform.
+    ``K_M`` ``(N, 6, 6)``; ``rigid`` ``(N,)`` True where a platform direction deforms nothing (K_M
+    infinite there); the remaining fields rebuild the motions under a load (:meth:`motions`).
     """
 
-    C_M: np.ndarray
-    basis: np.ndarray
-    G: np.ndarray
-    B: np.ndarray
-    mobile: np.ndarray
+    K_M: np.ndarray
+    rigid: np.ndarray
+    _theta: np.ndarray        # (N, n_e, 6): θ = _theta·δ
+    _qdot: np.ndarray         # (N, n_p, 6): q̇ = _qdot·δ
 
-    def motions(self, wrench: np.ndarray) -> np.ndarray:
-        """``(N, n)`` unknowns x under wrenches ``(N, 6)`` at o: x = N·G⁻¹·Bᵀ·w."""
-        y = np.linalg.solve(self.G, np.einsum("nki,nk->ni", self.B, wrench)[..., None])[..., 0]
-        return np.einsum("nij,nj->ni", self.basis, y)
+    def motions(self, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q̇ ``(N, n_p)``, θ ``(N, n_e)``) for platform deformations ``D`` ``(N, 6)``."""
+        return (np.einsum("nij,nj->ni", self._qdot, D), np.einsum("nij,nj->ni", self._theta, D))
 
 
-def _kernel(A: np.ndarray, rtol: float) -> np.ndarray:
-    """``(N, n, n)`` orthonormal kernel bases of ``A`` ``(N, m, n)``, range columns zeroed."""
-    N, m, n = A.shape
-    if m == 0:
-        return np.broadcast_to(np.eye(n), (N, n, n)).copy()
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    top = s[:, :1]
-    keep = np.zeros((N, n), bool)
-    keep[:, :s.shape[1]] = s > rtol * np.where(top > 0, top, 1.0)
-    return np.swapaxes(Vt, -1, -2) * (~keep)[:, None, :]
+def _svd_rank(s: np.ndarray, rtol: float) -> np.ndarray:
+    top = s[:, :1] if s.shape[1] else np.zeros((len(s), 1))
+    return s > rtol * np.where(top > 0, top, 1.0)
 
 
-def reduce(Jc: np.ndarray, Je: np.ndarray, H: np.ndarray, elastic: np.ndarray,
-           col_scale: np.ndarray, row_scale: np.ndarray, length: float) -> Reduced:
-    """The null-space reduction of a batch.
+def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarray,
+           p_scale: np.ndarray, e_scale: np.ndarray) -> Reduced:
+    """The compliance-form reduction of a batch.
 
     Args:
-        Jc: ``(N, m, n)`` closure rows (linear rows in m per unit of x, angular in rad).
-        Je: ``(N, 6, n)`` platform twist at o, base axes.
-        H: ``(N, n, n)`` energy Hessian (zero on passive joint velocities).
-        elastic: ``(n,)`` True on the unknowns that carry energy.
-        col_scale: ``(n,)`` unknowns' scale (length for translations, 1 for rotations).
-        row_scale: ``(m,)`` 1/length on linear closure rows, 1 on angular ones.
-        length: the machine's size (m).
+        A_p: ``(N, m + 6, n_p)`` passive columns of the closure rows then the platform rows.
+        A_e: ``(N, m + 6, n_e)`` elastic columns.
+        C: ``(N, n_e, n_e)`` compliance of the elastic coordinates (block diagonal).
+        row_scale: ``(m + 6,)`` 1/length on linear rows, 1 on angular ones (the last 6: platform).
+        p_scale, e_scale: ``(n_p,)``, ``(n_e,)`` coordinate scales (length for translations).
     """
-    N, m, n = Jc.shape
-    Js = Jc * row_scale[None, :, None] * col_scale[None, None, :]
-    K0 = _kernel(Js, RANK_RTOL)                              # closure-keeping motions, scaled units
-    # Energy-free motions: no elastic component. Split them off the kernel.
-    _, s2, Vt2 = np.linalg.svd(K0[:, elastic, :], full_matrices=True)
-    carries = np.zeros((N, n), bool)
-    carries[:, :s2.shape[1]] = s2 > ZERO_ENERGY_TOL
-    V2 = np.swapaxes(Vt2, -1, -2)
-    Z = K0 @ (V2 * (~carries)[:, None, :])                   # zero-energy motions (padded)
-    Je_s = Je * np.array([1 / length] * 3 + [1.0] * 3)[None, :, None] * col_scale[None, None, :]
-    mobile = np.abs(Je_s @ Z).max((-1, -2)) > MOVES_TOL if n else np.zeros(N, bool)
-    basis = (K0 @ (V2 * carries[:, None, :])) * col_scale[None, :, None]   # physical units
-    G = np.swapaxes(basis, -1, -2) @ H @ basis
-    G = (G + np.swapaxes(G, -1, -2)) / 2
-    pad = ~carries
-    G[:, np.arange(n), np.arange(n)] += pad
-    # Jacobi scaling: G spans the members' stiffness range; its unit-diagonal form solves better.
-    d = np.sqrt(np.clip(np.einsum("nii->ni", G), 1e-300, None))
-    Gs = G / (d[:, :, None] * d[:, None, :])
-    B = Je @ basis
-    Bs = B / d[:, None, :]
-    X = np.linalg.solve(Gs, np.swapaxes(Bs, -1, -2))        # (N, n, 6)
-    C = Bs @ X
-    C = (C + np.swapaxes(C, -1, -2)) / 2
-    return Reduced(C, basis, G, B, mobile)
+    N, rows, n_p = A_p.shape
+    n_e = A_e.shape[2]
+    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
+    Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
+    Cs = C / (e_scale[:, None] * e_scale[None, :])
+    if n_p:
+        U, s, Vt = np.linalg.svd(Ap, full_matrices=True)
+        rng = np.zeros((N, rows), bool)
+        rng[:, :s.shape[1]] = _svd_rank(s, RANK_RTOL)
+    else:
+        U, s, Vt = np.broadcast_to(np.eye(rows), (N, rows, rows)), np.zeros((N, 0)), np.zeros((N, 0, 0))
+        rng = np.zeros((N, rows), bool)
+    Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
+    Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=True)
+    k2 = s2.shape[1]
+    keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
+    keep_u = np.zeros((N, rows), bool)
+    keep_u[:, :k2] = keep
+    We = Wn[:, -6:, :]                               # platform rows of the wrenches (scaled)
+    # A redundant constraint with a platform part: the platform cannot move that way at all.
+    rigid = np.abs(We @ (U2 * (~keep_u)[:, None, :])).max((-1, -2)) > RIGID_TOL
+    inv_s = np.where(keep, 1.0 / np.where(keep, s2, 1.0), 0.0)
+    Phi = (np.swapaxes(U2[:, :, :k2], -1, -2) @ np.swapaxes(We, -1, -2)) * inv_s[:, :, None]   # (N, k2, 6)
+    V = V2t[:, :k2, :] * keep[:, :, None]             # (N, k2, n_e) orthonormal rows (padded zeros)
+    X = V @ Cs @ np.swapaxes(V, -1, -2)
+    X = (X + np.swapaxes(X, -1, -2)) / 2
+    r = X.shape[1]
+    X[:, np.arange(r), np.arange(r)] += ~keep        # unit padding keeps X invertible
+    Y = np.linalg.solve(X, Phi)                       # (N, r, 6)
+    Rs = row_scale[-6:]
+    K = Rs[:, None] * (np.swapaxes(Phi, -1, -2) @ Y) * Rs[None, :]
+    K = (K + np.swapaxes(K, -1, -2)) / 2
+    # Motions per unit platform deformation: θ_s = Cs·Vᵀ·X⁻¹·Φ·δ_s, q̇ from the passive rows.
+    theta_s = Cs @ np.swapaxes(V, -1, -2) @ Y * Rs[None, None, :]            # (N, n_e, 6) per δ
+    rhs = -(Ae @ theta_s)
+    rhs[:, -6:, :] += np.diag(Rs)
+    if n_p:
+        k = s.shape[1]
+        inv_p = np.where(rng[:, :k], 1.0 / np.where(rng[:, :k], s, 1.0), 0.0)
+        qdot_s = np.swapaxes(Vt[:, :k, :], -1, -2) @ (inv_p[:, :, None] * (np.swapaxes(U[:, :, :k], -1, -2) @ rhs))
+    else:
+        qdot_s = np.zeros((N, 0, 6))
+    return Reduced(K, rigid, theta_s * e_scale[None, :, None], qdot_s * p_scale[None, :, None])

@@ -71,26 +71,23 @@ class StiffnessModel:
         self.k_platform = idx[self.platform]
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
                              for c in mech.closures]
-        # Joint velocity unknowns: every velocity but the rigid actuators'.
+        # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
+        # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
         act_v = dict(zip(mech.actuators, mech.actuator_v))
-        rigid = [act_v[a] for a in mech.actuators if a not in mech.actuator_stiffness]
-        self.joint_cols = np.setdiff1d(np.arange(model.nv), rigid)
-        col_scale = [mech._v_scale[self.joint_cols]]
-        elastic = [np.isin(self.joint_cols, [act_v[a] for a in mech.actuator_stiffness])]
-        self.act_k = [(a, int(np.searchsorted(self.joint_cols, act_v[a])), k)
-                      for a, k in mech.actuator_stiffness.items()]
-        n = len(self.joint_cols)
+        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v)
+        self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
+        e_scale = [mech._v_scale[[c for _, c, _ in self.act_k]]]
+        n = len(self.act_k)
         tol = 1e-9 * L
-        self.member_blocks = []          # (member, k_from, k_to, first column, carried (F,) mask)
+        self.member_blocks = []          # (member, k_from, k_to, first elastic column, carried (F,) mask)
         for m in mech.members:
             fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
             carried = model_mod.carried_by_member(model, fa, fb, tol)
             mask = np.array([model_mod.is_carried(model, carried, f) for f in self.frames])
             self.member_blocks.append((m, idx[fa], idx[fb], n, mask))
             n += 6
-            col_scale.append(np.array([L, L, L, 1.0, 1.0, 1.0]))
-            elastic.append(np.ones(6, bool))
-        self.joint_blocks = []           # (joint name, joint id, axes kept, K local, first column, mask)
+            e_scale.append(np.array([L, L, L, 1.0, 1.0, 1.0]))
+        self.joint_blocks = []           # (joint name, index, axes kept, K on them, first column, mask)
         self.joint_ids = []
         for name, K in mech.joint_compliances.items():
             jid = int(model.getJointId(name))
@@ -100,47 +97,49 @@ class StiffnessModel:
             self.joint_blocks.append((name, len(self.joint_ids), axes, K[np.ix_(axes, axes)], n, mask))
             self.joint_ids.append(jid)
             n += len(axes)
-            col_scale.append(np.where(axes < 3, L, 1.0))
-            elastic.append(np.ones(len(axes), bool))
-        self.n = n
-        self.col_scale = np.concatenate(col_scale)
-        self.elastic = np.concatenate(elastic)
-        # Closure rows: 6d = (linear, angular), 3d = linear only; linear rows per unit length.
+            e_scale.append(np.where(axes < 3, L, 1.0))
+        self.n_e = n
+        self.p_scale = mech._v_scale[self.p_cols]
+        self.e_scale = np.concatenate(e_scale)
+        # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
         self.row_scale = np.array([r for _, _, kind in self.closure_rows
-                                   for r in ([1 / L] * 3 + ([1.0] * 3 if kind == "6d" else []))])
+                                   for r in ([1 / L] * 3 + ([1.0] * 3 if kind == "6d" else []))]
+                                  + [1 / L] * 3 + [1.0] * 3)
 
     # -- assembly of the matrices -------------------------------------------------------------------
     def _matrices(self, qs: np.ndarray):
+        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
         mech = self.mech
         fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids))
         N, F = fb.p.shape[:2]
-        J = np.zeros((N, F, 6, self.n))
-        J[..., :len(self.joint_cols)] = fb.J[..., self.joint_cols]
-        H = np.zeros((N, self.n, self.n))
-        for _, col, k in self.act_k:
-            H[:, col, col] = k
+        Je = np.zeros((N, F, 6, self.n_e))
+        C = np.zeros((N, self.n_e, self.n_e))
+        for k, (_, col, k_a) in enumerate(self.act_k):
+            Je[..., k] = fb.J[..., col]
+            C[:, k, k] = 1.0 / k_a
         comp = {}
         for m, ka, kb, c0, mask in self.member_blocks:
             a, b = fb.p[:, ka], fb.p[:, kb]
-            C = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
-            comp[m.name] = C
-            H[:, c0:c0 + 6, c0:c0 + 6] = np.linalg.inv(C)
-            J[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
+            Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
+            comp[m.name] = Cm
+            C[:, c0:c0 + 6, c0:c0 + 6] = Cm
+            Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
         for name, kj, axes, K, c0, mask in self.joint_blocks:
             R = fb.joint_R[:, kj]
             X = np.zeros((N, 6, 6))
             X[:, :3, :3] = R
             X[:, 3:, 3:] = R
-            basis = X[:, :, axes]                        # local axes in base coordinates
+            basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
             k = len(axes)
-            H[:, c0:c0 + k, c0:c0 + k] = K
-            J[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
-        rows = []
-        for k1, k2, kind in self.closure_rows:
-            D = J[:, k1] - J[:, k2]
-            rows.append(D if kind == "6d" else D[:, :3])
-        Jc = np.concatenate(rows, 1) if rows else np.zeros((N, 0, self.n))
-        return Jc, J[:, self.k_platform], H, fb, comp
+            C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
+            Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
+        Jp = fb.J[..., self.p_cols]
+
+        def rows(J):
+            out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
+            return np.concatenate(out + [J[:, self.k_platform]], 1)
+
+        return rows(Jp), rows(Je), C, comp
 
     def _section_axes(self, m, a, b, R_from) -> np.ndarray:
         return section_axes(m, a, b, R_from, self.length, self.mech.description.source)
@@ -151,30 +150,30 @@ class StiffnessModel:
         return q.reshape(-1, self.mech.model.nq), q.ndim == 1
 
     def _reduce(self, qs, on_invalid: str = "raise"):
-        """The energy method: (Reduced, K, bad, member compliances)."""
-        if len(qs) == 0:
-            return reduce(*(np.zeros((0,) + s) for s in ((0, self.n), (6, self.n), (self.n, self.n))),
-                          self.elastic, self.col_scale, self.row_scale, self.length), \
-                np.zeros((0, 6, 6)), np.zeros(0, bool), {}
-        Jc, Je, H, fb, comp = self._matrices(qs)
-        red = reduce(Jc, Je, H, self.elastic, self.col_scale, self.row_scale, self.length)
-        C = red.C_M
-        cond_c = balanced_condition(C)
-        bad = red.mobile | ~(cond_c <= SINGULAR_CONDITION)
-        K = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), C))
-        cond = balanced_condition(K)
-        bad |= ~(cond <= SINGULAR_CONDITION)
+        """The energy method: (Reduced, K ``(N, 6, 6)``, bad ``(N,)``, member compliances)."""
+        A_p, A_e, C, comp = self._matrices(qs)
+        red = reduce(A_p, A_e, C, self.row_scale, self.p_scale, self.e_scale)
+        K = red.K_M
+        bad = red.rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            if red.mobile[i]:
-                why = ("the locked mechanism keeps a mobility: a motion of its passive joints moves the "
-                       "platform without deflecting any member or compliant joint")
-            else:
-                why = (f"K_M is singular: balanced condition number {max(cond[i], cond_c[i]):.3g} > "
-                       f"{SINGULAR_CONDITION:g} (a singular pose, or a platform direction in which no "
-                       "member or compliance deforms)")
-            raise SingularPoseError(f"{self.mech.name}: configuration {i} of the batch: {why}")
+            self._raise_singular(qs[i], i, K[i], red.rigid[i])
         return red, K, bad, comp
+
+    def _raise_singular(self, q, i: int, K, rigid: bool) -> None:
+        name = self.mech.name
+        if rigid:
+            raise SingularPoseError(
+                f"{name}: configuration {i} of the batch: the platform is rigid in some direction (no member, "
+                "compliant joint or compliant actuator deforms when it moves that way), so K_M is infinite; "
+                "expected elastic data on every limb (docs/format.md section 3)")
+        if self.mech.mobility(q).locked > 0:
+            why = ("the locked mechanism keeps a mobility: a motion of its passive joints moves the platform "
+                   "without deflecting anything")
+        else:
+            why = (f"K_M is singular: balanced condition number {float(balanced_condition(K)):.3g} > "
+                   f"{SINGULAR_CONDITION:g}")
+        raise SingularPoseError(f"{name}: configuration {i} of the batch: {why}")
 
     @functools.cached_property
     def limbs(self):
@@ -207,21 +206,16 @@ class StiffnessModel:
                 C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
         else:
             # The energy method for the poses the screw view cannot take (rank-deficient limbs).
-            red, K_e, bad_e, _ = self._reduce(qs[~ok], on_invalid)
+            _, K_e, bad_e, _ = self._reduce(qs[~ok], on_invalid)
             K[~ok] = K_e
             bad[~ok] = bad_e
             if ok.any():
                 bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
             if want_C:
-                C = np.empty((N, 6, 6))
-                C[~ok] = red.C_M
-                C[ok] = np.linalg.inv(np.where(bad[ok][:, None, None], np.eye(6), K[ok]))
+                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            cond = float(balanced_condition(K[i]))
-            raise SingularPoseError(f"{self.mech.name}: configuration {i} of the batch: K_M is singular: "
-                                    f"balanced condition number {cond:.3g} > {SINGULAR_CONDITION:g} (a singular "
-                                    "pose, or a platform direction in which no member or compliance deforms)")
+            self._raise_singular(qs[i], i, K[i], False)
         K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
         if C is not None:
             C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
@@ -256,30 +250,30 @@ class StiffnessModel:
     def solve(self, q, wrench) -> Solution:
         qs, single = self._batch(q)
         w = np.broadcast_to(check_wrench(wrench), (len(qs), 6)).astype(float)
-        red, _, _, comp = self._reduce(qs, "raise")
-        x = red.motions(w)
-        D = np.einsum("nij,nj->ni", red.C_M, w)
+        red, K, _, comp = self._reduce(qs, "raise")
+        D = np.linalg.solve(K, w[..., None])[..., 0]
+        qdot, theta = red.motions(D)
         dq = np.zeros((len(qs), self.mech.model.nv))
-        dq[:, self.joint_cols] = x[:, :len(self.joint_cols)]
+        dq[:, self.p_cols] = qdot
+        for k, (_, col, _) in enumerate(self.act_k):
+            dq[:, col] = theta[:, k]
         mt, mw = {}, {}
         for m, _, _, c0, _ in self.member_blocks:
-            theta = x[:, c0:c0 + 6]
-            mt[m.name] = theta
-            mw[m.name] = np.linalg.solve(comp[m.name], theta[..., None])[..., 0]
+            mt[m.name] = theta[:, c0:c0 + 6]
+            mw[m.name] = np.linalg.solve(comp[m.name], mt[m.name][..., None])[..., 0]
         jt, jw = {}, {}
         if self.joint_blocks:
             fb = self.mech._frame_batch(qs, (), False, tuple(self.joint_ids))
-        for name, kj, axes, K, c0, _ in self.joint_blocks:
+        for name, kj, axes, K_j, c0, _ in self.joint_blocks:
             k = len(axes)
-            local = np.zeros((len(qs), 6))
-            local[:, axes] = x[:, c0:c0 + k]
-            load = np.zeros((len(qs), 6))
-            load[:, axes] = x[:, c0:c0 + k] @ K.T
+            local, load = np.zeros((len(qs), 6)), np.zeros((len(qs), 6))
+            local[:, axes] = theta[:, c0:c0 + k]
+            load[:, axes] = theta[:, c0:c0 + k] @ K_j.T
             R = fb.joint_R[:, kj]
             rot = lambda v: np.concatenate([np.einsum("nij,nj->ni", R, v[:, :3]),  # noqa: E731
                                             np.einsum("nij,nj->ni", R, v[:, 3:])], -1)
             jt[name], jw[name] = rot(local), rot(load)
-        forces = {a: k * x[:, col] for a, col, k in self.act_k}
+        forces = {a: k_a * theta[:, k] for k, (a, _, k_a) in enumerate(self.act_k)}
         energy = 0.5 * np.einsum("ni,ni->n", w, D)
         if single:
             pick = lambda d: {k: v[0] for k, v in d.items()}                      # noqa: E731

@@ -66,3 +66,67 @@ def test_placement_matches_closed_form_platform(mech, manip):
     M = mech.placement("platform", q)
     np.testing.assert_allclose(M.translation, platform_centre(0.55, -0.3), atol=1e-14)
     np.testing.assert_allclose(M.rotation, rotation(-0.3, 0.25), atol=1e-14)
+
+
+def _random_designs(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        l1, l3 = rng.uniform(0.15, 0.3), rng.uniform(0.12, 0.25)
+        l2, l4 = rng.uniform(0.3, 0.5), rng.uniform(l3 + 0.05, l3 + 0.2)
+        d = pmstiff.Design(l1=l1, l2=l2, l3=l3, l4=l4, l=rng.uniform(0.55, 0.8), d=rng.uniform(0.03, 0.07),
+                           nu=rng.uniform(0.25, 0.35), G=rng.uniform(70e9, 85e9),
+                           z_range=(0.5, 0.7), name="random")
+        try:
+            random_reachable_poses(d, 10, seed=1)
+        except pmstiff.PmStiffError:
+            continue
+        out.append(d)
+    return out
+
+
+def _check_against_closed_form(manip, count: int, seed: int, tol: float = 1e-9):
+    from pmstiff.machines.upr_pru import stiffness as closed
+    z, b, g = random_reachable_poses(manip.design, count, seed=seed, margin=1e-3)
+    qs = manip.configuration(z, b, g)
+    K_ref = closed.evaluate(manip, z, b, g, method="analytic").K_M
+    for method in ("limbs", "energy"):
+        K = manip.mechanism.stiffness(qs, method=method)
+        err = np.abs(K - K_ref).max((-1, -2)) / np.abs(K_ref).max((-1, -2))
+        assert err.max() < tol, (method, float(err.max()))
+
+
+def test_generic_stiffness_equals_paper_closed_form_table1(manip):
+    _check_against_closed_form(manip, 200, seed=11)
+
+
+def test_generic_stiffness_equals_paper_closed_form_random_designs():
+    for k, design in enumerate(_random_designs(4, seed=7)):
+        _check_against_closed_form(pmstiff.Manipulator(design), 50, seed=k)
+
+
+def test_screw_view_limbs_match_paper_wrench_spaces(mech, manip):
+    from pmstiff.machines.upr_pru import stiffness as closed
+    q = manip.configuration(0.62, -0.25, 0.3)
+    limbs = mech.limb_wrenches(q)
+    assert [lw.name for lw in limbs] == ["platform", "upr2_tip", "pru3_tip", "pru4_tip"]
+    K = sum(lw.W @ np.linalg.inv(lw.C) @ lw.W.T for lw in limbs)
+    K_ref = closed.evaluate(manip, 0.62, -0.25, 0.3).K_M
+    np.testing.assert_allclose(K, K_ref, rtol=0, atol=1e-10 * np.abs(K_ref).max())
+    # Each limb transmits 3 wrenches (paper Section 3): W is reciprocal to the limb's passive twists.
+    J = manip.limb_jacobians(0.62, -0.25, 0.3)
+    for k, lw in enumerate(limbs):
+        joints = manip.joints_of(("upr1", "upr2", "pru3", "pru4")[k])
+        passive = [c for c, name in enumerate(joints) if not name.endswith("_p")]
+        assert lw.W.shape == (6, 3)
+        assert np.abs(lw.W.T @ J[k][:, passive]).max() < 1e-12
+
+
+def test_generic_deformation_and_kappa_equal_closed_form(mech, manip):
+    from pmstiff.machines.upr_pru import stiffness as closed
+    z, b, g = random_reachable_poses(manip.design, 20, seed=5, margin=1e-3)
+    w = np.array([100.0, -50.0, 800.0, 10.0, -20.0, 5.0])
+    qs = manip.configuration(z, b, g)
+    D_ref = closed.deformation(manip, z, b, g, w)
+    np.testing.assert_allclose(mech.deformation(qs, w), D_ref, rtol=1e-9, atol=1e-9 * np.abs(D_ref).max())
+    np.testing.assert_allclose(mech.stiffness_index(qs, w), closed.stiffness_index(manip, z, b, g, w), rtol=1e-9)

@@ -127,10 +127,10 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
     if unknown:
         raise InputError(f"{source}: unknown key(s) {unknown}; expected keys among {list(_TOP_KEYS)} "
                          "(or `x-...` for notes)")
-    where = lambda key: f"{source}: key `{key}`"                              # noqa: E731
+    where = lambda key: f"{source}: key {key}"                              # noqa: E731
     if urdf_text is None:
         if "urdf" not in data:
-            raise InputError(f"{source}: no URDF given and no key `urdf`; expected the URDF path "
+            raise InputError(f"{source}: no URDF given and no key urdf; expected the URDF path "
                              "(relative to the YAML) or Mechanism.load(urdf, yaml)")
         path = Path(base_dir or ".") / _string(data["urdf"], where("urdf"))
         try:
@@ -185,17 +185,17 @@ def check_names(desc: Description, frames: set[str], joints: set[str], urdf_join
 
     def frame(name: str, key: str) -> None:
         if name not in frames:
-            raise InputError(f"{src}: key `{key}`: frame {name!r} is not in the URDF {desc.urdf_source}; "
+            raise InputError(f"{src}: key {key}: frame {name!r} is not in the URDF {desc.urdf_source}; "
                              f"expected a link or joint name ({_some(frames)})")
 
     def joint(name: str, key: str) -> None:
         if name not in joints:
-            raise InputError(f"{src}: key `{key}`: joint {name!r} is not a movable joint of the URDF "
+            raise InputError(f"{src}: key {key}: joint {name!r} is not a movable joint of the URDF "
                              f"{desc.urdf_source}; expected one of {sorted(joints)}")
 
     for k, n in enumerate(desc.joint_types):
         if n[0] not in urdf_joints:
-            raise InputError(f"{src}: key `joint_name[{k}]`: joint {n[0]!r} is not in the URDF "
+            raise InputError(f"{src}: key joint_name[{k}]: joint {n[0]!r} is not in the URDF "
                              f"{desc.urdf_source}; expected one of {sorted(urdf_joints)}")
     for k, c in enumerate(desc.closures):
         frame(c.frame1, f"closed_loop[{k}][0]")
@@ -216,7 +216,7 @@ def check_names(desc: Description, frames: set[str], joints: set[str], urdf_join
     for name, _ in desc.actuator_stiffness:
         joint(name, f"elastic.actuators.{name}")
         if name not in desc.actuators:
-            raise InputError(f"{src}: key `elastic.actuators.{name}`: joint {name!r} is not actuated; "
+            raise InputError(f"{src}: key elastic.actuators.{name}: joint {name!r} is not actuated; "
                              f"expected one of name_mot {list(desc.actuators)}")
 
 
@@ -349,7 +349,7 @@ def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Mem
         raise InputError(f"{where}: unknown key(s) {extra}; expected {list(_MEMBER_KEYS)}")
     for key in ("from", "to", "material"):
         if key not in spec:
-            raise InputError(f"{where}: missing key `{key}` (format.md 3.1)")
+            raise InputError(f"{where}: missing key {key} (format.md 3.1)")
     if ("section" in spec) == ("segments" in spec):
         raise InputError(f"{where}: expected exactly one of `section` (uniform) or `segments` (stepped)")
     if "section" in spec:
@@ -388,11 +388,11 @@ def _mapping(spec, where: str) -> dict:
 
 
 def _elastic(elastic, legacy, source: str):
-    el = _mapping(elastic, f"{source}: key `elastic`")
+    el = _mapping(elastic, f"{source}: key elastic")
     extra = sorted(set(el) - set(_ELASTIC_KEYS))
     if extra:
-        raise InputError(f"{source}: key `elastic`: unknown key(s) {extra}; expected {list(_ELASTIC_KEYS)}")
-    w = lambda key: f"{source}: key `elastic.{key}`"                         # noqa: E731
+        raise InputError(f"{source}: key elastic: unknown key(s) {extra}; expected {list(_ELASTIC_KEYS)}")
+    w = lambda key: f"{source}: key elastic.{key}"                         # noqa: E731
     materials = {}
     for name, spec in _mapping(el.get("materials"), w("materials")).items():
         materials[name] = _material(spec, w(f"materials.{name}"), {}, str(name))
@@ -406,8 +406,8 @@ def _elastic(elastic, legacy, source: str):
         name = spec.get("name") if isinstance(spec, dict) else None
         members.append(_member(spec, _string(name, f"{w(f'members[{k}]')}.name"), w(f"members[{k}]"),
                                materials, sections))
-    for name, spec in _mapping(legacy, f"{source}: key `flexible_links`").items():
-        members.append(_member(spec, str(name), f"{source}: key `flexible_links.{name}`", materials, sections))
+    for name, spec in _mapping(legacy, f"{source}: key flexible_links").items():
+        members.append(_member(spec, str(name), f"{source}: key flexible_links.{name}", materials, sections))
     seen = set()
     for m in members:
         if m.name in seen:

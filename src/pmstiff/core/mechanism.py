@@ -49,7 +49,7 @@ class Mechanism:
     def load(cls, first: str | Path, second: str | Path | None = None) -> "Mechanism":
         """``Mechanism.load("robot.urdf", "robot.yaml")`` or ``Mechanism.load("robot.yaml")``.
 
-        With one argument the YAML names its URDF (key ``urdf``, relative to the YAML file).
+        With one argument the YAML names its URDF (key urdf``, relative to the YAML file).
 
         Raises:
             InputError: a file cannot be read, or the description is malformed (the message
@@ -88,6 +88,11 @@ class Mechanism:
     def model(self) -> pin.Model:
         """The Pinocchio model of the tree, joints rebuilt by ``joint_name``/``joint_type``."""
         d = self.description
+        known = model_mod.urdf_joints(d.urdf_text, d.urdf_source)
+        for k, (name, _) in enumerate(d.joint_types):
+            if name not in known:
+                raise InputError(f"{d.source}: key joint_name[{k}]: joint {name!r} is not in the URDF "
+                                 f"{d.urdf_source}; expected one of {sorted(known)}")
         return model_mod.build_model(d.urdf_text, d.joint_types, d.urdf_source)
 
     @functools.cached_property
@@ -174,12 +179,12 @@ class Mechanism:
         desc_mod.check_names(d, names, movable, d_urdf)
         for k, a in enumerate(self.actuators):
             if model.joints[model.getJointId(a)].nv != 1:
-                raise InputError(f"{d.source}: key `name_mot[{k}]`: joint {a!r} has "
+                raise InputError(f"{d.source}: key name_mot[{k}]: joint {a!r} has "
                                  f"{model.joints[model.getJointId(a)].nv} degrees of freedom; expected "
                                  "a revolute or prismatic actuator")
         for k, c in enumerate(self.closures):
             if c.frame1 == c.frame2:
-                raise InputError(f"{d.source}: key `closed_loop[{k}]`: [{c.frame1}, {c.frame2}] closes a "
+                raise InputError(f"{d.source}: key closed_loop[{k}]: [{c.frame1}, {c.frame2}] closes a "
                                  "frame on itself; expected two different frames")
         for k, m in enumerate(self.members):
             jf = model.frames[self.frame_id(m.from_frame)].parentJoint
@@ -257,7 +262,7 @@ class Mechanism:
             InputError: the description has no ``task``, or malformed ``q``.
         """
         if self.task is None:
-            raise InputError(f"{self.description.source}: no key `task`; expected task: {{coordinates: "
+            raise InputError(f"{self.description.source}: no key task; expected task: {{coordinates: "
                              "[...]}} to use task coordinates")
         M = self.placement(self.task.frame, q)
         values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
@@ -329,7 +334,7 @@ class Mechanism:
             what = f"assembly for actuators {[float(v) for v in values]}"
             return assembly.solve(self, q, free, None, what)
         if self.task is None:
-            raise InputError(f"{self.description.source}: no key `task`; expected task: {{coordinates: "
+            raise InputError(f"{self.description.source}: no key task; expected task: {{coordinates: "
                              "[...]}} to assemble from task coordinates")
         if not isinstance(task, dict) or set(task) != set(self.task.coordinates):
             raise InputError(f"task = {task!r}: expected a value for each of {list(self.task.coordinates)}")
@@ -355,7 +360,7 @@ class Mechanism:
             InputError: no ``platform`` frame, or malformed ``q``.
         """
         if self.platform_frame is None:
-            raise InputError(f"{self.description.source}: no key `platform`; expected the platform frame")
+            raise InputError(f"{self.description.source}: no key platform; expected the platform frame")
         q = self.home if q is None else self._check_q(q)
         err, Jc, lin = assembly.closure_error(self, q)
         fb = self._frame_batch(q[None], (self.frame_id(self.platform_frame),))

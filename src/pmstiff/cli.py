@@ -162,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     from . import validate, viewer
     validate.register(sub)
     viewer.register(sub)
+    from . import cli_machine
+    cli_machine.register(sub)
     return parser
 
 

@@ -13,11 +13,21 @@ def summary(mech) -> str:
     lines = [f"mechanism {mech.name!r} ({mech.description.source})",
              f"  tree: {model.njoints - 1} joints, nq = {model.nq}, nv = {model.nv}, "
              f"{len(model.frames)} frames"]
-    lines.append("  limbs (chains from the base):")
+    lines.append("  limbs (chains from the base; a 3d closure acts as an S joint):")
+    ends = {}
+    for c in mech.closures:
+        for f in (c.frame1, c.frame2):
+            ends.setdefault(int(model.frames[mech.frame_id(f)].parentJoint), []).append((f, c.kind))
     for leaf in _leaves(model):
         chain = [model.names[j] for j in model.supports[leaf] if j > 0]
         kinds = "".join(_kind(model, model.getJointId(n)) for n in chain)
-        lines.append(f"    {kinds:<8} {' -> '.join(chain)}")
+        closes = list(dict.fromkeys(f"{kind} closure at {f}" for f, kind in ends.get(leaf, [])))
+        if mech.platform_frame is not None and \
+                int(model.frames[mech.frame_id(mech.platform_frame)].parentJoint) in model.supports[leaf]:
+            closes.insert(0, f"carries the platform frame {mech.platform_frame}")
+        else:
+            kinds += "S" * sum(1 for t in closes if t.startswith("3d"))
+        lines.append(f"    {kinds:<8} {' -> '.join(chain)}" + (f"  ({'; '.join(closes)})" if closes else ""))
     lines.append(f"  actuators: {', '.join(mech.actuators) or 'none'}")
     lines.append("  closures:")
     for c in mech.closures:

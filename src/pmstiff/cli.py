@@ -202,6 +202,8 @@ def build_parser() -> argparse.ArgumentParser:
     explore_cli.register(sub)
     validate.register(sub)
     viewer.register(sub)
+    from . import cli_machine
+    cli_machine.register(sub)
     return parser
 
 

@@ -1,0 +1,110 @@
+"""K_M from the strain energy minimised over every closure-keeping motion, in compliance form.
+
+Unknowns (one pose): passive joint velocities q̇ (no energy) and elastic coordinates θ (compliant
+actuators' velocities, members' deflection twists, compliant joints' deflections) with block
+compliance C (energy ½·θᵀ·C⁻¹·θ). With A_p, A_e the columns of [closure rows; platform rows]:
+
+    A_p·q̇ + A_e·θ = [0; δ].
+
+Wrenches W (m+6 rows) with Wᵀ·A_p = 0 remove the passive motions: Wᵀ·A_e·θ = W_eᵀ·δ, W_e the
+platform rows of W. Redundant rows (combinations with Wᵀ·A_e = 0: the repeated 6D closures of a
+lower-mobility machine) are dropped; with V the remaining independent constraints,
+min ½·θᵀ·C⁻¹·θ s.t. V·θ = Φ·δ gives
+
+    K_M = Φᵀ·(V·C·Vᵀ)⁻¹·Φ.
+
+This is the KKT Schur complement solved without ever forming H = C⁻¹: a joint stiffness of 1e28
+only adds a compliance of 1e-28 (the stiffness form, G = Nᵀ·H·N, loses every digit there).
+Passive motions that move nothing (a rod spinning between two spherical joints) are simply
+rank deficiency of A_p. A passive motion that moves the platform leaves K_M singular. Ranks are
+decided on length-scaled (unit-free) matrices with relative tolerances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+RANK_RTOL = 1e-9          # relative: singular values of scaled Jacobians
+RIGID_TOL = 1e-8          # absolute (orthonormal scaled bases): platform part of a redundant constraint
+
+
+@dataclass(frozen=True)
+class Reduced:
+    """Per-pose pieces of the solution (``N`` poses).
+
+    ``K_M`` ``(N, 6, 6)``; ``rigid`` ``(N,)`` True where a platform direction deforms nothing (K_M
+    infinite there); the remaining fields rebuild the motions under a load (:meth:`motions`).
+    """
+
+    K_M: np.ndarray
+    rigid: np.ndarray
+    _theta: np.ndarray        # (N, n_e, 6): θ = _theta·δ
+    _qdot: np.ndarray         # (N, n_p, 6): q̇ = _qdot·δ
+
+    def motions(self, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q̇ ``(N, n_p)``, θ ``(N, n_e)``) for platform deformations ``D`` ``(N, 6)``."""
+        return (np.einsum("nij,nj->ni", self._qdot, D), np.einsum("nij,nj->ni", self._theta, D))
+
+
+def _svd_rank(s: np.ndarray, rtol: float) -> np.ndarray:
+    top = s[:, :1] if s.shape[1] else np.zeros((len(s), 1))
+    return s > rtol * np.where(top > 0, top, 1.0)
+
+
+def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarray,
+           p_scale: np.ndarray, e_scale: np.ndarray) -> Reduced:
+    """The compliance-form reduction of a batch.
+
+    Args:
+        A_p: ``(N, m + 6, n_p)`` passive columns of the closure rows then the platform rows.
+        A_e: ``(N, m + 6, n_e)`` elastic columns.
+        C: ``(N, n_e, n_e)`` compliance of the elastic coordinates (block diagonal).
+        row_scale: ``(m + 6,)`` 1/length on linear rows, 1 on angular ones (the last 6: platform).
+        p_scale, e_scale: ``(n_p,)``, ``(n_e,)`` coordinate scales (length for translations).
+    """
+    N, rows, n_p = A_p.shape
+    n_e = A_e.shape[2]
+    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
+    Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
+    Cs = C / (e_scale[:, None] * e_scale[None, :])
+    if n_p:
+        U, s, Vt = np.linalg.svd(Ap, full_matrices=True)
+        rng = np.zeros((N, rows), bool)
+        rng[:, :s.shape[1]] = _svd_rank(s, RANK_RTOL)
+    else:
+        U, s, Vt = np.broadcast_to(np.eye(rows), (N, rows, rows)), np.zeros((N, 0)), np.zeros((N, 0, 0))
+        rng = np.zeros((N, rows), bool)
+    Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
+    Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=True)
+    k2 = s2.shape[1]
+    keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
+    keep_u = np.zeros((N, rows), bool)
+    keep_u[:, :k2] = keep
+    We = Wn[:, -6:, :]                               # platform rows of the wrenches (scaled)
+    # A redundant constraint with a platform part: the platform cannot move that way at all.
+    rigid = np.abs(We @ (U2 * (~keep_u)[:, None, :])).max((-1, -2)) > RIGID_TOL
+    inv_s = np.where(keep, 1.0 / np.where(keep, s2, 1.0), 0.0)
+    Phi = (np.swapaxes(U2[:, :, :k2], -1, -2) @ np.swapaxes(We, -1, -2)) * inv_s[:, :, None]   # (N, k2, 6)
+    V = V2t[:, :k2, :] * keep[:, :, None]             # (N, k2, n_e) orthonormal rows (padded zeros)
+    X = V @ Cs @ np.swapaxes(V, -1, -2)
+    X = (X + np.swapaxes(X, -1, -2)) / 2
+    r = X.shape[1]
+    X[:, np.arange(r), np.arange(r)] += ~keep        # unit padding keeps X invertible
+    Y = np.linalg.solve(X, Phi)                       # (N, r, 6)
+    Rs = row_scale[-6:]
+    K = Rs[:, None] * (np.swapaxes(Phi, -1, -2) @ Y) * Rs[None, :]
+    K = (K + np.swapaxes(K, -1, -2)) / 2
+    # Motions per unit platform deformation: θ_s = Cs·Vᵀ·X⁻¹·Φ·δ_s, q̇ from the passive rows.
+    theta_s = Cs @ np.swapaxes(V, -1, -2) @ Y * Rs[None, None, :]            # (N, n_e, 6) per δ
+    rhs = -(Ae @ theta_s)
+    rhs[:, -6:, :] += np.diag(Rs)
+    if n_p:
+        k = s.shape[1]
+        inv_p = np.where(rng[:, :k], 1.0 / np.where(rng[:, :k], s, 1.0), 0.0)
+        qdot_s = np.swapaxes(Vt[:, :k, :], -1, -2) @ (inv_p[:, :, None] * (np.swapaxes(U[:, :, :k], -1, -2) @ rhs))
+    else:
+        qdot_s = np.zeros((N, 0, 6))
+    return Reduced(K, rigid, theta_s * e_scale[None, :, None], qdot_s * p_scale[None, :, None])

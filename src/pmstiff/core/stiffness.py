@@ -1,0 +1,295 @@
+"""The stiffness of any described mechanism: virtual joints, frame Jacobians, energy reduction.
+
+Every member is a virtual 6-D joint at its ``to`` frame (twist at that origin, base axes), with
+the stiffness K = C⁻¹ of its Timoshenko compliance clamped at ``from``; every compliant joint a
+6-D virtual joint at the joint origin in the joint frame (its rigid axes left out); a compliant
+actuator keeps its joint velocity with energy ½·k·δq². A deflection moves the frames it carries
+(docs/format.md 3.1) by the twist moved to each frame's origin. K_M then follows from
+:func:`pmstiff.core.energy.reduce`.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError, SingularPoseError
+from .conditioning import SINGULAR_CONDITION, balanced_condition
+from .elastic import member_compliance, section_axes, twist_transport
+from .energy import reduce
+from . import model as model_mod
+from .screws import check_wrench
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The linear solution under a wrench at o (batch-first; ``N`` poses).
+
+    Attributes:
+        D: ``(N, 6)`` platform deformation at o, base axes (m, rad).
+        dq: ``(N, nv)`` joint motions (passive joints and compliant actuators; rigid actuators 0).
+        member_twists: ``{name: (N, 6)}`` each member's deflection twist at its ``to`` origin.
+        member_wrenches: ``{name: (N, 6)}`` the wrench each member carries, at its ``to`` origin
+            (N, N·m), K·θ.
+        joint_twists, joint_wrenches: ``{joint: (N, 6)}`` compliant joints' deflection and load at
+            the joint origin, base axes.
+        actuator_forces: ``{actuator: (N,)}`` force | torque in each compliant actuator.
+        energy: ``(N,)`` strain energy ½·Wᵀ·D (J).
+    """
+
+    D: np.ndarray
+    dq: np.ndarray
+    member_twists: dict
+    member_wrenches: dict
+    joint_twists: dict
+    joint_wrenches: dict
+    actuator_forces: dict
+    energy: np.ndarray
+
+
+class StiffnessModel:
+    """The configuration-independent layout of a mechanism's elastic problem."""
+
+    def __init__(self, mech) -> None:
+        self.mech = mech
+        model = mech.model
+        if not mech.has_elastic:
+            raise InputError(mech.describe_missing_elastic())
+        if mech.platform_frame is None:
+            raise InputError(f"{mech.description.source}: no key `platform`; expected the platform frame "
+                             "(K_M is given at its origin)")
+        L = self.length = mech.length_scale
+        self.platform = mech.frame_id(mech.platform_frame)
+        frames = list(mech._kin_frames)
+        for m in mech.members:
+            for name in (m.from_frame, m.to_frame):
+                frames.append(mech.frame_id(name))
+        self.frames = tuple(dict.fromkeys(frames + [self.platform]))
+        idx = {fid: k for k, fid in enumerate(self.frames)}
+        self.k_platform = idx[self.platform]
+        self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
+                             for c in mech.closures]
+        # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
+        # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
+        act_v = dict(zip(mech.actuators, mech.actuator_v))
+        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v)
+        self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
+        e_scale = [mech._v_scale[[c for _, c, _ in self.act_k]]]
+        n = len(self.act_k)
+        tol = 1e-9 * L
+        self.member_blocks = []          # (member, k_from, k_to, first elastic column, carried (F,) mask)
+        for m in mech.members:
+            fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
+            carried = model_mod.carried_by_member(model, fa, fb, tol)
+            mask = np.array([model_mod.is_carried(model, carried, f) for f in self.frames])
+            self.member_blocks.append((m, idx[fa], idx[fb], n, mask))
+            n += 6
+            e_scale.append(np.array([L, L, L, 1.0, 1.0, 1.0]))
+        self.joint_blocks = []           # (joint name, index, axes kept, K on them, first column, mask)
+        self.joint_ids = []
+        for name, K in mech.joint_compliances.items():
+            jid = int(model.getJointId(name))
+            axes = np.flatnonzero(np.isfinite(np.diag(K)))
+            subtree = model_mod.subtree(model, jid)
+            mask = np.array([int(model.frames[f].parentJoint) in subtree for f in self.frames])
+            self.joint_blocks.append((name, len(self.joint_ids), axes, K[np.ix_(axes, axes)], n, mask))
+            self.joint_ids.append(jid)
+            n += len(axes)
+            e_scale.append(np.where(axes < 3, L, 1.0))
+        self.n_e = n
+        self.p_scale = mech._v_scale[self.p_cols]
+        self.e_scale = np.concatenate(e_scale)
+        # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
+        self.row_scale = np.array([r for _, _, kind in self.closure_rows
+                                   for r in ([1 / L] * 3 + ([1.0] * 3 if kind == "6d" else []))]
+                                  + [1 / L] * 3 + [1.0] * 3)
+
+    # -- assembly of the matrices -------------------------------------------------------------------
+    def _matrices(self, qs: np.ndarray):
+        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
+        mech = self.mech
+        fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids))
+        N, F = fb.p.shape[:2]
+        Je = np.zeros((N, F, 6, self.n_e))
+        C = np.zeros((N, self.n_e, self.n_e))
+        for k, (_, col, k_a) in enumerate(self.act_k):
+            Je[..., k] = fb.J[..., col]
+            C[:, k, k] = 1.0 / k_a
+        comp = {}
+        for m, ka, kb, c0, mask in self.member_blocks:
+            a, b = fb.p[:, ka], fb.p[:, kb]
+            Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
+            comp[m.name] = Cm
+            C[:, c0:c0 + 6, c0:c0 + 6] = Cm
+            Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
+        for name, kj, axes, K, c0, mask in self.joint_blocks:
+            R = fb.joint_R[:, kj]
+            X = np.zeros((N, 6, 6))
+            X[:, :3, :3] = R
+            X[:, 3:, 3:] = R
+            basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
+            k = len(axes)
+            C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
+            Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
+        Jp = fb.J[..., self.p_cols]
+
+        def rows(J):
+            out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
+            return np.concatenate(out + [J[:, self.k_platform]], 1)
+
+        return rows(Jp), rows(Je), C, comp
+
+    def _section_axes(self, m, a, b, R_from) -> np.ndarray:
+        return section_axes(m, a, b, R_from, self.length, self.mech.description.source)
+
+    # -- public computations --------------------------------------------------------------------------
+    def _batch(self, q):
+        q = np.asarray(self.mech._check_q(q, batch=True), float)
+        return q.reshape(-1, self.mech.model.nq), q.ndim == 1
+
+    def _reduce(self, qs, on_invalid: str = "raise"):
+        """The energy method: (Reduced, K ``(N, 6, 6)``, bad ``(N,)``, member compliances)."""
+        A_p, A_e, C, comp = self._matrices(qs)
+        red = reduce(A_p, A_e, C, self.row_scale, self.p_scale, self.e_scale)
+        K = red.K_M
+        bad = red.rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
+        if bad.any() and on_invalid == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            self._raise_singular(qs[i], i, K[i], red.rigid[i])
+        return red, K, bad, comp
+
+    def _raise_singular(self, q, i: int, K, rigid: bool) -> None:
+        name = self.mech.name
+        if rigid:
+            raise SingularPoseError(
+                f"{name}: configuration {i} of the batch: the platform is rigid in some direction (no member, "
+                "compliant joint or compliant actuator deforms when it moves that way), so K_M is infinite; "
+                "expected elastic data on every limb (docs/format.md section 3)")
+        if self.mech.mobility(q).locked > 0:
+            why = ("the locked mechanism keeps a mobility: a motion of its passive joints moves the platform "
+                   "without deflecting anything")
+        else:
+            why = (f"K_M is singular: balanced condition number {float(balanced_condition(K)):.3g} > "
+                   f"{SINGULAR_CONDITION:g}")
+        raise SingularPoseError(f"{name}: configuration {i} of the batch: {why}")
+
+    @functools.cached_property
+    def limbs(self):
+        """The serial-limb layout (fast screw view), or ``None`` when the limbs are not serial."""
+        from .limbs import LimbLayout
+        try:
+            return LimbLayout(self.mech)
+        except InputError:
+            return None
+
+    def _evaluate(self, qs, on_invalid: str, method: str, want_C: bool):
+        """(K ``(N, 6, 6)``, C or ``None``, bad ``(N,)``) by the screw view where it applies."""
+        if method not in ("auto", "energy", "limbs"):
+            raise InputError(f"method = {method!r}: expected 'auto', 'energy' or 'limbs'")
+        if on_invalid not in ("raise", "nan"):
+            raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+        N = len(qs)
+        if method == "limbs" and self.limbs is None:
+            from .limbs import LimbLayout
+            LimbLayout(self.mech)                       # raises the reason
+        if method != "energy" and self.limbs is not None:
+            K, ok = self.limbs.stiffness(qs)
+        else:
+            K, ok = np.zeros((N, 6, 6)), np.zeros(N, bool)
+        C = None
+        bad = np.zeros(N, bool)
+        if ok.all():
+            bad = ~(balanced_condition(K) <= SINGULAR_CONDITION)
+            if want_C:
+                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
+        else:
+            # The energy method for the poses the screw view cannot take (rank-deficient limbs).
+            _, K_e, bad_e, _ = self._reduce(qs[~ok], on_invalid)
+            K[~ok] = K_e
+            bad[~ok] = bad_e
+            if ok.any():
+                bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
+            if want_C:
+                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
+        if bad.any() and on_invalid == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            self._raise_singular(qs[i], i, K[i], False)
+        K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
+        if C is not None:
+            C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
+        return K, C, bad
+
+    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
+        qs, single = self._batch(q)
+        K = self._evaluate(qs, on_invalid, method, False)[0]
+        return K[0] if single else K
+
+    def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
+        qs, single = self._batch(q)
+        C = self._evaluate(qs, on_invalid, method, True)[1]
+        return C[0] if single else C
+
+    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
+        qs, single = self._batch(q)
+        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
+        C = self._evaluate(qs, on_invalid, method, True)[1]
+        D = np.einsum("nij,nj->ni", C, w)
+        return D[0] if single else D
+
+    def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
+        qs, single = self._batch(q)
+        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
+        if not (np.abs(w) > 0).any(-1).all():
+            raise InputError("wrench is zero: expected a non-zero load for the stiffness index")
+        C = self._evaluate(qs, on_invalid, method, True)[1]
+        kappa = 1.0 / np.einsum("ni,nij,nj->n", w, C, w)
+        return float(kappa[0]) if single else kappa
+
+    def solve(self, q, wrench) -> Solution:
+        qs, single = self._batch(q)
+        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6)).astype(float)
+        red, K, _, comp = self._reduce(qs, "raise")
+        D = np.linalg.solve(K, w[..., None])[..., 0]
+        qdot, theta = red.motions(D)
+        dq = np.zeros((len(qs), self.mech.model.nv))
+        dq[:, self.p_cols] = qdot
+        for k, (_, col, _) in enumerate(self.act_k):
+            dq[:, col] = theta[:, k]
+        mt, mw = {}, {}
+        for m, _, _, c0, _ in self.member_blocks:
+            mt[m.name] = theta[:, c0:c0 + 6]
+            mw[m.name] = np.linalg.solve(comp[m.name], mt[m.name][..., None])[..., 0]
+        jt, jw = {}, {}
+        if self.joint_blocks:
+            fb = self.mech._frame_batch(qs, (), False, tuple(self.joint_ids))
+        for name, kj, axes, K_j, c0, _ in self.joint_blocks:
+            k = len(axes)
+            local, load = np.zeros((len(qs), 6)), np.zeros((len(qs), 6))
+            local[:, axes] = theta[:, c0:c0 + k]
+            load[:, axes] = theta[:, c0:c0 + k] @ K_j.T
+            R = fb.joint_R[:, kj]
+            rot = lambda v: np.concatenate([np.einsum("nij,nj->ni", R, v[:, :3]),  # noqa: E731
+                                            np.einsum("nij,nj->ni", R, v[:, 3:])], -1)
+            jt[name], jw[name] = rot(local), rot(load)
+        forces = {a: k_a * theta[:, k] for k, (a, _, k_a) in enumerate(self.act_k)}
+        energy = 0.5 * np.einsum("ni,ni->n", w, D)
+        if single:
+            pick = lambda d: {k: v[0] for k, v in d.items()}                      # noqa: E731
+            return Solution(D[0], dq[0], pick(mt), pick(mw), pick(jt), pick(jw), pick(forces), energy[0])
+        return Solution(D, dq, mt, mw, jt, jw, forces, energy)
+
+
+def member_summary(mech, member, q) -> str:
+    """Length and elementary stiffnesses of a member at ``q``: EA/L, 3EI/L³ (tip), GJ/L."""
+    a = mech.placement(member.from_frame, q).translation
+    b = mech.placement(member.to_frame, q).translation
+    L = float(np.linalg.norm(b - a))
+    sec = member.segments[0][1]
+    E, G = member.material.E, member.material.G
+    stepped = " (first segment's section)" if len(member.segments) > 1 else ""
+    return (f"length {L * 1e3:.4g} mm{stepped}: axial EA/L = {E * sec.A / L:.4g} N/m, bending 3EI/L^3 = "
+            f"{3 * E * sec.Iy / L**3:.4g} / {3 * E * sec.Iz / L**3:.4g} N/m (about y / z), "
+            f"torsion GJ/L = {G * sec.J / L:.4g} N·m/rad")
+

@@ -162,7 +162,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
         "Delta robot with parallelogram forearms (pmstiff gallery 'delta'), SI units (m, rad, Pa).\n"
         "Geometry: Autonox24 RL5-1450 (Alikoc et al.); parallelogram width, home height, sections and\n"
         "material assumed.",
-        "Delta (parallelogram forearms)", closures, ["3d"] * len(closures), ACTUATORS, "platform",
+        "Delta (parallelogram forearms)", f"{NAME}.urdf", closures, ["3d"] * len(closures), ACTUATORS, "platform",
         {"coordinates": list(TASK), "rotation_order": "xyz"}, tree.home, elastic)
     return tree.text(), yaml_text
 

@@ -173,7 +173,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
         "Exechon-like 2UPR-SPR (pmstiff gallery 'exechon'), SI units (m, rad, Pa).\n"
         "Numbers: Zoppi, Zlatanov & Molfino, DETC2010-28668, Table 1, in this generator's reading;\n"
         "home height, sections and material assumed.",
-        "Exechon-like 2UPR-SPR", [("platform_c", "c_tip"), ("platform_b", "b_tip")], ["6d", "6d"], ACTUATORS,
+        "Exechon-like 2UPR-SPR", f"{NAME}.urdf", [("platform_c", "c_tip"), ("platform_b", "b_tip")], ["6d", "6d"], ACTUATORS,
         "platform", {"coordinates": list(TASK), "rotation_order": "xyz"}, tree.home, elastic)
     return tree.text(), yaml_text
 

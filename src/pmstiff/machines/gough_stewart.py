@@ -126,7 +126,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     yaml_text = sidecar(
         "6-UPS Gough-Stewart platform (pmstiff gallery '6-ups'), SI units (m, rad, Pa).\n"
         "Geometry: MathWorks Simscape Multibody Stewart platform demo; sections and material assumed.",
-        "6-UPS Gough-Stewart platform",
+        "6-UPS Gough-Stewart platform", f"{NAME}.urdf",
         [(f"leg{i}_tip", f"platform_s{i}") for i in range(2, 7)], ["3d"] * 5, ACTUATORS, "platform",
         {"coordinates": list(TASK), "rotation_order": "xyz"}, tree.home, elastic)
     return tree.text(), yaml_text

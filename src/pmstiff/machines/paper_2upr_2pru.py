@@ -39,14 +39,16 @@ def inverse_kinematics(params: Design, pose) -> np.ndarray:
 
 
 def generate(params: Design = Design()) -> tuple[str, str]:
-    """URDF and YAML sidecar texts (deterministic): the upr_pru generator's, plus ``task`` and ``home``."""
+    """URDF and YAML sidecar texts (deterministic): the upr_pru generator's, plus ``home`` (and ``task``
+    when that generator does not write it)."""
     urdf_text, closures = urdf.generate(params)
     home = home_task(params)
     joints = kinematics.assemble(params, home["z"], home["ry"], home["rx"]).joints
     values = {f"{limb}_{joint}": float(joints[k, j]) + 0.0
               for k, limb in enumerate(kinematics.LIMBS) for j, joint in enumerate(kinematics.JOINTS[limb])}
-    lines = ["task: {coordinates: [z, ry, rx], rotation_order: yxz}",
-             "home: {" + ", ".join(f"{name}: {urdf._yf(v)}" for name, v in values.items()) + "}"]
+    lines = [] if any(line.startswith("task:") for line in closures.splitlines()) else \
+        ["task: {coordinates: [z, ry, rx], rotation_order: yxz}"]            # paper Eq. 1
+    lines += ["home: {" + ", ".join(f"{name}: {urdf._yf(v)}" for name, v in values.items()) + "}"]
     return urdf_text, closures + "\n".join(lines) + "\n"
 
 

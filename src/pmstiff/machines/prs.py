@@ -145,7 +145,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     yaml_text = sidecar(
         "3-PRS on vertical rails, a Sprint Z3-like head (pmstiff gallery '3-prs'), SI units (m, rad, Pa).\n"
         "Geometry: Nigatu & Kim, Appl. Sci. 11(10):4690 (2021); rail stroke, sections and material assumed.",
-        "3-PRS (vertical rails)", [("leg2_tip", "platform_s2"), ("leg3_tip", "platform_s3")], ["3d", "3d"],
+        "3-PRS (vertical rails)", f"{NAME}.urdf", [("leg2_tip", "platform_s2"), ("leg3_tip", "platform_s3")], ["3d", "3d"],
         ACTUATORS, "platform", {"coordinates": list(TASK), "rotation_order": "xyz"}, tree.home, elastic,
         {"x-tilt_limit": params.tilt_limit})
     return tree.text(), yaml_text

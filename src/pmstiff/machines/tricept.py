@@ -137,7 +137,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     yaml_text = sidecar(
         "Tricept-like manipulator, 3 UPS legs + central passive UP limb (pmstiff gallery 'tricept'),\n"
         "SI units (m, rad, Pa). No public geometry: every length, section and material is assumed.",
-        "Tricept-like (3-UPS + UP)", [(f"leg{i}_tip", f"platform_s{i}") for i in (1, 2, 3)], ["3d"] * 3,
+        "Tricept-like (3-UPS + UP)", f"{NAME}.urdf", [(f"leg{i}_tip", f"platform_s{i}") for i in (1, 2, 3)], ["3d"] * 3,
         ACTUATORS, "platform", {"frame": "tool", "coordinates": list(TASK), "rotation_order": "xyz"},
         tree.home, elastic)
     return tree.text(), yaml_text

@@ -49,7 +49,7 @@ class Params:
     leg_length: float = 0.6576473
     home_height: float = 0.650
     tilt_limit: float = math.radians(40.0)
-    stroke: tuple[float, float] = (-0.5, 0.5)
+    stroke: tuple[float, float] = (-0.3, 0.3)
     d: float = 0.05
     E: float = 210.0e9
     nu: float = 0.3
@@ -119,7 +119,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     r, (lo, hi) = 0.5 * params.d, params.stroke
     tree = Tree("prs_3", "3-PRS parallel manipulator on vertical rails, SI units, written by "
                 "pmstiff.machines.prs; loops closed by its YAML sidecar")
-    rails = [Tree.box((1.5 * params.d, 1.5 * params.d, hi - lo + 0.1), base[i] + [0.0, 0.0, (lo + hi) / 2],
+    rails = [Tree.box((0.6 * params.d, 0.6 * params.d, hi - lo + 0.1), base[i] + [0.0, 0.0, (lo + hi) / 2],
                       material="base") for i in range(3)]
     tree.base_visuals(rails)
     for i in range(3):

@@ -91,7 +91,9 @@ def kappa_map(name: str, png: Path) -> Path:
     angle = {k: k.startswith("r") for k in (a, b)}
     sx, sy = (np.degrees if angle[a] else (lambda v: 1e3 * v)), (np.degrees if angle[b] else (lambda v: 1e3 * v))
     fig, ax = plt.subplots(figsize=(5.2, 4.2), dpi=110)
-    mesh = ax.pcolormesh(sx(va), sy(vb), kappa, shading="nearest", cmap="viridis")
+    lo, hi = np.nanmin(kappa), np.nanmax(kappa)
+    norm = matplotlib.colors.LogNorm(lo, hi) if hi > 5 * lo else None       # a peaked map stays readable
+    mesh = ax.pcolormesh(sx(va), sy(vb), kappa, shading="nearest", cmap="viridis", norm=norm)
     fig.colorbar(mesh, ax=ax, label="κ (J⁻¹), 1 kN along −z")
     ax.set_xlabel(f"{a} ({'deg' if angle[a] else 'mm'})")
     ax.set_ylabel(f"{b} ({'deg' if angle[b] else 'mm'})")

@@ -1,0 +1,232 @@
+"""Linear OpenSees frame model of any described machine (optional ``fea`` extra).
+
+An independent check of the generic energy method, built from the description alone
+(the parts, joints and beams of :func:`pmstiff.fea_layout.layout`):
+
+- each member is ``elements`` ``ElasticTimoshenkoBeam`` elements (shear areas A_y, A_z;
+  the local y axis along the section's y axis), at least one per segment of a stepped
+  member; the element is exact for a uniform beam loaded at its ends;
+- each rigid part is one master node and ``rigidLink('beam')`` slaves at its other points,
+  eliminated exactly by ``constraints('Transformation')``; base parts are clamped;
+- each joint is a ``zeroLength`` element oriented (``-orient``) on axes that carry its free
+  motions, with ``penalty`` × the machine's stiffest member stiffness (E·A/L, E·I/L) on the
+  constrained directions and ``soft`` × that on the free ones (``soft`` only removes the idle
+  motions, e.g. a rod spinning between two spherical joints); a 3d closure is a spherical
+  joint; locked actuators and 6d closures weld their parts;
+- a compliant actuator is its joint with a spring of its stiffness on the free direction; a
+  joint's bearing stiffness is a second ``zeroLength`` in series (its own frame, the joint's
+  child frame at q), with the penalty on rigid (inf) axes.
+
+The penalty's error is first order: about c/penalty, with c measured by
+:func:`penalty_study`. Wrench (N, N·m) and deformation (m, rad) at the platform origin,
+base axes, linear part first. OpenSees is imported on first use.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import DesignError, InputError, SingularPoseError
+from .fea_layout import FrameSpec, Layout, layout
+
+DEFAULT_PENALTY = 1e6
+DEFAULT_SOFT = 1e-8
+DEFAULT_ELEMENTS = 4
+
+
+def check_options(elements, penalty, soft) -> tuple[int, float, float]:
+    """Validate the mesh size, the joint penalty and the soft factor.
+
+    Raises:
+        InputError: ``elements`` not an integer >= 1, ``penalty`` or ``soft`` not finite > 0.
+    """
+    from .fea import check_options as check
+    elements, penalty = check(elements, penalty)
+    if isinstance(soft, bool) or not isinstance(soft, (int, float)) or not (
+            np.isfinite(soft) and 0 < soft < 1):
+        raise InputError(f"soft = {soft!r}: expected a number in (0, 1) "
+                         "(free-joint stiffness / member stiffness)")
+    return elements, penalty, float(soft)
+
+
+class _Model:
+    """Tag bookkeeping of one linear OpenSees model."""
+
+    def __init__(self, ops, lay: Layout, penalty: float, soft: float):
+        self.ops, self.lay = ops, lay
+        kt, kr, _ = lay.stiffness_scale
+        self.stiff = (penalty * kt, penalty * kr)
+        self.soft = (soft * kt, soft * kr)
+        self.nodes: dict[tuple, int] = {}
+        self.n = self.ele = self.mat = self.transf = 0
+
+    def new_node(self, x) -> int:
+        self.n += 1
+        self.ops.node(self.n, *np.asarray(x, float))
+        return self.n
+
+    def material(self, k: float) -> int:
+        self.mat += 1
+        self.ops.uniaxialMaterial("Elastic", self.mat, float(k))
+        return self.mat
+
+    def parts(self) -> None:
+        for part in self.lay.parts:
+            for k, x in enumerate(part.points):
+                self.nodes[(part.index, k)] = self.new_node(x)
+                if part.base:
+                    self.ops.fix(self.n, 1, 1, 1, 1, 1, 1)
+                elif k:
+                    self.ops.rigidLink("beam", self.nodes[(part.index, 0)], self.n)
+
+    def spring(self, n1: int, n2: int, axes: np.ndarray, values: dict) -> None:
+        """A zeroLength element with uniaxial springs {local dof: stiffness}."""
+        dofs = sorted(values)
+        mats = [self.material(values[d]) for d in dofs]
+        self.ele += 1
+        self.ops.element("zeroLength", self.ele, n1, n2, "-mat", *mats, "-dir", *dofs,
+                         "-orient", *axes[:, 0], *axes[:, 1])
+
+    def stiff_value(self, dof: int, k: float) -> float:
+        return self.stiff[dof > 3] if not np.isfinite(k) else k
+
+    def release(self, r) -> None:
+        n1, n2 = self.nodes[r.parent], self.nodes[r.child]
+        if r.bearing is not None:
+            mid = self.new_node(r.position)
+            self.bearing(mid, n2, r)
+            n2 = mid
+        values = {d: (r.spring.get(d, self.soft[d > 3]) if d in r.free else self.stiff[d > 3])
+                  for d in range(1, 7)}
+        self.spring(n1, n2, r.axes, values)
+
+    def bearing(self, n1: int, n2: int, r) -> None:
+        """The joint's 6×6 bearing stiffness (joint frame): diagonal, or two decoupled
+        3×3 blocks each turned to its principal axes."""
+        K = r.bearing
+        off = np.abs(K - np.diag(np.diag(K)))
+        off = np.where(np.isfinite(off), off, 0.0)
+        d = np.diag(K)
+        fin = np.where(np.isfinite(d), np.abs(d), 0.0)
+        if np.all(off <= 1e-12 * max(fin.max(), 1e-300)):
+            self.spring(n1, n2, r.bearing_axes, {k + 1: self.stiff_value(k + 1, d[k])
+                                                 for k in range(6)})
+            return
+        if not np.all(np.isfinite(K)) or np.abs(K[:3, 3:]).max() > 1e-12 * np.abs(K).max():
+            raise DesignError(f"joint {r.name!r}: its bearing stiffness couples translations and "
+                              "rotations (or has inf off the diagonal); the FE model takes a "
+                              "diagonal or translation/rotation-decoupled 6×6 matrix")
+        for block, first in ((K[:3, :3], 1), (K[3:, 3:], 4)):
+            w, U = np.linalg.eigh(block)
+            if np.linalg.det(U) < 0:
+                U[:, 2] *= -1
+            values = {first + k: w[k] for k in range(3)}
+            values.update({d: 0.0 for d in range(1, 7) if d not in values})
+            self.spring(n1, n2, r.bearing_axes @ U, {k: v for k, v in values.items() if v})
+
+    def beam(self, b) -> None:
+        start, end = self.nodes[b.start], self.nodes[b.end]
+        x0 = self.lay.parts[b.start[0]].points[b.start[1]]
+        x1 = self.lay.parts[b.end[0]].points[b.end[1]]
+        L = float(np.linalg.norm(x1 - x0))
+        axis = (x1 - x0) / L
+        self.transf += 1
+        self.ops.geomTransf("Linear", self.transf, *np.cross(axis, b.y_axis))   # local x–z plane
+        total = sum(length for length, _ in b.segments)
+        count = [max(1, round(self.elements * length / total)) for length, _ in b.segments]
+        prev, s0 = start, 0.0
+        for i, ((length, sec), n) in enumerate(zip(b.segments, count)):
+            for k in range(1, n + 1):
+                s = s0 + length * k / n
+                last = k == n and i == len(b.segments) - 1
+                node = end if last else self.new_node(x0 + axis * s * L / total)
+                self.ele += 1
+                self.ops.element("ElasticTimoshenkoBeam", self.ele, prev, node, sec.E, sec.G, sec.A,
+                                 sec.J, sec.Iy, sec.Iz, sec.Ay, sec.Az, self.transf)
+                prev = node
+            s0 += length
+
+
+def build(ops, lay: Layout, elements: int, penalty: float, soft: float) -> int:
+    """The linear model of ``lay`` in a fresh OpenSees domain; returns the platform node."""
+    from .fea import new_model
+    new_model(ops)
+    m = _Model(ops, lay, penalty, soft)
+    m.elements = elements
+    m.parts()
+    for r in lay.releases:
+        m.release(r)
+    for b in lay.beams:
+        m.beam(b)
+    return m.nodes[lay.platform]
+
+
+def solve(ops, node: int, wrench: np.ndarray) -> np.ndarray:
+    """Apply ``wrench`` (6,) at ``node``, solve the linear static problem, return its (6,)
+    displacement and rotation.
+
+    Raises:
+        SingularPoseError: the assembled stiffness matrix is singular.
+    """
+    ops.timeSeries("Linear", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(node, *wrench)
+    ops.system("UmfPack")
+    ops.numberer("RCM")
+    ops.constraints("Transformation")
+    ops.integrator("LoadControl", 1.0)
+    ops.algorithm("Linear")
+    ops.analysis("Static")
+    if ops.analyze(1) != 0:
+        raise SingularPoseError("the linear FE model is singular at this configuration: "
+                                "expected the locked machine to hold the platform")
+    out = np.array(ops.nodeDisp(node), float)
+    if not np.all(np.isfinite(out)):
+        raise SingularPoseError("the linear FE solve gave a non-finite platform deformation: "
+                                "expected the locked machine to hold the platform")
+    return out
+
+
+def deformation_spec(spec: FrameSpec, q, wrench, elements: int = DEFAULT_ELEMENTS,
+                     penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
+    """Platform deformation (6,) (m, rad) of the FE model of ``spec`` at configuration q.
+
+    Args:
+        spec: the machine (:class:`pmstiff.fea_layout.FrameSpec`).
+        q: an assembled configuration (nq,).
+        wrench: (6,) at the platform origin, base axes (N, N·m).
+        elements: Timoshenko elements per member; penalty, soft: joint spring factors.
+
+    Raises:
+        ImportError: openseespy missing. DesignError: see :func:`pmstiff.fea_layout.layout`.
+        SingularPoseError: the model cannot be solved. InputError: bad wrench or options.
+    """
+    from .core.screws import check_wrench
+    from .fea import opensees
+    elements, penalty, soft = check_options(elements, penalty, soft)
+    w = check_wrench(wrench)
+    if w.shape != (6,):
+        raise InputError(f"wrench of shape {w.shape}: expected one (6,) load")
+    lay = layout(spec, q)
+    ops = opensees()
+    try:
+        return solve(ops, build(ops, lay, elements, penalty, soft), w)
+    finally:
+        ops.wipe()
+
+
+def compliance_spec(spec: FrameSpec, q, elements: int = DEFAULT_ELEMENTS,
+                    penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
+    """Compliance C_M (6, 6) of the FE model at q: column k is the deformation under the
+    unit wrench e_k (m/N, rad/(N·m) …), one model build and six solves."""
+    from .fea import opensees
+    elements, penalty, soft = check_options(elements, penalty, soft)
+    lay = layout(spec, q)
+    ops = opensees()
+    C = np.zeros((6, 6))
+    try:
+        for k in range(6):
+            C[:, k] = solve(ops, build(ops, lay, elements, penalty, soft), np.eye(6)[k])
+    finally:
+        ops.wipe()
+    return C

@@ -104,7 +104,7 @@ class _Model:
         """The joint's 6×6 bearing stiffness (joint frame): diagonal, or two decoupled
         3×3 blocks each turned to its principal axes."""
         K = r.bearing
-        off = np.abs(K - np.diag(np.diag(K)))
+        off = np.abs(K - np.diag(np.diag(K))) if np.all(np.isfinite(K)) else np.abs(np.where(np.eye(6) > 0, 0.0, K))
         off = np.where(np.isfinite(off), off, 0.0)
         d = np.diag(K)
         fin = np.where(np.isfinite(d), np.abs(d), 0.0)
@@ -230,3 +230,27 @@ def compliance_spec(spec: FrameSpec, q, elements: int = DEFAULT_ELEMENTS,
     finally:
         ops.wipe()
     return C
+
+
+def penalty_study(spec: FrameSpec, q, wrench, reference, penalties=(1e2, 1e3, 1e4, 1e5, 1e6),
+                  elements: int = DEFAULT_ELEMENTS, length: float | None = None) -> dict:
+    """The joint penalty's error: FE at each penalty against ``reference`` (6,) (m, rad).
+
+    Returns:
+        ``{"rows": [{"penalty", "deformation", "error"}...], "coefficient": c}`` with the
+        larger of the translation and rotation relative errors
+        (:func:`pmstiff.fea.relative_errors`) and c the median of error × penalty over the
+        penalties ≤ 1e5 (above that, round-off takes over): error ≈ c/penalty.
+
+    Raises:
+        see :func:`deformation_spec`.
+    """
+    from .fea import relative_errors
+    rows = []
+    for pen in penalties:
+        D = deformation_spec(spec, q, wrench, elements=elements, penalty=pen)
+        rows.append({"penalty": float(pen), "deformation": D,
+                     "error": max(relative_errors(D, reference, length=length))})
+    low = [r["error"] * r["penalty"] for r in rows if r["penalty"] <= 1e5] or [
+        rows[0]["error"] * rows[0]["penalty"]]
+    return {"rows": rows, "coefficient": float(np.median(low))}

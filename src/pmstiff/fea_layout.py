@@ -319,7 +319,7 @@ def layout(spec: FrameSpec, q) -> Layout:
             continue
         R = data.oMi[j].rotation
         iv, nv = model.joints[j].idx_v, model.joints[j].nv
-        S = pin.getJointJacobian(model, data, j, pin.LOCAL)[:, iv:iv + nv]
+        S = np.asarray(pin.getJointJacobian(model, data, j, pin.LOCAL)).reshape(6, -1)[:, iv:iv + nv]
         if np.any(np.linalg.norm(S[:3], axis=0) * np.linalg.norm(S[3:], axis=0) > 1e-9):
             raise DesignError(f"joint {name!r}: a motion that both turns and slides (helical); "
                               "expected revolute, prismatic, universal or spherical joints")
@@ -359,23 +359,21 @@ def layout(spec: FrameSpec, q) -> Layout:
 
 
 def _segments(m: MemberSpec, L: float) -> tuple:
-    out, used = [], 0.0
+    """(length, Segment) pairs from ``from``; the last runs to ``to`` (docs/format.md 3.1)."""
+    out, start = [], 0.0
     for k, s in enumerate(m.segments):
-        if s.length is None:
-            if k != len(m.segments) - 1:
-                raise DesignError(f"member {m.name!r}: only the last segment may omit its length")
-            length = L - used
-        else:
-            length = float(s.length)
-        used += length
-        out.append((length, s))
-    if m.segments[-1].length is not None and abs(used - L) > 1e-9 * L:
-        # the last segment runs to the end of the member
-        out[-1] = (out[-1][0] + L - used, out[-1][1])
-        used = L
-    if out[-1][0] <= 0 or any(length <= 0 for length, _ in out):
-        raise DesignError(f"member {m.name!r}: segment lengths add up to {used:.4g} m, more than "
-                          f"the member's {L:.4g} m at q")
+        last = k == len(m.segments) - 1
+        if s.length is None and not last:
+            raise DesignError(f"member {m.name!r}: only the last segment may omit its length")
+        if s.length is not None and start + float(s.length) > L * (1 + 1e-12):
+            raise DesignError(f"member {m.name!r}: segment lengths add up to "
+                              f"{start + float(s.length):.4g} m, more than the member's "
+                              f"{L:.4g} m at q")
+        end = L if last else start + float(s.length)
+        if end <= start:
+            raise DesignError(f"member {m.name!r}: segment {k} has no length left at q")
+        out.append((end - start, s))
+        start = end
     return tuple(out)
 
 

@@ -153,9 +153,26 @@ def _pose_deformation(ops, design: Design, asm: Assembly, k: tuple, wrench: np.n
     return out
 
 
-def deformation(design: Design, z, beta, gamma, wrench, elements: int = 8,
-                penalty: float = DEFAULT_PENALTY) -> np.ndarray:
+def deformation(design, *args, **options) -> np.ndarray:
     """Platform deformation by the linear frame FE model, ``(..., 6)`` (m, rad).
+
+    ``deformation(mechanism, q, wrench, ...)``: any described machine (a
+    :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea_generic.deformation`.
+    ``deformation(design, z, beta, gamma, wrench, elements=8, penalty=1e6)``: the
+    2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` (below).
+    """
+    if not isinstance(design, Design):
+        if hasattr(design, "description") and hasattr(design, "model"):
+            from .fea_generic import deformation as generic
+            return generic(design, *args, **options)
+        raise InputError(f"fea.deformation got a {type(design).__name__}: expected a "
+                         "pmstiff.Mechanism or a 2UPR–2PRU Design")
+    return _design_deformation(design, *args, **options)
+
+
+def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 8,
+                        penalty: float = DEFAULT_PENALTY) -> np.ndarray:
+    """Platform deformation of the 2UPR–2PRU by the linear frame FE model, ``(..., 6)`` (m, rad).
 
     Args:
         design: the manipulator.

@@ -254,3 +254,70 @@ def penalty_study(spec: FrameSpec, q, wrench, reference, penalties=(1e2, 1e3, 1e
     low = [r["error"] * r["penalty"] for r in rows if r["penalty"] <= 1e5] or [
         rows[0]["error"] * rows[0]["penalty"]]
     return {"rows": rows, "coefficient": float(np.median(low))}
+
+
+def spec_of(mechanism) -> FrameSpec:
+    """The :class:`~pmstiff.fea_layout.FrameSpec` of a :class:`pmstiff.Mechanism`: its Pinocchio
+    model and what its description says (closures, actuators, members with their sections and
+    materials, joint and actuator compliances, platform frame).
+
+    Raises:
+        DesignError: the description has no platform frame or no elastic data.
+    """
+    from .fea_layout import MemberSpec, Segment
+    if not mechanism.platform_frame:
+        raise DesignError(f"{mechanism.name}: no `platform` frame; expected one for the FE model")
+    if not mechanism.has_elastic:
+        raise DesignError(f"{mechanism.name}: no elastic data (members, joint or actuator "
+                          "compliances); the FE model needs them (docs/format.md section 3)")
+    members = []
+    for m in mechanism.members:
+        mat = m.material
+        segs = []
+        for length, sec in m.segments:
+            ky, kz = sec.shear_coefficients(mat.nu)
+            segs.append(Segment(None if length is None else float(length), mat.E, mat.G, sec.A,
+                                sec.Iy, sec.Iz, sec.J, ky * sec.A, kz * sec.A))
+        members.append(MemberSpec(m.name, m.from_frame, m.to_frame, tuple(segs),
+                                  section_y=None if m.section_y is None else tuple(m.section_y)))
+    return FrameSpec(mechanism.model, mechanism.platform_frame,
+                     tuple((c.frame1, c.frame2, c.kind) for c in mechanism.closures),
+                     tuple(mechanism.actuators), tuple(members),
+                     dict(mechanism.actuator_stiffness), dict(mechanism.joint_compliances),
+                     name=mechanism.name)
+
+
+def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
+                penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
+    """Platform deformation of the FE model of a :class:`pmstiff.Mechanism`, ``(..., 6)`` (m, rad).
+
+    Args:
+        mechanism: the machine (its description and Pinocchio model).
+        q: assembled configurations ``(nq,)`` or ``(N, nq)``; one FE build and solve each.
+        wrench: ``(6,)`` or ``(N, 6)`` at the platform origin, base axes (N, N·m).
+        elements: Timoshenko elements per member (at least one per segment).
+        penalty, soft: joint springs on the constrained / free directions, over the stiffest
+            member's stiffness (dimensionless).
+
+    Returns:
+        (δx, δy, δz, δθx, δθy, δθz) of the platform origin, base axes.
+
+    Raises:
+        ImportError: openseespy is missing (with the install hint). DesignError: the
+        description cannot be modelled (see :func:`pmstiff.fea_layout.layout`).
+        SingularPoseError: the FE model cannot be solved. InputError: bad q, wrench or options.
+    """
+    from .core.screws import check_wrench
+    spec = spec_of(mechanism)
+    qs = np.asarray(q, float)
+    if qs.ndim not in (1, 2) or qs.shape[-1] != spec.model.nq or not np.all(np.isfinite(qs)):
+        raise InputError(f"q of shape {qs.shape}: expected ({spec.model.nq},) or "
+                         f"(N, {spec.model.nq}) finite configurations")
+    w = check_wrench(wrench)
+    shape = np.broadcast_shapes(qs.shape[:-1], w.shape[:-1])
+    qb = np.broadcast_to(qs, shape + (spec.model.nq,))
+    wb = np.broadcast_to(w, shape + (6,))
+    out = np.empty(shape + (6,))
+    for k in np.ndindex(*shape):
+        out[k] = deformation_spec(spec, qb[k], wb[k], elements, penalty, soft)
+    return out

@@ -123,6 +123,7 @@ class Release:
     spring: dict
     bearing: np.ndarray | None = None
     bearing_axes: np.ndarray | None = None
+    motions: tuple = ()        # ((slides: bool, unit axis (3,) base axes), ...) in motion order
 
 
 @dataclass(frozen=True)
@@ -236,7 +237,7 @@ def layout(spec: FrameSpec, q) -> Layout:
         on_body.setdefault(g[1], []).append(key)
     spans = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] != body_of[m.frame_to]]
     same = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] == body_of[m.frame_to]]
-    carried_by = {}
+    carried_by, end_of = {}, {}
     for k, m in spans:
         A, B = body_of[m.frame_from], body_of[m.frame_to]
         if not _descendant(model, B, A):
@@ -246,6 +247,15 @@ def layout(spec: FrameSpec, q) -> Layout:
             raise DesignError(f"members {carried_by[B]!r} and {m.name!r} both end on the body "
                               f"of {m.frame_to!r}: expected one member per body end")
         carried_by[B] = m.name
+        # joints of the span that sit at the `to` point come after the beam, as built: the
+        # beam's end carries the top one (the corotational model needs the physical order)
+        top, j = None, B
+        while j != A and np.linalg.norm(where[("jc", j)] - pos[m.frame_to]) < POINT_TOL:
+            top, j = j, model.parents[j]
+        if top is not None:
+            group[("jp", top)] = ("member", k)
+            end_of[k] = ("jp", top)
+            continue
         for key in on_body[B]:
             if key != ("jc", B):
                 group[key] = ("member", k)
@@ -325,6 +335,8 @@ def layout(spec: FrameSpec, q) -> Layout:
                               "expected revolute, prismatic, universal or spherical joints")
         tr = np.linalg.norm(S[:3], axis=0) > 1e-9
         axes, free = _frame_axes(R @ S[:3, tr], R @ S[3:, ~tr], name)
+        motions = tuple((bool(tr[i]), R @ (S[:3, i] if tr[i] else S[3:, i])
+                         / np.linalg.norm(S[:, i])) for i in range(nv))
         spring = {}
         if name in spec.actuator_stiffness:
             if len(free) != 1:
@@ -332,22 +344,23 @@ def layout(spec: FrameSpec, q) -> Layout:
                                   f"one motion, got {len(free)}")
             spring = {free[0]: float(spec.actuator_stiffness[name])}
         elif locked:
-            free = ()
+            free, motions = (), ()
         bearing = None
         if name in spec.joint_stiffness:
             bearing = np.asarray(spec.joint_stiffness[name], float)
         releases.append(Release(name, at(("jp", j)), at(("jc", j)), where[("jc", j)], axes, free,
-                                spring, bearing, R.copy() if bearing is not None else None))
+                                spring, bearing, R.copy() if bearing is not None else None,
+                                motions))
     for a, b, kind in spec.closures:
         if str(kind).lower() != "6d":
             ka, kb = at(("f", a)), at(("f", b))
             if ka[0] != kb[0]:
                 releases.append(Release(f"closure {a}–{b}", ka, kb, pos[a], np.eye(3), (4, 5, 6),
-                                        {}))
+                                        {}, motions=tuple((False, e) for e in np.eye(3))))
     beams = []
     for k, m in enumerate(spec.members):
         start = at(("ms", k)) if ("ms", k) in group else at(("f", m.frame_from))
-        end = at(("f", m.frame_to))
+        end = at(end_of.get(k, ("f", m.frame_to)))
         x = pos[m.frame_to] - pos[m.frame_from]
         L = float(np.linalg.norm(x))
         if L < 1e3 * POINT_TOL:

@@ -71,8 +71,12 @@ class CorotationalFrame:
                          bending * L, bending * L, self._transform(n1, n2))
 
     def rigid(self, n1: int, n2: int) -> None:
+        """A stiff beam: ``stiff`` × the member stiffness in every direction, its bending also
+        stiff against transverse loads (12·E·I/L³ ≥ stiff·k_t: a long rigid arm bends too)."""
         s_t, s_r = self.stiff * self.kt, self.stiff * self.kr
-        self.elastic(n1, n2, s_t, s_r, s_r)
+        L = float(np.linalg.norm(self.xyz[n2] - self.xyz[n1]))
+        s_b = max(s_r, s_t * L**2 / 12)
+        self.elastic(n1, n2, s_t, max(s_r, s_t * L**2 / 12), s_b)
 
     def parts(self) -> None:
         for part in self.lay.parts:

@@ -335,6 +335,18 @@ def _run(args) -> int:
         return 2
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: expected at least 1")
+    if getattr(args, "machine", None):
+        from .validate_gallery import gallery_lines, gallery_table, machine_lines
+        if args.machine == "all":
+            parts = [("Finite-element check of every gallery machine (OpenSees)",
+                      gallery_lines(gallery_table(min(args.poses, 5), args.seed))[0])]
+        else:
+            parts = machine_lines(args.machine, min(args.poses, 5), args.seed,
+                                  fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear)
+        for title, lines in parts:
+            print(f"## {title}\n")
+            print("\n".join(lines) + "\n")
+        return 0
     design = Design.from_toml(args.design) if args.design else Design()
     for sec in sections(design, fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear,
                         count=args.poses, seed=args.seed):
@@ -354,4 +366,8 @@ def register(subparsers) -> None:
     p.add_argument("--poses", type=int, default=20,
                    help="random poses for the linear check (default 20)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random poses (default 0)")
+    from .gallery import names
+    p.add_argument("--machine", choices=names() + ("all",),
+                   help="a gallery machine (or all): the FE built from its description against "
+                   "the generic engine, at up to 5 random poses; with --nonlinear, its load sweep")
     p.set_defaults(func=_run)

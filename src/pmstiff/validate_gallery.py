@@ -23,8 +23,8 @@ from .errors import PmStiffError
 #: machines of the variants (docs/format.md 3.1 segments; 3.4 joint and actuator compliances)
 VARIANTS = {"stepped": ("3-rps", "tricept"), "compliant": ("6-ups", "exechon")}
 #: first two segments of the stepped variant (m): a tube, a rectangle; the rod takes the rest
-STEPS = ({"length": 0.08, "section": {"shape": "hollow_circle", "d": 0.07, "t": 0.006}},
-         {"length": 0.1, "section": {"shape": "solid_rectangle", "b": 0.05, "h": 0.035}})
+STEPS = ({"length": 0.12, "section": {"shape": "hollow_circle", "d": 0.05, "t": 0.004}},
+         {"length": 0.12, "section": {"shape": "solid_rectangle", "b": 0.04, "h": 0.025}})
 BEARING = [4.0e8, 4.0e8, 9.0e8, 3.0e5, 3.0e5, float("inf")]   #: N/m, N·m/rad (assumed)
 ACTUATOR = {"prismatic": 1.5e8, "revolute": 2.0e5}            #: N/m, N·m/rad (assumed)
 BOUND = 1e-4
@@ -164,8 +164,8 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
             for r in rows]
     lines += _table(("machine", "description", "poses", "largest error", "bound",
                      "engine ms/pose", "FE ms/pose"), body)
-    lines += ["", "Variants: *stepped* members (a tube d 70 × t 6 mm for 80 mm, a 50 × 35 mm "
-              "rectangle for 100 mm, then the rod); *compliant*: bearing stiffness "
+    lines += ["", "Variants: *stepped* members (a tube d 50 × t 4 mm for 120 mm, a 40 × 25 mm "
+              "rectangle for 120 mm, then the rod); *compliant*: bearing stiffness "
               "(4e8, 4e8, 9e8 N/m; 3e5, 3e5 N·m/rad, rigid about z) on every passive base joint "
               "and actuators of 1.5e8 N/m (2e5 N·m/rad), values assumed."]
     worst = max(r["error"] for r in rows)

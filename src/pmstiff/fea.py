@@ -1,19 +1,19 @@
-"""Linear frame finite-element model of the manipulator in OpenSees (optional ``fea`` extra).
+"""Linear frame finite-element model in OpenSees (optional ``fea`` extra): entry point and tools.
 
-An independent check of the strain-energy model (paper Sections 3.1–3.4) built
-the way the paper's ANSYS model is: each limb link is ``elements`` Timoshenko
-beam elements (``ElasticTimoshenkoBeam``, shear area k·A) between its two end
-joints; each joint is a ``zeroLength`` element oriented on the joint axes, with
-a stiff elastic spring on every constrained direction and none on the free
-rotations (U: two free axes, R: one); the base side is clamped; the platform is
-rigid (``rigidLink('beam')`` from o to A_1..A_4 with ``constraints('Transformation')``,
-which eliminates the slave DOFs exactly). The load is applied at o.
+:func:`deformation` builds the OpenSees frame model of a machine from its description
+(:mod:`pmstiff.fea_generic`: Timoshenko members, rigid parts by ``rigidLink``, joints as
+oriented ``zeroLength`` releases, compliances as springs) — for any
+:class:`pmstiff.Mechanism`, and for the paper's 2UPR–2PRU from a
+:class:`~pmstiff.machines.upr_pru.design.Design` and poses (z, β, γ), through the same
+builder and the machine's generated URDF and sidecar. This is the paper's ANSYS model: each
+limb link ``elements`` ``ElasticTimoshenkoBeam`` elements (shear area k·A) between its two
+end joints, each joint oriented on its axes with stiff springs on the constrained
+directions only, the base clamped, the platform rigid, the load at o.
 
-The joint springs are ``penalty`` times the link's own stiffness (E·A/l for the
-translations, E·I/l for the rotations, l the PRU link length), so the model's
-error against a rigid joint is of order 1/penalty; :func:`convergence_study`
-measures it. ``ElasticTimoshenkoBeam`` is exact for a uniform beam loaded at its
-ends, so the result does not depend on ``elements``.
+The joint springs are ``penalty`` times the stiffest link's own stiffness (E·A/l for the
+translations, E·I/l for the rotations), so the model's error against a rigid joint is of
+order 1/penalty; :func:`convergence_study` measures it. ``ElasticTimoshenkoBeam`` is exact
+for a uniform beam loaded at its ends, so the result does not depend on ``elements``.
 
 Wrench (Fx, Fy, Fz, Mx, My, Mz) and deformation (δx, δy, δz, δθ, δφ, δψ) at o,
 base axes, SI (N, N·m; m, rad). OpenSees is imported on first use.
@@ -21,22 +21,16 @@ base axes, SI (N, N·m; m, rad). OpenSees is imported on first use.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .machines.upr_pru.design import Design
 from .errors import InputError, SingularPoseError
-from .machines.upr_pru.kinematics import Assembly, assemble
+from .machines.upr_pru.kinematics import assemble
 from .core.screws import check_wrench
 
 INSTALL_HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
-#: Joint-axis frames (local x, local y') and the constrained local DOFs of each joint
-#: of each limb: (base-side joint, platform-side joint). DOFs 1–3 translations, 4–6 rotations.
-#: UPR: U at B (axes y, u: free 4, 5), R at A (about u: free 4). PRU: R at B (about y),
-#: U at A (axes y, u).
-JOINT_AXES = {
-    "upr": (("y", "u", (1, 2, 3, 6)), ("u", "y", (1, 2, 3, 5, 6))),
-    "pru": (("y", "u", (1, 2, 3, 5, 6)), ("y", "u", (1, 2, 3, 6))),
-}
 DEFAULT_PENALTY = 1e6
 
 
@@ -101,56 +95,13 @@ def _solve_static(ops) -> None:
                                 "pose away from the singular curves")
 
 
-def _pose_deformation(ops, design: Design, asm: Assembly, k: tuple, wrench: np.ndarray,
-                      elements: int, penalty: float) -> np.ndarray:
-    new_model(ops)
-    R, p = asm.R[k], asm.p[k]
-    axes = {"y": np.array([0.0, 1.0, 0.0]), "u": R[:, 0]}
-    E, G, area = design.E, design.G, design.area
-    shear = design.k_shear * area
-    k_t = penalty * E * area / design.l
-    k_r = penalty * E * design.inertia / design.l
-    ops.uniaxialMaterial("Elastic", 1, k_t)
-    ops.uniaxialMaterial("Elastic", 2, k_r)
-    o = 1
-    ops.node(o, *p)
-    tag = {"node": 1, "ele": 0, "transf": 0}
-
-    def node(x) -> int:
-        tag["node"] += 1
-        ops.node(tag["node"], *x)
-        return tag["node"]
-
-    def joint(n1: int, n2: int, spec) -> None:
-        x_ax, y_ax, dofs = spec
-        tag["ele"] += 1
-        ops.element("zeroLength", tag["ele"], n1, n2, "-mat", *[1 if d <= 3 else 2 for d in dofs],
-                    "-dir", *dofs, "-orient", *axes[x_ax], *axes[y_ax])
-
-    for i in range(4):
-        A, B = asm.A[k][i], asm.B[k][i]
-        base_joint, top_joint = JOINT_AXES["upr" if i < 2 else "pru"]
-        ground = node(B)
-        ops.fix(ground, 1, 1, 1, 1, 1, 1)
-        tag["transf"] += 1
-        ops.geomTransf("Linear", tag["transf"], *perpendicular(A - B))
-        chain = [node(B + (A - B) * j / elements) for j in range(elements + 1)]
-        for n1, n2 in zip(chain[:-1], chain[1:]):
-            tag["ele"] += 1
-            ops.element("ElasticTimoshenkoBeam", tag["ele"], n1, n2, E, G, area,
-                        design.polar_inertia, design.inertia, design.inertia, shear, shear,
-                        tag["transf"])
-        top = node(A)
-        ops.rigidLink("beam", o, top)                                  # rigid platform
-        joint(ground, chain[0], base_joint)
-        joint(chain[-1], top, top_joint)
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    ops.load(o, *wrench)
-    _solve_static(ops)
-    out = np.array(ops.nodeDisp(o), float)
-    ops.wipe()
-    return out
+@functools.lru_cache(maxsize=8)
+def _upr_pru_spec(design: Design):
+    """The generic FE input of the 2UPR–2PRU of ``design`` and its Manipulator (cached)."""
+    from .fea_generic import spec_of
+    from .machines.upr_pru.model import Manipulator
+    man = Manipulator(design)
+    return spec_of(man.mechanism), man
 
 
 def deformation(design, *args, **options) -> np.ndarray:
@@ -190,28 +141,20 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
         UnreachablePoseError: a pose is out of reach. SingularPoseError: the FE model
             cannot be solved. InputError: malformed pose, wrench or options.
     """
+    from .fea_generic import deformation_spec
     elements, penalty = check_options(elements, penalty)
     w = check_wrench(wrench)
-    asm = assemble(design, z, beta, gamma)
-    ops = opensees()
+    asm = assemble(design, z, beta, gamma)            # UnreachablePoseError names the limb
+    opensees()
+    spec, man = _upr_pru_spec(design)
+    q = man.configuration(z, beta, gamma)
     shape = np.broadcast_shapes(asm.shape, w.shape[:-1])
-    asm = _broadcast_assembly(asm, shape)
+    q = np.broadcast_to(q, shape + q.shape[-1:])
     w = np.broadcast_to(w, shape + (6,))
     out = np.empty(shape + (6,))
     for k in np.ndindex(*shape):
-        out[k] = _pose_deformation(ops, design, asm, k, w[k], elements, penalty)
+        out[k] = deformation_spec(spec, q[k], w[k], elements, penalty)
     return out
-
-
-def _broadcast_assembly(asm: Assembly, shape: tuple) -> Assembly:
-    if asm.shape == shape:
-        return asm
-    fields = {}
-    for name in ("z", "beta", "gamma", "R", "p", "A", "B", "q", "joints", "link_length",
-                 "reachable", "margin"):
-        v = getattr(asm, name)
-        fields[name] = np.broadcast_to(v, shape + v.shape[asm.z.ndim:])
-    return Assembly(**fields)
 
 
 def relative_errors(D, D_ref, length: float | None = None) -> tuple[float, float]:

@@ -22,6 +22,7 @@ from .machines.upr_pru.design import Design
 from .errors import InputError
 from .machines.upr_pru.kinematics import random_reachable_poses
 from .report import COMPONENTS, TO_PAPER
+from .validate_gallery import gallery_section, gallery_table  # noqa: F401  (every machine: report)
 #: Mattiasson (1981), tip-loaded elastica at P·L²/(E·I) = 1: horizontal shortening u/L,
 #: deflection v/L, tip rotation (rad).
 MATTIASSON_1 = (0.05643, 0.30172, 0.46135)

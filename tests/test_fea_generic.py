@@ -417,4 +417,16 @@ def test_validate_cli_machine(capsys):
     from pmstiff.cli import main
     assert main(["validate", "--fea", "--machine", "3-prs", "--poses", "1"]) == 0
     out = capsys.readouterr().out
-    assert "| 3-prs | gallery | 1 |" in out
+    assert "| 3-prs | gallery | 1 |" in out and "penalty error c" in out
+
+
+def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
+    import sys
+    from pmstiff.cli import main
+    from pmstiff.validate import gallery_section
+    monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
+    monkeypatch.setitem(sys.modules, "openseespy", None)
+    sec = gallery_section()
+    assert "skipped" in sec.title and "pip install 'pmstiff[fea]'" in sec.summary[0]
+    assert main(["validate", "--machine", "delta"]) == 2
+    assert capsys.readouterr().err.startswith("pmstiff: error: the FE checks need openseespy")

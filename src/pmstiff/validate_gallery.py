@@ -98,7 +98,8 @@ def compare(mech, count: int = 3, seed: int = 0, elements: int | None = None) ->
 
     Returns:
         ``{"name", "poses", "error", "errors" (count,), "time_fe", "time_engine" (s per pose),
-        "fe" (count, 6), "engine" (count, 6)}``; errors are the larger of the translation and
+        "fe" (count, 6), "engine" (count, 6), "penalty_coefficient" c}``: the joint penalty's
+        error ≈ c/penalty, measured at penalties 1e3 and 1e4 on the first pose; errors are the larger of the translation and
         rotation relative errors (:func:`pmstiff.fea.relative_errors`, translation relative
         to max(‖δt‖, ℓ·‖δθ‖), ℓ the machine's length scale).
 
@@ -106,7 +107,7 @@ def compare(mech, count: int = 3, seed: int = 0, elements: int | None = None) ->
         ImportError: openseespy missing. ConvergenceError: no configurations. DesignError.
     """
     from .fea import relative_errors
-    from .fea_generic import DEFAULT_ELEMENTS, deformation
+    from .fea_generic import DEFAULT_ELEMENTS, deformation, penalty_study, spec_of
     elements = DEFAULT_ELEMENTS if elements is None else elements
     qs = random_configurations(mech, count, seed)
     w = np.random.default_rng([seed, 7]).uniform(-100.0, 100.0, (count, 6))
@@ -119,9 +120,11 @@ def compare(mech, count: int = 3, seed: int = 0, elements: int | None = None) ->
         tf.append(time.perf_counter() - t1)
         te.append(t1 - t0)
     errs = np.array([max(relative_errors(a, b, length=mech.length_scale)) for a, b in zip(fe, en)])
+    study = penalty_study(spec_of(mech), qs[0], w[0], en[0], penalties=(1e3, 1e4),
+                          elements=elements, length=mech.length_scale)
     return {"name": mech.name, "poses": count, "error": float(errs.max()), "errors": errs,
             "time_fe": float(np.median(tf)), "time_engine": float(np.median(te)),
-            "fe": np.array(fe), "engine": np.array(en)}
+            "fe": np.array(fe), "engine": np.array(en), "penalty_coefficient": study["coefficient"]}
 
 
 def gallery_table(count: int = 3, seed: int = 0, machines=None, variants: bool = True) -> list[dict]:
@@ -160,10 +163,10 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
              "Error: the larger of ‖ΔD‖/‖D‖ for translation (relative to max(‖δt‖, ℓ‖δθ‖)) and "
              "rotation.", ""]
     body = [(r["machine"], r["variant"] or "gallery", r["poses"], f"{r['error']:.1e}",
-             f"{BOUND:.0e}", f"{1e3 * r['time_engine']:.1f}", f"{1e3 * r['time_fe']:.1f}")
-            for r in rows]
+             f"{BOUND:.0e}", f"{r['penalty_coefficient']:.2g}", f"{1e3 * r['time_engine']:.1f}",
+             f"{1e3 * r['time_fe']:.1f}") for r in rows]
     lines += _table(("machine", "description", "poses", "largest error", "bound",
-                     "engine ms/pose", "FE ms/pose"), body)
+                     "penalty error c (≈ c/penalty)", "engine ms/pose", "FE ms/pose"), body)
     lines += ["", "Variants: *stepped* members (a tube d 50 × t 4 mm for 120 mm, a 40 × 25 mm "
               "rectangle for 120 mm, then the rod); *compliant*: bearing stiffness "
               "(4e8, 4e8, 9e8 N/m; 3e5, 3e5 N·m/rad, rigid about z) on every passive base joint "

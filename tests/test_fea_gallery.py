@@ -1,0 +1,117 @@
+"""The generic FE models (pmstiff.fea_generic, fea_generic_nonlinear) against the generic engine
+on every gallery machine and its variants, the corotational load sweep, and the CLI."""
+
+import numpy as np
+import pytest
+
+from tests.conftest import require_module
+
+HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
+
+
+def ops():
+    return require_module("openseespy.opensees", HINT)
+
+
+# -- against the generic engine on every gallery machine and the variants -----------------------
+
+def _jobs():
+    from pmstiff import gallery
+    from pmstiff.validate_gallery import VARIANTS
+    return [(n, None) for n in gallery.names()] + [(n, k) for k, ns in VARIANTS.items() for n in ns]
+
+
+@pytest.mark.parametrize("name,kind", _jobs())
+def test_fe_matches_engine(name, kind):
+    ops()
+    from pmstiff.validate_gallery import compare, variant
+    mech = variant(name, kind)
+    row = compare(mech, count=2, seed=3)
+    print(f"{name} ({kind or 'gallery'}): FE vs engine {row['error']:.2e} at {row['poses']} poses")
+    assert row["error"] <= 1e-4
+    assert np.all(np.abs(row["engine"]).max(axis=1) > 0)
+    if kind is not None:
+        # the variant really changes the machine: the plain description deforms otherwise
+        from pmstiff.validate_gallery import random_configurations
+        q = random_configurations(mech, 1, seed=3)[0]
+        w = np.array([50.0, -20.0, 80.0, 5.0, 8.0, -3.0])
+        plain = variant(name).deformation(q, w)
+        assert np.linalg.norm(mech.deformation(q, w) - plain) > 0.01 * np.linalg.norm(plain)
+
+
+def test_mechanism_dispatch_batch_and_scalar():
+    ops()
+    from pmstiff import fea
+    from pmstiff.validate_gallery import random_configurations, variant
+    mech = variant("3-rps")
+    qs = np.array(random_configurations(mech, 2, seed=1))
+    w = np.array([[10.0, 20.0, -30.0, 1.0, 2.0, 3.0], [-5.0, 0.0, 40.0, 0.0, -2.0, 1.0]])
+    D = fea.deformation(mech, qs, w)
+    assert D.shape == (2, 6)
+    np.testing.assert_allclose(fea.deformation(mech, qs[1], w[1]), D[1], rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(D, mech.deformation(qs, w), rtol=1e-4, atol=1e-4 * np.abs(D).max())
+    with pytest.raises(Exception, match="expected"):
+        fea.deformation(mech, qs[0][:-1], w[0])
+
+
+def test_corotational_linear_limit_and_sweep():
+    ops()
+    from pmstiff.fea import relative_errors
+    from pmstiff.fea_generic import spec_of
+    from pmstiff.fea_generic_nonlinear import deformation_path
+    from pmstiff.validate_gallery import nonlinear_study, variant
+    mech = variant("3-rps")
+    q = mech.home
+    w = np.array([300.0, -100.0, 800.0, 40.0, 60.0, -20.0])
+    small = deformation_path(spec_of(mech), q, 1e-6 * w, (1.0,))
+    err = max(relative_errors(small["D"][0] / 1e-6, mech.deformation(q, w), length=mech.length_scale))
+    print(f"3-RPS corotational FE in the linear limit vs engine: {err:.2e}")
+    assert err < 3e-4                             # stiff/soft factors 1e5/1e-5
+    st = nonlinear_study(mech, factors=(0.1, 1.0))
+    assert st["converged"]
+    # geometric nonlinearity is first order in the load: the error grows ≈ tenfold
+    ratio = st["err_max"][1] / st["err_max"][0]
+    assert 7 < ratio < 13, ratio
+    assert 0.001 < st["err_max"][1] < 0.1
+
+
+def test_corotational_matches_upr_pru_specific_model():
+    """Two corotational models built independently (this one from the description, fea_nonlinear
+    from the 2UPR–2PRU's geometry) at 30 % of Table 2 case 4, where the linear model is ~10 % off."""
+    ops()
+    from pmstiff import Design
+    from pmstiff.fea import relative_errors
+    from pmstiff.fea_generic_nonlinear import deformation
+    from pmstiff.fea_nonlinear import deformation as specific
+    from pmstiff.machines.upr_pru.model import Manipulator
+    from pmstiff.validate import table2_poses
+    c = table2_poses()[3]
+    mech = Manipulator().mechanism
+    q = mech.assemble(task={"z": c["z"], "ry": c["beta"], "rx": c["gamma"]})
+    a = deformation(mech, q, 0.3 * c["wrench"])
+    b = specific(Design(), c["z"], c["beta"], c["gamma"], 0.3 * c["wrench"], elements=4,
+                 stiff=1e5, soft=1e-5)
+    err = max(relative_errors(a, b))
+    print(f"generic vs 2UPR–2PRU corotational FE at 0.3 × case 4: {err:.2e}")
+    assert err < 1e-3
+    assert max(relative_errors(0.3 * mech.deformation(q, c["wrench"]), b)) > 0.03
+
+
+def test_validate_cli_machine(capsys):
+    ops()
+    from pmstiff.cli import main
+    assert main(["validate", "--fea", "--machine", "3-prs", "--poses", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| 3-prs | gallery | 1 |" in out and "penalty error c" in out
+
+
+def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
+    import sys
+    from pmstiff.cli import main
+    from pmstiff.validate import gallery_section
+    monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
+    monkeypatch.setitem(sys.modules, "openseespy", None)
+    sec = gallery_section()
+    assert "skipped" in sec.title and "pip install 'pmstiff[fea]'" in sec.summary[0]
+    assert main(["validate", "--machine", "delta"]) == 2
+    assert capsys.readouterr().err.startswith("pmstiff: error: the FE checks need openseespy")

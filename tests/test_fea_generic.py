@@ -52,7 +52,8 @@ def beam_compliance(L, seg):
 
 def solve(spec, q, w, **kw):
     from pmstiff.fea_generic import deformation_spec
-    return deformation_spec(spec, np.zeros(spec.model.nq) if q is None else q, w, **kw)
+    import pinocchio as pin
+    return deformation_spec(spec, pin.neutral(spec.model) if q is None else q, w, **kw)
 
 
 def cantilever_spec(segments, section_y=None, actuator=None, bearing=None, kind="prismatic"):
@@ -184,9 +185,11 @@ def test_compliant_actuator_and_bearing_springs():
         solve(spec, None, w)
 
 
-def tripod_spec(h=0.6, r=0.4, d=0.02):
+def tripod_spec(h=0.6, r=0.4, d=0.02, rebuilt=False):
     """Three U–P–S legs from base points at radius r to one apex at height h: leg 1 carries the
-    apex body through a spherical joint made of three revolutes; legs 2, 3 close on it in 3d."""
+    apex body through a spherical joint made of three revolutes; legs 2, 3 close on it in 3d.
+    ``rebuilt``: each U one joint rebuilt as UJOINT_XY and the S one joint rebuilt as SPHERICAL
+    (docs/format.md 2.2), instead of chains of revolutes."""
     from pmstiff.fea_layout import FrameSpec, MemberSpec, Segment
     body, members, closures = "", [], []
     A = np.pi * d**2 / 4
@@ -209,19 +212,29 @@ def tripod_spec(h=0.6, r=0.4, d=0.02):
         from scipy.spatial.transform import Rotation
         rpy = Rotation.from_matrix(Rl).as_euler("xyz")
         n = f"l{i}"
-        body += (joint(f"{n}_u1", "revolute", "base", f"{n}_y", xyz=b, axis=(1, 0, 0), rpy=rpy)
-                 + link(f"{n}_y") + joint(f"{n}_u2", "revolute", f"{n}_y", f"{n}_low", axis=(0, 1, 0))
-                 + link(f"{n}_low") + link(f"{n}_foot", (0, 0, 0), f"{n}_low")
+        if rebuilt:
+            body += joint(f"{n}_u", "revolute", "base", f"{n}_low", xyz=b, rpy=rpy)
+        else:
+            body += (joint(f"{n}_u1", "revolute", "base", f"{n}_y", xyz=b, axis=(1, 0, 0), rpy=rpy)
+                     + link(f"{n}_y")
+                     + joint(f"{n}_u2", "revolute", f"{n}_y", f"{n}_low", axis=(0, 1, 0)))
+        body += (link(f"{n}_low") + link(f"{n}_foot", (0, 0, 0), f"{n}_low")
                  + joint(f"{n}_p", "prismatic", f"{n}_low", f"{n}_up", axis=(0, 0, 1))
                  + link(f"{n}_up") + link(f"{n}_tip", (0, 0, L), f"{n}_up"))
         members.append(MemberSpec(n, f"{n}_foot", f"{n}_tip", (seg,)))
         if i:
             closures.append((f"{n}_tip", "apex", "3d"))
-    body += (joint("s1", "revolute", "l0_up", "s_a", xyz=(0, 0, np.linalg.norm(apex - [0.4, 0, 0])),
-                   axis=(1, 0, 0)) + link("s_a")
-             + joint("s2", "revolute", "s_a", "s_b", axis=(0, 1, 0)) + link("s_b")
-             + joint("s3", "revolute", "s_b", "apex", axis=(0, 0, 1)) + link("apex"))
-    m = model(urdf(body))
+    top = (0, 0, np.linalg.norm(apex - [r, 0, 0]))
+    if rebuilt:
+        from pmstiff.core.model import build_model
+        body += joint("s", "revolute", "l0_up", "apex", xyz=top) + link("apex")
+        kinds = (("s", "SPHERICAL"),) + tuple((f"l{i}_u", "UJOINT_XY") for i in range(3))
+        m = build_model(urdf(body), kinds, "tripod")
+    else:
+        body += (joint("s1", "revolute", "l0_up", "s_a", xyz=top, axis=(1, 0, 0)) + link("s_a")
+                 + joint("s2", "revolute", "s_a", "s_b", axis=(0, 1, 0)) + link("s_b")
+                 + joint("s3", "revolute", "s_b", "apex", axis=(0, 0, 1)) + link("apex"))
+        m = model(urdf(body))
     spec = FrameSpec(m, "apex", tuple(closures), ("l0_p", "l1_p", "l2_p"), tuple(members))
     K = sum(E * A / L * np.outer(u, u) for u, L in lines)
     return spec, K
@@ -230,11 +243,13 @@ def tripod_spec(h=0.6, r=0.4, d=0.02):
 def test_tripod_truss_closed_form():
     """Three bars between spherical joints: K = Σ E·A/L·u·uᵀ at the apex (a 3-D truss)."""
     ops()
-    spec, K = tripod_spec()
-    for f in (np.array([100.0, 0, 0]), np.array([0, 50.0, -80.0])):
-        D = solve(spec, None, np.concatenate([f, np.zeros(3)]))
-        ref = np.linalg.solve(K, f)
-        np.testing.assert_allclose(D[:3], ref, rtol=1e-5, atol=1e-5 * np.abs(ref).max())
+    for rebuilt in (False, True):
+        spec, K = tripod_spec(rebuilt=rebuilt)
+        assert spec.model.nq == (13 if rebuilt else 12)      # a quaternion, 3 universal joints
+        for f in (np.array([100.0, 0, 0]), np.array([0, 50.0, -80.0])):
+            D = solve(spec, None, np.concatenate([f, np.zeros(3)]))
+            ref = np.linalg.solve(K, f)
+            np.testing.assert_allclose(D[:3], ref, rtol=1e-5, atol=1e-5 * np.abs(ref).max())
 
 
 def test_penalty_error_is_first_order():

@@ -7,7 +7,8 @@ poses, beside the paper's ANSYS values. Nonlinear: the corotational model
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
 
 Dicts carry SI values (m, rad, N, N·m, s); the Markdown tables print paper units
-(mm, rad, N, N·m). ``pmstiff validate [--fea] [--nonlinear]`` prints the tables.
+(mm, rad, N, N·m). ``pmstiff validate [--fea] [--nonlinear]`` prints the tables; with
+``--machine NAME|all`` the gallery machines' checks (:mod:`pmstiff.validate_gallery`).
 """
 
 from __future__ import annotations

@@ -26,12 +26,14 @@ Install with ``pip install 'pmstiff[sections]'``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
+from .elastic import Section
 
 _HINT = "polygon sections need sectionproperties: pip install 'pmstiff[sections]'"
 #: |I_yz| above this fraction of (I_y + I_z) means the axes are not principal.
@@ -185,3 +187,64 @@ def explicit_from_polygon(spec: dict, nu: float = 0.3) -> dict:
     props = polygon_section(spec["points"], spec.get("holes", ()), nu=nu,
                             mesh_size=spec.get("mesh_size"))
     return props.explicit(spec.get("shear_coefficient"))
+
+
+def _key(ring) -> tuple:
+    return tuple((float(y), float(z)) for y, z in ring)
+
+
+@functools.lru_cache(maxsize=64)
+def _cached(points: tuple, holes: tuple, nu: float, mesh_size) -> PolygonSection:
+    return polygon_section(points, holes, nu=nu, mesh_size=mesh_size)
+
+
+@dataclass(frozen=True)
+class PolygonBeamSection(Section):
+    """A polygonal :class:`~pmstiff.core.elastic.Section`: ``dims`` holds the points, holes and
+    mesh size; without given ``ky``/``kz`` the shear coefficients come from the warping solution
+    at the member's ν (solved once per ν)."""
+
+    def shear_coefficients(self, nu: float) -> tuple[float, float]:
+        if self.ky is not None and self.kz is not None:
+            return (self.ky, self.kz)
+        d = dict(self.dims)
+        p = _cached(d["points"], d["holes"], float(nu), d["mesh_size"])
+        return (p.ky, p.kz)
+
+
+def section_from_polygon(spec: dict, where: str = "polygon section") -> PolygonBeamSection:
+    """A ``shape: polygon`` mapping as the engine's :class:`pmstiff.core.elastic.Section`.
+
+    The hook for :func:`pmstiff.core.elastic.make_section`:
+    ``if spec.get("shape") == "polygon": return section_from_polygon(spec, where)``.
+    Area, inertias and J come from one ``sectionproperties`` run; the shear coefficients,
+    which depend on the material's ν, are solved when the member asks for them
+    (``shear_coefficients(nu)``), unless ``shear_coefficient`` is given.
+
+    Raises:
+        InputError: as :func:`explicit_from_polygon`, the message starting with ``where``.
+    """
+    try:
+        if not isinstance(spec, dict) or spec.get("shape") != "polygon":
+            raise InputError(f"got {spec!r}; expected a mapping with shape: polygon")
+        unknown = sorted(set(spec) - POLYGON_KEYS)
+        if unknown:
+            raise InputError(f"unknown key(s) {unknown}; expected some of {sorted(POLYGON_KEYS)}")
+        if "points" not in spec:
+            raise InputError("no points; expected points: [[y, z], ...] (m)")
+        points = _key(_ring("points", spec["points"]))
+        holes = tuple(_key(_ring(f"holes[{k}]", h)) for k, h in enumerate(spec.get("holes") or ()))
+        mesh = spec.get("mesh_size")
+        if mesh is not None and not (isinstance(mesh, (int, float)) and mesh > 0):
+            raise InputError(f"mesh_size = {mesh!r}: expected a triangle area > 0 (m^2)")
+        mesh = None if mesh is None else float(mesh)
+        k = spec.get("shear_coefficient")
+        if k is not None and not (isinstance(k, (int, float)) and 0 < k <= 1):
+            raise InputError(f"shear_coefficient = {k!r}: expected 0 < k <= 1")
+        explicit = _cached(points, holes, 0.3, mesh).explicit(None if k is None else float(k))
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    given = None if k is None else float(k)
+    dims = (("points", points), ("holes", holes), ("mesh_size", mesh))
+    return PolygonBeamSection("polygon", explicit["A"], explicit["Iy"], explicit["Iz"], explicit["J"],
+                              given, given, dims)

@@ -1,0 +1,278 @@
+"""The paper's idealisation error: what realistic joint and actuator compliances do to the 2UPR–2PRU.
+
+The paper takes every joint and actuator as rigid. :mod:`pmstiff.machines.upr_pru.realistic`
+gives them catalogue-style stiffness (ball-screw drives, bearing pairs, U-joint crosses, linear
+guides; assumed values in docs/compliance.md). This module adds them to the machine's own
+description (its URDF and YAML, with ``elastic: {joints, actuators}``), loads it as a
+:class:`pmstiff.Mechanism` and compares:
+
+* D_M at the paper's Table 2 cases (from :func:`pmstiff.data.paper_tables`), rigid joints and
+  actuators against actuators only, joints only and both;
+* κ over the Fig. 8 map (z = 600 mm, its seven loads). The map uses the closed-form screw view
+  (:mod:`pmstiff.machines.upr_pru.compliant`, vectorised); the generic engine is run at sample
+  poses of the map and the largest difference between the two is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from . import data
+from .core.conditioning import is_singular
+from .machines.upr_pru import compliant
+from .machines.upr_pru.kinematics import assemble
+from .machines.upr_pru.realistic import (Compliances, actuator_stiffness, elastic_block,
+                                         joint_stiffness, stroke_range_note)
+
+VARIANTS = ("ideal", "actuators", "joints", "both")
+_LABEL = {"ideal": "paper (rigid joints and actuators)", "actuators": "compliant actuators",
+          "joints": "compliant joints", "both": "both"}
+_UNITS = ("mm", "mm", "mm", "rad", "rad", "rad")
+_NAMES = ("δx", "δy", "δz", "δθ", "δφ", "δψ")
+
+
+def compliant_mechanism(manip, pose, c: Compliances = Compliances(), joints: bool = True,
+                        actuators: bool = True):
+    """The machine's description with ``elastic: {joints, actuators}`` at ``pose`` = (z, β, γ).
+
+    The actuator stiffness depends on the stroke, so the description is for one pose.
+
+    Returns:
+        (:class:`pmstiff.Mechanism`, q) with q the pose's configuration.
+    """
+    from .core.mechanism import Mechanism
+    z, beta, gamma = pose
+    asm = assemble(manip.design, z, beta, gamma)
+    sidecar = yaml.safe_load(manip.closures_text)
+    block = elastic_block(manip.design, asm.q, c, joints=joints, actuators=actuators,
+                          pru_stroke=_stroke(manip))
+    if block:
+        sidecar["elastic"] = block
+    text = yaml.safe_dump(sidecar, sort_keys=False)
+    mech = Mechanism.from_texts(manip.urdf_text, text, source="2upr2pru + realistic compliances")
+    return mech, manip.configuration(z, beta, gamma)
+
+
+def _stroke(manip) -> tuple[float, float]:
+    from .machines.upr_pru.urdf import joint_limits
+    return joint_limits(manip.design)["pru3_p"]
+
+
+def _closed_form(manip, z, beta, gamma, variant: str, c: Compliances, stroke):
+    joints = joint_stiffness(c) if variant in ("joints", "both") else None
+    acts = None
+    if variant in ("actuators", "both"):
+        acts = actuator_stiffness(manip.design, assemble(manip.design, z, beta, gamma).q, c, stroke)
+    return compliant.stiffness(manip.design, z, beta, gamma, joints, acts)
+
+
+@dataclass(frozen=True)
+class Table2Case:
+    """D_M of one Table 2 case under each variant (m, rad), by the engine and the closed form.
+
+    Attributes:
+        case: Table 2 case number. pose: (z m, β rad, γ rad). wrench: (6,) N, N·m.
+        engine: ``{variant: (6,)}`` D_M from the generic engine.
+        closed_form: ``{variant: (6,)}`` D_M from the screw view.
+    """
+
+    case: int
+    pose: tuple[float, float, float]
+    wrench: np.ndarray
+    engine: dict
+    closed_form: dict
+
+
+def table2(manip, c: Compliances = Compliances()) -> list[Table2Case]:
+    """D_M at the paper's Table 2 cases under the four variants (engine and closed form)."""
+    stroke = _stroke(manip)
+    out = []
+    for case in data.paper_tables()["table2_cases"]:
+        pose = (case["z"] / 1e3, float(case["beta"]), float(case["gamma"]))
+        w = np.asarray(case["wrench"], float)
+        eng, cf = {}, {}
+        for v in VARIANTS:
+            mech, q = compliant_mechanism(manip, pose, c, joints=v in ("joints", "both"),
+                                          actuators=v in ("actuators", "both"))
+            eng[v] = np.asarray(mech.deformation(q, w), float).reshape(6)
+            K = _closed_form(manip, *pose, v, c, stroke)
+            cf[v] = np.linalg.solve(K, w)
+        out.append(Table2Case(int(case["case"]), pose, w, eng, cf))
+    return out
+
+
+@dataclass(frozen=True)
+class KappaMaps:
+    """κ over β, γ at one height for the Fig. 8 loads.
+
+    Attributes:
+        z: height (m). beta_deg, gamma_deg: ``(nb,)``, ``(ng,)`` grid axes (deg).
+        loads: ``{key: (6,)}`` the paper's Fig. 8 loads (N, N·m).
+        kappa: ``{variant: {key: (nb, ng)}}`` (J⁻¹), NaN where out of reach or singular.
+        engine_check: largest relative difference of K_M (norm) between the engine and the
+            closed form at the sample poses, per variant.
+        samples: the sample poses (z, β, γ) of that check.
+    """
+
+    z: float
+    beta_deg: np.ndarray
+    gamma_deg: np.ndarray
+    loads: dict
+    kappa: dict
+    engine_check: dict
+    samples: tuple
+
+
+def kappa_maps(manip, c: Compliances = Compliances(), step_deg: float = 1.0,
+               limit_deg: float = 40.0, samples: int = 6) -> KappaMaps:
+    """κ over the Fig. 8 map for the four variants; the engine checked at ``samples`` poses."""
+    f8 = data.paper_tables()["figure8_loads"]
+    z = f8["z"] / 1e3
+    loads = {k: np.asarray(f8[k], float) for k in "abcdefg"}
+    n = int(round(2 * limit_deg / step_deg)) + 1
+    bd = gd = np.linspace(-limit_deg, limit_deg, n)
+    B, G = np.meshgrid(np.radians(bd), np.radians(gd), indexing="ij")
+    asm = assemble(manip.design, z, B, G, on_unreachable="nan")
+    ok = asm.reachable & (asm.margin > 0).all(-1)
+    stroke = _stroke(manip)
+    kappa = {}
+    for v in VARIANTS:
+        K = np.full(B.shape + (6, 6), np.nan)
+        K[ok] = _closed_form(manip, z, B[ok], G[ok], v, c, stroke)
+        valid = ok.copy()
+        valid[ok] = ~is_singular(K[ok])
+        kappa[v] = {}
+        for key, w in loads.items():
+            k = np.full(B.shape, np.nan)
+            D = np.linalg.solve(K[valid], np.broadcast_to(w, (int(valid.sum()), 6))[..., None])[..., 0]
+            k[valid] = 1.0 / (D @ w)
+            kappa[v][key] = k
+    # The engine at sample poses spread over the reachable map.
+    rng = np.random.default_rng(8)
+    idx = np.argwhere(ok)
+    picks = idx[rng.choice(len(idx), size=min(samples, len(idx)), replace=False)]
+    poses = tuple((z, float(B[i, j]), float(G[i, j])) for i, j in picks)
+    check = {}
+    for v in VARIANTS:
+        worst = 0.0
+        for pose in poses:
+            mech, q = compliant_mechanism(manip, pose, c, joints=v in ("joints", "both"),
+                                          actuators=v in ("actuators", "both"))
+            Ke = np.asarray(mech.stiffness(q), float).reshape(6, 6)
+            Kc = _closed_form(manip, *pose, v, c, stroke)
+            worst = max(worst, float(np.linalg.norm(Ke - Kc) / np.linalg.norm(Kc)))
+        check[v] = worst
+    return KappaMaps(z, bd, gd, loads, kappa, check, poses)
+
+
+def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
+    """κ(realistic)/κ(paper) over β, γ for one Fig. 8 load: three panels (actuators, joints, both)."""
+    from .plots import _pyplot
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
+    step = maps.beta_deg[1] - maps.beta_deg[0]
+    extent = (maps.beta_deg[0] - step / 2, maps.beta_deg[-1] + step / 2,
+              maps.gamma_deg[0] - step / 2, maps.gamma_deg[-1] + step / 2)
+    ratios = {v: maps.kappa[v][load] / maps.kappa["ideal"][load] for v in VARIANTS[1:]}
+    finite = np.concatenate([r[np.isfinite(r)] for r in ratios.values()])
+    lo, hi = float(finite.min()), float(finite.max())
+    for ax, v in zip(axes, VARIANTS[1:]):
+        ax.set_facecolor("0.85")
+        im = ax.imshow(np.ma.masked_invalid(ratios[v]).T, origin="lower", extent=extent, aspect="auto",
+                       cmap="magma", vmin=lo, vmax=hi, interpolation="nearest")
+        ax.set_title(f"{_LABEL[v]}", fontsize=10)
+        ax.set_xlabel("β (deg)")
+    axes[0].set_ylabel("γ (deg)")
+    cb = fig.colorbar(im, ax=axes, shrink=0.9)
+    cb.set_label("κ / κ(paper)")
+    w = maps.loads[load]
+    fig.suptitle(f"Idealisation error at z = {1e3 * maps.z:g} mm, Fig. 8{load} load W_M = "
+                 f"[{', '.join(f'{x:g}' for x in w[:3])}] N, [{', '.join(f'{x:g}' for x in w[3:])}] N·m "
+                 "(grey: out of reach or singular)", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), step_deg: float = 1.0):
+    """The report section "The paper's idealisation error" (numbers and one figure).
+
+    Args:
+        out_dir: where the figure is written.
+        manip: the Table 1 :class:`~pmstiff.machines.upr_pru.model.Manipulator` (default).
+        c: the assumed compliances. step_deg: map grid step (deg).
+
+    Returns:
+        :class:`pmstiff.report.Section`.
+    """
+    from .machines.upr_pru.model import Manipulator
+    from .report import Section
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    manip = Manipulator() if manip is None else manip
+    sec = Section("The paper's idealisation error: joint and actuator compliances")
+    cases = table2(manip, c)
+    maps = kappa_maps(manip, c, step_deg=step_deg)
+    fig = ratio_figure(maps, out / "idealisation_kappa_ratio.png")
+    sec.files.append(fig)
+    rv = c.revolute
+    cr = c.cross
+    sec.lines += [
+        "The paper takes every joint and actuator as rigid. Here each gets catalogue-style stiffness; "
+        "the values are assumed (typical sizes for this machine, docs/compliance.md):", "",
+        f"- drives: {stroke_range_note(manip.design, c)}; nut {c.nut / 1e6:g} N/µm, support bearings "
+        f"{c.support / 1e6:g} N/µm (catalogue formula, pmstiff.core.actuators);",
+        f"- R joints: bearing pair k_r = {rv.k_radial / 1e6:g} N/µm, k_a = {rv.k_axial / 1e6:g} N/µm each, "
+        f"spacing {rv.spacing * 1e3:g} mm ({rv.arrangement});",
+        f"- U joints: each revolute of the cross on k_r = {cr.k_radial / 1e6:g} N/µm, thrust "
+        f"{cr.k_axial / 1e6:g} N/µm ({cr.arrangement}), span {cr.spacing * 1e3:g} mm;",
+        f"- PRU linear guides: 4 carriages, {c.guide_normal / 1e6:g} N/µm normal, "
+        f"{c.guide_lateral / 1e6:g} N/µm lateral, rails {c.guide_rail_gap * 1e3:g} mm and carriages "
+        f"{c.guide_carriage_gap * 1e3:g} mm apart.", "",
+        "Computed with the generic engine on the machine's description with `elastic: {joints, actuators}` "
+        "added (pmstiff.Mechanism); the closed-form screw view (machines/upr_pru/compliant.py) agrees to "
+        f"{max(max(np.max(np.abs(t.engine[v] - t.closed_form[v]) / np.max(np.abs(t.closed_form[v]))) for v in VARIANTS) for t in cases):.1e} "
+        "(relative, largest over the Table 2 D_M).", "",
+        "**D_M at the paper's Table 2 cases** (mm and rad; ratio to the paper's rigid-joint model):", "",
+        "| case | component | paper model | compliant actuators | ratio | compliant joints | ratio | both | ratio |",
+        "|---|---|---|---|---|---|---|---|---|"]
+    for t in cases:
+        for i in range(6):
+            scale = 1e3 if i < 3 else 1.0
+            ideal = t.engine["ideal"][i] * scale
+            cells = [f"{ideal:.4g}"]
+            for v in VARIANTS[1:]:
+                val = t.engine[v][i] * scale
+                ratio = val / ideal if abs(ideal) > 1e-9 * np.max(np.abs(t.engine["ideal"] * 1e3)) else None
+                cells += [f"{val:.4g}", "/" if ratio is None else f"{ratio:.3g}"]
+            sec.lines.append(f"| {t.case} | {_NAMES[i]} ({_UNITS[i]}) | " + " | ".join(cells) + " |")
+    sec.lines += ["", f"**κ over the Fig. 8 map** (z = {1e3 * maps.z:g} mm, β, γ ∈ [−40°, 40°] in "
+                  f"{step_deg:g}° steps, singular and unreachable poses left out): median and range of "
+                  "κ/κ(paper) per load.", "",
+                  "| load | W_M (N, N·m) | κ(paper) median (J⁻¹) | actuators | joints | both |",
+                  "|---|---|---|---|---|---|"]
+    summary_both = {}
+    for key, w in maps.loads.items():
+        ideal = maps.kappa["ideal"][key]
+        cells = []
+        for v in VARIANTS[1:]:
+            r = maps.kappa[v][key] / ideal
+            r = r[np.isfinite(r)]
+            cells.append(f"{np.median(r):.3g} ({r.min():.3g}–{r.max():.3g})")
+            if v == "both":
+                summary_both[key] = float(np.median(r))
+        sec.lines.append(f"| {key} | {[float(x) for x in w]} | {np.nanmedian(ideal):.4g} | " + " | ".join(cells) + " |")
+    sec.lines += ["", f"The engine's K_M at {len(maps.samples)} sample poses of the map against the closed "
+                  "form: largest relative difference " + ", ".join(f"{v} {maps.engine_check[v]:.1e}"
+                                                                   for v in VARIANTS) + ".", "",
+                  f"![κ ratio]({fig.name})", ""]
+    case1 = cases[0]
+    dz = case1.engine["both"][2] / case1.engine["ideal"][2]
+    sec.summary.append(f"Idealisation error: Table 2 case 1 δz x{dz:.3g} with realistic joints and "
+                       f"drives; Fig. 8g median κ ratio {summary_both['g']:.3g}")
+    return sec

@@ -335,3 +335,67 @@ def test_polygon_not_principal_names_the_angle_and_the_turn_works():
         explicit_from_polygon({"shape": "polygon", "points": angle.tolist(), "hole": []})
     with pytest.raises(InputError, match="not valid"):
         polygon_section([[0, 0], [1, 1], [1, 0], [0, 1]])          # a bow tie
+
+
+# -- the 2UPR–2PRU with realistic compliances: closed-form screw view, FE, the engine --------------
+@pytest.fixture(scope="module")
+def manip():
+    import pmstiff
+    return pmstiff.Manipulator()
+
+
+def test_screw_view_without_compliances_is_the_paper_model(manip):
+    from pmstiff.machines.upr_pru import compliant, stiffness
+    z, b, g = np.array([0.5, 0.6, 0.7]), np.array([0.3, -0.2, 0.1]), np.array([-0.25, 0.35, 0.0])
+    K = compliant.stiffness(manip.design, z, b, g)
+    K_ref = stiffness.evaluate(manip.design, z, b, g).K_M
+    assert np.allclose(K, K_ref, rtol=1e-12, atol=1e-12 * np.abs(K_ref).max())
+
+
+def test_joint_frames_are_pinocchio_placements(manip):
+    import pinocchio as pin
+    from pmstiff.machines.upr_pru import compliant
+    from pmstiff.machines.upr_pru.kinematics import assemble
+    pose = (0.62, 0.31, -0.27)
+    model = manip.mechanism.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, manip.configuration(*pose))
+    frames = compliant.joint_frames(assemble(manip.design, *pose))
+    assert len(frames) == 16
+    for name, (R, p) in frames.items():
+        M = data.oMi[model.getJointId(name)]
+        assert np.allclose(M.rotation, R, atol=1e-12) and np.allclose(M.translation, p, atol=1e-12), name
+
+
+def test_one_u_joint_matrix_equals_its_two_revolutes_in_series(manip):
+    # The cross as two bearing pairs on u1 and u2, or as one 6x6 on u2 (its first axis seen
+    # from u2's frame turned by -θ2 about x): the same K_M.
+    from pmstiff.machines.upr_pru import compliant
+    from pmstiff.machines.upr_pru.kinematics import assemble
+    pose = (0.6, 0.25, 0.3)
+    theta2 = float(assemble(manip.design, *pose).joints[0, 1])
+    pair = BearingPair(1.5e8, 2.0e7, 0.07, "single")
+    two = {"upr1_u1": revolute_joint_stiffness(pair, (0, 1, 0)).yaml_value(),
+           "upr1_u2": revolute_joint_stiffness(pair, (1, 0, 0)).yaml_value()}
+    a1 = (0.0, math.cos(theta2), -math.sin(theta2))
+    one = {"upr1_u2": universal_joint_stiffness(pair, pair, a1, (1, 0, 0)).matrix()}
+    K_two = compliant.stiffness(manip.design, *pose, joints=two)
+    K_one = compliant.stiffness(manip.design, *pose, joints=one)
+    assert np.allclose(K_one, K_two, rtol=1e-9, atol=1e-9 * np.abs(K_two).max())
+    assert np.abs(K_two - compliant.stiffness(manip.design, *pose)).max() > 0.01 * np.abs(K_two).max()
+
+
+@pytest.mark.parametrize("variant", ["actuators", "both"])
+def test_realistic_compliances_against_fe(manip, variant):
+    require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
+    from pmstiff import fea
+    from pmstiff.idealisation import _closed_form, _stroke, compliant_mechanism
+    from pmstiff.machines.upr_pru.realistic import Compliances
+    pose, w = (0.6, 0.45, -0.3), np.array([100.0, -60.0, 250.0, 40.0, 30.0, -20.0])
+    c = Compliances()
+    mech, q = compliant_mechanism(manip, pose, c, joints=variant == "both", actuators=True)
+    D_fe = fea.deformation(mech, q, w)
+    D = np.linalg.solve(_closed_form(manip, *pose, variant, c, _stroke(manip)), w)
+    D_rigid = np.linalg.solve(_closed_form(manip, *pose, "ideal", c, _stroke(manip)), w)
+    assert np.abs(D_fe - D).max() <= 1e-4 * np.abs(D).max()       # measured 2e-6
+    assert np.abs(D - D_rigid).max() > 0.2 * np.abs(D_rigid).max()  # the compliances matter

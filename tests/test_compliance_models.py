@@ -399,3 +399,29 @@ def test_realistic_compliances_against_fe(manip, variant):
     D_rigid = np.linalg.solve(_closed_form(manip, *pose, "ideal", c, _stroke(manip)), w)
     assert np.abs(D_fe - D).max() <= 1e-4 * np.abs(D).max()       # measured 2e-6
     assert np.abs(D - D_rigid).max() > 0.2 * np.abs(D_rigid).max()  # the compliances matter
+
+
+# -- a flexible platform: a star of beams from the centre to the S points -------------------------
+def _flex_machine(arm: bool):
+    from pmstiff.core.mechanism import Mechanism
+    from . import flex_platform_machine as fp
+    urdf, sidecar, lengths = fp.texts(arm)
+    mech = Mechanism.from_texts(urdf, sidecar, source="flex6ups.yaml")
+    return mech, mech.assemble(actuators=lengths), fp
+
+
+def test_flexible_platform_is_legs_and_arms_in_series_fe():
+    require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
+    from pmstiff import fea
+    out = {}
+    for arm in (False, True):
+        mech, q, fp = _flex_machine(arm)
+        C = np.column_stack([fea.deformation(mech, q, e) for e in np.eye(6)])
+        out[arm] = np.linalg.inv((C + C.T) / 2)
+        ref = fp.closed_form(arm)
+        assert np.allclose(out[arm], ref, rtol=0, atol=1e-5 * np.abs(ref).max())   # measured 3e-6
+    # Symmetric legs: every leg sees the same series spring, so K_M scales by one factor.
+    _, _, fp = _flex_machine(True)
+    ratio = np.diag(fp.closed_form(True)) / np.diag(fp.closed_form(False))
+    assert np.allclose(ratio, ratio[0], rtol=1e-9) and 0.1 < ratio[0] < 0.3
+    assert np.linalg.eigvalsh(out[False] - out[True]).min() > 0                  # softer every way

@@ -425,3 +425,25 @@ def test_flexible_platform_is_legs_and_arms_in_series_fe():
     ratio = np.diag(fp.closed_form(True)) / np.diag(fp.closed_form(False))
     assert np.allclose(ratio, ratio[0], rtol=1e-9) and 0.1 < ratio[0] < 0.3
     assert np.linalg.eigvalsh(out[False] - out[True]).min() > 0                  # softer every way
+
+
+def test_polygon_member_is_the_rectangle_member():
+    # The engine's Timoshenko member with a polygon section against its own solid_rectangle,
+    # at ν = 0 where the warping shear coefficient is Cowper's 5/6; b along the section y.
+    require_module("sectionproperties", "pip install 'pmstiff[sections]'")
+    from pmstiff.core.elastic import Material, make_section, member_compliance, section_frame
+    from pmstiff.core.polygon_section import section_from_polygon
+    b, h = 0.04, 0.025
+    rect = make_section({"shape": "solid_rectangle", "b": b, "h": h}, "rect")
+    poly = section_from_polygon({"shape": "polygon", "points": [[-b / 2, -h / 2], [b / 2, -h / 2],
+                                                                [b / 2, h / 2], [-b / 2, h / 2]]}, "poly")
+    mat = Material.from_moduli("steel", 210e9, nu=0.0)
+    a, tip, point = np.array([[0.0, 0.0, 0.0]]), np.array([[0.1, 0.2, 0.5]]), np.array([[0.3, -0.1, 0.6]])
+    R = section_frame(a, tip, np.array([[1.0, 0.0, 0.0]]))
+    C_rect = member_compliance(a, tip, point, R, [(None, rect)], mat)
+    C_poly = member_compliance(a, tip, point, R, [(None, poly)], mat)
+    assert np.allclose(C_poly, C_rect, rtol=2e-3, atol=2e-3 * np.abs(C_rect).max())
+    assert poly.shear_coefficients(0.0) == pytest.approx((5 / 6, 5 / 6), rel=1e-4)
+    # At ν = 0.3 the warping solution differs from Cowper's, and along z (the short side) more.
+    ky, kz = poly.shear_coefficients(0.3)
+    assert kz < ky < 10 * 1.3 / (12 + 11 * 0.3)

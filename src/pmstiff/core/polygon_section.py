@@ -107,8 +107,8 @@ def polygon_section(points, holes=(), nu: float = 0.3,
         points: ``(n, 2)`` outline vertices (y, z) in m, n ≥ 3, either orientation.
         holes: a list of ``(m, 2)`` hole outlines inside it.
         nu: Poisson's ratio of the material (enters the shear coefficients only).
-        mesh_size: largest triangle area (m²); default A/800 (J within about 1e-3 of the
-            exact value for a circle).
+        mesh_size: largest triangle area (m²); default A/400 (J within about 1e-4 of the
+            converged value; a polygonal circle is short of πd⁴/32 by its own area deficit).
 
     Returns:
         :class:`PolygonSection`.
@@ -134,7 +134,7 @@ def polygon_section(points, holes=(), nu: float = 0.3,
         raise InputError(f"polygon section points {outline} with holes {hole_rings}: expected a "
                          "simple outline with holes inside it (shapely says it is not valid)")
     if mesh_size is None:
-        mesh_size = poly.area / 800
+        mesh_size = poly.area / 400
     elif not mesh_size > 0:
         raise InputError(f"mesh_size = {mesh_size!r}: expected a triangle area > 0 (m^2)")
     # Unit modulus: the properties come out geometric (E·A with E = 1 is A).

@@ -447,3 +447,29 @@ def test_polygon_member_is_the_rectangle_member():
     # At ν = 0.3 the warping solution differs from Cowper's, and along z (the short side) more.
     ky, kz = poly.shear_coefficients(0.3)
     assert kz < ky < 10 * 1.3 / (12 + 11 * 0.3)
+
+
+def test_flexible_platform_engine_against_series_springs():
+    K = {}
+    for arm in (False, True):
+        mech, q, fp = _flex_machine(arm)
+        K[arm] = mech.stiffness(q)
+        ref = fp.closed_form(arm)
+        assert np.allclose(K[arm], ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    assert np.linalg.eigvalsh(K[False] - K[True]).min() > 0.5 * np.linalg.eigvalsh(K[False]).min()
+
+
+@pytest.mark.parametrize("variant", ["actuators", "joints", "both"])
+def test_realistic_compliances_engine_against_screw_view(manip, variant):
+    from pmstiff.idealisation import _closed_form, _stroke, compliant_mechanism
+    from pmstiff.machines.upr_pru.realistic import Compliances
+    c = Compliances()
+    for pose in ((0.6, 0.45, -0.3), (0.7, -0.2, 0.55)):
+        mech, q = compliant_mechanism(manip, pose, c, joints=variant != "actuators",
+                                      actuators=variant != "joints")
+        K = mech.stiffness(q)
+        K_ref = _closed_form(manip, *pose, variant, c, _stroke(manip))
+        assert np.linalg.norm(K - K_ref) <= 1e-9 * np.linalg.norm(K_ref)   # measured 1e-13
+        assert set(mech.actuator_stiffness) == ({"upr1_p", "upr2_p", "pru3_p", "pru4_p"}
+                                                if variant != "joints" else set())
+        assert len(mech.joint_compliances) == (0 if variant == "actuators" else 14)

@@ -473,3 +473,24 @@ def test_realistic_compliances_engine_against_screw_view(manip, variant):
         assert set(mech.actuator_stiffness) == ({"upr1_p", "upr2_p", "pru3_p", "pru4_p"}
                                                 if variant != "joints" else set())
         assert len(mech.joint_compliances) == (0 if variant == "actuators" else 14)
+
+
+def test_idealisation_section_numbers(manip, tmp_path):
+    require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
+    from pmstiff import data, fea
+    from pmstiff.idealisation import compliant_mechanism, idealisation_section
+    sec = idealisation_section(tmp_path, manip, step_deg=10.0, samples=1)
+    assert sec.title.startswith("The paper's idealisation error")
+    assert [p.name for p in sec.files] == ["idealisation_kappa_ratio.png"] and sec.files[0].stat().st_size > 10_000
+    case = data.paper_tables()["table2_cases"][2]
+    pose, w = (case["z"] / 1e3, case["beta"], case["gamma"]), np.asarray(case["wrench"], float)
+    # The printed D_M (everything compliant) against the FE model of the same description.
+    mech, q = compliant_mechanism(manip, pose)
+    D_fe = fea.deformation(mech, q, w) * np.array([1e3, 1e3, 1e3, 1, 1, 1])     # mm, rad
+    rows = [line.split("|") for line in sec.lines if line.startswith(f"| {case['case']} | δ")]
+    assert len(rows) == 6
+    printed = np.array([float(r[-3]) for r in rows])                          # the "both" column
+    assert printed == pytest.approx(D_fe, rel=1e-3)                           # 4 digits printed
+    ideal = np.array([float(r[3]) for r in rows])
+    assert np.all(np.abs(printed) > np.abs(ideal))          # every component grows at this pose
+    assert sum(line.startswith("| ") and "[" in line for line in sec.lines) == 7   # the seven loads

@@ -15,6 +15,8 @@ description (its URDF and YAML, with ``elastic: {joints, actuators}``), loads it
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,19 +49,38 @@ def compliant_mechanism(manip, pose, c: Compliances = Compliances(), joints: boo
     from .core.mechanism import Mechanism
     z, beta, gamma = pose
     asm = assemble(manip.design, z, beta, gamma)
-    sidecar = yaml.safe_load(manip.closures_text)
+    sidecar = copy.deepcopy(_sidecar(manip.closures_text))
     block = elastic_block(manip.design, asm.q, c, joints=joints, actuators=actuators,
                           pru_stroke=_stroke(manip))
     if block:
         sidecar["elastic"] = block
-    text = yaml.safe_dump(sidecar, sort_keys=False)
+    text = yaml.dump(sidecar, Dumper=getattr(yaml, "CSafeDumper", yaml.SafeDumper), sort_keys=False)
     mech = Mechanism.from_texts(manip.urdf_text, text, source="2upr2pru + realistic compliances")
     return mech, manip.configuration(z, beta, gamma)
 
 
+@functools.lru_cache(maxsize=4)
+def _sidecar(text: str) -> dict:
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
+def _cleaned(D: np.ndarray, length: float) -> np.ndarray:
+    """D_M with round-off zeros set to 0: below 1e-9 of the largest term, rotations taken
+    times ``length`` (m) to compare with translations (case 1 of Table 2 is pure δz)."""
+    size = max(np.max(np.abs(D[:3])), length * np.max(np.abs(D[3:])))
+    scaled = np.concatenate([np.abs(D[:3]), length * np.abs(D[3:])])
+    return np.where(scaled < 1e-9 * size, 0.0, D)
+
+
 def _stroke(manip) -> tuple[float, float]:
+    return _pru_stroke(manip.design)
+
+
+@functools.lru_cache(maxsize=8)
+def _pru_stroke(design) -> tuple[float, float]:
+    """The PRU sliders' range (m): the URDF's limits of ``pru3_p`` (the rail the screw spans)."""
     from .machines.upr_pru.urdf import joint_limits
-    return joint_limits(manip.design)["pru3_p"]
+    return joint_limits(design)["pru3_p"]
 
 
 def _closed_form(manip, z, beta, gamma, variant: str, c: Compliances, stroke):
@@ -102,6 +123,23 @@ def table2(manip, c: Compliances = Compliances()) -> list[Table2Case]:
             K = _closed_form(manip, *pose, v, c, stroke)
             cf[v] = np.linalg.solve(K, w)
         out.append(Table2Case(int(case["case"]), pose, w, eng, cf))
+    return out
+
+
+_KINDS = {"U crosses": ("_u1", "_u2"), "R bearings": ("_r",), "PRU linear guides": ("_p",)}
+
+
+def joint_breakdown(manip, cases: list[Table2Case], c: Compliances = Compliances()) -> dict:
+    """``{joint kind: {case: |δ| ratio}}``: one kind of joint compliant at a time (screw view)."""
+    joints = joint_stiffness(c)
+    out = {}
+    for kind, ends in _KINDS.items():
+        sub = {k: v for k, v in joints.items() if k.endswith(ends)}
+        out[kind] = {}
+        for t in cases:
+            K = compliant.stiffness(manip.design, *t.pose, sub, None)
+            D = np.linalg.solve(K, t.wrench)
+            out[kind][t.case] = float(np.linalg.norm(D[:3]) / np.linalg.norm(t.engine["ideal"][:3]))
     return out
 
 
@@ -199,13 +237,15 @@ def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
     return path
 
 
-def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), step_deg: float = 1.0):
+def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), step_deg: float = 1.0,
+                         samples: int = 6):
     """The report section "The paper's idealisation error" (numbers and one figure).
 
     Args:
         out_dir: where the figure is written.
         manip: the Table 1 :class:`~pmstiff.machines.upr_pru.model.Manipulator` (default).
         c: the assumed compliances. step_deg: map grid step (deg).
+        samples: poses of the map where the engine is run against the closed form.
 
     Returns:
         :class:`pmstiff.report.Section`.
@@ -217,7 +257,7 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
     manip = Manipulator() if manip is None else manip
     sec = Section("The paper's idealisation error: joint and actuator compliances")
     cases = table2(manip, c)
-    maps = kappa_maps(manip, c, step_deg=step_deg)
+    maps = kappa_maps(manip, c, step_deg=step_deg, samples=samples)
     fig = ratio_figure(maps, out / "idealisation_kappa_ratio.png")
     sec.files.append(fig)
     rv = c.revolute
@@ -242,15 +282,32 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
         "| case | component | paper model | compliant actuators | ratio | compliant joints | ratio | both | ratio |",
         "|---|---|---|---|---|---|---|---|---|"]
     for t in cases:
+        shown = {v: _cleaned(t.engine[v], manip.design.l) for v in VARIANTS}
         for i in range(6):
             scale = 1e3 if i < 3 else 1.0
-            ideal = t.engine["ideal"][i] * scale
+            ideal = shown["ideal"][i] * scale
             cells = [f"{ideal:.4g}"]
             for v in VARIANTS[1:]:
-                val = t.engine[v][i] * scale
-                ratio = val / ideal if abs(ideal) > 1e-9 * np.max(np.abs(t.engine["ideal"] * 1e3)) else None
-                cells += [f"{val:.4g}", "/" if ratio is None else f"{ratio:.3g}"]
+                val = shown[v][i] * scale
+                cells += [f"{val:.4g}", "/" if ideal == 0 else f"{val / ideal:.3g}"]
             sec.lines.append(f"| {t.case} | {_NAMES[i]} ({_UNITS[i]}) | " + " | ".join(cells) + " |")
+    sec.lines += ["", "A negative ratio: the component changes sign (it is small against the others)."]
+    sec.lines += ["", "Size of the deformation, |(δx, δy, δz)| (mm) and |(δθ, δφ, δψ)| (rad), and its ratio "
+                  "to the paper's model:", "",
+                  "| case | paper |δ| (mm) | actuators | joints | both | paper |δθ| (rad) | actuators | joints | both |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+    for t in cases:
+        shown = {v: _cleaned(t.engine[v], manip.design.l) for v in VARIANTS}
+        nt = {v: 1e3 * np.linalg.norm(shown[v][:3]) for v in VARIANTS}
+        nr = {v: np.linalg.norm(shown[v][3:]) for v in VARIANTS}
+        rt = " | ".join(f"{nt[v] / nt['ideal']:.3g}" for v in VARIANTS[1:])
+        rr = " | ".join("/" if nr["ideal"] == 0 else f"{nr[v] / nr['ideal']:.3g}" for v in VARIANTS[1:])
+        sec.lines.append(f"| {t.case} | {nt['ideal']:.4g} | {rt} | {nr['ideal']:.4g} | {rr} |")
+    parts = joint_breakdown(manip, cases, c)
+    sec.lines += ["", "Which joints: |δ| ratio with one kind of joint compliant at a time (actuators rigid):", "",
+                  "| case | " + " | ".join(parts) + " |", "|---|" + "---|" * len(parts)]
+    for t in cases:
+        sec.lines.append(f"| {t.case} | " + " | ".join(f"{parts[k][t.case]:.3g}" for k in parts) + " |")
     sec.lines += ["", f"**κ over the Fig. 8 map** (z = {1e3 * maps.z:g} mm, β, γ ∈ [−40°, 40°] in "
                   f"{step_deg:g}° steps, singular and unreachable poses left out): median and range of "
                   "κ/κ(paper) per load.", "",
@@ -266,7 +323,8 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
             cells.append(f"{np.median(r):.3g} ({r.min():.3g}–{r.max():.3g})")
             if v == "both":
                 summary_both[key] = float(np.median(r))
-        sec.lines.append(f"| {key} | {[float(x) for x in w]} | {np.nanmedian(ideal):.4g} | " + " | ".join(cells) + " |")
+        sec.lines.append(f"| {key} | [{', '.join(f'{x:g}' for x in w)}] | {np.nanmedian(ideal):.4g} | "
+                         + " | ".join(cells) + " |")
     sec.lines += ["", f"The engine's K_M at {len(maps.samples)} sample poses of the map against the closed "
                   "form: largest relative difference " + ", ".join(f"{v} {maps.engine_check[v]:.1e}"
                                                                    for v in VARIANTS) + ".", "",

@@ -279,12 +279,12 @@ def test_polygon_circle_against_closed_forms():
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
     from pmstiff.core.polygon_section import polygon_section
     d = 0.05
-    pts = _circle(d / 2, 128) + [0.3, -0.1]                       # anywhere: the centroid is the axis
+    pts = _circle(d / 2, 96) + [0.3, -0.1]                        # anywhere: the centroid is the axis
     got = polygon_section(pts, nu=0.0)
     A, Iy, Iz = _polygon_integrals(pts)
     assert (got.A, got.Iy, got.Iz) == pytest.approx((A, Iy, Iz), rel=1e-9)
-    assert got.J == pytest.approx(math.pi * d**4 / 32, rel=2e-3)  # the 128-gon is 8e-4 short
-    assert got.J == pytest.approx(got.Iy + got.Iz, rel=2e-3)
+    assert got.J == pytest.approx(math.pi * d**4 / 32, rel=2.5e-3)  # the 96-gon's I is 1.4e-3 short
+    assert got.J == pytest.approx(got.Iy + got.Iz, rel=1e-3)
     assert got.ky == pytest.approx(6 / 7, rel=1e-4) and got.kz == pytest.approx(6 / 7, rel=1e-4)
     assert got.centroid == pytest.approx((0.3, -0.1), abs=1e-9)
 

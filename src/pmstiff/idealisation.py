@@ -130,7 +130,7 @@ _KINDS = {"U crosses": ("_u1", "_u2"), "R bearings": ("_r",), "PRU linear guides
 
 
 def joint_breakdown(manip, cases: list[Table2Case], c: Compliances = Compliances()) -> dict:
-    """``{joint kind: {case: |δ| ratio}}``: one kind of joint compliant at a time (screw view)."""
+    """``{joint kind: {case: ‖δ‖ ratio}}``: one kind of joint compliant at a time (screw view)."""
     joints = joint_stiffness(c)
     out = {}
     for kind, ends in _KINDS.items():
@@ -292,9 +292,9 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
                 cells += [f"{val:.4g}", "/" if ideal == 0 else f"{val / ideal:.3g}"]
             sec.lines.append(f"| {t.case} | {_NAMES[i]} ({_UNITS[i]}) | " + " | ".join(cells) + " |")
     sec.lines += ["", "A negative ratio: the component changes sign (it is small against the others)."]
-    sec.lines += ["", "Size of the deformation, |(δx, δy, δz)| (mm) and |(δθ, δφ, δψ)| (rad), and its ratio "
+    sec.lines += ["", "Size of the deformation, ‖(δx, δy, δz)‖ (mm) and ‖(δθ, δφ, δψ)‖ (rad), and its ratio "
                   "to the paper's model:", "",
-                  "| case | paper |δ| (mm) | actuators | joints | both | paper |δθ| (rad) | actuators | joints | both |",
+                  "| case | paper ‖δ‖ (mm) | actuators | joints | both | paper ‖δθ‖ (rad) | actuators | joints | both |",
                   "|---|---|---|---|---|---|---|---|---|"]
     for t in cases:
         shown = {v: _cleaned(t.engine[v], manip.design.l) for v in VARIANTS}
@@ -304,7 +304,7 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
         rr = " | ".join("/" if nr["ideal"] == 0 else f"{nr[v] / nr['ideal']:.3g}" for v in VARIANTS[1:])
         sec.lines.append(f"| {t.case} | {nt['ideal']:.4g} | {rt} | {nr['ideal']:.4g} | {rr} |")
     parts = joint_breakdown(manip, cases, c)
-    sec.lines += ["", "Which joints: |δ| ratio with one kind of joint compliant at a time (actuators rigid):", "",
+    sec.lines += ["", "Which joints: ‖δ‖ ratio with one kind of joint compliant at a time (actuators rigid):", "",
                   "| case | " + " | ".join(parts) + " |", "|---|" + "---|" * len(parts)]
     for t in cases:
         sec.lines.append(f"| {t.case} | " + " | ".join(f"{parts[k][t.case]:.3g}" for k in parts) + " |")

@@ -28,120 +28,11 @@ Positions in m, base axes; stiffnesses N/m, N·m/rad.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from .errors import DesignError
-
-#: Two points closer than this (m) are the same point.
-POINT_TOL = 1e-8
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A uniform part of a member: ``length`` (m; None for the rest of the member), modulus
-    ``E`` and ``G`` (Pa), area ``A`` (m²), ``Iy``, ``Iz`` (bending about section y and z),
-    ``J`` (torsion, m⁴) and shear areas ``Ay``, ``Az`` (m², along section y and z)."""
-    length: float | None
-    E: float
-    G: float
-    A: float
-    Iy: float
-    Iz: float
-    J: float
-    Ay: float
-    Az: float
-
-
-@dataclass(frozen=True)
-class MemberSpec:
-    """A flexible member: a straight beam from frame ``frame_from`` to frame ``frame_to``.
-
-    ``section_y`` is the section's y axis (3,) in the ``from`` frame, or None for the
-    format's default; ``section_y_world`` (3,) in base axes overrides it (what a loader has
-    already resolved)."""
-    name: str
-    frame_from: str
-    frame_to: str
-    segments: tuple[Segment, ...]
-    section_y: tuple | None = None
-    section_y_world: tuple | None = None
-
-
-@dataclass(frozen=True)
-class FrameSpec:
-    """Everything the FE models read from a description.
-
-    ``model``: the Pinocchio model of the open tree. ``closures``: (frame a, frame b, '6d' |
-    '3d'). ``actuated``: Pinocchio joint names of the actuators (locked unless they have an
-    entry in ``actuator_stiffness``, N/m or N·m/rad). ``joint_stiffness``: Pinocchio joint
-    name → (6, 6) stiffness in the joint frame (inf on the diagonal: rigid axis).
-    ``platform``: the frame at o.
-    """
-    model: object
-    platform: str
-    closures: tuple
-    actuated: tuple
-    members: tuple
-    actuator_stiffness: dict = field(default_factory=dict)
-    joint_stiffness: dict = field(default_factory=dict)
-    name: str = "machine"
-
-
-@dataclass
-class Part:
-    """A rigid piece: ``points`` (n, 3) m, base axes; ``base``: fixed to the ground."""
-    index: int
-    points: list
-    base: bool = False
-
-    def point(self, x) -> int:
-        """Index of point ``x`` in this part (added when new)."""
-        x = np.asarray(x, float)
-        for k, p in enumerate(self.points):
-            if np.linalg.norm(p - x) < POINT_TOL:
-                return k
-        self.points.append(x.copy())
-        return len(self.points) - 1
-
-
-@dataclass(frozen=True)
-class Release:
-    """A joint between two parts at one point.
-
-    ``axes`` (3, 3): columns are the local x, y, z axes in base axes; ``free``: the local
-    DOFs (1–3 translations, 4–6 rotations) the joint leaves free, in the order of its motion
-    variables; ``spring``: {dof: N/m | N·m/rad} on free DOFs (compliant actuators);
-    ``bearing``: (6, 6) stiffness in the joint frame ``bearing_axes`` or None."""
-    name: str
-    parent: tuple
-    child: tuple
-    position: np.ndarray
-    axes: np.ndarray
-    free: tuple
-    spring: dict
-    bearing: np.ndarray | None = None
-    bearing_axes: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class Beam:
-    """A member from (part, point) ``start`` to ``end``; ``y_axis`` (3,) base axes."""
-    name: str
-    start: tuple
-    end: tuple
-    segments: tuple
-    y_axis: np.ndarray
-
-
-@dataclass
-class Layout:
-    parts: list
-    releases: list
-    beams: list
-    platform: tuple
-    stiffness_scale: tuple     # (k_t N/m, k_r N·m/rad, length m)
+from .fea_spec import (POINT_TOL, Beam, FrameSpec, Layout, MemberSpec, Part,  # noqa: F401
+                       Release, Segment)
 
 
 def _frame_id(model, name: str, what: str) -> int:
@@ -236,7 +127,7 @@ def layout(spec: FrameSpec, q) -> Layout:
         on_body.setdefault(g[1], []).append(key)
     spans = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] != body_of[m.frame_to]]
     same = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] == body_of[m.frame_to]]
-    carried_by = {}
+    carried_by, end_of = {}, {}
     for k, m in spans:
         A, B = body_of[m.frame_from], body_of[m.frame_to]
         if not _descendant(model, B, A):
@@ -246,6 +137,15 @@ def layout(spec: FrameSpec, q) -> Layout:
             raise DesignError(f"members {carried_by[B]!r} and {m.name!r} both end on the body "
                               f"of {m.frame_to!r}: expected one member per body end")
         carried_by[B] = m.name
+        # joints of the span that sit at the `to` point come after the beam, as built: the
+        # beam's end carries the top one (the corotational model needs the physical order)
+        top, j = None, B
+        while j != A and np.linalg.norm(where[("jc", j)] - pos[m.frame_to]) < POINT_TOL:
+            top, j = j, model.parents[j]
+        if top is not None:
+            group[("jp", top)] = ("member", k)
+            end_of[k] = ("jp", top)
+            continue
         for key in on_body[B]:
             if key != ("jc", B):
                 group[key] = ("member", k)
@@ -325,6 +225,8 @@ def layout(spec: FrameSpec, q) -> Layout:
                               "expected revolute, prismatic, universal or spherical joints")
         tr = np.linalg.norm(S[:3], axis=0) > 1e-9
         axes, free = _frame_axes(R @ S[:3, tr], R @ S[3:, ~tr], name)
+        motions = tuple((bool(tr[i]), R @ (S[:3, i] if tr[i] else S[3:, i])
+                         / np.linalg.norm(S[:, i])) for i in range(nv))
         spring = {}
         if name in spec.actuator_stiffness:
             if len(free) != 1:
@@ -332,22 +234,23 @@ def layout(spec: FrameSpec, q) -> Layout:
                                   f"one motion, got {len(free)}")
             spring = {free[0]: float(spec.actuator_stiffness[name])}
         elif locked:
-            free = ()
+            free, motions = (), ()
         bearing = None
         if name in spec.joint_stiffness:
             bearing = np.asarray(spec.joint_stiffness[name], float)
         releases.append(Release(name, at(("jp", j)), at(("jc", j)), where[("jc", j)], axes, free,
-                                spring, bearing, R.copy() if bearing is not None else None))
+                                spring, bearing, R.copy() if bearing is not None else None,
+                                motions))
     for a, b, kind in spec.closures:
         if str(kind).lower() != "6d":
             ka, kb = at(("f", a)), at(("f", b))
             if ka[0] != kb[0]:
                 releases.append(Release(f"closure {a}–{b}", ka, kb, pos[a], np.eye(3), (4, 5, 6),
-                                        {}))
+                                        {}, motions=tuple((False, e) for e in np.eye(3))))
     beams = []
     for k, m in enumerate(spec.members):
         start = at(("ms", k)) if ("ms", k) in group else at(("f", m.frame_from))
-        end = at(("f", m.frame_to))
+        end = at(end_of.get(k, ("f", m.frame_to)))
         x = pos[m.frame_to] - pos[m.frame_from]
         L = float(np.linalg.norm(x))
         if L < 1e3 * POINT_TOL:

@@ -67,6 +67,17 @@ def python_loop_kappa(design, z, b, g, w):
                      for zi, bi, gi in zip(z, b, g)])
 
 
+def mechanism_case(design: Design, w: np.ndarray, n: int = 20_000) -> "Case":
+    """The generic engine (pmstiff.Mechanism on the 2UPR-2PRU's URDF + YAML): Pinocchio per pose,
+    then batched numpy; configurations from the closed form, so only the stiffness is timed."""
+    from pmstiff.machines.upr_pru.kinematics import random_reachable_poses
+    manip = Manipulator(design)
+    mech = manip.mechanism
+    qs = manip.configuration(*random_reachable_poses(design, n, seed=2))
+    return Case(f"Mechanism engine (stiffness_index, Pinocchio + batched numpy), {n:,} poses",
+                lambda: mech.stiffness_index(qs, w, on_invalid="nan"), n, repeat=3)
+
+
 @dataclass
 class Case:
     """One line of the benchmark: a label, a function of n poses, the pose count, threads."""
@@ -102,6 +113,7 @@ def cases(design: Design, w: np.ndarray) -> list[Case]:
     out.append(Case(f"pinocchio (frame Jacobians + SVD), {n_q:,} poses",
                     lambda: stiffness_index(m, zp, bp, gp, w, method="pinocchio", on_invalid="nan"),
                     n_q, repeat=3))
+    out.append(mechanism_case(design, w))
     return out
 
 

@@ -20,6 +20,7 @@ from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
 from .energy import reduce
 from . import model as model_mod
+from .batchla import spd_solve
 from .screws import check_wrench
 
 
@@ -233,18 +234,23 @@ class StiffnessModel:
 
     def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         qs, single = self._batch(q)
-        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
-        C = self._evaluate(qs, on_invalid, method, True)[1]
-        D = np.einsum("nij,nj->ni", C, w)
+        D = self._deform(qs, check_wrench(wrench), on_invalid, method)
         return D[0] if single else D
+
+    def _deform(self, qs, wrench, on_invalid, method) -> np.ndarray:
+        w = np.broadcast_to(wrench, (len(qs), 6)).astype(float)
+        K, _, bad = self._evaluate(qs, on_invalid, method, False)
+        # K_M·D = W by a Cholesky vectorised over the batch (one LAPACK call per pose costs more).
+        D = spd_solve(np.where(bad[:, None, None], np.eye(6), K), w[..., None])[..., 0]
+        return np.where(bad[:, None], np.nan, D)
 
     def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
         qs, single = self._batch(q)
         w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
         if not (np.abs(w) > 0).any(-1).all():
             raise InputError("wrench is zero: expected a non-zero load for the stiffness index")
-        C = self._evaluate(qs, on_invalid, method, True)[1]
-        kappa = 1.0 / np.einsum("ni,nij,nj->n", w, C, w)
+        D = self._deform(qs, w, on_invalid, method)
+        kappa = 1.0 / np.einsum("ni,ni->n", w, D)
         return float(kappa[0]) if single else kappa
 
     def solve(self, q, wrench) -> Solution:

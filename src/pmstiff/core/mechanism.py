@@ -379,6 +379,29 @@ class Mechanism:
             out.append(_rank(B))
         return Mobility(free=out[0], locked=out[1])
 
+    def closed_loop_jacobian(self, q, frame: str | None = None) -> np.ndarray:
+        """``(6, n_act)`` twist of ``frame`` (default: the platform) per unit actuator velocity.
+
+        LOCAL_WORLD_ALIGNED: at the frame's origin, base axes, linear rows first. The passive
+        joints follow the closures by least squares, q̇_free = −J_free⁺·J_act·q̇_act (exact for a
+        machine that is not redundantly actuated).
+
+        Raises:
+            InputError: unknown frame, no platform, malformed ``q``.
+        """
+        q = self._check_q(q)
+        frame = frame or self.platform_frame
+        if frame is None:
+            raise InputError(f"{self.description.source}: no key platform and no frame given")
+        Jc = self._closure_jacobian(q)
+        act = self.actuator_v
+        free = np.setdiff1d(np.arange(self.model.nv), act)
+        dq = np.zeros((self.model.nv, len(act)))
+        dq[act, np.arange(len(act))] = 1.0
+        if Jc.shape[0]:
+            dq[free] = -np.linalg.pinv(Jc[:, free], rcond=1e-10) @ Jc[:, act]
+        return self._frame_batch(q[None], (self.frame_id(frame),)).J[0, 0] @ dq
+
     # -- text ------------------------------------------------------------------------------------------
     def describe_missing_elastic(self) -> str | None:
         """``None`` when elastic data exist, else which keys to add (docs/format.md section 3)."""

@@ -15,7 +15,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, InputError
+from . import model as model_mod
 
 MAX_ITER = 80
 SVD_RTOL = 1e-10
@@ -126,3 +127,37 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
         raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
                                f"(m | rad) > {tol:.3g}; expected values of an assembled pose")
     return q
+
+
+def assemble(mech, actuators, task, q0) -> np.ndarray:
+    """Implementation of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
+    if (actuators is None) == (task is None):
+        raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
+    q = mech.home.copy() if q0 is None else mech._check_q(q0).copy()
+    free = np.ones(mech.model.nv, bool)
+    if actuators is not None:
+        try:
+            values = np.asarray(actuators, float).reshape(-1)
+        except (TypeError, ValueError):
+            raise InputError(f"actuators = {actuators!r}: expected {len(mech.actuators)} numbers") from None
+        if values.size != len(mech.actuators) or not np.isfinite(values).all():
+            raise InputError(f"actuators = {np.asarray(actuators).tolist()!r}: expected "
+                             f"{len(mech.actuators)} finite values (m | rad) for {list(mech.actuators)}")
+        for name, value in zip(mech.actuators, values):
+            i, vals = model_mod.joint_values(mech.model, name, float(value))
+            q[i:i + len(vals)] = vals
+        free[mech.actuator_v] = False
+        what = f"assembly for actuators {[float(v) for v in values]}"
+        return solve(mech, q, free, None, what)
+    if mech.task is None:
+        raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
+                         "[...]}} to assemble from task coordinates")
+    if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
+        raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+    target = {}
+    for k, v in task.items():
+        try:
+            target[k] = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
+    return solve(mech, q, free, target, f"assembly for task {target}")

@@ -19,19 +19,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, description as desc_mod, frames, model as model_mod
+from . import assembly, description as desc_mod, frames, kinematics, model as model_mod
 from .description import Closure, Description, Member
+from .kinematics import Mobility
 
-MOBILITY_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Mobility:
-    """Degrees of freedom of the platform: ``free`` with the actuators free, ``locked`` with them locked."""
-
-    free: int
-    locked: int
-
+__all__ = ["Mechanism", "Mobility"]
 
 class Mechanism:
     """A closed-loop mechanism: tree, closures, actuators, platform, elastic data.
@@ -42,7 +34,7 @@ class Mechanism:
     def __init__(self, description: Description) -> None:
         self.description = description
         self.name = description.name or self.model.name
-        self._check_topology()
+        kinematics.check_topology(self)
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -171,30 +163,6 @@ class Mechanism:
         return np.array([self.model.joints[self.model.getJointId(a)].idx_v for a in self.actuators], int)
 
     # -- checks ------------------------------------------------------------------------------------
-    def _check_topology(self) -> None:
-        d, model = self.description, self.model
-        names = {f.name for f in model.frames}
-        movable = {model.names[j] for j in range(1, model.njoints)}
-        d_urdf = set(model_mod.urdf_joints(d.urdf_text, d.urdf_source))
-        desc_mod.check_names(d, names, movable, d_urdf)
-        for k, a in enumerate(self.actuators):
-            if model.joints[model.getJointId(a)].nv != 1:
-                raise InputError(f"{d.source}: key name_mot[{k}]: joint {a!r} has "
-                                 f"{model.joints[model.getJointId(a)].nv} degrees of freedom; expected "
-                                 "a revolute or prismatic actuator")
-        for k, c in enumerate(self.closures):
-            if c.frame1 == c.frame2:
-                raise InputError(f"{d.source}: key closed_loop[{k}]: [{c.frame1}, {c.frame2}] closes a "
-                                 "frame on itself; expected two different frames")
-        for k, m in enumerate(self.members):
-            jf = model.frames[self.frame_id(m.from_frame)].parentJoint
-            jt = model.frames[self.frame_id(m.to_frame)].parentJoint
-            if jf not in model_mod.chain_of(model, jt) + (0,):
-                raise InputError(
-                    f"{d.source}: member {m.name!r} (elastic.members[{k}] or flexible_links): frames "
-                    f"{m.from_frame!r} and {m.to_frame!r} are not on one chain; expected `from` on the base "
-                    f"side of `to` (its body the body of `to` or an ancestor)")
-
     # -- placements and coordinates -----------------------------------------------------------------
     def _check_q(self, q, batch: bool = False) -> np.ndarray:
         try:
@@ -315,36 +283,7 @@ class Mechanism:
             InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
             ConvergenceError: the loops do not close (unreachable or inconsistent values).
         """
-        if (actuators is None) == (task is None):
-            raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
-        q = self.home.copy() if q0 is None else self._check_q(q0).copy()
-        free = np.ones(self.model.nv, bool)
-        if actuators is not None:
-            try:
-                values = np.asarray(actuators, float).reshape(-1)
-            except (TypeError, ValueError):
-                raise InputError(f"actuators = {actuators!r}: expected {len(self.actuators)} numbers") from None
-            if values.size != len(self.actuators) or not np.isfinite(values).all():
-                raise InputError(f"actuators = {np.asarray(actuators).tolist()!r}: expected "
-                                 f"{len(self.actuators)} finite values (m | rad) for {list(self.actuators)}")
-            for name, value in zip(self.actuators, values):
-                i, vals = model_mod.joint_values(self.model, name, float(value))
-                q[i:i + len(vals)] = vals
-            free[self.actuator_v] = False
-            what = f"assembly for actuators {[float(v) for v in values]}"
-            return assembly.solve(self, q, free, None, what)
-        if self.task is None:
-            raise InputError(f"{self.description.source}: no key task; expected task: {{coordinates: "
-                             "[...]}} to assemble from task coordinates")
-        if not isinstance(task, dict) or set(task) != set(self.task.coordinates):
-            raise InputError(f"task = {task!r}: expected a value for each of {list(self.task.coordinates)}")
-        target = {}
-        for k, v in task.items():
-            try:
-                target[k] = float(v)
-            except (TypeError, ValueError):
-                raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
-        return assembly.solve(self, q, free, target, f"assembly for task {target}")
+        return assembly.assemble(self, actuators, task, q0)
 
     # -- mobility ----------------------------------------------------------------------------------
     def _closure_jacobian(self, q) -> np.ndarray:
@@ -359,25 +298,7 @@ class Mechanism:
         Raises:
             InputError: no ``platform`` frame, or malformed ``q``.
         """
-        if self.platform_frame is None:
-            raise InputError(f"{self.description.source}: no key platform; expected the platform frame")
-        q = self.home if q is None else self._check_q(q)
-        err, Jc, lin = assembly.closure_error(self, q)
-        fb = self._frame_batch(q[None], (self.frame_id(self.platform_frame),))
-        Je = fb.J[0, 0]
-        L, cols = self.length_scale, self._v_scale
-        rows_c = np.where(lin, 1 / L, 1.0)
-        rows_e = np.array([1 / L] * 3 + [1.0] * 3)
-        out = []
-        for locked in (False, True):
-            keep = np.ones(self.model.nv, bool)
-            if locked:
-                keep[self.actuator_v] = False
-            A = rows_c[:, None] * Jc[:, keep] * cols[keep]
-            N = _null_space(A)
-            B = rows_e[:, None] * Je[:, keep] * cols[keep] @ N
-            out.append(_rank(B))
-        return Mobility(free=out[0], locked=out[1])
+        return kinematics.mobility(self, q)
 
     def closed_loop_jacobian(self, q, frame: str | None = None) -> np.ndarray:
         """``(6, n_act)`` twist of ``frame`` (default: the platform) per unit actuator velocity.
@@ -389,18 +310,7 @@ class Mechanism:
         Raises:
             InputError: unknown frame, no platform, malformed ``q``.
         """
-        q = self._check_q(q)
-        frame = frame or self.platform_frame
-        if frame is None:
-            raise InputError(f"{self.description.source}: no key platform and no frame given")
-        Jc = self._closure_jacobian(q)
-        act = self.actuator_v
-        free = np.setdiff1d(np.arange(self.model.nv), act)
-        dq = np.zeros((self.model.nv, len(act)))
-        dq[act, np.arange(len(act))] = 1.0
-        if Jc.shape[0]:
-            dq[free] = -np.linalg.pinv(Jc[:, free], rcond=1e-10) @ Jc[:, act]
-        return self._frame_batch(q[None], (self.frame_id(frame),)).J[0, 0] @ dq
+        return kinematics.closed_loop_jacobian(self, q, frame)
 
     # -- text ------------------------------------------------------------------------------------------
     def describe_missing_elastic(self) -> str | None:
@@ -474,19 +384,3 @@ def _read(path: Path, what: str) -> str:
     except OSError as exc:
         raise InputError(f"cannot read the {what} {str(path)!r} ({exc.strerror}); expected a readable file") \
             from None
-
-
-def _null_space(A: np.ndarray, rtol: float = MOBILITY_RTOL) -> np.ndarray:
-    if A.shape[0] == 0:
-        return np.eye(A.shape[1])
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    r = int((s > rtol * max(s[0] if s.size else 0.0, 1e-300)).sum()) if s.size and s[0] > 0 else 0
-    return Vt[r:].T
-
-
-def _rank(B: np.ndarray, rtol: float = MOBILITY_RTOL) -> int:
-    if B.size == 0:
-        return 0
-    s = np.linalg.svd(B, compute_uv=False)
-    # B is in units of rotation per unit of scaled coordinate (O(1)): an absolute floor as well.
-    return int((s > rtol * max(1.0, s[0])).sum())

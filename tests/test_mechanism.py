@@ -244,3 +244,22 @@ def test_screw_view_equals_energy_method(ups, rps):
         q = m.home
         K = sum(lw.W @ np.linalg.inv(lw.C) @ lw.W.T for lw in m.limb_wrenches(q))
         assert _rel(K, m.stiffness(q, method="energy")) < 1e-11
+
+
+def test_rectangular_legs_follow_section_y():
+    # Legs of b x h rectangles with the section's y axis along the R axis (the lower link's y): the
+    # force through S parallel to the R axis bends them about the section z axis (Iz = h·b³/12).
+    b, h = 0.04, 0.015
+    u, y, g = rps3()
+    y = y.replace("{rod: {shape: solid_circle, d: 0.03}}", f"{{rod: {{shape: solid_rectangle, b: {b}, h: {h}}}}}")
+    y = y.replace("section: rod,", "section: rod, section_y: [0.0, 1.0, 0.0],")
+    m = pmstiff.Mechanism.from_texts(u, y)
+    A, Iz, G = b * h, h * b**3 / 12, E / (2 * (1 + NU))
+    k = 10 * (1 + NU) / (12 + 11 * NU)
+    K = np.zeros((6, 6))
+    for B, P, r in zip(g["B"], g["P"], g["r_axes"]):
+        L = np.linalg.norm(P - B)
+        w1, w2 = _line((P - B) / L, P, g["o"]), _line(r, P, g["o"])
+        K += E * A / L * np.outer(w1, w1) + np.outer(w2, w2) / (L**3 / (3 * E * Iz) + L / (k * G * A))
+    for method in ("energy", "limbs"):
+        assert _rel(m.stiffness(m.home, method=method), K) < 1e-11

@@ -14,7 +14,6 @@ whole limb wrench (a serial chain), which is why a limb must have its own member
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,9 +184,11 @@ class LimbLayout:
         return K, ok
 
 
-@functools.lru_cache(maxsize=32)
 def _layout(mech) -> LimbLayout:
-    return LimbLayout(mech)
+    cached = mech.__dict__.get("_limb_layout")
+    if cached is None:
+        cached = mech.__dict__["_limb_layout"] = LimbLayout(mech)
+    return cached
 
 
 def limb_wrenches(mech, q: np.ndarray) -> list[LimbWrenches]:

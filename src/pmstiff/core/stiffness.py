@@ -179,9 +179,9 @@ class StiffnessModel:
     @functools.cached_property
     def limbs(self):
         """The serial-limb layout (fast screw view), or ``None`` when the limbs are not serial."""
-        from .limbs import LimbLayout
+        from .limbs import _layout
         try:
-            return LimbLayout(self.mech)
+            return _layout(self.mech)
         except InputError:
             return None
 

@@ -263,3 +263,25 @@ def test_rectangular_legs_follow_section_y():
         K += E * A / L * np.outer(w1, w1) + np.outer(w2, w2) / (L**3 / (3 * E * Iz) + L / (k * G * A))
     for method in ("energy", "limbs"):
         assert _rel(m.stiffness(m.home, method=method), K) < 1e-11
+
+
+def test_solve_reports_compliant_actuator_and_joint_loads(ups):
+    m, g = ups
+    extra = ("  actuators: {leg2_p: 3.0e7}\n"
+             "  joints: {leg4_u2: {stiffness: [.inf, .inf, 5.0e7, .inf, .inf, .inf]}}\n")
+    u, y, _ = ups6(extra_elastic=extra)
+    mc = pmstiff.Mechanism.from_texts(u, y)
+    q = mc.home
+    w = np.array([30.0, -80.0, 900.0, 5.0, 12.0, -7.0])
+    sol = mc.solve(q, w)
+    # Legs carry axial forces only: the actuator and the U joint carry their leg's member force.
+    for i, where in ((2, sol.actuator_forces["leg2_p"]), (4, sol.joint_wrenches["leg4_u2"])):
+        s = (g["P"][i] - g["B"][i]) / np.linalg.norm(g["P"][i] - g["B"][i])
+        axial = sol.member_wrenches[f"leg{i}"][:3] @ s
+        got = where if np.ndim(where) == 0 else where[:3] @ s
+        assert abs(got) == pytest.approx(abs(axial), rel=1e-8)
+    # The deflections and the actuator's stroke change store the work of the load.
+    stored = sum(0.5 * sol.member_twists[k] @ sol.member_wrenches[k] for k in sol.member_twists)
+    stored += 0.5 * sol.actuator_forces["leg2_p"] ** 2 / 3.0e7
+    stored += 0.5 * sol.joint_twists["leg4_u2"] @ sol.joint_wrenches["leg4_u2"]
+    assert stored == pytest.approx(sol.energy, rel=1e-9)

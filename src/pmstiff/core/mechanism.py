@@ -12,7 +12,6 @@ thread (or per Dask task).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np

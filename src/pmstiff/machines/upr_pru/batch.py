@@ -24,7 +24,8 @@ from ...core.conditioning import SINGULAR_CONDITION
 from ...core.screws import check_wrench
 from ...errors import InputError
 from .design import Design
-from .kernel import FASTMATH as _FM, assemble_one, balanced_condition_one, block_eigmax, factor_one, kappa_one
+from .kernel import (FASTMATH as _FM, assemble, back, balanced_condition_one, compliance_r, compliance_t,
+                     exact_status, fill, pose, solve_half)
 from .kinematics import SINGULAR_MARGIN, check_pose_arrays
 
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
@@ -40,21 +41,19 @@ _LOCK = threading.Lock()
 
 
 # Each parallel task runs a serial block function: the per-pose code is inlined there
-# (numba's parfor analysis does not take the inlined tuples), scratch is per task.
+# (numba's parfor analysis does not take the inlined tuples); scratch is per task and
+# only touched by the rare poses whose condition number needs the eigenvalues.
 @njit(cache=True, error_model="numpy", fastmath=_FM)
 def _flat_block(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
     multi = w.shape[0] > 1
     K = np.empty((6, 6))
-    Lc = np.empty((6, 6))
-    Li = np.empty((6, 6))
     Kb = np.empty((6, 6))
-    y = np.empty(6)
     for k in range(start, stop):
         iw = k if multi else 0
         b, g = beta[k], gamma[k]
-        code = assemble_one(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, K)
-        if code == 0:
-            code = factor_one(K, Lc, Li, Kb, limit)
+        code, c, m = pose(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, limit)
+        if code == 3:
+            code = exact_status(c, K, Kb, limit)
         status[k] = code
         if code != 0:
             kappa[k] = np.nan
@@ -63,14 +62,13 @@ def _flat_block(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, wan
                     D[k, i] = np.nan
             continue
         # The wrench is scaled to max |w_i| = 1: κ and D_M scale back without overflow.
-        m = wmax[iw]
-        kappa[k] = 1.0 / kappa_one(Li, w[iw], y) / m / m
+        s, y = solve_half(m, w[iw])
+        mw = wmax[iw]
+        kappa[k] = 1.0 / s / mw / mw
         if want_D:
+            d = back(m, y)
             for i in range(6):
-                v = 0.0
-                for j in range(i, 6):
-                    v += Li[j, i] * y[j]
-                D[k, i] = v * m
+                D[k, i] = d[i] * mw
 
 
 @njit(parallel=True, cache=True)
@@ -83,20 +81,23 @@ def _flat_kernel(z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
 
 @njit(cache=True, error_model="numpy", fastmath=_FM)
 def _stiffness_block(start, stop, z, beta, gamma, prm, out, status, check, limit):
-    Lc = np.empty((6, 6))
-    Li = np.empty((6, 6))
     Kb = np.empty((6, 6))
     for k in range(start, stop):
         b, g = beta[k], gamma[k]
         K = out[k]
-        code = assemble_one(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, K)
-        if code == 0 and check:
-            code = factor_one(K, Lc, Li, Kb, limit)
+        if check:
+            code, c, m = pose(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, limit)
+            if code == 3:
+                code = exact_status(c, K, Kb, limit)
+        else:                                                       # the kinematic status only
+            code, c = assemble(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm)
         status[k] = code
         if code != 0:
             for i in range(6):
                 for j in range(6):
                     K[i, j] = np.nan
+        else:
+            fill(c, K)
 
 
 @njit(parallel=True, cache=True)
@@ -112,14 +113,11 @@ def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct,
               want_cond, want_comp, limit):
     ng = kappa.shape[2]
     K = np.empty((6, 6))
-    Lc = np.empty((6, 6))
-    Li = np.empty((6, 6))
     Kb = np.empty((6, 6))
-    y = np.empty(6)
     for ig in range(ng):
-        code = assemble_one(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, K)
-        if code == 0:
-            code = factor_one(K, Lc, Li, Kb, limit)
+        code, c, m = pose(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, limit)
+        if code == 3:
+            code = exact_status(c, K, Kb, limit)
         status[iz, ib, ig] = code
         if code != 0:
             kappa[iz, ib, ig] = np.nan
@@ -129,12 +127,14 @@ def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct,
                 ct[iz, ib, ig] = np.nan
                 cr[iz, ib, ig] = np.nan
             continue
-        kappa[iz, ib, ig] = 1.0 / kappa_one(Li, w, y) / wmax / wmax
+        s, _ = solve_half(m, w)
+        kappa[iz, ib, ig] = 1.0 / s / wmax / wmax
         if want_cond:
+            fill(c, K)
             cond[iz, ib, ig] = balanced_condition_one(K, Kb)
         if want_comp:
-            ct[iz, ib, ig] = block_eigmax(Li, 0)
-            cr[iz, ib, ig] = block_eigmax(Li, 3)
+            ct[iz, ib, ig] = compliance_t(m)
+            cr[iz, ib, ig] = compliance_r(m)
 
 
 @njit(cache=True)

@@ -85,51 +85,33 @@ def _pru(sgn, px, ux, uz, nx, nz, c, prm):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
-def assemble_one(z, cb, sb, cg, sg, prm, K):
-    """Fill K (6, 6) with K_M at one pose (cos/sin of β and γ given); status 0, 1 or 2.
+def assemble(z, cb, sb, cg, sg, prm):
+    """(status 0/1/2, K_M as its 21 upper entries row by row) at one pose, cos/sin of β, γ given.
 
     K_M = Σ k11·w1·w1ᵀ + k22·w2·w2ᵀ + k23·(w2·w3ᵀ + w3·w2ᵀ) + k33·w3·w3ᵀ over the
     limbs (paper Eq. 21), with the limbs' unit screws w1 (actuation), w2 (constraint
     force) and w3 = (0; n) (constraint couple, the same n = y × u for all four).
+    Branch-free: an unreachable pose still yields numbers, flagged by the status.
     """
     px = z * sb / cb
     ux, uz = cb, -sb                                   # u = R·e_x, u_y = 0
     vx, vy, vz = sb * sg, cg, cb * sg                  # v = R·e_y
     nx, nz = -sb, -cb                                  # n = y × u, n_y = 0
-    c = (0.0,) * 21                                    # upper triangle of K, row by row
-    s3, c, a0, a1, a2, a3, a4, a5, k33_sum = _pru(-1.0, px, ux, uz, nx, nz, c, prm)
-    s4, c, b0, b1, b2, b3, b4, b5, k33 = _pru(1.0, px, ux, uz, nx, nz, c, prm)
-    if s3 == 1 or s4 == 1:
-        return 1
-    if s3 == 2 or s4 == 2:
-        return 2
-    a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33_sum += k33
-    for sgn in (-1.0, 1.0):
-        c, b0, b1, b2, b3, b4, b5, k33 = _upr(sgn, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
-        a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33_sum += k33
-    # Couple terms: k23·(w2·w3ᵀ + w3·w2ᵀ) + k33·w3·w3ᵀ with w3 = (0; n), n = (nx, 0, nz).
-    K[0, 0] = c[0]
-    K[0, 1] = K[1, 0] = c[1]
-    K[0, 2] = K[2, 0] = c[2]
-    K[0, 3] = K[3, 0] = c[3] + a0 * nx
-    K[0, 4] = K[4, 0] = c[4]
-    K[0, 5] = K[5, 0] = c[5] + a0 * nz
-    K[1, 1] = c[6]
-    K[1, 2] = K[2, 1] = c[7]
-    K[1, 3] = K[3, 1] = c[8] + a1 * nx
-    K[1, 4] = K[4, 1] = c[9]
-    K[1, 5] = K[5, 1] = c[10] + a1 * nz
-    K[2, 2] = c[11]
-    K[2, 3] = K[3, 2] = c[12] + a2 * nx
-    K[2, 4] = K[4, 2] = c[13]
-    K[2, 5] = K[5, 2] = c[14] + a2 * nz
-    K[3, 3] = c[15] + a3 * nx + nx * a3 + k33_sum * nx * nx
-    K[3, 4] = K[4, 3] = c[16] + nx * a4
-    K[3, 5] = K[5, 3] = c[17] + a3 * nz + nx * a5 + k33_sum * nx * nz
-    K[4, 4] = c[18]
-    K[4, 5] = K[5, 4] = c[19] + a4 * nz
-    K[5, 5] = c[20] + a5 * nz + nz * a5 + k33_sum * nz * nz
-    return 0
+    c = (0.0,) * 21
+    s3, c, a0, a1, a2, a3, a4, a5, k33 = _pru(-1.0, px, ux, uz, nx, nz, c, prm)
+    s4, c, b0, b1, b2, b3, b4, b5, k = _pru(1.0, px, ux, uz, nx, nz, c, prm)
+    a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
+    c, b0, b1, b2, b3, b4, b5, k = _upr(-1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
+    a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
+    c, b0, b1, b2, b3, b4, b5, k = _upr(1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
+    a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
+    code = 1 if (s3 == 1) | (s4 == 1) else (2 if (s3 == 2) | (s4 == 2) else 0)
+    # The couple terms, with a = Σ k23·w2 and n = (nx, 0, nz) at entries 3 and 5.
+    return code, (c[0], c[1], c[2], c[3] + a0 * nx, c[4], c[5] + a0 * nz, c[6], c[7], c[8] + a1 * nx, c[9],
+                  c[10] + a1 * nz, c[11], c[12] + a2 * nx, c[13], c[14] + a2 * nz,
+                  c[15] + a3 * nx + nx * a3 + k33 * nx * nx, c[16] + nx * a4,
+                  c[17] + a3 * nz + nx * a5 + k33 * nx * nz, c[18], c[19] + a4 * nz,
+                  c[20] + a5 * nz + nz * a5 + k33 * nz * nz)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
@@ -166,78 +148,175 @@ def balanced_condition_one(K, Kb):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
-def factor_one(K, Lc, Li, Kb, limit):
-    """Cholesky factor Lc and its inverse Li of K; status 0, or 2 if K is not positive
-    definite or its balanced condition number exceeds ``limit``."""
-    for j in range(6):
-        d = K[j, j]
-        for k in range(j):
-            d -= Lc[j, k] * Lc[j, k]
-        if not d > 0.0:
-            return 2
-        r = np.sqrt(d)
-        Lc[j, j] = r
-        ir = 1.0 / r
-        Li[j, j] = ir
-        for i in range(j + 1, 6):
-            v = K[i, j]
-            for k in range(j):
-                v -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = v * ir
-    # L⁻¹ by forward substitution, column by column (lower triangular).
-    for j in range(6):
-        for i in range(j + 1, 6):
-            v = 0.0
-            for k in range(j, i):
-                v -= Lc[i, k] * Li[k, j]
-            Li[i, j] = v * Li[i, i]
-        for i in range(j):
-            Li[i, j] = 0.0
-    tt = K[0, 0] + K[1, 1] + K[2, 2]
-    rr = K[3, 3] + K[4, 4] + K[5, 5]
-    ft = 0.0
-    fr = 0.0
-    for i in range(6):
-        for j in range(min(i + 1, 3)):
-            ft += Li[i, j] * Li[i, j]
-        for j in range(3, i + 1):
-            fr += Li[i, j] * Li[i, j]
-    # tr K̃ = tt + rr/ℓ² = 2·tt; tr K̃⁻¹ = |L⁻¹·S⁻¹|_F² = ft + ℓ²·fr.
-    upper = 2.0 * tt * (ft + fr * rr / tt)
-    if upper <= limit * (1.0 - _GUARD):
-        return 0
-    if upper > 36.0 * limit * (1.0 + _GUARD):
-        return 2
-    if balanced_condition_one(K, Kb) <= limit:
-        return 0
-    return 2
+def chol_inv(c):
+    """(ok, L⁻¹): the inverse Cholesky factor of K (21 upper entries, row by row) as 21
+    lower entries, row by row; ok is False if K is not positive definite (then L⁻¹ is junk).
+    Written out so that the compiler keeps it in registers."""
+    ok = True
+    d = c[0]
+    ok = ok & (d > 0.0)
+    i0 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    L10 = (c[1]) * i0
+    L20 = (c[2]) * i0
+    L30 = (c[3]) * i0
+    L40 = (c[4]) * i0
+    L50 = (c[5]) * i0
+    d = c[6] - L10 * L10
+    ok = ok & (d > 0.0)
+    i1 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    L21 = (c[7] - L20 * L10) * i1
+    L31 = (c[8] - L30 * L10) * i1
+    L41 = (c[9] - L40 * L10) * i1
+    L51 = (c[10] - L50 * L10) * i1
+    d = c[11] - L20 * L20 - L21 * L21
+    ok = ok & (d > 0.0)
+    i2 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    L32 = (c[12] - L30 * L20 - L31 * L21) * i2
+    L42 = (c[13] - L40 * L20 - L41 * L21) * i2
+    L52 = (c[14] - L50 * L20 - L51 * L21) * i2
+    d = c[15] - L30 * L30 - L31 * L31 - L32 * L32
+    ok = ok & (d > 0.0)
+    i3 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    L43 = (c[16] - L40 * L30 - L41 * L31 - L42 * L32) * i3
+    L53 = (c[17] - L50 * L30 - L51 * L31 - L52 * L32) * i3
+    d = c[18] - L40 * L40 - L41 * L41 - L42 * L42 - L43 * L43
+    ok = ok & (d > 0.0)
+    i4 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    L54 = (c[19] - L50 * L40 - L51 * L41 - L52 * L42 - L53 * L43) * i4
+    d = c[20] - L50 * L50 - L51 * L51 - L52 * L52 - L53 * L53 - L54 * L54
+    ok = ok & (d > 0.0)
+    i5 = 1.0 / np.sqrt(d if d > 0.0 else 1.0)
+    M00 = i0
+    M10 = -(L10 * M00) * i1
+    M20 = -(L20 * M00 + L21 * M10) * i2
+    M30 = -(L30 * M00 + L31 * M10 + L32 * M20) * i3
+    M40 = -(L40 * M00 + L41 * M10 + L42 * M20 + L43 * M30) * i4
+    M50 = -(L50 * M00 + L51 * M10 + L52 * M20 + L53 * M30 + L54 * M40) * i5
+    M11 = i1
+    M21 = -(L21 * M11) * i2
+    M31 = -(L31 * M11 + L32 * M21) * i3
+    M41 = -(L41 * M11 + L42 * M21 + L43 * M31) * i4
+    M51 = -(L51 * M11 + L52 * M21 + L53 * M31 + L54 * M41) * i5
+    M22 = i2
+    M32 = -(L32 * M22) * i3
+    M42 = -(L42 * M22 + L43 * M32) * i4
+    M52 = -(L52 * M22 + L53 * M32 + L54 * M42) * i5
+    M33 = i3
+    M43 = -(L43 * M33) * i4
+    M53 = -(L53 * M33 + L54 * M43) * i5
+    M44 = i4
+    M54 = -(L54 * M44) * i5
+    M55 = i5
+    return ok, (M00, M10, M11, M20, M21, M22, M30, M31,
+                M32, M33, M40, M41, M42, M43, M44, M50,
+                M51, M52, M53, M54, M55)
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
-def kappa_one(Li, w, y):
-    """|L⁻¹·w|² with y = L⁻¹·w written out (κ = 1/that, paper Eq. 22)."""
-    s = 0.0
-    for i in range(6):
-        v = 0.0
-        for j in range(i + 1):
-            v += Li[i, j] * w[j]
-        y[i] = v
-        s += v * v
-    return s
+def trace_bound(c, m):
+    """tr K̃ · tr K̃⁻¹ ≥ cond₂(K̃) for K̃ = S·K·S (see the module docstring)."""
+    tt = c[0] + c[6] + c[11]
+    rr = c[15] + c[18] + c[20]
+    ft = m[0] * m[0] + m[1] * m[1] + m[2] * m[2] + m[3] * m[3] + m[4] * m[4] + m[5] * m[5] + m[6] * m[6] + m[7] * m[7] + m[8] * m[8] + m[10] * m[10] + m[11] * m[11] + m[12] * m[12] + m[15] * m[15] + m[16] * m[16] + m[17] * m[17]
+    fr = m[9] * m[9] + m[13] * m[13] + m[14] * m[14] + m[18] * m[18] + m[19] * m[19] + m[20] * m[20]
+    # tr K̃ = tt + rr/ℓ² = 2·tt; tr K̃⁻¹ = |L⁻¹·S⁻¹|_F² = ft + ℓ²·fr, ℓ² = rr/tt.
+    return 2.0 * tt * ft + 2.0 * rr * fr
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
-def block_eigmax(Li, o):
-    """Largest eigenvalue of the 3×3 diagonal block ``o`` (0 or 3) of C = L⁻ᵀ·L⁻¹."""
-    c = np.empty((3, 3))
-    for a in range(3):
-        for b in range(a, 3):
-            v = 0.0
-            for k in range(o + b, 6):
-                v += Li[k, o + a] * Li[k, o + b]
-            c[a, b] = v
-            c[b, a] = v
-    return eigmax3(c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[1, 2], c[0, 2])
+def solve_half(m, w):
+    """(|y|², y) with y = L⁻¹·w: κ = 1/|y|² (paper Eq. 22)."""
+    y0 = m[0] * w[0]
+    y1 = m[1] * w[0] + m[2] * w[1]
+    y2 = m[3] * w[0] + m[4] * w[1] + m[5] * w[2]
+    y3 = m[6] * w[0] + m[7] * w[1] + m[8] * w[2] + m[9] * w[3]
+    y4 = m[10] * w[0] + m[11] * w[1] + m[12] * w[2] + m[13] * w[3] + m[14] * w[4]
+    y5 = m[15] * w[0] + m[16] * w[1] + m[17] * w[2] + m[18] * w[3] + m[19] * w[4] + m[20] * w[5]
+    return (y0 * y0 + y1 * y1 + y2 * y2 + y3 * y3 + y4 * y4 + y5 * y5), (y0, y1, y2, y3, y4, y5)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
+def back(m, y):
+    """L⁻ᵀ·y: D_M = K⁻¹·w = L⁻ᵀ·(L⁻¹·w)."""
+    return (m[0] * y[0] + m[1] * y[1] + m[3] * y[2] + m[6] * y[3] + m[10] * y[4] + m[15] * y[5],
+            m[2] * y[1] + m[4] * y[2] + m[7] * y[3] + m[11] * y[4] + m[16] * y[5],
+            m[5] * y[2] + m[8] * y[3] + m[12] * y[4] + m[17] * y[5],
+            m[9] * y[3] + m[13] * y[4] + m[18] * y[5],
+            m[14] * y[4] + m[19] * y[5],
+            m[20] * y[5])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
+def compliance_t(m):
+    """Largest eigenvalue of the translational block of C_M = L⁻ᵀ·L⁻¹."""
+    return eigmax3(m[0] * m[0] + m[1] * m[1] + m[3] * m[3] + m[6] * m[6] + m[10] * m[10] + m[15] * m[15],
+                   m[2] * m[2] + m[4] * m[4] + m[7] * m[7] + m[11] * m[11] + m[16] * m[16],
+                   m[5] * m[5] + m[8] * m[8] + m[12] * m[12] + m[17] * m[17],
+                   m[1] * m[2] + m[3] * m[4] + m[6] * m[7] + m[10] * m[11] + m[15] * m[16],
+                   m[4] * m[5] + m[7] * m[8] + m[11] * m[12] + m[16] * m[17],
+                   m[3] * m[5] + m[6] * m[8] + m[10] * m[12] + m[15] * m[17])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
+def compliance_r(m):
+    """Largest eigenvalue of the rotational block of C_M = L⁻ᵀ·L⁻¹."""
+    return eigmax3(m[9] * m[9] + m[13] * m[13] + m[18] * m[18],
+                   m[14] * m[14] + m[19] * m[19],
+                   m[20] * m[20],
+                   m[13] * m[14] + m[18] * m[19],
+                   m[19] * m[20],
+                   m[18] * m[20])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
+def fill(c, K):
+    """Write the 21 upper entries c into the symmetric K (6, 6)."""
+    K[0, 0] = c[0]
+    K[0, 1] = K[1, 0] = c[1]
+    K[0, 2] = K[2, 0] = c[2]
+    K[0, 3] = K[3, 0] = c[3]
+    K[0, 4] = K[4, 0] = c[4]
+    K[0, 5] = K[5, 0] = c[5]
+    K[1, 1] = c[6]
+    K[1, 2] = K[2, 1] = c[7]
+    K[1, 3] = K[3, 1] = c[8]
+    K[1, 4] = K[4, 1] = c[9]
+    K[1, 5] = K[5, 1] = c[10]
+    K[2, 2] = c[11]
+    K[2, 3] = K[3, 2] = c[12]
+    K[2, 4] = K[4, 2] = c[13]
+    K[2, 5] = K[5, 2] = c[14]
+    K[3, 3] = c[15]
+    K[3, 4] = K[4, 3] = c[16]
+    K[3, 5] = K[5, 3] = c[17]
+    K[4, 4] = c[18]
+    K[4, 5] = K[5, 4] = c[19]
+    K[5, 5] = c[20]
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
+def pose(z, cb, sb, cg, sg, prm, limit):
+    """(status, K as 21 entries, L⁻¹ as 21 entries) at one pose. Status 3: the trace bounds
+    straddle ``limit``, the caller decides with :func:`exact_status`."""
+    code, c = assemble(z, cb, sb, cg, sg, prm)
+    ok, m = chol_inv(c)
+    if code == 0:
+        if not ok:
+            code = 2
+        else:
+            upper = trace_bound(c, m)
+            if upper > 36.0 * limit * (1.0 + _GUARD):
+                code = 2
+            elif upper > limit * (1.0 - _GUARD):
+                code = 3
+    return code, c, m
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def exact_status(c, K, Kb, limit):
+    """0 or 2 from the eigenvalues of S·K·S (the rare poses near the threshold)."""
+    fill(c, K)
+    return 0 if balanced_condition_one(K, Kb) <= limit else 2
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")

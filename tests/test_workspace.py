@@ -174,3 +174,23 @@ def test_map_file_suffix_checked():
     for bad in ("a.xyz", "noext", ""):
         with pytest.raises(InputError, match="expected a file name ending"):
             mapfile.check_suffix(bad)
+
+
+def test_map_cli_refuses_absurd_steps_and_writes_data(tmp_path, capsys):
+    from pmstiff.cli import main
+    for step in ("0.001", "0.01"):
+        assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--step", step,
+                     "--out", str(tmp_path / "m.png"), "--quiet"]) == 2
+    for w in ("1e-300,0,0,0,0,0", "1e308,0,0,0,0,0"):
+        assert main(["map", "--z", "600", "--wrench", w, "--step", "20",
+                     "--out", str(tmp_path / "m.png"), "--quiet"]) == 2
+    assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--out", str(tmp_path / "m.xyz")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 5 and all(e.startswith("pmstiff: error: ") for e in err)
+    assert "poses per map" in err[0] and "floating-point range" in err[2] and "floating-point range" in err[3]
+    assert not any(tmp_path.iterdir())
+    assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--step", "20",
+                 "--out", str(tmp_path / "m.csv"), "--quiet"]) == 0
+    g = ws.orientation_grid(Design(), 0.6, [100, 0, 0, 0, 0, 0], step_deg=20.0)
+    data = np.genfromtxt(tmp_path / "m.csv", delimiter=",", skip_header=2)
+    assert np.allclose(data[:, 2], g.kappa.ravel(), rtol=1e-15, equal_nan=True)

@@ -13,6 +13,12 @@ cond₂(S·K·S) > SINGULAR_CONDITION with S = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ
 K̃ = S·K·S the cheap bounds tr K̃ · tr K̃⁻¹ / 36 ≤ cond₂(K̃) ≤ tr K̃ · tr K̃⁻¹
 (tr K̃⁻¹ = |L̃⁻¹|_F²) settle almost every pose; only poses whose bounds
 straddle the threshold pay for the eigenvalues.
+
+Everything is inlined into the block functions of :mod:`.batch` (``inline="always"``),
+with K_M and L⁻¹ as tuples of their 21 triangle entries, so that they stay in
+registers: three times faster than passing them between compiled functions, at the
+price of a longer first compilation (cached afterwards). numba's cache keys on the
+calling file only: after editing this file, touch ``batch.py``.
 """
 
 from __future__ import annotations

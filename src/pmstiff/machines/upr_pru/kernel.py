@@ -28,8 +28,9 @@ from numba import njit
 
 # Relative guard on the bounds: a pose within rounding of the threshold goes to the exact test.
 _GUARD = 1e-12
-# Fused multiply-adds only: IEEE semantics otherwise (NaN and inf tests stay meaningful).
-FASTMATH = {"contract"}
+# Plain IEEE arithmetic, not even fused multiply-adds: they would turn the exact zeros of
+# symmetric poses (Table 2 case 1: pure axial) into 1e-22 round-off, for ~10 % of speed.
+FASTMATH = False
 _FM = FASTMATH
 
 

@@ -195,14 +195,36 @@ def test_stiffness_symmetric_positive_definite(name, mechanisms):
         assert np.linalg.eigvalsh((K + K.T) / 2).min() > 0
 
 
-def test_6ups_stiffness_closed_form(mechanisms):
-    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms)."""
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "delta"])
+def test_screw_view_agrees_with_energy(name, mechanisms):
+    """Serial limbs: K_M = Σ W·C⁻¹·Wᵀ from limb_wrenches equals the energy method's K_M."""
     _need_stiffness()
-    mod, m = gallery.machine("6-ups"), mechanisms["6-ups"]
-    p = mod.Params()
+    m = mechanisms[name]
+    q = m.assemble(task=random_poses(name, 1, seed=7)[0])
+    K = m.stiffness(q)
+    Ks = sum(limb.W @ np.linalg.solve(limb.C, limb.W.T) for limb in m.limb_wrenches(q))
+    assert np.abs(Ks - K).max() < 1e-9 * np.abs(K).max()
+
+
+def test_delta_has_no_serial_limb_view(mechanisms):
+    """The Delta's forearms are sub-loops: the screw view refuses, naming the shared joints."""
+    _need_stiffness()
+    with pytest.raises(InputError, match="share joints"):
+        mechanisms["delta"].limb_wrenches(mechanisms["delta"].home)
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.2])
+def test_6ups_stiffness_closed_form(mechanisms, scale):
+    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms);
+    also for the machining-hexapod size (scale 0.2)."""
+    _need_stiffness()
+    mod = gallery.machine("6-ups")
+    m = mechanisms["6-ups"] if scale == 1.0 else gallery.build("6-ups", scale=scale)
+    p = mod.Params(scale=scale)
     base, top = mod.joint_points(p)
     EA = p.E * math.pi * p.d**2 / 4
     for pose in random_poses("6-ups", 5, seed=5):
+        pose = {k: v * scale if k in "xyz" else v for k, v in pose.items()}
         q = m.assemble(task=pose)
         M = m.placement("platform", q)
         s = M.translation + top @ M.rotation.T

@@ -275,3 +275,23 @@ def test_parameters_change_the_machine():
     with pytest.raises(UnreachablePoseError, match="arm1"):
         gallery.machine("delta").inverse_kinematics(gallery.machine("delta").Params(),
                                                     {"x": 0.0, "y": 0.0, "z": -3.0})
+
+
+def test_exechon_worked_example():
+    """Zoppi, Zlatanov & Molfino (DETC2010-28668): spindle point (0.02, 0.7, 1.02) m in their frame
+    (ours turned by 90° about z: (−0.7, 0.02, 1.02)) gives strokes 0.9122, 1.492, 1.633 m. In this
+    generator's reading leg B's length and the difference C − A (free of the strokes' origin) match
+    to the printed digits."""
+    from scipy.optimize import fsolve
+    mod = gallery.machine("exechon")
+    p = mod.Params()
+    target = np.array([-0.7, 0.02, 1.02])
+
+    def spindle(u):
+        return mod.points(p, *mod.platform_pose(p, dict(zip(mod.TASK, u))))["S"] - target
+
+    u = fsolve(spindle, [1.1, 0.0, 0.0], xtol=1e-12)
+    assert np.abs(spindle(u)).max() < 1e-10
+    qa, qb, qc = mod.inverse_kinematics(p, dict(zip(mod.TASK, u)))
+    assert qb == pytest.approx(1.492, abs=5e-4)
+    assert qc - qa == pytest.approx(1.633 - 0.9122, abs=5e-4)

@@ -7,14 +7,16 @@ actuator, and a revolute joint at the platform whose axis is the platform's x' (
 R joints of A and C), so leg B stays normal to x' (that fixes the parasitic x).
 
 Numbers: Zoppi, Zlatanov & Molfino, "Kinematics Analysis of the Exechon Tripod", ASME IDETC 2010,
-DETC2010-28668, Table 1 (metres by their magnitude). How the table's symbols sit on the machine
-is this module's reading, an assumption: base joint centres A = (dA, 0, 0), C = (dC, 0, 0),
-B = (0, dB, 0); the second U axis of leg A (C) offset by lA12 (lC12) from the first, in the leg
-plane; platform frame x' along the R-joint line, y' normal to the leg plane; platform joints
-A' = (pA, 0, hA), C' = (pC, 0, hC), B' = (0, pB, 0); the spindle point (hx, 0, hz) in the platform
-frame. Under this reading the paper's worked example (strokes 0.9122, 1.492, 1.633 m at spindle
-point (0.02, 0.7, 1.02) m) is not reproduced, so the machine is "Exechon-like". The home height is
-assumed.
+DETC2010-28668, Table 1 (metres by their magnitude). Where the table's symbols sit on the machine is
+this module's reading: base joint centres A = (dA, 0, 0), C = (dC, 0, 0), B = (0, dB, 0) (the paper's
+base frame turned by 90° about z: our x is its −y); the second U axis of leg A (C) offset by lA12
+(lC12) from the first, in the legs' plane; platform frame x' along the R-joint line, y' normal to the
+legs' plane; platform joints A' = (pA, 0, −hA), C' = (pC, 0, −hC), B' = (0, pB, 0); the spindle point
+(0, hx, hz) in the platform frame. It was chosen among the sign and axis variants by the paper's
+worked example (spindle point (0.02, 0.7, 1.02) m, strokes qA, qB, qC = 0.9122, 1.492, 1.633 m): leg
+B's length is 1.4918 m and legs A and C are both 0.1293 m longer than their printed strokes (the
+paper's strokes then count from an origin this reading does not know; here the actuator value is
+the joint-centre distance). The home height is assumed.
 
 The description: leg A carries the platform (U as two revolutes, P, R); leg C ends in a frame
 welded to the platform by a ``6d`` closure, leg B (S as three revolutes, P, R) too. The machine is
@@ -43,8 +45,8 @@ class Params:
         dA, dB, dC: base joint offsets (m); Zoppi et al. 2010 Table 1: −0.4434, 0.3455, 0.7798.
         lA12, lC12: offset between the two U axes of legs A and C (m); Table 1: 0.1023, 0.1523.
         pA, pB, pC: platform joint offsets (m); Table 1: −0.1523, 0.1324, 0.2523.
-        hA, hC: platform joint heights of legs A and C (m); Table 1: 0.04, 0.023.
-        hx, hz: spindle point in the platform frame (m); Table 1: 0.2828, −0.2.
+        hA, hC: platform joints of legs A and C below the platform plane (m); Table 1: 0.04, 0.023.
+        hx, hz: spindle point (0, hx, hz) in the platform frame (m); Table 1: 0.2828, −0.2.
         home_height: platform centre height at home, legs' plane vertical (m); assumed 1.0.
         d: diameter of each leg's solid circular section (m); assumed, the paper's 50 mm.
         E: Young's modulus (Pa); assumed, the paper's steel 210 GPa.
@@ -107,8 +109,8 @@ def points(params: Params, R, o) -> dict[str, np.ndarray]:
     local = lambda v: o + R @ np.asarray(v, float)                # noqa: E731
     return {"A": np.array([params.dA, 0.0, 0.0]) + params.lA12 * n, "B": np.array([0.0, params.dB, 0.0]) + 0 * o,
             "C": np.array([params.dC, 0.0, 0.0]) + params.lC12 * n,
-            "A'": local([params.pA, 0.0, params.hA]), "B'": local([0.0, params.pB, 0.0]),
-            "C'": local([params.pC, 0.0, params.hC]), "S": local([params.hx, 0.0, params.hz])}
+            "A'": local([params.pA, 0.0, -params.hA]), "B'": local([0.0, params.pB, 0.0]),
+            "C'": local([params.pC, 0.0, -params.hC]), "S": local([0.0, params.hx, params.hz])}
 
 
 def inverse_kinematics(params: Params, pose) -> np.ndarray:
@@ -150,7 +152,7 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     tree.fixed("platform_joint", "a_end", "platform", R0, o,
                visuals=[Tree.box((params.pC - params.pA + 0.1, 2 * params.pB + 0.1, 0.03), material="platform")])
     tree.fixed("tool_joint", "platform", "tool", R0, P["S"],
-               visuals=[Tree.rod((-params.hx, 0.0, -params.hz), (0.0, 0.0, 0.0), 0.8 * r, "piston")])
+               visuals=[Tree.rod((0.0, -params.hx, -params.hz), (0.0, 0.0, 0.0), 0.8 * r, "piston")])
     tree.fixed("c_tip_joint", "c_end", "c_tip", frames["c"], P["C'"])
     tree.fixed("platform_c_joint", "platform", "platform_c", frames["c"], P["C'"])
     Fb = frame_z(P["B'"] - P["B"], R0[:, 0])                          # x along x': leg B ⟂ x' at home

@@ -213,14 +213,17 @@ def test_delta_has_no_serial_limb_view(mechanisms):
         mechanisms["delta"].limb_wrenches(mechanisms["delta"].home)
 
 
-@pytest.mark.parametrize("scale", [1.0, 0.2])
-def test_6ups_stiffness_closed_form(mechanisms, scale):
-    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms);
-    also for the machining-hexapod size (scale 0.2)."""
+@pytest.mark.parametrize("scale, k_act", [(1.0, None), (0.2, None), (1.0, 2.0e8)])
+def test_6ups_stiffness_closed_form(mechanisms, scale, k_act):
+    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms); also
+    for the machining-hexapod size (scale 0.2), and with compliant actuators: each leg's axial
+    compliance gains exactly the series term 1/k."""
     _need_stiffness()
     mod = gallery.machine("6-ups")
-    m = mechanisms["6-ups"] if scale == 1.0 else gallery.build("6-ups", scale=scale)
-    p = mod.Params(scale=scale)
+    m = mechanisms["6-ups"] if (scale, k_act) == (1.0, None) else \
+        gallery.build("6-ups", scale=scale, actuator_stiffness=k_act)
+    p = mod.Params(scale=scale, actuator_stiffness=k_act)
+    series = 0.0 if k_act is None else 1 / k_act
     base, top = mod.joint_points(p)
     EA = p.E * math.pi * p.d**2 / 4
     for pose in random_poses("6-ups", 5, seed=5):
@@ -228,17 +231,20 @@ def test_6ups_stiffness_closed_form(mechanisms, scale):
         q = m.assemble(task=pose)
         M = m.placement("platform", q)
         s = M.translation + top @ M.rotation.T
-        K = sum(EA / np.linalg.norm(s[i] - base[i]) * np.outer(w, w)
+        K = sum(np.outer(w, w) / (np.linalg.norm(s[i] - base[i]) / EA + series)
                 for i in range(6) for w in [_line(s[i], s[i] - base[i], M.translation)])
         np.testing.assert_allclose(m.stiffness(q), K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
 
 
-def test_3rps_stiffness_closed_form(mechanisms):
-    """Each leg: its axial line with E·A/L, and the line through the S centre parallel to the R axis
-    with 1/(L³/3EI + L/kGA), Cowper's k (SPEC, closed forms)."""
+@pytest.mark.parametrize("k_act", [None, 5.0e7])
+def test_3rps_stiffness_closed_form(mechanisms, k_act):
+    """Each leg: its axial line with E·A/L (in series with a compliant actuator's 1/k), and the line
+    through the S centre parallel to the R axis with 1/(L³/3EI + L/kGA), Cowper's k (SPEC)."""
     _need_stiffness()
-    mod, m = gallery.machine("3-rps"), mechanisms["3-rps"]
-    p = mod.Params()
+    mod = gallery.machine("3-rps")
+    m = mechanisms["3-rps"] if k_act is None else gallery.build("3-rps", actuator_stiffness=k_act)
+    p = mod.Params(actuator_stiffness=k_act)
+    series = 0.0 if k_act is None else 1 / k_act
     base, top = mod.joint_points(p)
     A, I = math.pi * p.d**2 / 4, math.pi * p.d**4 / 64
     G, k = p.E / (2 * (1 + p.nu)), 6 * (1 + p.nu) / (7 + 6 * p.nu)
@@ -251,7 +257,8 @@ def test_3rps_stiffness_closed_form(mechanisms):
         for i in range(3):
             L = np.linalg.norm(s[i] - base[i])
             wa, wb = _line(s[i], s[i] - base[i], M.translation), _line(s[i], axes[i], M.translation)
-            K += p.E * A / L * np.outer(wa, wa) + np.outer(wb, wb) / (L**3 / (3 * p.E * I) + L / (k * G * A))
+            K += np.outer(wa, wa) / (L / (p.E * A) + series) + np.outer(wb, wb) / (L**3 / (3 * p.E * I)
+                                                                                 + L / (k * G * A))
         np.testing.assert_allclose(m.stiffness(q), K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
 
 
@@ -265,7 +272,10 @@ def test_unknown_machine_and_parameter_are_named():
         gallery.files("delta", d_rod=-0.05)
     with pytest.raises(InputError, match=r"d=0.04"):
         gallery.parse_params("3-rps", ["d"])
-    assert gallery.parse_params("6-ups", ["d=0.04", "demo_sections=true"]) == {"d": 0.04, "demo_sections": True}
+    assert gallery.parse_params("6-ups", ["d=0.04", "demo_sections=true", "actuator_stiffness=2e8"]) == \
+        {"d": 0.04, "demo_sections": True, "actuator_stiffness": 2e8}
+    with pytest.raises(DesignError, match="actuator_stiffness = -1"):
+        gallery.files("3-rps", actuator_stiffness=-1.0)
 
 
 def test_parameters_change_the_machine():

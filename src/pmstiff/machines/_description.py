@@ -206,6 +206,21 @@ def check_params(params, positive=(), finite=()) -> None:
             raise DesignError(f"{type(params).__name__}.{f.name} = {value!r}: expected a positive number")
 
 
+def check_optional_positive(params, name: str) -> None:
+    """DesignError unless field ``name`` is None or a positive finite number."""
+    value = getattr(params, name)
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise DesignError(f"{type(params).__name__}.{name} = {value!r}: expected None (rigid) or a positive "
+                          "finite number")
+
+
+def actuator_springs(actuators, stiffness) -> dict:
+    """``elastic.actuators`` for one axial stiffness on every actuator (empty when None: rigid)."""
+    return {} if stiffness is None else {"actuators": {a: float(stiffness) for a in actuators}}
+
+
 def material(E: float, nu: float) -> dict:
     return {"E": float(E), "nu": float(nu)}
 

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import Tree, check_params, material, rotation_xyz, sidecar, solid
+from ._description import (Tree, actuator_springs, check_optional_positive, check_params, material,
+                           rotation_xyz, sidecar, solid)
 from ._legs import rx, ry, rz, spherical, task_arrays, u_p_leg
 
 NAME = "6-ups"
@@ -44,6 +45,8 @@ class Params:
             length, the rod above it (MathWorks demo radii), instead of one uniform section.
         E: Young's modulus (Pa); assumed, the paper's steel 210 GPa.
         nu: Poisson's ratio; assumed 0.3.
+        actuator_stiffness: axial stiffness of every actuator when locked (N/m), in series with its
+            leg (``elastic.actuators``); None (default) keeps the actuators rigid.
     """
 
     base_radius: float = 3.0
@@ -56,8 +59,10 @@ class Params:
     demo_sections: bool = False
     E: float = 210.0e9
     nu: float = 0.3
+    actuator_stiffness: float | None = None
 
     def __post_init__(self) -> None:
+        check_optional_positive(self, "actuator_stiffness")
         check_params(self, positive=("base_radius", "top_radius", "home_height", "scale", "d", "E"),
                      finite=("base_half_angle", "top_half_angle", "nu"))
 
@@ -122,7 +127,8 @@ def generate(params: Params = Params()) -> tuple[str, str]:
     for i in range(1, 6):
         tree.fixed(f"platform_s{i + 1}_joint", "platform", f"platform_s{i + 1}", R0, s[i])
     elastic = {"materials": {"steel": material(params.E, params.nu)}, "sections": _sections(params),
-               "members": [_member(params, i + 1, float(np.linalg.norm(s[i] - base[i]))) for i in range(6)]}
+               "members": [_member(params, i + 1, float(np.linalg.norm(s[i] - base[i]))) for i in range(6)],
+               **actuator_springs(ACTUATORS, params.actuator_stiffness)}
     yaml_text = sidecar(
         "6-UPS Gough-Stewart platform (pmstiff gallery '6-ups'), SI units (m, rad, Pa).\n"
         "Geometry: MathWorks Simscape Multibody Stewart platform demo; sections and material assumed.",

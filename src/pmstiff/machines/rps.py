@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import Tree, check_params, frame_z, material, sidecar, solid
-from ._description import X, Z
+from ._description import (X, Z, Tree, actuator_springs, check_optional_positive, check_params, frame_z,
+                           material, sidecar, solid)
 from ._legs import STROKE, radial_legs_pose, spherical, task_arrays
 
 NAME = "3-rps"
@@ -39,6 +39,8 @@ class Params:
         d: diameter of each leg's solid circular section (m); assumed, the paper's 50 mm.
         E: Young's modulus (Pa); assumed, the paper's steel 210 GPa.
         nu: Poisson's ratio; assumed 0.3.
+        actuator_stiffness: axial stiffness of every actuator when locked (N/m), in series with its
+            leg (``elastic.actuators``); None (default) keeps the actuators rigid.
     """
 
     base_radius: float = 0.350
@@ -48,8 +50,10 @@ class Params:
     d: float = 0.05
     E: float = 210.0e9
     nu: float = 0.3
+    actuator_stiffness: float | None = None
 
     def __post_init__(self) -> None:
+        check_optional_positive(self, "actuator_stiffness")
         check_params(self, positive=("base_radius", "platform_radius", "home_height", "tilt_limit", "d", "E"),
                      finite=("nu",))
 
@@ -119,7 +123,8 @@ def generate(params: Params = Params()) -> tuple[str, str]:
         tree.fixed(f"platform_s{i + 1}_joint", "platform", f"platform_s{i + 1}", R0, s[i])
     elastic = {"materials": {"steel": material(params.E, params.nu)}, "sections": {"rod": solid(params.d)},
                "members": [{"name": f"leg{i}", "from": f"leg{i}_lower", "to": f"leg{i}_tip",
-                            "section": "rod", "material": "steel"} for i in (1, 2, 3)]}
+                            "section": "rod", "material": "steel"} for i in (1, 2, 3)],
+               **actuator_springs(ACTUATORS, params.actuator_stiffness)}
     yaml_text = sidecar(
         "3-RPS parallel manipulator (pmstiff gallery '3-rps'), SI units (m, rad, Pa).\n"
         "Geometry: Nigatu & Kim, Appl. Sci. 11(10):4690 (2021); sections and material assumed.",

@@ -48,8 +48,8 @@ def picture(name: str, png: Path) -> Path:
     visual = pin.buildGeomFromUrdfString(m.model, urdf_text, pin.GeometryType.VISUAL)
     server = Server()
     try:
-        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
-        with contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stdout(io.StringIO()):             # meshcat prints its URL
+            vis = meshcat.Visualizer(zmq_url=server.zmq_url)
             viz = MeshcatVisualizer(m.model, visual, visual)
             viz.initViewer(viewer=vis)
             viz.loadViewerModel()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._description import X, Y, Z, Tree, frame_z
+from ..errors import InputError
 
 #: A prismatic actuator's URDF range, as fractions of its home length (assumed; assembly ignores it).
 STROKE = (0.4, 1.8)
@@ -92,7 +93,6 @@ def task_arrays(pose, names) -> list[np.ndarray]:
     Raises:
         InputError: a coordinate is missing, unknown, not a number or not finite.
     """
-    from ..errors import InputError
     if not hasattr(pose, "keys"):
         raise InputError(f"pose = {pose!r}: expected a mapping of task coordinates {list(names)}")
     unknown = sorted(set(pose) - set(names))

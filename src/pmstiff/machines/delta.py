@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Y, Z, Tree, check_params, frame_z, material, sidecar, solid
+from ._description import X, Y, Tree, check_params, frame_z, material, sidecar, solid
 from ._legs import spherical, task_arrays
 from ..errors import UnreachablePoseError
 

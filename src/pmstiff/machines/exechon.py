@@ -31,6 +31,7 @@ import numpy as np
 
 from ._description import X, Y, Z, Tree, check_params, frame_z, material, rot_y, sidecar, solid
 from ._legs import STROKE, rx, ry, spherical, task_arrays
+from ..errors import DesignError
 
 NAME = "exechon"
 TASK = ("z", "rx", "ry")
@@ -74,7 +75,6 @@ class Params:
         check_params(self, positive=("home_height", "d", "E"),
                      finite=("dA", "dB", "dC", "lA12", "lC12", "pA", "pB", "pC", "hA", "hC", "hx", "hz", "nu"))
         if self.dA == self.dC:
-            from ..errors import DesignError
             raise DesignError(f"Params.dA = dC = {self.dA!r} m: expected two distinct U joint centres")
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from ._description import X, Z, Tree, check_params, frame_z, material, sidecar, solid
 from ._legs import radial_legs_pose, spherical, task_arrays
-from ..errors import UnreachablePoseError
+from ..errors import DesignError, UnreachablePoseError
 
 NAME = "3-prs"
 TASK = ("z", "rx", "ry")
@@ -57,7 +57,6 @@ class Params:
     def __post_init__(self) -> None:
         check_params(self, positive=("base_radius", "platform_radius", "leg_length", "home_height",
                                      "tilt_limit", "d", "E"), finite=("nu",))
-        from ..errors import DesignError
         lo, hi = (float(v) for v in self.stroke)
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise DesignError(f"Params.stroke = {self.stroke!r}: expected (lower, upper) with lower < upper (m)")

@@ -19,6 +19,7 @@ import numpy as np
 
 from ._description import X, Y, Z, Tree, check_params, material, sidecar, solid
 from ._legs import rx, ry, task_arrays, u_p_leg
+from ..errors import UnreachablePoseError
 
 NAME = "tricept"
 TASK = ("x", "y", "z")
@@ -77,7 +78,6 @@ def platform_pose(params: Params, pose) -> tuple[np.ndarray, np.ndarray]:
         InputError: a coordinate is missing, unknown or not finite.
         UnreachablePoseError: the tool point is nearer the base centre than the tool offset allows.
     """
-    from ..errors import UnreachablePoseError
     x, y, z = task_arrays(pose, TASK)
     t = np.stack([x, y, z], -1)
     reach = np.linalg.norm(t, axis=-1)

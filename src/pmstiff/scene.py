@@ -10,25 +10,36 @@ import numpy as np
 
 
 def _translation(p) -> np.ndarray:
+    """``(4, 4)`` homogeneous translation by ``p`` (m)."""
     T = np.eye(4)
     T[:3, 3] = p
     return T
 
 
-def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1) -> None:
-    """Cylinder + cone(s) from ``start`` (m) along ``vector``, ``length`` m long (2 heads: moment)."""
+def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1,
+           on_top: bool = False) -> None:
+    """Cylinder + cone(s) from ``start`` (m) along ``vector``, ``length`` m long (2 heads: moment).
+
+    ``on_top``: drawn over the scene (no depth test, rendered last), so that no body hides it."""
     y = np.asarray(vector, float) / np.linalg.norm(vector)         # meshcat cylinders run along y
     x = np.cross(y, [0.0, 0.0, 1.0] if abs(y[2]) < 0.9 else [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
     T = _translation(start)
     T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
     node.set_transform(T)
-    head, mat = min(6 * radius, 0.4 * length), mg.MeshPhongMaterial(color=colour)
-    node["shaft"].set_object(mg.Cylinder(length - head, radius), mat)
-    node["shaft"].set_transform(_translation([0, (length - head) / 2, 0]))
-    for k in range(heads):
-        node[f"head{k}"].set_object(mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.2 * radius), mat)
-        node[f"head{k}"].set_transform(_translation([0, length - head / 2 - 0.7 * k * head, 0]))
+    head = min(6 * radius, 0.4 * length)
+    # three.js draws transparent objects after opaque ones, in renderOrder: with no depth test
+    # an arrow drawn last shows through the platform and the links.
+    mat = (mg.MeshPhongMaterial(color=colour, transparent=True, opacity=1.0, depthTest=False)
+           if on_top else mg.MeshPhongMaterial(color=colour))
+    parts = [("shaft", mg.Cylinder(length - head, radius), (length - head) / 2)]
+    parts += [(f"head{k}", mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.2 * radius),
+               length - head / 2 - 0.7 * k * head) for k in range(heads)]
+    for name, geometry, y in parts:
+        node[name].set_object(geometry, mat)
+        node[name].set_transform(_translation([0, y, 0]))
+        if on_top:
+            node[name].set_property("renderOrder", 10)
 
 
 def _tube(mg, points: np.ndarray, radius: float, sides: int = 10):
@@ -93,15 +104,20 @@ def _visual_points(viz) -> np.ndarray:
 
 
 def _camera(vis, points: np.ndarray, direction=(1.0, -1.25, 0.55), fov_deg: float = 40.0,
-            aspect: float = 4 / 3, margin: float = 1.1) -> dict:
-    """Aim the default camera at the centre of the points' box from ``direction``, all in view."""
-    target = (points.min(0) + points.max(0)) / 2
+            aspect: float = 4 / 3, margin: float = 1.1, offset: tuple[float, float] = (0.0, 0.0)) -> dict:
+    """Aim the default camera at the centre of the points' box from ``direction``, all in view.
+
+    ``offset``: where the box's centre appears, as fractions (right, down) of the half view
+    (e.g. (0.15, 0.12) leaves the top left to a legend); the camera backs off to keep all in view.
+    """
+    centre = (points.min(0) + points.max(0)) / 2
     back = np.asarray(direction, float) / np.linalg.norm(direction)         # target → camera
     right = np.cross([0.0, 0.0, 1.0], back)
     right /= np.linalg.norm(right)
-    up, rel, tv = np.cross(back, right), points - target, np.tan(np.radians(fov_deg) / 2)
-    dist = margin * max(np.max(rel @ back + np.abs(rel @ up) / tv),
-                        np.max(rel @ back + np.abs(rel @ right) / (tv * aspect)))
+    up, rel, tv = np.cross(back, right), points - centre, np.tan(np.radians(fov_deg) / 2)
+    dist = margin * (1 + max(offset)) * max(np.max(rel @ back + np.abs(rel @ up) / tv),
+                                            np.max(rel @ back + np.abs(rel @ right) / (tv * aspect)))
+    target = centre - offset[0] * dist * tv * aspect * right + offset[1] * dist * tv * up
     # The orbit controls look at the world origin whatever /Cameras/default's pose: move the
     # scene (grid, axes) so that the target is there. The camera sits in …/rotated, Rx(π/2)
     # (three.js is y-up): world (X, Y, Z) is (X, Z, −Y) there.
@@ -124,6 +140,8 @@ def project(camera: dict, points, window: tuple[int, int] = (800, 600)) -> np.nd
 
 
 def _robot(vis, manip, q):
+    """Pinocchio's MeshcatVisualizer of ``manip``'s visuals at ``q`` under ``pinocchio/``, on a
+    white-to-grey background without the grid."""
     from pinocchio.visualize import MeshcatVisualizer
     with contextlib.redirect_stdout(io.StringIO()):
         viz = MeshcatVisualizer(manip.model, manip.visual_model, manip.visual_model)
@@ -134,3 +152,21 @@ def _robot(vis, manip, q):
     vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
     vis["/Grid"].set_property("visible", False)
     return viz
+
+
+def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
+    """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
+    (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
+    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+    verts, faces = [], []
+    for axis in range(3):
+        for side in (-1.0, 1.0):
+            quad = np.zeros((4, 3))
+            quad[:, axis] = side
+            quad[:, [(axis + 1) % 3, (axis + 2) % 3]] = signs if side > 0 else signs[::-1]
+            base = len(verts) * 4
+            verts.append(quad * half)
+            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    local = np.vstack(verts)
+    world = local @ oMg[:3, :3].T + oMg[:3, 3]
+    return mg.TriangularMeshGeometry(world @ motion[:3, :3].T + motion[:3, 3] - origin, np.array(faces))

@@ -117,6 +117,12 @@ def test_write_then_load(tmp_path):
         m = Mechanism.load(yaml_path)
         assert m.actuators == gallery.machine(name).ACTUATORS
     assert sorted(p.name for p in (tmp_path / "3-prs").iterdir()) == ["3-prs.urdf", "3-prs.yaml"]
+    from_file = gallery.resolve(tmp_path / "3-prs" / "3-prs.yaml")
+    assert from_file.actuators == gallery.resolve("3-prs").actuators
+    with pytest.raises(InputError, match="gallery id"):
+        gallery.resolve(tmp_path / "missing.yaml")
+    with pytest.raises(InputError, match="apply to gallery ids only"):
+        gallery.resolve(tmp_path / "3-prs" / "3-prs.yaml", d=0.04)
 
 
 # -- the engine: mobility, FK∘IK, task round trip ---------------------------------------------------

@@ -85,6 +85,28 @@ def build(name: str, **values):
     return Mechanism.from_texts(urdf_text, yaml_text, source=f"gallery:{name}")
 
 
+def resolve(spec: str | Path, **values):
+    """A :class:`pmstiff.Mechanism` from a gallery id or a description file (for ``--machine``).
+
+    ``spec`` is a gallery id (:func:`names`; ``values`` are its parameters) or the path of a YAML
+    sidecar that names its URDF.
+
+    Raises:
+        InputError: neither a gallery id nor a readable description (the message lists the ids),
+            or parameters given with a file.
+    """
+    from .core.mechanism import Mechanism
+    if str(spec) in _MODULES:
+        return build(str(spec), **values)
+    path = Path(spec)
+    if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
+        raise InputError(f"machine {str(spec)!r}: expected a gallery id ({', '.join(names())}) "
+                         "or an existing .yaml description file")
+    if values:
+        raise InputError(f"machine {str(spec)!r} is a file: parameters {sorted(values)} apply to gallery ids only")
+    return Mechanism.load(path)
+
+
 def write(name: str, out_dir: str | Path, **values) -> tuple[Path, Path]:
     """Write machine ``name``'s URDF and YAML into ``out_dir`` (created if needed).
 
@@ -153,4 +175,4 @@ def parse_params(name: str, items) -> dict[str, object]:
     return out
 
 
-__all__ = ["names", "machine", "parameters", "params", "files", "build", "write", "parse_params"]
+__all__ = ["names", "machine", "parameters", "params", "files", "build", "resolve", "write", "parse_params"]

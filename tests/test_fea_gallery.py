@@ -115,3 +115,13 @@ def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
     assert "skipped" in sec.title and "pip install 'pmstiff[fea]'" in sec.summary[0]
     assert main(["validate", "--machine", "delta"]) == 2
     assert capsys.readouterr().err.startswith("pmstiff: error: the FE checks need openseespy")
+
+
+def test_validate_cli_machine_errors(capsys):
+    ops()
+    from pmstiff.cli import main
+    assert main(["validate", "--machine", "3-prs", "--design", "x.toml"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
+    with pytest.raises(SystemExit):
+        main(["validate", "--machine", "nosuch"])

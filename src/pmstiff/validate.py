@@ -338,14 +338,13 @@ def _run(args) -> int:
     if args.poses < 1:
         raise InputError(f"--poses {args.poses}: expected at least 1")
     if getattr(args, "machine", None):
-        from .validate_gallery import gallery_lines, gallery_table, machine_lines
-        if args.machine == "all":
-            parts = [("Finite-element check of every gallery machine (OpenSees)",
-                      gallery_lines(gallery_table(min(args.poses, 5), args.seed))[0])]
-        else:
-            parts = machine_lines(args.machine, min(args.poses, 5), args.seed,
-                                  fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear)
-        for title, lines in parts:
+        from .validate_gallery import machine_lines
+        if args.design:
+            raise InputError(f"--design {args.design} with --machine {args.machine}: expected one "
+                             "of the two (--design is the 2UPR–2PRU of the paper's tables)")
+        for title, lines in machine_lines(args.machine, min(args.poses, 5), args.seed,
+                                          fea=args.fea or not args.nonlinear,
+                                          nonlinear=args.nonlinear):
             print(f"## {title}\n")
             print("\n".join(lines) + "\n")
         return 0

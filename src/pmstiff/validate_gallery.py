@@ -242,14 +242,16 @@ def nonlinear_lines(name: str, study: dict) -> list[str]:
 
 def machine_lines(name: str, count: int = 3, seed: int = 0, fea: bool = True,
                   nonlinear: bool = False) -> list[tuple[str, list[str]]]:
-    """(title, lines) of the CLI's ``validate --machine NAME``: the linear table of the machine
-    and its variants, and with ``nonlinear`` the load sweep."""
+    """(title, lines) of the CLI's ``validate --machine NAME|all``: the linear table of the
+    machine (or of every machine) and its variants, and with ``nonlinear`` the load sweep(s)."""
+    from . import gallery
+    names = gallery.names() if name == "all" else (name,)
     out = []
     if fea:
-        lines, _ = gallery_lines(gallery_table(count, seed, machines=(name,)))
-        out.append((f"Finite-element check of {name} (OpenSees)", lines))
-    if nonlinear:
-        mech = variant(name)
-        out.append((f"Large deformation of {name}: corotational FE against the linear model",
-                    nonlinear_lines(name, nonlinear_study(mech))))
+        lines, _ = gallery_lines(gallery_table(count, seed, machines=names))
+        what = "every gallery machine" if name == "all" else name
+        out.append((f"Finite-element check of {what} (OpenSees)", lines))
+    for n in names if nonlinear else ():
+        out.append((f"Large deformation of {n}: corotational FE against the linear model",
+                    nonlinear_lines(n, nonlinear_study(variant(n)))))
     return out

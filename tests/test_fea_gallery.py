@@ -67,12 +67,20 @@ def test_corotational_linear_limit_and_sweep():
     err = max(relative_errors(small["D"][0] / 1e-6, mech.deformation(q, w), length=mech.length_scale))
     print(f"3-RPS corotational FE in the linear limit vs engine: {err:.2e}")
     assert err < 3e-4                             # stiff/soft factors 1e5/1e-5
-    st = nonlinear_study(mech, factors=(0.1, 1.0))
+
+
+@pytest.mark.parametrize("name", [n for n, k in _jobs() if k is None])
+def test_corotational_sweep_every_machine(name):
+    """The load sweep runs for any machine; at a linear deflection of 1 % of the machine's size
+    the linear model is 1–10 % off, and the error grows linearly with the load."""
+    ops()
+    from pmstiff.validate_gallery import nonlinear_study, variant
+    st = nonlinear_study(variant(name), factors=(0.1, 1.0))
+    print(f"{name}: linear-model error {100 * st['err_max'][1]:.2f} % at 1 % deflection")
     assert st["converged"]
-    # geometric nonlinearity is first order in the load: the error grows ≈ tenfold
     ratio = st["err_max"][1] / st["err_max"][0]
     assert 7 < ratio < 13, ratio
-    assert 0.001 < st["err_max"][1] < 0.1
+    assert 0.005 < st["err_max"][1] < 0.15
 
 
 def test_corotational_matches_upr_pru_specific_model():

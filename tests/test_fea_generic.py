@@ -341,3 +341,30 @@ def test_corotational_cantilever_end_moment_arc():
         tip_local = L / n * np.array([np.cos(mid).sum(), np.sin(mid).sum(), 0.0])
         start = np.array([L * np.cos(np.pi / 6), L * np.sin(np.pi / 6), 0.0])
         np.testing.assert_allclose(D[:3], R @ tip_local - start, atol=1e-4 * L)
+
+
+def test_corotational_u_joint_second_axis_turns():
+    """Two sprung revolutes in series (a U: x fixed in the base, then y on the cross) under a dead
+    moment (Mx, My, 0): θ1 = Mx/k1 and the second spring takes the moment along the turned axis,
+    θ2 = My·cos θ1/k2 (closed form, large angles); axes fixed in space would give My/k2."""
+    ops()
+    from scipy.spatial.transform import Rotation
+
+    from pmstiff.fea_generic_nonlinear import deformation_path
+    from pmstiff.fea_layout import FrameSpec
+    text = urdf(joint("u1", "revolute", "base", "cross", axis=(1, 0, 0)) + link("cross")
+                + joint("u2", "revolute", "cross", "arm", axis=(0, 1, 0)) + link("arm")
+                + link("tip", (0, 0, 0.5), "arm"))
+    k1, k2 = 1.0e4, 2.0e4
+    spec = FrameSpec(model(text), "tip", (), ("u1", "u2"), (),
+                     actuator_stiffness={"u1": k1, "u2": k2})
+    Mx, My = 0.5 * k1, 0.3 * k2
+    out = deformation_path(spec, np.zeros(2), [0, 0, 0, Mx, My, 0], (0.5, 1.0), max_step=0.05)
+    assert out["converged"]
+    for lam, D in zip(out["factors"], out["D"]):
+        t1 = lam * Mx / k1
+        R = Rotation.from_rotvec([t1, 0, 0]) * Rotation.from_rotvec([0, lam * My * np.cos(t1) / k2, 0])
+        np.testing.assert_allclose(D[3:], R.as_rotvec(), rtol=1e-4, atol=1e-5)
+        np.testing.assert_allclose(D[:3], R.apply([0, 0, 0.5]) - [0, 0, 0.5], atol=1e-5)
+        fixed = Rotation.from_rotvec([t1, 0, 0]) * Rotation.from_rotvec([0, lam * My / k2, 0])
+        assert np.linalg.norm(fixed.as_rotvec() - D[3:]) > 100 * np.linalg.norm(R.as_rotvec() - D[3:])

@@ -179,7 +179,19 @@ def test_compliant_actuator_and_bearing_springs():
     w = np.array([10.0, -20.0, 30.0, 4.0, -5.0, 6.0])
     np.testing.assert_allclose(solve(spec, None, w), C @ w, rtol=2e-5,
                                atol=2e-5 * np.abs(C @ w).max())
-    K[0, 4] = K[4, 0] = 1e3
+    # bearings off the joint origin: K = Xᵀ·K_c·X, K_c decoupled at c (joint frame)
+    c = np.array([0.02, -0.01, 0.05])
+    Xc = np.eye(6)
+    Xc[:3, 3:] = -np.array([[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]])
+    Ko = Xc.T @ K @ Xc
+    spec, *_ = cantilever_spec([seg], bearing={"act": Ko})
+    C = C_beam + X @ (T @ np.linalg.inv(Ko) @ T.T) @ X.T
+    np.testing.assert_allclose(solve(spec, None, w), C @ w, rtol=2e-5,
+                               atol=2e-5 * np.abs(C @ w).max())
+    from pmstiff.fea_generic_nonlinear import deformation_path
+    D = deformation_path(spec, np.zeros(1), 1e-6 * w, (1.0,))["D"][0] / 1e-6
+    np.testing.assert_allclose(D, C @ w, rtol=1e-3, atol=1e-3 * np.abs(C @ w).max())
+    K[0, 4] = K[4, 0] = 1e3                                # a pitch: no centre decouples it
     spec, *_ = cantilever_spec([seg], bearing={"act": K})
     with pytest.raises(DesignError, match="couples translations and rotations"):
         solve(spec, None, w)

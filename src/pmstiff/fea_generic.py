@@ -100,29 +100,49 @@ class _Model:
                   for d in range(1, 7)}
         self.spring(n1, n2, r.axes, values)
 
-    def bearing(self, n1: int, n2: int, r) -> None:
-        """The joint's 6×6 bearing stiffness (joint frame): diagonal, or two decoupled
-        3×3 blocks each turned to its principal axes."""
+    def bearing(self, n1: int, n2: int, r, link=None) -> None:
+        """The joint's 6×6 bearing stiffness (joint frame) between ``n1`` (a free node) and
+        ``n2`` (on the child part): diagonal; or two decoupled 3×3 blocks, each turned to its
+        principal axes; or coupled the way bearings off the joint origin couple it,
+        K = Xᵀ·K_c·X with K_c decoupled at a centre c (X moves a twist from the origin to c):
+        then the decoupled springs sit at c, on arms rigidly attached to both sides
+        (``link(master, slave)``, default ``rigidLink('beam')``).
+
+        Raises:
+            DesignError: any other coupling, or inf off the diagonal.
+        """
         K = r.bearing
-        off = np.abs(K - np.diag(np.diag(K))) if np.all(np.isfinite(K)) else np.abs(np.where(np.eye(6) > 0, 0.0, K))
-        off = np.where(np.isfinite(off), off, 0.0)
         d = np.diag(K)
+        off = np.where(np.eye(6) > 0, 0.0, K)
         fin = np.where(np.isfinite(d), np.abs(d), 0.0)
-        if np.all(off <= 1e-12 * max(fin.max(), 1e-300)):
+        if np.all(np.isfinite(off)) and np.all(np.abs(off) <= 1e-12 * max(fin.max(), 1e-300)):
             self.spring(n1, n2, r.bearing_axes, {k + 1: self.stiff_value(k + 1, d[k])
                                                  for k in range(6)})
             return
-        if not np.all(np.isfinite(K)) or np.abs(K[:3, 3:]).max() > 1e-12 * np.abs(K).max():
-            raise DesignError(f"joint {r.name!r}: its bearing stiffness couples translations and "
-                              "rotations (or has inf off the diagonal); the FE model takes a "
-                              "diagonal or translation/rotation-decoupled 6×6 matrix")
-        for block, first in ((K[:3, :3], 1), (K[3:, 3:], 4)):
+        coupled = DesignError(f"joint {r.name!r}: its bearing stiffness couples translations and "
+                              "rotations other than by an offset centre (or has inf off the "
+                              "diagonal); the FE model takes K = Xᵀ·K_c·X with K_c decoupled")
+        if not np.all(np.isfinite(K)):
+            raise coupled
+        A, B, D = K[:3, :3], K[:3, 3:], K[3:, 3:]
+        axes = r.bearing_axes
+        if np.abs(B).max() > 1e-12 * np.abs(K).max():
+            S = -np.linalg.solve(A, B)                     # B = −A·[c]×  (c in the joint frame)
+            if np.abs(S + S.T).max() > 1e-9 * np.abs(S).max():
+                raise coupled
+            c = np.array([S[2, 1], S[0, 2], S[1, 0]])
+            D = D + S @ A @ S                              # D = D_c − [c]×·A·[c]×
+            link = link or (lambda m, n: self.ops.rigidLink("beam", m, n))
+            x = r.position + axes @ c
+            n1c, n2c = self.new_node(x), self.new_node(x)
+            link(n1, n1c)
+            link(self.nodes[(r.child[0], 0)], n2c)
+            n1, n2 = n1c, n2c
+        for block, first in ((A, 1), (D, 4)):
             w, U = np.linalg.eigh(block)
             if np.linalg.det(U) < 0:
                 U[:, 2] *= -1
-            values = {first + k: w[k] for k in range(3)}
-            values.update({d: 0.0 for d in range(1, 7) if d not in values})
-            self.spring(n1, n2, r.bearing_axes @ U, {k: v for k, v in values.items() if v})
+            self.spring(n1, n2, axes @ U, {first + k: w[k] for k in range(3)})
 
     def beam(self, b) -> None:
         start, end = self.nodes[b.start], self.nodes[b.end]

@@ -111,11 +111,19 @@ class CorotationalFrame:
             self.rigid(tip, nxt)
             prev = nxt
 
+    def _link(self, n1: int, n2: int) -> None:
+        """A rigid arm n1 → n2 made by the spring model (its nodes are this model's nodes)."""
+        self.xyz[n2] = np.asarray(self.ops.nodeCoord(n2), float)
+        self.ele = self._spring_model.ele
+        self.rigid(n1, n2)
+        self._spring_model.ele = self.ele
+
     def _springs(self):
         """The linear model's spring maker, sharing this model's element tags."""
         from .fea_generic import _Model
         if not hasattr(self, "_spring_model"):
             self._spring_model = _Model(self.ops, self.lay, self.stiff, self.soft)
+            self._spring_model.nodes = self.nodes
         self._spring_model.ele = self.ele
         return self._spring_model
 
@@ -127,7 +135,9 @@ class CorotationalFrame:
 
     def _bearing(self, n1: int, n2: int, r) -> None:
         m = self._springs()
-        m.bearing(n1, n2, r)
+        m.n = self.n
+        m.bearing(n1, n2, r, link=self._link)
+        self.n = m.n
         self.ele = m.ele
 
     def beam(self, b) -> None:

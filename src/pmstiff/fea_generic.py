@@ -15,7 +15,8 @@ An independent check of the generic energy method, built from the description al
   joint; locked actuators and 6d closures weld their parts;
 - a compliant actuator is its joint with a spring of its stiffness on the free direction; a
   joint's bearing stiffness is a second ``zeroLength`` in series (its own frame, the joint's
-  child frame at q), with the penalty on rigid (inf) axes.
+  child frame at q), with the penalty on rigid (inf) axes; a coupled 6×6 goes on its
+  principal axes at the centre where it decouples (bearings off the joint origin).
 
 The penalty's error is first order: about c/penalty, with c measured by
 :func:`penalty_study`. Wrench (N, N·m) and deformation (m, rad) at the platform origin,

@@ -133,3 +133,19 @@ def test_validate_cli_machine_errors(capsys):
     assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
     with pytest.raises(SystemExit):
         main(["validate", "--machine", "nosuch"])
+
+
+def test_upr_pru_calls_agree():
+    """fea.deformation(design, z, β, γ, W), (manipulator, ...) and (mechanism, q, W) are one model."""
+    ops()
+    from pmstiff import Design, InputError, fea
+    from pmstiff.machines.upr_pru.model import Manipulator
+    man = Manipulator(Design())
+    w = np.array([100.0, -50.0, 200.0, 10.0, 20.0, -5.0])
+    a = fea.deformation(Design(), 0.6, 0.2, 0.1, w)
+    b = fea.deformation(man, 0.6, 0.2, 0.1, w)
+    c = fea.deformation(man.mechanism, man.configuration(0.6, 0.2, 0.1), w, elements=8)
+    np.testing.assert_allclose(b, a, rtol=1e-12)
+    np.testing.assert_allclose(c, a, rtol=1e-9, atol=1e-15)
+    with pytest.raises(InputError, match="expected a pmstiff.Mechanism"):
+        fea.deformation("2upr2pru", 0.6, 0.2, 0.1, w)

@@ -110,8 +110,10 @@ def deformation(design, *args, **options) -> np.ndarray:
     ``deformation(mechanism, q, wrench, ...)``: any described machine (a
     :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea_generic.deformation`.
     ``deformation(design, z, beta, gamma, wrench, elements=8, penalty=1e6)``: the
-    2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` (below).
+    2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` or of a Manipulator (below).
     """
+    if not isinstance(design, Design) and isinstance(getattr(design, "design", None), Design):
+        design = design.design                        # a 2UPR–2PRU Manipulator
     if not isinstance(design, Design):
         if hasattr(design, "description") and hasattr(design, "model"):
             from .fea_generic import deformation as generic

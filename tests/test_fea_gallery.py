@@ -147,5 +147,5 @@ def test_upr_pru_calls_agree():
     c = fea.deformation(man.mechanism, man.configuration(0.6, 0.2, 0.1), w, elements=8)
     np.testing.assert_allclose(b, a, rtol=1e-12)
     np.testing.assert_allclose(c, a, rtol=1e-9, atol=1e-15)
-    with pytest.raises(InputError, match="expected a pmstiff.Mechanism"):
+    with pytest.raises(InputError, match="expected a pmstiff.Design or a pmstiff.Manipulator"):
         fea.deformation("2upr2pru", 0.6, 0.2, 0.1, w)

@@ -25,7 +25,7 @@ import functools
 
 import numpy as np
 
-from .machines.upr_pru.design import Design
+from .machines.upr_pru.design import Design, as_design
 from .errors import InputError, SingularPoseError
 from .machines.upr_pru.kinematics import assemble
 from .core.screws import check_wrench
@@ -112,15 +112,11 @@ def deformation(design, *args, **options) -> np.ndarray:
     ``deformation(design, z, beta, gamma, wrench, elements=8, penalty=1e6)``: the
     2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` or of a Manipulator (below).
     """
-    if not isinstance(design, Design) and isinstance(getattr(design, "design", None), Design):
-        design = design.design                        # a 2UPR–2PRU Manipulator
-    if not isinstance(design, Design):
-        if hasattr(design, "description") and hasattr(design, "model"):
-            from .fea_generic import deformation as generic
-            return generic(design, *args, **options)
-        raise InputError(f"fea.deformation got a {type(design).__name__}: expected a "
-                         "pmstiff.Mechanism or a 2UPR–2PRU Design")
-    return _design_deformation(design, *args, **options)
+    from .core.mechanism import Mechanism
+    if isinstance(design, Mechanism):
+        from .fea_generic import deformation as generic
+        return generic(design, *args, **options)
+    return _design_deformation(as_design(design), *args, **options)
 
 
 def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 8,
@@ -128,7 +124,7 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
     """Platform deformation of the 2UPR–2PRU by the linear frame FE model, ``(..., 6)`` (m, rad).
 
     Args:
-        design: the manipulator.
+        design: the manipulator, a :class:`~pmstiff.Design` or a :class:`~pmstiff.Manipulator`.
         z, beta, gamma: poses (m, rad, rad), broadcastable; one FE solve per pose.
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), ``(..., 6)``.
         elements: Timoshenko beam elements per limb link.
@@ -141,16 +137,21 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
     Raises:
         ImportError: openseespy is missing (with the install hint).
         UnreachablePoseError: a pose is out of reach. SingularPoseError: the FE model
-            cannot be solved. InputError: malformed pose, wrench or options.
+            cannot be solved. InputError: malformed design, pose, wrench or options, or
+            batch shapes that do not broadcast.
     """
     from .fea_generic import deformation_spec
     elements, penalty = check_options(elements, penalty)
     w = check_wrench(wrench)
     asm = assemble(design, z, beta, gamma)            # UnreachablePoseError names the limb
+    try:
+        shape = np.broadcast_shapes(asm.shape, w.shape[:-1])
+    except ValueError:
+        raise InputError(f"poses of shape {asm.shape} and wrench of shape {w.shape}: expected "
+                         "broadcastable batch shapes") from None
     opensees()
     spec, man = _upr_pru_spec(design)
     q = man.configuration(z, beta, gamma)
-    shape = np.broadcast_shapes(asm.shape, w.shape[:-1])
     q = np.broadcast_to(q, shape + q.shape[-1:])
     w = np.broadcast_to(w, shape + (6,))
     out = np.empty(shape + (6,))

@@ -131,8 +131,8 @@ def test_validate_cli_machine_errors(capsys):
     assert main(["validate", "--machine", "3-prs", "--design", "x.toml"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
-    with pytest.raises(SystemExit):
-        main(["validate", "--machine", "nosuch"])
+    assert main(["validate", "--machine", "nosuch"]) == 2
+    assert "invalid choice: 'nosuch'" in capsys.readouterr().err
 
 
 def test_upr_pru_calls_agree():

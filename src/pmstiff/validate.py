@@ -338,6 +338,9 @@ def _run(args) -> int:
         raise InputError(f"--poses {args.poses}: expected at least 1")
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: expected a whole number >= 0")
+    if getattr(args, "machine", None) and args.design:
+        raise InputError(f"--design {args.design} with --machine {args.machine}: expected one "
+                         "of the two (--design is the 2UPR–2PRU of the paper's tables)")
     design = Design() if args.design is None else Design.from_toml(args.design)
     try:
         opensees()
@@ -345,9 +348,6 @@ def _run(args) -> int:
         raise InputError(f"the FE checks need openseespy: {INSTALL_HINT}") from None
     if getattr(args, "machine", None):
         from .validate_gallery import machine_lines
-        if args.design:
-            raise InputError(f"--design {args.design} with --machine {args.machine}: expected one "
-                             "of the two (--design is the 2UPR–2PRU of the paper's tables)")
         for title, lines in machine_lines(args.machine, min(args.poses, 5), args.seed,
                                           fea=args.fea or not args.nonlinear,
                                           nonlinear=args.nonlinear):

@@ -134,7 +134,7 @@ def test_grid_condition_is_the_balanced_one_and_huge_loads_are_refused():
     K = stiffness(d, 0.6, B, G, on_invalid="nan")
     ok = np.isfinite(g.kappa)
     assert np.abs(g.condition[ok] / balanced_condition(K[ok]) - 1).max() < 1e-9
-    with pytest.raises(InputError, match="floating-point range"):
+    with pytest.raises(InputError, match=r"magnitude in \[1e-100, 1e\+100\]"):   # core.screws.check_wrench
         ws.orientation_grid(d, 0.6, [1e-300, 0, 0, 0, 0, 0], step_deg=20.0)
     tiny = ws.orientation_grid(d, 0.6, [1e-100, 0, 0, 0, 0, 0], step_deg=20.0)
     ref = ws.orientation_grid(d, 0.6, [1.0, 0, 0, 0, 0, 0], step_deg=20.0)

@@ -264,22 +264,15 @@ def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
 
 
 def _kernel_checks(design: Design, z, beta, gamma, status, K=None):
-    """Reach and singularity rules the compiled kernel leaves to Python, applied in place.
+    """The reach rule the compiled kernel leaves to Python, applied to its status in place.
 
-    UPR strokes shorter than d are out of reach (:func:`~.kinematics.assemble`); with K
-    given, a balanced condition number above SINGULAR_CONDITION is singular. The kernel
-    itself flags the PRU reach and the Eq. 4 singularity (and, in the compiled κ path,
-    its own balanced-condition test).
+    The kernel flags the PRU reach, the Eq. 4 singularity and the balanced condition
+    number (:mod:`~.batch`); a UPR stroke shorter than d (out of reach in
+    :func:`~.kinematics.assemble`) is flagged here, at a few vector operations per pose.
     """
     short = (upr_strokes(design, z, beta, gamma) < design.d).any(-1) & (status == 0)
     status[np.broadcast_to(short, status.shape)] = 1
     if K is not None:
-        ok = status == 0
-        if ok.any():
-            with np.errstate(all="ignore"):
-                bad = ok.copy()
-                bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
-            status[bad] = 2
         K[status != 0] = np.nan
     return status
 

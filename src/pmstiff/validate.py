@@ -7,7 +7,8 @@ poses, beside the paper's ANSYS values. Nonlinear: the corotational model
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
 
 Dicts carry SI values (m, rad, N, N·m, s); the Markdown tables print paper units
-(mm, rad, N, N·m). ``pmstiff validate [--fea] [--nonlinear]`` prints the tables.
+(mm, rad, N, N·m). ``pmstiff validate [--fea] [--nonlinear]`` prints the tables; with
+``--machine NAME|all`` the gallery machines' checks (:mod:`pmstiff.validate_gallery`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from .machines.upr_pru.design import Design
 from .errors import InputError
 from .machines.upr_pru.kinematics import random_reachable_poses
 from .report import COMPONENTS, TO_PAPER
+from .validate_gallery import gallery_section, gallery_table  # noqa: F401  (every machine: report)
 
 #: Most random poses ``validate --poses`` takes (each is one FE solve, a few ms).
 MAX_POSES = 10000
@@ -341,6 +343,18 @@ def _run(args) -> int:
         opensees()
     except ImportError:
         raise InputError(f"the FE checks need openseespy: {INSTALL_HINT}") from None
+    if getattr(args, "machine", None):
+        from .validate_gallery import gallery_lines, gallery_table, machine_lines
+        if args.machine == "all":
+            parts = [("Finite-element check of every gallery machine (OpenSees)",
+                      gallery_lines(gallery_table(min(args.poses, 5), args.seed))[0])]
+        else:
+            parts = machine_lines(args.machine, min(args.poses, 5), args.seed,
+                                  fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear)
+        for title, lines in parts:
+            print(f"## {title}\n")
+            print("\n".join(lines) + "\n")
+        return 0
     for sec in sections(design, fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear,
                         count=args.poses, seed=args.seed):
         print(f"## {sec.title}\n")
@@ -360,4 +374,8 @@ def register(subparsers) -> None:
                    help=f"random poses for the linear check (1 to {MAX_POSES}, default 20)")
     p.add_argument("--seed", type=int_in(0, 2**63 - 1), default=0,
                    help="seed of the random poses (a whole number >= 0, default 0)")
+    from .gallery import names
+    p.add_argument("--machine", choices=names() + ("all",),
+                   help="a gallery machine (or all): the FE built from its description against "
+                   "the generic engine, at up to 5 random poses; with --nonlinear, its load sweep")
     p.set_defaults(func=_run)

@@ -12,11 +12,20 @@ import pytest
 from pmstiff.cli import main
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-#: Commands of the README that the tests do not run, and why (asserted below: none is left out
-#: silently). ``report`` takes minutes (it is tested in test_report.py).
-EXCLUDED = {"report": "minutes of work; covered by tests/test_report.py"}
+#: README command lines the tests do not run (matched by prefix), and why. Asserted below, so
+#: none is left out silently.
+EXCLUDED = {
+    "pmstiff report": "minutes of work; tests/test_report.py builds reports",
+    "pmstiff sweep --designs designs.toml --out results.nc --scheduler tcp://":
+        "needs the Dask scheduler and worker the README starts on the lines before; "
+        "tests/test_explore.py runs a sweep on a tcp:// scheduler",
+}
 #: Optional parts of a README line that a test keeps, so that the command ends by itself.
 KEEP_OPTIONAL = {"view": ("--html",)}
+#: Commands whose long runs draw a progress bar on stderr (tqdm); the others print nothing there.
+PROGRESS = {"sweep", "optimize"}
+#: Input files the README's commands name; the format is the one the README describes.
+FILES = {"designs.toml": '[[design]]\nname = "table 1"\n\n[[design]]\nl = 0.62\nd = 0.04\nname = "light"\n'}
 
 
 def blocks(language: str) -> list[str]:
@@ -33,6 +42,10 @@ def pmstiff_lines() -> list[str]:
     return lines
 
 
+def excluded(line: str) -> bool:
+    return any(line.startswith(prefix) for prefix in EXCLUDED)
+
+
 def argv_of(line: str) -> list[str]:
     words = shlex.split(line)[1:]
     command = words[0]
@@ -44,27 +57,34 @@ def argv_of(line: str) -> list[str]:
     return text.split()
 
 
-def test_python_blocks_run():
-    code = blocks("python")
-    assert len(code) >= 1
-    for block in code:
-        namespace: dict = {"__name__": "__readme__"}
-        exec(compile(block, "README.md", "exec"), namespace)
+@pytest.mark.parametrize("index", range(len(blocks("python"))))
+def test_python_blocks_run(index, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)                       # a block may write files
+    namespace: dict = {"__name__": "__readme__"}
+    exec(compile(blocks("python")[index], f"README.md python block {index}", "exec"), namespace)
+    assert capsys.readouterr().out.strip()            # every example prints its result
+    if "kappa" in namespace:
         kappa = namespace["kappa"]
         assert kappa.shape == (81, 81)
         # NaN exactly where a limb cannot reach (β = ±40° at z = 600 mm: 162 poses, as map says).
         assert np.isnan(kappa).sum() == 162 and (kappa[np.isfinite(kappa)] > 0).all()
-        assert np.allclose(namespace["K"], namespace["K"].T, rtol=0, atol=1e-6 * abs(namespace["K"]).max())
+        K = namespace["K"]
+        assert np.allclose(K, K.T, rtol=0, atol=1e-6 * abs(K).max())
 
 
 def test_every_command_line_is_run_or_excluded_by_name():
-    commands = [argv_of(line)[0] for line in pmstiff_lines()]
-    assert set(commands) >= {"report", "deform", "map", "urdf", "validate", "view"}
-    assert sorted(set(commands) & set(EXCLUDED)) == ["report"]
+    lines = pmstiff_lines()
+    commands = {argv_of(line)[0] for line in lines}
+    assert commands >= {"report", "deform", "map", "urdf", "validate", "view"}
+    assert sorted(prefix for prefix in EXCLUDED if any(l.startswith(prefix) for l in lines)) == \
+        sorted(EXCLUDED)                              # every exclusion still matches a line
+    assert [l for l in lines if excluded(l)] == [
+        "pmstiff report [--out DIR] [--design FILE.toml]",
+        "pmstiff sweep --designs designs.toml --out results.nc --scheduler tcp://127.0.0.1:8786"]
 
 
-@pytest.mark.parametrize("line", [l for l in pmstiff_lines() if argv_of(l)[0] not in EXCLUDED],
-                         ids=lambda l: argv_of(l)[0])
+@pytest.mark.parametrize("line", [l for l in pmstiff_lines() if not excluded(l)],
+                         ids=lambda l: " ".join(argv_of(l)[:3]))
 def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     argv = argv_of(line)
     if argv[0] in ("validate", "view"):
@@ -74,9 +94,15 @@ def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     if argv[0] == "validate":
         argv += ["--poses", "2"]                 # the README's default is 20; the same code path
     monkeypatch.chdir(tmp_path)
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    before = {p.name for p in tmp_path.rglob("*")}
     assert main(argv) == 0
     out, err = capsys.readouterr()
-    assert err == "" and out.strip()
+    assert out.strip() and "Traceback" not in err and "pmstiff: error" not in err
+    if argv[0] not in PROGRESS:
+        assert err == ""
     assert not re.search(r"\b(nan|inf|Infinity|NaN)\b", out)
-    if argv[0] in ("map", "urdf", "view"):
-        assert any(p.stat().st_size > 100 for p in tmp_path.rglob("*") if p.is_file())
+    if argv[0] in ("map", "urdf", "view", "sweep", "optimize"):
+        new = [p for p in tmp_path.rglob("*") if p.is_file() and p.name not in before]
+        assert new and all(p.stat().st_size > 100 for p in new)

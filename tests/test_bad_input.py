@@ -45,6 +45,7 @@ def files(tmp_path, monkeypatch):
     (tmp_path / "unknown.toml").write_text("length = 1.0\n")
     (tmp_path / "nan.toml").write_text("E = nan\n")
     Design(l1=0.5, l2=0.4).to_toml(tmp_path / "collapse.toml")
+    (tmp_path / "designs.toml").write_text('[[design]]\nname = "a"\n\n[[design]]\nl = 0.62\n')
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)
@@ -143,6 +144,18 @@ BAD = [
     (["view", *POSE, "--html", "f/x.html"], "'f' is a file, not a folder"),
     (["view", "--design", "somedir", *POSE, "--html", "v.html"], "is a folder"),
     (["view", "--z", "0.01", "--beta", "0", "--gamma", "0", "--html", "v.html"], "singular"),
+    # commands of other modules: their output paths are checked the same way
+    (["sweep", "--designs", "designs.toml", "--out", "/proc/x.nc", "--quiet"], "cannot write"),
+    (["sweep", "--designs", "designs.toml", "--out", "", "--quiet"], "expected a file name"),
+    (["sweep", "--designs", "designs.toml", "--out", "DIR.png", "--quiet"], "is a folder"),
+    (["sweep", "--designs", "designs.toml", "--out", "f/r.nc", "--quiet"], "'f' is a file"),
+    (["sweep", "--designs", "somedir", "--out", "r.nc", "--quiet"], "somedir"),
+    (["sweep", "--designs", "designs.toml", "--out", "r.nc", "--z", "nan", "--quiet"], None),
+    (["optimize", "--out", "", "--quiet"], "expected a folder"),
+    (["optimize", "--out", "f/x", "--quiet"], "'f' is a file, not a folder"),
+    (["optimize", "--out", "opt", "--generations", "0", "--quiet"], None),
+    (["check", "somedir"], None),
+    (["check", "f"], None),
     # the top level
     (["frobnicate"], "invalid choice"),
     ([], "required"),

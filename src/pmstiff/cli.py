@@ -170,12 +170,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="reproduce the paper's checks into DIR/report.md")
     add_design(p)
     p.add_argument("--out", default="out", metavar="DIR", help="output folder (default: out)")
-    p.set_defaults(func=_cmd_report, out_kind="folder")
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("urdf", help="write the URDF and its closure YAML")
     add_design(p)
     p.add_argument("--out", default="urdf", metavar="DIR", help="output folder (default: urdf)")
-    p.set_defaults(func=_cmd_urdf, out_kind="folder")
+    p.set_defaults(func=_cmd_urdf)
 
     p = sub.add_parser("deform", help="platform deformation D_M, K_M, C_M and stiffness index κ at a pose")
     add_design(p)
@@ -195,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--limit", type=positive_float, default=40.0, help="grid half-range (deg, default 40)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_map, out_kind="map")
+    p.set_defaults(func=_cmd_map)
 
     from . import validate, viewer
     from .explore import cli as explore_cli
@@ -207,13 +207,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: What each command's ``--out`` names: a folder, or a file with one of these suffixes. Commands
+#: registered by other modules are listed here too, so every output path is checked the same way.
+OUTPUTS = {
+    "report": "folder", "urdf": "folder", "optimize": "folder",
+    "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",),
+}
+
+
 def _check_outputs(args) -> None:
     """Refuse a bad output path before any work (see :mod:`pmstiff.outputs`)."""
-    kind = getattr(args, "out_kind", None)
-    if kind == "folder":
-        outputs.check_folder(args.out, "--out")
-    elif kind == "map":
-        outputs.check_file(args.out, outputs.MAP_EXTENSIONS, "--out")
+    kind = OUTPUTS.get(getattr(args, "command", None))
+    if kind is not None and getattr(args, "out", None) is not None:
+        if kind == "folder":
+            outputs.check_folder(args.out, "--out")
+        else:
+            outputs.check_file(args.out, kind, "--out")
     if getattr(args, "html", None) is not None:
         outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
 

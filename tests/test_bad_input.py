@@ -296,7 +296,7 @@ def test_absurd_heights_refused(z):
     ({"d": 2e3}, "'d'"), ({"E": 1e308}, "'E'"), ({"G": 1e-3}, "'G'"), ({"h": 1e9}, "'h'"),
     ({"z_range": (0.1, 1e6)}, "'z_range'"), ({"l1": True}, "'l1' = True"),
     ({"l1": "0.25"}, "'l1' = '0.25'"), ({"l1": 0.25 + 0j}, "'l1'"), ({"l1": None}, "'l1'"),
-    ({"nu": np.bool_(True)}, "'nu'"), ({"name": 3}, "'name'"), ({"l1": np.nan}, "'l1' = nan"),
+    ({"nu": np.bool_(True)}, "'nu' = True"), ({"l1": np.array([0.2])}, "'l1'"), ({"name": 3}, "'name'"), ({"l1": np.nan}, "'l1' = nan"),
 ])
 def test_bad_design_fields(fields, match):
     with pytest.raises(DesignError, match=match.replace("(", r"\(").replace("+", r"\+")):
@@ -308,6 +308,10 @@ def test_any_real_number_type_is_a_design_field():
     assert type(d.l1) is float and d.l1 == 0.25 and type(d.E) is float and d.E == 210e9
     assert Design(l=1).l == 1.0 and type(Design(l=1).l) is float
     assert Design(l1=np.float32(0.25)) == Design(l1=0.25)
+    import decimal
+    import fractions
+    assert Design(l1=np.array(0.25), l2=decimal.Decimal("0.4"), l3=fractions.Fraction(1, 5),
+                  z_range=np.array([0.45, 0.75])) == Design()
 
 
 def test_suspicious_designs_warn():

@@ -7,6 +7,7 @@ of the helical-trajectory check (paper Section 2.2).
 from __future__ import annotations
 
 import dataclasses
+import decimal
 import hashlib
 import math
 import numbers
@@ -14,6 +15,8 @@ import sys
 import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+
+import numpy as np
 
 from ...errors import DesignError, PmStiffWarning
 
@@ -100,8 +103,7 @@ class Design:
                 _check_z_range(value)
                 object.__setattr__(self, "z_range", tuple(float(v) for v in value))
                 continue
-            _check_number(f.name, value)
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, _check_number(f.name, value))
         for name in _POSITIVE:
             if not getattr(self, name) > 0:
                 raise DesignError(
@@ -266,21 +268,34 @@ def _value(design: Design, name: str):
     return design.z_range[1] if name == "z_range" else getattr(design, name)
 
 
-def _check_number(name: str, value) -> None:
-    # numbers.Real covers float, int and numpy's float/int scalars; bool is an int but no length.
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise DesignError(f"design field {name!r} = {value!r}: expected a real number "
+def _real(value) -> float | None:
+    """``value`` as a float if it is a real number of any type (float, int, numpy scalars or
+    0-d arrays, Fraction, Decimal), else None; booleans are not lengths."""
+    if isinstance(value, (bool, np.bool_)):
+        return None
+    if isinstance(value, (numbers.Real, decimal.Decimal)):
+        return float(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        return float(value)
+    return None
+
+
+def _check_number(name: str, value) -> float:
+    x = _real(value)
+    if x is None:
+        text = repr(value.item() if isinstance(value, np.generic) else value)   # True, not np.True_
+        raise DesignError(f"design field {name!r} = {text if len(text) <= 60 else text[:57] + '...'}: "
+                          f"expected a real number ({_UNITS.get(name) or 'dimensionless'})")
+    if not math.isfinite(x):
+        raise DesignError(f"design field {name!r} = {x!r}: expected a finite number "
                           f"({_UNITS.get(name) or 'dimensionless'})")
-    if not math.isfinite(float(value)):
-        raise DesignError(f"design field {name!r} = {float(value)!r}: expected a finite number "
-                          f"({_UNITS.get(name) or 'dimensionless'})")
+    return x
 
 
 def _check_z_range(value) -> None:
-    if not isinstance(value, (tuple, list)) or len(value) != 2:
+    if not isinstance(value, (tuple, list, np.ndarray)) or len(value) != 2:
         raise DesignError(f"design field 'z_range' = {value!r}: expected (z_min, z_max) in m")
-    for v in value:
-        _check_number("z_range", v)
+    value = tuple(_check_number("z_range", v) for v in value)
     if not 0 < value[0] < value[1]:
         raise DesignError(f"design field 'z_range' = ({_g(value[0])}, {_g(value[1])}) m: "
                           "expected 0 < z_min < z_max")

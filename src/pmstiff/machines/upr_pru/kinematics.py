@@ -12,6 +12,7 @@ q = |B A|), ``r`` (about u at A); PRU ``p`` (slider height q along z), ``r``
 
 from __future__ import annotations
 
+import numbers
 import warnings
 from dataclasses import dataclass
 
@@ -108,6 +109,9 @@ def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarra
     for name, v in (("z", z), ("beta", beta), ("gamma", gamma)):
         try:
             a = np.asarray(v)
+            if a.dtype.kind == "O" and all(isinstance(x, numbers.Real) and not isinstance(x, bool)
+                                           for x in a.ravel()):
+                a = a.astype(float)                       # Fraction, Decimal-like reals
         except (TypeError, ValueError):
             a = None
         if a is None or a.dtype.kind not in "iuf":

@@ -375,6 +375,24 @@ def test_not_a_manipulator(manip):
             f()
 
 
+def test_machine_functions_check_their_arguments(tmp_path):
+    from pmstiff.machines.upr_pru import compliance, kinematics, urdf
+    for f in (lambda: kinematics.assemble(None, 0.6, 0, 0), lambda: kinematics.tool_tip("x", 0.6, 0, 0),
+              lambda: urdf.generate(None), lambda: compliance.beam_compliance(3, [0, 0, 1], [0, 0, 0], 0)):
+        with pytest.raises(InputError, match="expected a pmstiff.Design"):
+            f()
+    for kw in ({"count": -1}, {"count": 2, "seed": -1}, {"count": 2, "margin": np.nan}, {"count": 1.5}):
+        with pytest.raises(InputError):
+            kinematics.random_reachable_poses(Design(), **kw)
+    with pytest.raises(InputError, match="finite times"):
+        kinematics.helix_poses(Design.prototype(), [0.0, np.nan])
+    with pytest.raises(InputError, match="cannot write"):
+        Design().to_toml(tmp_path)
+    # A Manipulator is a design everywhere.
+    assert np.array_equal(kinematics.assemble(Manipulator(), 0.6, 0.1, 0.2).q,
+                          kinematics.assemble(Design(), 0.6, 0.1, 0.2).q)
+
+
 @pytest.mark.parametrize("kw", [{"method": None}, {"method": ["analytic"]}, {"on_invalid": None},
                                 {"on_invalid": "skip"}])
 def test_bad_flags(kw):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .design import Design
+from .design import Design, as_design
 from .kinematics import Assembly
 
 
@@ -38,6 +38,7 @@ def beam_compliance(design: Design, A, B, origin) -> np.ndarray:
     Returns:
         ``(..., 6, 6)`` symmetric, in m/N, 1/N, rad/(N·m) blocks.
     """
+    design = as_design(design)
     A, B, origin = (np.asarray(v, float) for v in (A, B, origin))
     axis = A - B
     L = np.linalg.norm(axis, axis=-1)
@@ -88,6 +89,7 @@ def paper_limb_compliance(design: Design, asm: Assembly) -> np.ndarray:
     constraint force, constraint couple). Limb frame: z along B→A; UPR x along
     the R axis u, y = z × x; PRU y along the R axis, x = y × z.
     """
+    design = as_design(design)
     E, G = design.E, design.G
     EA, GAs = E * design.area, G * design.k_shear * design.area
     EI, GJ = E * design.inertia, G * design.polar_inertia

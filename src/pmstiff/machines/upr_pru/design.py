@@ -191,7 +191,11 @@ class Design:
         return out
 
     def to_toml(self, path: str | Path | None = None) -> str:
-        """The design as TOML text in SI units; written to ``path`` when given."""
+        """The design as TOML text in SI units; written to ``path`` when given.
+
+        Raises:
+            InputError: ``path`` cannot be written.
+        """
         lines = ["# pmstiff design, SI units (m, Pa, rad)"]
         for key, value in self.to_dict().items():
             if isinstance(value, str):
@@ -203,7 +207,12 @@ class Design:
                 lines.append(f"{key} = {float(value)!r}" + (f"  # {unit}" if unit else ""))
         text = "\n".join(lines) + "\n"
         if path is not None:
-            Path(path).write_text(text, encoding="utf-8")
+            try:
+                Path(path).write_text(text, encoding="utf-8")
+            except (OSError, TypeError) as exc:
+                from ...errors import InputError
+                raise InputError(f"design file {str(path)!r}: cannot write it "
+                                 f"({getattr(exc, 'strerror', None) or exc})") from None
         return text
 
     @classmethod

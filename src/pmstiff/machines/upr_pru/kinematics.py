@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import LENGTH_RANGE, Design
+from .design import LENGTH_RANGE, Design, as_design
 from ... import units
 from ...errors import InputError, PmStiffWarning, UnreachablePoseError
 
@@ -174,7 +174,8 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
             names the limb and the pose.
         InputError: malformed pose arrays or an unknown ``on_unreachable``.
     """
-    if on_unreachable not in ("raise", "nan"):
+    design = as_design(design)
+    if not isinstance(on_unreachable, str) or on_unreachable not in ("raise", "nan"):
         raise InputError(f"on_unreachable = {on_unreachable!r}: expected 'raise' or 'nan'")
     z, beta, gamma = check_pose_arrays(z, beta, gamma)
     R = rotation(beta, gamma)
@@ -232,7 +233,9 @@ def upr_strokes(design: Design, z, beta, gamma) -> np.ndarray:
     """UPR strokes q1, q2 = |B_i A_i| (paper Eq. 4), ``(..., 2)`` (m), without the full assembly.
 
     A_i − B_i = p ∓ l1·v ± l2·e_y with v = R·e_y (paper Eqs. 2–3); for large batches.
+    The poses are taken as checked (:func:`check_pose_arrays`).
     """
+    design = as_design(design)
     z, beta, gamma = (np.asarray(v, float) for v in (z, beta, gamma))
     cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
     px = z * sb / cb
@@ -269,9 +272,15 @@ def helix_poses(design: Design, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     Raises:
         InputError: the design has no tool offset (h = 0) to turn the helix into poses.
     """
+    design = as_design(design)
     if not design.h > 0:
         raise InputError(f"design h = {design.h!r} m: the helix check needs a tool offset h > 0")
-    t = np.asarray(t, float)
+    try:
+        t = np.asarray(t, float)
+    except (TypeError, ValueError):
+        raise InputError(f"t = {t!r}: expected times in s (real numbers)") from None
+    if not np.isfinite(t).all():
+        raise InputError("t: expected finite times in s")
     w = np.pi / 2                                                          # paper Eq. 5 (rad/s)
     tool = np.stack([0.005 * np.cos(w * t), 0.005 * np.sin(w * t), 0.120 + 0.002 * w * t], -1)
     gamma = -np.arcsin(tool[..., 1] / design.h)
@@ -294,6 +303,15 @@ def random_reachable_poses(design: Design, count: int, seed: int = 0, margin: fl
     Raises:
         InputError: fewer than ``count`` such poses in 100 rounds of draws.
     """
+    design = as_design(design)
+    for name, v in (("count", count), ("seed", seed)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise InputError(f"{name} = {v!r}: expected a whole number >= 0")
+    if isinstance(margin, bool) or not isinstance(margin, (int, float, np.integer, np.floating)) \
+            or not 0 <= margin < np.inf:
+        raise InputError(f"margin = {margin!r}: expected a finite number >= 0 (a fraction of l²)")
+    if count == 0:
+        return tuple(np.empty(0) for _ in range(3))
     rng = np.random.default_rng(seed)
     found, got = [], 0
     for _ in range(100):
@@ -312,7 +330,13 @@ def random_reachable_poses(design: Design, count: int, seed: int = 0, margin: fl
 
 
 def tool_tip(design: Design, z, beta, gamma) -> np.ndarray:
-    """Tool tip o' = p + R·(0, 0, h) in O-xyz (m), shape ``(..., 3)``."""
+    """Tool tip o' = p + R·(0, 0, h) in O-xyz (m), shape ``(..., 3)``.
+
+    Raises:
+        InputError: malformed design or poses.
+    """
+    design = as_design(design)
+    z, beta, gamma = check_pose_arrays(z, beta, gamma)
     return platform_centre(z, beta) + rotation(beta, gamma)[..., :, 2] * design.h
 
 

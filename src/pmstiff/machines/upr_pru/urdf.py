@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import Design
+from .design import Design, as_design
 from ...errors import DesignError, InputError
 from .kinematics import JOINTS, LIMBS, assemble
 
@@ -53,6 +53,7 @@ def generate(design: Design) -> tuple[str, str]:
     Raises:
         DesignError: no pose of the design's ranges can be assembled.
     """
+    design = as_design(design)
     limits = joint_limits(design)
     return _urdf_text(design, limits), _closures_text(design)
 
@@ -103,6 +104,7 @@ def joint_limits(design: Design) -> dict[str, tuple[float, float]]:
     Raises:
         DesignError: no pose of the design's ranges can be assembled.
     """
+    design = as_design(design)
     z = np.linspace(*design.z_range, _GRID[0])
     beta = np.linspace(-design.beta_limit, design.beta_limit, _GRID[1])
     gamma = np.linspace(-design.gamma_limit, design.gamma_limit, _GRID[2])

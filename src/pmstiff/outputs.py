@@ -156,3 +156,31 @@ def atomic_write(path, data: str | bytes) -> Path:
         else:
             tmp.write_bytes(data)
     return Path(path)
+
+
+#: The files of a folder written by :func:`install_folder`, one name a line.
+MANIFEST = ".pmstiff-report"
+
+
+def install_folder(tmp: Path, out: Path, main: str) -> None:
+    """Replace the files that an earlier install put in ``out`` by the complete set in ``tmp``.
+
+    ``main`` (e.g. ``report.md``) is removed first and moved in last, so it never sits beside
+    files it does not describe. The previous set is read from the manifest ``MANIFEST`` or from
+    the links of the old ``main``; other files in ``out`` stay.
+    """
+    import re
+    new = sorted(p.name for p in tmp.iterdir() if p.is_file() and p.name != main)
+    out.mkdir(parents=True, exist_ok=True)
+    old: set[str] = set()
+    if (out / MANIFEST).is_file():
+        old |= set((out / MANIFEST).read_text(encoding="utf-8").split())
+    if (out / main).is_file():
+        old |= set(re.findall(r"\]\(([^)/\\]+)\)", (out / main).read_text(encoding="utf-8")))
+    (out / main).unlink(missing_ok=True)
+    for name in old - set(new) - {main, MANIFEST}:
+        if (out / name).is_file():
+            (out / name).unlink()
+    (tmp / MANIFEST).write_text("".join(f"{n}\n" for n in [main, *new]), encoding="utf-8")
+    for name in [*new, MANIFEST, main]:
+        os.replace(tmp / name, out / name)

@@ -329,9 +329,6 @@ def render(design: Design, sections: list[Section]) -> str:
     return "\n".join(head + body)
 
 
-_MANIFEST = ".pmstiff-report"      # the files of the report in a folder, one name a line
-
-
 def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Path, list[str]]:
     """Write ``out_dir/report.md`` and its figures; return its path and summary lines.
 
@@ -347,6 +344,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     import tempfile
     from .errors import InputError
     from .machines.upr_pru.model import Manipulator
+    from .outputs import install_folder
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"out = {str(out)!r}: expected a folder for the report, found a file")
@@ -363,13 +361,20 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             sections += [table3_section(manip), compliance_section(manip), viewer.report_section(manip, tmp)]
             sections += workspace_sections(manip, tmp)
             from . import validate
+            from .explore.optimize import report_section as exploration
+            from .idealisation import idealisation_section
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
+            sections += [validate.gallery_section(), idealisation_section(tmp, manip)]
+            ex = exploration(tmp)
+            pareto = [line[2:] for line in ex.lines if line.startswith("- ")]
+            sections.append(Section(ex.title, list(ex.lines), [f"design exploration: {'; '.join(pareto)}"],
+                                    [Path(f) for f in ex.figures]))
         else:
             from . import validate
             sections += [design_workspace_section(manip, tmp)]
             sections += validate.sections(manip.design, fea=True, nonlinear=False)
         (tmp / "report.md").write_text(render(manip.design, sections), encoding="utf-8")
-        _install(tmp, out)
+        install_folder(tmp, out, "report.md")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     path = out / "report.md"
@@ -378,23 +383,3 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
         summary += [line.replace(str(tmp), str(out.resolve())) for line in s.summary]
     summary.append(f"report written to {path}")
     return path, summary
-
-
-def _install(tmp: Path, out: Path) -> None:
-    """Replace the report in ``out`` by the complete one in ``tmp`` (report.md last)."""
-    import os
-    import re
-    new = sorted(p.name for p in tmp.iterdir() if p.is_file() and p.name != "report.md")
-    out.mkdir(parents=True, exist_ok=True)
-    old: set[str] = set()
-    if (out / _MANIFEST).is_file():
-        old |= set((out / _MANIFEST).read_text(encoding="utf-8").split())
-    if (out / "report.md").is_file():
-        old |= set(re.findall(r"\]\(([^)/\\]+)\)", (out / "report.md").read_text(encoding="utf-8")))
-    (out / "report.md").unlink(missing_ok=True)          # no report.md beside figures it does not describe
-    for name in old - set(new) - {"report.md", _MANIFEST}:
-        if (out / name).is_file():
-            (out / name).unlink()
-    (tmp / _MANIFEST).write_text("".join(f"{n}\n" for n in ["report.md", *new]), encoding="utf-8")
-    for name in [*new, _MANIFEST, "report.md"]:
-        os.replace(tmp / name, out / name)

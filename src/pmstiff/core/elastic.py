@@ -109,6 +109,9 @@ def make_section(spec: dict, where: str) -> Section:
     """
     if not isinstance(spec, dict):
         raise InputError(f"{where}: got {spec!r}; expected a mapping with `shape` (format.md 3.2)")
+    if spec.get("shape") == "polygon":
+        from .polygon_section import section_from_polygon      # sectionproperties, lazily
+        return section_from_polygon(spec, where)
     spec = dict(spec)
     shape = spec.pop("shape", "explicit" if "A" in spec else None)
     k_all = spec.pop("shear_coefficient", None)
@@ -116,7 +119,7 @@ def make_section(spec: dict, where: str) -> Section:
              "hollow_rectangle": ("b", "h", "t"), "explicit": ("A", "Iy", "Iz", "J")}
     optional = {"hollow_circle": ("t", "d_inner"), "explicit": ("ky", "kz")}
     if shape not in needs:
-        raise InputError(f"{where}.shape: got {shape!r}; expected one of {sorted(needs)}")
+        raise InputError(f"{where}.shape: got {shape!r}; expected one of {sorted(needs) + ['polygon']}")
     allowed = set(needs[shape]) | set(optional.get(shape, ()))
     extra = sorted(set(spec) - allowed)
     if extra:

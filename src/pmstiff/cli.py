@@ -23,6 +23,7 @@ from . import __version__, outputs, units
 from .cli_args import (WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m,
                        parse_wrench, positive_float)
 from .core.screws import check_wrench
+from .cli_machine import add_machine_argument
 from .errors import InputError, PmStiffError, PmStiffWarning
 from .machines.upr_pru.design import Design
 
@@ -60,6 +61,9 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_urdf(args) -> int:
+    if args.machine:
+        from .cli_machine import cmd_urdf
+        return cmd_urdf(args)
     from .machines.upr_pru import urdf
     design = _design(args)
     texts = urdf.generate(design)
@@ -87,7 +91,21 @@ def _matrix_lines(name: str, M: np.ndarray) -> list[str]:
     return lines
 
 
+def _require_pose(args) -> None:
+    """The 2UPR–2PRU pose options, required unless ``--machine`` names another machine."""
+    missing = [f"--{n}" for n in ("z", "beta", "gamma") if getattr(args, n, 0.0) is None]
+    if missing:
+        raise InputError(f"{', '.join(missing)}: required for the paper's 2UPR-2PRU (mm, deg); "
+                         "another machine takes --machine NAME|FILE.yaml --task ...")
+    if getattr(args, "task", None) is not None:
+        raise InputError("--task goes with --machine; the 2UPR-2PRU takes --z, --beta, --gamma")
+
+
 def _cmd_deform(args) -> int:
+    if args.machine:
+        from .cli_machine import cmd_deform
+        return cmd_deform(args)
+    _require_pose(args)
     from .machines.upr_pru.stiffness import evaluate
     design = _design(args)
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
@@ -129,6 +147,12 @@ def _cmd_deform(args) -> int:
 
 
 def _cmd_map(args) -> int:
+    if args.machine:
+        from .cli_machine import cmd_map
+        return cmd_map(args)
+    _require_pose(args)
+    if args.axes is not None:
+        raise InputError("--axes goes with --machine; the 2UPR-2PRU map is over beta and gamma")
     from . import mapfile
     from .machines.upr_pru import workspace
     from .machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
@@ -174,12 +198,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("urdf", help="write the URDF and its closure YAML")
     add_design(p)
+    add_machine_argument(p, task=False)
+    p.add_argument("--param", action="append", metavar="KEY=VALUE",
+                   help="with --machine NAME: a generator parameter (SI), repeatable")
     p.add_argument("--out", default="urdf", metavar="DIR", help="output folder (default: urdf)")
     p.set_defaults(func=_cmd_urdf)
 
     p = sub.add_parser("deform", help="platform deformation D_M, K_M, C_M and stiffness index κ at a pose")
     add_design(p)
-    add_pose(p)
+    add_pose(p, required=False)
+    add_machine_argument(p)
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -187,12 +215,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("map", help="heat map of κ over the orientation workspace at one height")
     add_design(p)
-    p.add_argument("--z", type=finite_float, required=True, help="height of o (mm)")
+    p.add_argument("--z", type=finite_float, help="height of o (mm); required without --machine")
+    add_machine_argument(p)
+    p.add_argument("--axes", metavar="A,B", help="with --machine: the two task coordinates of the map")
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--out", default="kappa_map.png", metavar="FILE",
                    help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; default kappa_map.png)")
-    p.add_argument("--step", type=positive_float, default=1.0, help="grid step (deg, default 1)")
-    p.add_argument("--limit", type=positive_float, default=40.0, help="grid half-range (deg, default 40)")
+    p.add_argument("--step", type=positive_float, default=1.0,
+                   help="grid step (deg, default 1; with --machine: deg or mm as the axes)")
+    p.add_argument("--limit", type=positive_float, default=40.0,
+                   help="grid half-range (deg, default 40; with --machine: around the --task values)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_map)

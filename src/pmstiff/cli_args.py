@@ -100,8 +100,9 @@ def add_design(p) -> None:
     p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
 
 
-def add_pose(p) -> None:
-    """``--z`` (mm), ``--beta``, ``--gamma`` (deg), all required finite numbers."""
-    p.add_argument("--z", type=finite_float, required=True, help="height of o (mm)")
-    p.add_argument("--beta", type=finite_float, required=True, help="rotation β about y (deg)")
-    p.add_argument("--gamma", type=finite_float, required=True, help="rotation γ about u (deg)")
+def add_pose(p, required: bool = True) -> None:
+    """``--z`` (mm), ``--beta``, ``--gamma`` (deg), finite numbers (required unless ``required`` is
+    False, where the command checks them itself: another machine takes ``--task`` instead)."""
+    p.add_argument("--z", type=finite_float, required=required, help="height of o (mm)")
+    p.add_argument("--beta", type=finite_float, required=required, help="rotation β about y (deg)")
+    p.add_argument("--gamma", type=finite_float, required=required, help="rotation γ about u (deg)")

@@ -17,11 +17,14 @@ from .errors import InputError
 _ANGLES = ("rx", "ry", "rz")
 
 
-def add_machine_argument(p) -> None:
-    """``--machine FILE.yaml`` (and ``--urdf FILE.urdf`` when the YAML does not name its URDF)."""
-    p.add_argument("--machine", metavar="FILE.yaml", help="a machine description (docs/format.md) instead "
-                   "of the built-in 2UPR-2PRU")
-    p.add_argument("--machine-urdf", metavar="FILE.urdf", help="its URDF, when the YAML has no `urdf` key")
+def add_machine_argument(p, task: bool = True) -> None:
+    """``--machine NAME|FILE.yaml`` and, with ``task``, ``--task name=value,...`` (mm, deg)."""
+    p.add_argument("--machine", metavar="NAME|FILE.yaml",
+                   help="a gallery machine id or a description (docs/format.md; the YAML names its URDF) "
+                   "instead of the paper's 2UPR-2PRU design")
+    if task:
+        p.add_argument("--task", metavar="z=600,ry=10,...",
+                       help="with --machine: the pose in the machine's task coordinates (mm, deg)")
 
 
 def load(path: str, urdf: str | None = None):
@@ -56,7 +59,8 @@ def parse_task(text: str, mech) -> dict[str, float]:
 
 def task_in_cli_units(values: dict[str, float]) -> dict[str, float]:
     """``{name: SI}`` → ``{name: mm | deg}`` (plain floats)."""
-    return {k: float(np.degrees(v) if k in _ANGLES else v * 1e3) for k, v in values.items()}
+    # Rounded to 1e-9 mm | deg: assembly leaves round-off (2e-13 mm) that reads as noise.
+    return {k: round(float(np.degrees(v) if k in _ANGLES else v * 1e3), 9) + 0.0 for k, v in values.items()}
 
 
 def deform(mech, task: dict[str, float], wrench) -> dict:
@@ -76,30 +80,40 @@ def deform(mech, task: dict[str, float], wrench) -> dict:
             "kappa": float(mech.stiffness_index(q, wrench)), "residual": mech.closure_residual(q)}
 
 
-def kappa_grid(mech, fixed: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench):
-    """κ over two angular task coordinates (rad, ±``limit`` by ``step``), the others ``fixed`` (SI).
+def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench):
+    """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
 
-    Poses that do not assemble or are singular get NaN. Neighbouring poses start from each
+    Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
+    z). Poses that do not assemble or are singular get NaN. Neighbouring poses start from each
     other (a serpentine walk), so assembly stays on one branch.
 
     Returns:
-        (a, b, kappa): ``(na,)``, ``(nb,)`` rad and ``(na, nb)`` J⁻¹.
+        (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.
 
     Raises:
-        InputError: ``axes`` and ``fixed`` do not cover the task coordinates exactly.
+        InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
+            task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
     """
     from .errors import PmStiffError
-    if set(fixed) | set(axes) != set(mech.task_coordinates) or set(fixed) & set(axes):
-        raise InputError(f"map axes {list(axes)} and fixed {sorted(fixed)}: expected together the task "
-                         f"coordinates {list(mech.task_coordinates)}")
-    a = np.arange(-limit, limit + step / 2, step)
-    b = np.arange(-limit, limit + step / 2, step)
+    names = list(mech.task_coordinates)
+    if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
+        raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")
+    if set(centre) != set(names):
+        raise InputError(f"--task: expected a value for each of {names}")
+    if not (np.isfinite(limit) and np.isfinite(step) and limit > 0 and step > 0):
+        raise InputError(f"--limit {limit:g}, --step {step:g}: expected positive numbers")
+    n = int(np.floor(limit / step + 1e-9))
+    if (2 * n + 1) ** 2 > MAX_MAP_POSES:
+        raise InputError(f"--limit / --step: {(2 * n + 1) ** 2} poses, expected at most {MAX_MAP_POSES} "
+                         "(each pose is one closed-loop assembly)")
+    offsets = np.arange(-n, n + 1) * step
+    a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
     kappa = np.full((a.size, b.size), np.nan)
     qs, where = [], []
     q0 = None
     for i, ai in enumerate(a):
         for j in (range(b.size) if i % 2 == 0 else reversed(range(b.size))):
-            target = dict(fixed, **{axes[0]: ai, axes[1]: b[j]})
+            target = dict(centre, **{axes[0]: ai, axes[1]: b[j]})
             try:
                 q0 = mech.assemble(task=target, q0=q0)
             except PmStiffError:
@@ -112,6 +126,117 @@ def kappa_grid(mech, fixed: dict[str, float], axes: tuple[str, str], limit: floa
         for (i, j), v in zip(where, k):
             kappa[i, j] = v
     return a, b, kappa
+
+
+#: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
+MAX_MAP_POSES = 40000
+
+
+def _to_si(name: str, value: float) -> float:
+    return float(np.radians(value) if name in _ANGLES else value / 1e3)
+
+
+def _unit(name: str) -> str:
+    return "deg" if name in _ANGLES else "mm"
+
+
+def _only_machine_options(args) -> None:
+    """Refuse the 2UPR–2PRU's own options next to ``--machine``."""
+    given = [f"--{n}" for n in ("design", "z", "beta", "gamma") if getattr(args, n, None) is not None]
+    if given or getattr(args, "method", "analytic") != "analytic":
+        given += [] if getattr(args, "method", "analytic") == "analytic" else ["--method"]
+        raise InputError(f"{', '.join(given)}: options of the paper's 2UPR-2PRU, not of --machine "
+                         f"{args.machine} (its pose is --task, in mm and deg)")
+
+
+def cmd_deform(args) -> int:
+    """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
+    _only_machine_options(args)
+    import json
+    from .cli_args import parse_wrench
+    from .core.screws import check_wrench
+    from .gallery import resolve
+    mech = resolve(args.machine)
+    if args.task is None:
+        raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
+                         + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
+    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
+    q = mech.assemble(task=parse_task(args.task, mech))
+    K = mech.stiffness(q)
+    D = np.linalg.solve(K, w)
+    C = np.linalg.inv(K)
+    to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
+    K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
+    kappa = 1.0 / float(w @ D)
+    pose = task_in_cli_units(mech.task_values(q))
+    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
+        raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
+    if args.json:
+        print(json.dumps({"machine": mech.name, "pose": {f"{k}_{_unit(k)}": v for k, v in pose.items()},
+                          "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
+                          "deformation": {"translation_mm": D_cli[:3].tolist(), "rotation_rad": D_cli[3:].tolist()},
+                          "kappa_per_J": kappa, "K_M": K_cli.tolist(), "C_M": C_cli.tolist(),
+                          "units": {"K_M": "N/mm | N/rad (rows 1-3), N·m/mm | N·m/rad (rows 4-6)",
+                                    "C_M": "mm/N | mm/(N·m) (rows 1-3), rad/N | rad/(N·m) (rows 4-6)"}},
+                         indent=2, allow_nan=False))
+        return 0
+    print(f"machine: {mech.name}")
+    print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
+    print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
+    print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]))
+    print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:]))
+    print(f"kappa = {kappa:.6g} J^-1")
+    for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
+                           ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):
+        print(f"{name} (blocks: {units}):")
+        print("\n".join("  " + " ".join(f"{v:13.6e}" for v in row) for row in M))
+    return 0
+
+
+def cmd_map(args) -> int:
+    """``pmstiff map --machine SPEC --task ... --axes a,b --limit L --step S`` (mm | deg)."""
+    _only_machine_options(args)
+    from .cli_args import parse_wrench
+    from .core.screws import check_wrench
+    from .gallery import resolve
+    from .plots import task_kappa_map
+    mech = resolve(args.machine)
+    names = list(mech.task_coordinates)
+    if args.task is None or args.axes is None:
+        raise InputError(f"--machine {args.machine}: give --task (the centre, e.g. "
+                         + ",".join(f"{c}=0" for c in names) + ") and --axes (two of " + ",".join(names) + ")")
+    axes = tuple(a.strip() for a in args.axes.split(","))
+    if len(axes) != 2 or not set(axes) <= set(names):
+        raise InputError(f"--axes {args.axes!r}: expected two task coordinates of {names}, e.g. {names[-2]},{names[-1]}")
+    if _unit(axes[0]) != _unit(axes[1]):
+        raise InputError(f"--axes {args.axes!r}: expected two angles or two lengths (one --limit, one --step)")
+    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
+    centre = parse_task(args.task, mech)
+    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
+    if not np.isfinite(kappa).any():
+        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular")
+    task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
+    print(f"kappa over {axes[0]}, {axes[1]} around {args.task} (mm, deg): min {np.nanmin(kappa):.5g}, "
+          f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
+          f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_urdf(args) -> int:
+    """``pmstiff urdf --machine NAME [--param k=v ...]`` or ``--machine FILE.yaml``: write its files."""
+    _only_machine_options(args)
+    from . import gallery
+    if args.machine in gallery.names():
+        paths = gallery.write(args.machine, args.out, **gallery.parse_params(args.machine, args.param or []))
+    else:
+        if args.param:
+            raise InputError(f"--param is for gallery machines ({', '.join(gallery.names())}), "
+                             f"not for the file {args.machine!r}")
+        paths = write_files(gallery.resolve(args.machine), args.out)
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
 
 
 def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
@@ -135,7 +260,8 @@ def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
 
 
 def _cmd_check(args) -> int:
-    mech = load(args.file, args.urdf)
+    from .gallery import resolve
+    mech = load(args.file, args.urdf) if args.urdf else resolve(args.file)
     print(mech.summary(), end="")
     return 0
 
@@ -143,6 +269,6 @@ def _cmd_check(args) -> int:
 def register(sub) -> None:
     """Add ``pmstiff check FILE.yaml``."""
     p = sub.add_parser("check", help="load a machine description and print what it means")
-    p.add_argument("file", metavar="FILE.yaml", help="the YAML sidecar (docs/format.md)")
+    p.add_argument("file", metavar="FILE.yaml", help="the YAML sidecar (docs/format.md) or a gallery machine id")
     p.add_argument("--urdf", metavar="FILE.urdf", help="the URDF, when the YAML has no `urdf` key")
     p.set_defaults(func=_cmd_check)

@@ -156,3 +156,58 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, path: str | Path) -> Path:
+    """κ over two task coordinates of any machine, the figure or the data by ``path``'s suffix.
+
+    Args:
+        axes: the two coordinate names; a, b: their values (SI: m or rad); kappa ``(na, nb)`` J⁻¹.
+        centre_cli: every task coordinate at the map's centre (mm, deg). wrench: W_M (N, N·m).
+        path: ``.png``/``.pdf``/``.svg`` (figure, log colour scale), ``.csv`` or ``.npz`` (data).
+
+    Raises:
+        InputError: another suffix.
+    """
+    from .errors import InputError
+    from .outputs import atomic_path
+    path = Path(path)
+    unit = {k: ("deg" if k.startswith("r") else "mm") for k in axes}
+    to_cli = {k: (np.degrees if unit[k] == "deg" else (lambda v: 1e3 * np.asarray(v))) for k in axes}
+    ca, cb = to_cli[axes[0]](a), to_cli[axes[1]](b)
+    suffix = path.suffix.lower()
+    if suffix not in (".png", ".pdf", ".svg", ".csv", ".npz"):
+        raise InputError(f"--out {str(path)!r}: expected .png, .pdf, .svg, .csv or .npz for a machine map")
+    with atomic_path(path) as tmp:
+        if suffix == ".csv":
+            A, B = np.meshgrid(ca, cb, indexing="ij")
+            header = f"{axes[0]}_{unit[axes[0]]},{axes[1]}_{unit[axes[1]]},kappa_per_J"
+            np.savetxt(tmp, np.column_stack([A.ravel(), B.ravel(), kappa.ravel()]), delimiter=",",
+                       header=f"{machine}: kappa (nan: does not assemble or singular)\n{header}",
+                       fmt=["%.10g", "%.10g", "%.17g"])
+        elif suffix == ".npz":
+            with open(tmp, "wb") as f:
+                np.savez(f, **{f"{axes[0]}_{unit[axes[0]]}": ca, f"{axes[1]}_{unit[axes[1]]}": cb,
+                               "kappa_per_J": kappa, "wrench_N_Nm": np.asarray(wrench)})
+        else:
+            import matplotlib
+            plt = _pyplot()
+            fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=110)
+            finite = kappa[np.isfinite(kappa)]
+            lo, hi = float(finite.min()), float(finite.max())
+            norm = matplotlib.colors.LogNorm(lo, hi if hi > lo else lo * 1.001)
+            mesh = ax.pcolormesh(ca, cb, kappa.T, shading="nearest", cmap="viridis", norm=norm)
+            bar = fig.colorbar(mesh, ax=ax, label="κ (J⁻¹), log scale")
+            bar.set_ticks(_log_ticks(norm.vmin, norm.vmax))
+            ax.set_facecolor("0.85")                      # NaN cells: grey (no assembly or singular)
+            ax.set_xlabel(f"{axes[0]} ({unit[axes[0]]})")
+            ax.set_ylabel(f"{axes[1]} ({unit[axes[1]]})")
+            fixed = ", ".join(f"{k} = {v:.4g} {'deg' if k.startswith('r') else 'mm'}"
+                              for k, v in centre_cli.items() if k not in axes)
+            load = ", ".join(f"{v:g}" for v in np.asarray(wrench))
+            ax.set_title(f"{machine}: κ, {fixed}\nW_M = ({load}) (N, N·m); grey: no assembly or singular",
+                         fontsize=8)
+            fig.tight_layout()
+            fig.savefig(tmp, format=suffix[1:])
+            plt.close(fig)
+    return path

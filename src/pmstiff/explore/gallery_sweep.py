@@ -1,0 +1,98 @@
+"""Sweeps of any gallery machine through the generic engine: designs as generator parameters.
+
+:func:`gallery_evaluator` turns a gallery machine into an :class:`~pmstiff.explore.sweep.Evaluator`:
+a design is that machine's ``Params`` (``pmstiff.gallery.params(name, ...)``), the sweep's
+heights are the task coordinate ``z`` and its (β, γ) grid the machine's two rotational task
+coordinates (for a 3-RPS ``rx`` and ``ry``), the other task coordinates held at the machine's
+home pose. Every pose is assembled by the engine (Gauss–Newton, each pose starting from its
+neighbour), so it costs about a millisecond: use coarse grids. A pose that does not assemble
+counts as unreachable, one whose K_M is singular as singular.
+
+    from pmstiff import gallery
+    from pmstiff.explore import sweep
+    from pmstiff.explore.gallery_sweep import gallery_evaluator
+    designs = [gallery.params("3-rps", d=d) for d in (0.03, 0.05)]
+    ds = sweep(designs, [0.6, 0.7], wrench, step_deg=10, limit_deg=20, evaluator=gallery_evaluator("3-rps"))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+
+import numpy as np
+
+from ..errors import InputError, PmStiffError
+from .sweep import Evaluator
+
+_ROTATIONS = ("rx", "ry", "rz")
+
+
+def _angles(name: str, mech, angles):
+    rot = [c for c in mech.task_coordinates if c in _ROTATIONS]
+    if angles is None:
+        angles = tuple(rot[:2])
+    if len(angles) != 2 or not set(angles) <= set(rot) or "z" not in mech.task_coordinates:
+        raise InputError(f"gallery machine {name!r} (task coordinates {list(mech.task_coordinates)}): "
+                         "a sweep over heights z and two orientation angles needs z and two of rx, ry, rz "
+                         f"among them; got angles = {angles!r}")
+    return tuple(angles)
+
+
+def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evaluator:
+    """The sweep evaluator of gallery machine ``name``.
+
+    Args:
+        angles: the task coordinates the sweep's β and γ axes stand for (default: the machine's
+            first two rotational task coordinates).
+
+    Raises:
+        InputError: unknown machine, or one without z and two rotational task coordinates.
+    """
+    from .. import gallery
+    module = gallery.machine(name)
+    angles = _angles(name, gallery.build(name), angles)
+
+    def evaluate(design, z, beta, gamma, wrench):
+        values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
+        mech = gallery.build(name, **values)
+        home = module.home_task(gallery.params(name, **values))
+        shape = (len(z), len(beta), len(gamma))
+        kappa, cause = np.full(shape, np.nan), np.ones(shape, np.int8)
+        ct, cr = np.full(len(z), np.nan), np.full(len(z), np.nan)
+        for i, zi in enumerate(z):
+            qs, where, q0 = [], [], None
+            for j, bj in enumerate(beta):
+                for k in (range(len(gamma)) if j % 2 == 0 else reversed(range(len(gamma)))):
+                    target = dict(home, z=float(zi), **{angles[0]: float(bj), angles[1]: float(gamma[k])})
+                    try:
+                        q0 = mech.assemble(task=target, q0=q0)
+                    except PmStiffError:
+                        q0 = None
+                        continue
+                    qs.append(q0)
+                    where.append((j, k))
+            if not qs:
+                continue
+            K = mech.stiffness(np.array(qs), on_invalid="nan")
+            ok = np.isfinite(K).all((-1, -2))
+            C = np.linalg.inv(np.where(ok[:, None, None], K, np.eye(6)))
+            D = np.einsum("nij,j->ni", C, wrench)
+            k_vals = np.where(ok, 1.0 / np.einsum("ni,i->n", D, wrench), np.nan)
+            for (j, k), v, good in zip(where, k_vals, ok):
+                kappa[i, j, k], cause[i, j, k] = (v, 0) if good else (np.nan, 2)
+            if ok.any():
+                sym = (C[ok] + np.swapaxes(C[ok], -1, -2)) / 2
+                ct[i] = float(np.linalg.eigvalsh(sym[:, :3, :3])[:, -1].max())
+                cr[i] = float(np.linalg.eigvalsh(sym[:, 3:, 3:])[:, -1].max())
+        return kappa, cause, ct, cr
+
+    def fields(design) -> dict:
+        values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
+        return {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v))
+                for k, v in values.items()}
+
+    def digest(design) -> str:
+        return hashlib.sha256(repr(sorted(fields(design).items())).encode()).hexdigest()[:12]
+
+    return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)

@@ -1,0 +1,38 @@
+"""Sweeps of gallery machines through the generic engine (designs as generator parameters)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmstiff import gallery
+from pmstiff.errors import InputError
+from pmstiff.explore import sweep
+from pmstiff.explore.gallery_sweep import gallery_evaluator
+
+W = np.array([0.0, 50.0, -1000.0, 10.0, 0.0, 0.0])
+
+
+def test_3rps_sweep_equals_direct_engine_calls():
+    designs = [gallery.params("3-rps", d=d) for d in (0.03, 0.05)]
+    ds = sweep(designs, [0.6, 0.7], W, step_deg=10.0, limit_deg=10.0, evaluator=gallery_evaluator("3-rps"))
+    assert ds.kappa.shape == (2, 2, 3, 3) and (ds.cause.values == 0).all()
+    for i, d in enumerate((0.03, 0.05)):
+        m = gallery.build("3-rps", d=d)
+        for j, z in enumerate((0.6, 0.7)):
+            for k, rx in enumerate((-10.0, 0.0, 10.0)):
+                for l, ry in enumerate((-10.0, 0.0, 10.0)):
+                    q = m.assemble(task={"z": z, "rx": np.radians(rx), "ry": np.radians(ry)})
+                    assert float(ds.kappa[i, j, k, l]) == pytest.approx(float(m.stiffness_index(q, W)), rel=1e-9)
+        K = m.stiffness(m.assemble(task={"z": 0.6, "rx": 0.0, "ry": 0.0}))
+        C = np.linalg.inv(K)
+        assert float(ds.compliance_t_max_z[i, 0]) >= np.linalg.eigvalsh(C[:3, :3])[-1] * (1 - 1e-12)
+    # Thicker legs: stiffer everywhere, and κ scales between d² (axial) and d⁴ (bending).
+    ratio = ds.kappa[1] / ds.kappa[0]
+    assert float(ratio.min()) > (5 / 3) ** 2 * 0.999 and float(ratio.max()) < (5 / 3) ** 4 * 1.001
+    assert ds.digest.values[0] != ds.digest.values[1] and float(ds.d[1]) == 0.05
+
+
+def test_a_machine_without_two_angles_is_refused():
+    with pytest.raises(InputError, match="two of rx, ry, rz"):
+        gallery_evaluator("delta")

@@ -62,9 +62,8 @@ def generic_kappa(design, z, b, g, w):
 
 
 def python_loop_kappa(design, z, b, g, w):
-    """One pose at a time through the public API: what a user's Python loop costs."""
-    return np.array([float(stiffness_index(design, zi, bi, gi, w, on_invalid="nan"))
-                     for zi, bi, gi in zip(z, b, g)])
+    """A pure-Python per-pose loop: the numpy formulation (no compiled kernel), one pose at a time."""
+    return np.array([generic_kappa(design, z[i:i + 1], b[i:i + 1], g[i:i + 1], w)[0] for i in range(len(z))])
 
 
 @dataclass
@@ -93,8 +92,8 @@ def cases(design: Design, w: np.ndarray) -> list[Case]:
     n_g = 100_000
     out.append(Case(f"generic numpy path (evaluate + solve), {n_g:,} poses",
                     lambda: generic_kappa(design, z[:n_g], b[:n_g], g[:n_g], w), n_g, repeat=3))
-    n_p = 2_000
-    out.append(Case(f"per-pose Python loop over stiffness_index, {n_p:,} poses",
+    n_p = 1_000
+    out.append(Case(f"per-pose Python loop (numpy formulation, one pose at a time), {n_p:,} poses",
                     lambda: python_loop_kappa(design, z[:n_p], b[:n_p], g[:n_p], w), n_p, repeat=3))
     m = Manipulator(design)
     n_q = 1_000

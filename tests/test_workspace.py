@@ -1,3 +1,4 @@
+import os
 import warnings
 
 import numpy as np
@@ -147,6 +148,9 @@ def test_map_files_hold_the_grid(tmp_path, suffix):
     g = ws.orientation_grid(Design(), 0.75, W, step_deg=10.0)
     path = mapfile.write_map(g, tmp_path / f"m{suffix}")
     assert [p.name for p in tmp_path.iterdir()] == [f"m{suffix}"]        # no temporary left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
     B, G = np.meshgrid(g.beta_deg, g.gamma_deg, indexing="ij")
     if suffix == ".csv":
         data = np.genfromtxt(path, delimiter=",", skip_header=2)

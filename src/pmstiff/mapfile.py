@@ -86,6 +86,9 @@ def atomic_write(path: str | Path, write) -> Path:
     tmp = Path(tmp)
     try:
         write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)                 # mkstemp makes 0600; a normal file is wanted
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import contextlib
 import json
 import os
 import sys
@@ -279,6 +280,11 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("pmstiff: interrupted", file=sys.stderr)
             code = 130
+        except BrokenPipeError:            # `pmstiff ... | head`: the reader left; say nothing
+            # Python's documented recipe: point stdout at /dev/null so the exit flush is quiet.
+            with contextlib.suppress(OSError, ValueError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            code = 1
         except Exception as exc:  # a bad input that escaped the checks: still one line
             if os.environ.get("PMSTIFF_DEBUG") == "1":
                 raise

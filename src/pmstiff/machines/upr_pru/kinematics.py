@@ -232,20 +232,28 @@ def assemble(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> A
 def upr_strokes(design: Design, z, beta, gamma) -> np.ndarray:
     """UPR strokes q1, q2 = |B_i A_i| (paper Eq. 4), ``(..., 2)`` (m), without the full assembly.
 
-    A_i − B_i = p ∓ l1·v ± l2·e_y with v = R·e_y (paper Eqs. 2–3); for large batches.
+    A_i − B_i = p ∓ l1·v ± l2·e_y with v = R·e_y (paper Eqs. 2–3), |p| = z/cosβ and
+    p·v = z·sinγ/cosβ, so q² = u² + l1² + l2² − 2·l1·l2·cosγ ∓ 2·l1·u·sinγ with u = z/cosβ.
     The poses are taken as checked (:func:`check_pose_arrays`).
     """
     design = as_design(design)
+    return np.sqrt(np.maximum(_stroke_squares(design, z, beta, gamma), 0.0))
+
+
+def collapsed_upr(design: Design, z, beta, gamma) -> np.ndarray:
+    """``(...)`` True where a UPR stroke is shorter than the link diameter d (out of reach,
+    see :func:`assemble`); a few vector operations per pose, for large batches."""
+    design = as_design(design)
+    return (_stroke_squares(design, z, beta, gamma) < design.d**2).any(-1)
+
+
+def _stroke_squares(design: Design, z, beta, gamma) -> np.ndarray:
     z, beta, gamma = (np.asarray(v, float) for v in (z, beta, gamma))
-    cb, sb, cg, sg = np.cos(beta), np.sin(beta), np.cos(gamma), np.sin(gamma)
-    px = z * sb / cb
-    out = []
-    for sgn in (-1.0, 1.0):
-        dx = px + sgn * design.l1 * sb * sg
-        dy = sgn * (design.l1 * cg - design.l2)
-        dz = z + sgn * design.l1 * cb * sg
-        out.append(np.sqrt(dx * dx + dy * dy + dz * dz))
-    return np.stack(np.broadcast_arrays(*out), -1)
+    u = z / np.cos(beta)
+    l1, l2 = design.l1, design.l2
+    common = u * u + (l1 * l1 + l2 * l2) - (2 * l1 * l2) * np.cos(gamma)
+    cross = (2 * l1) * u * np.sin(gamma)
+    return np.stack(np.broadcast_arrays(common - cross, common + cross), -1)
 
 
 def inverse_displacement(design: Design, z, beta, gamma, on_unreachable: str = "raise") -> np.ndarray:

@@ -24,7 +24,7 @@ from ... import units
 from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
 from ...errors import InputError, SingularPoseError
-from .kinematics import LIMBS, Assembly, assemble, check_pose_arrays, upr_strokes, warn_outside_z_range
+from .kinematics import Assembly, assemble, check_pose_arrays, collapsed_upr, warn_outside_z_range
 from .screws import analytic_wrenches
 
 METHODS = ("analytic", "pinocchio")
@@ -270,7 +270,7 @@ def _kernel_checks(design: Design, z, beta, gamma, status, K=None):
     number (:mod:`~.batch`); a UPR stroke shorter than d (out of reach in
     :func:`~.kinematics.assemble`) is flagged here, at a few vector operations per pose.
     """
-    short = (upr_strokes(design, z, beta, gamma) < design.d).any(-1) & (status == 0)
+    short = collapsed_upr(design, z, beta, gamma) & (status == 0)
     status[np.broadcast_to(short, status.shape)] = 1
     if K is not None:
         K[status != 0] = np.nan

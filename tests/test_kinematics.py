@@ -110,3 +110,15 @@ def test_random_reachable_poses():
     assert np.array_equal(random_reachable_poses(d, 5, seed=3)[0], random_reachable_poses(d, 5, seed=3)[0])
     with pytest.raises(InputError, match="reachable"):
         random_reachable_poses(d, 5, margin=1.5)                      # radicand ≤ l² always
+
+
+def test_upr_strokes_closed_form_equals_the_assembly():
+    from pmstiff.machines.upr_pru.kinematics import collapsed_upr, upr_strokes
+    d = Design(l1=0.5, l2=0.4)
+    rng = np.random.default_rng(5)
+    z, b, g = rng.uniform(0.3, 0.8, 500), rng.uniform(-1.2, 1.2, 500), rng.uniform(-1.2, 1.2, 500)
+    asm = assemble(d, z, b, g, on_unreachable="nan")
+    q = np.linalg.norm(asm.A[:, :2] - np.array([[0, -d.l2, 0], [0, d.l2, 0]]), axis=-1)   # |A_i − B_i|
+    assert np.abs(upr_strokes(d, z, b, g) - q).max() < 1e-14
+    assert (collapsed_upr(d, z, b, g) == (q < d.d).any(-1)).all()
+    assert (~asm.reachable[(q < d.d).any(-1)]).all()

@@ -117,8 +117,13 @@ def test_upr_strokes_closed_form_equals_the_assembly():
     d = Design(l1=0.5, l2=0.4)
     rng = np.random.default_rng(5)
     z, b, g = rng.uniform(0.3, 0.8, 500), rng.uniform(-1.2, 1.2, 500), rng.uniform(-1.2, 1.2, 500)
+    # and 100 poses around the collapse of limb 1 at z = 0.3, β = 0, γ = asin 0.6 (A1 on B1)
+    z = np.r_[z, 0.3 + rng.uniform(-0.05, 0.05, 100)]
+    b = np.r_[b, rng.uniform(-0.1, 0.1, 100)]
+    g = np.r_[g, np.arcsin(0.6) + rng.uniform(-0.1, 0.1, 100)]
     asm = assemble(d, z, b, g, on_unreachable="nan")
     q = np.linalg.norm(asm.A[:, :2] - np.array([[0, -d.l2, 0], [0, d.l2, 0]]), axis=-1)   # |A_i − B_i|
     assert np.abs(upr_strokes(d, z, b, g) - q).max() < 1e-14
+    assert 10 < (q < d.d).any(-1).sum() < 100
     assert (collapsed_upr(d, z, b, g) == (q < d.d).any(-1)).all()
     assert (~asm.reachable[(q < d.d).any(-1)]).all()

@@ -67,12 +67,20 @@ def test_corotational_linear_limit_and_sweep():
     err = max(relative_errors(small["D"][0] / 1e-6, mech.deformation(q, w), length=mech.length_scale))
     print(f"3-RPS corotational FE in the linear limit vs engine: {err:.2e}")
     assert err < 3e-4                             # stiff/soft factors 1e5/1e-5
-    st = nonlinear_study(mech, factors=(0.1, 1.0))
+
+
+@pytest.mark.parametrize("name", [n for n, k in _jobs() if k is None])
+def test_corotational_sweep_every_machine(name):
+    """The load sweep runs for any machine; at a linear deflection of 1 % of the machine's size
+    the linear model is 1–10 % off, and the error grows linearly with the load."""
+    ops()
+    from pmstiff.validate_gallery import nonlinear_study, variant
+    st = nonlinear_study(variant(name), factors=(0.1, 1.0))
+    print(f"{name}: linear-model error {100 * st['err_max'][1]:.2f} % at 1 % deflection")
     assert st["converged"]
-    # geometric nonlinearity is first order in the load: the error grows ≈ tenfold
     ratio = st["err_max"][1] / st["err_max"][0]
     assert 7 < ratio < 13, ratio
-    assert 0.001 < st["err_max"][1] < 0.1
+    assert 0.005 < st["err_max"][1] < 0.15
 
 
 def test_corotational_matches_upr_pru_specific_model():
@@ -115,3 +123,29 @@ def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
     assert "skipped" in sec.title and "pip install 'pmstiff[fea]'" in sec.summary[0]
     assert main(["validate", "--machine", "delta"]) == 2
     assert capsys.readouterr().err.startswith("pmstiff: error: the FE checks need openseespy")
+
+
+def test_validate_cli_machine_errors(capsys):
+    ops()
+    from pmstiff.cli import main
+    assert main(["validate", "--machine", "3-prs", "--design", "x.toml"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
+    assert main(["validate", "--machine", "nosuch"]) == 2
+    assert "invalid choice: 'nosuch'" in capsys.readouterr().err
+
+
+def test_upr_pru_calls_agree():
+    """fea.deformation(design, z, β, γ, W), (manipulator, ...) and (mechanism, q, W) are one model."""
+    ops()
+    from pmstiff import Design, InputError, fea
+    from pmstiff.machines.upr_pru.model import Manipulator
+    man = Manipulator(Design())
+    w = np.array([100.0, -50.0, 200.0, 10.0, 20.0, -5.0])
+    a = fea.deformation(Design(), 0.6, 0.2, 0.1, w)
+    b = fea.deformation(man, 0.6, 0.2, 0.1, w)
+    c = fea.deformation(man.mechanism, man.configuration(0.6, 0.2, 0.1), w, elements=8)
+    np.testing.assert_allclose(b, a, rtol=1e-12)
+    np.testing.assert_allclose(c, a, rtol=1e-9, atol=1e-15)
+    with pytest.raises(InputError, match="expected a pmstiff.Design or a pmstiff.Manipulator"):
+        fea.deformation("2upr2pru", 0.6, 0.2, 0.1, w)

@@ -117,6 +117,12 @@ def test_write_then_load(tmp_path):
         m = Mechanism.load(yaml_path)
         assert m.actuators == gallery.machine(name).ACTUATORS
     assert sorted(p.name for p in (tmp_path / "3-prs").iterdir()) == ["3-prs.urdf", "3-prs.yaml"]
+    from_file = gallery.resolve(tmp_path / "3-prs" / "3-prs.yaml")
+    assert from_file.actuators == gallery.resolve("3-prs").actuators
+    with pytest.raises(InputError, match="gallery id"):
+        gallery.resolve(tmp_path / "missing.yaml")
+    with pytest.raises(InputError, match="apply to gallery ids only"):
+        gallery.resolve(tmp_path / "3-prs" / "3-prs.yaml", d=0.04)
 
 
 # -- the engine: mobility, FK∘IK, task round trip ---------------------------------------------------
@@ -195,28 +201,56 @@ def test_stiffness_symmetric_positive_definite(name, mechanisms):
         assert np.linalg.eigvalsh((K + K.T) / 2).min() > 0
 
 
-def test_6ups_stiffness_closed_form(mechanisms):
-    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms)."""
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "delta"])
+def test_screw_view_agrees_with_energy(name, mechanisms):
+    """Serial limbs: K_M = Σ W·C⁻¹·Wᵀ from limb_wrenches equals the energy method's K_M."""
     _need_stiffness()
-    mod, m = gallery.machine("6-ups"), mechanisms["6-ups"]
-    p = mod.Params()
+    m = mechanisms[name]
+    q = m.assemble(task=random_poses(name, 1, seed=7)[0])
+    K = m.stiffness(q)
+    Ks = sum(limb.W @ np.linalg.solve(limb.C, limb.W.T) for limb in m.limb_wrenches(q))
+    assert np.abs(Ks - K).max() < 1e-9 * np.abs(K).max()
+
+
+def test_delta_has_no_serial_limb_view(mechanisms):
+    """The Delta's forearms are sub-loops: the screw view refuses, naming the shared joints."""
+    _need_stiffness()
+    with pytest.raises(InputError, match="share joints"):
+        mechanisms["delta"].limb_wrenches(mechanisms["delta"].home)
+
+
+@pytest.mark.parametrize("scale, k_act", [(1.0, None), (0.2, None), (1.0, 2.0e8)])
+def test_6ups_stiffness_closed_form(mechanisms, scale, k_act):
+    """K = Σ (E·A/L)·w·wᵀ, w the leg's unit line through the S centre (SPEC, closed forms); also
+    for the machining-hexapod size (scale 0.2), and with compliant actuators: each leg's axial
+    compliance gains exactly the series term 1/k."""
+    _need_stiffness()
+    mod = gallery.machine("6-ups")
+    m = mechanisms["6-ups"] if (scale, k_act) == (1.0, None) else \
+        gallery.build("6-ups", scale=scale, actuator_stiffness=k_act)
+    p = mod.Params(scale=scale, actuator_stiffness=k_act)
+    series = 0.0 if k_act is None else 1 / k_act
     base, top = mod.joint_points(p)
     EA = p.E * math.pi * p.d**2 / 4
     for pose in random_poses("6-ups", 5, seed=5):
+        pose = {k: v * scale if k in "xyz" else v for k, v in pose.items()}
         q = m.assemble(task=pose)
         M = m.placement("platform", q)
         s = M.translation + top @ M.rotation.T
-        K = sum(EA / np.linalg.norm(s[i] - base[i]) * np.outer(w, w)
+        K = sum(np.outer(w, w) / (np.linalg.norm(s[i] - base[i]) / EA + series)
                 for i in range(6) for w in [_line(s[i], s[i] - base[i], M.translation)])
         np.testing.assert_allclose(m.stiffness(q), K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
 
 
-def test_3rps_stiffness_closed_form(mechanisms):
-    """Each leg: its axial line with E·A/L, and the line through the S centre parallel to the R axis
-    with 1/(L³/3EI + L/kGA), Cowper's k (SPEC, closed forms)."""
+@pytest.mark.parametrize("k_act", [None, 5.0e7])
+def test_3rps_stiffness_closed_form(mechanisms, k_act):
+    """Each leg: its axial line with E·A/L (in series with a compliant actuator's 1/k), and the line
+    through the S centre parallel to the R axis with 1/(L³/3EI + L/kGA), Cowper's k (SPEC)."""
     _need_stiffness()
-    mod, m = gallery.machine("3-rps"), mechanisms["3-rps"]
-    p = mod.Params()
+    mod = gallery.machine("3-rps")
+    m = mechanisms["3-rps"] if k_act is None else gallery.build("3-rps", actuator_stiffness=k_act)
+    p = mod.Params(actuator_stiffness=k_act)
+    series = 0.0 if k_act is None else 1 / k_act
     base, top = mod.joint_points(p)
     A, I = math.pi * p.d**2 / 4, math.pi * p.d**4 / 64
     G, k = p.E / (2 * (1 + p.nu)), 6 * (1 + p.nu) / (7 + 6 * p.nu)
@@ -229,7 +263,8 @@ def test_3rps_stiffness_closed_form(mechanisms):
         for i in range(3):
             L = np.linalg.norm(s[i] - base[i])
             wa, wb = _line(s[i], s[i] - base[i], M.translation), _line(s[i], axes[i], M.translation)
-            K += p.E * A / L * np.outer(wa, wa) + np.outer(wb, wb) / (L**3 / (3 * p.E * I) + L / (k * G * A))
+            K += np.outer(wa, wa) / (L / (p.E * A) + series) + np.outer(wb, wb) / (L**3 / (3 * p.E * I)
+                                                                                 + L / (k * G * A))
         np.testing.assert_allclose(m.stiffness(q), K, rtol=1e-9, atol=1e-9 * np.abs(K).max())
 
 
@@ -243,7 +278,10 @@ def test_unknown_machine_and_parameter_are_named():
         gallery.files("delta", d_rod=-0.05)
     with pytest.raises(InputError, match=r"d=0.04"):
         gallery.parse_params("3-rps", ["d"])
-    assert gallery.parse_params("6-ups", ["d=0.04", "demo_sections=true"]) == {"d": 0.04, "demo_sections": True}
+    assert gallery.parse_params("6-ups", ["d=0.04", "demo_sections=true", "actuator_stiffness=2e8"]) == \
+        {"d": 0.04, "demo_sections": True, "actuator_stiffness": 2e8}
+    with pytest.raises(DesignError, match="actuator_stiffness = -1"):
+        gallery.files("3-rps", actuator_stiffness=-1.0)
 
 
 def test_parameters_change_the_machine():
@@ -253,3 +291,23 @@ def test_parameters_change_the_machine():
     with pytest.raises(UnreachablePoseError, match="arm1"):
         gallery.machine("delta").inverse_kinematics(gallery.machine("delta").Params(),
                                                     {"x": 0.0, "y": 0.0, "z": -3.0})
+
+
+def test_exechon_worked_example():
+    """Zoppi, Zlatanov & Molfino (DETC2010-28668): spindle point (0.02, 0.7, 1.02) m in their frame
+    (ours turned by 90° about z: (−0.7, 0.02, 1.02)) gives strokes 0.9122, 1.492, 1.633 m. In this
+    generator's reading leg B's length and the difference C − A (free of the strokes' origin) match
+    to the printed digits."""
+    from scipy.optimize import fsolve
+    mod = gallery.machine("exechon")
+    p = mod.Params()
+    target = np.array([-0.7, 0.02, 1.02])
+
+    def spindle(u):
+        return mod.points(p, *mod.platform_pose(p, dict(zip(mod.TASK, u))))["S"] - target
+
+    u = fsolve(spindle, [1.1, 0.0, 0.0], xtol=1e-12)
+    assert np.abs(spindle(u)).max() < 1e-10
+    qa, qb, qc = mod.inverse_kinematics(p, dict(zip(mod.TASK, u)))
+    assert qb == pytest.approx(1.492, abs=5e-4)
+    assert qc - qa == pytest.approx(1.633 - 0.9122, abs=5e-4)

@@ -187,7 +187,7 @@ def test_map_cli_refuses_absurd_steps_and_writes_data(tmp_path, capsys):
     assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--out", str(tmp_path / "m.xyz")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 5 and all(e.startswith("pmstiff: error: ") for e in err)
-    assert "poses per map" in err[0] and "floating-point range" in err[2] and "floating-point range" in err[3]
+    assert "poses per map" in err[0] and "magnitude in" in err[2] and "magnitude in" in err[3]   # check_wrench
     assert not any(tmp_path.iterdir())
     assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--step", "20",
                  "--out", str(tmp_path / "m.csv"), "--quiet"]) == 0

@@ -132,7 +132,36 @@ def test_validate_cli_machine_errors(capsys):
     err = capsys.readouterr().err
     assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
     assert main(["validate", "--machine", "nosuch"]) == 2
-    assert "invalid choice: 'nosuch'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("pmstiff: error: machine 'nosuch': expected a gallery id")
+
+
+def test_validate_cli_description_file(tmp_path, capsys):
+    """--machine takes a description file too (here the gallery's 3-RPS written out)."""
+    ops()
+    from pmstiff import gallery
+    from pmstiff.cli import main
+    gallery.write("3-rps", tmp_path)
+    assert main(["validate", "--machine", str(tmp_path / "3-rps.yaml"), "--poses", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| 3-RPS | description file | 1 |" in out
+
+
+def test_random_configurations_without_task_coordinates():
+    """A description without `task`: the configurations come from moved actuators."""
+    import yaml
+
+    from pmstiff import gallery
+    from pmstiff.core.mechanism import Mechanism
+    from pmstiff.validate_gallery import random_configurations
+    urdf_text, yaml_text = gallery.files("3-rps")
+    doc = yaml.safe_load(yaml_text)
+    del doc["task"]
+    mech = Mechanism.from_texts(urdf_text, yaml.safe_dump(doc))
+    qs = random_configurations(mech, 2, seed=4)
+    moved = [np.abs(mech.actuator_values(q) - mech.actuator_values(mech.home)).max() for q in qs]
+    assert all(0 < m <= 0.03 for m in moved)
+    assert all(mech.closure_residual(q) < 1e-9 for q in qs)
 
 
 def test_upr_pru_calls_agree():

@@ -374,7 +374,8 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int_in(0, 2**63 - 1), default=0,
                    help="seed of the random poses (a whole number >= 0, default 0)")
     from .gallery import names
-    p.add_argument("--machine", choices=names() + ("all",),
-                   help="a gallery machine (or all): the FE built from its description against "
-                   "the generic engine, at up to 5 random poses; with --nonlinear, its load sweep")
+    p.add_argument("--machine", metavar="NAME|all|FILE.yaml",
+                   help=f"a gallery machine ({', '.join(names())}), all of them, or a description "
+                   "file: the FE built from its description against the generic engine, at up to "
+                   "5 random poses; with --nonlinear, its load sweep")
     p.set_defaults(func=_run)

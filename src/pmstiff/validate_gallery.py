@@ -69,7 +69,8 @@ def variant(name: str, kind: str | None = None):
 def random_configurations(mech, count: int, seed: int = 0, spread=(0.03, 0.1),
                           tries: int = 50) -> list[np.ndarray]:
     """``count`` assembled configurations near ``home``: each task coordinate moved by a
-    uniform draw in ±spread (m for x, y, z; rad for rotations).
+    uniform draw in ±spread (m for x, y, z; rad for rotations), or each actuator (m | rad)
+    when the description names no task coordinates.
 
     Raises:
         ConvergenceError: fewer than ``count`` of ``tries`` draws assemble.
@@ -77,12 +78,23 @@ def random_configurations(mech, count: int, seed: int = 0, spread=(0.03, 0.1),
     from .errors import ConvergenceError
     rng = np.random.default_rng(seed)
     home = mech.home
-    centre = mech.task_values(home)
+    if mech.task is not None:
+        centre = mech.task_values(home)
+    else:                                  # no task coordinates: move the actuators instead
+        model = mech.model
+        slides = np.array(["P" in model.joints[model.getJointId(a)].shortname()[10:11]
+                           for a in mech.actuators])
+        act0 = mech.actuator_values(home)
     out = []
     for _ in range(tries):
-        task = {c: v + rng.uniform(-1, 1) * spread[c.startswith("r")] for c, v in centre.items()}
         try:
-            q = mech.assemble(task=task, q0=home)
+            if mech.task is not None:
+                task = {c: v + rng.uniform(-1, 1) * spread[c.startswith("r")]
+                        for c, v in centre.items()}
+                q = mech.assemble(task=task, q0=home)
+            else:
+                step = np.where(slides, spread[0], spread[1]) * rng.uniform(-1, 1, len(act0))
+                q = mech.assemble(actuators=act0 + step, q0=home)
             mech.deformation(q, np.ones(6))       # reject singular draws
         except PmStiffError:
             continue
@@ -162,7 +174,7 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
              "assembled configurations near home with random loads (±100 N, ±100 N·m at o). "
              "Error: the larger of ‖ΔD‖/‖D‖ for translation (relative to max(‖δt‖, ℓ‖δθ‖)) and "
              "rotation.", ""]
-    body = [(r["machine"], r["variant"] or "gallery", r["poses"], f"{r['error']:.1e}",
+    body = [(r["machine"], r.get("label") or r["variant"] or "gallery", r["poses"], f"{r['error']:.1e}",
              f"{BOUND:.0e}", f"{r['penalty_coefficient']:.2g}", f"{1e3 * r['time_engine']:.1f}",
              f"{1e3 * r['time_fe']:.1f}") for r in rows]
     lines += _table(("machine", "description", "poses", "largest error", "bound",
@@ -242,16 +254,28 @@ def nonlinear_lines(name: str, study: dict) -> list[str]:
 
 def machine_lines(name: str, count: int = 3, seed: int = 0, fea: bool = True,
                   nonlinear: bool = False) -> list[tuple[str, list[str]]]:
-    """(title, lines) of the CLI's ``validate --machine NAME|all``: the linear table of the
-    machine (or of every machine) and its variants, and with ``nonlinear`` the load sweep(s)."""
+    """(title, lines) of the CLI's ``validate --machine NAME|all|FILE.yaml``: the linear table
+    of the machine (every machine; a description file) and its variants, and with
+    ``nonlinear`` the load sweep(s).
+
+    Raises:
+        InputError: ``name`` is neither a gallery id, ``all``, nor a description file.
+    """
     from . import gallery
-    names = gallery.names() if name == "all" else (name,)
+    if name == "all" or name in gallery.names():
+        names = gallery.names() if name == "all" else (name,)
+        mechs = {n: None for n in names}
+        rows = (lambda: gallery_table(count, seed, machines=names)) if fea else None
+    else:
+        mech = gallery.resolve(name)
+        mechs = {mech.name: mech}
+        rows = (lambda: [{"machine": mech.name, "variant": None, "label": "description file",
+                          **compare(mech, count, seed)}]) if fea else None
     out = []
-    if fea:
-        lines, _ = gallery_lines(gallery_table(count, seed, machines=names))
-        what = "every gallery machine" if name == "all" else name
-        out.append((f"Finite-element check of {what} (OpenSees)", lines))
-    for n in names if nonlinear else ():
+    if rows is not None:
+        what = "every gallery machine" if name == "all" else next(iter(mechs))
+        out.append((f"Finite-element check of {what} (OpenSees)", gallery_lines(rows())[0]))
+    for n, mech in mechs.items() if nonlinear else ():
         out.append((f"Large deformation of {n}: corotational FE against the linear model",
-                    nonlinear_lines(n, nonlinear_study(variant(n)))))
+                    nonlinear_lines(n, nonlinear_study(mech or variant(n)))))
     return out

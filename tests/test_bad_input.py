@@ -45,6 +45,7 @@ def files(tmp_path, monkeypatch):
     (tmp_path / "unknown.toml").write_text("length = 1.0\n")
     (tmp_path / "nan.toml").write_text("E = nan\n")
     Design(l1=0.5, l2=0.4).to_toml(tmp_path / "collapse.toml")
+    (tmp_path / "designs.toml").write_text('[[design]]\nname = "a"\n\n[[design]]\nl = 0.62\n')
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)
@@ -143,6 +144,18 @@ BAD = [
     (["view", *POSE, "--html", "f/x.html"], "'f' is a file, not a folder"),
     (["view", "--design", "somedir", *POSE, "--html", "v.html"], "is a folder"),
     (["view", "--z", "0.01", "--beta", "0", "--gamma", "0", "--html", "v.html"], "singular"),
+    # commands of other modules: their output paths are checked the same way
+    (["sweep", "--designs", "designs.toml", "--out", "/proc/x.nc", "--quiet"], "cannot write"),
+    (["sweep", "--designs", "designs.toml", "--out", "", "--quiet"], "expected a file name"),
+    (["sweep", "--designs", "designs.toml", "--out", "DIR.png", "--quiet"], "is a folder"),
+    (["sweep", "--designs", "designs.toml", "--out", "f/r.nc", "--quiet"], "'f' is a file"),
+    (["sweep", "--designs", "somedir", "--out", "r.nc", "--quiet"], "somedir"),
+    (["sweep", "--designs", "designs.toml", "--out", "r.nc", "--z", "nan", "--quiet"], None),
+    (["optimize", "--out", "", "--quiet"], "expected a folder"),
+    (["optimize", "--out", "f/x", "--quiet"], "'f' is a file, not a folder"),
+    (["optimize", "--out", "opt", "--generations", "0", "--quiet"], None),
+    (["check", "somedir"], None),
+    (["check", "f"], None),
     # the top level
     (["frobnicate"], "invalid choice"),
     ([], "required"),
@@ -283,7 +296,7 @@ def test_absurd_heights_refused(z):
     ({"d": 2e3}, "'d'"), ({"E": 1e308}, "'E'"), ({"G": 1e-3}, "'G'"), ({"h": 1e9}, "'h'"),
     ({"z_range": (0.1, 1e6)}, "'z_range'"), ({"l1": True}, "'l1' = True"),
     ({"l1": "0.25"}, "'l1' = '0.25'"), ({"l1": 0.25 + 0j}, "'l1'"), ({"l1": None}, "'l1'"),
-    ({"nu": np.bool_(True)}, "'nu'"), ({"name": 3}, "'name'"), ({"l1": np.nan}, "'l1' = nan"),
+    ({"nu": np.bool_(True)}, "'nu' = True"), ({"l1": np.array([0.2])}, "'l1'"), ({"name": 3}, "'name'"), ({"l1": np.nan}, "'l1' = nan"),
 ])
 def test_bad_design_fields(fields, match):
     with pytest.raises(DesignError, match=match.replace("(", r"\(").replace("+", r"\+")):
@@ -295,6 +308,10 @@ def test_any_real_number_type_is_a_design_field():
     assert type(d.l1) is float and d.l1 == 0.25 and type(d.E) is float and d.E == 210e9
     assert Design(l=1).l == 1.0 and type(Design(l=1).l) is float
     assert Design(l1=np.float32(0.25)) == Design(l1=0.25)
+    import decimal
+    import fractions
+    assert Design(l1=np.array(0.25), l2=decimal.Decimal("0.4"), l3=fractions.Fraction(1, 5),
+                  z_range=np.array([0.45, 0.75])) == Design()
 
 
 def test_suspicious_designs_warn():
@@ -356,6 +373,24 @@ def test_not_a_manipulator(manip):
               lambda: stiffness_index(manip, 0.6, 0, 0, np.ones(6))):
         with pytest.raises(InputError, match="expected a pmstiff.Design or a pmstiff.Manipulator"):
             f()
+
+
+def test_machine_functions_check_their_arguments(tmp_path):
+    from pmstiff.machines.upr_pru import compliance, kinematics, urdf
+    for f in (lambda: kinematics.assemble(None, 0.6, 0, 0), lambda: kinematics.tool_tip("x", 0.6, 0, 0),
+              lambda: urdf.generate(None), lambda: compliance.beam_compliance(3, [0, 0, 1], [0, 0, 0], 0)):
+        with pytest.raises(InputError, match="expected a pmstiff.Design"):
+            f()
+    for kw in ({"count": -1}, {"count": 2, "seed": -1}, {"count": 2, "margin": np.nan}, {"count": 1.5}):
+        with pytest.raises(InputError):
+            kinematics.random_reachable_poses(Design(), **kw)
+    with pytest.raises(InputError, match="finite times"):
+        kinematics.helix_poses(Design.prototype(), [0.0, np.nan])
+    with pytest.raises(InputError, match="cannot write"):
+        Design().to_toml(tmp_path)
+    # A Manipulator is a design everywhere.
+    assert np.array_equal(kinematics.assemble(Manipulator(), 0.6, 0.1, 0.2).q,
+                          kinematics.assemble(Design(), 0.6, 0.1, 0.2).q)
 
 
 @pytest.mark.parametrize("kw", [{"method": None}, {"method": ["analytic"]}, {"on_invalid": None},

@@ -178,3 +178,18 @@ def test_upr_pru_calls_agree():
     np.testing.assert_allclose(c, a, rtol=1e-9, atol=1e-15)
     with pytest.raises(InputError, match="expected a pmstiff.Design or a pmstiff.Manipulator"):
         fea.deformation("2upr2pru", 0.6, 0.2, 0.1, w)
+
+
+def test_fe_compliance_matrix_matches_engine():
+    """C_M column by column from six FE solves: symmetric (Maxwell–Betti) and the engine's."""
+    ops()
+    from pmstiff.fea_generic import compliance_spec, spec_of
+    from pmstiff.validate_gallery import random_configurations, variant
+    mech = variant("exechon", "compliant")
+    q = random_configurations(mech, 1, seed=2)[0]
+    C = compliance_spec(spec_of(mech), q)
+    L = mech.length_scale
+    S = np.diag([1, 1, 1, L, L, L])                 # balance m/N against rad/(N·m)
+    Cb, Ce = S @ C @ S, S @ mech.compliance(q) @ S
+    assert np.abs(Cb - Cb.T).max() < 1e-5 * np.abs(Cb).max()
+    assert np.abs(Cb - Ce).max() < 1e-5 * np.abs(Ce).max()

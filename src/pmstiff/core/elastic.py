@@ -302,3 +302,68 @@ def twist_transport(r) -> np.ndarray:
     X[..., 3:, 3:] = np.eye(3)
     X[..., :3, 3:] = -skew(r)
     return X
+
+
+def member_field(a, b, frame, segments, material: Material, force, moment, n: int = 30):
+    """First-order deflected shape of a member clamped at ``a`` and loaded at ``b`` (one pose).
+
+    The section at distance x from ``a`` carries M(x) = m + (L − x)·s × f (the load from the ``to``
+    side); with D_m = R·diag(1/GJ, 1/EIy, 1/EIz)·Rᵀ and D_f = R·diag(1/EA, 1/G·ky·A, 1/G·kz·A)·Rᵀ
+    in base axes (R = ``frame``), the section rotation and the centre line's displacement are
+
+        θ(x) = ∫₀ˣ D_m·M dξ,     u(x) = ∫₀ˣ (D_f·f + θ × s) dξ,
+
+    integrated in closed form per uniform segment (θ quadratic, u cubic in x). At x = L,
+    (u, θ) is the tip twist :func:`member_compliance`·w for the wrench w = (f; m) at ``b``.
+
+    Args:
+        a, b: ``(3,)`` the clamped ``from`` end and the loaded ``to`` end (m).
+        frame: ``(3, 3)`` principal axes (columns x = axis, y, z), from :func:`section_axes`.
+        segments, material: as :func:`member_compliance`.
+        force, moment: ``(3,)`` the load at ``b``, base axes (N, N·m).
+        n: stations from ``a`` to ``b`` (>= 2), equally spaced.
+
+    Returns:
+        (x ``(n,)`` distance from ``a`` (m), points ``(n, 3)`` undeformed centre line (m),
+        u ``(n, 3)`` displacement (m), theta ``(n, 3)`` section rotation (rad)), base axes.
+
+    Raises:
+        InputError: n < 2, coincident ends, or segments longer than the member.
+    """
+    if int(n) != n or n < 2:
+        raise InputError(f"n = {n!r}: expected an integer >= 2 stations")
+    a, b, R, f, m = (np.asarray(v, float) for v in (a, b, frame, force, moment))
+    L = float(np.linalg.norm(b - a))
+    if not L > 0:
+        raise InputError("member ends coincide: expected a member of positive length")
+    s = (b - a) / L
+    g = np.cross(s, f)                                   # M(ξ) = m + (L − ξ)·g
+    x = np.linspace(0.0, L, int(n))
+    u, theta = np.zeros((len(x), 3)), np.zeros((len(x), 3))
+    u0, th0, start = np.zeros(3), np.zeros(3), 0.0
+    for k, (length, sec) in enumerate(segments):
+        last = length is None or k == len(segments) - 1
+        end = L if last else start + length
+        if end > L * (1 + 1e-12):
+            raise InputError(f"segment {k} of a stepped member: lengths add up to more than the member's "
+                             f"length {L:.6g} m")
+        ky, kz = sec.shear_coefficients(material.nu)
+        Dm = (R * [1 / (material.G * sec.J), 1 / (material.E * sec.Iy), 1 / (material.E * sec.Iz)]) @ R.T
+        Df = (R * [1 / (material.E * sec.A), 1 / (material.G * ky * sec.A), 1 / (material.G * kz * sec.A)]) @ R.T
+
+        def at(t):                                       # t (k,) = ξ − start within the segment
+            t = t[:, None]
+            # ∫ M = m·t + g·(L·t − ((start + t)² − start²)/2); ∫∫ M = m·t²/2 + g·(L·t²/2 − t³/6 − start·t²/2)
+            iM = m * t + g * (L * t - ((start + t) ** 2 - start**2) / 2)
+            iiM = m * t**2 / 2 + g * (L * t**2 / 2 - t**3 / 6 - start * t**2 / 2)
+            th = th0 + iM @ Dm.T
+            uu = u0 + t * (Df @ f) + np.cross(th0 * t + iiM @ Dm.T, s)
+            return uu, th
+
+        inside = (x >= start) & ((x <= end) if last else (x < end))
+        u[inside], theta[inside] = at(x[inside] - start)
+        ue, the = at(np.array([end - start]))
+        u0, th0, start = ue[0], the[0], end
+        if last:
+            break
+    return x, a + x[:, None] * s, u, theta

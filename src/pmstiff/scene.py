@@ -148,10 +148,15 @@ def _robot(vis, manip, q):
         viz.initViewer(viewer=vis)
         viz.loadViewerModel()
     viz.display(q)
+    _background(vis)
+    return viz
+
+
+def _background(vis) -> None:
+    """A white-to-grey background without the grid."""
     vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
     vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
     vis["/Grid"].set_property("visible", False)
-    return viz
 
 
 def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):

@@ -331,14 +331,22 @@ def register(subparsers) -> None:
     p.add_argument("--gamma", type=float, help="rotation γ about u (deg)")
     p.add_argument("--wrench", default="100,100,100,100,100,100",
                    help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3")
-    p.add_argument("--scale", type=float, default=2000.0, help="magnification of displacements (2000)")
+    p.add_argument("--scale", type=float, help="magnification of displacements (2000 for the 2UPR-2PRU; "
+                   "automatic for --machine)")
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
     p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
     p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
+    from .viewer_generic import add_arguments
+    add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
     p.set_defaults(func=_cmd_view)
 
 
 def _cmd_view(args) -> int:
+    if getattr(args, "machine", None) is not None:     # any described machine
+        from .viewer_generic import cmd_view
+        return cmd_view(args)
+    if getattr(args, "task", None) is not None:
+        raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
     from .cli_args import parse_wrench
     from .machines.upr_pru.design import Design
     from .machines.upr_pru.model import Manipulator
@@ -349,7 +357,8 @@ def _cmd_view(args) -> int:
         raise InputError("view needs --z (mm), --beta and --gamma (deg), or --trajectory helix")
     else:
         pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
-        viewer = show(Manipulator(design), pose, parse_wrench(args.wrench), args.scale, args.html,
+        scale = 2000.0 if args.scale is None else args.scale
+        viewer = show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
                       args.limb_wrenches)
     if args.html:
         print(f"wrote {args.html}")

@@ -201,20 +201,6 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         members0[m.name], members1[m.name] = X, X + scale * u
         spans.append((a, b))
 
-    # Rigid links: per body, its joint origin to its children's joint origins and frame points.
-    links0, links1 = [], []
-    for j in range(1, nj):
-        p = data.oMi[j].translation
-        ends = [(data.oMi[c].translation, body[j]) for c in range(1, nj) if model.parents[c] == j]
-        ends += [(frames0[k], frame_twist(f)) for k, f in enumerate(fids) if int(model.frames[f].parentJoint) == j]
-        for X, T in ends:
-            if np.linalg.norm(X - p) <= tol or any(_on_segment(p, a, b, tol) and _on_segment(X, a, b, tol)
-                                                    for a, b in spans):
-                continue
-            links0.append([p, X])
-            links1.append([p + scale * _moved(body[j], p), X + scale * _moved(T, X)])
-    links0, links1 = np.array(links0).reshape(-1, 2, 3), np.array(links1).reshape(-1, 2, 3)
-
     # The platform: the points of its body and of the bodies welded to it by 6d closures
     # (joint origins, joints on them, frames of interest).
     welded = {int(model.frames[mech.frame_id(mech.platform_frame)].parentJoint)}
@@ -238,12 +224,29 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
     o = frames0[names.index(mech.platform_frame)]
     every = np.vstack([joints0, frames0, *members0.values()])
     size = float(np.ptp(every, axis=0).max()) or mech.length_scale
+    platform_faces = hull_faces(platform0, 1e-6 * size)
+    # Rigid links: per body, its joint origin to its children's joint origins and frame points.
+    links0, links1 = [], []
+    for j in range(1, nj):
+        if j in welded and len(platform_faces):
+            continue                                     # the platform is drawn as its hull
+        p = data.oMi[j].translation
+        ends = [(data.oMi[c].translation, body[j]) for c in range(1, nj) if model.parents[c] == j]
+        ends += [(frames0[k], frame_twist(f)) for k, f in enumerate(fids) if int(model.frames[f].parentJoint) == j]
+        for X, T in ends:
+            if np.linalg.norm(X - p) <= tol or any(_on_segment(p, a, b, tol) and _on_segment(X, a, b, tol)
+                                                    for a, b in spans):
+                continue
+            links0.append([p, X])
+            links1.append([p + scale * _moved(body[j], p), X + scale * _moved(T, X)])
+    links0, links1 = np.array(links0).reshape(-1, 2, 3), np.array(links1).reshape(-1, 2, 3)
+
     out = DeformedMechanism(
         scale=scale, D=np.array(sol.D), origin=o, origin1=frames1[names.index(mech.platform_frame)],
         body_twist=body, joint_names=tuple(model.names[j] for j in range(1, nj)), joints0=joints0,
         joints1=joints1, frame_names=names, frames0=frames0, frames1=frames1, links0=links0, links1=links1,
         members=tuple(members0), members0=members0, members1=members1, platform0=platform0,
-        platform1=platform1, platform_faces=hull_faces(platform0, 1e-6 * size), base0=base0,
+        platform1=platform1, platform_faces=platform_faces, base0=base0,
         base_faces=hull_faces(base0, 1e-6 * size), size=size)
     drawn = [out.joints1, out.frames1, out.links1, out.platform1, out.origin1, *out.members1.values()]
     if not all(np.isfinite(v).all() for v in drawn):
@@ -265,7 +268,7 @@ def _unique(P0: np.ndarray, P1: np.ndarray, tol: float) -> tuple[np.ndarray, np.
     return P0[keep].reshape(-1, 3), P1[keep].reshape(-1, 3)
 
 
-def auto_scale(mech, q, wrench, fraction: float = 0.06, solution=None) -> float:
+def auto_scale(mech, q, wrench, fraction: float = 0.1, solution=None) -> float:
     """A magnification drawing the largest displacement as ``fraction`` of the mechanism's size,
     rounded down to 1, 2 or 5 × 10ᵏ (1 when nothing moves)."""
     unit = deformed_mechanism(mech, q, wrench, 1.0, 2, solution)

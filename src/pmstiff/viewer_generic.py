@@ -1,0 +1,244 @@
+"""3-D view of any described machine, elastically deformed: ``pmstiff view --machine FILE.yaml``.
+
+The scene comes from :func:`pmstiff.core.deformed.deformed_mechanism` (every drawn point at
+X + scale·u(X), u the first-order displacement field of :meth:`pmstiff.Mechanism.solve`):
+
+- joints as small spheres at the joint origins, rigid links as tubes between consecutive joint
+  (and frame) points of each body, flexible members as their deflected Timoshenko centre lines,
+  the platform as the hull of its points, the base as the hull of the base joints;
+- the undeformed mechanism as a ghost, the deformed one solid, the force and moment at o as
+  arrows drawn over the scene, a legend naming the machine, the pose (mm, deg) and the scale.
+
+It reuses :mod:`pmstiff.viewer` (``Viewer``, the server on 127.0.0.1, atomic pages),
+:mod:`pmstiff.scene` (tubes, arrows, camera, legend) and :mod:`pmstiff.stills` (Chromium).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
+from .errors import InputError
+from .scene import _arrow, _background, _camera, _legend, _translation, _tube
+
+__all__ = ["show", "scene", "title", "still", "load_machine", "add_arguments", "cmd_view"]
+
+_COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
+                force=0xB22222, moment=0x1F4EB4)
+_GHOST_COLOUR = {False: 0x73737F, True: 0x3373CC}          # ghost: grey; its platform: blue
+_ANGLES = ("rx", "ry", "rz")
+
+
+def title(mech, q) -> str:
+    """``"<machine>: z = 600 mm, ry = 10°, …"`` from the task coordinates (else the actuators)."""
+    if mech.task is not None:
+        values = mech.task_values(q)
+        parts = [f"{k} = {_plain(np.degrees(v) if k in _ANGLES else 1e3 * v)}" + ("°" if k in _ANGLES else " mm")
+                 for k, v in values.items()]
+    else:
+        model = mech.model
+        parts = []
+        for name, v in zip(mech.actuators, mech.actuator_values(q)):
+            prismatic = model.joints[model.getJointId(name)].shortname().startswith("JointModelP")
+            parts.append(f"{name} = {_plain(1e3 * v)} mm" if prismatic else f"{name} = {_plain(np.degrees(v))}°")
+    return f"{mech.name}: " + ", ".join(parts)
+
+
+def _plain(x: float) -> str:
+    """A CLI number (mm | deg): 6 significant digits, assembly round-off (< 1e-6) shown as 0."""
+    return f"{round(float(x), 6) + 0.0:.6g}"
+
+
+def scene(mech, q, wrench, scale: float | None = None, n: int = 30) -> tuple[DeformedMechanism, np.ndarray]:
+    """(the drawn geometry, the wrench ``(6,)``) of ``q`` under ``wrench``, ``scale=None``: automatic
+    (:func:`pmstiff.core.deformed.auto_scale`, the largest motion drawn at about 10 % of the machine).
+
+    Raises:
+        InputError: bad wrench or scale, a magnified geometry that is not finite.
+        SingularPoseError: from :meth:`pmstiff.Mechanism.solve`.
+    """
+    from .core.screws import check_wrench
+    w = np.asarray(check_wrench(wrench), float)
+    if not np.abs(w).max() > 0:
+        raise InputError("wrench is zero: expected a non-zero load to draw the deformed mechanism")
+    sol = mech.solve(q, w)
+    if scale is None:
+        scale = auto_scale(mech, q, w, solution=sol)
+    return deformed_mechanism(mech, q, w, scale, n, solution=sol), w
+
+
+def _merged(parts):
+    """One TriangularMeshGeometry of several tubes' (vertices, faces)."""
+    import meshcat.geometry as mg
+    verts, faces, base = [], [], 0
+    for g in parts:
+        verts.append(np.asarray(g.vertices, float))
+        faces.append(np.asarray(g.faces, np.int64) + base)
+        base += len(g.vertices)
+    return mg.TriangularMeshGeometry(np.vstack(verts), np.vstack(faces))
+
+
+def _draw(vis, mg, dm: DeformedMechanism, w, heading: str) -> dict:
+    """Draw the ghost and the deformed mechanism, arrows, legend; returns the viewer's ``info``."""
+    _background(vis)
+    size, c = dm.size, dm.origin
+    r_link, r_member, r_joint = 0.006 * size, 0.009 * size, 0.016 * size
+    for state in ("undeformed", "deformed"):
+        ghost = state == "undeformed"
+
+        def mat(key, ghost=ghost):
+            if not ghost:
+                return mg.MeshPhongMaterial(color=_COLOURS[key])
+            return mg.MeshPhongMaterial(color=_GHOST_COLOUR[key == "platform"], transparent=True,
+                                        opacity=0.22 if key == "platform" else 0.25)
+
+        links = dm.links0 if ghost else dm.links1
+        node = vis[f"pmstiff/{state}"]
+        if len(links):
+            node["links"].set_object(_merged([_tube(mg, seg - c, r_link, 8) for seg in links]), mat("link"))
+            node["links"].set_transform(_translation(c))
+        for name in dm.members:
+            line = (dm.members0 if ghost else dm.members1)[name]    # vertices relative to the tip (float32)
+            node[f"members/{name}"].set_object(_tube(mg, line - line[-1], r_member), mat("member"))
+            node[f"members/{name}"].set_transform(_translation(line[-1]))
+        joints = dm.joints0 if ghost else dm.joints1
+        drawn = []
+        for k, p in enumerate(joints):
+            if any(np.linalg.norm(p - d) <= 1e-3 * r_joint for d in drawn):
+                continue                                 # U and S joints: one sphere per point
+            drawn.append(p)
+            node[f"joints/{len(drawn)}"].set_object(mg.Sphere(r_joint), mat("joint"))
+            node[f"joints/{len(drawn)}"].set_transform(_translation(p))
+        if len(dm.platform_faces):
+            P = dm.platform0 if ghost else dm.platform1
+            o = dm.origin if ghost else dm.origin1
+            node["platform"].set_object(mg.TriangularMeshGeometry(P - o, dm.platform_faces), mat("platform"))
+            node["platform"].set_transform(_translation(o))
+    if len(dm.base_faces):
+        vis["pmstiff/base"].set_object(mg.TriangularMeshGeometry(dm.base0 - c, dm.base_faces),
+                                       mg.MeshPhongMaterial(color=_COLOURS["base"], transparent=True, opacity=0.5))
+        vis["pmstiff/base"].set_transform(_translation(c))
+    # Arrows at the drawn o, over the scene: 0.35 of the machine's size for the load.
+    per_N = 0.35 * size / max(np.linalg.norm(w[:3]), 1e-300)
+    per_Nm = 0.35 * size / max(np.linalg.norm(w[3:]), 1e-300)
+    o1, arrows, tips = dm.origin1, {}, [dm.joints0, dm.frames0, *dm.members0.values()]
+    for path, start, vec, heads in (("force", o1 - w[:3] * per_N, w[:3] * per_N, 1),
+                                    ("moment", o1, w[3:] * per_Nm, 2)):
+        if np.linalg.norm(vec) > 1e-6 * size:
+            _arrow(vis[f"pmstiff/arrows/{path}"], mg, start, vec, np.linalg.norm(vec), 0.008 * size,
+                   _COLOURS[path], heads, on_top=True)
+            arrows[path] = (start, start + vec)
+            tips.append(np.array([start, start + vec]))
+    view = _camera(vis, np.vstack(tips), offset=(0.12, 0.2))      # framing ignores the scale; legend top left
+    D = dm.D
+    legend = [heading, f"× {dm.scale:g}: displacements (joint motions, member and joint deflections), "
+              "first order", "ghost: undeformed mechanism",
+              f"|δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad at o",
+              f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N",
+              f"    arrow 1 m ≙ {1 / per_N:.4g} N" if w[:3].any() else "    F = 0: no arrow",
+              f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m",
+              f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m" if w[3:].any() else "    M = 0: no arrow",
+              "red: flexible members, deflected (Timoshenko); grey: rigid links; orange: platform"]
+    turn = dm.scale * float(np.linalg.norm(dm.body_twist[:, 3:], axis=-1).max())
+    if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
+        legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
+                      f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
+    _legend(vis, mg, legend, view)
+    return dict(legend=legend, title=heading, camera=view, scale=dm.scale, D_M=D, shape=dm, arrows=arrows,
+                force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
+
+
+def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = None,
+         open_browser: bool = False):
+    """Draw configuration ``q`` of ``mech`` and its deformation under ``wrench`` in meshcat.
+
+    Args:
+        mech: a :class:`pmstiff.Mechanism` with elastic data and a platform frame.
+        q: ``(nq,)`` an assembled configuration (e.g. ``mech.assemble(task={...})``).
+        wrench: ``(6,)`` W = (F; M) at the platform frame's origin, base axes (N, N·m), not zero.
+        scale: magnification of every displacement (>= 0); ``None``: automatic.
+        html: write the self-contained page there (complete or absent) and stop the server.
+        open_browser: open the viewer's URL in the default browser.
+
+    Returns:
+        the :class:`pmstiff.viewer.Viewer` (live unless ``html``: close it, or use ``with``).
+
+    Raises:
+        InputError: bad q, wrench or scale, a magnified geometry that is not finite (checked
+            before any server starts or file is written). SingularPoseError: from ``mech.solve``.
+    """
+    from .viewer import _start
+    dm, w = scene(mech, q, wrench, scale)
+    heading = title(mech, q)
+    return _start(lambda vis, mg: _draw(vis, mg, dm, w, heading), html, open_browser)
+
+
+def still(mech, q, wrench, path: str | Path, scale: float | None = None,
+          window: tuple[int, int] = (800, 600)) -> Path:
+    """PNG of :func:`show`'s scene (legend overlay, no control panel) by headless Chromium.
+
+    For a gallery figure: ``still(gallery.build("delta"), q, [0, 0, -1000, 0, 0, 0], "delta.png")``.
+
+    Raises:
+        BrowserNotFoundError: no Chromium. Others as :func:`show` and
+        :func:`pmstiff.stills.render_png`.
+    """
+    from .stills import browser, render_png
+    browser()                                        # fail before building the scene
+    with tempfile.TemporaryDirectory(prefix="pmstiff-view-") as tmp:
+        with show(mech, q, wrench, scale) as viewer:
+            page = viewer.save(Path(tmp) / "view.html", controls=False)
+        return render_png(page, path, window)
+
+
+# -- command line ------------------------------------------------------------------------------
+def load_machine(text: str, urdf: str | None = None):
+    """``--machine``: a description file (docs/format.md), or a gallery machine's name.
+
+    Raises:
+        InputError: neither a readable description nor a gallery name.
+    """
+    from . import gallery
+    if not Path(text).exists() and text in gallery.names():
+        return gallery.build(text)
+    from .cli_machine import load
+    return load(text, urdf)
+
+
+def add_arguments(p) -> None:
+    """``--machine`` (with ``--machine-urdf``) and ``--task`` on ``pmstiff view``."""
+    from .cli_machine import add_machine_argument
+    add_machine_argument(p)
+    p.add_argument("--task", metavar="z=600,ry=10,...", help="with --machine: the pose in the YAML's task "
+                   "coordinates (mm for x, y, z; deg for rx, ry, rz); default: the machine's home pose")
+
+
+def cmd_view(args) -> int:
+    """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
+    import time
+    from .cli_args import parse_wrench
+    from .cli_machine import parse_task
+    for opt in ("z", "beta", "gamma", "trajectory", "design"):
+        if getattr(args, opt, None) is not None:
+            raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
+                             "for the pose of a described machine")
+    if getattr(args, "limb_wrenches", False):
+        raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
+    mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
+    q = mech.home if args.task is None else mech.assemble(task=parse_task(args.task, mech))
+    viewer = show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
+    if args.html:
+        print(f"wrote {args.html}")
+        return 0
+    print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+    try:
+        while not viewer.closed:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
+    return 0

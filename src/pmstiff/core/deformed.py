@@ -27,6 +27,8 @@ from ..errors import InputError
 from . import model as model_mod
 from .elastic import member_field, section_axes
 
+_DRAWABLE = 1e30          # m: the largest drawn coordinate (float32 in meshcat, squared in tubes)
+
 
 @dataclass(frozen=True)
 class DeformedMechanism:
@@ -175,7 +177,7 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
     joints1 = joints0 + scale * np.array([_moved(body[j], joints0[j - 1]) for j in range(1, nj)]).reshape(-1, 3)
 
     # Members: clamp at `from`, the spanned joints' motions from their stations on, own deflection.
-    members0, members1, spans = {}, {}, []
+    members0, members1, spans, spanned = {}, {}, [], {}
     for m in mech.members:
         fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
         a, b = data.oMf[fa].translation.copy(), data.oMf[fb].translation.copy()
@@ -186,20 +188,33 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         L, e = x[-1], (b - a) / x[-1]
         ja, jb = int(model.frames[fa].parentJoint), int(model.frames[fb].parentJoint)
         between = [int(k) for k in model.supports[jb] if k > 0 and k not in set(model.supports[ja])]
-        T_a = frame_twist(fa)
-        rigid = np.broadcast_to(T_a, (len(x), 6)).copy()
-        prev = body[ja]
+        T_a, own_m = frame_twist(fa), own[m.name]
+        steps, prev = [], body[ja]
         for k in between:
-            Bk = body[k] - (own[m.name] if k in model_mod.subtree(model, jb) and ja != jb else 0.0)
-            s_k = float(np.clip((data.oMi[k].translation - a) @ e, 0.0, L))
-            rigid[x >= s_k - 1e-12 * L] += Bk - prev
+            Bk = body[k] - (own_m if k == jb and ja != jb else 0.0)
+            steps.append((float(np.clip((data.oMi[k].translation - a) @ e, 0.0, L)), Bk - prev))
             prev = Bk
         # What the spanned joints do not explain (frames carried by same-body members): spread along x.
-        gap = (frame_twist(fb) - own[m.name]) - (T_a + prev - body[ja])
-        rigid += (x / L)[:, None] * gap
-        u = np.array([_moved(T, p) for T, p in zip(rigid, X)]) + u_own
+        gap = (frame_twist(fb) - own_m) - (T_a + prev - body[ja])
+
+        def rigid(xs):
+            out = np.tile(T_a, (len(xs), 1)) + (xs / L)[:, None] * gap
+            for s_k, dT in steps:
+                out[xs >= s_k - 1e-12 * L] += dT
+            return out
+
+        u = np.array([_moved(T, p) for T, p in zip(rigid(x), X)]) + u_own
+        # A spanned joint's origin moves with the member's section at its station, not with the
+        # deflection twist that moves its body as a whole (that is the motion at `to`).
+        for k, (s_k, _) in zip(between, steps):
+            if k not in spanned:
+                X_k = data.oMi[k].translation
+                _, c_k, u_k, th_k = member_field(a, b, R, m.segments, m.material, w[:3], w[3:], stations=[s_k])
+                spanned[k] = _moved(rigid(np.array([s_k]))[0], X_k) + u_k[0] + np.cross(th_k[0], X_k - c_k[0])
         members0[m.name], members1[m.name] = X, X + scale * u
         spans.append((a, b))
+    for k, u_k in spanned.items():
+        joints1[k - 1] = joints0[k - 1] + scale * u_k
 
     # The platform: the points of its body and of the bodies welded to it by 6d closures
     # (joint origins, joints on them, frames of interest).
@@ -238,7 +253,7 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
                                                     for a, b in spans):
                 continue
             links0.append([p, X])
-            links1.append([p + scale * _moved(body[j], p), X + scale * _moved(T, X)])
+            links1.append([joints1[j - 1], X + scale * _moved(T, X)])
     links0, links1 = np.array(links0).reshape(-1, 2, 3), np.array(links1).reshape(-1, 2, 3)
 
     out = DeformedMechanism(
@@ -249,9 +264,13 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         platform1=platform1, platform_faces=platform_faces, base0=base0,
         base_faces=hull_faces(base0, 1e-6 * size), size=size)
     drawn = [out.joints1, out.frames1, out.links1, out.platform1, out.origin1, *out.members1.values()]
-    if not all(np.isfinite(v).all() for v in drawn):
-        raise InputError(f"scale = {scale:g}: the magnified deformation is not finite; expected a "
-                         "smaller magnification")
+    # meshcat draws float32 vertices and the tubes square lengths: beyond 1e30 m is not drawable.
+    with np.errstate(all="ignore"):
+        ok = all(np.isfinite(v).all() and (np.abs(v) <= _DRAWABLE).all() for v in drawn) \
+            and np.isfinite(scale * body).all() and (np.abs(scale * body) <= _DRAWABLE).all()
+    if not ok:
+        raise InputError(f"scale = {scale:g}: the magnified deformation is not finite (drawn coordinates "
+                         f"beyond {_DRAWABLE:g} m); expected a smaller magnification")
     return out
 
 

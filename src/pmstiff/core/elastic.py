@@ -304,7 +304,7 @@ def twist_transport(r) -> np.ndarray:
     return X
 
 
-def member_field(a, b, frame, segments, material: Material, force, moment, n: int = 30):
+def member_field(a, b, frame, segments, material: Material, force, moment, n: int = 30, stations=None):
     """First-order deflected shape of a member clamped at ``a`` and loaded at ``b`` (one pose).
 
     The section at distance x from ``a`` carries M(x) = m + (L − x)·s × f (the load from the ``to``
@@ -322,15 +322,16 @@ def member_field(a, b, frame, segments, material: Material, force, moment, n: in
         segments, material: as :func:`member_compliance`.
         force, moment: ``(3,)`` the load at ``b``, base axes (N, N·m).
         n: stations from ``a`` to ``b`` (>= 2), equally spaced.
+        stations: ``(k,)`` distances from ``a`` (m, in [0, L]) to use instead of ``n`` stations.
 
     Returns:
-        (x ``(n,)`` distance from ``a`` (m), points ``(n, 3)`` undeformed centre line (m),
+        (x ``(n,)`` | ``(k,)`` distance from ``a`` (m), points ``(n, 3)`` undeformed centre line (m),
         u ``(n, 3)`` displacement (m), theta ``(n, 3)`` section rotation (rad)), base axes.
 
     Raises:
         InputError: n < 2, coincident ends, or segments longer than the member.
     """
-    if int(n) != n or n < 2:
+    if stations is None and (int(n) != n or n < 2):
         raise InputError(f"n = {n!r}: expected an integer >= 2 stations")
     a, b, R, f, m = (np.asarray(v, float) for v in (a, b, frame, force, moment))
     L = float(np.linalg.norm(b - a))
@@ -338,7 +339,7 @@ def member_field(a, b, frame, segments, material: Material, force, moment, n: in
         raise InputError("member ends coincide: expected a member of positive length")
     s = (b - a) / L
     g = np.cross(s, f)                                   # M(ξ) = m + (L − ξ)·g
-    x = np.linspace(0.0, L, int(n))
+    x = np.linspace(0.0, L, int(n)) if stations is None else np.clip(np.asarray(stations, float).ravel(), 0.0, L)
     u, theta = np.zeros((len(x), 3)), np.zeros((len(x), 3))
     u0, th0, start = np.zeros(3), np.zeros(3), 0.0
     for k, (length, sec) in enumerate(segments):

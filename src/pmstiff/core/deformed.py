@@ -287,14 +287,17 @@ def _unique(P0: np.ndarray, P1: np.ndarray, tol: float) -> tuple[np.ndarray, np.
     return P0[keep].reshape(-1, 3), P1[keep].reshape(-1, 3)
 
 
-def auto_scale(mech, q, wrench, fraction: float = 0.1, solution=None) -> float:
-    """A magnification drawing the largest displacement as ``fraction`` of the mechanism's size,
-    rounded down to 1, 2 or 5 × 10ᵏ (1 when nothing moves)."""
+def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, solution=None) -> float:
+    """A magnification drawing the largest displacement as ``fraction`` of the mechanism's size and
+    no body turned by more than ``max_turn`` (rad), rounded down to 1, 2 or 5 × 10ᵏ (1 when
+    nothing moves)."""
     unit = deformed_mechanism(mech, q, wrench, 1.0, 2, solution)
     moved = max(float(np.abs(unit.joints1 - unit.joints0).max(initial=0.0)),
                 float(np.abs(unit.frames1 - unit.frames0).max(initial=0.0)))
     if not moved > 0:
         return 1.0
-    raw = fraction * unit.size / moved
+    turn = float(np.linalg.norm(unit.body_twist[:, 3:], axis=-1).max())
+    # X + scale·u stretches a body turned by scale·|ω| by √(1 + (scale·|ω|)²): keep turns ≤ max_turn.
+    raw = min(fraction * unit.size / moved, max_turn / turn if turn > 0 else np.inf)
     k = 10.0 ** np.floor(np.log10(raw))
     return float(max(m * k for m in (1.0, 2.0, 5.0) if m * k <= raw))

@@ -179,6 +179,24 @@ def test_saved_page_draws_the_scene_data(machines, tmp_path):
     assert obj["/meshcat/pmstiff/arrows/force/shaft"]["materials"][0]["depthTest"] is False
 
 
+def test_live_viewer_on_loopback_stops_and_auto_scale(machines):
+    import re
+    from pmstiff import viewer_generic
+    from pmstiff.core.deformed import auto_scale
+    m, q, w = machines["3-rps"]
+    with viewer_generic.show(m, q, w) as v:
+        pid = v.server.proc.pid
+        assert re.match(r"http://127\.0\.0\.1:\d+/static/$", v.url) and _children_running_meshcat() == [pid]
+        dm = v.info["shape"]
+    assert v.closed and _children_running_meshcat() == []
+    # Automatic scale: the largest drawn motion near 10 % of the size (rounded down to 1-2-5),
+    # or a drawn turn near 0.2 rad; and linear in the load (1e80 times the load, 1e-80 the scale).
+    moved = max(np.abs(dm.joints1 - dm.joints0).max(), np.abs(dm.frames1 - dm.frames0).max()) / dm.size
+    turn = dm.scale * np.linalg.norm(dm.body_twist[:, 3:], axis=-1).max()
+    assert moved <= 0.1 and turn <= 0.2 and max(moved / 0.1, turn / 0.2) > 0.39
+    assert auto_scale(m, q, 1e80 * w) == pytest.approx(1e-80 * dm.scale, rel=1e-9)
+
+
 def test_cli_view_machine_file_and_gallery_name(tmp_path, capsys):
     urdf, yaml_path = gallery.write("3-rps", tmp_path)
     out = tmp_path / "v.html"

@@ -291,13 +291,25 @@ def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, so
     """A magnification drawing the largest displacement as ``fraction`` of the mechanism's size and
     no body turned by more than ``max_turn`` (rad), rounded down to 1, 2 or 5 × 10ᵏ (1 when
     nothing moves)."""
-    unit = deformed_mechanism(mech, q, wrench, 1.0, 2, solution)
+    import dataclasses
+    sol = mech.solve(q, wrench) if solution is None else solution
+    # The field is linear in the load: measure it for the wrench scaled to max |component| = 1, so
+    # that a huge load still gets a (tiny) drawable magnification.
+    c = float(np.abs(np.asarray(wrench, float)).max())
+    if not c > 0:
+        return 1.0
+    per = lambda d: {k: v / c for k, v in d.items()}                     # noqa: E731
+    sol = dataclasses.replace(sol, D=sol.D / c, dq=sol.dq / c, member_twists=per(sol.member_twists),
+                              member_wrenches=per(sol.member_wrenches), joint_twists=per(sol.joint_twists),
+                              joint_wrenches=per(sol.joint_wrenches), actuator_forces=per(sol.actuator_forces),
+                              energy=sol.energy / c**2)
+    unit = deformed_mechanism(mech, q, np.asarray(wrench, float) / c, 1.0, 2, sol)
     moved = max(float(np.abs(unit.joints1 - unit.joints0).max(initial=0.0)),
                 float(np.abs(unit.frames1 - unit.frames0).max(initial=0.0)))
     if not moved > 0:
         return 1.0
     turn = float(np.linalg.norm(unit.body_twist[:, 3:], axis=-1).max())
     # X + scale·u stretches a body turned by scale·|ω| by √(1 + (scale·|ω|)²): keep turns ≤ max_turn.
-    raw = min(fraction * unit.size / moved, max_turn / turn if turn > 0 else np.inf)
+    raw = min(fraction * unit.size / moved, max_turn / turn if turn > 0 else np.inf) / c
     k = 10.0 ** np.floor(np.log10(raw))
-    return float(max(m * k for m in (1.0, 2.0, 5.0) if m * k <= raw))
+    return float(max([m * k for m in (1.0, 2.0, 5.0) if m * k <= raw] or [raw]))

@@ -81,7 +81,7 @@ def _merged(parts):
     return mg.TriangularMeshGeometry(np.vstack(verts), np.vstack(faces))
 
 
-def _draw(vis, mg, dm: DeformedMechanism, w, heading: str) -> dict:
+def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> dict:
     """Draw the ghost and the deformed mechanism, arrows, legend; returns the viewer's ``info``."""
     _background(vis)
     size, c = dm.size, dm.origin
@@ -132,7 +132,8 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str) -> dict:
                    _COLOURS[path], heads, on_top=True)
             arrows[path] = (start, start + vec)
             tips.append(np.array([start, start + vec]))
-    view = _camera(vis, np.vstack(tips), offset=(0.12, 0.2))      # framing ignores the scale; legend top left
+    view = _camera(vis, np.vstack(tips), direction=(1.0, -1.25, 0.55) if direction is None else direction,
+                   offset=(0.12, 0.2))                        # framing ignores the scale; legend top left
     D = dm.D
     legend = [heading, f"× {dm.scale:g}: displacements (joint motions, member and joint deflections), "
               "first order", "ghost: undeformed mechanism",
@@ -152,7 +153,7 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str) -> dict:
 
 
 def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = None,
-         open_browser: bool = False):
+         open_browser: bool = False, direction=None):
     """Draw configuration ``q`` of ``mech`` and its deformation under ``wrench`` in meshcat.
 
     Args:
@@ -162,6 +163,7 @@ def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = 
         scale: magnification of every displacement (>= 0); ``None``: automatic.
         html: write the self-contained page there (complete or absent) and stop the server.
         open_browser: open the viewer's URL in the default browser.
+        direction: ``(3,)`` camera direction, target → camera (base axes); default (1, −1.25, 0.55).
 
     Returns:
         the :class:`pmstiff.viewer.Viewer` (live unless ``html``: close it, or use ``with``).
@@ -173,14 +175,16 @@ def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = 
     from .viewer import _start
     dm, w = scene(mech, q, wrench, scale)
     heading = title(mech, q)
-    return _start(lambda vis, mg: _draw(vis, mg, dm, w, heading), html, open_browser)
+    return _start(lambda vis, mg: _draw(vis, mg, dm, w, heading, direction), html, open_browser)
 
 
 def still(mech, q, wrench, path: str | Path, scale: float | None = None,
-          window: tuple[int, int] = (800, 600)) -> Path:
+          window: tuple[int, int] = (800, 600), direction=None) -> Path:
     """PNG of :func:`show`'s scene (legend overlay, no control panel) by headless Chromium.
 
-    For a gallery figure: ``still(gallery.build("delta"), q, [0, 0, -1000, 0, 0, 0], "delta.png")``.
+    For a gallery figure: ``m = gallery.build("delta"); still(m, m.home, [0, 0, -1000, 0, 0, 0],
+    "docs/gallery/delta_deformed.png", direction=(1.0, -1.4, 0.35))``. ``scale=None``: automatic;
+    ``direction``: as :func:`show`.
 
     Raises:
         BrowserNotFoundError: no Chromium. Others as :func:`show` and
@@ -189,7 +193,7 @@ def still(mech, q, wrench, path: str | Path, scale: float | None = None,
     from .stills import browser, render_png
     browser()                                        # fail before building the scene
     with tempfile.TemporaryDirectory(prefix="pmstiff-view-") as tmp:
-        with show(mech, q, wrench, scale) as viewer:
+        with show(mech, q, wrench, scale, direction=direction) as viewer:
             page = viewer.save(Path(tmp) / "view.html", controls=False)
         return render_png(page, path, window)
 

@@ -129,6 +129,35 @@ def test_members_meet_the_joints_and_the_platform(machines, name, scale):
         assert np.linalg.norm(a1 - b1) <= 1e-6 * np.linalg.norm(a1 - a0)
 
 
+def _compliant(kind):
+    if kind == "flexible platform":
+        from tests.test_compliance_machines import _flex_machine
+        return _flex_machine(True)[:2]
+    from pmstiff.idealisation import compliant_mechanism
+    from pmstiff.machines.upr_pru.model import Manipulator
+    from pmstiff.machines.upr_pru.realistic import Compliances
+    return compliant_mechanism(Manipulator(), (0.6, 0.45, -0.3), Compliances(), joints=True, actuators=True)
+
+
+@pytest.mark.parametrize("kind", ["compliant joints and actuators", "flexible platform"])
+def test_compliant_joints_actuators_and_flexible_platform_stay_closed(kind):
+    """With compliant joints and actuators (the 2UPR–2PRU of the idealisation study) or a star of
+    platform members, the drawing keeps every closure, member ends on their frames, o at scale·D."""
+    m, q = _compliant(kind)
+    w, scale = np.array([100.0, -60.0, 250.0, 40.0, 30.0, -20.0]), 1000.0
+    dm = deformed_mechanism(m, q, w, scale)
+    D = m.deformation(q, w)
+    np.testing.assert_allclose(dm.origin1 - dm.origin, scale * D[:3], rtol=1e-9, atol=1e-9 * scale * np.abs(D[:3]).max())
+    for c in m.closures:
+        (a0, a1), (b0, b1) = dm.frame(c.frame1), dm.frame(c.frame2)
+        assert np.linalg.norm(a1 - b1) <= 1e-6 * np.linalg.norm(a1 - a0)
+    for mem in m.members:
+        (t0, t1), (_, f1) = dm.frame(mem.to_frame), dm.frame(mem.from_frame)
+        line = dm.members1[mem.name]
+        assert np.linalg.norm(line[-1] - t1) <= 1e-6 * np.linalg.norm(t1 - t0)
+        assert np.linalg.norm(line[0] - f1) <= 1e-6 * np.linalg.norm(t1 - t0)
+
+
 def test_base_joints_stay_and_rigid_links_keep_their_ends(machines):
     m, q, w = machines["delta"]
     dm = deformed_mechanism(m, q, w, 1e4)

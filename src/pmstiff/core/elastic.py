@@ -354,7 +354,8 @@ def member_field(a, b, frame, segments, material: Material, force, moment, n: in
 
         def at(t):                                       # t (k,) = ξ − start within the segment
             t = t[:, None]
-            # ∫ M = m·t + g·(L·t − ((start + t)² − start²)/2); ∫∫ M = m·t²/2 + g·(L·t²/2 − t³/6 − start·t²/2)
+            # ∫ M = m·t + g·(L·t − ((start + t)² − start²)/2),
+            # ∫∫ M = m·t²/2 + g·(L·t²/2 − t³/6 − start·t²/2)
             iM = m * t + g * (L * t - ((start + t) ** 2 - start**2) / 2)
             iiM = m * t**2 / 2 + g * (L * t**2 / 2 - t**3 / 6 - start * t**2 / 2)
             th = th0 + iM @ Dm.T

@@ -148,3 +148,16 @@ def test_threads_give_identical_bits():
 def test_grid_axes_are_checked(bad):
     with pytest.raises(InputError):
         batch.kappa_grid(Design(), bad, [0.0], [0.0], np.ones(6))
+
+
+def test_kernel_marks_collapsed_upr_strokes_as_the_assembly_does():
+    from pmstiff.machines.upr_pru.kinematics import assemble, collapsed_upr
+    d = Design(l1=0.5, l2=0.4)
+    gamma = np.radians(np.linspace(30.0, 44.0, 141))
+    K, status = batch.stiffness(d, 0.3, 0.0, gamma)
+    asm = assemble(d, 0.3, 0.0, gamma, on_unreachable="nan")
+    short = collapsed_upr(d, 0.3, 0.0, gamma)
+    assert 0 < short.sum() < gamma.size                 # the stroke passes below d inside the range
+    np.testing.assert_array_equal(status == batch.UNREACHABLE, ~asm.reachable)
+    np.testing.assert_array_equal(status == batch.UNREACHABLE, short)
+    assert np.isnan(K[short]).all() and np.isfinite(K[~short]).all()

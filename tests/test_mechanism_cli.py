@@ -59,8 +59,10 @@ def test_deform_and_task_parsing():
 def test_kappa_grid_matches_pointwise():
     m = cli_machine.load(str(EXAMPLE))
     w = np.array([0.0, 0.0, -500.0, 0.0, 0.0, 0.0])
-    a, b, kappa = cli_machine.kappa_grid(m, {"z": 0.64}, ("rx", "ry"), np.radians(4), np.radians(4), w)
+    centre = {"z": 0.64, "rx": np.radians(1.0), "ry": 0.0}
+    a, b, kappa = cli_machine.kappa_grid(m, centre, ("rx", "ry"), np.radians(4), np.radians(4), w)
     assert kappa.shape == (3, 3) and np.isfinite(kappa).all()
+    assert a[1] == pytest.approx(np.radians(1.0)) and b[1] == 0.0
     q = m.assemble(task={"z": 0.64, "rx": a[0], "ry": b[2]})
     assert kappa[0, 2] == pytest.approx(m.stiffness_index(q, w), rel=1e-12)
 

@@ -213,11 +213,9 @@ def load_machine(text: str, urdf: str | None = None):
 
 
 def add_arguments(p) -> None:
-    """``--machine`` (with ``--machine-urdf``) and ``--task`` on ``pmstiff view``."""
+    """``--machine`` and ``--task`` on ``pmstiff view`` (without ``--task``: the machine's home pose)."""
     from .cli_machine import add_machine_argument
     add_machine_argument(p)
-    p.add_argument("--task", metavar="z=600,ry=10,...", help="with --machine: the pose in the YAML's task "
-                   "coordinates (mm for x, y, z; deg for rx, ry, rz); default: the machine's home pose")
 
 
 def cmd_view(args) -> int:

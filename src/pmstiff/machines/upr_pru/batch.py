@@ -159,7 +159,8 @@ def _params(design: Design) -> np.ndarray:
     EA, GAs = design.E * design.area, design.G * design.k_shear * design.area
     EI, GJ = design.E * design.inertia, design.G * design.polar_inertia
     return np.array([design.l1, design.l2, design.l3, design.l4, design.l, EA, GAs, EI, GJ,
-                     SINGULAR_MARGIN * design.l**2, 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / design.l])
+                     SINGULAR_MARGIN * design.l**2, 1.0 / GAs, 1.0 / EI, 1.0 / GJ, 1.0 / design.l,
+                     design.d])            # a UPR stroke shorter than d is out of reach
 
 
 def _scaled_wrench(wrench):

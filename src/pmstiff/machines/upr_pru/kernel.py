@@ -47,7 +47,8 @@ def _limb_stiffness(L, iL, nb, ns, EA, iGAs, iEI, iGJ):
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
 def _upr(sgn, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm):
-    """Add UPR limb 1 (sgn = −1) or 2 (+1) to c; return c and k23·w2, k33."""
+    """Add UPR limb 1 (sgn = −1) or 2 (+1) to c; return c, k23·w2, k33 and whether the stroke is
+    shorter than the link diameter d (out of reach, as in :func:`~.kinematics.assemble`)."""
     l1, l2 = prm[0], prm[1]
     rax, ray, raz = sgn * l1 * vx, sgn * l1 * vy, sgn * l1 * vz          # A − p
     rbx, rby, rbz = -px, sgn * l2, -z                                    # B − p
@@ -63,7 +64,7 @@ def _upr(sgn, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm):
     w23, w24, w25 = rby * uz, rbz * ux - rbx * uz, -rby * ux
     c = _acc(c, k11, k22, sx, sy, sz, rby * sz - rbz * sy, rbz * sx - rbx * sz, rbx * sy - rby * sx,
              ux, 0.0, uz, w23, w24, w25)
-    return c, k23 * ux, 0.0, k23 * uz, k23 * w23, k23 * w24, k23 * w25, k33
+    return c, k23 * ux, 0.0, k23 * uz, k23 * w23, k23 * w24, k23 * w25, k33, L < prm[14]
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
@@ -108,11 +109,11 @@ def assemble(z, cb, sb, cg, sg, prm):
     s3, c, a0, a1, a2, a3, a4, a5, k33 = _pru(-1.0, px, ux, uz, nx, nz, c, prm)
     s4, c, b0, b1, b2, b3, b4, b5, k = _pru(1.0, px, ux, uz, nx, nz, c, prm)
     a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
-    c, b0, b1, b2, b3, b4, b5, k = _upr(-1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
+    c, b0, b1, b2, b3, b4, b5, k, short1 = _upr(-1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
     a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
-    c, b0, b1, b2, b3, b4, b5, k = _upr(1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
+    c, b0, b1, b2, b3, b4, b5, k, short2 = _upr(1.0, z, px, ux, uz, vx, vy, vz, nx, nz, c, prm)
     a0 += b0; a1 += b1; a2 += b2; a3 += b3; a4 += b4; a5 += b5; k33 += k
-    code = 1 if (s3 == 1) | (s4 == 1) else (2 if (s3 == 2) | (s4 == 2) else 0)
+    code = 1 if (s3 == 1) | (s4 == 1) | short1 | short2 else (2 if (s3 == 2) | (s4 == 2) else 0)
     # The couple terms, with a = Σ k23·w2 and n = (nx, 0, nz) at entries 3 and 5.
     return code, (c[0], c[1], c[2], c[3] + a0 * nx, c[4], c[5] + a0 * nz, c[6], c[7], c[8] + a1 * nx, c[9],
                   c[10] + a1 * nz, c[11], c[12] + a2 * nx, c[13], c[14] + a2 * nz,

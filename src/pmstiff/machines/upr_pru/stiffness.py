@@ -24,7 +24,7 @@ from ... import units
 from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
 from ...errors import InputError, SingularPoseError
-from .kinematics import Assembly, assemble, check_pose_arrays, collapsed_upr, warn_outside_z_range
+from .kinematics import Assembly, assemble, check_pose_arrays, warn_outside_z_range
 from .screws import analytic_wrenches
 
 METHODS = ("analytic", "pinocchio")
@@ -263,20 +263,6 @@ def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
     return design, z, beta, gamma, shape
 
 
-def _kernel_checks(design: Design, z, beta, gamma, status, K=None):
-    """The reach rule the compiled kernel leaves to Python, applied to its status in place.
-
-    The kernel flags the PRU reach, the Eq. 4 singularity and the balanced condition
-    number (:mod:`~.batch`); a UPR stroke shorter than d (out of reach in
-    :func:`~.kinematics.assemble`) is flagged here, at a few vector operations per pose.
-    """
-    short = collapsed_upr(design, z, beta, gamma) & (status == 0)
-    status[np.broadcast_to(short, status.shape)] = 1
-    if K is not None:
-        K[status != 0] = np.nan
-    return status
-
-
 def wrench_matrices(manip, z, beta, gamma, method: str = "analytic") -> np.ndarray:
     """Limb wrench matrices W_L at o, base axes, ``(..., 4, 6, 3)``.
 
@@ -305,7 +291,6 @@ def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str =
         return _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
     from . import batch
     K, status = batch.stiffness(design, z, beta, gamma)
-    status = _kernel_checks(design, z, beta, gamma, np.array(status), K)
     if on_invalid == "raise":
         _raise_status(manip, z, beta, gamma, status)
     return K
@@ -333,13 +318,9 @@ def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic
         from . import batch
         # The compiled κ path applies the balanced-condition limit itself (batch.py).
         out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation)
-        status = _kernel_checks(design, z, beta, gamma, np.array(out[-1]))
-        bad = status != 0
-        kappa = np.where(bad, np.nan, out[0])
-        D = np.where(bad[..., None], np.nan, out[1]) if _with_deformation else None
         if on_invalid == "raise":
-            _raise_status(manip, z, beta, gamma, status)
-        return kappa, D
+            _raise_status(manip, z, beta, gamma, out[-1])
+        return out[0], (out[1] if _with_deformation else None)     # NaN where the status is not 0
     K = _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
     K, w = np.broadcast_to(K, shape + (6, 6)), np.broadcast_to(w, shape + (6,))
     ok = np.isfinite(K).all((-1, -2))

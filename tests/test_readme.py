@@ -63,6 +63,12 @@ def test_python_blocks_run(index, tmp_path, monkeypatch, capsys):
     namespace: dict = {"__name__": "__readme__"}
     exec(compile(blocks("python")[index], f"README.md python block {index}", "exec"), namespace)
     assert capsys.readouterr().out.strip()            # every example prints its result
+    if "K_screw" in namespace:                        # the generic engine's two views of K_M agree
+        K, K_screw = namespace["K"], namespace["K_screw"]
+        assert np.abs(K - K_screw).max() < 1e-9 * np.abs(K).max()
+        D, w = namespace["D"], namespace["wrench"]
+        assert np.allclose(K @ D, w, rtol=0, atol=1e-9 * np.abs(w).max())
+        assert namespace["kappa_rps"] == pytest.approx(1 / float(w @ D), rel=1e-12)
     if "kappa" in namespace:
         kappa = namespace["kappa"]
         assert kappa.shape == (81, 81)

@@ -15,6 +15,8 @@ import numpy as np
 from .errors import InputError
 
 _ANGLES = ("rx", "ry", "rz")
+#: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
+MAX_MAP_POSES = 40000
 
 
 def add_machine_argument(p, task: bool = True) -> None:
@@ -94,7 +96,7 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
         InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
             task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
     """
-    from .errors import PmStiffError
+    from .core.assembly import assemble_grid
     names = list(mech.task_coordinates)
     if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
         raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")
@@ -109,27 +111,13 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
     offsets = np.arange(-n, n + 1) * step
     a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
     kappa = np.full((a.size, b.size), np.nan)
-    qs, where = [], []
-    q0 = None
-    for i, ai in enumerate(a):
-        for j in (range(b.size) if i % 2 == 0 else reversed(range(b.size))):
-            target = dict(centre, **{axes[0]: ai, axes[1]: b[j]})
-            try:
-                q0 = mech.assemble(task=target, q0=q0)
-            except PmStiffError:
-                q0 = None
-                continue
-            qs.append(q0)
-            where.append((i, j))
-    if qs:
-        k = mech.stiffness_index(np.array(qs), wrench, on_invalid="nan")
+    qs, where = assemble_grid(mech, centre, axes, a, b)
+    if len(qs):
+        k = mech.stiffness_index(qs, wrench, on_invalid="nan")
         for (i, j), v in zip(where, k):
             kappa[i, j] = v
     return a, b, kappa
 
-
-#: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
-MAX_MAP_POSES = 40000
 
 
 def _to_si(name: str, value: float) -> float:
@@ -143,8 +131,9 @@ def _unit(name: str) -> str:
 def _only_machine_options(args) -> None:
     """Refuse the 2UPR–2PRU's own options next to ``--machine``."""
     given = [f"--{n}" for n in ("design", "z", "beta", "gamma") if getattr(args, n, None) is not None]
-    if given or getattr(args, "method", "analytic") != "analytic":
-        given += [] if getattr(args, "method", "analytic") == "analytic" else ["--method"]
+    if getattr(args, "method", "analytic") != "analytic":
+        given.append("--method")
+    if given:
         raise InputError(f"{', '.join(given)}: options of the paper's 2UPR-2PRU, not of --machine "
                          f"{args.machine} (its pose is --task, in mm and deg)")
 

@@ -26,7 +26,7 @@ import functools
 import numpy as np
 
 from .machines.upr_pru.design import Design, as_design
-from .errors import InputError, SingularPoseError
+from .errors import InputError
 from .machines.upr_pru.kinematics import assemble
 from .core.screws import check_wrench
 
@@ -81,18 +81,6 @@ def check_options(elements, penalty) -> tuple[int, float]:
         raise InputError(f"penalty = {penalty!r}: expected a finite number > 0 "
                          "(joint stiffness / link stiffness)")
     return int(elements), float(penalty)
-
-
-def _solve_static(ops) -> None:
-    ops.system("UmfPack")
-    ops.numberer("RCM")
-    ops.constraints("Transformation")
-    ops.integrator("LoadControl", 1.0)
-    ops.algorithm("Linear")
-    ops.analysis("Static")
-    if ops.analyze(1) != 0:  # pragma: no cover - a linear solve fails only when singular
-        raise SingularPoseError("the linear FE model is singular at this pose: expected a "
-                                "pose away from the singular curves")
 
 
 @functools.lru_cache(maxsize=8)
@@ -233,10 +221,7 @@ def cantilever_tip(E: float, G: float, area: float, inertia: float, polar: float
     for j in range(elements):
         ops.element("ElasticTimoshenkoBeam", j + 1, j + 1, j + 2, E, G, area, polar, inertia,
                     inertia, shear_area, shear_area, 1)
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    ops.load(elements + 1, *np.asarray(load, float))
-    _solve_static(ops)
-    out = np.array(ops.nodeDisp(elements + 1), float)
+    from .fea_generic import solve
+    out = solve(ops, elements + 1, np.asarray(load, float))
     ops.wipe()
     return out

@@ -59,16 +59,19 @@ class Frame:
 
     @classmethod
     def for_design(cls, ops, design: Design, **kw) -> "Frame":
+        """A frame with the 2UPR–2PRU link section and material of ``design`` (SI)."""
         return cls(ops, design.E, design.G, design.area, design.inertia, design.polar_inertia,
                    design.k_shear, design.l, **kw)
 
     def node(self, x) -> int:
+        """A new node at ``x`` (3,) m in base axes; returns its tag."""
         self._node += 1
         self.xyz[self._node] = np.asarray(x, float).copy()
         self.ops.node(self._node, *self.xyz[self._node])
         return self._node
 
     def fix(self, n: int) -> None:
+        """Clamp node ``n`` (all six degrees of freedom)."""
         self.ops.fix(n, 1, 1, 1, 1, 1, 1)
 
     def _transform(self, n1: int, n2: int) -> int:

@@ -360,8 +360,13 @@ def _cmd_view(args) -> int:
         scale = 2000.0 if args.scale is None else args.scale
         viewer = show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
                       args.limb_wrenches)
-    if args.html:
-        print(f"wrote {args.html}")
+    return serve_or_report(viewer, args.html)
+
+
+def serve_or_report(viewer, html) -> int:
+    """The end of ``pmstiff view``: name the written page, or serve until Ctrl-C (exit code 0)."""
+    if html:
+        print(f"wrote {html}")
         return 0
     print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
     try:

@@ -220,7 +220,6 @@ def add_arguments(p) -> None:
 
 def cmd_view(args) -> int:
     """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
-    import time
     from .cli_args import parse_wrench
     from .cli_machine import parse_task
     for opt in ("z", "beta", "gamma", "trajectory", "design"):
@@ -231,16 +230,5 @@ def cmd_view(args) -> int:
         raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
     q = mech.home if args.task is None else mech.assemble(task=parse_task(args.task, mech))
-    viewer = show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
-    if args.html:
-        print(f"wrote {args.html}")
-        return 0
-    print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
-    try:
-        while not viewer.closed:
-            time.sleep(0.5)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        viewer.close()
-    return 0
+    from .viewer import serve_or_report
+    return serve_or_report(show(mech, q, parse_wrench(args.wrench), args.scale, args.html), args.html)

@@ -161,3 +161,28 @@ def assemble(mech, actuators, task, q0) -> np.ndarray:
         except (TypeError, ValueError):
             raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
     return solve(mech, q, free, target, f"assembly for task {target}")
+
+
+def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
+    """Configurations over a grid of two task coordinates, the others at ``centre`` (SI).
+
+    The grid is walked row by row in a serpentine, each pose starting from its neighbour's
+    configuration, so neighbouring poses stay on one assembly branch. A pose whose loops do not
+    close is left out (and the walk restarts from the machine's start configuration).
+
+    Returns:
+        (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
+        (``a[i]``, ``b[j]``).
+    """
+    from ..errors import PmStiffError
+    qs, where, q0 = [], [], None
+    for i, ai in enumerate(a):
+        for j in (range(len(b)) if i % 2 == 0 else reversed(range(len(b)))):
+            try:
+                q0 = mech.assemble(task=dict(centre, **{axes[0]: float(ai), axes[1]: float(b[j])}), q0=q0)
+            except PmStiffError:
+                q0 = None
+                continue
+            qs.append(q0)
+            where.append((i, j))
+    return np.array(qs).reshape(len(qs), -1), where

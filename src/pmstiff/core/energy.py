@@ -65,7 +65,6 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
         p_scale, e_scale: ``(n_p,)``, ``(n_e,)`` coordinate scales (length for translations).
     """
     N, rows, n_p = A_p.shape
-    n_e = A_e.shape[2]
     Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
     Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
     Cs = C / (e_scale[:, None] * e_scale[None, :])

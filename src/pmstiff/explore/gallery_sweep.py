@@ -22,7 +22,8 @@ import hashlib
 
 import numpy as np
 
-from ..errors import InputError, PmStiffError
+from ..core.assembly import assemble_grid
+from ..errors import InputError
 from .sweep import Evaluator
 
 _ROTATIONS = ("rx", "ry", "rz")
@@ -61,20 +62,11 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
         kappa, cause = np.full(shape, np.nan), np.ones(shape, np.int8)
         ct, cr = np.full(len(z), np.nan), np.full(len(z), np.nan)
         for i, zi in enumerate(z):
-            qs, where, q0 = [], [], None
-            for j, bj in enumerate(beta):
-                for k in (range(len(gamma)) if j % 2 == 0 else reversed(range(len(gamma)))):
-                    target = dict(home, z=float(zi), **{angles[0]: float(bj), angles[1]: float(gamma[k])})
-                    try:
-                        q0 = mech.assemble(task=target, q0=q0)
-                    except PmStiffError:
-                        q0 = None
-                        continue
-                    qs.append(q0)
-                    where.append((j, k))
-            if not qs:
+            centre = dict(home, z=float(zi))
+            qs, where = assemble_grid(mech, centre, angles, beta, gamma)
+            if not len(qs):
                 continue
-            K = mech.stiffness(np.array(qs), on_invalid="nan")
+            K = mech.stiffness(qs, on_invalid="nan")
             ok = np.isfinite(K).all((-1, -2))
             C = np.linalg.inv(np.where(ok[:, None, None], K, np.eye(6)))
             D = np.einsum("nij,j->ni", C, wrench)

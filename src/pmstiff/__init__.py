@@ -11,7 +11,7 @@ from .machines.upr_pru.design import Design
 from .errors import (ConvergenceError, DesignError, InputError, PmStiffError, PmStiffWarning,
                      SingularPoseError, UnreachablePoseError)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "Design", "Manipulator", "Mechanism", "load", "PmStiffError", "PmStiffWarning", "DesignError", "UnreachablePoseError",

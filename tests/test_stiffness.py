@@ -121,14 +121,3 @@ def test_singular_pose():
     assert res.singular.tolist() == [True, False, False]
     assert np.isnan(res.K_M[0]).all() and np.isfinite(res.K_M[1:]).all()
     assert assemble(d, 0.6, b4, 0.0).margin.min() == 0
-
-
-def test_manipulator_methods_are_the_module_functions():
-    from pmstiff import Manipulator
-    m = Manipulator()
-    w = np.array([10.0, -20, 30, 1, 2, -3])
-    args = (0.58, 0.2, -0.3)
-    assert np.array_equal(m.stiffness(*args), stiffness(Design(), *args))
-    assert np.allclose(m.deformation(*args, w, method="pinocchio"), deformation(Design(), *args, w),
-                       rtol=1e-9, atol=0)
-    assert m.stiffness_index(*args, w) == stiffness_index(Design(), *args, w)

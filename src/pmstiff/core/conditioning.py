@@ -6,7 +6,7 @@ S = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ) and ℓ² = tr(K_rr)/tr(K_tt), the length
 makes the translational and rotational blocks' traces equal. cond₂(K̃) does not
 change with the unit of length nor with a scaling of the stiffness, so a single
 threshold serves a 1 mm flexure stage and a 10 m hexapod alike. Every path
-(the generic engine, the 2UPR–2PRU closed forms and their compiled kernel)
+(the generic engine and every machine's closed forms and compiled kernels)
 applies :data:`SINGULAR_CONDITION` to this number.
 """
 

@@ -375,22 +375,6 @@ class Manipulator:
             o[n] = pin.updateFramePlacement(model, data, ids["platform"]).translation
         return A.reshape(shape + (4, 3)), B.reshape(shape + (4, 3)), o.reshape(shape + (3,))
 
-    # -- stiffness (pmstiff.stiffness with this manipulator; SI, see there for Raises) ---
-    def stiffness(self, z, beta, gamma, method: str = "analytic", on_invalid: str = "raise"):
-        """K_M ``(..., 6, 6)`` (paper Eq. 21); :func:`pmstiff.stiffness.stiffness`."""
-        from . import stiffness
-        return stiffness.stiffness(self, z, beta, gamma, method, on_invalid)
-
-    def deformation(self, z, beta, gamma, wrench, method: str = "analytic", on_invalid: str = "raise"):
-        """D_M ``(..., 6)`` (m, rad) under W_M (N, N·m); :func:`pmstiff.stiffness.deformation`."""
-        from . import stiffness
-        return stiffness.deformation(self, z, beta, gamma, wrench, method, on_invalid)
-
-    def stiffness_index(self, z, beta, gamma, wrench, method: str = "analytic", on_invalid: str = "raise"):
-        """κ ``(...)`` (J⁻¹, paper Eq. 22); :func:`pmstiff.stiffness.stiffness_index`."""
-        from . import stiffness
-        return stiffness.stiffness_index(self, z, beta, gamma, wrench, method, on_invalid)
-
 
 def load(design: Design | None = None) -> tuple[pin.Model, pin.GeometryModel,
                                                  list[pin.RigidConstraintModel], np.ndarray]:

@@ -26,8 +26,8 @@ def test_licence_and_metadata_agree():
     text = (ROOT / "LICENSE").read_text(encoding="utf-8")
     assert text.startswith("MIT License") and "pmstiff developers" in text
     project = _toml(ROOT / "pyproject.toml")["project"]
-    assert project["license"] == {"text": "MIT"}
-    assert "License :: OSI Approved :: MIT License" in project["classifiers"]
+    assert project["license"] == "MIT" and project["license-files"] == ["LICENSE"]     # SPDX (PEP 639)
+    assert not [c for c in project["classifiers"] if c.startswith("License ::")]       # superseded by it
     assert project["authors"] == project["maintainers"] == [{"name": "pmstiff developers"}]
 
 

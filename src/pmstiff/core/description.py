@@ -8,14 +8,13 @@ file, the key and what was expected. No Pinocchio here: the model is built in
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
 from ..errors import InputError
-from .elastic_spec import JointCompliance, Member, parse_elastic
+from .elastic_spec import JointCompliance, Member, number as _number, parse_elastic
 
 __all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml"]
 
@@ -209,16 +208,6 @@ def _names(value, where: str) -> list[str]:
     if not isinstance(value, (list, tuple)):
         raise InputError(f"{where}: got {value!r}; expected a list of names")
     return [_string(v, f"{where}[{k}]") for k, v in enumerate(value)]
-
-
-def _number(value, where: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: got {value!r}; expected a number in SI units") from None
-    if isinstance(value, bool) or math.isnan(x):
-        raise InputError(f"{where}: got {value!r}; expected a number in SI units")
-    return x
 
 
 def _closures(data: dict, where) -> tuple[Closure, ...]:

@@ -52,7 +52,8 @@ def _string(value, where: str) -> str:
     return value
 
 
-def _number(value, where: str) -> float:
+def number(value, where: str) -> float:
+    """A YAML value as a float (SI); ``where`` names the file and key. Raises: InputError."""
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -82,7 +83,7 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
         raise InputError(f"{where}: got keys {sorted(spec)}; expected E (Pa) with nu or G (Pa)")
     E = positive(spec["E"], f"{where}.E")
     G = positive(spec["G"], f"{where}.G") if "G" in spec else None
-    nu = _number(spec["nu"], f"{where}.nu") if "nu" in spec else None
+    nu = number(spec["nu"], f"{where}.nu") if "nu" in spec else None
     if nu is not None and not -1.0 < nu < 0.5:
         raise InputError(f"{where}.nu: got {nu!r}; expected Poisson's ratio in (-1, 0.5)")
     if G is None and nu is None:
@@ -137,7 +138,7 @@ def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Mem
     if y is not None:
         if not isinstance(y, (list, tuple)) or len(y) != 3:
             raise InputError(f"{where}.section_y: got {y!r}; expected a vector [x, y, z] in the `from` frame")
-        y = tuple(_number(c, f"{where}.section_y") for c in y)
+        y = tuple(number(c, f"{where}.section_y") for c in y)
         if math.hypot(*y) == 0:
             raise InputError(f"{where}.section_y: got a zero vector; expected a direction")
     return Member(name, _string(spec["from"], f"{where}.from"), _string(spec["to"], f"{where}.to"),
@@ -200,7 +201,7 @@ def _joint_stiffness(spec, where: str) -> tuple[tuple[float, ...], ...]:
         diag = [positive(v, f"{where}.stiffness[{i}]") if not _is_inf(v) else math.inf for i, v in enumerate(K)]
         return tuple(tuple(diag[i] if i == j else 0.0 for j in range(6)) for i in range(6))
     if isinstance(K, list) and len(K) == 6 and all(isinstance(r, list) and len(r) == 6 for r in K):
-        M = np.array([[_number(v, f"{where}.stiffness[{i}][{j}]") for j, v in enumerate(r)]
+        M = np.array([[number(v, f"{where}.stiffness[{i}][{j}]") for j, v in enumerate(r)]
                       for i, r in enumerate(K)])
         if not np.isfinite(M).all() or not np.allclose(M, M.T, rtol=1e-9, atol=0):
             raise InputError(f"{where}.stiffness: expected a finite symmetric 6x6 matrix")

@@ -170,12 +170,8 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
         z, beta, gamma = (float(v) for v in pose)
     except (TypeError, ValueError):
         raise InputError(f"pose = {pose!r}: expected (z, beta, gamma) in m, rad, rad") from None
-    try:
-        scale = float(scale)
-    except (TypeError, ValueError):
-        raise InputError(f"scale = {scale!r}: expected a finite number >= 0") from None
-    if not (np.isfinite(scale) and scale >= 0):
-        raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
+    from .core.deformed import check_scale
+    scale = check_scale(scale)
     w = np.asarray(wrench, float)
     D = deformation(manip, z, beta, gamma, w)
     stiff = evaluate(manip, z, beta, gamma)

@@ -125,12 +125,7 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         InputError: bad scale, or a magnified geometry that is not finite (nothing is drawn).
         SingularPoseError, InputError: from :meth:`pmstiff.Mechanism.solve`.
     """
-    try:
-        scale = float(scale)
-    except (TypeError, ValueError):
-        raise InputError(f"scale = {scale!r}: expected a finite number >= 0") from None
-    if not (np.isfinite(scale) and scale >= 0):
-        raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
+    scale = check_scale(scale)
     q = mech._check_q(q)
     sol = mech.solve(q, wrench) if solution is None else solution
     model, data = mech.model, mech.model.createData()
@@ -313,3 +308,14 @@ def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, so
     raw = min(fraction * unit.size / moved, max_turn / turn if turn > 0 else np.inf) / c
     k = 10.0 ** np.floor(np.log10(raw))
     return float(max([m * k for m in (1.0, 2.0, 5.0) if m * k <= raw] or [raw]))
+
+
+def check_scale(scale) -> float:
+    """A drawing magnification: a finite number >= 0. Raises: InputError."""
+    try:
+        value = float(scale)
+    except (TypeError, ValueError):
+        raise InputError(f"scale = {scale!r}: expected a finite number >= 0") from None
+    if not (np.isfinite(value) and value >= 0):
+        raise InputError(f"scale = {scale!r}: expected a finite number >= 0")
+    return value

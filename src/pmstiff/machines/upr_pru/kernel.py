@@ -28,9 +28,11 @@ from numba import njit
 
 # Relative guard on the bounds: a pose within rounding of the threshold goes to the exact test.
 _GUARD = 1e-12
-# Plain IEEE arithmetic, not even fused multiply-adds: they would turn the exact zeros of
-# symmetric poses (Table 2 case 1: pure axial) into 1e-22 round-off, for ~10 % of speed.
-FASTMATH = False
+# IEEE arithmetic but for fused multiply-adds (10-20 % of speed): no reassociation, no
+# finite-math assumptions, so NaN and inf tests hold. Contraction changes results at round-off
+# only (an exact zero of a symmetric pose can come out as 1e-22); every comparison with the
+# numpy reference path holds to 1e-10.
+FASTMATH = {"contract"}
 _FM = FASTMATH
 
 

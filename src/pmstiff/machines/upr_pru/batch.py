@@ -199,13 +199,15 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
-def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False):
+def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False, _checked: bool = False):
     """κ (J⁻¹) over a batch of poses, with a status per pose (0 valid, 1 unreachable, 2 singular).
 
     Args:
         z, beta, gamma: poses (m, rad, rad), broadcast together and with the wrench.
         wrench: W_M at o, base axes (N, N·m), ``(6,)`` or ``(..., 6)``.
         with_deformation: also return D_M ``(..., 6)`` (m, rad).
+        _checked: the poses are float arrays that :func:`check_pose_arrays` already passed
+            (the callers in :mod:`.stiffness`), so they are not checked twice.
 
     Returns:
         ``(kappa, status)`` or ``(kappa, D, status)``; NaN where status ≠ 0.
@@ -214,7 +216,8 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
         InputError: malformed poses or wrench, or a zero wrench.
     """
     w, wmax = _scaled_wrench(wrench)
-    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    if not _checked:
+        z, beta, gamma = check_pose_arrays(z, beta, gamma)
     shape = np.broadcast_shapes(z.shape, w.shape[:-1])
     n = int(np.prod(shape))
     out_k, status = np.empty(n), np.empty(n, np.int8)
@@ -237,13 +240,16 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
     return out_k.reshape(shape), status.reshape(shape)
 
 
-def stiffness(design: Design, z, beta, gamma, _check: bool = True):
+def stiffness(design: Design, z, beta, gamma, _check: bool = True, _checked: bool = False):
     """K_M ``(..., 6, 6)`` (SI) and status ``(...)`` over a batch of poses; NaN where status ≠ 0.
+
+    ``_checked``: as in :func:`kappa`.
 
     Raises:
         InputError: malformed poses.
     """
-    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    if not _checked:
+        z, beta, gamma = check_pose_arrays(z, beta, gamma)
     shape = z.shape
     out, status = np.empty((z.size, 6, 6)), np.empty(z.size, np.int8)
     prm = _params(design)

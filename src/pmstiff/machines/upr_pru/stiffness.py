@@ -290,7 +290,7 @@ def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str =
     if method == "pinocchio" or z.size < SMALL_BATCH:
         return _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
     from . import batch
-    K, status = batch.stiffness(design, z, beta, gamma)
+    K, status = batch.stiffness(design, z, beta, gamma, _checked=True)
     if on_invalid == "raise":
         _raise_status(manip, z, beta, gamma, status)
     return K
@@ -317,7 +317,7 @@ def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic
     if method == "analytic" and int(np.prod(shape)) >= SMALL_BATCH:
         from . import batch
         # The compiled κ path applies the balanced-condition limit itself (batch.py).
-        out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation)
+        out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation, _checked=True)
         if on_invalid == "raise":
             _raise_status(manip, z, beta, gamma, out[-1])
         return out[0], (out[1] if _with_deformation else None)     # NaN where the status is not 0

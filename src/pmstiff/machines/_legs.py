@@ -131,3 +131,18 @@ def radial_legs_pose(platform_radius: float, z, rx_, ry_) -> tuple[np.ndarray, n
     y = rhs[..., 0]                                                         # t_0 = (0, 1, 0)
     x = (np.cos(phi[1]) * y - rhs[..., 1]) / np.sin(phi[1])
     return R, np.stack([x, y, z], -1)
+
+
+def three_legs(base_radius: float, platform_radius: float, start: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(3, 3) base-side and (3, 3) platform-side joint points of three legs at ``start`` + 120°·i
+    (rad) on circles of the two radii, each in its own frame (m)."""
+    phi = start + 2 * np.pi / 3 * np.arange(3)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], -1)
+    return base_radius * u, platform_radius * u
+
+
+def leg_lengths(R, o, base, top) -> np.ndarray:
+    """|b_i s_i| (m), ``(..., n)``: platform points ``top`` (platform frame) at pose (R, o) against the
+    base points ``base`` (base frame)."""
+    s = o[..., None, :] + np.einsum("...ij,kj->...ki", R, top)
+    return np.linalg.norm(s - base, axis=-1)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._description import X, Z, Tree, check_params, frame_z, material, sidecar, solid
-from ._legs import radial_legs_pose, spherical, task_arrays
+from ._legs import radial_legs_pose, spherical, task_arrays, three_legs
 from ..errors import DesignError, UnreachablePoseError
 
 NAME = "3-prs"
@@ -72,9 +72,7 @@ def home_task(params: Params = Params()) -> dict[str, float]:
 
 def joint_points(params: Params = Params()) -> tuple[np.ndarray, np.ndarray]:
     """(3, 3) rail feet (base frame, slider height 0) and (3, 3) S centres (platform frame), m."""
-    phi = 2 * np.pi / 3 * np.arange(3)
-    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], -1)
-    return params.base_radius * u, params.platform_radius * u
+    return three_legs(params.base_radius, params.platform_radius)
 
 
 def platform_pose(params: Params, pose) -> tuple[np.ndarray, np.ndarray]:

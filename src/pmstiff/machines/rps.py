@@ -20,7 +20,7 @@ import numpy as np
 
 from ._description import (X, Z, Tree, actuator_springs, check_optional_positive, check_params, frame_z,
                            material, sidecar, solid)
-from ._legs import STROKE, radial_legs_pose, spherical, task_arrays
+from ._legs import STROKE, leg_lengths, radial_legs_pose, spherical, task_arrays, three_legs
 
 NAME = "3-rps"
 TASK = ("z", "rx", "ry")
@@ -65,9 +65,7 @@ def home_task(params: Params = Params()) -> dict[str, float]:
 
 def joint_points(params: Params = Params()) -> tuple[np.ndarray, np.ndarray]:
     """(3, 3) R centres (base frame) and (3, 3) S centres (platform frame), legs at 0°, 120°, 240°, m."""
-    phi = 2 * np.pi / 3 * np.arange(3)
-    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], -1)
-    return params.base_radius * u, params.platform_radius * u
+    return three_legs(params.base_radius, params.platform_radius)
 
 
 def platform_pose(params: Params, pose) -> tuple[np.ndarray, np.ndarray]:
@@ -87,9 +85,7 @@ def inverse_kinematics(params: Params, pose) -> np.ndarray:
         InputError: a coordinate is missing, unknown or not finite.
     """
     R, o = platform_pose(params, pose)
-    base, top = joint_points(params)
-    s = o[..., None, :] + np.einsum("...ij,kj->...ki", R, top)
-    return np.linalg.norm(s - base, axis=-1)
+    return leg_lengths(R, o, *joint_points(params))
 
 
 def generate(params: Params = Params()) -> tuple[str, str]:

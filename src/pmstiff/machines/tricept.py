@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._description import X, Y, Z, Tree, check_params, material, sidecar, solid
-from ._legs import rx, ry, task_arrays, u_p_leg
+from ._legs import leg_lengths, rx, ry, task_arrays, three_legs, u_p_leg
 from ..errors import UnreachablePoseError
 
 NAME = "tricept"
@@ -62,9 +62,7 @@ def home_task(params: Params = Params()) -> dict[str, float]:
 
 def joint_points(params: Params = Params()) -> tuple[np.ndarray, np.ndarray]:
     """(3, 3) leg U centres (base frame) and (3, 3) S centres (platform frame), at 90° + 120°·i, m."""
-    phi = np.pi / 2 + 2 * np.pi / 3 * np.arange(3)
-    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], -1)
-    return params.base_radius * u, params.platform_radius * u
+    return three_legs(params.base_radius, params.platform_radius, np.pi / 2)
 
 
 def platform_pose(params: Params, pose) -> tuple[np.ndarray, np.ndarray]:
@@ -97,9 +95,7 @@ def inverse_kinematics(params: Params, pose) -> np.ndarray:
         InputError, UnreachablePoseError: as :func:`platform_pose`.
     """
     R, o = platform_pose(params, pose)
-    base, top = joint_points(params)
-    s = o[..., None, :] + np.einsum("...ij,kj->...ki", R, top)
-    return np.linalg.norm(s - base, axis=-1)
+    return leg_lengths(R, o, *joint_points(params))
 
 
 def generate(params: Params = Params()) -> tuple[str, str]:

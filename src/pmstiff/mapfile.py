@@ -10,8 +10,6 @@ name in the target folder and renamed, so they are complete or absent.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -69,28 +67,16 @@ def _write_csv(grid, f) -> None:
 
 
 def atomic_write(path: str | Path, write) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path`` (same suffix), then rename it
-    to ``path``: the file is complete or absent.
+    """Call ``write(tmp)`` on a temporary file beside ``path`` and rename it onto ``path``
+    (:func:`pmstiff.outputs.atomic_path`): the file is complete or absent.
 
     Raises:
-        InputError: the folder does not exist.
+        InputError: the file cannot be created there.
     """
-    path = Path(path)
-    folder = path.parent
-    if not folder.is_dir():
-        raise InputError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=folder)
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
+    from .outputs import atomic_path
+    with atomic_path(path) as tmp:
         write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)                 # mkstemp makes 0600; a normal file is wanted
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return Path(path)
 
 
 def write_map(grid, path: str | Path, title: str | None = None) -> Path:

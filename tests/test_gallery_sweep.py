@@ -36,3 +36,19 @@ def test_3rps_sweep_equals_direct_engine_calls():
 def test_a_machine_without_two_angles_is_refused():
     with pytest.raises(InputError, match="two of rx, ry, rz"):
         gallery_evaluator("delta")
+
+
+def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
+    import xarray as xr
+    from pmstiff.cli import main
+    designs = tmp_path / "rps.toml"
+    designs.write_text("[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n")
+    out = tmp_path / "rps.nc"
+    assert main(["sweep", "--machine", "3-rps", "--designs", str(designs), "--out", str(out), "--z", "600,700",
+                 "--step", "10", "--limit", "10", "--wrench", ",".join(map(str, W)), "--quiet"]) == 0
+    got = xr.open_dataset(out)
+    ref = sweep([gallery.params("3-rps", d=d) for d in (0.03, 0.05)], [0.6, 0.7], W, step_deg=10.0,
+                limit_deg=10.0, evaluator=gallery_evaluator("3-rps"))
+    np.testing.assert_array_equal(got.kappa.values, ref.kappa.values)
+    assert list(got.digest.values) == list(ref.digest.values)
+    assert "wrote" in capsys.readouterr().out

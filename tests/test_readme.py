@@ -25,7 +25,8 @@ KEEP_OPTIONAL = {"view": ("--html",)}
 #: Commands whose long runs draw a progress bar on stderr (tqdm); the others print nothing there.
 PROGRESS = {"sweep", "optimize"}
 #: Input files the README's commands name; the format is the one the README describes.
-FILES = {"designs.toml": '[[design]]\nname = "table 1"\n\n[[design]]\nl = 0.62\nd = 0.04\nname = "light"\n'}
+FILES = {"designs.toml": '[[design]]\nname = "table 1"\n\n[[design]]\nl = 0.62\nd = 0.04\nname = "light"\n',
+         "rps.toml": "[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n"}
 
 
 def blocks(language: str) -> list[str]:

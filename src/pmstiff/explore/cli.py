@@ -45,12 +45,24 @@ def _design_from_table(table: dict, where: str):
         raise DesignError(f"{where}: {exc}") from None
 
 
-def load_designs(path: str | Path) -> list:
+def _gallery_design(machine: str, table: dict, where: str):
+    from .. import gallery
+    try:
+        return gallery.params(machine, **table)
+    except (DesignError, InputError) as exc:
+        raise DesignError(f"{where}: {exc}") from None
+
+
+def load_designs(path: str | Path, machine: str | None = None) -> list:
     """Designs from a TOML (``[[design]]`` tables) or CSV (one row per design) file, SI units.
+
+    Without ``machine`` they are 2UPR–2PRU ``Design`` fields; with a gallery ``machine`` id, that
+    generator's parameters (``pmstiff.gallery.parameters(machine)``; missing ones keep their default).
 
     Raises:
         DesignError: missing or unreadable file, bad syntax, unknown or bad field.
     """
+    make = _design_from_table if machine is None else (lambda table, where: _gallery_design(machine, table, where))
     path = Path(path)
     if not path.is_file():
         raise DesignError(f"designs file {str(path)!r} does not exist or is not a file")
@@ -69,7 +81,7 @@ def load_designs(path: str | Path) -> list:
                 or not all(isinstance(t, dict) for t in tables):
             raise DesignError(f"designs file {str(path)!r}: expected one or more [[design]] tables "
                               "and nothing else")
-        return [_design_from_table(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
+        return [make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
     if suffix == ".csv":
         rows = list(csv.DictReader(text.splitlines()))
         if not rows:
@@ -90,7 +102,7 @@ def load_designs(path: str | Path) -> list:
                 except ValueError:
                     raise DesignError(f"{path} row {i + 2}: field {key!r} = {value!r}: expected a number "
                                       "(SI units)") from None
-            out.append(_design_from_table(table, f"{path} row {i + 2}"))
+            out.append(make(table, f"{path} row {i + 2}"))
         return out
     raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
 
@@ -120,7 +132,11 @@ def _cmd_sweep(args) -> int:
     from ..cli import parse_wrench
     from . import cluster
     from .sweep import sweep
-    designs = load_designs(args.designs)
+    evaluator = None
+    if args.machine:
+        from .gallery_sweep import gallery_evaluator
+        evaluator = gallery_evaluator(args.machine)
+    designs = load_designs(args.designs, args.machine)
     out = Path(args.out)
     if out.suffix.lower() != ".nc":
         raise InputError(f"--out {str(out)!r}: expected a netCDF file name ending in .nc")
@@ -128,12 +144,13 @@ def _cmd_sweep(args) -> int:
         raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
     cluster.check_scheduler(args.scheduler)
     ds = sweep(designs, parse_heights(args.z), parse_wrench(args.wrench), args.step, args.limit,
-               scheduler=args.scheduler, progress=not args.quiet)
+               scheduler=args.scheduler, progress=not args.quiet, evaluator=evaluator)
     from ..mapfile import atomic_write
     atomic_write(out, ds.to_netcdf)
     for i in range(ds.sizes["design"]):
         d = ds.isel(design=i)
-        print(f"design {i} {str(d.name.values)!r} ({str(d.digest.values)}): kappa mean {float(d.kappa_mean):.5g}, "
+        label = f" {str(d.name.values)!r}" if "name" in d.coords else ""
+        print(f"design {i}{label} ({str(d.digest.values)}): kappa mean {float(d.kappa_mean):.5g}, "
               f"min {float(d.kappa_min):.5g}, max {float(d.kappa_max):.5g} J^-1; reachable "
               f"{100 * float(d.reachable_fraction):.1f}%, valid {100 * float(d.valid_fraction):.1f}%")
     print(f"wrote {out} ({ds.sizes['design']} designs × {ds.sizes['z']} heights × "
@@ -170,6 +187,10 @@ def register(sub) -> None:
     p = sub.add_parser("sweep", help="κ of many designs over heights and orientations, to netCDF")
     p.add_argument("--designs", required=True, metavar="FILE",
                    help="designs: .toml ([[design]] tables) or .csv (one row per design), SI units")
+    from .. import gallery
+    p.add_argument("--machine", choices=[n for n in gallery.names() if n != "2upr-2pru"],
+                   help="a gallery machine: the designs are its generator parameters, the grid its z and "
+                   "two rotational task coordinates (default: the 2UPR-2PRU's Design fields)")
     p.add_argument("--out", default="sweep.nc", metavar="FILE.nc", help="netCDF file to write")
     p.add_argument("--z", default="450:750:50", help="heights (mm): 'z1,z2,...' or 'start:stop:step' "
                    "(default 450:750:50)")

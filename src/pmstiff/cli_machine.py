@@ -59,6 +59,21 @@ def parse_task(text: str, mech) -> dict[str, float]:
     return out
 
 
+def assemble_task(mech, text: str):
+    """The configuration of ``--task`` ``text`` (mm, deg), with a convergence failure worded in
+    the command line's units.
+
+    Raises:
+        InputError: malformed text, or the loops do not close at that pose.
+    """
+    from .errors import ConvergenceError
+    try:
+        return mech.assemble(task=parse_task(text, mech))
+    except ConvergenceError:
+        raise InputError(f"--task {text} (mm, deg): {mech.name} does not assemble there (the loops do "
+                         "not close); expected a pose inside its workspace") from None
+
+
 def task_in_cli_units(values: dict[str, float]) -> dict[str, float]:
     """``{name: SI}`` → ``{name: mm | deg}`` (plain floats)."""
     # Rounded to 1e-9 mm | deg: assembly leaves round-off (2e-13 mm) that reads as noise.
@@ -150,7 +165,7 @@ def cmd_deform(args) -> int:
         raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
                          + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    q = mech.assemble(task=parse_task(args.task, mech))
+    q = assemble_task(mech, args.task)
     K = mech.stiffness(q)
     D = np.linalg.solve(K, w)
     C = np.linalg.inv(K)

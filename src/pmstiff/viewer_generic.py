@@ -221,7 +221,7 @@ def add_arguments(p) -> None:
 def cmd_view(args) -> int:
     """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
     from .cli_args import parse_wrench
-    from .cli_machine import parse_task
+    from .cli_machine import assemble_task
     for opt in ("z", "beta", "gamma", "trajectory", "design"):
         if getattr(args, opt, None) is not None:
             raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
@@ -229,6 +229,6 @@ def cmd_view(args) -> int:
     if getattr(args, "limb_wrenches", False):
         raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
-    q = mech.home if args.task is None else mech.assemble(task=parse_task(args.task, mech))
+    q = mech.home if args.task is None else assemble_task(mech, args.task)
     from .viewer import serve_or_report
     return serve_or_report(show(mech, q, parse_wrench(args.wrench), args.scale, args.html), args.html)

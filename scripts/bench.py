@@ -2,8 +2,10 @@
 
 Run through ``scripts/bench`` (numpy's BLAS pools pinned to one thread; numba's pool
 left at the core count, and set per case with ``numba.set_num_threads``). Every figure
-is the best of a few repeats after a warm-up (compilation excluded); the per-pose
-Python loop that the compiled path is compared with is timed in the same run.
+is the best of a few repeats after a warm-up (compilation excluded); the 1- and N-thread
+runs of one path alternate, so that a busy spell of the machine (or of its hypervisor)
+weighs on both alike. The per-pose Python loop that the compiled path is compared with
+is timed in the same run.
 """
 
 from __future__ import annotations
@@ -35,10 +37,36 @@ def machine() -> str:
             f"threading layer {numba.config.THREADING_LAYER}, pmstiff {pmstiff.__version__}")
 
 
-def best_rate(fn, n: int, repeat: int = 5) -> float:
-    fn()                                                     # warm-up (numba compile, caches)
-    best = min(_timed(fn) for _ in range(repeat))
-    return n / best
+def best_rates(group: list["Case"]) -> list[float]:
+    """Poses/s of each case of a group (one path on several thread counts), the best of
+    ``repeat`` rounds in which the cases alternate."""
+    best = [np.inf] * len(group)
+    for r in range(max(c.repeat for c in group) + 1):          # round 0: warm-up (compile, caches)
+        for i, case in enumerate(group):
+            if case.threads is not None:
+                numba.set_num_threads(case.threads)
+            t = _timed(case.run)
+            if r:
+                best[i] = min(best[i], t)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    return [c.n / t for c, t in zip(group, best)]
+
+
+def steal_share() -> list[int] | None:
+    """The CPU time counters of /proc/stat (user … steal, in ticks), or None off Linux; two
+    readings give the share the hypervisor took in between (a VM's cores are not all ours)."""
+    try:
+        with open("/proc/stat") as f:
+            ticks = [int(v) for v in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+    return ticks
+
+
+def _steal_between(a, b) -> str:
+    if a is None or b is None or sum(b) == sum(a):
+        return ""
+    return f" (CPU steal by the hypervisor meanwhile: {100 * (b[7] - a[7]) / (sum(b) - sum(a)):.0f} %)"
 
 
 def _timed(fn) -> float:
@@ -86,6 +114,7 @@ class Case:
     n: int
     threads: int | None = None        # None: the path does not use numba's pool
     repeat: int = 5
+    group: str = ""                   # cases of one group are timed in alternation
 
 
 def cases(design: Design, w: np.ndarray) -> list[Case]:
@@ -94,11 +123,12 @@ def cases(design: Design, w: np.ndarray) -> list[Case]:
     z, b, g = poses(design, n)
     n_all = numba.config.NUMBA_NUM_THREADS
     out = [Case(f"compiled batch (stiffness_index), {t} thread{'s' * (t > 1)}, {n:,} poses",
-                lambda: stiffness_index(design, z, b, g, w, on_invalid="nan"), n, t)
+                lambda: stiffness_index(design, z, b, g, w, on_invalid="nan"), n, t, 15, "flat")
            for t in sorted({1, n_all})]
     ang = np.radians(np.arange(-40, 40.001, 0.1))
     out += [Case(f"compiled product grid (kappa_grid), {t} thread{'s' * (t > 1)}, {3 * ang.size**2:,} poses",
-                 lambda: batch.kappa_grid(design, [0.45, 0.6, 0.75], ang, ang, w), 3 * ang.size**2, t)
+                 lambda: batch.kappa_grid(design, [0.45, 0.6, 0.75], ang, ang, w), 3 * ang.size**2, t,
+                 15, "grid")
             for t in sorted({1, n_all})]
     n_g = 100_000
     out.append(Case(f"generic numpy path (evaluate + solve), {n_g:,} poses",
@@ -123,18 +153,23 @@ def main() -> None:
     print(f"threads: OMP/OPENBLAS = {os.environ.get('OMP_NUM_THREADS', '?')}, "
           f"numba pool {numba.config.NUMBA_NUM_THREADS}")
     rates = {}
+    groups: dict[str, list[Case]] = {}
     for case in cases(design, w):
-        if case.threads is not None:
-            numba.set_num_threads(case.threads)
-        rate = best_rate(case.run, case.n, case.repeat)
-        rates[case.label] = (case, rate)
-        print(f"{case.label}: {rate:,.0f} poses/s")
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    flat = [(c, r) for c, r in rates.values() if c.label.startswith("compiled batch")]
+        groups.setdefault(case.group or case.label, []).append(case)
+    for group in groups.values():
+        before = steal_share()
+        results = best_rates(group)
+        steal = _steal_between(before, steal_share()) if len(group) > 1 else ""
+        for case, rate in zip(group, results):
+            rates[case.label] = (case, rate)
+            print(f"{case.label}: {rate:,.0f} poses/s" + (steal if case is group[-1] else ""))
+    flat = [(c, r) for c, r in rates.values() if c.group == "flat"]
+    grid = [r for c, r in rates.values() if c.group == "grid"]
     (c1, r1), (cn, rn) = flat[0], flat[-1]
     loop = next(r for c, r in rates.values() if c.label.startswith("per-pose Python loop"))
     generic = next(r for c, r in rates.values() if c.label.startswith("generic numpy"))
-    print(f"speed-up on {cn.threads} threads over 1: {rn / r1:.2f}x")
+    print(f"speed-up on {cn.threads} threads over 1: {rn / r1:.2f}x (compiled batch), "
+          f"{grid[-1] / grid[0]:.2f}x (product grid)")
     print(f"ratio compiled (1 thread) / per-pose Python loop: {r1 / loop:,.0f}x; "
           f"compiled (1 thread) / generic numpy path: {r1 / generic:.1f}x")
     n = 100_000

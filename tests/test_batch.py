@@ -161,3 +161,53 @@ def test_kernel_marks_collapsed_upr_strokes_as_the_assembly_does():
     np.testing.assert_array_equal(status == batch.UNREACHABLE, ~asm.reachable)
     np.testing.assert_array_equal(status == batch.UNREACHABLE, short)
     assert np.isnan(K[short]).all() and np.isfinite(K[~short]).all()
+
+
+@pytest.mark.skipif(__import__("platform").machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
+@pytest.mark.parametrize("name", ["_flat_kappa", "_grid_kappa"])
+def test_the_pose_loops_vectorise(name):
+    """The κ loops compile to packed (SIMD) square roots: a call or a branch that LLVM cannot
+    vectorise, such as Python's max() in the per-pose code, halves their speed. A fresh,
+    uncached compile, since numba does not show the assembly of cached code."""
+    from numba import njit
+    from pmstiff.core.conditioning import SINGULAR_CONDITION
+    from pmstiff.machines.upr_pru.kernel import FASTMATH
+    fn = njit(error_model="numpy", fastmath=FASTMATH)(getattr(batch, name).py_func)
+    d = Design()
+    prm, w, n = batch._params(d), np.array([1.0, 0.5, 0.0, 0.2, 0.0, 0.1]), 64
+    b = np.linspace(-0.5, 0.5, n)
+    if name == "_flat_kappa":
+        k, st = np.empty(n), np.empty(n, np.int8)
+        fn(0, n, np.full(n, 0.6), b, b[::-1].copy(), w, 100.0, prm, k, st, SINGULAR_CONDITION)
+        ref, ref_st = batch.kappa(d, 0.6, b, b[::-1], w * 100.0)
+    else:
+        k, st = np.empty((1, 1, n)), np.empty((1, 1, n), np.int8)
+        fn(0, 0, np.array([0.6]), np.cos(b[:1]), np.sin(b[:1]), np.cos(b), np.sin(b), w, 100.0, prm, k, st,
+           SINGULAR_CONDITION)
+        ref, ref_st = batch.kappa(d, 0.6, b[0], b, w * 100.0)
+    ok = ref_st == 0
+    assert ok.sum() > n // 2 and np.allclose(k.ravel()[ok], ref[ok], rtol=1e-12, atol=0)
+    asm = "".join(fn.inspect_asm().values())
+    assert "sqrtpd" in asm, f"{name}: no packed square root, the loop over poses is not vectorised"
+
+
+def test_a_pose_has_the_same_bits_in_any_batch():
+    """A pose's κ does not depend on where it falls in a batch (vectorised loop body or scalar
+    remainder, serial or parallel, grid or flat): what makes sweeps bit-identical on any scheduler."""
+    d = Design()
+    w = np.array([100.0, 50.0, 100.0, 20.0, 100.0, 10.0])
+    z, b, g = poses(2 * batch.PARALLEL_MIN_POSES + 13, seed=5)
+    full, st = batch.kappa(d, z, b, g, w)
+    assert (st == 0).sum() > 1000
+    for lo, hi in ((0, 1), (3, 10), (7, 70), (1, 4099)):
+        part, _ = batch.kappa(d, z[lo:hi], b[lo:hi], g[lo:hi], w)
+        assert np.array_equal(part, full[lo:hi], equal_nan=True), (lo, hi)
+    ang = np.radians(np.arange(-40, 40.001, 10.0))
+    grid = batch.kappa_grid(d, [0.45, 0.6], ang, ang, w)
+    with_compliance = batch.kappa_grid(d, [0.45, 0.6], ang, ang, w, compliance=True)
+    assert np.array_equal(grid.kappa, with_compliance.kappa, equal_nan=True)
+    for iz, zz in enumerate((0.45, 0.6)):
+        one = np.array([[batch.kappa_grid(d, [zz], [bb], [gg], w).kappa[0, 0, 0] for gg in ang] for bb in ang])
+        flat, _ = batch.kappa(d, zz, ang[:, None], ang[None, :], w)
+        assert np.array_equal(grid.kappa[iz], one, equal_nan=True)
+        assert np.array_equal(grid.kappa[iz], flat, equal_nan=True)

@@ -176,3 +176,30 @@ def test_optimize_is_reproducible_and_writes_the_pareto_plot(tmp_path, capsys):
     assert "4 design evaluations in" in out and (tmp_path / "o" / "pareto.csv").is_file()
     with pytest.raises(InputError, match="population"):
         opt.optimize(population=2)
+
+
+def test_a_1e8_pose_sweep_runs_in_under_2_gb():
+    """Issue 12: memory stays bounded. A fresh process sweeps 1.03e8 poses (161 heights × 801 × 801
+    at 0.1°) and reports its peak resident size; one height is checked against a direct kernel call."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    code = (
+        "import resource, numpy as np\n"
+        "from pmstiff import Design\n"
+        "from pmstiff.explore import sweep\n"
+        "from pmstiff.machines.upr_pru import batch\n"
+        "z = np.linspace(0.45, 0.75, 161)\n"
+        "ds = sweep([Design()], z, np.full(6, 100.0), step_deg=0.1, limit_deg=40.0)\n"
+        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024\n"
+        "ang = np.radians(ds.beta.values)\n"
+        "ref = batch.kappa_grid(Design(), z[80:81], ang, ang, np.full(6, 100.0)).kappa[0]\n"
+        "same = np.array_equal(ds.kappa.values[0, 80], ref, equal_nan=True)\n"
+        "print(ds.kappa.size, peak, same, float(ds.valid_fraction[0]))\n")
+    src = Path(__file__).resolve().parents[1] / "src"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                         env={**__import__("os").environ, "PYTHONPATH": str(src)})
+    assert out.returncode == 0, out.stderr[-2000:]
+    n, peak, same, valid = out.stdout.split()
+    assert int(n) == 161 * 801 * 801 > 1e8 and same == "True" and 0.5 < float(valid) < 1.0
+    assert int(peak) < 2e9, f"peak resident size {int(peak) / 1e9:.2f} GB"

@@ -29,7 +29,8 @@ from .kernel import (FASTMATH as _FM, assemble, back, balanced_condition_one, co
 from .kinematics import SINGULAR_MARGIN, check_pose_arrays
 
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2
-#: Poses per kernel call of the flat path: bounds the copies of broadcast inputs.
+#: Poses per kernel call of the flat path when inputs are broadcast: bounds their copies
+#: (contiguous inputs go in one call).
 CHUNK = 1 << 18
 #: Smaller batches run on one thread: waking a thread pool costs more than they take
 #: (milliseconds on a busy machine).
@@ -41,34 +42,69 @@ _LOCK = threading.Lock()
 
 
 # Each parallel task runs a serial block function: the per-pose code is inlined there
-# (numba's parfor analysis does not take the inlined tuples); scratch is per task and
-# only touched by the rare poses whose condition number needs the eigenvalues.
+# (numba's parfor analysis does not take the inlined tuples). A block is two passes. The
+# first takes every pose as if valid, without branches, so that LLVM vectorises the κ loops
+# (_flat_kappa, _grid_kappa, _grid_compliance) across poses: twice as fast or more. The
+# second does the rare branchy work, the exact condition test where the trace bounds
+# straddle the threshold (status 3) and NaN where a pose is not valid, with its own scratch.
+# tests/test_batch.py checks that the κ loops compile to packed instructions.
 @njit(cache=True, error_model="numpy", fastmath=_FM)
-def _flat_block(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
+def _flat_kappa(start, stop, z, beta, gamma, w, mw, prm, kappa, status, limit):
+    """κ and status 0–3 under one wrench w (6,) of scale mw: the loop that vectorises."""
+    for k in range(start, stop):
+        b, g = beta[k], gamma[k]
+        code, c, m = pose(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, limit)
+        s, _ = solve_half(m, w)
+        status[k] = code
+        kappa[k] = 1.0 / s / mw / mw
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _flat_general(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
+    """κ, status 0–3 and optionally D_M, under one wrench or one per pose. Not vectorised:
+    the (n, 6) rows of D and w defeat LLVM's bounds analysis of the loop."""
     multi = w.shape[0] > 1
-    K = np.empty((6, 6))
-    Kb = np.empty((6, 6))
     for k in range(start, stop):
         iw = k if multi else 0
         b, g = beta[k], gamma[k]
         code, c, m = pose(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, limit)
-        if code == 3:
-            code = exact_status(c, K, Kb, limit)
-        status[k] = code
-        if code != 0:
-            kappa[k] = np.nan
-            if want_D:
-                for i in range(6):
-                    D[k, i] = np.nan
-            continue
-        # The wrench is scaled to max |w_i| = 1: κ and D_M scale back without overflow.
         s, y = solve_half(m, w[iw])
         mw = wmax[iw]
+        status[k] = code
         kappa[k] = 1.0 / s / mw / mw
         if want_D:
             d = back(m, y)
             for i in range(6):
                 D[k, i] = d[i] * mw
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _exact(z, cb, sb, cg, sg, prm, K, Kb, limit):
+    """The status of a pose whose trace bounds straddle ``limit`` (status 3): 0 or 2."""
+    _, c, _ = pose(z, cb, sb, cg, sg, prm, limit)
+    return exact_status(c, K, Kb, limit)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _flat_block(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit):
+    # The wrench is scaled to max |w_i| = 1: κ and D_M scale back without overflow.
+    if want_D or w.shape[0] > 1:
+        _flat_general(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, want_D, limit)
+    else:
+        _flat_kappa(start, stop, z, beta, gamma, w[0], wmax[0], prm, kappa, status, limit)
+    K = np.empty((6, 6))
+    Kb = np.empty((6, 6))
+    for k in range(start, stop):
+        code = status[k]
+        if code == 3:
+            b, g = beta[k], gamma[k]
+            code = _exact(z[k], np.cos(b), np.sin(b), np.cos(g), np.sin(g), prm, K, Kb, limit)
+            status[k] = code
+        if code != 0:
+            kappa[k] = np.nan
+            if want_D:
+                for i in range(6):
+                    D[k, i] = np.nan
 
 
 @njit(parallel=True, cache=True)
@@ -109,16 +145,42 @@ def _stiffness_kernel(z, beta, gamma, prm, out, status, check, limit):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_FM)
+def _grid_kappa(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, limit):
+    """κ and status 0–3 along one γ row: the loop that vectorises."""
+    for ig in range(kappa.shape[2]):
+        code, c, m = pose(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, limit)
+        s, _ = solve_half(m, w)
+        status[iz, ib, ig] = code
+        kappa[iz, ib, ig] = 1.0 / s / wmax / wmax
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
+def _grid_compliance(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, ct, cr, limit):
+    """As :func:`_grid_kappa`, with the largest eigenvalues of C_M's blocks (a loop of its
+    own: under a runtime flag, LLVM would compute them masked on every row)."""
+    for ig in range(kappa.shape[2]):
+        code, c, m = pose(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, limit)
+        s, _ = solve_half(m, w)
+        status[iz, ib, ig] = code
+        kappa[iz, ib, ig] = 1.0 / s / wmax / wmax
+        ct[iz, ib, ig] = compliance_t(m)
+        cr[iz, ib, ig] = compliance_r(m)
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FM)
 def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct, cr,
               want_cond, want_comp, limit):
-    ng = kappa.shape[2]
+    if want_comp:
+        _grid_compliance(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, ct, cr, limit)
+    else:
+        _grid_kappa(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, limit)
     K = np.empty((6, 6))
     Kb = np.empty((6, 6))
-    for ig in range(ng):
-        code, c, m = pose(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, limit)
+    for ig in range(kappa.shape[2]):
+        code = status[iz, ib, ig]
         if code == 3:
-            code = exact_status(c, K, Kb, limit)
-        status[iz, ib, ig] = code
+            code = _exact(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm, K, Kb, limit)
+            status[iz, ib, ig] = code
         if code != 0:
             kappa[iz, ib, ig] = np.nan
             if want_cond:
@@ -126,15 +188,10 @@ def _grid_row(iz, ib, zs, cb, sb, cg, sg, w, wmax, prm, kappa, status, cond, ct,
             if want_comp:
                 ct[iz, ib, ig] = np.nan
                 cr[iz, ib, ig] = np.nan
-            continue
-        s, _ = solve_half(m, w)
-        kappa[iz, ib, ig] = 1.0 / s / wmax / wmax
-        if want_cond:
+        elif want_cond:
+            _, c = assemble(zs[iz], cb[ib], sb[ib], cg[ig], sg[ig], prm)
             fill(c, K)
             cond[iz, ib, ig] = balanced_condition_one(K, Kb)
-        if want_comp:
-            ct[iz, ib, ig] = compliance_t(m)
-            cr[iz, ib, ig] = compliance_r(m)
 
 
 @njit(cache=True)
@@ -176,8 +233,9 @@ def _chunks(shape, arrays, trailing=()):
     """Yield (start, stop, flat chunks) of arrays broadcast to ``shape`` (+ their trailing axes)."""
     n = int(np.prod(shape))
     views = [np.broadcast_to(a, shape + t) for a, t in zip(arrays, trailing or ((),) * len(arrays))]
-    for s in range(0, n, CHUNK):
-        e = min(n, s + CHUNK)
+    step = n if all(v.flags.c_contiguous for v in views) else CHUNK     # nothing to copy: one launch
+    for s in range(0, n, max(step, 1)):
+        e = min(n, s + step)
         out = []
         for v in views:
             tail = v.shape[len(shape):]

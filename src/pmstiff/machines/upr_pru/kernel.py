@@ -19,6 +19,13 @@ with K_M and L⁻¹ as tuples of their 21 triangle entries, so that they stay in
 registers: three times faster than passing them between compiled functions, at the
 price of a longer first compilation (cached afterwards). numba's cache keys on the
 calling file only: after editing this file, touch ``batch.py``.
+
+The per-pose code is branch-free apart from selects and calls nothing but sqrt, cos,
+sin and arccos, so that LLVM vectorises the loops over poses (several poses per SIMD
+register; about twice as fast as one at a time). Python's ``max``/``min`` are kept out:
+numba compiles them as functions of their own, and one call in the loop body stops the
+vectoriser. The rare branchy work (the exact condition test, NaN filling) runs in a
+second pass over the block.
 """
 
 from __future__ import annotations
@@ -28,11 +35,12 @@ from numba import njit
 
 # Relative guard on the bounds: a pose within rounding of the threshold goes to the exact test.
 _GUARD = 1e-12
-# IEEE arithmetic but for fused multiply-adds (10-20 % of speed): no reassociation, no
-# finite-math assumptions, so NaN and inf tests hold. Contraction changes results at round-off
-# only (an exact zero of a symmetric pose can come out as 1e-22); every comparison with the
-# numpy reference path holds to 1e-10.
-FASTMATH = {"contract"}
+# Strict IEEE arithmetic, without fused multiply-adds: with them (10-20 % faster) a pose's bits
+# depended on how LLVM chose to fuse, which differed between a vectorised loop body and its scalar
+# remainder, and between a fresh compile and numba's cached one (a Dask worker loads the cache),
+# while sweeps must give the same bits on every scheduler. Without them every operation rounds
+# once, in any lane and any process.
+FASTMATH = False
 _FM = FASTMATH
 
 
@@ -81,7 +89,7 @@ def _pru(sgn, px, ux, uz, nx, nz, c, prm):
         code = 1
     elif margin <= tol:
         code = 2
-    root = np.sqrt(max(margin, 0.0))
+    root = np.sqrt(margin if margin > 0.0 else 0.0)                      # a select, not max(): see the module docstring
     rbx, rbz = sgn * l4 - px, raz - root                                 # slider below A
     sx, sz = span * il, root * il
     # x3 = y3 × z3 with y3 = y (paper Eq. 13): (sz, 0, −sx).
@@ -331,15 +339,15 @@ def exact_status(c, K, Kb, limit):
 
 @njit(cache=True, error_model="numpy", fastmath=_FM, inline="always")
 def eigmax3(a, b, c, d, e, f):
-    """Largest eigenvalue of [[a, d, f], [d, b, e], [f, e, c]] (trigonometric closed form)."""
+    """Largest eigenvalue of [[a, d, f], [d, b, e], [f, e, c]] (trigonometric closed form),
+    branch-free (selects), so that the loops around it vectorise."""
     p1 = d * d + e * e + f * f
     q = (a + b + c) / 3.0
-    if p1 == 0.0:
-        return max(a, max(b, c))
     aa, bb, cc = a - q, b - q, c - q
     p = np.sqrt((aa * aa + bb * bb + cc * cc + 2.0 * p1) / 6.0)
-    ip = 1.0 / p
+    ip = 1.0 / (p if p > 0.0 else 1.0)
     aa, bb, cc, dd, ee, ff = aa * ip, bb * ip, cc * ip, d * ip, e * ip, f * ip
     r = 0.5 * (aa * (bb * cc - ee * ee) - dd * (dd * cc - ee * ff) + ff * (dd * ee - bb * ff))
-    r = min(1.0, max(-1.0, r))
-    return q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+    r = 1.0 if r > 1.0 else (-1.0 if r < -1.0 else r)
+    diagonal = a if (a >= b and a >= c) else (b if b >= c else c)
+    return diagonal if p1 == 0.0 else q + 2.0 * p * np.cos(np.arccos(r) / 3.0)

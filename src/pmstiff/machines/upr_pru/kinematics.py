@@ -120,12 +120,14 @@ def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarra
                 kind = kind[:57] + "..."
             raise InputError(f"pose {name} = {kind}: expected real numbers "
                              f"({'m' if name == 'z' else 'rad'})")
-        arrays.append(a.astype(float))
+        arrays.append(a.astype(float, copy=False))
     try:
         z, beta, gamma = np.broadcast_arrays(*arrays)
     except ValueError:
         raise InputError(f"pose arrays of shapes z {arrays[0].shape}, beta {arrays[1].shape}, "
                          f"gamma {arrays[2].shape}: expected broadcastable shapes") from None
+    if z.size == 0 or _inside(z, 0.0, Z_MAX, True) and _inside(beta) and _inside(gamma):
+        return z, beta, gamma
     for name, v in (("z", z), ("beta", beta), ("gamma", gamma)):
         bad = ~np.isfinite(v)
         if bad.any():
@@ -142,6 +144,13 @@ def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return z, beta, gamma
 
 
+def _inside(v: np.ndarray, low: float = -np.pi / 2, high: float = np.pi / 2, closed: bool = False) -> bool:
+    """low < v < high (v <= high if ``closed``) everywhere, from two reductions (no temporaries);
+    False on NaN, which the comparisons refuse."""
+    lo, hi = v.min(), v.max()
+    return bool(lo > low and (hi <= high if closed else hi < high))
+
+
 def warn_outside_z_range(design: Design, z, stacklevel: int = 2) -> None:
     """Warn (:class:`~pmstiff.errors.PmStiffWarning`) when a height lies outside ``design.z_range``.
 
@@ -149,6 +158,8 @@ def warn_outside_z_range(design: Design, z, stacklevel: int = 2) -> None:
     """
     z = np.asarray(z, float)
     lo, hi = design.z_range
+    if z.size == 0 or (z.min() >= lo and z.max() <= hi):          # two reductions, no temporaries
+        return
     out = (z < lo) | (z > hi)
     if out.any():
         warnings.warn(PmStiffWarning(

@@ -364,8 +364,8 @@ def serve_or_report(viewer, html) -> int:
     if html:
         print(f"wrote {html}")
         return 0
-    print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
-    try:
+    try:                                  # the print too: Ctrl-C may come the moment it is read
+        print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
         while not viewer.closed:
             time.sleep(0.5)
     except KeyboardInterrupt:

@@ -33,9 +33,35 @@ def test_3rps_sweep_equals_direct_engine_calls():
     assert ds.digest.values[0] != ds.digest.values[1] and float(ds.d[1]) == 0.05
 
 
-def test_a_machine_without_two_angles_is_refused():
-    with pytest.raises(InputError, match="two of rx, ry, rz"):
-        gallery_evaluator("delta")
+def test_delta_sweeps_over_an_xy_grid_and_equals_direct_engine_calls():
+    designs = [gallery.params("delta", d_rod=d) for d in (0.03, 0.05)]
+    heights, offsets = [-1.0, -0.9], (-0.1, 0.0, 0.1)
+    ev = gallery_evaluator("delta")
+    ds = sweep(designs, heights, W, step_m=0.1, limit_m=0.1, evaluator=ev)
+    assert ds.kappa.dims == ("design", "z", "x", "y") and ds.kappa.shape == (2, 2, 3, 3)
+    assert ds.x.attrs["units"] == "m" and list(ds.x.values) == list(offsets) and ds.attrs["step_m"] == 0.1
+    assert (ds.cause.values == 0).all()
+    for i, d in enumerate((0.03, 0.05)):
+        m = gallery.build("delta", d_rod=d)
+        for j, z in enumerate(heights):
+            for k, x in enumerate(offsets):
+                for l, y in enumerate(offsets):
+                    q = m.assemble(task={"x": x, "y": y, "z": z})
+                    assert float(ds.kappa[i, j, k, l]) == pytest.approx(float(m.stiffness_index(q, W)), rel=1e-9)
+    assert (ds.kappa[1] > ds.kappa[0]).all()                 # thicker rods: stiffer everywhere
+
+
+def test_grids_a_machine_does_not_have_are_refused():
+    with pytest.raises(InputError, match="two of rx, ry, rz, or of x and y"):
+        gallery_evaluator("delta", angles=("rx", "ry"))
+    with pytest.raises(InputError, match="two of rx, ry, rz, or of x and y"):
+        gallery_evaluator("3-rps", angles=("x", "y"))
+    with pytest.raises(InputError, match="step_m and limit_m"):
+        sweep([gallery.params("delta")], [-1.0], W, evaluator=gallery_evaluator("delta"))
+    with pytest.raises(InputError, match=r"limit_m = -0.1: expected a positive length"):
+        sweep([gallery.params("delta")], [-1.0], W, step_m=0.1, limit_m=-0.1, evaluator=gallery_evaluator("delta"))
+    with pytest.raises(InputError, match="positive heights"):
+        sweep([gallery.params("3-rps")], [-0.6], W, step_deg=10, limit_deg=10, evaluator=gallery_evaluator("3-rps"))
 
 
 def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
@@ -52,3 +78,18 @@ def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
     np.testing.assert_array_equal(got.kappa.values, ref.kappa.values)
     assert list(got.digest.values) == list(ref.digest.values)
     assert "wrote" in capsys.readouterr().out
+
+
+def test_cli_sweep_of_the_delta_takes_mm_and_heights_below_the_base(tmp_path, capsys):
+    import xarray as xr
+    from pmstiff.cli import main
+    designs = tmp_path / "delta.toml"
+    designs.write_text("[[design]]\nd_rod = 0.04\n")
+    out = tmp_path / "delta.nc"
+    assert main(["sweep", "--machine", "delta", "--designs", str(designs), "--out", str(out), "--z=-1000,-950",
+                 "--step", "50", "--limit", "100", "--wrench", ",".join(map(str, W)), "--quiet"]) == 0
+    got = xr.open_dataset(out)
+    ref = sweep([gallery.params("delta", d_rod=0.04)], [-1.0, -0.95], W, step_m=0.05, limit_m=0.1,
+                evaluator=gallery_evaluator("delta"))
+    np.testing.assert_array_equal(got.kappa.values, ref.kappa.values)
+    assert got.kappa.shape == (1, 2, 5, 5) and "2 heights × 5 x × 5 y" in capsys.readouterr().out

@@ -26,7 +26,8 @@ KEEP_OPTIONAL = {"view": ("--html",)}
 PROGRESS = {"sweep", "optimize"}
 #: Input files the README's commands name; the format is the one the README describes.
 FILES = {"designs.toml": '[[design]]\nname = "table 1"\n\n[[design]]\nl = 0.62\nd = 0.04\nname = "light"\n',
-         "rps.toml": "[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n"}
+         "rps.toml": "[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n",
+         "delta.toml": "[[design]]\nd_rod = 0.04\n"}
 
 
 def blocks(language: str) -> list[str]:

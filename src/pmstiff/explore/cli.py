@@ -107,11 +107,13 @@ def load_designs(path: str | Path, machine: str | None = None) -> list:
     raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
 
 
-def parse_heights(text: str) -> np.ndarray:
+def parse_heights(text: str, positive: bool = True) -> np.ndarray:
     """``"450,600,750"`` or ``"450:750:50"`` (mm, both ends included) → heights in m.
 
+    ``positive=False`` admits heights at or below 0 (a Delta hangs below its base).
+
     Raises:
-        InputError: not numbers, a bad range, or a non-positive height.
+        InputError: not numbers, a bad range, or a non-positive height (if ``positive``).
     """
     try:
         if ":" in text:
@@ -123,8 +125,8 @@ def parse_heights(text: str) -> np.ndarray:
             mm = np.array([float(v) for v in text.split(",")])
     except ValueError:
         raise InputError(f"--z {text!r}: expected heights in mm as 'z1,z2,...' or 'start:stop:step'") from None
-    if mm.size == 0 or not (np.isfinite(mm) & (mm > 0)).all():
-        raise InputError(f"--z {text!r}: expected positive heights in mm")
+    if mm.size == 0 or not (np.isfinite(mm) & ((mm > 0) | (not positive))).all():
+        raise InputError(f"--z {text!r}: expected {'positive' if positive else 'finite'} heights in mm")
     return np.round(mm, 9) / 1e3
 
 
@@ -143,8 +145,12 @@ def _cmd_sweep(args) -> int:
     if not out.parent.is_dir():
         raise InputError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
     cluster.check_scheduler(args.scheduler)
-    ds = sweep(designs, parse_heights(args.z), parse_wrench(args.wrench), args.step, args.limit,
-               scheduler=args.scheduler, progress=not args.quiet, evaluator=evaluator)
+    grid = {"step_deg": args.step, "limit_deg": args.limit}
+    if evaluator is not None and evaluator.axis_unit == "m":                 # --step, --limit in mm
+        grid = {"step_m": _mm("--step", args.step), "limit_m": _mm("--limit", args.limit)}
+    heights = parse_heights(args.z, evaluator is None or evaluator.positive_heights)
+    ds = sweep(designs, heights, parse_wrench(args.wrench), **grid, scheduler=args.scheduler,
+               progress=not args.quiet, evaluator=evaluator)
     from ..mapfile import atomic_write
     atomic_write(out, ds.to_netcdf)
     for i in range(ds.sizes["design"]):
@@ -153,9 +159,16 @@ def _cmd_sweep(args) -> int:
         print(f"design {i}{label} ({str(d.digest.values)}): kappa mean {float(d.kappa_mean):.5g}, "
               f"min {float(d.kappa_min):.5g}, max {float(d.kappa_max):.5g} J^-1; reachable "
               f"{100 * float(d.reachable_fraction):.1f}%, valid {100 * float(d.valid_fraction):.1f}%")
+    a, b = list(ds.kappa.dims)[2:]
     print(f"wrote {out} ({ds.sizes['design']} designs × {ds.sizes['z']} heights × "
-          f"{ds.sizes['beta']} × {ds.sizes['gamma']} orientations)")
+          f"{ds.sizes[a]} {a} × {ds.sizes[b]} {b})")
     return 0
+
+
+def _mm(flag: str, value: float) -> float:
+    if not (np.isfinite(value) and value > 0):
+        raise InputError(f"{flag} {value:g} mm: expected a positive length in mm")
+    return value / 1e3
 
 
 def _cmd_optimize(args) -> int:
@@ -190,13 +203,15 @@ def register(sub) -> None:
     from .. import gallery
     p.add_argument("--machine", choices=[n for n in gallery.names() if n != "2upr-2pru"],
                    help="a gallery machine: the designs are its generator parameters, the grid its z and "
-                   "two rotational task coordinates (default: the 2UPR-2PRU's Design fields)")
+                   "two rotational task coordinates, or x and y for the Delta and the Tricept "
+                   "(default: the 2UPR-2PRU's Design fields)")
     p.add_argument("--out", default="sweep.nc", metavar="FILE.nc", help="netCDF file to write")
     p.add_argument("--z", default="450:750:50", help="heights (mm): 'z1,z2,...' or 'start:stop:step' "
-                   "(default 450:750:50)")
+                   "(default 450:750:50; heights below 0 as --z=-1000,-900)")
     p.add_argument("--wrench", default="100,100,100,100,100,100", help=WRENCH_HELP + " (default: Table 4's)")
-    p.add_argument("--step", type=float, default=1.0, help="orientation grid step (deg, default 1)")
-    p.add_argument("--limit", type=float, default=40.0, help="orientation half-range (deg, default 40)")
+    p.add_argument("--step", type=float, default=1.0, help="grid step (deg, default 1; mm for an x, y grid)")
+    p.add_argument("--limit", type=float, default=40.0,
+                   help="grid half-range (deg, default 40; mm for an x, y grid)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

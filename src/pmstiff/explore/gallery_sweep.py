@@ -4,9 +4,12 @@
 a design is that machine's ``Params`` (``pmstiff.gallery.params(name, ...)``), the sweep's
 heights are the task coordinate ``z`` and its (β, γ) grid the machine's two rotational task
 coordinates (for a 3-RPS ``rx`` and ``ry``), the other task coordinates held at the machine's
-home pose. Every pose is assembled by the engine (Gauss–Newton, each pose starting from its
-neighbour), so it costs about a millisecond: use coarse grids. A pose that does not assemble
-counts as unreachable, one whose K_M is singular as singular.
+home pose. A machine without two rotational task coordinates but with x and y (the Delta, the
+Tricept) is swept over heights × an (x, y) grid of offsets from its home pose, in m
+(``sweep(..., step_m=, limit_m=)``; dimensions ``x`` and ``y``). Every pose is assembled by
+the engine (Gauss–Newton, each pose starting from its neighbour), so it costs about a
+millisecond: use coarse grids. A pose that does not assemble counts as unreachable, one whose
+K_M is singular as singular.
 
     from pmstiff import gallery
     from pmstiff.explore import sweep
@@ -27,32 +30,40 @@ from ..errors import InputError
 from .sweep import Evaluator
 
 _ROTATIONS = ("rx", "ry", "rz")
+_PLANE = ("x", "y")
 
 
-def _angles(name: str, mech, angles):
-    rot = [c for c in mech.task_coordinates if c in _ROTATIONS]
+def _grid(name: str, mech, angles) -> tuple[tuple[str, str], bool]:
+    """(the two task coordinates of the grid, whether they are angles)."""
+    task = list(mech.task_coordinates)
+    rot = [c for c in task if c in _ROTATIONS]
     if angles is None:
-        angles = tuple(rot[:2])
-    if len(angles) != 2 or not set(angles) <= set(rot) or "z" not in mech.task_coordinates:
-        raise InputError(f"gallery machine {name!r} (task coordinates {list(mech.task_coordinates)}): "
-                         "a sweep over heights z and two orientation angles needs z and two of rx, ry, rz "
-                         f"among them; got angles = {angles!r}")
-    return tuple(angles)
+        angles = tuple(rot[:2]) if len(rot) >= 2 else _PLANE
+    angles = tuple(angles)
+    if "z" in task and len(angles) == 2 and len(set(angles)) == 2:
+        if set(angles) <= set(rot):
+            return angles, True
+        if set(angles) == set(_PLANE) and set(_PLANE) <= set(task):
+            return angles, False
+    raise InputError(f"gallery machine {name!r} (task coordinates {task}): a sweep over heights z needs z and "
+                     f"a grid of two of rx, ry, rz, or of x and y, among them; got angles = {angles!r}")
 
 
 def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evaluator:
     """The sweep evaluator of gallery machine ``name``.
 
     Args:
-        angles: the task coordinates the sweep's β and γ axes stand for (default: the machine's
-            first two rotational task coordinates).
+        angles: the two task coordinates of the sweep's grid: two of rx, ry, rz (they stand for
+            the dataset's β and γ, in deg) or x and y (the dataset's ``x`` and ``y``, offsets
+            from the home pose in m). Default: the machine's first two rotational task
+            coordinates, or x and y if it has fewer than two.
 
     Raises:
-        InputError: unknown machine, or one without z and two rotational task coordinates.
+        InputError: unknown machine, or a grid its task coordinates do not have.
     """
     from .. import gallery
     module = gallery.machine(name)
-    angles = _angles(name, gallery.build(name), angles)
+    angles, rotational = _grid(name, gallery.build(name), angles)
 
     def evaluate(design, z, beta, gamma, wrench):
         values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
@@ -63,7 +74,8 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
         ct, cr = np.full(len(z), np.nan), np.full(len(z), np.nan)
         for i, zi in enumerate(z):
             centre = dict(home, z=float(zi))
-            qs, where = assemble_grid(mech, centre, angles, beta, gamma)
+            a, b = (beta, gamma) if rotational else (home[angles[0]] + beta, home[angles[1]] + gamma)
+            qs, where = assemble_grid(mech, centre, angles, a, b)
             if not len(qs):
                 continue
             K = mech.stiffness(qs, on_invalid="nan")
@@ -87,4 +99,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
     def digest(design) -> str:
         return hashlib.sha256(repr(sorted(fields(design).items())).encode()).hexdigest()[:12]
 
-    return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)
+    if rotational:
+        return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)
+    return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} offsets from home)", evaluate, fields, digest,
+                     axes=angles, axis_unit="m", positive_heights=False)

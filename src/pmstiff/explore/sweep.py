@@ -8,11 +8,14 @@ reduces per design in a fixed order, so the result is bit-identical whatever
 the scheduler (:mod:`.cluster`).
 
 Plugging in another machine: give :func:`sweep` an ``Evaluator`` whose
-``evaluate(design, z, beta, gamma, wrench)`` returns ``(kappa, cause, ct, cr)``
-on the grid ``(nz, nb, ng)`` — κ (J⁻¹, NaN where not valid), cause (int8: 0
-valid, 1 unreachable, 2 singular) and the largest eigenvalue of the
-translational (m/N) and rotational (rad/(N·m)) compliance blocks per height
-``(nz,)`` — and whose ``fields(design)`` gives the design's scalar fields.
+``evaluate(design, z, a, b, wrench)`` returns ``(kappa, cause, ct, cr)`` on the
+grid ``(nz, na, nb)`` — κ (J⁻¹, NaN where not valid), cause (int8: 0 valid, 1
+unreachable, 2 singular) and the largest eigenvalue of the translational (m/N)
+and rotational (rad/(N·m)) compliance blocks per height ``(nz,)`` — and whose
+``fields(design)`` gives the design's scalar fields. The grid axes a and b are
+two orientation angles (rad; ``axes = ("beta", "gamma")``, the default) or two
+horizontal offsets (m, ``axis_unit = "m"``, e.g. x and y of a translational
+machine), symmetric about 0.
 """
 
 from __future__ import annotations
@@ -42,12 +45,20 @@ class Evaluator:
             ``(kappa (nz, nb, ng), cause (nz, nb, ng) int8, ct (nz,), cr (nz,))``; SI.
         fields: ``design`` → dict of scalar fields (numbers or strings) for coordinates.
         digest: ``design`` → a short string naming the design.
+        axes: the names of the two grid axes (the dataset's dimensions after z).
+        axis_unit: ``"deg"`` (angles: :func:`sweep`'s ``step_deg``/``limit_deg``, passed
+            to ``evaluate`` in rad) or ``"m"`` (lengths: ``step_m``/``limit_m``).
+        positive_heights: heights must be above 0 (False for a machine whose platform
+            hangs below its base frame's origin, such as the Delta).
     """
 
     machine: str
     evaluate: Callable[..., tuple]
     fields: Callable[[Any], dict]
     digest: Callable[[Any], str]
+    axes: tuple[str, str] = ("beta", "gamma")
+    axis_unit: str = "deg"
+    positive_heights: bool = True
 
 
 def _upr_pru_evaluate(design, z, beta, gamma, wrench):
@@ -99,22 +110,41 @@ def plan(n_designs: int, n_z: int, n_orient: int, task_poses: int = TASK_POSES) 
     return [(i, slice(s, min(n_z, s + per))) for i in range(n_designs) for s in range(0, n_z, per)]
 
 
-def _axes(heights, step_deg, limit_deg):
-    from ..machines.upr_pru.workspace import grid_axis_deg
+def _heights(heights, positive: bool) -> np.ndarray:
     try:
         z = np.atleast_1d(np.asarray(heights, dtype=float))
     except (TypeError, ValueError):
         raise InputError(f"heights = {heights!r}: expected heights in m") from None
-    if z.ndim != 1 or z.size == 0 or not (np.isfinite(z) & (z > 0)).all():
-        raise InputError(f"heights = {heights!r}: expected a non-empty 1-D array of positive heights (m)")
-    ang = grid_axis_deg(step_deg, limit_deg)
-    return z, ang
+    if z.ndim != 1 or z.size == 0 or not (np.isfinite(z) & ((z > 0) | (not positive))).all():
+        kind = "positive heights" if positive else "finite heights"
+        raise InputError(f"heights = {heights!r}: expected a non-empty 1-D array of {kind} (m)")
+    return z
+
+
+def _grid_axis(ev: Evaluator, step_deg, limit_deg, step_m, limit_m) -> tuple[int, Callable[[], np.ndarray]]:
+    """(points per axis, a function giving the axis in the evaluator's unit); nothing allocated yet."""
+    if ev.axis_unit not in ("deg", "m"):
+        raise InputError(f"Evaluator {ev.machine!r}: axis_unit = {ev.axis_unit!r}: expected 'deg' or 'm'")
+    if ev.axis_unit == "deg":
+        from ..machines.upr_pru.workspace import grid_axis_deg, grid_size
+        return grid_size(step_deg, limit_deg), lambda: grid_axis_deg(step_deg, limit_deg)
+    if step_m is None or limit_m is None:
+        raise InputError(f"{ev.machine}: its grid axes {ev.axes[0]}, {ev.axes[1]} are "
+                         "lengths: expected step_m and limit_m (m)")
+    for name, v in (("step_m", step_m), ("limit_m", limit_m)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+            raise InputError(f"{name} = {v!r}: expected a positive length in m")
+    n = int(math.floor(limit_m / step_m + 1e-9))
+    return 2 * n + 1, lambda: np.round(np.arange(-n, n + 1) * float(step_m), 12)
 
 
 def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40.0,
           scheduler=None, progress: bool = False, evaluator: Evaluator | None = None,
-          task_poses: int = TASK_POSES):
+          task_poses: int = TASK_POSES, step_m: float | None = None, limit_m: float | None = None):
     """κ of every design over heights × β × γ ∈ [−limit, limit]² (paper Section 4).
+
+    Or over heights × the evaluator's two grid axes (``Evaluator.axes``): the same
+    for lengths, with ``step_m``/``limit_m``.
 
     Args:
         designs: a sequence of designs (``Design``), or one.
@@ -126,6 +156,7 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         progress: a tqdm bar over the tasks.
         evaluator: the machine's evaluator; default from the designs' type.
         task_poses: poses per task (the unit of distribution).
+        step_m, limit_m: grid step and half-range (m) of an evaluator whose axes are lengths.
 
     Returns:
         ``xarray.Dataset`` with ``kappa`` (design, z, beta, gamma) in J⁻¹, NaN where
@@ -134,7 +165,8 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         ``compliance_t_max`` (m/N) and ``compliance_r_max`` (rad/(N·m)), the largest
         eigenvalues of C_M's translational and rotational blocks over the poses,
         ``reachable_fraction`` and ``valid_fraction``; the design fields and
-        ``digest`` as coordinates on ``design``. β and γ in deg, z in m.
+        ``digest`` as coordinates on ``design``. β and γ in deg, z in m (the grid
+        dimensions are named after ``Evaluator.axes``, in its ``axis_unit``).
 
     Raises:
         InputError: bad designs, heights, grid, wrench or scheduler, or a sweep above
@@ -154,14 +186,16 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
     if w.shape != (6,) or not np.any(w):
         raise InputError(f"wrench {w.tolist()}: expected one non-zero load of 6 numbers")
     check_scheduler(scheduler)
-    z, ang = _axes(heights, step_deg, limit_deg)
-    shape = (len(designs), z.size, ang.size, ang.size)
+    z = _heights(heights, ev.positive_heights)
+    n_axis, make_axis = _grid_axis(ev, step_deg, limit_deg, step_m, limit_m)
+    shape = (len(designs), z.size, n_axis, n_axis)
     total = math.prod(shape)
     if total > MAX_SWEEP_POSES:
-        raise InputError(f"sweep of {len(designs)} designs × {z.size} heights × {ang.size} × {ang.size} "
-                         f"orientations = {float(total):.3g} poses: expected at most {MAX_SWEEP_POSES:.3g} "
+        raise InputError(f"sweep of {len(designs)} designs × {z.size} heights × {n_axis} × {n_axis} "
+                         f"grid points = {float(total):.3g} poses: expected at most {MAX_SWEEP_POSES:.3g} "
                          "(fewer designs or heights, or a coarser step)")
-    rad = np.radians(ang)
+    ang = make_axis()
+    rad = np.radians(ang) if ev.axis_unit == "deg" else ang
     kappa = np.empty(shape)
     cause = np.empty(shape, np.int8)
     ct = np.empty(shape[:2])
@@ -171,7 +205,9 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
     for t, (k, c, t_max, r_max) in run(_task, args, scheduler, progress, desc="sweep"):
         i, zs = tasks[t]
         kappa[i, zs], cause[i, zs], ct[i, zs], cr[i, zs] = k, c, t_max, r_max
-    return _dataset(ev, designs, z, ang, w, step_deg, limit_deg, kappa, cause, ct, cr)
+    grid = {"step_deg": float(step_deg), "limit_deg": float(limit_deg)} if ev.axis_unit == "deg" else \
+        {"step_m": float(step_m), "limit_m": float(limit_m)}
+    return _dataset(ev, designs, z, ang, w, grid, kappa, cause, ct, cr)
 
 
 def _reduce(kappa: np.ndarray, cause: np.ndarray, ct: np.ndarray, cr: np.ndarray) -> dict:
@@ -203,17 +239,18 @@ def _reduce(kappa: np.ndarray, cause: np.ndarray, ct: np.ndarray, cr: np.ndarray
     return out
 
 
-def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, step_deg, limit_deg, kappa, cause, ct, cr):
+def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, grid: dict, kappa, cause, ct, cr):
     try:
         import xarray as xr
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("sweeps need xarray: pip install 'pmstiff[explore]'") from exc
     from .. import __version__
     from ..core.conditioning import SINGULAR_CONDITION
-    dims = ("design", "z", "beta", "gamma")
+    a, b = ev.axes
+    dims = ("design", "z", a, b)
     fields = [ev.fields(d) for d in designs]
     coords: dict = {"design": np.arange(len(designs)), "z": ("z", z, {"units": "m"}),
-                    "beta": ("beta", ang, {"units": "deg"}), "gamma": ("gamma", ang, {"units": "deg"}),
+                    a: (a, ang, {"units": ev.axis_unit}), b: (b, ang, {"units": ev.axis_unit}),
                     "digest": ("design", [ev.digest(d) for d in designs])}
     for key in fields[0]:
         vals = [f.get(key) for f in fields]
@@ -231,6 +268,5 @@ def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, step_deg, limit_deg, k
             "compliance_r_max_z": (("design", "z"), cr, {"units": "rad/(N m)"})}
     data.update({k: ("design", v, {"units": units[k]}) for k, v in red.items()})
     return xr.Dataset(data, coords=coords, attrs={
-        "machine": ev.machine, "wrench_N_Nm": w.tolist(), "step_deg": float(step_deg),
-        "limit_deg": float(limit_deg), "singular_condition": SINGULAR_CONDITION,
+        "machine": ev.machine, "wrench_N_Nm": w.tolist(), **grid, "singular_condition": SINGULAR_CONDITION,
         "pmstiff_version": __version__})

@@ -81,7 +81,7 @@ def _flat_general(start, stop, z, beta, gamma, w, wmax, prm, kappa, D, status, w
 @njit(cache=True, error_model="numpy", fastmath=_FM)
 def _exact(z, cb, sb, cg, sg, prm, K, Kb, limit):
     """The status of a pose whose trace bounds straddle ``limit`` (status 3): 0 or 2."""
-    _, c, _ = pose(z, cb, sb, cg, sg, prm, limit)
+    _, c = assemble(z, cb, sb, cg, sg, prm)
     return exact_status(c, K, Kb, limit)
 
 

@@ -1,5 +1,5 @@
-"""Viewer: beam deflection maths against closed forms, the meshcat scene, server hygiene
-(loopback only, nothing left running) and headless-Chromium stills."""
+"""Viewer: the meshcat scene and server hygiene (loopback only, nothing left running); the beam
+maths are in tests/test_beam_shape.py, the Chromium stills in tests/test_stills.py."""
 
 from __future__ import annotations
 
@@ -19,72 +19,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from scipy.linalg import expm
 
 from pmstiff import Design, InputError
 from pmstiff.errors import PmStiffError
-from pmstiff.machines.upr_pru.beam_shape import cantilever, limb_wrenches, wrench_at
+from pmstiff.machines.upr_pru.beam_shape import limb_wrenches, wrench_at
 from pmstiff.machines.upr_pru.compliance import beam_compliance
-from pmstiff.data import paper_tables
 from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
-from tests.conftest import require_binary
-
-CASE3 = paper_tables()["table2_cases"][2]
-POSE3 = (CASE3["z"] / 1e3, CASE3["beta"], CASE3["gamma"])
-HINT = "install it: apt-get install -y --no-install-recommends chromium"
-
-
-# -- beam maths ----------------------------------------------------------------------------
-def test_cantilever_tip_force_closed_form(design):
-    L, P = 0.67, 250.0
-    EI, kGA = design.E * design.inertia, design.G * design.k_shear * design.area
-    bd = cantilever(design, [0, 0, 0], [0, 0, L], [P, 0, 0], [0, 0, 0], n=31)
-    x = bd.x * L
-    assert bd.u[-1, 0] == pytest.approx(P * L**3 / (3 * EI) + P * L / kGA, rel=1e-12)
-    assert bd.theta[-1, 1] == pytest.approx(P * L**2 / (2 * EI), rel=1e-12)        # end slope
-    np.testing.assert_allclose(bd.u[:, 0], P * (L * x**2 / 2 - x**3 / 6) / EI + P * x / kGA,
-                               rtol=1e-12, atol=1e-18)
-    np.testing.assert_allclose(bd.u[:, 1:], 0.0, atol=1e-20)
-    assert bd.u[-1, 0] == pytest.approx(3.902e-4, rel=1e-3)  # by hand: 389.0 µm bending + 1.2 µm shear
-    np.testing.assert_allclose(bd.points[[0, -1]], [[0, 0, 0], [0, 0, L]], atol=1e-15)
-
-
-def test_cantilever_tip_moment_axial_and_torsion(design):
-    L, Mo, N, T = 0.5, 40.0, 1e4, 30.0
-    EI, EA, GJ = design.E * design.inertia, design.E * design.area, design.G * design.polar_inertia
-    bd = cantilever(design, [0.1, 0.2, 0.0], [0.1, 0.2 + L, 0.0], [0, N, 0], [Mo, T, 0])
-    # A moment about +x turns the +y beam's tip towards +z: u = M×s·L²/2EI, θ = M·L/EI.
-    np.testing.assert_allclose(bd.u[-1], [0.0, N * L / EA, Mo * L**2 / (2 * EI)], rtol=1e-12)
-    np.testing.assert_allclose(bd.theta[-1], [Mo * L / EI, T * L / GJ, 0.0], rtol=1e-12)
-
-
-def test_cantilever_agrees_with_strain_energy_compliance(design):
-    """Tip displacement and rotation = C_beam·w (compliance.py, the Hessian of the energy)."""
-    rng = np.random.default_rng(7)
-    for _ in range(5):
-        B = rng.normal(size=3)
-        A, o, w = B + 0.5 * rng.normal(size=3), B + rng.normal(size=3), 200 * rng.normal(size=6)
-        twist = beam_compliance(design, A, B, o) @ w                   # at o, base axes
-        f, m = wrench_at(w, o, A)
-        bd = cantilever(design, B, A, f, m)
-        np.testing.assert_allclose(bd.u[-1], twist[:3] + np.cross(twist[3:], A - o), rtol=1e-10)
-        np.testing.assert_allclose(bd.theta[-1], twist[3:], rtol=1e-10)
-
-
-def test_limb_shares_sum_to_the_external_wrench(design):
-    D = deformation(design, *POSE3, CASE3["wrench"])
-    s = evaluate(design, *POSE3)
-    shares = limb_wrenches(s.W_L, s.C_L, D)
-    np.testing.assert_allclose(shares.sum(0), CASE3["wrench"], rtol=1e-9, atol=1e-9)   # K_M·D_M = W_M
-    assert np.abs(shares).max() > 100.0            # overconstrained: limbs carry more than W_M
-
-
-def test_cantilever_rejects_bad_input(design):
-    with pytest.raises(InputError, match="coincide"):
-        cantilever(design, [0, 0, 1], [0, 0, 1], [1, 0, 0], [0, 0, 0])
-    with pytest.raises(InputError, match="n = 1"):
-        cantilever(design, [0, 0, 0], [0, 0, 1], [1, 0, 0], [0, 0, 0], n=1)
+from tests.viewer_common import CASE3, POSE3, _expected_platform_joints
 
 
 # -- scene --------------------------------------------------------------------------------
@@ -175,14 +117,6 @@ def _vertices(obj: dict) -> np.ndarray:
     pos = obj["geometries"][0]["data"]["attributes"]["position"]
     raw = pos["array"].data if hasattr(pos["array"], "data") else pos["array"]
     return np.frombuffer(raw, dtype=np.float32).reshape(-1, pos["itemSize"]).astype(float)
-
-
-def _expected_platform_joints(manip, pose, wrench, scale):
-    """A_i + scale·(δ + δθ × (A_i − o)): the platform joints moved with the platform, from D_M."""
-    A, _, o = manip.link_endpoints(*pose)
-    D = deformation(manip, *pose, wrench)
-    return A + scale * (D[:3] + np.cross(D[3:], A - o)), scale * np.linalg.norm(
-        D[:3] + np.cross(D[3:], A - o), axis=-1)
 
 
 POSES_LOADS = [(POSE3, CASE3["wrench"]),
@@ -384,91 +318,3 @@ def test_cli_view_live_stops_cleanly_on_ctrl_c():
             proc.wait()
     assert proc.returncode == 0 and b"rc 0" in out
     assert not Path(f"/proc/{servers[0]}").exists()
-
-
-# -- stills (headless Chromium) -----------------------------------------------------------
-@pytest.fixture(scope="module")
-def renders(manip, tmp_path_factory):
-    import meshcat
-    from PIL import Image
-    from pmstiff import viewer
-    require_binary("chromium", HINT)
-    tmp = tmp_path_factory.mktemp("stills")
-    server = viewer.Server()
-    try:
-        vis = meshcat.Visualizer(zmq_url=server.zmq_url)
-        (tmp / "empty.html").write_text(vis.static_html())
-        vis.window.zmq_socket.close(linger=0)
-    finally:
-        server.close()
-    viewer.render_png(tmp / "empty.html", tmp / "empty.png")
-    with viewer.show(manip, POSE3, CASE3["wrench"], 2000.0) as v:
-        v.save(tmp / "s2000.html", controls=False)
-        camera, shape = v.info["camera"], v.info["shape"]
-    viewer.render_png(tmp / "s2000.html", tmp / "s2000.png")
-    viewer.still(manip, POSE3, CASE3["wrench"], 0.0, tmp / "s0.png")
-    img = {k: np.asarray(Image.open(tmp / f"{k}.png").convert("RGB"), dtype=int)
-           for k in ("empty", "s0", "s2000")}
-    return img, camera, shape
-
-
-def test_still_is_a_picture_of_the_scene(renders):
-    img, _, _ = renders
-    for key in ("s0", "s2000"):
-        assert img[key].shape == (600, 800, 3)
-        assert len(np.unique(img[key].reshape(-1, 3), axis=0)) > 200      # not one colour
-        changed = (np.abs(img[key] - img["empty"]).sum(-1) > 30).mean()
-        assert changed > 0.05, f"{key}: only {changed:.1%} of the pixels differ from the empty scene"
-
-
-def test_scale_moves_the_platform_in_the_picture(renders, manip):
-    img, camera, _ = renders
-    from pmstiff import viewer
-    A, _, o = manip.link_endpoints(*POSE3)
-    px = viewer.project(camera, np.vstack([A, o]))                    # the platform's corners
-    c0, r0 = np.floor(px.min(0)).astype(int)
-    c1, r1 = np.ceil(px.max(0)).astype(int)
-    assert 0 <= c0 < c1 <= 800 and 0 <= r0 < r1 <= 600 and (c1 - c0) * (r1 - r0) > 2000
-    diff = np.abs(img["s2000"] - img["s0"]).sum(-1) > 30
-    inside = diff[r0:r1, c0:c1].mean()
-    assert inside > 0.15, f"only {inside:.1%} of the platform region changed with the scale"
-    assert diff[520:, 680:].mean() == 0.0                             # background corner: same camera
-
-
-def test_still_shows_limbs_meeting_the_deformed_platform(renders, manip):
-    """In Chromium's picture, each limb's drawn end (= its platform joint on the deformed
-    platform) is covered by the red beam or the orange joint, where the scale moved it."""
-    from pmstiff import viewer
-    img, camera, shape = renders
-    target, magnified = _expected_platform_joints(manip, POSE3, CASE3["wrench"], 2000.0)
-    np.testing.assert_allclose(shape.centre_lines[:, -1], target, rtol=0, atol=1e-6 * magnified.min())
-    A, _, _ = manip.link_endpoints(*POSE3)
-    px = np.round(viewer.project(camera, target)).astype(int)
-    moved = np.linalg.norm(viewer.project(camera, A) - viewer.project(camera, target), axis=-1)
-    assert moved.min() > 5                                               # visibly moved, in pixels
-    for c, r in px:
-        patch = img["s2000"][r - 1:r + 2, c - 1:c + 2].reshape(-1, 3)
-        warm = (patch[:, 0] > patch[:, 1] + 20) & (patch[:, 0] > patch[:, 2] + 20)     # background: grey-blue
-        assert warm.mean() > 0.5, (c, r, patch)
-        empty = img["empty"][r - 1:r + 2, c - 1:c + 2].reshape(-1, 3)
-        assert not ((empty[:, 0] > empty[:, 1] + 20) & (empty[:, 0] > empty[:, 2] + 20)).any()
-
-
-def test_report_section_embeds_the_still(manip, tmp_path, renders):
-    from PIL import Image
-    from pmstiff import viewer
-    sec = viewer.report_section(manip, tmp_path)
-    assert sec.files == [tmp_path.resolve() / "viewer_case3.png"]
-    assert Image.open(sec.files[0]).size == (800, 600)
-    assert "![deformed pose, case 3](viewer_case3.png)" in sec.lines
-    assert "z = 600 mm, β = 30°, γ = 30°" in sec.lines[0]
-
-
-def test_report_section_without_chromium(manip, tmp_path, monkeypatch):
-    from pmstiff import viewer
-    monkeypatch.setenv("PATH", str(tmp_path))                          # no browser on PATH
-    monkeypatch.delenv("PMSTIFF_CHROMIUM", raising=False)
-    sec = viewer.report_section(manip, tmp_path)
-    assert sec.files == [] and "apt-get install" in sec.lines[0] and not list(tmp_path.glob("*.png"))
-    with pytest.raises(viewer.BrowserNotFoundError, match="chromium"):
-        viewer.still(manip, POSE3, CASE3["wrench"], png_path=tmp_path / "x.png")

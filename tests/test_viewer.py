@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import base64
-import contextlib
 import os
 import re
 import selectors
@@ -26,7 +25,8 @@ from pmstiff.machines.upr_pru.beam_shape import limb_wrenches, wrench_at
 from pmstiff.machines.upr_pru.compliance import beam_compliance
 from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
-from tests.viewer_common import CASE3, POSE3, _expected_platform_joints
+from tests.viewer_common import (CASE3, POSE3, _children_running_meshcat, _expected_platform_joints,
+                                 _page_commands, _ppid, _vertices)
 
 
 # -- scene --------------------------------------------------------------------------------
@@ -34,25 +34,6 @@ from tests.viewer_common import CASE3, POSE3, _expected_platform_joints
 def manip():
     from pmstiff.machines.upr_pru.model import Manipulator
     return Manipulator()
-
-
-def _ppid(pid: str) -> int | None:
-    """Parent of a live (not zombie) process, None if gone."""
-    try:
-        state, ppid = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[:2]
-    except (OSError, ValueError):
-        return None
-    return None if state == "Z" else int(ppid)
-
-
-def _children_running_meshcat() -> list[int]:
-    """Our child processes whose command line mentions meshcat (the servers)."""
-    out = []
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        with contextlib.suppress(OSError):
-            if _ppid(pid) == os.getpid() and b"meshcat" in Path(f"/proc/{pid}/cmdline").read_bytes():
-                out.append(int(pid))
-    return out
 
 
 def _listening(pid: int) -> set[tuple[str, int]]:
@@ -104,19 +85,6 @@ def test_live_server_listens_on_loopback_only_and_stops(manip):
     assert _children_running_meshcat() == []
     with pytest.raises(OSError):
         socket.create_connection(("127.0.0.1", web), timeout=2).close()
-
-
-def _page_commands(path) -> list[dict]:
-    """The meshcat commands packed into a saved page (what the browser replays)."""
-    import umsgpack
-    blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", Path(path).read_text())
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
-
-
-def _vertices(obj: dict) -> np.ndarray:
-    pos = obj["geometries"][0]["data"]["attributes"]["position"]
-    raw = pos["array"].data if hasattr(pos["array"], "data") else pos["array"]
-    return np.frombuffer(raw, dtype=np.float32).reshape(-1, pos["itemSize"]).astype(float)
 
 
 POSES_LOADS = [(POSE3, CASE3["wrench"]),

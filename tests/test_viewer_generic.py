@@ -13,7 +13,7 @@ from pmstiff import InputError, cli
 from pmstiff.core.deformed import deformed_mechanism
 from pmstiff.core.elastic import Material, make_section, member_compliance, member_field, section_frame
 from tests.conftest import require_binary
-from tests.test_viewer import HINT, _children_running_meshcat, _page_commands, _vertices
+from tests.viewer_common import HINT, _children_running_meshcat, _page_commands, _vertices
 
 # Poses away from home (task coordinates, SI) and loads with every component.
 CASES = {

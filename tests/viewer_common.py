@@ -1,6 +1,13 @@
-"""Shared by the viewer tests: the paper's case 3 and the platform joints moved by D_M."""
+"""Shared by the viewer tests: the paper's case 3, the platform joints moved by D_M, the meshcat
+processes a test left behind, and the commands packed into a saved page."""
 
 from __future__ import annotations
+
+import base64
+import contextlib
+import os
+import re
+from pathlib import Path
 
 import numpy as np
 
@@ -18,3 +25,35 @@ def _expected_platform_joints(manip, pose, wrench, scale):
     D = deformation(manip, *pose, wrench)
     return A + scale * (D[:3] + np.cross(D[3:], A - o)), scale * np.linalg.norm(
         D[:3] + np.cross(D[3:], A - o), axis=-1)
+
+
+def _ppid(pid: str) -> int | None:
+    """Parent of a live (not zombie) process, None if gone."""
+    try:
+        state, ppid = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[:2]
+    except (OSError, ValueError):
+        return None
+    return None if state == "Z" else int(ppid)
+
+
+def _children_running_meshcat() -> list[int]:
+    """Our child processes whose command line mentions meshcat (the servers)."""
+    out = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        with contextlib.suppress(OSError):
+            if _ppid(pid) == os.getpid() and b"meshcat" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                out.append(int(pid))
+    return out
+
+
+def _page_commands(path) -> list[dict]:
+    """The meshcat commands packed into a saved page (what the browser replays)."""
+    import umsgpack
+    blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", Path(path).read_text())
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def _vertices(obj: dict) -> np.ndarray:
+    pos = obj["geometries"][0]["data"]["attributes"]["position"]
+    raw = pos["array"].data if hasattr(pos["array"], "data") else pos["array"]
+    return np.frombuffer(raw, dtype=np.float32).reshape(-1, pos["itemSize"]).astype(float)

@@ -19,6 +19,10 @@ __all__ = [
 ]
 
 
+#: Subpackages and modules reachable as attributes, imported on first access.
+_SUBMODULES = ("core", "machines", "gallery", "fea", "validate", "viewer", "explore", "report", "data")
+
+
 def __getattr__(name: str):
     if name in ("Manipulator", "load"):
         from .machines.upr_pru import model
@@ -26,4 +30,7 @@ def __getattr__(name: str):
     if name == "Mechanism":
         from .core.mechanism import Mechanism
         return Mechanism
+    if name in _SUBMODULES:                     # pmstiff.fea.deformation(...) without an import line
+        import importlib
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

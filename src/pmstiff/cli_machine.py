@@ -7,6 +7,8 @@ call when they get ``--machine FILE.yaml`` (see :func:`add_machine_argument`).
 
 from __future__ import annotations
 
+import contextlib
+
 import shutil
 from pathlib import Path
 
@@ -153,6 +155,17 @@ def _only_machine_options(args) -> None:
                          f"{args.machine} (its pose is --task, in mm and deg)")
 
 
+@contextlib.contextmanager
+def task_named(task: str | None):
+    """Name a singular pose by its ``--task`` (mm, deg) in the error raised inside."""
+    from .errors import SingularPoseError
+    try:
+        yield
+    except SingularPoseError as exc:
+        where = f"--task {task} (mm, deg)" if task else "the home pose"
+        raise SingularPoseError(f"{where} is a singular pose: {exc}") from None
+
+
 def cmd_deform(args) -> int:
     """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
     _only_machine_options(args)
@@ -166,7 +179,8 @@ def cmd_deform(args) -> int:
                          + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
     q = assemble_task(mech, args.task)
-    K = mech.stiffness(q)
+    with task_named(args.task):
+        K = mech.stiffness(q)
     D = np.linalg.solve(K, w)
     C = np.linalg.inv(K)
     to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])

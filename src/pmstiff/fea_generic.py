@@ -326,7 +326,8 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
     Raises:
         ImportError: openseespy is missing (with the install hint). DesignError: the
         description cannot be modelled (see :func:`pmstiff.fea_layout.layout`).
-        SingularPoseError: the FE model cannot be solved. InputError: bad q, wrench or options.
+        SingularPoseError: a singular pose (the mechanism with its actuators locked still moves),
+            or an FE model that cannot be solved. InputError: bad q, wrench or options.
     """
     from .core.screws import check_wrench
     spec = spec_of(mechanism)
@@ -340,5 +341,17 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
     wb = np.broadcast_to(w, shape + (6,))
     out = np.empty(shape + (6,))
     for k in np.ndindex(*shape):
+        _refuse_singular(mechanism, qb[k], k if shape else None)
         out[k] = deformation_spec(spec, qb[k], wb[k], elements, penalty, soft)
     return out
+
+
+def _refuse_singular(mechanism, q, index) -> None:
+    """SingularPoseError where the mechanism with its actuators locked still moves: its FE model
+    would stand only on the joint penalty springs and return their deflection, not the machine's."""
+    if mechanism.mobility(q).locked > 0:
+        where = "this configuration"
+        if index is not None:
+            where = f"configuration {index[0] if len(index) == 1 else index} of the batch"
+        raise SingularPoseError(f"{mechanism.name}: {where}: the locked mechanism keeps a mobility (a singular "
+                                "pose); its FE model would measure only the joint penalty springs")

@@ -221,7 +221,7 @@ def add_arguments(p) -> None:
 def cmd_view(args) -> int:
     """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
     from .cli_args import parse_wrench
-    from .cli_machine import assemble_task
+    from .cli_machine import assemble_task, task_named
     for opt in ("z", "beta", "gamma", "trajectory", "design"):
         if getattr(args, opt, None) is not None:
             raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
@@ -231,4 +231,6 @@ def cmd_view(args) -> int:
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     from .viewer import serve_or_report
-    return serve_or_report(show(mech, q, parse_wrench(args.wrench), args.scale, args.html), args.html)
+    with task_named(args.task):
+        viewer = show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
+    return serve_or_report(viewer, args.html)

@@ -158,14 +158,14 @@ class StiffnessModel:
         bad = red.rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, K[i], red.rigid[i])
+            self._raise_singular(qs[i], i, len(qs), K[i], red.rigid[i])
         return red, K, bad, comp
 
-    def _raise_singular(self, q, i: int, K, rigid: bool) -> None:
-        name = self.mech.name
+    def _raise_singular(self, q, i: int, n: int, K, rigid: bool) -> None:
+        name = f"{self.mech.name}: configuration {i} of the batch" if n > 1 else self.mech.name
         if rigid:
             raise SingularPoseError(
-                f"{name}: configuration {i} of the batch: the platform is rigid in some direction (no member, "
+                f"{name}: the platform is rigid in some direction (no member, "
                 "compliant joint or compliant actuator deforms when it moves that way), so K_M is infinite; "
                 "expected elastic data on every limb (docs/format.md section 3)")
         if self.mech.mobility(q).locked > 0:
@@ -174,7 +174,7 @@ class StiffnessModel:
         else:
             why = (f"K_M is singular: balanced condition number {float(balanced_condition(K)):.3g} > "
                    f"{SINGULAR_CONDITION:g}")
-        raise SingularPoseError(f"{name}: configuration {i} of the batch: {why}")
+        raise SingularPoseError(f"{name}: {why}")
 
     @functools.cached_property
     def limbs(self):
@@ -216,7 +216,7 @@ class StiffnessModel:
                 C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, K[i], False)
+            self._raise_singular(qs[i], i, len(qs), K[i], False)
         K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
         if C is not None:
             C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)

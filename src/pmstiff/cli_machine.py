@@ -186,6 +186,8 @@ def cmd_deform(args) -> int:
     to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
     K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
     kappa = 1.0 / float(w @ D)
+    from .core.conditioning import balanced_condition
+    condition = float(balanced_condition(K))
     pose = task_in_cli_units(mech.task_values(q))
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
         raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
@@ -193,7 +195,8 @@ def cmd_deform(args) -> int:
         print(json.dumps({"machine": mech.name, "pose": {f"{k}_{_unit(k)}": v for k, v in pose.items()},
                           "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
                           "deformation": {"translation_mm": D_cli[:3].tolist(), "rotation_rad": D_cli[3:].tolist()},
-                          "kappa_per_J": kappa, "K_M": K_cli.tolist(), "C_M": C_cli.tolist(),
+                          "kappa_per_J": kappa, "condition_K_M": condition, "K_M": K_cli.tolist(),
+                          "C_M": C_cli.tolist(),
                           "units": {"K_M": "N/mm | N/rad (rows 1-3), N·m/mm | N·m/rad (rows 4-6)",
                                     "C_M": "mm/N | mm/(N·m) (rows 1-3), rad/N | rad/(N·m) (rows 4-6)"}},
                          indent=2, allow_nan=False))
@@ -203,7 +206,7 @@ def cmd_deform(args) -> int:
     print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
     print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]))
     print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:]))
-    print(f"kappa = {kappa:.6g} J^-1")
+    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
     for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
                            ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):
         print(f"{name} (blocks: {units}):")

@@ -164,7 +164,7 @@ def test_kernel_marks_collapsed_upr_strokes_as_the_assembly_does():
 
 
 @pytest.mark.skipif(__import__("platform").machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
-@pytest.mark.parametrize("name", ["_flat_kappa", "_grid_kappa"])
+@pytest.mark.parametrize("name", ["_flat_kappa", "_grid_kappa", "_grid_compliance"])
 def test_the_pose_loops_vectorise(name):
     """The κ loops compile to packed (SIMD) square roots: a call or a branch that LLVM cannot
     vectorise, such as Python's max() in the per-pose code, halves their speed. A fresh,
@@ -182,8 +182,9 @@ def test_the_pose_loops_vectorise(name):
         ref, ref_st = batch.kappa(d, 0.6, b, b[::-1], w * 100.0)
     else:
         k, st = np.empty((1, 1, n)), np.empty((1, 1, n), np.int8)
-        fn(0, 0, np.array([0.6]), np.cos(b[:1]), np.sin(b[:1]), np.cos(b), np.sin(b), w, 100.0, prm, k, st,
-           SINGULAR_CONDITION)
+        grid = (0, 0, np.array([0.6]), np.cos(b[:1]), np.sin(b[:1]), np.cos(b), np.sin(b), w, 100.0, prm, k, st)
+        extra = (np.empty((1, 1, n)), np.empty((1, 1, n))) if name == "_grid_compliance" else ()
+        fn(*grid, *extra, SINGULAR_CONDITION)
         ref, ref_st = batch.kappa(d, 0.6, b[0], b, w * 100.0)
     ok = ref_st == 0
     assert ok.sum() > n // 2 and np.allclose(k.ravel()[ok], ref[ok], rtol=1e-12, atol=0)

@@ -21,6 +21,7 @@ machine), symmetric about 0.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -132,7 +133,7 @@ def _grid_axis(ev: Evaluator, step_deg, limit_deg, step_m, limit_m) -> tuple[int
         raise InputError(f"{ev.machine}: its grid axes {ev.axes[0]}, {ev.axes[1]} are "
                          "lengths: expected step_m and limit_m (m)")
     for name, v in (("step_m", step_m), ("limit_m", limit_m)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (math.isfinite(v) and v > 0):
             raise InputError(f"{name} = {v!r}: expected a positive length in m")
     n = int(math.floor(limit_m / step_m + 1e-9))
     return 2 * n + 1, lambda: np.round(np.arange(-n, n + 1) * float(step_m), 12)

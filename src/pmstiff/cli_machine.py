@@ -8,7 +8,6 @@ call when they get ``--machine FILE.yaml`` (see :func:`add_machine_argument`).
 from __future__ import annotations
 
 import contextlib
-
 import shutil
 from pathlib import Path
 

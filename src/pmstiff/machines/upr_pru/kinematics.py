@@ -120,7 +120,7 @@ def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarra
                 kind = kind[:57] + "..."
             raise InputError(f"pose {name} = {kind}: expected real numbers "
                              f"({'m' if name == 'z' else 'rad'})")
-        arrays.append(a.astype(float, copy=False))
+        arrays.append(a.astype(float))                   # a copy: results keep their own poses
     try:
         z, beta, gamma = np.broadcast_arrays(*arrays)
     except ValueError:

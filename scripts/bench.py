@@ -52,7 +52,7 @@ def best_rates(group: list["Case"]) -> list[float]:
     return [c.n / t for c, t in zip(group, best)]
 
 
-def steal_share() -> list[int] | None:
+def cpu_ticks() -> list[int] | None:
     """The CPU time counters of /proc/stat (user … steal, in ticks), or None off Linux; two
     readings give the share the hypervisor took in between (a VM's cores are not all ours)."""
     try:
@@ -157,9 +157,9 @@ def main() -> None:
     for case in cases(design, w):
         groups.setdefault(case.group or case.label, []).append(case)
     for group in groups.values():
-        before = steal_share()
+        before = cpu_ticks()
         results = best_rates(group)
-        steal = _steal_between(before, steal_share()) if len(group) > 1 else ""
+        steal = _steal_between(before, cpu_ticks()) if len(group) > 1 else ""
         for case, rate in zip(group, results):
             rates[case.label] = (case, rate)
             print(f"{case.label}: {rate:,.0f} poses/s" + (steal if case is group[-1] else ""))

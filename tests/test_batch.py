@@ -212,3 +212,30 @@ def test_a_pose_has_the_same_bits_in_any_batch():
         flat, _ = batch.kappa(d, zz, ang[:, None], ang[None, :], w)
         assert np.array_equal(grid.kappa[iz], one, equal_nan=True)
         assert np.array_equal(grid.kappa[iz], flat, equal_nan=True)
+
+
+def _bits() -> str:
+    """κ of a flat batch and κ, compliance of a grid, as hex of their bytes."""
+    rng = np.random.default_rng(5)
+    z, b, g = rng.uniform(0.4, 0.8, 5000), rng.uniform(-0.75, 0.75, 5000), rng.uniform(-0.75, 0.75, 5000)
+    w = np.array([100.0, 50.0, 100.0, 20.0, 100.0, 10.0])
+    ang = np.radians(np.arange(-40, 40.001, 10.0))
+    k, st = batch.kappa(Design(), z, b, g, w)
+    assert (st == 0).sum() > 1000
+    r = batch.kappa_grid(Design(), [0.45, 0.6], ang, ang, w, compliance=True)
+    return np.concatenate([k, r.kappa.ravel(), r.compliance_t.ravel()]).tobytes().hex()
+
+
+def test_another_process_gives_the_same_bits():
+    """A second process (which loads numba's cache where this one may have compiled afresh, as a
+    Dask worker does) gives the same bits for the same poses: with fused multiply-adds it did not."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", "from tests.test_batch import _bits; print(_bits())"],
+                         capture_output=True, text=True, timeout=600, cwd=root,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root / "src"), str(root)])})
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == _bits()

@@ -7,9 +7,10 @@ models of :mod:`pmstiff.fea_generic` (linear) and :mod:`pmstiff.fea_generic_nonl
 
 - **parts**: rigid pieces, each a set of points (joint origins, frames, member ends) at
   their positions at q. A body of the tree is one part, split where a member carries some
-  of it (docs/format.md 3.1): a member whose ``to`` frame is on another body than its
-  ``from`` frame carries every point of the ``to`` body; one on a single body carries the
-  points at its ``to`` point. Locked actuators and 6d closures weld parts together
+  of it (docs/format.md 3.1, :func:`pmstiff.core.model.carried_by_member`): a member whose
+  ``to`` frame is on another body than its ``from`` frame carries every point of the ``to``
+  body; one on a single body carries the points at its ``to`` point and the URDF subtree of
+  its ``to`` frame. Locked actuators and 6d closures weld parts together
   (union–find), so they cost no penalty springs.
 - **joints**: each passive joint, compliant actuator and 3d closure, as the directions it
   leaves free in a frame whose axes carry them (found from the joint's motion subspace,
@@ -30,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .core.model import carried_by_member
 from .errors import DesignError
 from .fea_spec import (POINT_TOL, Beam, FrameSpec, Layout, MemberSpec, Part,  # noqa: F401
                        Release, Segment)
@@ -152,9 +154,10 @@ def layout(spec: FrameSpec, q) -> Layout:
         where[("ms", k)], group[("ms", k)] = pos[m.frame_from], ("body", B)
     taken = {}
     for k, m in same:
-        X, pb = body_of[m.frame_to], pos[m.frame_to]
+        X = body_of[m.frame_to]
+        joints, frames = carried_by_member(model, fid[m.frame_from], fid[m.frame_to], POINT_TOL)
         for key in on_body[X]:
-            if key != ("jc", X) and np.linalg.norm(where[key] - pb) < POINT_TOL:
+            if key[0] == "jp" and key[1] in joints or key[0] == "f" and fid[key[1]] in frames:
                 if key in taken:
                     raise DesignError(f"members {taken[key]!r} and {m.name!r} carry the same "
                                       f"point {m.frame_to!r}: expected distinct end points")

@@ -105,6 +105,46 @@ def check_topology(mech) -> None:
                 f"{d.source}: member {m.name!r} (elastic.members[{k}] or flexible_links): frames "
                 f"{m.from_frame!r} and {m.to_frame!r} are not on one chain; expected `from` on the base "
                 f"side of `to` (its body the body of `to` or an ancestor)")
+        _check_carried(mech, k, m)
+
+
+def member_carries(mech, member) -> tuple[tuple[str, ...], tuple[str, ...], bool]:
+    """What a member's deflection moves that bears load (docs/format.md 3.1).
+
+    Returns:
+        (joints, closure frames, platform): the highest joints whose bodies it carries, the
+        closure frames it moves while their partner stays, and whether it moves the platform frame.
+    """
+    model = mech.model
+    carried = model_mod.carried_by_member(model, mech.frame_id(member.from_frame),
+                                          mech.frame_id(member.to_frame), 1e-9 * mech.length_scale)
+    moves = lambda name: model_mod.is_carried(model, carried, mech.frame_id(name))     # noqa: E731
+    joints = tuple(model.names[j] for j in sorted(carried[0]) if model.parents[j] not in carried[0])
+    frames = []
+    for c in mech.closures:
+        if moves(c.frame1) != moves(c.frame2):
+            frames.append(c.frame1 if moves(c.frame1) else c.frame2)
+    platform = mech.platform_frame is not None and moves(mech.platform_frame)
+    return joints, tuple(frames), platform
+
+
+def _check_carried(mech, k: int, m) -> None:
+    """A member must not carry its own `from` frame, and must move the platform or a closure."""
+    where = f"{mech.description.source}: member {m.name!r} (elastic.members[{k}] or flexible_links)"
+    model = mech.model
+    fa = mech.frame_id(m.from_frame)
+    carried = model_mod.carried_by_member(model, fa, mech.frame_id(m.to_frame), 1e-9 * mech.length_scale)
+    if model_mod.is_carried(model, carried, fa):
+        raise InputError(f"{where}: its `from` frame {m.from_frame!r} hangs below its `to` frame "
+                         f"{m.to_frame!r}, so the member would carry itself; expected `from` on the base "
+                         "side (swap from and to)")
+    _, frames, platform = member_carries(mech, m)
+    if not frames and not platform:
+        raise InputError(
+            f"{where}: carries nothing that bears load (no joint, closure frame or platform frame moves "
+            f"with {m.to_frame!r}), so its stiffness would have no effect; expected `to` to be a frame "
+            "that the distal parts hang from: the child link of a joint, or a fixed frame whose URDF "
+            "subtree holds the next joints (docs/format.md 3.1), or `from` on the base side of a joint")
 
 
 def _null_space(A: np.ndarray, rtol: float = MOBILITY_RTOL) -> np.ndarray:

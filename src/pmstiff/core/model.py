@@ -107,24 +107,49 @@ def subtree(model: pin.Model, joint: int) -> frozenset[int]:
     return frozenset(int(j) for j in model.subtrees[joint])
 
 
+def frames_below(model: pin.Model, fid: int) -> frozenset[int]:
+    """``fid`` and every frame hung below it in the frame tree (``parentFrame``), across joints.
+
+    Pinocchio merges the links of fixed joints into one body, but each frame keeps its URDF
+    parent: this is the URDF subtree of the link or joint ``fid``.
+    """
+    children: dict[int, list[int]] = {}
+    for k, f in enumerate(model.frames):
+        if k:
+            children.setdefault(int(f.parentFrame), []).append(k)
+    out, todo = set(), [fid]
+    while todo:
+        k = todo.pop()
+        out.add(k)
+        todo.extend(children.get(k, ()))
+    return frozenset(out)
+
+
 def carried_by_member(model: pin.Model, from_id: int, to_id: int, tol: float) -> tuple[frozenset, frozenset]:
     """What a member's deflection at frame ``to_id`` moves (docs/format.md 3.1).
 
+    A member carries the URDF subtree of its ``to`` frame, and besides, on a single body, the
+    frames at the point ``to`` and what hangs from joints located there. When ``from`` and ``to``
+    lie on different bodies that is the whole body of ``to`` and everything below it.
+
     Returns:
-        (joints, frames): the joints whose bodies (and frames) it carries, and frames on the
-        body of ``to`` that it carries besides (same-body members: frames at the point ``to``).
+        (joints, frames): the joints whose bodies (and frames) it carries, and the frames on the
+        body of ``to`` that it carries besides.
     """
     f_to = model.frames[to_id]
     j_from, j_to = int(model.frames[from_id].parentJoint), int(f_to.parentJoint)
     if j_from != j_to:
         return subtree(model, j_to), frozenset()
     p = f_to.placement.translation
+    below = frames_below(model, to_id)
+    joint_frame = {int(f.parentJoint): k for k, f in enumerate(model.frames) if f.type == pin.FrameType.JOINT}
     joints = set()
     for j in range(1, model.njoints):
-        if model.parents[j] == j_to and np.linalg.norm(model.jointPlacements[j].translation - p) <= tol:
+        if model.parents[j] == j_to and (joint_frame.get(j) in below or
+                                         np.linalg.norm(model.jointPlacements[j].translation - p) <= tol):
             joints |= subtree(model, j)
-    frames = frozenset(k for k, f in enumerate(model.frames)
-                       if int(f.parentJoint) == j_to and np.linalg.norm(f.placement.translation - p) <= tol)
+    frames = frozenset(k for k, f in enumerate(model.frames) if int(f.parentJoint) == j_to and
+                       (k in below or np.linalg.norm(f.placement.translation - p) <= tol))
     return frozenset(joints), frames
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import PmStiffError
+from .kinematics import member_carries
 
 
 def summary(mech) -> str:
@@ -53,6 +54,11 @@ def summary(mech) -> str:
     for m in mech.members:
         lines.append(f"    {m.name}: {m.from_frame} -> {m.to_frame}, {len(m.segments)} segment(s), "
                      f"E = {m.material.E:.4g} Pa, G = {m.material.G:.4g} Pa")
+        joints, frames, platform = member_carries(mech, m)
+        moved = ([f"joints {', '.join(joints)}"] if joints else []) + \
+            ([f"closure frames {', '.join(frames)}"] if frames else []) + \
+            ([f"the platform frame {mech.platform_frame}"] if platform else [])
+        lines.append(f"      carries {'; '.join(moved)}")
         if q is not None:
             try:
                 from .stiffness import member_summary

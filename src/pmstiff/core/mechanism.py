@@ -21,6 +21,7 @@ from ..errors import InputError
 from . import assembly, description as desc_mod, frames, kinematics, model as model_mod
 from .description import Closure, Description, Member
 from .kinematics import Mobility
+from .nonlinear import Statics
 
 __all__ = ["Mechanism", "Mobility"]
 
@@ -366,6 +367,25 @@ class Mechanism:
     def solve(self, q, wrench):
         """The full linear solution under a wrench: :class:`pmstiff.core.stiffness.Solution`."""
         return self._stiffness.solve(q, wrench)
+
+    def equilibrium(self, q, wrench, gravity=None, steps: int = 10):
+        """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
+        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
+        :class:`pmstiff.core.nonlinear.Equilibrium` (docs/loads.md).
+
+        Raises:
+            ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
+            InputError, SingularPoseError: as :meth:`stiffness`.
+        """
+        return Statics(self, self._check_q(q), gravity).equilibrium(wrench, steps)
+
+    def tangent_stiffness(self, q, wrench, gravity=None) -> np.ndarray:
+        """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load.
+
+        Raises:
+            SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
+        """
+        return Statics(self, self._check_q(q), gravity).tangent_stiffness(wrench)
 
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.

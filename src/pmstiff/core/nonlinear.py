@@ -1,0 +1,281 @@
+"""Geometrically nonlinear statics of the elastic mechanism: equilibrium, tangent stiffness, limit loads.
+
+The unknowns are the coordinates of the augmented tree (:mod:`pmstiff.core.virtual_tree`): the
+passive joints, the compliant actuators and every virtual joint; locked actuators keep their
+values. The potential is V = ½·Δᵀ·K·Δ (Δ = pin.difference from the unloaded configuration: the
+virtual deflections θ and the compliant actuators' strokes) plus the bodies' weight; the loads are a
+wrench w at o, base axes, fixed in direction (a dead load), and gravity; the closures are equality
+constraints c(q) = 0 with multipliers λ. Equilibrium (docs/loads.md), for a load factor s:
+
+    r = K·Δ + s·(g(q) − J_oᵀ·w) + J_cᵀ·λ = 0,   c(q) = 0,
+
+with g(q) Pinocchio's generalised gravity of the augmented tree. Newton on (q, λ) with load steps,
+its tangent H = ∂r/∂v at fixed λ: K plus the geometric term ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (by
+central differences of the exact Jacobians and gravity torques). The tangent stiffness
+at o is the Schur complement K_T = (G·X)⁻¹ with [[H, J_cᵀ], [J_c, 0]]·[X; Λ] = [J_oᵀ; 0] and G
+the derivative of the platform displacement D = (p − p₀, log3(R·R₀ᵀ)). At zero load K_T is the
+linear K_M. A load step after which the constrained tangent H (on ker J_c) is no longer
+positive definite, or past which no equilibrium can be reached, is a limit point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConvergenceError, InputError, SingularPoseError
+from .screws import check_wrench
+from . import model as model_mod, virtual_tree
+
+MAX_NEWTON = 25
+MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
+
+
+def check_gravity(gravity) -> np.ndarray:
+    """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
+
+    Raises:
+        InputError: anything else.
+    """
+    if gravity is None:
+        return np.zeros(3)
+    try:
+        g = np.asarray(gravity, dtype=float)
+    except (TypeError, ValueError):
+        g = None
+    if g is None or g.shape != (3,) or not np.isfinite(g).all():
+        raise InputError(f"gravity = {gravity!r}: expected None or three finite numbers (m/s², base axes), "
+                         "e.g. (0, 0, -9.81)")
+    return g
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A nonlinear equilibrium under ``load_factor`` × the load.
+
+    Attributes:
+        D: ``(6,)`` platform displacement at o: translation (m) and the log of its rotation
+            (rad), base axes.
+        load_factor: the share of the load reached (1.0 = the full load).
+        K_T: ``(6, 6)`` tangent stiffness at the solution (N/m | N·m/rad), dw/dD.
+        q: ``(nq,)`` the rigid tree's coordinates of the deformed configuration.
+        theta: ``{spring: (k,)}`` each member's (``"member NAME"``) and compliant joint's
+            (``"joint NAME"``) virtual deflection in the frame of its point (m, rad).
+        limit: True when a limit point (K_T no longer positive definite) came before the full load.
+        message: how the load stepping ended.
+    """
+
+    D: np.ndarray
+    load_factor: float
+    K_T: np.ndarray
+    q: np.ndarray
+    theta: dict
+    limit: bool
+    message: str
+
+
+class Statics:
+    """The nonlinear statics of ``mech`` around the unloaded, assembled configuration ``q0``."""
+
+    def __init__(self, mech, q0: np.ndarray, gravity=None) -> None:
+        self.mech = mech
+        if mech.closure_residual(q0) > 1e-9 * max(mech.length_scale, 1.0):
+            raise InputError(f"{mech.name}: configuration with closure residual {mech.closure_residual(q0):.3g}; "
+                             "expected an assembled configuration (Mechanism.assemble)")
+        mech.stiffness(q0, method="energy")                      # the linear problem must be well posed
+        self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0))
+        model = self.model = self.tree.model
+        self.gravity = check_gravity(gravity)
+        model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
+        self.data = model.createData()
+        self.q0 = self.tree.lift(q0)
+        nv = model.nv
+        self.K = np.zeros((nv, nv))
+        for s, cols in self.tree.springs:
+            self.K[np.ix_(cols, cols)] = s.K
+        act = self.tree.v_index[mech.actuator_v]
+        for a, k in mech.actuator_stiffness.items():
+            self.K[act[mech.actuators.index(a)], act[mech.actuators.index(a)]] = k
+        locked = [act[i] for i, a in enumerate(mech.actuators) if a not in mech.actuator_stiffness]
+        self.free = np.setdiff1d(np.arange(nv), locked)
+        self.platform = mech.frame_id(mech.platform_frame)
+        self.closures = [(mech.frame_id(c.frame1), mech.frame_id(c.frame2), c.kind) for c in mech.closures]
+        self.scale = model_mod.velocity_scale(model, mech.length_scale)
+        for s, cols in self.tree.springs:
+            self.scale[cols] = np.where(np.array(s.axes) < 3, mech.length_scale, 1.0)
+        pin.framesForwardKinematics(model, self.data, self.q0)
+        self.M0 = self.data.oMf[self.platform].copy()
+
+    # -- pieces of the equations ------------------------------------------------------------------
+    def _kinematics(self, q):
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)   # noqa: E731
+        res, jac = [], []
+        for f1, f2, kind in self.closures:
+            M1, M2, J1, J2 = data.oMf[f1], data.oMf[f2], J(f1), J(f2)
+            if kind == "6d":
+                Rrel = M1.rotation.T @ M2.rotation
+                res.append(pin.log3(Rrel))
+                jac.append(pin.Jlog3(Rrel) @ M2.rotation.T @ (J2[3:] - J1[3:]))
+            res.append(M2.translation - M1.translation)
+            jac.append(J2[:3] - J1[:3])
+        c = np.concatenate(res) if res else np.zeros(0)
+        A = np.concatenate(jac) if jac else np.zeros((0, model.nv))
+        return c, A, J(self.platform), data.oMf[self.platform].copy()
+
+    def _forces(self, q, lam, w, s):
+        """s·(g(q) − J_oᵀ·w) + J_cᵀ·λ: the configuration-dependent generalised forces (nv,)."""
+        _, A, Jo, _ = self._kinematics(q)
+        f = A.T @ lam - s * (Jo.T @ w)
+        if s and self.gravity.any():
+            f += s * pin.computeGeneralizedGravity(self.model, self.data, q)
+        return f
+
+    def _tangent(self, q, lam, w, s) -> np.ndarray:
+        """H = K + ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (nv, nv), central differences."""
+        nv = self.model.nv
+        H = self.K.copy()
+        if not (s and (np.any(w) or self.gravity.any()) or np.any(lam)):
+            return H
+        for i in range(nv):
+            h = 1e-6 * self.scale[i]
+            e = np.zeros(nv)
+            e[i] = h
+            fp = self._forces(pin.integrate(self.model, q, e), lam, w, s)
+            fm = self._forces(pin.integrate(self.model, q, -e), lam, w, s)
+            H[:, i] += (fp - fm) / (2 * h)
+        return H
+
+    def _kkt(self, H, A):
+        f = self.free
+        n, m = len(f), A.shape[0]
+        S = self.scale[f]
+        top = np.hstack([H[np.ix_(f, f)] * S[None] * S[:, None], (A[:, f] * S).T])
+        M = np.vstack([top, np.hstack([A[:, f] * S, np.zeros((m, m))])])
+        d = 1.0 / np.sqrt(np.maximum(np.abs(M).max(1), 1e-300))
+        return M, d, S, n
+
+    def _solve(self, H, A, rhs_v, rhs_c):
+        """Solve the scaled KKT system; (dv on the free columns (nv,), dλ)."""
+        M, d, S, n = self._kkt(H, A)
+        rhs = np.concatenate([rhs_v[self.free] * S, rhs_c])
+        sol = np.linalg.lstsq(M * d[:, None] * d[None], rhs * d, rcond=1e-13)[0] * d
+        dv = np.zeros(self.model.nv)
+        dv[self.free] = sol[:n] * S
+        return dv, sol[n:]
+
+    def _null(self, A) -> np.ndarray:
+        """A basis (free, k) of the scaled closure Jacobian's kernel on the free columns."""
+        As = A[:, self.free] * self.scale[self.free]
+        if not As.shape[0]:
+            return np.eye(len(self.free))
+        _, s, Vt = np.linalg.svd(As)
+        r = int((s > 1e-10 * max(s.max(), 1e-300)).sum())
+        return Vt[r:].T
+
+    def _reduced(self, H, A):
+        """The scaled tangent on ker J_c, ``(Hn, N)`` with N the basis of :meth:`_null`."""
+        S = self.scale[self.free]
+        N = self._null(A)
+        return N.T @ (H[np.ix_(self.free, self.free)] * S[None] * S[:, None]) @ N, N
+
+    def _reduced_min_eig(self, H, A) -> tuple[float, np.ndarray]:
+        """Smallest eigenvalue of the symmetrised reduced tangent (relative), and its motion (nv,).
+
+        Zero-energy motions that the loads do not touch (a rod spinning between two spherical
+        joints) are left out: they are neither stable nor unstable.
+        """
+        Hn, N = self._reduced(H, A)
+        Hn = (Hn + Hn.T) / 2
+        ev, vec = np.linalg.eigh(Hn)
+        big = max(np.abs(ev).max(), 1e-300)
+        keep = np.abs(ev) > 1e-12 * big
+        k = int(np.flatnonzero(keep)[0]) if keep.any() else 0
+        motion = np.zeros(self.model.nv)
+        motion[self.free] = (N @ vec[:, k]) * self.scale[self.free]
+        return float(ev[k] / big), motion
+
+    def _compliance(self, H, A, Jo) -> np.ndarray:
+        """dD/dw at o: B·Hr⁻¹·Bᵀ on the closure-keeping motions that have energy (null-space form)."""
+        Hn, N = self._reduced(H, A)
+        B = (Jo[:, self.free] * self.scale[self.free]) @ N
+        _, s, Vt = np.linalg.svd(np.vstack([Hn / max(np.abs(Hn).max(), 1e-300), B / max(np.abs(B).max(), 1e-300)]))
+        P = Vt[:int((s > 1e-12 * s.max()).sum())].T
+        return (B @ P) @ np.linalg.solve(P.T @ Hn @ P, (B @ P).T)
+
+    # -- the solver --------------------------------------------------------------------------------
+    def _newton(self, q, lam, w, s):
+        """Converged (q, λ) under ``s`` × (the wrench ``w`` and gravity), or None."""
+        model = self.model
+        for _ in range(MAX_NEWTON):
+            c, A, _, _ = self._kinematics(q)
+            r = self.K @ pin.difference(model, self.q0, q) + self._forces(q, lam, w, s)
+            H = self._tangent(q, lam, w, s)
+            dv, dlam = self._solve(H, A, -r, -c)
+            q, lam = pin.integrate(model, q, dv), lam + dlam
+            if not np.isfinite(dv).all():
+                return None
+            if np.abs(dv / self.scale).max() < 1e-12 and np.abs(c).max(initial=0.0) < 1e-11 * self.mech.length_scale:
+                return q, lam
+        return None
+
+    def equilibrium(self, wrench, steps: int = 10) -> Equilibrium:
+        w_full = np.zeros(6) if wrench is None else check_wrench(wrench)
+        if not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+        m0 = len(self._kinematics(self.q0)[0])
+        q, lam, s, ds = self.q0.copy(), np.zeros(m0), 0.0, 1.0 / steps
+        eig0 = self._reduced_min_eig(self.K, self._kinematics(self.q0)[1])[0]
+        limit, message = False, "full load reached"
+        while s < 1.0 - 1e-15:
+            target = min(1.0, s + ds)
+            out = self._newton(q, lam, w_full, target)
+            ok = out is not None
+            if ok:
+                H = self._tangent(out[0], out[1], w_full, target)
+                eig, _ = self._reduced_min_eig(H, self._kinematics(out[0])[1])
+                ok = eig > 0
+            if ok:
+                q, lam, s = out[0], out[1], target
+                continue
+            ds /= 2
+            if ds < MIN_STEP:
+                H = self._tangent(q, lam, w_full, s)
+                eig, motion = self._reduced_min_eig(H, self._kinematics(q)[1])
+                if eig < 1e-2 * eig0:
+                    limit = True
+                    Jo = self._kinematics(q)[2]
+                    mode = Jo @ motion
+                    mode /= np.abs(mode).max() if np.abs(mode).max() > 0 else 1.0
+                    message = (f"limit point at load factor {s:.6g}: the tangent stiffness loses positive "
+                               f"definiteness; the platform's mode there (at o, base axes) "
+                               f"{np.array2string(mode, precision=3, suppress_small=True)}")
+                    break
+                raise ConvergenceError(f"{self.mech.name}: the nonlinear equilibrium did not converge beyond load "
+                                       f"factor {s:.6g} of the load (wrench {w_full.tolist()} N, N·m; gravity "
+                                       f"{self.gravity.tolist()} m/s²); the tangent is "
+                                       "still positive definite there, so this is not a limit point")
+        return self._result(q, lam, s, w_full, limit, message)
+
+    def _result(self, q, lam, s, w, limit, message) -> Equilibrium:
+        c, A, Jo, M = self._kinematics(q)
+        dR = M.rotation @ self.M0.rotation.T
+        D = np.concatenate([M.translation - self.M0.translation, pin.log3(dR)])
+        G = np.eye(6)
+        G[3:, 3:] = pin.Jlog3(dR) @ dR.T
+        # The platform is elastic in every direction (the linear K_M exists: checked at the start), so
+        # C is invertible; near a limit point K_T is nearly singular, which is the point.
+        K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
+        theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
+        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message)
+
+    def tangent_stiffness(self, wrench) -> np.ndarray:
+        """K_T (6, 6) at the equilibrium under the full ``wrench``."""
+        eq = self.equilibrium(wrench)
+        if eq.limit:
+            raise SingularPoseError(f"{self.mech.name}: {eq.message}; no equilibrium under the full load")
+        return eq.K_T

@@ -15,6 +15,7 @@ import yaml
 
 from ..errors import InputError
 from .elastic_spec import JointCompliance, Member, number as _number, parse_elastic
+from .mass_spec import Payload, parse_payload
 
 __all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml"]
 
@@ -22,7 +23,7 @@ JOINT_TYPES = ("SPHERICAL", "FIXED", "CARDAN", "UJOINT_XY", "UJOINT_XZ", "UJOINT
                "UJOINT_ZX", "UJOINT_ZY")
 TASK_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
 _TOP_KEYS = ("urdf", "name", "closed_loop", "type", "name_mot", "actuated", "joint_name", "joint_type",
-             "platform", "task", "home", "elastic", "flexible_links", "design")
+             "platform", "task", "home", "elastic", "flexible_links", "design", "payload")
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,7 @@ class Description:
     joint_compliances: tuple[JointCompliance, ...]
     actuator_stiffness: tuple[tuple[str, float], ...]
     has_elastic: bool
+    payload: Payload | None = None
     metadata: dict = field(default_factory=dict, compare=False, hash=False)
 
 
@@ -140,7 +142,8 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
         urdf_source=urdf_source or "<urdf>", closures=closures, actuators=actuators,
         joint_types=tuple((n, t.upper()) for n, t in zip(names, types)), platform=platform, task=task,
         home=home, members=members, joint_compliances=joints, actuator_stiffness=act_k,
-        has_elastic=elastic is not None or data.get("flexible_links") is not None, metadata=meta)
+        has_elastic=elastic is not None or data.get("flexible_links") is not None,
+        payload=parse_payload(data.get("payload"), source), metadata=meta)
 
 
 def check_names(desc: Description, frames: set[str], joints: set[str], urdf_joints: set[str]) -> None:
@@ -180,6 +183,10 @@ def check_names(desc: Description, frames: set[str], joints: set[str], urdf_join
         frame(desc.task.frame, "task.frame")
     for name, _ in desc.home:
         joint(name, f"home.{name}")
+    if desc.payload is not None:
+        if desc.payload.frame is None and desc.platform is None:
+            raise InputError(f"{src}: key payload.frame: missing and no `platform`; expected a frame name")
+        frame(desc.payload.frame or desc.platform, "payload.frame")
     for k, m in enumerate(desc.members):
         frame(m.from_frame, f"elastic.members[{k}].from ({m.name})")
         frame(m.to_frame, f"elastic.members[{k}].to ({m.name})")

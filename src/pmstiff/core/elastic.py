@@ -28,15 +28,17 @@ _EYE = np.eye(3)
 
 @dataclass(frozen=True)
 class Material:
-    """An isotropic elastic material: E, G (Pa), and ν when known."""
+    """An isotropic elastic material: E, G (Pa), and ν when known; ``density`` (kg/m³) or ``None``."""
 
     name: str
     E: float
     G: float
     nu: float
+    density: float | None = None
 
     @staticmethod
-    def from_moduli(name: str, E: float, nu: float | None = None, G: float | None = None) -> "Material":
+    def from_moduli(name: str, E: float, nu: float | None = None, G: float | None = None,
+                    density: float | None = None) -> "Material":
         """E with ν or G. With both, G is the shear modulus and ν only sets default shear coefficients.
 
         Raises:
@@ -48,7 +50,7 @@ class Material:
             G = E / (2.0 * (1.0 + nu))
         if nu is None:
             nu = E / (2.0 * G) - 1.0
-        return Material(name, float(E), float(G), float(nu))
+        return Material(name, float(E), float(G), float(nu), None if density is None else float(density))
 
 
 @dataclass(frozen=True)

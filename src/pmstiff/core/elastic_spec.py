@@ -78,9 +78,10 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
         return named[spec]
     if not isinstance(spec, dict):
         raise InputError(f"{where}: got {spec!r}; expected a material name or {{E: Pa, nu: -}}")
-    extra = sorted(set(spec) - {"E", "G", "nu"})
+    extra = sorted(set(spec) - {"E", "G", "nu", "density"})
     if extra or "E" not in spec:
-        raise InputError(f"{where}: got keys {sorted(spec)}; expected E (Pa) with nu or G (Pa)")
+        raise InputError(f"{where}: got keys {sorted(spec)}; expected E (Pa) with nu or G (Pa), optional "
+                         "density (kg/m^3)")
     E = positive(spec["E"], f"{where}.E")
     G = positive(spec["G"], f"{where}.G") if "G" in spec else None
     nu = number(spec["nu"], f"{where}.nu") if "nu" in spec else None
@@ -92,7 +93,11 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
         if value is not None and value < _SOFT:
             warnings.warn(f"{where}.{key}: {value:g} Pa is below {_SOFT:g} Pa; SI units expected "
                           "(a modulus in MPa?)", PmStiffWarning, stacklevel=4)
-    return Material.from_moduli(name, E, nu, G)
+    rho = positive(spec["density"], f"{where}.density") if "density" in spec else None
+    if rho is not None and not 10.0 <= rho <= 1e5:
+        warnings.warn(f"{where}.density: {rho:g} kg/m^3 is outside 10 … 1e5 kg/m^3; SI units expected "
+                      "(steel is 7850 kg/m^3)", PmStiffWarning, stacklevel=4)
+    return Material.from_moduli(name, E, nu, G, rho)
 
 
 def _section(spec, where: str, named: dict) -> Section:

@@ -321,9 +321,10 @@ class Mechanism:
                 "with section and material (docs/format.md section 3)")
 
     def summary(self) -> str:
-        """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members."""
+        """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members, masses."""
+        from .inertia import mass_summary
         from .summary import summary
-        return summary(self)
+        return summary(self) + mass_summary(self)
 
     # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
     @functools.cached_property

@@ -65,7 +65,7 @@ def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: 
     for n in range(N):
         if jacobians:
             pin.computeJointJacobians(model, data, qs[n])
-            Jw[n] = data.J
+            Jw[n] = np.reshape(data.J, (6, model.nv))      # nv = 1: Pinocchio returns a (6,) vector
         else:
             pin.forwardKinematics(model, data, qs[n])
         pin.updateFramePlacements(model, data)

@@ -368,6 +368,25 @@ class Mechanism:
         """The full linear solution under a wrench: :class:`pmstiff.core.stiffness.Solution`."""
         return self._stiffness.solve(q, wrench)
 
+    # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
+    @functools.cached_property
+    def _modal(self):
+        from .modes import ModalModel
+        return ModalModel(self)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: the kinetic energy
+        ½·δᵀ·M·δ of the machine when the platform moves by δ and the rest follows with least strain
+        energy, actuators locked. Raises as :meth:`modes` and :meth:`stiffness`."""
+        return self._modal.mass_matrix(q)
+
+    def modes(self, q, count: int = 6):
+        """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz).
+
+        Raises: InputError (no mass, fewer than ``count`` modes with mass, malformed ``q``);
+        SingularPoseError (a mode without stiffness: the locked mechanism keeps a mobility)."""
+        return self._modal.modes(q, count)
+
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.
 

@@ -53,7 +53,7 @@ class Solution:
 class StiffnessModel:
     """The configuration-independent layout of a mechanism's elastic problem."""
 
-    def __init__(self, mech) -> None:
+    def __init__(self, mech, extra_frames: tuple[int, ...] = ()) -> None:
         self.mech = mech
         model = mech.model
         if not mech.has_elastic:
@@ -67,7 +67,8 @@ class StiffnessModel:
         for m in mech.members:
             for name in (m.from_frame, m.to_frame):
                 frames.append(mech.frame_id(name))
-        self.frames = tuple(dict.fromkeys(frames + [self.platform]))
+        # extra_frames: frames whose twists are wanted besides (the mass model's, pmstiff.core.inertia).
+        self.frames = tuple(dict.fromkeys(frames + [self.platform] + list(extra_frames)))
         idx = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = idx[self.platform]
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
@@ -110,6 +111,21 @@ class StiffnessModel:
     # -- assembly of the matrices -------------------------------------------------------------------
     def _matrices(self, qs: np.ndarray):
         """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
+        _, Jp, Je, C, comp = self.frame_jacobians(qs)
+        return self.rows(Jp), self.rows(Je), C, comp
+
+    def rows(self, J: np.ndarray) -> np.ndarray:
+        """``(N, m + 6, n)`` closure rows then the platform's 6 rows of per-frame Jacobians ``(N, F, 6, n)``."""
+        out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
+        return np.concatenate(out + [J[:, self.k_platform]], 1)
+
+    def frame_jacobians(self, qs: np.ndarray):
+        """(FrameBatch, J_p ``(N, F, 6, n_p)``, J_e ``(N, F, 6, n_e)``, C, member compliances).
+
+        The twist of every frame of :attr:`frames` (at its origin, base axes) per unit passive joint
+        velocity and per unit elastic coordinate; C ``(N, n_e, n_e)`` the elastic coordinates'
+        compliance.
+        """
         mech = self.mech
         fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids))
         N, F = fb.p.shape[:2]
@@ -134,13 +150,7 @@ class StiffnessModel:
             k = len(axes)
             C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
             Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
-        Jp = fb.J[..., self.p_cols]
-
-        def rows(J):
-            out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
-            return np.concatenate(out + [J[:, self.k_platform]], 1)
-
-        return rows(Jp), rows(Je), C, comp
+        return fb, fb.J[..., self.p_cols], Je, C, comp
 
     def _section_axes(self, m, a, b, R_from) -> np.ndarray:
         return section_axes(m, a, b, R_from, self.length, self.mech.description.source)

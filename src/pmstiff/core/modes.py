@@ -1,0 +1,209 @@
+"""Natural frequencies and mode shapes of a described mechanism, actuators locked.
+
+Coordinates x = (passive joint velocities q̇, elastic coordinates θ) as in
+:mod:`pmstiff.core.stiffness`: compliant actuators, members' 6-D deflections at their ``to``
+frame, compliant joints' soft axes. The stiffness is that model's, ½·θᵀ·C⁻¹·θ; the mass
+(:mod:`pmstiff.core.inertia`) is ½·ẋᵀ·M·ẋ with M = Σ Jᵀ·I·J over the links' spatial inertias at
+their frames, the members' bars and the payload, J the frames' twists per unit x (the virtual
+joints carry no mass of their own but move what they carry). Pinocchio's CRBA is the tree block
+of M (a test checks it).
+
+On the motions that keep every loop closed (null space of the closure rows):
+
+- idle motions (passive, moving neither the platform nor any elastic coordinate: a rod spinning
+  between two spherical joints) have no stiffness; they stay free and are condensed out of the
+  mass, M_eff = M_pp − M_pz·M_zz⁺·M_zp, so that their inertia couples as it does physically;
+- any other motion without deflection moves the platform: no stiffness, SingularPoseError;
+- ω² are the generalised eigenvalues of (G, M_eff), solved as μ = 1/ω² of M_eff against the
+  Cholesky factor of G (G positive definite), so that massless motions give μ = 0 (an infinite
+  frequency) instead of a singular mass matrix. Decisions are made on length-scaled coordinates.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_triangular
+
+from ..errors import InputError, SingularPoseError
+from .conditioning import SINGULAR_CONDITION, balanced_condition
+from .energy import RANK_RTOL, reduce
+from .inertia import bar_coefficients, link_inertias, member_length, payload_inertia, spatial_inertia
+from .stiffness import StiffnessModel
+
+MASS_RTOL = 1e-12         # μ below this × the largest: a motion that moves no mass
+
+
+@dataclass(frozen=True)
+class Modes:
+    """The lowest natural modes at one configuration (``count`` modes, ascending frequency).
+
+    Attributes:
+        frequencies: ``(count,)`` natural frequencies (Hz).
+        shapes: ``(count, 6)`` the platform's twist at o, base axes, linear first, of each
+            mass-normalised mode (m/√kg·… : the mode x has xᵀ·M·x = 1 kg·m² in SI coordinates).
+        dq: ``(count, nv + n_virtual)`` each mode's motion of every coordinate, named by
+            :attr:`columns`: first the model's ``nv`` velocities (passive joints; compliant actuators'
+            own motion at their column; rigid actuators 0), then each member's deflection twist at
+            its ``to`` origin (6 columns, base axes, m and rad), then each compliant joint's soft
+            axes (joint frame, m and rad).
+        modal_masses: ``(count, 6)`` effective modal masses for platform motion along each base
+            axis (kg on rows 0–2, kg·m² on 3–5): (xᵀ·M·r_d)² with r_d the machine's static motion for
+            a unit platform twist d; over all modes they sum to the diagonal of
+            :meth:`pmstiff.Mechanism.mass_matrix`. ``None`` where the platform is rigid in some
+            direction (K_M infinite: no static motion to project on, e.g. one slider).
+        columns: the names of the columns of ``dq``.
+    """
+
+    frequencies: np.ndarray
+    shapes: np.ndarray
+    dq: np.ndarray
+    modal_masses: np.ndarray | None
+    columns: tuple[str, ...]
+
+
+class ModalModel:
+    """The mass model of a mechanism on the stiffness model's coordinates."""
+
+    def __init__(self, mech) -> None:
+        self.mech = mech
+        model = mech.model
+        pieces = [(fid, name, I) for fid, name, I in link_inertias(model)]
+        p = mech.description.payload
+        if p is not None:
+            pieces.append((mech.frame_id(p.frame or mech.platform_frame), "payload", payload_inertia(p)))
+        self.sm = StiffnessModel(mech, tuple(fid for fid, _, _ in pieces))
+        idx = {fid: k for k, fid in enumerate(self.sm.frames)}
+        self.pieces = [(idx[fid], I.mass, np.array(I.lever), np.array(I.inertia)) for fid, _, I in pieces]
+        self.bars = [(m, k_a, k_b) for m, k_a, k_b, _, _ in self.sm.member_blocks if m.material.density is not None]
+        if not self.pieces and not self.bars:
+            raise InputError(f"{mech.description.source}: the mechanism has no mass: expected URDF <inertial> "
+                             "elements, a material density or a payload (docs/format.md 3.7)")
+
+    @functools.cached_property
+    def columns(self) -> tuple[str, ...]:
+        model = self.mech.model
+        names = [""] * model.nv
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            for k in range(jm.nv):
+                names[jm.idx_v + k] = model.names[j] + (f"[{k}]" if jm.nv > 1 else "")
+        for m, *_ in self.sm.member_blocks:
+            names += [f"{m.name}.{c}" for c in ("x", "y", "z", "rx", "ry", "rz")]
+        for name, _, axes, *_ in self.sm.joint_blocks:
+            names += [f"{name}.{('x', 'y', 'z', 'rx', 'ry', 'rz')[a]}" for a in axes]
+        return tuple(names)
+
+    def mass(self, q: np.ndarray):
+        """(M ``(n_x, n_x)``, A ``(m + 6, n_x)``, C ``(n_e, n_e)``) at one configuration (SI)."""
+        fb, Jp, Je, C, _ = self.sm.frame_jacobians(q[None])
+        Jx = np.concatenate([Jp, Je], -1)[0]                       # (F, 6, n_x)
+        M = np.zeros((Jx.shape[-1],) * 2)
+        for k, mass, lever, I in self.pieces:
+            R = fb.R[0, k]
+            Iw = spatial_inertia(mass, R @ lever, R @ I @ R.T)
+            M += Jx[k].T @ Iw @ Jx[k]
+        for m, k_a, k_b in self.bars:
+            L = float(np.linalg.norm(fb.p[0, k_b] - fb.p[0, k_a]))
+            caa, cab, cbb = bar_coefficients(member_length(m.segments, L, m.name), m.material.density, L)
+            Ja, Jb = Jx[k_a, :3], Jx[k_b, :3]
+            M += caa * Ja.T @ Ja + cab * (Ja.T @ Jb + Jb.T @ Ja) + cbb * Jb.T @ Jb
+        A = np.concatenate([self.sm.rows(Jp), self.sm.rows(Je)], -1)[0]
+        return (M + M.T) / 2, A, C[0]
+
+    def _static(self, q: np.ndarray, rigid_ok: bool = False) -> np.ndarray | None:
+        """``(n_x, 6)`` the machine's motion per unit platform twist (least strain energy).
+
+        ``None`` with ``rigid_ok`` where the platform is rigid in some direction (K_M infinite).
+        """
+        sm = self.sm
+        A_p, A_e, C, _ = sm._matrices(q[None])
+        red = reduce(A_p, A_e, C, sm.row_scale, sm.p_scale, sm.e_scale)
+        if red.rigid[0] and rigid_ok:
+            return None
+        if red.rigid[0] or not balanced_condition(red.K_M)[0] <= SINGULAR_CONDITION:
+            sm._raise_singular(q, 0, 1, red.K_M[0], bool(red.rigid[0]))
+        return np.concatenate([red._qdot[0], red._theta[0]], 0)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        q = self.mech._check_q(q)
+        R = self._static(q)
+        M = self.mass(q)[0]
+        out = R.T @ M @ R
+        return (out + out.T) / 2
+
+    def modes(self, q, count: int = 6) -> Modes:
+        mech, sm = self.mech, self.sm
+        q = mech._check_q(q)
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+            raise InputError(f"count = {count!r}: expected a positive whole number of modes")
+        M, A, C = self.mass(q)
+        n_p = len(sm.p_cols)
+        s = np.concatenate([sm.p_scale, sm.e_scale])
+        As = A * sm.row_scale[:, None] * s[None, :]
+        Ms = M * s[:, None] * s[None, :]
+        Cs = C / (sm.e_scale[:, None] * sm.e_scale[None, :])
+        N = _null(As[:-6])
+        Z = np.zeros((len(s), 0))
+        if n_p:
+            Zp = _null(As[:, :n_p])                              # passive, closure-keeping, platform still
+            Z = np.concatenate([Zp, np.zeros((len(s) - n_p, Zp.shape[1]))], 0)
+        U, _, _ = np.linalg.svd(N - Z @ (Z.T @ N), full_matrices=False)
+        P = U[:, :N.shape[1] - Z.shape[1]]
+        P_e = P[n_p:]
+        sv = np.linalg.svd(P_e, compute_uv=False)
+        if P.shape[1] == 0 or len(sv) < P.shape[1] or sv.min() <= 1e-9:
+            raise SingularPoseError(f"{mech.name}: a mode has no stiffness: the locked mechanism keeps a mobility "
+                                    "(a motion of its passive joints moves the platform without deflecting anything)")
+        G = P_e.T @ np.linalg.solve(Cs, P_e)
+        Mzz, Mpz = Z.T @ Ms @ Z, P.T @ Ms @ Z
+        Mzz_inv = np.linalg.pinv(Mzz, rcond=1e-12, hermitian=True) if Z.shape[1] else Mzz
+        M_eff = P.T @ Ms @ P - Mpz @ Mzz_inv @ Mpz.T
+        try:
+            L = np.linalg.cholesky((G + G.T) / 2)
+        except np.linalg.LinAlgError:
+            raise SingularPoseError(f"{mech.name}: a mode has no stiffness (the reduced stiffness is not positive "
+                                    "definite)") from None
+        B = solve_triangular(L, solve_triangular(L, M_eff, lower=True).T, lower=True)
+        mu, W = np.linalg.eigh((B + B.T) / 2)
+        top = mu[-1] if len(mu) else 0.0
+        massive = int((mu > MASS_RTOL * top).sum()) if top > 0 else 0
+        if massive == 0:
+            raise InputError(f"{mech.name}: no mode has mass (no moving link has an <inertial>, no member a "
+                             "density, no payload); expected masses (docs/format.md 3.7)")
+        if count > massive:
+            raise InputError(f"count = {count}: {mech.name} has {massive} mode(s) with mass at this configuration "
+                             "(the other motions move no mass); expected count <= " f"{massive}")
+        order = np.argsort(mu)[::-1][:count]
+        Y = solve_triangular(L.T, W[:, order], lower=False)
+        X = s[:, None] * (P @ Y - Z @ (Mzz_inv @ (Mpz.T @ Y)))
+        X /= np.sqrt(np.einsum("ik,ij,jk->k", X, M, X))
+        shapes = (A[-6:] @ X).T
+        big = np.argmax(np.abs(shapes * np.where(np.arange(6) < 3, 1 / sm.length, 1.0)), 1)
+        sign = np.sign(shapes[np.arange(count), big])
+        X, shapes = X * sign, shapes * sign[:, None]
+        R = self._static(q, rigid_ok=True)
+        masses = None if R is None else (X.T @ M @ R) ** 2
+        return Modes(np.sqrt(1.0 / mu[order]) / (2 * np.pi), shapes, self._dq(X.T), masses, self.columns)
+
+    def _dq(self, X: np.ndarray) -> np.ndarray:
+        sm, nv = self.sm, self.mech.model.nv
+        n_p, n_act = len(sm.p_cols), len(sm.act_k)
+        out = np.zeros((len(X), nv + sm.n_e - n_act))
+        out[:, sm.p_cols] = X[:, :n_p]
+        for k, (_, col, _) in enumerate(sm.act_k):
+            out[:, col] = X[:, n_p + k]
+        out[:, nv:] = X[:, n_p + n_act:]
+        return out
+
+
+def _null(A: np.ndarray) -> np.ndarray:
+    """An orthonormal basis ``(n, k)`` of the null space of a scaled matrix ``(m, n)``."""
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return np.eye(n)
+    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    rank = int((s > RANK_RTOL * s[0]).sum()) if len(s) and s[0] > 0 else 0
+    return Vt[rank:].T

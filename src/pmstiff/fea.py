@@ -225,3 +225,9 @@ def cantilever_tip(E: float, G: float, area: float, inertia: float, polar: float
     out = solve(ops, elements + 1, np.asarray(load, float))
     ops.wipe()
     return out
+
+
+def modes(mechanism, q, count: int = 6, **options) -> np.ndarray:
+    """The ``count`` lowest natural frequencies (Hz) of the FE model: :func:`pmstiff.fea_modes.modes`."""
+    from .fea_modes import modes as fe_modes
+    return fe_modes(mechanism, q, count, **options)

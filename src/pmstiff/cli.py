@@ -237,6 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
     viewer.register(sub)
     from . import cli_machine
     cli_machine.register(sub)
+    from . import cli_modes
+    cli_modes.register(sub)
     return parser
 
 

@@ -1,0 +1,73 @@
+"""``pmstiff modes --machine NAME --task ...``: the natural frequencies at a pose and where each mode moves.
+
+Command-line units: mm and degrees for the pose; the table prints Hz, and each mode's platform
+motion at o (base axes) as mostly translation or mostly rotation with its direction.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from .errors import InputError
+
+_AXES = ("x", "y", "z")
+
+
+def describe(shape: np.ndarray, length: float) -> dict:
+    """Where a mode moves the platform: ``{"kind", "axis", "direction", "share"}``.
+
+    ``shape`` ``(6,)``: the platform twist at o (m, rad, any scale). Translation and rotation are
+    compared as |v| against |ω|·``length`` (m). ``share``: the dominant part's fraction of the
+    twist's squared (length-scaled) norm; ``direction`` the unit vector of that part (base axes);
+    ``axis`` the base axis nearest to it, signed.
+    """
+    v, w = np.asarray(shape[:3], float), np.asarray(shape[3:], float) * length
+    tv, tw = float(v @ v), float(w @ w)
+    kind, part = ("translation", v) if tv >= tw else ("rotation", w)
+    total = tv + tw
+    d = part / np.linalg.norm(part) if np.linalg.norm(part) > 0 else np.zeros(3)
+    k = int(np.argmax(np.abs(d)))
+    return {"kind": kind, "axis": ("+" if d[k] >= 0 else "-") + _AXES[k], "direction": d.tolist(),
+            "share": float(max(tv, tw) / total) if total > 0 else 0.0}
+
+
+def cmd_modes(args) -> int:
+    """Print the frequency table (or JSON) of ``--machine`` at ``--task`` (default: its home pose)."""
+    from .cli_machine import assemble_task, task_in_cli_units, task_named
+    from .gallery import resolve
+    if args.machine is None:
+        raise InputError("pmstiff modes: expected --machine NAME|FILE.yaml (a gallery id or a description)")
+    if isinstance(args.count, int) and args.count < 1:
+        raise InputError(f"--count {args.count}: expected a positive number of modes")
+    mech = resolve(args.machine)
+    q = mech.home if args.task is None else assemble_task(mech, args.task)
+    with task_named(args.task):
+        modes = mech.modes(q, args.count)
+    L = mech.length_scale
+    rows = [dict(mode=k + 1, frequency_Hz=float(f), **describe(s, L))
+            for k, (f, s) in enumerate(zip(modes.frequencies, modes.shapes))]
+    pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
+    if args.json:
+        print(json.dumps({"machine": mech.name, "pose": pose, "length_scale_m": L, "modes": rows}))
+        return 0
+    print(f"{mech.name}: natural modes, actuators locked"
+          + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} (mm, deg)" if pose else ", home pose"))
+    print(f"  (translation against rotation × {L * 1e3:.4g} mm, the machine's size)")
+    print("  mode   frequency (Hz)  moves the platform")
+    for r in rows:
+        d = ", ".join(f"{c:+.3f}" for c in r["direction"])
+        print(f"  {r['mode']:>4}   {r['frequency_Hz']:>14.6g}  {r['kind']} along {r['axis']} "
+              f"({100 * r['share']:.0f} %; direction {d})")
+    return 0
+
+
+def register(sub) -> None:
+    """Add ``pmstiff modes``."""
+    from .cli_machine import add_machine_argument
+    p = sub.add_parser("modes", help="natural frequencies and mode shapes of a machine at a pose")
+    add_machine_argument(p)
+    p.add_argument("--count", type=int, default=6, help="how many modes (default 6)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    p.set_defaults(func=cmd_modes)

@@ -1,0 +1,51 @@
+"""`pmstiff modes`: the frequency table of a machine at a pose, and where each mode moves."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pmstiff.cli import main
+from pmstiff.cli_modes import describe
+
+
+def test_modes_json_is_the_api(capsys):
+    from pmstiff.gallery import resolve
+    assert main(["modes", "--machine", "3-rps", "--task", "z=600,rx=5,ry=0", "--count", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = resolve("3-rps")
+    q = m.assemble(task={"z": 0.6, "rx": np.radians(5.0), "ry": 0.0})
+    modes = m.modes(q, 4)
+    assert [r["mode"] for r in out["modes"]] == [1, 2, 3, 4]
+    assert np.allclose([r["frequency_Hz"] for r in out["modes"]], modes.frequencies, rtol=1e-12)
+    assert out["pose"] == pytest.approx({"z": 600.0, "rx": 5.0, "ry": 0.0})
+    for r, s in zip(out["modes"], modes.shapes):
+        assert r == {**r, **describe(s, m.length_scale)}
+
+
+def test_table_names_the_motion(capsys):
+    assert main(["modes", "--machine", "3-rps", "--count", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "mode   frequency (Hz)" in text and len(text.strip().splitlines()) == 3 + 3
+    # The 3-RPS's three lowest modes at home: sway in x and y and the spin about z (its soft ones).
+    assert sorted(line.split("(")[0].split(" along ")[1].strip()[-1]
+                  for line in text.splitlines()[3:]) == ["x", "y", "z"]
+
+
+def test_describe():
+    r = describe(np.array([0.0, 0.0, -2.0, 0.01, 0.0, 0.0]), 0.5)     # |v|² = 4 against (0.005)²
+    assert r["kind"] == "translation" and r["axis"] == "-z"
+    assert r["share"] == pytest.approx(4 / (4 + 0.005 ** 2), rel=1e-12)
+    r = describe(np.array([0.01, 0.0, 0.0, 0.0, 3.0, 4.0]), 1.0)
+    assert r["kind"] == "rotation" and r["axis"] == "+z" and np.allclose(r["direction"], [0, 0.6, 0.8])
+
+
+@pytest.mark.parametrize("argv, words", [(["modes"], "--machine"), (["modes", "--machine", "3-rps", "--count", "0"],
+                                                                        "--count 0"),
+                                          (["modes", "--machine", "3-rps", "--count", "40"], "count = 40")])
+def test_bad_input_is_one_line(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("pmstiff: error:") and words in err and "\n" not in err

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import pmstiff
 from pmstiff import gallery
 from pmstiff.errors import InputError
 from pmstiff.explore import sweep
@@ -93,3 +94,25 @@ def test_cli_sweep_of_the_delta_takes_mm_and_heights_below_the_base(tmp_path, ca
                 evaluator=gallery_evaluator("delta"))
     np.testing.assert_array_equal(got.kappa.values, ref.kappa.values)
     assert got.kappa.shape == (1, 2, 5, 5) and "2 heights × 5 x × 5 y" in capsys.readouterr().out
+
+
+def test_lowest_frequency_as_a_sweep_variable():
+    masses = "payload: {mass: 20.0, com: [0.0, 0.0, 0.03], inertia: [0.2, 0.2, 0.3, 0, 0, 0]}\n"
+    design = gallery.params("3-rps", d=0.04)
+    ev = gallery_evaluator("3-rps", frequency=True, masses=masses)
+    ds = sweep([design], [0.6, 0.7], W, step_deg=10.0, limit_deg=10.0, evaluator=ev)
+    assert ds.frequency.shape == (1, 2, 3, 3) and ds.frequency.attrs["units"] == "Hz"
+    u, y = gallery.files("3-rps", d=0.04)
+    m = pmstiff.Mechanism.from_texts(u, y + masses)
+    for j, z in enumerate((0.6, 0.7)):
+        for k, rx in enumerate((-10.0, 0.0, 10.0)):
+            q = m.assemble(task={"z": z, "rx": np.radians(rx), "ry": np.radians(10.0)})
+            assert float(ds.frequency[0, j, k, 2]) == pytest.approx(m.modes(q, 1).frequencies[0], rel=1e-9)
+    assert float(ds.frequency_min[0]) == float(ds.frequency.min())
+    # The payload dominates the moving mass: four times the payload, about half the frequency.
+    heavy = masses.replace("20.0", "80.0").replace("0.2, 0.2, 0.3", "0.8, 0.8, 1.2")
+    ds4 = sweep([design], [0.6], W, step_deg=10.0, limit_deg=10.0,
+                evaluator=gallery_evaluator("3-rps", frequency=True, masses=heavy))
+    assert np.allclose(ds4.frequency[0, 0] / ds.frequency[0, 0], 0.5, rtol=0.03)
+    assert "frequency" not in sweep([design], [0.6], W, step_deg=10.0, limit_deg=10.0,
+                                    evaluator=gallery_evaluator("3-rps")).data_vars

@@ -26,6 +26,7 @@ import hashlib
 import numpy as np
 
 from ..core.assembly import assemble_grid
+from ..core.mechanism import Mechanism
 from ..errors import InputError
 from .sweep import Evaluator
 
@@ -49,10 +50,15 @@ def _grid(name: str, mech, angles) -> tuple[tuple[str, str], bool]:
                      f"a grid of two of rx, ry, rz, or of x and y, among them; got angles = {angles!r}")
 
 
-def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evaluator:
+def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequency: bool = False,
+                      masses: str = "") -> Evaluator:
     """The sweep evaluator of gallery machine ``name``.
 
     Args:
+        frequency: also the lowest natural frequency (Hz) at each valid pose
+            (:meth:`pmstiff.Mechanism.modes`, one eigen solve per pose), the dataset's ``frequency``.
+        masses: YAML text appended to the machine's sidecar for the modes, e.g. a ``payload`` key
+            (docs/format.md 3.7); the gallery's links carry only placeholder masses (0.1 kg).
         angles: the two task coordinates of the sweep's grid: two of rx, ry, rz (they stand for
             the dataset's β and γ, in deg) or x and y (the dataset's ``x`` and ``y``, offsets
             from the home pose in m). Default: the machine's first two rotational task
@@ -67,11 +73,16 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
 
     def evaluate(design, z, beta, gamma, wrench):
         values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
-        mech = gallery.build(name, **values)
+        if masses:
+            urdf, yaml = gallery.files(name, **values)
+            mech = Mechanism.from_texts(urdf, yaml + "\n" + masses)
+        else:
+            mech = gallery.build(name, **values)
         home = module.home_task(gallery.params(name, **values))
         shape = (len(z), len(beta), len(gamma))
         kappa, cause = np.full(shape, np.nan), np.ones(shape, np.int8)
         ct, cr = np.full(len(z), np.nan), np.full(len(z), np.nan)
+        freq = np.full(shape, np.nan)
         for i, zi in enumerate(z):
             centre = dict(home, z=float(zi))
             a, b = (beta, gamma) if rotational else (home[angles[0]] + beta, home[angles[1]] + gamma)
@@ -83,13 +94,15 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
             C = np.linalg.inv(np.where(ok[:, None, None], K, np.eye(6)))
             D = np.einsum("nij,j->ni", C, wrench)
             k_vals = np.where(ok, 1.0 / np.einsum("ni,i->n", D, wrench), np.nan)
-            for (j, k), v, good in zip(where, k_vals, ok):
+            for n, ((j, k), v, good) in enumerate(zip(where, k_vals, ok)):
                 kappa[i, j, k], cause[i, j, k] = (v, 0) if good else (np.nan, 2)
+                if frequency and good:
+                    freq[i, j, k] = mech.modes(qs[n], 1).frequencies[0]
             if ok.any():
                 sym = (C[ok] + np.swapaxes(C[ok], -1, -2)) / 2
                 ct[i] = float(np.linalg.eigvalsh(sym[:, :3, :3])[:, -1].max())
                 cr[i] = float(np.linalg.eigvalsh(sym[:, 3:, 3:])[:, -1].max())
-        return kappa, cause, ct, cr
+        return (kappa, cause, ct, cr, freq) if frequency else (kappa, cause, ct, cr)
 
     def fields(design) -> dict:
         values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
@@ -97,7 +110,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
                 for k, v in values.items()}
 
     def digest(design) -> str:
-        return hashlib.sha256(repr(sorted(fields(design).items())).encode()).hexdigest()[:12]
+        return hashlib.sha256(repr(sorted(fields(design).items()) + ([masses] if masses else [])).encode()).hexdigest()[:12]
 
     if rotational:
         return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)

@@ -12,7 +12,10 @@ Plugging in another machine: give :func:`sweep` an ``Evaluator`` whose
 grid ``(nz, na, nb)`` — κ (J⁻¹, NaN where not valid), cause (int8: 0 valid, 1
 unreachable, 2 singular) and the largest eigenvalue of the translational (m/N)
 and rotational (rad/(N·m)) compliance blocks per height ``(nz,)`` — and whose
-``fields(design)`` gives the design's scalar fields. The grid axes a and b are
+``fields(design)`` gives the design's scalar fields. An evaluator may return a fifth array, the
+lowest natural frequency (Hz, NaN where not valid) on the grid: the dataset then holds it as
+``frequency`` with its per-design minimum ``frequency_min`` (``gallery_evaluator(...,
+frequency=True)``). The grid axes a and b are
 two orientation angles (rad; ``axes = ("beta", "gamma")``, the default) or two
 horizontal offsets (m, ``axis_unit = "m"``, e.g. x and y of a translational
 machine), symmetric about 0.
@@ -166,7 +169,8 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         ``compliance_t_max`` (m/N) and ``compliance_r_max`` (rad/(N·m)), the largest
         eigenvalues of C_M's translational and rotational blocks over the poses,
         ``reachable_fraction`` and ``valid_fraction``; the design fields and
-        ``digest`` as coordinates on ``design``. β and γ in deg, z in m (the grid
+        ``digest`` as coordinates on ``design``. With an evaluator that gives it, ``frequency``
+        (design, z, a, b), the lowest natural frequency (Hz), and ``frequency_min`` per design. β and γ in deg, z in m (the grid
         dimensions are named after ``Evaluator.axes``, in its ``axis_unit``).
 
     Raises:
@@ -203,12 +207,22 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
     cr = np.empty(shape[:2])
     tasks = plan(len(designs), z.size, ang.size**2, task_poses)
     args = [(ev, designs[i], z[zs], rad, rad, w) for i, zs in tasks]
-    for t, (k, c, t_max, r_max) in run(_task, args, scheduler, progress, desc="sweep"):
+    freq = None
+    for t, out in run(_task, args, scheduler, progress, desc="sweep"):
         i, zs = tasks[t]
-        kappa[i, zs], cause[i, zs], ct[i, zs], cr[i, zs] = k, c, t_max, r_max
+        kappa[i, zs], cause[i, zs], ct[i, zs], cr[i, zs] = out[:4]
+        if len(out) > 4:
+            freq = np.full(shape, np.nan) if freq is None else freq
+            freq[i, zs] = out[4]
     grid = {"step_deg": float(step_deg), "limit_deg": float(limit_deg)} if ev.axis_unit == "deg" else \
         {"step_m": float(step_m), "limit_m": float(limit_m)}
-    return _dataset(ev, designs, z, ang, w, grid, kappa, cause, ct, cr)
+    ds = _dataset(ev, designs, z, ang, w, grid, kappa, cause, ct, cr)
+    if freq is not None:
+        ds["frequency"] = (ds.kappa.dims, freq, {"units": "Hz", "long_name": "lowest natural frequency",
+                                                 "note": "NaN where cause != 0"})
+        low = [float(np.nanmin(f)) if np.isfinite(f).any() else np.nan for f in freq]
+        ds["frequency_min"] = ("design", np.array(low), {"units": "Hz"})
+    return ds
 
 
 def _reduce(kappa: np.ndarray, cause: np.ndarray, ct: np.ndarray, cr: np.ndarray) -> dict:

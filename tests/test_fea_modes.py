@@ -60,3 +60,40 @@ def test_rigid_platform_closed_form_fe():
     m, g = rigid_ups()
     f = closed_form(g)[2]
     assert np.abs(fea.modes(m, m.home) / f - 1).max() <= 1e-5      # the joint penalty's error
+
+
+def _cantilever(L=0.8, d=0.03, M=10.0, density: float | None = 7850.0):
+    """One steel member clamped at the base, a tip mass M on its free end (a locked slider between)."""
+    import pmstiff
+    r = 0.01
+    urdf = ('<robot name="cantilever"><link name="base"/>'
+            '<joint name="slide" type="prismatic"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint><link name="arm"/>'
+            f'<joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="0 0 {L!r}"/>'
+            f'</joint><link name="tip"><inertial><origin xyz="0 0 0"/><mass value="{M!r}"/>'
+            f'<inertia ixx="{M * r * r!r}" iyy="{M * r * r!r}" izz="{M * r * r!r}" ixy="0" ixz="0" iyz="0"/>'
+            '</inertial></link></robot>')
+    yaml = ("closed_loop: []\nname_mot: [slide]\nplatform: tip\nelastic:\n"
+            "  materials: {steel: {E: 210.0e9, nu: 0.3" + ("" if density is None else f", density: {density!r}")
+            + "}}\n"
+            f"  members: [{{name: arm, from: base, to: tip, section: {{shape: solid_circle, d: {d!r}}}, "
+            "material: steel}]\n")
+    return pmstiff.Mechanism.from_texts(urdf, yaml)
+
+
+def test_lumping_error_in_bending_as_documented():
+    # docs/format.md 3.7: the bar's linear-interpolation mass puts m/3 at the tip in bending where
+    # the cantilever's cubic shape gives 33/140·m: the engine's bending frequency is low by about
+    # 0.05·m/M. The FE (16 consistent-mass elements) is the beam's exact answer here.
+    require_module("openseespy.opensees", HINT)
+    from pmstiff import fea
+    m = _cantilever()
+    bar = 7850.0 * np.pi * 0.03 ** 2 / 4 * 0.8
+    ratio = bar / 10.0
+    engine, fe = m.modes(m.home, 2).frequencies, fea.modes(m, m.home, 2, elements=16)
+    want = np.sqrt((1 + ratio / 3) / (1 + 33 / 140 * ratio))    # Rayleigh, tip mass + bar
+    assert np.allclose(fe / engine, want, rtol=2e-3)
+    assert 0.04 * ratio < fe[0] / engine[0] - 1 < 0.06 * ratio
+    # Without the bar's mass both are the tip mass on the Timoshenko cantilever.
+    light = _cantilever(density=None)
+    assert np.allclose(fea.modes(light, light.home, 2), light.modes(light.home, 2).frequencies, rtol=1e-5)

@@ -26,8 +26,9 @@ def _inertial(mass, com, I) -> str:
             f'ixz="{I[0][2]!r}" iyz="{I[1][2]!r}"/></inertial>')
 
 
-def rigid_ups(root=0, R=np.eye(3), shift=(0.0, 0.0, 0.0)):
+def rigid_ups(root=0, R=None, shift=(0.0, 0.0, 0.0)):
     """6-UPS, massless rigid legs on compliant actuators, a rigid platform of known inertia."""
+    R = np.eye(3) if R is None else R
     u, y, g = ups6(root=root, elastic=False, platform_R=R, platform_shift=shift)
     o_frame = g["o"] + np.asarray(shift)
     lever = R.T @ (g["o"] + C_WORLD - o_frame)
@@ -67,10 +68,10 @@ def test_rigid_platform_on_springs_closed_form():
     assert modes.dq.shape == (6, m.model.nv) and modes.columns[2] == "leg0_p"
 
 
-@pytest.mark.parametrize("variant", [dict(root=3), dict(R=Rotation.from_euler("xyz", [0.3, -0.2, 1.0]).as_matrix(),
-                                                        shift=(0.05, 0.02, -0.1))])
+@pytest.mark.parametrize("variant", [{"root": 3}, {"R": Rotation.from_euler("xyz", [0.3, -0.2, 1.0]).as_matrix(),
+                                                   "shift": (0.05, 0.02, -0.1)}])
 def test_frequencies_do_not_depend_on_root_or_platform_frame(variant):
-    m0, g = rigid_ups()
+    m0, _ = rigid_ups()
     f0 = m0.modes(m0.home).frequencies
     m1, _ = rigid_ups(**variant)
     assert np.abs(m1.modes(m1.home).frequencies / f0 - 1).max() <= 1e-9

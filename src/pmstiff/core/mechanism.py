@@ -375,16 +375,13 @@ class Mechanism:
         return ModalModel(self)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: the kinetic energy
-        ½·δᵀ·M·δ of the machine when the platform moves by δ and the rest follows with least strain
-        energy, actuators locked. Raises as :meth:`modes` and :meth:`stiffness`."""
+        """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
         return self._modal.mass_matrix(q)
 
     def modes(self, q, count: int = 6):
-        """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz).
-
-        Raises: InputError (no mass, fewer than ``count`` modes with mass, malformed ``q``);
-        SingularPoseError (a mode without stiffness: the locked mechanism keeps a mobility)."""
+        """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
+        InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
         return self._modal.modes(q, count)
 
     def limb_wrenches(self, q):

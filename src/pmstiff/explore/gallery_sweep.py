@@ -110,7 +110,8 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
                 for k, v in values.items()}
 
     def digest(design) -> str:
-        return hashlib.sha256(repr(sorted(fields(design).items()) + ([masses] if masses else [])).encode()).hexdigest()[:12]
+        key = sorted(fields(design).items()) + ([masses] if masses else [])
+        return hashlib.sha256(repr(key).encode()).hexdigest()[:12]
 
     if rotational:
         return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)

@@ -169,9 +169,10 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         ``compliance_t_max`` (m/N) and ``compliance_r_max`` (rad/(N·m)), the largest
         eigenvalues of C_M's translational and rotational blocks over the poses,
         ``reachable_fraction`` and ``valid_fraction``; the design fields and
-        ``digest`` as coordinates on ``design``. With an evaluator that gives it, ``frequency``
-        (design, z, a, b), the lowest natural frequency (Hz), and ``frequency_min`` per design. β and γ in deg, z in m (the grid
-        dimensions are named after ``Evaluator.axes``, in its ``axis_unit``).
+        ``digest`` as coordinates on ``design``. β and γ in deg, z in m (the grid
+        dimensions are named after ``Evaluator.axes``, in its ``axis_unit``). With an evaluator
+        that gives it, ``frequency`` (design, z, a, b), the lowest natural frequency (Hz), and
+        ``frequency_min`` per design.
 
     Raises:
         InputError: bad designs, heights, grid, wrench or scheduler, or a sweep above

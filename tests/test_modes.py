@@ -155,3 +155,22 @@ def test_no_stiffness_is_an_error():
                                       "elastic:\n  actuators: {slide: 1.0e6}\n")
     with pytest.raises(SingularPoseError):
         m2.modes(m2.home, 1)
+
+
+@pytest.mark.parametrize("name", ["3-rps", "delta"])
+def test_effective_masses_add_up_to_the_reflected_inertia(name):
+    # Every mode with mass: the effective modal masses sum to diag(M_o), on machines with flexible
+    # members, member density, bodies and a payload (the Delta with its idle rod spins).
+    import re
+
+    from pmstiff import gallery
+    u, y = gallery.files(name)
+    y = re.sub(r"nu: ([0-9.]+)\}", r"nu: \1, density: 7850.0}", y)
+    y += "payload: {mass: 5.0, com: [0.01, 0, 0.02], inertia: [0.02, 0.03, 0.04, 0, 0, 0]}\n"
+    m = pmstiff.Mechanism.from_texts(u, y)
+    with pytest.raises(InputError, match=r"has \d+ mode") as info:
+        m.modes(m.home, 10_000)
+    n = int(re.search(r"has (\d+) mode", str(info.value)).group(1))
+    modes = m.modes(m.home, n)
+    assert np.allclose(modes.modal_masses.sum(0), np.diag(m.mass_matrix(m.home)), rtol=1e-10)
+    assert np.all(np.diff(modes.frequencies) >= 0) and modes.dq.shape[1] == len(modes.columns)

@@ -322,9 +322,10 @@ class Mechanism:
                 "with section and material (docs/format.md section 3)")
 
     def summary(self) -> str:
-        """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members."""
+        """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members, masses."""
+        from .inertia import mass_summary
         from .summary import summary
-        return summary(self)
+        return summary(self) + mass_summary(self)
 
     # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
     @functools.cached_property
@@ -386,6 +387,22 @@ class Mechanism:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
         return Statics(self, self._check_q(q), gravity).tangent_stiffness(wrench)
+
+    # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
+    @functools.cached_property
+    def _modal(self):
+        from .modes import ModalModel
+        return ModalModel(self)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
+        return self._modal.mass_matrix(q)
+
+    def modes(self, q, count: int = 6):
+        """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
+        InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
+        return self._modal.modes(q, count)
 
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, description as desc_mod, frames, kinematics, model as model_mod
+from . import assembly, description as desc_mod, frames, kinematics, model as model_mod, selfweight
 from .description import Closure, Description, Member
 from .kinematics import Mobility
 from .nonlinear import Statics
@@ -353,20 +353,27 @@ class Mechanism:
         """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)); Raises as :meth:`stiffness`."""
         return self._stiffness.compliance(q, on_invalid, method)
 
-    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o.
+    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None) -> np.ndarray:
+        """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o,
+        plus, with ``gravity`` (m/s², base axes; None: no weight), the first-order deflection under the
+        machine's own weight (docs/loads.md).
 
         Raises:
-            InputError: malformed wrench; otherwise as :meth:`stiffness`.
+            InputError: malformed wrench or gravity; otherwise as :meth:`stiffness`.
         """
+        if gravity is not None:
+            return selfweight.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
 
     def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
         """κ = 1 / (W_Mᵀ·C_M·W_M) (J⁻¹): a float, or ``(N,)`` for a batch. Raises as :meth:`deformation`."""
         return self._stiffness.stiffness_index(q, wrench, on_invalid, method)
 
-    def solve(self, q, wrench):
-        """The full linear solution under a wrench: :class:`pmstiff.core.stiffness.Solution`."""
+    def solve(self, q, wrench, gravity=None):
+        """The full linear solution under a wrench (and the weight, with ``gravity``):
+        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator."""
+        if gravity is not None:
+            return selfweight.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
     def equilibrium(self, q, wrench, gravity=None, steps: int = 10):

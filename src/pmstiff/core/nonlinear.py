@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from ..errors import ConvergenceError, InputError, SingularPoseError
 from .screws import check_wrench
-from . import model as model_mod, virtual_tree
+from . import model as model_mod, selfweight, virtual_tree
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
@@ -89,6 +89,7 @@ class Statics:
         model = self.model = self.tree.model
         self.gravity = check_gravity(gravity)
         model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
+        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0), self.gravity, model.nv)
         self.data = model.createData()
         self.q0 = self.tree.lift(q0)
         nv = model.nv
@@ -132,7 +133,7 @@ class Statics:
         _, A, Jo, _ = self._kinematics(q)
         f = A.T @ lam - s * (Jo.T @ w)
         if s and self.gravity.any():
-            f += s * pin.computeGeneralizedGravity(self.model, self.data, q)
+            f += s * (pin.computeGeneralizedGravity(self.model, self.data, q) - self.weights)
         return f
 
     def _tangent(self, q, lam, w, s) -> np.ndarray:
@@ -272,6 +273,40 @@ class Statics:
         K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
         theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
         return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message)
+
+    def linear(self, wrench):
+        """The first-order solution under ``wrench`` and the weight: (x (nv,), λ, Q (nv,)).
+
+        x minimises ½·xᵀ·K·x − Qᵀ·x over the closure-keeping motions (locked actuators fixed),
+        Q = J_oᵀ·w − g(q₀) + the members' own weight on their deflections (null-space form).
+
+        Raises:
+            SingularPoseError: the load drives a motion that deflects nothing.
+        """
+        w = np.zeros(6) if wrench is None else check_wrench(wrench)
+        c, A, Jo, _ = self._kinematics(self.q0)
+        Q = Jo.T @ w + self.weights
+        if self.gravity.any():
+            Q = Q - pin.computeGeneralizedGravity(self.model, self.data, self.q0)
+        Hn, N = self._reduced(self.K, A)
+        S = self.scale[self.free]
+        b = N.T @ (S * Q[self.free])
+        ev, V = np.linalg.eigh((Hn + Hn.T) / 2)
+        live = ev > 1e-12 * max(ev.max(), 1e-300)
+        idle = V[:, ~live].T @ b
+        if np.abs(idle).max(initial=0.0) > 1e-9 * max(np.abs(b).max(), 1e-300):
+            raise SingularPoseError(f"{self.mech.name}: the load drives a motion that deflects no member, "
+                                    "compliant joint or actuator (a mechanism); expected a machine that holds it")
+        y = V[:, live] @ ((V[:, live].T @ b) / ev[live])
+        x = np.zeros(self.model.nv)
+        x[self.free] = S * (N @ y)
+        lam = np.linalg.lstsq(A[:, self.free].T, Q[self.free] - (self.K @ x)[self.free], rcond=None)[0] \
+            if A.shape[0] else np.zeros(0)
+        return x, lam, Q
+
+    def linear_deformation(self, wrench) -> np.ndarray:
+        """D (6,) at o, base axes (m, rad): the first-order platform motion under the wrench and the weight."""
+        return self._kinematics(self.q0)[2] @ self.linear(wrench)[0]
 
     def tangent_stiffness(self, wrench) -> np.ndarray:
         """K_T (6, 6) at the equilibrium under the full ``wrench``."""

@@ -203,7 +203,9 @@ def _split_inertia(model: pin.Model, j: int, owner) -> dict:
             rest = rest - pi
     key = None if whole is None else whole.name
     out[key] = out.get(key, 0.0) + rest
-    return {k: pin.Inertia.FromDynamicParameters(np.asarray(v, float)) for k, v in out.items()}
+    scale = max(model.inertias[j].mass, 1e-300)
+    return {k: pin.Inertia.FromDynamicParameters(np.asarray(v, float)) if v[0] > 1e-12 * scale
+            else pin.Inertia.Zero() for k, v in out.items()}
 
 
 def _order(model, jmap, new, kind: str) -> np.ndarray:

@@ -1,0 +1,99 @@
+"""Deflection under the machine's own weight (docs/loads.md) against closed forms: a 6-UPS whose
+platform carries a payload off o, then with heavy legs (half the transverse weight to each end, the
+axial weight shortening the leg by q·L²/2EA); the actuator forces against the rigid statics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmstiff import Mechanism, gallery
+from pmstiff.errors import InputError
+from tests import _machines
+
+G = np.array([0.0, 0.0, -9.81])
+M, COM = 40.0, np.array([0.05, -0.03, 0.08])          # payload (kg) and its COM in the platform frame (m)
+RHO = 7850.0
+
+
+def _ups(density: bool):
+    urdf, yaml, geo = _machines.ups6()
+    yaml += (f"payload: {{mass: {M}, com: {COM.tolist()}, inertia: [0.4, 0.5, 0.6, 0.0, 0.0, 0.0]}}\n")
+    if density:
+        yaml = yaml.replace("steel: {E: 210000000000.0, nu: 0.3}", f"steel: {{E: 210000000000.0, nu: 0.3, density: {RHO}}}")
+        assert f"density: {RHO}" in yaml
+    return Mechanism.from_texts(urdf, yaml), geo
+
+
+def _lines(geo):
+    """Unit line wrenches w_i (6, 6) of the legs through the S centres, at o, and the legs' lengths."""
+    B, P, o = geo["B"], geo["P"], geo["o"]
+    u = (P - B) / np.linalg.norm(P - B, axis=1)[:, None]
+    return np.column_stack([np.r_[u[i], np.cross(P[i] - o, u[i])] for i in range(6)]), np.linalg.norm(P - B, axis=1), u
+
+
+def test_a_payload_off_o_deflects_the_6ups_by_C_M_times_its_weight():
+    m, geo = _ups(density=False)
+    q = m.home
+    D = m.deformation(q, np.zeros(6), gravity=G)
+    c = geo["o"] + COM                                               # platform axes are base axes at home
+    W = np.r_[M * G, np.cross(c - geo["o"], M * G)]
+    ref = np.linalg.solve(m.stiffness(q), W)
+    assert np.abs(D - ref).max() < 1e-10 * np.abs(ref).max()
+    # and with a wrench at the same time: superposition
+    w = np.array([100.0, -50.0, 200.0, 5.0, -3.0, 2.0])
+    both = ref + m.deformation(q, w)
+    assert np.abs(m.deformation(q, w, gravity=G) - both).max() < 1e-10 * np.abs(both).max()
+
+
+def test_heavy_legs_pass_half_their_transverse_weight_to_each_end_and_shorten():
+    m, geo = _ups(density=True)
+    q = m.home
+    Wl, L, u = _lines(geo)
+    d = geo["d"]
+    A = np.pi * d**2 / 4
+    E = 210.0e9
+    k = E * A / L
+    q_line = RHO * A * G                                              # weight per length (N/m)
+    T = 0.5 * L[:, None] * (q_line - (u @ q_line)[:, None] * u)       # half the transverse weight, at each S
+    delta0 = (u @ q_line) * L**2 / (2 * E * A)                        # free elongation of a leg under its axial weight
+    o, P = geo["o"], geo["P"]
+    W = np.r_[M * G, np.cross(COM, M * G)]
+    W = W + sum(np.r_[T[i], np.cross(P[i] - o, T[i])] for i in range(6)) + Wl @ (k * delta0)
+    K = Wl @ np.diag(k) @ Wl.T
+    assert np.abs(m.stiffness(q) - K).max() < 1e-9 * np.abs(K).max()
+    ref = np.linalg.solve(K, W)
+    D = m.deformation(q, np.zeros(6), gravity=G)
+    assert np.abs(D - ref).max() < 1e-9 * np.abs(ref).max()
+    # the legs' own weight matters here: without density the answer is off
+    assert np.abs(_ups(density=False)[0].deformation(q, np.zeros(6), gravity=G) - ref).max() > 1e-3 * np.abs(ref).max()
+
+
+def test_the_actuators_hold_the_weight_as_the_rigid_statics_says():
+    m, geo = _ups(density=False)
+    sol = m.solve(m.home, np.zeros(6), gravity=G)
+    Wl, _, _ = _lines(geo)
+    W = np.r_[M * G, np.cross(COM, M * G)]
+    t = np.linalg.solve(Wl, W)                  # Σ t_i·w_i = the weight: t_i the load along leg i (tension > 0)
+    assert (t < 0).all()                        # the weight compresses every leg
+    assert np.allclose([sol.actuator_forces[f"leg{i}_p"] for i in range(6)], t, rtol=1e-10, atol=1e-9)
+
+
+def test_small_weights_in_the_nonlinear_equilibrium_meet_the_linear_deflection():
+    m, _ = _ups(density=True)
+    q = m.home
+    D_lin = m.deformation(q, np.zeros(6), gravity=G)
+    gamma = 1e-4
+    eq = m.equilibrium(q, np.zeros(6), gravity=gamma * G, steps=1)
+    assert np.abs(eq.D / gamma - D_lin).max() < 1e-3 * np.abs(D_lin).max()
+
+
+def test_gravity_is_refused_on_the_screw_view_and_when_malformed():
+    m = gallery.build("3-rps")
+    with pytest.raises(InputError, match="energy method"):
+        m.deformation(m.home, np.zeros(6), method="limbs", gravity=G)
+    with pytest.raises(InputError, match="gravity"):
+        m.deformation(m.home, np.zeros(6), gravity=[0.0, float("nan"), -9.81])
+    # a batch of poses gives a row per pose
+    qs = np.stack([m.home, m.home])
+    assert m.deformation(qs, np.zeros(6), gravity=G).shape == (2, 6)

@@ -192,3 +192,19 @@ def test_a_load_past_every_equilibrium_is_a_convergence_error_or_a_limit():
         assert "load factor" in str(exc)
     else:
         assert eq.limit and eq.load_factor < 1.0
+
+
+def test_the_example_of_docs_loads_runs_and_its_numbers_hold():
+    import re
+    from pathlib import Path
+    text = (Path(__file__).parent.parent / "docs" / "loads.md").read_text()
+    scope: dict = {}
+    exec(re.findall(r"```python\n(.*?)```", text, re.S)[0], scope)
+    m, q, w, eq = scope["m"], scope["q"], scope["w"], scope["eq"]
+    assert eq.load_factor == 1.0 and not eq.limit
+    # 20× the load is still close to linear on this machine, within the size of K_C
+    D_lin = m.deformation(q, 20 * w)
+    assert 0 < np.abs(eq.D - D_lin).max() < 0.05 * np.abs(D_lin).max()
+    weight = m.deformation(q, np.zeros(6), gravity=(0, 0, -9.81))
+    assert np.abs(weight).max() > 0                                      # superposition of load and weight
+    assert np.abs(scope["D"] - m.deformation(q, w) - weight).max() < 1e-10 * np.abs(scope["D"]).max()

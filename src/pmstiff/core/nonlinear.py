@@ -233,7 +233,7 @@ class Statics:
         eig0 = self._reduced_min_eig(self.K, self._kinematics(self.q0)[1])[0]
         limit, message = False, "full load reached"
         while s < 1.0 - 1e-15:
-            target = min(1.0, s + ds)
+            target = 1.0 if s + ds > 1.0 - 1e-12 else s + ds
             out = self._newton(q, lam, w_full, target)
             ok = out is not None
             if ok:

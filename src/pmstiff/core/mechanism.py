@@ -376,24 +376,24 @@ class Mechanism:
             return selfweight.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
-    def equilibrium(self, q, wrench, gravity=None, steps: int = 10):
+    def equilibrium(self, q, wrench, gravity=None, steps: int = 10, elements: int = 1):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
-        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
-        :class:`pmstiff.core.nonlinear.Equilibrium` (docs/loads.md).
+        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps, each
+        member ``elements`` springs in a row (1: the VJM convention): :class:`pmstiff.core.nonlinear.Equilibrium`.
 
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
             InputError, SingularPoseError: as :meth:`stiffness`.
         """
-        return Statics(self, self._check_q(q), gravity).equilibrium(wrench, steps)
+        return Statics(self, self._check_q(q), gravity, elements).equilibrium(wrench, steps)
 
-    def tangent_stiffness(self, q, wrench, gravity=None) -> np.ndarray:
+    def tangent_stiffness(self, q, wrench, gravity=None, elements: int = 1) -> np.ndarray:
         """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load.
 
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
-        return Statics(self, self._check_q(q), gravity).tangent_stiffness(wrench)
+        return Statics(self, self._check_q(q), gravity, elements).tangent_stiffness(wrench)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

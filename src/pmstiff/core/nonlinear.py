@@ -20,17 +20,20 @@ positive definite, or past which no equilibrium can be reached, is a limit point
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
-from ..errors import ConvergenceError, InputError, SingularPoseError
+from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
 from .screws import check_wrench
 from . import model as model_mod, selfweight, virtual_tree
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
+P_DELTA_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
 
 
 def check_gravity(gravity) -> np.ndarray:
@@ -79,17 +82,20 @@ class Equilibrium:
 class Statics:
     """The nonlinear statics of ``mech`` around the unloaded, assembled configuration ``q0``."""
 
-    def __init__(self, mech, q0: np.ndarray, gravity=None) -> None:
+    def __init__(self, mech, q0: np.ndarray, gravity=None, elements: int = 1) -> None:
         self.mech = mech
         if mech.closure_residual(q0) > 1e-9 * max(mech.length_scale, 1.0):
             raise InputError(f"{mech.name}: configuration with closure residual {mech.closure_residual(q0):.3g}; "
                              "expected an assembled configuration (Mechanism.assemble)")
         mech.stiffness(q0, method="energy")                      # the linear problem must be well posed
-        self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0))
+        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or not 1 <= elements <= 64:
+            raise InputError(f"elements = {elements!r}: expected a whole number of springs per member, 1 to 64")
+        self.elements = int(elements)
+        self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0, self.elements))
         model = self.model = self.tree.model
         self.gravity = check_gravity(gravity)
         model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
-        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0), self.gravity, model.nv)
+        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0, int(elements)), self.gravity, model.nv)
         self.data = model.createData()
         self.q0 = self.tree.lift(q0)
         nv = model.nv
@@ -160,14 +166,32 @@ class Statics:
         d = 1.0 / np.sqrt(np.maximum(np.abs(M).max(1), 1e-300))
         return M, d, S, n
 
-    def _solve(self, H, A, rhs_v, rhs_c):
-        """Solve the scaled KKT system; (dv on the free columns (nv,), dλ)."""
+    def _factor(self, H, A):
+        """A solver of the scaled, equilibrated KKT system: (rhs_v (nv,), rhs_c) -> (dv (nv,), dλ).
+
+        LU when the system is regular; least squares when it is not (redundant closure rows of a
+        lower-mobility machine with a rigid limb, or idle motions).
+        """
         M, d, S, n = self._kkt(H, A)
-        rhs = np.concatenate([rhs_v[self.free] * S, rhs_c])
-        sol = np.linalg.lstsq(M * d[:, None] * d[None], rhs * d, rcond=1e-13)[0] * d
-        dv = np.zeros(self.model.nv)
-        dv[self.free] = sol[:n] * S
-        return dv, sol[n:]
+        Ms = M * d[:, None] * d[None]
+        try:
+            lu = scipy.linalg.lu_factor(Ms, check_finite=False)
+            regular = np.abs(np.diag(lu[0])).min() > 1e-13 * np.abs(np.diag(lu[0])).max()
+        except (ValueError, np.linalg.LinAlgError):
+            regular = False
+
+        def solve(rhs_v, rhs_c):
+            rhs = np.concatenate([rhs_v[self.free] * S, rhs_c]) * d
+            sol = (scipy.linalg.lu_solve(lu, rhs, check_finite=False) if regular
+                   else np.linalg.lstsq(Ms, rhs, rcond=1e-13)[0]) * d
+            dv = np.zeros(self.model.nv)
+            dv[self.free] = sol[:n] * S
+            return dv, sol[n:]
+        return solve
+
+    def _solve(self, H, A, rhs_v, rhs_c):
+        """Solve the scaled KKT system once; (dv on the free columns (nv,), dλ)."""
+        return self._factor(H, A)(rhs_v, rhs_c)
 
     def _null(self, A) -> np.ndarray:
         """A basis (free, k) of the scaled closure Jacobian's kernel on the free columns."""
@@ -210,18 +234,28 @@ class Statics:
 
     # -- the solver --------------------------------------------------------------------------------
     def _newton(self, q, lam, w, s):
-        """Converged (q, λ) under ``s`` × (the wrench ``w`` and gravity), or None."""
+        """Converged (q, λ) under ``s`` × (the wrench ``w`` and gravity), or None.
+
+        The tangent is taken at the first iteration and again only when a step does not shrink
+        the correction fourfold (a chord Newton: the residual is exact, so is the solution).
+        """
         model = self.model
+        solve, last = None, np.inf
         for _ in range(MAX_NEWTON):
             c, A, _, _ = self._kinematics(q)
             r = self.K @ pin.difference(model, self.q0, q) + self._forces(q, lam, w, s)
-            H = self._tangent(q, lam, w, s)
-            dv, dlam = self._solve(H, A, -r, -c)
-            q, lam = pin.integrate(model, q, dv), lam + dlam
+            if solve is None:
+                solve = self._factor(self._tangent(q, lam, w, s), A)
+            dv, dlam = solve(-r, -c)
             if not np.isfinite(dv).all():
                 return None
-            if np.abs(dv / self.scale).max() < 1e-12 and np.abs(c).max(initial=0.0) < 1e-11 * self.mech.length_scale:
+            q, lam = pin.integrate(model, q, dv), lam + dlam
+            size = np.abs(dv / self.scale).max()
+            if size < 1e-12 and np.abs(c).max(initial=0.0) < 1e-11 * self.mech.length_scale:
                 return q, lam
+            if size > 0.25 * last:
+                solve = None
+            last = size
         return None
 
     def equilibrium(self, wrench, steps: int = 10) -> Equilibrium:
@@ -272,7 +306,22 @@ class Statics:
         # C is invertible; near a limit point K_T is nearly singular, which is the point.
         K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
         theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
+        if self.elements == 1:
+            self._warn_p_delta(theta)
         return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message)
+
+    def _warn_p_delta(self, theta) -> None:
+        """One spring per member leaves out its bending under its own axial load: say so where it matters."""
+        for sp, _ in self.tree.springs:
+            if sp.euler is None:
+                continue
+            axis, P_E = sp.euler
+            P = float(axis @ (sp.K @ theta[sp.name])[:3])
+            if abs(P) > P_DELTA_SHARE * P_E:
+                warnings.warn(f"{self.mech.name}: {sp.name} carries an axial {'tension' if P > 0 else 'compression'} "
+                              f"of {abs(P):.4g} N, {abs(P) / P_E:.0%} of its Euler load π²EI/L² = {P_E:.4g} N; one "
+                              "spring per member leaves out its bending under that load (P–δ): use elements=8 "
+                              "(docs/loads.md section 5)", PmStiffWarning, stacklevel=4)
 
     def linear(self, wrench):
         """The first-order solution under ``wrench`` and the weight: (x (nv,), λ, Q (nv,)).

@@ -26,45 +26,48 @@ import pinocchio as pin
 from ..errors import InputError, SingularPoseError
 from .elastic import member_field, section_axes
 from .inertia import member_length, payload_inertia
+from .virtual_tree import piece_names, piece_segments
 from .screws import check_wrench
 
 _G = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 
 
-def weight_tip_deflection(mech, member, a, b, R_from, gravity) -> np.ndarray:
-    """``(6,)`` tip twist at ``to`` (base axes; m, rad) of ``member`` clamped at ``from`` under its weight."""
+def weight_tip_deflection(segments, material, a, b, frame, gravity) -> np.ndarray:
+    """``(6,)`` tip twist at ``b`` (base axes; m, rad) of the beam ``segments`` clamped at ``a`` under its weight.
+
+    ``frame``: the section's principal axes (3, 3), :func:`pmstiff.core.elastic.section_axes`.
+    """
     L = float(np.linalg.norm(b - a))
-    frame = section_axes(member, a[None], b[None], R_from[None], mech.length_scale, mech.description.source)[0]
     xs, loads = [], []
-    for s0, s1, A in member_length(member.segments, L, member.name):
+    for s0, s1, A in member_length(segments, L, "piece"):
         half = (s1 - s0) / 2
         xs += list(s0 + half * (1 + _G))
-        loads += [member.material.density * A * half * np.asarray(gravity)] * 2     # weight × Gauss weight
+        loads += [material.density * A * half * np.asarray(gravity)] * 2     # weight × Gauss weight
     xs, loads = np.array(xs), np.array(loads)
     out = np.zeros(6)
     for i, e in enumerate(np.eye(6)):
-        u = member_field(a, b, frame, member.segments, member.material, e[:3], e[3:], stations=xs)[2]
+        u = member_field(a, b, frame, segments, material, e[:3], e[3:], stations=xs)[2]
         out[i] = np.sum(u * loads)
     return out
 
 
-def member_centroid(member, a, b) -> tuple[float, np.ndarray]:
-    """The member's own mass (kg) and its centroid (3,) (m), base axes."""
+def centroid(segments, density: float, a, b) -> tuple[float, np.ndarray]:
+    """The mass (kg) and centroid (3,) (m, base axes) of the beam ``segments`` from ``a`` to ``b``."""
     L = float(np.linalg.norm(b - a))
     s = (b - a) / L
     mass, moment = 0.0, 0.0
-    for s0, s1, A in member_length(member.segments, L, member.name):
-        dm = member.material.density * A * (s1 - s0)
+    for s0, s1, A in member_length(segments, L, "piece"):
+        dm = density * A * (s1 - s0)
         mass, moment = mass + dm, moment + dm * (s0 + s1) / 2
     return mass, a + (moment / mass) * s
 
 
-def add_masses(mech, tree, q0: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+def add_masses(mech, tree, q0: np.ndarray, pieces: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
     """Put the payload and the members' own mass on ``tree.model`` (at the unloaded ``q0``, rigid tree).
 
     Returns:
-        ``[(velocity columns (6,), K·δ_p per unit gravity (6, 3))]`` for each member with a density:
-        the generalised force on its deflection coordinates is that matrix times gravity (m/s²).
+        ``[(velocity columns (6,), K·δ_p per unit gravity (6, 3))]`` for each piece of a member with a
+        density: the generalised force on its deflection coordinates is that matrix times gravity (m/s²).
     """
     model = tree.model
     data = model.createData()
@@ -82,15 +85,21 @@ def add_masses(mech, tree, q0: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]
             continue
         fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
         a, b = data.oMf[fa].translation.copy(), data.oMf[fb].translation.copy()
-        carrier = int(model.parents[model.getJointId(f"member {m.name}:0")])
-        mass, c = member_centroid(m, a, b)
-        model.appendBodyToJoint(carrier, pin.Inertia(mass, data.oMi[carrier].actInv(c), np.zeros((3, 3))),
-                                pin.SE3.Identity())
-        spring, cols = springs[f"member {m.name}"]
+        L = float(np.linalg.norm(b - a))
+        frame = section_axes(m, a[None], b[None], data.oMf[fa].rotation[None], mech.length_scale,
+                             mech.description.source)[0]
         X = np.kron(np.eye(2), data.oMf[fb].rotation)            # local twist -> base axes
-        per_g = np.column_stack([spring.K @ (X.T @ weight_tip_deflection(mech, m, a, b, data.oMf[fa].rotation, e))
-                                 for e in np.eye(3)])
-        out.append((cols, per_g))
+        for k, name in enumerate(piece_names(m.name, pieces)):
+            x0, x1 = a + (b - a) * k / pieces, a + (b - a) * (k + 1) / pieces
+            segs = piece_segments(m.segments, L, L * k / pieces, L * (k + 1) / pieces)
+            carrier = int(model.parents[model.getJointId(f"{name}:0")])
+            mass, c = centroid(segs, m.material.density, x0, x1)
+            model.appendBodyToJoint(carrier, pin.Inertia(mass, data.oMi[carrier].actInv(c), np.zeros((3, 3))),
+                                    pin.SE3.Identity())
+            spring, cols = springs[name]
+            per_g = np.column_stack([spring.K @ (X.T @ weight_tip_deflection(segs, m.material, x0, x1, frame, e))
+                                     for e in np.eye(3)])
+            out.append((cols, per_g))
     return out
 
 

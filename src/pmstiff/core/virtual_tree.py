@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import model as model_mod
+from .elastic import member_compliance, section_axes
 
 _AXES = (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ, pin.JointModelRX, pin.JointModelRY,
          pin.JointModelRZ)
@@ -41,6 +42,9 @@ class Spring:
     joints: frozenset
     frames: frozenset
     whole: bool
+    point: int = -1                  # a frame at the spring's point, for nesting (the member's `to`)
+    parent: str | None = None        # an explicit outer spring (the previous piece of a split member)
+    euler: tuple | None = None       # a member's (axis (3,) in the spring's frame, π²·E·I_min/L² in N)
 
 
 @dataclass(frozen=True)
@@ -68,11 +72,13 @@ class VirtualTree:
         return qa[self.q_index]
 
 
-def member_springs(mech, q: np.ndarray) -> list[Spring]:
-    """The springs of ``mech``'s members and compliant joints, stiffness taken at ``q`` (unloaded)."""
+def member_springs(mech, q: np.ndarray, pieces: int = 1) -> list[Spring]:
+    """The springs of ``mech``'s members and compliant joints, stiffness taken at ``q`` (unloaded).
+
+    ``pieces``: each member split into that many equal pieces, a spring at the end of each (the
+    member's own geometric nonlinearity, its P–δ effect, converges with the number of pieces).
+    """
     model = mech.model
-    sm = mech._stiffness
-    comp = sm._matrices(q[None])[3]
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     tol = 1e-9 * mech.length_scale
@@ -80,19 +86,27 @@ def member_springs(mech, q: np.ndarray) -> list[Spring]:
     for m in mech.members:
         fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
         joints, frames = model_mod.carried_by_member(model, fa, fb, tol)
-        body = int(model.frames[fb].parentJoint)
-        whole = int(model.frames[fa].parentJoint) != body
-        if whole:
-            joints = frozenset(j for j in range(1, model.njoints) if model.parents[j] == body)
-            frames = frozenset(k for k, f in enumerate(model.frames) if int(f.parentJoint) == body
-                               and not (f.type == pin.FrameType.JOINT and k == _joint_frame(model, body)))
+        ja, body = int(model.frames[fa].parentJoint), int(model.frames[fb].parentJoint)
+        whole = False
+        if ja == body:
+            on, joints = body, frozenset(j for j in joints if model.parents[j] == body)
         else:
-            joints = frozenset(j for j in joints if model.parents[j] == body)
-        R = data.oMf[fb].rotation
-        X = np.kron(np.eye(2), R)                   # local twist -> base axes
-        K = X.T @ np.linalg.inv(comp[m.name][0]) @ X
-        out.append(Spring(f"member {m.name}", body, model.frames[fb].placement, tuple(range(6)),
-                          (K + K.T) / 2, joints, frames, whole))
+            # A member that spans joints ends before the joints that sit at its `to` point (the beam
+            # carries them, as built, and its springs turn with the body it lies on); otherwise it
+            # carries the whole body of `to`.
+            top, j = None, body
+            while j != ja and np.linalg.norm(data.oMi[j].translation - data.oMf[fb].translation) <= tol:
+                top, j = j, int(model.parents[j])
+            if top is not None:
+                on, joints = int(model.parents[top]), frozenset({top})
+                frames = frozenset(k for k, f in enumerate(model.frames) if int(f.parentJoint) == on and k in
+                                   model_mod.frames_below(model, _joint_frame(model, top)))
+            else:
+                on, whole = body, True
+                joints = frozenset(j for j in range(1, model.njoints) if model.parents[j] == body)
+                frames = frozenset(k for k, f in enumerate(model.frames) if int(f.parentJoint) == body
+                                   and not (f.type == pin.FrameType.JOINT and k == _joint_frame(model, body)))
+        out += _pieces(mech, m, data, fa, fb, on, pieces, joints, frames, whole)
     for name, Kj in mech.joint_compliances.items():
         jid = int(model.getJointId(name))
         axes = tuple(int(a) for a in np.flatnonzero(np.isfinite(np.diag(Kj))))
@@ -101,6 +115,47 @@ def member_springs(mech, q: np.ndarray) -> list[Spring]:
                            and k != _joint_frame(model, jid))
         Ks = np.asarray(Kj, float)[np.ix_(axes, axes)]
         out.append(Spring(f"joint {name}", jid, pin.SE3.Identity(), axes, Ks, joints, frames, True))
+    return out
+
+
+def piece_names(member: str, pieces: int) -> list[str]:
+    """The springs' names of a member split in ``pieces`` (``"member NAME"`` when whole)."""
+    return [f"member {member}"] if pieces == 1 else [f"member {member}#{k + 1}" for k in range(pieces)]
+
+
+def piece_segments(segments, L: float, s0: float, s1: float) -> tuple:
+    """The part ``[s0, s1]`` (m from ``from``) of a member's ``segments`` as segments of its own."""
+    out, start = [], 0.0
+    for k, (length, sec) in enumerate(segments):
+        end = L if (length is None or k == len(segments) - 1) else start + length
+        lo, hi = max(start, s0), min(end, s1)
+        if hi > lo + 1e-15 * L:
+            out.append((hi - lo, sec))
+        start = end
+    out[-1] = (None, out[-1][1])
+    return tuple(out)
+
+
+def _pieces(mech, m, data, fa, fb, on, n, joints, frames, whole) -> list[Spring]:
+    """The ``n`` springs of member ``m`` (module docstring), each at the end of its piece."""
+    a, b = data.oMf[fa].translation, data.oMf[fb].translation
+    R = data.oMf[fb].rotation
+    L = float(np.linalg.norm(b - a))
+    axes = section_axes(m, a[None], b[None], data.oMf[fa].rotation[None], mech.length_scale,
+                        mech.description.source)
+    X = np.kron(np.eye(2), R)                                    # local twist -> base axes
+    I_min = min(min(sec.Iy, sec.Iz) for _, sec in m.segments)
+    euler = (R.T @ (b - a) / L, float(np.pi**2 * m.material.E * I_min / L**2))
+    names, out = piece_names(m.name, n), []
+    for k in range(n):
+        x0, x1 = a + (b - a) * k / n, a + (b - a) * (k + 1) / n
+        C = member_compliance(x0[None], x1[None], x1[None], axes, piece_segments(m.segments, L, L * k / n,
+                                                                                 L * (k + 1) / n), m.material)[0]
+        K = X.T @ np.linalg.inv(C) @ X
+        last = k == n - 1
+        out.append(Spring(names[k], on, data.oMi[on].actInv(pin.SE3(R, x1)), tuple(range(6)), (K + K.T) / 2,
+                          joints if last else frozenset(), frames if last else frozenset(), whole and last,
+                          fb, None if k == 0 else names[k - 1], euler))
     return out
 
 
@@ -116,16 +171,23 @@ def build(model: pin.Model, springs: list[Spring]) -> VirtualTree:
     on_body: dict[int, list[Spring]] = {}
     for s in springs:
         on_body.setdefault(s.body, []).append(s)
-    # On one body, outer springs first: a spring nests in the innermost earlier one carrying its point.
+    # On one body, outer springs first: a spring nests in the innermost earlier one carrying its
+    # point (or in its explicit parent, the previous piece of its member); parents come first.
     nest: dict[str, Spring | None] = {}
+    named = {s.name: s for s in springs}
     for body, group in on_body.items():
-        group.sort(key=lambda s: (not s.whole, -len(s.frames) - len(s.joints)))
-        for i, s in enumerate(group):
+        heads = sorted((s for s in group if s.parent is None), key=lambda s: (not _carries_all(group, s),
+                                                                             -_reach(group, s)))
+        for i, s in enumerate(heads):
             parent = None
-            for t in group[:i]:
-                if t.whole or _point_frame(model, s, body) in t.frames:
-                    parent = t
+            for t in heads[:i]:
+                if _carries_all(group, t) or s.point in _chain_frames(group, t):
+                    parent = _chain_end(group, t)
             nest[s.name] = parent
+        for s in group:
+            if s.parent is not None:
+                nest[s.name] = named[s.parent]
+        group.sort(key=lambda s: _depth(nest, s))
 
     def owner(body: int, frame: int | None = None, joint: int | None = None) -> Spring | None:
         """The innermost spring carrying ``frame`` or child ``joint`` of ``body`` (neither: the whole body)."""
@@ -219,12 +281,31 @@ def _order(model, jmap, new, kind: str) -> np.ndarray:
     return out
 
 
-def _point_frame(model: pin.Model, s: Spring, body: int) -> int:
-    """A frame id at the spring's point (for nesting): one of its carried frames at its placement."""
-    for k in s.frames:
-        if np.allclose(model.frames[k].placement.translation, s.placement.translation, atol=1e-12):
-            return k
-    return -1
+def _chain(group: list[Spring], head: Spring) -> list[Spring]:
+    """``head`` and the pieces that follow it (a split member's springs), in order."""
+    out = [head]
+    while True:
+        nxt = [s for s in group if s.parent == out[-1].name]
+        if not nxt:
+            return out
+        out.append(nxt[0])
+
+
+def _chain_end(group, head) -> Spring:
+    return _chain(group, head)[-1]
+
+
+def _chain_frames(group, head) -> frozenset:
+    return _chain_end(group, head).frames
+
+
+def _carries_all(group, head) -> bool:
+    return _chain_end(group, head).whole
+
+
+def _reach(group, head) -> int:
+    end = _chain_end(group, head)
+    return len(end.frames) + len(end.joints)
 
 
 def _depth(nest: dict, s: Spring) -> int:

@@ -1,0 +1,63 @@
+"""The engine's nonlinear equilibrium against the corotational FE model built from the same description
+(OpenSees, docs/fea.md): the 2UPR–2PRU at the paper's case-4 pose and load, and the gallery 3-RPS."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from pmstiff import Design, Manipulator, gallery
+from pmstiff.data import paper_tables
+from pmstiff.errors import PmStiffWarning
+from tests.conftest import require_module
+
+HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
+
+
+def _fe_path(m, q, w, factors):
+    require_module("openseespy.opensees", HINT)
+    from pmstiff.fea_generic import spec_of
+    from pmstiff.fea_generic_nonlinear import deformation_path
+    path = deformation_path(spec_of(m), q, w, factors=factors, elements=8)
+    assert path["converged"]
+    return path["D"]
+
+
+def _rel(a, b) -> float:
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+@pytest.fixture(scope="module")
+def case4():
+    case = paper_tables()["table2_cases"][3]
+    m = Manipulator(Design()).mechanism
+    q = m.assemble(task={"z": case["z"] / 1e3, "ry": case["beta"], "rx": case["gamma"]})
+    return m, q, np.array(case["wrench"], float)
+
+
+def test_the_2upr_2pru_follows_the_corotational_fe_to_the_full_case_4_load(case4):
+    m, q, w = case4
+    factors = (0.5, 1.0)
+    for f, D in zip(factors, _fe_path(m, q, w, factors)):
+        eq = m.equilibrium(q, f * w, steps=5, elements=8)
+        assert _rel(eq.D, D) < 0.01
+        # the load is far past linear there, and one spring per member misses the legs' P–δ
+        assert _rel(f * m.deformation(q, w), D) > 0.02
+    with pytest.warns(PmStiffWarning, match=r"Euler load .* use elements=8"):
+        m.equilibrium(q, w, steps=5)
+
+
+def test_the_gallery_3rps_follows_the_corotational_fe():
+    m = gallery.build("3-rps")
+    q = m.home
+    w = np.array([2e4, -1e4, -5e4, 2e3, 1e3, 0.0])
+    factors = (0.5, 1.0)
+    for f, D in zip(factors, _fe_path(m, q, w, factors)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", PmStiffWarning)
+            eq = m.equilibrium(q, f * w, steps=5, elements=4)
+        assert _rel(eq.D, D) < 0.01
+        assert _rel(f * m.deformation(q, w), D) > 0.03
+

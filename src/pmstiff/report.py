@@ -31,6 +31,12 @@ class Section:
     files: list[Path] = field(default_factory=list)
 
 
+def extra_missing(title: str, extra: str, exc: Exception) -> Section:
+    """The one-line section of a part of the report whose optional dependencies are not installed."""
+    line = f"Skipped: the `{extra}` extra is not installed ({exc})."
+    return Section(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])
+
+
 def helix_check(t=None):
     """Paper Eq. 5 helix on the prototype: q(t) by Eq. 4, back to the tool tip by
     Pinocchio forward kinematics. Returns (t, q (N, 4) m, error (N,) m)."""
@@ -365,10 +371,14 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             from .idealisation import idealisation_section
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
             sections += [validate.gallery_section(), idealisation_section(tmp, manip)]
-            ex = exploration(tmp)
-            pareto = [line[2:] for line in ex.lines if line.startswith("- ")]
-            sections.append(Section(ex.title, list(ex.lines), [f"design exploration: {'; '.join(pareto)}"],
-                                    [Path(f) for f in ex.figures]))
+            try:
+                ex = exploration(tmp)
+            except ImportError as exc:                  # pymoo is the `explore` extra, not the base install
+                sections.append(extra_missing("Design exploration", "explore", exc))
+            else:
+                pareto = [line[2:] for line in ex.lines if line.startswith("- ")]
+                sections.append(Section(ex.title, list(ex.lines), [f"design exploration: {'; '.join(pareto)}"],
+                                        [Path(f) for f in ex.figures]))
         else:
             from . import validate
             sections += [design_workspace_section(manip, tmp)]

@@ -54,4 +54,4 @@ def test_report_runs_on_the_base_install(tmp_path):
     # One line names each missing extra: the exploration (pymoo) and the FE checks (openseespy).
     assert any("pmstiff[explore]" in line for line in skipped), skipped
     assert any("pmstiff[fea]" in line for line in skipped), skipped
-    assert "## Table 3" in text or "Table 3" in text                    # the main job ran
+    assert "## Table 3: platform deformation" in text and "## Table 4" in text        # the main job ran

@@ -50,7 +50,7 @@ def parameters(name: str) -> dict[str, object]:
     return {f.name: getattr(machine(name).Params(), f.name) for f in dataclasses.fields(machine(name).Params)}
 
 
-def params(name: str, **values):
+def params(name: str, /, **values):
     """The ``Params`` of machine ``name`` with ``values`` replacing defaults.
 
     Raises:
@@ -65,7 +65,7 @@ def params(name: str, **values):
     return machine(name).Params(**values)
 
 
-def files(name: str, **values) -> tuple[str, str]:
+def files(name: str, /, **values) -> tuple[str, str]:
     """The URDF and YAML sidecar texts of machine ``name``; deterministic.
 
     Raises:
@@ -74,7 +74,7 @@ def files(name: str, **values) -> tuple[str, str]:
     return machine(name).generate(params(name, **values))
 
 
-def build(name: str, **values):
+def build(name: str, /, **values):
     """The :class:`pmstiff.Mechanism` of machine ``name``, from :func:`files` (nothing is written).
 
     Raises:

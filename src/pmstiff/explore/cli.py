@@ -46,11 +46,17 @@ def _design_from_table(table: dict, where: str):
 
 
 def _gallery_design(machine: str, table: dict, where: str):
+    """A gallery machine's ``Params``, or ``{**fields, "name": label}`` when the table names the design
+    (a label for the sweep's ``name`` coordinate, not a generator parameter)."""
+    import dataclasses
     from .. import gallery
+    table = dict(table)
+    label = table.pop("name", None)
     try:
-        return gallery.params(machine, **table)
+        design = gallery.params(machine, **table)
     except (DesignError, InputError) as exc:
         raise DesignError(f"{where}: {exc}") from None
+    return design if label is None else {**dataclasses.asdict(design), "name": str(label)}
 
 
 def load_designs(path: str | Path, machine: str | None = None) -> list:
@@ -81,7 +87,7 @@ def load_designs(path: str | Path, machine: str | None = None) -> list:
                 or not all(isinstance(t, dict) for t in tables):
             raise DesignError(f"designs file {str(path)!r}: expected one or more [[design]] tables "
                               "and nothing else")
-        return [make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
+        return _labelled([make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)])
     if suffix == ".csv":
         rows = list(csv.DictReader(text.splitlines()))
         if not rows:
@@ -103,8 +109,17 @@ def load_designs(path: str | Path, machine: str | None = None) -> list:
                     raise DesignError(f"{path} row {i + 2}: field {key!r} = {value!r}: expected a number "
                                       "(SI units)") from None
             out.append(make(table, f"{path} row {i + 2}"))
-        return out
+        return _labelled(out)
     raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
+
+
+def _labelled(designs: list) -> list:
+    """Gallery designs as given, or every one with a ``name`` (empty where none) once one has it."""
+    if not any(isinstance(d, dict) for d in designs):
+        return designs
+    import dataclasses
+    return [d if isinstance(d, dict) else {**dataclasses.asdict(d), "name": ""}
+            if dataclasses.is_dataclass(d) else d for d in designs]
 
 
 def parse_heights(text: str, positive: bool = True) -> np.ndarray:

@@ -67,6 +67,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
 
     def evaluate(design, z, beta, gamma, wrench):
         values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
+        values.pop("name", None)                     # a design's label, not a generator parameter
         mech = gallery.build(name, **values)
         home = module.home_task(gallery.params(name, **values))
         shape = (len(z), len(beta), len(gamma))
@@ -97,7 +98,8 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
                 for k, v in values.items()}
 
     def digest(design) -> str:
-        return hashlib.sha256(repr(sorted(fields(design).items())).encode()).hexdigest()[:12]
+        values = {k: v for k, v in fields(design).items() if k != "name"}        # the parameters only
+        return hashlib.sha256(repr(sorted(values.items())).encode()).hexdigest()[:12]
 
     if rotational:
         return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)

@@ -1,0 +1,53 @@
+"""What a new user hit in a trial (issue 16, section 4): one test per item."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pmstiff import gallery
+from pmstiff.cli import main
+from pmstiff.errors import InputError, PmStiffError
+
+ROOT = Path(__file__).resolve().parents[1]
+W = np.array([0.0, 0.0, -1000.0, 0.0, 0.0, 0.0])
+WRENCH = ",".join(f"{v:g}" for v in W)
+
+
+@pytest.mark.parametrize("machine, table, extra", [
+    ("3-rps", "d = 0.03", ["--z", "600", "--step", "10", "--limit", "10"]),
+    ("delta", "d_rod = 0.04", ["--z=-1000", "--step", "100", "--limit", "100"]),
+])
+def test_sweep_designs_with_a_name_label_the_design(tmp_path, capsys, machine, table, extra):
+    pytest.importorskip("xarray")
+    import xarray as xr
+    from pmstiff.explore import sweep
+    from pmstiff.explore.gallery_sweep import gallery_evaluator
+    designs = tmp_path / "d.toml"
+    designs.write_text(f'[[design]]\nname = "thin"\n{table}\n\n[[design]]\nname = "default"\n')
+    out = tmp_path / "s.nc"
+    assert main(["sweep", "--machine", machine, "--designs", str(designs), "--out", str(out),
+                 *extra, "--wrench", WRENCH, "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "design 0 'thin'" in printed and "design 1 'default'" in printed
+    got = xr.open_dataset(out)
+    assert list(got.name.values) == ["thin", "default"]
+    key, value = table.split(" = ")
+    grid = ({"step_deg": 10.0, "limit_deg": 10.0} if machine == "3-rps" else {"step_m": 0.1, "limit_m": 0.1})
+    z = [0.6] if machine == "3-rps" else [-1.0]
+    ref = sweep([gallery.params(machine, **{key: float(value)}), gallery.params(machine)], z, W, **grid,
+                evaluator=gallery_evaluator(machine))
+    np.testing.assert_array_equal(got.kappa.values, ref.kappa.values)
+    assert list(got.digest.values) == list(ref.digest.values)          # the label is not a parameter
+
+
+def test_gallery_params_refuses_name_as_an_input_error():
+    with pytest.raises(InputError, match="unknown parameter 'name'"):
+        gallery.params("3-rps", name="x")

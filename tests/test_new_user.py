@@ -51,3 +51,22 @@ def test_sweep_designs_with_a_name_label_the_design(tmp_path, capsys, machine, t
 def test_gallery_params_refuses_name_as_an_input_error():
     with pytest.raises(InputError, match="unknown parameter 'name'"):
         gallery.params("3-rps", name="x")
+
+
+@pytest.fixture
+def umask_022():
+    old = os.umask(0o022)
+    yield
+    os.umask(old)
+
+
+def test_view_html_and_gallery_files_are_written_0644_like_every_output(tmp_path, umask_022):
+    page = tmp_path / "v.html"
+    assert main(["view", "--machine", "3-rps", "--task", "z=600,rx=5,ry=10", "--wrench", WRENCH,
+                 "--html", str(page)]) == 0
+    fig = tmp_path / "m.csv"
+    assert main(["map", "--machine", "3-rps", "--task", "z=600,rx=0,ry=0", "--axes", "rx,ry", "--limit", "4",
+                 "--step", "4", "--wrench", WRENCH, "--out", str(fig)]) == 0
+    urdf_path, yaml_path = gallery.write("delta", tmp_path / "delta")
+    modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in (page, fig, urdf_path, yaml_path)}
+    assert modes == {p: 0o644 for p in modes}, {k: oct(v) for k, v in modes.items()}

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import os
-import tempfile
 from pathlib import Path
 from types import ModuleType
 
@@ -123,17 +121,11 @@ def write(name: str, out_dir: str | Path, **values) -> tuple[Path, Path]:
     out = Path(out_dir)
     urdf_path = out / yaml.safe_load(yaml_text).get("urdf", f"{name}.urdf")
     yaml_path = out / ("2upr2pru.closures.yaml" if name == "2upr-2pru" else f"{name}.yaml")
+    from .outputs import atomic_write
     try:
         out.mkdir(parents=True, exist_ok=True)
         for path, text in ((urdf_path, urdf_text), (yaml_path, yaml_text)):
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{path.name}.", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(text)
-                os.replace(tmp, path)
-            finally:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
+            atomic_write(path, text)                    # whole or absent, mode 0666 & ~umask
     except OSError as exc:
         raise InputError(f"gallery write {name!r}: cannot write into {str(out)!r} ({exc.strerror or exc})") from None
     return urdf_path, yaml_path

@@ -70,3 +70,44 @@ def test_view_html_and_gallery_files_are_written_0644_like_every_output(tmp_path
     urdf_path, yaml_path = gallery.write("delta", tmp_path / "delta")
     modes = {p.name: stat.S_IMODE(p.stat().st_mode) for p in (page, fig, urdf_path, yaml_path)}
     assert modes == {p: 0o644 for p in modes}, {k: oct(v) for k, v in modes.items()}
+
+
+def _numeric_strings(node, path=""):
+    """Strings in a YAML tree that read as numbers: PyYAML left them strings (YAML 1.1 floats)."""
+    if isinstance(node, dict):
+        return [s for k, v in node.items() for s in _numeric_strings(v, f"{path}.{k}")]
+    if isinstance(node, list):
+        return [s for i, v in enumerate(node) for s in _numeric_strings(v, f"{path}[{i}]")]
+    if isinstance(node, str):
+        try:
+            float(node)
+        except ValueError:
+            return []
+        return [f"{path} = {node!r}"]
+    return []
+
+
+def test_docs_yaml_numbers_are_floats_to_pyyaml_and_the_note_says_how():
+    import re
+    import yaml
+    bad = []
+    for doc in sorted((ROOT / "docs").glob("*.md")) + [ROOT / "README.md"]:
+        for block in re.findall(r"```yaml\n(.*?)```", doc.read_text(encoding="utf-8"), re.S):
+            bad += [f"{doc.name}: {s}" for s in _numeric_strings(yaml.safe_load(block))]
+    for example in sorted((ROOT / "docs" / "examples").glob("*.yaml")):
+        bad += [f"{example.name}: {s}" for s in _numeric_strings(yaml.safe_load(example.read_text()))]
+    assert bad == []
+    note = (ROOT / "docs" / "format.md").read_text(encoding="utf-8")
+    assert yaml.safe_load("E: 210.0e9")["E"] == "210.0e9" and yaml.safe_load("E: 2.1e+11")["E"] == 2.1e11
+    assert "`2.1e+11`" in note and "write floats with a dot, `210.0e9`" not in note
+
+
+def test_error_messages_echo_numbers_as_numbers(tmp_path):
+    from pmstiff.core import elastic_spec
+    with pytest.raises(InputError) as err:
+        elastic_spec._joint_stiffness({"stiffness": ["2.0e8", "2.0e8", "2.0e8", "1.0e6", "1.0e6"]}, "m.yaml: j")
+    assert "[200000000.0, 200000000.0, 200000000.0, 1000000.0, 1000000.0]" in str(err.value)
+    assert "'2.0e8'" not in str(err.value)
+    from pmstiff.core.elastic import positive
+    with pytest.raises(InputError, match=r"got -200000000\.0; expected a finite positive"):
+        positive("-2.0e8", "m.yaml: actuators.p")

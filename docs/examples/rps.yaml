@@ -10,7 +10,7 @@ task: {coordinates: [z, rx, ry], rotation_order: xyz}
 home: {leg1_r: -0.1526, leg2_r: -0.1526, leg3_r: -0.1526,
        leg1_p: 0.6576, leg2_p: 0.6576, leg3_p: 0.6576}
 elastic:
-  materials: {steel: {E: 210.0e9, nu: 0.3}}
+  materials: {steel: {E: 210.0e+9, nu: 0.3}}
   sections: {rod: {shape: solid_circle, d: 0.03}}
   members:
     - {name: leg1, from: leg1_lower, to: leg1_tip, section: rod, material: steel}

@@ -37,3 +37,19 @@ class PmStiffWarning(UserWarning):
     """Input that is valid but suspicious: a design that looks written in mm, a pose
     outside the design's operating range. The command line prints one
     ``pmstiff: warning: ...`` line per warning."""
+
+
+def shown(value):
+    """``value`` as a message shows it: strings that read as numbers become numbers (PyYAML leaves
+    ``210.0e9`` a string; echoing ``'210.0e9'`` would suggest it was refused for being quoted),
+    inside lists, tuples and mappings too. Anything else is returned as it is."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    if isinstance(value, (list, tuple)):
+        return type(value)(shown(v) for v in value)
+    if isinstance(value, dict):
+        return {k: shown(v) for k, v in value.items()}
+    return value

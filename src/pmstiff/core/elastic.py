@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, shown
 
 _GAUSS_X = np.array([-1.0, 1.0]) / math.sqrt(3.0)     # two-point Gauss–Legendre on [-1, 1]
 _GAUSS_W = np.array([1.0, 1.0])
@@ -108,7 +108,7 @@ def make_section(spec: dict, where: str) -> Section:
         InputError: unknown shape, missing, extra or non-positive sizes.
     """
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: got {spec!r}; expected a mapping with `shape` (format.md 3.2)")
+        raise InputError(f"{where}: got {shown(spec)!r}; expected a mapping with `shape` (format.md 3.2)")
     if spec.get("shape") == "polygon":
         from .polygon_section import section_from_polygon      # sectionproperties, lazily
         return section_from_polygon(spec, where)
@@ -119,7 +119,7 @@ def make_section(spec: dict, where: str) -> Section:
              "hollow_rectangle": ("b", "h", "t"), "explicit": ("A", "Iy", "Iz", "J")}
     optional = {"hollow_circle": ("t", "d_inner"), "explicit": ("ky", "kz")}
     if shape not in needs:
-        raise InputError(f"{where}.shape: got {shape!r}; expected one of {sorted(needs) + ['polygon']}")
+        raise InputError(f"{where}.shape: got {shown(shape)!r}; expected one of {sorted(needs) + ['polygon']}")
     allowed = set(needs[shape]) | set(optional.get(shape, ()))
     extra = sorted(set(spec) - allowed)
     if extra:
@@ -151,7 +151,7 @@ def make_section(spec: dict, where: str) -> Section:
     if shape == "hollow_rectangle":
         b, h, t = vals["b"], vals["h"], vals["t"]
         if not 2 * t < min(b, h):
-            raise InputError(f"{where}.t: got {t!r} m; expected a wall thinner than half of b and h")
+            raise InputError(f"{where}.t: got {shown(t)!r} m; expected a wall thinner than half of b and h")
         bi, hi = b - 2 * t, h - 2 * t
         # Bredt: J = 4·Am²·t / perimeter of the wall's mid-line.
         J = 2 * t * (b - t) ** 2 * (h - t) ** 2 / ((b - t) + (h - t))
@@ -171,9 +171,9 @@ def positive(value, where: str) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{where}: got {value!r}; expected a positive number in SI units") from None
+        raise InputError(f"{where}: got {shown(value)!r}; expected a positive number in SI units") from None
     if isinstance(value, bool) or not math.isfinite(x) or x <= 0:
-        raise InputError(f"{where}: got {value!r}; expected a finite positive number in SI units")
+        raise InputError(f"{where}: got {shown(value)!r}; expected a finite positive number in SI units")
     return x
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, PmStiffWarning
+from ..errors import InputError, PmStiffWarning, shown
 from .elastic import Material, Section, make_section, positive
 
 _ELASTIC_KEYS = ("materials", "sections", "members", "joints", "actuators")
@@ -57,9 +57,9 @@ def number(value, where: str) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{where}: got {value!r}; expected a number in SI units") from None
+        raise InputError(f"{where}: got {shown(value)!r}; expected a number in SI units") from None
     if isinstance(value, bool) or math.isnan(x):
-        raise InputError(f"{where}: got {value!r}; expected a number in SI units")
+        raise InputError(f"{where}: got {shown(value)!r}; expected a number in SI units")
     return x
 
 
@@ -77,7 +77,7 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
                              f"{sorted(named)}")
         return named[spec]
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: got {spec!r}; expected a material name or {{E: Pa, nu: -}}")
+        raise InputError(f"{where}: got {shown(spec)!r}; expected a material name or {{E: Pa, nu: -}}")
     extra = sorted(set(spec) - {"E", "G", "nu"})
     if extra or "E" not in spec:
         raise InputError(f"{where}: got keys {sorted(spec)}; expected E (Pa) with nu or G (Pa)")
@@ -85,7 +85,7 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
     G = positive(spec["G"], f"{where}.G") if "G" in spec else None
     nu = number(spec["nu"], f"{where}.nu") if "nu" in spec else None
     if nu is not None and not -1.0 < nu < 0.5:
-        raise InputError(f"{where}.nu: got {nu!r}; expected Poisson's ratio in (-1, 0.5)")
+        raise InputError(f"{where}.nu: got {shown(nu)!r}; expected Poisson's ratio in (-1, 0.5)")
     if G is None and nu is None:
         raise InputError(f"{where}: expected E with nu or with G")
     for key, value in (("E", E), ("G", G)):
@@ -109,7 +109,7 @@ def _section(spec, where: str, named: dict) -> Section:
 
 def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Member:
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: got {spec!r}; expected a mapping with from, to, section, material")
+        raise InputError(f"{where}: got {shown(spec)!r}; expected a mapping with from, to, section, material")
     extra = sorted(set(spec) - set(_MEMBER_KEYS))
     if extra:
         raise InputError(f"{where}: unknown key(s) {extra}; expected {list(_MEMBER_KEYS)}")
@@ -123,12 +123,12 @@ def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Mem
     else:
         segs = spec["segments"]
         if not isinstance(segs, list) or not segs:
-            raise InputError(f"{where}.segments: got {segs!r}; expected a list of {{length: m, section: ...}}")
+            raise InputError(f"{where}.segments: got {shown(segs)!r}; expected a list of {{length: m, section: ...}}")
         out = []
         for k, seg in enumerate(segs):
             w = f"{where}.segments[{k}]"
             if not isinstance(seg, dict) or "section" not in seg or set(seg) - {"length", "section"}:
-                raise InputError(f"{w}: got {seg!r}; expected {{length: m, section: ...}}")
+                raise InputError(f"{w}: got {shown(seg)!r}; expected {{length: m, section: ...}}")
             if "length" not in seg and k != len(segs) - 1:
                 raise InputError(f"{w}: missing `length`; only the last segment may omit it")
             length = _warn_long(positive(seg["length"], f"{w}.length"), f"{w}.length") if "length" in seg else None
@@ -137,7 +137,7 @@ def _member(spec, name: str, where: str, materials: dict, sections: dict) -> Mem
     y = spec.get("section_y")
     if y is not None:
         if not isinstance(y, (list, tuple)) or len(y) != 3:
-            raise InputError(f"{where}.section_y: got {y!r}; expected a vector [x, y, z] in the `from` frame")
+            raise InputError(f"{where}.section_y: got {shown(y)!r}; expected a vector [x, y, z] in the `from` frame")
         y = tuple(number(c, f"{where}.section_y") for c in y)
         if math.hypot(*y) == 0:
             raise InputError(f"{where}.section_y: got a zero vector; expected a direction")
@@ -149,7 +149,7 @@ def _mapping(spec, where: str) -> dict:
     if spec is None:
         return {}
     if not isinstance(spec, dict):
-        raise InputError(f"{where}: got {spec!r}; expected a mapping")
+        raise InputError(f"{where}: got {shown(spec)!r}; expected a mapping")
     return spec
 
 
@@ -172,7 +172,7 @@ def parse_elastic(elastic, legacy, source: str):
     members = []
     raw = el.get("members", [])
     if not isinstance(raw, list):
-        raise InputError(f"{w('members')}: got {raw!r}; expected a list of members")
+        raise InputError(f"{w('members')}: got {shown(raw)!r}; expected a list of members")
     for k, spec in enumerate(raw):
         name = spec.get("name") if isinstance(spec, dict) else None
         members.append(_member(spec, _string(name, f"{w(f'members[{k}]')}.name"), w(f"members[{k}]"),
@@ -194,7 +194,7 @@ def parse_elastic(elastic, legacy, source: str):
 
 def _joint_stiffness(spec, where: str) -> tuple[tuple[float, ...], ...]:
     if not isinstance(spec, dict) or set(spec) != {"stiffness"}:
-        raise InputError(f"{where}: got {spec!r}; expected {{stiffness: [kx, ky, kz, krx, kry, krz]}} "
+        raise InputError(f"{where}: got {shown(spec)!r}; expected {{stiffness: [kx, ky, kz, krx, kry, krz]}} "
                          "or {stiffness: 6x6 matrix}")
     K = spec["stiffness"]
     if isinstance(K, list) and len(K) == 6 and all(not isinstance(r, list) for r in K):
@@ -208,7 +208,7 @@ def _joint_stiffness(spec, where: str) -> tuple[tuple[float, ...], ...]:
         if np.linalg.eigvalsh(M)[0] <= 0:
             raise InputError(f"{where}.stiffness: expected a positive definite 6x6 matrix")
         return tuple(tuple(float(v) for v in r) for r in M)
-    raise InputError(f"{where}.stiffness: got {K!r}; expected 6 numbers (N/m, N·m/rad; .inf for rigid) "
+    raise InputError(f"{where}.stiffness: got {shown(K)!r}; expected 6 numbers (N/m, N·m/rad; .inf for rigid) "
                      "or a 6x6 matrix")
 
 

@@ -23,7 +23,7 @@ def test_deform_json_is_the_api_in_cli_units(capsys):
     assert np.allclose(out["deformation"]["translation_mm"], 1e3 * D[:3], rtol=1e-9, atol=0)
     assert np.allclose(out["deformation"]["rotation_rad"], D[3:], rtol=1e-9, atol=0)
     assert out["kappa_per_J"] == pytest.approx(1 / float(np.dot(W, D)), rel=1e-9)
-    K = np.array(out["K_M"])                          # maps (mm, rad) to (N, N·m)
+    K = np.array(out["K_M"]["matrix"])                # maps (mm, rad) to (N, N·m)
     assert np.allclose(K @ (np.r_[1e3 * D[:3], D[3:]]), W, rtol=1e-8, atol=1e-8 * np.abs(W).max())
     assert out["pose"] == {"z_mm": 650.0, "rx_deg": 5.0, "ry_deg": -3.0}
     from pmstiff.core.conditioning import balanced_condition

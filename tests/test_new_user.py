@@ -111,3 +111,40 @@ def test_error_messages_echo_numbers_as_numbers(tmp_path):
     from pmstiff.core.elastic import positive
     with pytest.raises(InputError, match=r"got -200000000\.0; expected a finite positive"):
         positive("-2.0e8", "m.yaml: actuators.p")
+
+
+def _deform_json(argv, capsys):
+    assert main(["deform", *argv, "--wrench", WRENCH, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_deform_json_has_one_schema_for_every_machine_with_the_digest_of_both_files(tmp_path, capsys):
+    import hashlib
+    paper = _deform_json(["--z", "600", "--beta", "10", "--gamma", "5"], capsys)
+    urdf_path, yaml_path = gallery.write("3-rps", tmp_path / "rps")
+    rps = _deform_json(["--machine", str(yaml_path), "--task", "z=650,rx=5,ry=-3"], capsys)
+    gal = _deform_json(["--machine", "3-rps", "--task", "z=650,rx=5,ry=-3"], capsys)
+    assert set(paper) == set(rps) == set(gal) and paper["schema"] == rps["schema"] == "pmstiff.deform/1"
+    for doc in (paper, rps, gal):
+        assert np.shape(doc["K_M"]["matrix"]) == np.shape(doc["C_M"]["matrix"]) == (6, 6)
+        assert doc["K_M"]["block_units"] == [["N/mm", "N/rad"], ["N·m/mm", "N·m/rad"]]
+        np.testing.assert_allclose(np.array(doc["C_M"]["matrix"]) @ np.array(doc["K_M"]["matrix"]), np.eye(6),
+                                   atol=1e-9)
+    # The digest names both files: recomputed here from the bytes on disk, and it changes with either.
+    def ref(u: bytes, y: bytes) -> str:
+        return hashlib.sha256(len(u).to_bytes(8, "little") + u + len(y).to_bytes(8, "little") + y).hexdigest()[:12]
+    assert rps["description"]["digest"] == ref(urdf_path.read_bytes(), yaml_path.read_bytes())
+    assert rps["description"]["digest"] == gal["description"]["digest"]      # the same two texts
+    assert (rps["description"]["urdf"], rps["description"]["yaml"]) == (str(urdf_path), str(yaml_path))
+    from pmstiff.machines.upr_pru import urdf
+    u, y = urdf.generate(pmstiff_design())
+    assert paper["description"]["digest"] == ref(u.encode(), y.encode()) and paper["design"]["digest"]
+    yaml_path.write_text(yaml_path.read_text() + "\n# a comment\n")
+    again = _deform_json(["--machine", str(yaml_path), "--task", "z=650,rx=5,ry=-3"], capsys)
+    assert again["description"]["digest"] != rps["description"]["digest"]
+    assert again["kappa_per_J"] == rps["kappa_per_J"]
+
+
+def pmstiff_design():
+    from pmstiff import Design
+    return Design()

@@ -85,6 +85,27 @@ def _block_units(kind: str) -> list[list[str]]:
     return [["mm/N", "mm/(N·m)"], ["rad/N", "rad/(N·m)"]]
 
 
+#: The layout of ``deform --json``, the same for every machine (README, "deform --json").
+DEFORM_SCHEMA = "pmstiff.deform/1"
+
+
+def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,
+                    w, D_cli, kappa: float, condition: float, K_cli, C_cli) -> dict:
+    """The ``deform --json`` document: D_M and C_M in mm and rad, K_M mapping (mm, rad) to (N, N·m).
+
+    ``description`` is ``{"name", "digest", "urdf", "yaml"}`` (the digest of both files); ``design``
+    the 2UPR–2PRU's ``{"name", "digest"}`` or None; ``pose`` the task values keyed ``<name>_<unit>``.
+    """
+    return {"schema": DEFORM_SCHEMA, "machine": machine, "description": description, "design": design,
+            "method": method, "pose": pose,
+            "wrench": {"force_N": list(map(float, w[:3])), "moment_Nm": list(map(float, w[3:]))},
+            "deformation": {"translation_mm": list(map(float, D_cli[:3])),
+                            "rotation_rad": list(map(float, D_cli[3:]))},
+            "kappa_per_J": float(kappa), "condition_K_M": float(condition),
+            "K_M": {"matrix": np.asarray(K_cli).tolist(), "block_units": _block_units("K_M")},
+            "C_M": {"matrix": np.asarray(C_cli).tolist(), "block_units": _block_units("C_M")}}
+
+
 def _matrix_lines(name: str, M: np.ndarray) -> list[str]:
     u = _block_units(name)
     lines = [f"{name} (blocks: rows 1-3 {u[0][0]} | {u[0][1]}, rows 4-6 {u[1][0]} | {u[1][1]}):"]
@@ -126,15 +147,14 @@ def _cmd_deform(args) -> int:
     kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
     _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
     if args.json:
-        print(json.dumps({
-            "design": {"name": design.name, "digest": design.digest()}, "method": args.method,
-            "pose": {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma},
-            "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
-            "deformation": {"translation_mm": paper[:3].tolist(), "rotation_rad": paper[3:].tolist()},
-            "kappa_per_J": kappa, "condition_K_M": condition,
-            "K_M": {"matrix": K_cli.tolist(), "block_units": _block_units("K_M")},
-            "C_M": {"matrix": C_cli.tolist(), "block_units": _block_units("C_M")},
-        }, indent=2, allow_nan=False))
+        from .core.description import digest
+        from .machines.upr_pru import urdf
+        files = {"name": design.name, "digest": digest(*urdf.generate(design)),
+                 "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them
+        print(json.dumps(deform_document(
+            "2upr-2pru", files, {"name": design.name, "digest": design.digest()}, args.method,
+            {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma}, w, paper, kappa, condition,
+            K_cli, C_cli), indent=2, allow_nan=False))
         return 0
     print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "

@@ -191,14 +191,11 @@ def cmd_deform(args) -> int:
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
         raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
     if args.json:
-        print(json.dumps({"machine": mech.name, "pose": {f"{k}_{_unit(k)}": v for k, v in pose.items()},
-                          "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
-                          "deformation": {"translation_mm": D_cli[:3].tolist(), "rotation_rad": D_cli[3:].tolist()},
-                          "kappa_per_J": kappa, "condition_K_M": condition, "K_M": K_cli.tolist(),
-                          "C_M": C_cli.tolist(),
-                          "units": {"K_M": "N/mm | N/rad (rows 1-3), N·m/mm | N·m/rad (rows 4-6)",
-                                    "C_M": "mm/N | mm/(N·m) (rows 1-3), rad/N | rad/(N·m) (rows 4-6)"}},
-                         indent=2, allow_nan=False))
+        from .cli import deform_document
+        d = mech.description
+        files = {"name": mech.name, "digest": d.digest(), "urdf": d.urdf_source, "yaml": d.source}
+        print(json.dumps(deform_document(mech.name, files, None, "auto", {f"{k}_{_unit(k)}": v for k, v in pose.items()},
+                                         w, D_cli, kappa, condition, K_cli, C_cli), indent=2, allow_nan=False))
         return 0
     print(f"machine: {mech.name}")
     print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))

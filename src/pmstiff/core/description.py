@@ -16,7 +16,8 @@ import yaml
 from ..errors import InputError
 from .elastic_spec import JointCompliance, Member, number as _number, parse_elastic
 
-__all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml"]
+__all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml",
+           "digest"]
 
 JOINT_TYPES = ("SPHERICAL", "FIXED", "CARDAN", "UJOINT_XY", "UJOINT_XZ", "UJOINT_YX", "UJOINT_YZ",
                "UJOINT_ZX", "UJOINT_ZY")
@@ -62,6 +63,21 @@ class Description:
     actuator_stiffness: tuple[tuple[str, float], ...]
     has_elastic: bool
     metadata: dict = field(default_factory=dict, compare=False, hash=False)
+    yaml_text: str = field(default="", compare=False, hash=False, repr=False)
+
+    def digest(self) -> str:
+        """12 hex digits naming both files of the description (:func:`digest`)."""
+        return digest(self.urdf_text, self.yaml_text)
+
+
+def digest(urdf_text: str, yaml_text: str) -> str:
+    """12 hex digits of the SHA-256 of a description's two texts, URDF then YAML sidecar."""
+    import hashlib
+    h = hashlib.sha256()
+    for text in (urdf_text, yaml_text):
+        data = text.encode("utf-8")
+        h.update(len(data).to_bytes(8, "little") + data)         # the length keeps the split unambiguous
+    return h.hexdigest()[:12]
 
 
 def load_yaml(yaml_text: str, source: str) -> dict:
@@ -140,7 +156,8 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
         urdf_source=urdf_source or "<urdf>", closures=closures, actuators=actuators,
         joint_types=tuple((n, t.upper()) for n, t in zip(names, types)), platform=platform, task=task,
         home=home, members=members, joint_compliances=joints, actuator_stiffness=act_k,
-        has_elastic=elastic is not None or data.get("flexible_links") is not None, metadata=meta)
+        has_elastic=elastic is not None or data.get("flexible_links") is not None, metadata=meta,
+        yaml_text=yaml_text)
 
 
 def check_names(desc: Description, frames: set[str], joints: set[str], urdf_joints: set[str]) -> None:

@@ -148,3 +148,97 @@ def test_deform_json_has_one_schema_for_every_machine_with_the_digest_of_both_fi
 def pmstiff_design():
     from pmstiff import Design
     return Design()
+
+
+def test_docs_state_their_closed_forms_without_citing_spec():
+    for name in ("format.md", "gallery.md"):
+        text = (ROOT / "docs" / name).read_text(encoding="utf-8")
+        assert "SPEC" not in text, name
+        assert "1/(L³/(3·E·I) + L/(k·G·A))" in text and "E·A/L" in text, name
+
+
+def test_validate_of_one_file_has_no_gallery_variants_text():
+    from pmstiff.validate_gallery import gallery_lines
+    row = {"machine": "m", "variant": None, "label": "description file", "poses": 3, "error": 1e-9,
+           "penalty_coefficient": 1.0, "time_engine": 1e-3, "time_fe": 1e-3}
+    assert not [line for line in gallery_lines([row])[0] if "Variants" in line or "stepped" in line]
+    with_variant = gallery_lines([row, dict(row, variant="stepped", label=None)])[0]
+    assert sum("Variants: *stepped*" in line for line in with_variant) == 1
+
+
+@pytest.fixture
+def figures(monkeypatch):
+    """The matplotlib figures saved during the test, drawn, as they were when saved."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    saved, real = [], Figure.savefig
+
+    def keep(self, *args, **kwargs):
+        real(self, *args, **kwargs)
+        saved.append(self)
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return saved
+
+
+def _renderer(fig):
+    """The figure drawn again on an Agg canvas (pyplot detached it when it closed the figure)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return canvas.get_renderer()
+
+
+def _overlap(a, b) -> float:
+    """Area of the intersection of two display boxes (pixels²)."""
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return max(w, 0.0) * max(h, 0.0)
+
+
+@pytest.mark.parametrize("z, limit, out_of_reach", [(0.75, 40.0, True), (0.5, 10.0, False)])
+def test_kappa_map_legend_is_off_the_data_and_lists_only_what_is_drawn(tmp_path, figures, z, limit, out_of_reach):
+    from pmstiff import Design
+    from pmstiff.machines.upr_pru import workspace
+    from pmstiff.plots import kappa_map
+    grid = workspace.orientation_grid(Design(), z, np.full(6, 100.0), 5.0, limit)
+    assert bool((~grid.reachable).any()) == out_of_reach
+    kappa_map(grid, tmp_path / "k.png")
+    (fig,) = figures
+    ax = fig.axes[0]
+    renderer = _renderer(fig)
+    legend = ax.get_legend()
+    labels = [t.get_text() for t in legend.get_texts()] if legend else []
+    assert ("out of reach" in labels) == out_of_reach
+    if legend is not None:
+        assert _overlap(legend.get_window_extent(renderer), ax.get_window_extent(renderer)) == 0.0
+
+
+def test_machine_map_title_with_two_task_coordinates_does_not_end_in_a_comma(tmp_path, figures):
+    from pmstiff.plots import task_kappa_map
+    a = b = np.array([-0.01, 0.0, 0.01])
+    kappa = 1.0 + np.add.outer(a, b) ** 2
+    task_kappa_map("planar 2-dof", ("x", "y"), a, b, kappa, {"x": 0.0, "y": 0.0}, W, tmp_path / "p.png")
+    assert figures[0].axes[0].get_title().splitlines()[0] == "planar 2-dof: κ"
+    assert main(["map", "--machine", "delta", "--task", "x=0,y=0,z=-1000", "--axes", "x,y", "--limit", "100",
+                 "--step", "100", "--wrench", WRENCH, "--out", str(tmp_path / "d.png")]) == 0
+    assert figures[1].axes[0].get_title().splitlines()[0].endswith(": κ, z = -1000 mm")
+
+
+def test_idealisation_ratio_title_is_centred_over_the_panels(tmp_path, figures):
+    import types
+    from pmstiff import idealisation
+    b = np.arange(-10.0, 11.0, 5.0)
+    kappa = {v: {"g": 1.0 + np.outer(np.abs(b), np.ones(b.size)) / 10} for v in idealisation.VARIANTS}
+    maps = types.SimpleNamespace(z=0.6, beta_deg=b, gamma_deg=b, loads={"g": np.full(6, 100.0)}, kappa=kappa)
+    idealisation.ratio_figure(maps, tmp_path / "r.png")
+    (fig,) = figures
+    renderer = _renderer(fig)
+    panels = [ax for ax in fig.axes if ax.get_title()]
+    assert len(panels) == 3
+    left = panels[0].get_window_extent(renderer).x0
+    right = panels[-1].get_window_extent(renderer).x1
+    title = fig._suptitle.get_window_extent(renderer)
+    assert abs((title.x0 + title.x1) / 2 - (left + right) / 2) < 1.0               # pixels
+    assert title.width < right - left
+    assert all(_overlap(title, ax.get_window_extent(renderer)) == 0.0 for ax in panels)

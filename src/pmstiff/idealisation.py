@@ -228,9 +228,12 @@ def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
     cb = fig.colorbar(im, ax=axes, shrink=0.9)
     cb.set_label("κ / κ(paper)")
     w = maps.loads[load]
+    # Centred over the three panels, not over the figure (the colour bar takes its right side).
+    left, right = axes[0].get_position().x0, axes[-1].get_position().x1
     fig.suptitle(f"Idealisation error at z = {1e3 * maps.z:g} mm, Fig. 8{load} load W_M = "
-                 f"[{', '.join(f'{x:g}' for x in w[:3])}] N, [{', '.join(f'{x:g}' for x in w[3:])}] N·m "
-                 "(grey: out of reach or singular)", fontsize=10)
+                 f"[{', '.join(f'{x:g}' for x in w[:3])}] N, [{', '.join(f'{x:g}' for x in w[3:])}] N·m\n"
+                 "(grey: out of reach or singular)", fontsize=10, x=(left + right) / 2, ha="center",
+                 y=0.96, va="bottom")
     path = Path(path)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -147,10 +147,12 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
              + (f"; {int(other_nan.sum())} singular (white)" if other_nan.any() else "")
              + ("; singular β outside the grid: " + _pm(outside) if outside else "")]
     ax.text(0.0, -0.14, "\n".join(notes), transform=ax.transAxes, fontsize=7, va="top")
-    handles = [mpatches.Patch(facecolor="0.8", edgecolor="0.3", hatch="////", label="out of reach")]
-    if shown:
-        handles = ax.get_legend_handles_labels()[0] + handles
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+    handles = ax.get_legend_handles_labels()[0] if shown else []
+    if len(cells):                                  # no entry for what the map does not show
+        handles.append(mpatches.Patch(facecolor="0.8", edgecolor="0.3", hatch="////", label="out of reach"))
+    if handles:                                     # under the notes, off the data
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.27), ncol=len(handles),
+                  fontsize=7, frameon=False, borderaxespad=0.0)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
@@ -205,8 +207,8 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
             fixed = ", ".join(f"{k} = {v:.4g} {'deg' if k.startswith('r') else 'mm'}"
                               for k, v in centre_cli.items() if k not in axes)
             load = ", ".join(f"{v:g}" for v in np.asarray(wrench))
-            ax.set_title(f"{machine}: κ, {fixed}\nW_M = ({load}) (N, N·m); grey: no assembly or singular",
-                         fontsize=8)
+            ax.set_title(f"{machine}: κ" + (f", {fixed}" if fixed else "")
+                         + f"\nW_M = ({load}) (N, N·m); grey: no assembly or singular", fontsize=8)
             fig.tight_layout()
             fig.savefig(tmp, format=suffix[1:])
             plt.close(fig)

@@ -179,10 +179,11 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
              f"{1e3 * r['time_fe']:.1f}") for r in rows]
     lines += _table(("machine", "description", "poses", "largest error", "bound",
                      "penalty error c (≈ c/penalty)", "engine ms/pose", "FE ms/pose"), body)
-    lines += ["", "Variants: *stepped* members (a tube d 50 × t 4 mm for 120 mm, a 40 × 25 mm "
-              "rectangle for 120 mm, then the rod); *compliant*: bearing stiffness "
-              "(4e8, 4e8, 9e8 N/m; 3e5, 3e5 N·m/rad, rigid about z) on every passive base joint "
-              "and actuators of 1.5e8 N/m (2e5 N·m/rad), values assumed."]
+    if any(r.get("variant") for r in rows):          # a table of one description file has none
+        lines += ["", "Variants: *stepped* members (a tube d 50 × t 4 mm for 120 mm, a 40 × 25 mm "
+                  "rectangle for 120 mm, then the rod); *compliant*: bearing stiffness "
+                  "(4e8, 4e8, 9e8 N/m; 3e5, 3e5 N·m/rad, rigid about z) on every passive base joint "
+                  "and actuators of 1.5e8 N/m (2e5 N·m/rad), values assumed."]
     worst = max(r["error"] for r in rows)
     ok = "within" if worst <= BOUND else "OUTSIDE"
     summary = [f"FE vs engine on {len(rows)} machines and variants: largest relative error "

@@ -242,3 +242,24 @@ def test_idealisation_ratio_title_is_centred_over_the_panels(tmp_path, figures):
     assert abs((title.x0 + title.x1) / 2 - (left + right) / 2) < 1.0               # pixels
     assert title.width < right - left
     assert all(_overlap(title, ax.get_window_extent(renderer)) == 0.0 for ax in panels)
+
+
+def test_load_of_a_urdf_alone_says_a_yaml_sidecar_is_needed_and_how(tmp_path):
+    from pmstiff import Mechanism
+    urdf_path, yaml_path = gallery.write("3-rps", tmp_path)
+    with pytest.raises(InputError) as err:
+        Mechanism.load(urdf_path)
+    text = str(err.value)
+    assert "YAML sidecar" in text and f"Mechanism.load({str(urdf_path)!r}, 'robot.yaml')" in text
+    assert f"urdf: {urdf_path.name}" in text and "not valid YAML" not in text
+    assert Mechanism.load(urdf_path, yaml_path).name == Mechanism.load(yaml_path).name   # the two ways it names
+
+
+def test_method_limbs_refusal_names_method_energy():
+    m = gallery.build("delta")
+    q = m.assemble(task=gallery.machine("delta").home_task(gallery.params("delta")))
+    with pytest.raises(InputError) as err:
+        m.stiffness(q, method="limbs")
+    assert 'method="energy"' in str(err.value) and "Mechanism.stiffness)" not in str(err.value)
+    K = m.stiffness(q, method="energy")
+    assert np.allclose(K, K.T, rtol=0, atol=1e-9 * np.abs(K).max()) and np.linalg.eigvalsh(K)[0] > 0

@@ -97,7 +97,7 @@ class LimbLayout:
             k = owner(jt)
             if k is None or (jf == jt == pj and k == 0 and jf != 0 and len(ends) > 1):
                 raise InputError(f"{src}: member {m.name!r} is not inside one limb (a flexible platform or base "
-                                 "part); use the energy method (Mechanism.stiffness) for it")
+                                 "part), so the screw view cannot take it")
             members[k].append((m, pos[mech.frame_id(m.from_frame)], pos[mech.frame_id(m.to_frame)]))
         comp_j = [[] for _ in ends]
         for name, K in mech.joint_compliances.items():

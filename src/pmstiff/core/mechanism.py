@@ -53,6 +53,11 @@ class Mechanism:
             if urdf_path.suffix.lower() in (".yaml", ".yml") and yaml_path.suffix.lower() == ".urdf":
                 urdf_path, yaml_path = yaml_path, urdf_path
         yaml_text = _read(yaml_path, "YAML sidecar")
+        if second is None and (yaml_path.suffix.lower() in (".urdf", ".xml") or yaml_text.lstrip().startswith("<")):
+            raise InputError(f"{str(yaml_path)!r} is a URDF: a machine also needs its YAML sidecar (closures, "
+                             "actuated joints, elastic data; docs/format.md). Pass both, "
+                             f"Mechanism.load({str(yaml_path)!r}, 'robot.yaml'), or give the sidecar alone "
+                             f"with the key `urdf: {yaml_path.name}`: Mechanism.load('robot.yaml')")
         urdf_text = None if urdf_path is None else _read(urdf_path, "URDF")
         return cls.from_texts(urdf_text, yaml_text, base_dir=yaml_path.parent, source=str(yaml_path),
                               urdf_source=None if urdf_path is None else str(urdf_path))

@@ -194,7 +194,11 @@ class StiffnessModel:
         N = len(qs)
         if method == "limbs" and self.limbs is None:
             from .limbs import LimbLayout
-            LimbLayout(self.mech)                       # raises the reason
+            try:
+                LimbLayout(self.mech)                   # raises the reason
+            except InputError as exc:
+                raise InputError(f'method="limbs": {exc}; method="energy" (or the default "auto") '
+                                 "takes any mechanism") from None
         if method != "energy" and self.limbs is not None:
             K, ok = self.limbs.stiffness(qs)
         else:

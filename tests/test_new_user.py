@@ -263,3 +263,28 @@ def test_method_limbs_refusal_names_method_energy():
     assert 'method="energy"' in str(err.value) and "Mechanism.stiffness)" not in str(err.value)
     K = m.stiffness(q, method="energy")
     assert np.allclose(K, K.T, rtol=0, atol=1e-9 * np.abs(K).max()) and np.linalg.eigvalsh(K)[0] > 0
+
+
+def test_progress_bars_only_on_a_terminal_or_with_progress(tmp_path, capsys):
+    argv = ["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--step", "20", "--limit", "20",
+            "--method", "pinocchio", "--out", str(tmp_path / "k.csv")]
+    assert main(argv) == 0
+    err = capsys.readouterr().err                     # pytest's capture is not a terminal
+    assert "\r" not in err and "row" not in err
+    assert main(argv + ["--progress"]) == 0
+    err = capsys.readouterr().err
+    assert "κ map z = 600 mm (pinocchio)" in err and "3/3" in err
+    from pmstiff.cli import build_parser
+    for command in (["sweep", "--designs", "d.toml"], ["optimize"]):
+        assert build_parser().parse_args(command + ["--progress"]).progress is True
+
+
+def test_help_describes_the_general_tool(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--help"])
+    assert stop.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "Elastostatic stiffness of parallel manipulators" in text and "--machine NAME|FILE.yaml" in text
+    assert "of the 2UPR-2PRU parallel manipulator" not in text
+    for command in ("check", "deform", "map", "view", "validate", "sweep", "report"):
+        assert command in text

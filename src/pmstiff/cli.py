@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, outputs, units
-from .cli_args import (WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m,
-                       parse_wrench, positive_float)
+from .cli_args import (WRENCH_HELP, add_design, add_pose, add_progress, deg_to_rad, finite_float, mm_to_m,
+                       parse_wrench, positive_float, show_progress)
 from .core.screws import check_wrench
 from .cli_machine import add_machine_argument
 from .errors import InputError, PmStiffError, PmStiffWarning
@@ -189,7 +189,7 @@ def _cmd_map(args) -> int:
         manip = design
     out = Path(args.out)
     grid = workspace.orientation_grid(manip, z, w, args.step, args.limit, args.method,
-                                      progress=not args.quiet)
+                                      progress=show_progress(args))
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "
                          "(all out of reach or singular)")
@@ -207,8 +207,11 @@ def _cmd_map(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of every sub-command (errors raise, :func:`main` prints them)."""
-    parser = _Parser(prog="pmstiff", description="Elastostatic stiffness of the 2UPR-2PRU "
-                     "parallel manipulator. Command-line units: mm, degrees, N, N·m.")
+    parser = _Parser(prog="pmstiff", description="Elastostatic stiffness of parallel manipulators: any "
+                     "machine described by a URDF and a YAML sidecar (docs/format.md) or taken from the "
+                     "gallery, with --machine NAME|FILE.yaml (see `pmstiff check`); without --machine, the "
+                     "paper's 2UPR-2PRU and its checks (`pmstiff report`). Command-line units: mm, "
+                     "degrees, N, N·m.")
     parser.add_argument("--version", action="version", version=f"pmstiff {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -247,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--limit", type=positive_float, default=40.0,
                    help="grid half-range (deg, default 40; with --machine: around the --task values)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_map)
 
     from . import validate, viewer

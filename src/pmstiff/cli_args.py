@@ -95,6 +95,22 @@ def parse_wrench(text: str) -> np.ndarray:
     return check_wrench(values)
 
 
+def add_progress(p) -> None:
+    """``--quiet`` and ``--progress``: a progress bar on a terminal only, unless asked for."""
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--progress", action="store_true",
+                   help="a progress bar even when stderr is not a terminal (default: on a terminal only)")
+
+
+def show_progress(args) -> bool:
+    """Whether to draw a progress bar: ``--progress``, or stderr is a terminal and no ``--quiet``.
+    A log file or a pipe would otherwise fill with carriage-return updates."""
+    import sys
+    if getattr(args, "progress", False):
+        return True
+    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+
+
 def add_design(p) -> None:
     """``--design FILE.toml``."""
     p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")

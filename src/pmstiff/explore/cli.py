@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli_args import show_progress
 from ..errors import DesignError, InputError
 
 if sys.version_info >= (3, 11):
@@ -165,7 +166,7 @@ def _cmd_sweep(args) -> int:
         grid = {"step_m": _mm("--step", args.step), "limit_m": _mm("--limit", args.limit)}
     heights = parse_heights(args.z, evaluator is None or evaluator.positive_heights)
     ds = sweep(designs, heights, parse_wrench(args.wrench), **grid, scheduler=args.scheduler,
-               progress=not args.quiet, evaluator=evaluator)
+               progress=show_progress(args), evaluator=evaluator)
     from ..mapfile import atomic_write
     atomic_write(out, ds.to_netcdf)
     for i in range(ds.sizes["design"]):
@@ -196,7 +197,7 @@ def _cmd_optimize(args) -> int:
     t0 = time.perf_counter()
     res = optimize(generations=args.generations, population=args.population, seed=args.seed,
                    step_deg=args.step, heights=parse_heights(args.z), scheduler=args.scheduler,
-                   progress=not args.quiet)
+                   progress=show_progress(args))
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     paths = res.write(out)
@@ -212,6 +213,7 @@ def _cmd_optimize(args) -> int:
 def register(sub) -> None:
     """Add ``sweep`` and ``optimize`` to the ``pmstiff`` subcommands."""
     from ..cli import WRENCH_HELP
+    from ..cli_args import add_progress
     p = sub.add_parser("sweep", help="κ of many designs over heights and orientations, to netCDF")
     p.add_argument("--designs", required=True, metavar="FILE",
                    help="designs: .toml ([[design]] tables) or .csv (one row per design), SI units")
@@ -229,7 +231,7 @@ def register(sub) -> None:
                    help="grid half-range (deg, default 40; mm for an x, y grid)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("optimize", help="NSGA-II dimensional synthesis: Pareto front of κ, reach, mass")
@@ -241,5 +243,5 @@ def register(sub) -> None:
     p.add_argument("--z", default="450:750:100", help="heights (mm, default 450:750:100)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_optimize)

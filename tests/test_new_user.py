@@ -288,3 +288,16 @@ def test_help_describes_the_general_tool(capsys):
     assert "of the 2UPR-2PRU parallel manipulator" not in text
     for command in ("check", "deform", "map", "view", "validate", "sweep", "report"):
         assert command in text
+
+
+def test_check_prints_each_compliant_actuators_unit():
+    from pmstiff.validate_gallery import variant
+    for name, unit, joint_type in (("3-rps", "N/m", "P"), ("delta", "N·m/rad", "R")):
+        mech = variant(name, "compliant")
+        lines = [line for line in mech.summary().splitlines() if "compliant actuator" in line]
+        assert len(lines) == len(mech.actuators) == 3
+        for line, act in zip(lines, mech.actuators):
+            k = mech.actuator_stiffness[act]
+            assert line.strip() == f"compliant actuator {act}: k = {k:.4g} {unit}"
+            shortname = mech.model.joints[mech.model.getJointId(act)].shortname()
+            assert shortname.startswith("JointModelP") == (joint_type == "P")

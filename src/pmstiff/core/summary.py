@@ -62,7 +62,8 @@ def summary(mech) -> str:
     for name, K in mech.joint_compliances.items():
         lines.append(f"  compliant joint {name}: stiffness diag {np.diag(K).tolist()} (N/m, N·m/rad)")
     for name, k in mech.actuator_stiffness.items():
-        lines.append(f"  compliant actuator {name}: k = {k:.4g} (N/m | N·m/rad)")
+        lines.append(f"  compliant actuator {name}: k = {k:.4g} "
+                     f"{'N/m' if _kind(model, model.getJointId(name)) == 'P' else 'N·m/rad'}")
     return "\n".join(lines) + "\n"
 
 

@@ -301,3 +301,39 @@ def test_check_prints_each_compliant_actuators_unit():
             assert line.strip() == f"compliant actuator {act}: k = {k:.4g} {unit}"
             shortname = mech.model.joints[mech.model.getJointId(act)].shortname()
             assert shortname.startswith("JointModelP") == (joint_type == "P")
+
+
+def test_singular_beta_with_an_array_of_heights_is_an_input_error():
+    from pmstiff import Design
+    from pmstiff.machines.upr_pru.workspace import singular_beta
+    d = Design()
+    with pytest.raises(PmStiffError, match=r"z with shape \(2,\): expected one height"):
+        singular_beta(d, np.array([0.6, 0.7]))
+    with pytest.raises(InputError, match="expected a positive height"):
+        singular_beta(d, None)
+    roots = singular_beta(d, np.array(0.6))               # a 0-d array is one height
+    np.testing.assert_array_equal(roots, singular_beta(d, 0.6))
+    assert np.degrees(roots).round(2).tolist() == [-55.62, -39.99, 39.99, 55.62]
+    # Independent (Pinocchio): a PRU limb's twist matrix loses rank at the root inside the grid.
+    from pmstiff import Manipulator
+    from pmstiff.machines.upr_pru.workspace import limb_rank_margin
+    margin = limb_rank_margin(Manipulator(d), 0.6, np.array([roots[2] - 0.1, roots[2]]))
+    assert margin.min(axis=-1)[1] < 1e-6 < margin.min(axis=-1)[0]
+
+
+def test_no_opensees_farewell_on_stderr_after_python_use_of_fea():
+    from pmstiff.fea import opensees
+    try:
+        opensees()
+    except ImportError as exc:
+        pytest.skip(str(exc))
+    code = ("import numpy as np, pmstiff.fea as fea; from pmstiff import Design\n"
+            "D = fea.deformation(Design(), 0.6, 0.1, 0.05, np.full(6, 100.0))\n"
+            "import sys; print('dz', D[2]); print('still mine', file=sys.stderr)\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == "still mine\n"                  # the program's own stderr stays, OpenSees's goes
+    from pmstiff.machines.upr_pru.stiffness import deformation
+    ref = deformation(__import__("pmstiff").Design(), 0.6, 0.1, 0.05, np.full(6, 100.0))
+    assert float(r.stdout.split()[1]) == pytest.approx(ref[2], rel=1e-4)      # the FE ran

@@ -10,7 +10,6 @@ OpenSees's farewell line at interpreter exit is discarded.
 from __future__ import annotations
 
 import argparse
-import atexit
 import contextlib
 import json
 import os
@@ -287,32 +286,6 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
-_QUIET_EXIT = False
-
-
-def _silence_opensees_at_exit() -> None:
-    """OpenSees prints "Process 0 Terminating" on stderr when the interpreter exits; once
-    openseespy is loaded, point fd 2 at /dev/null as the very last thing we do."""
-    global _QUIET_EXIT
-    if _QUIET_EXIT or not any(name.startswith("openseespy") for name in sys.modules):
-        return
-
-    def quiet() -> None:
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except Exception:
-                pass
-        try:
-            null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(null, 2)
-        except OSError:
-            pass
-
-    atexit.register(quiet)
-    _QUIET_EXIT = True
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (2 on bad input, one line on stderr).
 
@@ -353,7 +326,9 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, PmStiffWarning) and text not in seen:
                 seen.add(text)
                 print(f"pmstiff: warning: {text}", file=sys.stderr)
-    _silence_opensees_at_exit()
+    if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded
+        from .fea import quiet_exit
+        quiet_exit()
     return code
 
 

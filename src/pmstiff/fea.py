@@ -46,7 +46,31 @@ def opensees():
     except Exception as exc:  # ImportError, or RuntimeError/OSError for a missing libblas
         raise ImportError(f"the finite-element check needs openseespy ({exc.__class__.__name__}: "
                           f"{exc}); {INSTALL_HINT}") from exc
+    quiet_exit()
     return ops
+
+
+@functools.lru_cache(maxsize=None)
+def quiet_exit() -> None:
+    """OpenSees prints "Process 0 Terminating" on stderr as the interpreter exits, after every
+    Python-level hook; so at exit, once openseespy is loaded, point fd 2 at /dev/null. Registered
+    once, from the first import; exit hooks registered later run before it and keep stderr."""
+    import atexit
+    import os
+    import sys
+
+    def quiet() -> None:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:
+                pass
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), 2)
+        except OSError:
+            pass
+
+    atexit.register(quiet)
 
 
 def new_model(ops) -> None:

@@ -104,8 +104,18 @@ def singular_beta(manip, z: float) -> np.ndarray:
     for limb 4. With t = tan(β/2) this is the quartic
     (a − c)t⁴ + 2z·t³ − 2a·t² + 2z·t + (a + c) = 0, solved for its real roots.
     The singularity does not depend on γ (A3, A4 lie on the u axis).
+
+    Raises:
+        InputError: ``z`` is not one positive height (an array gets this too: call once per height).
     """
     d = _design(manip)
+    if np.ndim(z) != 0:       # one set of roots per height, of varying count: no batch shape
+        raise InputError(f"z with shape {np.shape(z)}: expected one height (a number, m); the singular β "
+                         "differ in number between heights, so call singular_beta once per height")
+    try:
+        z = float(z)
+    except (TypeError, ValueError):
+        raise InputError(f"z = {z!r}: expected a positive height (a number, m)") from None
     if not (np.isfinite(z) and z > 0):
         raise InputError(f"z = {z!r} m: expected a positive height")
     roots = []

@@ -337,3 +337,14 @@ def test_no_opensees_farewell_on_stderr_after_python_use_of_fea():
     from pmstiff.machines.upr_pru.stiffness import deformation
     ref = deformation(__import__("pmstiff").Design(), 0.6, 0.1, 0.05, np.full(6, 100.0))
     assert float(r.stdout.split()[1]) == pytest.approx(ref[2], rel=1e-4)      # the FE ran
+
+
+def test_readme_first_run_timing_is_what_a_user_sees():
+    import re
+    text = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    quick = text[text.index("## Quick start"):text.index("## Command line")]
+    assert re.search(r"`scripts/demo` took 5\.5 min, about 3\.3 min creating `\.venv` and installing", quick)
+    assert "about 2 min for the first `pmstiff report`" in quick
+    assert "about a minute" not in text
+    env = (ROOT / "scripts" / "_env").read_text(encoding="utf-8")
+    assert "takes a minute" not in env and "compiles for 1-2 min" in env

@@ -57,7 +57,42 @@ def parse_task(text: str, mech) -> dict[str, float]:
         raise InputError(f"--task {text!r}: expected a value for each of {expected} "
                          f"(mm for x, y, z; deg for rx, ry, rz), e.g. "
                          + ",".join(f"{c}={0 if c in _ANGLES else 500}" for c in expected))
+    doubt = task_doubt(mech, out)
+    if doubt:
+        import warnings
+        from .errors import PmStiffWarning
+        warnings.warn(f"--task {text}: {doubt}", PmStiffWarning, stacklevel=2)
     return out
+
+
+#: A task position whose non-zero lengths are all under this (m) looks like metres typed as mm.
+TINY_TASK = 1e-3
+#: A task position farther than this many machine sizes from the home pose looks like a unit slip.
+FAR_TASK = 10.0
+
+
+def task_doubt(mech, task: dict[str, float]) -> str | None:
+    """Why a task pose (SI) looks like a unit slip, or None: every non-zero length under 1 mm (metres
+    given where the command line takes mm), or a position more than :data:`FAR_TASK` machine sizes
+    from the home pose's."""
+    lengths = {k: v for k, v in task.items() if k not in _ANGLES}
+    given = [abs(v) for v in lengths.values() if v != 0.0]
+    if given and max(given) < TINY_TASK:
+        meant = ",".join(f"{k}={np.degrees(v):g}" if k in _ANGLES else f"{k}={1e6 * v:g}" for k, v in task.items())
+        return (f"{', '.join(f'{k} = {1e3 * v:g} mm' for k, v in lengths.items())} is under 1 mm: the "
+                f"command line takes mm (for those values in m, write --task {meant})")
+    from .errors import PmStiffError
+    try:
+        home = mech.task_values(mech.home)
+    except PmStiffError:
+        return None
+    far = np.sqrt(sum((v - home[k]) ** 2 for k, v in lengths.items()))
+    size = mech.length_scale
+    if far > FAR_TASK * size:
+        return (f"the position is {1e3 * far:.4g} mm from the home pose's ("
+                + ", ".join(f"{k} = {1e3 * home[k]:.4g} mm" for k in lengths)
+                + f"), over {FAR_TASK:g} × the machine's size {1e3 * size:.4g} mm; the command line takes mm")
+    return None
 
 
 def assemble_task(mech, text: str):
@@ -71,8 +106,10 @@ def assemble_task(mech, text: str):
     try:
         return mech.assemble(task=parse_task(text, mech))
     except ConvergenceError:
+        doubt = task_doubt(mech, parse_task(text, mech))
         raise InputError(f"--task {text} (mm, deg): {mech.name} does not assemble there (the loops do "
-                         "not close); expected a pose inside its workspace") from None
+                         "not close); expected a pose inside its workspace" + (f" ({doubt})" if doubt else "")) \
+            from None
 
 
 def task_in_cli_units(values: dict[str, float]) -> dict[str, float]:
@@ -231,7 +268,9 @@ def cmd_map(args) -> int:
     centre = parse_task(args.task, mech)
     a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
     if not np.isfinite(kappa).any():
-        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular")
+        doubt = task_doubt(mech, centre)
+        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular"
+                         + (f" ({doubt})" if doubt else ""))
     task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
     print(f"kappa over {axes[0]}, {axes[1]} around {args.task} (mm, deg): min {np.nanmin(kappa):.5g}, "
           f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "

@@ -18,7 +18,7 @@ from .elastic import Material, Section, make_section, positive
 
 _ELASTIC_KEYS = ("materials", "sections", "members", "joints", "actuators")
 _MEMBER_KEYS = ("name", "from", "to", "section", "material", "segments", "section_y", "tip", "joints")
-_LONG, _SOFT = 100.0, 1e6          # m, Pa: larger / smaller values look like mm / MPa (format.md 3.6)
+LONG_M, SOFT_PA = 100.0, 1e6          # m, Pa: larger / smaller values look like mm / MPa (format.md 3.6)
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,8 @@ def number(value, where: str) -> float:
 
 
 def _warn_long(x: float, where: str) -> float:
-    if x > _LONG:
-        warnings.warn(f"{where}: {x:g} m is longer than {_LONG:g} m; SI units expected (a length in mm?)",
+    if x > LONG_M:
+        warnings.warn(f"{where}: {x:g} m is longer than {LONG_M:g} m; SI units expected (a length in mm?)",
                       PmStiffWarning, stacklevel=4)
     return x
 
@@ -89,8 +89,8 @@ def _material(spec, where: str, named: dict, name: str = "inline") -> Material:
     if G is None and nu is None:
         raise InputError(f"{where}: expected E with nu or with G")
     for key, value in (("E", E), ("G", G)):
-        if value is not None and value < _SOFT:
-            warnings.warn(f"{where}.{key}: {value:g} Pa is below {_SOFT:g} Pa; SI units expected "
+        if value is not None and value < SOFT_PA:
+            warnings.warn(f"{where}.{key}: {value:g} Pa is below {SOFT_PA:g} Pa; SI units expected "
                           "(a modulus in MPa?)", PmStiffWarning, stacklevel=4)
     return Material.from_moduli(name, E, nu, G)
 

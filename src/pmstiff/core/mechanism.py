@@ -34,6 +34,8 @@ class Mechanism:
         self.description = description
         self.name = description.name or self.model.name
         kinematics.check_topology(self)
+        from .plausibility import check
+        check(self)                                 # warns on what looks like a unit slip
 
     # -- construction --------------------------------------------------------------------------
     @classmethod

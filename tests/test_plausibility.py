@@ -1,0 +1,92 @@
+"""Valid input that looks like a unit slip warns once, naming the file or option (issue 16, section 2)."""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from pmstiff import Mechanism, gallery
+from pmstiff.cli import main
+from pmstiff.errors import PmStiffWarning
+
+WRENCH = "0,0,-1000,0,0,0"
+
+
+def _warnings(call):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = call()
+    return result, [str(w.message) for w in caught if issubclass(w.category, PmStiffWarning)]
+
+
+@pytest.fixture
+def rps(tmp_path):
+    return gallery.write("3-rps", tmp_path / "rps")
+
+
+def test_the_gallery_and_its_files_do_not_warn(rps):
+    for name in gallery.names():
+        _, got = _warnings(lambda: gallery.build(name))
+        assert got == [], name
+    _, got = _warnings(lambda: Mechanism.load(rps[1]))
+    assert got == []
+
+
+def test_a_urdf_written_in_mm_warns_naming_the_urdf(rps, capsys):
+    urdf_path, yaml_path = rps
+    scale = lambda m: 'xyz="' + " ".join(f"{1e3 * float(v):g}" for v in m.group(1).split()) + '"'   # noqa: E731
+    mm = re.sub(r'xyz="([^"]*)"', scale, urdf_path.read_text())
+    urdf_path.write_text(mm)
+    offsets = {name: np.linalg.norm([float(v) for v in xyz.split()])
+               for name, xyz in re.findall(r'<joint name="([^"]*)".*?<origin xyz="([^"]*)"', mm, re.S)}
+    far = max(offsets.values())
+    assert far > 100
+    _, got = _warnings(lambda: Mechanism.load(yaml_path))
+    assert len(got) == 1 and got[0].startswith(f"{urdf_path}: ") and "URDF written in mm" in got[0]
+    assert any(f"joint {n!r} is {far:g} m from its parent link" in got[0]
+               for n, v in offsets.items() if np.isclose(v, far, rtol=1e-12))
+    main(["check", str(yaml_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert [line for line in err if line.startswith("pmstiff: warning:")] == [f"pmstiff: warning: {got[0]}"]
+
+
+def test_a_section_larger_than_its_member_warns_naming_the_member(rps, capsys):
+    import yourdfpy
+    urdf_path, yaml_path = rps
+    yaml_path.write_text(yaml_path.read_text().replace("rod: {shape: solid_circle, d: 0.05}",
+                                                       "rod: {shape: solid_circle, d: 12}"))
+    _, got = _warnings(lambda: Mechanism.load(yaml_path))
+    assert len(got) == 3 and all(g.startswith(f"{yaml_path}: member 'leg") for g in got)
+    # The member's length at the start configuration, by yourdfpy from the URDF (not by Pinocchio).
+    robot = yourdfpy.URDF.load(str(urdf_path), load_meshes=False)
+    home = dict(_warnings(lambda: Mechanism.load(yaml_path))[0].description.home)
+    robot.update_cfg({k: v for k, v in home.items() if k in robot.actuated_joint_names})
+    length = np.linalg.norm(robot.get_transform("leg1_tip", "leg1_lower")[:3, 3])
+    assert f"member 'leg1': its section is 12 m across, more than the member's length {length:g} m" in got[0]
+    assert main(["check", str(yaml_path)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("pmstiff: warning:") == 3 and "12 m across" in err
+
+
+def test_task_in_metres_on_the_command_line_warns(capsys):
+    assert main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", WRENCH]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["deform", "--machine", "3-rps", "--task", "z=0.65,rx=5,ry=0", "--wrench", WRENCH]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["pmstiff: warning: --task z=0.65,rx=5,ry=0: z = 0.65 mm is under 1 mm: the command line "
+                   "takes mm (for those values in m, write --task z=650,rx=5,ry=0)"]
+
+
+def test_task_far_from_home_on_the_command_line_says_why_it_does_not_assemble(capsys):
+    assert main(["deform", "--machine", "3-rps", "--task", "z=650000,rx=0,ry=0", "--wrench", WRENCH]) == 2
+    err = capsys.readouterr().err
+    m = gallery.build("3-rps")
+    home_z = m.task_values(m.home)["z"]
+    assert err.startswith("pmstiff: error: --task z=650000,rx=0,ry=0 (mm, deg): 3-RPS does not assemble")
+    assert f"the position is {abs(650000 - 1e3 * home_z):.4g} mm from the home pose's (z = {1e3 * home_z:.4g} mm)" in err
+    from pmstiff.cli_machine import task_doubt
+    assert task_doubt(m, {"z": 0.65, "rx": 0.0, "ry": 0.0}) is None
+    assert task_doubt(m, {"z": 0.0, "rx": 0.1, "ry": 0.0}) is None            # zero is a position, not a slip

@@ -97,6 +97,10 @@ def resolve(spec: str | Path, **values):
     if str(spec) in _MODULES:
         return build(str(spec), **values)
     path = Path(spec)
+    if path.suffix.lower() == ".urdf":
+        raise InputError(f"machine {str(spec)!r} is a URDF: a machine is its YAML sidecar (closures, actuated "
+                         f"joints, elastic data; docs/format.md) with the key `urdf: {path.name}`; give the "
+                         "sidecar's path (`pmstiff check` also takes FILE.yaml --urdf FILE.urdf)")
     if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
         raise InputError(f"machine {str(spec)!r}: expected a gallery id ({', '.join(names())}) "
                          "or an existing .yaml description file")

@@ -10,7 +10,6 @@ OpenSees's farewell line at interpreter exit is discarded.
 from __future__ import annotations
 
 import argparse
-import atexit
 import contextlib
 import json
 import os
@@ -21,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, outputs, units
-from .cli_args import (WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m,
-                       parse_wrench, positive_float)
+from .cli_args import (WRENCH_HELP, add_design, add_pose, add_progress, deg_to_rad, finite_float, mm_to_m,
+                       parse_wrench, positive_float, show_progress)
 from .core.screws import check_wrench
 from .cli_machine import add_machine_argument
 from .errors import InputError, PmStiffError, PmStiffWarning
@@ -85,6 +84,27 @@ def _block_units(kind: str) -> list[list[str]]:
     return [["mm/N", "mm/(N·m)"], ["rad/N", "rad/(N·m)"]]
 
 
+#: The layout of ``deform --json``, the same for every machine (README, "deform --json").
+DEFORM_SCHEMA = "pmstiff.deform/1"
+
+
+def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,
+                    w, D_cli, kappa: float, condition: float, K_cli, C_cli) -> dict:
+    """The ``deform --json`` document: D_M and C_M in mm and rad, K_M mapping (mm, rad) to (N, N·m).
+
+    ``description`` is ``{"name", "digest", "urdf", "yaml"}`` (the digest of both files); ``design``
+    the 2UPR–2PRU's ``{"name", "digest"}`` or None; ``pose`` the task values keyed ``<name>_<unit>``.
+    """
+    return {"schema": DEFORM_SCHEMA, "machine": machine, "description": description, "design": design,
+            "method": method, "pose": pose,
+            "wrench": {"force_N": list(map(float, w[:3])), "moment_Nm": list(map(float, w[3:]))},
+            "deformation": {"translation_mm": list(map(float, D_cli[:3])),
+                            "rotation_rad": list(map(float, D_cli[3:]))},
+            "kappa_per_J": float(kappa), "condition_K_M": float(condition),
+            "K_M": {"matrix": np.asarray(K_cli).tolist(), "block_units": _block_units("K_M")},
+            "C_M": {"matrix": np.asarray(C_cli).tolist(), "block_units": _block_units("C_M")}}
+
+
 def _matrix_lines(name: str, M: np.ndarray) -> list[str]:
     u = _block_units(name)
     lines = [f"{name} (blocks: rows 1-3 {u[0][0]} | {u[0][1]}, rows 4-6 {u[1][0]} | {u[1][1]}):"]
@@ -126,15 +146,14 @@ def _cmd_deform(args) -> int:
     kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
     _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
     if args.json:
-        print(json.dumps({
-            "design": {"name": design.name, "digest": design.digest()}, "method": args.method,
-            "pose": {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma},
-            "wrench": {"force_N": w[:3].tolist(), "moment_Nm": w[3:].tolist()},
-            "deformation": {"translation_mm": paper[:3].tolist(), "rotation_rad": paper[3:].tolist()},
-            "kappa_per_J": kappa, "condition_K_M": condition,
-            "K_M": {"matrix": K_cli.tolist(), "block_units": _block_units("K_M")},
-            "C_M": {"matrix": C_cli.tolist(), "block_units": _block_units("C_M")},
-        }, indent=2, allow_nan=False))
+        from .core.description import digest
+        from .machines.upr_pru import urdf
+        files = {"name": design.name, "digest": digest(*urdf.generate(design)),
+                 "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them
+        print(json.dumps(deform_document(
+            "2upr-2pru", files, {"name": design.name, "digest": design.digest()}, args.method,
+            {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma}, w, paper, kappa, condition,
+            K_cli, C_cli), indent=2, allow_nan=False))
         return 0
     print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
@@ -169,7 +188,7 @@ def _cmd_map(args) -> int:
         manip = design
     out = Path(args.out)
     grid = workspace.orientation_grid(manip, z, w, args.step, args.limit, args.method,
-                                      progress=not args.quiet)
+                                      progress=show_progress(args))
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "
                          "(all out of reach or singular)")
@@ -187,8 +206,11 @@ def _cmd_map(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of every sub-command (errors raise, :func:`main` prints them)."""
-    parser = _Parser(prog="pmstiff", description="Elastostatic stiffness of the 2UPR-2PRU "
-                     "parallel manipulator. Command-line units: mm, degrees, N, N·m.")
+    parser = _Parser(prog="pmstiff", description="Elastostatic stiffness of parallel manipulators: any "
+                     "machine described by a URDF and a YAML sidecar (docs/format.md) or taken from the "
+                     "gallery, with --machine NAME|FILE.yaml (see `pmstiff check`); without --machine, the "
+                     "paper's 2UPR-2PRU and its checks (`pmstiff report`). Command-line units: mm, "
+                     "degrees, N, N·m.")
     parser.add_argument("--version", action="version", version=f"pmstiff {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -227,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--limit", type=positive_float, default=40.0,
                    help="grid half-range (deg, default 40; with --machine: around the --task values)")
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_map)
 
     from . import validate, viewer
@@ -264,32 +286,6 @@ def _check_outputs(args) -> None:
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
-
-
-_QUIET_EXIT = False
-
-
-def _silence_opensees_at_exit() -> None:
-    """OpenSees prints "Process 0 Terminating" on stderr when the interpreter exits; once
-    openseespy is loaded, point fd 2 at /dev/null as the very last thing we do."""
-    global _QUIET_EXIT
-    if _QUIET_EXIT or not any(name.startswith("openseespy") for name in sys.modules):
-        return
-
-    def quiet() -> None:
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except Exception:
-                pass
-        try:
-            null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(null, 2)
-        except OSError:
-            pass
-
-    atexit.register(quiet)
-    _QUIET_EXIT = True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -332,7 +328,9 @@ def main(argv: list[str] | None = None) -> int:
             if issubclass(w.category, PmStiffWarning) and text not in seen:
                 seen.add(text)
                 print(f"pmstiff: warning: {text}", file=sys.stderr)
-    _silence_opensees_at_exit()
+    if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded
+        from .fea import quiet_exit
+        quiet_exit()
     return code
 
 

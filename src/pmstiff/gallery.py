@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import os
-import tempfile
 from pathlib import Path
 from types import ModuleType
 
@@ -50,7 +48,7 @@ def parameters(name: str) -> dict[str, object]:
     return {f.name: getattr(machine(name).Params(), f.name) for f in dataclasses.fields(machine(name).Params)}
 
 
-def params(name: str, **values):
+def params(name: str, /, **values):
     """The ``Params`` of machine ``name`` with ``values`` replacing defaults.
 
     Raises:
@@ -65,7 +63,7 @@ def params(name: str, **values):
     return machine(name).Params(**values)
 
 
-def files(name: str, **values) -> tuple[str, str]:
+def files(name: str, /, **values) -> tuple[str, str]:
     """The URDF and YAML sidecar texts of machine ``name``; deterministic.
 
     Raises:
@@ -74,7 +72,7 @@ def files(name: str, **values) -> tuple[str, str]:
     return machine(name).generate(params(name, **values))
 
 
-def build(name: str, **values):
+def build(name: str, /, **values):
     """The :class:`pmstiff.Mechanism` of machine ``name``, from :func:`files` (nothing is written).
 
     Raises:
@@ -99,6 +97,10 @@ def resolve(spec: str | Path, **values):
     if str(spec) in _MODULES:
         return build(str(spec), **values)
     path = Path(spec)
+    if path.suffix.lower() == ".urdf":
+        raise InputError(f"machine {str(spec)!r} is a URDF: a machine is its YAML sidecar (closures, actuated "
+                         f"joints, elastic data; docs/format.md) with the key `urdf: {path.name}`; give the "
+                         "sidecar's path (`pmstiff check` also takes FILE.yaml --urdf FILE.urdf)")
     if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
         raise InputError(f"machine {str(spec)!r}: expected a gallery id ({', '.join(names())}) "
                          "or an existing .yaml description file")
@@ -123,17 +125,11 @@ def write(name: str, out_dir: str | Path, **values) -> tuple[Path, Path]:
     out = Path(out_dir)
     urdf_path = out / yaml.safe_load(yaml_text).get("urdf", f"{name}.urdf")
     yaml_path = out / ("2upr2pru.closures.yaml" if name == "2upr-2pru" else f"{name}.yaml")
+    from .outputs import atomic_write
     try:
         out.mkdir(parents=True, exist_ok=True)
         for path, text in ((urdf_path, urdf_text), (yaml_path, yaml_text)):
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{path.name}.", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(text)
-                os.replace(tmp, path)
-            finally:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
+            atomic_write(path, text)                    # whole or absent, mode 0666 & ~umask
     except OSError as exc:
         raise InputError(f"gallery write {name!r}: cannot write into {str(out)!r} ({exc.strerror or exc})") from None
     return urdf_path, yaml_path

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cli_args import show_progress
 from ..errors import DesignError, InputError
 
 if sys.version_info >= (3, 11):
@@ -46,11 +47,17 @@ def _design_from_table(table: dict, where: str):
 
 
 def _gallery_design(machine: str, table: dict, where: str):
+    """A gallery machine's ``Params``, or ``{**fields, "name": label}`` when the table names the design
+    (a label for the sweep's ``name`` coordinate, not a generator parameter)."""
+    import dataclasses
     from .. import gallery
+    table = dict(table)
+    label = table.pop("name", None)
     try:
-        return gallery.params(machine, **table)
+        design = gallery.params(machine, **table)
     except (DesignError, InputError) as exc:
         raise DesignError(f"{where}: {exc}") from None
+    return design if label is None else {**dataclasses.asdict(design), "name": str(label)}
 
 
 def load_designs(path: str | Path, machine: str | None = None) -> list:
@@ -81,7 +88,7 @@ def load_designs(path: str | Path, machine: str | None = None) -> list:
                 or not all(isinstance(t, dict) for t in tables):
             raise DesignError(f"designs file {str(path)!r}: expected one or more [[design]] tables "
                               "and nothing else")
-        return [make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
+        return _labelled([make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)])
     if suffix == ".csv":
         rows = list(csv.DictReader(text.splitlines()))
         if not rows:
@@ -103,8 +110,17 @@ def load_designs(path: str | Path, machine: str | None = None) -> list:
                     raise DesignError(f"{path} row {i + 2}: field {key!r} = {value!r}: expected a number "
                                       "(SI units)") from None
             out.append(make(table, f"{path} row {i + 2}"))
-        return out
+        return _labelled(out)
     raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
+
+
+def _labelled(designs: list) -> list:
+    """Gallery designs as given, or every one with a ``name`` (empty where none) once one has it."""
+    if not any(isinstance(d, dict) for d in designs):
+        return designs
+    import dataclasses
+    return [d if isinstance(d, dict) else {**dataclasses.asdict(d), "name": ""}
+            if dataclasses.is_dataclass(d) else d for d in designs]
 
 
 def parse_heights(text: str, positive: bool = True) -> np.ndarray:
@@ -150,7 +166,7 @@ def _cmd_sweep(args) -> int:
         grid = {"step_m": _mm("--step", args.step), "limit_m": _mm("--limit", args.limit)}
     heights = parse_heights(args.z, evaluator is None or evaluator.positive_heights)
     ds = sweep(designs, heights, parse_wrench(args.wrench), **grid, scheduler=args.scheduler,
-               progress=not args.quiet, evaluator=evaluator)
+               progress=show_progress(args), evaluator=evaluator)
     from ..mapfile import atomic_write
     atomic_write(out, ds.to_netcdf)
     for i in range(ds.sizes["design"]):
@@ -181,7 +197,7 @@ def _cmd_optimize(args) -> int:
     t0 = time.perf_counter()
     res = optimize(generations=args.generations, population=args.population, seed=args.seed,
                    step_deg=args.step, heights=parse_heights(args.z), scheduler=args.scheduler,
-                   progress=not args.quiet)
+                   progress=show_progress(args))
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     paths = res.write(out)
@@ -197,6 +213,7 @@ def _cmd_optimize(args) -> int:
 def register(sub) -> None:
     """Add ``sweep`` and ``optimize`` to the ``pmstiff`` subcommands."""
     from ..cli import WRENCH_HELP
+    from ..cli_args import add_progress
     p = sub.add_parser("sweep", help="κ of many designs over heights and orientations, to netCDF")
     p.add_argument("--designs", required=True, metavar="FILE",
                    help="designs: .toml ([[design]] tables) or .csv (one row per design), SI units")
@@ -214,7 +231,7 @@ def register(sub) -> None:
                    help="grid half-range (deg, default 40; mm for an x, y grid)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("optimize", help="NSGA-II dimensional synthesis: Pareto front of κ, reach, mass")
@@ -226,5 +243,5 @@ def register(sub) -> None:
     p.add_argument("--z", default="450:750:100", help="heights (mm, default 450:750:100)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress(p)
     p.set_defaults(func=_cmd_optimize)

@@ -73,6 +73,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
 
     def evaluate(design, z, beta, gamma, wrench):
         values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
+        values.pop("name", None)                     # a design's label, not a generator parameter
         if masses:
             urdf, yaml = gallery.files(name, **values)
             mech = Mechanism.from_texts(urdf, yaml + "\n" + masses)
@@ -110,7 +111,8 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
                 for k, v in values.items()}
 
     def digest(design) -> str:
-        key = sorted(fields(design).items()) + ([masses] if masses else [])
+        values = {k: v for k, v in fields(design).items() if k != "name"}        # the parameters only
+        key = sorted(values.items()) + ([masses] if masses else [])
         return hashlib.sha256(repr(key).encode()).hexdigest()[:12]
 
     if rotational:

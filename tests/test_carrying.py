@@ -108,3 +108,19 @@ def test_the_fe_model_of_the_user_delta_agrees():
     w = np.array([40.0, -25.0, -600.0, 3.0, -2.0, 1.0])
     D_fe = fea.deformation(m, q, w)
     assert np.abs(D_fe - np.linalg.solve(user_delta.stiffness(o), w)).max() < 1e-4 * np.abs(D_fe).max()
+
+
+def test_the_fe_modes_put_the_crossbars_mass_where_the_engine_does():
+    """Links hung below the elbow ride on the arm member's deflection in the FE modal model too."""
+    require_module("openseespy.opensees", "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3")
+    from pmstiff import fea
+    m = Mechanism.from_texts(*user_delta.texts(masses=True))
+    q = _assemble(m, POSES[0])
+    f_engine = m.modes(q, count=3).frequencies
+    f_fe = fea.modes(m, q, count=3)
+    assert np.abs(f_fe / f_engine - 1).max() < 0.02
+    # the crossbars' mass matters: without it the first frequency is well above
+    light = Mechanism.from_texts(*user_delta.texts())
+    light_yaml = user_delta.texts()[1] + "payload: {mass: 4.0, com: [0, 0, 0], inertia: [0.002, 0.002, 0.002, 0, 0, 0]}\n"
+    light = Mechanism.from_texts(user_delta.texts()[0], light_yaml)
+    assert light.modes(q, count=1).frequencies[0] > 1.05 * f_engine[0]

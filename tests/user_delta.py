@@ -70,8 +70,12 @@ def _rod_frame(top, bottom, t) -> np.ndarray:
     return np.c_[x, np.cross(z, x), z]
 
 
-def texts(home=(0.0, 0.0, -1.0), arm_members: bool = True) -> tuple[str, str]:
-    """URDF and YAML of the Delta assembled at q = 0 at the platform centre ``home`` (m)."""
+def texts(home=(0.0, 0.0, -1.0), arm_members: bool = True, masses: bool = False) -> tuple[str, str]:
+    """URDF and YAML of the Delta assembled at q = 0 at the platform centre ``home`` (m).
+
+    ``masses``: the elbow crossbar halves (the links ``rodKr_top``, 1.5 kg each) and the platform
+    (4 kg) get URDF inertials.
+    """
     g = geometry(home)
     o = np.asarray(home, float)
     j = []
@@ -81,7 +85,12 @@ def texts(home=(0.0, 0.0, -1.0), arm_members: bool = True) -> tuple[str, str]:
         ax = f'<axis xyz="{axis[0]:.17g} {axis[1]:.17g} {axis[2]:.17g}"/>' if axis is not None else ""
         j.append(f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
                  f'{_origin(R_parent.T @ R_child, R_parent.T @ (p_child - p_parent))}{ax}{lim}</joint>')
-        j.append(f'  <link name="{child}"/>')
+        mass = 1.5 if child.endswith("_top") else 4.0 if child == "platform" else 0.0
+        if masses and mass:
+            j.append(f'  <link name="{child}"><inertial><mass value="{mass}"/><origin xyz="0 0 0"/>'
+                     '<inertia ixx="0.002" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+        else:
+            j.append(f'  <link name="{child}"/>')
 
     I3, zero = np.eye(3), np.zeros(3)
     for i in range(3):

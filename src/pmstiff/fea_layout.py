@@ -129,7 +129,7 @@ def layout(spec: FrameSpec, q) -> Layout:
         on_body.setdefault(g[1], []).append(key)
     spans = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] != body_of[m.frame_to]]
     same = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] == body_of[m.frame_to]]
-    carried_by, end_of = {}, {}
+    carried_by, end_of, span_body = {}, {}, {}
     for k, m in spans:
         A, B = body_of[m.frame_from], body_of[m.frame_to]
         if not _descendant(model, B, A):
@@ -151,11 +151,13 @@ def layout(spec: FrameSpec, q) -> Layout:
         for key in on_body[B]:
             if key != ("jc", B):
                 group[key] = ("member", k)
+        span_body[B] = k
         where[("ms", k)], group[("ms", k)] = pos[m.frame_from], ("body", B)
-    taken = {}
+    taken, same_frames = {}, []
     for k, m in same:
         X = body_of[m.frame_to]
         joints, frames = carried_by_member(model, fid[m.frame_from], fid[m.frame_to], POINT_TOL)
+        same_frames.append((k, frames))
         for key in on_body[X]:
             if key[0] == "jp" and key[1] in joints or key[0] == "f" and fid[key[1]] in frames:
                 if key in taken:
@@ -261,7 +263,26 @@ def layout(spec: FrameSpec, q) -> Layout:
                               "end frames")
         beams.append(Beam(m.name, start, end, _segments(m, L),
                           _y_axis(m, x / L, data.oMf[fid[m.frame_from]].rotation)))
-    return Layout(parts, releases, beams, platform, _scale(spec, beams, parts))
+    return Layout(parts, releases, beams, platform, _scale(spec, beams, parts),
+                  _frame_parts(model, fid, group, span_body, same_frames, find, index))
+
+
+def _frame_parts(model, fid, group, span_body, same_frames, find, index) -> dict:
+    """``{frame id: part index}`` of every frame of the model on a moving part (its masses' part)."""
+    named = {f: n for n, f in fid.items()}
+    out = {}
+    for f in range(len(model.frames)):
+        j = int(model.frames[f].parentJoint)
+        if f in named:
+            g = group[("f", named[f])]
+        elif j in span_body:
+            g = ("member", span_body[j])
+        else:
+            g = next((("member", k) for k, frames in same_frames if f in frames), ("body", j))
+        root = find(g) if g in group.values() else None
+        if root in index:
+            out[f] = index[root]
+    return out
 
 
 def _segments(m: MemberSpec, L: float) -> tuple:

@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import ConvergenceError, InputError
 from .fea_generic import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, _Model, check_options, spec_of
-from .fea_layout import POINT_TOL, layout
+from .fea_layout import layout
 
 
 class _MassProxy:
@@ -52,59 +52,26 @@ class _MassProxy:
 
 
 def _piece_parts(mech, lay, q) -> list:
-    """``[(part index, mass, COM (3,), inertia about the COM (3, 3))]`` base axes, SI."""
+    """``[(part index, mass, COM (3,), inertia about the COM (3, 3))]`` base axes, SI.
+
+    Each URDF link's inertia and the payload go to the part that carries their frame
+    (:attr:`pmstiff.fea_spec.Layout.frame_parts`, the layout's own rules).
+    """
     import pinocchio as pin
     from .core.inertia import link_inertias, payload_inertia
     model = mech.model
     data = model.createData()
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    # Which part carries each body, by the layout's rules (pmstiff.fea_layout.layout): a member that
-    # spans joints carries its `to` body, or, when joints sit at its `to` point, the top one's
-    # parent side; a welded joint's body is on its parent side; otherwise the joint's child part.
-    child = {r.name: r.child[0] for r in lay.releases}
-    span_end, top_end, same_end = {}, {}, []
-    for k, m in enumerate(mech.members):
-        fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
-        ja, jb = int(model.frames[fa].parentJoint), int(model.frames[fb].parentJoint)
-        p_to, end = data.oMf[fb].translation.copy(), lay.beams[k].end[0]
-        if ja == jb:
-            same_end.append((jb, p_to, end))
-            continue
-        top, j = None, jb
-        while j != ja and np.linalg.norm(data.oMi[j].translation - p_to) < POINT_TOL:
-            top, j = j, int(model.parents[j])
-        if top is None:
-            span_end[jb] = end
-        else:
-            top_end[top] = end
-
-    def part(j: int):
-        if j == 0:
-            return None
-        if j in span_end:
-            return span_end[j]
-        if model.names[j] in child:
-            return child[model.names[j]]
-        if j in top_end:
-            return top_end[j]
-        parent = int(model.parents[j])
-        return span_end[parent] if parent in span_end else part(parent)
-
+    pin.framesForwardKinematics(model, data, q)
     pieces = [(fid, I) for fid, _, I in link_inertias(model)]
     p = mech.description.payload
     if p is not None:
         pieces.append((mech.frame_id(p.frame or mech.platform_frame), payload_inertia(p)))
     out = []
     for fid, I in pieces:
-        j = int(model.frames[fid].parentJoint)
-        M = data.oMf[fid]
-        k = part(j)
-        for jb, p_to, end in same_end:
-            if jb == j and np.linalg.norm(M.translation - p_to) < POINT_TOL:
-                k = end
+        k = lay.frame_parts.get(fid)
         if k is None:
             continue
+        M = data.oMf[fid]
         R = M.rotation
         out.append((k, float(I.mass), M.act(I.lever), R @ I.inertia @ R.T))
     return out

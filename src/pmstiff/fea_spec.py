@@ -121,3 +121,4 @@ class Layout:
     beams: list
     platform: tuple
     stiffness_scale: tuple     # (k_t N/m, k_r N·m/rad, length m)
+    frame_parts: dict = field(default_factory=dict)    # {frame id: part index}: where a frame's mass goes

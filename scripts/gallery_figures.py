@@ -4,7 +4,7 @@ stiffness, its κ maps (docs/gallery/<machine>_kappa.png).
 
 Pictures: each machine's URDF visuals at its home configuration, drawn by Pinocchio's meshcat
 visualizer (server on 127.0.0.1, stopped at the end) and rendered by headless Chromium
-(pmstiff.stills.render_png). κ maps: κ = 1/(Wᵀ·C_M·W) for W a 1 kN force along −z at the platform
+(pmstiff.view.stills.render_png). κ maps: κ = 1/(Wᵀ·C_M·W) for W a 1 kN force along −z at the platform
 frame's origin, over two task coordinates, the others at home.
 
     PYTHONPATH=src python scripts/gallery_figures.py [--out docs/gallery] [--only NAME ...] [--no-maps]
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pmstiff import gallery
+from pmstiff.machines import gallery
 
 #: camera direction (target → camera) per machine: the default one hides a leg behind another
 VIEW = {"delta": (1.0, -1.4, 0.35), "exechon": (0.9, -1.5, 0.6)}
@@ -38,10 +38,11 @@ def picture(name: str, png: Path) -> Path:
     """Render machine ``name`` at home into ``png`` (meshcat + headless Chromium)."""
     import meshcat
     import pinocchio as pin
-    from pmstiff.scene import _camera, _visual_points
-    from pmstiff.stills import render_png
-    from pmstiff.viewer import Server
     from pinocchio.visualize import MeshcatVisualizer
+
+    from pmstiff.view.paper import Server
+    from pmstiff.view.scene import _camera, _visual_points
+    from pmstiff.view.stills import render_png
 
     urdf_text, _ = gallery.files(name)
     m = gallery.build(name)
@@ -72,6 +73,7 @@ def kappa_map(name: str, png: Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from pmstiff.errors import PmStiffError
 
     m, mod = gallery.build(name), gallery.machine(name)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pmstiff import Design
-from pmstiff.cli import main
+from pmstiff.cli.entry import main
 from pmstiff.errors import PmStiffWarning
 
 POSE = ["--z", "600", "--beta", "10", "--gamma", "5"]

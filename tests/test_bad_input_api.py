@@ -11,8 +11,7 @@ import pytest
 from pmstiff import Design, DesignError, InputError, Manipulator, SingularPoseError, UnreachablePoseError
 from pmstiff.core.conditioning import SINGULAR_CONDITION, balanced_condition
 from pmstiff.errors import PmStiffWarning
-from pmstiff.machines.upr_pru.stiffness import (SMALL_BATCH, deformation, evaluate, stiffness,
-                                                stiffness_index)
+from pmstiff.machines.upr_pru.stiffness import SMALL_BATCH, deformation, evaluate, stiffness, stiffness_index
 
 GAMMA0 = np.arcsin(0.6)        # Design(l1=0.5, l2=0.4) at z = 0.3, beta = 0: A1 on B1
 

@@ -170,6 +170,7 @@ def test_the_pose_loops_vectorise(name):
     vectorise, such as Python's max() in the per-pose code, halves their speed. A fresh,
     uncached compile, since numba does not show the assembly of cached code."""
     from numba import njit
+
     from pmstiff.core.conditioning import SINGULAR_CONDITION
     from pmstiff.machines.upr_pru.kernel import FASTMATH
     fn = njit(error_model="numpy", fastmath=FASTMATH)(getattr(batch, name).py_func)

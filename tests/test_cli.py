@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from pmstiff import Design
-from pmstiff.cli import main, parse_wrench
+from pmstiff.cli.args import parse_wrench
+from pmstiff.cli.entry import main
 from pmstiff.data import paper_tables
 from pmstiff.machines.upr_pru.stiffness import deformation, stiffness_index
 

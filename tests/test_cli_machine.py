@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from pmstiff import gallery
-from pmstiff.cli import main
+from pmstiff.cli.entry import main
+from pmstiff.machines import gallery
 
 W = [10.0, -20.0, -1000.0, 5.0, 0.0, 2.0]
 

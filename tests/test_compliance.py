@@ -4,8 +4,12 @@ from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Design
-from pmstiff.machines.upr_pru.compliance import (beam_compliance, limb_beam_compliance, limb_compliance,
-                                paper_limb_compliance)
+from pmstiff.machines.upr_pru.compliance import (
+    beam_compliance,
+    limb_beam_compliance,
+    limb_compliance,
+    paper_limb_compliance,
+)
 from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.machines.upr_pru.screws import analytic_wrenches
 from tests.strategies import reachable_pose

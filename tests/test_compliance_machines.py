@@ -32,6 +32,7 @@ def test_screw_view_without_compliances_is_the_paper_model(manip):
 
 def test_joint_frames_are_pinocchio_placements(manip):
     import pinocchio as pin
+
     from pmstiff.machines.upr_pru import compliant
     from pmstiff.machines.upr_pru.kinematics import assemble
     pose = (0.62, 0.31, -0.27)
@@ -67,8 +68,8 @@ def test_one_u_joint_matrix_equals_its_two_revolutes_in_series(manip):
 def test_realistic_compliances_against_fe(manip, variant):
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
-    from pmstiff.idealisation import _closed_form, _stroke, compliant_mechanism
     from pmstiff.machines.upr_pru.realistic import Compliances
+    from pmstiff.report.idealisation import _closed_form, _stroke, compliant_mechanism
     pose, w = (0.6, 0.45, -0.3), np.array([100.0, -60.0, 250.0, 40.0, 30.0, -20.0])
     c = Compliances()
     mech, q = compliant_mechanism(manip, pose, c, joints=variant == "both", actuators=True)
@@ -82,6 +83,7 @@ def test_realistic_compliances_against_fe(manip, variant):
 # -- a flexible platform: a star of beams from the centre to the S points -------------------------
 def _flex_machine(arm: bool):
     from pmstiff.core.mechanism import Mechanism
+
     from . import flex_platform_machine as fp
     urdf, sidecar, lengths = fp.texts(arm)
     mech = Mechanism.from_texts(urdf, sidecar, source="flex6ups.yaml")
@@ -117,8 +119,8 @@ def test_flexible_platform_engine_against_series_springs():
 
 @pytest.mark.parametrize("variant", ["actuators", "joints", "both"])
 def test_realistic_compliances_engine_against_screw_view(manip, variant):
-    from pmstiff.idealisation import _closed_form, _stroke, compliant_mechanism
     from pmstiff.machines.upr_pru.realistic import Compliances
+    from pmstiff.report.idealisation import _closed_form, _stroke, compliant_mechanism
     c = Compliances()
     for pose in ((0.6, 0.45, -0.3), (0.7, -0.2, 0.55)):
         mech, q = compliant_mechanism(manip, pose, c, joints=variant != "actuators",
@@ -134,7 +136,7 @@ def test_realistic_compliances_engine_against_screw_view(manip, variant):
 def test_idealisation_section_numbers(manip, tmp_path):
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import data, fea
-    from pmstiff.idealisation import compliant_mechanism, idealisation_section
+    from pmstiff.report.idealisation import compliant_mechanism, idealisation_section
     sec = idealisation_section(tmp_path, manip, step_deg=10.0, samples=1)
     assert sec.title.startswith("The paper's idealisation error")
     assert [p.name for p in sec.files] == ["idealisation_kappa_ratio.png"] and sec.files[0].stat().st_size > 10_000

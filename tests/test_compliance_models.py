@@ -12,10 +12,19 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pmstiff.core.actuators import (approximate_root_diameter, axial_from_rotary, ball_screw_stiffness,
-                                    nut_stiffness_at_preload, rotary_stiffness)
-from pmstiff.core.bearings import (BearingPair, linear_guide_stiffness, revolute_joint_stiffness,
-                                   universal_joint_stiffness)
+from pmstiff.core.actuators import (
+    approximate_root_diameter,
+    axial_from_rotary,
+    ball_screw_stiffness,
+    nut_stiffness_at_preload,
+    rotary_stiffness,
+)
+from pmstiff.core.bearings import (
+    BearingPair,
+    linear_guide_stiffness,
+    revolute_joint_stiffness,
+    universal_joint_stiffness,
+)
 from pmstiff.errors import InputError
 
 from .conftest import require_module

@@ -15,8 +15,8 @@ import pytest
 distributed = pytest.importorskip("distributed")
 xr = pytest.importorskip("xarray")
 
-from pmstiff import Design                                      # noqa: E402
-from pmstiff.explore.sweep import UPR_PRU, Evaluator, plan, sweep   # noqa: E402
+from pmstiff import Design  # noqa: E402
+from pmstiff.explore.sweep import UPR_PRU, Evaluator, plan, sweep  # noqa: E402
 
 DASK = Path(sys.executable).with_name("dask")
 SRC = Path(__file__).resolve().parents[1] / "src"

@@ -13,7 +13,7 @@ import pytest
 import pmstiff
 from pmstiff import InputError, PmStiffWarning
 
-from ._machines import E, NU, rps3
+from ._machines import NU, E, rps3
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "format.md"

@@ -5,10 +5,11 @@ import pytest
 
 pytest.importorskip("xarray")
 
-from pmstiff import Design, DesignError, InputError
-from pmstiff.cli import main
 import importlib
-from pmstiff.explore.sweep import Evaluator, UPR_PRU, plan, sweep
+
+from pmstiff import Design, DesignError, InputError
+from pmstiff.cli.entry import main
+from pmstiff.explore.sweep import UPR_PRU, Evaluator, plan, sweep
 from pmstiff.machines.upr_pru import batch
 
 opt = importlib.import_module("pmstiff.explore.optimize")
@@ -125,7 +126,7 @@ def test_sweep_cli_with_toml_and_csv(tmp_path, capsys):
 
 
 def test_load_designs_errors(tmp_path):
-    from pmstiff.explore.cli import load_designs
+    from pmstiff.io.designs import load_designs
     (tmp_path / "a.csv").write_text("l1\nfoo\n", encoding="utf-8")
     with pytest.raises(DesignError, match="expected a number"):
         load_designs(tmp_path / "a.csv")

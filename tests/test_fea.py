@@ -8,8 +8,8 @@ import pytest
 
 from pmstiff import ConvergenceError, InputError
 from pmstiff.data import paper_tables
-from pmstiff.machines.upr_pru.stiffness import deformation as analytic
 from pmstiff.machines.upr_pru.kinematics import random_reachable_poses
+from pmstiff.machines.upr_pru.stiffness import deformation as analytic
 from tests.conftest import require_module
 
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
@@ -97,7 +97,7 @@ def test_bad_options(design):
 
 def test_missing_openseespy_gives_install_hint(monkeypatch, capsys):
     from pmstiff import fea
-    from pmstiff.cli import main
+    from pmstiff.cli.entry import main
     monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
     monkeypatch.setitem(sys.modules, "openseespy", None)
     with pytest.raises(ImportError, match=r"pip install 'pmstiff\[fea\]'.*libblas3 liblapack3"):
@@ -117,7 +117,7 @@ def elastica_beam(design):
 
 def test_corotational_cantilever_end_moment_and_elastica(design):
     ops()
-    from pmstiff.fea_nonlinear import cantilever
+    from pmstiff.fea.paper_nonlinear import cantilever
     props = elastica_beam(design)
     EI, L = design.E * design.inertia, 0.67
     # end moment φ·EI/L: an arc of angle φ, tip at L·(sin φ, 1 − cos φ)/φ; 2π closes the circle.
@@ -140,8 +140,8 @@ def test_corotational_cantilever_end_moment_and_elastica(design):
 
 def test_corotational_mesh_convergence_monotonic(design):
     ops()
-    from pmstiff.fea_nonlinear import cantilever
-    from pmstiff.validate import elastica
+    from pmstiff.fea.paper_nonlinear import cantilever
+    from pmstiff.report.checks import elastica
     props = elastica_beam(design)
     ref = np.array(elastica(10.0))
     np.testing.assert_allclose(ref[:2], (0.55500, 0.81061), atol=1e-5)      # Mattiasson, PL²/EI = 10
@@ -161,7 +161,7 @@ def swing_model(design, kind: str):
     link along y) made of pin beams or of one fixed-axis zeroLength element.
     Returns (frame, ground, tip)."""
     from pmstiff.fea import new_model
-    from pmstiff.fea_nonlinear import Frame, setup_static
+    from pmstiff.fea.paper_nonlinear import Frame, setup_static
     o = ops()
     new_model(o)
     f = Frame.for_design(o, design, soft=1e-4)         # a mechanism: keep stiff/soft ≤ 1e10
@@ -260,7 +260,7 @@ def test_universal_joint_axes_turn_with_the_cross_piece(design):
 
 def test_nonlinear_model_linear_limit_and_central_difference(design):
     ops()
-    from pmstiff.fea_nonlinear import deformation_path
+    from pmstiff.fea.paper_nonlinear import deformation_path
     z, b, g, w = pose(CASES[3])
     ref = analytic(design, z, b, g, w)
     small = deformation_path(design, z, b, g, w, (1e-6,))["D"][0] / 1e-6
@@ -276,7 +276,7 @@ def test_nonlinear_model_linear_limit_and_central_difference(design):
 
 def test_case4_load_sweep_and_thresholds(design):
     ops()
-    from pmstiff.fea_nonlinear import deformation, load_sweep, threshold
+    from pmstiff.fea.paper_nonlinear import deformation, load_sweep, threshold
     z, b, g, w = pose(CASES[3])
     sw = load_sweep(design, z, b, g, w, factors=(0.01, 0.03, 0.1, 0.3, 1.0))
     assert sw["converged"] and sw["reached"] == pytest.approx(1.0)
@@ -296,7 +296,7 @@ def test_case4_load_sweep_and_thresholds(design):
 
 def test_convergence_error_reports_factor(design):
     ops()
-    from pmstiff.fea_nonlinear import deformation
+    from pmstiff.fea.paper_nonlinear import deformation
     z, b, g, w = pose(CASES[3])
     with pytest.raises(ConvergenceError, match="load factor"):
         deformation(design, z, b, g, 1e3 * w, max_step=0.05, min_step=1e-3)  # far beyond collapse
@@ -306,7 +306,7 @@ def test_convergence_error_reports_factor(design):
 
 def test_validate_linear_table_and_cli(design, capsys):
     ops()
-    from pmstiff import validate
+    from pmstiff.report import checks as validate
     rows = validate.linear_table(design, validate.table2_poses())
     assert [r["case"] for r in rows] == [1, 2, 3, 4]
     ansys = paper_tables()["table3_deformation"]["fea_ansys_beam188"]
@@ -315,7 +315,8 @@ def test_validate_linear_table_and_cli(design, capsys):
         np.testing.assert_array_equal(r["paper_fea"], ansys[str(r["case"])])
         assert r["time_fea"] > 0 and r["time_analytic"] > 0
     parser = argparse.ArgumentParser()
-    validate.register(parser.add_subparsers())
+    from pmstiff.cli import validate as cli_validate
+    cli_validate.register(parser.add_subparsers())
     args = parser.parse_args(["validate", "--fea", "--poses", "2"])
     assert args.func(args) == 0
     out = capsys.readouterr().out
@@ -326,7 +327,7 @@ def test_validate_linear_table_and_cli(design, capsys):
 
 def test_validate_nonlinear_section(design):
     ops()
-    from pmstiff import validate
+    from pmstiff.report import checks as validate
     st = validate.nonlinear_study(design, factors=(0.01, 0.1, 1.0), mesh=(8,))
     assert st["case4"]["converged"]
     assert all(c["error"] < 1e-3 for c in st["cantilever"])

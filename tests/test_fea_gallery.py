@@ -1,4 +1,4 @@
-"""The generic FE models (pmstiff.fea_generic, fea_generic_nonlinear) against the generic engine
+"""The generic FE models (pmstiff.fea.linear, fea_generic_nonlinear) against the generic engine
 on every gallery machine and its variants, the corotational load sweep, and the CLI."""
 
 import numpy as np
@@ -16,15 +16,15 @@ def ops():
 # -- against the generic engine on every gallery machine and the variants -----------------------
 
 def _jobs():
-    from pmstiff import gallery
-    from pmstiff.validate_gallery import VARIANTS
+    from pmstiff.machines import gallery
+    from pmstiff.report.gallery_checks import VARIANTS
     return [(n, None) for n in gallery.names()] + [(n, k) for k, ns in VARIANTS.items() for n in ns]
 
 
 @pytest.mark.parametrize("name,kind", _jobs())
 def test_fe_matches_engine(name, kind):
     ops()
-    from pmstiff.validate_gallery import compare, variant
+    from pmstiff.report.gallery_checks import compare, variant
     mech = variant(name, kind)
     row = compare(mech, count=2, seed=3)
     print(f"{name} ({kind or 'gallery'}): FE vs engine {row['error']:.2e} at {row['poses']} poses")
@@ -32,7 +32,7 @@ def test_fe_matches_engine(name, kind):
     assert np.all(np.abs(row["engine"]).max(axis=1) > 0)
     if kind is not None:
         # the variant really changes the machine: the plain description deforms otherwise
-        from pmstiff.validate_gallery import random_configurations
+        from pmstiff.report.gallery_checks import random_configurations
         q = random_configurations(mech, 1, seed=3)[0]
         w = np.array([50.0, -20.0, 80.0, 5.0, 8.0, -3.0])
         plain = variant(name).deformation(q, w)
@@ -42,7 +42,7 @@ def test_fe_matches_engine(name, kind):
 def test_mechanism_dispatch_batch_and_scalar():
     ops()
     from pmstiff import fea
-    from pmstiff.validate_gallery import random_configurations, variant
+    from pmstiff.report.gallery_checks import random_configurations, variant
     mech = variant("3-rps")
     qs = np.array(random_configurations(mech, 2, seed=1))
     w = np.array([[10.0, 20.0, -30.0, 1.0, 2.0, 3.0], [-5.0, 0.0, 40.0, 0.0, -2.0, 1.0]])
@@ -57,9 +57,9 @@ def test_mechanism_dispatch_batch_and_scalar():
 def test_corotational_linear_limit_and_sweep():
     ops()
     from pmstiff.fea import relative_errors
-    from pmstiff.fea_generic import spec_of
-    from pmstiff.fea_generic_nonlinear import deformation_path
-    from pmstiff.validate_gallery import nonlinear_study, variant
+    from pmstiff.fea.corotational import deformation_path
+    from pmstiff.fea.linear import spec_of
+    from pmstiff.report.gallery_checks import nonlinear_study, variant
     mech = variant("3-rps")
     q = mech.home
     w = np.array([300.0, -100.0, 800.0, 40.0, 60.0, -20.0])
@@ -74,7 +74,7 @@ def test_corotational_sweep_every_machine(name):
     """The load sweep runs for any machine; at a linear deflection of 1 % of the machine's size
     the linear model is 1–10 % off, and the error grows linearly with the load."""
     ops()
-    from pmstiff.validate_gallery import nonlinear_study, variant
+    from pmstiff.report.gallery_checks import nonlinear_study, variant
     st = nonlinear_study(variant(name), factors=(0.1, 1.0))
     print(f"{name}: linear-model error {100 * st['err_max'][1]:.2f} % at 1 % deflection")
     assert st["converged"]
@@ -89,10 +89,10 @@ def test_corotational_matches_upr_pru_specific_model():
     ops()
     from pmstiff import Design
     from pmstiff.fea import relative_errors
-    from pmstiff.fea_generic_nonlinear import deformation
-    from pmstiff.fea_nonlinear import deformation as specific
+    from pmstiff.fea.corotational import deformation
+    from pmstiff.fea.paper_nonlinear import deformation as specific
     from pmstiff.machines.upr_pru.model import Manipulator
-    from pmstiff.validate import table2_poses
+    from pmstiff.report.checks import table2_poses
     c = table2_poses()[3]
     mech = Manipulator().mechanism
     q = mech.assemble(task={"z": c["z"], "ry": c["beta"], "rx": c["gamma"]})
@@ -107,7 +107,7 @@ def test_corotational_matches_upr_pru_specific_model():
 
 def test_validate_cli_machine(capsys):
     ops()
-    from pmstiff.cli import main
+    from pmstiff.cli.entry import main
     assert main(["validate", "--fea", "--machine", "3-prs", "--poses", "1"]) == 0
     out = capsys.readouterr().out
     assert "| 3-prs | gallery | 1 |" in out and "penalty error c" in out
@@ -115,8 +115,9 @@ def test_validate_cli_machine(capsys):
 
 def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
     import sys
-    from pmstiff.cli import main
-    from pmstiff.validate import gallery_section
+
+    from pmstiff.cli.entry import main
+    from pmstiff.report.gallery_checks import gallery_section
     monkeypatch.setitem(sys.modules, "openseespy.opensees", None)
     monkeypatch.setitem(sys.modules, "openseespy", None)
     sec = gallery_section()
@@ -127,7 +128,7 @@ def test_missing_openseespy_gallery_section_and_cli(monkeypatch, capsys):
 
 def test_validate_cli_machine_errors(capsys):
     ops()
-    from pmstiff.cli import main
+    from pmstiff.cli.entry import main
     assert main(["validate", "--machine", "3-prs", "--design", "x.toml"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("pmstiff: error: --design x.toml with --machine 3-prs") and err.count("\n") == 1
@@ -139,8 +140,8 @@ def test_validate_cli_machine_errors(capsys):
 def test_validate_cli_description_file(tmp_path, capsys):
     """--machine takes a description file too (here the gallery's 3-RPS written out)."""
     ops()
-    from pmstiff import gallery
-    from pmstiff.cli import main
+    from pmstiff.cli.entry import main
+    from pmstiff.machines import gallery
     gallery.write("3-rps", tmp_path)
     assert main(["validate", "--machine", str(tmp_path / "3-rps.yaml"), "--poses", "1"]) == 0
     out = capsys.readouterr().out
@@ -151,9 +152,9 @@ def test_random_configurations_without_task_coordinates():
     """A description without `task`: the configurations come from moved actuators."""
     import yaml
 
-    from pmstiff import gallery
     from pmstiff.core.mechanism import Mechanism
-    from pmstiff.validate_gallery import random_configurations
+    from pmstiff.machines import gallery
+    from pmstiff.report.gallery_checks import random_configurations
     urdf_text, yaml_text = gallery.files("3-rps")
     doc = yaml.safe_load(yaml_text)
     del doc["task"]
@@ -183,8 +184,8 @@ def test_upr_pru_calls_agree():
 def test_fe_compliance_matrix_matches_engine():
     """C_M column by column from six FE solves: symmetric (Maxwell–Betti) and the engine's."""
     ops()
-    from pmstiff.fea_generic import compliance_spec, spec_of
-    from pmstiff.validate_gallery import random_configurations, variant
+    from pmstiff.fea.linear import compliance_spec, spec_of
+    from pmstiff.report.gallery_checks import random_configurations, variant
     mech = variant("exechon", "compliant")
     q = random_configurations(mech, 1, seed=2)[0]
     C = compliance_spec(spec_of(mech), q)

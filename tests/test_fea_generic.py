@@ -1,4 +1,4 @@
-"""The generic OpenSees frame model (pmstiff.fea_generic) on closed forms and against the models
+"""The generic OpenSees frame model (pmstiff.fea.linear) on closed forms and against the models
 of the description (the 2UPR–2PRU's paper closed forms; the generic engine on the gallery)."""
 
 import numpy as np
@@ -40,7 +40,7 @@ def model(text):
 
 
 def rect_segment(length=None, b=0.03, h=0.05, E=E, G=G, k=5 / 6):
-    from pmstiff.fea_layout import Segment
+    from pmstiff.fea.spec import Segment
     A = b * h
     return Segment(length, E, G, A, b * h**3 / 12, h * b**3 / 12, 0.3 * b**3 * h, k * A, k * A)
 
@@ -51,15 +51,16 @@ def beam_compliance(L, seg):
 
 
 def solve(spec, q, w, **kw):
-    from pmstiff.fea_generic import deformation_spec
     import pinocchio as pin
+
+    from pmstiff.fea.linear import deformation_spec
     return deformation_spec(spec, pin.neutral(spec.model) if q is None else q, w, **kw)
 
 
 def cantilever_spec(segments, section_y=None, actuator=None, bearing=None, kind="prismatic"):
     """Base → locked actuator (joint 'act' at the origin) → body with frame 'tip' at (L, 0, 0)
     rotated about z by 30°; the member runs from the base frame 'root' to 'tip'."""
-    from pmstiff.fea_layout import FrameSpec, MemberSpec
+    from pmstiff.fea.spec import FrameSpec, MemberSpec
     L = 0.8
     c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
     text = urdf(link("root", (0, 0, 0)) + joint("act", kind, "base", "arm", axis=(0, 0, 1),
@@ -188,7 +189,7 @@ def test_compliant_actuator_and_bearing_springs():
     C = C_beam + X @ (T @ np.linalg.inv(Ko) @ T.T) @ X.T
     np.testing.assert_allclose(solve(spec, None, w), C @ w, rtol=2e-5,
                                atol=2e-5 * np.abs(C @ w).max())
-    from pmstiff.fea_generic_nonlinear import deformation_path
+    from pmstiff.fea.corotational import deformation_path
     D = deformation_path(spec, np.zeros(1), 1e-6 * w, (1.0,))["D"][0] / 1e-6
     np.testing.assert_allclose(D, C @ w, rtol=1e-3, atol=1e-3 * np.abs(C @ w).max())
     K[0, 4] = K[4, 0] = 1e3                                # a pitch: no centre decouples it
@@ -202,7 +203,7 @@ def tripod_spec(h=0.6, r=0.4, d=0.02, rebuilt=False):
     apex body through a spherical joint made of three revolutes; legs 2, 3 close on it in 3d.
     ``rebuilt``: each U one joint rebuilt as UJOINT_XY and the S one joint rebuilt as SPHERICAL
     (docs/format.md 2.2), instead of chains of revolutes."""
-    from pmstiff.fea_layout import FrameSpec, MemberSpec, Segment
+    from pmstiff.fea.spec import FrameSpec, MemberSpec, Segment
     body, members, closures = "", [], []
     A = np.pi * d**2 / 4
     I = np.pi * d**4 / 64
@@ -269,7 +270,7 @@ def test_penalty_error_is_first_order():
     ops()
     from pmstiff import Design
     from pmstiff.fea import relative_errors
-    from pmstiff.fea_generic import penalty_study
+    from pmstiff.fea.linear import penalty_study
     from pmstiff.machines.upr_pru.stiffness import deformation as analytic
     d = Design()
     spec, q = upr_pru_spec(d, 0.6, 0.2, 0.1)
@@ -282,7 +283,7 @@ def test_penalty_error_is_first_order():
 
 
 def upr_pru_spec(design, z, beta, gamma):
-    from pmstiff.fea_layout import FrameSpec, MemberSpec, Segment
+    from pmstiff.fea.spec import FrameSpec, MemberSpec, Segment
     from pmstiff.machines.upr_pru.model import Manipulator
     m = Manipulator(design)
     cl = m.closures
@@ -316,7 +317,7 @@ def test_upr_pru_generic_fe_matches_paper_closed_forms():
 
 def test_layout_errors():
     ops()
-    from pmstiff.fea_layout import FrameSpec, MemberSpec
+    from pmstiff.fea.spec import FrameSpec, MemberSpec
     spec, *_ = cantilever_spec([rect_segment()])
     bad = FrameSpec(spec.model, "tip", (), ("act",), (MemberSpec("arm", "root", "nowhere",
                                                                 spec.members[0].segments),))
@@ -337,7 +338,7 @@ def test_layout_errors():
 def test_corotational_cantilever_end_moment_arc():
     """A member under an end moment φ·E·I/L bends into an arc (polygon of n chords)."""
     ops()
-    from pmstiff.fea_generic_nonlinear import deformation_path
+    from pmstiff.fea.corotational import deformation_path
     seg = rect_segment()
     spec, L, R, _ = cantilever_spec([seg])
     n, phi = 32, np.pi / 2
@@ -362,8 +363,8 @@ def test_corotational_u_joint_second_axis_turns():
     ops()
     from scipy.spatial.transform import Rotation
 
-    from pmstiff.fea_generic_nonlinear import deformation_path
-    from pmstiff.fea_layout import FrameSpec
+    from pmstiff.fea.corotational import deformation_path
+    from pmstiff.fea.spec import FrameSpec
     text = urdf(joint("u1", "revolute", "base", "cross", axis=(1, 0, 0)) + link("cross")
                 + joint("u2", "revolute", "cross", "arm", axis=(0, 1, 0)) + link("arm")
                 + link("tip", (0, 0, 0.5), "arm"))

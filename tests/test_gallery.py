@@ -14,9 +14,9 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from pmstiff import gallery
 from pmstiff.core.mechanism import Mechanism
 from pmstiff.errors import DesignError, InputError, UnreachablePoseError
+from pmstiff.machines import gallery
 
 from .conftest import need, require_binary
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pmstiff import gallery
 from pmstiff.errors import InputError
 from pmstiff.explore import sweep
 from pmstiff.explore.gallery_sweep import gallery_evaluator
+from pmstiff.machines import gallery
 
 W = np.array([0.0, 50.0, -1000.0, 10.0, 0.0, 0.0])
 
@@ -66,7 +66,8 @@ def test_grids_a_machine_does_not_have_are_refused():
 
 def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
     import xarray as xr
-    from pmstiff.cli import main
+
+    from pmstiff.cli.entry import main
     designs = tmp_path / "rps.toml"
     designs.write_text("[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n")
     out = tmp_path / "rps.nc"
@@ -82,7 +83,8 @@ def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
 
 def test_cli_sweep_of_the_delta_takes_mm_and_heights_below_the_base(tmp_path, capsys):
     import xarray as xr
-    from pmstiff.cli import main
+
+    from pmstiff.cli.entry import main
     designs = tmp_path / "delta.toml"
     designs.write_text("[[design]]\nd_rod = 0.04\n")
     out = tmp_path / "delta.nc"

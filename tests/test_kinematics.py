@@ -4,8 +4,13 @@ from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Design, InputError, UnreachablePoseError
-from pmstiff.machines.upr_pru.kinematics import (angles_from_rotation, assemble, helix_poses, inverse_displacement,
-                                tool_tip)
+from pmstiff.machines.upr_pru.kinematics import (
+    angles_from_rotation,
+    assemble,
+    helix_poses,
+    inverse_displacement,
+    tool_tip,
+)
 from tests.strategies import reachable_pose
 
 

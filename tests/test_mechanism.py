@@ -8,7 +8,7 @@ import pytest
 import pmstiff
 from pmstiff.core.elastic import twist_transport
 
-from ._machines import E, NU, rps3, ups6
+from ._machines import NU, E, rps3, ups6
 
 
 def _rel(a, b) -> float:

@@ -1,4 +1,4 @@
-"""`pmstiff check` and the --machine helpers (pmstiff.cli_machine)."""
+"""`pmstiff check` and the --machine helpers (pmstiff.cli.machine)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import pmstiff
-from pmstiff import cli_machine
-from pmstiff.cli import main
+from pmstiff.cli import machine as cli_machine
+from pmstiff.cli.entry import main
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "rps.yaml"
 

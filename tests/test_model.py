@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from pmstiff.machines.upr_pru.design import Design
 from pmstiff.errors import ConvergenceError, InputError, UnreachablePoseError
+from pmstiff.machines.upr_pru.design import Design
 from pmstiff.machines.upr_pru.kinematics import LIMBS, assemble, random_reachable_poses, rotation
 from pmstiff.machines.upr_pru.model import URDF_DIR, Manipulator, load
 from tests.strategies import reachable_pose

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pmstiff import Mechanism, SingularPoseError
-from pmstiff.cli import main
+from pmstiff.cli.entry import main
 from tests import planar_rpr
 
 PLANE = [0, 1, 5]                                  # x, y, rz of K_M

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pmstiff.cli import main
+from pmstiff.cli.entry import main
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
 #: README command lines the tests do not run (matched by prefix), and why. Asserted below, so

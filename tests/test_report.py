@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from pmstiff import Design, InputError, Manipulator
-from pmstiff import report
-from pmstiff.machines.upr_pru import workspace
 from pmstiff.data import paper_tables
+from pmstiff.machines.upr_pru import workspace
 from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation
+from pmstiff.report import paper as report
 
 
 def test_helix_tool_tip_error_below_1e_9_mm():
@@ -124,7 +124,7 @@ def test_report_replaces_the_previous_report_and_only_it(tmp_path, monkeypatch):
     out = tmp_path / "rep"
     _fake_report(out)
     monkeypatch.setattr(report, "design_workspace_section", lambda manip, where: report.Section("stub"))
-    from pmstiff import validate
+    from pmstiff.report import checks as validate
     monkeypatch.setattr(validate, "sections", lambda *a, **k: [])
     path, summary = report.build(out, Design(l=0.7, name="other"))
     text = path.read_text()
@@ -141,7 +141,8 @@ def test_report_replaces_the_previous_report_and_only_it(tmp_path, monkeypatch):
 def _drawn_map(monkeypatch, grid, tmp_path):
     """Draw a κ map and keep its figure (instead of closing it) for inspection."""
     import matplotlib.pyplot as plt
-    from pmstiff import plots
+
+    from pmstiff.io import plots
     kept = []
     monkeypatch.setattr(plt, "close", kept.append)
     plots.kappa_map(grid, tmp_path / "m.png", "t")

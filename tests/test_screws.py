@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from scipy.linalg import subspace_angles
 
 from pmstiff import Design, InputError, Manipulator
-from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.core.screws import line_wrench, reciprocal_wrenches
+from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.machines.upr_pru.screws import analytic_wrenches
 from pmstiff.machines.upr_pru.stiffness import evaluate
 from tests.strategies import reachable_pose

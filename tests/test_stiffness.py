@@ -6,9 +6,9 @@ from scipy.spatial.transform import Rotation
 from pmstiff import Design, InputError, SingularPoseError, UnreachablePoseError
 from pmstiff.data import MISPRINTS, paper_tables, table3
 from pmstiff.machines.upr_pru.kinematics import assemble
-from pmstiff.report import COLUMNS, TO_PAPER
-from pmstiff.machines.upr_pru.stiffness import (assemble_stiffness, deformation, evaluate, stiffness,
-                               stiffness_index)
+from pmstiff.machines.upr_pru.stiffness import assemble_stiffness, deformation, evaluate, stiffness, stiffness_index
+from pmstiff.report.paper import COLUMNS
+from pmstiff.units import TO_PAPER
 from tests.strategies import reachable_pose
 
 CASES = paper_tables()["table2_cases"]

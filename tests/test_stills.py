@@ -20,7 +20,8 @@ def manip():
 def renders(manip, tmp_path_factory):
     import meshcat
     from PIL import Image
-    from pmstiff import viewer
+
+    from pmstiff.view import paper as viewer
     require_binary("chromium", HINT)
     tmp = tmp_path_factory.mktemp("stills")
     server = viewer.Server()
@@ -52,7 +53,7 @@ def test_still_is_a_picture_of_the_scene(renders):
 
 def test_scale_moves_the_platform_in_the_picture(renders, manip):
     img, camera, _ = renders
-    from pmstiff import viewer
+    from pmstiff.view import paper as viewer
     A, _, o = manip.link_endpoints(*POSE3)
     px = viewer.project(camera, np.vstack([A, o]))                    # the platform's corners
     c0, r0 = np.floor(px.min(0)).astype(int)
@@ -67,7 +68,7 @@ def test_scale_moves_the_platform_in_the_picture(renders, manip):
 def test_still_shows_limbs_meeting_the_deformed_platform(renders, manip):
     """In Chromium's picture, each limb's drawn end (= its platform joint on the deformed
     platform) is covered by the red beam or the orange joint, where the scale moved it."""
-    from pmstiff import viewer
+    from pmstiff.view import paper as viewer
     img, camera, shape = renders
     target, magnified = _expected_platform_joints(manip, POSE3, CASE3["wrench"], 2000.0)
     np.testing.assert_allclose(shape.centre_lines[:, -1], target, rtol=0, atol=1e-6 * magnified.min())
@@ -85,8 +86,9 @@ def test_still_shows_limbs_meeting_the_deformed_platform(renders, manip):
 
 def test_report_section_embeds_the_still(manip, tmp_path, renders):
     from PIL import Image
-    from pmstiff import viewer
-    sec = viewer.report_section(manip, tmp_path)
+
+    from pmstiff.report.views import report_section
+    sec = report_section(manip, tmp_path)
     assert sec.files == [tmp_path.resolve() / "viewer_case3.png"]
     assert Image.open(sec.files[0]).size == (800, 600)
     assert "![deformed pose, case 3](viewer_case3.png)" in sec.lines
@@ -94,10 +96,11 @@ def test_report_section_embeds_the_still(manip, tmp_path, renders):
 
 
 def test_report_section_without_chromium(manip, tmp_path, monkeypatch):
-    from pmstiff import viewer
+    from pmstiff.report.views import report_section
+    from pmstiff.view import paper as viewer
     monkeypatch.setenv("PATH", str(tmp_path))                          # no browser on PATH
     monkeypatch.delenv("PMSTIFF_CHROMIUM", raising=False)
-    sec = viewer.report_section(manip, tmp_path)
+    sec = report_section(manip, tmp_path)
     assert sec.files == [] and "apt-get install" in sec.lines[0] and not list(tmp_path.glob("*.png"))
     with pytest.raises(viewer.BrowserNotFoundError, match="chromium"):
         viewer.still(manip, POSE3, CASE3["wrench"], png_path=tmp_path / "x.png")

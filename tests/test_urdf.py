@@ -17,9 +17,9 @@ import pytest
 import yaml
 import yourdfpy
 
+from pmstiff.errors import DesignError
 from pmstiff.machines.upr_pru import urdf
 from pmstiff.machines.upr_pru.design import Design
-from pmstiff.errors import DesignError
 from pmstiff.machines.upr_pru.kinematics import JOINTS, LIMBS, assemble, random_reachable_poses
 
 REPO_URDF = Path(__file__).resolve().parents[1] / "urdf"

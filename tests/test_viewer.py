@@ -25,8 +25,15 @@ from pmstiff.machines.upr_pru.beam_shape import limb_wrenches, wrench_at
 from pmstiff.machines.upr_pru.compliance import beam_compliance
 from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
-from tests.viewer_common import (CASE3, POSE3, _children_running_meshcat, _expected_platform_joints,
-                                 _page_commands, _ppid, _vertices)
+from tests.viewer_common import (
+    CASE3,
+    POSE3,
+    _children_running_meshcat,
+    _expected_platform_joints,
+    _page_commands,
+    _ppid,
+    _vertices,
+)
 
 
 # -- scene --------------------------------------------------------------------------------
@@ -67,7 +74,8 @@ def _external_address() -> str | None:
 
 def test_live_server_listens_on_loopback_only_and_stops(manip):
     import urllib.request
-    from pmstiff import viewer
+
+    from pmstiff.view import paper as viewer
     with viewer.show(manip, POSE3, CASE3["wrench"]) as v:
         pid = v.server.proc.pid
         web = int(re.match(r"http://127\.0\.0\.1:(\d+)/static/$", v.url).group(1))
@@ -156,7 +164,7 @@ def test_deformed_shape_refuses_a_non_finite_magnification(manip):
 def test_scene_geometry_numbers(manip, tmp_path):
     """The saved page, as the browser replays it: each limb's drawn beam ends on its platform
     joint, both where the deformed platform puts them; the undeformed mechanism is a ghost."""
-    from pmstiff import viewer
+    from pmstiff.view import paper as viewer
     scale = 2000.0
     v = viewer.show(manip, POSE3, CASE3["wrench"], scale, html=tmp_path / "s.html", limb_wrenches=True)
     assert v.closed and _children_running_meshcat() == [] and v.url == (tmp_path / "s.html").as_uri()
@@ -219,8 +227,9 @@ def test_scene_geometry_numbers(manip, tmp_path):
 
 def test_helix_animation_page(tmp_path):
     import umsgpack
-    from pmstiff import viewer
+
     from pmstiff.machines.upr_pru.model import Manipulator
+    from pmstiff.view import paper as viewer
     v = viewer.animate_helix(html=tmp_path / "h.html")
     assert v.closed and v.info["frames"] == 201
     blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", (tmp_path / "h.html").read_text())
@@ -241,9 +250,10 @@ def test_helix_animation_page(tmp_path):
 
 
 def test_cli_view_html(tmp_path):
-    from pmstiff import cli, viewer
+    from pmstiff.cli import entry as cli
+    from pmstiff.cli import view
     parser = argparse.ArgumentParser()
-    viewer.register(parser.add_subparsers(dest="command", parser_class=cli._Parser))
+    view.register(parser.add_subparsers(dest="command", parser_class=cli._Parser))
     args = parser.parse_args(["view", "--z", "600", "--beta", "10", "--gamma", "-5", "--wrench",
                               "0,0,-500,0,0,0", "--scale", "500", "--html", str(tmp_path / "v.html")])
     assert args.func(args) == 0 and (tmp_path / "v.html").stat().st_size > 500_000
@@ -261,8 +271,8 @@ def test_cli_view_html(tmp_path):
 
 def test_cli_view_live_stops_cleanly_on_ctrl_c():
     import pmstiff
-    code = ("import argparse, sys; from pmstiff import viewer; p = argparse.ArgumentParser(); "
-            "viewer.register(p.add_subparsers()); a = p.parse_args(sys.argv[1:]); "
+    code = ("import argparse, sys; from pmstiff.cli import view; p = argparse.ArgumentParser(); "
+            "view.register(p.add_subparsers()); a = p.parse_args(sys.argv[1:]); "
             "print('rc', a.func(a), flush=True)")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(pmstiff.__file__).parents[1]),
                                                         os.environ.get("PYTHONPATH", "")]))

@@ -8,8 +8,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import pmstiff.gallery as gallery
-from pmstiff import InputError, cli
+import pmstiff.machines.gallery as gallery
+from pmstiff import InputError
+from pmstiff.cli import entry as cli
 from pmstiff.core.deformed import deformed_mechanism
 from pmstiff.core.elastic import Material, make_section, member_compliance, member_field, section_frame
 from tests.conftest import require_binary
@@ -133,9 +134,9 @@ def _compliant(kind):
     if kind == "flexible platform":
         from tests.test_compliance_machines import _flex_machine
         return _flex_machine(True)[:2]
-    from pmstiff.idealisation import compliant_mechanism
     from pmstiff.machines.upr_pru.model import Manipulator
     from pmstiff.machines.upr_pru.realistic import Compliances
+    from pmstiff.report.idealisation import compliant_mechanism
     return compliant_mechanism(Manipulator(), (0.6, 0.45, -0.3), Compliances(), joints=True, actuators=True)
 
 
@@ -174,7 +175,7 @@ def test_base_joints_stay_and_rigid_links_keep_their_ends(machines):
 
 
 def test_non_finite_magnification_is_refused_before_writing(machines, tmp_path):
-    from pmstiff import viewer_generic
+    from pmstiff.view import mechanism as viewer_generic
     m, q, w = machines["3-rps"]
     with pytest.raises(InputError, match=r"scale = 1e\+308: the magnified deformation is not finite"):
         viewer_generic.show(m, q, w, 1e308, html=tmp_path / "big.html")
@@ -186,7 +187,7 @@ def test_non_finite_magnification_is_refused_before_writing(machines, tmp_path):
 
 
 def test_saved_page_draws_the_scene_data(machines, tmp_path):
-    from pmstiff import viewer_generic
+    from pmstiff.view import mechanism as viewer_generic
     m, q, w = machines["6-ups"]
     v = viewer_generic.show(m, q, w, 2e4, html=tmp_path / "u.html")
     assert v.closed and _children_running_meshcat() == []
@@ -210,8 +211,9 @@ def test_saved_page_draws_the_scene_data(machines, tmp_path):
 
 def test_live_viewer_on_loopback_stops_and_auto_scale(machines):
     import re
-    from pmstiff import viewer_generic
+
     from pmstiff.core.deformed import auto_scale
+    from pmstiff.view import mechanism as viewer_generic
     m, q, w = machines["3-rps"]
     with viewer_generic.show(m, q, w) as v:
         pid = v.server.proc.pid
@@ -250,14 +252,15 @@ def test_cli_view_machine_file_and_gallery_name(tmp_path, capsys):
 # -- a still (headless Chromium) ------------------------------------------------------------------
 def test_still_shows_the_deformed_platform(machines, tmp_path):
     from PIL import Image
-    from pmstiff import viewer_generic
-    from pmstiff.scene import project
+
+    from pmstiff.view import mechanism as viewer_generic
+    from pmstiff.view.scene import project
     require_binary("chromium", HINT)
     m, q, w = machines["3-rps"]
     with viewer_generic.show(m, q, w, 300.0) as v:
         page = v.save(tmp_path / "s.html", controls=False)
         dm, camera = v.info["shape"], v.info["camera"]
-    from pmstiff.stills import render_png
+    from pmstiff.view.stills import render_png
     img = np.asarray(Image.open(render_png(page, tmp_path / "s.png")).convert("RGB"), dtype=int)
     assert img.shape == (600, 800, 3) and len(np.unique(img.reshape(-1, 3), axis=0)) > 200
     # Pixels inside the drawn (deformed) platform triangle are orange (the background is grey-blue).

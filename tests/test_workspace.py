@@ -144,7 +144,7 @@ def test_grid_condition_is_the_balanced_one_and_huge_loads_are_refused():
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz", ".nc", ".png", ".svg"])
 def test_map_files_hold_the_grid(tmp_path, suffix):
-    from pmstiff import mapfile
+    from pmstiff.io import mapfile
     g = ws.orientation_grid(Design(), 0.75, W, step_deg=10.0)
     path = mapfile.write_map(g, tmp_path / f"m{suffix}")
     assert [p.name for p in tmp_path.iterdir()] == [f"m{suffix}"]        # no temporary left
@@ -174,14 +174,14 @@ def test_map_files_hold_the_grid(tmp_path, suffix):
 
 
 def test_map_file_suffix_checked():
-    from pmstiff import mapfile
+    from pmstiff.io import mapfile
     for bad in ("a.xyz", "noext", ""):
         with pytest.raises(InputError, match="expected a file name ending"):
             mapfile.check_suffix(bad)
 
 
 def test_map_cli_refuses_absurd_steps_and_writes_data(tmp_path, capsys):
-    from pmstiff.cli import main
+    from pmstiff.cli.entry import main
     for step in ("0.001", "0.01"):
         assert main(["map", "--z", "600", "--wrench", "100,0,0,0,0,0", "--step", step,
                      "--out", str(tmp_path / "m.png"), "--quiet"]) == 2

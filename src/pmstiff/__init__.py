@@ -7,9 +7,16 @@ viewer, finite elements) are imported on first use.
 
 from __future__ import annotations
 
+from .errors import (
+    ConvergenceError,
+    DesignError,
+    InputError,
+    PmStiffError,
+    PmStiffWarning,
+    SingularPoseError,
+    UnreachablePoseError,
+)
 from .machines.upr_pru.design import Design
-from .errors import (ConvergenceError, DesignError, InputError, PmStiffError, PmStiffWarning,
-                     SingularPoseError, UnreachablePoseError)
 
 __version__ = "0.2.0"
 
@@ -20,17 +27,18 @@ __all__ = [
 
 
 #: Subpackages and modules reachable as attributes, imported on first access.
-_SUBMODULES = ("core", "machines", "gallery", "fea", "validate", "viewer", "explore", "report", "data")
+_SUBMODULES = {"core": "core", "machines": "machines", "gallery": "machines.gallery", "fea": "fea", "view": "view",
+               "io": "io", "explore": "explore", "report": "report", "data": "data"}
 
 
 def __getattr__(name: str):
     if name in ("Manipulator", "load"):
-        from .machines.upr_pru import model
+        from .machines.upr_pru import model  # deferred: pinocchio
         return getattr(model, name)
     if name == "Mechanism":
-        from .core.mechanism import Mechanism
+        from .core.mechanism import Mechanism  # deferred: pinocchio
         return Mechanism
     if name in _SUBMODULES:                     # pmstiff.fea.deformation(...) without an import line
         import importlib
-        return importlib.import_module(f".{name}", __name__)
+        return importlib.import_module(f".{_SUBMODULES[name]}", __name__)
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

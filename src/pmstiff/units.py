@@ -14,8 +14,13 @@ import contextlib
 import contextvars
 import math
 
+import numpy as np
+
 SYSTEMS = ("si", "cli")
 MM_PER_M = 1e3
+#: A deformation 6-vector (δx, δy, δz, δθ, δφ, δψ) from SI to the paper's units: m → mm, rad stays.
+TO_PAPER = np.array([MM_PER_M] * 3 + [1.0] * 3)
+TO_PAPER.flags.writeable = False
 
 _system: contextvars.ContextVar[str] = contextvars.ContextVar("pmstiff_units", default="si")
 

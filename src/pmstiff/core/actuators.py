@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .checks import positive
 
 #: Young's modulus the ball-screw catalogues use for the screw shaft (Pa).
 SCREW_STEEL_E = 206e9
@@ -82,17 +83,6 @@ class BallScrewStiffness:
         return rotary_stiffness(self.axial, self.lead)
 
 
-def _positive(name: str, value, allow_inf: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r}: expected a number") from None
-    if not (v > 0) or (math.isinf(v) and not allow_inf) or math.isnan(v):
-        kind = "> 0 (inf for rigid)" if allow_inf else "a finite number > 0"
-        raise InputError(f"{name} = {value!r}: expected {kind}")
-    return v
-
-
 def _positive_array(name: str, value) -> np.ndarray:
     try:
         a = np.asarray(value, float)
@@ -117,8 +107,8 @@ def approximate_root_diameter(diameter: float, ball_diameter: float) -> float:
     Raises:
         InputError: a size is not positive, or the ball is not smaller than the shaft.
     """
-    d = _positive("diameter", diameter)
-    db = _positive("ball_diameter", ball_diameter)
+    d = positive(diameter, "diameter")
+    db = positive(ball_diameter, "ball_diameter")
     if db >= d:
         raise InputError(f"ball_diameter = {ball_diameter!r} m: expected less than the "
                          f"nominal diameter {diameter!r} m")
@@ -165,8 +155,8 @@ def ball_screw_stiffness(*, diameter: float, length, nut: float, bearing: float,
     if mounting not in MOUNTINGS:
         raise InputError(f"mounting = {mounting!r}: expected one of {MOUNTINGS}")
     if root_diameter is not None:
-        d_r = _positive("root_diameter", root_diameter)
-        if d_r >= _positive("diameter", diameter):
+        d_r = positive(root_diameter, "root_diameter")
+        if d_r >= positive(diameter, "diameter"):
             raise InputError(f"root_diameter = {root_diameter!r} m: expected less than the "
                              f"nominal diameter {diameter!r} m")
     elif ball_diameter is not None:
@@ -174,13 +164,13 @@ def ball_screw_stiffness(*, diameter: float, length, nut: float, bearing: float,
     else:
         raise InputError("ball_screw_stiffness needs root_diameter (from the catalogue) or "
                          "ball_diameter (for d_r = d - d_ball): both are None")
-    E = _positive("E", E)
-    k_nut = _positive("nut", nut, allow_inf=True)
-    k_b = _positive("bearing", bearing, allow_inf=True)
-    k_h = _positive("housing", housing, allow_inf=True)
-    k_rot = _positive("motor_rotary", motor_rotary, allow_inf=True)
+    E = positive(E, "E")
+    k_nut = positive(nut, "nut", allow_inf=True)
+    k_b = positive(bearing, "bearing", allow_inf=True)
+    k_h = positive(housing, "housing", allow_inf=True)
+    k_rot = positive(motor_rotary, "motor_rotary", allow_inf=True)
     if lead is not None:
-        lead = _positive("lead", lead)
+        lead = positive(lead, "lead")
     if math.isfinite(k_rot) and lead is None:
         raise InputError(f"motor_rotary = {motor_rotary!r} N·m/rad needs the lead to become an "
                          "axial spring: lead = None, expected m > 0")
@@ -196,7 +186,7 @@ def ball_screw_stiffness(*, diameter: float, length, nut: float, bearing: float,
         x = L / 2 if position is None else np.asarray(position, float)
         if not np.isfinite(x).all() or not ((x > 0) & (x < L)).all():
             raise InputError(f"position = {position!r} m: expected 0 < x < length = {length!r} m")
-        k_b2 = k_b if bearing_far is None else _positive("bearing_far", bearing_far, allow_inf=True)
+        k_b2 = k_b if bearing_far is None else positive(bearing_far, "bearing_far", allow_inf=True)
         shaft = EA * L / (x * (L - x))
         # Each segment in series with its own bearing; the two load paths in parallel.
         supported = _series(EA / x, k_b) + _series(EA / (L - x), k_b2)
@@ -212,13 +202,13 @@ def rotary_stiffness(axial, lead: float) -> np.ndarray:
 
     A screw turn θ moves the nut lead·θ/2π; equal energy ½kx² = ½k_θθ² gives the factor.
     """
-    lead = _positive("lead", lead)
+    lead = positive(lead, "lead")
     return np.asarray(axial, float) * (lead / (2 * math.pi)) ** 2
 
 
 def axial_from_rotary(k_theta, lead: float) -> np.ndarray:
     """A rotary spring k_θ (N·m/rad) at a screw of ``lead`` (m) as an axial one, k_θ·(2π/lead)²."""
-    lead = _positive("lead", lead)
+    lead = positive(lead, "lead")
     return np.asarray(k_theta, float) * (2 * math.pi / lead) ** 2
 
 
@@ -237,7 +227,7 @@ def nut_stiffness_at_preload(k_catalogue: float, preload: float, dynamic_load_ra
     Raises:
         InputError: a value is not positive.
     """
-    k = _positive("k_catalogue", k_catalogue)
-    ratio = _positive("preload", preload) / (_positive("dynamic_load_rating", dynamic_load_rating)
-                                             * _positive("reference_fraction", reference_fraction))
+    k = positive(k_catalogue, "k_catalogue")
+    ratio = positive(preload, "preload") / (positive(dynamic_load_rating, "dynamic_load_rating")
+                                             * positive(reference_fraction, "reference_fraction"))
     return k * ratio ** (1.0 / 3.0)

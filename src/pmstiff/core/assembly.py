@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, PmStiffError
 from . import model as model_mod
 
 MAX_ITER = 80
@@ -174,7 +174,6 @@ def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
         (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
         (``a[i]``, ``b[j]``).
     """
-    from ..errors import PmStiffError
     qs, where, q0 = [], [], None
     for i, ai in enumerate(a):
         for j in (range(len(b)) if i % 2 == 0 else reversed(range(len(b)))):

@@ -14,7 +14,8 @@ from pathlib import Path
 import yaml
 
 from ..errors import InputError
-from .elastic_spec import JointCompliance, Member, number as _number, parse_elastic
+from .elastic_spec import JointCompliance, Member, parse_elastic
+from .elastic_spec import number as _number
 
 __all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml"]
 

@@ -20,6 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .checks import positive
+from .polygon_section import section_from_polygon
+from .section import Section
 
 _GAUSS_X = np.array([-1.0, 1.0]) / math.sqrt(3.0)     # two-point Gauss–Legendre on [-1, 1]
 _GAUSS_W = np.array([1.0, 1.0])
@@ -51,48 +54,6 @@ class Material:
         return Material(name, float(E), float(G), float(nu))
 
 
-@dataclass(frozen=True)
-class Section:
-    """A uniform cross-section: area A (m²), second moments Iy, Iz and torsion constant J (m⁴).
-
-    ``ky``, ``kz`` are the shear coefficients (shear area kA along section y, z); ``None``
-    means the shape's default, which depends on ν (:meth:`shear_coefficients`).
-    ``dims`` keeps the shape's defining sizes (m), e.g. ``(("d", 0.05),)``.
-    """
-
-    shape: str
-    A: float
-    Iy: float
-    Iz: float
-    J: float
-    ky: float | None = None
-    kz: float | None = None
-    dims: tuple = ()
-
-    @property
-    def round(self) -> bool:
-        """True when every direction normal to the axis is principal (Iy = Iz, ky = kz)."""
-        return self.shape in ("solid_circle", "hollow_circle")
-
-    def shear_coefficients(self, nu: float) -> tuple[float, float]:
-        """(ky, kz) for Poisson ratio ``nu``: the given values, else the shape's default."""
-        d = dict(self.dims)
-        if self.shape in ("solid_circle", "hollow_circle"):
-            # Cowper (1966) for a hollow circle, m = d_inner/d; m = 0 is the solid circle.
-            m2 = (d.get("d_inner", 0.0) / d["d"]) ** 2
-            k = 6 * (1 + nu) * (1 + m2) ** 2 / ((7 + 6 * nu) * (1 + m2) ** 2 + (20 + 12 * nu) * m2)
-            default = (k, k)
-        elif self.shape == "solid_rectangle":
-            k = 10 * (1 + nu) / (12 + 11 * nu)
-            default = (k, k)
-        elif self.shape == "hollow_rectangle":
-            # Shear along y is carried by the two walls parallel to y (length b), along z by those of length h.
-            default = (min(1.0, 2 * d["t"] * d["b"] / self.A), min(1.0, 2 * d["t"] * d["h"] / self.A))
-        else:
-            default = (1.0, 1.0)
-        return (default[0] if self.ky is None else self.ky, default[1] if self.kz is None else self.kz)
-
-
 def _rect_torsion(b: float, h: float) -> float:
     """Saint-Venant torsion constant of a solid b × h rectangle (series, 60 odd terms)."""
     a, c = max(b, h), min(b, h)
@@ -110,7 +71,6 @@ def make_section(spec: dict, where: str) -> Section:
     if not isinstance(spec, dict):
         raise InputError(f"{where}: got {spec!r}; expected a mapping with `shape` (format.md 3.2)")
     if spec.get("shape") == "polygon":
-        from .polygon_section import section_from_polygon      # sectionproperties, lazily
         return section_from_polygon(spec, where)
     spec = dict(spec)
     shape = spec.pop("shape", "explicit" if "A" in spec else None)
@@ -160,21 +120,6 @@ def make_section(spec: dict, where: str) -> Section:
     ky = vals.get("ky", 1.0 if k is None else k)
     kz = vals.get("kz", 1.0 if k is None else k)
     return Section(shape, vals["A"], vals["Iy"], vals["Iz"], vals["J"], ky, kz, ())
-
-
-def positive(value, where: str) -> float:
-    """A finite number > 0 (strings that read as numbers are accepted, as PyYAML leaves '1e9').
-
-    Raises:
-        InputError: naming ``where`` and the value.
-    """
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: got {value!r}; expected a positive number in SI units") from None
-    if isinstance(value, bool) or not math.isfinite(x) or x <= 0:
-        raise InputError(f"{where}: got {value!r}; expected a finite positive number in SI units")
-    return x
 
 
 def section_frame(a, b, y_hint) -> np.ndarray:

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, PmStiffWarning
-from .elastic import Material, Section, make_section, positive
+from .checks import positive
+from .elastic import Material, make_section
+from .section import Section
 
 _ELASTIC_KEYS = ("materials", "sections", "members", "joints", "actuators")
 _MEMBER_KEYS = ("name", "from", "to", "section", "material", "segments", "section_y", "tip", "joints")

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from . import assembly, description as desc_mod, model as model_mod
+from . import assembly
+from . import description as desc_mod
+from . import model as model_mod
 
 MOBILITY_RTOL = 1e-9
 

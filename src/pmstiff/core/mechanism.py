@@ -18,9 +18,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, description as desc_mod, frames, kinematics, model as model_mod
+from . import assembly, frames, kinematics
+from . import description as desc_mod
+from . import model as model_mod
 from .description import Closure, Description, Member
 from .kinematics import Mobility
+from .limbs import limb_wrenches
+from .stiffness import StiffnessModel
+from .summary import summary
 
 __all__ = ["Mechanism", "Mobility"]
 
@@ -322,13 +327,11 @@ class Mechanism:
 
     def summary(self) -> str:
         """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members."""
-        from .summary import summary
         return summary(self)
 
     # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
     @functools.cached_property
     def _stiffness(self):
-        from .stiffness import StiffnessModel
         return StiffnessModel(self)
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
@@ -373,7 +376,6 @@ class Mechanism:
         Raises:
             InputError: a limb is not a serial chain with its own members.
         """
-        from .limbs import limb_wrenches
         return limb_wrenches(self, self._check_q(q))
 
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .elastic import Section
+from .section import Section
 
 _HINT = "polygon sections need sectionproperties: pip install 'pmstiff[sections]'"
 #: |I_yz| above this fraction of (I_y + I_z) means the axes are not principal.

@@ -16,11 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, SingularPoseError
+from . import model as model_mod
+from .batchla import spd_solve
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
 from .energy import reduce
-from . import model as model_mod
-from .batchla import spd_solve
+from .limbs import LimbLayout, _layout
 from .screws import check_wrench
 
 
@@ -179,7 +180,6 @@ class StiffnessModel:
     @functools.cached_property
     def limbs(self):
         """The serial-limb layout (fast screw view), or ``None`` when the limbs are not serial."""
-        from .limbs import _layout
         try:
             return _layout(self.mech)
         except InputError:
@@ -193,7 +193,6 @@ class StiffnessModel:
             raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
         N = len(qs)
         if method == "limbs" and self.limbs is None:
-            from .limbs import LimbLayout
             LimbLayout(self.mech)                       # raises the reason
         if method != "energy" and self.limbs is not None:
             K, ok = self.limbs.stiffness(qs)

@@ -55,7 +55,7 @@ def summary(mech) -> str:
                      f"E = {m.material.E:.4g} Pa, G = {m.material.G:.4g} Pa")
         if q is not None:
             try:
-                from .stiffness import member_summary
+                from .stiffness import member_summary  # deferred: pinocchio
                 lines.append("      " + member_summary(mech, m, q))
             except PmStiffError as exc:
                 lines.append(f"      ({exc})")

@@ -1,7 +1,7 @@
 """Sweeps of any gallery machine through the generic engine: designs as generator parameters.
 
 :func:`gallery_evaluator` turns a gallery machine into an :class:`~pmstiff.explore.sweep.Evaluator`:
-a design is that machine's ``Params`` (``pmstiff.gallery.params(name, ...)``), the sweep's
+a design is that machine's ``Params`` (``pmstiff.machines.gallery.params(name, ...)``), the sweep's
 heights are the task coordinate ``z`` and its (β, γ) grid the machine's two rotational task
 coordinates (for a 3-RPS ``rx`` and ``ry``), the other task coordinates held at the machine's
 home pose. A machine without two rotational task coordinates but with x and y (the Delta, the
@@ -27,6 +27,7 @@ import numpy as np
 
 from ..core.assembly import assemble_grid
 from ..errors import InputError
+from ..machines import gallery
 from .sweep import Evaluator
 
 _ROTATIONS = ("rx", "ry", "rz")
@@ -61,7 +62,6 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None) -> Evalu
     Raises:
         InputError: unknown machine, or a grid its task coordinates do not have.
     """
-    from .. import gallery
     module = gallery.machine(name)
     angles, rotational = _grid(name, gallery.build(name), angles)
 

@@ -23,7 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..data import paper_tables
 from ..errors import InputError
+from ..io.mapfile import atomic_write
+from ..io.plots import _pyplot
+from ..machines.upr_pru.design import Design
+from .cluster import check_scheduler, client
+from .sweep import sweep
 
 STEEL_DENSITY = 7850.0          # kg/m³
 VARIABLES = ("l1", "l2", "l3", "l4", "l", "d")
@@ -42,7 +48,6 @@ class Bounds:
 
 def paper_loads() -> np.ndarray:
     """The distinct load directions of Fig. 8 (a–g) and Table 2, each scaled to |W|₂ = 100, ``(n, 6)``."""
-    from ..data import paper_tables
     t = paper_tables()
     loads = [t["figure8_loads"][k] for k in "abcdefg"] + [c["wrench"] for c in t["table2_cases"]]
     unit = [np.asarray(w, float) / np.linalg.norm(w) for w in loads]
@@ -64,7 +69,6 @@ def objectives(designs, heights, step_deg: float = 10.0, scheduler=None, loads=N
 
     Worst-case κ is 0 for a design with no valid pose.
     """
-    from .sweep import sweep
     loads = paper_loads() if loads is None else np.atleast_2d(loads)
     worst = np.full(len(designs), np.inf)
     reach = None
@@ -77,7 +81,6 @@ def objectives(designs, heights, step_deg: float = 10.0, scheduler=None, loads=N
 
 
 def _designs(X: np.ndarray) -> list:
-    from ..machines.upr_pru.design import Design
     base = Design()
     return [base.replace(name=f"candidate {i}", **dict(zip(VARIABLES, map(float, x)))) for i, x in enumerate(X)]
 
@@ -128,7 +131,6 @@ class OptimizationResult:
     def write(self, out_dir: str | Path) -> list[Path]:
         """``pareto.png`` (worst-case κ against mass, colour: reachable fraction, Table 1
         starred) and ``pareto.csv`` (mm, J⁻¹, kg) in ``out_dir``; returns the paths."""
-        from ..mapfile import atomic_write
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         png = atomic_write(out_dir / "pareto.png", lambda p: _plot(self, p))
@@ -148,7 +150,6 @@ def _dominates(a, b) -> bool:
 
 
 def _plot(res: OptimizationResult, path: Path) -> None:
-    from ..plots import _pyplot
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.4))
     sc = ax.scatter(res.F[:, 2], res.F[:, 0], c=100 * res.F[:, 1], cmap="viridis", s=28,
@@ -183,7 +184,6 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
         InputError: bad counts, seed, bounds or scheduler.
         ImportError: pymoo is missing (``pip install 'pmstiff[explore]'``).
     """
-    from .cluster import check_scheduler
     for name, v, lo in (("generations", generations, 1), ("population", population, 4)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise InputError(f"{name} = {v!r}: expected an integer ≥ {lo}")
@@ -202,8 +202,6 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
         from pymoo.optimize import minimize
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("optimisation needs pymoo: pip install 'pmstiff[explore]'") from exc
-    from ..machines.upr_pru.design import Design
-    from .cluster import client
 
     t0 = time.perf_counter()
     loads = paper_loads()

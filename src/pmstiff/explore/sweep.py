@@ -27,7 +27,13 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .. import __version__
+from ..core.conditioning import SINGULAR_CONDITION
+from ..core.screws import check_wrench
 from ..errors import InputError
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.workspace import grid_axis_deg, grid_size
+from .cluster import check_scheduler, run
 
 #: Poses per task: a task's block of results is about 9 bytes per pose (~20 MB).
 TASK_POSES = 2_000_000
@@ -63,7 +69,7 @@ class Evaluator:
 
 
 def _upr_pru_evaluate(design, z, beta, gamma, wrench):
-    from ..machines.upr_pru import batch
+    from ..machines.upr_pru import batch  # deferred: numba
     r = batch.kappa_grid(design, z, beta, gamma, wrench, compliance=True)
     return r.kappa, r.status, _nanmax_rows(r.compliance_t), _nanmax_rows(r.compliance_r)
 
@@ -95,7 +101,6 @@ def evaluator_for(design) -> Evaluator:
     Raises:
         InputError: a design of no known machine.
     """
-    from ..machines.upr_pru.design import Design
     if isinstance(design, Design):
         return UPR_PRU
     raise InputError(f"design {design!r}: expected a pmstiff Design (or pass evaluator=)")
@@ -127,7 +132,6 @@ def _grid_axis(ev: Evaluator, step_deg, limit_deg, step_m, limit_m) -> tuple[int
     if ev.axis_unit not in ("deg", "m"):
         raise InputError(f"Evaluator {ev.machine!r}: axis_unit = {ev.axis_unit!r}: expected 'deg' or 'm'")
     if ev.axis_unit == "deg":
-        from ..machines.upr_pru.workspace import grid_axis_deg, grid_size
         return grid_size(step_deg, limit_deg), lambda: grid_axis_deg(step_deg, limit_deg)
     if step_m is None or limit_m is None:
         raise InputError(f"{ev.machine}: its grid axes {ev.axes[0]}, {ev.axes[1]} are "
@@ -173,8 +177,6 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         InputError: bad designs, heights, grid, wrench or scheduler, or a sweep above
             :data:`MAX_SWEEP_POSES` poses (refused before any allocation).
     """
-    from ..core.screws import check_wrench
-    from .cluster import check_scheduler, run
     designs = list(designs) if isinstance(designs, (list, tuple)) else [designs]
     if not designs:
         raise InputError("designs = []: expected at least one design")
@@ -245,8 +247,6 @@ def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, grid: dict, kappa, cau
         import xarray as xr
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("sweeps need xarray: pip install 'pmstiff[explore]'") from exc
-    from .. import __version__
-    from ..core.conditioning import SINGULAR_CONDITION
     a, b = ev.axes
     dims = ("design", "z", a, b)
     fields = [ev.fields(d) for d in designs]

@@ -232,7 +232,7 @@ def solid(d: float) -> dict:
 def sidecar(header: str, name: str, urdf: str, closures, types, actuated, platform: str, task: dict, home: dict,
             elastic: dict, extra: dict | None = None) -> str:
     """The YAML sidecar text (docs/format.md §2), keys in the format's order; ``urdf`` is the URDF's
-    file name beside the YAML (as :func:`pmstiff.gallery.write` writes them)."""
+    file name beside the YAML (as :func:`pmstiff.machines.gallery.write` writes them)."""
     doc = {"name": name, "urdf": urdf, "closed_loop": [list(c) for c in closures], "type": list(types),
            "name_mot": list(actuated), "platform": platform, "task": task,
            "home": {k: float(v) + 0.0 for k, v in home.items()}, "elastic": elastic}

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._description import X, Y, Z, Tree, frame_z
 from ..errors import InputError
+from ._description import Tree, X, Y, Z, frame_z
 
 #: A prismatic actuator's URDF range, as fractions of its home length (assumed; assembly ignores it).
 STROKE = (0.4, 1.8)

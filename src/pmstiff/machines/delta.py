@@ -21,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Y, Tree, check_params, frame_z, material, sidecar, solid
-from ._legs import spherical, task_arrays
 from ..errors import UnreachablePoseError
+from ._description import Tree, X, Y, check_params, frame_z, material, sidecar, solid
+from ._legs import spherical, task_arrays
 
 NAME = "delta"
 TASK = ("x", "y", "z")

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Y, Z, Tree, check_params, frame_z, material, rot_y, sidecar, solid
-from ._legs import STROKE, rx, ry, spherical, task_arrays
 from ..errors import DesignError
+from ._description import Tree, X, Y, Z, check_params, frame_z, material, rot_y, sidecar, solid
+from ._legs import STROKE, rx, ry, spherical, task_arrays
 
 NAME = "exechon"
 TASK = ("z", "rx", "ry")

@@ -19,8 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import (Tree, actuator_springs, check_optional_positive, check_params, material,
-                           rotation_xyz, sidecar, solid)
+from ._description import (
+    Tree,
+    actuator_springs,
+    check_optional_positive,
+    check_params,
+    material,
+    rotation_xyz,
+    sidecar,
+    solid,
+)
 from ._legs import rx, ry, rz, spherical, task_arrays, u_p_leg
 
 NAME = "6-ups"

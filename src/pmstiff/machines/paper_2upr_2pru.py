@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._legs import task_arrays
 from .upr_pru import kinematics, urdf
 from .upr_pru.design import Design
-from ._legs import task_arrays
 
 NAME = "2upr-2pru"
 TASK = ("z", "ry", "rx")

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Z, Tree, check_params, frame_z, material, sidecar, solid
-from ._legs import radial_legs_pose, spherical, task_arrays, three_legs
 from ..errors import DesignError, UnreachablePoseError
+from ._description import Tree, X, Z, check_params, frame_z, material, sidecar, solid
+from ._legs import radial_legs_pose, spherical, task_arrays, three_legs
 
 NAME = "3-prs"
 TASK = ("z", "rx", "ry")

@@ -18,8 +18,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import (X, Z, Tree, actuator_springs, check_optional_positive, check_params, frame_z,
-                           material, sidecar, solid)
+from ._description import (
+    Tree,
+    X,
+    Z,
+    actuator_springs,
+    check_optional_positive,
+    check_params,
+    frame_z,
+    material,
+    sidecar,
+    solid,
+)
 from ._legs import STROKE, leg_lengths, radial_legs_pose, spherical, task_arrays, three_legs
 
 NAME = "3-rps"

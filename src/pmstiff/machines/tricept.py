@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Y, Z, Tree, check_params, material, sidecar, solid
-from ._legs import leg_lengths, rx, ry, task_arrays, three_legs, u_p_leg
 from ..errors import UnreachablePoseError
+from ._description import Tree, X, Y, Z, check_params, material, sidecar, solid
+from ._legs import leg_lengths, rx, ry, task_arrays, three_legs, u_p_leg
 
 NAME = "tricept"
 TASK = ("x", "y", "z")

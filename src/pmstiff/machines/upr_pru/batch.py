@@ -24,8 +24,18 @@ from ...core.conditioning import SINGULAR_CONDITION
 from ...core.screws import check_wrench
 from ...errors import InputError
 from .design import Design
-from .kernel import (FASTMATH as _FM, assemble, back, balanced_condition_one, compliance_r, compliance_t,
-                     exact_status, fill, pose, solve_half)
+from .kernel import FASTMATH as _FM
+from .kernel import (
+    assemble,
+    back,
+    balanced_condition_one,
+    compliance_r,
+    compliance_t,
+    exact_status,
+    fill,
+    pose,
+    solve_half,
+)
 from .kinematics import SINGULAR_MARGIN, check_pose_arrays
 
 VALID, UNREACHABLE, SINGULAR = 0, 1, 2

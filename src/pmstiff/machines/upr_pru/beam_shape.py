@@ -29,8 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...errors import InputError, PmStiffError
 from .design import Design
-from ...errors import InputError
+from .kinematics import JOINTS, LIMBS
 
 
 @dataclass(frozen=True)
@@ -234,8 +235,6 @@ def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, sc
             coordinates are not finite. PmStiffError: the joint motions do not reproduce D_M
             (residual above round-off: W_L, C_L or D_M do not belong to this pose).
     """
-    from ...errors import PmStiffError
-    from .kinematics import JOINTS, LIMBS
     D = np.asarray(D_M, float)
     if D.shape != (6,) or not np.isfinite(D).all():
         raise InputError(f"D_M of shape {D.shape}: expected a finite (6,) deformation (m, rad)")

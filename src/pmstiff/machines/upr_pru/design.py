@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import DesignError, PmStiffWarning
+from ...errors import DesignError, InputError, PmStiffWarning
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -210,7 +210,6 @@ class Design:
             try:
                 Path(path).write_text(text, encoding="utf-8")
             except (OSError, TypeError) as exc:
-                from ...errors import InputError
                 raise InputError(f"design file {str(path)!r}: cannot write it "
                                  f"({getattr(exc, 'strerror', None) or exc})") from None
         return text
@@ -263,7 +262,6 @@ def as_design(manip) -> Design:
     design = getattr(manip, "design", None)
     if isinstance(design, Design):
         return design
-    from ...errors import InputError
     text = repr(manip)
     raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "
                      "pmstiff.Design or a pmstiff.Manipulator")

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import LENGTH_RANGE, Design, as_design
 from ... import units
 from ...errors import InputError, PmStiffWarning, UnreachablePoseError
+from .design import LENGTH_RANGE, Design, as_design
 
 LIMBS = ("upr1", "upr2", "pru3", "pru4")
 #: Eq. 4 radicands within this fraction of l² of zero count as the singularity, not out of reach.

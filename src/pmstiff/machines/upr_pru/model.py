@@ -20,9 +20,10 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from ...core.mechanism import Mechanism
+from ...errors import ConvergenceError, InputError
 from . import urdf
 from .design import Design
-from ...errors import ConvergenceError, InputError
 from .kinematics import JOINTS, LIMBS, angles_from_rotation, assemble
 
 URDF_DIR = Path(__file__).resolve().parents[4] / "urdf"
@@ -89,7 +90,6 @@ class Manipulator:
     @functools.cached_property
     def mechanism(self):
         """This manipulator as a generic :class:`pmstiff.Mechanism` (same URDF and sidecar)."""
-        from ...core.mechanism import Mechanism
         return Mechanism.from_texts(self.urdf_text, self.closures_text,
                                     source=f"{urdf.CLOSURES_NAME} ({self.source})")
 

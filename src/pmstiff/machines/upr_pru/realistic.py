@@ -30,6 +30,7 @@ from ...core.bearings import BearingPair, linear_guide_stiffness, revolute_joint
 from ...errors import InputError
 from .design import Design
 from .kinematics import LIMBS
+from .urdf import joint_limits
 
 _X, _Y, _Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 
@@ -87,7 +88,6 @@ def actuator_stiffness(design: Design, q_act, c: Compliances = Compliances(),
     if q.shape[-1:] != (4,) or not np.isfinite(q).all():
         raise InputError(f"actuator positions of shape {q.shape}: expected finite (..., 4) (m)")
     if pru_stroke is None:
-        from .urdf import joint_limits
         pru_stroke = joint_limits(design)["pru3_p"]
     lo, hi = pru_stroke
     span = hi - lo + 2 * c.pru_margin
@@ -150,7 +150,6 @@ def elastic_block(design: Design, q_act, c: Compliances = Compliances(), joints:
 
 def stroke_range_note(design: Design, c: Compliances = Compliances()) -> str:
     """One line on the drives' assumed geometry, for reports (mm)."""
-    from .urdf import joint_limits
     lo, hi = joint_limits(design)["pru3_p"]
     return (f"ball screw {c.screw_d * 1e3:g} mm x {c.lead * 1e3:g} mm lead (ball {c.ball_d * 1e3:g} mm); "
             f"UPR fixed-free, free length q - {c.upr_rod * 1e3:g} mm; PRU fixed-fixed over "

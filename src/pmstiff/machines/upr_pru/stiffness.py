@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
-from .design import Design, as_design
 from ... import units
 from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
 from ...errors import InputError, SingularPoseError
+from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
+from .design import Design, as_design
 from .kinematics import Assembly, assemble, check_pose_arrays, warn_outside_z_range
 from .screws import analytic_wrenches
 
@@ -71,7 +71,7 @@ _design = as_design
 
 @functools.lru_cache(maxsize=8)
 def _manipulator(design: Design):
-    from .model import Manipulator
+    from .model import Manipulator  # deferred: pinocchio
     return Manipulator(design)
 
 
@@ -289,7 +289,7 @@ def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str =
     design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid)
     if method == "pinocchio" or z.size < SMALL_BATCH:
         return _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
-    from . import batch
+    from . import batch  # deferred: numba
     K, status = batch.stiffness(design, z, beta, gamma, _checked=True)
     if on_invalid == "raise":
         _raise_status(manip, z, beta, gamma, status)
@@ -315,7 +315,7 @@ def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic
     w = check_wrench(wrench, nonzero=True)
     design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid, w.shape[:-1])
     if method == "analytic" and int(np.prod(shape)) >= SMALL_BATCH:
-        from . import batch
+        from . import batch  # deferred: numba
         # The compiled κ path applies the balanced-condition limit itself (batch.py).
         out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation, _checked=True)
         if on_invalid == "raise":

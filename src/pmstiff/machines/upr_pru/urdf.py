@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import Design, as_design
 from ...errors import DesignError, InputError
+from .design import Design, as_design
 from .kinematics import JOINTS, LIMBS, assemble
 
 URDF_NAME = "2upr2pru.urdf"

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...core.conditioning import balanced_condition
 from ...core.screws import check_wrench
-from .stiffness import _design, _pinocchio, _check_method
+from ...errors import InputError
+from .stiffness import _check_method, _design, _pinocchio, evaluate
 
 #: Largest orientation grid one map may hold (poses): a 1 MB-per-row-free budget of about
 #: 18 bytes per pose (κ, condition, masks), i.e. ~70 MB; a ±40° map at 0.04° steps.
@@ -158,13 +159,11 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     design = _design(manip)
     bd = gd = grid_axis_deg(step_deg, limit_deg)
     beta, gamma = np.radians(bd), np.radians(gd)
-    from . import batch
+    from . import batch  # deferred: numba
     r = batch.kappa_grid(design, [z], beta, gamma, w, condition=True)
     kappa, status, condition = r.kappa[0], r.status[0], r.condition[0]
     reachable = status != batch.UNREACHABLE
     if method == "pinocchio":
-        from ...core.conditioning import balanced_condition
-        from .stiffness import evaluate
         rows = range(len(beta))
         if progress:
             from tqdm import tqdm

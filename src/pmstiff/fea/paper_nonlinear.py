@@ -25,11 +25,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .machines.upr_pru.design import Design
-from .errors import ConvergenceError, InputError
-from .fea import check_options, new_model, opensees, perpendicular, relative_errors
-from .machines.upr_pru.kinematics import assemble
-from .core.screws import check_wrench
+from ..core.screws import check_wrench
+from ..errors import ConvergenceError, InputError
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.kinematics import assemble
+from ..machines.upr_pru.stiffness import deformation as analytic
+from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
 STIFF = 1e6          #: joint and rigid-body stiffness over the link stiffness
 SOFT = 1e-6          #: free joint rotation stiffness over the link bending stiffness E·I/l
@@ -317,7 +318,6 @@ def load_sweep(design: Design, z: float, beta: float, gamma: float, wrench,
     Raises:
         ImportError, UnreachablePoseError, InputError: see :func:`deformation_path`.
     """
-    from .machines.upr_pru.stiffness import deformation as analytic
     factors = np.logspace(-3, 0, 13) if factors is None else _check_factors(factors)
     path = deformation_path(design, z, beta, gamma, wrench, factors, elements, **options)
     lam = path["factors"]

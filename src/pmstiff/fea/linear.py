@@ -1,7 +1,7 @@
 """Linear OpenSees frame model of any described machine (optional ``fea`` extra).
 
 An independent check of the generic energy method, built from the description alone
-(the parts, joints and beams of :func:`pmstiff.fea_layout.layout`):
+(the parts, joints and beams of :func:`pmstiff.fea.layout.layout`):
 
 - each member is ``elements`` ``ElasticTimoshenkoBeam`` elements (shear areas A_y, A_z;
   the local y axis along the section's y axis), at least one per segment of a stepped
@@ -27,8 +27,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import DesignError, InputError, SingularPoseError
-from .fea_layout import FrameSpec, Layout, layout
+from ..core.screws import check_wrench
+from ..errors import DesignError, InputError, SingularPoseError
+from .layout import layout
+from .spec import FrameSpec, Layout, MemberSpec, Segment
+from .tools import check_options as check
+from .tools import new_model, opensees, relative_errors
 
 DEFAULT_PENALTY = 1e6
 DEFAULT_SOFT = 1e-8
@@ -41,7 +45,6 @@ def check_options(elements, penalty, soft) -> tuple[int, float, float]:
     Raises:
         InputError: ``elements`` not an integer >= 1, ``penalty`` or ``soft`` not finite > 0.
     """
-    from .fea import check_options as check
     elements, penalty = check(elements, penalty)
     if isinstance(soft, bool) or not isinstance(soft, (int, float)) or not (
             np.isfinite(soft) and 0 < soft < 1):
@@ -170,7 +173,6 @@ class _Model:
 
 def build(ops, lay: Layout, elements: int, penalty: float, soft: float) -> int:
     """The linear model of ``lay`` in a fresh OpenSees domain; returns the platform node."""
-    from .fea import new_model
     new_model(ops)
     m = _Model(ops, lay, penalty, soft)
     m.elements = elements
@@ -213,17 +215,15 @@ def deformation_spec(spec: FrameSpec, q, wrench, elements: int = DEFAULT_ELEMENT
     """Platform deformation (6,) (m, rad) of the FE model of ``spec`` at configuration q.
 
     Args:
-        spec: the machine (:class:`pmstiff.fea_layout.FrameSpec`).
+        spec: the machine (:class:`pmstiff.fea.layout.FrameSpec`).
         q: an assembled configuration (nq,).
         wrench: (6,) at the platform origin, base axes (N, N·m).
         elements: Timoshenko elements per member; penalty, soft: joint spring factors.
 
     Raises:
-        ImportError: openseespy missing. DesignError: see :func:`pmstiff.fea_layout.layout`.
+        ImportError: openseespy missing. DesignError: see :func:`pmstiff.fea.layout.layout`.
         SingularPoseError: the model cannot be solved. InputError: bad wrench or options.
     """
-    from .core.screws import check_wrench
-    from .fea import opensees
     elements, penalty, soft = check_options(elements, penalty, soft)
     w = check_wrench(wrench)
     if w.shape != (6,):
@@ -240,7 +240,6 @@ def compliance_spec(spec: FrameSpec, q, elements: int = DEFAULT_ELEMENTS,
                     penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
     """Compliance C_M (6, 6) of the FE model at q: column k is the deformation under the
     unit wrench e_k (m/N, rad/(N·m) …), one model build and six solves."""
-    from .fea import opensees
     elements, penalty, soft = check_options(elements, penalty, soft)
     lay = layout(spec, q)
     ops = opensees()
@@ -266,7 +265,6 @@ def penalty_study(spec: FrameSpec, q, wrench, reference, penalties=(1e2, 1e3, 1e
     Raises:
         see :func:`deformation_spec`.
     """
-    from .fea import relative_errors
     rows = []
     for pen in penalties:
         D = deformation_spec(spec, q, wrench, elements=elements, penalty=pen)
@@ -278,14 +276,13 @@ def penalty_study(spec: FrameSpec, q, wrench, reference, penalties=(1e2, 1e3, 1e
 
 
 def spec_of(mechanism) -> FrameSpec:
-    """The :class:`~pmstiff.fea_layout.FrameSpec` of a :class:`pmstiff.Mechanism`: its Pinocchio
+    """The :class:`~pmstiff.fea.layout.FrameSpec` of a :class:`pmstiff.Mechanism`: its Pinocchio
     model and what its description says (closures, actuators, members with their sections and
     materials, joint and actuator compliances, platform frame).
 
     Raises:
         DesignError: the description has no platform frame or no elastic data.
     """
-    from .fea_layout import MemberSpec, Segment
     if not mechanism.platform_frame:
         raise DesignError(f"{mechanism.name}: no `platform` frame; expected one for the FE model")
     if not mechanism.has_elastic:
@@ -325,11 +322,10 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
 
     Raises:
         ImportError: openseespy is missing (with the install hint). DesignError: the
-        description cannot be modelled (see :func:`pmstiff.fea_layout.layout`).
+        description cannot be modelled (see :func:`pmstiff.fea.layout.layout`).
         SingularPoseError: a singular pose (the mechanism with its actuators locked still moves),
             or an FE model that cannot be solved. InputError: bad q, wrench or options.
     """
-    from .core.screws import check_wrench
     spec = spec_of(mechanism)
     qs = np.asarray(q, float)
     if qs.ndim not in (1, 2) or qs.shape[-1] != spec.model.nq or not np.all(np.isfinite(qs)):

@@ -1,7 +1,7 @@
 """Command-line arguments: parsing, checking and the CLI's units (mm, deg, N, N·m).
 
 Shared by :mod:`pmstiff.cli` and the sub-commands registered elsewhere
-(:mod:`pmstiff.viewer`, :mod:`pmstiff.validate`), so none of them imports the CLI.
+(:mod:`pmstiff.view.paper`, :mod:`pmstiff.report.checks`), so none of them imports the CLI.
 Argument types raise ``argparse.ArgumentTypeError``, which argparse turns into one
 ``pmstiff: error: argument --x: ...`` line and exit status 2.
 """
@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .core.screws import check_wrench
-from .errors import InputError
+from ..core.screws import check_wrench
+from ..errors import InputError
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
 MM = 1e-3                     # m per mm

@@ -13,7 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..core.conditioning import balanced_condition
+from ..core.screws import check_wrench
+from ..errors import ConvergenceError, InputError, SingularPoseError
+from ..io.plots import task_kappa_map
+from ..machines import gallery
+from ..machines.gallery import resolve
+from .args import parse_wrench
 
 _ANGLES = ("rx", "ry", "rz")
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
@@ -32,7 +38,7 @@ def add_machine_argument(p, task: bool = True) -> None:
 
 def load(path: str, urdf: str | None = None):
     """The :class:`pmstiff.Mechanism` of a description file. Raises InputError."""
-    from .core.mechanism import Mechanism
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     return Mechanism.load(path) if urdf is None else Mechanism.load(urdf, path)
 
 
@@ -67,7 +73,6 @@ def assemble_task(mech, text: str):
     Raises:
         InputError: malformed text, or the loops do not close at that pose.
     """
-    from .errors import ConvergenceError
     try:
         return mech.assemble(task=parse_task(text, mech))
     except ConvergenceError:
@@ -112,7 +117,7 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
         InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
             task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
     """
-    from .core.assembly import assemble_grid
+    from ..core.assembly import assemble_grid  # deferred: pinocchio
     names = list(mech.task_coordinates)
     if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
         raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")
@@ -157,7 +162,6 @@ def _only_machine_options(args) -> None:
 @contextlib.contextmanager
 def task_named(task: str | None):
     """Name a singular pose by its ``--task`` (mm, deg) in the error raised inside."""
-    from .errors import SingularPoseError
     try:
         yield
     except SingularPoseError as exc:
@@ -169,9 +173,7 @@ def cmd_deform(args) -> int:
     """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
     _only_machine_options(args)
     import json
-    from .cli_args import parse_wrench
-    from .core.screws import check_wrench
-    from .gallery import resolve
+
     mech = resolve(args.machine)
     if args.task is None:
         raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
@@ -185,7 +187,6 @@ def cmd_deform(args) -> int:
     to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
     K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
     kappa = 1.0 / float(w @ D)
-    from .core.conditioning import balanced_condition
     condition = float(balanced_condition(K))
     pose = task_in_cli_units(mech.task_values(q))
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
@@ -216,10 +217,6 @@ def cmd_deform(args) -> int:
 def cmd_map(args) -> int:
     """``pmstiff map --machine SPEC --task ... --axes a,b --limit L --step S`` (mm | deg)."""
     _only_machine_options(args)
-    from .cli_args import parse_wrench
-    from .core.screws import check_wrench
-    from .gallery import resolve
-    from .plots import task_kappa_map
     mech = resolve(args.machine)
     names = list(mech.task_coordinates)
     if args.task is None or args.axes is None:
@@ -246,7 +243,6 @@ def cmd_map(args) -> int:
 def cmd_urdf(args) -> int:
     """``pmstiff urdf --machine NAME [--param k=v ...]`` or ``--machine FILE.yaml``: write its files."""
     _only_machine_options(args)
-    from . import gallery
     if args.machine in gallery.names():
         paths = gallery.write(args.machine, args.out, **gallery.parse_params(args.machine, args.param or []))
     else:
@@ -280,7 +276,6 @@ def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
 
 
 def _cmd_check(args) -> int:
-    from .gallery import resolve
     mech = load(args.file, args.urdf) if args.urdf else resolve(args.file)
     print(mech.summary(), end="")
     return 0

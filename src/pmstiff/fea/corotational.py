@@ -1,8 +1,8 @@
 """Geometrically nonlinear (corotational) OpenSees model of any described machine.
 
-The same parts, joints and beams as the linear model (:func:`pmstiff.fea_layout.layout`), but
+The same parts, joints and beams as the linear model (:func:`pmstiff.fea.layout.layout`), but
 every piece turns with its body (``geomTransf('Corotational')``), the lesson of the
-2UPR–2PRU's :mod:`pmstiff.fea_nonlinear`: a ``zeroLength`` joint keeps its axes fixed in
+2UPR–2PRU's :mod:`pmstiff.fea.paper_nonlinear`: a ``zeroLength`` joint keeps its axes fixed in
 space and ``rigidLink`` is a small-rotation constraint, so under large motions neither
 releases the right directions.
 
@@ -26,8 +26,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConvergenceError, InputError
-from .fea_layout import FrameSpec, Layout, layout
+from ..core.screws import check_wrench
+from ..errors import ConvergenceError, InputError
+from .layout import FrameSpec, Layout, layout
+from .linear import _Model, deformation_spec, spec_of
+from .paper_nonlinear import _check_factors, body_rotation, setup_static, step_to, threshold
+from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
 SOFT = 1e-5          #: free joint motions over the same (1e6 and 1e-6 stall Newton)
@@ -54,7 +58,6 @@ class CorotationalFrame:
         return self.n
 
     def _transform(self, n1: int, n2: int, y=None) -> int:
-        from .fea import perpendicular
         axis = self.xyz[n2] - self.xyz[n1]
         axis = axis / np.linalg.norm(axis)
         self.transf += 1
@@ -120,7 +123,6 @@ class CorotationalFrame:
 
     def _springs(self):
         """The linear model's spring maker, sharing this model's element tags."""
-        from .fea_generic import _Model
         if not hasattr(self, "_spring_model"):
             self._spring_model = _Model(self.ops, self.lay, self.stiff, self.soft)
             self._spring_model.nodes = self.nodes
@@ -168,7 +170,6 @@ class CorotationalFrame:
 
 def build(ops, lay: Layout, elements: int, **options) -> tuple[CorotationalFrame, int, list]:
     """The corotational model of ``lay``; returns (frame, platform node, platform probe nodes)."""
-    from .fea import new_model
     new_model(ops)
     f = CorotationalFrame(ops, lay, elements, **options)
     f.parts()
@@ -190,7 +191,7 @@ def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int =
     """Nonlinear platform deformation at o under the load scaled by each factor.
 
     Args:
-        spec: the machine (:func:`pmstiff.fea_generic.spec_of` of a Mechanism). q: (nq,).
+        spec: the machine (:func:`pmstiff.fea.linear.spec_of` of a Mechanism). q: (nq,).
         wrench: (6,) dead load at o, base axes (N, N·m).
         factors: increasing load factors to record (the last is the goal).
         elements: corotational elements per member. max_step, min_step: load steps.
@@ -201,12 +202,9 @@ def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int =
         displacement (m) and rotation vector (rad), base axes, at each factor reached.
 
     Raises:
-        ImportError: openseespy missing. DesignError: see :func:`pmstiff.fea_layout.layout`.
+        ImportError: openseespy missing. DesignError: see :func:`pmstiff.fea.layout.layout`.
         InputError: bad wrench, options or factors.
     """
-    from .core.screws import check_wrench
-    from .fea import check_options, opensees
-    from .fea_nonlinear import _check_factors, body_rotation, setup_static, step_to
     elements, _ = check_options(elements, 1.0)
     w = check_wrench(wrench)
     if w.shape != (6,):
@@ -254,9 +252,6 @@ def load_sweep(mechanism, q, wrench, factors=None, elements: int = 4, reference=
     Raises:
         see :func:`deformation_path`.
     """
-    from .fea import relative_errors
-    from .fea_generic import deformation_spec, spec_of
-    from .fea_nonlinear import _check_factors, threshold
     spec = mechanism if isinstance(mechanism, FrameSpec) else spec_of(mechanism)
     factors = np.logspace(-3, 0, 13) if factors is None else _check_factors(factors)
     lin1 = deformation_spec(spec, q, wrench) if reference is None else np.asarray(reference, float)
@@ -277,7 +272,6 @@ def deformation(mechanism, q, wrench, elements: int = 4, **options) -> np.ndarra
     Raises:
         ConvergenceError: Newton failed before the full load. See also :func:`deformation_path`.
     """
-    from .fea_generic import spec_of
     spec = mechanism if isinstance(mechanism, FrameSpec) else spec_of(mechanism)
     out = deformation_path(spec, q, wrench, (1.0,), elements, **options)
     if not out["converged"]:

@@ -2,7 +2,7 @@
 
 From a Pinocchio model of the open tree, the closures, the actuators, the members and the
 compliances of a description (docs/format.md), this module decides what the finite-element
-models of :mod:`pmstiff.fea_generic` (linear) and :mod:`pmstiff.fea_generic_nonlinear`
+models of :mod:`pmstiff.fea.linear` (linear) and :mod:`pmstiff.fea.corotational`
 (corotational) are made of:
 
 - **parts**: rigid pieces, each a set of points (joint origins, frames, member ends) at
@@ -30,9 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import DesignError
-from .fea_spec import (POINT_TOL, Beam, FrameSpec, Layout, MemberSpec, Part,  # noqa: F401
-                       Release, Segment)
+from ..errors import DesignError
+from .spec import POINT_TOL, Beam, FrameSpec, Layout, MemberSpec, Part, Release
 
 
 def _frame_id(model, name: str, what: str) -> int:

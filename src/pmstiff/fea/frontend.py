@@ -1,7 +1,7 @@
 """Linear frame finite-element model in OpenSees (optional ``fea`` extra): entry point and tools.
 
 :func:`deformation` builds the OpenSees frame model of a machine from its description
-(:mod:`pmstiff.fea_generic`: Timoshenko members, rigid parts by ``rigidLink``, joints as
+(:mod:`pmstiff.fea.linear`: Timoshenko members, rigid parts by ``rigidLink``, joints as
 oriented ``zeroLength`` releases, compliances as springs) — for any
 :class:`pmstiff.Mechanism`, and for the paper's 2UPR–2PRU from a
 :class:`~pmstiff.machines.upr_pru.design.Design` and poses (z, β, γ), through the same
@@ -25,69 +25,20 @@ import functools
 
 import numpy as np
 
-from .machines.upr_pru.design import Design, as_design
-from .errors import InputError
-from .machines.upr_pru.kinematics import assemble
-from .core.screws import check_wrench
-
-INSTALL_HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
-DEFAULT_PENALTY = 1e6
-
-
-def opensees():
-    """The ``openseespy.opensees`` module, imported on first use.
-
-    Raises:
-        ImportError: openseespy is not installed or its system libraries
-            (BLAS/LAPACK) are missing; the message carries the install hint.
-    """
-    try:
-        import openseespy.opensees as ops
-    except Exception as exc:  # ImportError, or RuntimeError/OSError for a missing libblas
-        raise ImportError(f"the finite-element check needs openseespy ({exc.__class__.__name__}: "
-                          f"{exc}); {INSTALL_HINT}") from exc
-    return ops
-
-
-def new_model(ops) -> None:
-    """Wipe OpenSees and start a 3-D, 6-DOF model with the console output silenced."""
-    ops.wipe()
-    try:
-        ops.logFile("/dev/null", "-noEcho")
-    except Exception:  # pragma: no cover - older openseespy without logFile
-        pass
-    ops.model("basic", "-ndm", 3, "-ndf", 6)
-
-
-def perpendicular(axis) -> np.ndarray:
-    """A unit vector perpendicular to ``axis`` (3,), for a beam's local x–z plane."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    trial = np.eye(3)[int(np.argmin(np.abs(axis)))]
-    v = trial - axis * (trial @ axis)
-    return v / np.linalg.norm(v)
-
-
-def check_options(elements, penalty) -> tuple[int, float]:
-    """Validate the mesh size and the joint penalty factor.
-
-    Raises:
-        InputError: ``elements`` is not an integer >= 1 or ``penalty`` not a finite
-            number > 0.
-    """
-    if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or elements < 1:
-        raise InputError(f"elements = {elements!r}: expected an integer >= 1 per limb link")
-    if isinstance(penalty, bool) or not isinstance(penalty, (int, float)) or not (
-            np.isfinite(penalty) and penalty > 0):
-        raise InputError(f"penalty = {penalty!r}: expected a finite number > 0 "
-                         "(joint stiffness / link stiffness)")
-    return int(elements), float(penalty)
+from ..core.screws import check_wrench
+from ..errors import InputError
+from ..machines.upr_pru.design import Design, as_design
+from ..machines.upr_pru.kinematics import assemble
+from ..machines.upr_pru.stiffness import deformation as analytic
+from .linear import deformation as generic
+from .linear import deformation_spec, solve, spec_of
+from .tools import DEFAULT_PENALTY, check_options, new_model, opensees, relative_errors
 
 
 @functools.lru_cache(maxsize=8)
 def _upr_pru_spec(design: Design):
     """The generic FE input of the 2UPR–2PRU of ``design`` and its Manipulator (cached)."""
-    from .fea_generic import spec_of
-    from .machines.upr_pru.model import Manipulator
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     man = Manipulator(design)
     return spec_of(man.mechanism), man
 
@@ -96,13 +47,12 @@ def deformation(design, *args, **options) -> np.ndarray:
     """Platform deformation by the linear frame FE model, ``(..., 6)`` (m, rad).
 
     ``deformation(mechanism, q, wrench, ...)``: any described machine (a
-    :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea_generic.deformation`.
+    :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea.linear.deformation`.
     ``deformation(design, z, beta, gamma, wrench, elements=8, penalty=1e6)``: the
     2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` or of a Manipulator (below).
     """
-    from .core.mechanism import Mechanism
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     if isinstance(design, Mechanism):
-        from .fea_generic import deformation as generic
         return generic(design, *args, **options)
     return _design_deformation(as_design(design), *args, **options)
 
@@ -128,7 +78,6 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
             cannot be solved. InputError: malformed design, pose, wrench or options, or
             batch shapes that do not broadcast.
     """
-    from .fea_generic import deformation_spec
     elements, penalty = check_options(elements, penalty)
     w = check_wrench(wrench)
     asm = assemble(design, z, beta, gamma)            # UnreachablePoseError names the limb
@@ -146,25 +95,6 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
     for k in np.ndindex(*shape):
         out[k] = deformation_spec(spec, q[k], w[k], elements, penalty)
     return out
-
-
-def relative_errors(D, D_ref, length: float | None = None) -> tuple[float, float]:
-    """(translation, rotation) relative errors ‖D − D_ref‖/‖D_ref‖ of two (6,) deformations.
-
-    The parts are measured separately (m and rad do not mix); a zero reference part
-    gives the absolute error of that part. With ``length`` (m) the translation error is
-    taken relative to max(‖δt_ref‖, length·‖δθ_ref‖), so that a load whose translation at
-    o happens to nearly cancel is not divided by almost nothing.
-    """
-    D, D_ref = np.asarray(D, float), np.asarray(D_ref, float)
-    out = []
-    for sl in (slice(0, 3), slice(3, 6)):
-        ref = np.linalg.norm(D_ref[..., sl], axis=-1)
-        if length is not None and sl.start == 0:
-            ref = np.maximum(ref, length * np.linalg.norm(D_ref[..., 3:], axis=-1))
-        err = np.linalg.norm(D[..., sl] - D_ref[..., sl], axis=-1)
-        out.append(float(np.max(np.where(ref > 0, err / np.where(ref > 0, ref, 1.0), err))))
-    return out[0], out[1]
 
 
 def convergence_study(design: Design, z: float, beta: float, gamma: float, wrench,
@@ -186,7 +116,6 @@ def convergence_study(design: Design, z: float, beta: float, gamma: float, wrenc
     Raises:
         ImportError, UnreachablePoseError, InputError: see :func:`deformation`.
     """
-    from .machines.upr_pru.stiffness import deformation as analytic
     ref = analytic(design, z, beta, gamma, wrench)
     out = {"analytic": ref, "mesh": [], "penalty": []}
     for n in elements:
@@ -221,7 +150,6 @@ def cantilever_tip(E: float, G: float, area: float, inertia: float, polar: float
     for j in range(elements):
         ops.element("ElasticTimoshenkoBeam", j + 1, j + 1, j + 2, E, G, area, polar, inertia,
                     inertia, shear_area, shear_area, 1)
-    from .fea_generic import solve
     out = solve(ops, elements + 1, np.asarray(load, float))
     ops.wipe()
     return out

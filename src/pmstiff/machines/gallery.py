@@ -23,7 +23,7 @@ from types import ModuleType
 
 import yaml
 
-from .errors import InputError
+from ..errors import InputError
 
 _MODULES = {"2upr-2pru": "paper_2upr_2pru", "6-ups": "gough_stewart", "3-rps": "rps", "3-prs": "prs",
             "tricept": "tricept", "exechon": "exechon", "delta": "delta"}
@@ -42,7 +42,7 @@ def machine(name: str) -> ModuleType:
     """
     if name not in _MODULES:
         raise InputError(f"gallery machine {name!r}: expected one of {', '.join(names())}")
-    return importlib.import_module(f".machines.{_MODULES[name]}", __package__)
+    return importlib.import_module(f".{_MODULES[name]}", __package__)
 
 
 def parameters(name: str) -> dict[str, object]:
@@ -80,7 +80,7 @@ def build(name: str, **values):
     Raises:
         InputError, DesignError: as :func:`params`.
     """
-    from .core.mechanism import Mechanism
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     urdf_text, yaml_text = files(name, **values)
     return Mechanism.from_texts(urdf_text, yaml_text, source=f"gallery:{name}")
 
@@ -95,7 +95,7 @@ def resolve(spec: str | Path, **values):
         InputError: neither a gallery id nor a readable description (the message lists the ids),
             or parameters given with a file.
     """
-    from .core.mechanism import Mechanism
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     if str(spec) in _MODULES:
         return build(str(spec), **values)
     path = Path(spec)

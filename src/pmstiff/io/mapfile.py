@@ -14,8 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .outputs import FIGURE_EXTENSIONS as FIGURE_SUFFIXES, MAP_DATA_EXTENSIONS as DATA_SUFFIXES
+from ..errors import InputError
+from . import plots
+from .outputs import FIGURE_EXTENSIONS as FIGURE_SUFFIXES
+from .outputs import MAP_DATA_EXTENSIONS as DATA_SUFFIXES
+from .outputs import atomic_path
 
 
 def check_suffix(path: str | Path) -> str:
@@ -68,12 +71,11 @@ def _write_csv(grid, f) -> None:
 
 def atomic_write(path: str | Path, write) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path`` and rename it onto ``path``
-    (:func:`pmstiff.outputs.atomic_path`): the file is complete or absent.
+    (:func:`pmstiff.io.outputs.atomic_path`): the file is complete or absent.
 
     Raises:
         InputError: the file cannot be created there.
     """
-    from .outputs import atomic_path
     with atomic_path(path) as tmp:
         write(tmp)
     return Path(path)
@@ -89,7 +91,6 @@ def write_map(grid, path: str | Path, title: str | None = None) -> Path:
 
     def write(tmp: Path) -> None:
         if suffix in FIGURE_SUFFIXES:
-            from . import plots
             plots.kappa_map(grid, tmp, title)
         elif suffix == ".csv":
             with open(tmp, "w", encoding="utf-8") as f:

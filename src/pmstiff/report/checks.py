@@ -3,12 +3,12 @@
 Linear: the OpenSees frame model (:mod:`pmstiff.fea`) against the strain-energy
 model (:mod:`pmstiff.machines.upr_pru.stiffness`) at Table 2's four cases and at random reachable
 poses, beside the paper's ANSYS values. Nonlinear: the corotational model
-(:mod:`pmstiff.fea_nonlinear`) checked on large-deflection cantilevers, then the
+(:mod:`pmstiff.fea.paper_nonlinear`) checked on large-deflection cantilevers, then the
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
 
 Dicts carry SI values (m, rad, N, N·m, s); the Markdown tables print paper units
 (mm, rad, N, N·m). ``pmstiff validate [--fea] [--nonlinear]`` prints the tables; with
-``--machine NAME|all`` the gallery machines' checks (:mod:`pmstiff.validate_gallery`).
+``--machine NAME|all`` the gallery machines' checks (:mod:`pmstiff.report.gallery_checks`).
 """
 
 from __future__ import annotations
@@ -18,13 +18,17 @@ import time
 
 import numpy as np
 
-from . import data
-from .cli_args import int_in
-from .machines.upr_pru.design import Design
-from .errors import InputError
-from .machines.upr_pru.kinematics import random_reachable_poses
-from .report import COMPONENTS, TO_PAPER
-from .validate_gallery import gallery_section, gallery_table  # noqa: F401  (every machine: report)
+from .. import data
+from ..fea import DEFAULT_PENALTY, convergence_study
+from ..fea import deformation as fea_deformation
+from ..fea import paper_nonlinear as nl
+from ..fea.paper_nonlinear import cantilever
+from ..fea.tools import INSTALL_HINT, opensees, relative_errors
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.kinematics import random_reachable_poses
+from ..machines.upr_pru.stiffness import deformation
+from ..units import TO_PAPER
+from .section import COMPONENTS, Section
 
 #: Most random poses ``validate --poses`` takes (each is one FE solve, a few ms).
 MAX_POSES = 10000
@@ -65,9 +69,7 @@ def linear_table(design: Design, poses, elements: int = 8, penalty: float | None
     Raises:
         ImportError: openseespy is missing. UnreachablePoseError, InputError: a bad pose.
     """
-    from . import fea
-    from .machines.upr_pru.stiffness import deformation
-    penalty = fea.DEFAULT_PENALTY if penalty is None else penalty
+    penalty = DEFAULT_PENALTY if penalty is None else penalty
     ansys = data.table3("fea_ansys_beam188")
     rows = []
     for pose in poses:
@@ -75,9 +77,9 @@ def linear_table(design: Design, poses, elements: int = 8, penalty: float | None
         t0 = time.perf_counter()
         D_a = deformation(design, *args)
         t1 = time.perf_counter()
-        D_f = fea.deformation(design, *args, elements=elements, penalty=penalty)
+        D_f = fea_deformation(design, *args, elements=elements, penalty=penalty)
         t2 = time.perf_counter()
-        et, er = fea.relative_errors(D_f, D_a, length=design.l)
+        et, er = relative_errors(D_f, D_a, length=design.l)
         case = pose.get("case")
         rows.append({**pose, "analytic": D_a, "fea": D_f, "err_translation": et, "err_rotation": er,
                      "time_analytic": t1 - t0, "time_fea": t2 - t1,
@@ -114,7 +116,6 @@ def cantilever_checks(design: Design, elements: int = 16) -> list[dict]:
         dicts with name, fe (3,), reference (3,) (x/L or u/L, y/L or v/L, rotation) and
         error (largest absolute difference, in units of L and rad).
     """
-    from .fea_nonlinear import cantilever
     E, I, L = design.E, design.inertia, design.l
     props = (E, design.G, 1e4 * design.area, I, design.polar_inertia, 1.0, L)
     out = []
@@ -142,7 +143,7 @@ def nonlinear_study(design: Design, elements: int = 8, factors=None, mesh=(4, 8,
     Returns:
         dict with ``cantilever`` (:func:`cantilever_checks`), ``linear_limit`` (relative
         errors of the nonlinear model at 1e-6 of the load against the analytic model),
-        ``sweep`` (:func:`pmstiff.fea_nonlinear.load_sweep` at the case 3/4 pose),
+        ``sweep`` (:func:`pmstiff.fea.paper_nonlinear.load_sweep` at the case 3/4 pose),
         ``thresholds`` {0.01: factor, 0.05: factor} where the linear error passes 1 % and
         5 % (None if never), ``case4`` (linear and nonlinear (6,) at the full load, errors,
         ``converged``, ``reached``), ``mesh`` (full-load results per mesh size) and
@@ -152,13 +153,11 @@ def nonlinear_study(design: Design, elements: int = 8, factors=None, mesh=(4, 8,
         ImportError: openseespy is missing. UnreachablePoseError: the case 4 pose is out
         of reach for this design.
     """
-    from . import fea, fea_nonlinear as nl
-    from .machines.upr_pru.stiffness import deformation
     case = table2_poses()[3]
     pose = (case["z"], case["beta"], case["gamma"], case["wrench"])
     out = {"cantilever": cantilever_checks(design), "pose": case}
     small = nl.deformation_path(design, *pose, (1e-6,), elements)
-    out["linear_limit"] = fea.relative_errors(small["D"][0] / 1e-6, deformation(design, *pose))
+    out["linear_limit"] = relative_errors(small["D"][0] / 1e-6, deformation(design, *pose))
     t0 = time.perf_counter()
     out["sweep"] = sweep = nl.load_sweep(design, *pose, factors=factors, elements=elements)
     out["time"] = time.perf_counter() - t0
@@ -173,7 +172,7 @@ def nonlinear_study(design: Design, elements: int = 8, factors=None, mesh=(4, 8,
         path = (nl.deformation_path(design, *pose, (1.0,), n) if n != elements else
                 {"D": sweep["nonlinear"][sweep["factors"] == 1.0], "converged": sweep["converged"]})
         D = path["D"][-1] if len(path["D"]) else np.full(6, np.nan)
-        et, er = fea.relative_errors(deformation(design, *pose), D)
+        et, er = relative_errors(deformation(design, *pose), D)
         out["mesh"].append({"elements": int(n), "nonlinear": D, "err_translation": et,
                             "err_rotation": er, "converged": bool(path["converged"])})
     return out
@@ -189,7 +188,6 @@ def _table(head: tuple, rows) -> list[str]:
 
 
 def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], list[str]]:
-    from . import fea
     # The paper's Table 2 poses and ANSYS values belong to its Table 1 design.
     cases = linear_table(design, table2_poses()) if design == Design() else []
     rand = linear_table(design, random_poses(design, count, seed))
@@ -216,7 +214,7 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
                              (f"{len(rand)} random reachable poses", rand)) if rs]
     lines += _table(("poses", "largest translation error", "largest rotation error", "bound"), rows)
     probe = cases[2] if cases else rand[0]
-    conv = fea.convergence_study(design, *[probe[k] for k in ("z", "beta", "gamma", "wrench")])
+    conv = convergence_study(design, *[probe[k] for k in ("z", "beta", "gamma", "wrench")])
     coeff = np.median([max(m["err_translation"], m["err_rotation"]) * m["penalty"]
                        for m in conv["penalty"] if m["penalty"] <= 1e5])
     lines += ["", f"Convergence at {'case 3' if cases else probe['label']} (relative errors). ElasticTimoshenkoBeam is exact for "
@@ -268,7 +266,6 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
                     [(comp, f"{lin[j]:.5g}", f"{nonl[j]:.5g}",
                       f"{paper[j]:.5g}" + (" ¹" if corrected[j] != paper[j] else ""))
                      for j, comp in enumerate(COMPONENTS)])
-    from .fea import relative_errors
     gap_lin = relative_errors(corrected / TO_PAPER, c4["linear"])
     gap_nl = relative_errors(corrected / TO_PAPER, c4["nonlinear"])
     lines += ["", f"¹ misprint, about {corrected[4]:.3g}. The paper's ANSYS values differ from the "
@@ -312,8 +309,6 @@ def sections(design: Design, fea: bool = True, nonlinear: bool = False, count: i
     Raises:
         UnreachablePoseError: a Table 2 pose is out of reach for ``design``.
     """
-    from .fea import INSTALL_HINT, opensees
-    from .report import Section
     if not (fea or nonlinear):
         return []
     try:
@@ -329,53 +324,3 @@ def sections(design: Design, fea: bool = True, nonlinear: bool = False, count: i
         lines, summary = _nonlinear_lines(design)
         out.append(Section("Large deformation: nonlinear FE against the linear model", lines, summary))
     return out
-
-
-def _run(args) -> int:
-    from .fea import INSTALL_HINT, opensees
-    # Options and design first: a bad input costs no OpenSees start.
-    if args.poses < 1:
-        raise InputError(f"--poses {args.poses}: expected at least 1")
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed}: expected a whole number >= 0")
-    if getattr(args, "machine", None) and args.design:
-        raise InputError(f"--design {args.design} with --machine {args.machine}: expected one "
-                         "of the two (--design is the 2UPR–2PRU of the paper's tables)")
-    design = Design() if args.design is None else Design.from_toml(args.design)
-    try:
-        opensees()
-    except ImportError:
-        raise InputError(f"the FE checks need openseespy: {INSTALL_HINT}") from None
-    if getattr(args, "machine", None):
-        from .validate_gallery import machine_lines
-        for title, lines in machine_lines(args.machine, min(args.poses, 5), args.seed,
-                                          fea=args.fea or not args.nonlinear,
-                                          nonlinear=args.nonlinear):
-            print(f"## {title}\n")
-            print("\n".join(lines) + "\n")
-        return 0
-    for sec in sections(design, fea=args.fea or not args.nonlinear, nonlinear=args.nonlinear,
-                        count=args.poses, seed=args.seed):
-        print(f"## {sec.title}\n")
-        print("\n".join(sec.lines) + "\n")
-    return 0
-
-
-def register(subparsers) -> None:
-    """Add the ``validate`` sub-command (``--fea``, ``--nonlinear``) to an argparse subparsers."""
-    p = subparsers.add_parser("validate", help="finite-element checks of the stiffness model "
-                              "(needs openseespy: pip install 'pmstiff[fea]')")
-    p.add_argument("--design", metavar="FILE.toml",
-                   help="design file (SI units); default: paper Table 1")
-    p.add_argument("--fea", action="store_true", help="linear FE against the analytic model (default)")
-    p.add_argument("--nonlinear", action="store_true", help="large-deformation study (corotational FE)")
-    p.add_argument("--poses", type=int_in(1, MAX_POSES), default=20,
-                   help=f"random poses for the linear check (1 to {MAX_POSES}, default 20)")
-    p.add_argument("--seed", type=int_in(0, 2**63 - 1), default=0,
-                   help="seed of the random poses (a whole number >= 0, default 0)")
-    from .gallery import names
-    p.add_argument("--machine", metavar="NAME|all|FILE.yaml",
-                   help=f"a gallery machine ({', '.join(names())}), all of them, or a description "
-                   "file: the FE built from its description against the generic engine, at up to "
-                   "5 random poses; with --nonlinear, its load sweep")
-    p.set_defaults(func=_run)

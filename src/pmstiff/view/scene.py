@@ -1,4 +1,4 @@
-"""Drawing helpers for the meshcat scene of :mod:`pmstiff.viewer`: arrows, tubes,
+"""Drawing helpers for the meshcat scene of :mod:`pmstiff.view.paper`: arrows, tubes,
 text sprites, the camera fit and its pixel projection, the URDF visuals."""
 
 from __future__ import annotations

@@ -9,8 +9,8 @@ X + scale·u(X), u the first-order displacement field of :meth:`pmstiff.Mechanis
 - the undeformed mechanism as a ghost, the deformed one solid, the force and moment at o as
   arrows drawn over the scene, a legend naming the machine, the pose (mm, deg) and the scale.
 
-It reuses :mod:`pmstiff.viewer` (``Viewer``, the server on 127.0.0.1, atomic pages),
-:mod:`pmstiff.scene` (tubes, arrows, camera, legend) and :mod:`pmstiff.stills` (Chromium).
+It reuses :mod:`pmstiff.view.paper` (``Viewer``, the server on 127.0.0.1, atomic pages),
+:mod:`pmstiff.view.scene` (tubes, arrows, camera, legend) and :mod:`pmstiff.view.stills` (Chromium).
 """
 
 from __future__ import annotations
@@ -20,11 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
-from .errors import InputError
+from ..core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
+from ..core.screws import check_wrench
+from ..errors import InputError
 from .scene import _arrow, _background, _camera, _legend, _translation, _tube
+from .session import start_viewer
+from .stills import browser, render_png
 
-__all__ = ["show", "scene", "title", "still", "load_machine", "add_arguments", "cmd_view"]
+__all__ = ["show", "scene", "title", "still"]
 
 _COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
                 force=0xB22222, moment=0x1F4EB4)
@@ -60,7 +63,6 @@ def scene(mech, q, wrench, scale: float | None = None, n: int = 30) -> tuple[Def
         InputError: bad wrench or scale, a magnified geometry that is not finite.
         SingularPoseError: from :meth:`pmstiff.Mechanism.solve`.
     """
-    from .core.screws import check_wrench
     w = np.asarray(check_wrench(wrench), float)
     if not np.abs(w).max() > 0:
         raise InputError("wrench is zero: expected a non-zero load to draw the deformed mechanism")
@@ -166,16 +168,15 @@ def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = 
         direction: ``(3,)`` camera direction, target → camera (base axes); default (1, −1.25, 0.55).
 
     Returns:
-        the :class:`pmstiff.viewer.Viewer` (live unless ``html``: close it, or use ``with``).
+        the :class:`pmstiff.view.paper.Viewer` (live unless ``html``: close it, or use ``with``).
 
     Raises:
         InputError: bad q, wrench or scale, a magnified geometry that is not finite (checked
             before any server starts or file is written). SingularPoseError: from ``mech.solve``.
     """
-    from .viewer import _start
     dm, w = scene(mech, q, wrench, scale)
     heading = title(mech, q)
-    return _start(lambda vis, mg: _draw(vis, mg, dm, w, heading, direction), html, open_browser)
+    return start_viewer(lambda vis, mg: _draw(vis, mg, dm, w, heading, direction), html, open_browser)
 
 
 def still(mech, q, wrench, path: str | Path, scale: float | None = None,
@@ -188,49 +189,10 @@ def still(mech, q, wrench, path: str | Path, scale: float | None = None,
 
     Raises:
         BrowserNotFoundError: no Chromium. Others as :func:`show` and
-        :func:`pmstiff.stills.render_png`.
+        :func:`pmstiff.view.stills.render_png`.
     """
-    from .stills import browser, render_png
     browser()                                        # fail before building the scene
     with tempfile.TemporaryDirectory(prefix="pmstiff-view-") as tmp:
         with show(mech, q, wrench, scale, direction=direction) as viewer:
             page = viewer.save(Path(tmp) / "view.html", controls=False)
         return render_png(page, path, window)
-
-
-# -- command line ------------------------------------------------------------------------------
-def load_machine(text: str, urdf: str | None = None):
-    """``--machine``: a description file (docs/format.md), or a gallery machine's name.
-
-    Raises:
-        InputError: neither a readable description nor a gallery name.
-    """
-    from . import gallery
-    if not Path(text).exists() and text in gallery.names():
-        return gallery.build(text)
-    from .cli_machine import load
-    return load(text, urdf)
-
-
-def add_arguments(p) -> None:
-    """``--machine`` and ``--task`` on ``pmstiff view`` (without ``--task``: the machine's home pose)."""
-    from .cli_machine import add_machine_argument
-    add_machine_argument(p)
-
-
-def cmd_view(args) -> int:
-    """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
-    from .cli_args import parse_wrench
-    from .cli_machine import assemble_task, task_named
-    for opt in ("z", "beta", "gamma", "trajectory", "design"):
-        if getattr(args, opt, None) is not None:
-            raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
-                             "for the pose of a described machine")
-    if getattr(args, "limb_wrenches", False):
-        raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
-    mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
-    q = mech.home if args.task is None else assemble_task(mech, args.task)
-    from .viewer import serve_or_report
-    with task_named(args.task):
-        viewer = show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
-    return serve_or_report(viewer, args.html)

@@ -20,17 +20,22 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, outputs, units
-from .cli_args import (WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m,
-                       parse_wrench, positive_float)
-from .core.screws import check_wrench
-from .cli_machine import add_machine_argument
-from .errors import InputError, PmStiffError, PmStiffWarning
-from .machines.upr_pru.design import Design
+from .. import __version__, units
+from ..core.screws import check_wrench
+from ..errors import InputError, PmStiffError, PmStiffWarning
+from ..io import mapfile, outputs
+from ..machines.upr_pru import urdf, workspace
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
+from ..machines.upr_pru.stiffness import evaluate
+from ..report import paper as report
+from ..units import TO_PAPER
+from . import explore, machine, validate, view
+from .args import WRENCH_HELP, add_design, add_pose, deg_to_rad, finite_float, mm_to_m, parse_wrench, positive_float
+from .machine import add_machine_argument, cmd_deform, cmd_map, cmd_urdf
 
 __all__ = ["main", "build_parser", "parse_wrench"]
 
-TO_PAPER = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])      # D_M: m → mm, rad stays rad
 
 
 class _ArgumentError(Exception):
@@ -55,7 +60,6 @@ def _finite(payload, what: str) -> None:
 
 
 def _cmd_report(args) -> int:
-    from . import report
     _, summary = report.build(args.out, _design(args))
     print("\n".join(summary))
     return 0
@@ -63,9 +67,7 @@ def _cmd_report(args) -> int:
 
 def _cmd_urdf(args) -> int:
     if args.machine:
-        from .cli_machine import cmd_urdf
         return cmd_urdf(args)
-    from .machines.upr_pru import urdf
     design = _design(args)
     texts = urdf.generate(design)
     out = Path(args.out)
@@ -104,16 +106,14 @@ def _require_pose(args) -> None:
 
 def _cmd_deform(args) -> int:
     if args.machine:
-        from .cli_machine import cmd_deform
         return cmd_deform(args)
     _require_pose(args)
-    from .machines.upr_pru.stiffness import evaluate
     design = _design(args)
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
     manip = design
     if args.method == "pinocchio":
-        from .machines.upr_pru.model import Manipulator
+        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
         manip = Manipulator(design)
     res = evaluate(manip, z, b, g, args.method)        # raises at unreachable or singular poses
     K = res.K_M
@@ -149,21 +149,17 @@ def _cmd_deform(args) -> int:
 
 def _cmd_map(args) -> int:
     if args.machine:
-        from .cli_machine import cmd_map
         return cmd_map(args)
     _require_pose(args)
     if args.axes is not None:
         raise InputError("--axes goes with --machine; the 2UPR-2PRU map is over beta and gamma")
-    from . import mapfile
-    from .machines.upr_pru import workspace
-    from .machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
     design = _design(args)
     w = parse_wrench(args.wrench)
     z = mm_to_m(args.z)
     check_pose_arrays(z, 0.0, 0.0)
     warn_outside_z_range(design, z)
     if args.method == "pinocchio":
-        from .machines.upr_pru.model import Manipulator
+        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
         manip = Manipulator(design)
     else:
         manip = design
@@ -230,13 +226,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_map)
 
-    from . import validate, viewer
-    from .explore import cli as explore_cli
-    explore_cli.register(sub)
+    explore.register(sub)
     validate.register(sub)
-    viewer.register(sub)
-    from . import cli_machine
-    cli_machine.register(sub)
+    view.register(sub)
+    machine.register(sub)
     return parser
 
 
@@ -249,7 +242,7 @@ OUTPUTS = {
 
 
 def _check_outputs(args) -> None:
-    """Refuse a bad output path before any work (see :mod:`pmstiff.outputs`)."""
+    """Refuse a bad output path before any work (see :mod:`pmstiff.io.outputs`)."""
     kind = OUTPUTS.get(getattr(args, "command", None))
     if kind is not None and getattr(args, "out", None) is not None:
         if kind == "folder":

@@ -14,7 +14,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .errors import InputError
+from ..errors import InputError
 
 #: Figure formats of ``pmstiff map --out`` (matplotlib picks the format from the suffix).
 FIGURE_EXTENSIONS = (".png", ".pdf", ".svg")

@@ -12,7 +12,7 @@ import sys
 import tempfile
 import time
 
-from .errors import PmStiffError
+from ..errors import PmStiffError
 
 # Run as ``python -c``: the bridge with its web server on 127.0.0.1 (0.3.2's listen() has no
 # address); it stops when its parent (argv[1]) dies, so a killed client leaves no server.

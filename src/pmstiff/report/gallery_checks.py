@@ -1,12 +1,12 @@
 """FE validation of the generic engine on every gallery machine: tables for the report and the CLI.
 
-Linear: the OpenSees frame model built from each description (:mod:`pmstiff.fea_generic`)
+Linear: the OpenSees frame model built from each description (:mod:`pmstiff.fea.linear`)
 against the engine's energy method (``Mechanism.deformation``) at random assembled
-configurations, on every machine of :mod:`pmstiff.gallery` and on variants that exercise
+configurations, on every machine of :mod:`pmstiff.machines.gallery` and on variants that exercise
 the rest of the format: stepped members (a hollow tube, a rectangle, then the rod) on the
 3-RPS and the Tricept, and compliant joints (bearing stiffness on every passive base joint)
 with compliant actuators on the 6-UPS and the Exechon. Nonlinear: the corotational model
-(:mod:`pmstiff.fea_generic_nonlinear`) under a load scaled up to a platform deflection of
+(:mod:`pmstiff.fea.corotational`) under a load scaled up to a platform deflection of
 1 % of the machine's size, where the linear model departs.
 
 Dicts carry SI values (m, rad, N, N·m, s); Markdown tables print mm and rad.
@@ -18,7 +18,12 @@ import time
 
 import numpy as np
 
-from .errors import PmStiffError
+from ..errors import ConvergenceError, InputError, PmStiffError
+from ..fea.corotational import load_sweep
+from ..fea.linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, deformation, penalty_study, spec_of
+from ..fea.tools import INSTALL_HINT, opensees, relative_errors
+from ..machines import gallery
+from .section import Section
 
 #: machines of the variants (docs/format.md 3.1 segments; 3.4 joint and actuator compliances)
 VARIANTS = {"stepped": ("3-rps", "tricept"), "compliant": ("6-ups", "exechon")}
@@ -39,9 +44,7 @@ def variant(name: str, kind: str | None = None):
     """
     import yaml
 
-    from . import gallery
-    from .core.mechanism import Mechanism
-    from .errors import InputError
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     if kind is None:
         return gallery.build(name)
     if kind not in VARIANTS:
@@ -75,7 +78,6 @@ def random_configurations(mech, count: int, seed: int = 0, spread=(0.03, 0.1),
     Raises:
         ConvergenceError: fewer than ``count`` of ``tries`` draws assemble.
     """
-    from .errors import ConvergenceError
     rng = np.random.default_rng(seed)
     home = mech.home
     if mech.task is not None:
@@ -118,8 +120,6 @@ def compare(mech, count: int = 3, seed: int = 0, elements: int | None = None) ->
     Raises:
         ImportError: openseespy missing. ConvergenceError: no configurations. DesignError.
     """
-    from .fea import relative_errors
-    from .fea_generic import DEFAULT_ELEMENTS, deformation, penalty_study, spec_of
     elements = DEFAULT_ELEMENTS if elements is None else elements
     qs = random_configurations(mech, count, seed)
     w = np.random.default_rng([seed, 7]).uniform(-100.0, 100.0, (count, 6))
@@ -147,7 +147,6 @@ def gallery_table(count: int = 3, seed: int = 0, machines=None, variants: bool =
     Raises:
         see :func:`compare`.
     """
-    from . import gallery
     names = gallery.names() if machines is None else tuple(machines)
     jobs = [(n, None) for n in names]
     if variants:
@@ -165,7 +164,6 @@ def _table(head, rows) -> list[str]:
 
 def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
     """Markdown lines and one summary line of a :func:`gallery_table`."""
-    from .fea_generic import DEFAULT_ELEMENTS, DEFAULT_PENALTY
     lines = [f"The OpenSees frame model built from each machine's description "
              f"(ElasticTimoshenkoBeam members, {DEFAULT_ELEMENTS} elements each and one at least "
              "per segment; rigid parts by rigidLink; every joint a zeroLength element releasing "
@@ -195,8 +193,6 @@ def gallery_section(count: int = 3, seed: int = 0):
 
     With openseespy missing, a section that says so and gives the install hint.
     """
-    from .fea import INSTALL_HINT, opensees
-    from .report import Section
     try:
         opensees()
     except ImportError as exc:
@@ -215,13 +211,12 @@ def nonlinear_study(mech, q=None, wrench=None, target: float = 0.01, factors=Non
     (translation, or ℓ × rotation, whichever is larger).
 
     Returns:
-        the :func:`pmstiff.fea_generic_nonlinear.load_sweep` dict plus ``wrench`` (6,) (N,
+        the :func:`pmstiff.fea.corotational.load_sweep` dict plus ``wrench`` (6,) (N,
         N·m, factor 1), ``q`` and ``length`` (m).
 
     Raises:
         ImportError: openseespy missing. PmStiffError: from the engine or the layout.
     """
-    from .fea_generic_nonlinear import load_sweep
     q = mech.home if q is None else np.asarray(q, float)
     w = np.array([0.6, -0.3, 1.0, 0.1, 0.2, -0.05]) if wrench is None else np.asarray(wrench, float)
     L = mech.length_scale
@@ -261,7 +256,6 @@ def machine_lines(name: str, count: int = 3, seed: int = 0, fea: bool = True,
     Raises:
         InputError: ``name`` is neither a gallery id, ``all``, nor a description file.
     """
-    from . import gallery
     if name == "all" or name in gallery.names():
         names = gallery.names() if name == "all" else (name,)
         mechs = {n: None for n in names}

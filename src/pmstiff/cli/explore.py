@@ -1,110 +1,23 @@
 """``pmstiff sweep`` and ``pmstiff optimize`` (paper units on the command line: mm, deg, N, N·m).
 
-Design files for ``sweep --designs``:
-
-- TOML: one ``[[design]]`` table per design, fields as in a ``--design`` file (SI units:
-  m, Pa, rad; missing fields keep Table 1's value).
-- CSV: a header row of field names (``l1, l2, l3, l4, l, d, E, G, nu, shear_coefficient,
-  h, z_min, z_max, beta_limit, gamma_limit, name``, any subset), then one design per row
-  in SI units; an empty cell keeps Table 1's value.
+Design files (``--designs``) are read by :mod:`pmstiff.io.designs`.
 """
 
 from __future__ import annotations
 
-import csv
-import sys
 import time
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import DesignError, InputError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-
-def _design_from_table(table: dict, where: str):
-    from ..machines.upr_pru.design import Design
-    known = {f.name for f in fields(Design)} | {"z_min", "z_max"}
-    unknown = sorted(set(table) - known)
-    if unknown:
-        raise DesignError(f"{where}: unknown field(s) {unknown}: expected some of {sorted(known)}")
-    table = dict(table)
-    if "z_min" in table or "z_max" in table:
-        z0, z1 = Design().z_range
-        table["z_range"] = (table.pop("z_min", z0), table.pop("z_max", z1))
-    elif isinstance(table.get("z_range"), list):
-        table["z_range"] = tuple(table["z_range"])
-    try:
-        return Design(**table)
-    except DesignError as exc:
-        raise DesignError(f"{where}: {exc}") from None
-
-
-def _gallery_design(machine: str, table: dict, where: str):
-    from .. import gallery
-    try:
-        return gallery.params(machine, **table)
-    except (DesignError, InputError) as exc:
-        raise DesignError(f"{where}: {exc}") from None
-
-
-def load_designs(path: str | Path, machine: str | None = None) -> list:
-    """Designs from a TOML (``[[design]]`` tables) or CSV (one row per design) file, SI units.
-
-    Without ``machine`` they are 2UPR–2PRU ``Design`` fields; with a gallery ``machine`` id, that
-    generator's parameters (``pmstiff.gallery.parameters(machine)``; missing ones keep their default).
-
-    Raises:
-        DesignError: missing or unreadable file, bad syntax, unknown or bad field.
-    """
-    make = _design_from_table if machine is None else (lambda table, where: _gallery_design(machine, table, where))
-    path = Path(path)
-    if not path.is_file():
-        raise DesignError(f"designs file {str(path)!r} does not exist or is not a file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"designs file {str(path)!r} cannot be read: {exc}") from None
-    suffix = path.suffix.lower()
-    if suffix == ".toml":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise DesignError(f"designs file {str(path)!r} is not valid TOML: {exc}") from None
-        tables = data.get("design")
-        if set(data) - {"design"} or not isinstance(tables, list) or not tables \
-                or not all(isinstance(t, dict) for t in tables):
-            raise DesignError(f"designs file {str(path)!r}: expected one or more [[design]] tables "
-                              "and nothing else")
-        return [make(t, f"{path} design {i + 1}") for i, t in enumerate(tables)]
-    if suffix == ".csv":
-        rows = list(csv.DictReader(text.splitlines()))
-        if not rows:
-            raise DesignError(f"designs file {str(path)!r}: expected a header row and one row per design")
-        out = []
-        for i, row in enumerate(rows):
-            table = {}
-            for key, value in row.items():
-                key = (key or "").strip()
-                value = (value or "").strip()
-                if value == "":
-                    continue
-                if key == "name":
-                    table[key] = value
-                    continue
-                try:
-                    table[key] = float(value)
-                except ValueError:
-                    raise DesignError(f"{path} row {i + 2}: field {key!r} = {value!r}: expected a number "
-                                      "(SI units)") from None
-            out.append(make(table, f"{path} row {i + 2}"))
-        return out
-    raise DesignError(f"designs file {str(path)!r}: expected a .toml or .csv file")
+from ..errors import InputError
+from ..explore import cluster
+from ..explore.optimize import optimize
+from ..explore.sweep import sweep
+from ..io.designs import load_designs
+from ..io.mapfile import atomic_write
+from ..machines import gallery
+from .args import WRENCH_HELP, parse_wrench
 
 
 def parse_heights(text: str, positive: bool = True) -> np.ndarray:
@@ -131,12 +44,9 @@ def parse_heights(text: str, positive: bool = True) -> np.ndarray:
 
 
 def _cmd_sweep(args) -> int:
-    from ..cli import parse_wrench
-    from . import cluster
-    from .sweep import sweep
     evaluator = None
     if args.machine:
-        from .gallery_sweep import gallery_evaluator
+        from ..explore.gallery_sweep import gallery_evaluator  # deferred: pinocchio
         evaluator = gallery_evaluator(args.machine)
     designs = load_designs(args.designs, args.machine)
     out = Path(args.out)
@@ -151,7 +61,6 @@ def _cmd_sweep(args) -> int:
     heights = parse_heights(args.z, evaluator is None or evaluator.positive_heights)
     ds = sweep(designs, heights, parse_wrench(args.wrench), **grid, scheduler=args.scheduler,
                progress=not args.quiet, evaluator=evaluator)
-    from ..mapfile import atomic_write
     atomic_write(out, ds.to_netcdf)
     for i in range(ds.sizes["design"]):
         d = ds.isel(design=i)
@@ -172,8 +81,6 @@ def _mm(flag: str, value: float) -> float:
 
 
 def _cmd_optimize(args) -> int:
-    from . import cluster
-    from .optimize import optimize
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r}: expected a folder, found a file")
@@ -196,11 +103,9 @@ def _cmd_optimize(args) -> int:
 
 def register(sub) -> None:
     """Add ``sweep`` and ``optimize`` to the ``pmstiff`` subcommands."""
-    from ..cli import WRENCH_HELP
     p = sub.add_parser("sweep", help="κ of many designs over heights and orientations, to netCDF")
     p.add_argument("--designs", required=True, metavar="FILE",
                    help="designs: .toml ([[design]] tables) or .csv (one row per design), SI units")
-    from .. import gallery
     p.add_argument("--machine", choices=[n for n in gallery.names() if n != "2upr-2pru"],
                    help="a gallery machine: the designs are its generator parameters, the grid its z and "
                    "two rotational task coordinates, or x and y for the Delta and the Tricept "

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
+from .outputs import atomic_path
+
 
 def _pyplot():
     import matplotlib
@@ -169,8 +172,6 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
     Raises:
         InputError: another suffix.
     """
-    from .errors import InputError
-    from .outputs import atomic_path
     path = Path(path)
     unit = {k: ("deg" if k.startswith("r") else "mm") for k in axes}
     to_cli = {k: (np.degrees if unit[k] == "deg" else (lambda v: 1e3 * np.asarray(v))) for k in axes}

@@ -23,12 +23,20 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from . import data
-from .core.conditioning import is_singular
-from .machines.upr_pru import compliant
-from .machines.upr_pru.kinematics import assemble
-from .machines.upr_pru.realistic import (Compliances, actuator_stiffness, elastic_block,
-                                         joint_stiffness, stroke_range_note)
+from .. import data
+from ..core.conditioning import is_singular
+from ..io.plots import _pyplot
+from ..machines.upr_pru import compliant
+from ..machines.upr_pru.kinematics import assemble
+from ..machines.upr_pru.realistic import (
+    Compliances,
+    actuator_stiffness,
+    elastic_block,
+    joint_stiffness,
+    stroke_range_note,
+)
+from ..machines.upr_pru.urdf import joint_limits
+from .section import Section
 
 VARIANTS = ("ideal", "actuators", "joints", "both")
 _LABEL = {"ideal": "paper (rigid joints and actuators)", "actuators": "compliant actuators",
@@ -46,7 +54,7 @@ def compliant_mechanism(manip, pose, c: Compliances = Compliances(), joints: boo
     Returns:
         (:class:`pmstiff.Mechanism`, q) with q the pose's configuration.
     """
-    from .core.mechanism import Mechanism
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
     z, beta, gamma = pose
     asm = assemble(manip.design, z, beta, gamma)
     sidecar = copy.deepcopy(_sidecar(manip.closures_text))
@@ -79,7 +87,6 @@ def _stroke(manip) -> tuple[float, float]:
 @functools.lru_cache(maxsize=8)
 def _pru_stroke(design) -> tuple[float, float]:
     """The PRU sliders' range (m): the URDF's limits of ``pru3_p`` (the rail the screw spans)."""
-    from .machines.upr_pru.urdf import joint_limits
     return joint_limits(design)["pru3_p"]
 
 
@@ -209,7 +216,6 @@ def kappa_maps(manip, c: Compliances = Compliances(), step_deg: float = 1.0,
 
 def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
     """κ(realistic)/κ(paper) over β, γ for one Fig. 8 load: three panels (actuators, joints, both)."""
-    from .plots import _pyplot
     plt = _pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
     step = maps.beta_deg[1] - maps.beta_deg[0]
@@ -250,8 +256,7 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
     Returns:
         :class:`pmstiff.report.Section`.
     """
-    from .machines.upr_pru.model import Manipulator
-    from .report import Section
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     manip = Manipulator() if manip is None else manip

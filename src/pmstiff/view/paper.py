@@ -7,7 +7,7 @@ limb's joints moved by the passive motions of the stiffness solution, its link d
 deflected Timoshenko beam from the moved B_i to the moved A_i, so limbs and joints meet the
 platform. Arrows (drawn over the scene) show the external force and moment at o, optionally
 the limbs' shares at A_i; a legend and the page title name the machine and the pose.
-:class:`~pmstiff.meshcat_server.Server` runs meshcat's bridge on 127.0.0.1 only. A saved page
+:class:`~pmstiff.view.server.Server` runs meshcat's bridge on 127.0.0.1 only. A saved page
 (``vis.static_html()``) needs no server; headless Chromium turns it into a PNG (:func:`still`).
 """
 
@@ -15,124 +15,28 @@ from __future__ import annotations
 
 import contextlib
 import io
-import time
-import warnings
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .machines.upr_pru.kinematics import LIMBS
-from .meshcat_server import Server
+from ..errors import InputError
+from ..machines.upr_pru.beam_shape import deformed_shape, wrench_at
+from ..machines.upr_pru.beam_shape import limb_wrenches as shares
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.kinematics import LIMBS, helix_poses
+from ..machines.upr_pru.stiffness import deformation, evaluate
 from .scene import _arrow, _box_mesh, _camera, _legend, _robot, _translation, _tube, _visual_points, project
-from .stills import BrowserNotFoundError, browser, render_png, report_section, still
+from .server import Server
+from .session import Viewer, start_viewer
+from .stills import BrowserNotFoundError, browser, render_png
 
 __all__ = ["Server", "Viewer", "show", "title", "animate_helix", "still", "render_png", "browser", "project",
-           "report_section", "register", "BrowserNotFoundError"]
+           "BrowserNotFoundError"]
 
 _LINKS = ("upr1_B_0", "upr1_piston_0", "upr2_B_0", "upr2_piston_0", "pru3_B_0", "pru4_B_0")   # the beams
 _COLOURS = dict(platform=0xE07B22, line=0xC8102E, force=0xB22222, moment=0x1F4EB4,
                 limb_force=0x2E8B57, limb_moment=0x8A2BE2)
-
-
-class Viewer:
-    """A shown scene: live (``url`` http://127.0.0.1:…/static/) or saved (``url`` file://…).
-
-    Attributes:
-        vis: the ``meshcat.Visualizer`` (None once closed). server: its :class:`Server`.
-        html: the saved page or None. info: what was drawn: ``legend`` lines, ``camera``,
-            ``centre_lines`` (4, n, 3) m, ``platform`` (4, 4) pose of the deformed box,
-            ``limb_wrenches`` (4, 6) N, N·m at o, arrow scales ``force_m_per_N``, ``moment_m_per_Nm``.
-    """
-
-    def __init__(self, vis, server: Server) -> None:
-        self.vis, self.server, self.info, self.html = vis, server, {}, None
-        self.url: str = server.web_url
-
-    def save(self, html: str | Path, controls: bool = True) -> Path:
-        """Write the self-contained page of the scene, the legend as an HTML overlay;
-        ``controls=False`` hides meshcat's control panel (for stills).
-
-        Raises:
-            InputError: the viewer is closed, or ``html`` cannot be written.
-        """
-        import html as markup
-        import meshcat.geometry as mg
-        if self.vis is None:
-            raise InputError("the viewer is closed: expected a live viewer to save")
-        path, legend = Path(html), self.info.get("legend", [])
-        self.vis["pmstiff/legend"].delete()              # sprites are blurry beside HTML text
-        page = self.vis.static_html()
-        if "camera" in self.info:
-            _legend(self.vis, mg, legend, self.info["camera"])
-        text = "<br>".join(markup.escape(t).replace("  ", "&nbsp;&nbsp;") for t in legend)
-        if "title" in self.info:                        # the browser tab names machine and pose
-            page = page.replace("<title>MeshCat</title>",
-                                f"<title>{markup.escape(self.info['title'])} — pmstiff</title>", 1)
-        page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
-                            'font:12px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
-                            f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
-        import os
-        import tempfile
-        tmp = None
-        try:                                            # complete or absent: write beside, rename
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(page)
-            os.replace(tmp, path)
-        except OSError as exc:
-            if tmp is not None and os.path.exists(tmp):
-                os.unlink(tmp)
-            raise InputError(f"html = {str(path)!r}: cannot write the page ({exc})") from None
-        self.html = path
-        return path
-
-    def close(self) -> None:
-        """Disconnect and stop the server process (idempotent)."""
-        if self.vis is not None:
-            self.vis.window.zmq_socket.close(linger=0)
-            self.vis = None
-        self.server.close()
-
-    @property
-    def closed(self) -> bool:
-        """True once the server process has stopped."""
-        return self.server.proc.poll() is not None
-
-    def __enter__(self) -> "Viewer":
-        """The viewer itself; leaving the ``with`` block closes it."""
-        return self
-
-    def __exit__(self, *exc) -> None:
-        """Close the viewer (stops its server), whatever the exception."""
-        self.close()
-
-
-def _start(build, html, open_browser: bool) -> Viewer:
-    """Start a server and a client, ``build(vis, mg) -> info``, then save/open as asked."""
-    try:
-        with warnings.catch_warnings():              # 0.3.2 imports zmq.eventloop.ioloop
-            warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat
-            import meshcat.geometry as mg
-    except ImportError as exc:                       # pragma: no cover - meshcat is a dependency
-        raise ImportError(f"pmstiff.viewer needs meshcat ({exc}): pip install 'meshcat>=0.3.2'") from exc
-    server, viewer = Server(), None
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):          # meshcat prints its URL
-            viewer = Viewer(meshcat.Visualizer(zmq_url=server.zmq_url), server)
-        viewer.info = build(viewer.vis, mg)
-        if html is not None:
-            viewer.save(html)
-            viewer.close()
-            viewer.url = Path(html).resolve().as_uri()
-    except BaseException:                               # Ctrl-C while building included
-        viewer.close() if viewer is not None else server.close()
-        raise
-    if open_browser:
-        import webbrowser
-        webbrowser.open(viewer.url, new=2)
-    return viewer
 
 
 def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = None,
@@ -161,22 +65,19 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
         finite; nothing is written then). UnreachablePoseError, SingularPoseError: see
         :func:`pmstiff.machines.upr_pru.stiffness.evaluate`. PmStiffError: the server did not start.
     """
-    from .machines.upr_pru.beam_shape import deformed_shape
-    from .machines.upr_pru.design import Design
-    from .machines.upr_pru.model import Manipulator
-    from .machines.upr_pru.stiffness import deformation, evaluate
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     manip = Manipulator(manip) if isinstance(manip, Design) else manip
     try:
         z, beta, gamma = (float(v) for v in pose)
     except (TypeError, ValueError):
         raise InputError(f"pose = {pose!r}: expected (z, beta, gamma) in m, rad, rad") from None
-    from .core.deformed import check_scale
+    from ..core.deformed import check_scale  # deferred: pinocchio
     scale = check_scale(scale)
     w = np.asarray(wrench, float)
     D = deformation(manip, z, beta, gamma, w)
     stiff = evaluate(manip, z, beta, gamma)
     shape = deformed_shape(manip, z, beta, gamma, D, stiff.W_L, stiff.C_L, scale)   # before any server
-    return _start(lambda vis, mg: _scene(vis, mg, manip, (z, beta, gamma), w, D, stiff, shape,
+    return start_viewer(lambda vis, mg: _scene(vis, mg, manip, (z, beta, gamma), w, D, stiff, shape,
                                          limb_wrenches), html, open_browser)
 
 
@@ -198,7 +99,7 @@ def _exit_distance(point, direction, oMb: np.ndarray, half) -> float:
 
 def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dict:
     import pinocchio as pin
-    from .machines.upr_pru.beam_shape import limb_wrenches as shares, wrench_at
+
     scale = shape.scale
     viz = _robot(vis, manip, manip.configuration(*pose))
     for g in manip.visual_model.geometryObjects:                 # the undeformed mechanism: ghost
@@ -286,9 +187,8 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
     """
     import meshcat.animation as ma
     import pinocchio as pin
-    from .machines.upr_pru.design import Design
-    from .machines.upr_pru.kinematics import helix_poses
-    from .machines.upr_pru.model import Manipulator
+
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     manip = Manipulator(Design.prototype() if design is None else design)
     t = np.linspace(0.0, 20.0, 201) if t is None else np.asarray(t, float).ravel()
     tool, z, beta, gamma = helix_poses(manip.design, t)
@@ -315,61 +215,18 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
         _legend(vis, mg, legend, view)
         return dict(legend=legend, title=heading, camera=view, t=t, tool=tool, frames=len(qs))
 
-    return _start(build, html, open_browser)
+    return start_viewer(build, html, open_browser)
 
 
-def register(subparsers) -> None:
-    """Add ``view`` to the ``pmstiff`` sub-commands (units: mm, deg, N, N·m)."""
-    p = subparsers.add_parser("view", help="meshcat 3-D view of a deformed pose (or the helix)")
-    p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
-    p.add_argument("--z", type=float, help="height of o (mm)")
-    p.add_argument("--beta", type=float, help="rotation β about y (deg)")
-    p.add_argument("--gamma", type=float, help="rotation γ about u (deg)")
-    p.add_argument("--wrench", default="100,100,100,100,100,100",
-                   help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3")
-    p.add_argument("--scale", type=float, help="magnification of displacements (2000 for the 2UPR-2PRU; "
-                   "automatic for --machine)")
-    p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
-    p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
-    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
-    from .viewer_generic import add_arguments
-    add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
-    p.set_defaults(func=_cmd_view)
+def still(manip, pose, wrench, scale: float = 2000.0, png_path: str | Path = "view.png",
+          limb_wrenches: bool = False, window: tuple[int, int] = (800, 600)) -> Path:
+    """PNG of :func:`show`'s scene (legend overlay, no control panel) by headless Chromium.
 
-
-def _cmd_view(args) -> int:
-    if getattr(args, "machine", None) is not None:     # any described machine
-        from .viewer_generic import cmd_view
-        return cmd_view(args)
-    if getattr(args, "task", None) is not None:
-        raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
-    from .cli_args import parse_wrench
-    from .machines.upr_pru.design import Design
-    from .machines.upr_pru.model import Manipulator
-    design = Design.from_toml(args.design) if args.design else None
-    if args.trajectory == "helix":
-        viewer = animate_helix(args.html, design)
-    elif None in (args.z, args.beta, args.gamma):
-        raise InputError("view needs --z (mm), --beta and --gamma (deg), or --trajectory helix")
-    else:
-        pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
-        scale = 2000.0 if args.scale is None else args.scale
-        viewer = show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
-                      args.limb_wrenches)
-    return serve_or_report(viewer, args.html)
-
-
-def serve_or_report(viewer, html) -> int:
-    """The end of ``pmstiff view``: name the written page, or serve until Ctrl-C (exit code 0)."""
-    if html:
-        print(f"wrote {html}")
-        return 0
-    try:                                  # the print too: Ctrl-C may come the moment it is read
-        print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
-        while not viewer.closed:
-            time.sleep(0.5)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        viewer.close()
-    return 0
+    Raises:
+        BrowserNotFoundError: no Chromium. Others as :func:`show` and :func:`render_png`.
+    """
+    browser()                                        # fail before building the scene
+    with tempfile.TemporaryDirectory(prefix="pmstiff-view-") as tmp:
+        with show(manip, pose, wrench, scale, limb_wrenches=limb_wrenches) as viewer:
+            page = viewer.save(Path(tmp) / "view.html", controls=False)
+        return render_png(page, png_path, window)

@@ -6,35 +6,32 @@ every column labelled. Reference numbers come from the packaged paper tables.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from . import data, plots
-from .machines.upr_pru import kinematics
-from .machines.upr_pru.design import Design
-from .machines.upr_pru.stiffness import deformation, evaluate, stiffness_index
+from .. import data
+from ..errors import InputError
+from ..explore.optimize import report_section as exploration
+from ..io import plots
+from ..io.outputs import install_folder
+from ..machines.upr_pru import kinematics, workspace
+from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.stiffness import deformation, evaluate, stiffness_index
+from ..units import TO_PAPER
+from . import checks as validate
+from .gallery_checks import gallery_section
+from .idealisation import idealisation_section
+from .section import COMPONENTS, Section
+from .views import report_section as still_section
 
-COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
-TO_PAPER = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])        # m → mm; rad stays
-
-
-@dataclass
-class Section:
-    """One part of the report: Markdown lines, summary lines for the terminal, files."""
-
-    title: str
-    lines: list[str] = field(default_factory=list)
-    summary: list[str] = field(default_factory=list)
-    files: list[Path] = field(default_factory=list)
 
 
 def helix_check(t=None):
     """Paper Eq. 5 helix on the prototype: q(t) by Eq. 4, back to the tool tip by
     Pinocchio forward kinematics. Returns (t, q (N, 4) m, error (N,) m)."""
-    from .machines.upr_pru.model import Manipulator
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     proto = Manipulator(Design.prototype())
     t = np.linspace(0.0, 20.0, 401) if t is None else np.asarray(t, float)
     tool, z, b, g = kinematics.helix_poses(proto.design, t)
@@ -185,7 +182,6 @@ def _fmt_stats(st: dict) -> str:
 
 def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section]:
     """Paper Figs. 8, 9, the singularities and Table 4 (Table 1 design)."""
-    from .machines.upr_pru import workspace
     tables = data.paper_tables()
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
@@ -291,7 +287,6 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
 def design_workspace_section(manip, out: Path) -> Section:
     """κ maps of any design: the combined load of Fig. 9 at four heights across its z_range,
     over its orientation range, with the singular lines and whole-grid statistics."""
-    from .machines.upr_pru import workspace
     d = manip.design
     w = data.paper_tables()["table4_kappa"]["wrench"]
     limit = float(np.floor(np.degrees(min(d.beta_limit, d.gamma_limit))))
@@ -342,9 +337,8 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     """
     import shutil
     import tempfile
-    from .errors import InputError
-    from .machines.upr_pru.model import Manipulator
-    from .outputs import install_folder
+
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"out = {str(out)!r}: expected a folder for the report, found a file")
@@ -357,20 +351,15 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
         manip = Manipulator(design)
         sections = [kinematics_section(manip, tmp)]
         if manip.design == Design():
-            from . import viewer
-            sections += [table3_section(manip), compliance_section(manip), viewer.report_section(manip, tmp)]
+            sections += [table3_section(manip), compliance_section(manip), still_section(manip, tmp)]
             sections += workspace_sections(manip, tmp)
-            from . import validate
-            from .explore.optimize import report_section as exploration
-            from .idealisation import idealisation_section
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
-            sections += [validate.gallery_section(), idealisation_section(tmp, manip)]
+            sections += [gallery_section(), idealisation_section(tmp, manip)]
             ex = exploration(tmp)
             pareto = [line[2:] for line in ex.lines if line.startswith("- ")]
             sections.append(Section(ex.title, list(ex.lines), [f"design exploration: {'; '.join(pareto)}"],
                                     [Path(f) for f in ex.figures]))
         else:
-            from . import validate
             sections += [design_workspace_section(manip, tmp)]
             sections += validate.sections(manip.design, fea=True, nonlinear=False)
         (tmp / "report.md").write_text(render(manip.design, sections), encoding="utf-8")

@@ -1,8 +1,8 @@
-"""The inputs and outputs of the frame-model layout (:mod:`pmstiff.fea_layout`), SI units.
+"""The inputs and outputs of the frame-model layout (:mod:`pmstiff.fea.layout`), SI units.
 
 :class:`FrameSpec` is what the FE models read from a description (a loader's members,
 sections, closures and compliances, resolved to numbers); :class:`Layout` is what
-:func:`pmstiff.fea_layout.layout` makes of it at one configuration: rigid parts (:class:`Part`),
+:func:`pmstiff.fea.layout.layout` makes of it at one configuration: rigid parts (:class:`Part`),
 joint releases (:class:`Release`) and member beams (:class:`Beam`), positions in m, base axes.
 """
 

@@ -1,0 +1,100 @@
+"""``pmstiff view``: the 2UPR–2PRU (mm, deg) or any described machine (``--machine``)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..machines import gallery
+from ..machines.upr_pru.design import Design
+from ..view import paper
+from .args import parse_wrench
+from .machine import add_machine_argument, assemble_task, load, task_named
+
+
+def register(subparsers) -> None:
+    """Add ``view`` to the ``pmstiff`` sub-commands (units: mm, deg, N, N·m)."""
+    p = subparsers.add_parser("view", help="meshcat 3-D view of a deformed pose (or the helix)")
+    p.add_argument("--design", metavar="FILE.toml", help="design file (SI units); default: paper Table 1")
+    p.add_argument("--z", type=float, help="height of o (mm)")
+    p.add_argument("--beta", type=float, help="rotation β about y (deg)")
+    p.add_argument("--gamma", type=float, help="rotation γ about u (deg)")
+    p.add_argument("--wrench", default="100,100,100,100,100,100",
+                   help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3")
+    p.add_argument("--scale", type=float, help="magnification of displacements (2000 for the 2UPR-2PRU; "
+                   "automatic for --machine)")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
+    p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
+    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
+    add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    if getattr(args, "machine", None) is not None:     # any described machine
+        return cmd_view(args)
+    if getattr(args, "task", None) is not None:
+        raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
+    design = Design.from_toml(args.design) if args.design else None
+    if args.trajectory == "helix":
+        viewer = paper.animate_helix(args.html, design)
+    elif None in (args.z, args.beta, args.gamma):
+        raise InputError("view needs --z (mm), --beta and --gamma (deg), or --trajectory helix")
+    else:
+        pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
+        scale = 2000.0 if args.scale is None else args.scale
+        viewer = paper.show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
+                      args.limb_wrenches)
+    return serve_or_report(viewer, args.html)
+
+
+def serve_or_report(viewer, html) -> int:
+    """The end of ``pmstiff view``: name the written page, or serve until Ctrl-C (exit code 0)."""
+    if html:
+        print(f"wrote {html}")
+        return 0
+    try:                                  # the print too: Ctrl-C may come the moment it is read
+        print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+        while not viewer.closed:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
+    return 0
+
+
+def load_machine(text: str, urdf: str | None = None):
+    """``--machine``: a description file (docs/format.md), or a gallery machine's name.
+
+    Raises:
+        InputError: neither a readable description nor a gallery name.
+    """
+    if not Path(text).exists() and text in gallery.names():
+        return gallery.build(text)
+    return load(text, urdf)
+
+
+def add_arguments(p) -> None:
+    """``--machine`` and ``--task`` on ``pmstiff view`` (without ``--task``: the machine's home pose)."""
+    add_machine_argument(p)
+
+
+def cmd_view(args) -> int:
+    """``pmstiff view --machine …``: serve the scene (Ctrl-C stops), or write ``--html``."""
+    from ..view import mechanism  # deferred: pinocchio (the generic viewer's deformed shape)
+    for opt in ("z", "beta", "gamma", "trajectory", "design"):
+        if getattr(args, opt, None) is not None:
+            raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
+                             "for the pose of a described machine")
+    if getattr(args, "limb_wrenches", False):
+        raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
+    mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
+    q = mech.home if args.task is None else assemble_task(mech, args.task)
+    with task_named(args.task):
+        viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
+    return serve_or_report(viewer, args.html)

@@ -1,0 +1,18 @@
+"""A report section and the deformation columns that every section of the report shares."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
+
+
+@dataclass
+class Section:
+    """One part of the report: Markdown lines, summary lines for the terminal, files."""
+
+    title: str
+    lines: list[str] = field(default_factory=list)
+    summary: list[str] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)

@@ -2,7 +2,7 @@
 
 Bottom up: the foundation (errors, units, data) → core → machines (and the top-level façade) →
 fea, io → view, explore → report → cli. An import points down this list or stays in its own
-package; there is no cycle; an import inside a function stays there only when it defers a heavy
+package (the foundation's modules may import each other); there is no cycle; an import inside a function stays there only when it defers a heavy
 dependency that the importing module does not load anyway, and a comment says which.
 """
 
@@ -16,7 +16,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "pmstiff"
 
 #: Rank of each top-level part of the package; "" is the package's own __init__ (the façade).
-RANK = {"errors": 0, "units": 0, "data": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3,
+RANK = {"errors": 0, "units": 0, "data": 0, "atomic": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3,
         "view": 4, "explore": 4, "report": 5, "cli": 6, "__main__": 7}
 #: Third-party packages slow enough to import that a module may import a pmstiff module on first use
 #: to keep them out of ``import pmstiff`` and ``pmstiff --help``.
@@ -104,7 +104,7 @@ def test_every_part_has_a_rank():
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_imports_point_down(module):
     part, rank = _rank(module)
-    wrong = sorted(t for t in GRAPH[module] if _rank(t)[0] != part and _rank(t)[1] >= rank)
+    wrong = sorted(t for t in GRAPH[module] if _rank(t)[1] > rank or (_rank(t)[0] != part and _rank(t)[1] == rank > 0))
     assert not wrong, f"{module} (rank {rank}) imports {wrong}: not below it"
 
 

@@ -54,14 +54,6 @@ def positive_float(text: str) -> float:
     return value
 
 
-def nonnegative_float(text: str) -> float:
-    """argparse type: a finite number >= 0."""
-    value = finite_float(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a number >= 0")
-    return value
-
-
 def int_in(low: int, high: int):
     """argparse type: an integer in [low, high]."""
     def parse(text: str) -> int:

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__, units
+from ..atomic import atomic_write
 from ..core.screws import check_wrench
 from ..errors import InputError, PmStiffError, PmStiffWarning
 from ..io import mapfile, outputs
@@ -74,7 +75,7 @@ def _cmd_urdf(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / urdf.URDF_NAME, out / urdf.CLOSURES_NAME]
     for path, text in zip(paths, texts):
-        outputs.atomic_write(path, text)
+        atomic_write(path, text)
     for p in paths:
         print(f"wrote {p}")
     return 0

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..errors import InputError
 from ..explore import cluster
 from ..explore.optimize import optimize
 from ..explore.sweep import sweep
 from ..io.designs import load_designs
-from ..io.mapfile import atomic_write
 from ..machines import gallery
 from .args import WRENCH_HELP, parse_wrench
 
@@ -61,7 +61,8 @@ def _cmd_sweep(args) -> int:
     heights = parse_heights(args.z, evaluator is None or evaluator.positive_heights)
     ds = sweep(designs, heights, parse_wrench(args.wrench), **grid, scheduler=args.scheduler,
                progress=not args.quiet, evaluator=evaluator)
-    atomic_write(out, ds.to_netcdf)
+    with atomic_path(out) as tmp:
+        ds.to_netcdf(tmp)
     for i in range(ds.sizes["design"]):
         d = ds.isel(design=i)
         label = f" {str(d.name.values)!r}" if "name" in d.coords else ""

@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import ConvergenceError, InputError, PmStiffError
 from . import model as model_mod
+from .description import TASK_COORDINATES
 
 MAX_ITER = 80
 SVD_RTOL = 1e-10
@@ -43,7 +44,7 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         kt = mech._task_index
         values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
         for name, target in task.items():
-            i = _COORD.index(name)
+            i = TASK_COORDINATES.index(name)
             err = values[i] - target
             if i >= 3:
                 err = (err + np.pi) % (2 * np.pi) - np.pi
@@ -54,8 +55,6 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         return np.zeros(0), np.zeros((0, mech.model.nv)), np.zeros(0, bool)
     return np.concatenate(res), np.concatenate(jac), np.concatenate(lin)
 
-
-_COORD = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: str):

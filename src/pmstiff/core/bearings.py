@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .elastic import skew
 
 ARRANGEMENTS = ("preloaded", "single")
 
@@ -127,10 +128,6 @@ def _unit(name: str, v) -> np.ndarray:
     return a / np.linalg.norm(a)
 
 
-def _skew(p: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
-
-
 def point_spring_stiffness(points, stiffness) -> np.ndarray:
     """Stiffness of a rigid body on translational point springs, at the origin (6, 6).
 
@@ -153,7 +150,7 @@ def point_spring_stiffness(points, stiffness) -> np.ndarray:
     K = np.zeros((6, 6))
     for p, k in zip(P, S):
         # u = v + ω × p = [I, −[p]×]·(v; ω): K += Aᵀ·k·A.
-        A = np.hstack([np.eye(3), -_skew(p)])
+        A = np.hstack([np.eye(3), -skew(p)])
         K += A.T @ k @ A
     return (K + K.T) / 2
 
@@ -176,7 +173,7 @@ def revolute_joint_stiffness(pair: BearingPair, axis=(0.0, 0.0, 1.0)) -> JointSt
     radial = np.eye(3) - np.outer(n, n)
     K = np.zeros((6, 6))
     K[:3, :3] = 2 * pair.k_radial * radial + pair.axial * np.outer(n, n)
-    K[:3, 3:] = -pair.k_radial * (c1 + c2) * _skew(n)
+    K[:3, 3:] = -pair.k_radial * (c1 + c2) * skew(n)
     K[3:, :3] = K[:3, 3:].T
     K[3:, 3:] = pair.k_radial * (c1**2 + c2**2) * radial
     return JointStiffness(K=K, free=np.concatenate([np.zeros(3), n])[:, None])

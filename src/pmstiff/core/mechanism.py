@@ -21,7 +21,7 @@ from ..errors import InputError
 from . import assembly, frames, kinematics
 from . import description as desc_mod
 from . import model as model_mod
-from .description import Closure, Description, Member
+from .description import TASK_COORDINATES, Closure, Description, Member
 from .kinematics import Mobility
 from .limbs import limb_wrenches
 from .stiffness import StiffnessModel
@@ -238,7 +238,7 @@ class Mechanism:
                              "[...]}} to use task coordinates")
         M = self.placement(self.task.frame, q)
         values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
-        return {c: float(values[assembly._COORD.index(c)]) for c in self.task.coordinates}
+        return {c: float(values[TASK_COORDINATES.index(c)]) for c in self.task.coordinates}
 
     def actuator_values(self, q) -> np.ndarray:
         """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order."""

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..data import paper_tables
 from ..errors import InputError
-from ..io.mapfile import atomic_write
 from ..io.plots import _pyplot
 from ..machines.upr_pru.design import Design
 from .cluster import check_scheduler, client
@@ -133,14 +133,18 @@ class OptimizationResult:
         starred) and ``pareto.csv`` (mm, J⁻¹, kg) in ``out_dir``; returns the paths."""
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        png = atomic_write(out_dir / "pareto.png", lambda p: _plot(self, p))
+        png, table = out_dir / "pareto.png", out_dir / "pareto.csv"
+        with atomic_path(png) as tmp:
+            _plot(self, tmp)
 
         def csv(p: Path) -> None:
             rows = np.column_stack([1e3 * self.X, self.F])
             header = ",".join([f"{n}_mm" for n in VARIABLES] + ["worst_kappa_per_J", "reachable_fraction",
                                                               "limb_mass_kg"])
             np.savetxt(p, rows, delimiter=",", header=header, comments="", fmt="%.10g")
-        return [png, atomic_write(out_dir / "pareto.csv", csv)]
+        with atomic_path(table) as tmp:
+            csv(tmp)
+        return [png, table]
 
 
 def _dominates(a, b) -> bool:

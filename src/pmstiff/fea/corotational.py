@@ -35,6 +35,7 @@ from .tools import check_options, new_model, opensees, perpendicular, relative_e
 
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
 SOFT = 1e-5          #: free joint motions over the same (1e6 and 1e-6 stall Newton)
+# The paper machine's own model (pmstiff.fea.paper_nonlinear) keeps 1e6/1e-6: it converges there.
 JOINT_LENGTH = 1e-3  #: ε of the pin beams, as a fraction of the longest member
 
 

@@ -34,6 +34,8 @@ from .tools import check_options, new_model, opensees, perpendicular, relative_e
 
 STIFF = 1e6          #: joint and rigid-body stiffness over the link stiffness
 SOFT = 1e-6          #: free joint rotation stiffness over the link bending stiffness E·I/l
+# Not the generic model's 1e5/1e-5 (pmstiff.fea.corotational, where 1e6 stalls Newton): here 1e6 converges
+# and holds the linear limit to 2.5e-5 of the closed form, 1e5 only to 2.5e-4 (tests/test_fea.py).
 JOINT_LENGTH = 1e-3  #: ε of the joint beams, as a fraction of the PRU link length l
 
 

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..errors import InputError
 from . import plots
 from .outputs import FIGURE_EXTENSIONS as FIGURE_SUFFIXES
 from .outputs import MAP_DATA_EXTENSIONS as DATA_SUFFIXES
-from .outputs import atomic_path
 
 
 def check_suffix(path: str | Path) -> str:
@@ -69,18 +69,6 @@ def _write_csv(grid, f) -> None:
     np.savetxt(f, cols, delimiter=",", fmt=["%.10g", "%.10g", "%.17g", "%d", "%d", "%.6g"])
 
 
-def atomic_write(path: str | Path, write) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path`` and rename it onto ``path``
-    (:func:`pmstiff.io.outputs.atomic_path`): the file is complete or absent.
-
-    Raises:
-        InputError: the file cannot be created there.
-    """
-    with atomic_path(path) as tmp:
-        write(tmp)
-    return Path(path)
-
-
 def write_map(grid, path: str | Path, title: str | None = None) -> Path:
     """Write the map to ``path``, figure or data by its suffix; returns the path.
 
@@ -102,4 +90,6 @@ def write_map(grid, path: str | Path, title: str | None = None) -> Path:
                          z_mm=1e3 * grid.z, wrench_N_Nm=grid.wrench)
         else:
             grid_dataset(grid).to_netcdf(tmp)
-    return atomic_write(path, write)
+    with atomic_path(path) as tmp:
+        write(tmp)
+    return Path(path)

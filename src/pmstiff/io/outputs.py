@@ -2,14 +2,13 @@
 
 Every command that writes (``report --out``, ``urdf --out``, ``map --out``,
 ``view --html``) checks its path first, so a bad path costs one error line and no
-computation, and writes through :func:`atomic_path` / :func:`atomic_write` (a
+computation, and writes through :func:`pmstiff.atomic.atomic_path` / :func:`~pmstiff.atomic.atomic_write` (a
 temporary file in the same folder, then ``os.replace``), so a file is complete or
 absent, never half-written. The accepted extensions of each output live here.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import tempfile
 from pathlib import Path
@@ -114,48 +113,6 @@ def check_folder(path, option: str = "--out") -> Path:
         raise InputError(f"{option} {_quote(p)} is a file: expected a folder")
     _check_writable_folder(p if p.is_dir() else _existing_ancestor(p), option, p)
     return p
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-@contextlib.contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside ``path`` (same suffix) and move it onto ``path`` on
-    success; on any failure the temporary file is removed and ``path`` is untouched.
-
-    Raises:
-        InputError: the file cannot be created or moved (an OSError, reworded).
-    """
-    path = Path(path)
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    except OSError as exc:
-        raise InputError(f"cannot write {_quote(path)}: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())             # mkstemp makes 0600; a plain file is 0666 & ~umask
-        os.replace(tmp, path)
-    except BaseException as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        if isinstance(exc, OSError):
-            raise InputError(f"cannot write {_quote(path)}: {exc.strerror or exc}") from None
-        raise
-
-
-def atomic_write(path, data: str | bytes) -> Path:
-    """Write ``data`` (text as UTF-8 with ``\\n`` line ends, or bytes) to ``path`` atomically."""
-    with atomic_path(path) as tmp:
-        if isinstance(data, str):
-            tmp.write_text(data, encoding="utf-8", newline="\n")
-        else:
-            tmp.write_bytes(data)
-    return Path(path)
 
 
 #: The files of a folder written by :func:`install_folder`, one name a line.

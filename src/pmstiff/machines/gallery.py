@@ -16,13 +16,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import os
-import tempfile
 from pathlib import Path
 from types import ModuleType
 
 import yaml
 
+from ..atomic import atomic_write
 from ..errors import InputError
 
 _MODULES = {"2upr-2pru": "paper_2upr_2pru", "6-ups": "gough_stewart", "3-rps": "rps", "3-prs": "prs",
@@ -125,17 +124,10 @@ def write(name: str, out_dir: str | Path, **values) -> tuple[Path, Path]:
     yaml_path = out / ("2upr2pru.closures.yaml" if name == "2upr-2pru" else f"{name}.yaml")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        for path, text in ((urdf_path, urdf_text), (yaml_path, yaml_text)):
-            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{path.name}.", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(text)
-                os.replace(tmp, path)
-            finally:
-                if os.path.exists(tmp):
-                    os.unlink(tmp)
     except OSError as exc:
         raise InputError(f"gallery write {name!r}: cannot write into {str(out)!r} ({exc.strerror or exc})") from None
+    for path, text in ((urdf_path, urdf_text), (yaml_path, yaml_text)):
+        atomic_write(path, text)
     return urdf_path, yaml_path
 
 

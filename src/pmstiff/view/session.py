@@ -7,6 +7,7 @@ import io
 import warnings
 from pathlib import Path
 
+from ..atomic import atomic_write
 from ..errors import InputError
 from .scene import _legend
 from .server import Server
@@ -50,18 +51,7 @@ class Viewer:
         page = page.replace("</body>", '<div style="position:absolute;left:0;top:0;padding:6px 10px;'
                             'font:12px sans-serif;color:#111;background:rgba(255,255,255,.75)">'
                             f"{text}</div><style>{'' if controls else '.dg{display:none}'}</style></body>", 1)
-        import os
-        import tempfile
-        tmp = None
-        try:                                            # complete or absent: write beside, rename
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(page)
-            os.replace(tmp, path)
-        except OSError as exc:
-            if tmp is not None and os.path.exists(tmp):
-                os.unlink(tmp)
-            raise InputError(f"html = {str(path)!r}: cannot write the page ({exc})") from None
+        atomic_write(path, page)
         self.html = path
         return path
 

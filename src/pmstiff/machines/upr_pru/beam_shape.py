@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...core.elastic import skew
 from ...errors import InputError, PmStiffError
 from .design import Design
 from .kinematics import JOINTS, LIMBS
@@ -145,26 +146,6 @@ def wrench_at(wrench, origin, point) -> tuple[np.ndarray, np.ndarray]:
     return f, w[..., 3:] + np.cross(np.asarray(origin, float) - np.asarray(point, float), f)
 
 
-def limb_centre_lines(design: Design, A, B, o, W_L, C_L, D_M, scale: float = 1.0,
-                      n: int = 30) -> tuple[np.ndarray, BeamDeflection]:
-    """Deflected centre lines B→A of the four limbs under their own wrench.
-
-    Args:
-        A, B: ``(4, 3)`` link ends (m); o: ``(3,)`` platform centre (m).
-        W_L, C_L, D_M: as :func:`limb_wrenches`. scale: magnification (1).
-
-    Returns:
-        (lines, deflection): ``(4, n, 3)`` points B + x·s + scale·u(x) (m) and the field.
-
-    Raises:
-        InputError: as :func:`cantilever` and :func:`limb_wrenches`.
-    """
-    w = limb_wrenches(W_L, C_L, D_M)
-    f, m = wrench_at(w, o, A)
-    field = cantilever(design, B, A, f, m, n)
-    return field.deflected(scale), field
-
-
 _RESIDUAL_TOL = 1e-9     # relative residual of D_M − t_k = J_k·dq_k accepted (round-off level)
 
 
@@ -276,8 +257,8 @@ def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, sc
             lines[k] = X + clamp[:3] + np.cross(clamp[3:], X - o) + scale * field.u[k]
         sD = scale * D
         P = np.eye(4)                                               # X ↦ X + sδ + sδθ × (X − o)
-        P[:3, :3] += _skew3(sD[3:])
-        P[:3, 3] = sD[:3] - _skew3(sD[3:]) @ o
+        P[:3, :3] += skew(sD[3:])
+        P[:3, 3] = sD[:3] - skew(sD[3:]) @ o
         deflection = np.linalg.norm(sD[:3] + np.cross(sD[3:], A - o), axis=-1)
         drawn = (lines, P, deflection, scale * twist)
     if not all(np.isfinite(v).all() for v in drawn):
@@ -286,8 +267,3 @@ def deformed_shape(manip, z: float, beta: float, gamma: float, D_M, W_L, C_L, sc
     return DeformedShape(scale=scale, dq=dq, residual=residual, beam_twist=t, body_twist=twist,
                          platform=P, B=lines[:, 0].copy(), A=lines[:, -1].copy(), centre_lines=lines,
                          deflection=deflection, origin=o)
-
-
-def _skew3(v) -> np.ndarray:
-    """[v]× with [v]×·x = v × x, ``(3, 3)``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])

@@ -12,16 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.elastic import skew
 from .design import Design, as_design
 from .kinematics import Assembly
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
 
 
 def beam_compliance(design: Design, A, B, origin) -> np.ndarray:
@@ -65,7 +58,7 @@ def beam_compliance(design: Design, A, B, origin) -> np.ndarray:
     C = np.empty(shape[:-1] + (6, 6))
     C[..., :3, :3] = (Lc * (fs * (eye - ss) + fa * ss) + mb * (int_r2 * eye - int_rr)
                       + (mt - mb) * Lc * outer(c, c))
-    C[..., 3:, :3] = Dm @ _skew(Lc[..., 0] * r0 + Lc[..., 0] ** 2 / 2 * s)
+    C[..., 3:, :3] = Dm @ skew(Lc[..., 0] * r0 + Lc[..., 0] ** 2 / 2 * s)
     C[..., :3, 3:] = np.swapaxes(C[..., 3:, :3], -1, -2)
     C[..., 3:, 3:] = Lc * Dm
     return C

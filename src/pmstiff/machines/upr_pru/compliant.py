@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...core.elastic import skew
 from ...core.screws import check_wrench
 from .compliance import beam_compliance
 from .design import Design
@@ -39,14 +40,6 @@ def _rot(axis: str, angle) -> np.ndarray:
     return R
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
 def _compliance(value) -> np.ndarray:
     """K⁻¹ of a format.md 3.4 value: 6 numbers (``inf`` = rigid, compliance 0) or a 6×6."""
     K = np.asarray(value, float)
@@ -61,7 +54,7 @@ def _wrench_map(R: np.ndarray, point: np.ndarray, o: np.ndarray) -> np.ndarray:
     X = np.zeros(R.shape[:-2] + (6, 6))
     X[..., :3, :3] = Rt
     X[..., 3:, 3:] = Rt
-    X[..., 3:, :3] = Rt @ _skew(o - point)                 # m_p = m_o + (o − p) × f
+    X[..., 3:, :3] = Rt @ skew(o - point)                 # m_p = m_o + (o − p) × f
     return X
 
 

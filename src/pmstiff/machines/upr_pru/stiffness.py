@@ -263,18 +263,6 @@ def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
     return design, z, beta, gamma, shape
 
 
-def wrench_matrices(manip, z, beta, gamma, method: str = "analytic") -> np.ndarray:
-    """Limb wrench matrices W_L at o, base axes, ``(..., 4, 6, 3)``.
-
-    "analytic" gives the paper's unit screws (actuation force, constraint force,
-    constraint couple); "pinocchio" an orthonormal basis of the same spaces.
-
-    Raises:
-        UnreachablePoseError, SingularPoseError, InputError: see :func:`evaluate`.
-    """
-    return evaluate(manip, z, beta, gamma, method).W_L
-
-
 def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str = "raise") -> np.ndarray:
     """Overall stiffness K_M (paper Eq. 21), ``(..., 6, 6)``, SI.
 

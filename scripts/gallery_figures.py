@@ -41,7 +41,7 @@ def picture(name: str, png: Path) -> Path:
     from pinocchio.visualize import MeshcatVisualizer
 
     from pmstiff.view.paper import Server
-    from pmstiff.view.scene import _camera, _visual_points
+    from pmstiff.view.scene import set_camera, visual_points
     from pmstiff.view.stills import render_png
 
     urdf_text, _ = gallery.files(name)
@@ -58,7 +58,7 @@ def picture(name: str, png: Path) -> Path:
         vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
         vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
         vis["/Grid"].set_property("visible", False)
-        _camera(vis, _visual_points(viz), direction=VIEW.get(name, (1.0, -1.25, 0.55)))
+        set_camera(vis, visual_points(viz), direction=VIEW.get(name, (1.0, -1.25, 0.55)))
         page = vis.static_html().replace("</body>", "<style>.dg{display:none}</style></body>", 1)
         with tempfile.TemporaryDirectory(prefix="pmstiff-gallery-") as tmp:
             html = Path(tmp) / f"{name}.html"

@@ -59,7 +59,7 @@ def test_corotational_linear_limit_and_sweep():
     from pmstiff.fea import relative_errors
     from pmstiff.fea.corotational import deformation_path
     from pmstiff.fea.linear import spec_of
-    from pmstiff.report.gallery_checks import nonlinear_study, variant
+    from pmstiff.report.gallery_checks import variant
     mech = variant("3-rps")
     q = mech.home
     w = np.array([300.0, -100.0, 800.0, 40.0, 60.0, -20.0])

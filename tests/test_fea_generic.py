@@ -65,8 +65,8 @@ def cantilever_spec(segments, section_y=None, actuator=None, bearing=None, kind=
     c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
     text = urdf(link("root", (0, 0, 0)) + joint("act", kind, "base", "arm", axis=(0, 0, 1),
                                                 rpy=(0.3, 0.2, 0.1)) + link("arm")
-                + f'<link name="tip"/><joint name="tip_j" type="fixed"><parent link="arm"/>'
-                f'<child link="tip"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>')
+                + '<link name="tip"/><joint name="tip_j" type="fixed"><parent link="arm"/>'
+                '<child link="tip"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>')
     m = model(text)
     import pinocchio as pin
     # place 'tip' at (L c, L s, 0) in base axes whatever the actuator frame
@@ -269,7 +269,6 @@ def test_penalty_error_is_first_order():
     """The joints' stiff springs: error ≈ c/penalty against the paper's closed forms."""
     ops()
     from pmstiff import Design
-    from pmstiff.fea import relative_errors
     from pmstiff.fea.linear import penalty_study
     from pmstiff.machines.upr_pru.stiffness import deformation as analytic
     d = Design()

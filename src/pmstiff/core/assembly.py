@@ -28,10 +28,10 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
 
     ``task`` ``{coordinate: target}`` appends the task coordinates' errors.
     """
-    fb = mech._frame_batch(q[None], mech._kin_frames, jacobians=True)
+    fb = mech.frame_batch(q[None], mech.kin_frames, jacobians=True)
     p, R, J = fb.p[0], fb.R[0], fb.J[0]
     res, jac, lin = [], [], []
-    for k1, k2, kind in mech._closure_index:
+    for k1, k2, kind in mech.closure_index:
         if kind == "6d":
             Rrel = R[k1].T @ R[k2]
             res.append(pin.log3(Rrel))
@@ -41,7 +41,7 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         jac.append(J[k2, :3] - J[k1, :3])
         lin.append(np.ones(3, bool))
     if task:
-        kt = mech._task_index
+        kt = mech.task_index
         values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
         for name, target in task.items():
             i = TASK_COORDINATES.index(name)
@@ -92,7 +92,7 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
     model = mech.model
     tol = 1e-12 * max(1.0, mech.length_scale)
     L = mech.length_scale
-    scale = mech._v_scale[free_v]
+    scale = mech.v_scale[free_v]
     q = q0.copy()
     err, jac, lin = closure_error(mech, q, task)
     if err.size == 0:
@@ -132,7 +132,7 @@ def assemble(mech, actuators, task, q0) -> np.ndarray:
     """Implementation of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
     if (actuators is None) == (task is None):
         raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
-    q = mech.home.copy() if q0 is None else mech._check_q(q0).copy()
+    q = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
     free = np.ones(mech.model.nv, bool)
     if actuators is not None:
         try:

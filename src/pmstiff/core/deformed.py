@@ -126,7 +126,7 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         SingularPoseError, InputError: from :meth:`pmstiff.Mechanism.solve`.
     """
     scale = check_scale(scale)
-    q = mech._check_q(q)
+    q = mech.check_q(q)
     sol = mech.solve(q, wrench) if solution is None else solution
     model, data = mech.model, mech.model.createData()
     pin.computeJointJacobians(model, data, q)

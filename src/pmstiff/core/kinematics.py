@@ -37,11 +37,11 @@ def mobility(mech, q=None) -> Mobility:
     """
     if mech.platform_frame is None:
         raise InputError(f"{mech.description.source}: no key platform; expected the platform frame")
-    q = mech.home if q is None else mech._check_q(q)
+    q = mech.home if q is None else mech.check_q(q)
     err, Jc, lin = assembly.closure_error(mech, q)
-    fb = mech._frame_batch(q[None], (mech.frame_id(mech.platform_frame),))
+    fb = mech.frame_batch(q[None], (mech.frame_id(mech.platform_frame),))
     Je = fb.J[0, 0]
-    L, cols = mech.length_scale, mech._v_scale
+    L, cols = mech.length_scale, mech.v_scale
     rows_c = np.where(lin, 1 / L, 1.0)
     rows_e = np.array([1 / L] * 3 + [1.0] * 3)
     out = []
@@ -65,7 +65,7 @@ def closed_loop_jacobian(mech, q, frame: str | None = None) -> np.ndarray:
     Raises:
         InputError: unknown frame, no platform, malformed ``q``.
     """
-    q = mech._check_q(q)
+    q = mech.check_q(q)
     frame = frame or mech.platform_frame
     if frame is None:
         raise InputError(f"{mech.description.source}: no key platform and no frame given")
@@ -76,7 +76,7 @@ def closed_loop_jacobian(mech, q, frame: str | None = None) -> np.ndarray:
     dq[act, np.arange(len(act))] = 1.0
     if Jc.shape[0]:
         dq[free] = -np.linalg.pinv(Jc[:, free], rcond=1e-10) @ Jc[:, act]
-    return mech._frame_batch(q[None], (mech.frame_id(frame),)).J[0, 0] @ dq
+    return mech.frame_batch(q[None], (mech.frame_id(frame),)).J[0, 0] @ dq
 
 
 def check_topology(mech) -> None:

@@ -123,12 +123,12 @@ class LimbLayout:
         self.joint_ids = tuple(sorted({jid for lb in self.limbs for _, jid, _ in lb.comp_joints}))
         self.round = all(sec.round for m in mech.members for _, sec in m.segments)
         self.length = mech.length_scale
-        self.v_scale = mech._v_scale
+        self.v_scale = mech.v_scale
 
     def parts(self, qs: np.ndarray):
         """Per limb ``(T (N, 6, k) passive twists at o, C (N, 6, 6) compliance at o)``."""
         mech = self.mech
-        fb = mech._frame_batch(qs, self.frames, True, self.joint_ids, frame_jacobians=False,
+        fb = mech.frame_batch(qs, self.frames, True, self.joint_ids, frame_jacobians=False,
                                rotations=not self.round)
         o = fb.p[:, self.k_platform]
         N = len(o)
@@ -184,7 +184,7 @@ class LimbLayout:
         return K, ok
 
 
-def _layout(mech) -> LimbLayout:
+def limb_layout(mech) -> LimbLayout:
     cached = mech.__dict__.get("_limb_layout")
     if cached is None:
         cached = mech.__dict__["_limb_layout"] = LimbLayout(mech)
@@ -197,7 +197,7 @@ def limb_wrenches(mech, q: np.ndarray) -> list[LimbWrenches]:
     Raises:
         InputError: the limbs are not serial chains with their own members.
     """
-    lay = _layout(mech)
+    lay = limb_layout(mech)
     out = []
     for lb, (T, C) in zip(lay.limbs, lay.parts(q[None])):
         W = reciprocal_wrenches(T[0])

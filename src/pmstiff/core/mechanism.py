@@ -147,7 +147,8 @@ class Mechanism:
         return model_mod.length_scale(self.model)
 
     @functools.cached_property
-    def _v_scale(self) -> np.ndarray:
+    def v_scale(self) -> np.ndarray:
+        """``(nv,)`` scale of each velocity coordinate (:func:`pmstiff.core.model.velocity_scale`)."""
         return model_mod.velocity_scale(self.model, self.length_scale)
 
     def frame_id(self, name: str) -> int:
@@ -168,7 +169,8 @@ class Mechanism:
 
     # -- checks ------------------------------------------------------------------------------------
     # -- placements and coordinates -----------------------------------------------------------------
-    def _check_q(self, q, batch: bool = False) -> np.ndarray:
+    def check_q(self, q, batch: bool = False) -> np.ndarray:
+        """``q`` as a float array ``(nq,)`` (or ``(N, nq)`` if ``batch``). Raises: InputError."""
         try:
             qa = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
@@ -181,7 +183,8 @@ class Mechanism:
         return qa
 
     @functools.cached_property
-    def _kin_frames(self) -> tuple[int, ...]:
+    def kin_frames(self) -> tuple[int, ...]:
+        """Frame ids the kinematics evaluates: both frames of each closure, the task and platform frames."""
         ids = []
         for c in self.closures:
             ids += [self.frame_id(c.frame1), self.frame_id(c.frame2)]
@@ -192,19 +195,22 @@ class Mechanism:
         return tuple(dict.fromkeys(ids))
 
     @functools.cached_property
-    def _closure_index(self) -> tuple[tuple[int, int, str], ...]:
-        k = {fid: i for i, fid in enumerate(self._kin_frames)}
+    def closure_index(self) -> tuple[tuple[int, int, str], ...]:
+        """Per closure: the positions of its two frames in :attr:`kin_frames`, and its kind."""
+        k = {fid: i for i, fid in enumerate(self.kin_frames)}
         return tuple((k[self.frame_id(c.frame1)], k[self.frame_id(c.frame2)], c.kind) for c in self.closures)
 
     @functools.cached_property
-    def _task_index(self) -> int:
-        return self._kin_frames.index(self.frame_id(self.task.frame))
+    def task_index(self) -> int:
+        """Position of the task frame in :attr:`kin_frames`."""
+        return self.kin_frames.index(self.frame_id(self.task.frame))
 
     @functools.lru_cache(maxsize=8)
     def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
         return frames.support_mask(self.model, frame_ids)
 
-    def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
+    def frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
+        """Placements (and Jacobians) of ``frame_ids`` at every configuration of ``qs`` (:func:`frames.evaluate`)."""
         return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
                                joint_ids, jacobians, **flags)
 
@@ -214,7 +220,7 @@ class Mechanism:
         Raises:
             InputError: unknown frame or malformed ``q``.
         """
-        fid, q = self.frame_id(frame), self._check_q(q)
+        fid, q = self.frame_id(frame), self.check_q(q)
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, fid).copy()
 
@@ -224,7 +230,7 @@ class Mechanism:
         Raises:
             InputError: malformed ``q``.
         """
-        err = assembly.closure_error(self, self._check_q(q))[0]
+        err = assembly.closure_error(self, self.check_q(q))[0]
         return float(np.abs(err).max()) if err.size else 0.0
 
     def task_values(self, q) -> dict[str, float]:
@@ -242,7 +248,7 @@ class Mechanism:
 
     def actuator_values(self, q) -> np.ndarray:
         """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order."""
-        q = self._check_q(q)
+        q = self.check_q(q)
         return np.array([model_mod.joint_value(self.model, a, q) for a in self.actuators])
 
     # -- assembly ----------------------------------------------------------------------------------
@@ -376,7 +382,7 @@ class Mechanism:
         Raises:
             InputError: a limb is not a serial chain with its own members.
         """
-        return limb_wrenches(self, self._check_q(q))
+        return limb_wrenches(self, self.check_q(q))
 
 
 def _read(path: Path, what: str) -> str:

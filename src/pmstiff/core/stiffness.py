@@ -21,7 +21,7 @@ from .batchla import spd_solve
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
 from .energy import reduce
-from .limbs import LimbLayout, _layout
+from .limbs import LimbLayout, limb_layout
 from .screws import check_wrench
 
 
@@ -64,7 +64,7 @@ class StiffnessModel:
                              "(K_M is given at its origin)")
         L = self.length = mech.length_scale
         self.platform = mech.frame_id(mech.platform_frame)
-        frames = list(mech._kin_frames)
+        frames = list(mech.kin_frames)
         for m in mech.members:
             for name in (m.from_frame, m.to_frame):
                 frames.append(mech.frame_id(name))
@@ -78,7 +78,7 @@ class StiffnessModel:
         act_v = dict(zip(mech.actuators, mech.actuator_v))
         self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v)
         self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
-        e_scale = [mech._v_scale[[c for _, c, _ in self.act_k]]]
+        e_scale = [mech.v_scale[[c for _, c, _ in self.act_k]]]
         n = len(self.act_k)
         tol = 1e-9 * L
         self.member_blocks = []          # (member, k_from, k_to, first elastic column, carried (F,) mask)
@@ -101,7 +101,7 @@ class StiffnessModel:
             n += len(axes)
             e_scale.append(np.where(axes < 3, L, 1.0))
         self.n_e = n
-        self.p_scale = mech._v_scale[self.p_cols]
+        self.p_scale = mech.v_scale[self.p_cols]
         self.e_scale = np.concatenate(e_scale)
         # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
         self.row_scale = np.array([r for _, _, kind in self.closure_rows
@@ -112,7 +112,7 @@ class StiffnessModel:
     def _matrices(self, qs: np.ndarray):
         """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
         mech = self.mech
-        fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids))
+        fb = mech.frame_batch(qs, self.frames, True, tuple(self.joint_ids))
         N, F = fb.p.shape[:2]
         Je = np.zeros((N, F, 6, self.n_e))
         C = np.zeros((N, self.n_e, self.n_e))
@@ -148,7 +148,7 @@ class StiffnessModel:
 
     # -- public computations --------------------------------------------------------------------------
     def _batch(self, q):
-        q = np.asarray(self.mech._check_q(q, batch=True), float)
+        q = np.asarray(self.mech.check_q(q, batch=True), float)
         return q.reshape(-1, self.mech.model.nq), q.ndim == 1
 
     def _reduce(self, qs, on_invalid: str = "raise"):
@@ -181,7 +181,7 @@ class StiffnessModel:
     def limbs(self):
         """The serial-limb layout (fast screw view), or ``None`` when the limbs are not serial."""
         try:
-            return _layout(self.mech)
+            return limb_layout(self.mech)
         except InputError:
             return None
 
@@ -268,7 +268,7 @@ class StiffnessModel:
             mw[m.name] = np.linalg.solve(comp[m.name], mt[m.name][..., None])[..., 0]
         jt, jw = {}, {}
         if self.joint_blocks:
-            fb = self.mech._frame_batch(qs, (), False, tuple(self.joint_ids))
+            fb = self.mech.frame_batch(qs, (), False, tuple(self.joint_ids))
         for name, kj, axes, K_j, c0, _ in self.joint_blocks:
             k = len(axes)
             local, load = np.zeros((len(qs), 6)), np.zeros((len(qs), 6))

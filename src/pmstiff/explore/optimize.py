@@ -26,7 +26,7 @@ import numpy as np
 from ..atomic import atomic_path
 from ..data import paper_tables
 from ..errors import InputError
-from ..io.plots import _pyplot
+from ..io.plots import agg_pyplot
 from ..machines.upr_pru.design import Design
 from .cluster import check_scheduler, client
 from .sweep import sweep
@@ -154,7 +154,7 @@ def _dominates(a, b) -> bool:
 
 
 def _plot(res: OptimizationResult, path: Path) -> None:
-    plt = _pyplot()
+    plt = agg_pyplot()
     fig, ax = plt.subplots(figsize=(6.0, 4.4))
     sc = ax.scatter(res.F[:, 2], res.F[:, 0], c=100 * res.F[:, 1], cmap="viridis", s=28,
                     vmin=0, vmax=100, label="Pareto designs (NSGA-II)")

@@ -29,8 +29,8 @@ import numpy as np
 from ..core.screws import check_wrench
 from ..errors import ConvergenceError, InputError
 from .layout import FrameSpec, Layout, layout
-from .linear import _Model, deformation_spec, spec_of
-from .paper_nonlinear import _check_factors, body_rotation, setup_static, step_to, threshold
+from .linear import FrameModel, deformation_spec, spec_of
+from .paper_nonlinear import body_rotation, check_factors, setup_static, step_to, threshold
 from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
@@ -125,7 +125,7 @@ class CorotationalFrame:
     def _springs(self):
         """The linear model's spring maker, sharing this model's element tags."""
         if not hasattr(self, "_spring_model"):
-            self._spring_model = _Model(self.ops, self.lay, self.stiff, self.soft)
+            self._spring_model = FrameModel(self.ops, self.lay, self.stiff, self.soft)
             self._spring_model.nodes = self.nodes
         self._spring_model.ele = self.ele
         return self._spring_model
@@ -210,7 +210,7 @@ def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int =
     w = check_wrench(wrench)
     if w.shape != (6,):
         raise InputError(f"wrench of shape {w.shape}: expected one (6,) load")
-    factors = _check_factors(factors)
+    factors = check_factors(factors)
     lay = layout(spec, q)
     ops = opensees()
     try:
@@ -254,7 +254,7 @@ def load_sweep(mechanism, q, wrench, factors=None, elements: int = 4, reference=
         see :func:`deformation_path`.
     """
     spec = mechanism if isinstance(mechanism, FrameSpec) else spec_of(mechanism)
-    factors = np.logspace(-3, 0, 13) if factors is None else _check_factors(factors)
+    factors = np.logspace(-3, 0, 13) if factors is None else check_factors(factors)
     lin1 = deformation_spec(spec, q, wrench) if reference is None else np.asarray(reference, float)
     path = deformation_path(spec, q, wrench, factors, elements, **options)
     lam = path["factors"]

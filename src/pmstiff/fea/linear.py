@@ -53,7 +53,7 @@ def check_options(elements, penalty, soft) -> tuple[int, float, float]:
     return elements, penalty, float(soft)
 
 
-class _Model:
+class FrameModel:
     """Tag bookkeeping of one linear OpenSees model."""
 
     def __init__(self, ops, lay: Layout, penalty: float, soft: float):
@@ -174,7 +174,7 @@ class _Model:
 def build(ops, lay: Layout, elements: int, penalty: float, soft: float) -> int:
     """The linear model of ``lay`` in a fresh OpenSees domain; returns the platform node."""
     new_model(ops)
-    m = _Model(ops, lay, penalty, soft)
+    m = FrameModel(ops, lay, penalty, soft)
     m.elements = elements
     m.parts()
     for r in lay.releases:

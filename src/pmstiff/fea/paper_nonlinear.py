@@ -217,7 +217,7 @@ def build_manipulator(ops, design: Design, z: float, beta: float, gamma: float,
     return f, o, platform
 
 
-def _check_factors(factors) -> np.ndarray:
+def check_factors(factors) -> np.ndarray:
     f = np.asarray(factors, float).ravel()
     if f.size == 0 or not np.isfinite(f).all() or (f <= 0).any() or (np.diff(f) <= 0).any():
         raise InputError(f"load factors {factors!r}: expected positive, strictly increasing numbers")
@@ -252,7 +252,7 @@ def deformation_path(design: Design, z: float, beta: float, gamma: float, wrench
     w = check_wrench(wrench)
     if w.shape != (6,):
         raise InputError(f"wrench of shape {w.shape}: expected one (6,) load")
-    factors = _check_factors(factors)
+    factors = check_factors(factors)
     ops = opensees()
     f, o, platform = build_manipulator(ops, design, float(z), float(beta), float(gamma),
                                        elements, **frame_options)
@@ -320,7 +320,7 @@ def load_sweep(design: Design, z: float, beta: float, gamma: float, wrench,
     Raises:
         ImportError, UnreachablePoseError, InputError: see :func:`deformation_path`.
     """
-    factors = np.logspace(-3, 0, 13) if factors is None else _check_factors(factors)
+    factors = np.logspace(-3, 0, 13) if factors is None else check_factors(factors)
     path = deformation_path(design, z, beta, gamma, wrench, factors, elements, **options)
     lam = path["factors"]
     lin = lam[:, None] * analytic(design, z, beta, gamma, wrench)[None, :]
@@ -354,7 +354,7 @@ def cantilever(E: float, G: float, area: float, inertia: float, polar: float, k_
     ops.load(tip, *np.asarray(load, float))
     setup_static(ops, iterations=30)
     out = []
-    reached = step_to(ops, _check_factors(factors), max_step,
+    reached = step_to(ops, check_factors(factors), max_step,
                       lambda lam: out.append(np.concatenate([f.position(tip),
                                                              ops.nodeDisp(tip)[3:]])))
     ops.wipe()

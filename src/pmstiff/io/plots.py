@@ -10,7 +10,7 @@ from ..atomic import atomic_path
 from ..errors import InputError
 
 
-def _pyplot():
+def agg_pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -22,7 +22,7 @@ def helix_actuators(t, q, path: str | Path, error_mm=None) -> Path:
 
     With ``error_mm`` (the FK tool-tip error per sample) a second panel shows it (Fig. 2c).
     """
-    plt = _pyplot()
+    plt = agg_pyplot()
     rows = 2 if error_mm is not None else 1
     fig, axes = plt.subplots(rows, 1, figsize=(7, 3.2 * rows), squeeze=False)
     ax = axes[0, 0]
@@ -88,7 +88,7 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     Returns:
         ``path`` as a Path.
     """
-    plt = _pyplot()
+    plt = agg_pyplot()
     import matplotlib.patches as mpatches
     from matplotlib.colors import LogNorm
     from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator
@@ -192,7 +192,7 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
                                "kappa_per_J": kappa, "wrench_N_Nm": np.asarray(wrench)})
         else:
             import matplotlib
-            plt = _pyplot()
+            plt = agg_pyplot()
             fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=110)
             finite = kappa[np.isfinite(kappa)]
             lo, hi = float(finite.min()), float(finite.max())

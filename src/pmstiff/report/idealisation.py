@@ -25,7 +25,7 @@ import yaml
 
 from .. import data
 from ..core.conditioning import is_singular
-from ..io.plots import _pyplot
+from ..io.plots import agg_pyplot
 from ..machines.upr_pru import compliant
 from ..machines.upr_pru.kinematics import assemble
 from ..machines.upr_pru.realistic import (
@@ -216,7 +216,7 @@ def kappa_maps(manip, c: Compliances = Compliances(), step_deg: float = 1.0,
 
 def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
     """κ(realistic)/κ(paper) over β, γ for one Fig. 8 load: three panels (actuators, joints, both)."""
-    plt = _pyplot()
+    plt = agg_pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
     step = maps.beta_deg[1] - maps.beta_deg[0]
     extent = (maps.beta_deg[0] - step / 2, maps.beta_deg[-1] + step / 2,

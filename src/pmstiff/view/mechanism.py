@@ -23,7 +23,7 @@ import numpy as np
 from ..core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
 from ..core.screws import check_wrench
 from ..errors import InputError
-from .scene import _arrow, _background, _camera, _legend, _translation, _tube
+from .scene import draw_arrow, draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import start_viewer
 from .stills import browser, render_png
 
@@ -85,7 +85,7 @@ def _merged(parts):
 
 def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> dict:
     """Draw the ghost and the deformed mechanism, arrows, legend; returns the viewer's ``info``."""
-    _background(vis)
+    set_background(vis)
     size, c = dm.size, dm.origin
     r_link, r_member, r_joint = 0.006 * size, 0.009 * size, 0.016 * size
     for state in ("undeformed", "deformed"):
@@ -100,12 +100,12 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
         links = dm.links0 if ghost else dm.links1
         node = vis[f"pmstiff/{state}"]
         if len(links):
-            node["links"].set_object(_merged([_tube(mg, seg - c, r_link, 8) for seg in links]), mat("link"))
-            node["links"].set_transform(_translation(c))
+            node["links"].set_object(_merged([tube_geometry(mg, seg - c, r_link, 8) for seg in links]), mat("link"))
+            node["links"].set_transform(translation_matrix(c))
         for name in dm.members:
             line = (dm.members0 if ghost else dm.members1)[name]    # vertices relative to the tip (float32)
-            node[f"members/{name}"].set_object(_tube(mg, line - line[-1], r_member), mat("member"))
-            node[f"members/{name}"].set_transform(_translation(line[-1]))
+            node[f"members/{name}"].set_object(tube_geometry(mg, line - line[-1], r_member), mat("member"))
+            node[f"members/{name}"].set_transform(translation_matrix(line[-1]))
         joints = dm.joints0 if ghost else dm.joints1
         drawn = []
         for k, p in enumerate(joints):
@@ -113,16 +113,16 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
                 continue                                 # U and S joints: one sphere per point
             drawn.append(p)
             node[f"joints/{len(drawn)}"].set_object(mg.Sphere(r_joint), mat("joint"))
-            node[f"joints/{len(drawn)}"].set_transform(_translation(p))
+            node[f"joints/{len(drawn)}"].set_transform(translation_matrix(p))
         if len(dm.platform_faces):
             P = dm.platform0 if ghost else dm.platform1
             o = dm.origin if ghost else dm.origin1
             node["platform"].set_object(mg.TriangularMeshGeometry(P - o, dm.platform_faces), mat("platform"))
-            node["platform"].set_transform(_translation(o))
+            node["platform"].set_transform(translation_matrix(o))
     if len(dm.base_faces):
         vis["pmstiff/base"].set_object(mg.TriangularMeshGeometry(dm.base0 - c, dm.base_faces),
                                        mg.MeshPhongMaterial(color=_COLOURS["base"], transparent=True, opacity=0.5))
-        vis["pmstiff/base"].set_transform(_translation(c))
+        vis["pmstiff/base"].set_transform(translation_matrix(c))
     # Arrows at the drawn o, over the scene: 0.35 of the machine's size for the load.
     per_N = 0.35 * size / max(np.linalg.norm(w[:3]), 1e-300)
     per_Nm = 0.35 * size / max(np.linalg.norm(w[3:]), 1e-300)
@@ -130,11 +130,11 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
     for path, start, vec, heads in (("force", o1 - w[:3] * per_N, w[:3] * per_N, 1),
                                     ("moment", o1, w[3:] * per_Nm, 2)):
         if np.linalg.norm(vec) > 1e-6 * size:
-            _arrow(vis[f"pmstiff/arrows/{path}"], mg, start, vec, np.linalg.norm(vec), 0.008 * size,
+            draw_arrow(vis[f"pmstiff/arrows/{path}"], mg, start, vec, np.linalg.norm(vec), 0.008 * size,
                    _COLOURS[path], heads, on_top=True)
             arrows[path] = (start, start + vec)
             tips.append(np.array([start, start + vec]))
-    view = _camera(vis, np.vstack(tips), direction=(1.0, -1.25, 0.55) if direction is None else direction,
+    view = set_camera(vis, np.vstack(tips), direction=(1.0, -1.25, 0.55) if direction is None else direction,
                    offset=(0.12, 0.2))                        # framing ignores the scale; legend top left
     D = dm.D
     legend = [heading, f"× {dm.scale:g}: displacements (joint motions, member and joint deflections), "
@@ -149,7 +149,7 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
     if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
         legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
                       f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
-    _legend(vis, mg, legend, view)
+    draw_legend(vis, mg, legend, view)
     return dict(legend=legend, title=heading, camera=view, scale=dm.scale, D_M=D, shape=dm, arrows=arrows,
                 force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
 

@@ -26,7 +26,17 @@ from ..machines.upr_pru.beam_shape import limb_wrenches as shares
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import LIMBS, helix_poses
 from ..machines.upr_pru.stiffness import deformation, evaluate
-from .scene import _arrow, _box_mesh, _camera, _legend, _robot, _translation, _tube, _visual_points, project
+from .scene import (
+    box_mesh,
+    draw_arrow,
+    draw_legend,
+    draw_robot,
+    project,
+    set_camera,
+    translation_matrix,
+    tube_geometry,
+    visual_points,
+)
 from .server import Server
 from .session import Viewer, start_viewer
 from .stills import BrowserNotFoundError, browser, render_png
@@ -101,7 +111,7 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
     import pinocchio as pin
 
     scale = shape.scale
-    viz = _robot(vis, manip, manip.configuration(*pose))
+    viz = draw_robot(vis, manip, manip.configuration(*pose))
     for g in manip.visual_model.geometryObjects:                 # the undeformed mechanism: ghost
         vis[f"pinocchio/visuals/{g.name}"].set_property(
             "color", [0.2, 0.45, 0.8, 0.25] if g.name == "platform_0" else [0.45, 0.45, 0.5, 0.25])
@@ -113,29 +123,29 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
             node.delete()
             continue
         t = scale * shape.body_twist[g.parentJoint]
-        T = _translation(shape.moved(oMg.translation, g.parentJoint))
+        T = translation_matrix(shape.moved(oMg.translation, g.parentJoint))
         T[:3, :3] = pin.exp3(t[3:]) @ oMg.rotation               # joints are drawn at their centres
         node.set_transform(T)
     A, B, o = manip.link_endpoints(*pose)
     gid = manip.visual_model.getGeometryId("platform_0")
     box, oMg = manip.visual_model.geometryObjects[gid].geometry, viz.visual_data.oMg[gid].homogeneous
     o_moved = shape.platform[:3, :3] @ o + shape.platform[:3, 3]
-    vis["pmstiff/platform"].set_object(_box_mesh(mg, box.halfSide, oMg, shape.platform, o_moved),
+    vis["pmstiff/platform"].set_object(box_mesh(mg, box.halfSide, oMg, shape.platform, o_moved),
                                        mg.MeshPhongMaterial(color=_COLOURS["platform"], opacity=0.8,
                                                             transparent=True))
-    vis["pmstiff/platform"].set_transform(_translation(o_moved))
+    vis["pmstiff/platform"].set_transform(translation_matrix(o_moved))
     lines = shape.centre_lines
     for name, line in zip(LIMBS, lines):                          # vertices near the tip: float32
         node = vis[f"pmstiff/centre_lines/{name}"]
-        node.set_object(_tube(mg, line - line[-1], 0.4 * manip.design.d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
-        node.set_transform(_translation(line[-1]))
+        node.set_object(tube_geometry(mg, line - line[-1], 0.4 * manip.design.d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
+        node.set_transform(translation_matrix(line[-1]))
     size = float(np.ptp(np.vstack([A, B, o[None]]), axis=0).max())
     limb_w = shares(stiff.W_L, stiff.C_L, D)
     f_A, m_A = wrench_at(limb_w, o, A)
     extra = limb_wrenches * 1                                   # limb arrows share the scales
     per_N = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, :3], f_A[:4 * extra]]), axis=-1).max(), 1e-300)
     per_Nm = 0.35 * size / max(np.linalg.norm(np.vstack([w[None, 3:], m_A[:4 * extra]]), axis=-1).max(), 1e-300)
-    r, tips = 0.008 * size, [_visual_points(viz)]              # framing ignores the scale
+    r, tips = 0.008 * size, [visual_points(viz)]              # framing ignores the scale
     # The force points at o and ends where its line leaves the platform box (not inside it); the
     # arrows are drawn over the scene, so a load behind the platform stays visible.
     f_dir = w[:3] / max(np.linalg.norm(w[:3]), 1e-300)
@@ -148,11 +158,11 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
     drawn = {}
     for path, start, vec, radius, colour, heads in arrows:
         if np.linalg.norm(vec) > 1e-6 * size:
-            _arrow(vis[f"pmstiff/{path}"], mg, start, vec, np.linalg.norm(vec), radius, _COLOURS[colour], heads,
+            draw_arrow(vis[f"pmstiff/{path}"], mg, start, vec, np.linalg.norm(vec), radius, _COLOURS[colour], heads,
                    on_top=True)
             tips.append(np.array([start, start + vec]))
             drawn[path] = (start, start + vec)
-    view = _camera(vis, np.vstack(tips), offset=(0.14, 0.12))        # the legend at the top left
+    view = set_camera(vis, np.vstack(tips), offset=(0.14, 0.12))        # the legend at the top left
     heading = title(manip, pose)
     legend = [heading, f"× {scale:g}: deformation, limb deflection, joint motion (first order)",
               "ghost: undeformed mechanism",
@@ -166,7 +176,7 @@ def _scene(vis, mg, manip, pose, w, D, stiff, shape, limb_wrenches: bool) -> dic
     if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
         legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
                       f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
-    _legend(vis, mg, legend, view)
+    draw_legend(vis, mg, legend, view)
     return dict(legend=legend, title=heading, camera=view, scale=scale, D_M=D, centre_lines=lines,
                 platform=shape.platform, shape=shape, arrows=drawn, limb_wrenches=limb_w,
                 force_m_per_N=per_N, moment_m_per_Nm=per_Nm)
@@ -195,8 +205,8 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
     qs = manip.configuration(z, beta, gamma).reshape(-1, manip.model.nq)
 
     def build(vis, mg) -> dict:
-        viz, d = _robot(vis, manip, qs[0]), manip.design.d
-        vis["pmstiff/helix"].set_object(_tube(mg, tool, 0.15 * d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
+        viz, d = draw_robot(vis, manip, qs[0]), manip.design.d
+        vis["pmstiff/helix"].set_object(tube_geometry(mg, tool, 0.15 * d), mg.MeshPhongMaterial(color=_COLOURS["line"]))
         vis["pmstiff/tool"].set_object(mg.Sphere(0.8 * d), mg.MeshPhongMaterial(color=_COLOURS["moment"]))
         anim, corners = ma.Animation(default_framerate=fps), [tool]
         for k, q in enumerate(qs):
@@ -205,14 +215,14 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
             with anim.at_frame(vis, k) as frame:
                 for g, M in zip(viz.visual_model.geometryObjects, viz.visual_data.oMg):
                     frame[f"pinocchio/visuals/{g.name}"].set_transform(M.homogeneous)
-                frame["pmstiff/tool"].set_transform(_translation(tool[k]))
+                frame["pmstiff/tool"].set_transform(translation_matrix(tool[k]))
             if k in (0, len(qs) // 2, len(qs) - 1):
-                corners.append(_visual_points(viz))
+                corners.append(visual_points(viz))
         vis.set_animation(anim, play=True, repetitions=1000)
         heading = f"2UPR–2PRU ({manip.design.name}): helix of paper Eq. 5, t = {t[0]:g}…{t[-1]:g} s"
         legend = [heading, "red: tool-tip path, blue: tool tip o'"]
-        view = _camera(vis, np.vstack(corners))
-        _legend(vis, mg, legend, view)
+        view = set_camera(vis, np.vstack(corners))
+        draw_legend(vis, mg, legend, view)
         return dict(legend=legend, title=heading, camera=view, t=t, tool=tool, frames=len(qs))
 
     return start_viewer(build, html, open_browser)

@@ -9,14 +9,14 @@ import io
 import numpy as np
 
 
-def _translation(p) -> np.ndarray:
+def translation_matrix(p) -> np.ndarray:
     """``(4, 4)`` homogeneous translation by ``p`` (m)."""
     T = np.eye(4)
     T[:3, 3] = p
     return T
 
 
-def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1,
+def draw_arrow(node, mg, start, vector, length: float, radius: float, colour: int, heads: int = 1,
            on_top: bool = False) -> None:
     """Cylinder + cone(s) from ``start`` (m) along ``vector``, ``length`` m long (2 heads: moment).
 
@@ -24,7 +24,7 @@ def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, h
     y = np.asarray(vector, float) / np.linalg.norm(vector)         # meshcat cylinders run along y
     x = np.cross(y, [0.0, 0.0, 1.0] if abs(y[2]) < 0.9 else [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
-    T = _translation(start)
+    T = translation_matrix(start)
     T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
     node.set_transform(T)
     head = min(6 * radius, 0.4 * length)
@@ -37,12 +37,12 @@ def _arrow(node, mg, start, vector, length: float, radius: float, colour: int, h
                length - head / 2 - 0.7 * k * head) for k in range(heads)]
     for name, geometry, y in parts:
         node[name].set_object(geometry, mat)
-        node[name].set_transform(_translation([0, y, 0]))
+        node[name].set_transform(translation_matrix([0, y, 0]))
         if on_top:
             node[name].set_property("renderOrder", 10)
 
 
-def _tube(mg, points: np.ndarray, radius: float, sides: int = 10):
+def tube_geometry(mg, points: np.ndarray, radius: float, sides: int = 10):
     """A triangle-mesh tube of ``radius`` (m) around a polyline ``(n, 3)`` (WebGL lines are 1 px)."""
     t = np.gradient(points, axis=0)
     t /= np.linalg.norm(t, axis=-1, keepdims=True)
@@ -78,20 +78,20 @@ def _sprite(mg, text: str, font_px: int = 48):
     return Sprite(mg.Box([1, 1, 1]), mat)
 
 
-def _legend(vis, mg, lines: list[str], view: dict) -> None:
+def draw_legend(vis, mg, lines: list[str], view: dict) -> None:
     """Text sprites at the top left of the camera's view, drawn over the scene. The canvas
     text shrinks to fit 256 px, so sprites as wide as their lines share a glyph height h (m)."""
     h = 0.045 * view["half_h"]
     for k, text in enumerate(lines):
         width = 0.62 * len(text) * h
-        T = _translation(view["target"] + view["up"] * (0.93 * view["half_h"] - 1.7 * h * k)
+        T = translation_matrix(view["target"] + view["up"] * (0.93 * view["half_h"] - 1.7 * h * k)
                          - view["right"] * (0.97 * view["half_w"] - width / 2))
         T[:3, :3] *= width
         vis[f"pmstiff/legend/{k}"].set_object(_sprite(mg, text))
         vis[f"pmstiff/legend/{k}"].set_transform(T)
 
 
-def _visual_points(viz) -> np.ndarray:
+def visual_points(viz) -> np.ndarray:
     """Corners of each visual's local bounding box in O-xyz (m), ``(8·N, 3)``."""
     out = []
     for g, M in zip(viz.visual_model.geometryObjects, viz.visual_data.oMg):
@@ -103,7 +103,7 @@ def _visual_points(viz) -> np.ndarray:
     return np.vstack(out)
 
 
-def _camera(vis, points: np.ndarray, direction=(1.0, -1.25, 0.55), fov_deg: float = 40.0,
+def set_camera(vis, points: np.ndarray, direction=(1.0, -1.25, 0.55), fov_deg: float = 40.0,
             aspect: float = 4 / 3, margin: float = 1.1, offset: tuple[float, float] = (0.0, 0.0)) -> dict:
     """Aim the default camera at the centre of the points' box from ``direction``, all in view.
 
@@ -122,7 +122,7 @@ def _camera(vis, points: np.ndarray, direction=(1.0, -1.25, 0.55), fov_deg: floa
     # scene (grid, axes) so that the target is there. The camera sits in …/rotated, Rx(π/2)
     # (three.js is y-up): world (X, Y, Z) is (X, Z, −Y) there.
     for node in (vis, vis["/Grid"], vis["/Axes"]):
-        node.set_transform(_translation(-target))
+        node.set_transform(translation_matrix(-target))
     camera, offset = vis["/Cameras/default/rotated/<object>"], dist * back
     camera.set_property("position", [offset[0], offset[2], -offset[1]])
     camera.set_property("fov", fov_deg)
@@ -139,7 +139,7 @@ def project(camera: dict, points, window: tuple[int, int] = (800, 600)) -> np.nd
     return np.stack([(x + 1) / 2 * window[0], (1 - y) / 2 * window[1]], -1)
 
 
-def _robot(vis, manip, q):
+def draw_robot(vis, manip, q):
     """Pinocchio's MeshcatVisualizer of ``manip``'s visuals at ``q`` under ``pinocchio/``, on a
     white-to-grey background without the grid."""
     from pinocchio.visualize import MeshcatVisualizer
@@ -148,18 +148,18 @@ def _robot(vis, manip, q):
         viz.initViewer(viewer=vis)
         viz.loadViewerModel()
     viz.display(q)
-    _background(vis)
+    set_background(vis)
     return viz
 
 
-def _background(vis) -> None:
+def set_background(vis) -> None:
     """A white-to-grey background without the grid."""
     vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
     vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
     vis["/Grid"].set_property("visible", False)
 
 
-def _box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
+def box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
     """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
     (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
     signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)

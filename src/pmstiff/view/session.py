@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..atomic import atomic_write
 from ..errors import InputError
-from .scene import _legend
+from .scene import draw_legend
 from .server import Server
 
 
@@ -43,7 +43,7 @@ class Viewer:
         self.vis["pmstiff/legend"].delete()              # sprites are blurry beside HTML text
         page = self.vis.static_html()
         if "camera" in self.info:
-            _legend(self.vis, mg, legend, self.info["camera"])
+            draw_legend(self.vis, mg, legend, self.info["camera"])
         text = "<br>".join(markup.escape(t).replace("  ", "&nbsp;&nbsp;") for t in legend)
         if "title" in self.info:                        # the browser tab names machine and pose
             page = page.replace("<title>MeshCat</title>",

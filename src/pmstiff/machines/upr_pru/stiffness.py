@@ -75,11 +75,13 @@ def _manipulator(design: Design):
     return Manipulator(design)
 
 
-def _pinocchio(manip):
+def as_manipulator(manip):
+    """The Manipulator of a Design (cached), or ``manip`` itself."""
     return _manipulator(manip) if isinstance(manip, Design) else manip
 
 
-def _check_method(method: str) -> None:
+def check_method(method: str) -> None:
+    """Raises InputError unless ``method`` is one of :data:`METHODS`."""
     if not isinstance(method, str) or method not in METHODS:
         raise InputError(f"method = {method!r}: expected one of {METHODS}")
 
@@ -158,7 +160,7 @@ def evaluate(manip, z, beta, gamma, method: str = "analytic",
         PmStiffWarning: a pose height outside ``design.z_range``.
     """
     design = _design(manip)
-    _check_method(method)
+    check_method(method)
     _check_flag("on_unreachable", on_unreachable)
     _check_flag("on_singular", on_singular)
     z, beta, gamma = check_pose_arrays(z, beta, gamma)
@@ -178,7 +180,7 @@ def _evaluate(manip, design: Design, z, beta, gamma, method, on_unreachable, on_
             W = analytic_wrenches(asm)
             C_beam = limb_beam_compliance(design, asm)
         else:
-            W, C_beam, limbs_ok = _pinocchio_parts(_pinocchio(manip), asm, good)
+            W, C_beam, limbs_ok = _pinocchio_parts(as_manipulator(manip), asm, good)
             limb_bad |= ~limbs_ok & good[..., None]
             good &= limbs_ok.all(-1)
         W = np.where(good[..., None, None, None], W, np.nan)
@@ -250,7 +252,7 @@ def _raise_status(manip, z, beta, gamma, status) -> None:
 def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
     """Check the common arguments; the design, the broadcast poses and their batch shape."""
     design = _design(manip)
-    _check_method(method)
+    check_method(method)
     _check_flag("on_invalid", on_invalid)
     z, beta, gamma = check_pose_arrays(z, beta, gamma)
     try:

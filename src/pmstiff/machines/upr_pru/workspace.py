@@ -14,7 +14,8 @@ import numpy as np
 from ...core.conditioning import balanced_condition
 from ...core.screws import check_wrench
 from ...errors import InputError
-from .stiffness import _check_method, _design, _pinocchio, evaluate
+from .design import as_design as _design
+from .stiffness import as_manipulator, check_method, evaluate
 
 #: Largest orientation grid one map may hold (poses): a 1 MB-per-row-free budget of about
 #: 18 bytes per pose (κ, condition, masks), i.e. ~70 MB; a ±40° map at 0.04° steps.
@@ -125,7 +126,7 @@ def limb_rank_margin(manip, z: float, beta, gamma=0.0) -> np.ndarray:
     The twists are scaled to unit angular and l-sized linear parts; the value drops
     to zero at an inverse-kinematic singularity, confirming :func:`singular_beta`.
     """
-    m = _pinocchio(manip)
+    m = as_manipulator(manip)
     beta = np.asarray(beta, float)
     J = m.limb_jacobians(np.full(beta.shape, z), beta, np.broadcast_to(gamma, beta.shape))[..., 2:, :, :]
     J = J.copy()
@@ -148,7 +149,7 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     Raises:
         InputError: bad wrench, step, limit, height or method.
     """
-    _check_method(method)
+    check_method(method)
     w = check_wrench(wrench)
     if w.shape != (6,) or not np.any(w):
         raise InputError(f"wrench {w.tolist()}: expected one non-zero load of 6 numbers")

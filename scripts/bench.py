@@ -165,7 +165,7 @@ def main() -> None:
             print(f"{case.label}: {rate:,.0f} poses/s" + (steal if case is group[-1] else ""))
     flat = [(c, r) for c, r in rates.values() if c.group == "flat"]
     grid = [r for c, r in rates.values() if c.group == "grid"]
-    (c1, r1), (cn, rn) = flat[0], flat[-1]
+    (_, r1), (cn, rn) = flat[0], flat[-1]
     loop = next(r for c, r in rates.values() if c.label.startswith("per-pose Python loop"))
     generic = next(r for c, r in rates.values() if c.label.startswith("generic numpy"))
     print(f"speed-up on {cn.threads} threads over 1: {rn / r1:.2f}x (compiled batch), "

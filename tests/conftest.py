@@ -1,21 +1,19 @@
-"""Shared test helpers.
+"""Session fixtures and the CI profile. The helpers tests import live in :mod:`tests.support`.
 
-``PMSTIFF_REQUIRE_ALL=1`` (set by .ci/run) turns a skip for a missing optional
-system package or module into a failure, so CI really runs every test.
+``PMSTIFF_REQUIRE_ALL=1`` (set by .ci/run) turns every skip into a failure, so CI really runs every
+test: :func:`tests.support.need` fails instead of skipping, and the hook below fails any skip that
+came another way (``pytest.importorskip``, a ``skipif``).
 """
 
 from __future__ import annotations
 
-import importlib
 import os
-import shutil
 
 import pytest
 from hypothesis import settings
 
 from pmstiff import Design
-
-REQUIRE_ALL = os.environ.get("PMSTIFF_REQUIRE_ALL") == "1"
+from tests.support import REQUIRE_ALL
 
 # CI replays the same examples every run (a landing should not hang on a new random draw);
 # developers' runs keep drawing new ones.
@@ -24,27 +22,24 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 
-def need(reason: str) -> None:
-    """Skip with ``reason``, or fail when PMSTIFF_REQUIRE_ALL=1."""
-    if REQUIRE_ALL:
-        pytest.fail(f"PMSTIFF_REQUIRE_ALL=1 but {reason}")
-    pytest.skip(reason)
-
-
-def require_module(name: str, hint: str):
-    try:
-        return importlib.import_module(name)
-    except Exception as exc:  # ImportError, or OSError from a missing shared library
-        need(f"missing {name} ({exc.__class__.__name__}: {exc}); {hint}")
-
-
-def require_binary(name: str, hint: str) -> str:
-    path = shutil.which(name)
-    if path is None:
-        need(f"missing system program {name!r}; {hint}")
-    return path
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    if REQUIRE_ALL and report.skipped and not hasattr(report, "wasxfail"):
+        report.outcome = "failed"
+        report.longrepr = f"PMSTIFF_REQUIRE_ALL=1 but the test was skipped: {report.longrepr}"
 
 
 @pytest.fixture(scope="session")
 def design() -> Design:
     return Design()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    """A module-level ``pytest.importorskip`` skips at collection: under PMSTIFF_REQUIRE_ALL=1 that fails too."""
+    outcome = yield
+    report = outcome.get_result()
+    if REQUIRE_ALL and report.skipped:
+        report.outcome = "failed"

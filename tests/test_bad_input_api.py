@@ -18,6 +18,7 @@ GAMMA0 = np.arcsin(0.6)        # Design(l1=0.5, l2=0.4) at z = 0.3, beta = 0: A1
 
 # -- the API -------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_singular_by_balanced_condition_on_every_path():
     d = Design()
     with pytest.warns(PmStiffWarning):
@@ -36,6 +37,7 @@ def test_singular_by_balanced_condition_on_every_path():
         assert np.isnan(K).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("call", ["stiffness", "stiffness_big", "pinocchio", "evaluate",
                                   "deformation", "kappa_big", "fea"])
 def test_collapsed_upr_limb_is_named_on_every_path(call):
@@ -233,7 +235,7 @@ def test_small_batches_match_the_compiled_kernel_including_near_singular():
 
 
 def test_fea_takes_a_manipulator():
-    from tests.conftest import require_module
+    from tests.support import require_module
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
     w = np.array([100.0, -50, 20, 5, 1, -2])

@@ -96,7 +96,7 @@ def test_every_command_line_is_run_or_excluded_by_name():
 def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     argv = argv_of(line)
     if argv[0] in ("validate", "view"):
-        from tests.conftest import require_module
+        from tests.support import require_module
         require_module("openseespy.opensees" if argv[0] == "validate" else "meshcat",
                        "pip install 'pmstiff[fea]'")
     if argv[0] == "validate":

@@ -293,7 +293,7 @@ def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, so
     c = float(np.abs(np.asarray(wrench, float)).max())
     if not c > 0:
         return 1.0
-    per = lambda d: {k: v / c for k, v in d.items()}                     # noqa: E731
+    per = lambda d: {k: v / c for k, v in d.items()}
     sol = dataclasses.replace(sol, D=sol.D / c, dq=sol.dq / c, member_twists=per(sol.member_twists),
                               member_wrenches=per(sol.member_wrenches), joint_twists=per(sol.joint_twists),
                               joint_wrenches=per(sol.joint_wrenches), actuator_forces=per(sol.actuator_forces),

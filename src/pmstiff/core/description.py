@@ -100,7 +100,7 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
     if unknown:
         raise InputError(f"{source}: unknown key(s) {unknown}; expected keys among {list(_TOP_KEYS)} "
                          "(or `x-...` for notes)")
-    where = lambda key: f"{source}: key {key}"                              # noqa: E731
+    where = lambda key: f"{source}: key {key}"
     if urdf_text is None:
         if "urdf" not in data:
             raise InputError(f"{source}: no URDF given and no key urdf; expected the URDF path "

@@ -165,7 +165,7 @@ def parse_elastic(elastic, legacy, source: str):
     extra = sorted(set(el) - set(_ELASTIC_KEYS))
     if extra:
         raise InputError(f"{source}: key elastic: unknown key(s) {extra}; expected {list(_ELASTIC_KEYS)}")
-    w = lambda key: f"{source}: key elastic.{key}"                         # noqa: E731
+    w = lambda key: f"{source}: key elastic.{key}"
     materials = {}
     for name, spec in _mapping(el.get("materials"), w("materials")).items():
         materials[name] = _material(spec, w(f"materials.{name}"), {}, str(name))

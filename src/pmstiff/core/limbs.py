@@ -69,7 +69,7 @@ class LimbLayout:
             ends.append((other, c.kind))
         frames = []
         chains = []
-        for name, kind in ends:
+        for name, _kind in ends:
             fid = mech.frame_id(name)
             chains.append(set(model_mod.chain_of(model, int(model.frames[fid].parentJoint))))
             frames.append(fid)
@@ -89,7 +89,7 @@ class LimbLayout:
         pos = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = pos[mech.frame_id(mech.platform_frame)]
         act_v = dict(zip(mech.actuators, mech.actuator_v))
-        owner = lambda j: next((k for k, ch in enumerate(chains) if j in ch), None)   # noqa: E731
+        owner = lambda j: next((k for k, ch in enumerate(chains) if j in ch), None)
         members = [[] for _ in ends]
         for m in mech.members:
             jf = int(model.frames[mech.frame_id(m.from_frame)].parentJoint)

@@ -205,7 +205,8 @@ class Mechanism:
         """Position of the task frame in :attr:`kin_frames`."""
         return self.kin_frames.index(self.frame_id(self.task.frame))
 
-    @functools.lru_cache(maxsize=8)
+    # The cache holds at most 8 (mechanism, frames) entries, so it keeps at most 8 Mechanisms alive.
+    @functools.lru_cache(maxsize=8)  # noqa: B019
     def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
         return frames.support_mask(self.model, frame_ids)
 

@@ -126,7 +126,7 @@ class StiffnessModel:
             comp[m.name] = Cm
             C[:, c0:c0 + 6, c0:c0 + 6] = Cm
             Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
-        for name, kj, axes, K, c0, mask in self.joint_blocks:
+        for _name, kj, axes, K, c0, mask in self.joint_blocks:
             R = fb.joint_R[:, kj]
             X = np.zeros((N, 6, 6))
             X[:, :3, :3] = R
@@ -275,13 +275,13 @@ class StiffnessModel:
             local[:, axes] = theta[:, c0:c0 + k]
             load[:, axes] = theta[:, c0:c0 + k] @ K_j.T
             R = fb.joint_R[:, kj]
-            rot = lambda v: np.concatenate([np.einsum("nij,nj->ni", R, v[:, :3]),  # noqa: E731
+            rot = lambda v: np.concatenate([np.einsum("nij,nj->ni", R, v[:, :3]),
                                             np.einsum("nij,nj->ni", R, v[:, 3:])], -1)
             jt[name], jw[name] = rot(local), rot(load)
         forces = {a: k_a * theta[:, k] for k, (a, _, k_a) in enumerate(self.act_k)}
         energy = 0.5 * np.einsum("ni,ni->n", w, D)
         if single:
-            pick = lambda d: {k: v[0] for k, v in d.items()}                      # noqa: E731
+            pick = lambda d: {k: v[0] for k, v in d.items()}
             return Solution(D[0], dq[0], pick(mt), pick(mw), pick(jt), pick(jw), pick(forces), energy[0])
         return Solution(D, dq, mt, mw, jt, jw, forces, energy)
 

@@ -21,7 +21,7 @@ models of :mod:`pmstiff.fea.linear` (linear) and :mod:`pmstiff.fea.corotational`
 A member spanning joints is placed after them in the series (its start point rides on the
 ``to`` body's part): in a serial chain the transmitted wrench is the same through every
 element, so at first order the order of joints and deflections does not change the result
-(the engine's rule, /work/shared/SPEC.md "Deflection twists").
+(the engine's rule for deflection twists, :mod:`pmstiff.core.deformed`).
 
 Positions in m, base axes; stiffnesses N/m, N·m/rad.
 """

@@ -106,7 +106,7 @@ def points(params: Params, R, o) -> dict[str, np.ndarray]:
     A and C), platform ends ``A', B', C'`` and the spindle point ``S``, each ``(..., 3)``."""
     a = np.arctan2(R[..., 2, 1], R[..., 1, 1])                  # the legs' plane turns with Rx(rx)
     n = np.stack([np.zeros_like(a), -np.sin(a), np.cos(a)], -1)   # Rx(a)·e_z, in the plane
-    local = lambda v: o + R @ np.asarray(v, float)                # noqa: E731
+    local = lambda v: o + R @ np.asarray(v, float)
     return {"A": np.array([params.dA, 0.0, 0.0]) + params.lA12 * n, "B": np.array([0.0, params.dB, 0.0]) + 0 * o,
             "C": np.array([params.dC, 0.0, 0.0]) + params.lC12 * n,
             "A'": local([params.pA, 0.0, -params.hA]), "B'": local([0.0, params.pB, 0.0]),

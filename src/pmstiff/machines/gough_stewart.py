@@ -84,7 +84,7 @@ def joint_points(params: Params = Params()) -> tuple[np.ndarray, np.ndarray]:
     # Base pair i sits at 120°·i; each of its legs goes to the nearer joint of a top pair.
     top_angle = np.where(side < 0, top_angle - 2 * np.pi / 3, top_angle)
     rb, rt = params.scale * params.base_radius, params.scale * params.top_radius
-    circle = lambda r, a: np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)], -1)  # noqa: E731
+    circle = lambda r, a: np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)], -1)
     return circle(rb, base_angle), circle(rt, top_angle)
 
 

@@ -108,7 +108,7 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
             node[f"members/{name}"].set_transform(translation_matrix(line[-1]))
         joints = dm.joints0 if ghost else dm.joints1
         drawn = []
-        for k, p in enumerate(joints):
+        for p in joints:
             if any(np.linalg.norm(p - d) <= 1e-3 * r_joint for d in drawn):
                 continue                                 # U and S joints: one sphere per point
             drawn.append(p)

@@ -1,5 +1,5 @@
-"""Stills of the viewer's scene: headless Chromium renders the saved page to PNG
-(software WebGL, the flags of SPEC.md), and the report section built on it."""
+"""Stills of the viewer's scene: headless Chromium renders the saved page to PNG (software WebGL;
+the flags are in :func:`render_png`). The report's still is :mod:`pmstiff.report.views`."""
 
 from __future__ import annotations
 

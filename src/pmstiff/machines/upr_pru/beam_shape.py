@@ -1,6 +1,6 @@
 """Deflected shape of a limb link: a Timoshenko cantilever clamped at B, loaded at A.
 
-The strain energy of :mod:`pmstiff.compliance` treats each link as a uniform beam
+The strain energy of :mod:`pmstiff.machines.upr_pru.compliance` treats each link as a uniform beam
 from B_i (base side, clamped) to A_i, loaded through A_i by the limb's share of
 the platform load. This module gives the displacement field of that beam, for
 drawing: with x the distance from B along s = (A − B)/L, a force F and a moment

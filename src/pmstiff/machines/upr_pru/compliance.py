@@ -78,7 +78,7 @@ def limb_compliance(C_beam, W) -> np.ndarray:
 def paper_limb_compliance(design: Design, asm: Assembly) -> np.ndarray:
     """Closed forms of paper Eq. 11 (UPR) and Eq. 16 (PRU), shape ``(..., 4, 3, 3)``.
 
-    In the basis of :func:`pmstiff.screws.analytic_wrenches` (actuation force,
+    In the basis of :func:`pmstiff.machines.upr_pru.screws.analytic_wrenches` (actuation force,
     constraint force, constraint couple). Limb frame: z along B→A; UPR x along
     the R axis u, y = z × x; PRU y along the R axis, x = y × z.
     """

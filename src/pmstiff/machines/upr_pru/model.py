@@ -1,7 +1,7 @@
 """The Pinocchio model of the 2UPR–2PRU manipulator: tree, closures, actuation.
 
 :class:`Manipulator` builds (lazily, once) the Pinocchio ``model`` of the URDF
-tree of :mod:`pmstiff.urdf`, its visual geometry, the three 6D loop closures of
+tree of :mod:`pmstiff.machines.upr_pru.urdf`, its visual geometry, the three 6D loop closures of
 the YAML sidecar and the actuated joint indices. Its methods give every quantity
 the stiffness code needs from Pinocchio alone: configurations, closure errors,
 a numerical forward kinematics, the limbs' joint twists at o and the end points
@@ -42,7 +42,7 @@ class Manipulator:
             written for that design; any other design is generated in memory.
 
     Raises:
-        InputError: ``design`` is not a :class:`~pmstiff.design.Design`.
+        InputError: ``design`` is not a :class:`~pmstiff.machines.upr_pru.design.Design`.
     """
 
     def __init__(self, design: Design | None = None) -> None:
@@ -178,7 +178,7 @@ class Manipulator:
 
     @functools.cached_property
     def _q_index(self) -> np.ndarray:
-        """idx_q of the 16 joints in :func:`pmstiff.urdf.joint_names` order."""
+        """idx_q of the 16 joints in :func:`pmstiff.machines.upr_pru.urdf.joint_names` order."""
         return np.array([self.model.joints[self.model.getJointId(n)].idx_q
                          for n in self.joint_names], dtype=int)
 
@@ -211,7 +211,7 @@ class Manipulator:
         """The Pinocchio configuration of the closed-form assembly, ``(..., nq)`` (rad | m).
 
         Raises:
-            UnreachablePoseError, InputError: as :func:`pmstiff.kinematics.assemble`.
+            UnreachablePoseError, InputError: as :func:`pmstiff.machines.upr_pru.kinematics.assemble`.
         """
         joints = assemble(self.design, z, beta, gamma).joints
         q = np.zeros(joints.shape[:-2] + (self.model.nq,))

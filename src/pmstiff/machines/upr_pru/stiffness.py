@@ -1,7 +1,7 @@
 """Overall stiffness K_M, deformation D_M and the stiffness index κ (paper Eqs. 18–22).
 
 Two independent routes to the limb wrench matrices W_L:
-``method="analytic"`` uses the paper's unit screws (:mod:`pmstiff.screws`) on the
+``method="analytic"`` uses the paper's unit screws (:mod:`pmstiff.machines.upr_pru.screws`) on the
 closed-form assembly; ``method="pinocchio"`` takes the joint twists of each
 chain from Pinocchio frame Jacobians and builds the reciprocal wrench spaces by
 SVD, with the beam end points read from Pinocchio frame placements. Either

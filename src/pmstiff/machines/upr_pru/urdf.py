@@ -2,7 +2,7 @@
 
 URDF has no loops, so the mechanism is written as four serial chains from
 ``base_link`` (limb order upr1, upr2, pru3, pru4, joints in the order of
-:data:`pmstiff.kinematics.JOINTS`) plus a YAML sidecar that closes them: each
+:data:`pmstiff.machines.upr_pru.kinematics.JOINTS`) plus a YAML sidecar that closes them: each
 chain ends in a ``<limb>_tip`` frame at the platform centre o with the platform
 orientation, and the sidecar welds ``platform`` (on chain upr1) to the three other
 tips with 6D closures (the convention of Gepetto's example-parallel-robots).

@@ -183,6 +183,12 @@ def _fmt_stats(st: dict) -> str:
 def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section]:
     """Paper Figs. 8, 9, the singularities and Table 4 (Table 1 design)."""
     tables = data.paper_tables()
+    return [_figure8_section(manip, out, tables), _singularities_section(manip, tables),
+            _figure9_section(manip, out, tables), _table4_section(manip, tables, progress)]
+
+
+def _figure8_section(manip, out: Path, tables: dict) -> Section:
+    """Fig. 8: seven κ maps at the paper's height, one per single load."""
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
     fig8 = Section(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
@@ -199,7 +205,13 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
                        f"{np.nanmax(g.kappa):.4g} J⁻¹; {int((~g.reachable).sum())} of {g.kappa.size} grid "
                        "poses out of reach (hatched)", "", f"![Fig. 8{key}]({path.name})", ""]
     fig8.summary.append(f"Fig. 8 a-g: 7 maps at z = {f8['z']:g} mm")
+    return fig8
 
+
+def _singularities_section(manip, tables: dict) -> Section:
+    """The singular lines at Fig. 8's height, their Pinocchio check and κ on approach."""
+    f8 = tables["figure8_loads"]
+    z8 = f8["z"] / 1e3
     sing = Section("Singularities")
     sb = workspace.singular_beta(manip, z8)
     inside = sb[np.abs(sb) <= manip.design.beta_limit + np.radians(1)]
@@ -226,9 +238,13 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
                    "pmstiff raises SingularPoseError, since the actuator no longer controls the limb."]
     sing.summary.append("singular beta at z = 600 mm: "
                         + ", ".join(f"{np.degrees(b):+.3f} deg" for b in inside))
+    return sing
 
-    fig9 = Section("Figure 9: κ at four heights, combined load")
+
+def _figure9_section(manip, out: Path, tables: dict) -> Section:
+    """Fig. 9: κ maps at four heights under the combined load."""
     w9 = tables["table4_kappa"]["wrench"]
+    fig9 = Section("Figure 9: κ at four heights, combined load")
     fig9.lines += [f"W_M = {w9} (N, N·m); the same map rules as Fig. 8. Singular lines outside the "
                    "β range of the grid are not drawn; they are named under each map as outside.", ""]
     for k, zmm in zip("abcd", tables["figure9_heights"]):
@@ -240,7 +256,12 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
                        f"J⁻¹; {unreachable} of {g.kappa.size} grid poses out of reach", "",
                        f"![Fig. 9{k}]({path.name})", ""]
     fig9.summary.append("Fig. 9 a-d: 4 maps")
+    return fig9
 
+
+def _table4_section(manip, tables: dict, progress: bool) -> Section:
+    """Table 4: κ statistics in the selected and other orientation ranges against the paper."""
+    w9 = tables["table4_kappa"]["wrench"]
     t4 = Section("Table 4: κ in the selected and other orientation ranges")
     heights = [float(h) for h in tables["figure9_heights"]]
     rows = workspace.table4(manip, [h / 1e3 for h in heights], w9, progress=progress)
@@ -281,7 +302,7 @@ def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section
     t4.summary.append("Table 4 selected mean kappa: " + ", ".join(
         f"{h:g} mm {m:.4g} (paper {tables['table4_kappa'][f'{h:g}']['selected'][2]:g})"
         for h, m in zip(heights, means)))
-    return [fig8, sing, fig9, t4]
+    return t4
 
 
 def design_workspace_section(manip, out: Path) -> Section:

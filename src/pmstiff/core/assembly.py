@@ -15,8 +15,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, PmStiffError
 from . import model as model_mod
+from .description import TASK_COORDINATES
 
 MAX_ITER = 80
 SVD_RTOL = 1e-10
@@ -27,10 +28,10 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
 
     ``task`` ``{coordinate: target}`` appends the task coordinates' errors.
     """
-    fb = mech._frame_batch(q[None], mech._kin_frames, jacobians=True)
+    fb = mech.frame_batch(q[None], mech.kin_frames, jacobians=True)
     p, R, J = fb.p[0], fb.R[0], fb.J[0]
     res, jac, lin = [], [], []
-    for k1, k2, kind in mech._closure_index:
+    for k1, k2, kind in mech.closure_index:
         if kind == "6d":
             Rrel = R[k1].T @ R[k2]
             res.append(pin.log3(Rrel))
@@ -40,10 +41,10 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         jac.append(J[k2, :3] - J[k1, :3])
         lin.append(np.ones(3, bool))
     if task:
-        kt = mech._task_index
+        kt = mech.task_index
         values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
         for name, target in task.items():
-            i = _COORD.index(name)
+            i = TASK_COORDINATES.index(name)
             err = values[i] - target
             if i >= 3:
                 err = (err + np.pi) % (2 * np.pi) - np.pi
@@ -54,8 +55,6 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         return np.zeros(0), np.zeros((0, mech.model.nv)), np.zeros(0, bool)
     return np.concatenate(res), np.concatenate(jac), np.concatenate(lin)
 
-
-_COORD = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: str):
@@ -93,7 +92,7 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
     model = mech.model
     tol = 1e-12 * max(1.0, mech.length_scale)
     L = mech.length_scale
-    scale = mech._v_scale[free_v]
+    scale = mech.v_scale[free_v]
     q = q0.copy()
     err, jac, lin = closure_error(mech, q, task)
     if err.size == 0:
@@ -133,7 +132,7 @@ def assemble(mech, actuators, task, q0) -> np.ndarray:
     """Implementation of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
     if (actuators is None) == (task is None):
         raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
-    q = mech.home.copy() if q0 is None else mech._check_q(q0).copy()
+    q = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
     free = np.ones(mech.model.nv, bool)
     if actuators is not None:
         try:
@@ -174,7 +173,6 @@ def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
         (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
         (``a[i]``, ``b[j]``).
     """
-    from ..errors import PmStiffError
     qs, where, q0 = [], [], None
     for i, ai in enumerate(a):
         for j in (range(len(b)) if i % 2 == 0 else reversed(range(len(b)))):

@@ -126,7 +126,7 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         SingularPoseError, InputError: from :meth:`pmstiff.Mechanism.solve`.
     """
     scale = check_scale(scale)
-    q = mech._check_q(q)
+    q = mech.check_q(q)
     sol = mech.solve(q, wrench) if solution is None else solution
     model, data = mech.model, mech.model.createData()
     pin.computeJointJacobians(model, data, q)
@@ -293,7 +293,7 @@ def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, so
     c = float(np.abs(np.asarray(wrench, float)).max())
     if not c > 0:
         return 1.0
-    per = lambda d: {k: v / c for k, v in d.items()}                     # noqa: E731
+    per = lambda d: {k: v / c for k, v in d.items()}
     sol = dataclasses.replace(sol, D=sol.D / c, dq=sol.dq / c, member_twists=per(sol.member_twists),
                               member_wrenches=per(sol.member_wrenches), joint_twists=per(sol.joint_twists),
                               joint_wrenches=per(sol.joint_wrenches), actuator_forces=per(sol.actuator_forces),

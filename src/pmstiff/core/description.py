@@ -14,7 +14,8 @@ from pathlib import Path
 import yaml
 
 from ..errors import InputError
-from .elastic_spec import JointCompliance, Member, number as _number, parse_elastic
+from .elastic_spec import JointCompliance, Member, parse_elastic
+from .elastic_spec import number as _number
 from .mass_spec import Payload, parse_payload
 
 __all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml",
@@ -117,7 +118,7 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
     if unknown:
         raise InputError(f"{source}: unknown key(s) {unknown}; expected keys among {list(_TOP_KEYS)} "
                          "(or `x-...` for notes)")
-    where = lambda key: f"{source}: key {key}"                              # noqa: E731
+    where = lambda key: f"{source}: key {key}"
     if urdf_text is None:
         if "urdf" not in data:
             raise InputError(f"{source}: no URDF given and no key urdf; expected the URDF path "

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, PmStiffWarning, shown
-from .elastic import Material, Section, make_section, positive
+from .checks import positive
+from .elastic import Material, make_section
+from .section import Section
 
 _ELASTIC_KEYS = ("materials", "sections", "members", "joints", "actuators")
 _MEMBER_KEYS = ("name", "from", "to", "section", "material", "segments", "section_y", "tip", "joints")
@@ -168,7 +170,7 @@ def parse_elastic(elastic, legacy, source: str):
     extra = sorted(set(el) - set(_ELASTIC_KEYS))
     if extra:
         raise InputError(f"{source}: key elastic: unknown key(s) {extra}; expected {list(_ELASTIC_KEYS)}")
-    w = lambda key: f"{source}: key elastic.{key}"                         # noqa: E731
+    w = lambda key: f"{source}: key elastic.{key}"
     materials = {}
     for name, spec in _mapping(el.get("materials"), w("materials")).items():
         materials[name] = _material(spec, w(f"materials.{name}"), {}, str(name))

@@ -18,10 +18,16 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, description as desc_mod, frames, kinematics, model as model_mod, selfweight
-from .description import Closure, Description, Member
+from . import assembly, frames, kinematics, loads, plausibility
+from . import description as desc_mod
+from . import model as model_mod
+from .description import TASK_COORDINATES, Closure, Description, Member
+from .inertia import mass_summary
 from .kinematics import Mobility
-from .nonlinear import Statics
+from .limbs import limb_wrenches
+from .modes import ModalModel
+from .stiffness import StiffnessModel
+from .summary import summary
 
 __all__ = ["Mechanism", "Mobility"]
 
@@ -35,8 +41,7 @@ class Mechanism:
         self.description = description
         self.name = description.name or self.model.name
         kinematics.check_topology(self)
-        from .plausibility import check
-        check(self)                                 # warns on what looks like a unit slip
+        plausibility.check(self)                    # warns on what looks like a unit slip
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -150,7 +155,8 @@ class Mechanism:
         return model_mod.length_scale(self.model)
 
     @functools.cached_property
-    def _v_scale(self) -> np.ndarray:
+    def v_scale(self) -> np.ndarray:
+        """``(nv,)`` scale of each velocity coordinate (:func:`pmstiff.core.model.velocity_scale`)."""
         return model_mod.velocity_scale(self.model, self.length_scale)
 
     def frame_id(self, name: str) -> int:
@@ -171,7 +177,8 @@ class Mechanism:
 
     # -- checks ------------------------------------------------------------------------------------
     # -- placements and coordinates -----------------------------------------------------------------
-    def _check_q(self, q, batch: bool = False) -> np.ndarray:
+    def check_q(self, q, batch: bool = False) -> np.ndarray:
+        """``q`` as a float array ``(nq,)`` (or ``(N, nq)`` if ``batch``). Raises: InputError."""
         try:
             qa = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
@@ -184,7 +191,8 @@ class Mechanism:
         return qa
 
     @functools.cached_property
-    def _kin_frames(self) -> tuple[int, ...]:
+    def kin_frames(self) -> tuple[int, ...]:
+        """Frame ids the kinematics evaluates: both frames of each closure, the task and platform frames."""
         ids = []
         for c in self.closures:
             ids += [self.frame_id(c.frame1), self.frame_id(c.frame2)]
@@ -195,19 +203,23 @@ class Mechanism:
         return tuple(dict.fromkeys(ids))
 
     @functools.cached_property
-    def _closure_index(self) -> tuple[tuple[int, int, str], ...]:
-        k = {fid: i for i, fid in enumerate(self._kin_frames)}
+    def closure_index(self) -> tuple[tuple[int, int, str], ...]:
+        """Per closure: the positions of its two frames in :attr:`kin_frames`, and its kind."""
+        k = {fid: i for i, fid in enumerate(self.kin_frames)}
         return tuple((k[self.frame_id(c.frame1)], k[self.frame_id(c.frame2)], c.kind) for c in self.closures)
 
     @functools.cached_property
-    def _task_index(self) -> int:
-        return self._kin_frames.index(self.frame_id(self.task.frame))
+    def task_index(self) -> int:
+        """Position of the task frame in :attr:`kin_frames`."""
+        return self.kin_frames.index(self.frame_id(self.task.frame))
 
-    @functools.lru_cache(maxsize=8)
+    # The cache holds at most 8 (mechanism, frames) entries, so it keeps at most 8 Mechanisms alive.
+    @functools.lru_cache(maxsize=8)  # noqa: B019
     def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
         return frames.support_mask(self.model, frame_ids)
 
-    def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
+    def frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
+        """Placements (and Jacobians) of ``frame_ids`` at every configuration of ``qs`` (:func:`frames.evaluate`)."""
         return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
                                joint_ids, jacobians, **flags)
 
@@ -217,7 +229,7 @@ class Mechanism:
         Raises:
             InputError: unknown frame or malformed ``q``.
         """
-        fid, q = self.frame_id(frame), self._check_q(q)
+        fid, q = self.frame_id(frame), self.check_q(q)
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, fid).copy()
 
@@ -227,7 +239,7 @@ class Mechanism:
         Raises:
             InputError: malformed ``q``.
         """
-        err = assembly.closure_error(self, self._check_q(q))[0]
+        err = assembly.closure_error(self, self.check_q(q))[0]
         return float(np.abs(err).max()) if err.size else 0.0
 
     def task_values(self, q) -> dict[str, float]:
@@ -241,11 +253,11 @@ class Mechanism:
                              "[...]}} to use task coordinates")
         M = self.placement(self.task.frame, q)
         values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
-        return {c: float(values[assembly._COORD.index(c)]) for c in self.task.coordinates}
+        return {c: float(values[TASK_COORDINATES.index(c)]) for c in self.task.coordinates}
 
     def actuator_values(self, q) -> np.ndarray:
         """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order."""
-        q = self._check_q(q)
+        q = self.check_q(q)
         return np.array([model_mod.joint_value(self.model, a, q) for a in self.actuators])
 
     # -- assembly ----------------------------------------------------------------------------------
@@ -330,14 +342,11 @@ class Mechanism:
 
     def summary(self) -> str:
         """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members, masses."""
-        from .inertia import mass_summary
-        from .summary import summary
         return summary(self) + mass_summary(self)
 
     # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
     @functools.cached_property
     def _stiffness(self):
-        from .stiffness import StiffnessModel
         return StiffnessModel(self)
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
@@ -369,7 +378,7 @@ class Mechanism:
             InputError: malformed wrench or gravity; otherwise as :meth:`stiffness`.
         """
         if gravity is not None:
-            return selfweight.deformation(self, q, wrench, gravity, on_invalid, method)
+            return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
 
     def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
@@ -380,7 +389,7 @@ class Mechanism:
         """The full linear solution under a wrench (and the weight, with ``gravity``):
         :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator."""
         if gravity is not None:
-            return selfweight.solve(self, q, wrench, gravity)
+            return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
     def equilibrium(self, q, wrench, gravity=None, steps: int = 10, elements: int = 1):
@@ -392,7 +401,7 @@ class Mechanism:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
             InputError, SingularPoseError: as :meth:`stiffness`.
         """
-        return Statics(self, self._check_q(q), gravity, elements).equilibrium(wrench, steps)
+        return loads.equilibrium(self, q, wrench, gravity, steps, elements)
 
     def tangent_stiffness(self, q, wrench, gravity=None, elements: int = 1) -> np.ndarray:
         """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load.
@@ -400,12 +409,11 @@ class Mechanism:
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
-        return Statics(self, self._check_q(q), gravity, elements).tangent_stiffness(wrench)
+        return loads.tangent_stiffness(self, q, wrench, gravity, elements)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property
     def _modal(self):
-        from .modes import ModalModel
         return ModalModel(self)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -424,8 +432,7 @@ class Mechanism:
         Raises:
             InputError: a limb is not a serial chain with its own members.
         """
-        from .limbs import limb_wrenches
-        return limb_wrenches(self, self._check_q(q))
+        return limb_wrenches(self, self.check_q(q))
 
 
 def _read(path: Path, what: str) -> str:

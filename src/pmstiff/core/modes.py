@@ -128,7 +128,7 @@ class ModalModel:
         return np.concatenate([red._qdot[0], red._theta[0]], 0)
 
     def mass_matrix(self, q) -> np.ndarray:
-        q = self.mech._check_q(q)
+        q = self.mech.check_q(q)
         R = self._static(q)
         M = self.mass(q)[0]
         out = R.T @ M @ R

@@ -28,12 +28,13 @@ import pinocchio as pin
 import scipy.linalg
 
 from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
+from . import model as model_mod
+from . import selfweight, virtual_tree
 from .screws import check_wrench
-from . import model as model_mod, selfweight, virtual_tree
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
-P_DELTA_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
+BEAM_COLUMN_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
 
 
 def check_gravity(gravity) -> np.ndarray:
@@ -307,17 +308,17 @@ class Statics:
         K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
         theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
         if self.elements == 1:
-            self._warn_p_delta(theta)
+            self._warn_beam_column(theta)
         return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message)
 
-    def _warn_p_delta(self, theta) -> None:
+    def _warn_beam_column(self, theta) -> None:
         """One spring per member leaves out its bending under its own axial load: say so where it matters."""
         for sp, _ in self.tree.springs:
             if sp.euler is None:
                 continue
             axis, P_E = sp.euler
             P = float(axis @ (sp.K @ theta[sp.name])[:3])
-            if abs(P) > P_DELTA_SHARE * P_E:
+            if abs(P) > BEAM_COLUMN_SHARE * P_E:
                 warnings.warn(f"{self.mech.name}: {sp.name} carries an axial {'tension' if P > 0 else 'compression'} "
                               f"of {abs(P):.4g} N, {abs(P) / P_E:.0%} of its Euler load π²EI/L² = {P_E:.4g} N; one "
                               "spring per member leaves out its bending under that load (P–δ): use elements=8 "

@@ -23,11 +23,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, SingularPoseError
 from .elastic import member_field, section_axes
 from .inertia import member_length, payload_inertia
+from .stiffness import Solution
 from .virtual_tree import piece_names, piece_segments
-from .screws import check_wrench
 
 _G = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 
@@ -118,7 +117,6 @@ def weighted_solution(statics, wrench):
     its own axis (N | N·m), Q_a − (J_cᵀ·λ)_a, which is k·δ for a compliant one (negative: a
     prismatic actuator in compression).
     """
-    from .stiffness import Solution
     mech, tree = statics.mech, statics.tree
     x, lam, Q = statics.linear(wrench)
     _, A, Jo, _ = statics._kinematics(statics.q0)
@@ -143,36 +141,3 @@ def weighted_solution(statics, wrench):
     D = Jo @ x
     return Solution(D, x[tree.v_index], mt, mw, jt, jw, forces, float(0.5 * Q @ x))
 
-
-def _poses(mech, q):
-    qs = np.asarray(mech._check_q(q, batch=True), float)
-    return qs.reshape(-1, mech.model.nq), qs.ndim == 1
-
-
-def solve(mech, q, wrench, gravity):
-    """:meth:`pmstiff.Mechanism.solve` with weight: one :class:`Solution` per pose (a list for a batch)."""
-    from .nonlinear import Statics
-    qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
-    out = [weighted_solution(Statics(mech, qi, gravity), wi) for qi, wi in zip(qs, w)]
-    return out[0] if single else out
-
-
-def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.ndarray:
-    """:meth:`pmstiff.Mechanism.deformation` with weight (the energy method on the augmented tree)."""
-    from .nonlinear import Statics
-    if method not in ("auto", "energy"):
-        raise InputError(f"method = {method!r} with gravity: the weight of the links and members needs the "
-                         "energy method; expected method='auto' or 'energy'")
-    if on_invalid not in ("raise", "nan"):
-        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
-    qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
-    D = np.full((len(qs), 6), np.nan)
-    for i, (qi, wi) in enumerate(zip(qs, w)):
-        try:
-            D[i] = Statics(mech, qi, gravity).linear_deformation(wi)
-        except SingularPoseError:
-            if on_invalid == "raise":
-                raise
-    return D[0] if single else D

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..errors import PmStiffError
 from .kinematics import member_carries
+from .stiffness import member_summary
 
 
 def summary(mech) -> str:
@@ -61,7 +62,6 @@ def summary(mech) -> str:
         lines.append(f"      carries {'; '.join(moved)}")
         if q is not None:
             try:
-                from .stiffness import member_summary
                 lines.append("      " + member_summary(mech, m, q))
             except PmStiffError as exc:
                 lines.append(f"      ({exc})")

@@ -175,7 +175,7 @@ def build(model: pin.Model, springs: list[Spring]) -> VirtualTree:
     # point (or in its explicit parent, the previous piece of its member); parents come first.
     nest: dict[str, Spring | None] = {}
     named = {s.name: s for s in springs}
-    for body, group in on_body.items():
+    for group in on_body.values():
         heads = sorted((s for s in group if s.parent is None), key=lambda s: (not _carries_all(group, s),
                                                                              -_reach(group, s)))
         for i, s in enumerate(heads):

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import X, Y, Z, Tree, check_params, frame_z, material, rot_y, sidecar, solid
-from ._legs import STROKE, rx, ry, spherical, task_arrays
 from ..errors import DesignError
+from ._description import Tree, X, Y, Z, check_params, frame_z, material, rot_y, sidecar, solid
+from ._legs import STROKE, rx, ry, spherical, task_arrays
 
 NAME = "exechon"
 TASK = ("z", "rx", "ry")
@@ -106,7 +106,7 @@ def points(params: Params, R, o) -> dict[str, np.ndarray]:
     A and C), platform ends ``A', B', C'`` and the spindle point ``S``, each ``(..., 3)``."""
     a = np.arctan2(R[..., 2, 1], R[..., 1, 1])                  # the legs' plane turns with Rx(rx)
     n = np.stack([np.zeros_like(a), -np.sin(a), np.cos(a)], -1)   # Rx(a)·e_z, in the plane
-    local = lambda v: o + R @ np.asarray(v, float)                # noqa: E731
+    local = lambda v: o + R @ np.asarray(v, float)
     return {"A": np.array([params.dA, 0.0, 0.0]) + params.lA12 * n, "B": np.array([0.0, params.dB, 0.0]) + 0 * o,
             "C": np.array([params.dC, 0.0, 0.0]) + params.lC12 * n,
             "A'": local([params.pA, 0.0, -params.hA]), "B'": local([0.0, params.pB, 0.0]),

@@ -19,8 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._description import (Tree, actuator_springs, check_optional_positive, check_params, material,
-                           rotation_xyz, sidecar, solid)
+from ._description import (
+    Tree,
+    actuator_springs,
+    check_optional_positive,
+    check_params,
+    material,
+    rotation_xyz,
+    sidecar,
+    solid,
+)
 from ._legs import rx, ry, rz, spherical, task_arrays, u_p_leg
 
 NAME = "6-ups"
@@ -76,7 +84,7 @@ def joint_points(params: Params = Params()) -> tuple[np.ndarray, np.ndarray]:
     # Base pair i sits at 120°·i; each of its legs goes to the nearer joint of a top pair.
     top_angle = np.where(side < 0, top_angle - 2 * np.pi / 3, top_angle)
     rb, rt = params.scale * params.base_radius, params.scale * params.top_radius
-    circle = lambda r, a: np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)], -1)  # noqa: E731
+    circle = lambda r, a: np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)], -1)
     return circle(rb, base_angle), circle(rt, top_angle)
 
 

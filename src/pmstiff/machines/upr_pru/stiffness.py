@@ -1,7 +1,7 @@
 """Overall stiffness K_M, deformation D_M and the stiffness index κ (paper Eqs. 18–22).
 
 Two independent routes to the limb wrench matrices W_L:
-``method="analytic"`` uses the paper's unit screws (:mod:`pmstiff.screws`) on the
+``method="analytic"`` uses the paper's unit screws (:mod:`pmstiff.machines.upr_pru.screws`) on the
 closed-form assembly; ``method="pinocchio"`` takes the joint twists of each
 chain from Pinocchio frame Jacobians and builds the reciprocal wrench spaces by
 SVD, with the beam end points read from Pinocchio frame placements. Either
@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
-from .design import Design, as_design
 from ... import units
 from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...core.screws import check_wrench, reciprocal_wrenches
 from ...errors import InputError, SingularPoseError
+from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
+from .design import Design, as_design
 from .kinematics import Assembly, assemble, check_pose_arrays, warn_outside_z_range
 from .screws import analytic_wrenches
 
@@ -71,15 +71,17 @@ _design = as_design
 
 @functools.lru_cache(maxsize=8)
 def _manipulator(design: Design):
-    from .model import Manipulator
+    from .model import Manipulator  # deferred: pinocchio
     return Manipulator(design)
 
 
-def _pinocchio(manip):
+def as_manipulator(manip):
+    """The Manipulator of a Design (cached), or ``manip`` itself."""
     return _manipulator(manip) if isinstance(manip, Design) else manip
 
 
-def _check_method(method: str) -> None:
+def check_method(method: str) -> None:
+    """Raises InputError unless ``method`` is one of :data:`METHODS`."""
     if not isinstance(method, str) or method not in METHODS:
         raise InputError(f"method = {method!r}: expected one of {METHODS}")
 
@@ -158,7 +160,7 @@ def evaluate(manip, z, beta, gamma, method: str = "analytic",
         PmStiffWarning: a pose height outside ``design.z_range``.
     """
     design = _design(manip)
-    _check_method(method)
+    check_method(method)
     _check_flag("on_unreachable", on_unreachable)
     _check_flag("on_singular", on_singular)
     z, beta, gamma = check_pose_arrays(z, beta, gamma)
@@ -178,7 +180,7 @@ def _evaluate(manip, design: Design, z, beta, gamma, method, on_unreachable, on_
             W = analytic_wrenches(asm)
             C_beam = limb_beam_compliance(design, asm)
         else:
-            W, C_beam, limbs_ok = _pinocchio_parts(_pinocchio(manip), asm, good)
+            W, C_beam, limbs_ok = _pinocchio_parts(as_manipulator(manip), asm, good)
             limb_bad |= ~limbs_ok & good[..., None]
             good &= limbs_ok.all(-1)
         W = np.where(good[..., None, None, None], W, np.nan)
@@ -250,7 +252,7 @@ def _raise_status(manip, z, beta, gamma, status) -> None:
 def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
     """Check the common arguments; the design, the broadcast poses and their batch shape."""
     design = _design(manip)
-    _check_method(method)
+    check_method(method)
     _check_flag("on_invalid", on_invalid)
     z, beta, gamma = check_pose_arrays(z, beta, gamma)
     try:
@@ -261,18 +263,6 @@ def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
                          "6 components)") from None
     warn_outside_z_range(design, z, stacklevel=4)
     return design, z, beta, gamma, shape
-
-
-def wrench_matrices(manip, z, beta, gamma, method: str = "analytic") -> np.ndarray:
-    """Limb wrench matrices W_L at o, base axes, ``(..., 4, 6, 3)``.
-
-    "analytic" gives the paper's unit screws (actuation force, constraint force,
-    constraint couple); "pinocchio" an orthonormal basis of the same spaces.
-
-    Raises:
-        UnreachablePoseError, SingularPoseError, InputError: see :func:`evaluate`.
-    """
-    return evaluate(manip, z, beta, gamma, method).W_L
 
 
 def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str = "raise") -> np.ndarray:
@@ -289,7 +279,7 @@ def stiffness(manip, z, beta, gamma, method: str = "analytic", on_invalid: str =
     design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid)
     if method == "pinocchio" or z.size < SMALL_BATCH:
         return _evaluate(manip, design, z, beta, gamma, method, on_invalid, on_invalid).K_M
-    from . import batch
+    from . import batch  # deferred: numba
     K, status = batch.stiffness(design, z, beta, gamma, _checked=True)
     if on_invalid == "raise":
         _raise_status(manip, z, beta, gamma, status)
@@ -315,7 +305,7 @@ def kappa_and_deformation(manip, z, beta, gamma, wrench, method: str = "analytic
     w = check_wrench(wrench, nonzero=True)
     design, z, beta, gamma, shape = _poses(manip, z, beta, gamma, method, on_invalid, w.shape[:-1])
     if method == "analytic" and int(np.prod(shape)) >= SMALL_BATCH:
-        from . import batch
+        from . import batch  # deferred: numba
         # The compiled κ path applies the balanced-condition limit itself (batch.py).
         out = batch.kappa(design, z, beta, gamma, w, with_deformation=_with_deformation, _checked=True)
         if on_invalid == "raise":

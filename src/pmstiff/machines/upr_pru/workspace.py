@@ -11,9 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...core.conditioning import balanced_condition
 from ...core.screws import check_wrench
-from .stiffness import _design, _pinocchio, _check_method
+from ...errors import InputError
+from .design import as_design as _design
+from .stiffness import as_manipulator, check_method, evaluate
 
 #: Largest orientation grid one map may hold (poses): a 1 MB-per-row-free budget of about
 #: 18 bytes per pose (κ, condition, masks), i.e. ~70 MB; a ±40° map at 0.04° steps.
@@ -134,7 +136,7 @@ def limb_rank_margin(manip, z: float, beta, gamma=0.0) -> np.ndarray:
     The twists are scaled to unit angular and l-sized linear parts; the value drops
     to zero at an inverse-kinematic singularity, confirming :func:`singular_beta`.
     """
-    m = _pinocchio(manip)
+    m = as_manipulator(manip)
     beta = np.asarray(beta, float)
     J = m.limb_jacobians(np.full(beta.shape, z), beta, np.broadcast_to(gamma, beta.shape))[..., 2:, :, :]
     J = J.copy()
@@ -157,7 +159,7 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     Raises:
         InputError: bad wrench, step, limit, height or method.
     """
-    _check_method(method)
+    check_method(method)
     w = check_wrench(wrench)
     if w.shape != (6,) or not np.any(w):
         raise InputError(f"wrench {w.tolist()}: expected one non-zero load of 6 numbers")
@@ -168,13 +170,11 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     design = _design(manip)
     bd = gd = grid_axis_deg(step_deg, limit_deg)
     beta, gamma = np.radians(bd), np.radians(gd)
-    from . import batch
+    from . import batch  # deferred: numba
     r = batch.kappa_grid(design, [z], beta, gamma, w, condition=True)
     kappa, status, condition = r.kappa[0], r.status[0], r.condition[0]
     reachable = status != batch.UNREACHABLE
     if method == "pinocchio":
-        from ...core.conditioning import balanced_condition
-        from .stiffness import evaluate
         rows = range(len(beta))
         if progress:
             from tqdm import tqdm

@@ -1,0 +1,323 @@
+"""Command-line pieces for any described machine (``--machine FILE.yaml``, ``pmstiff check``).
+
+Command-line units: mm for lengths, degrees for angles, N and N·m for loads. ``register``
+adds ``pmstiff check``; the other functions are what ``deform``, ``map``, ``urdf`` and ``view``
+call when they get ``--machine FILE.yaml`` (see :func:`add_machine_argument`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..core.conditioning import balanced_condition
+from ..core.screws import check_wrench
+from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning, SingularPoseError
+from ..io.plots import task_kappa_map
+from ..machines import gallery
+from ..machines.gallery import resolve
+from .args import parse_wrench
+from .document import deform_document
+
+_ANGLES = ("rx", "ry", "rz")
+#: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
+MAX_MAP_POSES = 40000
+
+
+def add_machine_argument(p, task: bool = True) -> None:
+    """``--machine NAME|FILE.yaml`` and, with ``task``, ``--task name=value,...`` (mm, deg)."""
+    p.add_argument("--machine", metavar="NAME|FILE.yaml",
+                   help="a gallery machine id or a description (docs/format.md; the YAML names its URDF) "
+                   "instead of the paper's 2UPR-2PRU design")
+    if task:
+        p.add_argument("--task", metavar="z=600,ry=10,...",
+                       help="with --machine: the pose in the machine's task coordinates (mm, deg)")
+
+
+def load(path: str, urdf: str | None = None):
+    """The :class:`pmstiff.Mechanism` of a description file. Raises InputError."""
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
+    return Mechanism.load(path) if urdf is None else Mechanism.load(urdf, path)
+
+
+def parse_task(text: str, mech) -> dict[str, float]:
+    """``"z=620,rx=5,ry=0"`` (mm, deg) → ``{name: SI value}`` for every task coordinate of ``mech``.
+
+    Raises:
+        InputError: malformed text, unknown or missing coordinates.
+    """
+    out = {}
+    for part in (p for p in text.replace(" ", "").split(",") if p):
+        name, _, value = part.partition("=")
+        try:
+            x = float(value)
+        except ValueError:
+            raise InputError(f"--task {text!r}: {part!r} is not name=number (mm or deg)") from None
+        if not np.isfinite(x):
+            raise InputError(f"--task {text!r}: {part!r}: expected a finite number")
+        out[name] = np.radians(x) if name in _ANGLES else x / 1e3
+    expected = list(mech.task_coordinates)
+    if set(out) != set(expected):
+        raise InputError(f"--task {text!r}: expected a value for each of {expected} "
+                         f"(mm for x, y, z; deg for rx, ry, rz), e.g. "
+                         + ",".join(f"{c}={0 if c in _ANGLES else 500}" for c in expected))
+    doubt = task_doubt(mech, out)
+    if doubt:
+        warnings.warn(f"--task {text}: {doubt}", PmStiffWarning, stacklevel=2)
+    return out
+
+
+#: A task position whose non-zero lengths are all under this (m) looks like metres typed as mm.
+TINY_TASK = 1e-3
+#: A task position farther than this many machine sizes from the home pose looks like a unit slip.
+FAR_TASK = 10.0
+
+
+def task_doubt(mech, task: dict[str, float]) -> str | None:
+    """Why a task pose (SI) looks like a unit slip, or None: every non-zero length under 1 mm (metres
+    given where the command line takes mm), or a position more than :data:`FAR_TASK` machine sizes
+    from the home pose's."""
+    lengths = {k: v for k, v in task.items() if k not in _ANGLES}
+    given = [abs(v) for v in lengths.values() if v != 0.0]
+    if given and max(given) < TINY_TASK:
+        meant = ",".join(f"{k}={np.degrees(v):g}" if k in _ANGLES else f"{k}={1e6 * v:g}" for k, v in task.items())
+        return (f"{', '.join(f'{k} = {1e3 * v:g} mm' for k, v in lengths.items())} is under 1 mm: the "
+                f"command line takes mm (for those values in m, write --task {meant})")
+    try:
+        home = mech.task_values(mech.home)
+    except PmStiffError:
+        return None
+    far = np.sqrt(sum((v - home[k]) ** 2 for k, v in lengths.items()))
+    size = mech.length_scale
+    if far > FAR_TASK * size:
+        return (f"the position is {1e3 * far:.4g} mm from the home pose's ("
+                + ", ".join(f"{k} = {1e3 * home[k]:.4g} mm" for k in lengths)
+                + f"), over {FAR_TASK:g} × the machine's size {1e3 * size:.4g} mm; the command line takes mm")
+    return None
+
+
+def assemble_task(mech, text: str):
+    """The configuration of ``--task`` ``text`` (mm, deg), with a convergence failure worded in
+    the command line's units.
+
+    Raises:
+        InputError: malformed text, or the loops do not close at that pose.
+    """
+    try:
+        return mech.assemble(task=parse_task(text, mech))
+    except ConvergenceError:
+        doubt = task_doubt(mech, parse_task(text, mech))
+        raise InputError(f"--task {text} (mm, deg): {mech.name} does not assemble there (the loops do "
+                         "not close); expected a pose inside its workspace" + (f" ({doubt})" if doubt else "")) \
+            from None
+
+
+def task_in_cli_units(values: dict[str, float]) -> dict[str, float]:
+    """``{name: SI}`` → ``{name: mm | deg}`` (plain floats)."""
+    # Rounded to 1e-9 mm | deg: assembly leaves round-off (2e-13 mm) that reads as noise.
+    return {k: round(float(np.degrees(v) if k in _ANGLES else v * 1e3), 9) + 0.0 for k, v in values.items()}
+
+
+def deform(mech, task: dict[str, float], wrench) -> dict:
+    """D_M and κ at the pose of the task coordinates ``task`` (SI) under ``wrench`` (N, N·m).
+
+    Returns:
+        ``{"pose": {name: mm | deg}, "D_mm_rad": [6 floats] (δx, δy, δz mm; δθ, δφ, δψ rad),
+        "kappa": J⁻¹, "residual": m | rad}``.
+
+    Raises:
+        ConvergenceError, SingularPoseError, InputError.
+    """
+    q = mech.assemble(task=task)
+    D = mech.deformation(q, wrench)
+    return {"pose": task_in_cli_units(mech.task_values(q)),
+            "D_mm_rad": [float(v) for v in np.concatenate([D[:3] * 1e3, D[3:]])],
+            "kappa": float(mech.stiffness_index(q, wrench)), "residual": mech.closure_residual(q)}
+
+
+def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench):
+    """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
+
+    Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
+    z). Poses that do not assemble or are singular get NaN. Neighbouring poses start from each
+    other (a serpentine walk), so assembly stays on one branch.
+
+    Returns:
+        (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.
+
+    Raises:
+        InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
+            task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
+    """
+    from ..core.assembly import assemble_grid  # deferred: pinocchio
+    names = list(mech.task_coordinates)
+    if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
+        raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")
+    if set(centre) != set(names):
+        raise InputError(f"--task: expected a value for each of {names}")
+    if not (np.isfinite(limit) and np.isfinite(step) and limit > 0 and step > 0):
+        raise InputError(f"--limit {limit:g}, --step {step:g}: expected positive numbers")
+    n = int(np.floor(limit / step + 1e-9))
+    if (2 * n + 1) ** 2 > MAX_MAP_POSES:
+        raise InputError(f"--limit / --step: {(2 * n + 1) ** 2} poses, expected at most {MAX_MAP_POSES} "
+                         "(each pose is one closed-loop assembly)")
+    offsets = np.arange(-n, n + 1) * step
+    a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
+    kappa = np.full((a.size, b.size), np.nan)
+    qs, where = assemble_grid(mech, centre, axes, a, b)
+    if len(qs):
+        k = mech.stiffness_index(qs, wrench, on_invalid="nan")
+        for (i, j), v in zip(where, k):
+            kappa[i, j] = v
+    return a, b, kappa
+
+
+
+def _to_si(name: str, value: float) -> float:
+    return float(np.radians(value) if name in _ANGLES else value / 1e3)
+
+
+def _unit(name: str) -> str:
+    return "deg" if name in _ANGLES else "mm"
+
+
+def _only_machine_options(args) -> None:
+    """Refuse the 2UPR–2PRU's own options next to ``--machine``."""
+    given = [f"--{n}" for n in ("design", "z", "beta", "gamma") if getattr(args, n, None) is not None]
+    if getattr(args, "method", "analytic") != "analytic":
+        given.append("--method")
+    if given:
+        raise InputError(f"{', '.join(given)}: options of the paper's 2UPR-2PRU, not of --machine "
+                         f"{args.machine} (its pose is --task, in mm and deg)")
+
+
+@contextlib.contextmanager
+def task_named(task: str | None):
+    """Name a singular pose by its ``--task`` (mm, deg) in the error raised inside."""
+    try:
+        yield
+    except SingularPoseError as exc:
+        where = f"--task {task} (mm, deg)" if task else "the home pose"
+        raise SingularPoseError(f"{where} is a singular pose: {exc}") from None
+
+
+def cmd_deform(args) -> int:
+    """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
+    _only_machine_options(args)
+    import json
+
+    mech = resolve(args.machine)
+    if args.task is None:
+        raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
+                         + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
+    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
+    q = assemble_task(mech, args.task)
+    with task_named(args.task):
+        K = mech.stiffness(q)
+    D = np.linalg.solve(K, w)
+    C = np.linalg.inv(K)
+    to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
+    K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
+    kappa = 1.0 / float(w @ D)
+    condition = float(balanced_condition(K))
+    pose = task_in_cli_units(mech.task_values(q))
+    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
+        raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
+    if args.json:
+        d = mech.description
+        files = {"name": mech.name, "digest": d.digest(), "urdf": d.urdf_source, "yaml": d.source}
+        print(json.dumps(deform_document(mech.name, files, None, "auto", {f"{k}_{_unit(k)}": v for k, v in pose.items()},
+                                         w, D_cli, kappa, condition, K_cli, C_cli), indent=2, allow_nan=False))
+        return 0
+    print(f"machine: {mech.name}")
+    print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
+    print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
+    print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]))
+    print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:]))
+    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
+                           ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):
+        print(f"{name} (blocks: {units}):")
+        print("\n".join("  " + " ".join(f"{v:13.6e}" for v in row) for row in M))
+    return 0
+
+
+def cmd_map(args) -> int:
+    """``pmstiff map --machine SPEC --task ... --axes a,b --limit L --step S`` (mm | deg)."""
+    _only_machine_options(args)
+    mech = resolve(args.machine)
+    names = list(mech.task_coordinates)
+    if args.task is None or args.axes is None:
+        raise InputError(f"--machine {args.machine}: give --task (the centre, e.g. "
+                         + ",".join(f"{c}=0" for c in names) + ") and --axes (two of " + ",".join(names) + ")")
+    axes = tuple(a.strip() for a in args.axes.split(","))
+    if len(axes) != 2 or not set(axes) <= set(names):
+        raise InputError(f"--axes {args.axes!r}: expected two task coordinates of {names}, e.g. {names[-2]},{names[-1]}")
+    if _unit(axes[0]) != _unit(axes[1]):
+        raise InputError(f"--axes {args.axes!r}: expected two angles or two lengths (one --limit, one --step)")
+    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
+    centre = parse_task(args.task, mech)
+    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
+    if not np.isfinite(kappa).any():
+        doubt = task_doubt(mech, centre)
+        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular"
+                         + (f" ({doubt})" if doubt else ""))
+    task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
+    print(f"kappa over {axes[0]}, {axes[1]} around {args.task} (mm, deg): min {np.nanmin(kappa):.5g}, "
+          f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
+          f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_urdf(args) -> int:
+    """``pmstiff urdf --machine NAME [--param k=v ...]`` or ``--machine FILE.yaml``: write its files."""
+    _only_machine_options(args)
+    if args.machine in gallery.names():
+        paths = gallery.write(args.machine, args.out, **gallery.parse_params(args.machine, args.param or []))
+    else:
+        if args.param:
+            raise InputError(f"--param is for gallery machines ({', '.join(gallery.names())}), "
+                             f"not for the file {args.machine!r}")
+        paths = write_files(gallery.resolve(args.machine), args.out)
+    for p in paths:
+        print(f"wrote {p}")
+    return 0
+
+
+def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
+    """Copy a machine's URDF and YAML into ``out_dir`` (the YAML's ``urdf`` key then resolves).
+
+    Raises:
+        InputError: the description was not loaded from files.
+    """
+    d = mech.description
+    src_yaml, src_urdf = Path(d.source), Path(d.urdf_source)
+    if not (src_yaml.is_file() and src_urdf.is_file()):
+        raise InputError(f"machine {mech.name!r}: its description was not loaded from files; nothing to copy")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    dst_urdf, dst_yaml = out / src_urdf.name, out / src_yaml.name
+    if dst_urdf.resolve() != src_urdf.resolve():
+        shutil.copyfile(src_urdf, dst_urdf)
+    if dst_yaml.resolve() != src_yaml.resolve():
+        shutil.copyfile(src_yaml, dst_yaml)
+    return dst_urdf, dst_yaml
+
+
+def _cmd_check(args) -> int:
+    mech = load(args.file, args.urdf) if args.urdf else resolve(args.file)
+    print(mech.summary(), end="")
+    return 0
+
+
+def register(sub) -> None:
+    """Add ``pmstiff check FILE.yaml``."""
+    p = sub.add_parser("check", help="load a machine description and print what it means")
+    p.add_argument("file", metavar="FILE.yaml", help="the YAML sidecar (docs/format.md) or a gallery machine id")
+    p.add_argument("--urdf", metavar="FILE.urdf", help="the URDF, when the YAML has no `urdf` key")
+    p.set_defaults(func=_cmd_check)

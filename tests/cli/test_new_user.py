@@ -16,7 +16,7 @@ from pmstiff import gallery
 from pmstiff.cli import main
 from pmstiff.errors import InputError, PmStiffError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 W = np.array([0.0, 0.0, -1000.0, 0.0, 0.0, 0.0])
 WRENCH = ",".join(f"{v:g}" for v in W)
 
@@ -230,7 +230,7 @@ def test_machine_map_title_with_two_task_coordinates_does_not_end_in_a_comma(tmp
 def test_idealisation_ratio_title_is_centred_over_the_panels(tmp_path, figures):
     import types
 
-    from pmstiff import idealisation
+    from pmstiff.report import idealisation
     b = np.arange(-10.0, 11.0, 5.0)
     kappa = {v: {"g": 1.0 + np.outer(np.abs(b), np.ones(b.size)) / 10} for v in idealisation.VARIANTS}
     maps = types.SimpleNamespace(z=0.6, beta_deg=b, gamma_deg=b, loads={"g": np.full(6, 100.0)}, kappa=kappa)

@@ -9,7 +9,7 @@ import pmstiff
 from pmstiff.core.inertia import bar_coefficients, link_inertias, member_mass
 from pmstiff.errors import InputError
 
-from ._machines import ups6
+from tests.support.machines import ups6
 
 PLATFORM_INERTIAL = ('<link name="platform"><inertial><origin xyz="0.01 0.02 0.03"/><mass value="20"/>'
                      '<inertia ixx="0.5" iyy="0.6" izz="0.9" ixy="0" ixz="0" iyz="0"/></inertial></link>')

@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 import pmstiff
 from pmstiff.errors import InputError, SingularPoseError
 
-from ._machines import ups6
+from tests.support.machines import ups6
 
 C_WORLD = np.array([0.03, -0.02, 0.05])            # platform COM relative to o at home (m)
 I_WORLD = np.array([[0.5, 0.05, 0.0], [0.05, 0.6, 0.02], [0.0, 0.02, 0.9]])   # about the COM (kg·m²)

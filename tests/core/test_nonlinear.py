@@ -197,7 +197,7 @@ def test_a_load_past_every_equilibrium_is_a_convergence_error_or_a_limit():
 def test_the_example_of_docs_loads_runs_and_its_numbers_hold():
     import re
     from pathlib import Path
-    text = (Path(__file__).parent.parent / "docs" / "loads.md").read_text()
+    text = (Path(__file__).resolve().parents[2] / "docs" / "loads.md").read_text()
     scope: dict = {}
     exec(re.findall(r"```python\n(.*?)```", text, re.S)[0], scope)
     m, q, w, eq = scope["m"], scope["q"], scope["w"], scope["eq"]

@@ -136,7 +136,7 @@ class ModalModel:
 
     def modes(self, q, count: int = 6) -> Modes:
         mech, sm = self.mech, self.sm
-        q = mech._check_q(q)
+        q = mech.check_q(q)
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
             raise InputError(f"count = {count!r}: expected a positive whole number of modes")
         M, A, C = self.mass(q)

@@ -129,10 +129,29 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
     return q
 
 
-def assemble(mech, actuators, task, q0) -> np.ndarray:
+def _is_batch(actuators, task) -> bool:
+    try:
+        if actuators is not None:
+            return np.ndim(actuators) == 2
+        return isinstance(task, dict) and any(np.ndim(v) >= 1 for v in task.values())
+    except (TypeError, ValueError):
+        return False
+
+
+def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray:
     """Implementation of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
     if (actuators is None) == (task is None):
         raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    if _is_batch(actuators, task):
+        from .batch_assembly import assemble_batch
+        return assemble_batch(mech, actuators, task, q0, on_invalid)
+    if on_invalid == "nan":
+        try:
+            return assemble(mech, actuators, task, q0)
+        except ConvergenceError:
+            return np.full(mech.model.nq, np.nan)
     q = mech.home.copy() if q0 is None else mech._check_q(q0).copy()
     free = np.ones(mech.model.nv, bool)
     if actuators is not None:

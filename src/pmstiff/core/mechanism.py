@@ -267,22 +267,26 @@ class Mechanism:
         free = np.ones(self.model.nv, bool)
         return assembly.solve(self, self.start, free, None, "assembly from the home configuration")
 
-    def assemble(self, actuators=None, task: dict | None = None, q0=None) -> np.ndarray:
+    def assemble(self, actuators=None, task: dict | None = None, q0=None, on_invalid: str = "raise") -> np.ndarray:
         """Close the loops with the actuators, or the task coordinates, fixed.
 
         Args:
-            actuators: ``(n_act,)`` values (m | rad) in ``name_mot`` order.
-            task: ``{coordinate: value}`` for every task coordinate the YAML names.
+            actuators: ``(n_act,)`` values (m | rad) in ``name_mot`` order, or ``(N, n_act)``.
+            task: ``{coordinate: value}`` for every task coordinate the YAML names; values may be
+                arrays (broadcast together, flattened to N poses).
             q0: ``(nq,)`` start (default :attr:`home`).
+            on_invalid: ``"nan"`` gives NaN (rows) where the loops do not close.
 
         Returns:
-            ``(nq,)`` a configuration whose closure residual is below 1e-12 (m | rad).
+            ``(nq,)``, or ``(N, nq)`` for a batch (continuation from solved neighbours,
+            docs/format.md section 4): closure residual below 1e-12 (m | rad).
 
         Raises:
             InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
-            ConvergenceError: the loops do not close (unreachable or inconsistent values).
+            ConvergenceError: the loops do not close (unreachable or inconsistent values); for a
+                batch the message names the pose's index and values.
         """
-        return assembly.assemble(self, actuators, task, q0)
+        return assembly.assemble(self, actuators, task, q0, on_invalid)
 
     # -- mobility ----------------------------------------------------------------------------------
     def _closure_jacobian(self, q) -> np.ndarray:

@@ -1,0 +1,284 @@
+"""Batched assembly: many poses closed at once, each starting from a solved neighbour.
+
+The closure residual and its derivative are those of :mod:`pmstiff.core.assembly`, evaluated for
+a stack of configurations (one frame batch, then numpy over the poses). Newton runs on every pose
+of a *wave* at once: poses are taken in waves by their distance to the poses already solved (the
+task or actuator values scaled by the machine's size, angles as they are), and each starts from
+its nearest solved pose (the first wave from the start configuration, as a single-pose
+``assemble`` does). A small step from a solved neighbour keeps the assembly branch; docs/format.md
+section 4 says how.
+
+The step is the Levenberg–Marquardt (Tikhonov) form of the single-pose solver's damped
+pseudo-inverse, δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or the column form when A has more rows than
+columns), with μ = λ·‖A‖²_F and λ ≥ 1e-12: the directions the single-pose solver truncates are
+damped instead, so redundant 6D closure rows do not spoil the step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ..errors import ConvergenceError, InputError
+from . import model as model_mod
+from .assembly import _COORD, MAX_ITER
+
+LAM_MIN = 1e-12
+WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    S = np.zeros(v.shape[:-1] + (3, 3))
+    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return S
+
+
+def log3(R: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` rotation vectors of ``(n, 3, 3)`` rotations (Pinocchio's ``log3``, batched)."""
+    return Rotation.from_matrix(R).as_rotvec()
+
+
+def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` Pinocchio's ``Jlog3`` (the inverse right Jacobian of exp) at ``R = exp(r)``."""
+    th = np.linalg.norm(r, axis=-1)
+    S = _skew(r)
+    small = th < 1e-4
+    t = np.where(small, 1.0, th)
+    # 1/θ² − (1 + cos θ)/(2θ sin θ), with its series 1/12 + θ²/720 near 0.
+    c = np.where(small, 1 / 12 + th**2 / 720, 1 / t**2 - (1 + np.cos(t)) / (2 * t * np.sin(t)))
+    return np.eye(3) + 0.5 * S + c[:, None, None] * (S @ S)
+
+
+def task_values_batch(p, R, J, order: str):
+    """Batched :func:`pmstiff.core.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates."""
+    n = len(p)
+    angles = Rotation.from_matrix(R).as_euler(order.upper())
+    values = np.empty((n, 6))
+    values[:, :3] = p
+    idx = ["xyz".index(a) for a in order]
+    for k, a in enumerate(idx):
+        values[:, 3 + a] = angles[:, k]
+    if J is None:
+        return values, None
+    e = np.eye(3)
+    Ra = Rotation.from_euler(order[0], angles[:, :1]).as_matrix()
+    Rb = Rotation.from_euler(order[1], angles[:, 1:2]).as_matrix()
+    E = np.stack([np.broadcast_to(e[idx[0]], (n, 3)), Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], -1)
+    angle_rates = np.linalg.solve(E, J[:, 3:])
+    rates = np.empty((n, 6, J.shape[-1]))
+    rates[:, :3] = J[:, :3]
+    for k, a in enumerate(idx):
+        rates[:, 3 + a] = angle_rates[:, k]
+    return values, rates
+
+
+def closure_error_batch(mech, qs: np.ndarray, task_names=(), targets=None, jacobians: bool = True):
+    """Residuals ``(n, m)``, derivatives ``(n, m, nv)`` and ``(m,)`` True on length rows.
+
+    The rows of :func:`pmstiff.core.assembly.closure_error`, for ``qs`` ``(n, nq)``; ``targets``
+    ``(n, len(task_names))`` appends the task coordinates' errors.
+    """
+    fb = mech._frame_batch(qs, mech._kin_frames, jacobians=jacobians)
+    p, R, J = fb.p, fb.R, fb.J
+    res, jac, lin = [], [], []
+    for k1, k2, kind in mech._closure_index:
+        if kind == "6d":
+            Rrel = np.swapaxes(R[:, k1], -1, -2) @ R[:, k2]
+            r = log3(Rrel)
+            res.append(r)
+            if jacobians:
+                jac.append(jlog3(Rrel, r) @ np.swapaxes(R[:, k2], -1, -2) @ (J[:, k2, 3:] - J[:, k1, 3:]))
+            lin.append(np.zeros(3, bool))
+        res.append(p[:, k2] - p[:, k1])
+        if jacobians:
+            jac.append(J[:, k2, :3] - J[:, k1, :3])
+        lin.append(np.ones(3, bool))
+    if len(task_names):
+        kt = mech._task_index
+        values, rates = task_values_batch(p[:, kt], R[:, kt], J[:, kt] if jacobians else None,
+                                          mech.task.rotation_order)
+        for c, name in enumerate(task_names):
+            i = _COORD.index(name)
+            err = values[:, i] - targets[:, c]
+            if i >= 3:
+                err = (err + np.pi) % (2 * np.pi) - np.pi
+            res.append(err[:, None])
+            if jacobians:
+                jac.append(rates[:, i][:, None])
+            lin.append(np.array([i < 3]))
+    n, nv = len(qs), mech.model.nv
+    if not res:
+        return np.zeros((n, 0)), np.zeros((n, 0, nv)), np.zeros(0, bool)
+    return (np.concatenate(res, 1), np.concatenate(jac, 1) if jacobians else None, np.concatenate(lin))
+
+
+def integrate(model: pin.Model, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
+    """``pin.integrate`` of each row: q + v where nq = nv, Pinocchio's rule per pose otherwise."""
+    if model.nq == model.nv:
+        return qs + vs
+    return np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
+
+
+def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
+    """Close the loops of every row of ``Q0`` ``(n, nq)`` moving only the columns ``free_v``.
+
+    Returns:
+        (Q ``(n, nq)``, converged ``(n,)``, residual norms ``(n,)``).
+    """
+    model = mech.model
+    L = mech.length_scale
+    tol = 1e-12 * max(1.0, L)
+    scale = mech._v_scale[free_v]
+    Q = np.array(Q0, float)
+    n = len(Q)
+    err, jac, lin = closure_error_batch(mech, Q, task_names, targets)
+    if err.shape[1] == 0:
+        return Q, np.ones(n, bool), np.zeros(n)
+    rows = np.where(lin, 1.0 / L, 1.0)
+    norm = np.linalg.norm(err, axis=1)
+    lam = np.full(n, LAM_MIN)
+    active = norm >= tol * 1e-3
+    m, k = err.shape[1], int(free_v.sum())
+    for _ in range(MAX_ITER):
+        idx = np.flatnonzero(active)
+        if not idx.size:
+            break
+        A = rows[None, :, None] * jac[idx][:, :, free_v] * scale[None, None, :]
+        b = rows[None, :] * err[idx]
+        mu = lam[idx] * np.maximum((A * A).sum((1, 2)), 1e-300)
+        At = np.swapaxes(A, 1, 2)
+        if m <= k:
+            G = A @ At
+            G[:, np.arange(m), np.arange(m)] += mu[:, None]
+            dv = -(At @ np.linalg.solve(G, b[..., None]))[..., 0]
+        else:
+            G = At @ A
+            G[:, np.arange(k), np.arange(k)] += mu[:, None]
+            dv = -np.linalg.solve(G, (At @ b[..., None]))[..., 0]
+        step = np.zeros((idx.size, model.nv))
+        step[:, free_v] = scale * dv
+        trial = integrate(model, Q[idx], step)
+        t_err, t_jac, _ = closure_error_batch(mech, trial, task_names,
+                                               None if targets is None else targets[idx])
+        t_norm = np.linalg.norm(t_err, axis=1)
+        better = t_norm < norm[idx]
+        good = idx[better]
+        Q[good], err[good], jac[good], norm[good] = trial[better], t_err[better], t_jac[better], t_norm[better]
+        lam[good] = np.maximum(lam[good] * 0.1, LAM_MIN)
+        worse = idx[~better]
+        lam[worse] *= 100.0
+        # Stop: polished far below the tolerance, or a step that no longer helps (as the
+        # single-pose solver: converged if below the tolerance, given up otherwise).
+        active[good[norm[good] < tol * 1e-3]] = False
+        active[worse[(norm[worse] < tol) | (lam[worse] > 1e4)]] = False
+    return Q, norm < tol, norm
+
+
+def _check_batch_task(mech, task: dict):
+    names = tuple(mech.task.coordinates)
+    try:
+        arrays = np.broadcast_arrays(*[np.asarray(task[c], float) for c in names])
+    except (TypeError, ValueError):
+        raise InputError(f"task = {task!r}: expected numbers or arrays of one shape (m | rad) for "
+                         f"each of {list(names)}") from None
+    T = np.stack([a.reshape(-1) for a in arrays], 1)
+    if not np.isfinite(T).all():
+        bad = int(np.flatnonzero(~np.isfinite(T).all(1))[0])
+        raise InputError(f"task pose {bad} = {dict(zip(names, T[bad].tolist()))}: expected finite values "
+                         "(m | rad)")
+    return names, T
+
+
+def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
+    return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
+
+
+def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave):
+    """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
+
+    ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
+    returns (Q, converged). Returns (Q ``(N, nq)``, solved ``(N,)``, source ``(N,)``: the pose each
+    started from, −1 for the start configuration).
+    """
+    N = len(X)
+    Y = X * weights
+    Q = np.full((N, len(start_q)), np.nan)
+    solved, done = np.zeros(N, bool), np.zeros(N, bool)
+    d = np.linalg.norm(Y - start_x * weights, axis=1)
+    src = np.full(N, -1)
+    while not done.all():
+        left = np.flatnonzero(~done)
+        dmin = d[left].min()
+        wave = left[d[left] <= dmin * WAVE_REACH + 1e-12]
+        starts = src[wave]
+        Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
+        Qw, ok = solve_wave(wave, Q0)
+        Q[wave[ok]] = Qw[ok]
+        solved[wave[ok]], done[wave] = True, True
+        if ok.any():
+            rest = np.flatnonzero(~done)
+            if rest.size:
+                new = wave[ok]
+                dn, kn = cKDTree(Y[new]).query(Y[rest])
+                closer = dn < d[rest]
+                d[rest[closer]], src[rest[closer]] = dn[closer], new[kn[closer]]
+    return Q, solved, src
+
+
+def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
+    """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed."""
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    model = mech.model
+    start = mech.home.copy() if q0 is None else mech._check_q(q0).copy()
+    free = np.ones(model.nv, bool)
+    if actuators is not None:
+        A = np.asarray(actuators, float)
+        n_act = len(mech.actuators)
+        if A.ndim != 2 or A.shape[1] != n_act or not np.isfinite(A).all():
+            raise InputError(f"actuators of shape {A.shape}: expected (N, {n_act}) finite values (m | rad) "
+                             f"for {list(mech.actuators)}")
+        free[mech.actuator_v] = False
+        slots = [model_mod.joint_values(model, a, 0.0)[0] for a in mech.actuators]
+        nqs = [model.joints[model.getJointId(a)].nq for a in mech.actuators]
+        lengths = np.array([model.joints[model.getJointId(a)].shortname().startswith("JointModelP")
+                            for a in mech.actuators])
+        x0 = mech.actuator_values(start)
+
+        def solve_wave(idx, Q0):
+            Q0 = Q0.copy()
+            for c, (i, nq) in enumerate(zip(slots, nqs)):
+                if nq == 2:
+                    Q0[:, i], Q0[:, i + 1] = np.cos(A[idx, c]), np.sin(A[idx, c])
+                else:
+                    Q0[:, i] = A[idx, c]
+            Q, ok, _ = solve_batch(mech, Q0, free)
+            return Q, ok
+
+        X, names, what = A, list(mech.actuators), "actuators"
+    else:
+        if mech.task is None:
+            raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
+                             "[...]}} to assemble from task coordinates")
+        if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
+            raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+        names, X = _check_batch_task(mech, task)
+        lengths = np.array([c in ("x", "y", "z") for c in names])
+        x0 = np.array([mech.task_values(start)[c] for c in names])
+
+        def solve_wave(idx, Q0):
+            Q, ok, _ = solve_batch(mech, Q0, free, names, X[idx])
+            return Q, ok
+
+        what = "task"
+    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave)
+    if on_invalid == "raise" and not solved.all():
+        i = int(np.flatnonzero(~solved)[0])
+        values = dict(zip(names, X[i].tolist()))
+        raise ConvergenceError(f"{mech.name}: assembly of pose {i} of the batch ({what} {values}) did not "
+                               "converge (closure residual above 1e-12 m | rad from its nearest solved "
+                               "neighbour); expected values of an assembled pose")
+    return Q

@@ -1,0 +1,91 @@
+"""Batched assembly (``assemble(task={name: array})``, ``assemble(actuators=(N, n_act))``) against the
+single-pose solver and the gallery's closed-form inverse kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmstiff import gallery
+from pmstiff.errors import ConvergenceError, InputError
+from pmstiff.machines import delta, rps
+
+
+def _grid(m, spans, n):
+    home = m.task_values(m.home)
+    a, b = list(m.task_coordinates)[:2]
+    A, B = np.meshgrid(home[a] + spans[0] * np.linspace(-1, 1, n), home[b] + spans[1] * np.linspace(-1, 1, n),
+                       indexing="ij")
+    return dict(home, **{a: A.ravel(), b: B.ravel()})
+
+
+def _span(c):
+    return 0.01 if c in "xyz" else 0.05
+
+
+@pytest.mark.parametrize("name", gallery.names())
+def test_batch_equals_single_pose_assembly(name):
+    m = gallery.build(name)
+    a, b = list(m.task_coordinates)[:2]
+    task = _grid(m, (_span(a), _span(b)), 5)
+    Q = m.assemble(task=task)
+    assert Q.shape == (25, m.model.nq)
+    for k in range(0, 25, 4):
+        pose = {c: float(np.broadcast_to(v, (25,))[k]) for c, v in task.items()}
+        q = m.assemble(task=pose)
+        assert q.shape == (m.model.nq,)
+        assert m.closure_residual(Q[k]) < 1e-12
+        assert m.task_values(Q[k]) == pytest.approx(pose, abs=1e-12)
+        np.testing.assert_allclose(Q[k], q, atol=1e-9)       # the same branch as the single-pose solver
+    # Actuator batches: the actuator values of those poses give back the same configurations.
+    acts = np.array([m.actuator_values(q) for q in Q[::3]])
+    Qa = m.assemble(actuators=acts)
+    assert Qa.shape == (len(acts), m.model.nq)
+    for qa, qt, act in zip(Qa, Q[::3], acts):
+        assert m.closure_residual(qa) < 1e-12
+        np.testing.assert_allclose(m.actuator_values(qa), act, atol=1e-12)
+        np.testing.assert_allclose(qa, qt, atol=1e-8)
+
+
+def test_delta_grid_keeps_the_elbow_branch():
+    """Over a wide grid the motor angles are the knee-out root of the closed-form IK at every pose."""
+    m = gallery.build("delta")
+    p = gallery.params("delta")
+    home = delta.home_task(p)
+    X, Y = np.meshgrid(np.linspace(-0.35, 0.35, 15), np.linspace(-0.35, 0.35, 15), indexing="ij")
+    Q = m.assemble(task={"x": X.ravel(), "y": Y.ravel(), "z": home["z"]})
+    theta = np.array([m.actuator_values(q) for q in Q])
+    ik = delta.inverse_kinematics(p, {"x": X.ravel(), "y": Y.ravel(), "z": np.full(X.size, home["z"])})
+    np.testing.assert_allclose(theta, ik, atol=1e-9)
+
+
+def test_3rps_grid_keeps_the_leg_branches():
+    """Leg lengths equal the closed-form |b_i s_i| (positive: no leg flips through its R joint)."""
+    m = gallery.build("3-rps")
+    p = gallery.params("3-rps")
+    home = rps.home_task(p)
+    RX, RY = np.meshgrid(np.radians(np.linspace(-25, 25, 11)), np.radians(np.linspace(-25, 25, 11)), indexing="ij")
+    task = {"z": np.full(RX.size, home["z"]), "rx": RX.ravel(), "ry": RY.ravel()}
+    Q = m.assemble(task=task)
+    lengths = np.array([m.actuator_values(q) for q in Q])
+    np.testing.assert_allclose(lengths, rps.inverse_kinematics(p, task), atol=1e-10)
+    r_angles = Q[:, [m.model.joints[m.model.getJointId(f"leg{i}_r")].idx_q for i in (1, 2, 3)]]
+    assert (np.abs(np.diff(r_angles.reshape(11, 11, 3), axis=1)) < 0.2).all()
+
+
+def test_unreachable_poses_nan_or_named():
+    m = gallery.build("delta")
+    home = delta.home_task(gallery.params("delta"))
+    x = np.array([0.0, 0.01, 5.0])                      # 5 m: beyond upper arm + forearm (1.475 m)
+    task = {"x": x, "y": 0.0, "z": home["z"]}
+    Q = m.assemble(task=task, on_invalid="nan")
+    assert np.isfinite(Q[:2]).all() and np.isnan(Q[2]).all()
+    with pytest.raises(ConvergenceError, match=r"pose 2 .*'x': 5\.0"):
+        m.assemble(task=task)
+    assert np.isnan(m.assemble(task={"x": 5.0, "y": 0.0, "z": home["z"]}, on_invalid="nan")).all()
+    with pytest.raises(InputError, match="expected \\(N, 3\\)"):
+        m.assemble(actuators=np.zeros((4, 2)))
+    with pytest.raises(InputError, match="pose 1"):
+        m.assemble(task={"x": [0.0, np.nan], "y": 0.0, "z": home["z"]})
+    with pytest.raises(InputError, match="on_invalid"):
+        m.assemble(task=task, on_invalid="skip")

@@ -115,10 +115,14 @@ def closure_error_batch(mech, qs: np.ndarray, task_names=(), targets=None, jacob
     return (np.concatenate(res, 1), np.concatenate(jac, 1) if jacobians else None, np.concatenate(lin))
 
 
-def integrate(model: pin.Model, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
-    """``pin.integrate`` of each row: q + v where nq = nv, Pinocchio's rule per pose otherwise."""
+def integrate(mech, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
+    """``pin.integrate`` of each row: vectorised on the compiled tree, per pose otherwise."""
+    model = mech.model
     if model.nq == model.nv:
         return qs + vs
+    if mech._tree is not None:
+        from .tree import integrate as tree_integrate
+        return tree_integrate(mech._tree, qs, vs)
     return np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
 
 
@@ -160,7 +164,7 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
             dv = -np.linalg.solve(G, (At @ b[..., None]))[..., 0]
         step = np.zeros((idx.size, model.nv))
         step[:, free_v] = scale * dv
-        trial = integrate(model, Q[idx], step)
+        trial = integrate(mech, Q[idx], step)
         t_err, t_jac, _ = closure_error_batch(mech, trial, task_names,
                                                None if targets is None else targets[idx])
         t_norm = np.linalg.norm(t_err, axis=1)

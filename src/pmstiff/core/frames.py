@@ -47,12 +47,16 @@ def support_mask(model: pin.Model, frame_ids) -> np.ndarray:
 
 def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: np.ndarray,
              joint_ids=(), jacobians: bool = True, frame_jacobians: bool = True,
-             rotations: bool = True) -> FrameBatch:
+             rotations: bool = True, layout=None) -> FrameBatch:
     """Frame placements (and Jacobians) at every configuration of ``qs`` ``(N, nq)``.
 
     ``jacobians=False`` skips every Jacobian; ``frame_jacobians=False`` keeps only ``J_world``;
-    ``rotations=False`` leaves ``R`` unset (uninitialised memory: do not read it).
+    ``rotations=False`` leaves ``R`` unset (uninitialised memory: do not read it). With a
+    :class:`pmstiff.core.tree.Layout` the compiled path computes the same numbers.
     """
+    if layout is not None:
+        from . import tree
+        return FrameBatch(*tree.evaluate(layout, qs, frame_ids, mask, joint_ids, jacobians, frame_jacobians))
     qs = np.asarray(qs, float).reshape(-1, model.nq)
     N, F, K = len(qs), len(frame_ids), len(joint_ids)
     p, R = np.empty((N, F, 3)), np.empty((N, F, 3, 3))

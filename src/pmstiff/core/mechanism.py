@@ -199,9 +199,15 @@ class Mechanism:
     def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
         return frames.support_mask(self.model, frame_ids)
 
+    @functools.cached_property
+    def _tree(self):
+        """The compiled kinematics' layout (:mod:`pmstiff.core.tree`), ``None`` where it does not apply."""
+        from . import tree
+        return tree.layout(self.model)
+
     def _frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
         return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
-                               joint_ids, jacobians, **flags)
+                               joint_ids, jacobians, layout=self._tree, **flags)
 
     def placement(self, frame: str, q) -> pin.SE3:
         """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)``.

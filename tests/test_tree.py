@@ -1,0 +1,125 @@
+"""The compiled kinematics (pmstiff.core.tree) against Pinocchio's, and the engine on top of it
+against the engine on Pinocchio's kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pmstiff import Mechanism, gallery
+from pmstiff.core import frames, tree
+
+from ._machines import rps3, ups6
+
+W = np.array([20.0, -50.0, -1000.0, 10.0, 5.0, -3.0])
+
+
+def _random_q(model, rng, n):
+    qs = []
+    for _ in range(n):
+        q = np.empty(model.nq)
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            if jm.nq == 4:
+                u = rng.normal(size=4)
+                q[jm.idx_q:jm.idx_q + 4] = u / np.linalg.norm(u)
+            elif jm.nq == 2 and jm.nv == 1:
+                a = rng.uniform(-np.pi, np.pi)
+                q[jm.idx_q:jm.idx_q + 2] = np.cos(a), np.sin(a)
+            else:
+                q[jm.idx_q:jm.idx_q + jm.nq] = rng.uniform(-2, 2, jm.nq)
+        qs.append(q)
+    return np.array(qs)
+
+
+def _every_joint_type_model():
+    """A branching tree with each joint type the compiled path covers, at random placements."""
+    pin.seed(3)
+    m = pin.Model()
+    u = m.addJoint(0, pin.JointModelUniversal(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
+                   pin.SE3.Random(), "u")
+    r = m.addJoint(u, pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])), pin.SE3.Random(), "r")
+    s = m.addJoint(r, pin.JointModelSpherical(), pin.SE3.Random(), "s")
+    c = m.addJoint(s, pin.JointModelRUBY(), pin.SE3.Random(), "c")
+    m.addJoint(c, pin.JointModelPrismaticUnaligned(np.array([0.0, 0.6, 0.8])), pin.SE3.Random(), "p")
+    b = m.addJoint(u, pin.JointModelRX(), pin.SE3.Random(), "rx")          # a second branch
+    b = m.addJoint(b, pin.JointModelPY(), pin.SE3.Random(), "py")
+    m.addJoint(b, pin.JointModelRZ(), pin.SE3.Random(), "rz")
+    for j in range(1, m.njoints):
+        m.addFrame(pin.Frame(f"f{j}", j, 0, pin.SE3.Random(), pin.FrameType.OP_FRAME))
+    return m
+
+
+def _machines():
+    out = [(n, gallery.build(n)) for n in gallery.names()]
+    for label, (u, y, _) in (("ups6 S-P-S", ups6(spherical_base=True)), ("rps3", rps3())):
+        out.append((label, Mechanism.from_texts(u, y)))
+    return out
+
+
+def _compare(model, lay, qs, fids, jids):
+    data = model.createData()
+    mask = frames.support_mask(model, fids)
+    ref = frames.evaluate(model, data, qs, fids, mask, jids)
+    got = frames.evaluate(model, data, qs, fids, mask, jids, layout=lay)
+    for name in ("p", "R", "J", "joint_p", "joint_R", "J_world"):
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=0, atol=1e-12, err_msg=name)
+    # One pose by Pinocchio's own frame Jacobian (LOCAL_WORLD_ALIGNED), not through frames.evaluate.
+    pin.computeJointJacobians(model, data, qs[0])
+    pin.updateFramePlacements(model, data)
+    for k, f in enumerate(fids):
+        Jf = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+        np.testing.assert_allclose(got.J[0, k], Jf, rtol=0, atol=1e-12)
+
+
+def test_every_joint_type_equals_pinocchio():
+    model = _every_joint_type_model()
+    lay = tree.layout(model)
+    assert lay is not None and sorted(set(lay.kind[1:].tolist())) == [0, 1, 2, 3, 4]
+    rng = np.random.default_rng(0)
+    qs = _random_q(model, rng, 20)
+    _compare(model, lay, qs, list(range(1, model.nframes)), list(range(1, model.njoints)))
+    vs = rng.normal(size=(20, model.nv))
+    ref = np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
+    np.testing.assert_allclose(tree.integrate(lay, qs, vs), ref, rtol=0, atol=1e-12)
+
+
+def test_unaligned_continuous_joint_from_a_urdf():
+    urdf = ('<robot name="a"><link name="b"/><link name="c"/><link name="d"/><joint name="j" type="continuous">'
+            '<parent link="b"/><child link="c"/><origin xyz="0.1 0.2 0.3" rpy="0.3 0.2 0.1"/>'
+            '<axis xyz="0 0.6 0.8"/></joint><joint name="k" type="prismatic"><parent link="c"/><child link="d"/>'
+            '<origin xyz="0.4 0 0"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
+            '</joint></robot>')
+    model = pin.buildModelFromXML(urdf)
+    assert model.joints[1].shortname() == "JointModelRevoluteUnboundedUnaligned"
+    qs = _random_q(model, np.random.default_rng(2), 6)
+    _compare(model, tree.layout(model), qs, list(range(model.nframes)), [1, 2])
+
+
+def test_uncovered_joint_types_keep_pinocchio():
+    m = pin.Model()
+    m.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "planar")
+    assert tree.layout(m) is None
+
+
+@pytest.mark.parametrize("label,mech", _machines(), ids=lambda v: v if isinstance(v, str) else "")
+def test_machines_kinematics_and_stiffness_equal_the_pinocchio_path(label, mech):
+    assert mech._tree is not None
+    rng = np.random.default_rng(1)
+    model = mech.model
+    _compare(model, mech._tree, _random_q(model, rng, 5), list(range(model.nframes)), list(range(1, model.njoints)))
+    # The engine on the compiled kinematics equals the engine on Pinocchio's, at assembled poses.
+    ref = Mechanism(mech.description)
+    ref.__dict__["_tree"] = None
+    home = mech.task_values(mech.home)
+    c = list(mech.task_coordinates)[0]
+    task = dict(home, **{c: home[c] + np.linspace(-1, 1, 4) * (0.01 if c in "xyz" else 0.03)})
+    Q = mech.assemble(task=task)
+    Q_ref = ref.assemble(task=task)
+    np.testing.assert_allclose(Q, Q_ref, atol=1e-12)
+    for method in ("energy", "auto"):
+        K, K_ref = mech.stiffness(Q, method=method), ref.stiffness(Q, method=method)
+        np.testing.assert_allclose(K, K_ref, rtol=1e-10, atol=1e-10 * np.abs(K_ref).max())
+        k, k_ref = mech.stiffness_index(Q, W, method=method), ref.stiffness_index(Q, W, method=method)
+        np.testing.assert_allclose(k, k_ref, rtol=1e-10)

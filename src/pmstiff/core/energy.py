@@ -77,7 +77,8 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
         rng = np.zeros((N, rows), bool)
     Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
     Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
-    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=True)
+    # Only V's first min(rows, n_e) rows are used: the full V (n_e × n_e) is wasted work when n_e > rows.
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=Ms.shape[2] < rows)
     k2 = s2.shape[1]
     keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
     keep_u = np.zeros((N, rows), bool)

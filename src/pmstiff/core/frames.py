@@ -83,8 +83,15 @@ def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: 
             jR[n, k] = M.rotation
     if not (jacobians and frame_jacobians):
         return FrameBatch(p, R, np.empty((N, F, 6, 0)), jp, jR, Jw)
+    return FrameBatch(p, R, frame_jacobians_of(Jw, p, mask), jp, jR, Jw)
+
+
+def frame_jacobians_of(Jw: np.ndarray, p: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``(N, F, 6, nv)`` LOCAL_WORLD_ALIGNED Jacobians at origins ``p`` ``(N, F, 3)`` from the world
+    twists ``Jw`` ``(N, 6, nv)``, on the columns of ``mask`` ``(F, nv)``."""
+    N, F = p.shape[:2]
     # LOCAL_WORLD_ALIGNED at p: linear rows v_0 + ω × p = v_0 − skew(p)·ω.
-    J = np.broadcast_to(Jw[:, None], (N, F, 6, model.nv)).copy()
+    J = np.broadcast_to(Jw[:, None], (N, F) + Jw.shape[1:]).copy()
     J[:, :, :3] -= skew(p) @ Jw[:, None, 3:]
     J *= mask[None, :, None, :]
-    return FrameBatch(p, R, J, jp, jR, Jw)
+    return J

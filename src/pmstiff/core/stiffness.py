@@ -19,9 +19,11 @@ from ..errors import InputError, SingularPoseError
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
 from .energy import reduce
-from . import model as model_mod
+from . import frames as frames_mod, model as model_mod
 from .batchla import spd_solve
 from .screws import check_wrench
+
+CHUNK = 256               # poses per pass of the batched linear algebra
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,7 @@ class StiffnessModel:
         self.frames = tuple(dict.fromkeys(frames + [self.platform]))
         idx = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = idx[self.platform]
+        self.n_rows = len(mech._kin_frames)          # closure frames and the platform come first
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
                              for c in mech.closures]
         # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
@@ -111,12 +114,16 @@ class StiffnessModel:
     def _matrices(self, qs: np.ndarray):
         """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
         mech = self.mech
-        fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids))
-        N, F = fb.p.shape[:2]
+        # Jacobians only at the frames of the rows (closure frames and the platform: the first
+        # frames); the members' frames only need their placements.
+        fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids), frame_jacobians=False)
+        F = self.n_rows
+        J = frames_mod.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech._mask(self.frames)[:F])
+        N = len(qs)
         Je = np.zeros((N, F, 6, self.n_e))
         C = np.zeros((N, self.n_e, self.n_e))
         for k, (_, col, k_a) in enumerate(self.act_k):
-            Je[..., k] = fb.J[..., col]
+            Je[..., k] = J[..., col]
             C[:, k, k] = 1.0 / k_a
         comp = {}
         for m, ka, kb, c0, mask in self.member_blocks:
@@ -124,7 +131,8 @@ class StiffnessModel:
             Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
             comp[m.name] = Cm
             C[:, c0:c0 + 6, c0:c0 + 6] = Cm
-            Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
+            mask = mask[:F]
+            Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, :F][:, mask] - b[:, None])
         for name, kj, axes, K, c0, mask in self.joint_blocks:
             R = fb.joint_R[:, kj]
             X = np.zeros((N, 6, 6))
@@ -133,8 +141,9 @@ class StiffnessModel:
             basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
             k = len(axes)
             C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
-            Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
-        Jp = fb.J[..., self.p_cols]
+            mask = mask[:F]
+            Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, :F][:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
+        Jp = J[..., self.p_cols]
 
         def rows(J):
             out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
@@ -195,32 +204,34 @@ class StiffnessModel:
         if method == "limbs" and self.limbs is None:
             from .limbs import LimbLayout
             LimbLayout(self.mech)                       # raises the reason
+        K, rigid = np.empty((N, 6, 6)), np.zeros(N, bool)
+        # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a Delta's
+        # energy matrices is some 100 MB, and the arithmetic then waits on memory).
+        for s in range(0, N, CHUNK):
+            K[s:s + CHUNK], rigid[s:s + CHUNK] = self._chunk(qs[s:s + CHUNK], method)
+        bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
+        if bad.any() and on_invalid == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            self._raise_singular(qs[i], i, len(qs), K[i], bool(rigid[i]))
+        C = None
+        if want_C:
+            C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
+            C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
+        K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
+        return K, C, bad
+
+    def _chunk(self, qs, method: str):
+        """(K, rigid) of some poses: the screw view, the energy method where it cannot."""
         if method != "energy" and self.limbs is not None:
             K, ok = self.limbs.stiffness(qs)
         else:
-            K, ok = np.zeros((N, 6, 6)), np.zeros(N, bool)
-        C = None
-        bad = np.zeros(N, bool)
-        if ok.all():
-            bad = ~(balanced_condition(K) <= SINGULAR_CONDITION)
-            if want_C:
-                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
-        else:
+            K, ok = np.zeros((len(qs), 6, 6)), np.zeros(len(qs), bool)
+        rigid = np.zeros(len(qs), bool)
+        if not ok.all():
             # The energy method for the poses the screw view cannot take (rank-deficient limbs).
-            _, K_e, bad_e, _ = self._reduce(qs[~ok], on_invalid)
-            K[~ok] = K_e
-            bad[~ok] = bad_e
-            if ok.any():
-                bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
-            if want_C:
-                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
-        if bad.any() and on_invalid == "raise":
-            i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, len(qs), K[i], False)
-        K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
-        if C is not None:
-            C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
-        return K, C, bad
+            red, K_e, _, _ = self._reduce(qs[~ok], "nan")
+            K[~ok], rigid[~ok] = K_e, red.rigid
+        return K, rigid
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         qs, single = self._batch(q)

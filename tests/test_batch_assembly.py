@@ -89,3 +89,15 @@ def test_unreachable_poses_nan_or_named():
         m.assemble(task={"x": [0.0, np.nan], "y": 0.0, "z": home["z"]})
     with pytest.raises(InputError, match="on_invalid"):
         m.assemble(task=task, on_invalid="skip")
+
+
+def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
+    from pmstiff.core.assembly import assemble_grid
+    m = gallery.build("tricept")
+    home = m.task_values(m.home)
+    a = home["x"] + np.array([-0.02, 0.0, 0.02])
+    b = home["y"] + np.array([-0.01, 0.01])
+    qs, where = assemble_grid(m, home, ("x", "y"), a, b)
+    assert where == [(i, j) for i in range(3) for j in range(2)]
+    for q, (i, j) in zip(qs, where):
+        assert m.task_values(q) == pytest.approx(dict(home, x=a[i], y=b[j]), abs=1e-12)

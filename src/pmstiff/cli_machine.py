@@ -102,8 +102,8 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
     """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
 
     Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
-    z). Poses that do not assemble or are singular get NaN. Neighbouring poses start from each
-    other (a serpentine walk), so assembly stays on one branch.
+    z). Poses that do not assemble or are singular get NaN. One batched assembly: each pose starts
+    from its nearest solved neighbour, so the map stays on home's assembly branch.
 
     Returns:
         (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.

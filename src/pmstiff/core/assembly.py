@@ -185,23 +185,17 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
 def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
     """Configurations over a grid of two task coordinates, the others at ``centre`` (SI).
 
-    The grid is walked row by row in a serpentine, each pose starting from its neighbour's
-    configuration, so neighbouring poses stay on one assembly branch. A pose whose loops do not
-    close is left out (and the walk restarts from the machine's start configuration).
+    One batched assembly (:mod:`pmstiff.core.batch_assembly`): each pose starts from its nearest
+    solved neighbour, the first from the machine's home, so the grid stays on home's assembly
+    branch. A pose whose loops do not close is left out.
 
     Returns:
         (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
         (``a[i]``, ``b[j]``).
     """
-    from ..errors import PmStiffError
-    qs, where, q0 = [], [], None
-    for i, ai in enumerate(a):
-        for j in (range(len(b)) if i % 2 == 0 else reversed(range(len(b)))):
-            try:
-                q0 = mech.assemble(task=dict(centre, **{axes[0]: float(ai), axes[1]: float(b[j])}), q0=q0)
-            except PmStiffError:
-                q0 = None
-                continue
-            qs.append(q0)
-            where.append((i, j))
-    return np.array(qs).reshape(len(qs), -1), where
+    A, B = np.meshgrid(np.asarray(a, float), np.asarray(b, float), indexing="ij")
+    Q = mech.assemble(task=dict(centre, **{axes[0]: A.ravel(), axes[1]: B.ravel()}), on_invalid="nan")
+    ok = np.isfinite(Q).all(1)
+    nb = A.shape[1]
+    where = [(int(k // nb), int(k % nb)) for k in np.flatnonzero(ok)]
+    return Q[ok], where

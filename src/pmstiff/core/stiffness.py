@@ -23,7 +23,7 @@ from . import frames as frames_mod, model as model_mod
 from .batchla import spd_solve
 from .screws import check_wrench
 
-CHUNK = 256               # poses per pass of the batched linear algebra
+CHUNK = 512               # poses per pass of the batched linear algebra
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,9 @@ coordinates (for a 3-RPS ``rx`` and ``ry``), the other task coordinates held at 
 home pose. A machine without two rotational task coordinates but with x and y (the Delta, the
 Tricept) is swept over heights × an (x, y) grid of offsets from its home pose, in m
 (``sweep(..., step_m=, limit_m=)``; dimensions ``x`` and ``y``). Every pose is assembled by
-the engine (Gauss–Newton, each pose starting from its neighbour), so it costs about a
-millisecond: use coarse grids. A pose that does not assemble counts as unreachable, one whose
-K_M is singular as singular.
+the engine's batched assembly (Gauss–Newton on a wave of poses at once, each starting from
+its nearest solved neighbour; some 1e4 poses a second). A pose that does not assemble counts
+as unreachable, one whose K_M is singular as singular.
 
     from pmstiff import gallery
     from pmstiff.explore import sweep

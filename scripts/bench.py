@@ -5,7 +5,9 @@ left at the core count, and set per case with ``numba.set_num_threads``). Every 
 is the best of a few repeats after a warm-up (compilation excluded); the 1- and N-thread
 runs of one path alternate, so that a busy spell of the machine (or of its hypervisor)
 weighs on both alike. The per-pose Python loop that the compiled path is compared with
-is timed in the same run.
+is timed in the same run. Then every gallery machine end to end (assembly + κ) on a grid around
+home, batched against the per-pose loop (``bench_gallery.py``); ``scripts/bench gallery`` runs
+that part alone.
 """
 
 from __future__ import annotations
@@ -182,4 +184,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    import bench_gallery                   # scripts/ is on the path when this file is run
+    if sys.argv[1:] != ["gallery"]:        # `scripts/bench gallery`: the gallery machines only
+        main()
+    bench_gallery.run()

@@ -275,7 +275,7 @@ def kappa(design: Design, z, beta, gamma, wrench, with_deformation: bool = False
     """
     w, wmax = _scaled_wrench(wrench)
     if not _checked:
-        z, beta, gamma = check_pose_arrays(z, beta, gamma)
+        z, beta, gamma = check_pose_arrays(z, beta, gamma, copy=False)
     shape = np.broadcast_shapes(z.shape, w.shape[:-1])
     n = int(np.prod(shape))
     out_k, status = np.empty(n), np.empty(n, np.int8)
@@ -307,7 +307,7 @@ def stiffness(design: Design, z, beta, gamma, _check: bool = True, _checked: boo
         InputError: malformed poses.
     """
     if not _checked:
-        z, beta, gamma = check_pose_arrays(z, beta, gamma)
+        z, beta, gamma = check_pose_arrays(z, beta, gamma, copy=False)
     shape = z.shape
     out, status = np.empty((z.size, 6, 6)), np.empty(z.size, np.int8)
     prm = _params(design)

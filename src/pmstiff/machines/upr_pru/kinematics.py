@@ -98,8 +98,12 @@ class Assembly:
         return self.z.shape
 
 
-def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def check_pose_arrays(z, beta, gamma, copy: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Broadcast and validate a batch of poses (m, rad, rad).
+
+    ``copy=False`` returns (read-only broadcast) views of float64 inputs instead of copies: for
+    callers that only read the poses (the compiled κ path, see ``scripts/bench``: where the
+    allocator puts fresh copies changes that kernel's speed up to threefold on this VM).
 
     Raises:
         InputError: not real numbers (strings, booleans and complex numbers are refused),
@@ -120,7 +124,7 @@ def check_pose_arrays(z, beta, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarra
                 kind = kind[:57] + "..."
             raise InputError(f"pose {name} = {kind}: expected real numbers "
                              f"({'m' if name == 'z' else 'rad'})")
-        arrays.append(a.astype(float))                   # a copy: results keep their own poses
+        arrays.append(a.astype(float, copy=copy))        # a copy: results keep their own poses
     try:
         z, beta, gamma = np.broadcast_arrays(*arrays)
     except ValueError:

@@ -252,7 +252,7 @@ def _poses(manip, z, beta, gamma, method, on_invalid, *extra_shapes):
     design = _design(manip)
     _check_method(method)
     _check_flag("on_invalid", on_invalid)
-    z, beta, gamma = check_pose_arrays(z, beta, gamma)
+    z, beta, gamma = check_pose_arrays(z, beta, gamma, copy=False)    # read only: no copies
     try:
         shape = np.broadcast_shapes(z.shape, *extra_shapes)
     except ValueError:

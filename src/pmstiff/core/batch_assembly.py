@@ -16,6 +16,7 @@ damped instead, so redundant 6D closure rows do not spoil the step.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pinocchio as pin
 from scipy.spatial import cKDTree
@@ -52,6 +53,16 @@ def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
     return np.eye(3) + 0.5 * S + c[:, None, None] * (S @ S)
 
 
+def _axis_rotations(axis: int, a: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` rotations by ``a`` (rad) about base axis ``axis`` (0, 1, 2)."""
+    R = np.zeros((len(a), 3, 3))
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    c, s = np.cos(a), np.sin(a)
+    R[:, axis, axis] = 1.0
+    R[:, i, i], R[:, i, j], R[:, j, i], R[:, j, j] = c, -s, s, c
+    return R
+
+
 def task_values_batch(p, R, J, order: str):
     """Batched :func:`pmstiff.core.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates."""
     n = len(p)
@@ -64,8 +75,7 @@ def task_values_batch(p, R, J, order: str):
     if J is None:
         return values, None
     e = np.eye(3)
-    Ra = Rotation.from_euler(order[0], angles[:, :1]).as_matrix()
-    Rb = Rotation.from_euler(order[1], angles[:, 1:2]).as_matrix()
+    Ra, Rb = _axis_rotations(idx[0], angles[:, 0]), _axis_rotations(idx[1], angles[:, 1])
     E = np.stack([np.broadcast_to(e[idx[0]], (n, 3)), Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], -1)
     angle_rates = np.linalg.solve(E, J[:, 3:])
     rates = np.empty((n, 6, J.shape[-1]))
@@ -126,6 +136,73 @@ def integrate(mech, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
     return np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
 
 
+@numba.njit(cache=True)
+def _damped_steps(A, b, lam):
+    """Per pose n: −Aᵀ·(A·Aᵀ + μ·I)⁻¹·b (or −(AᵀA + μ·I)⁻¹·Aᵀ·b when A is tall), μ = λ·‖A‖²_F,
+    by Cholesky: ``A`` ``(n, m, k)``, ``b`` ``(n, m)`` → ``(n, k)``."""
+    n, m, k = A.shape
+    r = min(m, k)
+    out = np.empty((n, k))
+    G = np.empty((r, r))
+    y = np.empty(r)
+    for p in range(n):
+        a = A[p]
+        mu = 0.0
+        for i in range(m):
+            for j in range(k):
+                mu += a[i, j] * a[i, j]
+        mu = lam[p] * max(mu, 1e-300)
+        for i in range(r):                                  # G and its right-hand side
+            for j in range(i + 1):
+                acc = 0.0
+                if m <= k:
+                    for c in range(k):
+                        acc += a[i, c] * a[j, c]
+                else:
+                    for c in range(m):
+                        acc += a[c, i] * a[c, j]
+                G[i, j] = acc
+            G[i, i] += mu
+            if m <= k:
+                y[i] = b[p, i]
+            else:
+                acc = 0.0
+                for c in range(m):
+                    acc += a[c, i] * b[p, c]
+                y[i] = acc
+        for j in range(r):                                  # G = L·Lᵀ in the lower triangle
+            d = G[j, j]
+            for c in range(j):
+                d -= G[j, c] * G[j, c]
+            d = np.sqrt(d) if d > 0 else np.nan
+            G[j, j] = d
+            for i in range(j + 1, r):
+                acc = G[i, j]
+                for c in range(j):
+                    acc -= G[i, c] * G[j, c]
+                G[i, j] = acc / d
+        for i in range(r):                                  # L·z = y, then Lᵀ·x = z
+            acc = y[i]
+            for c in range(i):
+                acc -= G[i, c] * y[c]
+            y[i] = acc / G[i, i]
+        for i in range(r - 1, -1, -1):
+            acc = y[i]
+            for c in range(i + 1, r):
+                acc -= G[c, i] * y[c]
+            y[i] = acc / G[i, i]
+        if m <= k:
+            for c in range(k):
+                acc = 0.0
+                for i in range(m):
+                    acc += a[i, c] * y[i]
+                out[p, c] = -acc
+        else:
+            for c in range(k):
+                out[p, c] = -y[c]
+    return out
+
+
 def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
     """Close the loops of every row of ``Q0`` ``(n, nq)`` moving only the columns ``free_v``.
 
@@ -144,7 +221,7 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
     rows = np.where(lin, 1.0 / L, 1.0)
     norm = np.linalg.norm(err, axis=1)
     lam = np.full(n, LAM_MIN)
-    active = norm >= tol * 1e-3
+    active = norm >= tol
     m, k = err.shape[1], int(free_v.sum())
     for _ in range(MAX_ITER):
         idx = np.flatnonzero(active)
@@ -152,16 +229,7 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
             break
         A = rows[None, :, None] * jac[idx][:, :, free_v] * scale[None, None, :]
         b = rows[None, :] * err[idx]
-        mu = lam[idx] * np.maximum((A * A).sum((1, 2)), 1e-300)
-        At = np.swapaxes(A, 1, 2)
-        if m <= k:
-            G = A @ At
-            G[:, np.arange(m), np.arange(m)] += mu[:, None]
-            dv = -(At @ np.linalg.solve(G, b[..., None]))[..., 0]
-        else:
-            G = At @ A
-            G[:, np.arange(k), np.arange(k)] += mu[:, None]
-            dv = -np.linalg.solve(G, (At @ b[..., None]))[..., 0]
+        dv = _damped_steps(np.ascontiguousarray(A), np.ascontiguousarray(b), lam[idx])
         step = np.zeros((idx.size, model.nv))
         step[:, free_v] = scale * dv
         trial = integrate(mech, Q[idx], step)
@@ -174,9 +242,9 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
         lam[good] = np.maximum(lam[good] * 0.1, LAM_MIN)
         worse = idx[~better]
         lam[worse] *= 100.0
-        # Stop: polished far below the tolerance, or a step that no longer helps (as the
-        # single-pose solver: converged if below the tolerance, given up otherwise).
-        active[good[norm[good] < tol * 1e-3]] = False
+        # Stop: below the tolerance, or a step that no longer helps (as the single-pose
+        # solver: converged if below the tolerance, given up otherwise).
+        active[good[norm[good] < tol]] = False
         active[worse[(norm[worse] < tol) | (lam[worse] > 1e4)]] = False
     return Q, norm < tol, norm
 

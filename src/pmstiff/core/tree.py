@@ -148,15 +148,11 @@ def _set_column(Jw, col, p, w, rotation):
 
 
 @numba.njit(cache=True)
-def _pose(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J):
-    """oMi of every joint into (oR, op); with ``want_J`` every joint's world twist into Jw (6, nv)."""
+def _pose(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w):
+    """oMi of every joint into (oR, op); with ``want_J`` every joint's world twist into Jw (6, nv).
+
+    ``base``, ``Rj``, ``Rk`` (3, 3) and ``w`` (3,) are scratch; ``oR[0]``, ``op[0]`` the identity."""
     nj = len(kind)
-    base = np.empty((3, 3))
-    Rj = np.empty((3, 3))
-    Rk = np.empty((3, 3))
-    w = np.empty(3)
-    oR[0] = np.eye(3)
-    op[0] = 0.0
     for j in range(1, nj):
         pa = parent[j]
         _matmul3(oR[pa], M_R[j], base)
@@ -213,9 +209,12 @@ def batch(qs, kind, parent, M_R, M_p, a1, a2, iq, iv, frame_joint, frame_R, fram
     nv = Jw_out.shape[2]
     oR = np.empty((nj, 3, 3))
     op = np.empty((nj, 3))
+    oR[0] = np.eye(3)
+    op[0] = 0.0
     Jw = np.zeros((6, nv))
+    base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     for n in range(N):
-        _pose(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J)
+        _pose(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w)
         for f in range(len(frames)):
             fid = frames[f]
             j = frame_joint[fid]

@@ -108,3 +108,41 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
     else:
         qdot_s = np.zeros((N, 0, 6))
     return Reduced(K, rigid, theta_s * e_scale[None, :, None], qdot_s * p_scale[None, :, None])
+
+
+def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarray,
+                   p_scale: np.ndarray, e_scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """K_M of :func:`reduce` without the motions, by smaller factorisations where they apply.
+
+    Where the passive columns have full rank (by the singular values and tolerance of
+    :func:`reduce`) the left null space is the tail of a complete QR, and only its ``m + 6 − n_p``
+    constraints enter the second SVD; where those are independent as well, K_M is
+    Φᵀ·(V·C·Vᵀ)⁻¹·Φ on them, the same matrix as :func:`reduce` gives in another basis.
+
+    Returns:
+        (K ``(N, 6, 6)``, done ``(N,)``): ``done`` False where :func:`reduce` must decide (idle
+        motions, redundant constraints); K is unset there.
+    """
+    N, rows, n_p = A_p.shape
+    n_e = A_e.shape[2]
+    K = np.empty((N, 6, 6))
+    r0 = rows - n_p
+    if n_p == 0 or r0 < 1 or n_e < r0:
+        return K, np.zeros(N, bool)
+    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
+    Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
+    Cs = C / (e_scale[:, None] * e_scale[None, :])
+    full = _svd_rank(np.linalg.svd(Ap, compute_uv=False), RANK_RTOL).all(1)
+    Q = np.linalg.qr(Ap, mode="complete")[0]
+    Wn = Q[:, :, n_p:]                                # (N, rows, r0) left null space of Ap
+    Ms = np.swapaxes(Wn, -1, -2) @ Ae
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=False)
+    done = full & _svd_rank(s2, RANK_RTOL).all(1)
+    We = Wn[:, -6:, :]
+    Phi = (np.swapaxes(U2, -1, -2) @ np.swapaxes(We, -1, -2)) / np.where(done[:, None], s2, 1.0)[:, :, None]
+    X = V2t @ Cs @ np.swapaxes(V2t, -1, -2)
+    X = (X + np.swapaxes(X, -1, -2)) / 2
+    X[~done] = np.eye(r0)
+    Rs = row_scale[-6:]
+    K = Rs[:, None] * (np.swapaxes(Phi, -1, -2) @ np.linalg.solve(X, Phi)) * Rs[None, :]
+    return (K + np.swapaxes(K, -1, -2)) / 2, done

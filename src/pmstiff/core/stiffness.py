@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import InputError, SingularPoseError
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
-from .energy import reduce
+from .energy import reduce, stiffness_only
 from . import frames as frames_mod, model as model_mod
 from .batchla import spd_solve
 from .screws import check_wrench
@@ -75,6 +75,15 @@ class StiffnessModel:
         self.n_rows = len(mech._kin_frames)          # closure frames and the platform come first
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
                              for c in mech.closures]
+        f1, f2, comp = [], [], []
+        for k1, k2, kind in self.closure_rows:
+            n = 6 if kind == "6d" else 3
+            f1 += [k1] * n
+            f2 += [k2] * n
+            comp += list(range(n))
+        self._row_f1 = np.array(f1 + [self.k_platform] * 6, int)
+        self._row_f2 = np.array(f2 + [-1] * 6, int)
+        self._row_i = np.array(comp + list(range(6)), int)
         # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
         # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
         act_v = dict(zip(mech.actuators, mech.actuator_v))
@@ -120,10 +129,11 @@ class StiffnessModel:
         F = self.n_rows
         J = frames_mod.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech._mask(self.frames)[:F])
         N = len(qs)
-        Je = np.zeros((N, F, 6, self.n_e))
+        rows = self._rows
+        A_e = np.zeros((N, len(self.row_scale), self.n_e))
         C = np.zeros((N, self.n_e, self.n_e))
         for k, (_, col, k_a) in enumerate(self.act_k):
-            Je[..., k] = J[..., col]
+            A_e[:, :, k] = rows(J[..., col:col + 1])[..., 0]
             C[:, k, k] = 1.0 / k_a
         comp = {}
         for m, ka, kb, c0, mask in self.member_blocks:
@@ -131,8 +141,8 @@ class StiffnessModel:
             Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
             comp[m.name] = Cm
             C[:, c0:c0 + 6, c0:c0 + 6] = Cm
-            mask = mask[:F]
-            Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, :F][:, mask] - b[:, None])
+            T = twist_transport(fb.p[:, :F] - b[:, None]) * mask[:F, None, None]
+            A_e[:, :, c0:c0 + 6] = rows(T)
         for name, kj, axes, K, c0, mask in self.joint_blocks:
             R = fb.joint_R[:, kj]
             X = np.zeros((N, 6, 6))
@@ -141,15 +151,17 @@ class StiffnessModel:
             basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
             k = len(axes)
             C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
-            mask = mask[:F]
-            Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, :F][:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
-        Jp = J[..., self.p_cols]
+            T = (twist_transport(fb.p[:, :F] - fb.joint_p[:, kj, None]) @ basis[:, None]) * mask[:F, None, None]
+            A_e[:, :, c0:c0 + k] = rows(T)
+        return rows(J[..., self.p_cols]), A_e, C, comp
 
-        def rows(J):
-            out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
-            return np.concatenate(out + [J[:, self.k_platform]], 1)
-
-        return rows(Jp), rows(Je), C, comp
+    def _rows(self, J: np.ndarray) -> np.ndarray:
+        """``(N, m + 6, k)`` closure rows (frame1 − frame2; 6d all six, 3d the linear three) then the
+        platform's six, from per-frame twists ``J`` ``(N, F, 6, k)``."""
+        out = J[:, self._row_f1, self._row_i]
+        two = self._row_f2 >= 0
+        out[:, two] -= J[:, self._row_f2[two], self._row_i[two]]
+        return out
 
     def _section_axes(self, m, a, b, R_from) -> np.ndarray:
         return section_axes(m, a, b, R_from, self.length, self.mech.description.source)
@@ -228,9 +240,15 @@ class StiffnessModel:
             K, ok = np.zeros((len(qs), 6, 6)), np.zeros(len(qs), bool)
         rigid = np.zeros(len(qs), bool)
         if not ok.all():
-            # The energy method for the poses the screw view cannot take (rank-deficient limbs).
-            red, K_e, _, _ = self._reduce(qs[~ok], "nan")
-            K[~ok], rigid[~ok] = K_e, red.rigid
+            # The energy method for the poses the screw view cannot take (rank-deficient limbs):
+            # K_M alone by the smaller factorisations, the full reduction where they do not apply.
+            todo = np.flatnonzero(~ok)
+            A_p, A_e, C, _ = self._matrices(qs[todo])
+            K_e, done = stiffness_only(A_p, A_e, C, self.row_scale, self.p_scale, self.e_scale)
+            K[todo[done]] = K_e[done]
+            if not done.all():
+                red = reduce(A_p[~done], A_e[~done], C[~done], self.row_scale, self.p_scale, self.e_scale)
+                K[todo[~done]], rigid[todo[~done]] = red.K_M, red.rigid
         return K, rigid
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:

@@ -110,18 +110,31 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
     return Reduced(K, rigid, theta_s * e_scale[None, :, None], qdot_s * p_scale[None, :, None])
 
 
-def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarray,
+def dense_blocks(blocks, N: int, n: int) -> np.ndarray:
+    """``(N, n, n)`` block-diagonal matrix of ``[(first column, (N, k, k)), ...]``."""
+    C = np.zeros((N, n, n))
+    for c0, Cb in blocks:
+        k = Cb.shape[-1]
+        C[:, c0:c0 + k, c0:c0 + k] = Cb
+    return C
+
+
+GRAM_RTOL = 1e-6          # eigenvalue ratio of M·Mᵀ under which :func:`stiffness_only` leaves a pose to reduce
+
+
+def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarray,
                    p_scale: np.ndarray, e_scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """K_M of :func:`reduce` without the motions, by smaller factorisations where they apply.
 
-    Where the passive columns have full rank (by the singular values and tolerance of
-    :func:`reduce`) the left null space is the tail of a complete QR, and only its ``m + 6 − n_p``
-    constraints enter the second SVD; where those are independent as well, K_M is
-    Φᵀ·(V·C·Vᵀ)⁻¹·Φ on them, the same matrix as :func:`reduce` gives in another basis.
+    ``blocks``: the compliance's diagonal blocks ``[(first column, (N, k, k)), ...]``. Where the
+    passive columns have full rank (by the singular values and tolerance of :func:`reduce`), the
+    left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
+    well conditioned too (eigenvalues of M·Mᵀ within :data:`GRAM_RTOL`), K_M = W_e·(M·C·Mᵀ)⁻¹·W_eᵀ,
+    the matrix :func:`reduce` gives in another basis (W_e: the platform rows of W).
 
     Returns:
         (K ``(N, 6, 6)``, done ``(N,)``): ``done`` False where :func:`reduce` must decide (idle
-        motions, redundant constraints); K is unset there.
+        motions, redundant or nearly dependent constraints); K is unset there.
     """
     N, rows, n_p = A_p.shape
     n_e = A_e.shape[2]
@@ -131,18 +144,20 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: n
         return K, np.zeros(N, bool)
     Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
     Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
-    Cs = C / (e_scale[:, None] * e_scale[None, :])
     full = _svd_rank(np.linalg.svd(Ap, compute_uv=False), RANK_RTOL).all(1)
-    Q = np.linalg.qr(Ap, mode="complete")[0]
-    Wn = Q[:, :, n_p:]                                # (N, rows, r0) left null space of Ap
+    Wn = np.linalg.qr(Ap, mode="complete")[0][:, :, n_p:]       # (N, rows, r0) left null space of Ap
     Ms = np.swapaxes(Wn, -1, -2) @ Ae
-    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=False)
-    done = full & _svd_rank(s2, RANK_RTOL).all(1)
-    We = Wn[:, -6:, :]
-    Phi = (np.swapaxes(U2, -1, -2) @ np.swapaxes(We, -1, -2)) / np.where(done[:, None], s2, 1.0)[:, :, None]
-    X = V2t @ Cs @ np.swapaxes(V2t, -1, -2)
+    ev = np.linalg.eigvalsh(Ms @ np.swapaxes(Ms, -1, -2))
+    done = full & (ev[:, 0] > GRAM_RTOL * ev[:, -1])
+    X = np.zeros((N, r0, r0))
+    for c0, Cb in blocks:
+        k = Cb.shape[-1]
+        es = e_scale[c0:c0 + k]
+        Mb = Ms[:, :, c0:c0 + k]
+        X += Mb @ (Cb / (es[:, None] * es[None, :])) @ np.swapaxes(Mb, -1, -2)
     X = (X + np.swapaxes(X, -1, -2)) / 2
     X[~done] = np.eye(r0)
+    We = Wn[:, -6:, :]
     Rs = row_scale[-6:]
-    K = Rs[:, None] * (np.swapaxes(Phi, -1, -2) @ np.linalg.solve(X, Phi)) * Rs[None, :]
+    K = Rs[:, None] * (We @ np.linalg.solve(X, np.swapaxes(We, -1, -2))) * Rs[None, :]
     return (K + np.swapaxes(K, -1, -2)) / 2, done

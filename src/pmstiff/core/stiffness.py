@@ -18,8 +18,8 @@ import numpy as np
 from ..errors import InputError, SingularPoseError
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
-from .energy import reduce, stiffness_only
-from . import frames as frames_mod, model as model_mod
+from .energy import dense_blocks, reduce, stiffness_only
+from . import energy_rows, model as model_mod
 from .batchla import spd_solve
 from .screws import check_wrench
 
@@ -81,13 +81,13 @@ class StiffnessModel:
             f1 += [k1] * n
             f2 += [k2] * n
             comp += list(range(n))
-        self._row_f1 = np.array(f1 + [self.k_platform] * 6, int)
-        self._row_f2 = np.array(f2 + [-1] * 6, int)
-        self._row_i = np.array(comp + list(range(6)), int)
+        self._row_f1 = np.array(f1 + [self.k_platform] * 6, np.int64)
+        self._row_f2 = np.array(f2 + [-1] * 6, np.int64)
+        self._row_i = np.array(comp + list(range(6)), np.int64)
         # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
         # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
         act_v = dict(zip(mech.actuators, mech.actuator_v))
-        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v)
+        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v).astype(np.int64)
         self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
         e_scale = [mech._v_scale[[c for _, c, _ in self.act_k]]]
         n = len(self.act_k)
@@ -112,6 +112,11 @@ class StiffnessModel:
             n += len(axes)
             e_scale.append(np.where(axes < 3, L, 1.0))
         self.n_e = n
+        groups: dict = {}
+        for blk in self.member_blocks:
+            m = blk[0]
+            groups.setdefault((repr(m.segments), repr(m.material), m.section_y), []).append(blk)
+        self.member_groups = list(groups.values())
         self.p_scale = mech._v_scale[self.p_cols]
         self.e_scale = np.concatenate(e_scale)
         # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
@@ -120,29 +125,50 @@ class StiffnessModel:
                                   + [1 / L] * 3 + [1.0] * 3)
 
     # -- assembly of the matrices -------------------------------------------------------------------
-    def _matrices(self, qs: np.ndarray):
-        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
+    def _matrices(self, qs: np.ndarray, dense: bool = True):
+        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`.
+
+        ``dense=False`` gives C as its diagonal blocks ``[(first column, (N, k, k)), ...]``."""
         mech = self.mech
         # Jacobians only at the frames of the rows (closure frames and the platform: the first
         # frames); the members' frames only need their placements.
         fb = mech._frame_batch(qs, self.frames, True, tuple(self.joint_ids), frame_jacobians=False)
         F = self.n_rows
-        J = frames_mod.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech._mask(self.frames)[:F])
         N = len(qs)
         rows = self._rows
-        A_e = np.zeros((N, len(self.row_scale), self.n_e))
-        C = np.zeros((N, self.n_e, self.n_e))
+        R_ = len(self.row_scale)
+        p_rows = np.ascontiguousarray(fb.p[:, :F])
+        fmask = np.ascontiguousarray(mech._mask(self.frames)[:F])
+        idx = (self._row_f1, self._row_f2, self._row_i)
+        A_p = np.empty((N, R_, len(self.p_cols)))
+        energy_rows.joint_rows(p_rows, fb.J_world, fmask, self.p_cols, *idx, A_p, 0)
+        A_e = np.zeros((N, R_, self.n_e))
+        blocks = []
+        if self.act_k:
+            energy_rows.joint_rows(p_rows, fb.J_world, fmask, np.array([c for _, c, _ in self.act_k], np.int64),
+                                   *idx, A_e, 0)
         for k, (_, col, k_a) in enumerate(self.act_k):
-            A_e[:, :, k] = rows(J[..., col:col + 1])[..., 0]
-            C[:, k, k] = 1.0 / k_a
+            blocks.append((k, np.full((N, 1, 1), 1.0 / k_a)))
         comp = {}
-        for m, ka, kb, c0, mask in self.member_blocks:
-            a, b = fb.p[:, ka], fb.p[:, kb]
-            Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
-            comp[m.name] = Cm
-            C[:, c0:c0 + 6, c0:c0 + 6] = Cm
-            T = twist_transport(fb.p[:, :F] - b[:, None]) * mask[:F, None, None]
-            A_e[:, :, c0:c0 + 6] = rows(T)
+        for group in self.member_groups:
+            # One call for the members of one section and material: poses × members stacked.
+            G = len(group)
+            ka, kb = [g[1] for g in group], [g[2] for g in group]
+            a, b = fb.p[:, ka].reshape(-1, 3), fb.p[:, kb].reshape(-1, 3)           # (N·G, 3)
+            m0 = group[0][0]
+            try:
+                axes = self._section_axes(m0, a, b, fb.R[:, ka].reshape(-1, 3, 3))
+            except InputError:                    # name the member whose frames coincide
+                for m, k1, k2, *_ in group:
+                    self._section_axes(m, fb.p[:, k1], fb.p[:, k2], fb.R[:, k1])
+                raise
+            Cm = member_compliance(a, b, b, axes, m0.segments, m0.material).reshape(N, G, 6, 6)
+            energy_rows.member_rows(p_rows, np.ascontiguousarray(fb.p[:, kb]),
+                                    np.array([g[4][:F] for g in group]), np.array([g[3] for g in group], np.int64),
+                                    *idx, A_e)
+            for k, (m, _, _, c0, _) in enumerate(group):
+                comp[m.name] = Cm[:, k]
+                blocks.append((c0, Cm[:, k]))
         for name, kj, axes, K, c0, mask in self.joint_blocks:
             R = fb.joint_R[:, kj]
             X = np.zeros((N, 6, 6))
@@ -150,17 +176,18 @@ class StiffnessModel:
             X[:, 3:, 3:] = R
             basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
             k = len(axes)
-            C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
+            blocks.append((c0, np.broadcast_to(np.linalg.inv(K), (N, k, k))))
             T = (twist_transport(fb.p[:, :F] - fb.joint_p[:, kj, None]) @ basis[:, None]) * mask[:F, None, None]
             A_e[:, :, c0:c0 + k] = rows(T)
-        return rows(J[..., self.p_cols]), A_e, C, comp
+        return A_p, A_e, (dense_blocks(blocks, N, self.n_e) if dense else blocks), comp
 
     def _rows(self, J: np.ndarray) -> np.ndarray:
         """``(N, m + 6, k)`` closure rows (frame1 − frame2; 6d all six, 3d the linear three) then the
         platform's six, from per-frame twists ``J`` ``(N, F, 6, k)``."""
-        out = J[:, self._row_f1, self._row_i]
+        flat = J.reshape(J.shape[0], -1, J.shape[-1])               # (N, F·6, k): one index per row
+        out = flat[:, self._row_f1 * 6 + self._row_i]
         two = self._row_f2 >= 0
-        out[:, two] -= J[:, self._row_f2[two], self._row_i[two]]
+        out[:, two] -= flat[:, self._row_f2[two] * 6 + self._row_i[two]]
         return out
 
     def _section_axes(self, m, a, b, R_from) -> np.ndarray:
@@ -243,11 +270,12 @@ class StiffnessModel:
             # The energy method for the poses the screw view cannot take (rank-deficient limbs):
             # K_M alone by the smaller factorisations, the full reduction where they do not apply.
             todo = np.flatnonzero(~ok)
-            A_p, A_e, C, _ = self._matrices(qs[todo])
-            K_e, done = stiffness_only(A_p, A_e, C, self.row_scale, self.p_scale, self.e_scale)
+            A_p, A_e, blocks, _ = self._matrices(qs[todo], dense=False)
+            K_e, done = stiffness_only(A_p, A_e, blocks, self.row_scale, self.p_scale, self.e_scale)
             K[todo[done]] = K_e[done]
             if not done.all():
-                red = reduce(A_p[~done], A_e[~done], C[~done], self.row_scale, self.p_scale, self.e_scale)
+                C = dense_blocks([(c0, Cb[~done]) for c0, Cb in blocks], int((~done).sum()), self.n_e)
+                red = reduce(A_p[~done], A_e[~done], C, self.row_scale, self.p_scale, self.e_scale)
                 K[todo[~done]], rigid[todo[~done]] = red.K_M, red.rigid
         return K, rigid
 

@@ -118,8 +118,31 @@ def test_machines_kinematics_and_stiffness_equal_the_pinocchio_path(label, mech)
     Q = mech.assemble(task=task)
     Q_ref = ref.assemble(task=task)
     np.testing.assert_allclose(Q, Q_ref, atol=1e-12)
+    # K_M alone (QR null space, stiffness_only) against the full reduction the engine had (energy.reduce).
+    K_full = ref._stiffness._reduce(Q_ref, "nan")[1]
+    np.testing.assert_allclose(mech.stiffness(Q, method="energy"), K_full, rtol=1e-10,
+                               atol=1e-10 * np.abs(K_full).max())
     for method in ("energy", "auto"):
         K, K_ref = mech.stiffness(Q, method=method), ref.stiffness(Q, method=method)
         np.testing.assert_allclose(K, K_ref, rtol=1e-10, atol=1e-10 * np.abs(K_ref).max())
         k, k_ref = mech.stiffness_index(Q, W, method=method), ref.stiffness_index(Q, W, method=method)
         np.testing.assert_allclose(k, k_ref, rtol=1e-10)
+
+
+@pytest.mark.parametrize("label,mech", _machines(), ids=lambda v: v if isinstance(v, str) else "")
+def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
+    """A_p and A_e of the energy method against frames.frame_jacobians_of and elastic.twist_transport."""
+    from pmstiff.core.elastic import twist_transport
+    sm = mech._stiffness
+    rng = np.random.default_rng(4)
+    qs = _random_q(mech.model, rng, 4)
+    A_p, A_e, C, _ = sm._matrices(qs)
+    fb = mech._frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
+    F = sm.n_rows
+    J = frames.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech._mask(sm.frames)[:F])
+    np.testing.assert_allclose(A_p, sm._rows(J[..., sm.p_cols]), rtol=0, atol=1e-13)
+    for k, (_, col, _) in enumerate(sm.act_k):
+        np.testing.assert_allclose(A_e[:, :, k], sm._rows(J[..., col:col + 1])[..., 0], rtol=0, atol=1e-13)
+    for m, _, kb, c0, mask in sm.member_blocks:
+        T = twist_transport(fb.p[:, :F] - fb.p[:, kb, None]) * mask[:F, None, None]
+        np.testing.assert_allclose(A_e[:, :, c0:c0 + 6], sm._rows(T), rtol=0, atol=1e-13)

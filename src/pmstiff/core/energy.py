@@ -127,8 +127,8 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarr
     """K_M of :func:`reduce` without the motions, by smaller factorisations where they apply.
 
     ``blocks``: the compliance's diagonal blocks ``[(first column, (N, k, k)), ...]``. Where the
-    passive columns have full rank (by the singular values and tolerance of :func:`reduce`), the
-    left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
+    passive columns are well conditioned (eigenvalues of their Gram matrix within
+    :data:`GRAM_RTOL`), the left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
     well conditioned too (eigenvalues of M·Mᵀ within :data:`GRAM_RTOL`), K_M = W_e·(M·C·Mᵀ)⁻¹·W_eᵀ,
     the matrix :func:`reduce` gives in another basis (W_e: the platform rows of W).
 
@@ -144,8 +144,12 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarr
         return K, np.zeros(N, bool)
     Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
     Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
-    full = _svd_rank(np.linalg.svd(Ap, compute_uv=False), RANK_RTOL).all(1)
-    Wn = np.linalg.qr(Ap, mode="complete")[0][:, :, n_p:]       # (N, rows, r0) left null space of Ap
+    Q, Rq = np.linalg.qr(Ap, mode="complete")
+    Wn = Q[:, :, n_p:]                                           # (N, rows, r0) left null space of Ap
+    # Full column rank, conservatively (the Gram matrix's eigenvalues: singular values squared):
+    # a pose near the rank tolerance of reduce is left to reduce, which decides it exactly.
+    ev_p = np.linalg.eigvalsh(np.swapaxes(Rq[:, :n_p], -1, -2) @ Rq[:, :n_p])
+    full = ev_p[:, 0] > GRAM_RTOL * ev_p[:, -1]
     Ms = np.swapaxes(Wn, -1, -2) @ Ae
     ev = np.linalg.eigvalsh(Ms @ np.swapaxes(Ms, -1, -2))
     done = full & (ev[:, 0] > GRAM_RTOL * ev[:, -1])

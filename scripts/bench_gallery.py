@@ -74,11 +74,11 @@ def run() -> None:
     for name in gallery.names():
         mech = gallery.build(name)
         task, axes = grid_task(mech)
-        t_b, k_b = _best(lambda: batched(mech, task), 3)
+        t_b, k_b = _best(lambda mech=mech, task=task: batched(mech, task), 3)
         old = Mechanism(mech.description)
         old.__dict__["_tree"] = None                  # Pinocchio's kinematics, as before batching
         row = np.arange(N_SIDE) * N_SIDE + N_SIDE // 2
-        t_l, k_l = _best(lambda: per_pose(old, task, row), 1)
+        t_l, k_l = _best(lambda old=old, task=task, row=row: per_pose(old, task, row), 1)
         rate_b, rate_l = N_SIDE**2 / t_b, len(row) / t_l
         agree = np.nanmax(np.abs(k_b[row] / k_l - 1))
         line = (f"  {name:10s} ({axes[0]}, {axes[1]}): batched {rate_b:9,.0f} poses/s, per-pose loop "

@@ -113,7 +113,7 @@ def test_machines_kinematics_and_stiffness_equal_the_pinocchio_path(label, mech)
     ref = Mechanism(mech.description)
     ref.__dict__["_tree"] = None
     home = mech.task_values(mech.home)
-    c = list(mech.task_coordinates)[0]
+    c = next(iter(mech.task_coordinates))
     task = dict(home, **{c: home[c] + np.linspace(-1, 1, 4) * (0.01 if c in "xyz" else 0.03)})
     Q = mech.assemble(task=task)
     Q_ref = ref.assemble(task=task)
@@ -136,7 +136,7 @@ def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
     sm = mech._stiffness
     rng = np.random.default_rng(4)
     qs = _random_q(mech.model, rng, 4)
-    A_p, A_e, C, _ = sm._matrices(qs)
+    A_p, A_e, _, _ = sm._matrices(qs)
     fb = mech._frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
     F = sm.n_rows
     J = frames.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech._mask(sm.frames)[:F])

@@ -27,6 +27,7 @@ from . import model as model_mod
 from .assembly import _COORD, MAX_ITER
 
 LAM_MIN = 1e-12
+POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
 WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
 
 
@@ -221,8 +222,7 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
     rows = np.where(lin, 1.0 / L, 1.0)
     norm = np.linalg.norm(err, axis=1)
     lam = np.full(n, LAM_MIN)
-    active = norm >= tol
-    m, k = err.shape[1], int(free_v.sum())
+    active = norm >= POLISH * tol
     for _ in range(MAX_ITER):
         idx = np.flatnonzero(active)
         if not idx.size:
@@ -242,9 +242,9 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
         lam[good] = np.maximum(lam[good] * 0.1, LAM_MIN)
         worse = idx[~better]
         lam[worse] *= 100.0
-        # Stop: below the tolerance, or a step that no longer helps (as the single-pose
-        # solver: converged if below the tolerance, given up otherwise).
-        active[good[norm[good] < tol]] = False
+        # Stop: far below the tolerance (polished as the single-pose solver, whose poses agree to
+        # round-off), or a step that no longer helps (converged if below the tolerance).
+        active[good[norm[good] < POLISH * tol]] = False
         active[worse[(norm[worse] < tol) | (lam[worse] > 1e4)]] = False
     return Q, norm < tol, norm
 
@@ -268,12 +268,15 @@ def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
     return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
 
 
-def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave):
+def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
+                 linear: bool = False):
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
-    returns (Q, converged). Returns (Q ``(N, nq)``, solved ``(N,)``, source ``(N,)``: the pose each
-    started from, −1 for the start configuration).
+    returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
+    source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
+    order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
+    source ``(N,)``: the pose each started from, −1 for the start configuration).
     """
     N = len(X)
     Y = X * weights
@@ -287,6 +290,14 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
         wave = left[d[left] <= dmin * WAVE_REACH + 1e-12]
         starts = src[wave]
         Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
+        if linear:
+            back = np.where(starts >= 0, src[np.maximum(starts, 0)], -1)
+            two = np.flatnonzero(back >= 0)
+            if two.size:
+                i, s_, ss = wave[two], starts[two], back[two]
+                step = Y[s_] - Y[ss]
+                straight = np.linalg.norm(Y[i] - Y[s_] - step, axis=1) <= 0.1 * np.linalg.norm(step, axis=1)
+                Q0[two[straight]] = 2 * Q[s_[straight]] - Q[ss[straight]]
         Qw, ok = solve_wave(wave, Q0)
         Q[wave[ok]] = Qw[ok]
         solved[wave[ok]], done[wave] = True, True
@@ -346,7 +357,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
             return Q, ok
 
         what = "task"
-    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave)
+    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv)
     if on_invalid == "raise" and not solved.all():
         i = int(np.flatnonzero(~solved)[0])
         values = dict(zip(names, X[i].tolist()))

@@ -244,7 +244,7 @@ class StiffnessModel:
             from .limbs import LimbLayout
             LimbLayout(self.mech)                       # raises the reason
         K, rigid = np.empty((N, 6, 6)), np.zeros(N, bool)
-        # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a Delta's
+        # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
         # energy matrices is some 100 MB, and the arithmetic then waits on memory).
         for s in range(0, N, CHUNK):
             K[s:s + CHUNK], rigid[s:s + CHUNK] = self._chunk(qs[s:s + CHUNK], method)

@@ -250,7 +250,7 @@ def evaluate(lay: Layout, qs: np.ndarray, frame_ids, mask: np.ndarray, joint_ids
     p, R = np.empty((N, F, 3)), np.empty((N, F, 3, 3))
     want_fj = jacobians and frame_jacobians
     J = np.empty((N, F, 6, lay.nv) if want_fj else (N, F, 6, 0))
-    Jw = np.empty((N, 6, lay.nv) if jacobians else (N, 6, lay.nv))
+    Jw = np.empty((N, 6, lay.nv))                # unset without jacobians, as in frames.evaluate
     jp, jR = np.empty((N, K, 3)), np.empty((N, K, 3, 3))
     batch(qs, lay.kind, lay.parent, lay.M_R, lay.M_p, lay.axis1, lay.axis2, lay.idx_q, lay.idx_v,
           lay.frame_joint, lay.frame_R, lay.frame_p, np.array(frame_ids, np.int64).reshape(-1),

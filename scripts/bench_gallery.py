@@ -6,7 +6,8 @@ of pmstiff before batching (``assemble(task={...})`` from home, then ``stiffness
 pose at a time, on Pinocchio's kinematics), and, for the 2UPR–2PRU, its hand-written compiled
 kernel (closed-form assembly and κ, one thread). The per-pose loop is timed on one row of the
 grid (64 poses): its rate does not depend on the pose count. Best of a few repeats after a
-warm-up; everything on one core (numpy's BLAS pinned by ``scripts/bench``).
+warm-up, in CPU time of this process; everything on one core (numpy's BLAS pinned by
+``scripts/bench``, numba's pool set to one thread).
 """
 
 from __future__ import annotations
@@ -34,11 +35,14 @@ def grid_task(mech) -> tuple[dict, tuple[str, str]]:
 
 
 def _best(fn, repeat: int) -> tuple[float, object]:
+    """(best seconds, result): the process's CPU time, so that other processes sharing the core
+    (a busy machine) weigh less on the figure than on wall time; one thread runs, so CPU time
+    is the time of one core."""
     out, best = fn(), np.inf                      # warm-up: compiles, caches
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.process_time() - t)
     return best, out
 
 

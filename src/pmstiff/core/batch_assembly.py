@@ -64,12 +64,20 @@ def _axis_rotations(axis: int, a: np.ndarray) -> np.ndarray:
     return R
 
 
-def task_values_batch(p, R, J, order: str):
-    """Batched :func:`pmstiff.core.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates."""
+def task_values_batch(p, R, J, order: str, angles: bool = True):
+    """Batched :func:`pmstiff.core.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates.
+
+    ``angles=False``: positions only (the angle entries are left unset)."""
     n = len(p)
-    angles = Rotation.from_matrix(R).as_euler(order.upper())
     values = np.empty((n, 6))
     values[:, :3] = p
+    if not angles:
+        if J is None:
+            return values, None
+        rates = np.empty((n, 6, J.shape[-1]))
+        rates[:, :3] = J[:, :3]
+        return values, rates
+    angles = Rotation.from_matrix(R).as_euler(order.upper())
     idx = ["xyz".index(a) for a in order]
     for k, a in enumerate(idx):
         values[:, 3 + a] = angles[:, k]
@@ -110,7 +118,7 @@ def closure_error_batch(mech, qs: np.ndarray, task_names=(), targets=None, jacob
     if len(task_names):
         kt = mech._task_index
         values, rates = task_values_batch(p[:, kt], R[:, kt], J[:, kt] if jacobians else None,
-                                          mech.task.rotation_order)
+                                          mech.task.rotation_order, bool(set(task_names) - {"x", "y", "z"}))
         for c, name in enumerate(task_names):
             i = _COORD.index(name)
             err = values[:, i] - targets[:, c]

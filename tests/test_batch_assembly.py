@@ -101,3 +101,15 @@ def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
     assert where == [(i, j) for i in range(3) for j in range(2)]
     for q, (i, j) in zip(qs, where):
         assert m.task_values(q) == pytest.approx(dict(home, x=a[i], y=b[j]), abs=1e-12)
+
+
+def test_batched_log3_and_jlog3_equal_pinocchio():
+    import pinocchio as pin
+    from pmstiff.core.batch_assembly import jlog3, log3
+    rng = np.random.default_rng(5)
+    r = rng.normal(size=(12, 3)) * np.array([[1e-6], [1e-3], [0.1], [1.0], [2.0], [3.0]] * 2)
+    R = np.array([pin.exp3(v) for v in r])
+    got_r = log3(R)
+    np.testing.assert_allclose(got_r, [pin.log3(M) for M in R], atol=1e-12)
+    # Pinocchio's own Jlog3 switches to a short series near θ = 1e-3 (5e-11 off the closed form there).
+    np.testing.assert_allclose(jlog3(R, got_r), [pin.Jlog3(M) for M in R], atol=1e-10)

@@ -47,10 +47,10 @@ def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
     """``(n, 3, 3)`` Pinocchio's ``Jlog3`` (the inverse right Jacobian of exp) at ``R = exp(r)``."""
     th = np.linalg.norm(r, axis=-1)
     S = _skew(r)
-    small = th < 1e-4
+    small = th < 1e-2                    # the closed form cancels there: its series instead
     t = np.where(small, 1.0, th)
-    # 1/θ² − (1 + cos θ)/(2θ sin θ), with its series 1/12 + θ²/720 near 0.
-    c = np.where(small, 1 / 12 + th**2 / 720, 1 / t**2 - (1 + np.cos(t)) / (2 * t * np.sin(t)))
+    # 1/θ² − (1 + cos θ)/(2θ sin θ) = 1/12 + θ²/720 + θ⁴/30240 + …
+    c = np.where(small, 1 / 12 + th**2 / 720 + th**4 / 30240, 1 / t**2 - (1 + np.cos(t)) / (2 * t * np.sin(t)))
     return np.eye(3) + 0.5 * S + c[:, None, None] * (S @ S)
 
 

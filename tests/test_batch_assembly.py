@@ -113,3 +113,13 @@ def test_batched_log3_and_jlog3_equal_pinocchio():
     np.testing.assert_allclose(got_r, [pin.log3(M) for M in R], atol=1e-12)
     # Pinocchio's own Jlog3 switches to a short series near θ = 1e-3 (5e-11 off the closed form there).
     np.testing.assert_allclose(jlog3(R, got_r), [pin.Jlog3(M) for M in R], atol=1e-10)
+
+
+@pytest.mark.parametrize("order", ["xyz", "xzy", "yxz", "yzx", "zxy", "zyx"])
+def test_batched_task_angles_equal_scipy(order):
+    from scipy.spatial.transform import Rotation
+
+    from pmstiff.core.batch_assembly import _tait_bryan
+    R = Rotation.random(200, random_state=3)
+    got = _tait_bryan(R.as_matrix(), *["xyz".index(a) for a in order])
+    np.testing.assert_allclose(got, R.as_euler(order.upper()), rtol=0, atol=1e-12)

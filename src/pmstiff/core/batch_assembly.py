@@ -64,6 +64,16 @@ def _axis_rotations(axis: int, a: np.ndarray) -> np.ndarray:
     return R
 
 
+def _tait_bryan(R: np.ndarray, i: int, j: int, k: int) -> np.ndarray:
+    """``(n, 3)`` angles (a, b, c) of R = R_i(a)·R_j(b)·R_k(c), (i, j, k) a permutation of the axes
+    (what scipy's intrinsic ``as_euler`` gives, b in [−π/2, π/2])."""
+    e = 1.0 if (j - i) % 3 == 1 else -1.0              # even permutation of (x, y, z)
+    b = np.arcsin(np.clip(e * R[:, i, k], -1.0, 1.0))
+    a = np.arctan2(-e * R[:, j, k], R[:, k, k])
+    c = np.arctan2(-e * R[:, i, j], R[:, i, i])
+    return np.stack([a, b, c], 1)
+
+
 def task_values_batch(p, R, J, order: str, angles: bool = True):
     """Batched :func:`pmstiff.core.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates.
 
@@ -77,8 +87,8 @@ def task_values_batch(p, R, J, order: str, angles: bool = True):
         rates = np.empty((n, 6, J.shape[-1]))
         rates[:, :3] = J[:, :3]
         return values, rates
-    angles = Rotation.from_matrix(R).as_euler(order.upper())
     idx = ["xyz".index(a) for a in order]
+    angles = _tait_bryan(R, *idx)
     for k, a in enumerate(idx):
         values[:, 3 + a] = angles[:, k]
     if J is None:

@@ -105,6 +105,7 @@ def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
 
 def test_batched_log3_and_jlog3_equal_pinocchio():
     import pinocchio as pin
+
     from pmstiff.core.batch_assembly import jlog3, log3
     rng = np.random.default_rng(5)
     r = rng.normal(size=(12, 3)) * np.array([[1e-6], [1e-3], [0.1], [1.0], [2.0], [3.0]] * 2)

@@ -146,3 +146,14 @@ def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
     for m, _, kb, c0, mask in sm.member_blocks:
         T = twist_transport(fb.p[:, :F] - fb.p[:, kb, None]) * mask[:F, None, None]
         np.testing.assert_allclose(A_e[:, :, c0:c0 + 6], sm._rows(T), rtol=0, atol=1e-13)
+
+
+def test_triangular_condition_bound():
+    from pmstiff.core.energy_rows import triangular_condition
+    R = np.triu(np.random.default_rng(0).normal(size=(20, 9, 9))) + 2 * np.eye(9)
+    fro = np.linalg.norm(R, axis=(1, 2)) * np.linalg.norm(np.linalg.inv(R), axis=(1, 2))
+    got = triangular_condition(R)
+    np.testing.assert_allclose(got, fro, rtol=1e-12)
+    assert (got >= np.linalg.cond(R)).all()
+    R[3, 4, 4] = 0.0
+    assert triangular_condition(R)[3] == np.inf

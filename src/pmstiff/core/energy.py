@@ -127,8 +127,8 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarr
     """K_M of :func:`reduce` without the motions, by smaller factorisations where they apply.
 
     ``blocks``: the compliance's diagonal blocks ``[(first column, (N, k, k)), ...]``. Where the
-    passive columns are well conditioned (eigenvalues of their Gram matrix within
-    :data:`GRAM_RTOL`), the left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
+    passive columns are well conditioned (a bound on their condition number below GRAM_RTOL^-½),
+    the left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
     well conditioned too (eigenvalues of M·Mᵀ within :data:`GRAM_RTOL`), K_M = W_e·(M·C·Mᵀ)⁻¹·W_eᵀ,
     the matrix :func:`reduce` gives in another basis (W_e: the platform rows of W).
 
@@ -146,10 +146,10 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarr
     Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
     Q, Rq = np.linalg.qr(Ap, mode="complete")
     Wn = Q[:, :, n_p:]                                           # (N, rows, r0) left null space of Ap
-    # Full column rank, conservatively (the Gram matrix's eigenvalues: singular values squared):
-    # a pose near the rank tolerance of reduce is left to reduce, which decides it exactly.
-    ev_p = np.linalg.eigvalsh(np.swapaxes(Rq[:, :n_p], -1, -2) @ Rq[:, :n_p])
-    full = ev_p[:, 0] > GRAM_RTOL * ev_p[:, -1]
+    # Full column rank, conservatively (‖R‖_F·‖R⁻¹‖_F bounds cond₂(Ap) from above): a pose near
+    # the rank tolerance of reduce is left to reduce, which decides it exactly.
+    from .energy_rows import triangular_condition
+    full = triangular_condition(np.ascontiguousarray(Rq[:, :n_p])) < GRAM_RTOL ** -0.5
     Ms = np.swapaxes(Wn, -1, -2) @ Ae
     ev = np.linalg.eigvalsh(Ms @ np.swapaxes(Ms, -1, -2))
     done = full & (ev[:, 0] > GRAM_RTOL * ev[:, -1])

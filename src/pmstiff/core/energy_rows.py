@@ -77,3 +77,33 @@ def member_rows(p, b, carried, first, f1, f2, comp, out):
                             row[4] -= s * rx
                 for k in range(6):
                     out[n, r, c0 + k] = row[k]
+
+
+@numba.njit(cache=True)
+def triangular_condition(R):
+    """``(N,)`` ‖R‖_F·‖R⁻¹‖_F ≥ cond₂(R) of upper-triangular ``R`` ``(N, n, n)``; inf at a zero pivot."""
+    N, n = R.shape[0], R.shape[1]
+    out = np.empty(N)
+    X = np.empty((n, n))
+    for p in range(N):
+        a = R[p]
+        nR = 0.0
+        for i in range(n):
+            for c in range(i, n):
+                nR += a[i, c] * a[i, c]
+        nX = 0.0
+        bad = False
+        for c in range(n):
+            for i in range(n - 1, -1, -1):
+                if a[i, i] == 0.0:
+                    bad = True
+                    break
+                s = 1.0 if i == c else 0.0
+                for k in range(i + 1, c + 1):
+                    s -= a[i, k] * X[k, c]
+                X[i, c] = s / a[i, i] if i <= c else 0.0
+                nX += X[i, c] * X[i, c]
+            if bad:
+                break
+        out[p] = np.inf if bad else np.sqrt(nR * nX)
+    return out

@@ -8,7 +8,6 @@ import pytest
 import pmstiff
 from pmstiff.core.inertia import bar_coefficients, link_inertias, member_mass
 from pmstiff.errors import InputError
-
 from tests.support.machines import ups6
 
 PLATFORM_INERTIAL = ('<link name="platform"><inertial><origin xyz="0.01 0.02 0.03"/><mass value="20"/>'

@@ -10,7 +10,6 @@ from scipy.spatial.transform import Rotation
 
 import pmstiff
 from pmstiff.errors import InputError, SingularPoseError
-
 from tests.support.machines import ups6
 
 C_WORLD = np.array([0.03, -0.02, 0.05])            # platform COM relative to o at home (m)

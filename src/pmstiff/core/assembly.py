@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import ConvergenceError, InputError, PmStiffError
+from ..errors import ConvergenceError, InputError
 from . import model as model_mod
 from .description import TASK_COORDINATES
 
@@ -128,10 +128,32 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
     return q
 
 
-def assemble(mech, actuators, task, q0) -> np.ndarray:
-    """Implementation of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
+def is_batch(actuators, task, on_invalid: str = "raise") -> bool:
+    """Whether an assembly request is a batch (actuators ``(N, n_act)`` or task arrays).
+
+    Raises:
+        InputError: neither or both of ``actuators`` and ``task``, or a bad ``on_invalid``.
+    """
     if (actuators is None) == (task is None):
         raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    try:
+        if actuators is not None:
+            return np.ndim(actuators) == 2
+        return isinstance(task, dict) and any(np.ndim(v) >= 1 for v in task.values())
+    except (TypeError, ValueError):
+        return False
+
+
+def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray:
+    """One pose of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
+    is_batch(actuators, task, on_invalid)
+    if on_invalid == "nan":
+        try:
+            return assemble(mech, actuators, task, q0)
+        except ConvergenceError:
+            return np.full(mech.model.nq, np.nan)
     q = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
     free = np.ones(mech.model.nv, bool)
     if actuators is not None:
@@ -165,22 +187,17 @@ def assemble(mech, actuators, task, q0) -> np.ndarray:
 def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
     """Configurations over a grid of two task coordinates, the others at ``centre`` (SI).
 
-    The grid is walked row by row in a serpentine, each pose starting from its neighbour's
-    configuration, so neighbouring poses stay on one assembly branch. A pose whose loops do not
-    close is left out (and the walk restarts from the machine's start configuration).
+    One batched assembly (:mod:`pmstiff.core.batch_assembly`): each pose starts from its nearest
+    solved neighbour, the first from the machine's home, so the grid stays on home's assembly
+    branch. A pose whose loops do not close is left out.
 
     Returns:
         (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
         (``a[i]``, ``b[j]``).
     """
-    qs, where, q0 = [], [], None
-    for i, ai in enumerate(a):
-        for j in (range(len(b)) if i % 2 == 0 else reversed(range(len(b)))):
-            try:
-                q0 = mech.assemble(task=dict(centre, **{axes[0]: float(ai), axes[1]: float(b[j])}), q0=q0)
-            except PmStiffError:
-                q0 = None
-                continue
-            qs.append(q0)
-            where.append((i, j))
-    return np.array(qs).reshape(len(qs), -1), where
+    A, B = np.meshgrid(np.asarray(a, float), np.asarray(b, float), indexing="ij")
+    Q = mech.assemble(task=dict(centre, **{axes[0]: A.ravel(), axes[1]: B.ravel()}), on_invalid="nan")
+    ok = np.isfinite(Q).all(1)
+    nb = A.shape[1]
+    where = [(int(k // nb), int(k % nb)) for k in np.flatnonzero(ok)]
+    return Q[ok], where

@@ -77,7 +77,8 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
         rng = np.zeros((N, rows), bool)
     Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
     Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
-    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=True)
+    # Only V's first min(rows, n_e) rows are used: the full V (n_e × n_e) is wasted work when n_e > rows.
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=Ms.shape[2] < rows)
     k2 = s2.shape[1]
     keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
     keep_u = np.zeros((N, rows), bool)
@@ -107,3 +108,60 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
     else:
         qdot_s = np.zeros((N, 0, 6))
     return Reduced(K, rigid, theta_s * e_scale[None, :, None], qdot_s * p_scale[None, :, None])
+
+
+def dense_blocks(blocks, N: int, n: int) -> np.ndarray:
+    """``(N, n, n)`` block-diagonal matrix of ``[(first column, (N, k, k)), ...]``."""
+    C = np.zeros((N, n, n))
+    for c0, Cb in blocks:
+        k = Cb.shape[-1]
+        C[:, c0:c0 + k, c0:c0 + k] = Cb
+    return C
+
+
+GRAM_RTOL = 1e-6          # eigenvalue ratio of M·Mᵀ under which :func:`stiffness_only` leaves a pose to reduce
+
+
+def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarray,
+                   p_scale: np.ndarray, e_scale: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """K_M of :func:`reduce` without the motions, by smaller factorisations where they apply.
+
+    ``blocks``: the compliance's diagonal blocks ``[(first column, (N, k, k)), ...]``. Where the
+    passive columns are well conditioned (a bound on their condition number below GRAM_RTOL^-½),
+    the left null space W is the tail of a complete QR; where the constraints M = Wᵀ·A_e it leaves are
+    well conditioned too (eigenvalues of M·Mᵀ within :data:`GRAM_RTOL`), K_M = W_e·(M·C·Mᵀ)⁻¹·W_eᵀ,
+    the matrix :func:`reduce` gives in another basis (W_e: the platform rows of W).
+
+    Returns:
+        (K ``(N, 6, 6)``, done ``(N,)``): ``done`` False where :func:`reduce` must decide (idle
+        motions, redundant or nearly dependent constraints); K is unset there.
+    """
+    N, rows, n_p = A_p.shape
+    n_e = A_e.shape[2]
+    K = np.empty((N, 6, 6))
+    r0 = rows - n_p
+    if n_p == 0 or r0 < 1 or n_e < r0:
+        return K, np.zeros(N, bool)
+    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
+    Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
+    Q, Rq = np.linalg.qr(Ap, mode="complete")
+    Wn = Q[:, :, n_p:]                                           # (N, rows, r0) left null space of Ap
+    # Full column rank, conservatively (‖R‖_F·‖R⁻¹‖_F bounds cond₂(Ap) from above): a pose near
+    # the rank tolerance of reduce is left to reduce, which decides it exactly.
+    from .energy_rows import triangular_condition  # deferred: numba
+    full = triangular_condition(np.ascontiguousarray(Rq[:, :n_p])) < GRAM_RTOL ** -0.5
+    Ms = np.swapaxes(Wn, -1, -2) @ Ae
+    ev = np.linalg.eigvalsh(Ms @ np.swapaxes(Ms, -1, -2))
+    done = full & (ev[:, 0] > GRAM_RTOL * ev[:, -1])
+    X = np.zeros((N, r0, r0))
+    for c0, Cb in blocks:
+        k = Cb.shape[-1]
+        es = e_scale[c0:c0 + k]
+        Mb = Ms[:, :, c0:c0 + k]
+        X += Mb @ (Cb / (es[:, None] * es[None, :])) @ np.swapaxes(Mb, -1, -2)
+    X = (X + np.swapaxes(X, -1, -2)) / 2
+    X[~done] = np.eye(r0)
+    We = Wn[:, -6:, :]
+    Rs = row_scale[-6:]
+    K = Rs[:, None] * (We @ np.linalg.solve(X, np.swapaxes(We, -1, -2))) * Rs[None, :]
+    return (K + np.swapaxes(K, -1, -2)) / 2, done

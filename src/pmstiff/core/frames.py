@@ -47,12 +47,16 @@ def support_mask(model: pin.Model, frame_ids) -> np.ndarray:
 
 def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: np.ndarray,
              joint_ids=(), jacobians: bool = True, frame_jacobians: bool = True,
-             rotations: bool = True) -> FrameBatch:
+             rotations: bool = True, layout=None) -> FrameBatch:
     """Frame placements (and Jacobians) at every configuration of ``qs`` ``(N, nq)``.
 
     ``jacobians=False`` skips every Jacobian; ``frame_jacobians=False`` keeps only ``J_world``;
-    ``rotations=False`` leaves ``R`` unset (uninitialised memory: do not read it).
+    ``rotations=False`` leaves ``R`` unset (uninitialised memory: do not read it). With a
+    :class:`pmstiff.core.tree.Layout` the compiled path computes the same numbers.
     """
+    if layout is not None:
+        from . import tree  # deferred: numba
+        return FrameBatch(*tree.evaluate(layout, qs, frame_ids, mask, joint_ids, jacobians, frame_jacobians))
     qs = np.asarray(qs, float).reshape(-1, model.nq)
     N, F, K = len(qs), len(frame_ids), len(joint_ids)
     p, R = np.empty((N, F, 3)), np.empty((N, F, 3, 3))
@@ -79,8 +83,15 @@ def evaluate(model: pin.Model, data: pin.Data, qs: np.ndarray, frame_ids, mask: 
             jR[n, k] = M.rotation
     if not (jacobians and frame_jacobians):
         return FrameBatch(p, R, np.empty((N, F, 6, 0)), jp, jR, Jw)
+    return FrameBatch(p, R, frame_jacobians_of(Jw, p, mask), jp, jR, Jw)
+
+
+def frame_jacobians_of(Jw: np.ndarray, p: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``(N, F, 6, nv)`` LOCAL_WORLD_ALIGNED Jacobians at origins ``p`` ``(N, F, 3)`` from the world
+    twists ``Jw`` ``(N, 6, nv)``, on the columns of ``mask`` ``(F, nv)``."""
+    N, F = p.shape[:2]
     # LOCAL_WORLD_ALIGNED at p: linear rows v_0 + ω × p = v_0 − skew(p)·ω.
-    J = np.broadcast_to(Jw[:, None], (N, F, 6, model.nv)).copy()
+    J = np.broadcast_to(Jw[:, None], (N, F) + Jw.shape[1:]).copy()
     J[:, :, :3] -= skew(p) @ Jw[:, None, 3:]
     J *= mask[None, :, None, :]
-    return FrameBatch(p, R, J, jp, jR, Jw)
+    return J

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, frames, kinematics, loads, plausibility
+from . import assembly, batch_assembly, frames, kinematics, loads, plausibility, tree
 from . import description as desc_mod
 from . import model as model_mod
 from .description import TASK_COORDINATES, Closure, Description, Member
@@ -215,13 +215,19 @@ class Mechanism:
 
     # The cache holds at most 8 (mechanism, frames) entries, so it keeps at most 8 Mechanisms alive.
     @functools.lru_cache(maxsize=8)  # noqa: B019
-    def _mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
+    def support_mask(self, frame_ids: tuple[int, ...]) -> np.ndarray:
+        """``(F, nv)`` which velocity coordinates move each of ``frame_ids`` (cached per tuple)."""
         return frames.support_mask(self.model, frame_ids)
+
+    @functools.cached_property
+    def tree_layout(self):
+        """The compiled kinematics' layout (:mod:`pmstiff.core.tree`), ``None`` where it does not apply."""
+        return tree.layout(self.model)
 
     def frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
         """Placements (and Jacobians) of ``frame_ids`` at every configuration of ``qs`` (:func:`frames.evaluate`)."""
-        return frames.evaluate(self.model, self.data, qs, frame_ids, self._mask(tuple(frame_ids)),
-                               joint_ids, jacobians, **flags)
+        return frames.evaluate(self.model, self.data, qs, frame_ids, self.support_mask(tuple(frame_ids)),
+                               joint_ids, jacobians, layout=self.tree_layout, **flags)
 
     def placement(self, frame: str, q) -> pin.SE3:
         """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)``.
@@ -287,22 +293,28 @@ class Mechanism:
         free = np.ones(self.model.nv, bool)
         return assembly.solve(self, self.start, free, None, "assembly from the home configuration")
 
-    def assemble(self, actuators=None, task: dict | None = None, q0=None) -> np.ndarray:
+    def assemble(self, actuators=None, task: dict | None = None, q0=None, on_invalid: str = "raise") -> np.ndarray:
         """Close the loops with the actuators, or the task coordinates, fixed.
 
         Args:
-            actuators: ``(n_act,)`` values (m | rad) in ``name_mot`` order.
-            task: ``{coordinate: value}`` for every task coordinate the YAML names.
+            actuators: ``(n_act,)`` values (m | rad) in ``name_mot`` order, or ``(N, n_act)``.
+            task: ``{coordinate: value}`` for every task coordinate the YAML names; values may be
+                arrays (broadcast together, flattened to N poses).
             q0: ``(nq,)`` start (default :attr:`home`).
+            on_invalid: ``"nan"`` gives NaN (rows) where the loops do not close.
 
         Returns:
-            ``(nq,)`` a configuration whose closure residual is below 1e-12 (m | rad).
+            ``(nq,)``, or ``(N, nq)`` for a batch (continuation from solved neighbours,
+            docs/format.md section 4): closure residual below 1e-12 (m | rad).
 
         Raises:
             InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
-            ConvergenceError: the loops do not close (unreachable or inconsistent values).
+            ConvergenceError: the loops do not close (unreachable or inconsistent values); for a
+                batch the message names the pose's index and values.
         """
-        return assembly.assemble(self, actuators, task, q0)
+        if assembly.is_batch(actuators, task, on_invalid):
+            return batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid)
+        return assembly.assemble(self, actuators, task, q0, on_invalid)
 
     # -- mobility ----------------------------------------------------------------------------------
     def _closure_jacobian(self, q) -> np.ndarray:

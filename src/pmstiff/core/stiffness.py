@@ -16,13 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, SingularPoseError
+from . import energy_rows
 from . import model as model_mod
 from .batchla import spd_solve
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
-from .energy import reduce
+from .energy import dense_blocks, reduce, stiffness_only
 from .limbs import LimbLayout, limb_layout
 from .screws import check_wrench
+
+CHUNK = 512               # poses per pass of the batched linear algebra
 
 
 @dataclass(frozen=True)
@@ -72,12 +75,22 @@ class StiffnessModel:
         self.frames = tuple(dict.fromkeys(frames + [self.platform] + list(extra_frames)))
         idx = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = idx[self.platform]
+        self.n_rows = len(mech.kin_frames)          # closure frames and the platform come first
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
                              for c in mech.closures]
+        f1, f2, comp = [], [], []
+        for k1, k2, kind in self.closure_rows:
+            n = 6 if kind == "6d" else 3
+            f1 += [k1] * n
+            f2 += [k2] * n
+            comp += list(range(n))
+        self._row_f1 = np.array(f1 + [self.k_platform] * 6, np.int64)
+        self._row_f2 = np.array(f2 + [-1] * 6, np.int64)
+        self._row_i = np.array(comp + list(range(6)), np.int64)
         # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
         # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
         act_v = dict(zip(mech.actuators, mech.actuator_v))
-        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v)
+        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v).astype(np.int64)
         self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
         e_scale = [mech.v_scale[[c for _, c, _ in self.act_k]]]
         n = len(self.act_k)
@@ -102,6 +115,11 @@ class StiffnessModel:
             n += len(axes)
             e_scale.append(np.where(axes < 3, L, 1.0))
         self.n_e = n
+        groups: dict = {}
+        for blk in self.member_blocks:
+            m = blk[0]
+            groups.setdefault((repr(m.segments), repr(m.material), m.section_y), []).append(blk)
+        self.member_groups = list(groups.values())
         self.p_scale = mech.v_scale[self.p_cols]
         self.e_scale = np.concatenate(e_scale)
         # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
@@ -110,15 +128,70 @@ class StiffnessModel:
                                   + [1 / L] * 3 + [1.0] * 3)
 
     # -- assembly of the matrices -------------------------------------------------------------------
-    def _matrices(self, qs: np.ndarray):
-        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`."""
-        _, Jp, Je, C, comp = self.frame_jacobians(qs)
-        return self.rows(Jp), self.rows(Je), C, comp
+    def _matrices(self, qs: np.ndarray, dense: bool = True):
+        """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`.
+
+        ``dense=False`` gives C as its diagonal blocks ``[(first column, (N, k, k)), ...]``."""
+        mech = self.mech
+        # Jacobians only at the frames of the rows (closure frames and the platform: the first
+        # frames); the members' frames only need their placements.
+        fb = mech.frame_batch(qs, self.frames, True, tuple(self.joint_ids), frame_jacobians=False)
+        F = self.n_rows
+        N = len(qs)
+        rows = self.rows
+        R_ = len(self.row_scale)
+        p_rows = np.ascontiguousarray(fb.p[:, :F])
+        fmask = np.ascontiguousarray(mech.mask(self.frames)[:F])
+        idx = (self._row_f1, self._row_f2, self._row_i)
+        A_p = np.empty((N, R_, len(self.p_cols)))
+        energy_rows.joint_rows(p_rows, fb.J_world, fmask, self.p_cols, *idx, A_p, 0)
+        A_e = np.zeros((N, R_, self.n_e))
+        blocks = []
+        if self.act_k:
+            energy_rows.joint_rows(p_rows, fb.J_world, fmask, np.array([c for _, c, _ in self.act_k], np.int64),
+                                   *idx, A_e, 0)
+        for k, (_, _col, k_a) in enumerate(self.act_k):
+            blocks.append((k, np.full((N, 1, 1), 1.0 / k_a)))
+        comp = {}
+        for group in self.member_groups:
+            # One call for the members of one section and material: poses × members stacked.
+            G = len(group)
+            ka, kb = [g[1] for g in group], [g[2] for g in group]
+            a, b = fb.p[:, ka].reshape(-1, 3), fb.p[:, kb].reshape(-1, 3)           # (N·G, 3)
+            m0 = group[0][0]
+            try:
+                axes = self._section_axes(m0, a, b, fb.R[:, ka].reshape(-1, 3, 3))
+            except InputError:                    # name the member whose frames coincide
+                for m, k1, k2, *_ in group:
+                    self._section_axes(m, fb.p[:, k1], fb.p[:, k2], fb.R[:, k1])
+                raise
+            Cm = member_compliance(a, b, b, axes, m0.segments, m0.material).reshape(N, G, 6, 6)
+            energy_rows.member_rows(p_rows, np.ascontiguousarray(fb.p[:, kb]),
+                                    np.array([g[4][:F] for g in group]), np.array([g[3] for g in group], np.int64),
+                                    *idx, A_e)
+            for k, (m, _, _, c0, _) in enumerate(group):
+                comp[m.name] = Cm[:, k]
+                blocks.append((c0, Cm[:, k]))
+        for _name, kj, axes, K, c0, mask in self.joint_blocks:
+            R = fb.joint_R[:, kj]
+            X = np.zeros((N, 6, 6))
+            X[:, :3, :3] = R
+            X[:, 3:, 3:] = R
+            basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
+            k = len(axes)
+            blocks.append((c0, np.broadcast_to(np.linalg.inv(K), (N, k, k))))
+            T = (twist_transport(fb.p[:, :F] - fb.joint_p[:, kj, None]) @ basis[:, None]) * mask[:F, None, None]
+            A_e[:, :, c0:c0 + k] = rows(T)
+        return A_p, A_e, (dense_blocks(blocks, N, self.n_e) if dense else blocks), comp
 
     def rows(self, J: np.ndarray) -> np.ndarray:
-        """``(N, m + 6, n)`` closure rows then the platform's 6 rows of per-frame Jacobians ``(N, F, 6, n)``."""
-        out = [(J[:, k1] - J[:, k2])[:, :6 if kind == "6d" else 3] for k1, k2, kind in self.closure_rows]
-        return np.concatenate(out + [J[:, self.k_platform]], 1)
+        """``(N, m + 6, k)`` closure rows (frame1 − frame2; 6d all six, 3d the linear three) then the
+        platform's six, from per-frame twists ``J`` ``(N, F, 6, k)``."""
+        flat = J.reshape(J.shape[0], -1, J.shape[-1])               # (N, F·6, k): one index per row
+        out = flat[:, self._row_f1 * 6 + self._row_i]
+        two = self._row_f2 >= 0
+        out[:, two] -= flat[:, self._row_f2[two] * 6 + self._row_i[two]]
+        return out
 
     def frame_jacobians(self, qs: np.ndarray):
         """(FrameBatch, J_p ``(N, F, 6, n_p)``, J_e ``(N, F, 6, n_e)``, C, member compliances).
@@ -208,32 +281,41 @@ class StiffnessModel:
             except InputError as exc:
                 raise InputError(f'method="limbs": {exc}; method="energy" (or the default "auto") '
                                  "takes any mechanism") from None
+        K, rigid = np.empty((N, 6, 6)), np.zeros(N, bool)
+        # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
+        # energy matrices is some 100 MB, and the arithmetic then waits on memory).
+        for s in range(0, N, CHUNK):
+            K[s:s + CHUNK], rigid[s:s + CHUNK] = self._chunk(qs[s:s + CHUNK], method)
+        bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
+        if bad.any() and on_invalid == "raise":
+            i = int(np.flatnonzero(bad)[0])
+            self._raise_singular(qs[i], i, len(qs), K[i], bool(rigid[i]))
+        C = None
+        if want_C:
+            C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
+            C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
+        K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
+        return K, C, bad
+
+    def _chunk(self, qs, method: str):
+        """(K, rigid) of some poses: the screw view, the energy method where it cannot."""
         if method != "energy" and self.limbs is not None:
             K, ok = self.limbs.stiffness(qs)
         else:
-            K, ok = np.zeros((N, 6, 6)), np.zeros(N, bool)
-        C = None
-        bad = np.zeros(N, bool)
-        if ok.all():
-            bad = ~(balanced_condition(K) <= SINGULAR_CONDITION)
-            if want_C:
-                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
-        else:
-            # The energy method for the poses the screw view cannot take (rank-deficient limbs).
-            _, K_e, bad_e, _ = self._reduce(qs[~ok], on_invalid)
-            K[~ok] = K_e
-            bad[~ok] = bad_e
-            if ok.any():
-                bad[ok] = ~(balanced_condition(K[ok]) <= SINGULAR_CONDITION)
-            if want_C:
-                C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
-        if bad.any() and on_invalid == "raise":
-            i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, len(qs), K[i], False)
-        K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
-        if C is not None:
-            C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
-        return K, C, bad
+            K, ok = np.zeros((len(qs), 6, 6)), np.zeros(len(qs), bool)
+        rigid = np.zeros(len(qs), bool)
+        if not ok.all():
+            # The energy method for the poses the screw view cannot take (rank-deficient limbs):
+            # K_M alone by the smaller factorisations, the full reduction where they do not apply.
+            todo = np.flatnonzero(~ok)
+            A_p, A_e, blocks, _ = self._matrices(qs[todo], dense=False)
+            K_e, done = stiffness_only(A_p, A_e, blocks, self.row_scale, self.p_scale, self.e_scale)
+            K[todo[done]] = K_e[done]
+            if not done.all():
+                C = dense_blocks([(c0, Cb[~done]) for c0, Cb in blocks], int((~done).sum()), self.n_e)
+                red = reduce(A_p[~done], A_e[~done], C, self.row_scale, self.p_scale, self.e_scale)
+                K[todo[~done]], rigid[todo[~done]] = red.K_M, red.rigid
+        return K, rigid
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         qs, single = self._batch(q)

@@ -7,11 +7,6 @@
   <material name="rail"><color rgba="0.30 0.30 0.32 1"/></material>
   <material name="platform"><color rgba="0.20 0.45 0.80 1"/></material>
   <link name="base_link">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="base_pivot1">
       <origin xyz="0.0 -0.4 -0.05" rpy="0.0 0.0 0.0"/>
       <geometry><box size="0.1 0.1 0.05"/></geometry>
@@ -24,11 +19,6 @@
     </visual>
   </link>
   <link name="upr1_mount">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <joint name="mount1_upr1" type="fixed">
     <parent link="base_link"/>
@@ -43,11 +33,6 @@
     <limit lower="-0.8388" upper="0.8388" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr1_yoke">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr1_u_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.04"/></geometry>
@@ -62,11 +47,6 @@
     <limit lower="-0.672" upper="-0.1125" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr1_B">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr1_cylinder">
       <origin xyz="0.0 0.0 0.12699" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.04" length="0.25398"/></geometry>
@@ -81,11 +61,6 @@
     <limit lower="0.2822" upper="1.165" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr1_piston">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr1_rod">
       <origin xyz="0.0 0.0 -0.12699" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.025" length="0.25398"/></geometry>
@@ -100,11 +75,6 @@
     <limit lower="-0.6897" upper="1.5065" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr1_A">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr1_r_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.035"/></geometry>
@@ -117,18 +87,8 @@
     <origin xyz="0.0 0.25 0.0" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="upr1_tip">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <link name="upr2_mount">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <joint name="mount2_upr2" type="fixed">
     <parent link="base_link"/>
@@ -143,11 +103,6 @@
     <limit lower="-0.8388" upper="0.8388" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr2_yoke">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr2_u_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.04"/></geometry>
@@ -162,11 +117,6 @@
     <limit lower="0.1125" upper="0.672" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr2_B">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr2_cylinder">
       <origin xyz="0.0 0.0 0.12699" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.04" length="0.25398"/></geometry>
@@ -181,11 +131,6 @@
     <limit lower="0.2822" upper="1.165" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr2_piston">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr2_rod">
       <origin xyz="0.0 0.0 -0.12699" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.025" length="0.25398"/></geometry>
@@ -200,11 +145,6 @@
     <limit lower="-1.5065" upper="0.6897" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="upr2_A">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="upr2_r_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.035"/></geometry>
@@ -217,18 +157,8 @@
     <origin xyz="0.0 -0.25 0.0" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="upr2_tip">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <link name="pru3_mount">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru3_rail">
       <origin xyz="-0.32 0.0 0.2738" rpy="0.0 0.0 0.0"/>
       <geometry><box size="0.025 0.025 1.5166"/></geometry>
@@ -248,11 +178,6 @@
     <limit lower="-0.4345" upper="0.9821" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru3_slider">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru3_carriage">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><box size="0.075 0.075 0.1"/></geometry>
@@ -267,11 +192,6 @@
     <limit lower="-0.7817" upper="1.7856" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru3_B">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru3_link">
       <origin xyz="0.0 0.0 0.335" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.025" length="0.67"/></geometry>
@@ -286,11 +206,6 @@
     <limit lower="-1.0637" upper="0.0597" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru3_A">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru3_u_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.035"/></geometry>
@@ -305,11 +220,6 @@
     <limit lower="-0.8388" upper="0.8388" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru3_yoke">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <joint name="pru3_tip_joint" type="fixed">
     <parent link="pru3_yoke"/>
@@ -317,18 +227,8 @@
     <origin xyz="0.2 0.0 0.0" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="pru3_tip">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <link name="pru4_mount">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru4_rail">
       <origin xyz="0.32 0.0 0.2738" rpy="0.0 0.0 0.0"/>
       <geometry><box size="0.025 0.025 1.5166"/></geometry>
@@ -348,11 +248,6 @@
     <limit lower="-0.4345" upper="0.9821" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru4_slider">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru4_carriage">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><box size="0.075 0.075 0.1"/></geometry>
@@ -367,11 +262,6 @@
     <limit lower="-1.7856" upper="0.7817" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru4_B">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru4_link">
       <origin xyz="0.0 0.0 0.335" rpy="0.0 0.0 0.0"/>
       <geometry><cylinder radius="0.025" length="0.67"/></geometry>
@@ -386,11 +276,6 @@
     <limit lower="-0.0597" upper="1.0637" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru4_A">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
     <visual name="pru4_u_ball">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
       <geometry><sphere radius="0.035"/></geometry>
@@ -405,11 +290,6 @@
     <limit lower="-0.8388" upper="0.8388" effort="10000.0" velocity="1.0"/>
   </joint>
   <link name="pru4_yoke">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <joint name="pru4_tip_joint" type="fixed">
     <parent link="pru4_yoke"/>
@@ -417,11 +297,6 @@
     <origin xyz="-0.2 0.0 0.0" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="pru4_tip">
-    <inertial>
-      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
-    </inertial>
   </link>
   <joint name="platform_joint" type="fixed">
     <parent link="upr1_tip"/>
@@ -431,8 +306,8 @@
   <link name="platform">
     <inertial>
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.0001" ixy="0.0" ixz="0.0" iyy="0.0001" iyz="0.0" izz="0.0001"/>
+      <mass value="39.25"/>
+      <inertia ixx="0.8197526041666666" ixy="0.0" ixz="0.0" iyy="0.5253776041666668" iyz="0.0" izz="1.341041666666667"/>
     </inertial>
     <visual name="platform_plate">
       <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>

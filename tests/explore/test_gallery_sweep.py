@@ -111,10 +111,14 @@ def test_lowest_frequency_as_a_sweep_variable():
             q = m.assemble(task={"z": z, "rx": np.radians(rx), "ry": np.radians(10.0)})
             assert float(ds.frequency[0, j, k, 2]) == pytest.approx(m.modes(q, 1).frequencies[0], rel=1e-9)
     assert float(ds.frequency_min[0]) == float(ds.frequency.min())
-    # The payload dominates the moving mass: four times the payload, about half the frequency.
+    # A heavier payload: the sweep follows it, pose by pose (the plate and the legs weigh too, so the
+    # frequencies fall by less than the payload's square root).
     heavy = masses.replace("20.0", "80.0").replace("0.2, 0.2, 0.3", "0.8, 0.8, 1.2")
     ds4 = sweep([design], [0.6], W, step_deg=10.0, limit_deg=10.0,
                 evaluator=gallery_evaluator("3-rps", frequency=True, masses=heavy))
-    assert np.allclose(ds4.frequency[0, 0] / ds.frequency[0, 0], 0.5, rtol=0.03)
+    m4 = pmstiff.Mechanism.from_texts(u, y + heavy)
+    q = m4.assemble(task={"z": 0.6, "rx": 0.0, "ry": np.radians(10.0)})
+    assert float(ds4.frequency[0, 0, 1, 2]) == pytest.approx(m4.modes(q, 1).frequencies[0], rel=1e-9)
+    assert (ds4.frequency[0, 0] < ds.frequency[0, 0]).all() and (ds4.frequency[0, 0] > 0.5 * ds.frequency[0, 0]).all()
     assert "frequency" not in sweep([design], [0.6], W, step_deg=10.0, limit_deg=10.0,
                                     evaluator=gallery_evaluator("3-rps")).data_vars

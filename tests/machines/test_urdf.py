@@ -160,7 +160,7 @@ def test_closures_yaml(texts, model):
         assert entry["joints"] == [f"{limb}_{j}" for j in JOINTS[limb]]
         assert entry["section"] == {"shape": "solid_circle", "d": design.d,
                                     "shear_coefficient": design.k_shear}
-        assert entry["material"] == {"E": design.E, "G": design.G, "nu": design.nu}
+        assert entry["material"] == {"E": design.E, "G": design.G, "nu": design.nu, "density": 7850.0}
         for key in ("from", "to", "tip"):
             assert model.existFrame(entry[key])
     assert doc["design"] == design.to_dict()

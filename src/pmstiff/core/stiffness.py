@@ -141,7 +141,7 @@ class StiffnessModel:
         rows = self.rows
         R_ = len(self.row_scale)
         p_rows = np.ascontiguousarray(fb.p[:, :F])
-        fmask = np.ascontiguousarray(mech.mask(self.frames)[:F])
+        fmask = np.ascontiguousarray(mech.support_mask(self.frames)[:F])
         idx = (self._row_f1, self._row_f2, self._row_i)
         A_p = np.empty((N, R_, len(self.p_cols)))
         energy_rows.joint_rows(p_rows, fb.J_world, fmask, self.p_cols, *idx, A_p, 0)
@@ -187,7 +187,7 @@ class StiffnessModel:
     def rows(self, J: np.ndarray) -> np.ndarray:
         """``(N, m + 6, k)`` closure rows (frame1 − frame2; 6d all six, 3d the linear three) then the
         platform's six, from per-frame twists ``J`` ``(N, F, 6, k)``."""
-        flat = J.reshape(J.shape[0], -1, J.shape[-1])               # (N, F·6, k): one index per row
+        flat = J.reshape(J.shape[0], J.shape[1] * 6, J.shape[-1])   # (N, F·6, k): one index per row
         out = flat[:, self._row_f1 * 6 + self._row_i]
         two = self._row_f2 >= 0
         out[:, two] -= flat[:, self._row_f2[two] * 6 + self._row_i[two]]

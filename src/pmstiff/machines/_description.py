@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,7 +23,7 @@ import yaml
 
 from ..errors import DesignError
 
-_MASS, _INERTIA = 0.1, 1e-4           # kg, kg·m²: only to keep URDF tools happy (statics needs none)
+STEEL_DENSITY = 7850.0                 # kg/m³, assumed for every gallery member and platform plate
 _LIMIT_REVOLUTE = math.pi              # rad: passive joints; assembly ignores limits (docs/format.md §1)
 COLOURS = {"steel": "0.70 0.72 0.75 1", "piston": "0.90 0.90 0.92 1", "joint": "0.85 0.33 0.10 1",
            "base": "0.30 0.30 0.32 1", "platform": "0.20 0.45 0.80 1"}
@@ -130,9 +131,10 @@ class Tree:
         self.parts[self._base_index] = self._link_text(self.base, visuals)
 
     def _link_text(self, name: str, visuals) -> str:
-        text = (f'  <link name="{name}">\n    <inertial>\n      <origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>\n'
-                f'      <mass value="{_f(_MASS)}"/>\n      <inertia ixx="{_f(_INERTIA)}" ixy="0.0" ixz="0.0" '
-                f'iyy="{_f(_INERTIA)}" iyz="0.0" izz="{_f(_INERTIA)}"/>\n    </inertial>\n')
+        # The platform's plate is its mass (steel, assumed); the links that carry members have none
+        # of their own: the members' material density is their mass (docs/format.md 3.7, counted once).
+        plates = [v for v in visuals if v[1] == "platform"]
+        text = f'  <link name="{name}">\n' + (plate_inertial(plates) if plates else "")
         for k, (geometry, material, xyz, R) in enumerate(visuals):
             angles = (0.0, 0.0, 0.0) if R is None else rpy(R)
             text += (f'    <visual name="{name}_v{k}">\n'
@@ -221,8 +223,32 @@ def actuator_springs(actuators, stiffness) -> dict:
     return {} if stiffness is None else {"actuators": {a: float(stiffness) for a in actuators}}
 
 
-def material(E: float, nu: float) -> dict:
-    return {"E": float(E), "nu": float(nu)}
+def material(E: float, nu: float, density: float = STEEL_DENSITY) -> dict:
+    return {"E": float(E), "nu": float(nu), "density": float(density)}
+
+
+def plate_inertial(visuals, density: float = STEEL_DENSITY) -> str:
+    """The URDF ``<inertial>`` of solid cylinders and boxes (visual tuples of :class:`Tree`), in their link."""
+    mass, first, second = 0.0, np.zeros(3), np.zeros((3, 3))
+    for geometry, _, xyz, R in visuals:
+        nums = [float(x) for value in re.findall(r'"([^"]*)"', geometry) for x in value.split()]
+        if geometry.startswith("<cylinder"):
+            r, h = nums
+            m = density * math.pi * r * r * h
+            I_c = np.diag([m * (3 * r * r + h * h) / 12] * 2 + [m * r * r / 2])
+        else:
+            a, b, c = nums
+            m = density * a * b * c
+            I_c = m / 12 * np.diag([b * b + c * c, a * a + c * c, a * a + b * b])
+        R = np.eye(3) if R is None else np.asarray(R, float)
+        c_ = np.asarray(xyz, float)
+        mass, first = mass + m, first + m * c_
+        second = second + R @ I_c @ R.T + m * (c_ @ c_ * np.eye(3) - np.outer(c_, c_))
+    com = first / mass
+    I = second - mass * (com @ com * np.eye(3) - np.outer(com, com))      # about the COM
+    return (f'    <inertial>\n      <origin xyz="{_v(com)}" rpy="0.0 0.0 0.0"/>\n      <mass value="{_f(mass)}"/>\n'
+            f'      <inertia ixx="{_f(I[0, 0])}" ixy="{_f(I[0, 1])}" ixz="{_f(I[0, 2])}" iyy="{_f(I[1, 1])}" '
+            f'iyz="{_f(I[1, 2])}" izz="{_f(I[2, 2])}"/>\n    </inertial>\n')
 
 
 def solid(d: float) -> dict:

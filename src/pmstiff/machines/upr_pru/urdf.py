@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import DesignError, InputError
+from .._description import STEEL_DENSITY, plate_inertial
 from .design import Design, as_design
 from .kinematics import JOINTS, LIMBS, assemble
 
@@ -38,7 +39,7 @@ _MOUNT_JOINT = {"upr1": "mount1_upr1", "upr2": "mount2_upr2",
                 "pru3": "mount3_pru3", "pru4": "mount4_pru4"}
 _GRID = (13, 17, 17)                        # z, beta, gamma samples for joint limits
 _PAD_RELATIVE, _PAD_ABSOLUTE = 0.10, 1e-3   # limit margin: 10 % of range + 1 mm | mrad
-_MASS, _INERTIA = 0.1, 1e-4                 # kg, kg·m²: only to keep parsers happy
+
 _MATERIALS = {"steel": "0.70 0.72 0.75 1", "piston": "0.90 0.90 0.92 1",
               "joint": "0.85 0.33 0.10 1", "rail": "0.30 0.30 0.32 1",
               "platform": "0.20 0.45 0.80 1"}
@@ -174,10 +175,7 @@ def _box(*size: float) -> str:
     return f'<box size="{_v(*(_r(c) for c in size))}"/>'
 
 
-def _link(name: str, visuals: str = "") -> str:
-    inertial = (f'    <inertial>\n      {_origin()}\n      <mass value="{_f(_MASS)}"/>\n'
-                f'      <inertia ixx="{_f(_INERTIA)}" ixy="0.0" ixz="0.0" iyy="{_f(_INERTIA)}" '
-                f'iyz="0.0" izz="{_f(_INERTIA)}"/>\n    </inertial>\n')
+def _link(name: str, visuals: str = "", inertial: str = "") -> str:
     return f'  <link name="{name}">\n{inertial}{visuals}  </link>\n'
 
 
@@ -267,8 +265,8 @@ def _urdf_text(design: Design, limits: dict) -> str:
             _upr_chain(design, "upr1", -1.0, limits), _upr_chain(design, "upr2", 1.0, limits),
             _pru_chain(design, "pru3", -1.0, limits), _pru_chain(design, "pru4", 1.0, limits),
             _joint("platform_joint", "fixed", "upr1_tip", "platform"),
-            _link("platform", _visual("platform_plate", _box(2 * design.l3, 2 * design.l1, 0.5 * d),
-                                      "platform"))]
+            _link("platform", _visual("platform_plate", _box(2 * design.l3, 2 * design.l1, 0.5 * d), "platform"),
+                  plate_inertial([(_box(2 * design.l3, 2 * design.l1, 0.5 * d), "platform", (0.0, 0.0, 0.0), None)]))]
     return head + materials + "".join(body) + "</robot>\n"
 
 
@@ -301,7 +299,7 @@ def _closures_text(design: Design) -> str:
              "task: {coordinates: [z, ry, rx], rotation_order: yxz}",
              "flexible_links:"]
     section = f"{{shape: solid_circle, d: {_yf(design.d)}, shear_coefficient: {_yf(design.k_shear)}}}"
-    material = f"{{E: {_yf(design.E)}, G: {_yf(design.G)}, nu: {_yf(design.nu)}}}"
+    material = f"{{E: {_yf(design.E)}, G: {_yf(design.G)}, nu: {_yf(design.nu)}, density: {_yf(STEEL_DENSITY)}}}"
     for limb in LIMBS:
         joints = ", ".join(f"{limb}_{j}" for j in JOINTS[limb])
         lines += [f"  {limb}:", f"    from: {limb}_B", f"    to: {limb}_A", f"    tip: {limb}_tip",

@@ -9,6 +9,7 @@ nav:
   - Home: index.md
   - Description format: format.md
   - Compliances: compliance.md
+  - Loads and limit loads: loads.md
   - Finite elements: fea.md
   - Gallery: gallery.md
   - API:

@@ -96,193 +96,223 @@ def layout(spec: FrameSpec, q) -> Layout:
             chain, two members carrying the same point, a closure whose frames do not meet
             at q, or a joint this model cannot represent.
     """
-    import pinocchio as pin
+    b = _Builder(spec, q)
+    b.carry_spans()
+    b.carry_same_body()
+    b.weld()
+    platform = b.at(("f", spec.platform))           # o first: the master node of its part
+    if b.parts[platform[0]].base:
+        raise DesignError(f"platform frame {spec.platform!r} is welded to the base: "
+                          "expected a platform that the machine carries")
+    releases, beams = b.releases(), b.beams()
+    return Layout(b.parts, releases, beams, platform, _scale(spec, beams, b.parts), b.frame_parts())
 
-    from ..core.model import carried_by_member  # deferred: pinocchio
-    model = spec.model
-    data = model.createData()
-    q = np.asarray(q, float)
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    pin.computeJointJacobians(model, data, q)
-    fid = {}
-    for m in spec.members:
-        fid[m.frame_from] = _frame_id(model, m.frame_from, f"member {m.name!r}")
-        fid[m.frame_to] = _frame_id(model, m.frame_to, f"member {m.name!r}")
-    for a, b, _ in spec.closures:
-        fid[a] = _frame_id(model, a, "closed_loop")
-        fid[b] = _frame_id(model, b, "closed_loop")
-    fid[spec.platform] = _frame_id(model, spec.platform, "platform")
-    body_of = {n: model.frames[f].parentJoint for n, f in fid.items()}
-    pos = {n: data.oMf[f].translation.copy() for n, f in fid.items()}
 
-    # attachments: ('jp', j) joint j's origin on its parent body, ('jc', j) on its own body,
-    # ('f', name) a frame, ('ms', k) the start of member k when it spans joints
-    where, group = {}, {}
-    for j in range(1, model.njoints):
-        where[("jp", j)] = where[("jc", j)] = data.oMi[j].translation.copy()
-        group[("jp", j)], group[("jc", j)] = ("body", model.parents[j]), ("body", j)
-    for n in fid:
-        where[("f", n)], group[("f", n)] = pos[n], ("body", body_of[n])
-    on_body = {}
-    for key, g in group.items():
-        on_body.setdefault(g[1], []).append(key)
-    spans = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] != body_of[m.frame_to]]
-    same = [(k, m) for k, m in enumerate(spec.members) if body_of[m.frame_from] == body_of[m.frame_to]]
-    carried_by, end_of, span_body = {}, {}, {}
-    for k, m in spans:
-        A, B = body_of[m.frame_from], body_of[m.frame_to]
-        if not _descendant(model, B, A):
-            raise DesignError(f"member {m.name!r}: frame {m.frame_to!r} is not below "
-                              f"{m.frame_from!r} on one chain; expected 'from' on the base side")
-        if B in carried_by:
-            raise DesignError(f"members {carried_by[B]!r} and {m.name!r} both end on the body "
-                              f"of {m.frame_to!r}: expected one member per body end")
-        carried_by[B] = m.name
-        # joints of the span that sit at the `to` point come after the beam, as built: the
-        # beam's end carries the top one (the corotational model needs the physical order)
-        top, j = None, B
-        while j != A and np.linalg.norm(where[("jc", j)] - pos[m.frame_to]) < POINT_TOL:
-            top, j = j, model.parents[j]
-        if top is not None:
-            group[("jp", top)] = ("member", k)
-            end_of[k] = ("jp", top)
-            continue
-        for key in on_body[B]:
-            if key != ("jc", B):
-                group[key] = ("member", k)
-        span_body[B] = k
-        where[("ms", k)], group[("ms", k)] = pos[m.frame_from], ("body", B)
-    taken, same_frames = {}, []
-    for k, m in same:
-        X = body_of[m.frame_to]
-        joints, frames = carried_by_member(model, fid[m.frame_from], fid[m.frame_to], POINT_TOL)
-        same_frames.append((k, frames))
-        for key in on_body[X]:
-            if key[0] == "jp" and key[1] in joints or key[0] == "f" and fid[key[1]] in frames:
-                if key in taken:
-                    raise DesignError(f"members {taken[key]!r} and {m.name!r} carry the same "
-                                      f"point {m.frame_to!r}: expected distinct end points")
-                taken[key] = m.name
-                group[key] = ("member", k)
+class _Builder:
+    """The steps of :func:`layout` on one configuration: attachments, what members carry, welds,
+    parts, releases, beams.
 
-    # union–find of groups: locked actuators and 6d closures weld
-    parent = {g: g for g in set(group.values())}
+    Attachments: ``('jp', j)`` joint j's origin on its parent body, ``('jc', j)`` on its own body,
+    ``('f', name)`` a frame, ``('ms', k)`` the start of member k when it spans joints; each is in a
+    group (``('body', j)`` or ``('member', k)``), and welded groups are one part (union–find).
+    """
 
-    def find(g):
+    def __init__(self, spec: FrameSpec, q) -> None:
+        import pinocchio as pin  # deferred: pinocchio
+        self.pin, self.spec = pin, spec
+        model = self.model = spec.model
+        data = self.data = model.createData()
+        q = np.asarray(q, float)
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, q)
+        fid = self.fid = {}
+        for m in spec.members:
+            fid[m.frame_from] = _frame_id(model, m.frame_from, f"member {m.name!r}")
+            fid[m.frame_to] = _frame_id(model, m.frame_to, f"member {m.name!r}")
+        for a, b, _ in spec.closures:
+            fid[a] = _frame_id(model, a, "closed_loop")
+            fid[b] = _frame_id(model, b, "closed_loop")
+        fid[spec.platform] = _frame_id(model, spec.platform, "platform")
+        self.body_of = {n: model.frames[f].parentJoint for n, f in fid.items()}
+        self.pos = {n: data.oMf[f].translation.copy() for n, f in fid.items()}
+        where, group = self.where, self.group = {}, {}
+        for j in range(1, model.njoints):
+            where[("jp", j)] = where[("jc", j)] = data.oMi[j].translation.copy()
+            group[("jp", j)], group[("jc", j)] = ("body", model.parents[j]), ("body", j)
+        for n in fid:
+            where[("f", n)], group[("f", n)] = self.pos[n], ("body", self.body_of[n])
+        self.on_body = {}
+        for key, g in group.items():
+            self.on_body.setdefault(g[1], []).append(key)
+        self.end_of, self.span_body, self.same_frames = {}, {}, []
+        self.parts, self.index, self.parent = [], {}, {}
+
+    def carry_spans(self) -> None:
+        """Members that span joints carry the body of their ``to`` frame (docs/format.md 3.1)."""
+        model, body_of, group, carried_by = self.model, self.body_of, self.group, {}
+        for k, m in enumerate(self.spec.members):
+            A, B = body_of[m.frame_from], body_of[m.frame_to]
+            if A == B:
+                continue
+            if not _descendant(model, B, A):
+                raise DesignError(f"member {m.name!r}: frame {m.frame_to!r} is not below "
+                                  f"{m.frame_from!r} on one chain; expected 'from' on the base side")
+            if B in carried_by:
+                raise DesignError(f"members {carried_by[B]!r} and {m.name!r} both end on the body "
+                                  f"of {m.frame_to!r}: expected one member per body end")
+            carried_by[B] = m.name
+            # joints of the span that sit at the `to` point come after the beam, as built: the
+            # beam's end carries the top one (the corotational model needs the physical order)
+            top, j = None, B
+            while j != A and np.linalg.norm(self.where[("jc", j)] - self.pos[m.frame_to]) < POINT_TOL:
+                top, j = j, model.parents[j]
+            if top is not None:
+                group[("jp", top)] = ("member", k)
+                self.end_of[k] = ("jp", top)
+                continue
+            for key in self.on_body[B]:
+                if key != ("jc", B):
+                    group[key] = ("member", k)
+            self.span_body[B] = k
+            self.where[("ms", k)], group[("ms", k)] = self.pos[m.frame_from], ("body", B)
+
+    def carry_same_body(self) -> None:
+        """Members on one body carry what :func:`pmstiff.core.model.carried_by_member` says."""
+        from ..core.model import carried_by_member  # deferred: pinocchio
+        taken, fid = {}, self.fid
+        for k, m in enumerate(self.spec.members):
+            X = self.body_of[m.frame_to]
+            if self.body_of[m.frame_from] != X:
+                continue
+            joints, frames = carried_by_member(self.model, fid[m.frame_from], fid[m.frame_to], POINT_TOL)
+            self.same_frames.append((k, frames))
+            for key in self.on_body[X]:
+                if key[0] == "jp" and key[1] in joints or key[0] == "f" and fid[key[1]] in frames:
+                    if key in taken:
+                        raise DesignError(f"members {taken[key]!r} and {m.name!r} carry the same "
+                                          f"point {m.frame_to!r}: expected distinct end points")
+                    taken[key] = m.name
+                    self.group[key] = ("member", k)
+
+    def find(self, g):
+        parent = self.parent
         while parent[g] != g:
             parent[g] = parent[parent[g]]
             g = parent[g]
         return g
 
-    def union(a, b):
-        ra, rb = find(a), find(b)
+    def _union(self, a, b) -> None:
+        ra, rb = self.find(a), self.find(b)
         if ra != rb:
             if rb == ("body", 0):
                 ra, rb = rb, ra
-            parent[rb] = ra
+            self.parent[rb] = ra
 
-    actuated = {_joint_id(model, n, "actuator"): n for n in spec.actuated}
-    bearing_ids = {_joint_id(model, n, "joint compliance"): n for n in spec.joint_stiffness}
-    for n in spec.actuator_stiffness:
-        if n not in spec.actuated:
-            raise DesignError(f"actuator compliance for {n!r}: expected an actuated joint "
-                              f"({', '.join(spec.actuated)})")
-    for j, n in actuated.items():
-        if n not in spec.actuator_stiffness and j not in bearing_ids:
-            union(group[("jp", j)], group[("jc", j)])
-    for a, b, kind in spec.closures:
-        gap = float(np.linalg.norm(pos[a] - pos[b]))
-        if gap > 1e-6:
-            raise DesignError(f"closure [{a}, {b}]: the frames are {gap:.3g} m apart at q; "
-                              "expected an assembled configuration")
-        if str(kind).lower() == "6d":
-            union(group[("f", a)], group[("f", b)])
+    def weld(self) -> None:
+        """Locked actuators and 6d closures weld their two sides into one part."""
+        spec, model, group = self.spec, self.model, self.group
+        self.parent = {g: g for g in set(group.values())}
+        self.actuated = {_joint_id(model, n, "actuator"): n for n in spec.actuated}
+        bearing_ids = {_joint_id(model, n, "joint compliance"): n for n in spec.joint_stiffness}
+        for n in spec.actuator_stiffness:
+            if n not in spec.actuated:
+                raise DesignError(f"actuator compliance for {n!r}: expected an actuated joint "
+                                  f"({', '.join(spec.actuated)})")
+        for j, n in self.actuated.items():
+            if n not in spec.actuator_stiffness and j not in bearing_ids:
+                self._union(group[("jp", j)], group[("jc", j)])
+        for a, b, kind in spec.closures:
+            gap = float(np.linalg.norm(self.pos[a] - self.pos[b]))
+            if gap > 1e-6:
+                raise DesignError(f"closure [{a}, {b}]: the frames are {gap:.3g} m apart at q; "
+                                  "expected an assembled configuration")
+            if str(kind).lower() == "6d":
+                self._union(group[("f", a)], group[("f", b)])
 
-    parts, index = [], {}
+    def part_of(self, key) -> Part:
+        root = self.find(self.group[key])
+        if root not in self.index:
+            self.index[root] = len(self.parts)
+            self.parts.append(Part(len(self.parts), [], base=root == self.find(("body", 0))))
+        return self.parts[self.index[root]]
 
-    def part_of(key) -> Part:
-        root = find(group[key])
-        if root not in index:
-            index[root] = len(parts)
-            parts.append(Part(len(parts), [], base=root == find(("body", 0))))
-        return parts[index[root]]
+    def at(self, key) -> tuple:
+        p = self.part_of(key)
+        return p.index, p.point(self.where[key])
 
-    def at(key) -> tuple:
-        p = part_of(key)
-        return p.index, p.point(where[key])
+    def releases(self) -> list:
+        """Each passive joint, compliant actuator and 3d closure between two parts."""
+        pin, spec, model, data = self.pin, self.spec, self.model, self.data
+        out = []
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            locked = j in self.actuated and name not in spec.actuator_stiffness
+            if self.find(self.group[("jp", j)]) == self.find(self.group[("jc", j)]):
+                continue
+            R = data.oMi[j].rotation
+            iv, nv = model.joints[j].idx_v, model.joints[j].nv
+            S = np.asarray(pin.getJointJacobian(model, data, j, pin.LOCAL)).reshape(6, -1)[:, iv:iv + nv]
+            if np.any(np.linalg.norm(S[:3], axis=0) * np.linalg.norm(S[3:], axis=0) > 1e-9):
+                raise DesignError(f"joint {name!r}: a motion that both turns and slides (helical); "
+                                  "expected revolute, prismatic, universal or spherical joints")
+            tr = np.linalg.norm(S[:3], axis=0) > 1e-9
+            axes, free = _frame_axes(R @ S[:3, tr], R @ S[3:, ~tr], name)
+            motions = tuple((bool(tr[i]), R @ (S[:3, i] if tr[i] else S[3:, i])
+                             / np.linalg.norm(S[:, i])) for i in range(nv))
+            spring = {}
+            if name in spec.actuator_stiffness:
+                if len(free) != 1:
+                    raise DesignError(f"actuator {name!r} with a compliance: expected a joint of "
+                                      f"one motion, got {len(free)}")
+                spring = {free[0]: float(spec.actuator_stiffness[name])}
+            elif locked:
+                free, motions = (), ()
+            bearing = None
+            if name in spec.joint_stiffness:
+                bearing = np.asarray(spec.joint_stiffness[name], float)
+            out.append(Release(name, self.at(("jp", j)), self.at(("jc", j)), self.where[("jc", j)], axes, free,
+                               spring, bearing, R.copy() if bearing is not None else None, motions))
+        for a, b, kind in spec.closures:
+            if str(kind).lower() != "6d":
+                ka, kb = self.at(("f", a)), self.at(("f", b))
+                if ka[0] != kb[0]:
+                    out.append(Release(f"closure {a}–{b}", ka, kb, self.pos[a], np.eye(3), (4, 5, 6),
+                                       {}, motions=tuple((False, e) for e in np.eye(3))))
+        return out
 
-    platform = at(("f", spec.platform))           # o first: the master node of its part
-    if parts[platform[0]].base:
-        raise DesignError(f"platform frame {spec.platform!r} is welded to the base: "
-                          "expected a platform that the machine carries")
-    releases = []
-    for j in range(1, model.njoints):
-        name = model.names[j]
-        locked = j in actuated and name not in spec.actuator_stiffness
-        if find(group[("jp", j)]) == find(group[("jc", j)]):
-            continue
-        R = data.oMi[j].rotation
-        iv, nv = model.joints[j].idx_v, model.joints[j].nv
-        S = np.asarray(pin.getJointJacobian(model, data, j, pin.LOCAL)).reshape(6, -1)[:, iv:iv + nv]
-        if np.any(np.linalg.norm(S[:3], axis=0) * np.linalg.norm(S[3:], axis=0) > 1e-9):
-            raise DesignError(f"joint {name!r}: a motion that both turns and slides (helical); "
-                              "expected revolute, prismatic, universal or spherical joints")
-        tr = np.linalg.norm(S[:3], axis=0) > 1e-9
-        axes, free = _frame_axes(R @ S[:3, tr], R @ S[3:, ~tr], name)
-        motions = tuple((bool(tr[i]), R @ (S[:3, i] if tr[i] else S[3:, i])
-                         / np.linalg.norm(S[:, i])) for i in range(nv))
-        spring = {}
-        if name in spec.actuator_stiffness:
-            if len(free) != 1:
-                raise DesignError(f"actuator {name!r} with a compliance: expected a joint of "
-                                  f"one motion, got {len(free)}")
-            spring = {free[0]: float(spec.actuator_stiffness[name])}
-        elif locked:
-            free, motions = (), ()
-        bearing = None
-        if name in spec.joint_stiffness:
-            bearing = np.asarray(spec.joint_stiffness[name], float)
-        releases.append(Release(name, at(("jp", j)), at(("jc", j)), where[("jc", j)], axes, free,
-                                spring, bearing, R.copy() if bearing is not None else None,
-                                motions))
-    for a, b, kind in spec.closures:
-        if str(kind).lower() != "6d":
-            ka, kb = at(("f", a)), at(("f", b))
-            if ka[0] != kb[0]:
-                releases.append(Release(f"closure {a}–{b}", ka, kb, pos[a], np.eye(3), (4, 5, 6),
-                                        {}, motions=tuple((False, e) for e in np.eye(3))))
-    beams = []
-    for k, m in enumerate(spec.members):
-        start = at(("ms", k)) if ("ms", k) in group else at(("f", m.frame_from))
-        end = at(end_of.get(k, ("f", m.frame_to)))
-        x = pos[m.frame_to] - pos[m.frame_from]
-        L = float(np.linalg.norm(x))
-        if L < 1e3 * POINT_TOL:
-            raise DesignError(f"member {m.name!r} has length {L:.3g} m at q: expected distinct "
-                              "end frames")
-        beams.append(Beam(m.name, start, end, _segments(m, L),
-                          _y_axis(m, x / L, data.oMf[fid[m.frame_from]].rotation)))
-    return Layout(parts, releases, beams, platform, _scale(spec, beams, parts),
-                  _frame_parts(model, fid, group, span_body, same_frames, find, index))
+    def beams(self) -> list:
+        """Each member from its start point to its end point, with its segments and section axes."""
+        out = []
+        for k, m in enumerate(self.spec.members):
+            start = self.at(("ms", k)) if ("ms", k) in self.group else self.at(("f", m.frame_from))
+            end = self.at(self.end_of.get(k, ("f", m.frame_to)))
+            x = self.pos[m.frame_to] - self.pos[m.frame_from]
+            L = float(np.linalg.norm(x))
+            if L < 1e3 * POINT_TOL:
+                raise DesignError(f"member {m.name!r} has length {L:.3g} m at q: expected distinct "
+                                  "end frames")
+            out.append(Beam(m.name, start, end, _segments(m, L),
+                            _y_axis(m, x / L, self.data.oMf[self.fid[m.frame_from]].rotation)))
+        return out
 
-
-def _frame_parts(model, fid, group, span_body, same_frames, find, index) -> dict:
-    """``{frame id: part index}`` of every frame of the model on a moving part (its masses' part)."""
-    named = {f: n for n, f in fid.items()}
-    out = {}
-    for f in range(len(model.frames)):
-        j = int(model.frames[f].parentJoint)
-        if f in named:
-            g = group[("f", named[f])]
-        elif j in span_body:
-            g = ("member", span_body[j])
-        else:
-            g = next((("member", k) for k, frames in same_frames if f in frames), ("body", j))
-        root = find(g) if g in group.values() else None
-        if root in index:
-            out[f] = index[root]
-    return out
+    def frame_parts(self) -> dict:
+        """``{frame id: part index}`` of every frame of the model on a part (where its mass goes)."""
+        named = {f: n for n, f in self.fid.items()}
+        groups = set(self.group.values())
+        out = {}
+        for f in range(len(self.model.frames)):
+            j = int(self.model.frames[f].parentJoint)
+            if f in named:
+                g = self.group[("f", named[f])]
+            elif j in self.span_body:
+                g = ("member", self.span_body[j])
+            else:
+                g = next((("member", k) for k, frames in self.same_frames if f in frames), ("body", j))
+            root = self.find(g) if g in groups else None
+            if root in self.index:
+                out[f] = self.index[root]
+        return out
 
 
 def _segments(m: MemberSpec, L: float) -> tuple:

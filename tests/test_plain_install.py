@@ -1,7 +1,7 @@
 """The base install runs the main job: a wheel built from a fresh clone, in a new venv with no extras.
 
-SLOW (several minutes: a venv, the base dependencies, and a whole `pmstiff report` with its numba
-compiles). Skipped unless ``PMSTIFF_SLOW=1``. It builds the wheel once, installs it without any
+Marked ``install`` (a minute or two: a venv, the base dependencies, and a whole `pmstiff report` with
+its numba compiles): not in the default run; ``.ci/run`` runs it after the suite (``scripts/test -m install``). It builds the wheel once, installs it without any
 extra (pip takes the base dependencies from its configured index or cache), checks that none of the
 extras' modules can be imported there, and runs ``pmstiff report``: it must succeed, and each part
 that needs an extra must say which one in one line of the report.
@@ -20,8 +20,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 EXTRAS_MODULES = ("pymoo", "dask", "distributed", "xarray", "netCDF4", "openseespy", "sectionproperties")
 
-pytestmark = pytest.mark.skipif(os.environ.get("PMSTIFF_SLOW") != "1",
-                                reason="slow (minutes: new venv + full report); set PMSTIFF_SLOW=1")
+pytestmark = pytest.mark.install
 
 
 def _run(cmd, cwd, timeout=1800, env=None):

@@ -173,12 +173,7 @@ class StiffnessModel:
                 comp[m.name] = Cm[:, k]
                 blocks.append((c0, Cm[:, k]))
         for _name, kj, axes, K, c0, mask in self.joint_blocks:
-            R = fb.joint_R[:, kj]
-            X = np.zeros((N, 6, 6))
-            X[:, :3, :3] = R
-            X[:, 3:, 3:] = R
-            basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
-            k = len(axes)
+            basis, k = _soft_axes(fb, kj, axes), len(axes)
             blocks.append((c0, np.broadcast_to(np.linalg.inv(K), (N, k, k))))
             T = (twist_transport(fb.p[:, :F] - fb.joint_p[:, kj, None]) @ basis[:, None]) * mask[:F, None, None]
             A_e[:, :, c0:c0 + k] = rows(T)
@@ -216,12 +211,7 @@ class StiffnessModel:
             C[:, c0:c0 + 6, c0:c0 + 6] = Cm
             Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
         for _name, kj, axes, K, c0, mask in self.joint_blocks:
-            R = fb.joint_R[:, kj]
-            X = np.zeros((N, 6, 6))
-            X[:, :3, :3] = R
-            X[:, 3:, 3:] = R
-            basis = X[:, :, axes]                        # the joint frame's soft axes, base coordinates
-            k = len(axes)
+            basis, k = _soft_axes(fb, kj, axes), len(axes)
             C[:, c0:c0 + k, c0:c0 + k] = np.linalg.inv(K)
             Je[:, mask, :, c0:c0 + k] = twist_transport(fb.p[:, mask] - fb.joint_p[:, kj, None]) @ basis[:, None]
         return fb, fb.J[..., self.p_cols], Je, C, comp
@@ -380,6 +370,15 @@ class StiffnessModel:
             pick = lambda d: {k: v[0] for k, v in d.items()}
             return Solution(D[0], dq[0], pick(mt), pick(mw), pick(jt), pick(jw), pick(forces), energy[0])
         return Solution(D, dq, mt, mw, jt, jw, forces, energy)
+
+
+def _soft_axes(fb, kj: int, axes) -> np.ndarray:
+    """``(N, 6, k)`` a compliant joint's soft axes (its frame's), base coordinates, per pose."""
+    R = fb.joint_R[:, kj]
+    X = np.zeros((len(R), 6, 6))
+    X[:, :3, :3] = R
+    X[:, 3:, 3:] = R
+    return X[:, :, axes]
 
 
 def member_summary(mech, member, q) -> str:

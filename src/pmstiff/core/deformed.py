@@ -128,37 +128,8 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
     scale = check_scale(scale)
     q = mech.check_q(q)
     sol = mech.solve(q, wrench) if solution is None else solution
-    model, data = mech.model, mech.model.createData()
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    Jw, nj, tol = np.array(data.J), model.njoints, 1e-9 * mech.length_scale
-    body = np.zeros((nj, 6))
-    for j in range(1, nj):
-        cols = np.zeros(model.nv, bool)
-        for k in model.supports[j]:
-            if k > 0:
-                jm = model.joints[k]
-                cols[jm.idx_v:jm.idx_v + jm.nv] = True
-        body[j] = Jw[:, cols] @ sol.dq[cols]
-    extra: dict[int, np.ndarray] = {}                       # frames carried by a same-body member
-    own = {}                                                 # each member's θ at the world origin
-    for m in mech.members:
-        fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
-        joints, frames = model_mod.carried_by_member(model, fa, fb, tol)
-        T0 = own[m.name] = _at_origin(sol.member_twists[m.name], data.oMf[fb].translation)
-        for j in joints:
-            body[j] += T0
-        for f in frames:
-            extra[f] = extra.get(f, 0.0) + T0
-    for name in mech.joint_compliances:
-        jid = int(model.getJointId(name))
-        T0 = _at_origin(sol.joint_twists[name], data.oMi[jid].translation)
-        for j in model_mod.subtree(model, jid):
-            body[j] += T0
-
-    def frame_twist(fid: int) -> np.ndarray:
-        return body[int(model.frames[fid].parentJoint)] + extra.get(fid, 0.0)
-
+    sh = _Shape(mech, q, sol, scale)
+    model, data, nj = sh.model, sh.data, sh.model.njoints
     names = []
     for c in mech.closures:
         names += [c.frame1, c.frame2]
@@ -167,106 +138,167 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
     names = tuple(dict.fromkeys(names + [mech.platform_frame]))
     fids = [mech.frame_id(f) for f in names]
     frames0 = np.array([data.oMf[f].translation for f in fids])
-    frames1 = np.array([frames0[k] + scale * _moved(frame_twist(f), frames0[k]) for k, f in enumerate(fids)])
+    frames1 = np.array([frames0[k] + scale * _moved(sh.frame_twist(f), frames0[k]) for k, f in enumerate(fids)])
     joints0 = np.array([data.oMi[j].translation for j in range(1, nj)]).reshape(-1, 3)
-    joints1 = joints0 + scale * np.array([_moved(body[j], joints0[j - 1]) for j in range(1, nj)]).reshape(-1, 3)
-
-    # Members: clamp at `from`, the spanned joints' motions from their stations on, own deflection.
-    members0, members1, spans, spanned = {}, {}, [], {}
-    for m in mech.members:
-        fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
-        a, b = data.oMf[fa].translation.copy(), data.oMf[fb].translation.copy()
-        R = section_axes(m, a[None], b[None], data.oMf[fa].rotation[None], mech.length_scale,
-                         mech.description.source)[0]
-        w = sol.member_wrenches[m.name]
-        x, X, u_own, _ = member_field(a, b, R, m.segments, m.material, w[:3], w[3:], n)
-        L, e = x[-1], (b - a) / x[-1]
-        ja, jb = int(model.frames[fa].parentJoint), int(model.frames[fb].parentJoint)
-        between = [int(k) for k in model.supports[jb] if k > 0 and k not in set(model.supports[ja])]
-        T_a, own_m = frame_twist(fa), own[m.name]
-        steps, prev = [], body[ja]
-        for k in between:
-            Bk = body[k] - (own_m if k == jb and ja != jb else 0.0)
-            steps.append((float(np.clip((data.oMi[k].translation - a) @ e, 0.0, L)), Bk - prev))
-            prev = Bk
-        # What the spanned joints do not explain (frames carried by same-body members): spread along x.
-        gap = (frame_twist(fb) - own_m) - (T_a + prev - body[ja])
-
-        def rigid(xs):
-            out = np.tile(T_a, (len(xs), 1)) + (xs / L)[:, None] * gap
-            for s_k, dT in steps:
-                out[xs >= s_k - 1e-12 * L] += dT
-            return out
-
-        u = np.array([_moved(T, p) for T, p in zip(rigid(x), X)]) + u_own
-        # A spanned joint's origin moves with the member's section at its station, not with the
-        # deflection twist that moves its body as a whole (that is the motion at `to`).
-        for k, (s_k, _) in zip(between, steps):
-            if k not in spanned:
-                X_k = data.oMi[k].translation
-                _, c_k, u_k, th_k = member_field(a, b, R, m.segments, m.material, w[:3], w[3:], stations=[s_k])
-                spanned[k] = _moved(rigid(np.array([s_k]))[0], X_k) + u_k[0] + np.cross(th_k[0], X_k - c_k[0])
-        members0[m.name], members1[m.name] = X, X + scale * u
-        spans.append((a, b))
+    joints1 = joints0 + scale * np.array([_moved(sh.body[j], joints0[j - 1]) for j in range(1, nj)]).reshape(-1, 3)
+    members0, members1, spans, spanned = sh.members(n)
     for k, u_k in spanned.items():
         joints1[k - 1] = joints0[k - 1] + scale * u_k
-
-    # The platform: the points of its body and of the bodies welded to it by 6d closures
-    # (joint origins, joints on them, frames of interest).
-    welded = {int(model.frames[mech.frame_id(mech.platform_frame)].parentJoint)}
-    pairs = [(int(model.frames[mech.frame_id(c.frame1)].parentJoint),
-              int(model.frames[mech.frame_id(c.frame2)].parentJoint)) for c in mech.closures if c.kind == "6d"]
-    for _ in pairs:
-        welded |= {j2 for j1, j2 in pairs if j1 in welded} | {j1 for j1, j2 in pairs if j2 in welded}
-    pts0 = [joints0[j - 1] for j in sorted(welded) if j > 0]
-    pts1 = [joints1[j - 1] for j in sorted(welded) if j > 0]
-    for c in range(1, nj):
-        if model.parents[c] in welded:
-            pts0.append(joints0[c - 1])
-            pts1.append(joints0[c - 1] + scale * _moved(body[model.parents[c]], joints0[c - 1]))
-    for k, f in enumerate(fids):
-        if int(model.frames[f].parentJoint) in welded:
-            pts0.append(frames0[k])
-            pts1.append(frames1[k])
-    platform0, platform1 = _unique(np.array(pts0), np.array(pts1), tol)
+    welded = sh.welded_to_platform()
+    platform0, platform1 = sh.platform_points(welded, joints0, joints1, fids, frames0, frames1)
     base0 = _unique(*[np.array([data.oMi[c].translation for c in range(1, nj) if model.parents[c] == 0])] * 2,
-                    tol)[0]
+                    sh.tol)[0]
     o = frames0[names.index(mech.platform_frame)]
     every = np.vstack([joints0, frames0, *members0.values()])
     size = float(np.ptp(every, axis=0).max()) or mech.length_scale
     platform_faces = hull_faces(platform0, 1e-6 * size)
-    # Rigid links: per body, its joint origin to its children's joint origins and frame points.
-    links0, links1 = [], []
-    for j in range(1, nj):
-        if j in welded and len(platform_faces):
-            continue                                     # the platform is drawn as its hull
-        p = data.oMi[j].translation
-        ends = [(data.oMi[c].translation, body[j]) for c in range(1, nj) if model.parents[c] == j]
-        ends += [(frames0[k], frame_twist(f)) for k, f in enumerate(fids) if int(model.frames[f].parentJoint) == j]
-        for X, T in ends:
-            if np.linalg.norm(X - p) <= tol or any(_on_segment(p, a, b, tol) and _on_segment(X, a, b, tol)
-                                                    for a, b in spans):
-                continue
-            links0.append([p, X])
-            links1.append([joints1[j - 1], X + scale * _moved(T, X)])
-    links0, links1 = np.array(links0).reshape(-1, 2, 3), np.array(links1).reshape(-1, 2, 3)
-
+    links0, links1 = sh.links(welded if len(platform_faces) else set(), joints1, fids, frames0, spans)
     out = DeformedMechanism(
         scale=scale, D=np.array(sol.D), origin=o, origin1=frames1[names.index(mech.platform_frame)],
-        body_twist=body, joint_names=tuple(model.names[j] for j in range(1, nj)), joints0=joints0,
+        body_twist=sh.body, joint_names=tuple(model.names[j] for j in range(1, nj)), joints0=joints0,
         joints1=joints1, frame_names=names, frames0=frames0, frames1=frames1, links0=links0, links1=links1,
         members=tuple(members0), members0=members0, members1=members1, platform0=platform0,
         platform1=platform1, platform_faces=platform_faces, base0=base0,
         base_faces=hull_faces(base0, 1e-6 * size), size=size)
+    _check_drawable(out, scale)
+    return out
+
+
+class _Shape:
+    """The steps of :func:`deformed_mechanism`: every body's first-order twist (its joints'
+    motions, the deflections that carry it), then members, platform and rigid links."""
+
+    def __init__(self, mech, q, sol, scale: float) -> None:
+        self.mech, self.sol, self.scale = mech, sol, scale
+        model, data = self.model, self.data = mech.model, mech.model.createData()
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        Jw, nj, tol = np.array(data.J), model.njoints, 1e-9 * mech.length_scale
+        self.tol = tol
+        body = self.body = np.zeros((nj, 6))
+        for j in range(1, nj):
+            cols = np.zeros(model.nv, bool)
+            for k in model.supports[j]:
+                if k > 0:
+                    jm = model.joints[k]
+                    cols[jm.idx_v:jm.idx_v + jm.nv] = True
+            body[j] = Jw[:, cols] @ sol.dq[cols]
+        self.extra: dict[int, np.ndarray] = {}              # frames carried by a same-body member
+        self.own = {}                                        # each member's θ at the world origin
+        for m in mech.members:
+            fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
+            joints, frames = model_mod.carried_by_member(model, fa, fb, tol)
+            T0 = self.own[m.name] = _at_origin(sol.member_twists[m.name], data.oMf[fb].translation)
+            for j in joints:
+                body[j] += T0
+            for f in frames:
+                self.extra[f] = self.extra.get(f, 0.0) + T0
+        for name in mech.joint_compliances:
+            jid = int(model.getJointId(name))
+            T0 = _at_origin(sol.joint_twists[name], data.oMi[jid].translation)
+            for j in model_mod.subtree(model, jid):
+                body[j] += T0
+
+    def frame_twist(self, fid: int) -> np.ndarray:
+        return self.body[int(self.model.frames[fid].parentJoint)] + self.extra.get(fid, 0.0)
+
+    def members(self, n: int):
+        """(members0, members1, spans, spanned joints' motions): each member clamped at ``from``, the
+        spanned joints' motions from their stations on, plus its own deflection."""
+        mech, model, data, body, sol = self.mech, self.model, self.data, self.body, self.sol
+        members0, members1, spans, spanned = {}, {}, [], {}
+        for m in mech.members:
+            fa, fb = mech.frame_id(m.from_frame), mech.frame_id(m.to_frame)
+            a, b = data.oMf[fa].translation.copy(), data.oMf[fb].translation.copy()
+            R = section_axes(m, a[None], b[None], data.oMf[fa].rotation[None], mech.length_scale,
+                             mech.description.source)[0]
+            w = sol.member_wrenches[m.name]
+            x, X, u_own, _ = member_field(a, b, R, m.segments, m.material, w[:3], w[3:], n)
+            L, e = x[-1], (b - a) / x[-1]
+            ja, jb = int(model.frames[fa].parentJoint), int(model.frames[fb].parentJoint)
+            between = [int(k) for k in model.supports[jb] if k > 0 and k not in set(model.supports[ja])]
+            T_a, own_m = self.frame_twist(fa), self.own[m.name]
+            steps, prev = [], body[ja]
+            for k in between:
+                Bk = body[k] - (own_m if k == jb and ja != jb else 0.0)
+                steps.append((float(np.clip((data.oMi[k].translation - a) @ e, 0.0, L)), Bk - prev))
+                prev = Bk
+            # What the spanned joints do not explain (frames carried by same-body members): spread along x.
+            gap = (self.frame_twist(fb) - own_m) - (T_a + prev - body[ja])
+
+            def rigid(xs, T_a=T_a, gap=gap, steps=steps, L=L):
+                out = np.tile(T_a, (len(xs), 1)) + (xs / L)[:, None] * gap
+                for s_k, dT in steps:
+                    out[xs >= s_k - 1e-12 * L] += dT
+                return out
+
+            u = np.array([_moved(T, p) for T, p in zip(rigid(x), X)]) + u_own
+            # A spanned joint's origin moves with the member's section at its station, not with the
+            # deflection twist that moves its body as a whole (that is the motion at `to`).
+            for k, (s_k, _) in zip(between, steps):
+                if k not in spanned:
+                    X_k = data.oMi[k].translation
+                    _, c_k, u_k, th_k = member_field(a, b, R, m.segments, m.material, w[:3], w[3:], stations=[s_k])
+                    spanned[k] = _moved(rigid(np.array([s_k]))[0], X_k) + u_k[0] + np.cross(th_k[0], X_k - c_k[0])
+            members0[m.name], members1[m.name] = X, X + self.scale * u
+            spans.append((a, b))
+        return members0, members1, spans, spanned
+
+    def welded_to_platform(self) -> set:
+        """The platform's body and the bodies welded to it by 6d closures."""
+        mech, model = self.mech, self.model
+        welded = {int(model.frames[mech.frame_id(mech.platform_frame)].parentJoint)}
+        pairs = [(int(model.frames[mech.frame_id(c.frame1)].parentJoint),
+                  int(model.frames[mech.frame_id(c.frame2)].parentJoint)) for c in mech.closures if c.kind == "6d"]
+        for _ in pairs:
+            welded |= {j2 for j1, j2 in pairs if j1 in welded} | {j1 for j1, j2 in pairs if j2 in welded}
+        return welded
+
+    def platform_points(self, welded, joints0, joints1, fids, frames0, frames1):
+        """The platform's points (joint origins, joints on it, frames of interest), before and after."""
+        model, nj = self.model, self.model.njoints
+        pts0 = [joints0[j - 1] for j in sorted(welded) if j > 0]
+        pts1 = [joints1[j - 1] for j in sorted(welded) if j > 0]
+        for c in range(1, nj):
+            if model.parents[c] in welded:
+                pts0.append(joints0[c - 1])
+                pts1.append(joints0[c - 1] + self.scale * _moved(self.body[model.parents[c]], joints0[c - 1]))
+        for k, f in enumerate(fids):
+            if int(model.frames[f].parentJoint) in welded:
+                pts0.append(frames0[k])
+                pts1.append(frames1[k])
+        return _unique(np.array(pts0), np.array(pts1), self.tol)
+
+    def links(self, skip, joints1, fids, frames0, spans):
+        """Rigid links: per body (not those in ``skip``, drawn as a hull), its joint origin to its
+        children's joint origins and frame points, before and after."""
+        model, data, nj, tol = self.model, self.data, self.model.njoints, self.tol
+        links0, links1 = [], []
+        for j in range(1, nj):
+            if j in skip:
+                continue
+            p = data.oMi[j].translation
+            ends = [(data.oMi[c].translation, self.body[j]) for c in range(1, nj) if model.parents[c] == j]
+            ends += [(frames0[k], self.frame_twist(f)) for k, f in enumerate(fids)
+                     if int(model.frames[f].parentJoint) == j]
+            for X, T in ends:
+                if np.linalg.norm(X - p) <= tol or any(_on_segment(p, a, b, tol) and _on_segment(X, a, b, tol)
+                                                        for a, b in spans):
+                    continue
+                links0.append([p, X])
+                links1.append([joints1[j - 1], X + self.scale * _moved(T, X)])
+        return np.array(links0).reshape(-1, 2, 3), np.array(links1).reshape(-1, 2, 3)
+
+
+def _check_drawable(out: DeformedMechanism, scale: float) -> None:
+    """meshcat draws float32 vertices and the tubes square lengths: beyond 1e30 m is not drawable."""
     drawn = [out.joints1, out.frames1, out.links1, out.platform1, out.origin1, *out.members1.values()]
-    # meshcat draws float32 vertices and the tubes square lengths: beyond 1e30 m is not drawable.
     with np.errstate(all="ignore"):
         ok = all(np.isfinite(v).all() and (np.abs(v) <= _DRAWABLE).all() for v in drawn) \
-            and np.isfinite(scale * body).all() and (np.abs(scale * body) <= _DRAWABLE).all()
+            and np.isfinite(scale * out.body_twist).all() and (np.abs(scale * out.body_twist) <= _DRAWABLE).all()
     if not ok:
         raise InputError(f"scale = {scale:g}: the magnified deformation is not finite (drawn coordinates "
                          f"beyond {_DRAWABLE:g} m); expected a smaller magnification")
-    return out
 
 
 def _on_segment(X, a, b, tol: float) -> bool:

@@ -123,3 +123,17 @@ def test_the_fe_modes_put_the_crossbars_mass_where_the_engine_does():
     light_yaml = user_delta.texts()[1] + "payload: {mass: 4.0, com: [0, 0, 0], inertia: [0.002, 0.002, 0.002, 0, 0, 0]}\n"
     light = Mechanism.from_texts(user_delta.texts()[0], light_yaml)
     assert light.modes(q, count=1).frequencies[0] > 1.05 * f_engine[0]
+
+
+def test_both_spellings_give_the_same_nonlinear_equilibrium():
+    """Under load the arm's spring must carry the same bodies in both spellings, rods split or not."""
+    p = dict(base_radius=user_delta.A_BASE, upper_arm=user_delta.A_ARM, forearm=user_delta.B_ROD,
+             platform_radius=user_delta.R_PLAT, width=user_delta.W, d_arm=user_delta.D_ARM,
+             d_rod=user_delta.D_ROD, E=user_delta.E, nu=user_delta.NU)
+    g, u = gallery.build("delta", **p), Mechanism.from_texts(*user_delta.texts())
+    qg, qu = _assemble(g, POSES[1]), _assemble(u, POSES[1])
+    w = np.array([300.0, -200.0, -3000.0, 20.0, 30.0, -10.0])
+    for elements in (1, 2):
+        eg, eu = g.equilibrium(qg, w, steps=2, elements=elements), u.equilibrium(qu, w, steps=2, elements=elements)
+        assert _rel(eu.D, eg.D) < 1e-9 and _rel(eu.K_T, eg.K_T) < 1e-9
+        assert _rel(eg.D, g.deformation(qg, w)) > 1e-4              # the load is past linear

@@ -24,6 +24,7 @@ def machines():
     return {n: gallery.build(n) for n in gallery.names()}
 
 
+@pytest.mark.filterwarnings("ignore:.*Euler load:pmstiff.errors.PmStiffWarning")
 @pytest.mark.parametrize("name", gallery.names())
 def test_tangent_stiffness_is_the_derivative_of_the_equilibrium(machines, name):
     """K_T⁻¹ against central differences of the nonlinear load–displacement map, and K_T(0) = K_M."""

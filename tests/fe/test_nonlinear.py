@@ -45,7 +45,7 @@ def test_the_2upr_2pru_follows_the_corotational_fe_to_the_full_case_4_load(case4
         assert _rel(eq.D, D) < 0.01
         # the load is far past linear there, and one spring per member misses the legs' P–δ
         assert _rel(f * m.deformation(q, w), D) > 0.02
-    with pytest.warns(PmStiffWarning, match=r"Euler load .* use elements=8"):
+    with pytest.warns(PmStiffWarning, match=r"4 member\(s\) carry over 2% of their Euler load.*use elements=8"):
         m.equilibrium(q, w, steps=5)
 
 

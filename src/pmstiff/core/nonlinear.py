@@ -313,16 +313,19 @@ class Statics:
 
     def _warn_beam_column(self, theta) -> None:
         """One spring per member leaves out its bending under its own axial load: say so where it matters."""
+        shares = {}
         for sp, _ in self.tree.springs:
-            if sp.euler is None:
-                continue
-            axis, P_E = sp.euler
-            P = float(axis @ (sp.K @ theta[sp.name])[:3])
-            if abs(P) > BEAM_COLUMN_SHARE * P_E:
-                warnings.warn(f"{self.mech.name}: {sp.name} carries an axial {'tension' if P > 0 else 'compression'} "
-                              f"of {abs(P):.4g} N, {abs(P) / P_E:.0%} of its Euler load π²EI/L² = {P_E:.4g} N; one "
-                              "spring per member leaves out its bending under that load (P–δ): use elements=8 "
-                              "(docs/loads.md section 5)", PmStiffWarning, stacklevel=4)
+            if sp.euler is not None:
+                axis, P_E = sp.euler
+                shares[sp.name] = (abs(float(axis @ (sp.K @ theta[sp.name])[:3])), P_E)
+        over = {n: (P, P_E) for n, (P, P_E) in shares.items() if P > BEAM_COLUMN_SHARE * P_E}
+        if over:
+            worst = max(over, key=lambda n: over[n][0] / over[n][1])
+            P, P_E = over[worst]
+            warnings.warn(f"{self.mech.name}: {len(over)} member(s) carry over {BEAM_COLUMN_SHARE:.0%} of their "
+                          f"Euler load π²EI/L², {worst} the most ({P:.4g} N, {P / P_E:.0%} of {P_E:.4g} N); one "
+                          "spring per member leaves out their bending under that load (P–δ): use elements=8 "
+                          "(docs/loads.md section 5)", PmStiffWarning, stacklevel=6)
 
     def linear(self, wrench):
         """The first-order solution under ``wrench`` and the weight: (x (nv,), λ, Q (nv,)).

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.optimize import root
+from scipy.optimize import minimize_scalar, root
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Mechanism, gallery
@@ -209,3 +209,47 @@ def test_the_example_of_docs_loads_runs_and_its_numbers_hold():
     weight = m.deformation(q, np.zeros(6), gravity=(0, 0, -9.81))
     assert np.abs(weight).max() > 0                                      # superposition of load and weight
     assert np.abs(scope["D"] - m.deformation(q, w) - weight).max() < 1e-10 * np.abs(scope["D"]).max()
+
+
+# -- a shallow two-bar (von Mises) truss: P(δ) = 2k(L₀ − L)(h − δ)/L, its snap-through load ---------
+
+def _von_mises(a: float, h: float, k: float, k_bearing: float) -> Mechanism:
+    """Two bars (compliant prismatic actuators k) pinned at (∓a, 0, 0), meeting at the apex (0, 0, h).
+
+    The base pins get a stiff 6-axis bearing so that the truss is elastic out of its plane too.
+    """
+    L0, th = float(np.hypot(a, h)), float(np.arctan2(h, a))
+    j, link = _machines._joint, _machines._link
+    urdf = '<?xml version="1.0"?>\n<robot name="von_mises">\n' + link("base")
+    for i, (x, ang) in enumerate(((-a, th), (a, np.pi - th))):
+        R = Rotation.from_euler("y", -ang).as_matrix()           # x along the bar, in the x–z plane
+        urdf += j(f"bar{i}_r", "revolute", "base", f"bar{i}_root", (x, 0, 0), R, (0, 1, 0)) + link(f"bar{i}_root")
+        urdf += j(f"bar{i}_p", "prismatic", f"bar{i}_root", f"bar{i}_tip", axis=(1, 0, 0)) + link(f"bar{i}_tip")
+    urdf += j("platform_joint", "fixed", "bar0_tip", "platform",
+              R=Rotation.from_euler("y", th).as_matrix()) + link("platform") + "</robot>\n"
+    stiff = ", ".join([repr(k_bearing)] * 6)
+    yaml = ("name: von Mises truss\nclosed_loop: [[bar1_tip, platform]]\ntype: [3d]\nname_mot: [bar0_p, bar1_p]\n"
+            f"platform: platform\nhome: {{bar0_p: {L0!r}, bar1_p: {L0!r}}}\n"
+            f"elastic:\n  actuators: {{bar0_p: {k!r}, bar1_p: {k!r}}}\n"
+            f"  joints:\n    bar0_r: {{stiffness: [{stiff}]}}\n    bar1_r: {{stiffness: [{stiff}]}}\n")
+    return Mechanism.from_texts(urdf, yaml)
+
+
+def test_a_von_mises_truss_follows_its_closed_form_to_snap_through():
+    a, h, k, kb = 1.0, 0.1, 1.0e5, 1.0e9
+    m = _von_mises(a, h, k, kb)
+    k_bar = 1 / (1 / k + 1 / kb)                    # the bearing along the bar is in series with it
+    L0 = np.hypot(a, h)
+
+    def P(d):
+        L = np.hypot(a, h - d)
+        return 2 * k_bar * (L0 - L) * (h - d) / L
+
+    d_snap = minimize_scalar(lambda d: -P(d), bounds=(0, h), method="bounded", options={"xatol": 1e-12}).x
+    P_snap = P(d_snap)
+    for share in (0.3, 0.8):
+        eq = m.equilibrium(m.home, [0.0, 0.0, -share * P_snap, 0.0, 0.0, 0.0], steps=4)
+        assert abs(P(-eq.D[2]) / (share * P_snap) - 1) < 1e-9 and np.abs(eq.D[[0, 1]]).max() < 1e-12
+    eq = m.equilibrium(m.home, [0.0, 0.0, -1.5 * P_snap, 0.0, 0.0, 0.0], steps=15)
+    assert eq.limit and abs(1.5 * eq.load_factor - 1) < 1e-4
+    assert abs(-eq.D[2] / d_snap - 1) < 0.02                    # δ at the fold, where P is flat

@@ -34,7 +34,20 @@ from .screws import check_wrench
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
+JUMP = 20.0                         # a step moving this many times the last one's rate has jumped branch
 BEAM_COLUMN_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
+
+
+def _folds_near(seen, s: float) -> bool:
+    """Whether the lowest eigenvalue falls to zero just past ``s``: near a fold it goes as
+    √(s_c − s), so its square is linear in s; extrapolate the last two converged points."""
+    if len(seen) < 2:
+        return False
+    (s1, e1), (s2, e2) = seen[-2], seen[-1]
+    if not (e2 < e1 and s2 > s1):
+        return False
+    s_c = s2 + e2**2 * (s2 - s1) / (e1**2 - e2**2)
+    return s_c - s <= 1e-3 * max(s, 1e-300)
 
 
 def check_gravity(gravity) -> np.ndarray:
@@ -115,6 +128,8 @@ class Statics:
             self.scale[cols] = np.where(np.array(s.axes) < 3, mech.length_scale, 1.0)
         pin.framesForwardKinematics(model, self.data, self.q0)
         self.M0 = self.data.oMf[self.platform].copy()
+        ev = np.linalg.eigvalsh(self._reduced(self.K, self._kinematics(self.q0)[1])[0])
+        self.idle = int((np.abs(ev) <= 1e-12 * max(np.abs(ev).max(), 1e-300)).sum())   # zero-energy motions
 
     # -- pieces of the equations ------------------------------------------------------------------
     def _kinematics(self, q):
@@ -213,13 +228,14 @@ class Statics:
         """Smallest eigenvalue of the symmetrised reduced tangent (relative), and its motion (nv,).
 
         Zero-energy motions that the loads do not touch (a rod spinning between two spherical
-        joints) are left out: they are neither stable nor unstable.
+        joints) are neither stable nor unstable: the unloaded machine has :attr:`idle` of them, and
+        the eigenvalues nearest zero, that many, are left out at every state.
         """
         Hn, N = self._reduced(H, A)
-        Hn = (Hn + Hn.T) / 2
-        ev, vec = np.linalg.eigh(Hn)
+        ev, vec = np.linalg.eigh((Hn + Hn.T) / 2)
         big = max(np.abs(ev).max(), 1e-300)
-        keep = np.abs(ev) > 1e-12 * big
+        keep = np.ones(len(ev), bool)
+        keep[np.argsort(np.abs(ev))[:self.idle]] = False
         k = int(np.flatnonzero(keep)[0]) if keep.any() else 0
         motion = np.zeros(self.model.nv)
         motion[self.free] = (N @ vec[:, k]) * self.scale[self.free]
@@ -266,6 +282,8 @@ class Statics:
         m0 = len(self._kinematics(self.q0)[0])
         q, lam, s, ds = self.q0.copy(), np.zeros(m0), 0.0, 1.0 / steps
         eig0 = self._reduced_min_eig(self.K, self._kinematics(self.q0)[1])[0]
+        seen = [(0.0, eig0)]                            # (load factor, reduced tangent's lowest eigenvalue)
+        rate = None                                     # the last accepted step's motion per unit load factor
         limit, message = False, "full load reached"
         while s < 1.0 - 1e-15:
             target = 1.0 if s + ds > 1.0 - 1e-12 else s + ds
@@ -274,15 +292,19 @@ class Statics:
             if ok:
                 H = self._tangent(out[0], out[1], w_full, target)
                 eig, _ = self._reduced_min_eig(H, self._kinematics(out[0])[1])
-                ok = eig > 0
+                moved = np.abs(pin.difference(self.model, q, out[0]) / self.scale).max() / (target - s)
+                # a step that moves far more than the last one did per unit load has jumped to
+                # another branch (past a snap-through): not an equilibrium reached by the loading
+                ok = eig > 0 and (rate is None or moved <= JUMP * rate)
             if ok:
-                q, lam, s = out[0], out[1], target
+                q, lam, s, rate = out[0], out[1], target, moved
+                seen.append((s, eig))
                 continue
             ds /= 2
             if ds < MIN_STEP:
                 H = self._tangent(q, lam, w_full, s)
                 eig, motion = self._reduced_min_eig(H, self._kinematics(q)[1])
-                if eig < 1e-2 * eig0:
+                if eig < 1e-2 * eig0 or _folds_near(seen, s):
                     limit = True
                     Jo = self._kinematics(q)[2]
                     mode = Jo @ motion

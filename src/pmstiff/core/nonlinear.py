@@ -128,11 +128,13 @@ class Statics:
             self.scale[cols] = np.where(np.array(s.axes) < 3, mech.length_scale, 1.0)
         pin.framesForwardKinematics(model, self.data, self.q0)
         self.M0 = self.data.oMf[self.platform].copy()
-        ev = np.linalg.eigvalsh(self._reduced(self.K, self._kinematics(self.q0)[1])[0])
+        ev = np.linalg.eigvalsh(self._reduced(self.K, self.kinematics(self.q0)[1])[0])
         self.idle = int((np.abs(ev) <= 1e-12 * max(np.abs(ev).max(), 1e-300)).sum())   # zero-energy motions
 
     # -- pieces of the equations ------------------------------------------------------------------
-    def _kinematics(self, q):
+    def kinematics(self, q):
+        """At the augmented configuration ``q``: the closure residual c (m | rad), its Jacobian J_c
+        ``(m, nv)``, the platform's Jacobian J_o ``(6, nv)`` (at o, base axes) and its placement."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
@@ -152,7 +154,7 @@ class Statics:
 
     def _forces(self, q, lam, w, s):
         """s·(g(q) − J_oᵀ·w) + J_cᵀ·λ: the configuration-dependent generalised forces (nv,)."""
-        _, A, Jo, _ = self._kinematics(q)
+        _, A, Jo, _ = self.kinematics(q)
         f = A.T @ lam - s * (Jo.T @ w)
         if s and self.gravity.any():
             f += s * (pin.computeGeneralizedGravity(self.model, self.data, q) - self.weights)
@@ -259,7 +261,7 @@ class Statics:
         model = self.model
         solve, last = None, np.inf
         for _ in range(MAX_NEWTON):
-            c, A, _, _ = self._kinematics(q)
+            c, A, _, _ = self.kinematics(q)
             r = self.K @ pin.difference(model, self.q0, q) + self._forces(q, lam, w, s)
             if solve is None:
                 solve = self._factor(self._tangent(q, lam, w, s), A)
@@ -279,9 +281,9 @@ class Statics:
         w_full = np.zeros(6) if wrench is None else check_wrench(wrench)
         if not isinstance(steps, (int, np.integer)) or steps < 1:
             raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
-        m0 = len(self._kinematics(self.q0)[0])
+        m0 = len(self.kinematics(self.q0)[0])
         q, lam, s, ds = self.q0.copy(), np.zeros(m0), 0.0, 1.0 / steps
-        eig0 = self._reduced_min_eig(self.K, self._kinematics(self.q0)[1])[0]
+        eig0 = self._reduced_min_eig(self.K, self.kinematics(self.q0)[1])[0]
         seen = [(0.0, eig0)]                            # (load factor, reduced tangent's lowest eigenvalue)
         rate = None                                     # the last accepted step's motion per unit load factor
         limit, message = False, "full load reached"
@@ -291,7 +293,7 @@ class Statics:
             ok = out is not None
             if ok:
                 H = self._tangent(out[0], out[1], w_full, target)
-                eig, _ = self._reduced_min_eig(H, self._kinematics(out[0])[1])
+                eig, _ = self._reduced_min_eig(H, self.kinematics(out[0])[1])
                 moved = np.abs(pin.difference(self.model, q, out[0]) / self.scale).max() / (target - s)
                 # a step that moves far more than the last one did per unit load has jumped to
                 # another branch (past a snap-through): not an equilibrium reached by the loading
@@ -303,10 +305,10 @@ class Statics:
             ds /= 2
             if ds < MIN_STEP:
                 H = self._tangent(q, lam, w_full, s)
-                eig, motion = self._reduced_min_eig(H, self._kinematics(q)[1])
+                eig, motion = self._reduced_min_eig(H, self.kinematics(q)[1])
                 if eig < 1e-2 * eig0 or _folds_near(seen, s):
                     limit = True
-                    Jo = self._kinematics(q)[2]
+                    Jo = self.kinematics(q)[2]
                     mode = Jo @ motion
                     mode /= np.abs(mode).max() if np.abs(mode).max() > 0 else 1.0
                     message = (f"limit point at load factor {s:.6g}: the tangent stiffness loses positive "
@@ -320,7 +322,7 @@ class Statics:
         return self._result(q, lam, s, w_full, limit, message)
 
     def _result(self, q, lam, s, w, limit, message) -> Equilibrium:
-        c, A, Jo, M = self._kinematics(q)
+        c, A, Jo, M = self.kinematics(q)
         dR = M.rotation @ self.M0.rotation.T
         D = np.concatenate([M.translation - self.M0.translation, pin.log3(dR)])
         G = np.eye(6)
@@ -359,7 +361,7 @@ class Statics:
             SingularPoseError: the load drives a motion that deflects nothing.
         """
         w = np.zeros(6) if wrench is None else check_wrench(wrench)
-        c, A, Jo, _ = self._kinematics(self.q0)
+        c, A, Jo, _ = self.kinematics(self.q0)
         Q = Jo.T @ w + self.weights
         if self.gravity.any():
             Q = Q - pin.computeGeneralizedGravity(self.model, self.data, self.q0)
@@ -381,7 +383,7 @@ class Statics:
 
     def linear_deformation(self, wrench) -> np.ndarray:
         """D (6,) at o, base axes (m, rad): the first-order platform motion under the wrench and the weight."""
-        return self._kinematics(self.q0)[2] @ self.linear(wrench)[0]
+        return self.kinematics(self.q0)[2] @ self.linear(wrench)[0]
 
     def tangent_stiffness(self, wrench) -> np.ndarray:
         """K_T (6, 6) at the equilibrium under the full ``wrench``."""

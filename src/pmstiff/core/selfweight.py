@@ -119,7 +119,7 @@ def weighted_solution(statics, wrench):
     """
     mech, tree = statics.mech, statics.tree
     x, lam, Q = statics.linear(wrench)
-    _, A, Jo, _ = statics._kinematics(statics.q0)
+    _, A, Jo, _ = statics.kinematics(statics.q0)
     data = statics.model.createData()
     pin.framesForwardKinematics(statics.model, data, statics.q0)
     carried = Q - A.T @ lam

@@ -29,6 +29,8 @@ def register(subparsers) -> None:
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
     p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
     p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
+    p.add_argument("--mode", type=int, metavar="K", help="animate natural mode K (1: the lowest) instead of a "
+                   "deformation (--scale: its peak magnification of the mass-normalised shape)")
     add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
     p.set_defaults(func=_cmd_view)
 
@@ -40,6 +42,8 @@ def _cmd_view(args) -> int:
         raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     design = Design.from_toml(args.design) if args.design else None
+    if args.mode is not None:
+        return _paper_mode(args, design)
     if args.trajectory == "helix":
         viewer = paper.animate_helix(args.html, design)
     elif None in (args.z, args.beta, args.gamma):
@@ -49,6 +53,24 @@ def _cmd_view(args) -> int:
         scale = 2000.0 if args.scale is None else args.scale
         viewer = paper.show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
                       args.limb_wrenches)
+    return serve_or_report(viewer, args.html)
+
+
+def _paper_mode(args, design) -> int:
+    """``pmstiff view --z --beta --gamma --mode K``: the 2UPR–2PRU as its gallery machine (assumed masses)."""
+    import dataclasses
+
+    from ..view import modes  # deferred: pinocchio
+    if args.trajectory is not None or args.limb_wrenches:
+        raise InputError("view --mode animates a natural mode: expected no --trajectory or --limb-wrenches")
+    if None in (args.z, args.beta, args.gamma):
+        raise InputError("view --mode needs --z (mm), --beta and --gamma (deg) for the 2UPR-2PRU")
+    values = {} if design is None else {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
+    mech = gallery.build("2upr-2pru", **values)
+    task = f"z={args.z:.17g},ry={args.beta:.17g},rx={args.gamma:.17g}"
+    q = assemble_task(mech, task)
+    with task_named(task):
+        viewer = modes.animate(mech, q, args.mode, args.scale, args.html)
     return serve_or_report(viewer, args.html)
 
 
@@ -96,5 +118,9 @@ def cmd_view(args) -> int:
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
-        viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
+        if getattr(args, "mode", None) is not None:
+            from ..view import modes  # deferred: pinocchio
+            viewer = modes.animate(mech, q, args.mode, args.scale, args.html)
+        else:
+            viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
     return serve_or_report(viewer, args.html)

@@ -31,7 +31,7 @@ from ..errors import InputError, SingularPoseError
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .energy import RANK_RTOL, reduce
 from .inertia import bar_coefficients, link_inertias, member_length, payload_inertia, spatial_inertia
-from .stiffness import StiffnessModel
+from .stiffness import Solution, StiffnessModel
 
 MASS_RTOL = 1e-12         # μ below this × the largest: a motion that moves no mass
 
@@ -188,6 +188,29 @@ class ModalModel:
         masses = None if R is None else (X.T @ M @ R) ** 2
         return Modes(np.sqrt(1.0 / mu[order]) / (2 * np.pi), shapes, self._dq(X.T), masses, self.columns)
 
+    def motion(self, q, modes: Modes, k: int) -> Solution:
+        """Mode ``k`` of ``modes`` (computed at ``q``) as a :class:`Solution` (the motion of its mass-normalised
+        shape; wrenches from the elastic coordinates' compliance), for :mod:`pmstiff.core.deformed`."""
+        sm, nv = self.sm, self.mech.model.nv
+        q = self.mech.check_q(q)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < len(modes.frequencies):
+            raise InputError(f"mode {k!r}: expected 0 <= k < {len(modes.frequencies)} (0-based, of the modes computed)")
+        x = modes.dq[k]
+        fb, _, _, C, comp = sm.frame_jacobians(q[None])
+        theta = np.concatenate([[x[col] for _, col, _ in sm.act_k], x[nv:]])
+        mt = {m.name: x[nv + c0 - len(sm.act_k):nv + c0 - len(sm.act_k) + 6] for m, _, _, c0, _ in sm.member_blocks}
+        mw = {name: np.linalg.solve(comp[name][0], t) for name, t in mt.items()}
+        jt, jw = {}, {}
+        for name, kj, axes, K_j, c0, _ in sm.joint_blocks:
+            local, load = np.zeros(6), np.zeros(6)
+            local[axes] = theta[c0:c0 + len(axes)]
+            load[axes] = K_j @ theta[c0:c0 + len(axes)]
+            R = fb.joint_R[0, kj]
+            jt[name], jw[name] = np.r_[R @ local[:3], R @ local[3:]], np.r_[R @ load[:3], R @ load[3:]]
+        forces = {a: k_a * x[col] for a, col, k_a in sm.act_k}
+        energy = 0.5 * float(theta @ np.linalg.solve(C[0], theta))
+        return Solution(np.array(modes.shapes[k]), np.array(x[:nv]), mt, mw, jt, jw, forces, energy)
+
     def _dq(self, X: np.ndarray) -> np.ndarray:
         sm, nv = self.sm, self.mech.model.nv
         n_p, n_act = len(sm.p_cols), len(sm.act_k)
@@ -197,6 +220,18 @@ class ModalModel:
             out[:, col] = X[:, n_p + k]
         out[:, nv:] = X[:, n_p + n_act:]
         return out
+
+
+def mode_motion(mech, q, modes: Modes, k: int) -> Solution:
+    """Mode ``k`` (0-based) of ``modes = mech.modes(q, ...)`` as a :class:`pmstiff.core.stiffness.Solution`:
+    ``D`` its platform twist at o (``modes.shapes[k]``), ``dq`` the joints' motion, each member's deflection
+    twist and the wrench C⁻¹·θ that bends it so, compliant joints' twists in base axes, ``energy`` the strain
+    energy ½·θᵀ·C⁻¹·θ (= ω²/2 for the mass-normalised shape). For drawing and animating the mode.
+
+    Raises:
+        InputError: ``k`` out of range, bad ``q``.
+    """
+    return mech._modal.motion(q, modes, k)
 
 
 def _null(A: np.ndarray) -> np.ndarray:

@@ -27,9 +27,9 @@ from .scene import draw_arrow, draw_legend, set_background, set_camera, translat
 from .session import start_viewer
 from .stills import browser, render_png
 
-__all__ = ["show", "scene", "title", "still"]
+__all__ = ["show", "scene", "title", "still", "draw_state", "draw_base", "COLOURS"]
 
-_COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
+COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
                 force=0xB22222, moment=0x1F4EB4)
 _GHOST_COLOUR = {False: 0x73737F, True: 0x3373CC}          # ghost: grey; its platform: blue
 _ANGLES = ("rx", "ry", "rz")
@@ -83,46 +83,56 @@ def _merged(parts):
     return mg.TriangularMeshGeometry(np.vstack(verts), np.vstack(faces))
 
 
+def draw_state(node, mg, dm: DeformedMechanism, ghost: bool) -> None:
+    """Draw the undeformed (``ghost``: translucent) or the deformed mechanism of ``dm`` under ``node``."""
+    size = dm.size
+    r_link, r_member, r_joint = 0.006 * size, 0.009 * size, 0.016 * size
+    c = dm.origin
+
+    def mat(key, ghost=ghost):
+        if not ghost:
+            return mg.MeshPhongMaterial(color=COLOURS[key])
+        return mg.MeshPhongMaterial(color=_GHOST_COLOUR[key == "platform"], transparent=True,
+                                    opacity=0.22 if key == "platform" else 0.25)
+
+    links = dm.links0 if ghost else dm.links1
+    if len(links):
+        node["links"].set_object(_merged([tube_geometry(mg, seg - c, r_link, 8) for seg in links]), mat("link"))
+        node["links"].set_transform(translation_matrix(c))
+    for name in dm.members:
+        line = (dm.members0 if ghost else dm.members1)[name]    # vertices relative to the tip (float32)
+        node[f"members/{name}"].set_object(tube_geometry(mg, line - line[-1], r_member), mat("member"))
+        node[f"members/{name}"].set_transform(translation_matrix(line[-1]))
+    joints = dm.joints0 if ghost else dm.joints1
+    drawn = []
+    for p in joints:
+        if any(np.linalg.norm(p - d) <= 1e-3 * r_joint for d in drawn):
+            continue                                 # U and S joints: one sphere per point
+        drawn.append(p)
+        node[f"joints/{len(drawn)}"].set_object(mg.Sphere(r_joint), mat("joint"))
+        node[f"joints/{len(drawn)}"].set_transform(translation_matrix(p))
+    if len(dm.platform_faces):
+        P = dm.platform0 if ghost else dm.platform1
+        o = dm.origin if ghost else dm.origin1
+        node["platform"].set_object(mg.TriangularMeshGeometry(P - o, dm.platform_faces), mat("platform"))
+        node["platform"].set_transform(translation_matrix(o))
+
+
+def draw_base(vis, mg, dm: DeformedMechanism) -> None:
+    """The base as the translucent hull of its joints (``pmstiff/base``)."""
+    if len(dm.base_faces):
+        vis["pmstiff/base"].set_object(mg.TriangularMeshGeometry(dm.base0 - dm.origin, dm.base_faces),
+                                       mg.MeshPhongMaterial(color=COLOURS["base"], transparent=True, opacity=0.5))
+        vis["pmstiff/base"].set_transform(translation_matrix(dm.origin))
+
+
 def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> dict:
     """Draw the ghost and the deformed mechanism, arrows, legend; returns the viewer's ``info``."""
     set_background(vis)
-    size, c = dm.size, dm.origin
-    r_link, r_member, r_joint = 0.006 * size, 0.009 * size, 0.016 * size
+    size = dm.size
     for state in ("undeformed", "deformed"):
-        ghost = state == "undeformed"
-
-        def mat(key, ghost=ghost):
-            if not ghost:
-                return mg.MeshPhongMaterial(color=_COLOURS[key])
-            return mg.MeshPhongMaterial(color=_GHOST_COLOUR[key == "platform"], transparent=True,
-                                        opacity=0.22 if key == "platform" else 0.25)
-
-        links = dm.links0 if ghost else dm.links1
-        node = vis[f"pmstiff/{state}"]
-        if len(links):
-            node["links"].set_object(_merged([tube_geometry(mg, seg - c, r_link, 8) for seg in links]), mat("link"))
-            node["links"].set_transform(translation_matrix(c))
-        for name in dm.members:
-            line = (dm.members0 if ghost else dm.members1)[name]    # vertices relative to the tip (float32)
-            node[f"members/{name}"].set_object(tube_geometry(mg, line - line[-1], r_member), mat("member"))
-            node[f"members/{name}"].set_transform(translation_matrix(line[-1]))
-        joints = dm.joints0 if ghost else dm.joints1
-        drawn = []
-        for p in joints:
-            if any(np.linalg.norm(p - d) <= 1e-3 * r_joint for d in drawn):
-                continue                                 # U and S joints: one sphere per point
-            drawn.append(p)
-            node[f"joints/{len(drawn)}"].set_object(mg.Sphere(r_joint), mat("joint"))
-            node[f"joints/{len(drawn)}"].set_transform(translation_matrix(p))
-        if len(dm.platform_faces):
-            P = dm.platform0 if ghost else dm.platform1
-            o = dm.origin if ghost else dm.origin1
-            node["platform"].set_object(mg.TriangularMeshGeometry(P - o, dm.platform_faces), mat("platform"))
-            node["platform"].set_transform(translation_matrix(o))
-    if len(dm.base_faces):
-        vis["pmstiff/base"].set_object(mg.TriangularMeshGeometry(dm.base0 - c, dm.base_faces),
-                                       mg.MeshPhongMaterial(color=_COLOURS["base"], transparent=True, opacity=0.5))
-        vis["pmstiff/base"].set_transform(translation_matrix(c))
+        draw_state(vis[f"pmstiff/{state}"], mg, dm, state == "undeformed")
+    draw_base(vis, mg, dm)
     # Arrows at the drawn o, over the scene: 0.35 of the machine's size for the load.
     per_N = 0.35 * size / max(np.linalg.norm(w[:3]), 1e-300)
     per_Nm = 0.35 * size / max(np.linalg.norm(w[3:]), 1e-300)
@@ -131,7 +141,7 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
                                     ("moment", o1, w[3:] * per_Nm, 2)):
         if np.linalg.norm(vec) > 1e-6 * size:
             draw_arrow(vis[f"pmstiff/arrows/{path}"], mg, start, vec, np.linalg.norm(vec), 0.008 * size,
-                   _COLOURS[path], heads, on_top=True)
+                   COLOURS[path], heads, on_top=True)
             arrows[path] = (start, start + vec)
             tips.append(np.array([start, start + vec]))
     view = set_camera(vis, np.vstack(tips), direction=(1.0, -1.25, 0.55) if direction is None else direction,

@@ -8,31 +8,10 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
+from ..core.screws import describe_twist as describe
 from ..errors import InputError
 from ..machines.gallery import resolve
 from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named
-
-_AXES = ("x", "y", "z")
-
-
-def describe(shape: np.ndarray, length: float) -> dict:
-    """Where a mode moves the platform: ``{"kind", "axis", "direction", "share"}``.
-
-    ``shape`` ``(6,)``: the platform twist at o (m, rad, any scale). Translation and rotation are
-    compared as |v| against |ω|·``length`` (m). ``share``: the dominant part's fraction of the
-    twist's squared (length-scaled) norm; ``direction`` the unit vector of that part (base axes);
-    ``axis`` the base axis nearest to it, signed.
-    """
-    v, w = np.asarray(shape[:3], float), np.asarray(shape[3:], float) * length
-    tv, tw = float(v @ v), float(w @ w)
-    kind, part = ("translation", v) if tv >= tw else ("rotation", w)
-    total = tv + tw
-    d = part / np.linalg.norm(part) if np.linalg.norm(part) > 0 else np.zeros(3)
-    k = int(np.argmax(np.abs(d)))
-    return {"kind": kind, "axis": ("+" if d[k] >= 0 else "-") + _AXES[k], "direction": d.tolist(),
-            "share": float(max(tv, tw) / total) if total > 0 else 0.0}
 
 
 def cmd_modes(args) -> int:

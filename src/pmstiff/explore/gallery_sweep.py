@@ -59,7 +59,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
         frequency: also the lowest natural frequency (Hz) at each valid pose
             (:meth:`pmstiff.Mechanism.modes`, one eigen solve per pose), the dataset's ``frequency``.
         masses: YAML text appended to the machine's sidecar for the modes, e.g. a ``payload`` key
-            (docs/format.md 3.7); the gallery's links carry only placeholder masses (0.1 kg).
+            (docs/format.md 3.7) added to the generator's assumed masses (steel members, a steel plate).
         angles: the two task coordinates of the sweep's grid: two of rx, ry, rz (they stand for
             the dataset's β and γ, in deg) or x and y (the dataset's ``x`` and ``y``, offsets
             from the home pose in m). Default: the machine's first two rotational task

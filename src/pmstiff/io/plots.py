@@ -73,7 +73,8 @@ def _pm(values) -> str:
     return ", ".join(out)
 
 
-def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
+def kappa_map(grid, path: str | Path, title: str | None = None, values=None, label: str | None = None,
+              note: str | None = None) -> Path:
     """Heat map of κ (J⁻¹) over β, γ (deg) with one rule for every map: a log colour scale
     (κ > 0 spans decades near the singular lines), 1-2-5 colour-bar ticks, β and γ ticks every
     10°. Poses out of reach are hatched grey and counted under the plot; the singular lines
@@ -84,13 +85,16 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     Args:
         grid: a :class:`~pmstiff.machines.upr_pru.workspace.OrientationGrid`.
         path: the PNG to write. title: the plot title (default: the height).
+        values: ``(nb, ng)`` another quantity on the grid's poses instead of κ (NaN: singular),
+            drawn on a linear colour scale, its bar named ``label``, ``note`` the first line under
+            the plot (:func:`frequency_map`).
 
     Returns:
         ``path`` as a Path.
     """
     plt = agg_pyplot()
     import matplotlib.patches as mpatches
-    from matplotlib.colors import LogNorm
+    from matplotlib.colors import LogNorm, Normalize
     from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator
     fig, ax = plt.subplots(figsize=(5.6, 4.8))
     step_b = grid.beta_deg[1] - grid.beta_deg[0] if grid.beta_deg.size > 1 else 1.0
@@ -99,7 +103,8 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
               grid.gamma_deg[0] - step_g / 2, grid.gamma_deg[-1] + step_g / 2)
     xlim = (extent[0] - 1.5, extent[1] + 1.5)          # a line on the grid's border stays in view
     unreachable = ~np.asarray(grid.reachable, bool)
-    kappa = np.where(unreachable, np.nan, grid.kappa)
+    shown = grid.kappa if values is None else np.asarray(values, float)
+    kappa = np.where(unreachable, np.nan, shown)
     finite = kappa[np.isfinite(kappa) & (kappa > 0)]
     im = None
     if finite.size:
@@ -107,19 +112,21 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
         if hi <= lo * (1 + 1e-9):                                   # a flat map still gets a bar
             lo, hi = lo / 1.05, hi * 1.05
         im = ax.imshow(np.ma.masked_invalid(kappa).T, origin="lower", extent=extent, aspect="auto",
-                       cmap="viridis", zorder=1, interpolation="nearest", norm=LogNorm(lo, hi))
+                       cmap="viridis", zorder=1, interpolation="nearest",
+                       norm=LogNorm(lo, hi) if values is None else Normalize(lo, hi))
         cb = fig.colorbar(im, ax=ax)
-        cb.set_label("κ (J⁻¹), log scale")
-        cb.ax.yaxis.set_major_locator(FixedLocator(_log_ticks(lo, hi)))
-        cb.ax.yaxis.set_minor_locator(NullLocator())
-        cb.ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
+        cb.set_label("κ (J⁻¹), log scale" if values is None else label)
+        if values is None:
+            cb.ax.yaxis.set_major_locator(FixedLocator(_log_ticks(lo, hi)))
+            cb.ax.yaxis.set_minor_locator(NullLocator())
+            cb.ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
     # Out of reach: hatched grey cells, drawn over the map (they are NaN there anyway).
     cells = np.argwhere(unreachable)
     for i, j in cells:
         ax.add_patch(mpatches.Rectangle((grid.beta_deg[i] - step_b / 2, grid.gamma_deg[j] - step_g / 2),
                                         step_b, step_g, facecolor="0.8", edgecolor="0.3", hatch="////",
                                         lw=0.0, zorder=2))
-    other_nan = ~np.isfinite(grid.kappa) & ~unreachable             # singular poses on the grid
+    other_nan = ~np.isfinite(shown) & ~unreachable             # singular poses on the grid
     for i, j in np.argwhere(other_nan):
         ax.add_patch(mpatches.Rectangle((grid.beta_deg[i] - step_b / 2, grid.gamma_deg[j] - step_g / 2),
                                         step_b, step_g, facecolor="white", edgecolor="none", zorder=2))
@@ -144,7 +151,8 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     ax.set_ylabel("γ (deg)")
     w = grid.wrench
     ax.set_title(title or f"κ at z = {1e3 * grid.z:g} mm", fontsize=9, pad=20)
-    notes = [f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, [{', '.join(f'{v:g}' for v in w[3:])}] N·m; "
+    notes = [note if values is not None else
+             f"W_M = [{', '.join(f'{v:g}' for v in w[:3])}] N, [{', '.join(f'{v:g}' for v in w[3:])}] N·m; "
              f"κ colour: log scale",
              f"grey hatch: {len(cells)} of {unreachable.size} grid poses out of reach"
              + (f"; {int(other_nan.sum())} singular (white)" if other_nan.any() else "")
@@ -161,6 +169,13 @@ def kappa_map(grid, path: str | Path, title: str | None = None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def frequency_map(grid, frequency, path: str | Path, title: str, note: str) -> Path:
+    """The lowest natural frequency (Hz) ``(nb, ng)`` over the (β, γ) grid of ``grid`` (an
+    :class:`~pmstiff.machines.upr_pru.workspace.OrientationGrid` for reach and singular lines), by
+    the rules of :func:`kappa_map` on a linear colour scale; ``note``: the line under the plot."""
+    return kappa_map(grid, path, title, values=frequency, label="lowest natural frequency (Hz)", note=note)
 
 
 def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, path: str | Path) -> Path:

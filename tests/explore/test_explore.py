@@ -205,3 +205,28 @@ def test_a_1e8_pose_sweep_runs_in_under_2_gb():
     n, peak, same, valid = out.stdout.split()
     assert int(n) == 161 * 801 * 801 > 1e8 and same == "True" and 0.5 < float(valid) < 1.0
     assert int(peak) < 2e9, f"peak resident size {int(peak) / 1e9:.2f} GB"
+
+
+def test_optimize_with_the_lowest_frequency_as_a_fourth_objective(tmp_path, capsys):
+    """A tiny run with --frequency: four objectives, the fourth the lowest natural frequency over the
+    valid grid poses, checked for one Pareto design against Mechanism.modes pose by pose."""
+    from pmstiff.machines import gallery
+    from pmstiff.machines.upr_pru import workspace
+    res = opt.optimize(generations=1, population=4, seed=3, step_deg=40.0, heights=(0.6,), frequency=True)
+    assert res.F.shape[1] == 4 and res.table1.shape == (4,) and (res.F[:, 3] > 0).all()
+    assert not any(opt._dominates(res.F[i], res.F[j]) for i in range(len(res.F)) for j in range(len(res.F)))
+    d = res.pareto[0]
+    values = {k: getattr(d, k) for k in opt.VARIABLES}
+    m = gallery.build("2upr-2pru", **values)
+    grid = workspace.orientation_grid(d, 0.6, np.full(6, 100.0), 40.0, 40.0)
+    low = []
+    for i, b in enumerate(grid.beta):
+        for j, g in enumerate(grid.gamma):
+            if grid.reachable[i, j] and np.isfinite(grid.kappa[i, j]):
+                low.append(m.modes(m.assemble(task=dict(z=0.6, ry=b, rx=g)), 1).frequencies[0])
+    assert len(low) >= 1 and res.F[0, 3] == pytest.approx(min(low), rel=1e-9)
+    assert "highest-frequency Pareto design" in res.summary()[-1]
+    assert main(["optimize", "--out", str(tmp_path / "o"), "--generations", "1", "--population", "4",
+                 "--step", "40", "--z", "600", "--frequency", "--quiet"]) == 0
+    header = (tmp_path / "o" / "pareto.csv").read_text().splitlines()[0]
+    assert header.endswith("limb_mass_kg,lowest_frequency_Hz") and "lowest frequency" in capsys.readouterr().out

@@ -89,7 +89,7 @@ def _cmd_optimize(args) -> int:
     t0 = time.perf_counter()
     res = optimize(generations=args.generations, population=args.population, seed=args.seed,
                    step_deg=args.step, heights=parse_heights(args.z), scheduler=args.scheduler,
-                   progress=show_progress(args))
+                   progress=show_progress(args), frequency=args.frequency)
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     paths = res.write(out)
@@ -130,6 +130,9 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     p.add_argument("--step", type=float, default=10.0, help="orientation grid step (deg, default 10)")
     p.add_argument("--z", default="450:750:100", help="heights (mm, default 450:750:100)")
+    p.add_argument("--frequency", action="store_true",
+                   help="a fourth objective: maximise the lowest natural frequency over the workspace (Hz; the "
+                   "2UPR-2PRU with assumed masses: steel links, a steel plate platform; actuators locked)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="'local' (embedded Dask cluster) or tcp://host:port; default: this process")
     add_progress(p)

@@ -10,6 +10,10 @@ workspace (heights z in 450–750 mm, |β|, |γ| ≤ 40°):
 - maximise the reachable fraction of the workspace grid (every limb reaches).
 - minimise the limb mass ρ·(πd²/4)·(2·q + 2·l), steel ρ = 7850 kg/m³, with q the UPR
   link length at the top of the workspace, upright: q = √((l2 − l1)² + z_max²).
+- optionally (``frequency=True``, ``pmstiff optimize --frequency``) maximise the lowest natural
+  frequency over the valid poses (Hz): :meth:`pmstiff.Mechanism.modes` of the design's 2UPR–2PRU with
+  the generator's assumed masses (steel links, a steel plate platform; docs/format.md 3.7), actuators
+  locked, through :func:`~pmstiff.explore.gallery_sweep.gallery_evaluator`.
 
 Every generation is one :func:`~pmstiff.explore.sweep.sweep` per load over the whole
 population (the designs axis), so it runs on any scheduler, Dask included.
@@ -25,7 +29,7 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..data import paper_tables
-from ..errors import InputError
+from ..errors import InputError, PmStiffError
 from ..io.plots import agg_pyplot
 from ..machines.upr_pru.design import Design
 from .cluster import check_scheduler, client
@@ -64,8 +68,26 @@ def limb_mass(design) -> float:
     return float(STEEL_DENSITY * design.area * (2 * q + 2 * design.l))
 
 
-def objectives(designs, heights, step_deg: float = 10.0, scheduler=None, loads=None) -> np.ndarray:
-    """(worst-case κ J⁻¹, reachable fraction, limb mass kg) per design, ``(n, 3)``.
+def lowest_frequency(designs, heights, step_deg: float = 10.0, scheduler=None) -> np.ndarray:
+    """The lowest natural frequency (Hz) over the valid poses of each design's workspace grid ``(n,)``
+    (heights × |β|, |γ| ≤ 40° in ``step_deg``): the 2UPR–2PRU with the generator's assumed masses,
+    actuators locked. 0 for a design with no valid pose or that the generator cannot build."""
+    from .gallery_sweep import gallery_evaluator  # deferred: pinocchio
+    ev = gallery_evaluator("2upr-2pru", frequency=True)
+    out = np.zeros(len(designs))
+    for i, d in enumerate(designs):
+        try:
+            ds = sweep([d], heights, paper_loads()[0], step_deg, WORKSPACE_LIMIT_DEG, scheduler=scheduler, evaluator=ev)
+        except PmStiffError:
+            continue
+        out[i] = np.nan_to_num(float(ds.frequency_min[0]), nan=0.0)
+    return out
+
+
+def objectives(designs, heights, step_deg: float = 10.0, scheduler=None, loads=None,
+               frequency: bool = False) -> np.ndarray:
+    """(worst-case κ J⁻¹, reachable fraction, limb mass kg[, lowest frequency Hz]) per design,
+    ``(n, 3)``, or ``(n, 4)`` with ``frequency`` (:func:`lowest_frequency`).
 
     Worst-case κ is 0 for a design with no valid pose.
     """
@@ -77,7 +99,10 @@ def objectives(designs, heights, step_deg: float = 10.0, scheduler=None, loads=N
         kmin = np.nan_to_num(ds.kappa_min.values, nan=0.0)
         worst = np.minimum(worst, kmin)
         reach = ds.reachable_fraction.values
-    return np.column_stack([worst, reach, [limb_mass(d) for d in designs]])
+    cols = [worst, reach, [limb_mass(d) for d in designs]]
+    if frequency:
+        cols.append(lowest_frequency(designs, heights, step_deg, scheduler))
+    return np.column_stack(cols)
 
 
 def _designs(X: np.ndarray) -> list:
@@ -91,8 +116,9 @@ class OptimizationResult:
 
     Attributes:
         X: ``(n, 6)`` Pareto designs' l1, l2, l3, l4, l, d (m).
-        F: ``(n, 3)`` their worst-case κ (J⁻¹), reachable fraction, limb mass (kg).
-        table1: ``(3,)`` the paper's Table 1 design on the same objectives.
+        F: ``(n, 3)`` their worst-case κ (J⁻¹), reachable fraction, limb mass (kg); ``(n, 4)`` with
+            the lowest natural frequency (Hz) when ``frequency``.
+        table1: ``(3,)`` or ``(4,)`` the paper's Table 1 design on the same objectives.
         evaluations: design evaluations. seconds: wall time. seed, generations, population,
         step_deg, heights (m): the settings.
     """
@@ -108,6 +134,7 @@ class OptimizationResult:
     step_deg: float
     heights: np.ndarray
     bounds: Bounds = field(default_factory=Bounds)
+    frequency: bool = False
 
     @property
     def pareto(self) -> list:
@@ -117,15 +144,20 @@ class OptimizationResult:
     def summary(self) -> list[str]:
         """Lines: Table 1 and the Pareto designs that dominate it (paper units)."""
         t = self.table1
+        hz = lambda f: f", lowest frequency {f[3]:.4g} Hz" if self.frequency else ""
         lines = [f"Table 1 design: worst-case kappa {t[0]:.4g} J^-1, reachable {100 * t[1]:.1f}%, "
-                 f"limb mass {t[2]:.2f} kg"]
+                 f"limb mass {t[2]:.2f} kg" + hz(t)]
         dom = [i for i in range(len(self.F)) if _dominates(self.F[i], t)]
         lines.append(f"{len(dom)} of {len(self.F)} Pareto designs dominate Table 1")
         best = int(np.argmax(self.F[:, 0]))
         x = 1e3 * self.X[best]
         lines.append("stiffest Pareto design: " + ", ".join(f"{n} = {v:.1f} mm" for n, v in zip(VARIABLES, x))
                      + f": kappa {self.F[best, 0]:.4g} J^-1, reachable {100 * self.F[best, 1]:.1f}%, "
-                     f"mass {self.F[best, 2]:.2f} kg")
+                     f"mass {self.F[best, 2]:.2f} kg" + hz(self.F[best]))
+        if self.frequency:
+            top = int(np.argmax(self.F[:, 3]))
+            lines.append("highest-frequency Pareto design: " + ", ".join(
+                f"{n} = {v:.1f} mm" for n, v in zip(VARIABLES, 1e3 * self.X[top])) + f": {self.F[top, 3]:.4g} Hz")
         return lines
 
     def write(self, out_dir: str | Path) -> list[Path]:
@@ -140,17 +172,22 @@ class OptimizationResult:
         def csv(p: Path) -> None:
             rows = np.column_stack([1e3 * self.X, self.F])
             header = ",".join([f"{n}_mm" for n in VARIABLES] + ["worst_kappa_per_J", "reachable_fraction",
-                                                              "limb_mass_kg"])
+                                                              "limb_mass_kg"]
+                              + (["lowest_frequency_Hz"] if self.frequency else []))
             np.savetxt(p, rows, delimiter=",", header=header, comments="", fmt="%.10g")
         with atomic_path(table) as tmp:
             csv(tmp)
         return [png, table]
 
 
+_SENSE = np.array([1.0, 1.0, -1.0, 1.0])       # κ, reach, frequency up; mass down
+
+
 def _dominates(a, b) -> bool:
-    """a dominates b: κ and reach at least, mass at most, one strictly."""
-    ge = a[0] >= b[0] and a[1] >= b[1] and a[2] <= b[2]
-    return bool(ge and (a[0] > b[0] or a[1] > b[1] or a[2] < b[2]))
+    """a dominates b: κ and reach (and frequency) at least, mass at most, one strictly."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = _SENSE[:len(a)] * (a - b)
+    return bool((d >= 0).all() and (d > 0).any())
 
 
 def _plot(res: OptimizationResult, path: Path) -> None:
@@ -176,13 +213,14 @@ def _plot(res: OptimizationResult, path: Path) -> None:
 
 def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg: float = 10.0,
              heights=None, bounds: Bounds = Bounds(), scheduler=None,
-             progress: bool = False) -> OptimizationResult:
+             progress: bool = False, frequency: bool = False) -> OptimizationResult:
     """NSGA-II over l1…l4, l, d (see the module docstring); reproducible from ``seed``.
 
     Args:
         heights: heights of o (m); default 450, 550, 650, 750 mm.
         step_deg: orientation grid step (deg) over |β|, |γ| ≤ 40°.
         scheduler: None, ``"local"`` or ``"tcp://host:port"`` (see :func:`.sweep.sweep`).
+        frequency: a fourth objective, maximise the lowest natural frequency (:func:`lowest_frequency`).
 
     Raises:
         InputError: bad counts, seed, bounds or scheduler.
@@ -209,15 +247,16 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
 
     t0 = time.perf_counter()
     loads = paper_loads()
+    n_obj = 4 if frequency else 3
+    sense = -_SENSE[:n_obj]                                      # pymoo minimises
 
     def run(address):
         class Synthesis(Problem):
             def __init__(self):
-                super().__init__(n_var=6, n_obj=3, xl=lo, xu=hi)
+                super().__init__(n_var=6, n_obj=n_obj, xl=lo, xu=hi)
 
             def _evaluate(self, X, out, *args, **kwargs):
-                F = objectives(_designs(X), heights, step_deg, address, loads)
-                out["F"] = np.column_stack([-F[:, 0], -F[:, 1], F[:, 2]])     # pymoo minimises
+                out["F"] = objectives(_designs(X), heights, step_deg, address, loads, frequency) * sense
 
         bar = None
         extra = {}
@@ -231,7 +270,7 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
         finally:
             if bar is not None:
                 bar.close()
-        t1 = objectives([Design()], heights, step_deg, address, loads)[0]
+        t1 = objectives([Design()], heights, step_deg, address, loads, frequency)[0]
         return res, t1
 
     if scheduler == "local":                       # one embedded cluster for the whole run
@@ -240,12 +279,12 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
     else:
         res, t1 = run(scheduler)
     X = np.atleast_2d(res.X)
-    F = np.atleast_2d(res.F) * [-1.0, -1.0, 1.0]
+    F = np.atleast_2d(res.F) * sense
     order = np.argsort(F[:, 2], kind="stable")
     return OptimizationResult(X=X[order], F=F[order], table1=t1, evaluations=int(res.algorithm.evaluator.n_eval),
                               seconds=time.perf_counter() - t0, seed=int(seed), generations=int(generations),
                               population=int(population), step_deg=float(step_deg), heights=heights,
-                              bounds=bounds)
+                              bounds=bounds, frequency=bool(frequency))
 
 
 @dataclass(frozen=True)

@@ -98,7 +98,8 @@ def test_animate_refuses_bad_input_before_any_server(rps, tmp_path):
     from pmstiff.view import modes as viewer_modes
     m, q, _ = rps
     for kwargs, message in ((dict(mode=0), "mode = 0"), (dict(mode=1, frames=2), "frames = 2"),
-                            (dict(mode=1, scale=-1.0), "scale = -1"), (dict(mode=1, period=0.0), "period = 0")):
+                            (dict(mode=1, scale=-1.0), "scale = -1"), (dict(mode=1, period=0.0), "period = 0"),
+                            (dict(mode=99), r"mode = 99: 3-RPS has \d+ mode\(s\) with mass")):
         with pytest.raises(InputError, match=message):
             viewer_modes.animate(m, q, html=tmp_path / "x.html", **kwargs)
     assert not list(tmp_path.iterdir()) and _children_running_meshcat() == []

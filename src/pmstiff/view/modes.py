@@ -103,7 +103,12 @@ def animate(mech, q, mode: int, scale: float | None = None, html=None, open_brow
     if not (isinstance(period, (int, float)) and np.isfinite(period) and period > 0):
         raise InputError(f"period = {period!r}: expected a drawn cycle time > 0 (s)")
     q = mech.check_q(q)
-    modes = mech.modes(q, int(mode))
+    try:
+        modes = mech.modes(q, int(mode))
+    except InputError as exc:
+        if str(exc).startswith("count = "):                  # name the option the user gave
+            raise InputError(f"mode = {mode}: {str(exc).split(': ', 1)[1]}") from None
+        raise
     sol = mode_motion(mech, q, modes, int(mode) - 1)
     # auto_scale measures the field of the given solution once its "wrench" has max |component| 1.
     scale = auto_scale(mech, q, np.eye(6)[0], solution=sol) if scale is None else check_scale(scale)

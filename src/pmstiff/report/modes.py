@@ -99,9 +99,9 @@ def modes_section(out: str | Path, fe: bool = True) -> Section:
         f"{total:.4g} kg, {100 * share:.0f} % of it in the links. Actuators locked.", "",
         "| case(s) | z (mm) | β (deg) | γ (deg) | f1 | f2 | f3 | f4 | f5 | f6 (Hz) | modes 1–3 move the platform |",
         "|---|---|---|---|---|---|---|---|---|---|---|", *rows, "",
-        "Modes 1–3 move the platform in its constrained directions (x, y, rotation about z at β = γ = 0), held "
-        "by the links' bending; modes 4–6, an order higher, in its three task directions (z, β, γ), held by the "
-        "locked actuators through the links' axial stiffness. transl./rotat.: the dominant part of the mode's "
+        "At β = γ = 0, modes 1–3 move the platform along y, x and about z (its constrained directions, held by "
+        "the links' bending) and modes 4–6, an order higher, along z and about y and x (its task directions z, β, "
+        "γ, held by the locked actuators through the links' axial stiffness). transl./rotat.: the dominant part of the mode's "
         "platform twist at o (rotation × the machine's size), along the base axis given."]
     grid, freq = frequency_grid()
     path = plots.frequency_map(grid, freq, Path(out) / "modes_z600.png",

@@ -1,5 +1,6 @@
 """Shared by the viewer tests: the paper's case 3, the platform joints moved by D_M, the meshcat
-processes a test left behind, and the commands packed into a saved page."""
+processes a test left behind, the commands packed into a saved page, and a frame's first-order motion
+from Pinocchio's Jacobian and the members' deflections."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from pmstiff.core.model import carried_by_member, is_carried
 from pmstiff.data import paper_tables
 from pmstiff.machines.upr_pru.stiffness import deformation
 
@@ -57,3 +60,19 @@ def _vertices(obj: dict) -> np.ndarray:
     pos = obj["geometries"][0]["data"]["attributes"]["position"]
     raw = pos["array"].data if hasattr(pos["array"], "data") else pos["array"]
     return np.frombuffer(raw, dtype=np.float32).reshape(-1, pos["itemSize"]).astype(float)
+
+
+def _frame_motion(m, q, sol, frame):
+    """Linear motion of a frame's origin from Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian times
+    dq, plus the deflection twists of the members that carry it (docs/format.md 3.1)."""
+    model, data = m.model, m.model.createData()
+    fid = model.getFrameId(frame)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+    pin.updateFramePlacements(model, data)
+    v, p = J[:3] @ sol.dq, data.oMf[fid].translation
+    for mem in m.members:
+        fa, fb = model.getFrameId(mem.from_frame), model.getFrameId(mem.to_frame)
+        if is_carried(model, carried_by_member(model, fa, fb, 1e-9 * m.length_scale), fid):
+            t = sol.member_twists[mem.name]
+            v = v + t[:3] + np.cross(t[3:], p - data.oMf[fb].translation)
+    return v

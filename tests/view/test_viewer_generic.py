@@ -5,7 +5,6 @@ saved page, the command line and one headless-Chromium still."""
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import pmstiff.machines.gallery as gallery
@@ -14,7 +13,7 @@ from pmstiff.cli import entry as cli
 from pmstiff.core.deformed import deformed_mechanism
 from pmstiff.core.elastic import Material, make_section, member_compliance, member_field, section_frame
 from tests.support import require_binary
-from tests.support.viewer import HINT, _children_running_meshcat, _page_commands, _vertices
+from tests.support.viewer import HINT, _children_running_meshcat, _frame_motion, _page_commands, _vertices
 
 # Poses away from home (task coordinates, SI) and loads with every component.
 CASES = {
@@ -73,23 +72,6 @@ def test_member_field_tip_is_the_compliance_of_a_stepped_rectangular_member():
 
 
 # -- the drawn deformed mechanism -----------------------------------------------------------------
-def _frame_motion(m, q, sol, frame):
-    """Linear motion of a frame's origin from Pinocchio's LOCAL_WORLD_ALIGNED frame Jacobian times
-    dq, plus the deflection twists of the members that carry it (docs/format.md 3.1)."""
-    from pmstiff.core.model import carried_by_member, is_carried
-    model, data = m.model, m.model.createData()
-    fid = model.getFrameId(frame)
-    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
-    pin.updateFramePlacements(model, data)
-    v, p = J[:3] @ sol.dq, data.oMf[fid].translation
-    for mem in m.members:
-        fa, fb = model.getFrameId(mem.from_frame), model.getFrameId(mem.to_frame)
-        if is_carried(model, carried_by_member(model, fa, fb, 1e-9 * m.length_scale), fid):
-            t = sol.member_twists[mem.name]
-            v = v + t[:3] + np.cross(t[3:], p - data.oMf[fb].translation)
-    return v
-
-
 @pytest.mark.parametrize("name", list(CASES))
 @pytest.mark.parametrize("scale", [1.0, 3e4])
 def test_members_meet_the_joints_and_the_platform(machines, name, scale):

@@ -12,8 +12,7 @@ from pmstiff import InputError
 from pmstiff.cli import entry as cli
 from pmstiff.core.modes import mode_motion
 from tests.support import require_binary
-from tests.support.viewer import HINT, _children_running_meshcat, _page_commands, _vertices
-from tests.view.test_viewer_generic import _frame_motion
+from tests.support.viewer import HINT, _children_running_meshcat, _frame_motion, _page_commands, _vertices
 
 TASK = dict(z=0.6, rx=np.radians(5), ry=np.radians(10))
 

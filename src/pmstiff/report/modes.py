@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import data, fea
 from ..core.screws import describe_twist
+from ..errors import PmStiffError
 from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru import workspace
@@ -126,6 +127,8 @@ def _fe_line(mech, q, engine: np.ndarray, share: float) -> str:
         f_fe = fea.modes(mech, q, 12)
     except ImportError as exc:
         return f"FE check skipped: OpenSees is not installed ({exc}; pip install 'pmstiff[fea]')."
+    except PmStiffError as exc:                       # the report still builds; the line says why
+        return f"FE check at case 3 not available: {exc}"
     low = engine[engine <= 1.1 * f_fe.max()]
     gap = [f"{100 * (e / f_fe[k] - 1):+.1f} %" for k, e in enumerate(low[:3])]
     member = first_member_mode(engine, f_fe)

@@ -125,8 +125,8 @@ def test_mass_block_is_crba():
     u = u.replace('<link name="platform"/>', f'<link name="platform">{_inertial(MASS, C_WORLD, I_WORLD)}</link>')
     m = pmstiff.Mechanism.from_texts(u, y)
     q = m.home
-    M = m._modal.mass(q)[0]
-    p = m._modal.sm.p_cols
+    M = m.modal_model.mass(q)[0]
+    p = m.modal_model.sm.p_cols
     crba = pin.crba(m.model, m.data, q)
     crba = np.triu(crba) + np.triu(crba, 1).T
     assert np.abs(M[:len(p), :len(p)] - crba[np.ix_(p, p)]).max() <= 1e-12 * np.abs(crba).max()

@@ -189,18 +189,19 @@ class Mechanism(Linkage):
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property
-    def _modal(self):
+    def modal_model(self) -> ModalModel:
+        """The configuration-independent layout of the mass model and the modes (:mod:`pmstiff.core.modes`)."""
         return ModalModel(self)
 
     def mass_matrix(self, q) -> np.ndarray:
         """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
         ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
-        return self._modal.mass_matrix(q)
+        return self.modal_model.mass_matrix(q)
 
     def modes(self, q, count: int = 6):
         """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
         InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
-        return self._modal.modes(q, count)
+        return self.modal_model.modes(q, count)
 
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.

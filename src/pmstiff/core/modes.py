@@ -231,7 +231,7 @@ def mode_motion(mech, q, modes: Modes, k: int) -> Solution:
     Raises:
         InputError: ``k`` out of range, bad ``q``.
     """
-    return mech._modal.motion(q, modes, k)
+    return mech.modal_model.motion(q, modes, k)
 
 
 def _null(A: np.ndarray) -> np.ndarray:

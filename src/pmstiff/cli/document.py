@@ -18,13 +18,14 @@ DEFORM_SCHEMA = "pmstiff.deform/1"
 
 
 def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,
-                    w, D_cli, kappa: float, condition: float, K_cli, C_cli) -> dict:
+                    w, D_cli, kappa: float, condition: float, K_cli, C_cli, extra: dict | None = None) -> dict:
     """The ``deform --json`` document: D_M and C_M in mm and rad, K_M mapping (mm, rad) to (N, N·m).
 
     ``description`` is ``{"name", "digest", "urdf", "yaml"}`` (the digest of both files); ``design``
-    the 2UPR–2PRU's ``{"name", "digest"}`` or None; ``pose`` the task values keyed ``<name>_<unit>``.
+    the 2UPR–2PRU's ``{"name", "digest"}`` or None; ``pose`` the task values keyed ``<name>_<unit>``;
+    ``extra`` the optional keys of ``deform --gravity`` / ``--nonlinear`` (:mod:`pmstiff.cli.loads`).
     """
-    return {"schema": DEFORM_SCHEMA, "machine": machine, "description": description, "design": design,
+    doc = {"schema": DEFORM_SCHEMA, "machine": machine, "description": description, "design": design,
             "method": method, "pose": pose,
             "wrench": {"force_N": list(map(float, w[:3])), "moment_Nm": list(map(float, w[3:]))},
             "deformation": {"translation_mm": list(map(float, D_cli[:3])),
@@ -32,6 +33,7 @@ def deform_document(machine: str, description: dict, design: dict | None, method
             "kappa_per_J": float(kappa), "condition_K_M": float(condition),
             "K_M": {"matrix": np.asarray(K_cli).tolist(), "block_units": block_units("K_M")},
             "C_M": {"matrix": np.asarray(C_cli).tolist(), "block_units": block_units("C_M")}}
+    return {**doc, **(extra or {})}
 
 
 def matrix_lines(name: str, M: np.ndarray) -> list[str]:

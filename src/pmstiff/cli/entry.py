@@ -32,7 +32,7 @@ from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_rang
 from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
-from . import explore, machine, modes, validate, view
+from . import explore, loads, machine, modes, validate, view
 from .args import (
     WRENCH_HELP,
     add_design,
@@ -108,6 +108,7 @@ def _cmd_deform(args) -> int:
     if args.machine:
         return cmd_deform(args)
     _require_pose(args)
+    gravity, nonlinear = loads.options(args)
     design = _design(args)
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
@@ -124,6 +125,16 @@ def _cmd_deform(args) -> int:
     # CLI units: D_M in mm and rad, so K_M maps (mm, rad) to (N, N·m) and C_M back.
     K_cli, C_cli = K / TO_PAPER[None, :], C * TO_PAPER[:, None]
     kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
+    extra, nl = {}, None
+    if loads.active(args):      # the weight and the nonlinear statics: through the generic mechanism
+        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
+        mech = (manip if args.method == "pinocchio" else Manipulator(design)).mechanism
+        q = mech.assemble(task={"z": z, "ry": b, "rx": g})
+        paper = loads.linear_cli(mech, q, w, gravity)
+        if gravity is not None:
+            extra["gravity_m_s2"] = [float(v) for v in gravity]
+        if nonlinear is not None:
+            nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, paper)
     _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
     if args.json:
         files = {"name": design.name, "digest": digest(*urdf.generate(design)),
@@ -131,7 +142,7 @@ def _cmd_deform(args) -> int:
         print(json.dumps(deform_document(
             "2upr-2pru", files, {"name": design.name, "digest": design.digest()}, args.method,
             {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma}, w, paper, kappa, condition,
-            K_cli, C_cli), indent=2, allow_nan=False))
+            K_cli, C_cli, extra), indent=2, allow_nan=False))
         return 0
     print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
@@ -139,6 +150,8 @@ def _cmd_deform(args) -> int:
     print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
     print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*paper[:3]))
     print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*paper[3:]))
+    for line in loads.lines(gravity, paper, nl):
+        print(line)
     print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
     print("\n".join(matrix_lines("K_M", K_cli) + matrix_lines("C_M", C_cli)))
     return 0
@@ -208,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    loads.add_arguments(p)
     p.set_defaults(func=_cmd_deform)
 
     p = sub.add_parser("map", help="heat map of κ over the orientation workspace at one height")

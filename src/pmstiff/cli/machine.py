@@ -20,6 +20,7 @@ from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning,
 from ..io.plots import task_kappa_map
 from ..machines import gallery
 from ..machines.gallery import resolve
+from . import loads
 from .args import parse_wrench
 from .document import deform_document
 
@@ -214,15 +215,22 @@ def cmd_deform(args) -> int:
     if args.task is None:
         raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
                          + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
+    gravity, nonlinear = loads.options(args)
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
     q = assemble_task(mech, args.task)
     with task_named(args.task):
         K = mech.stiffness(q)
-    D = np.linalg.solve(K, w)
-    C = np.linalg.inv(K)
-    to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
-    K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
-    kappa = 1.0 / float(w @ D)
+        D = np.linalg.solve(K, w)
+        kappa = 1.0 / float(w @ D)                       # of the wrench alone, as without the options
+        C = np.linalg.inv(K)
+        to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
+        K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
+        extra, nl = {}, None
+        if gravity is not None:
+            D_cli = loads.linear_cli(mech, q, w, gravity)
+            extra["gravity_m_s2"] = [float(v) for v in gravity]
+        if nonlinear is not None:
+            nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli)
     condition = float(balanced_condition(K))
     pose = task_in_cli_units(mech.task_values(q))
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
@@ -231,13 +239,15 @@ def cmd_deform(args) -> int:
         d = mech.description
         files = {"name": mech.name, "digest": d.digest(), "urdf": d.urdf_source, "yaml": d.source}
         print(json.dumps(deform_document(mech.name, files, None, "auto", {f"{k}_{_unit(k)}": v for k, v in pose.items()},
-                                         w, D_cli, kappa, condition, K_cli, C_cli), indent=2, allow_nan=False))
+                                         w, D_cli, kappa, condition, K_cli, C_cli, extra), indent=2, allow_nan=False))
         return 0
     print(f"machine: {mech.name}")
     print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
     print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
     print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]))
     print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:]))
+    for line in loads.lines(gravity, D_cli, nl):
+        print(line)
     print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
     for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
                            ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):

@@ -1,0 +1,128 @@
+"""``deform --gravity`` and ``deform --nonlinear``: the machine under its weight and large loads
+(docs/loads.md), for the 2UPR–2PRU (through its ``Manipulator(design).mechanism``) and ``--machine``.
+
+Command-line units: gravity in m/s² (base axes), D_M in mm and rad. What each option adds to the
+``deform --json`` document (``pmstiff.deform/1``): ``"gravity_m_s2"`` (three numbers) with
+``--gravity``, ``"nonlinear"`` (see :func:`nonlinear_document`) with ``--nonlinear``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+
+#: ``--gravity`` without a value: standard gravity along the base's −z (m/s²).
+STANDARD_GRAVITY = (0.0, 0.0, -9.81)
+#: Springs per member of ``--nonlinear`` unless ``--elements`` says otherwise (docs/loads.md 5).
+DEFAULT_ELEMENTS = 8
+DEFAULT_STEPS = 10
+_TO_CLI = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
+
+
+def add_arguments(p) -> None:
+    """``--gravity[=gx,gy,gz]``, ``--nonlinear``, ``--elements N``, ``--steps N`` on ``deform``."""
+    p.add_argument("--gravity", nargs="?", const="standard", metavar="GX,GY,GZ",
+                   help="include the machine's own weight (masses of docs/format.md 3.7): standard gravity "
+                   "9.81 m/s² along the base's -z, or the given vector in m/s², base axes (default: off)")
+    p.add_argument("--nonlinear", action="store_true",
+                   help="also solve the geometrically nonlinear equilibrium and print it beside the linear D_M")
+    p.add_argument("--elements", metavar="N", help=f"with --nonlinear: springs per member (default {DEFAULT_ELEMENTS})")
+    p.add_argument("--steps", metavar="N", help=f"with --nonlinear: load steps (default {DEFAULT_STEPS})")
+
+
+def parse_gravity(text: str | None) -> np.ndarray | None:
+    """``None`` (off), ``"standard"`` or ``"gx,gy,gz"`` (m/s²) → ``(3,)`` or None.
+
+    Raises:
+        InputError: not three comma-separated finite numbers.
+    """
+    if text is None:
+        return None
+    if text == "standard":
+        return np.array(STANDARD_GRAVITY)
+    try:
+        g = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        g = None
+    if g is None or g.shape != (3,) or not np.isfinite(g).all():
+        raise InputError(f"--gravity={text}: expected three comma-separated finite numbers gx,gy,gz "
+                         "(m/s², base axes), e.g. --gravity=0,0,-9.81, or --gravity alone for that")
+    return g
+
+
+def _whole(text: str | None, flag: str, default: int, limit: int) -> int:
+    if text is None:
+        return default
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= limit:
+        raise InputError(f"{flag} {text}: expected a whole number from 1 to {limit}")
+    return n
+
+
+def options(args) -> tuple[np.ndarray | None, tuple[int, int] | None]:
+    """``(gravity (3,) or None, (elements, steps) or None)`` of the command line.
+
+    Raises:
+        InputError: bad values, or ``--elements`` / ``--steps`` without ``--nonlinear``.
+    """
+    gravity = parse_gravity(getattr(args, "gravity", None))
+    if not getattr(args, "nonlinear", False):
+        given = [f"--{n}" for n in ("elements", "steps") if getattr(args, n, None) is not None]
+        if given:
+            raise InputError(f"{', '.join(given)}: options of --nonlinear (add --nonlinear)")
+        return gravity, None
+    return gravity, (_whole(args.elements, "--elements", DEFAULT_ELEMENTS, 64),
+                     _whole(args.steps, "--steps", DEFAULT_STEPS, 1000))
+
+
+def active(args) -> bool:
+    """Whether ``deform`` goes through the loads of docs/loads.md (``--gravity`` or ``--nonlinear``)."""
+    return getattr(args, "gravity", None) is not None or bool(getattr(args, "nonlinear", False))
+
+
+def linear_cli(mech, q, w, gravity) -> np.ndarray:
+    """The linear D_M (mm, rad) with the weight under ``gravity`` (m/s²) or without (None)."""
+    return mech.deformation(q, w, gravity=gravity) * _TO_CLI
+
+
+def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli) -> dict:
+    """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "steps",
+    "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent"}``.
+
+    ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
+    translation (first three) or rotation (last three).
+    """
+    eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements)
+    D = eq.D * _TO_CLI
+    lin = np.asarray(D_lin_cli, float)
+    scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
+    diff = np.where(scale > 0, 100.0 * (D - lin) / np.where(scale > 0, scale, 1.0), 0.0)
+    if not np.isfinite(np.concatenate([D, diff])).all():
+        raise InputError("the nonlinear deformation at this pose is not a finite number: expected a regular pose")
+    return {"elements": elements, "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
+            "message": eq.message, "translation_mm": list(map(float, D[:3])), "rotation_rad": list(map(float, D[3:])),
+            "difference_percent": list(map(float, diff))}
+
+
+def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
+    """The text ``deform`` prints about the weight and the nonlinear solution."""
+    out = []
+    if gravity is not None:
+        out.append(f"gravity: ({', '.join(f'{v:g}' for v in gravity)}) m/s², base axes: D_M includes the "
+                   "machine's own weight (docs/format.md 3.7)")
+    if nonlinear is None:
+        return out
+    n = nonlinear
+    out.append(f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
+               f"load factor reached {n['load_factor']:.6g} ({n['message']})")
+    out.append("               linear          nonlinear      difference (% of the largest linear "
+               "translation | rotation)")
+    D = n["translation_mm"] + n["rotation_rad"]
+    names = ("dx (mm)", "dy (mm)", "dz (mm)", "dtheta (rad)", "dphi (rad)", "dpsi (rad)")
+    for name, a, b, d in zip(names, D_lin_cli, D, n["difference_percent"]):
+        out.append(f"  {name:<12} {a:14.6e} {b:14.6e} {d:+10.3f} %")
+    return out

@@ -47,7 +47,8 @@ def deformation(design, *args, **options) -> np.ndarray:
     """Platform deformation by the linear frame FE model, ``(..., 6)`` (m, rad).
 
     ``deformation(mechanism, q, wrench, ...)``: any described machine (a
-    :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea.linear.deformation`.
+    :class:`pmstiff.Mechanism`), by :func:`pmstiff.fea.linear.deformation` (``gravity=(gx, gy, gz)``
+    m/s² adds the machine's own weight).
     ``deformation(design, z, beta, gamma, wrench, elements=8, penalty=1e6)``: the
     2UPR–2PRU of a :class:`~pmstiff.machines.upr_pru.design.Design` or of a Manipulator (below).
     """

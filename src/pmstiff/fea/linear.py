@@ -30,6 +30,7 @@ import numpy as np
 from ..core.screws import check_wrench
 from ..errors import DesignError, InputError, SingularPoseError
 from .layout import layout
+from .masses import add_weights, piece_parts
 from .spec import FrameSpec, Layout, MemberSpec, Segment
 from .tools import check_options as check
 from .tools import new_model, opensees, relative_errors
@@ -63,6 +64,7 @@ class FrameModel:
         self.soft = (soft * kt, soft * kr)
         self.nodes: dict[tuple, int] = {}
         self.n = self.ele = self.mat = self.transf = 0
+        self.beam_elements: list[tuple] = []     # (member name, element tag, A, local axes (3, 3) columns x y z)
 
     def new_node(self, x) -> int:
         self.n += 1
@@ -155,7 +157,11 @@ class FrameModel:
         L = float(np.linalg.norm(x1 - x0))
         axis = (x1 - x0) / L
         self.transf += 1
-        self.ops.geomTransf("Linear", self.transf, *np.cross(axis, b.y_axis))   # local x–z plane
+        vecxz = np.cross(axis, b.y_axis)
+        self.ops.geomTransf("Linear", self.transf, *vecxz)   # local x–z plane
+        z = vecxz - (vecxz @ axis) * axis
+        z /= np.linalg.norm(z)
+        local = np.column_stack([axis, np.cross(z, axis), z])
         total = sum(length for length, _ in b.segments)
         count = [max(1, round(self.elements * length / total)) for length, _ in b.segments]
         prev, s0 = start, 0.0
@@ -167,12 +173,14 @@ class FrameModel:
                 self.ele += 1
                 self.ops.element("ElasticTimoshenkoBeam", self.ele, prev, node, sec.E, sec.G, sec.A,
                                  sec.J, sec.Iy, sec.Iz, sec.Ay, sec.Az, self.transf)
+                self.beam_elements.append((b.name, self.ele, sec.A, local))
                 prev = node
             s0 += length
 
 
-def build(ops, lay: Layout, elements: int, penalty: float, soft: float) -> int:
-    """The linear model of ``lay`` in a fresh OpenSees domain; returns the platform node."""
+def build(ops, lay: Layout, elements: int, penalty: float, soft: float, model: bool = False):
+    """The linear model of ``lay`` in a fresh OpenSees domain; returns the platform node (and,
+    with ``model``, the :class:`FrameModel`)."""
     new_model(ops)
     m = FrameModel(ops, lay, penalty, soft)
     m.elements = elements
@@ -181,12 +189,12 @@ def build(ops, lay: Layout, elements: int, penalty: float, soft: float) -> int:
         m.release(r)
     for b in lay.beams:
         m.beam(b)
-    return m.nodes[lay.platform]
+    return (m.nodes[lay.platform], m) if model else m.nodes[lay.platform]
 
 
-def solve(ops, node: int, wrench: np.ndarray) -> np.ndarray:
-    """Apply ``wrench`` (6,) at ``node``, solve the linear static problem, return its (6,)
-    displacement and rotation.
+def solve(ops, node: int, wrench: np.ndarray, more=None) -> np.ndarray:
+    """Apply ``wrench`` (6,) at ``node`` (and the loads ``more()`` adds to the pattern), solve the
+    linear static problem, return its (6,) displacement and rotation.
 
     Raises:
         SingularPoseError: the assembled stiffness matrix is singular.
@@ -194,6 +202,8 @@ def solve(ops, node: int, wrench: np.ndarray) -> np.ndarray:
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(node, *wrench)
+    if more is not None:
+        more()
     ops.system("UmfPack")
     ops.numberer("RCM")
     ops.constraints("Transformation")
@@ -306,7 +316,7 @@ def spec_of(mechanism) -> FrameSpec:
 
 
 def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
-                penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
+                penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT, gravity=None) -> np.ndarray:
     """Platform deformation of the FE model of a :class:`pmstiff.Mechanism`, ``(..., 6)`` (m, rad).
 
     Args:
@@ -316,6 +326,9 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
         elements: Timoshenko elements per member (at least one per segment).
         penalty, soft: joint springs on the constrained / free directions, over the stiffest
             member's stiffness (dimensionless).
+        gravity: ``None`` (no weight) or ``(3,)`` m/s², base axes: the machine's own weight too
+            (docs/format.md 3.7; :mod:`pmstiff.fea.masses`), as ``Mechanism.deformation(...,
+            gravity=...)`` takes it.
 
     Returns:
         (δx, δy, δz, δθx, δθy, δθz) of the platform origin, base axes.
@@ -336,10 +349,31 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
     qb = np.broadcast_to(qs, shape + (spec.model.nq,))
     wb = np.broadcast_to(w, shape + (6,))
     out = np.empty(shape + (6,))
+    g = None
+    if gravity is not None:
+        from ..core.nonlinear import check_gravity  # deferred: pinocchio
+        g = check_gravity(gravity)
     for k in np.ndindex(*shape):
         refuse_singular(mechanism, qb[k], k if shape else None)
-        out[k] = deformation_spec(spec, qb[k], wb[k], elements, penalty, soft)
+        if g is None:
+            out[k] = deformation_spec(spec, qb[k], wb[k], elements, penalty, soft)
+        else:
+            out[k] = _weighted(mechanism, spec, qb[k], wb[k], g, elements, penalty, soft)
     return out
+
+
+def _weighted(mechanism, spec, q, w, g, elements, penalty, soft) -> np.ndarray:
+    """:func:`deformation_spec` with the weight of the bodies and members under ``g`` (m/s²)."""
+    elements, penalty, soft = check_options(elements, penalty, soft)
+    lay = layout(spec, q)
+    pieces = piece_parts(mechanism, lay, q)
+    densities = {m.name: m.material.density for m in mechanism.members}
+    ops = opensees()
+    try:
+        node, fm = build(ops, lay, elements, penalty, soft, model=True)
+        return solve(ops, node, w, lambda: add_weights(fm, pieces, densities, g))
+    finally:
+        ops.wipe()
 
 
 def refuse_singular(mechanism, q, index) -> None:

@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import ConvergenceError, InputError
 from .layout import layout
 from .linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, FrameModel, check_options, refuse_singular, spec_of
+from .masses import piece_parts
 from .tools import new_model, opensees
 
 
@@ -50,33 +51,6 @@ class _MassProxy:
             area = args[5]                             # tag, i, j, E, G, A, ...
             return self._ops.element(kind, *args, "-mass", rho * area, "-cMass")
         return self._ops.element(kind, *args)
-
-
-def _piece_parts(mech, lay, q) -> list:
-    """``[(part index, mass, COM (3,), inertia about the COM (3, 3))]`` base axes, SI.
-
-    Each URDF link's inertia and the payload go to the part that carries their frame
-    (``frame_parts`` of :class:`pmstiff.fea.spec.Layout`: the layout's own rules).
-    """
-    import pinocchio as pin  # deferred: pinocchio
-
-    from ..core.inertia import link_inertias, payload_inertia  # deferred: pinocchio
-    model = mech.model
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    pieces = [(fid, I) for fid, _, I in link_inertias(model)]
-    p = mech.description.payload
-    if p is not None:
-        pieces.append((mech.frame_id(p.frame or mech.platform_frame), payload_inertia(p)))
-    out = []
-    for fid, I in pieces:
-        k = lay.frame_parts.get(fid)
-        if k is None:
-            continue
-        M = data.oMf[fid]
-        R = M.rotation
-        out.append((k, float(I.mass), M.act(I.lever), R @ I.inertia @ R.T))
-    return out
 
 
 def _add_masses(fm, lay, pieces) -> None:
@@ -128,7 +102,7 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
     refuse_singular(mechanism, q, None)
     spec = spec_of(mechanism)
     lay = layout(spec, q)
-    pieces = _piece_parts(mechanism, lay, q)
+    pieces = piece_parts(mechanism, lay, q)
     densities = [m.material.density for m in mechanism.members]
     if not pieces and not any(densities):
         raise InputError(f"{mechanism.name}: no mass (URDF <inertial>, material density or payload); "

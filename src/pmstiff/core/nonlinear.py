@@ -259,7 +259,9 @@ class Statics:
             last = size
         return None
 
-    def equilibrium(self, wrench, steps: int = 10) -> Equilibrium:
+    def equilibrium(self, wrench, steps: int = 10, on_step=None, min_step: float = MIN_STEP) -> Equilibrium:
+        """The load stepping of docs/loads.md 5; ``on_step(s, D)`` runs after each converged step (load
+        factor, platform displacement (6,)), ``min_step`` is the smallest increment (of the full load)."""
         w_full = np.zeros(6) if wrench is None else check_wrench(wrench)
         if not isinstance(steps, (int, np.integer)) or steps < 1:
             raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
@@ -277,9 +279,11 @@ class Statics:
                 ok = eig > 0
             if ok:
                 q, lam, s = out[0], out[1], target
+                if on_step is not None:
+                    on_step(s, self.displacement(q))
                 continue
             ds /= 2
-            if ds < MIN_STEP:
+            if ds < min_step:
                 H = self._tangent(q, lam, w_full, s)
                 eig, motion = self._reduced_min_eig(H, self._kinematics(q)[1])
                 if eig < 1e-2 * eig0:
@@ -296,6 +300,11 @@ class Statics:
                                        f"{self.gravity.tolist()} m/s²); the tangent is "
                                        "still positive definite there, so this is not a limit point")
         return self._result(q, lam, s, w_full, limit, message)
+
+    def displacement(self, q) -> np.ndarray:
+        """The platform's displacement D (6,) at o, base axes, of the configuration ``q``."""
+        M = self._kinematics(q)[3]
+        return np.concatenate([M.translation - self.M0.translation, pin.log3(M.rotation @ self.M0.rotation.T)])
 
     def _result(self, q, lam, s, w, limit, message) -> Equilibrium:
         c, A, Jo, M = self._kinematics(q)

@@ -214,3 +214,23 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
             fig.savefig(tmp, format=suffix[1:])
             plt.close(fig)
     return path
+
+
+def load_deflection(title: str, load_label: str, curves: dict, path: str | Path) -> Path:
+    """A load–deflection figure: ``curves`` ``{label: (load factors (n,), |δt| (n,) mm)}`` (a label
+    starting with "linear" is drawn dashed), load factors on x as multiples of ``load_label``."""
+    plt = agg_pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for label, (s, d) in curves.items():
+        style = {"ls": "--", "color": "0.4"} if label.startswith("linear") else {"marker": "o", "ms": 3}
+        ax.plot(np.asarray(d, float), np.asarray(s, float), label=label, **style)
+    ax.set_xlabel("platform translation |δt| at o (mm)")
+    ax.set_ylabel(f"load factor (× {load_label})")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -22,6 +22,7 @@ from ..units import TO_PAPER
 from . import checks as validate
 from .gallery_checks import gallery_section
 from .idealisation import idealisation_section
+from .loads import sections as load_sections
 from .section import COMPONENTS, Section
 from .views import report_section as still_section
 
@@ -381,6 +382,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             sections += [table3_section(manip), compliance_section(manip), still_section(manip, tmp)]
             sections += workspace_sections(manip, tmp)
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
+            sections += load_sections(manip, tmp)
             sections += [gallery_section(), idealisation_section(tmp, manip)]
             try:
                 ex = exploration(tmp)

@@ -119,7 +119,8 @@ def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, s
         path = corotational.deformation_path(spec_of(m), q, MAX_FACTOR * w, factors=factors, elements=ELEMENTS,
                                 max_step=1 / 160, min_step=1e-4)
     except ImportError as exc:
-        fe_line = f"Skipped, the corotational FE curve: the `fea` extra is not installed ({exc})."
+        fe_line = (f"Skipped, the corotational FE curve: the `fea` extra is not installed ({exc}); "
+                   "pip install 'pmstiff[fea]'.")
         fe_reached = None
         sec.summary.append(f"{title}: FE curve skipped, needs pip install 'pmstiff[fea]'")
     else:

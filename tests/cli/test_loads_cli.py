@@ -96,3 +96,21 @@ def test_bad_values_are_one_line_errors(capsys, extra, words):
     assert main(RPS + extra) == 2
     err = capsys.readouterr().err
     assert err.startswith("pmstiff: error: ") and words in err and err.count("\n") == 1
+
+
+def test_a_limit_point_is_reported_against_the_linear_solution_at_that_load_factor(capsys):
+    m = gallery.build("3-rps")
+    w = 10 * np.array([2e4, -1e4, -5e4, 2e3, 1e3, 0.0])             # past the 3-RPS's limit load
+    argv = ["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", ",".join(map(str, w)),
+            "--nonlinear", "--elements", "1", "--steps", "5"]
+    nl = _json(capsys, argv)["nonlinear"]
+    eq = m.equilibrium(m.home, w, steps=5, elements=1)
+    assert eq.limit and 0 < eq.load_factor < 1
+    assert nl["limit"] and nl["load_factor"] == pytest.approx(eq.load_factor, rel=1e-12)
+    assert nl["message"] == eq.message and "limit point at load factor" in nl["message"]
+    lin = eq.load_factor * _cli(m.deformation(m.home, w))
+    scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
+    assert np.allclose(nl["difference_percent"], 100 * (_cli(eq.D) - lin) / scale, rtol=1e-6, atol=1e-9)
+    assert main(argv) == 0
+    out = capsys.readouterr()
+    assert f"linear × {eq.load_factor:.6g}" in out.out and "limit point at load factor" in out.out

@@ -94,11 +94,12 @@ def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli
     "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent"}``.
 
     ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
-    translation (first three) or rotation (last three).
+    translation (first three) or rotation (last three), the linear D_M taken at the load factor
+    reached (the whole load, weight included, scales with it).
     """
     eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements)
     D = eq.D * _TO_CLI
-    lin = np.asarray(D_lin_cli, float)
+    lin = eq.load_factor * np.asarray(D_lin_cli, float)
     scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
     diff = np.where(scale > 0, 100.0 * (D - lin) / np.where(scale > 0, scale, 1.0), 0.0)
     if not np.isfinite(np.concatenate([D, diff])).all():
@@ -119,10 +120,11 @@ def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
     n = nonlinear
     out.append(f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
                f"load factor reached {n['load_factor']:.6g} ({n['message']})")
-    out.append("               linear          nonlinear      difference (% of the largest linear "
-               "translation | rotation)")
+    s = n["load_factor"]
+    out.append("               linear" + (f" × {s:.6g}" if s < 1 else "         ") + "  nonlinear      difference "
+               "(% of the largest linear translation | rotation)")
     D = n["translation_mm"] + n["rotation_rad"]
     names = ("dx (mm)", "dy (mm)", "dz (mm)", "dtheta (rad)", "dphi (rad)", "dpsi (rad)")
-    for name, a, b, d in zip(names, D_lin_cli, D, n["difference_percent"]):
+    for name, a, b, d in zip(names, s * np.asarray(D_lin_cli, float), D, n["difference_percent"]):
         out.append(f"  {name:<12} {a:14.6e} {b:14.6e} {d:+10.3f} %")
     return out

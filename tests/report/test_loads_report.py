@@ -63,6 +63,7 @@ def test_curve_points_are_the_apis_equilibria_and_the_fe_path(tmp_path):
     assert sec.files[0].is_file() and sec.files[0].stat().st_size > 1000
     text = " ".join(sec.lines)
     assert ("Corotational FE" in text) or ("Skipped, the corotational FE curve" in text)
+    assert "{" not in text and "from 0 to 10× or the limit load" in text
 
 
 def test_without_the_fea_extra_the_curve_says_so_in_one_line(tmp_path, monkeypatch):

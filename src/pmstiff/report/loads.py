@@ -145,10 +145,10 @@ def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, s
     png = plots.load_deflection(title, load_label, curves, out / f"{stem}.png")
     sec.files.append(png)
     sec.lines += [f"Load: {load_label}, w = {[float(v) for v in w]} (N, N·m at o, base axes), scaled by the "
-                  "load factor, dead; from 0 to {MAX_FACTOR:g}× or "
+                  f"load factor, dead; from 0 to {MAX_FACTOR:g}× or "
                   f"the limit load, whichever comes first. Engine (`equilibrium`, {elements} springs per member, "
                   f"load steps of {MAX_FACTOR / steps:.3g}×, halved near the end): {end}.", "", fe_line, "",
-                  f"![load–deflection, {title}]({png.name})"]
+                  f"![{title}]({png.name})"]
     sec.summary.append(f"{title}: engine {end}" + ("" if fe_reached is None else f"; FE to {fe_reached:.4g}×"))
     return sec
 

@@ -56,12 +56,14 @@ def table2_section(manip, case4=None, elements: int = ELEMENTS) -> Section:
                   "Difference: in % of the largest linear translation (δx, δy, δz) or rotation (δθ, δφ, δψ).",
                   "", "| case | component | linear | with self-weight | nonlinear | nonlinear − linear |",
                   "|---|---|---|---|---|---|"]
-    worst = 0.0
+    worst = agree = small = 0.0
     for case in data.paper_tables()["table2_cases"]:
         w = np.array(case["wrench"], float)
         q = _case_pose(m, case)
         lin = deformation(manip.design, case["z"] / 1e3, case["beta"], case["gamma"], w) * _TO_CLI
-        weight = lin + (m.deformation(q, w, gravity=GRAVITY) - m.deformation(q, w)) * _TO_CLI
+        generic = m.deformation(q, w) * _TO_CLI
+        agree = max(agree, float(np.abs(generic - lin).max() / np.abs(lin).max()))
+        weight = lin + m.deformation(q, w, gravity=GRAVITY) * _TO_CLI - generic
         if case["case"] == 4 and case4 is not None:
             nl = np.asarray(case4, float) * _TO_CLI
         else:
@@ -70,14 +72,17 @@ def table2_section(manip, case4=None, elements: int = ELEMENTS) -> Section:
         # below 1e-9 of the largest of its kind a component is round-off: printed as 0
         cut = [np.where(np.abs(v) < 1e-9 * scale, 0.0, v) + 0.0 for v in (lin, weight, nl)]
         diff = [f"{100 * (b - a) / c:+.2f} %" if c > 0 else "/" for a, b, c in zip(cut[0], cut[2], scale)]
+        rel = float(np.abs(100 * (nl - lin) / np.where(scale > 0, scale, np.inf)).max())
         if case["case"] == 4:
-            worst = float(np.abs(100 * (nl - lin) / scale).max())
+            worst = rel
+        else:
+            small = max(small, rel)
         for k, name in enumerate(COMPONENTS):
             sec.lines.append(f"| {case['case']} | {name} | {cut[0][k]:.5g} | {cut[1][k]:.5g} | {cut[2][k]:.5g} | "
                              f"{diff[k]} |")
     sec.lines += ["", "The weight is added as the difference it makes in the generic engine (its linear D_M "
-                  "agrees with the analytic one of Table 3 to round-off of the model). Cases 1–3 (100 N, "
-                  "100 N·m) are linear to a few parts in 10⁵; case 4 is far past linear."]
+                  f"agrees with the analytic one of Table 3 to {agree:.1e} of the largest component). Cases 1–3 (100 N, "
+                  f"100 N·m) are within {small:.2g} % of linear; case 4, at {worst:.3g} %, is far past it."]
     sec.summary.append(f"Table 2 under load: masses {bodies + members:.4g} kg; case 4 nonlinear differs from "
                        f"linear by up to {worst:.1f} % of the largest component")
     return sec

@@ -30,7 +30,7 @@ import scipy.linalg
 from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
 from . import model as model_mod
 from . import selfweight, virtual_tree
-from .screws import check_wrench
+from .screws import check_gravity, check_wrench
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
@@ -48,24 +48,6 @@ def _folds_near(seen, s: float) -> bool:
         return False
     s_c = s2 + e2**2 * (s2 - s1) / (e1**2 - e2**2)
     return s_c - s <= 1e-3 * max(s, 1e-300)
-
-
-def check_gravity(gravity) -> np.ndarray:
-    """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
-
-    Raises:
-        InputError: anything else.
-    """
-    if gravity is None:
-        return np.zeros(3)
-    try:
-        g = np.asarray(gravity, dtype=float)
-    except (TypeError, ValueError):
-        g = None
-    if g is None or g.shape != (3,) or not np.isfinite(g).all():
-        raise InputError(f"gravity = {gravity!r}: expected None or three finite numbers (m/s², base axes), "
-                         "e.g. (0, 0, -9.81)")
-    return g
 
 
 @dataclass(frozen=True)

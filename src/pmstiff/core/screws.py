@@ -142,3 +142,21 @@ def describe_twist(shape: np.ndarray, length: float) -> dict:
     k = int(np.argmax(np.abs(d)))
     return {"kind": kind, "axis": ("+" if d[k] >= 0 else "-") + _AXES[k], "direction": d.tolist(),
             "share": float(max(tv, tw) / total) if total > 0 else 0.0}
+
+
+def check_gravity(gravity) -> np.ndarray:
+    """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
+
+    Raises:
+        InputError: anything else.
+    """
+    if gravity is None:
+        return np.zeros(3)
+    try:
+        g = np.asarray(gravity, dtype=float)
+    except (TypeError, ValueError):
+        g = None
+    if g is None or g.shape != (3,) or not np.isfinite(g).all():
+        raise InputError(f"gravity = {gravity!r}: expected None or three finite numbers (m/s², base axes), "
+                         "e.g. (0, 0, -9.81)")
+    return g

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.screws import check_wrench
+from ..core.screws import check_gravity, check_wrench
 from ..errors import DesignError, InputError, SingularPoseError
 from .layout import layout
 from .masses import add_weights, piece_parts
@@ -351,7 +351,6 @@ def deformation(mechanism, q, wrench, elements: int = DEFAULT_ELEMENTS,
     out = np.empty(shape + (6,))
     g = None
     if gravity is not None:
-        from ..core.nonlinear import check_gravity  # deferred: pinocchio
         g = check_gravity(gravity)
     for k in np.ndindex(*shape):
         refuse_singular(mechanism, qb[k], k if shape else None)

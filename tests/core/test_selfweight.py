@@ -97,3 +97,18 @@ def test_gravity_is_refused_on_the_screw_view_and_when_malformed():
     # a batch of poses gives a row per pose
     qs = np.stack([m.home, m.home])
     assert m.deformation(qs, np.zeros(6), gravity=G).shape == (2, 6)
+
+
+def test_tangent_stiffness_is_the_derivative_in_the_gravity_scale():
+    """With the payload the only mass, scaling gravity scales a wrench at o: dD/dγ = K_T⁻¹·W_g."""
+    m, _ = _ups(density=False)
+    q = m.home
+    w = np.array([2.0e3, -1.0e3, -4.0e3, 1.0e2, 2.0e2, -1.5e2])       # well below this machine's limit load
+    eq = m.equilibrium(q, w, gravity=G, steps=2)
+    assert eq.load_factor == 1.0 and not eq.limit
+    # the weight's wrench at o in the deformed pose: the payload's COM moved with the platform
+    R = m.placement("platform", eq.q).rotation
+    W_g = np.r_[M * G, np.cross(R @ COM, M * G)]
+    h = 0.01
+    dD = (m.equilibrium(q, w, gravity=(1 + h) * G, steps=2).D - m.equilibrium(q, w, gravity=(1 - h) * G, steps=2).D)
+    assert np.abs(dD / (2 * h) - np.linalg.solve(eq.K_T, W_g)).max() < 1e-6 * np.abs(dD / (2 * h)).max()

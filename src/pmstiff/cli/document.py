@@ -41,3 +41,10 @@ def matrix_lines(name: str, M: np.ndarray) -> list[str]:
     lines = [f"{name} (blocks: rows 1-3 {u[0][0]} | {u[0][1]}, rows 4-6 {u[1][0]} | {u[1][1]}):"]
     lines += ["  " + " ".join(f"{v:13.6e}" for v in row) for row in M]
     return lines
+
+
+def deformation_lines(w, D_cli) -> list[str]:
+    """The load and D_M as ``deform`` prints them (N, N·m; mm and rad)."""
+    return [f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m",
+            "D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]),
+            "      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:])]

@@ -45,7 +45,7 @@ from .args import (
     positive_float,
     show_progress,
 )
-from .document import deform_document, matrix_lines
+from .document import deform_document, deformation_lines, matrix_lines
 from .machine import add_machine_argument, cmd_deform, cmd_map, cmd_urdf
 
 __all__ = ["main", "build_parser", "parse_wrench"]
@@ -147,9 +147,7 @@ def _cmd_deform(args) -> int:
     print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
           f"method: {args.method}")
-    print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
-    print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*paper[:3]))
-    print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*paper[3:]))
+    print("\n".join(deformation_lines(w, paper)))
     for line in loads.lines(gravity, paper, nl):
         print(line)
     print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")

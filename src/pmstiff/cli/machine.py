@@ -22,7 +22,7 @@ from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
 from .args import parse_wrench
-from .document import deform_document
+from .document import deform_document, deformation_lines
 
 _ANGLES = ("rx", "ry", "rz")
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
@@ -243,9 +243,7 @@ def cmd_deform(args) -> int:
         return 0
     print(f"machine: {mech.name}")
     print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
-    print(f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m")
-    print("D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]))
-    print("      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:]))
+    print("\n".join(deformation_lines(w, D_cli)))
     for line in loads.lines(gravity, D_cli, nl):
         print(line)
     print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")

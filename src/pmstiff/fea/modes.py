@@ -23,9 +23,9 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from .layout import layout
-from .linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, FrameModel, check_options, refuse_singular, spec_of
+from .linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, build, check_options, refuse_singular, spec_of
 from .masses import piece_parts
-from .tools import new_model, opensees
+from .tools import opensees
 
 
 class _MassProxy:
@@ -109,14 +109,7 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
                          "expected masses for the modes (docs/format.md 3.7)")
     ops = opensees()
     try:
-        new_model(ops)
-        fm = FrameModel(_MassProxy(ops, densities), lay, penalty, soft)
-        fm.elements = elements
-        fm.parts()
-        for r in lay.releases:
-            fm.release(r)
-        for b in lay.beams:
-            fm.beam(b)
+        _, fm = build(_MassProxy(ops, densities), lay, elements, penalty, soft, model=True)
         _add_masses(fm, lay, pieces)
         ops.constraints("Transformation")
         ops.numberer("RCM")

@@ -80,7 +80,7 @@ def run() -> None:
         task, axes = grid_task(mech)
         t_b, k_b = _best(lambda mech=mech, task=task: batched(mech, task), 3)
         old = Mechanism(mech.description)
-        old.__dict__["_tree"] = None                  # Pinocchio's kinematics, as before batching
+        old.__dict__["tree_layout"] = None            # Pinocchio's kinematics, as before batching
         row = np.arange(N_SIDE) * N_SIDE + N_SIDE // 2
         t_l, k_l = _best(lambda old=old, task=task, row=row: per_pose(old, task, row), 1)
         rate_b, rate_l = N_SIDE**2 / t_b, len(row) / t_l

@@ -166,9 +166,15 @@ def test_two_links_on_rotational_springs_buckle_at_the_closed_form_load():
     eq = m.equilibrium(np.zeros(2), [0.0, 0.0, -1.5 * P_cr, 0.0, 0.0, 0.0], steps=10)
     assert eq.limit
     assert abs(eq.load_factor * 1.5 - 1.0) < 1e-4
-    # below the critical load the straight chain stands, and K_T's bending term is k-dependent in closed form
-    K_T = m.tangent_stiffness(np.zeros(2), [0.0, 0.0, -0.5 * P_cr, 0.0, 0.0, 0.0])
-    assert np.all(np.isfinite(K_T))
+    # below the critical load the straight chain stands; its lateral tip compliance under the axial
+    # load is J·K(P)⁻¹·Jᵀ with K(P) = [[2k − Pl, −k], [−k, k − Pl]] on the links' absolute angles and
+    # J = (l, l) (tip x per link angle)
+    P = 0.5 * P_cr
+    C = np.linalg.inv(m.tangent_stiffness(np.zeros(2), [0.0, 0.0, -P, 0.0, 0.0, 0.0]))
+    J = np.array([l, l])
+    C_x = J @ np.linalg.solve(np.array([[2 * k - P * l, -k], [-k, k - P * l]]), J)
+    assert abs(C[0, 0] / C_x - 1) < 1e-4                       # the stiff bearings add 1.6e-5
+    assert C[0, 0] > 1.5 * (J @ np.linalg.solve(np.array([[2 * k, -k], [-k, k]]), J))   # the load softens it
 
 
 def test_bad_input_is_named():

@@ -16,11 +16,11 @@ from tests.support import require_module
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 
 
-def _fe_path(m, q, w, factors):
+def _fe_path(m, q, w, factors, elements: int = 8):
     require_module("openseespy.opensees", HINT)
     from pmstiff.fea.corotational import deformation_path
     from pmstiff.fea.linear import spec_of
-    path = deformation_path(spec_of(m), q, w, factors=factors, elements=8)
+    path = deformation_path(spec_of(m), q, w, factors=factors, elements=elements)
     assert path["converged"]
     return path["D"]
 
@@ -61,3 +61,15 @@ def test_the_gallery_3rps_follows_the_corotational_fe():
         assert _rel(eq.D, D) < 0.01
         assert _rel(f * m.deformation(q, w), D) > 0.03
 
+
+
+@pytest.mark.slow
+def test_near_its_limit_load_the_2upr_2pru_still_follows_the_fe_with_finer_members(case4):
+    """At 2.25× case 4 (90 % of the load where both models stop, about 2.5×) the curve is steep;
+    with 16 springs and 16 elements per member the two stay within 1 % (8 each: 1.8 %)."""
+    m, q, w = case4
+    D = _fe_path(m, q, w, (2.25,), elements=16)[-1]
+    eq = m.equilibrium(q, 2.25 * w, steps=9, elements=16)
+    assert eq.load_factor == 1.0 and not eq.limit
+    assert _rel(eq.D, D) < 0.01
+    assert _rel(2.25 * m.deformation(q, w), D) > 0.3                # far from linear there

@@ -73,3 +73,13 @@ def test_near_its_limit_load_the_2upr_2pru_still_follows_the_fe_with_finer_membe
     assert eq.load_factor == 1.0 and not eq.limit
     assert _rel(eq.D, D) < 0.01
     assert _rel(2.25 * m.deformation(q, w), D) > 0.3                # far from linear there
+
+
+def test_near_its_limit_load_the_3rps_follows_the_fe():
+    """At 5.85× the reference load (90 % of where both stop, about 6.5×), 8 springs and 8 elements per member."""
+    m = gallery.build("3-rps")
+    q, w = m.home, np.array([2e4, -1e4, -5e4, 2e3, 1e3, 0.0])
+    D = _fe_path(m, q, w, (5.85,))[-1]
+    eq = m.equilibrium(q, 5.85 * w, steps=17, elements=8)
+    assert eq.load_factor == 1.0 and _rel(eq.D, D) < 0.01
+    assert _rel(5.85 * m.deformation(q, w), D) > 0.1

@@ -24,16 +24,10 @@ from .gallery_checks import gallery_section
 from .idealisation import idealisation_section
 from .loads import sections as load_sections
 from .modes import modes_section
-from .section import COMPONENTS, Section
+from .section import COMPONENTS, Section, extra_missing
 from .views import report_section as still_section
 
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
-
-
-def extra_missing(title: str, extra: str, exc: Exception) -> Section:
-    """The one-line section of a part of the report whose optional dependencies are not installed."""
-    line = f"Skipped: the `{extra}` extra is not installed ({exc})."
-    return Section(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])
 
 
 def helix_check(t=None):

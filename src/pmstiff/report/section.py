@@ -16,3 +16,9 @@ class Section:
     lines: list[str] = field(default_factory=list)
     summary: list[str] = field(default_factory=list)
     files: list[Path] = field(default_factory=list)
+
+
+def extra_missing(title: str, extra: str, exc: Exception) -> Section:
+    """The one-line section of a part of the report whose optional dependencies are not installed."""
+    line = f"Skipped: the `{extra}` extra is not installed ({exc})."
+    return Section(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])

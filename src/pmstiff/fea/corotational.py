@@ -30,7 +30,7 @@ from ..core.screws import check_wrench
 from ..errors import ConvergenceError, InputError
 from .layout import FrameSpec, Layout, layout
 from .linear import FrameModel, deformation_spec, spec_of
-from .paper_nonlinear import body_rotation, check_factors, setup_static, step_to, threshold
+from .paper_nonlinear import check_factors, load_path, threshold
 from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
@@ -215,23 +215,9 @@ def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int =
     ops = opensees()
     try:
         f, o, probes = build(ops, lay, elements, **options)
-        x0 = np.array([f.xyz[n] for n in probes])
-        ops.timeSeries("Linear", 1)
-        ops.pattern("Plain", 1, 1)
-        ops.load(o, *w)
-        setup_static(ops, iterations=25)
-        got, D = [], []
-
-        def record(lam: float) -> None:
-            x1 = np.array([f.position(n) for n in probes])
-            got.append(lam)
-            D.append(np.concatenate([x1[0] - x0[0], body_rotation(x0, x1)]))
-
-        reached = step_to(ops, factors, max_step, record, min_step)
+        return load_path(ops, f, o, probes, w, factors, max_step, min_step, iterations=25)
     finally:
         ops.wipe()
-    return {"factors": np.array(got), "D": np.array(D).reshape(-1, 6), "reached": reached,
-            "converged": bool(len(got) == len(factors))}
 
 
 def load_sweep(mechanism, q, wrench, factors=None, elements: int = 4, reference=None,

@@ -254,22 +254,34 @@ def deformation_path(design: Design, z: float, beta: float, gamma: float, wrench
         raise InputError(f"wrench of shape {w.shape}: expected one (6,) load")
     factors = check_factors(factors)
     ops = opensees()
-    f, o, platform = build_manipulator(ops, design, float(z), float(beta), float(gamma),
-                                       elements, **frame_options)
-    x0 = np.array([f.xyz[n] for n in platform])
+    try:
+        f, o, platform = build_manipulator(ops, design, float(z), float(beta), float(gamma),
+                                           elements, **frame_options)
+        return load_path(ops, f, o, platform, w, factors, max_step, min_step)
+    finally:
+        ops.wipe()
+
+
+def load_path(ops, frame, node: int, probes, w, factors, max_step: float, min_step: float,
+              iterations: int = 15) -> dict:
+    """Apply the dead load ``w`` at ``node`` in steps up to each factor and record the platform's
+    displacement (its first probe point) and rotation vector (Kabsch over the probes).
+
+    Returns: ``{"factors", "D" (n, 6), "reached", "converged"}`` as :func:`deformation_path`.
+    """
+    x0 = np.array([frame.xyz[n] for n in probes])
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
-    ops.load(o, *w)
-    setup_static(ops)
+    ops.load(node, *w)
+    setup_static(ops, iterations=iterations)
     got, D = [], []
 
     def record(lam: float) -> None:
-        x1 = np.array([f.position(n) for n in platform])
+        x1 = np.array([frame.position(n) for n in probes])
         got.append(lam)
         D.append(np.concatenate([x1[0] - x0[0], body_rotation(x0, x1)]))
 
     reached = step_to(ops, factors, max_step, record, min_step)
-    ops.wipe()
     return {"factors": np.array(got), "D": np.array(D).reshape(-1, 6), "reached": reached,
             "converged": bool(len(got) == len(factors))}
 

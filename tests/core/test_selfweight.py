@@ -94,9 +94,11 @@ def test_gravity_is_refused_on_the_screw_view_and_when_malformed():
         m.deformation(m.home, np.zeros(6), method="limbs", gravity=G)
     with pytest.raises(InputError, match="gravity"):
         m.deformation(m.home, np.zeros(6), gravity=[0.0, float("nan"), -9.81])
-    # a batch of poses gives a row per pose
-    qs = np.stack([m.home, m.home])
-    assert m.deformation(qs, np.zeros(6), gravity=G).shape == (2, 6)
+    # a batch of poses gives a row per pose, each the single-pose answer
+    q1 = m.assemble(task={"z": 0.6, "rx": 0.1, "ry": -0.05})
+    D = m.deformation(np.stack([m.home, q1]), np.zeros(6), gravity=G)
+    assert D.shape == (2, 6)
+    assert np.array_equal(D[1], m.deformation(q1, np.zeros(6), gravity=G)) and not np.allclose(D[0], D[1])
 
 
 def test_tangent_stiffness_is_the_derivative_in_the_gravity_scale():

@@ -114,3 +114,20 @@ def test_tangent_stiffness_is_the_derivative_in_the_gravity_scale():
     h = 0.01
     dD = (m.equilibrium(q, w, gravity=(1 + h) * G, steps=2).D - m.equilibrium(q, w, gravity=(1 - h) * G, steps=2).D)
     assert np.abs(dD / (2 * h) - np.linalg.solve(eq.K_T, W_g)).max() < 1e-6 * np.abs(dD / (2 * h)).max()
+
+
+def test_the_platform_hung_on_another_leg_gives_the_same_weight_and_nonlinear_answers():
+    """Another root of the tree (the platform on leg 3, not leg 0): the same machine, the same numbers."""
+    def machine(root):
+        urdf, yaml, _ = _machines.ups6(root=root)
+        yaml = yaml.replace("steel: {E: 210000000000.0, nu: 0.3}", f"steel: {{E: 210000000000.0, nu: 0.3, density: {RHO}}}")
+        return Mechanism.from_texts(urdf, yaml + f"payload: {{mass: {M}, com: {COM.tolist()}}}\n")
+
+    a, b = machine(0), machine(3)
+    w = np.array([2.0e3, -1.0e3, -4.0e3, 1.0e2, 2.0e2, -1.5e2])
+    Da = a.deformation(a.home, w, gravity=G)
+    assert np.abs(b.deformation(b.home, w, gravity=G) - Da).max() < 1e-10 * np.abs(Da).max()
+    ea = a.equilibrium(a.home, w, gravity=G, steps=2, elements=2)
+    eb = b.equilibrium(b.home, w, gravity=G, steps=2, elements=2)
+    assert np.abs(eb.D - ea.D).max() < 1e-9 * np.abs(ea.D).max()
+    assert np.abs(eb.K_T - ea.K_T).max() < 1e-9 * np.abs(ea.K_T).max()

@@ -119,7 +119,7 @@ def elastica_beam(design):
 
 def test_corotational_cantilever_end_moment_and_elastica(design):
     ops()
-    from pmstiff.fea.paper_nonlinear import cantilever
+    from pmstiff.fea.corotational import cantilever
     props = elastica_beam(design)
     EI, L = design.E * design.inertia, 0.67
     # end moment φ·EI/L: an arc of angle φ, tip at L·(sin φ, 1 − cos φ)/φ; 2π closes the circle.
@@ -142,7 +142,7 @@ def test_corotational_cantilever_end_moment_and_elastica(design):
 
 def test_corotational_mesh_convergence_monotonic(design):
     ops()
-    from pmstiff.fea.paper_nonlinear import cantilever
+    from pmstiff.fea.corotational import cantilever
     from pmstiff.report.checks import elastica
     props = elastica_beam(design)
     ref = np.array(elastica(10.0))
@@ -158,115 +158,13 @@ def test_corotational_mesh_convergence_monotonic(design):
     assert err[-1] < 2e-4
 
 
-def swing_model(design, kind: str):
-    """A rigid link on a pin about z (along x from the pin), or on a U joint (axes z then x,
-    link along y) made of pin beams or of one fixed-axis zeroLength element.
-    Returns (frame, ground, tip)."""
-    from pmstiff.fea import new_model
-    from pmstiff.fea.paper_nonlinear import Frame, setup_static
-    o = ops()
-    new_model(o)
-    f = Frame.for_design(o, design, soft=1e-4)         # a mechanism: keep stiff/soft ≤ 1e10
-    ground = f.node((0.0, 0.0, 0.0))
-    f.fix(ground)
-    z, x = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])
-    if kind == "pin":
-        body = f.pin(ground, z)
-        tip = f.node(f.xyz[body] + design.l * x)
-    elif kind == "zeroLength":                        # the linear model's joint, for contrast
-        body = f.node((0.0, 0.0, 0.0))
-        k_soft = f.soft * f.E * f.inertia / f.length
-        for tag, k in ((1, f.stiff * f.E * f.area / f.length),
-                       (2, f.stiff * f.E * f.inertia / f.length), (3, k_soft)):
-            o.uniaxialMaterial("Elastic", tag, k)
-        o.element("zeroLength", 999, ground, body, "-mat", 1, 1, 1, 3, 2, 3,
-                  "-dir", 1, 2, 3, 4, 5, 6, "-orient", *x, 0.0, 1.0, 0.0)
-        tip = f.node((0.0, design.l, 0.0))
-    else:
-        body = f.universal(ground, z, x)
-        tip = f.node((0.0, design.l, 0.0))
-    f.rigid(body, tip)
-    setup_static(o)
-    return f, ground, tip
-
-
-def rotation_compliance(f, tip) -> np.ndarray:
-    """3×3 compliance of the tip rotation to small moments, in units of 1/k_soft."""
-    o = ops()
-    k_soft = f.soft * f.E * f.inertia / f.length
-    C = np.zeros((3, 3))
-    for j in range(3):
-        o.loadConst("-time", 0.0)
-        o.timeSeries("Linear", 10 + j)
-        o.pattern("Plain", 10 + j, 10 + j)
-        m = np.zeros(6)
-        m[3 + j] = 1e-4 * k_soft                        # 1e-4 rad about a free axis
-        o.load(tip, *m)
-        r0 = np.array(o.nodeDisp(tip)[3:])
-        o.integrator("LoadControl", 1.0)
-        assert o.analyze(1) == 0
-        C[:, j] = (np.array(o.nodeDisp(tip)[3:]) - r0) / m[3 + j] * k_soft
-    return C
-
-
-def swing(f, ground, tip, steps: int = 45):
-    """Turn the tip 90° about z by rotation control; per step (angle, tip xyz, pin moment)."""
-    o = ops()
-    o.timeSeries("Linear", 1)
-    o.pattern("Plain", 1, 1)
-    o.load(tip, 0, 0, 0, 0, 0, 1.0)
-    o.integrator("DisplacementControl", tip, 6, (np.pi / 2) / steps)
-    out = []
-    for _ in range(steps):
-        assert o.analyze(1) == 0
-        o.reactions()
-        out.append((o.nodeDisp(tip)[5], f.position(tip), -o.nodeReaction(ground)[5]))
-    return out
-
-
-def test_pin_swing_90_degrees(design):
-    f, ground, tip = swing_model(design, "pin")
-    L, eps = design.l, f.eps
-    k_soft = f.soft * f.E * f.inertia / f.length
-    path = swing(f, ground, tip)
-    for k, (phi, x, moment) in enumerate(path):
-        assert phi == pytest.approx((k + 1) * np.pi / 90, rel=1e-12)
-        np.testing.assert_allclose(x, [L * np.cos(phi), L * np.sin(phi), eps], atol=1e-9 * L)
-        # the pin resists only with its deliberate soft spring: 1e-4 of E·I/l per radian
-        assert moment == pytest.approx(k_soft * phi, rel=1e-6)
-        assert abs(moment) < 1e-3 * f.E * f.inertia / L * phi
-    C = rotation_compliance(f, tip)                    # after the swing: still free only about z
-    assert C[2, 2] == pytest.approx(1.0, rel=1e-3)
-    assert np.max(np.abs(C[:2, :2])) < 1e-6
-
-
-def test_universal_joint_axes_turn_with_the_cross_piece(design):
-    # U joint with axes z (base) and x (carried by the cross piece), link along y.
-    f, ground, tip = swing_model(design, "universal")
-    before = rotation_compliance(f, tip)
-    np.testing.assert_allclose(np.diag(before), [1.0, 0.0, 1.0], atol=1e-3)   # free about x, z
-    f, ground, tip = swing_model(design, "universal")
-    path = swing(f, ground, tip)
-    np.testing.assert_allclose(path[-1][1], [-design.l, 0.0, 0.0], atol=1e-9 * design.l)
-    after = rotation_compliance(f, tip)
-    # the second axis has turned with the cross piece from x to y; x is now the link axis,
-    # about which the U joint is rigid (fixed-axis zeroLength springs would free x instead)
-    np.testing.assert_allclose(np.diag(after), [0.0, 1.0, 1.0], atol=1e-3)
-    assert abs(after[0, 0]) < 1e-6
-    # the same test fails with a zeroLength U joint: its free axes stay x and z in space
-    f, ground, tip = swing_model(design, "zeroLength")
-    path = swing(f, ground, tip)
-    np.testing.assert_allclose(path[-1][1], [-design.l, 0.0, 0.0], atol=1e-8 * design.l)
-    np.testing.assert_allclose(np.diag(rotation_compliance(f, tip)), [1.0, 0.0, 1.0], atol=1e-3)
-
-
 def test_nonlinear_model_linear_limit_and_central_difference(design):
     ops()
     from pmstiff.fea.paper_nonlinear import deformation_path
     z, b, g, w = pose(CASES[3])
     ref = analytic(design, z, b, g, w)
     small = deformation_path(design, z, b, g, w, (1e-6,))["D"][0] / 1e-6
-    assert rel(small, ref) < 1e-4                      # joints as soft/stiff beams: 2.5e-5
+    assert rel(small, ref) < 1e-4                      # joints as soft/stiff beams: 1e-5
     lam = 0.02
     plus = deformation_path(design, z, b, g, w, (lam,))["D"][0]
     minus = deformation_path(design, z, b, g, w * -1, (lam,))["D"][0]

@@ -85,28 +85,6 @@ def test_corotational_sweep_every_machine(name):
     assert 0.005 < st["err_max"][1] < 0.15
 
 
-def test_corotational_matches_upr_pru_specific_model():
-    """Two corotational models built independently (this one from the description, fea_nonlinear
-    from the 2UPR–2PRU's geometry) at 30 % of Table 2 case 4, where the linear model is ~10 % off."""
-    ops()
-    from pmstiff import Design
-    from pmstiff.fea import relative_errors
-    from pmstiff.fea.corotational import deformation
-    from pmstiff.fea.paper_nonlinear import deformation as specific
-    from pmstiff.machines.upr_pru.model import Manipulator
-    from pmstiff.report.checks import table2_poses
-    c = table2_poses()[3]
-    mech = Manipulator().mechanism
-    q = mech.assemble(task={"z": c["z"], "ry": c["beta"], "rx": c["gamma"]})
-    a = deformation(mech, q, 0.3 * c["wrench"])
-    b = specific(Design(), c["z"], c["beta"], c["gamma"], 0.3 * c["wrench"], elements=4,
-                 stiff=1e5, soft=1e-5)
-    err = max(relative_errors(a, b))
-    print(f"generic vs 2UPR–2PRU corotational FE at 0.3 × case 4: {err:.2e}")
-    assert err < 1e-3
-    assert max(relative_errors(0.3 * mech.deformation(q, c["wrench"]), b)) > 0.03
-
-
 def test_validate_cli_machine(capsys):
     ops()
     from pmstiff.cli.entry import main

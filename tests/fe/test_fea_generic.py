@@ -357,10 +357,12 @@ def test_corotational_cantilever_end_moment_arc():
         np.testing.assert_allclose(D[:3], R @ tip_local - start, atol=1e-4 * L)
 
 
-def test_corotational_u_joint_second_axis_turns():
+@pytest.mark.parametrize("turn", [0.5, np.pi / 2])
+def test_corotational_u_joint_second_axis_turns(turn):
     """Two sprung revolutes in series (a U: x fixed in the base, then y on the cross) under a dead
     moment (Mx, My, 0): θ1 = Mx/k1 and the second spring takes the moment along the turned axis,
-    θ2 = My·cos θ1/k2 (closed form, large angles); axes fixed in space would give My/k2."""
+    θ2 = My·cos θ1/k2 (closed form, large angles; at θ1 = 90° the second axis is the base's z and
+    takes nothing); axes fixed in space would give My/k2."""
     ops()
     from scipy.spatial.transform import Rotation
 
@@ -372,13 +374,41 @@ def test_corotational_u_joint_second_axis_turns():
     k1, k2 = 1.0e4, 2.0e4
     spec = FrameSpec(model(text), "tip", (), ("u1", "u2"), (),
                      actuator_stiffness={"u1": k1, "u2": k2})
-    Mx, My = 0.5 * k1, 0.3 * k2
+    Mx, My = turn * k1, 0.3 * k2
     out = deformation_path(spec, np.zeros(2), [0, 0, 0, Mx, My, 0], (0.5, 1.0), max_step=0.05)
     assert out["converged"]
     for lam, D in zip(out["factors"], out["D"]):
         t1 = lam * Mx / k1
         R = Rotation.from_rotvec([t1, 0, 0]) * Rotation.from_rotvec([0, lam * My * np.cos(t1) / k2, 0])
-        np.testing.assert_allclose(D[3:], R.as_rotvec(), rtol=1e-4, atol=1e-5)
-        np.testing.assert_allclose(D[:3], R.apply([0, 0, 0.5]) - [0, 0, 0.5], atol=1e-5)
+        # stiff parts at 1e5 × the springs: errors of a few 1e-5 (first order in 1/stiff)
+        np.testing.assert_allclose(D[3:], R.as_rotvec(), rtol=1e-4, atol=1e-4)
+        np.testing.assert_allclose(D[:3], R.apply([0, 0, 0.5]) - [0, 0, 0.5], atol=1e-4)
         fixed = Rotation.from_rotvec([t1, 0, 0]) * Rotation.from_rotvec([0, lam * My / k2, 0])
         assert np.linalg.norm(fixed.as_rotvec() - D[3:]) > 100 * np.linalg.norm(R.as_rotvec() - D[3:])
+
+
+@pytest.mark.parametrize("load", ["moment", "force"])
+def test_corotational_pin_swings_90_degrees_and_keeps_its_moment_arm(load):
+    """A sprung revolute about z (k, N·m/rad) carrying a rigid arm of length L along x. A dead
+    moment k·π/2 turns it 90°: the arm's tip at L·(cos φ, sin φ). A dead transverse force F at the
+    tip turns it to k·φ = F·L·cos φ (the moment arm shrinks as it turns): F = k·φ*/(L·cos φ*)
+    gives φ* = 1 rad. A fixed-axis joint or a small-rotation arm would give F·L/k = 1.85 rad."""
+    ops()
+    from pmstiff.fea.corotational import deformation_path
+    from pmstiff.fea.spec import FrameSpec
+    L, k = 0.4, 2.0e3
+    text = urdf(joint("pin", "revolute", "base", "arm") + link("arm") + link("tip", (L, 0, 0), "arm"))
+    spec = FrameSpec(model(text), "tip", (), ("pin",), (), actuator_stiffness={"pin": k})
+    if load == "moment":
+        phi, w = np.pi / 2, [0, 0, 0, 0, 0, k * np.pi / 2]
+    else:
+        phi = 1.0
+        w = [0, k * phi / (L * np.cos(phi)), 0, 0, 0, 0]
+    out = deformation_path(spec, np.zeros(1), w, (1.0,), max_step=0.05)
+    assert out["converged"]
+    D = out["D"][-1]
+    # the stiff pin and arm beams are 1e5 × the spring: the angle is 2e-5 off (1/stiff), not more
+    np.testing.assert_allclose(D[3:], [0, 0, phi], atol=1e-4 * phi)
+    np.testing.assert_allclose(D[:3], [L * (np.cos(phi) - 1), L * np.sin(phi), 0], atol=1e-4 * L)
+    stiffer = deformation_path(spec, np.zeros(1), w, (1.0,), max_step=0.05, stiff=1e6, soft=1e-6)
+    assert abs(stiffer["D"][-1][5] - phi) < 0.2 * abs(D[5] - phi)     # and it goes with 1/stiff

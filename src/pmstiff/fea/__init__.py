@@ -6,10 +6,11 @@
 2UPR–2PRU the same way. The modules, bottom up: :mod:`~pmstiff.fea.spec` (what a frame is made
 of), :mod:`~pmstiff.fea.layout` (members, rigid parts and joint releases at a configuration),
 :mod:`~pmstiff.fea.tools` (openseespy, option checks, error measure), :mod:`~pmstiff.fea.linear`
-(the linear model), :mod:`~pmstiff.fea.corotational` (large deformation, any mechanism),
-:mod:`~pmstiff.fea.paper_nonlinear` (the paper machine's corotational model),
-:mod:`~pmstiff.fea.frontend` (the entry point above), :mod:`~pmstiff.fea.modes` (natural
-frequencies by ``eigen``). OpenSees is imported on first use.
+(the linear model), :mod:`~pmstiff.fea.stepping` (load steps), :mod:`~pmstiff.fea.corotational`
+(large deformation, any mechanism), :mod:`~pmstiff.fea.frontend` (the entry point above),
+:mod:`~pmstiff.fea.paper_nonlinear` (the 2UPR–2PRU's Design and pose through the corotational
+model), :mod:`~pmstiff.fea.modes` (natural frequencies by ``eigen``). OpenSees is imported on
+first use.
 """
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
 """Geometrically nonlinear (corotational) OpenSees model of any described machine.
 
 The same parts, joints and beams as the linear model (:func:`pmstiff.fea.layout.layout`), but
-every piece turns with its body (``geomTransf('Corotational')``), the lesson of the
-2UPR–2PRU's :mod:`pmstiff.fea.paper_nonlinear`: a ``zeroLength`` joint keeps its axes fixed in
-space and ``rigidLink`` is a small-rotation constraint, so under large motions neither
-releases the right directions.
+every piece turns with its body (``geomTransf('Corotational')``): a ``zeroLength`` joint keeps
+its axes fixed in space and ``rigidLink`` is a small-rotation constraint, so under large motions
+neither releases the right directions. The paper's 2UPR–2PRU uses this model too, through
+:mod:`pmstiff.fea.paper_nonlinear` (a Design and a pose in, this model of its description out).
 
 - a member is ``elements`` corotational ``forceBeamColumn`` elements with an elastic
   Timoshenko section (shear coefficients A_y/A, A_z/A) per segment;
@@ -17,9 +17,11 @@ releases the right directions.
 - a bearing stiffness stays a ``zeroLength`` element (fixed axes: its deflections are small).
 
 "Stiff" and "soft" are ``stiff`` and ``soft`` times the stiffest member's E·A/L, E·I/L. Dead
-loads at the platform origin, base axes, in load steps (Newton with step halving). The
-platform's rotation is its rotation vector from the positions of its points (Kabsch), not the
-nodal rotation DOFs, which OpenSees accumulates additively.
+loads at the platform origin, base axes, in load steps (Newton with step halving,
+:mod:`pmstiff.fea.stepping`). The platform's rotation is its rotation vector from the positions
+of its points (Kabsch), not the nodal rotation DOFs, which OpenSees accumulates additively.
+:func:`cantilever` is one member of this model clamped at one end: the element check against the
+elastica.
 """
 
 from __future__ import annotations
@@ -30,12 +32,14 @@ from ..core.screws import check_wrench
 from ..errors import ConvergenceError, InputError
 from .layout import FrameSpec, Layout, layout
 from .linear import FrameModel, deformation_spec, spec_of
-from .paper_nonlinear import check_factors, load_path, threshold
+from .spec import Beam, Part, Segment
+from .stepping import check_factors, load_path, threshold
 from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
+# 1e5/1e-5 hold the 2UPR–2PRU's linear limit to 1e-5 of its closed form with 8 elements per member;
+# 1e6/1e-6 stall Newton there at 40 % of Table 2 case 4 with 4 elements (docs/fea.md).
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
-SOFT = 1e-5          #: free joint motions over the same (1e6 and 1e-6 stall Newton)
-# The paper machine's own model (pmstiff.fea.paper_nonlinear) keeps 1e6/1e-6: it converges there.
+SOFT = 1e-5          #: free joint motions over the same
 JOINT_LENGTH = 1e-3  #: ε of the pin beams, as a fraction of the longest member
 
 
@@ -265,3 +269,41 @@ def deformation(mechanism, q, wrench, elements: int = 4, **options) -> np.ndarra
         raise ConvergenceError(f"nonlinear FE solve stopped at load factor {out['reached']:.4g} "
                                "of the requested load: expected to reach 1")
     return out["D"][-1]
+
+
+def cantilever(E: float, G: float, area: float, inertia: float, polar: float, k_shear: float,
+               length: float, load, factors=(1.0,), elements: int = 16,
+               max_step: float = 0.05) -> np.ndarray:
+    """Large-deflection cantilever along +x clamped at the origin, dead ``load`` (6,) at the tip.
+
+    One member of this model (``elements`` corotational elements, elastic Timoshenko section with
+    shear area ``k_shear``·``area``, equal bending inertias) from a clamped part to a free one.
+
+    Returns:
+        ``(n, 6)``: the tip position (m) and the tip node's rotation DOFs (rad; for a planar
+        bending about a fixed axis, the rotation angle, past 2π too) at each factor.
+
+    Raises:
+        ImportError: openseespy is missing. ConvergenceError: Newton failed.
+        InputError: bad factors or ``elements``.
+    """
+    elements, _ = check_options(elements, 1.0)
+    factors = check_factors(factors)
+    seg = Segment(None, E, G, area, inertia, inertia, polar, k_shear * area, k_shear * area)
+    tip = np.array([length, 0.0, 0.0])
+    beam = Beam("link", (0, 0), (1, 0), ((length, seg),), np.array([0.0, 1.0, 0.0]))
+    # stiff parts (the tip's probe arms) scaled on the bending stiffness: an inextensible section's
+    # E·A/L would make them stiff enough to put a round-off floor under the mesh convergence
+    scale = (E * inertia / length**3, E * inertia / length, length)
+    lay = Layout([Part(0, [np.zeros(3)], base=True), Part(1, [tip])], [], [beam], (1, 0), scale)
+    ops = opensees()
+    try:
+        f, o, probes = build(ops, lay, elements)
+        out = load_path(ops, f, o, probes, np.asarray(load, float), factors, max_step, 1e-6,
+                        iterations=30)
+    finally:
+        ops.wipe()
+    if not out["converged"]:
+        raise ConvergenceError(f"cantilever solve stopped at load factor {out['reached']:.4g}: "
+                               "expected to reach every requested factor")
+    return np.hstack([tip + out["node"][:, :3], out["node"][:, 3:]])

@@ -36,7 +36,7 @@ from .tools import DEFAULT_PENALTY, check_options, new_model, opensees, relative
 
 
 @functools.lru_cache(maxsize=8)
-def _upr_pru_spec(design: Design):
+def upr_pru_spec(design: Design):
     """The generic FE input of the 2UPR–2PRU of ``design`` and its Manipulator (cached)."""
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     man = Manipulator(design)
@@ -88,7 +88,7 @@ def _design_deformation(design: Design, z, beta, gamma, wrench, elements: int = 
         raise InputError(f"poses of shape {asm.shape} and wrench of shape {w.shape}: expected "
                          "broadcastable batch shapes") from None
     opensees()
-    spec, man = _upr_pru_spec(design)
+    spec, man = upr_pru_spec(design)
     q = man.configuration(z, beta, gamma)
     q = np.broadcast_to(q, shape + q.shape[-1:])
     w = np.broadcast_to(w, shape + (6,))

@@ -2,8 +2,9 @@
 
 Linear: the OpenSees frame model (:mod:`pmstiff.fea`) against the strain-energy
 model (:mod:`pmstiff.machines.upr_pru.stiffness`) at Table 2's four cases and at random reachable
-poses, beside the paper's ANSYS values. Nonlinear: the corotational model
-(:mod:`pmstiff.fea.paper_nonlinear`) checked on large-deflection cantilevers, then the
+poses, beside the paper's ANSYS values. Nonlinear: the corotational model of any described
+machine (:mod:`pmstiff.fea.corotational`, for the 2UPR–2PRU through
+:mod:`pmstiff.fea.paper_nonlinear`) checked on large-deflection cantilevers, then the
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
 
 Dicts carry SI values (m, rad, N, N·m, s); the Markdown tables print paper units
@@ -22,7 +23,7 @@ from .. import data
 from ..fea import DEFAULT_PENALTY, convergence_study
 from ..fea import deformation as fea_deformation
 from ..fea import paper_nonlinear as nl
-from ..fea.paper_nonlinear import cantilever
+from ..fea.corotational import cantilever
 from ..fea.tools import INSTALL_HINT, opensees, relative_errors
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import random_reachable_poses
@@ -244,9 +245,11 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
     c4, sw, th = st["case4"], st["sweep"], st["thresholds"]
     w = st["pose"]["wrench"]
     lines = ["Geometrically nonlinear model: corotational forceBeamColumn links (8 elements, "
-             "elastic Timoshenko section), joints as short corotational beams soft in torsion "
-             "about the joint axis and stiff otherwise (their free axes turn with the bodies), "
-             "platform and cross pieces as stiff beams. Dead loads; Newton, load steps ≤ 2 %.", "",
+             "elastic Timoshenko section), each free joint rotation a short corotational beam soft in "
+             "torsion about the joint axis and stiff otherwise (a U joint's second axis turns with "
+             "its first), platform and cross pieces as stiff beams; the model of any described "
+             "machine (pmstiff.fea.corotational), built from the 2UPR–2PRU's description. Dead "
+             "loads; Newton, load steps ≤ 2 %.", "",
              "Element check on a cantilever of the link's section (16 elements, inextensible):", ""]
     lines += _table(("test", "FE (x/L or u/L, y/L or v/L, rad)", "reference", "largest difference"),
                     [(c["name"], _fmt(c["fe"]), _fmt(c["reference"]), f"{c['error']:.1e}")

@@ -27,6 +27,9 @@ plugins:
           paths: [src]
           options:
             docstring_style: google
+            docstring_options:
+              warn_unknown_params: false    # "z, beta, gamma: ..." documents three parameters at once
+              warn_missing_types: false     # the types are in the signatures or the text
             show_source: false
             show_root_heading: true
             members_order: source

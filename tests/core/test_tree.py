@@ -135,7 +135,7 @@ def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
     sm = mech._stiffness
     rng = np.random.default_rng(4)
     qs = _random_q(mech.model, rng, 4)
-    A_p, A_e, _, _ = sm._matrices(qs)
+    A_p, A_e, _, _ = sm.matrices(qs)
     fb = mech.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
     F = sm.n_rows
     J = frames.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech.support_mask(sm.frames)[:F])

@@ -40,12 +40,12 @@ class Reduced:
 
     K_M: np.ndarray
     rigid: np.ndarray
-    _theta: np.ndarray        # (N, n_e, 6): θ = _theta·δ
-    _qdot: np.ndarray         # (N, n_p, 6): q̇ = _qdot·δ
+    theta_map: np.ndarray     # (N, n_e, 6): θ = theta_map·δ
+    qdot_map: np.ndarray      # (N, n_p, 6): q̇ = qdot_map·δ
 
     def motions(self, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q̇ ``(N, n_p)``, θ ``(N, n_e)``) for platform deformations ``D`` ``(N, 6)``."""
-        return (np.einsum("nij,nj->ni", self._qdot, D), np.einsum("nij,nj->ni", self._theta, D))
+        return (np.einsum("nij,nj->ni", self.qdot_map, D), np.einsum("nij,nj->ni", self.theta_map, D))
 
 
 def _svd_rank(s: np.ndarray, rtol: float) -> np.ndarray:

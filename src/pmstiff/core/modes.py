@@ -119,13 +119,13 @@ class ModalModel:
         ``None`` with ``rigid_ok`` where the platform is rigid in some direction (K_M infinite).
         """
         sm = self.sm
-        A_p, A_e, C, _ = sm._matrices(q[None])
+        A_p, A_e, C, _ = sm.matrices(q[None])
         red = reduce(A_p, A_e, C, sm.row_scale, sm.p_scale, sm.e_scale)
         if red.rigid[0] and rigid_ok:
             return None
         if red.rigid[0] or not balanced_condition(red.K_M)[0] <= SINGULAR_CONDITION:
-            sm._raise_singular(q, 0, 1, red.K_M[0], bool(red.rigid[0]))
-        return np.concatenate([red._qdot[0], red._theta[0]], 0)
+            sm.raise_singular(q, 0, 1, red.K_M[0], bool(red.rigid[0]))
+        return np.concatenate([red.qdot_map[0], red.theta_map[0]], 0)
 
     def mass_matrix(self, q) -> np.ndarray:
         q = self.mech.check_q(q)

@@ -128,7 +128,7 @@ class StiffnessModel:
                                   + [1 / L] * 3 + [1.0] * 3)
 
     # -- assembly of the matrices -------------------------------------------------------------------
-    def _matrices(self, qs: np.ndarray, dense: bool = True):
+    def matrices(self, qs: np.ndarray, dense: bool = True):
         """(A_p, A_e, C, member compliances) of a batch: see :func:`pmstiff.core.energy.reduce`.
 
         ``dense=False`` gives C as its diagonal blocks ``[(first column, (N, k, k)), ...]``."""
@@ -226,16 +226,18 @@ class StiffnessModel:
 
     def _reduce(self, qs, on_invalid: str = "raise"):
         """The energy method: (Reduced, K ``(N, 6, 6)``, bad ``(N,)``, member compliances)."""
-        A_p, A_e, C, comp = self._matrices(qs)
+        A_p, A_e, C, comp = self.matrices(qs)
         red = reduce(A_p, A_e, C, self.row_scale, self.p_scale, self.e_scale)
         K = red.K_M
         bad = red.rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, len(qs), K[i], red.rigid[i])
+            self.raise_singular(qs[i], i, len(qs), K[i], red.rigid[i])
         return red, K, bad, comp
 
-    def _raise_singular(self, q, i: int, n: int, K, rigid: bool) -> None:
+    def raise_singular(self, q, i: int, n: int, K, rigid: bool) -> None:
+        """Raise the SingularPoseError of configuration ``i`` of ``n`` (its K_M ``K``): rigid, a
+        mobility left, or an ill-conditioned K_M, named in the message."""
         name = f"{self.mech.name}: configuration {i} of the batch" if n > 1 else self.mech.name
         if rigid:
             raise SingularPoseError(
@@ -279,7 +281,7 @@ class StiffnessModel:
         bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
-            self._raise_singular(qs[i], i, len(qs), K[i], bool(rigid[i]))
+            self.raise_singular(qs[i], i, len(qs), K[i], bool(rigid[i]))
         C = None
         if want_C:
             C = np.linalg.inv(np.where(bad[:, None, None], np.eye(6), K))
@@ -298,7 +300,7 @@ class StiffnessModel:
             # The energy method for the poses the screw view cannot take (rank-deficient limbs):
             # K_M alone by the smaller factorisations, the full reduction where they do not apply.
             todo = np.flatnonzero(~ok)
-            A_p, A_e, blocks, _ = self._matrices(qs[todo], dense=False)
+            A_p, A_e, blocks, _ = self.matrices(qs[todo], dense=False)
             K_e, done = stiffness_only(A_p, A_e, blocks, self.row_scale, self.p_scale, self.e_scale)
             K[todo[done]] = K_e[done]
             if not done.all():

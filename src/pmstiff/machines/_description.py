@@ -74,16 +74,28 @@ def _axis_rotation(axis, angle: float) -> np.ndarray:
 
 
 # -- text ----------------------------------------------------------------------------------------
-def _f(x: float) -> str:
+def number(x: float) -> str:
+    """``x`` as URDF text, every digit kept."""
     return repr(float(x) + 0.0)                   # + 0.0 turns -0.0 into 0.0
 
 
-def _v(xs) -> str:
-    return " ".join(_f(x) for x in xs)
+def numbers(xs) -> str:
+    """Numbers as one space-separated URDF attribute."""
+    return " ".join(number(x) for x in xs)
 
 
-def _r6(x: float) -> float:
-    return round(float(x), 6)                     # visual sizes: 1 µm is plenty
+def yaml_number(x: float) -> str:
+    """A float PyYAML reads back as a float (YAML 1.1 needs a dot: '1e-05' is a string)."""
+    text = number(x)
+    if "e" in text and "." not in text.split("e")[0]:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}.0e{exponent}"
+    return text
+
+
+def micron(x: float) -> float:
+    """Visual sizes and offsets, rounded to 1 µm: shapes need no more."""
+    return round(float(x), 6)
 
 
 @dataclass
@@ -109,15 +121,15 @@ class Tree:
     # visuals: (geometry text, material, xyz in the link frame, R in the link frame)
     @staticmethod
     def cylinder(radius: float, length: float, xyz=(0.0, 0.0, 0.0), R=None, material="steel"):
-        return (f'<cylinder radius="{_f(_r6(radius))}" length="{_f(_r6(length))}"/>', material, xyz, R)
+        return (f'<cylinder radius="{number(micron(radius))}" length="{number(micron(length))}"/>', material, xyz, R)
 
     @staticmethod
     def sphere(radius: float, xyz=(0.0, 0.0, 0.0), material="joint"):
-        return (f'<sphere radius="{_f(_r6(radius))}"/>', material, xyz, None)
+        return (f'<sphere radius="{number(micron(radius))}"/>', material, xyz, None)
 
     @staticmethod
     def box(size, xyz=(0.0, 0.0, 0.0), R=None, material="base"):
-        return (f'<box size="{_v(_r6(s) for s in size)}"/>', material, xyz, R)
+        return (f'<box size="{numbers(micron(s) for s in size)}"/>', material, xyz, R)
 
     @staticmethod
     def rod(start, end, radius: float, material="steel"):
@@ -138,7 +150,7 @@ class Tree:
         for k, (geometry, material, xyz, R) in enumerate(visuals):
             angles = (0.0, 0.0, 0.0) if R is None else rpy(R)
             text += (f'    <visual name="{name}_v{k}">\n'
-                     f'      <origin xyz="{_v(_r6(c) for c in xyz)}" rpy="{_v(_r6(a) for a in angles)}"/>\n'
+                     f'      <origin xyz="{numbers(micron(c) for c in xyz)}" rpy="{numbers(micron(a) for a in angles)}"/>\n'
                      f'      <geometry>{geometry}</geometry>\n      <material name="{material}"/>\n'
                      f'    </visual>\n')
         return text + "  </link>\n"
@@ -164,16 +176,16 @@ class Tree:
         R, p = np.asarray(R, float), np.asarray(p, float)
         R_local, p_local = Rp.T @ R, Rp.T @ (p - pp)
         text = (f'  <joint name="{name}" type="{kind}">\n    <parent link="{parent}"/>\n'
-                f'    <child link="{child}"/>\n    <origin xyz="{_v(p_local)}" rpy="{_v(rpy(R_local))}"/>\n')
+                f'    <child link="{child}"/>\n    <origin xyz="{numbers(p_local)}" rpy="{numbers(rpy(R_local))}"/>\n')
         Rc, pc = R, p
         if kind != "fixed":
             a = np.asarray(axis, float)
-            text += f'    <axis xyz="{_v(a)}"/>\n'
+            text += f'    <axis xyz="{numbers(a)}"/>\n'
             if limit is None:
                 if kind == "prismatic":
                     raise DesignError(f"joint {name!r}: a prismatic joint needs limits")
                 limit = (-_LIMIT_REVOLUTE, _LIMIT_REVOLUTE)
-            text += (f'    <limit lower="{_f(limit[0])}" upper="{_f(limit[1])}" effort="10000.0" '
+            text += (f'    <limit lower="{number(limit[0])}" upper="{number(limit[1])}" effort="10000.0" '
                      f'velocity="1.0"/>\n')
             self.home[name] = float(home)
             if kind == "prismatic":
@@ -246,9 +258,9 @@ def plate_inertial(visuals, density: float = STEEL_DENSITY) -> str:
         second = second + R @ I_c @ R.T + m * (c_ @ c_ * np.eye(3) - np.outer(c_, c_))
     com = first / mass
     I = second - mass * (com @ com * np.eye(3) - np.outer(com, com))      # about the COM
-    return (f'    <inertial>\n      <origin xyz="{_v(com)}" rpy="0.0 0.0 0.0"/>\n      <mass value="{_f(mass)}"/>\n'
-            f'      <inertia ixx="{_f(I[0, 0])}" ixy="{_f(I[0, 1])}" ixz="{_f(I[0, 2])}" iyy="{_f(I[1, 1])}" '
-            f'iyz="{_f(I[1, 2])}" izz="{_f(I[2, 2])}"/>\n    </inertial>\n')
+    return (f'    <inertial>\n      <origin xyz="{numbers(com)}" rpy="0.0 0.0 0.0"/>\n      <mass value="{number(mass)}"/>\n'
+            f'      <inertia ixx="{number(I[0, 0])}" ixy="{number(I[0, 1])}" ixz="{number(I[0, 2])}" iyy="{number(I[1, 1])}" '
+            f'iyz="{number(I[1, 2])}" izz="{number(I[2, 2])}"/>\n    </inertial>\n')
 
 
 def solid(d: float) -> dict:

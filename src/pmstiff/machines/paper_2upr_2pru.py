@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._description import yaml_number
 from ._legs import task_arrays
 from .upr_pru import kinematics, urdf
 from .upr_pru.design import Design
@@ -48,7 +49,7 @@ def generate(params: Design = Design()) -> tuple[str, str]:
               for k, limb in enumerate(kinematics.LIMBS) for j, joint in enumerate(kinematics.JOINTS[limb])}
     lines = [] if any(line.startswith("task:") for line in closures.splitlines()) else \
         ["task: {coordinates: [z, ry, rx], rotation_order: yxz}"]            # paper Eq. 1
-    lines += ["home: {" + ", ".join(f"{name}: {urdf._yf(v)}" for name, v in values.items()) + "}"]
+    lines += ["home: {" + ", ".join(f"{name}: {yaml_number(v)}" for name, v in values.items()) + "}"]
     return urdf_text, closures + "\n".join(lines) + "\n"
 
 

@@ -74,7 +74,7 @@ def _sprite(mg, text: str, font_px: int = 48):
             return data
 
     mat = mg.GenericMaterial(map=Text(), transparent=True, depthTest=False, depthWrite=False)
-    mat._type = "SpriteMaterial"
+    mat._type = "SpriteMaterial"   # meshcat has no sprite material: its class name goes through _type
     return Sprite(mg.Box([1, 1, 1]), mat)
 
 

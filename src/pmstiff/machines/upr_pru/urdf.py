@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import DesignError, InputError
-from .._description import STEEL_DENSITY, plate_inertial
+from .._description import STEEL_DENSITY, micron, number, numbers, plate_inertial, yaml_number
 from .design import Design, as_design
 from .kinematics import JOINTS, LIMBS, assemble
 
@@ -140,39 +140,26 @@ def joint_limits(design: Design) -> dict[str, tuple[float, float]]:
 
 
 # -- URDF ---------------------------------------------------------------------------
-def _f(x: float) -> str:
-    return repr(float(x) + 0.0)                     # + 0.0 turns -0.0 into 0.0
-
-
-def _v(*xs: float) -> str:
-    return " ".join(_f(x) for x in xs)
-
-
 def _origin(xyz=(0.0, 0.0, 0.0)) -> str:
-    return f'<origin xyz="{_v(*xyz)}" rpy="0.0 0.0 0.0"/>'
-
-
-def _r(x: float) -> float:
-    """Visual sizes and offsets, rounded to 1 µm: shapes need no more."""
-    return round(float(x), 6)
+    return f'<origin xyz="{numbers(xyz)}" rpy="0.0 0.0 0.0"/>'
 
 
 def _visual(name: str, geometry: str, material: str, xyz=(0.0, 0.0, 0.0)) -> str:
-    return (f'    <visual name="{name}">\n      {_origin([_r(c) for c in xyz])}\n'
+    return (f'    <visual name="{name}">\n      {_origin([micron(c) for c in xyz])}\n'
             f'      <geometry>{geometry}</geometry>\n      <material name="{material}"/>\n'
             f'    </visual>\n')
 
 
 def _cylinder(radius: float, length: float) -> str:
-    return f'<cylinder radius="{_f(_r(radius))}" length="{_f(_r(length))}"/>'
+    return f'<cylinder radius="{number(micron(radius))}" length="{number(micron(length))}"/>'
 
 
 def _sphere(radius: float) -> str:
-    return f'<sphere radius="{_f(_r(radius))}"/>'
+    return f'<sphere radius="{number(micron(radius))}"/>'
 
 
 def _box(*size: float) -> str:
-    return f'<box size="{_v(*(_r(c) for c in size))}"/>'
+    return f'<box size="{numbers(micron(c) for c in size)}"/>'
 
 
 def _link(name: str, visuals: str = "", inertial: str = "") -> str:
@@ -184,9 +171,9 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0),
     text = (f'  <joint name="{name}" type="{kind}">\n    <parent link="{parent}"/>\n'
             f'    <child link="{child}"/>\n    {_origin(xyz)}\n')
     if axis is not None:
-        text += f'    <axis xyz="{_v(*axis)}"/>\n'
+        text += f'    <axis xyz="{numbers(axis)}"/>\n'
     if limit is not None:
-        text += (f'    <limit lower="{_f(limit[0])}" upper="{_f(limit[1])}" '
+        text += (f'    <limit lower="{number(limit[0])}" upper="{number(limit[1])}" '
                  f'effort="10000.0" velocity="1.0"/>\n')
     return text + "  </joint>\n"
 
@@ -276,15 +263,6 @@ def _comment_safe(text: str) -> str:
 
 
 # -- closures YAML -------------------------------------------------------------------
-def _yf(x: float) -> str:
-    """A float PyYAML reads back as a float (YAML 1.1 needs a dot: '1e-05' is a string)."""
-    text = _f(x)
-    if "e" in text and "." not in text.split("e")[0]:
-        mantissa, exponent = text.split("e")
-        text = f"{mantissa}.0e{exponent}"
-    return text
-
-
 def _closures_text(design: Design) -> str:
     others = ("upr2_tip", "pru3_tip", "pru4_tip")
     lines = [f"# Loop closures of {URDF_NAME} (convention of Gepetto's example-parallel-robots),",
@@ -298,8 +276,8 @@ def _closures_text(design: Design) -> str:
              "# paper Eq. 1: R = Ry(beta)·Rx(gamma), p = (z·tan(beta), 0, z)",
              "task: {coordinates: [z, ry, rx], rotation_order: yxz}",
              "flexible_links:"]
-    section = f"{{shape: solid_circle, d: {_yf(design.d)}, shear_coefficient: {_yf(design.k_shear)}}}"
-    material = f"{{E: {_yf(design.E)}, G: {_yf(design.G)}, nu: {_yf(design.nu)}, density: {_yf(STEEL_DENSITY)}}}"
+    section = f"{{shape: solid_circle, d: {yaml_number(design.d)}, shear_coefficient: {yaml_number(design.k_shear)}}}"
+    material = f"{{E: {yaml_number(design.E)}, G: {yaml_number(design.G)}, nu: {yaml_number(design.nu)}, density: {yaml_number(STEEL_DENSITY)}}}"
     for limb in LIMBS:
         joints = ", ".join(f"{limb}_{j}" for j in JOINTS[limb])
         lines += [f"  {limb}:", f"    from: {limb}_B", f"    to: {limb}_A", f"    tip: {limb}_tip",
@@ -309,8 +287,8 @@ def _closures_text(design: Design) -> str:
         if isinstance(value, str):
             text = json.dumps(value)                    # a JSON string is a YAML double-quoted scalar
         elif isinstance(value, list):
-            text = "[" + ", ".join(_yf(v) for v in value) + "]"
+            text = "[" + ", ".join(yaml_number(v) for v in value) + "]"
         else:
-            text = _yf(value)
+            text = yaml_number(value)
         lines.append(f"  {key}: {text}")
     return "\n".join(lines) + "\n"

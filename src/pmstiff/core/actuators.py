@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .checks import positive
+from .checks import positive, positive_array
 
 #: Young's modulus the ball-screw catalogues use for the screw shaft (Pa).
 SCREW_STEEL_E = 206e9
@@ -81,16 +81,6 @@ class BallScrewStiffness:
         if self.lead is None:
             raise InputError("rotary stiffness needs the screw lead: lead = None, expected m > 0")
         return rotary_stiffness(self.axial, self.lead)
-
-
-def _positive_array(name: str, value) -> np.ndarray:
-    try:
-        a = np.asarray(value, float)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r}: expected a number or an array of numbers") from None
-    if not np.isfinite(a).all() or not (a > 0).all():
-        raise InputError(f"{name} = {value!r}: expected finite values > 0 (m)")
-    return a
 
 
 def _series(*k) -> np.ndarray:
@@ -175,7 +165,7 @@ def ball_screw_stiffness(*, diameter: float, length, nut: float, bearing: float,
         raise InputError(f"motor_rotary = {motor_rotary!r} N·m/rad needs the lead to become an "
                          "axial spring: lead = None, expected m > 0")
     EA = E * math.pi * d_r**2 / 4
-    L = _positive_array("length", length)
+    L = positive_array(length, "length")
     if mounting == "fixed-free":
         if position is not None or bearing_far is not None:
             raise InputError("position and bearing_far are for mounting = 'fixed-fixed'; "

@@ -26,18 +26,12 @@ from ..errors import ConvergenceError, InputError
 from . import model as model_mod
 from .assembly import MAX_ITER
 from .description import TASK_COORDINATES
+from .elastic import skew
 from .tree import integrate as tree_integrate
 
 LAM_MIN = 1e-12
 POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
 WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    S = np.zeros(v.shape[:-1] + (3, 3))
-    S[..., 0, 1], S[..., 0, 2], S[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
-    S[..., 1, 0], S[..., 2, 0], S[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
-    return S
 
 
 def log3(R: np.ndarray) -> np.ndarray:
@@ -48,7 +42,7 @@ def log3(R: np.ndarray) -> np.ndarray:
 def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
     """``(n, 3, 3)`` Pinocchio's ``Jlog3`` (the inverse right Jacobian of exp) at ``R = exp(r)``."""
     th = np.linalg.norm(r, axis=-1)
-    S = _skew(r)
+    S = skew(r)
     small = th < 1e-2                    # the closed form cancels there: its series instead
     t = np.where(small, 1.0, th)
     # 1/θ² − (1 + cos θ)/(2θ sin θ) = 1/12 + θ²/720 + θ⁴/30240 + …

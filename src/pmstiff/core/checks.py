@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..errors import InputError, shown
 
 
@@ -22,3 +24,18 @@ def positive(value, where: str, allow_inf: bool = False) -> float:
         kind = "a number > 0 (inf for rigid)" if allow_inf else "a finite positive number"
         raise InputError(f"{where}: got {shown(value)!r}; expected {kind} in SI units")
     return x
+
+
+def positive_array(value, where: str) -> np.ndarray:
+    """A number or an array of numbers, each finite and > 0, as a float array.
+
+    Raises:
+        InputError: naming ``where`` and the value.
+    """
+    try:
+        a = np.asarray(value, float)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: got {shown(value)!r}; expected a number or an array of numbers") from None
+    if not np.isfinite(a).all() or not (a > 0).all():
+        raise InputError(f"{where}: got {shown(value)!r}; expected finite values > 0 in SI units")
+    return a

@@ -37,7 +37,10 @@ def test_the_gallery_and_its_files_do_not_warn(rps):
 
 def test_a_urdf_written_in_mm_warns_naming_the_urdf(rps, capsys):
     urdf_path, yaml_path = rps
-    scale = lambda m: 'xyz="' + " ".join(f"{1e3 * float(v):g}" for v in m.group(1).split()) + '"'   # noqa: E731
+
+    def scale(m):
+        return 'xyz="' + " ".join(f"{1e3 * float(v):g}" for v in m.group(1).split()) + '"'
+
     mm = re.sub(r'xyz="([^"]*)"', scale, urdf_path.read_text())
     urdf_path.write_text(mm)
     offsets = {name: np.linalg.norm([float(v) for v in xyz.split()])

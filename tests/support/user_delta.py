@@ -59,7 +59,10 @@ def geometry(o) -> dict:
 def _origin(R: np.ndarray, p) -> str:
     """URDF <origin> of a child frame R, p given in its parent's frame."""
     rpy = (np.arctan2(R[2, 1], R[2, 2]), np.arcsin(-np.clip(R[2, 0], -1, 1)), np.arctan2(R[1, 0], R[0, 0]))
-    f = lambda v: " ".join(f"{x:.17g}" for x in v)                      # noqa: E731
+
+    def f(v):
+        return " ".join(f"{x:.17g}" for x in v)
+
     return f'<origin xyz="{f(p)}" rpy="{f(rpy)}"/>'
 
 

@@ -55,6 +55,7 @@ def mobility(mech, q=None) -> Mobility:
         out.append(_rank(B))
     return Mobility(free=out[0], locked=out[1])
 
+
 def closed_loop_jacobian(mech, q, frame: str | None = None) -> np.ndarray:
     """``(6, n_act)`` twist of ``frame`` (default: the platform) per unit actuator velocity.
 
@@ -120,7 +121,10 @@ def member_carries(mech, member) -> tuple[tuple[str, ...], tuple[str, ...], bool
     model = mech.model
     carried = model_mod.carried_by_member(model, mech.frame_id(member.from_frame),
                                           mech.frame_id(member.to_frame), 1e-9 * mech.length_scale)
-    moves = lambda name: model_mod.is_carried(model, carried, mech.frame_id(name))     # noqa: E731
+
+    def moves(name):
+        return model_mod.is_carried(model, carried, mech.frame_id(name))
+
     joints = tuple(model.names[j] for j in sorted(carried[0]) if model.parents[j] not in carried[0])
     frames = []
     for c in mech.closures:

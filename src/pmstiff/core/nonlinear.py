@@ -120,7 +120,10 @@ class Statics:
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        J = lambda f: pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)   # noqa: E731
+
+        def J(f):
+            return pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+
         res, jac = [], []
         for f1, f2, kind in self.closures:
             M1, M2, J1, J2 = data.oMf[f1], data.oMf[f2], J(f1), J(f2)

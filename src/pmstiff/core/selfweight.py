@@ -131,7 +131,10 @@ def weighted_solution(statics, wrench):
         local_t, local_w = np.zeros(6), np.zeros(6)
         local_t[list(s.axes)], local_w[list(s.axes)] = theta, load
         R = data.oMi[statics.model.getJointId(f"{s.name}:{s.axes[-1]}")].rotation      # the point's frame
-        base = lambda v: np.r_[R @ v[:3], R @ v[3:]]                     # noqa: E731
+
+        def base(v):                                                     # local axes to base axes
+            return np.r_[R @ v[:3], R @ v[3:]]
+
         if kind == "member":
             mt[name], mw[name] = base(local_t), base(local_w)
         else:

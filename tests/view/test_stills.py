@@ -73,7 +73,8 @@ def test_still_shows_limbs_meeting_the_deformed_platform(renders, manip):
     from pmstiff.view import paper as viewer
     img, camera, shape = renders
     target, magnified = _expected_platform_joints(manip, POSE3, CASE3["wrench"], 2000.0)
-    np.testing.assert_allclose(shape.centre_lines[:, -1], target, rtol=0, atol=1e-6 * magnified.min())
+    tips = np.array([shape.members1[name][-1] for name in ("upr1", "upr2", "pru3", "pru4")])
+    np.testing.assert_allclose(tips, target, rtol=0, atol=1e-6 * magnified.min())
     A, _, _ = manip.link_endpoints(*POSE3)
     px = np.round(viewer.project(camera, target)).astype(int)
     moved = np.linalg.norm(viewer.project(camera, A) - viewer.project(camera, target), axis=-1)

@@ -1,5 +1,7 @@
-"""Viewer: the meshcat scene and server hygiene (loopback only, nothing left running); the beam
-maths are in tests/test_beam_shape.py, the Chromium stills in tests/test_stills.py."""
+"""The paper machine's viewer, a thin layer on the generic one: its scene against the paper's own
+model, its heading, bad input, server hygiene (loopback only, nothing left running), the helix and the
+command line. The generic scene is tested in test_viewer_generic.py, the link's deflected shape in
+tests/machines/test_upr_pru_beams.py, the Chromium stills in test_stills.py."""
 
 from __future__ import annotations
 
@@ -20,11 +22,9 @@ import pinocchio as pin
 import pytest
 
 from pmstiff import Design, InputError
-from pmstiff.errors import PmStiffError
-from pmstiff.machines.upr_pru.beam_shape import limb_wrenches, wrench_at
-from pmstiff.machines.upr_pru.compliance import beam_compliance
 from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
+from tests.support.beams import limb_shares, wrench_at
 from tests.support.viewer import (
     CASE3,
     POSE3,
@@ -101,69 +101,83 @@ POSES_LOADS = [(POSE3, CASE3["wrench"]),
                ((0.48, 0.6, 0.65), [-40.0, 80.0, 0.0, 0.0, 0.0, 30.0])]
 
 
-@pytest.mark.parametrize("pose, wrench", POSES_LOADS)
-def test_deformed_shape_limbs_meet_the_deformed_platform(manip, pose, wrench):
-    """The limbs' drawn ends are the platform's joints moved with D_M, at any magnification;
-    the passive motions reproduce D_M, leave the actuators still and agree with Pinocchio."""
-    from pmstiff.machines.upr_pru.beam_shape import deformed_shape
-    s, D = evaluate(manip, *pose), deformation(manip, *pose, wrench)
+def _prototype_case():
+    """The helix prototype (not the default design) at its helix pose t = 5 s."""
+    _, z, b, g = helix_poses(Design.prototype(), np.array([5.0]))
+    return Design.prototype(), (float(z[0]), float(b[0]), float(g[0])), [20.0, -10.0, -50.0, 1.0, 0.5, -0.2]
+
+
+CASES = [(Design(), pose, w) for pose, w in POSES_LOADS] + [_prototype_case()]
+
+
+@pytest.mark.parametrize("design, pose, wrench", CASES, ids=[f"table1-{k}" for k in range(4)] + ["prototype"])
+def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench, tmp_path):
+    """The thin layer's scene (the design's mechanism at (z, β, γ) in the generic viewer) against the
+    paper's own model: the limbs run from B_i to A_i of the closed-form kinematics, the drawn limb ends
+    and the joints at A_i are the platform joints moved by the closed-form-backed D_M, the platform
+    moves rigidly by it, the limb arrows are the closed-form shares at A_i; the heading names the design."""
+    from pmstiff.machines.upr_pru.model import Manipulator
+    from pmstiff.view import paper as viewer
+    manip, scale = Manipulator(design), 2000.0
+    v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
+    assert v.closed and _children_running_meshcat() == []
+    dm, info = v.info["shape"], v.info
+    heading = (f"2UPR–2PRU ({design.name}): z = {1e3 * pose[0]:.6g} mm, β = {np.degrees(pose[1]):.6g}°, "
+               f"γ = {np.degrees(pose[2]):.6g}°")
+    assert info["title"] == info["legend"][0] == heading and info["scale"] == scale
+    D = deformation(manip, *pose, wrench)
+    np.testing.assert_allclose(dm.D, D, rtol=0, atol=1e-9 * np.abs(D).max())
     A, B, o = manip.link_endpoints(*pose)
-    for scale in (1.0, 2000.0, 1e5):
-        shape = deformed_shape(manip, *pose, D, s.W_L, s.C_L, scale)
-        target, magnified = _expected_platform_joints(manip, pose, wrench, scale)
-        np.testing.assert_allclose(shape.deflection, magnified, rtol=1e-12)
-        gap = np.linalg.norm(shape.centre_lines[:, -1] - target, axis=-1)
-        assert (gap <= 1e-6 * magnified).all(), (scale, gap / magnified)
-        moved = shape.platform[:3, :3] @ A.T + shape.platform[:3, 3, None]     # the platform's map
-        np.testing.assert_allclose(moved.T, target, rtol=0, atol=1e-9 * magnified.max())
-        for k, frame in enumerate(manip.to_frames):                # the joint bodies at A_i
-            joint = manip.model.frames[manip.model.getFrameId(frame)].parentJoint
-            gap = np.linalg.norm(shape.moved(A[k], joint) - target[k])
-            assert gap <= 1e-6 * magnified[k]
-    assert shape.residual.max() < 1e-12
-    # The locked actuators do not move (upr: p is third, pru: p is first).
-    actuated = shape.dq[[0, 1, 2, 3], [2, 2, 0, 0]]
-    assert np.abs(actuated).max() <= 1e-9 * np.abs(shape.dq).max()
-    assert np.abs(shape.dq).max() > 1e-7                            # a real motion, not zero
-    # Beam twist t_k = C_beam·w_k (compliance.py), and D_M − t_k is a passive motion: reciprocal
-    # to the limb's wrenches, W_kᵀ·(D_M − t_k) = 0.
-    w = limb_wrenches(s.W_L, s.C_L, D)
-    for k in range(4):
-        t = beam_compliance(manip.design, A[k], B[k], o) @ w[k]
-        np.testing.assert_allclose(shape.beam_twist[k], t, rtol=1e-9, atol=1e-12 * np.abs(t).max())
-        assert np.abs(s.W_L[k].T @ (D - t)).max() <= 1e-9 * np.abs(s.W_L[k].T @ D).max()
-    # Bodies before the beam: their twists are Pinocchio's, by central differences of the
-    # forward kinematics at q ± ε·dq (independent of limb_jacobians).
-    model, q, eps = manip.model, manip.configuration(*pose), 1e-2
-    v = np.zeros(model.nv)
-    v[manip._limb_columns.ravel()] = eps * shape.dq.ravel()
-    d0, dp, dm = model.createData(), model.createData(), model.createData()
-    pin.forwardKinematics(model, d0, q)
-    pin.forwardKinematics(model, dp, pin.integrate(model, q, v))
-    pin.forwardKinematics(model, dm, pin.integrate(model, q, -v))
-    for name in ("upr1_u2", "upr2_p", "pru3_r", "pru4_r"):
-        j = model.getJointId(name)
-        twist = (pin.log6(dp.oMi[j] * d0.oMi[j].inverse()).vector
-                 - pin.log6(dm.oMi[j] * d0.oMi[j].inverse()).vector) / (2 * eps)   # at O
-        twist_o = np.r_[twist[:3] + np.cross(twist[3:], o), twist[3:]]
-        np.testing.assert_allclose(twist_o, shape.body_twist[j], rtol=0, atol=1e-8 * np.abs(shape.dq).max())
+    np.testing.assert_allclose(dm.origin, o, atol=1e-12)
+    np.testing.assert_allclose(dm.origin1, o + scale * D[:3], atol=1e-9 * scale * np.abs(D[:3]).max())
+    target, magnified = _expected_platform_joints(manip, pose, wrench, scale)
+    assert dm.members == ("upr1", "upr2", "pru3", "pru4")
+    for k, name in enumerate(dm.members):
+        np.testing.assert_allclose(dm.members0[name][[0, -1]], [B[k], A[k]], atol=1e-12)
+        assert np.linalg.norm(dm.members1[name][-1] - target[k]) <= 1e-6 * magnified[k]
+        at_A = np.flatnonzero(np.linalg.norm(dm.joints0 - A[k], axis=-1) <= 1e-9)
+        # The UPR's P (its origin at the assembled length) and R; the PRU's U (two axes).
+        assert [dm.joint_names[j] for j in at_A] == [f"{name}_{j}" for j in (("p", "r") if k < 2 else ("u1", "u2"))]
+        assert (np.linalg.norm(dm.joints1[at_A] - target[k], axis=-1) <= 1e-6 * magnified[k]).all()
+    rigid = dm.platform0 + scale * (D[:3] + np.cross(D[3:], dm.platform0 - o))
+    assert np.abs(dm.platform1 - rigid).max() <= 1e-6 * magnified.max()
+    assert all(np.linalg.norm(dm.platform0 - a, axis=-1).min() <= 1e-12 for a in A)   # A_i on the platform
+    # The limb arrows: the closed-form shares W_L·C_L⁻¹·W_Lᵀ·D_M moved to A_i, drawn at the drawn A_i.
+    s = evaluate(manip, *pose)
+    at_A = wrench_at(limb_shares(s.W_L, s.C_L, D), o, A)
+    largest = max(np.linalg.norm(np.asarray(wrench[:3], float)), np.linalg.norm(at_A[:, :3], axis=-1).max())
+    assert info["force_m_per_N"] == pytest.approx(0.35 * dm.size / largest, rel=1e-9)
+    for k, name in enumerate(dm.members):
+        for part, cols, per in (("force", slice(0, 3), info["force_m_per_N"]),
+                                ("moment", slice(3, 6), info["moment_m_per_Nm"])):
+            start, end = info["arrows"][f"members/{name}/{part}"]
+            assert np.linalg.norm(start - target[k]) <= 1e-6 * magnified[k]
+            np.testing.assert_allclose(end - start, at_A[k, cols] * per, rtol=0,
+                                       atol=1e-9 * np.abs(at_A[k, cols]).max() * per)
 
 
-def test_deformed_shape_refuses_a_non_finite_magnification(manip):
-    from pmstiff.machines.upr_pru.beam_shape import deformed_shape
-    s, D = evaluate(manip, *POSE3), deformation(manip, *POSE3, CASE3["wrench"])
-    with pytest.raises(InputError, match="scale = 1e.308: the magnified deformation is not finite"):
-        deformed_shape(manip, *POSE3, D, s.W_L, s.C_L, 1e308)
-    with pytest.raises(InputError, match="scale = -1"):
-        deformed_shape(manip, *POSE3, D, s.W_L, s.C_L, -1.0)
-    other = evaluate(manip, 0.5, 0.1, 0.1)                               # limbs of another pose
-    with pytest.raises(PmStiffError, match="residual"):
-        deformed_shape(manip, *POSE3, D, other.W_L, other.C_L)
+def test_bad_input_is_refused_before_any_server_or_file(manip, tmp_path):
+    from pmstiff.errors import UnreachablePoseError
+    from pmstiff.view import paper as viewer
+    page = tmp_path / "x.html"
+    for kwargs, error, message in (
+            (dict(scale=1e308), InputError, r"scale = 1e\+308: the magnified deformation is not finite"),
+            (dict(scale=-1.0), InputError, "scale = -1"),
+            (dict(scale=None), InputError, "scale = None"),
+            (dict(pose=(0.6, 0.1)), InputError, "pose = "),
+            (dict(pose=(0.6, np.radians(60), 0.0)), UnreachablePoseError, "out of reach"),
+            (dict(wrench=[1.0, 2.0]), InputError, "wrench"),
+            (dict(wrench=np.zeros(6)), InputError, "wrench is zero")):
+        args = dict(pose=POSE3, wrench=CASE3["wrench"], scale=2000.0) | kwargs
+        with pytest.raises(error, match=message):
+            viewer.show(manip, args["pose"], args["wrench"], args["scale"], html=page, limb_wrenches=True)
+    assert not list(tmp_path.iterdir()) and _children_running_meshcat() == []
 
 
 def test_scene_geometry_numbers(manip, tmp_path):
-    """The saved page, as the browser replays it: each limb's drawn beam ends on its platform
-    joint, both where the deformed platform puts them; the undeformed mechanism is a ghost."""
+    """The saved page, as the browser replays it: each limb's drawn beam runs from B_i (on its locked
+    actuator) to its platform joint, both where the deformed platform puts them; the ghost is the
+    undeformed mechanism; the platform's mesh is the ghost's moved by D_M; the load arrow ends at o."""
     from pmstiff.view import paper as viewer
     scale = 2000.0
     v = viewer.show(manip, POSE3, CASE3["wrench"], scale, html=tmp_path / "s.html", limb_wrenches=True)
@@ -172,6 +186,7 @@ def test_scene_geometry_numbers(manip, tmp_path):
     assert "MeshCat.Viewer" in page and "arrow 1 m ≙" in page and "http://127.0.0.1" not in page
     heading = "2UPR–2PRU (Table 1 (paper)): z = 600 mm, β = 30°, γ = 30°"
     assert f"<title>{heading} — pmstiff</title>" in page and v.info["legend"][0] == heading
+    assert "× 2000: displacements" in page
     cmds = _page_commands(tmp_path / "s.html")
     T = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
     obj = {c["path"]: c["object"] for c in cmds if c["type"] == "set_object"}
@@ -180,49 +195,31 @@ def test_scene_geometry_numbers(manip, tmp_path):
                if ob.get("geometries") and "attributes" in ob["geometries"][0].get("data", {}))
     target, magnified = _expected_platform_joints(manip, POSE3, CASE3["wrench"], scale)
     A, B, o = manip.link_endpoints(*POSE3)
+    spheres = np.array([M[:3, 3] for path, M in T.items() if path.startswith("/meshcat/pmstiff/deformed/joints/")])
     for k, limb in enumerate(("upr1", "upr2", "pru3", "pru4")):
-        path = f"/meshcat/pmstiff/centre_lines/{limb}"
-        ring = _vertices(obj[path])[-10:]                          # the tube's last ring (10 sides)
-        tip = T[path][:3, 3] + ring.mean(0)
+        path = f"/meshcat/pmstiff/deformed/members/{limb}"
+        tip = T[path][:3, 3] + _vertices(obj[path])[-10:].mean(0)        # the tube's last ring (10 sides)
         start = T[path][:3, 3] + _vertices(obj[path])[:10].mean(0)
-        joint = T[f"/meshcat/deformed/visuals/{limb}_A_0"][:3, 3]   # the drawn platform joint
-        assert np.linalg.norm(tip - joint) <= 1e-6 * magnified[k]
-        assert np.linalg.norm(joint - target[k]) <= 1e-6 * magnified[k]
-        np.testing.assert_allclose(start, B[k], atol=1e-7)         # B_i: on the locked actuator
-        assert magnified[k] > 0.02                                   # visibly moved: > 20 mm
-        ghost = T[f"/meshcat/pinocchio/visuals/{limb}_A_0"][:3, 3]
-        np.testing.assert_allclose(ghost, A[k], atol=1e-12)
-    # The deformed platform's mesh is the undeformed box moved by the map X ↦ X + scale·(δ + δθ ×
-    # (X − o)) that carries A_i to the targets: map every drawn vertex back, find a box corner.
+        assert np.linalg.norm(tip - target[k]) <= 1e-6 * magnified[k]
+        assert np.linalg.norm(spheres - target[k], axis=-1).min() <= 1e-6 * magnified[k]   # its joint, drawn
+        np.testing.assert_allclose(start, B[k], atol=1e-7)               # B_i: on the locked actuator
+        assert magnified[k] > 0.02                                        # visibly moved: > 20 mm
+        ghost = f"/meshcat/pmstiff/undeformed/members/{limb}"
+        np.testing.assert_allclose(T[ghost][:3, 3] + _vertices(obj[ghost])[-10:].mean(0), A[k], atol=1e-6)
+    # The deformed platform's mesh is the ghost's moved by X ↦ X + scale·(δ + δθ × (X − o)).
     D = deformation(manip, *POSE3, CASE3["wrench"])
-    P = np.eye(3) + scale * np.cross(np.eye(3), D[3:])                  # X ↦ P·X + c, [δθ]×
-    c = scale * D[:3] - (P - np.eye(3)) @ o
-    drawn = _vertices(obj["/meshcat/pmstiff/platform"]) + T["/meshcat/pmstiff/platform"][:3, 3]
-    back = np.linalg.solve(P, (drawn - c).T).T
-    data, gdata = manip.model.createData(), pin.GeometryData(manip.visual_model)
-    pin.forwardKinematics(manip.model, data, manip.configuration(*POSE3))
-    pin.updateGeometryPlacements(manip.model, data, manip.visual_model, gdata)
-    gid = manip.visual_model.getGeometryId("platform_0")
-    ghost, half = gdata.oMg[gid], manip.visual_model.geometryObjects[gid].geometry.halfSide
-    corners = (np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1).T * half) @ ghost.rotation.T \
-        + ghost.translation
-    nearest = np.linalg.norm(back[:, None] - corners[None], axis=-1).min(1)
-    assert len(drawn) == 24 and nearest.max() < 1e-6                  # float32 vertices
-    # Arrow scale: the largest of |F| and the limb forces gets 0.35 of the mechanism's size.
-    s, D = evaluate(manip, *POSE3), deformation(manip, *POSE3, CASE3["wrench"])
-    size = np.ptp(np.vstack([A, B, o]), axis=0).max()
-    largest = max(np.linalg.norm(CASE3["wrench"][:3]), *np.linalg.norm(wrench_at(
-        limb_wrenches(s.W_L, s.C_L, D), o, A)[0], axis=-1))
-    assert v.info["force_m_per_N"] == pytest.approx(0.35 * size / largest, rel=1e-12)
-    # The force arrow points at o and ends on the platform box's surface, drawn over the scene.
-    start, end = v.info["arrows"]["arrows/force"]
+    ghost = _vertices(obj["/meshcat/pmstiff/undeformed/platform"]) + T["/meshcat/pmstiff/undeformed/platform"][:3, 3]
+    drawn = _vertices(obj["/meshcat/pmstiff/deformed/platform"]) + T["/meshcat/pmstiff/deformed/platform"][:3, 3]
+    assert len(ghost) == len(drawn) >= 5 and all(np.linalg.norm(ghost - a, axis=-1).min() < 1e-6 for a in A)
+    np.testing.assert_allclose(drawn, ghost + scale * (D[:3] + np.cross(D[3:], ghost - o)), atol=1e-6)
+    # The load's force arrow points at the drawn o; the limb arrows share its scale.
+    start, end = v.info["arrows"]["force"]
     F = np.asarray(CASE3["wrench"][:3], float)
-    np.testing.assert_allclose(np.cross(end - o, F), 0.0, atol=1e-12)
-    assert np.dot(o - end, F) > 0 and np.linalg.norm(end - start) == pytest.approx(
-        np.linalg.norm(F) * v.info["force_m_per_N"], rel=1e-12)
-    local = ghost.rotation.T @ (end - ghost.translation)
-    assert np.max(np.abs(local) / half) == pytest.approx(1.0, rel=1e-12)
+    np.testing.assert_allclose(end, o + scale * D[:3], atol=1e-9)
+    np.testing.assert_allclose(end - start, F * v.info["force_m_per_N"], rtol=1e-12)
+    np.testing.assert_allclose(T["/meshcat/pmstiff/arrows/force"][:3, 1], F / np.linalg.norm(F), atol=1e-12)
     assert obj["/meshcat/pmstiff/arrows/force/shaft"]["materials"][0]["depthTest"] is False
+    assert all(f"/meshcat/pmstiff/arrows/members/{limb}/force/shaft" in obj for limb in ("upr1", "pru4"))
 
 
 def test_helix_animation_page(tmp_path):
@@ -257,7 +254,7 @@ def test_cli_view_html(tmp_path):
     args = parser.parse_args(["view", "--z", "600", "--beta", "10", "--gamma", "-5", "--wrench",
                               "0,0,-500,0,0,0", "--scale", "500", "--html", str(tmp_path / "v.html")])
     assert args.func(args) == 0 and (tmp_path / "v.html").stat().st_size > 500_000
-    assert "× 500: deformation" in (tmp_path / "v.html").read_text()
+    assert "× 500: displacements" in (tmp_path / "v.html").read_text()
     args = parser.parse_args(["view", "--z", "600", "--beta", "10", "--gamma", "-5", "--scale", "1e308",
                               "--html", str(tmp_path / "big.html")])
     with pytest.raises(InputError, match=r"scale = 1e\+308: the magnified deformation is not finite"):

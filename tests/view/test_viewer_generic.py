@@ -13,6 +13,7 @@ from pmstiff.cli import entry as cli
 from pmstiff.core.deformed import deformed_mechanism
 from pmstiff.core.elastic import Material, make_section, member_compliance, member_field, section_frame
 from tests.support import require_binary
+from tests.support.beams import cantilever, wrench_at
 from tests.support.viewer import HINT, _children_running_meshcat, _frame_motion, _page_commands, _vertices
 
 # Poses away from home (task coordinates, SI) and loads with every component.
@@ -34,8 +35,7 @@ def machines():
 
 # -- the member's own deflection shape ---------------------------------------------------------
 def test_member_field_is_the_timoshenko_cantilever_closed_form(design):
-    """A solid round member, clamped at a, loaded at b: the 2UPR–2PRU closed form (beam_shape)."""
-    from pmstiff.machines.upr_pru.beam_shape import cantilever
+    """A solid round member, clamped at a, loaded at b: the round link's closed form (tests/support/beams.py)."""
     rng = np.random.default_rng(3)
     mat = Material.from_moduli("steel", design.E, G=design.G)
     sec = make_section({"shape": "solid_circle", "d": design.d, "shear_coefficient": design.k_shear}, "d")
@@ -44,10 +44,10 @@ def test_member_field_is_the_timoshenko_cantilever_closed_form(design):
         b = a + rng.normal(size=3)
         f, m = 300 * rng.normal(size=3), 40 * rng.normal(size=3)
         x, X, u, th = member_field(a, b, section_frame(a, b, rng.normal(size=3)), [(None, sec)], mat, f, m, 17)
-        ref = cantilever(design, a, b, f, m, 17)
-        np.testing.assert_allclose(X, ref.points, atol=1e-14)
-        np.testing.assert_allclose(u, ref.u, rtol=1e-10, atol=1e-12 * np.abs(ref.u).max())
-        np.testing.assert_allclose(th, ref.theta, rtol=1e-10, atol=1e-12 * np.abs(ref.theta).max())
+        points, u_ref, th_ref = cantilever(design, a, b, f, m, 17)
+        np.testing.assert_allclose(X, points, atol=1e-14)
+        np.testing.assert_allclose(u, u_ref, rtol=1e-10, atol=1e-12 * np.abs(u_ref).max())
+        np.testing.assert_allclose(th, th_ref, rtol=1e-10, atol=1e-12 * np.abs(th_ref).max())
 
 
 def test_member_field_tip_is_the_compliance_of_a_stepped_rectangular_member():
@@ -191,6 +191,42 @@ def test_saved_page_draws_the_scene_data(machines, tmp_path):
     assert obj["/meshcat/pmstiff/arrows/force/shaft"]["materials"][0]["depthTest"] is False
 
 
+def test_member_wrenches_drawn_at_their_ends_are_the_statics_of_the_6_ups(machines, tmp_path):
+    """The 6-UPS is statically determinate: its six leg forces t solve G·t = W, G the legs' unit lines
+    through the S centres (at o) — statics alone, no stiffness. Each drawn member wrench is t_k along
+    its leg with no moment at the S centre, drawn from the member's drawn tip on the load's scale."""
+    from pmstiff.view import mechanism as viewer_generic
+    m, q, w = machines["6-ups"]
+    v = viewer_generic.show(m, q, w, 2e4, html=tmp_path / "w.html", member_wrenches=True)
+    dm, info = v.info["shape"], v.info
+    o = dm.origin
+    ends = {mem.name: (dm.frame(mem.from_frame)[0], dm.frame(mem.to_frame)[0]) for mem in m.members}
+    e = {k: (b - a) / np.linalg.norm(b - a) for k, (a, b) in ends.items()}
+    G = np.array([np.r_[e[k], np.cross(ends[k][1] - o, e[k])] for k in ends]).T
+    t = np.linalg.solve(G, w)
+    assert (t < 0).sum() >= 3                                           # legs in compression under −z
+    largest = max(np.linalg.norm(w[:3]), np.abs(t).max())
+    assert info["force_m_per_N"] == pytest.approx(0.35 * dm.size / largest, rel=1e-12)
+    total = np.zeros(6)
+    for k, name in enumerate(ends):
+        carried = dm.member_wrenches[name]
+        np.testing.assert_allclose(carried, np.r_[t[k] * e[name], 0, 0, 0], rtol=0, atol=1e-9 * np.abs(t).max())
+        total += wrench_at(carried, ends[name][1], o)
+        start, end = info["arrows"][f"members/{name}/force"]
+        np.testing.assert_allclose(start, dm.members1[name][-1], atol=1e-12)          # at the drawn tip
+        np.testing.assert_allclose(end - start, carried[:3] * info["force_m_per_N"], rtol=1e-12, atol=1e-12)
+        assert f"members/{name}/moment" not in info["arrows"]             # no moment: no arrow
+    np.testing.assert_allclose(total, w, rtol=0, atol=1e-9 * np.abs(w).max())
+    assert "green / violet: force / moment each member carries, at its far (to) end" in info["legend"]
+    cmds = _page_commands(tmp_path / "w.html")
+    T = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
+    for name in ends:                                  # the page draws them: at the tip, along the force
+        M = T[f"/meshcat/pmstiff/arrows/members/{name}/force"]
+        np.testing.assert_allclose(M[:3, 3], dm.members1[name][-1], atol=1e-9)
+        np.testing.assert_allclose(M[:3, 1], np.sign(t[list(ends).index(name)]) * e[name], atol=1e-9)
+    assert v.closed and _children_running_meshcat() == []
+
+
 def test_live_viewer_on_loopback_stops_and_auto_scale(machines):
     import re
 
@@ -217,13 +253,16 @@ def test_cli_view_machine_file_and_gallery_name(tmp_path, capsys):
                      "0,0,-1000,0,0,0", "--scale", "500", "--html", str(out)]) == 0
     assert "3-RPS: z = 600 mm, rx = 5°, ry = 10°" in out.read_text() and "× 500: displacements" in out.read_text()
     out2 = tmp_path / "d.html"
-    assert cli.main(["view", "--machine", "delta", "--html", str(out2)]) == 0 and out2.stat().st_size > 10_000
+    assert cli.main(["view", "--machine", "delta", "--limb-wrenches", "--html", str(out2)]) == 0
+    assert out2.stat().st_size > 10_000 and "force / moment each member carries, at its far (to) end" in out2.read_text()
     capsys.readouterr()
     for argv, message in (
             (["--machine", str(yaml_path), "--task", "z=600", "--html", str(tmp_path / "a.html")], "expected a value for each"),
             (["--machine", str(yaml_path), "--z", "600", "--html", str(tmp_path / "b.html")], "--z belongs"),
             (["--task", "z=600", "--html", str(tmp_path / "c.html")], "--task needs --machine"),
-            (["--machine", "3-rps", "--scale", "1e308", "--html", str(tmp_path / "e.html")], "not finite")):
+            (["--machine", "3-rps", "--scale", "1e308", "--html", str(tmp_path / "e.html")], "not finite"),
+            (["--machine", "3-rps", "--mode", "1", "--limb-wrenches", "--html", str(tmp_path / "f.html")],
+             "expected no --limb-wrenches")):
         assert cli.main(["view", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("pmstiff: error: ") and message in err, err

@@ -28,7 +28,8 @@ def register(subparsers) -> None:
                    "automatic for --machine)")
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
     p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
-    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's force and moment")
+    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's (flexible member's) force "
+                   "and moment at its `to` end (at A_i for the 2UPR-2PRU)")
     p.add_argument("--mode", type=int, metavar="K", help="animate natural mode K (1: the lowest) instead of a "
                    "deformation (--scale: its peak magnification of the mass-normalised shape)")
     add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
@@ -113,8 +114,9 @@ def cmd_view(args) -> int:
         if getattr(args, opt, None) is not None:
             raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
                              "for the pose of a described machine")
-    if getattr(args, "limb_wrenches", False):
-        raise InputError("view --machine: --limb-wrenches is drawn for the built-in 2UPR-2PRU only")
+    limb_wrenches = getattr(args, "limb_wrenches", False)
+    if limb_wrenches and getattr(args, "mode", None) is not None:
+        raise InputError("view --mode animates a natural mode: expected no --limb-wrenches")
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
@@ -122,5 +124,6 @@ def cmd_view(args) -> int:
             from ..view import modes  # deferred: pinocchio
             viewer = modes.animate(mech, q, args.mode, args.scale, args.html)
         else:
-            viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html)
+            viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html,
+                                    member_wrenches=limb_wrenches)
     return serve_or_report(viewer, args.html)

@@ -43,6 +43,9 @@ class DeformedMechanism:
         frame_names: frames of interest (closures, member ends, platform); frames0/frames1 ``(F, 3)``.
         links0/links1: ``(K, 2, 3)`` rigid link segments (joint origin to joint or frame point).
         members: member names; members0/members1: ``{name: (n, 3)}`` centre lines from ``from`` to ``to``.
+        member_wrenches: ``{name: (6,)}`` the wrench each member carries (the load on its ``to`` end
+            that deflects it, ``member_wrenches`` of :class:`pmstiff.core.stiffness.Solution`) at its ``to``
+            origin, base axes (N, N·m), not magnified.
         platform_points: indices into frames/joints of the platform body's points:
             platform0/platform1 ``(P, 3)``, platform_faces ``(T, 3)`` triangles of their hull (may be empty).
         base0: ``(B, 3)`` base joint points (fixed), base_faces ``(T, 3)``.
@@ -65,6 +68,7 @@ class DeformedMechanism:
     members: tuple
     members0: dict
     members1: dict
+    member_wrenches: dict
     platform0: np.ndarray
     platform1: np.ndarray
     platform_faces: np.ndarray
@@ -157,7 +161,9 @@ def deformed_mechanism(mech, q, wrench, scale: float = 1.0, n: int = 30, solutio
         scale=scale, D=np.array(sol.D), origin=o, origin1=frames1[names.index(mech.platform_frame)],
         body_twist=sh.body, joint_names=tuple(model.names[j] for j in range(1, nj)), joints0=joints0,
         joints1=joints1, frame_names=names, frames0=frames0, frames1=frames1, links0=links0, links1=links1,
-        members=tuple(members0), members0=members0, members1=members1, platform0=platform0,
+        members=tuple(members0), members0=members0, members1=members1,
+        member_wrenches={m.name: np.array(sol.member_wrenches[m.name], float).reshape(6) for m in mech.members},
+        platform0=platform0,
         platform1=platform1, platform_faces=platform_faces, base0=base0,
         base_faces=hull_faces(base0, 1e-6 * size), size=size)
     _check_drawable(out, scale)

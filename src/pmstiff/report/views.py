@@ -28,13 +28,14 @@ def report_section(manip, out: str | Path = ".") -> Section:
         sec.summary.append("3-D still skipped: no Chromium (apt-get install chromium)")
         return sec
     sec.files.append(png)
-    sec.lines += [f"{desc}. Ghost: the undeformed mechanism. Solid: the deformed one, every "
-                  "displacement × 2000 to first order: orange, the platform moved by D_M; red, each limb's "
-                  "link as its Timoshenko beam (clamped at B_i, loaded at A_i by its share "
-                  "W_L·C_L⁻¹·W_Lᵀ·D_M of the load); the joints moved by the limbs' passive joint motions "
-                  "dq, solved from D_M = J·dq + (the beam's tip deflection at o). Limbs and platform meet "
-                  "at the A_i. Large magnified turns stretch the drawn parts (first order); the legend "
-                  "gives the largest. Arrows: the load at o, drawn over the scene.",
+    sec.lines += [f"{desc}. The generic viewer of any described mechanism (pmstiff.view.mechanism) on "
+                  "the 2UPR–2PRU's mechanism. Ghost: the undeformed mechanism. Solid: the deformed one, every "
+                  "displacement × 2000 to first order (the mechanism's own solution): orange, the platform "
+                  "moved by D_M; red, each limb's link as its deflected Timoshenko beam (clamped at B_i, "
+                  "loaded at A_i by the wrench it carries, W_L·C_L⁻¹·W_Lᵀ·D_M); the joints moved by the "
+                  "passive joint motions. Limbs and platform meet at the A_i. Large magnified turns stretch "
+                  "the drawn parts (first order); the legend gives the largest. Arrows: the load at o, drawn "
+                  "over the scene.",
                   "", f"![deformed pose, case 3]({png.name})"]
     sec.summary.append(f"3-D still: {png}")
     return sec

@@ -7,9 +7,12 @@ X + scale·u(X), u the first-order displacement field of :meth:`pmstiff.Mechanis
   (and frame) points of each body, flexible members as their deflected Timoshenko centre lines,
   the platform as the hull of its points, the base as the hull of the base joints;
 - the undeformed mechanism as a ghost, the deformed one solid, the force and moment at o as
-  arrows drawn over the scene, a legend naming the machine, the pose (mm, deg) and the scale.
+  arrows drawn over the scene, a legend naming the machine, the pose (mm, deg) and the scale;
+- on request (``member_wrenches``, ``pmstiff view --limb-wrenches``), each member's force and
+  moment at its drawn ``to`` end: the wrench it carries, from the same solution.
 
-It reuses :mod:`pmstiff.view.paper` (``Viewer``, the server on 127.0.0.1, atomic pages),
+The paper machine's view (:mod:`pmstiff.view.paper`) is this one with its own heading. It uses
+:mod:`pmstiff.view.session` (``Viewer``, the server on 127.0.0.1, atomic pages),
 :mod:`pmstiff.view.scene` (tubes, arrows, camera, legend) and :mod:`pmstiff.view.stills` (Chromium).
 """
 
@@ -30,7 +33,7 @@ from .stills import browser, render_png
 __all__ = ["show", "scene", "title", "still", "draw_state", "draw_base", "COLOURS"]
 
 COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
-                force=0xB22222, moment=0x1F4EB4)
+               force=0xB22222, moment=0x1F4EB4, member_force=0x2E8B57, member_moment=0x8A2BE2)
 _GHOST_COLOUR = {False: 0x73737F, True: 0x3373CC}          # ghost: grey; its platform: blue
 _ANGLES = ("rx", "ry", "rz")
 
@@ -126,35 +129,55 @@ def draw_base(vis, mg, dm: DeformedMechanism) -> None:
         vis["pmstiff/base"].set_transform(translation_matrix(dm.origin))
 
 
-def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> dict:
+def _arrows(dm: DeformedMechanism, w, member_wrenches: bool):
+    """(arrows ``[(key, start, vector, radius, colour, heads)]``, m per N, m per N·m): the load at
+    the drawn o (pointing at it) and, if asked, each member's wrench at its drawn ``to`` end. One
+    scale for every force and one for every moment: the largest gets 0.35 of the machine's size."""
+    size, o1 = dm.size, dm.origin1
+    carried = dm.member_wrenches if member_wrenches else {}
+    forces = np.array([w[:3], *(v[:3] for v in carried.values())])
+    moments = np.array([w[3:], *(v[3:] for v in carried.values())])
+    per_N = 0.35 * size / max(np.linalg.norm(forces, axis=-1).max(), 1e-300)
+    per_Nm = 0.35 * size / max(np.linalg.norm(moments, axis=-1).max(), 1e-300)
+    r = 0.008 * size
+    out = [("force", o1 - w[:3] * per_N, w[:3] * per_N, r, "force", 1),
+           ("moment", o1, w[3:] * per_Nm, r, "moment", 2)]
+    for name, wm in carried.items():
+        tip = dm.members1[name][-1]
+        out += [(f"members/{name}/force", tip, wm[:3] * per_N, 0.6 * r, "member_force", 1),
+                (f"members/{name}/moment", tip, wm[3:] * per_Nm, 0.6 * r, "member_moment", 2)]
+    return out, per_N, per_Nm
+
+
+def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None, member_wrenches: bool = False) -> dict:
     """Draw the ghost and the deformed mechanism, arrows, legend; returns the viewer's ``info``."""
     set_background(vis)
     size = dm.size
     for state in ("undeformed", "deformed"):
         draw_state(vis[f"pmstiff/{state}"], mg, dm, state == "undeformed")
     draw_base(vis, mg, dm)
-    # Arrows at the drawn o, over the scene: 0.35 of the machine's size for the load.
-    per_N = 0.35 * size / max(np.linalg.norm(w[:3]), 1e-300)
-    per_Nm = 0.35 * size / max(np.linalg.norm(w[3:]), 1e-300)
-    o1, arrows, tips = dm.origin1, {}, [dm.joints0, dm.frames0, *dm.members0.values()]
-    for path, start, vec, heads in (("force", o1 - w[:3] * per_N, w[:3] * per_N, 1),
-                                    ("moment", o1, w[3:] * per_Nm, 2)):
+    # Arrows over the scene; the framing ignores the scale.
+    drawn, per_N, per_Nm = _arrows(dm, w, member_wrenches)
+    arrows, tips = {}, [dm.joints0, dm.frames0, *dm.members0.values()]
+    for key, start, vec, radius, colour, heads in drawn:
         if np.linalg.norm(vec) > 1e-6 * size:
-            draw_arrow(vis[f"pmstiff/arrows/{path}"], mg, start, vec, np.linalg.norm(vec), 0.008 * size,
-                   COLOURS[path], heads, on_top=True)
-            arrows[path] = (start, start + vec)
+            draw_arrow(vis[f"pmstiff/arrows/{key}"], mg, start, vec, np.linalg.norm(vec), radius,
+                       COLOURS[colour], heads, on_top=True)
+            arrows[key] = (start, start + vec)
             tips.append(np.array([start, start + vec]))
     view = set_camera(vis, np.vstack(tips), direction=(1.0, -1.25, 0.55) if direction is None else direction,
-                   offset=(0.12, 0.2))                        # framing ignores the scale; legend top left
-    D = dm.D
+                      offset=(0.12, 0.2))                        # legend top left
+    D, scaled = dm.D, w[:3].any() or member_wrenches
     legend = [heading, f"× {dm.scale:g}: displacements (joint motions, member and joint deflections), "
               "first order", "ghost: undeformed mechanism",
               f"|δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad at o",
               f"dark red: F = ({', '.join(f'{v:g}' for v in w[:3])}) N",
-              f"    arrow 1 m ≙ {1 / per_N:.4g} N" if w[:3].any() else "    F = 0: no arrow",
+              f"    arrow 1 m ≙ {1 / per_N:.4g} N" if scaled else "    F = 0: no arrow",
               f"blue: M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m",
-              f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m" if w[3:].any() else "    M = 0: no arrow",
+              f"    arrow 1 m ≙ {1 / per_Nm:.4g} N·m" if w[3:].any() or member_wrenches else "    M = 0: no arrow",
               "red: flexible members, deflected (Timoshenko); grey: rigid links; orange: platform"]
+    if member_wrenches:
+        legend.append("green / violet: force / moment each member carries, at its far (to) end")
     turn = dm.scale * float(np.linalg.norm(dm.body_twist[:, 3:], axis=-1).max())
     if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
         legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
@@ -165,7 +188,8 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None) -> di
 
 
 def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = None,
-         open_browser: bool = False, direction=None):
+         open_browser: bool = False, direction=None, heading: str | None = None,
+         member_wrenches: bool = False):
     """Draw configuration ``q`` of ``mech`` and its deformation under ``wrench`` in meshcat.
 
     Args:
@@ -176,26 +200,35 @@ def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = 
         html: write the self-contained page there (complete or absent) and stop the server.
         open_browser: open the viewer's URL in the default browser.
         direction: ``(3,)`` camera direction, target → camera (base axes); default (1, −1.25, 0.55).
+        heading: the legend's first line and the page title; default :func:`title`.
+        member_wrenches: also draw each member's force and moment (N, N·m) at its drawn ``to`` end
+            (``member_wrenches`` of :class:`pmstiff.core.deformed.DeformedMechanism`), on the load's scales.
 
     Returns:
-        the :class:`pmstiff.view.paper.Viewer` (live unless ``html``: close it, or use ``with``).
+        the :class:`pmstiff.view.session.Viewer` (live unless ``html``: close it, or use ``with``);
+        its ``info``: ``legend``, ``title``, ``camera``, ``scale``, ``D_M`` (6,), ``shape`` (the
+        :class:`~pmstiff.core.deformed.DeformedMechanism`), ``arrows`` ``{key: (start, end)}`` (m;
+        keys ``force``, ``moment``, ``members/<name>/force|moment``), ``force_m_per_N``,
+        ``moment_m_per_Nm``.
 
     Raises:
         InputError: bad q, wrench or scale, a magnified geometry that is not finite (checked
             before any server starts or file is written). SingularPoseError: from ``mech.solve``.
     """
     dm, w = scene(mech, q, wrench, scale)
-    heading = title(mech, q)
-    return start_viewer(lambda vis, mg: _draw(vis, mg, dm, w, heading, direction), html, open_browser)
+    heading = title(mech, q) if heading is None else str(heading)
+    return start_viewer(lambda vis, mg: _draw(vis, mg, dm, w, heading, direction, bool(member_wrenches)),
+                        html, open_browser)
 
 
 def still(mech, q, wrench, path: str | Path, scale: float | None = None,
-          window: tuple[int, int] = (800, 600), direction=None) -> Path:
+          window: tuple[int, int] = (800, 600), direction=None, heading: str | None = None,
+          member_wrenches: bool = False) -> Path:
     """PNG of :func:`show`'s scene (legend overlay, no control panel) by headless Chromium.
 
     For a gallery figure: ``m = gallery.build("delta"); still(m, m.home, [0, 0, -1000, 0, 0, 0],
     "docs/gallery/delta_deformed.png", direction=(1.0, -1.4, 0.35))``. ``scale=None``: automatic;
-    ``direction``: as :func:`show`.
+    ``direction``, ``heading``, ``member_wrenches``: as :func:`show`.
 
     Raises:
         BrowserNotFoundError: no Chromium. Others as :func:`show` and
@@ -203,6 +236,7 @@ def still(mech, q, wrench, path: str | Path, scale: float | None = None,
     """
     browser()                                        # fail before building the scene
     with tempfile.TemporaryDirectory(prefix="pmstiff-view-") as tmp:
-        with show(mech, q, wrench, scale, direction=direction) as viewer:
+        with show(mech, q, wrench, scale, direction=direction, heading=heading,
+                  member_wrenches=member_wrenches) as viewer:
             page = viewer.save(Path(tmp) / "view.html", controls=False)
         return render_png(page, path, window)

@@ -1,5 +1,6 @@
-"""Drawing helpers for the meshcat scene of :mod:`pmstiff.view.paper`: arrows, tubes,
-text sprites, the camera fit and its pixel projection, the URDF visuals."""
+"""Drawing helpers for the meshcat scenes of :mod:`pmstiff.view.mechanism`, :mod:`pmstiff.view.modes`
+and :mod:`pmstiff.view.paper`: arrows, tubes, text sprites, the camera fit and its pixel projection,
+the URDF visuals (the helix animation)."""
 
 from __future__ import annotations
 
@@ -157,21 +158,3 @@ def set_background(vis) -> None:
     vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
     vis["/Background"].set_property("bottom_color", [0.80, 0.85, 0.90])
     vis["/Grid"].set_property("visible", False)
-
-
-def box_mesh(mg, half, oMg: np.ndarray, motion: np.ndarray, origin: np.ndarray):
-    """A box of half sides ``half`` at ``oMg`` with its corners moved by the affine ``motion``
-    (flat faces: four vertices each), the vertices relative to ``origin`` (meshcat sends float32)."""
-    signs = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
-    verts, faces = [], []
-    for axis in range(3):
-        for side in (-1.0, 1.0):
-            quad = np.zeros((4, 3))
-            quad[:, axis] = side
-            quad[:, [(axis + 1) % 3, (axis + 2) % 3]] = signs if side > 0 else signs[::-1]
-            base = len(verts) * 4
-            verts.append(quad * half)
-            faces += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
-    local = np.vstack(verts)
-    world = local @ oMg[:3, :3].T + oMg[:3, 3]
-    return mg.TriangularMeshGeometry(world @ motion[:3, :3].T + motion[:3, 3] - origin, np.array(faces))

@@ -18,9 +18,8 @@ class Viewer:
 
     Attributes:
         vis: the ``meshcat.Visualizer`` (None once closed). server: its :class:`Server`.
-        html: the saved page or None. info: what was drawn: ``legend`` lines, ``camera``,
-            ``centre_lines`` (4, n, 3) m, ``platform`` (4, 4) pose of the deformed box,
-            ``limb_wrenches`` (4, 6) N, N·m at o, arrow scales ``force_m_per_N``, ``moment_m_per_Nm``.
+        html: the saved page or None. info: what the scene's builder drew, e.g. ``legend`` lines,
+            ``title``, ``camera`` (see :func:`pmstiff.view.mechanism.show` for a deformed pose).
     """
 
     def __init__(self, vis, server: Server) -> None:
@@ -84,7 +83,7 @@ def start_viewer(build, html, open_browser: bool) -> Viewer:
             import meshcat
             import meshcat.geometry as mg
     except ImportError as exc:                       # pragma: no cover - meshcat is a dependency
-        raise ImportError(f"pmstiff.view.paper needs meshcat ({exc}): pip install 'meshcat>=0.3.2'") from exc
+        raise ImportError(f"pmstiff.view needs meshcat ({exc}): pip install 'meshcat>=0.3.2'") from exc
     server, viewer = Server(), None
     try:
         with contextlib.redirect_stdout(io.StringIO()):          # meshcat prints its URL

@@ -107,24 +107,27 @@ def _prototype_case():
     return Design.prototype(), (float(z[0]), float(b[0]), float(g[0])), [20.0, -10.0, -50.0, 1.0, 0.5, -0.2]
 
 
-CASES = [(Design(), pose, w) for pose, w in POSES_LOADS] + [_prototype_case()]
+CASES = [(Design(), pose, w, scale) for (pose, w), scale in zip(POSES_LOADS, (2000.0, 1.0, 1e5, 500.0))] \
+    + [(*_prototype_case(), 2000.0)]
 
 
-@pytest.mark.parametrize("design, pose, wrench", CASES, ids=[f"table1-{k}" for k in range(4)] + ["prototype"])
-def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench, tmp_path):
+@pytest.mark.parametrize("design, pose, wrench, scale", CASES, ids=[f"table1-{k}" for k in range(4)] + ["prototype"])
+def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench, scale, tmp_path):
     """The thin layer's scene (the design's mechanism at (z, β, γ) in the generic viewer) against the
     paper's own model: the limbs run from B_i to A_i of the closed-form kinematics, the drawn limb ends
     and the joints at A_i are the platform joints moved by the closed-form-backed D_M, the platform
-    moves rigidly by it, the limb arrows are the closed-form shares at A_i; the heading names the design."""
+    moves rigidly by it, the limb arrows are the closed-form shares at A_i; the heading names the design.
+    Any magnification (1 to 1e5): the scale is the one given, and the limbs still meet the platform."""
     from pmstiff.machines.upr_pru.model import Manipulator
     from pmstiff.view import paper as viewer
-    manip, scale = Manipulator(design), 2000.0
+    manip = Manipulator(design)
     v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
     assert v.closed and _children_running_meshcat() == []
     dm, info = v.info["shape"], v.info
     heading = (f"2UPR–2PRU ({design.name}): z = {1e3 * pose[0]:.6g} mm, β = {np.degrees(pose[1]):.6g}°, "
                f"γ = {np.degrees(pose[2]):.6g}°")
     assert info["title"] == info["legend"][0] == heading and info["scale"] == scale
+    assert info["legend"][1].startswith(f"× {scale:g}: displacements")
     D = deformation(manip, *pose, wrench)
     np.testing.assert_allclose(dm.D, D, rtol=0, atol=1e-9 * np.abs(D).max())
     A, B, o = manip.link_endpoints(*pose)

@@ -11,11 +11,13 @@ residual; configurations are moved with ``pin.integrate`` (nq ≠ nv with spheri
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, PmStiffWarning
 from . import model as model_mod
 from .description import TASK_COORDINATES
 
@@ -201,3 +203,59 @@ def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
     nb = A.shape[1]
     where = [(int(k // nb), int(k % nb)) for k in np.flatnonzero(ok)]
     return Q[ok], where
+
+
+def limited_joints(model) -> list[tuple[str, int, float, float, bool]]:
+    """(name, q index, lower, upper, revolute) of the one-coordinate joints with URDF limits.
+
+    A zero range (lower = upper, what a ``<limit>`` without bounds reads as) counts as no limit.
+    """
+    out = []
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq != 1:
+            continue
+        a, b = float(lo[jm.idx_q]), float(hi[jm.idx_q])
+        if np.isfinite(a) and np.isfinite(b) and b > a:
+            out.append((model.names[j], jm.idx_q, a, b, not jm.shortname().startswith("JointModelP")))
+    return out
+
+
+def warn_limits(mech, Q) -> None:
+    """One PmStiffWarning when assembled configurations put joints past their URDF limits.
+
+    Assembly does not enforce limits (docs/format.md section 1); a revolute joint counts as
+    within them when some turn of its angle (± 2π·k) is. NaN rows (not assembled) are skipped.
+    """
+    Q = np.atleast_2d(np.asarray(Q, float))
+    rows = np.flatnonzero(np.isfinite(Q).all(1))
+    if not rows.size:
+        return
+    past = np.zeros(len(Q), bool)
+    worst = None
+    for name, i, a, b, revolute in limited_joints(mech.model):
+        v = Q[rows, i]
+        tol = 1e-9 * max(1.0, b - a)
+        if revolute:                      # the turn of v nearest above a, then is it below b?
+            v = a + np.mod(v - a, 2 * np.pi)
+            out = v > b + tol
+            beyond = np.where(out, np.minimum(v - b, a + 2 * np.pi - v), 0.0)
+        else:
+            out = (v < a - tol) | (v > b + tol)
+            beyond = np.where(out, np.maximum(a - v, v - b), 0.0)
+        if out.any():
+            past[rows[out]] = True
+            k = int(np.argmax(beyond / (b - a)))
+            share = float(beyond[k] / (b - a))
+            if worst is None or share > worst[0]:
+                unit = "rad" if revolute else "m"
+                worst = (share, f"joint {name} at {float(Q[rows[k], i]):.6g} {unit}, outside its limits "
+                                f"[{a:.6g}, {b:.6g}] {unit}", int(rows[k]))
+    if worst is None:
+        return
+    where = (f"configuration {worst[2]} of {len(Q)} ({int(past.sum())} past a limit)" if len(Q) > 1
+             else "the configuration")
+    warnings.warn(f"{mech.name}: {where} puts a joint past its URDF limits, {worst[1]}; assembly does "
+                  "not enforce joint limits (docs/format.md section 1): expected a pose within the "
+                  "joints' strokes, or limits that cover it", PmStiffWarning, stacklevel=3)

@@ -235,10 +235,16 @@ class Linkage:
             InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
             ConvergenceError: the loops do not close (unreachable or inconsistent values); for a
                 batch the message names the pose's index and values.
+
+        Warns:
+            PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced).
         """
         if assembly.is_batch(actuators, task, on_invalid):
-            return batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid)
-        return assembly.assemble(self, actuators, task, q0, on_invalid)
+            q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid)
+        else:
+            q = assembly.assemble(self, actuators, task, q0, on_invalid)
+        assembly.warn_limits(self, q)
+        return q
 
     # -- mobility ----------------------------------------------------------------------------------
     def _closure_jacobian(self, q) -> np.ndarray:

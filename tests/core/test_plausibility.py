@@ -79,8 +79,11 @@ def test_task_in_metres_on_the_command_line_warns(capsys):
     assert capsys.readouterr().err == ""
     assert main(["deform", "--machine", "3-rps", "--task", "z=0.65,rx=5,ry=0", "--wrench", WRENCH]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err == ["pmstiff: warning: --task z=0.65,rx=5,ry=0: z = 0.65 mm is under 1 mm: the command line "
-                   "takes mm (for those values in m, write --task z=650,rx=5,ry=0)"]
+    assert err[0] == ("pmstiff: warning: --task z=0.65,rx=5,ry=0: z = 0.65 mm is under 1 mm: the command line "
+                      "takes mm (for those values in m, write --task z=650,rx=5,ry=0)")
+    # and the platform 0.65 mm above the base puts the legs under their stroke (its URDF limits)
+    assert len(err) == 2 and err[1].startswith("pmstiff: warning: 3-RPS: the configuration puts a joint "
+                                               "past its URDF limits, joint leg")
 
 
 def test_task_far_from_home_on_the_command_line_says_why_it_does_not_assemble(capsys):

@@ -157,6 +157,24 @@ def test_function_level_imports_defer_a_heavy_dependency(module):
         assert "# deferred:" in said, f"{where}: say which dependency it defers ({sorted(deferred)})"
 
 
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_function_level_imports_of_other_packages_defer_a_heavy_one(module):
+    """The standard library and light packages are imported at the top; a heavy one (HEAVY) may wait
+    for first use, when the module does not load it anyway, with a comment that says so."""
+    lines = MODULES[module].read_text(encoding="utf-8").split("\n")
+    own = _loads(module)
+    for node, in_function in _imports(module):
+        theirs = _targets(node, module)[1]
+        if not (in_function and theirs):
+            continue
+        where = f"{module}:{node.lineno}"
+        light = [t for t in theirs if t not in HEAVY]
+        assert not light, f"{where} imports {light} inside a function: import it at the top"
+        assert set(theirs) - own, f"{where}: {theirs} is loaded by the module anyway: import it at the top"
+        said = lines[node.lineno - 1] + lines[node.lineno - 2]
+        assert "# deferred:" in said, f"{where}: say which dependency it defers ({theirs})"
+
+
 def test_core_names_no_machine():
     words = ("upr_pru", "2upr", "gough", "stewart", "tricept", "exechon", "delta", "3-rps", "3-prs")
     for path in (SRC / "core").glob("*.py"):

@@ -7,6 +7,8 @@ viewer, finite elements) are imported on first use.
 
 from __future__ import annotations
 
+import importlib
+
 from .errors import (
     ConvergenceError,
     DesignError,
@@ -39,6 +41,5 @@ def __getattr__(name: str):
         from .core.mechanism import Mechanism  # deferred: pinocchio
         return Mechanism
     if name in _SUBMODULES:                     # pmstiff.fea.deformation(...) without an import line
-        import importlib
         return importlib.import_module(f".{_SUBMODULES[name]}", __name__)
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 import numpy as np
 
@@ -97,7 +98,6 @@ def add_progress(p) -> None:
 def show_progress(args) -> bool:
     """Whether to draw a progress bar: ``--progress``, or stderr is a terminal and no ``--quiet``.
     A log file or a pipe would otherwise fill with carriage-return updates."""
-    import sys
     if getattr(args, "progress", False):
         return True
     return not getattr(args, "quiet", False) and sys.stderr.isatty()

@@ -8,6 +8,7 @@ call when they get ``--machine FILE.yaml`` (see :func:`add_machine_argument`).
 from __future__ import annotations
 
 import contextlib
+import json
 import shutil
 import warnings
 from pathlib import Path
@@ -209,7 +210,6 @@ def task_named(task: str | None):
 def cmd_deform(args) -> int:
     """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
     _only_machine_options(args)
-    import json
 
     mech = resolve(args.machine)
     if args.task is None:

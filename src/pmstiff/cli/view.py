@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -59,7 +60,6 @@ def _cmd_view(args) -> int:
 
 def _paper_mode(args, design) -> int:
     """``pmstiff view --z --beta --gamma --mode K``: the 2UPR–2PRU as its gallery machine (assumed masses)."""
-    import dataclasses
 
     from ..view import modes  # deferred: pinocchio
     if args.trajectory is not None or args.limb_wrenches:

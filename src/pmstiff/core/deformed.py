@@ -18,10 +18,12 @@ platform's points are drawn: limbs meet the platform at any magnification (to ro
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.spatial import ConvexHull
 
 from ..errors import InputError
 from . import model as model_mod
@@ -97,7 +99,6 @@ def hull_faces(points: np.ndarray, tol: float) -> np.ndarray:
     """Triangles ``(T, 3)`` (indices) of the convex hull of ``(P, 3)`` points: a fan over the
     2-D hull when they are coplanar (within ``tol`` m), the 3-D hull's facets otherwise, none
     when they are collinear or fewer than three."""
-    from scipy.spatial import ConvexHull
     P = np.asarray(points, float)
     if len(P) < 3:
         return np.zeros((0, 3), int)
@@ -324,7 +325,6 @@ def auto_scale(mech, q, wrench, fraction: float = 0.1, max_turn: float = 0.2, so
     """A magnification drawing the largest displacement as ``fraction`` of the mechanism's size and
     no body turned by more than ``max_turn`` (rad), rounded down to 1, 2 or 5 × 10ᵏ (1 when
     nothing moves)."""
-    import dataclasses
     sol = mech.solve(q, wrench) if solution is None else solution
     # The field is linear in the load: measure it for the wrench scaled to max |component| = 1, so
     # that a huge load still gets a (tiny) drawable magnification.

@@ -8,6 +8,7 @@ file, the key and what was expected. No Pinocchio here: the model is built in
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -75,7 +76,6 @@ class Description:
 
 def digest(urdf_text: str, yaml_text: str) -> str:
     """12 hex digits of the SHA-256 of a description's two texts, URDF then YAML sidecar."""
-    import hashlib
     h = hashlib.sha256()
     for text in (urdf_text, yaml_text):
         data = text.encode("utf-8")

@@ -8,6 +8,7 @@ finding is one :class:`~pmstiff.errors.PmStiffWarning` that names the file.
 from __future__ import annotations
 
 import warnings
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
@@ -33,7 +34,6 @@ def section_width(section) -> float:
 
 def _largest_joint_offset(urdf_text: str) -> tuple[float, str] | None:
     """(length m, joint name) of the URDF joint whose ``<origin xyz>`` is the longest, or None."""
-    import xml.etree.ElementTree as ET
     try:
         root = ET.fromstring(urdf_text)
     except ET.ParseError:                       # Pinocchio read it; nothing to say here

@@ -123,10 +123,10 @@ def polygon_section(points, holes=(), nu: float = 0.3,
     if not isinstance(nu, (int, float)) or not -1 < nu < 0.5:
         raise InputError(f"nu = {nu!r}: expected -1 < nu < 0.5")
     try:
-        from sectionproperties.analysis.section import Section
-        from sectionproperties.pre.geometry import Geometry
-        from sectionproperties.pre.pre import Material
-        from shapely import Polygon
+        from sectionproperties.analysis.section import Section  # deferred: sectionproperties (extra)
+        from sectionproperties.pre.geometry import Geometry  # deferred: sectionproperties (extra)
+        from sectionproperties.pre.pre import Material  # deferred: sectionproperties (extra)
+        from shapely import Polygon  # deferred: shapely (sections extra)
     except ImportError as exc:
         raise ImportError(f"{_HINT} ({exc})") from exc
     poly = Polygon(outline, hole_rings)

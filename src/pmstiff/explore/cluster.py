@@ -16,6 +16,8 @@ import contextlib
 import uuid
 from typing import Any, Callable, Iterator, Sequence
 
+from tqdm import tqdm
+
 from ..errors import InputError
 
 _HINT = "pip install 'pmstiff[explore]'"
@@ -32,7 +34,7 @@ def check_scheduler(scheduler) -> None:
 
 def _distributed():
     try:
-        import distributed
+        import distributed  # deferred: dask (extra)
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError(f"a Dask scheduler needs dask.distributed: {_HINT}") from exc
     return distributed
@@ -68,7 +70,6 @@ def run(fn: Callable[..., Any], tasks: Sequence[tuple], scheduler=None,
     check_scheduler(scheduler)
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=len(tasks), desc=desc, unit="task")
     try:
         if scheduler is None:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from ..atomic import atomic_path
 from ..data import paper_tables
@@ -239,9 +240,9 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
     if not (heights.size and (heights > 0).all() and np.isfinite(heights).all()):
         raise InputError(f"heights = {heights!r}: expected positive heights (m)")
     try:
-        from pymoo.algorithms.moo.nsga2 import NSGA2
-        from pymoo.core.problem import Problem
-        from pymoo.optimize import minimize
+        from pymoo.algorithms.moo.nsga2 import NSGA2  # deferred: pymoo (extra)
+        from pymoo.core.problem import Problem  # deferred: pymoo (extra)
+        from pymoo.optimize import minimize  # deferred: pymoo (extra)
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("optimisation needs pymoo: pip install 'pmstiff[explore]'") from exc
 
@@ -261,7 +262,6 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
         bar = None
         extra = {}
         if progress:
-            from tqdm import tqdm
             bar = tqdm(total=generations, desc="NSGA-II", unit="generation")
             extra["callback"] = lambda algorithm: bar.update()
         try:

@@ -259,7 +259,7 @@ def _reduce(kappa: np.ndarray, cause: np.ndarray, ct: np.ndarray, cr: np.ndarray
 
 def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, grid: dict, kappa, cause, ct, cr):
     try:
-        import xarray as xr
+        import xarray as xr  # deferred: xarray (extra)
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("sweeps need xarray: pip install 'pmstiff[explore]'") from exc
     a, b = ev.axes

@@ -8,13 +8,13 @@ rotation DOFs, which OpenSees accumulates additively.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ..errors import InputError
 
 
 def body_rotation(x0, x1) -> np.ndarray:
     """Rotation vector (rad, (3,)) of the best rigid motion taking points x0 to x1 (Kabsch)."""
-    from scipy.spatial.transform import Rotation
     a = np.asarray(x0, float) - np.mean(x0, 0)
     b = np.asarray(x1, float) - np.mean(x1, 0)
     u, _, vt = np.linalg.svd(b.T @ a)

@@ -26,7 +26,7 @@ def opensees():
             (BLAS/LAPACK) are missing; the message carries the install hint.
     """
     try:
-        import openseespy.opensees as ops
+        import openseespy.opensees as ops  # deferred: openseespy (extra)
     except Exception as exc:  # ImportError, or RuntimeError/OSError for a missing libblas
         raise ImportError(f"the finite-element check needs openseespy ({exc.__class__.__name__}: "
                           f"{exc}); {INSTALL_HINT}") from exc

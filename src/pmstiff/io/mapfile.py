@@ -41,7 +41,7 @@ def grid_dataset(grid):
         ImportError: xarray is not installed (with the install hint).
     """
     try:
-        import xarray as xr
+        import xarray as xr  # deferred: xarray (extra)
     except ImportError as exc:  # pragma: no cover - the explore extra is installed in CI
         raise ImportError("netCDF export needs xarray: pip install 'pmstiff[explore]'") from exc
     dims = ("beta_deg", "gamma_deg")

@@ -10,6 +10,7 @@ absent, never half-written. The accepted extensions of each output live here.
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -126,7 +127,6 @@ def install_folder(tmp: Path, out: Path, main: str) -> None:
     files it does not describe. The previous set is read from the manifest ``MANIFEST`` or from
     the links of the old ``main``; other files in ``out`` stay.
     """
-    import re
     new = sorted(p.name for p in tmp.iterdir() if p.is_file() and p.name != main)
     out.mkdir(parents=True, exist_ok=True)
     old: set[str] = set()

@@ -11,9 +11,9 @@ from ..errors import InputError
 
 
 def agg_pyplot():
-    import matplotlib
+    import matplotlib  # deferred: matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib
     return plt
 
 
@@ -93,9 +93,9 @@ def kappa_map(grid, path: str | Path, title: str | None = None, values=None, lab
         ``path`` as a Path.
     """
     plt = agg_pyplot()
-    import matplotlib.patches as mpatches
-    from matplotlib.colors import LogNorm, Normalize
-    from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator
+    import matplotlib.patches as mpatches  # deferred: matplotlib
+    from matplotlib.colors import LogNorm, Normalize  # deferred: matplotlib
+    from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator  # deferred: matplotlib
     fig, ax = plt.subplots(figsize=(5.6, 4.8))
     step_b = grid.beta_deg[1] - grid.beta_deg[0] if grid.beta_deg.size > 1 else 1.0
     step_g = grid.gamma_deg[1] - grid.gamma_deg[0] if grid.gamma_deg.size > 1 else 1.0
@@ -208,7 +208,7 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
                 np.savez(f, **{f"{axes[0]}_{unit[axes[0]]}": ca, f"{axes[1]}_{unit[axes[1]]}": cb,
                                "kappa_per_J": kappa, "wrench_N_Nm": np.asarray(wrench)})
         else:
-            import matplotlib
+            import matplotlib  # deferred: matplotlib
             plt = agg_pyplot()
             fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=110)
             finite = kappa[np.isfinite(kappa)]

@@ -18,6 +18,7 @@ import math
 import time
 
 import numpy as np
+from scipy.integrate import quad, solve_bvp
 
 from .. import data
 from ..fea import DEFAULT_PENALTY, convergence_study
@@ -94,7 +95,6 @@ def elastica(alpha: float) -> tuple[float, float, float]:
     Solves E·I·θ'' = −P·cos θ, θ(0) = 0, θ'(L) = 0 (scipy ``solve_bvp``); returns
     (u/L, v/L, θ(L)): shortening, deflection, tip rotation (rad).
     """
-    from scipy.integrate import quad, solve_bvp
     s = np.linspace(0.0, 1.0, 401)
     sol = solve_bvp(lambda s, y: np.vstack([y[1], -alpha * np.cos(y[0])]),
                     lambda a, b: np.array([a[0], b[1]]), s,

@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import yaml
 
 from ..errors import ConvergenceError, InputError, PmStiffError
 from ..fea.corotational import load_sweep
@@ -42,7 +43,6 @@ def variant(name: str, kind: str | None = None):
     Raises:
         InputError: unknown machine or variant.
     """
-    import yaml
 
     from ..core.mechanism import Mechanism  # deferred: pinocchio
     if kind is None:

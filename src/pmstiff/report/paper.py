@@ -6,6 +6,8 @@ every column labelled. Reference numbers come from the packaged paper tables.
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -358,8 +360,6 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     Raises:
         InputError: ``out_dir`` is a file, or its parent folder cannot be written.
     """
-    import shutil
-    import tempfile
 
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     out = Path(out_dir)

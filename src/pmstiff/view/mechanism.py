@@ -77,7 +77,7 @@ def scene(mech, q, wrench, scale: float | None = None, n: int = 30) -> tuple[Def
 
 def _merged(parts):
     """One TriangularMeshGeometry of several tubes' (vertices, faces)."""
-    import meshcat.geometry as mg
+    import meshcat.geometry as mg  # deferred: meshcat
     verts, faces, base = [], [], 0
     for g in parts:
         verts.append(np.asarray(g.vertices, float))

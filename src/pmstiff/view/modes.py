@@ -134,7 +134,7 @@ def _pieces(unit):
 
 
 def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction) -> dict:
-    import meshcat.animation as ma
+    import meshcat.animation as ma  # deferred: meshcat
     set_background(vis)
     size = unit.size
     draw_state(vis["pmstiff/undeformed"], mg, unit, True)

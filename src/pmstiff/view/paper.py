@@ -104,8 +104,8 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
     Raises:
         InputError: h = 0 or bad times. UnreachablePoseError: the helix leaves the workspace.
     """
-    import meshcat.animation as ma
-    import pinocchio as pin
+    import meshcat.animation as ma  # deferred: meshcat
+    import pinocchio as pin  # deferred: pinocchio
 
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     manip = Manipulator(Design.prototype() if design is None else design)

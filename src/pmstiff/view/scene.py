@@ -143,7 +143,7 @@ def project(camera: dict, points, window: tuple[int, int] = (800, 600)) -> np.nd
 def draw_robot(vis, manip, q):
     """Pinocchio's MeshcatVisualizer of ``manip``'s visuals at ``q`` under ``pinocchio/``, on a
     white-to-grey background without the grid."""
-    from pinocchio.visualize import MeshcatVisualizer
+    from pinocchio.visualize import MeshcatVisualizer  # deferred: pinocchio
     with contextlib.redirect_stdout(io.StringIO()):
         viz = MeshcatVisualizer(manip.model, manip.visual_model, manip.visual_model)
         viz.initViewer(viewer=vis)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import html as markup
 import io
 import warnings
+import webbrowser
 from pathlib import Path
 
 from ..atomic import atomic_write
@@ -33,9 +35,8 @@ class Viewer:
         Raises:
             InputError: the viewer is closed, or ``html`` cannot be written.
         """
-        import html as markup
 
-        import meshcat.geometry as mg
+        import meshcat.geometry as mg  # deferred: meshcat
         if self.vis is None:
             raise InputError("the viewer is closed: expected a live viewer to save")
         path, legend = Path(html), self.info.get("legend", [])
@@ -80,8 +81,8 @@ def start_viewer(build, html, open_browser: bool) -> Viewer:
     try:
         with warnings.catch_warnings():              # 0.3.2 imports zmq.eventloop.ioloop
             warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat
-            import meshcat.geometry as mg
+            import meshcat  # deferred: meshcat
+            import meshcat.geometry as mg  # deferred: meshcat
     except ImportError as exc:                       # pragma: no cover - meshcat is a dependency
         raise ImportError(f"pmstiff.view needs meshcat ({exc}): pip install 'meshcat>=0.3.2'") from exc
     server, viewer = Server(), None
@@ -97,6 +98,5 @@ def start_viewer(build, html, open_browser: bool) -> Viewer:
         viewer.close() if viewer is not None else server.close()
         raise
     if open_browser:
-        import webbrowser
         webbrowser.open(viewer.url, new=2)
     return viewer

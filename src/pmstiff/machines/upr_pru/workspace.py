@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from ...core.conditioning import balanced_condition
 from ...core.screws import check_wrench
@@ -177,7 +178,6 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     if method == "pinocchio":
         rows = range(len(beta))
         if progress:
-            from tqdm import tqdm
             rows = tqdm(rows, desc=f"κ map z = {1e3 * z:g} mm (pinocchio)", unit="row")
         for i in rows:
             K = evaluate(manip, z, beta[i], gamma, "pinocchio", "nan", "nan").K_M
@@ -234,7 +234,6 @@ def table4(manip, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40.
     heights = np.atleast_1d(np.asarray(heights, float))
     it = heights
     if progress:
-        from tqdm import tqdm
         it = tqdm(heights, desc="Table 4", unit="height")
     out = []
     for z in it:

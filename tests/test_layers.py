@@ -144,35 +144,22 @@ def test_the_graph_sees_function_level_imports():
 
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_function_level_imports_defer_a_heavy_dependency(module):
+    """pmstiff's modules, the standard library and light packages are imported at the top, unless a
+    pmstiff module waits for first use to keep a heavy package (HEAVY) out; a heavy package itself may
+    wait too. Either way the module must not load it anyway, and a comment says which it is."""
     lines = MODULES[module].read_text(encoding="utf-8").split("\n")
     own = _loads(module)
     for node, in_function in _imports(module):
-        ours = _targets(node, module)[0]
-        if not (in_function and ours):
-            continue
-        deferred = set().union(*(_loads(t) for t in ours)) - own
-        where = f"{module}:{node.lineno}"
-        assert deferred, f"{where} imports {ours} inside a function but defers nothing heavy; import it at the top"
-        said = lines[node.lineno - 1] + lines[node.lineno - 2]
-        assert "# deferred:" in said, f"{where}: say which dependency it defers ({sorted(deferred)})"
-
-
-@pytest.mark.parametrize("module", sorted(MODULES))
-def test_function_level_imports_of_other_packages_defer_a_heavy_one(module):
-    """The standard library and light packages are imported at the top; a heavy one (HEAVY) may wait
-    for first use, when the module does not load it anyway, with a comment that says so."""
-    lines = MODULES[module].read_text(encoding="utf-8").split("\n")
-    own = _loads(module)
-    for node, in_function in _imports(module):
-        theirs = _targets(node, module)[1]
-        if not (in_function and theirs):
+        ours, theirs = _targets(node, module)
+        if not in_function:
             continue
         where = f"{module}:{node.lineno}"
         light = [t for t in theirs if t not in HEAVY]
         assert not light, f"{where} imports {light} inside a function: import it at the top"
-        assert set(theirs) - own, f"{where}: {theirs} is loaded by the module anyway: import it at the top"
+        deferred = set(theirs).union(*(_loads(t) for t in ours)) - own
+        assert deferred, f"{where} imports {ours + theirs} inside a function but defers nothing heavy; import it at the top"
         said = lines[node.lineno - 1] + lines[node.lineno - 2]
-        assert "# deferred:" in said, f"{where}: say which dependency it defers ({theirs})"
+        assert "# deferred:" in said, f"{where}: say which dependency it defers ({sorted(deferred)})"
 
 
 def test_core_names_no_machine():

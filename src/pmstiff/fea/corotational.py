@@ -36,8 +36,10 @@ from .spec import Beam, Part, Segment
 from .stepping import check_factors, load_path, threshold
 from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
-# 1e5/1e-5 hold the 2UPR–2PRU's linear limit to 1e-5 of its closed form with 8 elements per member;
-# 1e6/1e-6 stall Newton there at 40 % of Table 2 case 4 with 4 elements (docs/fea.md).
+# 1e5/1e-5 hold the 2UPR–2PRU's linear limit to 1e-5 of its closed form with 8 elements per member
+# (the penalty error goes with 1/stiff: tests/fe). 1e6/1e-6 converge too (every gallery machine, the
+# 2UPR–2PRU at the full Table 2 case 4 load) and move that result by 2.5e-5: the extra decade of
+# stiff-to-soft ratio buys nothing the checks can see.
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
 SOFT = 1e-5          #: free joint motions over the same
 JOINT_LENGTH = 1e-3  #: ε of the pin beams, as a fraction of the longest member

@@ -64,6 +64,8 @@ class Equilibrium:
             (``"joint NAME"``) virtual deflection in the frame of its point (m, rad).
         limit: True when a limit point (K_T no longer positive definite) came before the full load.
         message: how the load stepping ended.
+        limit_mode: at a limit point, the platform's motion there ``(6,)`` at o, base axes (linear
+            first), scaled so that its largest entry is 1; None when the full load was reached.
     """
 
     D: np.ndarray
@@ -73,6 +75,7 @@ class Equilibrium:
     theta: dict
     limit: bool
     message: str
+    limit_mode: np.ndarray | None = None
 
 
 class Statics:
@@ -273,7 +276,7 @@ class Statics:
         eig0 = self._reduced_min_eig(self.K, self.kinematics(self.q0)[1])[0]
         seen = [(0.0, eig0)]                            # (load factor, reduced tangent's lowest eigenvalue)
         rate = None                                     # the last accepted step's motion per unit load factor
-        limit, message = False, "full load reached"
+        limit, message, limit_mode = False, "full load reached", None
         while s < 1.0 - 1e-15:
             target = 1.0 if s + ds > 1.0 - 1e-12 else s + ds
             out = self._newton(q, lam, w_full, target)
@@ -300,6 +303,7 @@ class Statics:
                     Jo = self.kinematics(q)[2]
                     mode = Jo @ motion
                     mode /= np.abs(mode).max() if np.abs(mode).max() > 0 else 1.0
+                    limit_mode = mode
                     message = (f"limit point at load factor {s:.6g}: the tangent stiffness loses positive "
                                f"definiteness; the platform's mode there (at o, base axes) "
                                f"{np.array2string(mode, precision=3, suppress_small=True)}")
@@ -308,14 +312,14 @@ class Statics:
                                        f"factor {s:.6g} of the load (wrench {w_full.tolist()} N, N·m; gravity "
                                        f"{self.gravity.tolist()} m/s²); the tangent is "
                                        "still positive definite there, so this is not a limit point")
-        return self._result(q, lam, s, w_full, limit, message)
+        return self._result(q, lam, s, w_full, limit, message, limit_mode)
 
     def displacement(self, q) -> np.ndarray:
         """The platform's displacement D (6,) at o, base axes, of the configuration ``q``."""
         M = self.kinematics(q)[3]
         return np.concatenate([M.translation - self.M0.translation, pin.log3(M.rotation @ self.M0.rotation.T)])
 
-    def _result(self, q, lam, s, w, limit, message) -> Equilibrium:
+    def _result(self, q, lam, s, w, limit, message, limit_mode=None) -> Equilibrium:
         c, A, Jo, M = self.kinematics(q)
         dR = M.rotation @ self.M0.rotation.T
         D = np.concatenate([M.translation - self.M0.translation, pin.log3(dR)])
@@ -327,7 +331,7 @@ class Statics:
         theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
         if self.elements == 1:
             self._warn_beam_column(theta)
-        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message)
+        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message, limit_mode)
 
     def _warn_beam_column(self, theta) -> None:
         """One spring per member leaves out its bending under its own axial load: say so where it matters."""

@@ -60,7 +60,7 @@ def test_nonlinear_beside_the_linear_solution(capsys, rps):
     w = 50 * np.array(W)
     argv = RPS[:-1] + [",".join(map(str, w)), "--gravity", "--nonlinear", "--elements", "2", "--steps", "3"]
     out = _json(capsys, argv)
-    eq = m.equilibrium(q, w, gravity=(0, 0, -9.81), steps=3, elements=2)
+    eq = m.equilibrium(q, w, gravity=(0, 0, -9.81), steps=3, elements=2, estimate=False)
     nl = out["nonlinear"]
     assert np.allclose(nl["translation_mm"] + nl["rotation_rad"], _cli(eq.D), rtol=1e-9, atol=0)
     lin = np.array(out["deformation"]["translation_mm"] + out["deformation"]["rotation_rad"])
@@ -104,7 +104,7 @@ def test_a_limit_point_is_reported_against_the_linear_solution_at_that_load_fact
     argv = ["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", ",".join(map(str, w)),
             "--nonlinear", "--elements", "1", "--steps", "5"]
     nl = _json(capsys, argv)["nonlinear"]
-    eq = m.equilibrium(m.home, w, steps=5, elements=1)
+    eq = m.equilibrium(m.home, w, steps=5, elements=1, estimate=False)
     assert eq.limit and 0 < eq.load_factor < 1
     assert nl["limit"] and nl["load_factor"] == pytest.approx(eq.load_factor, rel=1e-12)
     assert nl["message"] == eq.message and "limit point at load factor" in nl["message"]

@@ -134,6 +134,6 @@ def test_both_spellings_give_the_same_nonlinear_equilibrium():
     qg, qu = _assemble(g, POSES[1]), _assemble(u, POSES[1])
     w = np.array([300.0, -200.0, -3000.0, 20.0, 30.0, -10.0])
     for elements in (1, 2):
-        eg, eu = g.equilibrium(qg, w, steps=1, elements=elements), u.equilibrium(qu, w, steps=1, elements=elements)
+        eg, eu = g.equilibrium(qg, w, steps=1, elements=elements, estimate=False), u.equilibrium(qu, w, steps=1, elements=elements, estimate=False)
         assert _rel(eu.D, eg.D) < 1e-9 and _rel(eu.K_T, eg.K_T) < 1e-9
         assert _rel(eg.D, g.deformation(qg, w)) > 1e-4              # the load is past linear

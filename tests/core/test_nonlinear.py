@@ -24,20 +24,22 @@ def machines():
     return {n: gallery.build(n) for n in gallery.names()}
 
 
-@pytest.mark.filterwarnings("ignore:.*Euler load:pmstiff.errors.PmStiffWarning")
 @pytest.mark.parametrize("name", gallery.names())
 def test_tangent_stiffness_is_the_derivative_of_the_equilibrium(machines, name):
-    """K_T⁻¹ against central differences of the nonlinear load–displacement map, and K_T(0) = K_M."""
+    """K_T⁻¹ against central differences of the nonlinear load–displacement map, and K_T(0) = K_M
+    (one discretisation throughout: the derivative holds for each)."""
     m = machines[name]
     q = m.home
-    K_T = m.tangent_stiffness(q, W)
+    one = {"elements": 1, "estimate": False}
+    K_T = m.tangent_stiffness(q, W, **one)
     C_fd = np.zeros((6, 6))
     for i in range(6):
         e = np.zeros(6)
         e[i] = 10.0 if i < 3 else 1.0
-        C_fd[:, i] = (m.equilibrium(q, W + e, steps=1).D - m.equilibrium(q, W - e, steps=1).D) / (2 * e[i])
+        C_fd[:, i] = (m.equilibrium(q, W + e, steps=1, **one).D - m.equilibrium(q, W - e, steps=1, **one).D) / (2 * e[i])
     assert _rel(np.linalg.inv(K_T), C_fd) < 1e-6
     K_M = m.stiffness(q, method="energy")
+    # the default refines, and at a vanishing load every discretisation is the linear K_M
     assert _rel(m.tangent_stiffness(q, 1e-9 * W), K_M) < 1e-9
     # the load changes the stiffness: K_C is not round-off
     assert _rel(K_T, K_M) > 1e-5

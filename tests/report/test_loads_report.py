@@ -33,7 +33,7 @@ def test_table2_columns_are_the_analytic_numbers_the_weight_and_the_equilibrium(
     case = paper_tables()["table2_cases"][3]
     q = mech.assemble(task={"z": case["z"] / 1e3, "ry": case["beta"], "rx": case["gamma"]})
     w = np.array(case["wrench"], float)
-    nl4 = mech.equilibrium(q, w, steps=2, elements=1).D
+    nl4 = mech.equilibrium(q, w, steps=2, elements=1, estimate=False).D
     rows = _rows(loads.table2_section(manip, case4=nl4, elements=1))
     assert len(rows) == 24
     lin = deformation(Design(), case["z"] / 1e3, case["beta"], case["gamma"], w)
@@ -57,7 +57,7 @@ def test_curve_points_are_the_apis_equilibria_and_the_fe_path(tmp_path):
     assert s[0] == 0.0 and len(s) >= 3 and np.all(np.diff(s) > 0) and s[-1] < 10.0
     assert f"no equilibrium found beyond {s[-1]:.4g}×" in end or "limit point" in end
     for f, d in zip(s[1:], D[1:]):
-        assert np.allclose(d, m.equilibrium(m.home, f * W, steps=8, elements=1).D, rtol=1e-7, atol=1e-12)
+        assert np.allclose(d, m.equilibrium(m.home, f * W, steps=8, elements=1, estimate=False).D, rtol=1e-7, atol=1e-12)
     sec = loads.curve_section("test curve", m, m.home, W, "W", 2, tmp_path, "curve", elements=1,
                               path=(s, D, end))
     assert sec.files[0].is_file() and sec.files[0].stat().st_size > 1000

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import InputError, SingularPoseError
 from .nonlinear import Statics
+from .refine import refined
 from .screws import check_wrench
 from .selfweight import weighted_solution
 
@@ -46,11 +47,23 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
     return D[0] if single else D
 
 
-def equilibrium(mech, q, wrench, gravity, steps: int, elements: int):
-    """:meth:`pmstiff.Mechanism.equilibrium`."""
-    return Statics(mech, mech.check_q(q), gravity, elements).equilibrium(wrench, steps)
+def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, estimate: bool = True,
+                stacklevel: int = 5):
+    """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
+    q = mech.check_q(q)
+    if wrench is not None:
+        check_wrench(wrench)
+    if not isinstance(steps, (int, np.integer)) or isinstance(steps, bool) or steps < 1:
+        raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+    joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_compliances.values())
+    return refined(lambda n: Statics(mech, q, gravity, n).equilibrium(wrench, steps), elements, mech.name,
+                   bool(mech.members), mech.length_scale, estimate, stacklevel,
+                   size=lambda n: mech.model.nv + 6 * n * len(mech.members) + joints)
 
 
-def tangent_stiffness(mech, q, wrench, gravity, elements: int) -> np.ndarray:
+def tangent_stiffness(mech, q, wrench, gravity, elements: int | None, estimate: bool = True) -> np.ndarray:
     """:meth:`pmstiff.Mechanism.tangent_stiffness`."""
-    return Statics(mech, mech.check_q(q), gravity, elements).tangent_stiffness(wrench)
+    eq = equilibrium(mech, q, wrench, gravity, 10, elements, estimate, stacklevel=6)
+    if eq.limit:
+        raise SingularPoseError(f"{mech.name}: {eq.message}; no equilibrium under the full load")
+    return eq.K_T

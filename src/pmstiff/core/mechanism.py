@@ -168,24 +168,37 @@ class Mechanism(Linkage):
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
-    def equilibrium(self, q, wrench, gravity=None, steps: int = 10, elements: int = 1):
+    def equilibrium(self, q, wrench, gravity=None, steps: int = 10, elements: int | None = None, *,
+                    estimate: bool = True):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
-        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps, each
-        member ``elements`` springs in a row (1: the VJM convention): :class:`pmstiff.core.nonlinear.Equilibrium`.
+        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
+        :class:`pmstiff.core.nonlinear.Equilibrium`.
+
+        Each member is a row of springs (docs/loads.md 5). ``elements=None`` (default) doubles them from
+        1 until one doubling changes the answer by less than :data:`pmstiff.core.refine.TOLERANCE`
+        (0.5 %, :mod:`pmstiff.core.refine`); ``elements=n`` pins n and estimates its error against 2n.
+        The result says what it used (``elements``) and the estimated error (``error``).
+        ``estimate=False`` with a pinned n skips the estimate (``error`` None) for a study of its own.
+
+        Warns:
+            PmStiffWarning: the refinement stopped at 16 springs unconverged, or a pinned n is
+                estimated further than the tolerance from 2n.
 
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
             InputError, SingularPoseError: as :meth:`stiffness`.
         """
-        return loads.equilibrium(self, q, wrench, gravity, steps, elements)
+        return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
 
-    def tangent_stiffness(self, q, wrench, gravity=None, elements: int = 1) -> np.ndarray:
-        """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load.
+    def tangent_stiffness(self, q, wrench, gravity=None, elements: int | None = None, *,
+                          estimate: bool = True) -> np.ndarray:
+        """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load, with
+        the springs per member of :meth:`equilibrium`.
 
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
-        return loads.tangent_stiffness(self, q, wrench, gravity, elements)
+        return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

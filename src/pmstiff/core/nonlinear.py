@@ -20,22 +20,21 @@ positive definite, or past which no equilibrium can be reached, is a limit point
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
 
-from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
+from ..errors import ConvergenceError, InputError, SingularPoseError
 from . import model as model_mod
 from . import selfweight, virtual_tree
+from .refine import check_elements
 from .screws import check_gravity, check_wrench
 
 MAX_NEWTON = 25
 MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
 JUMP = 20.0                         # a step moving this many times the last one's rate has jumped branch
-BEAM_COLUMN_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
 
 
 def _folds_near(seen, s: float) -> bool:
@@ -66,6 +65,9 @@ class Equilibrium:
         message: how the load stepping ended.
         limit_mode: at a limit point, the platform's motion there ``(6,)`` at o, base axes (linear
             first), scaled so that its largest entry is 1; None when the full load was reached.
+        elements: springs per member used (:mod:`pmstiff.core.refine`).
+        error: the estimated discretisation error of the answer in the measure of
+            :mod:`pmstiff.core.refine` (relative; 0 without members), None when not estimated.
     """
 
     D: np.ndarray
@@ -76,6 +78,8 @@ class Equilibrium:
     limit: bool
     message: str
     limit_mode: np.ndarray | None = None
+    elements: int = 1
+    error: float | None = None
 
 
 class Statics:
@@ -87,15 +91,19 @@ class Statics:
             raise InputError(f"{mech.name}: configuration with closure residual {mech.closure_residual(q0):.3g}; "
                              "expected an assembled configuration (Mechanism.assemble)")
         mech.stiffness(q0, method="energy")                      # the linear problem must be well posed
-        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or not 1 <= elements <= 64:
-            raise InputError(f"elements = {elements!r}: expected a whole number of springs per member, 1 to 64")
+        if check_elements(elements) is None:
+            raise InputError("elements = None: Statics takes a whole number of springs per member "
+                             "(Mechanism.equilibrium refines for None)")
         self.elements = int(elements)
         self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0, self.elements))
         model = self.model = self.tree.model
         self.gravity = check_gravity(gravity)
         model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
-        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0, int(elements)), self.gravity, model.nv)
+        # One Data: Pinocchio 4.1 allocates nv³ second-order tensors in each (1.4 s and 0.9 GB at nv = 300),
+        # and appending bodies leaves a Data valid (it holds no inertia values).
         self.data = model.createData()
+        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0, int(elements), self.data),
+                                                self.gravity, model.nv)
         self.q0 = self.tree.lift(q0)
         nv = model.nv
         self.K = np.zeros((nv, nv))
@@ -329,25 +337,7 @@ class Statics:
         # C is invertible; near a limit point K_T is nearly singular, which is the point.
         K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
         theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
-        if self.elements == 1:
-            self._warn_beam_column(theta)
-        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message, limit_mode)
-
-    def _warn_beam_column(self, theta) -> None:
-        """One spring per member leaves out its bending under its own axial load: say so where it matters."""
-        shares = {}
-        for sp, _ in self.tree.springs:
-            if sp.euler is not None:
-                axis, P_E = sp.euler
-                shares[sp.name] = (abs(float(axis @ (sp.K @ theta[sp.name])[:3])), P_E)
-        over = {n: (P, P_E) for n, (P, P_E) in shares.items() if P > BEAM_COLUMN_SHARE * P_E}
-        if over:
-            worst = max(over, key=lambda n: over[n][0] / over[n][1])
-            P, P_E = over[worst]
-            warnings.warn(f"{self.mech.name}: {len(over)} member(s) carry over {BEAM_COLUMN_SHARE:.0%} of their "
-                          f"Euler load π²EI/L², {worst} the most ({P:.4g} N, {P / P_E:.0%} of {P_E:.4g} N); one "
-                          "spring per member leaves out their bending under that load (P–δ): use elements=8 "
-                          "(docs/loads.md section 5)", PmStiffWarning, stacklevel=6)
+        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message, limit_mode, self.elements)
 
     def linear(self, wrench):
         """The first-order solution under ``wrench`` and the weight: (x (nv,), λ, Q (nv,)).

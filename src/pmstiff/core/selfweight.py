@@ -61,15 +61,16 @@ def centroid(segments, density: float, a, b) -> tuple[float, np.ndarray]:
     return mass, a + (moment / mass) * s
 
 
-def add_masses(mech, tree, q0: np.ndarray, pieces: int = 1) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Put the payload and the members' own mass on ``tree.model`` (at the unloaded ``q0``, rigid tree).
+def add_masses(mech, tree, q0: np.ndarray, pieces: int = 1, data=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Put the payload and the members' own mass on ``tree.model`` (at the unloaded ``q0``, rigid tree);
+    ``data``: a ``pin.Data`` of that model to use (creating one costs O(nv³) in Pinocchio 4.1).
 
     Returns:
         ``[(velocity columns (6,), K·δ_p per unit gravity (6, 3))]`` for each piece of a member with a
         density: the generalised force on its deflection coordinates is that matrix times gravity (m/s²).
     """
     model = tree.model
-    data = model.createData()
+    data = model.createData() if data is None else data
     qa = tree.lift(q0)
     pin.framesForwardKinematics(model, data, qa)
     p = mech.description.payload

@@ -1,0 +1,96 @@
+"""The springs per member of the nonlinear statics: refined until converged, or pinned with an estimate
+(pmstiff.core.refine, docs/loads.md 5). The estimates are checked against solutions the test makes itself
+at the neighbouring discretisations; tests/fe/test_nonlinear.py holds the defaults to the corotational FE."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from pmstiff import gallery
+from pmstiff.core import refine
+from pmstiff.core.nonlinear import Equilibrium
+from pmstiff.errors import InputError, PmStiffWarning
+
+MOMENT = 300 * np.array([0.0, 0.0, 0.0, 0.8, -0.55, 0.06])       # N·m: a pure moment at o
+
+
+@pytest.fixture(scope="module")
+def rps():
+    """The gallery 3-RPS with slender legs (Ø20×2 mm tubes), where one spring per member is far off."""
+    from pmstiff.core.mechanism import Mechanism
+    urdf, yaml_text = gallery.files("3-rps")
+    yaml_text = yaml_text.replace("rod: {shape: solid_circle, d: 0.05}", "rod: {shape: hollow_circle, d: 0.02, t: 0.002}")
+    assert "hollow_circle" in yaml_text
+    return Mechanism.from_texts(urdf, yaml_text)
+
+
+def _record(D, K, s=1.0, limit=False) -> Equilibrium:
+    return Equilibrium(np.asarray(D, float), s, np.asarray(K, float), np.zeros(1), {}, limit, "")
+
+
+def test_the_measure_weighs_each_direction_by_its_own_stiffness():
+    K = np.diag([4.0, 1e6, 9.0, 1.0, 1.0, 1.0])
+    a, b = _record(np.ones(6), K), _record(np.ones(6), K)
+    assert refine.change(a, b) == 0.0
+    K2 = K.copy()
+    K2[0, 0] = 4.2                                   # 5 % of the softest translational entry
+    assert refine.change(_record(np.ones(6), K2), b) == pytest.approx(0.05, rel=1e-12)
+    K3 = K.copy()
+    K3[0, 2] = K3[2, 0] = 0.3                        # coupling: 0.3 / √(4·9) = 5 %
+    assert refine.change(_record(np.ones(6), K3), b) == pytest.approx(0.05, rel=1e-12)
+    # displacements in the stiffness' scale: √K_ii·D_i; here 1 % of the largest (√1e6 · 1)
+    D = np.ones(6)
+    D2 = D.copy()
+    D2[1] += 0.01
+    assert refine.change(_record(D2, K), b) == pytest.approx(0.01, rel=1e-9)
+    # a limit point that moves: the load factor's change
+    assert refine.change(_record(D, K, 0.8, True), _record(D, K, 1.0)) == pytest.approx(0.2)
+
+
+def test_a_pinned_single_spring_is_flagged_with_its_measured_distance_from_two(rps):
+    q = rps.home
+    one = rps.equilibrium(q, MOMENT, elements=1, estimate=False)
+    two = rps.equilibrium(q, MOMENT, elements=2, estimate=False)
+    with pytest.warns(PmStiffWarning, match=r"elements=1 springs per member .* estimated \d+\.\d+% from 2 springs"):
+        eq = rps.equilibrium(q, MOMENT, elements=1)
+    assert eq.elements == 1 and eq.error == pytest.approx(refine.change(one, two), rel=1e-12)
+    assert eq.error > 0.05
+    np.testing.assert_array_equal(eq.D, one.D)               # the estimate does not change the answer
+
+
+def test_the_default_refines_until_the_estimate_meets_the_tolerance(rps):
+    q = rps.home
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PmStiffWarning)
+        eq = rps.equilibrium(q, MOMENT)
+    n = eq.elements
+    assert n in refine.SEQUENCE and n >= 4
+    coarse = rps.equilibrium(q, MOMENT, elements=n // 2, estimate=False)
+    fine = rps.equilibrium(q, MOMENT, elements=n, estimate=False)
+    assert eq.error == pytest.approx(refine.change(coarse, fine) / 3, rel=1e-9) and eq.error < refine.TOLERANCE
+    np.testing.assert_allclose(eq.D, fine.D, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(eq.K_T, fine.K_T, rtol=1e-12)
+    # one coarser step was not enough, so the search did not stop early
+    coarser = rps.equilibrium(q, MOMENT, elements=n // 4, estimate=False)
+    assert refine.change(coarser, coarse) / 3 >= refine.TOLERANCE
+    # the error falls as 1/n² (the estimate's premise): each doubling shrinks the change about fourfold
+    ratio = refine.change(coarser, coarse) / refine.change(coarse, fine)
+    assert 3.0 < ratio < 5.5
+
+
+def test_machines_without_members_need_no_refinement():
+    from tests.core.test_nonlinear import _spring_ups  # rigid legs on actuator springs
+    m, _ = _spring_ups(2e6)
+    eq = m.equilibrium(m.home, [0.0, 0.0, -2000.0, 0.0, 0.0, 0.0])
+    assert eq.elements == 1 and eq.error == 0.0
+
+
+@pytest.mark.parametrize("bad", [0, 65, 2.5, True, "8", -1])
+def test_bad_springs_per_member_are_named(bad):
+    m = gallery.build("3-rps")
+    with pytest.raises(InputError, match=r"elements = .*expected None .* or a whole number of springs per member, "
+                                         r"1 to 64"):
+        m.equilibrium(m.home, MOMENT, elements=bad)

@@ -100,7 +100,7 @@ def _slider(k=3.0e6, mass=7.5, axis=(0.3, -0.5, 0.8)):
             f'<origin xyz="0.1 0.2 0.3" rpy="{rpy}"/></joint><link name="guide"/>'
             '<joint name="slide" type="prismatic"><parent link="guide"/><child link="carriage"/>'
             '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-            f'<link name="carriage">{_inertial(mass, (0.05, -0.1, 0.2), [[0.2, 0.01, 0], [0.01, 0.3, 0], [0, 0, 0.1]])}'
+            f'<link name="carriage">{_inertial(mass, (0.05, -0.1, 0.2), [[0.2, 0.01, 0], [0.01, 0.3, 0], [0, 0, 0.15]])}'
             '</link><joint name="tool_joint" type="fixed"><parent link="carriage"/><child link="tool"/>'
             '<origin xyz="0.4 0.0 -0.3" rpy="0.2 0.1 0.0"/></joint><link name="tool"/></robot>')
     yaml = f"closed_loop: []\nname_mot: [slide]\nplatform: tool\nelastic:\n  actuators: {{slide: {k!r}}}\n"
@@ -121,7 +121,7 @@ def test_mass_block_is_crba():
     u, y, _ = ups6()
     for i in range(6):
         u = u.replace(f'<link name="leg{i}_rod"/>',
-                      f'<link name="leg{i}_rod">{_inertial(1.5, (0.01, 0, -0.1), np.diag([0.02, 0.03, 0.004]))}</link>')
+                      f'<link name="leg{i}_rod">{_inertial(1.5, (0.01, 0, -0.1), np.diag([0.02, 0.03, 0.012]))}</link>')
     u = u.replace('<link name="platform"/>', f'<link name="platform">{_inertial(MASS, C_WORLD, I_WORLD)}</link>')
     m = pmstiff.Mechanism.from_texts(u, y)
     q = m.home

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
+from .mass_spec import check_urdf_inertials
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
@@ -36,18 +37,21 @@ def urdf_joints(urdf_text: str, source: str) -> dict[str, str]:
 def build_model(urdf_text: str, joint_types: tuple[tuple[str, str], ...], source: str) -> pin.Model:
     """The Pinocchio model of the URDF tree with the rebuilt joints.
 
+    The URDF is checked first (:func:`check_axes`, :func:`pmstiff.core.mass_spec.check_urdf_inertials`):
+    Pinocchio's parser would log a malformed ``<inertial>`` and drop it, and take a zero axis.
+
     Raises:
-        InputError: the URDF does not parse, has a floating/planar joint, or a rebuilt joint
-            is missing.
+        InputError: the URDF does not parse, has a floating/planar joint, a joint axis that is zero
+            or not three numbers, a malformed or unphysical ``<inertial>``, or a rebuilt joint is missing.
     """
     kinds = urdf_joints(urdf_text, source)
     for name, kind in kinds.items():
         if kind in ("floating", "planar"):
             raise InputError(f"{source}: joint {name!r} of type {kind!r}; expected revolute, continuous, "
                              "prismatic or fixed (docs/format.md section 1)")
+    root = ET.fromstring(urdf_text)
     replace = {}
     if joint_types:
-        root = ET.fromstring(urdf_text)
         by_name = {j.get("name"): j for j in root.iter("joint")}
         for name, kind in joint_types:
             j = by_name[name]
@@ -64,11 +68,35 @@ def build_model(urdf_text: str, joint_types: tuple[tuple[str, str], ...], source
                 a, b = ("XY" if kind == "CARDAN" else kind.split("_")[1])
                 replace[name] = pin.JointModelUniversal(np.array(_AXES[a]), np.array(_AXES[b]))
         urdf_text = ET.tostring(root, encoding="unicode")
+    check_axes(root, source)
+    check_urdf_inertials(root, source)
     try:
         model = pin.buildModelFromXML(urdf_text)
     except (RuntimeError, ValueError) as exc:
         raise InputError(f"{source}: Pinocchio cannot read the URDF ({exc})") from None
     return _replace_joints(model, replace) if replace else model
+
+
+def check_axes(root, source: str) -> None:
+    """Every revolute, continuous and prismatic joint's ``<axis xyz>`` of a parsed URDF: three finite
+    numbers, not all zero (URDF's default, without ``<axis>``, is 1 0 0).
+
+    Raises:
+        InputError: naming ``source``, the joint and the axis.
+    """
+    for j in root.iter("joint"):
+        kind = j.get("type")
+        axis = j.find("axis")
+        if kind not in ("revolute", "continuous", "prismatic") or axis is None:
+            continue
+        text = axis.get("xyz")
+        try:
+            values = np.array([float(v) for v in (text or "").split()])
+        except ValueError:
+            values = None
+        if values is None or values.shape != (3,) or not np.isfinite(values).all() or not np.abs(values).max() > 0:
+            raise InputError(f"{source}: joint {j.get('name')!r} ({kind}) has <axis xyz={text!r}>; expected the "
+                             "direction of its axis in the joint frame: three finite numbers, not all zero")
 
 
 def _replace_joints(model: pin.Model, replace: dict) -> pin.Model:

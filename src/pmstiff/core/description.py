@@ -129,6 +129,10 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
         except OSError as exc:
             raise InputError(f"{where('urdf')}: cannot read {str(path)!r} ({exc.strerror}); expected "
                              "a URDF file path relative to the YAML file") from None
+        except UnicodeDecodeError as exc:
+            raise InputError(f"{where('urdf')}: cannot read {str(path)!r}: not UTF-8 text (byte "
+                             f"0x{exc.object[exc.start]:02x} at position {exc.start}); expected a URDF (XML text)") \
+                from None
         urdf_source = str(path)
     closures = _closures(data, where)
     if ("name_mot" in data) == ("actuated" in data):

@@ -51,9 +51,15 @@ class Mechanism(Linkage):
         With one argument the YAML names its URDF (key urdf``, relative to the YAML file).
 
         Raises:
-            InputError: a file cannot be read, or the description is malformed (the message
-                names the file and the key).
+            InputError: a path that is not a str or Path, a file that cannot be read or is not
+                UTF-8 text, or a malformed description (the message names the file and the key),
+                including a URDF joint axis that is zero and an ``<inertial>`` that is malformed or
+                not physical (the message names the joint or link and the value; docs/format.md 1, 3.7).
         """
+        for arg in (first,) if second is None else (first, second):
+            if not isinstance(arg, (str, Path)):
+                raise InputError(f"Mechanism.load({arg!r}): expected the path (str or pathlib.Path) of a YAML "
+                                 "sidecar, or of a URDF and its sidecar")
         if second is None:
             urdf_path, yaml_path = None, Path(first)
         else:
@@ -80,6 +86,10 @@ class Mechanism(Linkage):
         Raises:
             InputError: as :meth:`load`.
         """
+        for text, what in ((yaml_text, "yaml_text"), (urdf_text, "urdf_text")):
+            if not isinstance(text, str) and not (text is None and what == "urdf_text"):
+                raise InputError(f"Mechanism.from_texts: {what} = {text!r:.60}: expected the file's text (a str)"
+                                 + (", or None to read the URDF the YAML names" if what == "urdf_text" else ""))
         d = desc_mod.parse(yaml_text, source, urdf_text, base_dir, urdf_source or f"{source} (URDF)")
         return cls(d)
 
@@ -218,3 +228,6 @@ def _read(path: Path, what: str) -> str:
     except OSError as exc:
         raise InputError(f"cannot read the {what} {str(path)!r} ({exc.strerror}); expected a readable file") \
             from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read the {what} {str(path)!r}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                         f"at position {exc.start}); expected a text file") from None

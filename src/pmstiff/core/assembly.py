@@ -126,8 +126,28 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
                 break
     if not norm < tol:
         raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
-                               f"(m | rad) > {tol:.3g}; expected values of an assembled pose")
+                               f"(m | rad) > {tol:.3g}, largest {_largest(mech, err, rows, task)}; expected values "
+                               "of an assembled pose")
     return q
+
+
+def _largest(mech, err: np.ndarray, rows: np.ndarray, task: dict | None) -> str:
+    """Where the residual ``err`` (rows of :func:`closure_error`) is largest (lengths per unit of the
+    machine's size ``rows``): ``at closure [frame1, frame2]`` (names the limb) or ``in task coordinate z``."""
+    scaled = np.abs(err * rows)
+    k = 0
+    where, worst = "", -1.0
+    for c in mech.closures:
+        size = 6 if c.kind == "6d" else 3
+        v = float(scaled[k:k + size].max())
+        if v > worst:
+            where, worst = f"at closure [{c.frame1}, {c.frame2}]", v
+        k += size
+    for name in (task or {}):
+        if float(scaled[k]) > worst:
+            where, worst = f"in task coordinate {name}", float(scaled[k])
+        k += 1
+    return where
 
 
 def is_batch(actuators, task, on_invalid: str = "raise") -> bool:
@@ -149,29 +169,36 @@ def is_batch(actuators, task, on_invalid: str = "raise") -> bool:
 
 
 def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray:
-    """One pose of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there)."""
+    """One pose of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there).
+
+    From ``q0`` (default: home) first; when that does not converge, by continuation along the straight
+    line from ``q0``'s values to the target (:func:`_attempts`), as a batch continues from its solved
+    neighbours. With ``on_invalid="nan"``, NaN where the values are not finite or the loops do not close.
+    """
     is_batch(actuators, task, on_invalid)
-    if on_invalid == "nan":
-        try:
-            return assemble(mech, actuators, task, q0)
-        except ConvergenceError:
-            return np.full(mech.model.nq, np.nan)
     q = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
     free = np.ones(mech.model.nv, bool)
     if actuators is not None:
         try:
-            values = np.asarray(actuators, float).reshape(-1)
+            values = np.asarray(actuators, float)
         except (TypeError, ValueError):
             raise InputError(f"actuators = {actuators!r}: expected {len(mech.actuators)} numbers") from None
-        if values.size != len(mech.actuators) or not np.isfinite(values).all():
-            raise InputError(f"actuators = {np.asarray(actuators).tolist()!r}: expected "
-                             f"{len(mech.actuators)} finite values (m | rad) for {list(mech.actuators)}")
-        for name, value in zip(mech.actuators, values):
-            i, vals = model_mod.joint_values(mech.model, name, float(value))
-            q[i:i + len(vals)] = vals
+        n = len(mech.actuators)
+        if values.ndim > 1 or values.size != n:
+            raise InputError(f"actuators = {values.tolist()!r} (shape {values.shape}): expected {n} values "
+                             f"(m | rad) for {list(mech.actuators)}, or (N, {n}) for a batch")
+        if not np.isfinite(values).all():
+            if on_invalid == "nan":
+                return np.full(mech.model.nq, np.nan)
+            raise InputError(f"actuators = {values.tolist()!r} is not finite: expected {n} finite values "
+                             f"(m | rad) for {list(mech.actuators)}")
         free[mech.actuator_v] = False
         what = f"assembly for actuators {[float(v) for v in values]}"
-        return solve(mech, q, free, None, what)
+        start = mech.actuator_values(q)
+
+        def attempt(x):
+            return lambda q_from: solve(mech, _with_values(mech, q_from, x), free, None, what)
+        return _attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid)
     if mech.task is None:
         raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                          "[...]}} to assemble from task coordinates")
@@ -180,10 +207,71 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     target = {}
     for k, v in task.items():
         try:
+            if isinstance(v, (str, bytes, bool)):
+                raise TypeError
             target[k] = float(v)
         except (TypeError, ValueError):
             raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
-    return solve(mech, q, free, target, f"assembly for task {target}")
+    bad = [k for k, v in target.items() if not np.isfinite(v)]
+    if bad:
+        if on_invalid == "nan":
+            return np.full(mech.model.nq, np.nan)
+        raise InputError(f"task[{bad[0]!r}] = {target[bad[0]]} is not finite: expected a finite number (m | rad)")
+    names = list(target)
+    goal = np.array([target[k] for k in names])
+    angles = np.array([k not in ("x", "y", "z") for k in names])
+    values = mech.task_values(q)
+    start = np.array([values[k] for k in names])
+    what = f"assembly for task {target}"
+
+    def attempt(x):
+        return lambda q_from: solve(mech, q_from, free, dict(zip(names, x)), what)
+    return _attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
+
+
+def _with_values(mech, q, values) -> np.ndarray:
+    """``q`` with the actuators set to ``values`` (m | rad, ``name_mot`` order)."""
+    q = q.copy()
+    for name, value in zip(mech.actuators, values):
+        i, vals = model_mod.joint_values(mech.model, name, float(value))
+        q[i:i + len(vals)] = vals
+    return q
+
+
+#: Smallest step of the continuation of :func:`_attempts`, as a share of the way.
+MIN_SHARE = 1.0 / 512
+
+
+def _attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
+    """The configuration at ``goal`` (task or actuator values): from ``q0`` directly, else by continuation.
+
+    ``attempt(x)`` returns the solver of the values ``x`` from a configuration. The continuation walks
+    the straight line from ``start`` (``q0``'s values; angles the short way round) to ``goal``, each step
+    from the last solved configuration, doubling a step that converges and halving one that does not,
+    down to :data:`MIN_SHARE` of the way.
+    """
+    try:
+        return attempt(goal)(q0)
+    except ConvergenceError as exc:
+        first = exc
+    way = goal - start
+    way[angles] = (way[angles] + np.pi) % (2 * np.pi) - np.pi
+    q, s, ds = q0, 0.0, 0.5
+    while ds >= MIN_SHARE:
+        t = min(1.0, s + ds)
+        try:
+            q = attempt(goal if t == 1.0 else start + t * way)(q)
+        except ConvergenceError:
+            ds /= 2
+            continue
+        if t == 1.0:
+            return q
+        s, ds = t, 2 * ds
+    if on_invalid == "nan":
+        return np.full(mech.model.nq, np.nan)
+    head, sep, tail = str(first).rpartition("; expected")
+    raise ConvergenceError(f"{head} (from the start; by continuation from it the loops close up to {s:.0%} of "
+                           f"the way){sep}{tail}") from None
 
 
 def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):

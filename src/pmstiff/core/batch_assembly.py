@@ -269,12 +269,17 @@ def _check_batch_task(mech, task: dict):
     except (TypeError, ValueError):
         raise InputError(f"task = {task!r}: expected numbers or arrays of one shape (m | rad) for "
                          f"each of {list(names)}") from None
-    T = np.stack([a.reshape(-1) for a in arrays], 1)
-    if not np.isfinite(T).all():
-        bad = int(np.flatnonzero(~np.isfinite(T).all(1))[0])
-        raise InputError(f"task pose {bad} = {dict(zip(names, T[bad].tolist()))}: expected finite values "
-                         "(m | rad)")
-    return names, T
+    return names, np.stack([a.reshape(-1) for a in arrays], 1)
+
+
+def _finite_rows(X: np.ndarray, names, what: str, on_invalid: str) -> np.ndarray:
+    """``(N,)`` True on the rows of ``X`` that are finite; raises for the first other with ``"raise"``."""
+    ok = np.isfinite(X).all(1)
+    if not ok.all() and on_invalid == "raise":
+        bad = int(np.flatnonzero(~ok)[0])
+        raise InputError(f"{what} pose {bad} = {dict(zip(names, X[bad].tolist()))} is not finite: expected "
+                         "finite values (m | rad)")
+    return ok
 
 
 def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
@@ -332,11 +337,16 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
     start = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
     free = np.ones(model.nv, bool)
     if actuators is not None:
-        A = np.asarray(actuators, float)
+        try:
+            A = np.asarray(actuators, float)
+        except (TypeError, ValueError):
+            raise InputError(f"actuators = {actuators!r}: expected (N, {len(mech.actuators)}) numbers") from None
         n_act = len(mech.actuators)
-        if A.ndim != 2 or A.shape[1] != n_act or not np.isfinite(A).all():
+        if A.ndim != 2 or A.shape[1] != n_act:
             raise InputError(f"actuators of shape {A.shape}: expected (N, {n_act}) finite values (m | rad) "
                              f"for {list(mech.actuators)}")
+        finite = _finite_rows(A, mech.actuators, "actuator", on_invalid)
+        A = A[finite]
         free[mech.actuator_v] = False
         slots = [model_mod.joint_values(model, a, 0.0)[0] for a in mech.actuators]
         nqs = [model.joints[model.getJointId(a)].nq for a in mech.actuators]
@@ -362,6 +372,8 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
         if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
             raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
         names, X = _check_batch_task(mech, task)
+        finite = _finite_rows(X, names, "task", on_invalid)
+        X = X[finite]
         lengths = np.array([c in ("x", "y", "z") for c in names])
         x0 = np.array([mech.task_values(start)[c] for c in names])
 
@@ -370,11 +382,16 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
             return Q, ok
 
         what = "task"
-    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv)
+    Q = np.full((len(finite), model.nq), np.nan)
+    if not len(X):
+        return Q
+    Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv)
     if on_invalid == "raise" and not solved.all():
-        i = int(np.flatnonzero(~solved)[0])
-        values = dict(zip(names, X[i].tolist()))
+        k = int(np.flatnonzero(~solved)[0])
+        i = int(np.flatnonzero(finite)[k])
+        values = dict(zip(names, X[k].tolist()))
         raise ConvergenceError(f"{mech.name}: assembly of pose {i} of the batch ({what} {values}) did not "
                                "converge (closure residual above 1e-12 m | rad from its nearest solved "
                                "neighbour); expected values of an assembled pose")
+    Q[finite] = Q_ok
     return Q

@@ -225,16 +225,21 @@ class Linkage:
             task: ``{coordinate: value}`` for every task coordinate the YAML names; values may be
                 arrays (broadcast together, flattened to N poses).
             q0: ``(nq,)`` start (default :attr:`home`).
-            on_invalid: ``"nan"`` gives NaN (rows) where the loops do not close.
+            on_invalid: ``"nan"`` gives NaN (rows) where the loops do not close or the values are
+                not finite.
 
         Returns:
             ``(nq,)``, or ``(N, nq)`` for a batch (continuation from solved neighbours,
-            docs/format.md section 4): closure residual below 1e-12 (m | rad).
+            docs/format.md section 4): closure residual below 1e-12 (m | rad). A single pose that
+            does not converge from ``q0`` is reached by continuation along the line from ``q0``'s
+            values to the target.
 
         Raises:
-            InputError: neither or both of ``actuators`` and ``task``, wrong count or names.
-            ConvergenceError: the loops do not close (unreachable or inconsistent values); for a
-                batch the message names the pose's index and values.
+            InputError: neither or both of ``actuators`` and ``task``, wrong count or names, values
+                that are not finite (with ``on_invalid="nan"``: NaN, rows of a batch).
+            ConvergenceError: the loops do not close (unreachable or inconsistent values): the
+                message names the closure (limb) or task coordinate where the residual is largest;
+                for a batch it names the pose's index and values.
 
         Warns:
             PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced).

@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from . import assembly, batch_assembly, frames, kinematics, tree
+from . import assembly, batch_assembly, configuration, frames, kinematics, tree
 from . import model as model_mod
 from .description import TASK_COORDINATES, Closure, Description
 from .kinematics import Mobility
@@ -100,20 +100,30 @@ class Linkage:
         return np.array([self.model.joints[self.model.getJointId(a)].idx_v for a in self.actuators], int)
 
     # -- checks ------------------------------------------------------------------------------------
-    # -- placements and coordinates -----------------------------------------------------------------
-    def check_q(self, q, batch: bool = False) -> np.ndarray:
-        """``q`` as a float array ``(nq,)`` (or ``(N, nq)`` if ``batch``). Raises: InputError."""
-        try:
-            qa = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"configuration {q!r}: expected {self.model.nq} numbers") from None
-        if qa.ndim == 0 or qa.shape[-1] != self.model.nq or (qa.ndim > 1 and not batch):
-            raise InputError(f"configuration of shape {qa.shape}: expected ({self.model.nq},) "
-                             + ("or (N, nq)" if batch else "") + f" for {self.name}")
-        if not np.isfinite(qa).all():
-            raise InputError("configuration: expected finite numbers (rad | m)")
-        return qa
+    @functools.cached_property
+    def unit_blocks(self) -> tuple[tuple[str, int, int, str], ...]:
+        """``(joint, first q index, size, what)`` of each normalised part of q (quaternions, (cos, sin))."""
+        return configuration.unit_blocks(self.model)
 
+    def check_q(self, q, batch: bool = False, assembled: bool = False, on_invalid: str = "raise") -> np.ndarray:
+        """``q`` as a float array ``(nq,)`` (or ``(N, nq)`` if ``batch``), checked row by row.
+
+        Each row must be finite, with unit quaternions (spherical, free-flyer joints) and unit
+        (cos, sin) pairs (continuous joints) within 1e-9; with ``assembled``, its closure residual
+        (m | rad) at most :data:`pmstiff.core.configuration.ASSEMBLED_TOL` × max(1, :attr:`length_scale`)
+        (the residual of the whole batch evaluated at once).
+
+        Args:
+            on_invalid: ``"nan"`` returns the rows that fail as NaN rows instead of raising.
+
+        Raises:
+            InputError: not real numbers, wrong shape, or (``on_invalid="raise"``) a row that fails,
+                the message naming the row, the value (or joint and norm, or the residual and the
+                closure) and what was expected.
+        """
+        return configuration.check(self, q, batch, assembled, on_invalid)
+
+    # -- placements and coordinates -----------------------------------------------------------------
     @functools.cached_property
     def kin_frames(self) -> tuple[int, ...]:
         """Frame ids the kinematics evaluates: both frames of each closure, the task and platform frames."""

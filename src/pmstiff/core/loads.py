@@ -9,21 +9,22 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, SingularPoseError
-from .nonlinear import Statics
-from .screws import check_wrench
+from .nonlinear import Statics, check_steps
+from .screws import check_gravity, check_wrench, wrench_rows
 from .selfweight import weighted_solution
 
 
-def _poses(mech, q):
-    qs = np.asarray(mech.check_q(q, batch=True), float)
+def _poses(mech, q, on_invalid: str = "raise"):
+    qs = mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
     return qs.reshape(-1, mech.model.nq), qs.ndim == 1
 
 
 def solve(mech, q, wrench, gravity):
     """:meth:`pmstiff.Mechanism.solve` with weight: one :class:`Solution` per pose (a list for a batch)."""
     qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
-    out = [weighted_solution(Statics(mech, qi, gravity), wi) for qi, wi in zip(qs, w)]
+    w = wrench_rows(wrench, len(qs))
+    g = check_gravity(gravity)
+    out = [weighted_solution(Statics(mech, qi, g), wi) for qi, wi in zip(qs, w)]
     return out[0] if single else out
 
 
@@ -32,25 +33,37 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
     if method not in ("auto", "energy"):
         raise InputError(f"method = {method!r} with gravity: the weight of the links and members needs the "
                          "energy method; expected method='auto' or 'energy'")
-    if on_invalid not in ("raise", "nan"):
-        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
-    qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
+    qs, single = _poses(mech, q, on_invalid)
+    w = wrench_rows(wrench, len(qs))
+    g = check_gravity(gravity)
     D = np.full((len(qs), 6), np.nan)
     for i, (qi, wi) in enumerate(zip(qs, w)):
+        if not np.isfinite(qi).all():                  # not a configuration (on_invalid="nan")
+            continue
         try:
-            D[i] = Statics(mech, qi, gravity).linear_deformation(wi)
+            D[i] = Statics(mech, qi, g).linear_deformation(wi)
         except SingularPoseError:
             if on_invalid == "raise":
                 raise
     return D[0] if single else D
 
 
+def _checked(mech, q, wrench, gravity, steps: int | None = None):
+    """The inputs of :func:`equilibrium` and :func:`tangent_stiffness`, checked before any work."""
+    q = mech.check_q(q, assembled=True)
+    check_wrench(wrench)
+    if steps is not None:
+        check_steps(steps)
+    return q, check_gravity(gravity)
+
+
 def equilibrium(mech, q, wrench, gravity, steps: int, elements: int):
     """:meth:`pmstiff.Mechanism.equilibrium`."""
-    return Statics(mech, mech.check_q(q), gravity, elements).equilibrium(wrench, steps)
+    q, g = _checked(mech, q, wrench, gravity, steps)
+    return Statics(mech, q, g, elements).equilibrium(wrench, steps)
 
 
 def tangent_stiffness(mech, q, wrench, gravity, elements: int) -> np.ndarray:
     """:meth:`pmstiff.Mechanism.tangent_stiffness`."""
-    return Statics(mech, mech.check_q(q), gravity, elements).tangent_stiffness(wrench)
+    q, g = _checked(mech, q, wrench, gravity)
+    return Statics(mech, q, g, elements).tangent_stiffness(wrench)

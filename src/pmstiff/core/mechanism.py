@@ -145,7 +145,10 @@ class Mechanism(Linkage):
         instead of raising.
 
         Raises:
-            InputError: no elastic data (the message names the keys to add), malformed ``q``.
+            InputError: no elastic data (the message names the keys to add), malformed ``q``, or a
+                configuration that is not assembled (closure residual above 1e-9 × max(1, length scale),
+                or a non-unit quaternion: :meth:`check_q` with ``assembled=True``); with ``on_invalid="nan"``
+                such a row is NaN instead.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
                 :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
         """
@@ -161,7 +164,11 @@ class Mechanism(Linkage):
         machine's own weight (docs/loads.md).
 
         Raises:
-            InputError: malformed wrench or gravity; otherwise as :meth:`stiffness`.
+            InputError: malformed wrench (``None`` too: pass zeros for no load) or gravity, or a batch of
+                wrenches ``(M, 6)`` with M not the number of configurations; otherwise as :meth:`stiffness`.
+
+        Warns:
+            PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
         """
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
@@ -173,7 +180,11 @@ class Mechanism(Linkage):
 
     def solve(self, q, wrench, gravity=None):
         """The full linear solution under a wrench (and the weight, with ``gravity``):
-        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator."""
+        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator.
+
+        Raises:
+            InputError, SingularPoseError: as :meth:`deformation` (``on_invalid="raise"``).
+        """
         if gravity is not None:
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
@@ -185,7 +196,12 @@ class Mechanism(Linkage):
 
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
-            InputError, SingularPoseError: as :meth:`stiffness`.
+            InputError: a configuration that is not assembled, malformed wrench (``None`` too: pass
+                zeros), gravity, ``steps`` or ``elements``.
+            SingularPoseError: as :meth:`stiffness`.
+
+        Warns:
+            PmStiffWarning: as :meth:`deformation`.
         """
         return loads.equilibrium(self, q, wrench, gravity, steps, elements)
 
@@ -205,12 +221,14 @@ class Mechanism(Linkage):
 
     def mass_matrix(self, q) -> np.ndarray:
         """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
-        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`
+        (``q`` must be assembled)."""
         return self.modal_model.mass_matrix(q)
 
     def modes(self, q, count: int = 6):
         """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
-        InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
+        InputError (no mass, fewer than ``count`` modes with mass, bad ``q`` or one that is not assembled);
+        SingularPoseError (no stiffness)."""
         return self.modal_model.modes(q, count)
 
     def limb_wrenches(self, q):

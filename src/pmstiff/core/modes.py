@@ -128,7 +128,7 @@ class ModalModel:
         return np.concatenate([red.qdot_map[0], red.theta_map[0]], 0)
 
     def mass_matrix(self, q) -> np.ndarray:
-        q = self.mech.check_q(q)
+        q = self.mech.check_q(q, assembled=True)
         R = self._static(q)
         M = self.mass(q)[0]
         out = R.T @ M @ R
@@ -136,7 +136,7 @@ class ModalModel:
 
     def modes(self, q, count: int = 6) -> Modes:
         mech, sm = self.mech, self.sm
-        q = mech.check_q(q)
+        q = mech.check_q(q, assembled=True)
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
             raise InputError(f"count = {count!r}: expected a positive whole number of modes")
         M, A, C = self.mass(q)

@@ -38,6 +38,13 @@ JUMP = 20.0                         # a step moving this many times the last one
 BEAM_COLUMN_SHARE = 0.02                # warn when one spring per member carries this share of its Euler load
 
 
+def check_steps(steps) -> int:
+    """The number of load steps. Raises: InputError (not a whole number >= 1)."""
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+    return int(steps)
+
+
 def _folds_near(seen, s: float) -> bool:
     """Whether the lowest eigenvalue falls to zero just past ``s``: near a fold it goes as
     √(s_c − s), so its square is linear in s; extrapolate the last two converged points."""
@@ -83,16 +90,14 @@ class Statics:
 
     def __init__(self, mech, q0: np.ndarray, gravity=None, elements: int = 1) -> None:
         self.mech = mech
-        if mech.closure_residual(q0) > 1e-9 * max(mech.length_scale, 1.0):
-            raise InputError(f"{mech.name}: configuration with closure residual {mech.closure_residual(q0):.3g}; "
-                             "expected an assembled configuration (Mechanism.assemble)")
+        q0 = mech.check_q(q0, assembled=True)
         mech.stiffness(q0, method="energy")                      # the linear problem must be well posed
         if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or not 1 <= elements <= 64:
             raise InputError(f"elements = {elements!r}: expected a whole number of springs per member, 1 to 64")
         self.elements = int(elements)
         self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0, self.elements))
         model = self.model = self.tree.model
-        self.gravity = check_gravity(gravity)
+        self.gravity = check_gravity(gravity, warn=False)        # the entry points warn (pmstiff.core.loads)
         model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
         self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0, int(elements)), self.gravity, model.nv)
         self.data = model.createData()
@@ -268,9 +273,8 @@ class Statics:
     def equilibrium(self, wrench, steps: int = 10, on_step=None, min_step: float = MIN_STEP) -> Equilibrium:
         """The load stepping of docs/loads.md 5; ``on_step(s, D)`` runs after each converged step (load
         factor, platform displacement (6,)), ``min_step`` is the smallest increment (of the full load)."""
-        w_full = np.zeros(6) if wrench is None else check_wrench(wrench)
-        if not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+        w_full = check_wrench(wrench)
+        check_steps(steps)
         m0 = len(self.kinematics(self.q0)[0])
         q, lam, s, ds = self.q0.copy(), np.zeros(m0), 0.0, 1.0 / steps
         eig0 = self._reduced_min_eig(self.K, self.kinematics(self.q0)[1])[0]
@@ -358,7 +362,7 @@ class Statics:
         Raises:
             SingularPoseError: the load drives a motion that deflects nothing.
         """
-        w = np.zeros(6) if wrench is None else check_wrench(wrench)
+        w = check_wrench(wrench)
         c, A, Jo, _ = self.kinematics(self.q0)
         Q = Jo.T @ w + self.weights
         if self.gravity.any():

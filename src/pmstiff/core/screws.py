@@ -7,9 +7,11 @@ reciprocal product is f·v + m·ω = wᵀ·t.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, PmStiffWarning
 
 
 def line_wrench(direction, point, origin) -> np.ndarray:
@@ -67,11 +69,13 @@ def check_wrench(wrench, nonzero: bool = False) -> np.ndarray:
         nonzero: refuse a wrench whose six components are all zero (κ needs a load).
 
     Raises:
-        InputError: not real numbers (strings, booleans and complex numbers are refused, not
-            converted), last axis not 6, not finite, a nonzero component whose magnitude is
+        InputError: ``None`` (a wrench is always given: zeros for no load), not real numbers
+            (strings, booleans and complex numbers are refused, not converted), last axis not 6, not finite, a nonzero component whose magnitude is
             outside :data:`WRENCH_RANGE`, or an all-zero wrench with ``nonzero``.
     """
     expected = "expected 6 real numbers (Fx, Fy, Fz, Mx, My, Mz) in N and N·m"
+    if wrench is None:
+        raise InputError("wrench None: expected a wrench (6,) in N, N·m; pass zeros for none")
     try:
         raw = np.asarray(wrench)
     except (TypeError, ValueError):
@@ -105,6 +109,25 @@ def check_wrench(wrench, nonzero: bool = False) -> np.ndarray:
     if nonzero and not np.any(w, axis=-1).all():
         raise InputError("wrench = (0, 0, 0, 0, 0, 0): expected a non-zero load (the stiffness "
                          "index kappa = 1/(W_M^T C_M W_M) needs one)")
+    return w
+
+
+def wrench_rows(wrench, n: int) -> np.ndarray:
+    """``(n, 6)`` wrenches (N, N·m) for ``n`` configurations: one wrench ``(6,)`` for all, or one per row.
+
+    Raises:
+        InputError: as :func:`check_wrench`, or a batch of wrenches whose length is not ``n`` (the
+            message names both lengths).
+    """
+    w = check_wrench(wrench)
+    if w.ndim == 1:
+        return np.broadcast_to(w, (n, 6))
+    poses = f"{n} configuration{'s' if n != 1 else ''}"
+    if w.ndim != 2:
+        raise InputError(f"wrench of shape {w.shape} for {poses}: expected one wrench (6,) or ({n}, 6)")
+    if len(w) != n:
+        raise InputError(f"{len(w)} wrench{'es' if len(w) != 1 else ''} (shape {w.shape}) for {poses}: expected "
+                         f"one wrench (6,) or one per configuration ({n}, 6)")
     return w
 
 
@@ -144,11 +167,19 @@ def describe_twist(shape: np.ndarray, length: float) -> dict:
             "share": float(max(tv, tw) / total) if total > 0 else 0.0}
 
 
-def check_gravity(gravity) -> np.ndarray:
+#: Largest gravity magnitude (m/s²) taken without a warning: 100 m/s², about 10 times Earth's. Above
+#: it the value is likely in other units (9810 is Earth's gravity in mm/s²) or a slip of the exponent.
+GRAVITY_MAX = 100.0
+
+
+def check_gravity(gravity, warn: bool = True) -> np.ndarray:
     """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
 
     Raises:
         InputError: anything else.
+
+    Warns:
+        PmStiffWarning: (with ``warn``) a magnitude above :data:`GRAVITY_MAX` (100 m/s²).
     """
     if gravity is None:
         return np.zeros(3)
@@ -157,6 +188,10 @@ def check_gravity(gravity) -> np.ndarray:
     except (TypeError, ValueError):
         g = None
     if g is None or g.shape != (3,) or not np.isfinite(g).all():
-        raise InputError(f"gravity = {gravity!r}: expected None or three finite numbers (m/s², base axes), "
+        raise InputError(f"gravity = {_short(gravity)}: expected None or three finite numbers (m/s², base axes), "
                          "e.g. (0, 0, -9.81)")
+    size = float(np.linalg.norm(g))
+    if warn and size > GRAVITY_MAX:
+        warnings.warn(f"gravity = {_short(g)}, |g| = {size:g} m/s², is over {GRAVITY_MAX:g} m/s² (10 times "
+                      "Earth's); gravity is in m/s² (9810 would be Earth's in mm/s²)", PmStiffWarning, stacklevel=3)
     return g

@@ -23,7 +23,7 @@ from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import member_compliance, section_axes, twist_transport
 from .energy import dense_blocks, reduce, stiffness_only
 from .limbs import LimbLayout, limb_layout
-from .screws import check_wrench
+from .screws import wrench_rows
 
 CHUNK = 512               # poses per pass of the batched linear algebra
 
@@ -220,8 +220,10 @@ class StiffnessModel:
         return section_axes(m, a, b, R_from, self.length, self.mech.description.source)
 
     # -- public computations --------------------------------------------------------------------------
-    def _batch(self, q):
-        q = np.asarray(self.mech.check_q(q, batch=True), float)
+    def _batch(self, q, on_invalid: str = "raise"):
+        """(configurations ``(N, nq)``, single): assembled ones; with ``on_invalid="nan"`` the rows that
+        are not (:meth:`pmstiff.core.linkage.Linkage.check_q`) come as NaN rows."""
+        q = self.mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
         return q.reshape(-1, self.mech.model.nq), q.ndim == 1
 
     def _reduce(self, qs, on_invalid: str = "raise"):
@@ -273,11 +275,13 @@ class StiffnessModel:
             except InputError as exc:
                 raise InputError(f'method="limbs": {exc}; method="energy" (or the default "auto") '
                                  "takes any mechanism") from None
-        K, rigid = np.empty((N, 6, 6)), np.zeros(N, bool)
+        K, rigid = np.full((N, 6, 6), np.nan), np.zeros(N, bool)
+        valid = np.flatnonzero(np.isfinite(qs).all(1))          # NaN rows: not configurations (check_q)
         # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
         # energy matrices is some 100 MB, and the arithmetic then waits on memory).
-        for s in range(0, N, CHUNK):
-            K[s:s + CHUNK], rigid[s:s + CHUNK] = self._chunk(qs[s:s + CHUNK], method)
+        for s in range(0, len(valid), CHUNK):
+            rows = valid[s:s + CHUNK]
+            K[rows], rigid[rows] = self._chunk(qs[rows], method)
         bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
@@ -310,30 +314,29 @@ class StiffnessModel:
         return K, rigid
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q)
+        qs, single = self._batch(q, on_invalid)
         K = self._evaluate(qs, on_invalid, method, False)[0]
         return K[0] if single else K
 
     def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q)
+        qs, single = self._batch(q, on_invalid)
         C = self._evaluate(qs, on_invalid, method, True)[1]
         return C[0] if single else C
 
     def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q)
-        D = self._deform(qs, check_wrench(wrench), on_invalid, method)
+        qs, single = self._batch(q, on_invalid)
+        D = self._deform(qs, wrench_rows(wrench, len(qs)), on_invalid, method)
         return D[0] if single else D
 
-    def _deform(self, qs, wrench, on_invalid, method) -> np.ndarray:
-        w = np.broadcast_to(wrench, (len(qs), 6)).astype(float)
+    def _deform(self, qs, w, on_invalid, method) -> np.ndarray:
         K, _, bad = self._evaluate(qs, on_invalid, method, False)
         # K_M·D = W by a Cholesky vectorised over the batch (one LAPACK call per pose costs more).
         D = spd_solve(np.where(bad[:, None, None], np.eye(6), K), w[..., None])[..., 0]
         return np.where(bad[:, None], np.nan, D)
 
     def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
-        qs, single = self._batch(q)
-        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
+        qs, single = self._batch(q, on_invalid)
+        w = wrench_rows(wrench, len(qs))
         if not (np.abs(w) > 0).any(-1).all():
             raise InputError("wrench is zero: expected a non-zero load for the stiffness index")
         D = self._deform(qs, w, on_invalid, method)
@@ -342,7 +345,7 @@ class StiffnessModel:
 
     def solve(self, q, wrench) -> Solution:
         qs, single = self._batch(q)
-        w = np.broadcast_to(check_wrench(wrench), (len(qs), 6)).astype(float)
+        w = wrench_rows(wrench, len(qs))
         red, K, _, comp = self._reduce(qs, "raise")
         D = np.linalg.solve(K, w[..., None])[..., 0]
         qdot, theta = red.motions(D)

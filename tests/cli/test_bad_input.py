@@ -176,6 +176,19 @@ def test_bad_command_line_one_line_exit_2(files, argv, match, capsys):
     assert sorted(p.name for p in files.rglob("*")) == before          # no partial output
 
 
+def test_check_refuses_a_negative_urdf_mass(tmp_path, capsys):
+    # It used to print "bodies (URDF <inertial>): 0 kg": Pinocchio's parser dropped the platform's 40.8 kg.
+    from pmstiff import gallery
+    urdf, yaml_path = gallery.write("3-rps", tmp_path)
+    text = urdf.read_text()
+    assert '<mass value="40.76854604040516"/>' in text
+    urdf.write_text(text.replace('<mass value="40.76854604040516"/>', '<mass value="-40.8"/>'))
+    code, out, err = run(["check", str(yaml_path)], capsys)
+    assert code == 2 and out == "", out
+    assert err.count("\n") == 1 and err.startswith(f"pmstiff: error: {urdf}: link 'platform' <inertial> <mass value>: "
+                                                   "got -40.8; expected a finite positive number"), err
+
+
 def test_no_numpy_repr_and_cli_units_in_messages(files, capsys):
     code, _, err = run(["deform", "--z", "750", "--beta", "40", "--gamma", "0", *W], capsys)
     assert code == 2

@@ -1,0 +1,243 @@
+"""One focused test per cause the hostile sweep found (issue 24, item 3; tests/core/test_hostile_api.py
+is the sweep): each asserts the number the fix is about, against an independent computation."""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from pmstiff import Mechanism, gallery
+from pmstiff.core.configuration import ASSEMBLED_TOL
+from pmstiff.core.screws import GRAVITY_MAX
+from pmstiff.errors import ConvergenceError, InputError, PmStiffWarning
+from tests.support.machines import rps3
+
+W = np.array([10.0, -20.0, 300.0, 1.0, -2.0, 0.5])
+
+
+@pytest.fixture(scope="module")
+def rps():
+    return gallery.build("3-rps")
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rps")
+    urdf, yaml_path = gallery.write("3-rps", d)
+    return urdf.read_text(), yaml_path.read_text(), urdf.name, yaml_path.name
+
+
+def _load(tmp_path, files, urdf_text=None, yaml_text=None):
+    u, y, un, yn = files
+    (tmp_path / un).write_text(u if urdf_text is None else urdf_text)
+    (tmp_path / yn).write_text(y if yaml_text is None else yaml_text)
+    return Mechanism.load(tmp_path / yn)
+
+
+def _closure_gaps(m, q) -> list[float]:
+    """Each closure's largest position gap (m), from the two frames' placements (every closure is 3d)."""
+    return [float(np.abs(m.placement(c.frame2, q).translation - m.placement(c.frame1, q).translation).max())
+            for c in m.closures]
+
+
+# -- 1. a configuration that is not assembled ----------------------------------------------------------
+def test_open_configuration_refused_with_its_residual_and_closure(rps):
+    q = rps.home + 0.05
+    gaps = _closure_gaps(rps, q)
+    assert max(gaps) == pytest.approx(rps.closure_residual(q), rel=1e-12)          # 3d closures: the same
+    worst = rps.closures[int(np.argmax(gaps))]
+    for call in (lambda: rps.stiffness(q), lambda: rps.compliance(q), lambda: rps.deformation(q, W),
+                 lambda: rps.stiffness_index(q, W), lambda: rps.solve(q, W), lambda: rps.modes(q, 2),
+                 lambda: rps.mass_matrix(q), lambda: rps.equilibrium(q, W), lambda: rps.tangent_stiffness(q, W),
+                 lambda: rps.deformation(q, W, gravity=(0, 0, -9.81))):
+        with pytest.raises(InputError) as err:
+            call()
+        msg = str(err.value)
+        assert f"closure residual {max(gaps):.3g} (m | rad)" in msg, msg
+        assert f"at closure [{worst.frame1}, {worst.frame2}]" in msg and "assembled" in msg
+
+
+def test_assembled_tolerance_is_relative_to_the_machine(rps):
+    # Moving the leg 1 slider opens both closures (the platform rides on leg 1) by that much.
+    i = rps.model.joints[rps.model.getJointId("leg1_p")].idx_q
+    tol = ASSEMBLED_TOL * max(1.0, rps.length_scale)
+    near, far = rps.home.copy(), rps.home.copy()
+    near[i] += 0.3 * tol
+    far[i] += 3 * tol
+    assert rps.closure_residual(near) < tol < rps.closure_residual(far)
+    K0 = rps.stiffness(rps.home)
+    assert np.abs(rps.stiffness(near) - K0).max() < 1e-6 * np.abs(K0).max()
+    with pytest.raises(InputError, match=f"closure residual {rps.closure_residual(far):.3g} "):
+        rps.stiffness(far)
+
+
+def test_open_row_of_a_batch(rps):
+    Q = np.stack([rps.home, rps.home + 0.05, rps.home])
+    with pytest.raises(InputError, match=r"configuration 1 of the batch: closure residual 0\.05"):
+        rps.stiffness(Q)
+    K = rps.stiffness(Q, on_invalid="nan")
+    assert np.isnan(K[1]).all() and np.array_equal(K[0], K[2])
+    np.testing.assert_allclose(K[0], rps.stiffness(rps.home), rtol=1e-12, atol=0)
+    kappa = rps.stiffness_index(Q, W, on_invalid="nan")
+    assert np.isnan(kappa[1]) and kappa[0] == pytest.approx(rps.stiffness_index(rps.home, W), rel=1e-12)
+    D = rps.deformation(Q, W, on_invalid="nan", gravity=(0, 0, -9.81))
+    assert np.isnan(D[1]).all()
+    np.testing.assert_allclose(D[2], rps.deformation(rps.home, W, gravity=(0, 0, -9.81)), rtol=1e-12)
+
+
+def test_quaternion_norm_refused():
+    u, y, _ = rps3()
+    m = Mechanism.from_texts(u, y, source="rps3.yaml")
+    i = m.model.joints[m.model.getJointId("leg0_s")].idx_q
+    K0 = m.stiffness(m.home)
+    for scale in (0.0, 0.5, 2.0):
+        q = m.home.copy()
+        q[i:i + 4] *= scale
+        with pytest.raises(InputError, match=f"joint 'leg0_s' has a quaternion .* of norm {scale:g};"):
+            m.stiffness(q)
+        with pytest.raises(InputError, match="leg0_s"):
+            m.placement("platform", q)
+    q = m.home.copy()
+    q[i:i + 4] *= 1 + 1e-12                           # round-off: accepted, the same K
+    assert np.abs(m.stiffness(q) - K0).max() < 1e-9 * np.abs(K0).max()
+
+
+# -- 2, 3. values that are not finite in assemble ----------------------------------------------------------
+def test_nan_task_is_an_input_error(rps):
+    task = rps.task_values(rps.home)
+    for bad in (np.nan, np.inf):
+        with pytest.raises(InputError, match=f"task\\['z'\\] = {bad} is not finite"):
+            rps.assemble(task=dict(task, z=bad))
+    assert np.isnan(rps.assemble(task=dict(task, z=np.nan), on_invalid="nan")).all()
+
+
+def test_nan_row_of_a_batch_is_a_nan_row(rps):
+    task = rps.task_values(rps.home)
+    z = np.array([0.64, np.nan, 0.66])
+    with pytest.raises(InputError, match=r"task pose 1 = \{'z': nan.* is not finite"):
+        rps.assemble(task=dict(task, z=z))
+    Q = rps.assemble(task=dict(task, z=z), on_invalid="nan")
+    good = rps.assemble(task=dict(task, z=z[[0, 2]]))
+    assert np.isnan(Q[1]).all()
+    np.testing.assert_allclose(Q[[0, 2]], good, rtol=0, atol=1e-12)
+    A = np.stack([rps.actuator_values(q) for q in good])
+    Qa = rps.assemble(actuators=np.insert(A, 1, np.nan, axis=0), on_invalid="nan")
+    assert np.isnan(Qa[1]).all()
+    np.testing.assert_allclose(Qa[[0, 2]], good, rtol=0, atol=1e-9)
+
+
+# -- 4. a wrench batch that does not match the poses ---------------------------------------------------------
+def test_wrench_batch_length(rps):
+    Q = rps.assemble(task=dict(rps.task_values(rps.home), z=np.array([0.64, 0.65, 0.66])))
+    with pytest.raises(InputError, match=r"^2 wrenches \(shape \(2, 6\)\) for 3 configurations"):
+        rps.deformation(Q, np.stack([W, W]))
+    Ws = np.stack([W, 2 * W, -W])
+    D = rps.deformation(Q, Ws)
+    for k in range(3):                                   # one wrench per configuration, in order
+        np.testing.assert_allclose(D[k], np.linalg.solve(rps.stiffness(Q[k]), Ws[k]), rtol=1e-9)
+
+
+# -- 5. absurd gravity -------------------------------------------------------------------------------------
+def test_gravity_above_the_bound_warns(rps):
+    q, zero = rps.home, np.zeros(6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PmStiffWarning)
+        D1 = rps.deformation(q, zero, gravity=(0, 0, -9.81))
+        rps.deformation(q, zero, gravity=(0, 0, -GRAVITY_MAX))            # the bound itself: silent
+    with pytest.warns(PmStiffWarning, match=r"\|g\| = 9810 m/s², is over 100 m/s²"):
+        D2 = rps.deformation(q, zero, gravity=(0, 0, -9810.0))
+    np.testing.assert_allclose(D2, 1000 * D1, rtol=1e-9, atol=1e-9 * np.abs(D2).max())   # linear in g
+    with pytest.warns(PmStiffWarning, match=r"1e\+09 m/s²"):
+        rps.solve(q, zero, gravity=(0, 0, -1e9))
+
+
+# -- 6. URDF <inertial> ------------------------------------------------------------------------------------
+def test_platform_mass_no_longer_vanishes(tmp_path, files, rps):
+    u, y, un, _ = files
+    platform = float(re.search(r'<mass value="([^"]+)"/>', u).group(1))
+    assert platform == pytest.approx(40.8, abs=0.05)
+    M = rps.mass_matrix(rps.home)
+    legs = sum(7850.0 * np.pi * 0.05**2 / 4 * np.linalg.norm(                    # steel rods, d = 50 mm
+        rps.placement(mb.to_frame, rps.home).translation - rps.placement(mb.from_frame, rps.home).translation)
+        for mb in rps.members)
+    # Along z the platform moves by one, each leg's tip by one and its foot not at all: a bar's
+    # consistent mass there is m/3, so M_zz = m_platform + Σ m_leg/3 (50.9 kg; 10.1 kg without the platform).
+    assert M[2, 2] == pytest.approx(platform + legs / 3, rel=1e-9)
+    assert M[2, 2] == pytest.approx(50.9, abs=0.05)
+    for bad, shown in (("-40", "-40.0"), ("nan", "nan"), ("0", "0.0"), ("heavy", "'heavy'")):
+        with pytest.raises(InputError) as err:
+            _load(tmp_path, files, urdf_text=re.sub(r'<mass value="[^"]+"/>', f'<mass value="{bad}"/>', u))
+        msg = str(err.value)
+        assert msg.startswith(str(tmp_path / un)) and "link 'platform'" in msg and f"got {shown}" in msg, msg
+
+
+def test_urdf_inertia_and_payload_share_one_check(tmp_path, files):
+    u, y, _, _ = files
+    bad = {"ixx": 0.1, "iyy": 0.2, "izz": 0.5}                  # 0.5 > 0.1 + 0.2
+    u2 = u
+    for k, v in bad.items():
+        u2 = re.sub(rf'{k}="[^"]+"', f'{k}="{v}"', u2)
+    with pytest.raises(InputError, match=r"link 'platform' <inertial> <inertia>: principal moments \[0\.1, 0\.2, 0\.5\]"):
+        _load(tmp_path, files, urdf_text=u2)
+    with pytest.raises(InputError, match=r"key payload\.inertia: principal moments \[0\.1, 0\.2, 0\.5\]"):
+        _load(tmp_path, files, yaml_text=y + "payload: {mass: 1.0, inertia: [0.1, 0.2, 0.5, 0, 0, 0]}\n")
+    with pytest.raises(InputError, match=r"principal moments \[-0\.8, "):
+        _load(tmp_path, files, urdf_text=re.sub(r'ixx="[^"]+"', 'ixx="-0.8"', u))
+    # A thin disc written with six digits (ixx + iyy = izz up to rounding) is physical.
+    disc = re.sub(r'ixx="[^"]+"', 'ixx="0.333333"', re.sub(r'iyy="[^"]+"', 'iyy="0.333333"',
+                                                             re.sub(r'izz="[^"]+"', 'izz="0.666667"', u)))
+    assert _load(tmp_path, files, urdf_text=disc).description.urdf_text == disc
+
+
+# -- 9. errors from outside the family at load ------------------------------------------------------------
+def test_load_none_and_a_binary_file(tmp_path):
+    with pytest.raises(InputError, match=r"Mechanism\.load\(None\): expected the path"):
+        Mechanism.load(None)
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(bytes(range(256)))
+    with pytest.raises(InputError, match=re.escape(f"{str(path)!r}: not UTF-8 text (byte 0x80 at position 128)")):
+        Mechanism.load(path)
+
+
+# -- also: far poses, a missing wrench, a zero axis ------------------------------------------------------------
+def test_far_reachable_pose_by_continuation(rps):
+    task = rps.task_values(rps.home)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PmStiffWarning)           # the legs are past their stroke
+        q = rps.assemble(task=dict(task, z=100.65))
+        Q = rps.assemble(task=dict(task, z=np.array([0.65, 5.0, 100.65])))     # the batch's continuation
+    assert rps.task_values(q)["z"] == pytest.approx(100.65, abs=1e-9)
+    assert rps.closure_residual(q) < 1e-11
+    np.testing.assert_allclose(q, Q[2], rtol=0, atol=1e-9)       # the same branch as the batch's
+
+
+def test_out_of_reach_names_the_closure(rps):
+    a = rps.actuator_values(rps.home)
+    with pytest.raises(ConvergenceError) as err:
+        rps.assemble(actuators=np.r_[0.01 * a[0], 10 * a[1:]])
+    msg = str(err.value)
+    found = re.search(r"largest at closure \[(\w+), (\w+)\] \(from the start; by continuation from it the loops "
+                      r"close up to (\d+)% of the way\)", msg)
+    assert found and (found[1], found[2]) in [(c.frame1, c.frame2) for c in rps.closures], msg
+    assert 0 <= int(found[3]) < 100
+
+
+def test_one_rule_for_a_missing_wrench(rps):
+    rule = r"wrench None: expected a wrench \(6,\) in N, N·m; pass zeros for none"
+    for call in (rps.deformation, rps.stiffness_index, rps.solve, rps.equilibrium, rps.tangent_stiffness):
+        with pytest.raises(InputError, match=rule):
+            call(rps.home, None)
+    eq = rps.equilibrium(rps.home, np.zeros(6), steps=1)
+    assert np.abs(eq.D).max() < 1e-12 and eq.load_factor == 1.0
+
+
+@pytest.mark.parametrize("joint", ["leg1_p", "leg1_r"])
+def test_zero_axis_named_at_load(tmp_path, files, joint):
+    u = files[0]
+    block = re.search(rf'<joint name="{joint}" type="(\w+)">.*?</joint>', u, re.S)
+    u2 = u[:block.start()] + re.sub(r'<axis xyz="[^"]*"/>', '<axis xyz="0 0 0"/>', block[0]) + u[block.end():]
+    with pytest.raises(InputError, match=rf"joint '{joint}' \({block[1]}\) has <axis xyz='0 0 0'>"):
+        _load(tmp_path, files, urdf_text=u2)

@@ -9,22 +9,23 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError, SingularPoseError
-from .nonlinear import Statics
+from .nonlinear import Statics, check_steps
 from .refine import refined
-from .screws import check_wrench
+from .screws import check_gravity, check_wrench, wrench_rows
 from .selfweight import weighted_solution
 
 
-def _poses(mech, q):
-    qs = np.asarray(mech.check_q(q, batch=True), float)
+def _poses(mech, q, on_invalid: str = "raise"):
+    qs = mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
     return qs.reshape(-1, mech.model.nq), qs.ndim == 1
 
 
 def solve(mech, q, wrench, gravity):
     """:meth:`pmstiff.Mechanism.solve` with weight: one :class:`Solution` per pose (a list for a batch)."""
     qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
-    out = [weighted_solution(Statics(mech, qi, gravity), wi) for qi, wi in zip(qs, w)]
+    w = wrench_rows(wrench, len(qs))
+    g = check_gravity(gravity)
+    out = [weighted_solution(Statics(mech, qi, g), wi) for qi, wi in zip(qs, w)]
     return out[0] if single else out
 
 
@@ -33,30 +34,36 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
     if method not in ("auto", "energy"):
         raise InputError(f"method = {method!r} with gravity: the weight of the links and members needs the "
                          "energy method; expected method='auto' or 'energy'")
-    if on_invalid not in ("raise", "nan"):
-        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
-    qs, single = _poses(mech, q)
-    w = np.broadcast_to(check_wrench(wrench), (len(qs), 6))
+    qs, single = _poses(mech, q, on_invalid)
+    w = wrench_rows(wrench, len(qs))
+    g = check_gravity(gravity)
     D = np.full((len(qs), 6), np.nan)
     for i, (qi, wi) in enumerate(zip(qs, w)):
+        if not np.isfinite(qi).all():                  # not a configuration (on_invalid="nan")
+            continue
         try:
-            D[i] = Statics(mech, qi, gravity).linear_deformation(wi)
+            D[i] = Statics(mech, qi, g).linear_deformation(wi)
         except SingularPoseError:
             if on_invalid == "raise":
                 raise
     return D[0] if single else D
 
 
+def _checked(mech, q, wrench, gravity, steps: int | None = None):
+    """The inputs of :func:`equilibrium` and :func:`tangent_stiffness`, checked before any work."""
+    q = mech.check_q(q, assembled=True)
+    check_wrench(wrench)
+    if steps is not None:
+        check_steps(steps)
+    return q, check_gravity(gravity)
+
+
 def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, estimate: bool = True,
                 stacklevel: int = 5):
     """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
-    q = mech.check_q(q)
-    if wrench is not None:
-        check_wrench(wrench)
-    if not isinstance(steps, (int, np.integer)) or isinstance(steps, bool) or steps < 1:
-        raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+    q, g = _checked(mech, q, wrench, gravity, steps)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_compliances.values())
-    return refined(lambda n: Statics(mech, q, gravity, n).equilibrium(wrench, steps), elements, mech.name,
+    return refined(lambda n: Statics(mech, q, g, n).equilibrium(wrench, steps), elements, mech.name,
                    bool(mech.members), mech.length_scale, estimate, stacklevel,
                    size=lambda n: mech.model.nv + 6 * n * len(mech.members) + joints)
 

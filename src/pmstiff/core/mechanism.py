@@ -51,9 +51,15 @@ class Mechanism(Linkage):
         With one argument the YAML names its URDF (key urdf``, relative to the YAML file).
 
         Raises:
-            InputError: a file cannot be read, or the description is malformed (the message
-                names the file and the key).
+            InputError: a path that is not a str or Path, a file that cannot be read or is not
+                UTF-8 text, or a malformed description (the message names the file and the key),
+                including a URDF joint axis that is zero and an ``<inertial>`` that is malformed or
+                not physical (the message names the joint or link and the value; docs/format.md 1, 3.7).
         """
+        for arg in (first,) if second is None else (first, second):
+            if not isinstance(arg, (str, Path)):
+                raise InputError(f"Mechanism.load({arg!r}): expected the path (str or pathlib.Path) of a YAML "
+                                 "sidecar, or of a URDF and its sidecar")
         if second is None:
             urdf_path, yaml_path = None, Path(first)
         else:
@@ -80,6 +86,10 @@ class Mechanism(Linkage):
         Raises:
             InputError: as :meth:`load`.
         """
+        for text, what in ((yaml_text, "yaml_text"), (urdf_text, "urdf_text")):
+            if not isinstance(text, str) and not (text is None and what == "urdf_text"):
+                raise InputError(f"Mechanism.from_texts: {what} = {text!r:.60}: expected the file's text (a str)"
+                                 + (", or None to read the URDF the YAML names" if what == "urdf_text" else ""))
         d = desc_mod.parse(yaml_text, source, urdf_text, base_dir, urdf_source or f"{source} (URDF)")
         return cls(d)
 
@@ -135,7 +145,10 @@ class Mechanism(Linkage):
         instead of raising.
 
         Raises:
-            InputError: no elastic data (the message names the keys to add), malformed ``q``.
+            InputError: no elastic data (the message names the keys to add), malformed ``q``, or a
+                configuration that is not assembled (closure residual above 1e-9 × max(1, length scale),
+                or a non-unit quaternion: :meth:`check_q` with ``assembled=True``); with ``on_invalid="nan"``
+                such a row is NaN instead.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
                 :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
         """
@@ -151,7 +164,11 @@ class Mechanism(Linkage):
         machine's own weight (docs/loads.md).
 
         Raises:
-            InputError: malformed wrench or gravity; otherwise as :meth:`stiffness`.
+            InputError: malformed wrench (``None`` too: pass zeros for no load) or gravity, or a batch of
+                wrenches ``(M, 6)`` with M not the number of configurations; otherwise as :meth:`stiffness`.
+
+        Warns:
+            PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
         """
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
@@ -163,7 +180,11 @@ class Mechanism(Linkage):
 
     def solve(self, q, wrench, gravity=None):
         """The full linear solution under a wrench (and the weight, with ``gravity``):
-        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator."""
+        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator.
+
+        Raises:
+            InputError, SingularPoseError: as :meth:`deformation` (``on_invalid="raise"``).
+        """
         if gravity is not None:
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
@@ -186,7 +207,12 @@ class Mechanism(Linkage):
 
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
-            InputError, SingularPoseError: as :meth:`stiffness`.
+            InputError: a configuration that is not assembled, malformed wrench (``None`` too: pass
+                zeros), gravity, ``steps`` or ``elements``.
+            SingularPoseError: as :meth:`stiffness`.
+
+        Warns:
+            PmStiffWarning: as :meth:`deformation`.
         """
         return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
 
@@ -208,12 +234,14 @@ class Mechanism(Linkage):
 
     def mass_matrix(self, q) -> np.ndarray:
         """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
-        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`
+        (``q`` must be assembled)."""
         return self.modal_model.mass_matrix(q)
 
     def modes(self, q, count: int = 6):
         """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
-        InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
+        InputError (no mass, fewer than ``count`` modes with mass, bad ``q`` or one that is not assembled);
+        SingularPoseError (no stiffness)."""
         return self.modal_model.modes(q, count)
 
     def limb_wrenches(self, q):
@@ -231,3 +259,6 @@ def _read(path: Path, what: str) -> str:
     except OSError as exc:
         raise InputError(f"cannot read the {what} {str(path)!r} ({exc.strerror}); expected a readable file") \
             from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read the {what} {str(path)!r}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
+                         f"at position {exc.start}); expected a text file") from None

@@ -6,9 +6,10 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from pmstiff import Design, Manipulator, gallery
+from pmstiff import Design, Manipulator, Mechanism, gallery
 from pmstiff.data import paper_tables
 from pmstiff.errors import PmStiffWarning
 from tests.support import require_module
@@ -87,3 +88,73 @@ def test_near_its_limit_load_the_3rps_follows_the_fe():
     eq = m.equilibrium(q, 5.85 * w, steps=17, elements=8, estimate=False)
     assert eq.load_factor == 1.0 and _rel(eq.D, D) < 0.01
     assert _rel(5.85 * m.deformation(q, w), D) > 0.1
+
+
+def _sane_load(m, q, direction, target: float):
+    """``direction`` scaled so that the linear platform deflection is ``target`` × the machine's length, or
+    so that the most loaded member carries 30 % of its Euler load π²EI/L², whichever is smaller."""
+    from pmstiff.core.virtual_tree import member_springs
+    L = m.length_scale
+    D = m.deformation(q, direction)
+    scale = target * L / max(np.linalg.norm(D[:3]), L * np.linalg.norm(D[3:]))
+    sol = m.solve(q, direction)
+    springs = {s.name: s for s in member_springs(m, q, 1)}
+    data = m.model.createData()
+    pin.framesForwardKinematics(m.model, data, q)
+    for mem in m.members:
+        s = springs[f"member {mem.name}"]
+        axis_local, P_E = s.euler
+        axis = data.oMf[m.frame_id(mem.to_frame)].rotation @ axis_local
+        P = abs(float(np.reshape(sol.member_wrenches[mem.name], -1)[:3] @ axis))
+        if P > 0:
+            scale = min(scale, 0.3 * P_E / P)
+    return scale * np.asarray(direction, float)
+
+
+@pytest.mark.parametrize("name", gallery.names())
+def test_the_default_equilibrium_of_every_gallery_machine_is_within_1_percent_of_the_fe(name):
+    """Converged by default (docs/loads.md 5): the platform's nonlinear displacement against the corotational FE
+    (8 elements per member), at a load that moves it by 0.5 % of the machine's size or loads a member to 30 %
+    of its Euler load."""
+    from pmstiff.fea.tools import relative_errors
+    m = gallery.build(name)
+    q = m.home
+    w = _sane_load(m, q, [0.6, -0.3, 1.0, 0.1, 0.2, -0.05], 0.005)
+    D = _fe_path(m, q, w, (1.0,))[-1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PmStiffWarning)
+        eq = m.equilibrium(q, w)
+    assert eq.error < 0.005
+    err = max(relative_errors(eq.D, D, m.length_scale))
+    assert err < 0.01
+    # and no worse than the linear answer (which is 0.04 % off on the 6-UPS there, 2–6 % on the others)
+    assert err <= max(max(relative_errors(m.deformation(q, w), D, m.length_scale)), 1e-3)
+
+
+def test_a_user_3rps_under_a_pure_moment_converges_by_default_and_one_spring_is_flagged():
+    """The 3-RPS of the loads issue (legs 0.65 m, Ø30×3 mm steel tubes) under W = 300·(0, 0, 0, 0.8, −0.55, 0.06):
+    K_T and D by default within 1 % of the FE (K_T from central differences of the FE's load map), one spring
+    per member more than 5 % off and flagged by its estimate."""
+    urdf, text = gallery.files("3-rps")
+    text = text.replace("rod: {shape: solid_circle, d: 0.05}", "rod: {shape: hollow_circle, d: 0.03, t: 0.003}")
+    m = Mechanism.from_texts(urdf, text)
+    q = m.home
+    W = 300 * np.array([0.0, 0.0, 0.0, 0.8, -0.55, 0.06])
+    steps = np.r_[[20.0] * 3, [6.0] * 3]
+    fe = [_fe_path(m, q, W + sgn * h * e, (1.0,))[-1] for e, h in zip(np.eye(6), steps) for sgn in (1, -1)]
+    C = np.column_stack([(fe[2 * i] - fe[2 * i + 1]) / (2 * steps[i]) for i in range(6)])
+    K_fe = np.linalg.inv(C)
+    D_fe = _fe_path(m, q, W, (1.0,))[-1]
+    d = np.sqrt(np.diag(K_fe))
+
+    def off(K):
+        return float((np.abs(K - K_fe) / np.outer(d, d)).max())
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PmStiffWarning)
+        eq = m.equilibrium(q, W)
+    assert off(eq.K_T) < 0.01 and _rel(eq.D, D_fe) < 0.01
+    with pytest.warns(PmStiffWarning, match="elements=1 springs per member"):
+        one = m.equilibrium(q, W, elements=1)
+    assert off(one.K_T) > 0.05 and one.error > 0.05
+    assert off(m.stiffness(q)) > 0.05                      # the load changes K: the test is not of K_0

@@ -94,3 +94,32 @@ def test_bad_springs_per_member_are_named(bad):
     with pytest.raises(InputError, match=r"elements = .*expected None .* or a whole number of springs per member, "
                                          r"1 to 64"):
         m.equilibrium(m.home, MOMENT, elements=bad)
+
+
+def test_the_legs_of_a_6ups_buckle_towards_euler_as_the_springs_double():
+    """A vertical dead load on the gallery 6-UPS: its six pinned–pinned legs (U below, S above) buckle together,
+    a bifurcation the stepping must call a limit point. With n springs per leg the limit load comes down on
+    the Euler estimate (the load that takes the legs' linear axial force to π²EI/L²) as 1/n²."""
+    import pinocchio as pin
+
+    from pmstiff.core.virtual_tree import member_springs
+    m = gallery.build("6-ups")
+    q = m.home
+    sol = m.solve(q, [0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
+    springs = {s.name: s for s in member_springs(m, q, 1)}
+    data = m.model.createData()
+    pin.framesForwardKinematics(m.model, data, q)
+    ratios = []
+    for mem in m.members:
+        axis, P_E = springs[f"member {mem.name}"].euler
+        axis = data.oMf[m.frame_id(mem.to_frame)].rotation @ axis
+        ratios.append(P_E / abs(float(np.reshape(sol.member_wrenches[mem.name], -1)[:3] @ axis)))
+    F_euler = min(ratios)
+    load = [0.0, 0.0, -1e9, 0.0, 0.0, 0.0]
+    F = {}
+    for n in (2, 4):
+        eq = m.equilibrium(q, load, elements=n, estimate=False)
+        assert eq.limit and "limit point" in eq.message
+        F[n] = eq.load_factor * 1e9
+    assert F_euler < F[4] < F[2]
+    assert 3.5 < (F[2] - F_euler) / (F[4] - F_euler) < 5.0

@@ -28,7 +28,7 @@ import scipy.linalg
 
 from ..errors import ConvergenceError, InputError, SingularPoseError
 from . import model as model_mod
-from . import selfweight, virtual_tree
+from . import selfweight, tangent, virtual_tree
 from .refine import check_elements
 from .screws import check_gravity, check_wrench
 
@@ -44,16 +44,19 @@ def check_steps(steps) -> int:
     return int(steps)
 
 
-def _folds_near(seen, s: float) -> bool:
-    """Whether the lowest eigenvalue falls to zero just past ``s``: near a fold it goes as
-    √(s_c − s), so its square is linear in s; extrapolate the last two converged points."""
+def _folds_near(seen, s: float, resolution: float = 0.0) -> bool:
+    """Whether the lowest eigenvalue falls to zero just past ``s``: near a fold it goes as √(s_c − s),
+    so its square is linear in s; near a bifurcation (a straight column buckling) it is linear in s
+    itself. Extrapolate the last two converged points both ways; near means within 0.1 % of ``s`` or
+    a few of the smallest load increments (``resolution``), the closest the stepping can get."""
     if len(seen) < 2:
         return False
     (s1, e1), (s2, e2) = seen[-2], seen[-1]
     if not (e2 < e1 and s2 > s1):
         return False
-    s_c = s2 + e2**2 * (s2 - s1) / (e1**2 - e2**2)
-    return s_c - s <= 1e-3 * max(s, 1e-300)
+    fold = s2 + e2**2 * (s2 - s1) / (e1**2 - e2**2)
+    branch = s2 + e2 * (s2 - s1) / (e1 - e2)
+    return min(fold, branch) - s <= max(1e-3 * s, 4 * resolution, 1e-300)
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,7 @@ class Statics:
         locked = [act[i] for i, a in enumerate(mech.actuators) if a not in mech.actuator_stiffness]
         self.free = np.setdiff1d(np.arange(nv), locked)
         self.platform = mech.frame_id(mech.platform_frame)
+        self.analytic = tangent.Tangent(self) if tangent.supported(model) else None
         self.closures = [(mech.frame_id(c.frame1), mech.frame_id(c.frame2), c.kind) for c in mech.closures]
         self.scale = model_mod.velocity_scale(model, mech.length_scale)
         for s, cols in self.tree.springs:
@@ -162,11 +166,18 @@ class Statics:
         return f
 
     def _tangent(self, q, lam, w, s) -> np.ndarray:
-        """H = K + ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (nv, nv), central differences."""
+        """H = K + ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (nv, nv): from the Jacobians (:mod:`pmstiff.core.tangent`)
+        where every joint allows it, else :meth:`tangent_differences`."""
+        if not (s and (np.any(w) or self.gravity.any()) or np.any(lam)):
+            return self.K.copy()
+        if self.analytic is not None:
+            return self.K + self.analytic(q, lam, w, s)
+        return self.tangent_differences(q, lam, w, s)
+
+    def tangent_differences(self, q, lam, w, s) -> np.ndarray:
+        """H by central differences of the exact generalised forces (the reference of the analytic one)."""
         nv = self.model.nv
         H = self.K.copy()
-        if not (s and (np.any(w) or self.gravity.any()) or np.any(lam)):
-            return H
         for i in range(nv):
             h = 1e-6 * self.scale[i]
             e = np.zeros(nv)
@@ -310,7 +321,7 @@ class Statics:
             if ds < min_step:
                 H = self._tangent(q, lam, w_full, s)
                 eig, motion = self._reduced_min_eig(H, self.kinematics(q)[1])
-                if eig < 1e-2 * eig0 or _folds_near(seen, s):
+                if eig < 1e-2 * eig0 or _folds_near(seen, s, min_step):
                     limit = True
                     Jo = self.kinematics(q)[2]
                     mode = Jo @ motion

@@ -7,7 +7,7 @@ runs of one path alternate, so that a busy spell of the machine (or of its hyper
 weighs on both alike. The per-pose Python loop that the compiled path is compared with
 is timed in the same run. Then every gallery machine end to end (assembly + κ) on a grid around
 home, batched against the per-pose loop (``bench_gallery.py``); ``scripts/bench gallery`` runs
-that part alone.
+that part alone; then the machine under load (``bench_loads.py``, ``scripts/bench loads``).
 """
 
 from __future__ import annotations
@@ -187,6 +187,13 @@ if __name__ == "__main__":
     import sys
 
     import bench_gallery  # scripts/ is on the path when this file is run
-    if sys.argv[1:] != ["gallery"]:        # `scripts/bench gallery`: the gallery machines only
+    import bench_loads
+    part = sys.argv[1:]
+    if not part:
         main()
-    bench_gallery.run()
+    if part in ([], ["gallery"]):          # `scripts/bench gallery`: the gallery machines only
+        bench_gallery.run()
+    if part in ([], ["loads"]):            # `scripts/bench loads`: the machine under load only
+        if part:
+            print(f"machine: {machine()}")
+        bench_loads.run()

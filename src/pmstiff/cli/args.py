@@ -18,6 +18,7 @@ from ..core.screws import check_wrench
 from ..errors import InputError
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
+WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 MM = 1e-3                     # m per mm
 DEG = math.pi / 180           # rad per deg
 
@@ -73,7 +74,7 @@ def parse_wrench(text: str) -> np.ndarray:
     """``"Fx,Fy,Fz,Mx,My,Mz"`` (N, N·m) → array of 6 floats.
 
     Raises:
-        InputError: not six comma-separated finite numbers, or a component the library
+        InputError: not six comma-separated numbers, a component not finite (named), or one the library
             refuses (:func:`pmstiff.core.screws.check_wrench`).
     """
     parts = [p for p in str(text).replace(" ", "").split(",")]
@@ -83,8 +84,12 @@ def parse_wrench(text: str) -> np.ndarray:
             values = np.array([float(p) for p in parts])
         except ValueError:
             values = None
-    if values is None or not np.isfinite(values).all():
+    if values is None:
         raise InputError(f"wrench {text!r}: expected six comma-separated numbers {WRENCH_HELP}")
+    bad = [f"{name} = {v:g}" for name, v in zip(WRENCH_NAMES, values) if not np.isfinite(v)]
+    if bad:
+        raise InputError(f"wrench {text!r}: {', '.join(bad)} not finite; expected six comma-separated "
+                         f"finite numbers {WRENCH_HELP}")
     return check_wrench(values)
 
 

@@ -13,6 +13,7 @@ import argparse
 import contextlib
 import json
 import os
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -229,7 +230,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--axes", metavar="A,B", help="with --machine: the two task coordinates of the map")
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--out", default="kappa_map.png", metavar="FILE",
-                   help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; default kappa_map.png)")
+                   help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; with --machine "
+                   f"{', '.join(outputs.MACHINE_MAP_EXTENSIONS)}; default kappa_map.png)")
     p.add_argument("--step", type=positive_float, default=1.0,
                    help="grid step (deg, default 1; with --machine: deg or mm as the axes)")
     p.add_argument("--limit", type=positive_float, default=40.0,
@@ -257,6 +259,8 @@ OUTPUTS = {
 def _check_outputs(args) -> None:
     """Refuse a bad output path before any work (see :mod:`pmstiff.io.outputs`)."""
     kind = OUTPUTS.get(getattr(args, "command", None))
+    if getattr(args, "command", None) == "map" and getattr(args, "machine", None):
+        kind = outputs.MACHINE_MAP_EXTENSIONS
     if kind is not None and getattr(args, "out", None) is not None:
         if kind == "folder":
             outputs.check_folder(args.out, "--out")
@@ -264,6 +268,28 @@ def _check_outputs(args) -> None:
             outputs.check_file(args.out, kind, "--out")
     if getattr(args, "html", None) is not None:
         outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
+
+
+#: A comma-separated list of numbers whose first is negative ("-9.81,0,0"): argparse takes it for an option.
+_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*,")
+
+
+def join_negative_lists(argv: list[str]) -> list[str]:
+    """``--gravity -9.81,0,0`` → ``--gravity=-9.81,0,0`` (the same for ``--wrench``, any long option).
+
+    argparse reads a token with a leading ``-`` as an option unless it is a single negative number,
+    so a list of numbers starting with a negative one would be "unrecognized arguments". No option
+    of pmstiff starts with ``-`` and a digit, so such a token is always the value of the long option
+    before it.
+    """
+    out: list[str] = []
+    for token in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE_LIST.match(token) and prev.startswith("--") and "=" not in prev and prev != "--":
+            out[-1] = f"{prev}={token}"
+        else:
+            out.append(token)
+    return out
 
 
 def _one_line(text: str) -> str:
@@ -281,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     with units.display("cli"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            args = parser.parse_args(argv)
+            args = parser.parse_args(join_negative_lists(sys.argv[1:] if argv is None else list(argv)))
             _check_outputs(args)
             with np.errstate(all="ignore"):
                 code = args.func(args)

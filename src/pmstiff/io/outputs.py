@@ -22,6 +22,8 @@ FIGURE_EXTENSIONS = (".png", ".pdf", ".svg")
 MAP_DATA_EXTENSIONS = (".csv", ".npz", ".nc")
 #: Everything ``pmstiff map --out`` accepts.
 MAP_EXTENSIONS = FIGURE_EXTENSIONS + MAP_DATA_EXTENSIONS
+#: What ``pmstiff map --machine --out`` accepts (a task-coordinate map: no netCDF layout).
+MACHINE_MAP_EXTENSIONS = FIGURE_EXTENSIONS + (".csv", ".npz")
 #: ``pmstiff view --html``.
 HTML_EXTENSIONS = (".html", ".htm")
 

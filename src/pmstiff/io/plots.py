@@ -8,6 +8,7 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..errors import InputError
+from .outputs import MACHINE_MAP_EXTENSIONS
 
 
 def agg_pyplot():
@@ -194,8 +195,8 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
     to_cli = {k: (np.degrees if unit[k] == "deg" else (lambda v: 1e3 * np.asarray(v))) for k in axes}
     ca, cb = to_cli[axes[0]](a), to_cli[axes[1]](b)
     suffix = path.suffix.lower()
-    if suffix not in (".png", ".pdf", ".svg", ".csv", ".npz"):
-        raise InputError(f"--out {str(path)!r}: expected .png, .pdf, .svg, .csv or .npz for a machine map")
+    if suffix not in MACHINE_MAP_EXTENSIONS:
+        raise InputError(f"--out {str(path)!r}: expected {', '.join(MACHINE_MAP_EXTENSIONS)} for a machine map")
     with atomic_path(path) as tmp:
         if suffix == ".csv":
             A, B = np.meshgrid(ca, cb, indexing="ij")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..report.section import percent_differences
 
 #: ``--gravity`` without a value: standard gravity along the base's −z (m/s²).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
@@ -95,18 +96,18 @@ def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli
 
     ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
     translation (first three) or rotation (last three), the linear D_M taken at the load factor
-    reached (the whole load, weight included, scales with it).
+    reached (the whole load, weight included, scales with it); ``null`` for a kind whose linear
+    part is round-off (:func:`pmstiff.report.section.percent_differences`).
     """
     eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements)
     D = eq.D * _TO_CLI
     lin = eq.load_factor * np.asarray(D_lin_cli, float)
-    scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
-    diff = np.where(scale > 0, 100.0 * (D - lin) / np.where(scale > 0, scale, 1.0), 0.0)
-    if not np.isfinite(np.concatenate([D, diff])).all():
+    if not np.isfinite(np.concatenate([D, lin])).all():
         raise InputError("the nonlinear deformation at this pose is not a finite number: expected a regular pose")
+    diff = percent_differences(lin, D, 1e3 * mech.length_scale)
     return {"elements": elements, "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
             "message": eq.message, "translation_mm": list(map(float, D[:3])), "rotation_rad": list(map(float, D[3:])),
-            "difference_percent": list(map(float, diff))}
+            "difference_percent": [float(v) if np.isfinite(v) else None for v in diff]}
 
 
 def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
@@ -126,5 +127,7 @@ def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
     D = n["translation_mm"] + n["rotation_rad"]
     names = ("dx (mm)", "dy (mm)", "dz (mm)", "dtheta (rad)", "dphi (rad)", "dpsi (rad)")
     for name, a, b, d in zip(names, s * np.asarray(D_lin_cli, float), D, n["difference_percent"]):
-        out.append(f"  {name:<12} {a:14.6e} {b:14.6e} {d:+10.3f} %")
+        out.append(f"  {name:<12} {a:14.6e} {b:14.6e} " + (f"{'/':>10}" if d is None else f"{d:+10.3f} %"))
+    if None in n["difference_percent"]:
+        out.append("  (/: the linear value of that kind is round-off, no percentage)")
     return out

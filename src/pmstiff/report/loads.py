@@ -19,7 +19,7 @@ from ..fea.linear import spec_of
 from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru.stiffness import deformation
-from .section import COMPONENTS, Section
+from .section import COMPONENTS, Section, percent_differences, percent_text, round_off_cut
 
 GRAVITY = (0.0, 0.0, -9.81)
 ELEMENTS = 8
@@ -68,11 +68,13 @@ def table2_section(manip, case4=None, elements: int = ELEMENTS) -> Section:
             nl = np.asarray(case4, float) * _TO_CLI
         else:
             nl = m.equilibrium(q, w, steps=4 if case["case"] == 4 else 1, elements=elements).D * _TO_CLI
-        scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
-        # below 1e-9 of the largest of its kind a component is round-off: printed as 0
-        cut = [np.where(np.abs(v) < 1e-9 * scale, 0.0, v) + 0.0 for v in (lin, weight, nl)]
-        diff = [f"{100 * (b - a) / c:+.2f} %" if c > 0 else "/" for a, b, c in zip(cut[0], cut[2], scale)]
-        rel = float(np.abs(100 * (nl - lin) / np.where(scale > 0, scale, np.inf)).max())
+        # below 1e-9 of the largest of its kind a component is round-off: printed as 0, a kind that is
+        # round-off as a whole has no percentages ("/")
+        size = 1e3 * m.length_scale
+        cut = [round_off_cut(v, lin, size) for v in (lin, weight, nl)]
+        pct = percent_differences(lin, nl, size)
+        diff = [percent_text(v) for v in pct]
+        rel = float(np.nanmax(np.abs(pct), initial=0.0))
         if case["case"] == 4:
             worst = rel
         else:

@@ -5,7 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
+#: Round-off, relative: a component of D under this share of the largest of its kind prints as 0, and
+#: a kind (translations, or rotations × the machine's size) under this share of the other has no
+#: percentages of its own ("/").
+ROUND_OFF = 1e-9
 
 
 @dataclass
@@ -22,3 +28,42 @@ def extra_missing(title: str, extra: str, exc: Exception) -> Section:
     """The one-line section of a part of the report whose optional dependencies are not installed."""
     line = f"Skipped: the `{extra}` extra is not installed ({exc})."
     return Section(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])
+
+
+def _kind_scales(linear, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """(largest |component| of each kind repeated (6,), whether that kind is round-off (6,))."""
+    lin = np.asarray(linear, float)
+    t, r = float(np.abs(lin[:3]).max()), float(np.abs(lin[3:]).max())
+    top = max(t, r * length)
+    off = [t <= ROUND_OFF * top, r * length <= ROUND_OFF * top]
+    return np.repeat([t, r], 3), np.repeat(off, 3)
+
+
+def round_off_cut(values, linear, length: float) -> np.ndarray:
+    """``values`` (6,) with each component under :data:`ROUND_OFF` × the largest of its kind in
+    ``linear`` (6,) set to 0 (translations in the unit of ``length``, rotations in rad)."""
+    scale, _ = _kind_scales(linear, length)
+    v = np.asarray(values, float)
+    return np.where(np.abs(v) < ROUND_OFF * scale, 0.0, v) + 0.0
+
+
+def percent_differences(linear, other, length: float) -> np.ndarray:
+    """``(6,)`` (other − linear) of D in % of the largest linear component of its kind (δx, δy, δz or
+    δθ, δφ, δψ), both cut by :func:`round_off_cut`; NaN for a kind whose linear part is round-off
+    (all of it under :data:`ROUND_OFF` × the other kind, rotations × ``length``): a percentage of
+    round-off is noise.
+
+    Args:
+        linear, other: D (6,) as translations (the unit of ``length``) and rotations (rad).
+        length: the machine's size, in the unit of the translations.
+    """
+    scale, off = _kind_scales(linear, length)
+    a, b = round_off_cut(linear, linear, length), round_off_cut(other, linear, length)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = 100.0 * (b - a) / scale
+    return np.where(off | ~(scale > 0), np.nan, out)
+
+
+def percent_text(value: float, spec: str = "+.2f") -> str:
+    """A difference of :func:`percent_differences` as text: ``"+1.23 %"``, ``"/"`` where it is NaN."""
+    return "/" if not np.isfinite(value) else f"{value:{spec}} %"

@@ -61,7 +61,8 @@ def test_urdf_of_a_gallery_machine_loads_and_checks(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["deform", "--machine", "3-rps", "--wrench", "0,0,1,0,0,0"], "--task"),
+    (["deform", "--machine", "3-rps", "--wrench", "0,0,1,0,0,0", "--task", "z=650,rx=0"],
+     "e.g. z=650,rx=0,ry=0 (its home pose)"),
     (["deform", "--machine", "3-rps", "--task", "z=650", "--wrench", "0,0,1,0,0,0"], "expected a value for each"),
     (["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--z", "600", "--wrench", "0,0,1,0,0,0"], "--z"),
     (["deform", "--machine", "nope", "--task", "z=1", "--wrench", "0,0,1,0,0,0"], "gallery id"),

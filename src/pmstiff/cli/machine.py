@@ -37,7 +37,8 @@ def add_machine_argument(p, task: bool = True) -> None:
                    "instead of the paper's 2UPR-2PRU design")
     if task:
         p.add_argument("--task", metavar="z=600,ry=10,...",
-                       help="with --machine: the pose in the machine's task coordinates (mm, deg)")
+                       help="with --machine: the pose in the machine's task coordinates (mm, deg); "
+                       "default: its home pose")
 
 
 def load(path: str, urdf: str | None = None):
@@ -64,13 +65,32 @@ def parse_task(text: str, mech) -> dict[str, float]:
         out[name] = np.radians(x) if name in _ANGLES else x / 1e3
     expected = list(mech.task_coordinates)
     if set(out) != set(expected):
+        example = example_task(mech)
         raise InputError(f"--task {text!r}: expected a value for each of {expected} "
-                         f"(mm for x, y, z; deg for rx, ry, rz), e.g. "
-                         + ",".join(f"{c}={0 if c in _ANGLES else 500}" for c in expected))
+                         "(mm for x, y, z; deg for rx, ry, rz)" + (f", e.g. {example} (its home pose)" if example else ""))
     doubt = task_doubt(mech, out)
     if doubt:
         warnings.warn(f"--task {text}: {doubt}", PmStiffWarning, stacklevel=2)
     return out
+
+
+def example_task(mech) -> str | None:
+    """``--task`` text (mm, deg) of the machine's home pose, e.g. ``"x=0,y=0,z=2000,rx=0,ry=0,rz=0"``: a pose
+    that assembles, checked to be regular; None when the home pose is singular or has no task values."""
+    try:
+        values = task_in_cli_units(mech.task_values(mech.home))
+        mech.stiffness(mech.home)
+    except PmStiffError:
+        return None
+    return ",".join(f"{k}={v:.6g}" for k, v in values.items())
+
+
+def pose_words(mech, task: str | None) -> str:
+    """How the command line names the pose of ``--task`` (mm, deg): the text given, or the home pose's values."""
+    if task is not None:
+        return task
+    example = example_task(mech)
+    return "the home pose" + (f" ({example})" if example else "")
 
 
 #: A task position whose non-zero lengths are all under this (m) looks like metres typed as mm.
@@ -208,16 +228,13 @@ def task_named(task: str | None):
 
 
 def cmd_deform(args) -> int:
-    """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
+    """``pmstiff deform --machine SPEC [--task ...] --wrench ...`` (mm, deg, N, N·m; default pose: home)."""
     _only_machine_options(args)
 
     mech = resolve(args.machine)
-    if args.task is None:
-        raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
-                         + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
     gravity, nonlinear = loads.options(args)
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    q = assemble_task(mech, args.task)
+    q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
         K = mech.stiffness(q)
         D = np.linalg.solve(K, w)
@@ -232,7 +249,7 @@ def cmd_deform(args) -> int:
         if nonlinear is not None:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli)
     condition = float(balanced_condition(K))
-    pose = task_in_cli_units(mech.task_values(q))
+    pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
         raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
     if args.json:
@@ -242,7 +259,7 @@ def cmd_deform(args) -> int:
                                          w, D_cli, kappa, condition, K_cli, C_cli, extra), indent=2, allow_nan=False))
         return 0
     print(f"machine: {mech.name}")
-    print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
+    print("pose: " + (", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()) or "home (no task coordinates)"))
     print("\n".join(deformation_lines(w, D_cli)))
     for line in loads.lines(gravity, D_cli, nl):
         print(line)
@@ -255,27 +272,30 @@ def cmd_deform(args) -> int:
 
 
 def cmd_map(args) -> int:
-    """``pmstiff map --machine SPEC --task ... --axes a,b --limit L --step S`` (mm | deg)."""
+    """``pmstiff map --machine SPEC [--task ...] --axes a,b --limit L --step S`` (mm | deg; default centre: home)."""
     _only_machine_options(args)
     mech = resolve(args.machine)
     names = list(mech.task_coordinates)
-    if args.task is None or args.axes is None:
-        raise InputError(f"--machine {args.machine}: give --task (the centre, e.g. "
-                         + ",".join(f"{c}=0" for c in names) + ") and --axes (two of " + ",".join(names) + ")")
+    if args.axes is None:
+        raise InputError(f"--machine {args.machine}: give --axes, two of {','.join(names)} (e.g. "
+                         f"{names[-2]},{names[-1]}), the map's coordinates around --task (default: the home pose)")
     axes = tuple(a.strip() for a in args.axes.split(","))
     if len(axes) != 2 or not set(axes) <= set(names):
         raise InputError(f"--axes {args.axes!r}: expected two task coordinates of {names}, e.g. {names[-2]},{names[-1]}")
     if _unit(axes[0]) != _unit(axes[1]):
         raise InputError(f"--axes {args.axes!r}: expected two angles or two lengths (one --limit, one --step)")
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    centre = parse_task(args.task, mech)
+    if args.task is None:       # home, in the command line's rounding (no 1e-15 deg offsets in the axes)
+        centre = {k: _to_si(k, v) for k, v in task_in_cli_units(mech.task_values(mech.home)).items()}
+    else:
+        centre = parse_task(args.task, mech)
     a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
     if not np.isfinite(kappa).any():
-        doubt = task_doubt(mech, centre)
-        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular"
+        doubt = task_doubt(mech, centre) if args.task is not None else None
+        raise InputError(f"--task {pose_words(mech, args.task)}: no pose of the grid assembles and is regular"
                          + (f" ({doubt})" if doubt else ""))
     task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
-    print(f"kappa over {axes[0]}, {axes[1]} around {args.task} (mm, deg): min {np.nanmin(kappa):.5g}, "
+    print(f"kappa over {axes[0]}, {axes[1]} around {pose_words(mech, args.task)} (mm, deg): min {np.nanmin(kappa):.5g}, "
           f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
           f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
     print(f"wrote {args.out}")

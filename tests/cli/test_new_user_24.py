@@ -1,0 +1,99 @@
+"""What a new user found in a trial of 0.3 (issue 24, item 5): one test per point, each against the API."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pmstiff.cli import main
+from pmstiff.machines import gallery
+
+W = "0,0,-1000,0,0,0"
+
+
+def _json(capsys, argv):
+    assert main(argv + ["--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+# -- 5.12: smaller points -------------------------------------------------------------------------------
+
+def test_a_nan_wrench_is_named_not_finite(capsys):
+    assert main(["deform", "--machine", "3-rps", "--wrench", "0,0,nan,0,0,0"]) == 2
+    err = capsys.readouterr().err
+    assert "Fz = nan not finite" in err and err.count("\n") == 1
+    assert main(["deform", "--machine", "3-rps", "--wrench", "0,0,1,0,0"]) == 2       # still: five numbers
+    assert "expected six comma-separated numbers" in capsys.readouterr().err
+
+
+def test_a_negative_list_after_an_option_is_its_value(capsys):
+    base = ["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0"]
+    spaced = _json(capsys, base + ["--wrench", "-1000,0,0,0,0,0", "--gravity", "-9.81,0,0"])
+    joined = _json(capsys, base + ["--wrench=-1000,0,0,0,0,0", "--gravity=-9.81,0,0"])
+    assert spaced == joined and spaced["gravity_m_s2"] == [-9.81, 0.0, 0.0]
+    assert spaced["wrench"]["force_N"] == [-1000.0, 0.0, 0.0]
+    m = gallery.build("3-rps")
+    D = m.deformation(m.home, [-1000, 0, 0, 0, 0, 0], gravity=(-9.81, 0, 0))
+    assert np.allclose(spaced["deformation"]["translation_mm"], 1e3 * D[:3], rtol=1e-9, atol=0)
+
+
+def test_map_help_offers_nc_only_without_machine(capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        main(["map", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert ".nc; with --machine .png, .pdf, .svg, .csv, .npz;" in text
+    # and a machine map refuses .nc before any work, as a paper map accepts it
+    assert main(["map", "--machine", "3-rps", "--axes", "rx,ry", "--wrench", W, "--out", str(tmp_path / "k.nc")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown extension '.nc', expected .png, .pdf, .svg, .csv or .npz" in err
+
+
+# -- 5.3: the nonlinear difference of round-off ---------------------------------------------------------
+
+def test_nonlinear_difference_of_round_off_prints_a_slash(capsys):
+    """A vertical load on the symmetric 6-UPS at home turns nothing: its rotations are round-off."""
+    argv = ["deform", "--machine", "6-ups", "--task", "x=0,y=0,z=2000,rx=0,ry=0,rz=0", "--wrench", W,
+            "--nonlinear", "--elements", "1", "--steps", "1"]
+    nl = _json(capsys, argv)["nonlinear"]
+    m = gallery.build("6-ups")
+    D = m.deformation(m.home, [0, 0, -1000, 0, 0, 0])
+    assert np.abs(D[3:]).max() * m.length_scale < 1e-9 * abs(D[2])            # the rotations are round-off
+    assert nl["difference_percent"][3:] == [None, None, None]
+    eq = m.equilibrium(m.home, [0, 0, -1000, 0, 0, 0], steps=1, elements=1)
+    assert nl["difference_percent"][2] == pytest.approx(100 * (eq.D[2] - D[2]) / abs(D[2]), abs=1e-7)    # % of δz
+    assert main(argv) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  d")]
+    assert [r.split()[-1] for r in rows[3:]] == ["/", "/", "/"] and rows[2].endswith("%")
+
+
+# -- 5.6: the home pose by default, a valid pose in the messages ----------------------------------------
+
+def test_deform_and_map_default_to_home(capsys, tmp_path):
+    m = gallery.build("6-ups")
+    out = _json(capsys, ["deform", "--machine", "6-ups", "--wrench", W])
+    D = m.deformation(m.home, [0, 0, -1000, 0, 0, 0])
+    assert np.allclose(out["deformation"]["translation_mm"], 1e3 * D[:3], rtol=1e-9, atol=0)
+    assert out["pose"] == {"x_mm": 0.0, "y_mm": 0.0, "z_mm": 2000.0, "rx_deg": 0.0, "ry_deg": 0.0, "rz_deg": 0.0}
+    path = tmp_path / "k.csv"
+    assert main(["map", "--machine", "6-ups", "--axes", "rx,ry", "--limit", "2", "--step", "2", "--wrench", W,
+                 "--out", str(path)]) == 0
+    assert "around the home pose (x=0,y=0,z=2000,rx=0,ry=0,rz=0)" in capsys.readouterr().out
+    data = np.loadtxt(path, delimiter=",")
+    centre = data[(data[:, 0] == 0) & (data[:, 1] == 0)]
+    assert centre[0, 2] == pytest.approx(float(m.stiffness_index(m.home, [0, 0, -1000, 0, 0, 0])), rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["6-ups", "delta", "3-rps"])
+def test_the_suggested_task_is_a_regular_pose(capsys, name):
+    """The example of the message assembles where it says and is not singular (x=0,y=0,z=0 is, on the 6-UPS)."""
+    assert main(["deform", "--machine", name, "--task", "z=1", "--wrench", W]) == 2
+    err = capsys.readouterr().err
+    example = err.split("e.g. ")[1].split(" ")[0]
+    m = gallery.build(name)
+    out = _json(capsys, ["deform", "--machine", name, "--task", example, "--wrench", W])
+    assert np.isfinite(out["kappa_per_J"]) and out["condition_K_M"] < 1e6
+    assert out["pose"] == {f"{k}_{'deg' if k.startswith('r') else 'mm'}": pytest.approx(v, abs=1e-9)
+                           for k, v in {k: (np.degrees(v) if k.startswith("r") else 1e3 * v)
+                                        for k, v in m.task_values(m.home).items()}.items()}

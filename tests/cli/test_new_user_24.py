@@ -97,3 +97,29 @@ def test_the_suggested_task_is_a_regular_pose(capsys, name):
     assert out["pose"] == {f"{k}_{'deg' if k.startswith('r') else 'mm'}": pytest.approx(v, abs=1e-9)
                            for k, v in {k: (np.degrees(v) if k.startswith("r") else 1e3 * v)
                                         for k, v in m.task_values(m.home).items()}.items()}
+
+
+# -- 5.1: the weight alone -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("pose", [["--machine", "6-ups"], ["--z", "600", "--beta", "10", "--gamma", "0"]])
+def test_self_weight_alone_prints_D_M_without_kappa(capsys, pose):
+    argv = ["deform", *pose, "--wrench", "0,0,0,0,0,0", "--gravity"]
+    out = _json(capsys, argv)
+    if pose[0] == "--machine":
+        m, q = gallery.build("6-ups"), None
+        q = m.home
+    else:
+        from pmstiff import Design, Manipulator
+        m = Manipulator(Design()).mechanism
+        q = m.assemble(task={"z": 0.6, "ry": np.radians(10), "rx": 0.0})
+    D = m.deformation(q, np.zeros(6), gravity=(0, 0, -9.81))
+    assert np.abs(D[:3]).max() > 1e-6                                   # the weight does move the platform
+    assert np.allclose(out["deformation"]["translation_mm"], 1e3 * D[:3], rtol=1e-9, atol=1e-12)
+    assert np.allclose(out["deformation"]["rotation_rad"], D[3:], rtol=1e-9, atol=1e-15)
+    assert out["kappa_per_J"] is None and out["gravity_m_s2"] == [0.0, 0.0, -9.81]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "kappa =" not in text and "no kappa: the wrench is zero" in text and "D_M:  dx = " in text
+    # without --gravity a zero wrench is still refused, and the message says how to ask for the weight
+    assert main(["deform", *pose, "--wrench", "0,0,0,0,0,0"]) == 2
+    assert "add --gravity for the deflection under the machine's own weight alone" in capsys.readouterr().err

@@ -18,11 +18,12 @@ DEFORM_SCHEMA = "pmstiff.deform/1"
 
 
 def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,
-                    w, D_cli, kappa: float, condition: float, K_cli, C_cli, extra: dict | None = None) -> dict:
+                    w, D_cli, kappa: float | None, condition: float, K_cli, C_cli, extra: dict | None = None) -> dict:
     """The ``deform --json`` document: D_M and C_M in mm and rad, K_M mapping (mm, rad) to (N, N·m).
 
     ``description`` is ``{"name", "digest", "urdf", "yaml"}`` (the digest of both files); ``design``
     the 2UPR–2PRU's ``{"name", "digest"}`` or None; ``pose`` the task values keyed ``<name>_<unit>``;
+    ``kappa`` None (``null``) for a zero wrench (``deform --gravity``: D_M is the weight alone);
     ``extra`` the optional keys of ``deform --gravity`` / ``--nonlinear`` (:mod:`pmstiff.cli.loads`).
     """
     doc = {"schema": DEFORM_SCHEMA, "machine": machine, "description": description, "design": design,
@@ -30,7 +31,7 @@ def deform_document(machine: str, description: dict, design: dict | None, method
             "wrench": {"force_N": list(map(float, w[:3])), "moment_Nm": list(map(float, w[3:]))},
             "deformation": {"translation_mm": list(map(float, D_cli[:3])),
                             "rotation_rad": list(map(float, D_cli[3:]))},
-            "kappa_per_J": float(kappa), "condition_K_M": float(condition),
+            "kappa_per_J": None if kappa is None else float(kappa), "condition_K_M": float(condition),
             "K_M": {"matrix": np.asarray(K_cli).tolist(), "block_units": block_units("K_M")},
             "C_M": {"matrix": np.asarray(C_cli).tolist(), "block_units": block_units("C_M")}}
     return {**doc, **(extra or {})}
@@ -48,3 +49,11 @@ def deformation_lines(w, D_cli) -> list[str]:
     return [f"load: F = ({', '.join(f'{v:g}' for v in w[:3])}) N, M = ({', '.join(f'{v:g}' for v in w[3:])}) N·m",
             "D_M:  dx = {:.6e} mm  dy = {:.6e} mm  dz = {:.6e} mm".format(*D_cli[:3]),
             "      dtheta = {:.6e} rad  dphi = {:.6e} rad  dpsi = {:.6e} rad".format(*D_cli[3:])]
+
+
+def kappa_line(kappa: float | None, condition: float) -> str:
+    """``deform``'s line of κ and the balanced condition number; no κ for a zero wrench (the weight alone)."""
+    if kappa is None:
+        return (f"balanced cond K_M = {condition:.3g}   (no kappa: the wrench is zero, D_M is the machine's "
+                "own weight alone)")
+    return f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})"

@@ -23,7 +23,6 @@ import numpy as np
 from .. import __version__, units
 from ..atomic import atomic_write
 from ..core.description import digest
-from ..core.screws import check_wrench
 from ..errors import InputError, PmStiffError, PmStiffWarning
 from ..fea.tools import quiet_exit
 from ..io import mapfile, outputs
@@ -46,7 +45,7 @@ from .args import (
     positive_float,
     show_progress,
 )
-from .document import deform_document, deformation_lines, matrix_lines
+from .document import deform_document, deformation_lines, kappa_line, matrix_lines
 from .machine import add_machine_argument, cmd_deform, cmd_map, cmd_urdf
 
 __all__ = ["main", "build_parser", "parse_wrench"]
@@ -111,7 +110,7 @@ def _cmd_deform(args) -> int:
     _require_pose(args)
     gravity, nonlinear = loads.options(args)
     design = _design(args)
-    w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
+    w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
     manip = design
     if args.method == "pinocchio":
@@ -120,12 +119,12 @@ def _cmd_deform(args) -> int:
     res = evaluate(manip, z, b, g, args.method)        # raises at unreachable or singular poses
     K = res.K_M
     D = np.linalg.solve(K, w)                           # D_M = K_M⁻¹·W_M, κ (paper Eq. 22)
-    kappa = 1.0 / float(w @ D)
+    kappa = 1.0 / float(w @ D) if w.any() else None
     C = np.linalg.inv(K)
     C = (C + C.T) / 2
     # CLI units: D_M in mm and rad, so K_M maps (mm, rad) to (N, N·m) and C_M back.
     K_cli, C_cli = K / TO_PAPER[None, :], C * TO_PAPER[:, None]
-    kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
+    condition, paper = float(res.condition), D * TO_PAPER
     extra, nl = {}, None
     if loads.active(args):      # the weight and the nonlinear statics: through the generic mechanism
         from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
@@ -136,7 +135,7 @@ def _cmd_deform(args) -> int:
             extra["gravity_m_s2"] = [float(v) for v in gravity]
         if nonlinear is not None:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, paper)
-    _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
+    _finite([*([] if kappa is None else [kappa]), condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
     if args.json:
         files = {"name": design.name, "digest": digest(*urdf.generate(design)),
                  "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them
@@ -151,7 +150,7 @@ def _cmd_deform(args) -> int:
     print("\n".join(deformation_lines(w, paper)))
     for line in loads.lines(gravity, paper, nl):
         print(line)
-    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    print(kappa_line(kappa, condition))
     print("\n".join(matrix_lines("K_M", K_cli) + matrix_lines("C_M", C_cli)))
     return 0
 

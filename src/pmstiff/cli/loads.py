@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..report.section import percent_differences
+from .args import parse_wrench
 
 #: ``--gravity`` without a value: standard gravity along the base's −z (m/s²).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
@@ -50,6 +51,21 @@ def parse_gravity(text: str | None) -> np.ndarray | None:
         raise InputError(f"--gravity={text}: expected three comma-separated finite numbers gx,gy,gz "
                          "(m/s², base axes), e.g. --gravity=0,0,-9.81, or --gravity alone for that")
     return g
+
+
+def wrench_of(text: str, gravity) -> np.ndarray:
+    """``deform``'s ``--wrench`` (N, N·m): non-zero unless ``gravity`` (m/s², or None) is on, where a zero
+    wrench asks for the weight alone (D_M, no κ).
+
+    Raises:
+        InputError: malformed, or zero without ``--gravity``.
+    """
+    w = parse_wrench(text)
+    if gravity is None and not w.any():
+        raise InputError(f"--wrench {text}: expected a non-zero load (the stiffness index kappa = "
+                         "1/(W_M^T C_M W_M) needs one); add --gravity for the deflection under the machine's "
+                         "own weight alone")
+    return w
 
 
 def _whole(text: str | None, flag: str, default: int, limit: int) -> int:

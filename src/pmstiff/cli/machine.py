@@ -23,7 +23,7 @@ from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
 from .args import parse_wrench
-from .document import deform_document, deformation_lines
+from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
@@ -233,12 +233,12 @@ def cmd_deform(args) -> int:
 
     mech = resolve(args.machine)
     gravity, nonlinear = loads.options(args)
-    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
+    w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
         K = mech.stiffness(q)
         D = np.linalg.solve(K, w)
-        kappa = 1.0 / float(w @ D)                       # of the wrench alone, as without the options
+        kappa = 1.0 / float(w @ D) if w.any() else None  # of the wrench alone, as without the options
         C = np.linalg.inv(K)
         to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
         K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
@@ -250,7 +250,7 @@ def cmd_deform(args) -> int:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli)
     condition = float(balanced_condition(K))
     pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
-    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
+    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [1.0 if kappa is None else kappa]])).all():
         raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
     if args.json:
         d = mech.description
@@ -263,7 +263,7 @@ def cmd_deform(args) -> int:
     print("\n".join(deformation_lines(w, D_cli)))
     for line in loads.lines(gravity, D_cli, nl):
         print(line)
-    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    print(kappa_line(kappa, condition))
     for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
                            ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):
         print(f"{name} (blocks: {units}):")

@@ -123,3 +123,19 @@ def test_self_weight_alone_prints_D_M_without_kappa(capsys, pose):
     # without --gravity a zero wrench is still refused, and the message says how to ask for the weight
     assert main(["deform", *pose, "--wrench", "0,0,0,0,0,0"]) == 2
     assert "add --gravity for the deflection under the machine's own weight alone" in capsys.readouterr().err
+
+
+# -- 5.2: gravity on a machine with no mass --------------------------------------------------------------
+
+def test_gravity_without_mass_prints_a_warning_line(capsys, tmp_path):
+    from tests.support import machines
+    urdf, yaml, _ = machines.ups6()
+    (tmp_path / "m.urdf").write_text(urdf)
+    (tmp_path / "m.yaml").write_text(yaml + "urdf: m.urdf\n")
+    argv = ["deform", "--machine", str(tmp_path / "m.yaml"), "--wrench", W]
+    assert main(argv + ["--gravity"]) == 0
+    out = capsys.readouterr()
+    warned = [line for line in out.err.splitlines() if line.startswith("pmstiff: warning: ")]
+    assert len(warned) == 1 and "no moving mass" in warned[0]
+    assert main(argv) == 0                                          # without --gravity: nothing to say
+    assert capsys.readouterr().err == ""

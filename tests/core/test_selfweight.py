@@ -131,3 +131,30 @@ def test_the_platform_hung_on_another_leg_gives_the_same_weight_and_nonlinear_an
     eb = b.equilibrium(b.home, w, gravity=G, steps=2, elements=2)
     assert np.abs(eb.D - ea.D).max() < 1e-9 * np.abs(ea.D).max()
     assert np.abs(eb.K_T - ea.K_T).max() < 1e-9 * np.abs(ea.K_T).max()
+
+
+def test_gravity_on_a_machine_without_mass_warns_once_per_call():
+    """No inertial, no density, no payload: the weight is zero, which the user would not have asked for."""
+    import warnings
+
+    from pmstiff.errors import PmStiffWarning
+    urdf, yaml, _ = _machines.ups6()
+    m = Mechanism.from_texts(urdf, yaml)
+    w = np.array([0.0, 0.0, -1000.0, 0.0, 0.0, 0.0])
+    calls = {"deformation": lambda: m.deformation(np.stack([m.home, m.home]), w, gravity=G),
+             "solve": lambda: m.solve(m.home, w, gravity=G),
+             "equilibrium": lambda: m.equilibrium(m.home, w, gravity=G, steps=1)}
+    for name, call in calls.items():
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            call()
+        texts = [str(c.message) for c in caught if issubclass(c.category, PmStiffWarning)]
+        assert len(texts) == 1 and "no moving mass" in texts[0], name
+        assert caught[0].filename == __file__, name                    # points at the caller
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PmStiffWarning)
+        assert np.allclose(m.deformation(m.home, w, gravity=G), m.deformation(m.home, w), rtol=1e-9, atol=1e-15)
+    with warnings.catch_warnings():                                     # a payload is mass: no warning
+        warnings.simplefilter("error", PmStiffWarning)
+        _ups(density=False)[0].deformation(m.home, w, gravity=G)
+        m.deformation(m.home, w)                                        # and no gravity, no warning

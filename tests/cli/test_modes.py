@@ -20,7 +20,8 @@ def test_modes_json_is_the_api(capsys):
     modes = m.modes(q, 4)
     assert [r["mode"] for r in out["modes"]] == [1, 2, 3, 4]
     assert np.allclose([r["frequency_Hz"] for r in out["modes"]], modes.frequencies, rtol=1e-12)
-    assert out["pose"] == pytest.approx({"z": 600.0, "rx": 5.0, "ry": 0.0})
+    assert out["schema"] == "pmstiff.modes/1"
+    assert out["pose"] == pytest.approx({"z_mm": 600.0, "rx_deg": 5.0, "ry_deg": 0.0})          # as deform --json
     for r, s in zip(out["modes"], modes.shapes):
         assert r == {**r, **describe(s, m.length_scale)}
 
@@ -29,9 +30,13 @@ def test_table_names_the_motion(capsys):
     assert main(["modes", "--machine", "3-rps", "--count", "3"]) == 0
     text = capsys.readouterr().out
     assert "mode   frequency (Hz)" in text and len(text.strip().splitlines()) == 3 + 3
-    # The 3-RPS's three lowest modes at home: sway in x and y and the spin about z (its soft ones).
-    assert sorted(line.split("(")[0].split(" along ")[1].strip()[-1]
-                  for line in text.splitlines()[3:]) == ["x", "y", "z"]
+    # The 3-RPS's three lowest modes at home: two sways in the xy-plane (one frequency, so any two
+    # perpendicular directions) and the spin about z (its soft ones). A direction off the base axes is
+    # named by its components, a rotation "about" its axis.
+    rows = text.splitlines()[3:]
+    assert all("translation along (" in r for r in rows[:2]) and "rotation about +z (100 %" in rows[2]
+    d = [np.array([float(v.replace("−", "-")) for v in r.split("along (")[1].split(")")[0].split(", ")]) for r in rows[:2]]
+    assert abs(d[0] @ d[1]) < 0.02 and abs(d[0][2]) < 0.01 and abs(d[1][2]) < 0.01
 
 
 def test_describe():

@@ -15,6 +15,8 @@ def block_units(kind: str) -> list[list[str]]:
 
 #: The layout of ``deform --json``, the same for every machine (README, "deform --json").
 DEFORM_SCHEMA = "pmstiff.deform/1"
+#: The layout of ``modes --json`` (:mod:`pmstiff.cli.modes`).
+MODES_SCHEMA = "pmstiff.modes/1"
 
 
 def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,

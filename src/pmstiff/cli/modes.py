@@ -1,7 +1,11 @@
-"""``pmstiff modes --machine NAME --task ...``: the natural frequencies at a pose and where each mode moves.
+"""``pmstiff modes --machine NAME [--task ...]``: the natural frequencies at a pose and where each mode moves.
 
 Command-line units: mm and degrees for the pose; the table prints Hz, and each mode's platform
-motion at o (base axes) as mostly translation or mostly rotation with its direction.
+motion at o (base axes) as mostly translation (along a direction) or mostly rotation (about an axis),
+the base axis when it is within 5° of one, else the direction's components. ``--json`` prints the
+``pmstiff.modes/1`` document: ``{"schema", "machine", "pose" (keyed ``z_mm``, ``rx_deg``, …),
+"length_scale_m", "modes": [{"mode", "frequency_Hz", "kind", "axis" (the nearest base axis),
+"direction", "share", "words"}]}``.
 """
 
 from __future__ import annotations
@@ -9,9 +13,11 @@ from __future__ import annotations
 import json
 
 from ..core.screws import describe_twist as describe
+from ..core.screws import direction_words
 from ..errors import InputError
 from ..machines.gallery import resolve
-from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named
+from .document import MODES_SCHEMA
+from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named, unit_of
 
 
 def cmd_modes(args) -> int:
@@ -25,11 +31,16 @@ def cmd_modes(args) -> int:
     with task_named(args.task):
         modes = mech.modes(q, args.count)
     L = mech.length_scale
-    rows = [dict(mode=k + 1, frequency_Hz=float(f), **describe(s, L))
-            for k, (f, s) in enumerate(zip(modes.frequencies, modes.shapes))]
+    rows = []
+    for k, (f, s) in enumerate(zip(modes.frequencies, modes.shapes)):
+        d = describe(s, L)
+        words = f"{d['kind']} {'along' if d['kind'] == 'translation' else 'about'} {direction_words(d['direction'])}"
+        rows.append(dict(mode=k + 1, frequency_Hz=float(f), **d, words=words))
     pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
     if args.json:
-        print(json.dumps({"machine": mech.name, "pose": pose, "length_scale_m": L, "modes": rows}))
+        print(json.dumps({"schema": MODES_SCHEMA, "machine": mech.name,
+                          "pose": {f"{k}_{unit_of(k)}": v for k, v in pose.items()},
+                          "length_scale_m": L, "modes": rows}))
         return 0
     print(f"{mech.name}: natural modes, actuators locked"
           + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} (mm, deg)" if pose else ", home pose"))
@@ -37,7 +48,7 @@ def cmd_modes(args) -> int:
     print("  mode   frequency (Hz)  moves the platform")
     for r in rows:
         d = ", ".join(f"{c:+.3f}" for c in r["direction"])
-        print(f"  {r['mode']:>4}   {r['frequency_Hz']:>14.6g}  {r['kind']} along {r['axis']} "
+        print(f"  {r['mode']:>4}   {r['frequency_Hz']:>14.6g}  {r['words']} "
               f"({100 * r['share']:.0f} %; direction {d})")
     return 0
 

@@ -144,6 +144,42 @@ def describe_twist(shape: np.ndarray, length: float) -> dict:
             "share": float(max(tv, tw) / total) if total > 0 else 0.0}
 
 
+#: A direction within this cosine of a base axis (about 5°) is named by that axis.
+AXIS_COSINE = 0.996
+#: A twist whose dominant part (translation or rotation × length) holds less than this share of its
+#: squared norm is "mostly" that part "with" the other.
+MOSTLY = 0.99
+
+
+def direction_words(d) -> str:
+    """A unit direction ``(3,)`` (base axes) as the signed base axis within about 5° of it (``"+x"``,
+    ``"−z"``), else its components to two decimals (``"(0.72, −0.69, 0)"``)."""
+    d = np.asarray(d, float)
+    k = int(np.argmax(np.abs(d)))
+    if abs(d[k]) >= AXIS_COSINE:
+        return ("+" if d[k] > 0 else "−") + _AXES[k]
+    return "(" + ", ".join(f"{round(float(v), 2) + 0.0:g}".replace("-", "−") for v in d) + ")"
+
+
+def twist_words(shape, length: float) -> str:
+    """Where a platform twist ``(6,)`` at o (m, rad, base axes, any scale) goes, in words.
+
+    Translation and rotation compare as |v| against |ω|·``length`` (m), as in :func:`describe_twist`:
+    ``"translation along −z"``, ``"rotation about (0.72, −0.69, 0)"``, or, when the smaller part holds
+    over 1 % of the squared norm, ``"mostly translation along −z with rotation about (0.72, −0.69, 0)"``.
+    """
+    v, w = np.asarray(shape[:3], float), np.asarray(shape[3:], float)
+    tv, tw = float(v @ v), float(w @ w) * length**2
+    if tv + tw == 0:
+        return "no motion"
+    parts = {"translation": (tv, v, "along"), "rotation": (tw, w, "about")}
+    (big, (nb, vb, pb)), (small, (ns, vs, ps)) = sorted(parts.items(), key=lambda kv: -kv[1][0])
+    text = f"{big} {pb} {direction_words(vb / np.linalg.norm(vb))}"
+    if nb / (nb + ns) >= MOSTLY:
+        return text
+    return f"mostly {text} with {small} {ps} {direction_words(vs / np.linalg.norm(vs))}"
+
+
 def check_gravity(gravity) -> np.ndarray:
     """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
 

@@ -139,3 +139,77 @@ def test_gravity_without_mass_prints_a_warning_line(capsys, tmp_path):
     assert len(warned) == 1 and "no moving mass" in warned[0]
     assert main(argv) == 0                                          # without --gravity: nothing to say
     assert capsys.readouterr().err == ""
+
+
+# -- 5.8: view --mode and a load, a scale too large -------------------------------------------------------
+
+@pytest.mark.parametrize("pose", [["--machine", "3-rps"], ["--z", "600", "--beta", "0", "--gamma", "0"]])
+def test_view_mode_refuses_a_wrench_and_says_which_modes_there_are(capsys, tmp_path, pose):
+    page = tmp_path / "m.html"
+    assert main(["view", *pose, "--mode", "1", "--wrench", W, "--html", str(page)]) == 2
+    err = capsys.readouterr().err
+    assert "view --mode animates a natural mode, which carries no load: expected no --wrench" in err
+    assert main(["view", *pose, "--mode", "7", "--html", str(page)]) == 2
+    err = capsys.readouterr().err
+    m = gallery.build("3-rps" if pose[0] == "--machine" else "2upr-2pru")
+    n = len(m.modes(m.home, 6).frequencies)
+    with pytest.raises(Exception, match="with mass"):
+        m.modes(m.home, n + 1)                                   # the API has no more than n modes there
+    assert "--mode 7: " in err and f"expected a mode from 1 to {n}" in err and "count" not in err
+    assert not page.exists()
+
+
+def test_view_scale_too_large_warns_on_the_command_line(capsys, tmp_path, monkeypatch):
+    from pmstiff.view.mechanism import LARGE_TURN
+    page = tmp_path / "v.html"
+    m = gallery.build("3-rps")
+    sol = m.solve(m.home, [100.0] * 6)
+    from pmstiff.core.deformed import deformed_mechanism
+    turn1 = float(np.linalg.norm(deformed_mechanism(m, m.home, np.array([100.0] * 6), 1.0, 3, solution=sol)
+                                 .body_twist[:, 3:], axis=-1).max())          # the largest turn at scale 1
+    for scale, warns in ((0.5 * LARGE_TURN / turn1, False), (2 * LARGE_TURN / turn1, True)):
+        assert main(["view", "--machine", "3-rps", "--scale", f"{scale:.6g}", "--html", str(page)]) == 0
+        err = capsys.readouterr().err
+        assert ("pmstiff: warning: " in err) is warns, err
+        if warns:
+            assert f"the largest drawn turn is {2 * LARGE_TURN:.2g} rad" in err and "expected a smaller scale" in err
+    # serving: the warning comes before the server waits for Ctrl-C, not after it
+    import pmstiff.cli.view as cli_view
+    seen, sleep = {}, cli_view.time.sleep
+
+    def stop(seconds):
+        if seconds != 0.5:                                       # not the serving loop's wait
+            return sleep(seconds)
+        seen["err"] = capsys.readouterr().err
+        raise KeyboardInterrupt                                   # Ctrl-C
+    monkeypatch.setattr(cli_view.time, "sleep", stop)
+    assert main(["view", "--machine", "3-rps", "--scale", f"{2 * LARGE_TURN / turn1:.6g}"]) == 0
+    assert "pmstiff: warning: " in seen["err"] and "pmstiff: warning: " not in capsys.readouterr().err
+
+
+# -- 5.12: modes about an axis, the JSON's schema and units ---------------------------------------------
+
+def test_modes_say_about_and_the_axis(capsys):
+    from pmstiff.core.screws import direction_words, twist_words
+    assert direction_words([0.722, -0.692, 0.0]) == "(0.72, −0.69, 0)" and direction_words([0, 0.999, 0.045]) == "+y"
+    assert twist_words([0, 0, 0, 0.722, -0.692, 0], 1.0) == "rotation about (0.72, −0.69, 0)"
+    assert twist_words([0, 0, -1, 0.0, 0.3, 0], 1.0) == "mostly translation along −z with rotation about +y"
+    out = _json(capsys, ["modes", "--machine", "3-rps", "--task", "z=650,rx=5,ry=-3"])
+    m = gallery.build("3-rps")
+    q = m.assemble(task={"z": 0.65, "rx": np.radians(5), "ry": np.radians(-3)})
+    modes = m.modes(q, 6)
+    assert out["schema"] == "pmstiff.modes/1" and out["pose"] == pytest.approx({"z_mm": 650, "rx_deg": 5, "ry_deg": -3})
+    kinds = set()
+    for r, s in zip(out["modes"], modes.shapes):
+        part = s[3:] if r["kind"] == "rotation" else s[:3]
+        d = part / np.linalg.norm(part)
+        d = d if d @ np.asarray(r["direction"]) > 0 else -d
+        prep = "about" if r["kind"] == "rotation" else "along"
+        axis = r["words"].split(f"{prep} ")[1]
+        if np.abs(d).max() >= 0.996:
+            assert axis == ("+" if d[np.argmax(np.abs(d))] > 0 else "−") + "xyz"[np.argmax(np.abs(d))]
+        else:
+            got = [float(v.replace("−", "-")) for v in axis.strip("()").split(", ")]
+            assert np.allclose(got, d, atol=0.005 + 1e-12)
+        kinds.add(r["words"].split(" (")[0].split(" ")[0] + " " + prep)
+    assert kinds == {"rotation about", "translation along"}

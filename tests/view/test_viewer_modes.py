@@ -116,7 +116,7 @@ def test_cli_view_mode(tmp_path, capsys):
     f1 = m.modes(m.assemble(task=dict(z=0.6, ry=np.radians(30), rx=np.radians(30))), 1).frequencies[0]
     assert f"mode 1: {f1:.5g} Hz" in paper.read_text() and "ry = 30°, rx = 30°" in paper.read_text()
     capsys.readouterr()
-    for argv, message in ((["--machine", "3-rps", "--mode", "0"], "mode = 0: expected a whole number >= 1"),
+    for argv, message in ((["--machine", "3-rps", "--mode", "0"], "--mode 0: expected a whole number >= 1"),
                           (["--z", "600", "--mode", "1"], "view --mode needs --z (mm), --beta and --gamma")):
         assert cli.main(["view", *argv, "--html", str(tmp_path / "bad.html")]) == 2
         err = capsys.readouterr().err

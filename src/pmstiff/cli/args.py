@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from ..core.screws import check_wrench
-from ..errors import InputError
+from ..errors import InputError, PmStiffWarning
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
 WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
@@ -91,6 +91,33 @@ def parse_wrench(text: str) -> np.ndarray:
         raise InputError(f"wrench {text!r}: {', '.join(bad)} not finite; expected six comma-separated "
                          f"finite numbers {WRENCH_HELP}")
     return check_wrench(values)
+
+
+class WarningLines:
+    """The library's warnings of one command (recorded by :func:`pmstiff.cli.entry.main`), printed as one
+    ``pmstiff: warning: ...`` line each (a text once): at the command's end, or earlier through
+    :func:`print_warnings` (``view`` before it serves until Ctrl-C)."""
+
+    def __init__(self, caught: list) -> None:
+        self.caught, self.seen = caught, set()
+
+    def flush(self) -> None:
+        for w in self.caught:
+            text = " ".join(str(w.message).split())
+            if issubclass(w.category, PmStiffWarning) and text not in self.seen:
+                self.seen.add(text)
+                print(f"pmstiff: warning: {text}", file=sys.stderr, flush=True)
+        del self.caught[:]
+
+
+#: The running command's warnings, set by :func:`pmstiff.cli.entry.main` (None outside it).
+RUNNING: WarningLines | None = None
+
+
+def print_warnings() -> None:
+    """Print the running command's warnings so far (nothing outside :func:`pmstiff.cli.entry.main`)."""
+    if RUNNING is not None:
+        RUNNING.flush()
 
 
 def add_progress(p) -> None:

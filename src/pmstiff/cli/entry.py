@@ -23,7 +23,7 @@ import numpy as np
 from .. import __version__, units
 from ..atomic import atomic_write
 from ..core.description import digest
-from ..errors import InputError, PmStiffError, PmStiffWarning
+from ..errors import InputError, PmStiffError
 from ..fea.tools import quiet_exit
 from ..io import mapfile, outputs
 from ..machines.upr_pru import urdf, workspace
@@ -32,9 +32,11 @@ from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_rang
 from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
+from . import args as cli_args
 from . import explore, loads, machine, modes, validate, view
 from .args import (
     WRENCH_HELP,
+    WarningLines,
     add_design,
     add_pose,
     add_progress,
@@ -305,6 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     code, error = 0, None
     with units.display("cli"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        cli_args.RUNNING = lines = WarningLines(caught)
         try:
             args = parser.parse_args(join_negative_lists(sys.argv[1:] if argv is None else list(argv)))
             _check_outputs(args)
@@ -326,15 +329,12 @@ def main(argv: list[str] | None = None) -> int:
             if os.environ.get("PMSTIFF_DEBUG") == "1":
                 raise
             code, error = 2, f"{type(exc).__name__}: {exc} (unexpected; please report it)"
+        finally:
+            cli_args.RUNNING = None
     if error is not None:
         print(f"pmstiff: error: {_one_line(error)}", file=sys.stderr)
     elif code == 0:
-        seen = set()
-        for w in caught:
-            text = _one_line(w.message)
-            if issubclass(w.category, PmStiffWarning) and text not in seen:
-                seen.add(text)
-                print(f"pmstiff: warning: {text}", file=sys.stderr)
+        lines.flush()
     if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded
         quiet_exit()
     return code

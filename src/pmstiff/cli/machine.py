@@ -203,8 +203,12 @@ def _to_si(name: str, value: float) -> float:
     return float(np.radians(value) if name in _ANGLES else value / 1e3)
 
 
-def _unit(name: str) -> str:
+def unit_of(name: str) -> str:
+    """The command line's unit of a task coordinate: ``"deg"`` for rx, ry, rz, ``"mm"`` for x, y, z."""
     return "deg" if name in _ANGLES else "mm"
+
+
+_unit = unit_of
 
 
 def _only_machine_options(args) -> None:

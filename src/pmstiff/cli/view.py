@@ -12,8 +12,24 @@ from ..errors import InputError
 from ..machines import gallery
 from ..machines.upr_pru.design import Design
 from ..view import paper
-from .args import parse_wrench
+from .args import parse_wrench, print_warnings
 from .machine import add_machine_argument, assemble_task, load, task_named
+
+#: ``view --wrench`` unless given: the paper's Table 2 case 3 (N, N·m).
+DEFAULT_WRENCH = "100,100,100,100,100,100"
+
+
+def _wrench(args):
+    return parse_wrench(DEFAULT_WRENCH if args.wrench is None else args.wrench)
+
+
+def _no_load_with_mode(args) -> None:
+    """``view --mode`` animates a natural mode: a load, its limb wrenches or the helix have no place in it."""
+    given = [f"--{n.replace('_', '-')}" for n in ("wrench", "limb_wrenches", "trajectory")
+             if getattr(args, n, None) not in (None, False)]
+    if given:
+        raise InputError(f"view --mode animates a natural mode, which carries no load: expected no "
+                         f"{', '.join(given)} (without --mode, view draws the deformation under --wrench)")
 
 
 def register(subparsers) -> None:
@@ -23,8 +39,8 @@ def register(subparsers) -> None:
     p.add_argument("--z", type=float, help="height of o (mm)")
     p.add_argument("--beta", type=float, help="rotation β about y (deg)")
     p.add_argument("--gamma", type=float, help="rotation γ about u (deg)")
-    p.add_argument("--wrench", default="100,100,100,100,100,100",
-                   help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3")
+    p.add_argument("--wrench", help="Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m); default: Table 2 case 3, "
+                   f"{DEFAULT_WRENCH} (not with --mode: a natural mode has no load)")
     p.add_argument("--scale", type=float, help="magnification of displacements (2000 for the 2UPR-2PRU; "
                    "automatic for --machine)")
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
@@ -53,7 +69,7 @@ def _cmd_view(args) -> int:
     else:
         pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
         scale = 2000.0 if args.scale is None else args.scale
-        viewer = paper.show(Manipulator(design), pose, parse_wrench(args.wrench), scale, args.html,
+        viewer = paper.show(Manipulator(design), pose, _wrench(args), scale, args.html,
                       args.limb_wrenches)
     return serve_or_report(viewer, args.html)
 
@@ -61,9 +77,7 @@ def _cmd_view(args) -> int:
 def _paper_mode(args, design) -> int:
     """``pmstiff view --z --beta --gamma --mode K``: the 2UPR–2PRU as its gallery machine (assumed masses)."""
 
-    from ..view import modes  # deferred: pinocchio
-    if args.trajectory is not None or args.limb_wrenches:
-        raise InputError("view --mode animates a natural mode: expected no --trajectory or --limb-wrenches")
+    _no_load_with_mode(args)
     if None in (args.z, args.beta, args.gamma):
         raise InputError("view --mode needs --z (mm), --beta and --gamma (deg) for the 2UPR-2PRU")
     values = {} if design is None else {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
@@ -71,8 +85,20 @@ def _paper_mode(args, design) -> int:
     task = f"z={args.z:.17g},ry={args.beta:.17g},rx={args.gamma:.17g}"
     q = assemble_task(mech, task)
     with task_named(task):
-        viewer = modes.animate(mech, q, args.mode, args.scale, args.html)
+        viewer = _animate(mech, q, args)
     return serve_or_report(viewer, args.html)
+
+
+def _animate(mech, q, args):
+    """:func:`pmstiff.view.modes.animate` of ``--mode K``, its errors naming the option."""
+    from ..view import modes  # deferred: pinocchio
+    try:
+        return modes.animate(mech, q, args.mode, args.scale, args.html)
+    except InputError as exc:
+        text = str(exc)
+        if text.startswith("mode = "):
+            raise InputError("--mode " + text[len("mode = "):]) from None
+        raise
 
 
 def serve_or_report(viewer, html) -> int:
@@ -80,6 +106,7 @@ def serve_or_report(viewer, html) -> int:
     if html:
         print(f"wrote {html}")
         return 0
+    print_warnings()                      # now, not after Ctrl-C: they are about what is on the page
     try:                                  # the print too: Ctrl-C may come the moment it is read
         print(f"meshcat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
         while not viewer.closed:
@@ -115,15 +142,14 @@ def cmd_view(args) -> int:
             raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
                              "for the pose of a described machine")
     limb_wrenches = getattr(args, "limb_wrenches", False)
-    if limb_wrenches and getattr(args, "mode", None) is not None:
-        raise InputError("view --mode animates a natural mode: expected no --limb-wrenches")
+    if getattr(args, "mode", None) is not None:
+        _no_load_with_mode(args)
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
         if getattr(args, "mode", None) is not None:
-            from ..view import modes  # deferred: pinocchio
-            viewer = modes.animate(mech, q, args.mode, args.scale, args.html)
+            viewer = _animate(mech, q, args)
         else:
-            viewer = mechanism.show(mech, q, parse_wrench(args.wrench), args.scale, args.html,
+            viewer = mechanism.show(mech, q, _wrench(args), args.scale, args.html,
                                     member_wrenches=limb_wrenches)
     return serve_or_report(viewer, args.html)

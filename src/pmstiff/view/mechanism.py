@@ -19,23 +19,45 @@ The paper machine's view (:mod:`pmstiff.view.paper`) is this one with its own he
 from __future__ import annotations
 
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
 from ..core.screws import check_wrench
-from ..errors import InputError
+from ..errors import InputError, PmStiffWarning
 from .scene import draw_arrow, draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import start_viewer
 from .stills import browser, render_png
 
-__all__ = ["show", "scene", "title", "still", "draw_state", "draw_base", "COLOURS"]
+__all__ = ["show", "scene", "title", "still", "draw_state", "draw_base", "stretch_note", "COLOURS"]
 
 COLOURS = dict(platform=0xE07B22, member=0xC8102E, link=0x505860, joint=0xF0A030, base=0x8090A0,
                force=0xB22222, moment=0x1F4EB4, member_force=0x2E8B57, member_moment=0x8A2BE2)
 _GHOST_COLOUR = {False: 0x73737F, True: 0x3373CC}          # ghost: grey; its platform: blue
 _ANGLES = ("rx", "ry", "rz")
+
+
+#: A drawn turn (rad, scale × a body's rotation) past which parts are drawn over 40 % longer and the
+#: picture no longer shows the deformed shape: a PmStiffWarning. The automatic scale turns the
+#: gallery's bodies by 0.01–0.15 rad, the 2UPR–2PRU's default 2000 at Table 2 case 3 by 0.7 rad.
+LARGE_TURN = 1.0
+
+
+def stretch_note(turn: float, scale: float, heading: str) -> str | None:
+    """The legend's line on the drawn stretch (None under 0.05 rad); past :data:`LARGE_TURN` also a
+    PmStiffWarning, so that a caller (``pmstiff view --scale``) hears of it outside the page."""
+    if not turn > 0.05:                   # X + scale·u stretches a turned body by √(1 + turn²)
+        return None
+    longer = np.sqrt(1 + turn**2) - 1
+    if turn > LARGE_TURN:
+        drawn = f"up to {longer:.0%} longer" if longer < 1 else f"up to {1 + longer:.3g} times as long"
+        warnings.warn(f"{heading}: at scale {scale:g} the largest drawn turn is {turn:.2g} rad, so parts are drawn "
+                      f"{drawn} (a first-order field magnified); expected a smaller scale, "
+                      f"under {LARGE_TURN / turn * scale:.3g} for turns under {LARGE_TURN:g} rad",
+                      PmStiffWarning, stacklevel=6)     # the caller of show() or animate()
+    return f"largest drawn turn {turn:.2g} rad: parts drawn up to {longer:.0%} longer (first order)"
 
 
 def title(mech, q) -> str:
@@ -178,10 +200,9 @@ def _draw(vis, mg, dm: DeformedMechanism, w, heading: str, direction=None, membe
               "red: flexible members, deflected (Timoshenko); grey: rigid links; orange: platform"]
     if member_wrenches:
         legend.append("green / violet: force / moment each member carries, at its far (to) end")
-    turn = dm.scale * float(np.linalg.norm(dm.body_twist[:, 3:], axis=-1).max())
-    if turn > 0.05:                       # X + scale·u stretches a turned body by √(1 + turn²)
-        legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
-                      f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
+    note = stretch_note(dm.scale * float(np.linalg.norm(dm.body_twist[:, 3:], axis=-1).max()), dm.scale, heading)
+    if note:
+        legend.append(note)
     draw_legend(vis, mg, legend, view)
     return dict(legend=legend, title=heading, camera=view, scale=dm.scale, D_M=D, shape=dm, arrows=arrows,
                 force_m_per_N=per_N, moment_m_per_Nm=per_Nm)

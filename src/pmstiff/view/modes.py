@@ -18,12 +18,14 @@ The still of the page (not playing) shows the mode at its peak, s = scale.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..core.deformed import auto_scale, check_scale, deformed_mechanism
 from ..core.modes import mode_motion
 from ..errors import InputError
-from .mechanism import COLOURS, draw_base, draw_state, title
+from .mechanism import COLOURS, draw_base, draw_state, stretch_note, title
 from .scene import draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import Viewer, start_viewer
 
@@ -106,8 +108,9 @@ def animate(mech, q, mode: int, scale: float | None = None, html=None, open_brow
     try:
         modes = mech.modes(q, int(mode))
     except InputError as exc:
-        if str(exc).startswith("count = "):                  # name the option the user gave
-            raise InputError(f"mode = {mode}: {str(exc).split(': ', 1)[1]}") from None
+        if str(exc).startswith("count = "):                  # name the argument the user gave
+            text = re.sub(r"expected count <= (\d+)", r"expected a mode from 1 to \1", str(exc).split(": ", 1)[1])
+            raise InputError(f"mode = {mode}: {text}") from None
         raise
     sol = mode_motion(mech, q, modes, int(mode) - 1)
     # auto_scale measures the field of the given solution once its "wrench" has max |component| 1.
@@ -184,10 +187,10 @@ def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction)
               f"× {smax:g}: the mass-normalised shape (joint motions, member and joint deflections), first order",
               f"at the peak |δ| = {1e3 * np.linalg.norm(D[:3]):.4g} mm, |δθ| = {np.linalg.norm(D[3:]):.4g} rad at o",
               "ghost: the machine at rest; red: flexible members; grey: rigid links; orange: platform"]
-    turn = smax * float(np.linalg.norm(unit.body_twist[:, 3:], axis=-1).max())
-    if turn > 0.05:
-        legend.append(f"largest drawn turn {turn:.2g} rad: parts drawn up to "
-                      f"{np.sqrt(1 + turn**2) - 1:.0%} longer (first order)")
+    note = stretch_note(smax * float(np.linalg.norm(unit.body_twist[:, 3:], axis=-1).max()), smax,
+                        f"{heading}, mode {mode}")
+    if note:
+        legend.append(note)
     draw_legend(vis, mg, legend, view)
     return dict(legend=legend, title=f"{heading}, mode {mode}", camera=view, scale=smax, frequency=f, modes=modes,
                 shape=peak, unit=unit, s=s, fps=fps)

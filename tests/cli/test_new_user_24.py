@@ -213,3 +213,41 @@ def test_modes_say_about_and_the_axis(capsys):
             assert np.allclose(got, d, atol=0.005 + 1e-12)
         kinds.add(r["words"].split(" (")[0].split(" ")[0] + " " + prep)
     assert kinds == {"rotation about", "translation along"}
+
+
+# -- 5.10: the limit load in N and N·m, the mode in words ------------------------------------------------
+
+def _vector(text: str) -> np.ndarray:
+    return np.array([float(v.replace("−", "-")) for v in text.strip("()").split(", ")])
+
+
+def test_a_limit_load_is_printed_in_newtons_with_its_mode_in_words(capsys):
+    m = gallery.build("3-rps")
+    w = 10 * np.array([2e4, -1e4, -5e4, 2e3, 1e3, 0.0])             # past the 3-RPS's limit load
+    argv = ["deform", "--machine", "3-rps", "--wrench", ",".join(f"{v:g}" for v in w),
+            "--nonlinear", "--elements", "1", "--steps", "5"]
+    nl = _json(capsys, argv)["nonlinear"]
+    eq = m.equilibrium(m.home, w, steps=5, elements=1)
+    assert eq.limit and 0 < eq.load_factor < 1
+    assert nl["limit_load"]["force_N"] == pytest.approx(eq.load_factor * w[:3], rel=1e-12)
+    assert nl["limit_load"]["moment_Nm"] == pytest.approx(eq.load_factor * w[3:], rel=1e-12, abs=1e-12)
+    assert nl["limit_mode"] == pytest.approx(eq.limit_mode.tolist(), rel=1e-12, abs=1e-12)
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    line = next(x for x in text.splitlines() if x.startswith("  limit load F = ("))
+    force = _vector(line.split("F = ")[1].split(" N,")[0])
+    assert np.allclose(force, eq.load_factor * w[:3], rtol=1e-3)
+    # the words: the larger part of the mode (rotation × the machine's size against translation) and both axes
+    v, r = eq.limit_mode[:3], eq.limit_mode[3:] * m.length_scale
+    big, small = ("rotation about ", "translation along ") if r @ r > v @ v else ("translation along ", "rotation about ")
+    words = line.split("the platform's motion there: ")[1]
+    assert words.startswith(f"mostly {big}") and f" with {small}" in words
+    first = _vector(words.split(big)[1].split(" with")[0])
+    part = eq.limit_mode[3:] if big.startswith("rotation") else eq.limit_mode[:3]
+    assert np.allclose(first, part / np.linalg.norm(part), atol=0.005 + 1e-12)
+
+
+def test_full_load_has_no_limit_keys(capsys):
+    nl = _json(capsys, ["deform", "--machine", "3-rps", "--wrench", W, "--nonlinear", "--elements", "1",
+                        "--steps", "1"])["nonlinear"]
+    assert nl["load_factor"] == 1.0 and (nl["limit_load"], nl["limit_mode"], nl["limit_mode_words"]) == (None,) * 3

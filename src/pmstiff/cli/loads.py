@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.screws import twist_words
 from ..errors import InputError
 from ..report.section import percent_differences
 from .args import parse_wrench
@@ -108,7 +109,13 @@ def linear_cli(mech, q, w, gravity) -> np.ndarray:
 
 def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli) -> dict:
     """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "steps",
-    "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent"}``.
+    "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent",
+    "limit_load", "limit_mode", "limit_mode_words"}``.
+
+    At a limit point (``limit``) ``limit_load`` is ``{"force_N", "moment_Nm"}``, the load factor × the
+    wrench (and the weight, with gravity, scales with it), ``limit_mode`` the platform's motion there
+    (6 numbers at o, base axes, m and rad, largest 1) and ``limit_mode_words`` it in words; all three
+    ``null`` when the full load was reached.
 
     ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
     translation (first three) or rotation (last three), the linear D_M taken at the load factor
@@ -121,9 +128,28 @@ def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli
     if not np.isfinite(np.concatenate([D, lin])).all():
         raise InputError("the nonlinear deformation at this pose is not a finite number: expected a regular pose")
     diff = percent_differences(lin, D, 1e3 * mech.length_scale)
+    limit_load = limit_mode = words = None
+    if eq.limit:
+        w_lim = eq.load_factor * np.asarray(w, float)
+        limit_load = {"force_N": list(map(float, w_lim[:3])), "moment_Nm": list(map(float, w_lim[3:]))}
+        mode = getattr(eq, "limit_mode", None)
+        if mode is not None:
+            limit_mode, words = list(map(float, mode)), twist_words(mode, mech.length_scale)
     return {"elements": elements, "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
             "message": eq.message, "translation_mm": list(map(float, D[:3])), "rotation_rad": list(map(float, D[3:])),
-            "difference_percent": [float(v) if np.isfinite(v) else None for v in diff]}
+            "difference_percent": [float(v) if np.isfinite(v) else None for v in diff],
+            "limit_load": limit_load, "limit_mode": limit_mode, "limit_mode_words": words}
+
+
+def limit_words(n: dict, gravity) -> str:
+    """The limit load of :func:`nonlinear_document` ``n`` in N and N·m and the platform's motion there."""
+    w = n["limit_load"]
+    text = (f"limit load F = ({', '.join(f'{v:.4g}' for v in w['force_N'])}) N, "
+            f"M = ({', '.join(f'{v:.4g}' for v in w['moment_Nm'])}) N·m at o, base axes"
+            + (f", with {n['load_factor']:.4g} × the machine's weight" if gravity is not None else ""))
+    if n["limit_mode_words"]:
+        text += f"; the platform's motion there: {n['limit_mode_words']}"
+    return text
 
 
 def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
@@ -135,8 +161,13 @@ def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
     if nonlinear is None:
         return out
     n = nonlinear
-    out.append(f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
-               f"load factor reached {n['load_factor']:.6g} ({n['message']})")
+    head = f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
+    if n["limit"] and n.get("limit_load"):
+        out.append(head + f"a limit point at load factor {n['load_factor']:.6g} (the tangent stiffness loses "
+                   "positive definiteness there)")
+        out.append("  " + limit_words(n, gravity))
+    else:
+        out.append(head + f"load factor reached {n['load_factor']:.6g} ({n['message']})")
     s = n["load_factor"]
     out.append("               linear" + (f" × {s:.6g}" if s < 1 else "         ") + "  nonlinear      difference "
                "(% of the largest linear translation | rotation)")

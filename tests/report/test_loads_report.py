@@ -78,3 +78,22 @@ def test_without_the_fea_extra_the_curve_says_so_in_one_line(tmp_path, monkeypat
     skipped = [line for line in sec.lines if "fea" in line]
     assert len(skipped) == 1 and "`fea` extra is not installed" in skipped[0]
     assert any("pip install 'pmstiff[fea]'" in line for line in sec.summary)
+
+
+def test_the_curve_finds_the_limit_load_and_says_it_in_newtons():
+    """Issue 24, 5.11: the curve said "no equilibrium found beyond 6.5×" where the engine's limit is at
+    about 6.97× (elements=4; the corotational FE 6.88×). Checked here with one spring per member
+    against an independent load stepping (other increments, the default smallest one)."""
+    m = gallery.build("3-rps")
+    s, D, end = loads.engine_path(m, m.home, W, steps=10, elements=1)
+    eq = m.equilibrium(m.home, 10 * W, steps=16, elements=1)               # steps of 0.625×, to 1e-6 of 10×
+    assert eq.limit and end.startswith(f"a limit point at {s[-1]:.4g}×")
+    assert s[-1] == pytest.approx(10 * eq.load_factor, abs=2e-3)           # both to about 1e-3 × W
+    force = [float(v) for v in end.split("F = (")[1].split(")")[0].split(", ")]
+    assert np.allclose(force, s[-1] * W[:3], rtol=1e-3)
+    # the motion in words: its larger part (rotation × the machine's size against translation) and its axis
+    v, r = eq.limit_mode[:3], eq.limit_mode[3:] * m.length_scale
+    big, part = ("rotation about (", eq.limit_mode[3:]) if r @ r > v @ v else ("translation along (", v)
+    assert f"the platform's motion there mostly {big}" in end
+    axis = np.array([float(x.replace("−", "-")) for x in end.split(big)[1].split(")")[0].split(", ")])
+    assert np.allclose(axis, part / np.linalg.norm(part), atol=0.02)

@@ -3,7 +3,8 @@ with self-weight and nonlinear, and load–deflection curves of the 2UPR–2PRU 
 the engine's nonlinear path beside the corotational FE's (the ``fea`` extra).
 
 Coarse load steps keep the run short (each curve is one load stepping of the engine with 8 springs
-per member and one FE load-control run); paper units in the text and figures.
+per member, its increments halved near the end until the limit load is known to 1e-3 × the reference
+load, and one FE load-control run); paper units in the text and figures.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import data
+from ..core.screws import twist_words
 from ..errors import ConvergenceError
 from ..fea import corotational
 from ..fea.linear import spec_of
@@ -90,8 +92,30 @@ def table2_section(manip, case4=None, elements: int = ELEMENTS) -> Section:
     return sec
 
 
+#: The load stepping's smallest increment, as a share of MAX_FACTOR × the load: the limit load to
+#: 1e-3 × the reference load. Each increment that fails near the limit costs a Newton run of 25
+#: iterations; one halving (an increment of half a step) stopped the curves short of their limits.
+LIMIT_STEP = 1e-4
+
+
+def limit_text(m, w, factor: float, mode) -> str:
+    """A limit point at ``factor`` × ``w`` (N, N·m at o, base axes): the load in N and N·m and, with
+    ``mode`` (6,) the platform's motion there (:attr:`pmstiff.core.nonlinear.Equilibrium.limit_mode`),
+    that motion in words."""
+    wl = factor * np.asarray(w, float)
+    text = (f"a limit point at {factor:.4g}×: F = ({', '.join(f'{v:.4g}' for v in wl[:3])}) N, "
+            f"M = ({', '.join(f'{v:.4g}' for v in wl[3:])}) N·m")
+    if mode is not None:
+        text += f", the platform's motion there {twist_words(mode, m.length_scale)}"
+    return text
+
+
 def engine_path(m, q, w, steps: int, elements: int = ELEMENTS) -> tuple[list, list, str]:
-    """The engine's equilibrium path to MAX_FACTOR × ``w`` or its limit: (factors, D (6,) each, how it ended)."""
+    """The engine's equilibrium path to MAX_FACTOR × ``w`` or its limit: (factors, D (6,) each, how it ended).
+
+    ``steps`` increments of MAX_FACTOR / ``steps`` ×, halved near the end down to :data:`LIMIT_STEP`,
+    so that a limit load comes out to 1e-3 × ``w`` (:func:`limit_text`).
+    """
     from ..core.nonlinear import Statics  # deferred: pinocchio
     s_got, D_got = [0.0], [np.zeros(6)]
 
@@ -99,15 +123,14 @@ def engine_path(m, q, w, steps: int, elements: int = ELEMENTS) -> tuple[list, li
         s_got.append(MAX_FACTOR * s)
         D_got.append(D)
 
-    min_step = 1.0 / (2 * steps)              # one halving: a coarse limit, the FE curve gives it finely
     try:
         eq = Statics(m, q, None, elements).equilibrium(MAX_FACTOR * w, steps=steps, on_step=record,
-                                                       min_step=min_step)
-        end = (f"a limit point at {MAX_FACTOR * eq.load_factor:.3g}×" if eq.limit
+                                                       min_step=LIMIT_STEP)
+        end = (limit_text(m, w, MAX_FACTOR * eq.load_factor, getattr(eq, "limit_mode", None)) if eq.limit
                else f"the full {MAX_FACTOR:g}× reached")
     except ConvergenceError:
-        end = (f"no equilibrium found beyond {s_got[-1]:.4g}× in increments down to {MAX_FACTOR * min_step:.3g}× "
-               "(a limit load close above, or steps too coarse to pass it)")
+        end = (f"no equilibrium found beyond {s_got[-1]:.4g}× in increments down to {MAX_FACTOR * LIMIT_STEP:.3g}×, "
+               "with the tangent still positive definite there (not a limit point)")
     return s_got, D_got, end
 
 
@@ -154,9 +177,11 @@ def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, s
     sec.lines += [f"Load: {load_label}, w = {[float(v) for v in w]} (N, N·m at o, base axes), scaled by the "
                   f"load factor, dead; from 0 to {MAX_FACTOR:g}× or "
                   f"the limit load, whichever comes first. Engine (`equilibrium`, {elements} springs per member, "
-                  f"load steps of {MAX_FACTOR / steps:.3g}×, halved near the end): {end}.", "", fe_line, "",
+                  f"load steps of {MAX_FACTOR / steps:.3g}×, halved near the end down to {MAX_FACTOR * LIMIT_STEP:.2g}×): "
+                  f"{end}.", "", fe_line, "",
                   f"![{title}]({png.name})"]
-    sec.summary.append(f"{title}: engine {end}" + ("" if fe_reached is None else f"; FE to {fe_reached:.4g}×"))
+    sec.summary.append(f"{title}: engine {end.split(': F = ')[0]}"
+                       + ("" if fe_reached is None else f"; FE to {fe_reached:.4g}×"))
     return sec
 
 

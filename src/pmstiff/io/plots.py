@@ -60,6 +60,16 @@ def _log_ticks(lo: float, hi: float) -> list[float]:
     return [lo, np.sqrt(lo * hi), hi]
 
 
+def log_colour_bar(bar, lo: float, hi: float) -> None:
+    """The ticks of a log-scale colour bar over [lo, hi], the same on every map: :func:`_log_ticks` as
+    plain numbers, no minor ticks or labels (the log scale's own minor labels, "7.62685×10²", overlap
+    the major ones over a small range)."""
+    from matplotlib.ticker import FixedLocator, NullLocator  # deferred: matplotlib
+    bar.ax.yaxis.set_major_locator(FixedLocator(_log_ticks(lo, hi)))
+    bar.ax.yaxis.set_minor_locator(NullLocator())
+    bar.ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
+
+
 def _pm(values) -> str:
     """Angles (deg) as ``±a°`` where they come in symmetric pairs."""
     values, out = sorted(values, key=abs), []
@@ -96,7 +106,7 @@ def kappa_map(grid, path: str | Path, title: str | None = None, values=None, lab
     plt = agg_pyplot()
     import matplotlib.patches as mpatches  # deferred: matplotlib
     from matplotlib.colors import LogNorm, Normalize  # deferred: matplotlib
-    from matplotlib.ticker import FixedLocator, MultipleLocator, NullLocator  # deferred: matplotlib
+    from matplotlib.ticker import MultipleLocator  # deferred: matplotlib
     fig, ax = plt.subplots(figsize=(5.6, 4.8))
     step_b = grid.beta_deg[1] - grid.beta_deg[0] if grid.beta_deg.size > 1 else 1.0
     step_g = grid.gamma_deg[1] - grid.gamma_deg[0] if grid.gamma_deg.size > 1 else 1.0
@@ -118,9 +128,7 @@ def kappa_map(grid, path: str | Path, title: str | None = None, values=None, lab
         cb = fig.colorbar(im, ax=ax)
         cb.set_label("κ (J⁻¹), log scale" if values is None else label)
         if values is None:
-            cb.ax.yaxis.set_major_locator(FixedLocator(_log_ticks(lo, hi)))
-            cb.ax.yaxis.set_minor_locator(NullLocator())
-            cb.ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
+            log_colour_bar(cb, lo, hi)
     # Out of reach: hatched grey cells, drawn over the map (they are NaN there anyway).
     cells = np.argwhere(unreachable)
     for i, j in cells:
@@ -209,27 +217,36 @@ def task_kappa_map(machine: str, axes, a, b, kappa, centre_cli: dict, wrench, pa
                 np.savez(f, **{f"{axes[0]}_{unit[axes[0]]}": ca, f"{axes[1]}_{unit[axes[1]]}": cb,
                                "kappa_per_J": kappa, "wrench_N_Nm": np.asarray(wrench)})
         else:
-            import matplotlib  # deferred: matplotlib
             plt = agg_pyplot()
-            fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=110)
-            finite = kappa[np.isfinite(kappa)]
-            lo, hi = float(finite.min()), float(finite.max())
-            norm = matplotlib.colors.LogNorm(lo, hi if hi > lo else lo * 1.001)
-            mesh = ax.pcolormesh(ca, cb, kappa.T, shading="nearest", cmap="viridis", norm=norm)
-            bar = fig.colorbar(mesh, ax=ax, label="κ (J⁻¹), log scale")
-            bar.set_ticks(_log_ticks(norm.vmin, norm.vmax))
-            ax.set_facecolor("0.85")                      # NaN cells: grey (no assembly or singular)
-            ax.set_xlabel(f"{axes[0]} ({unit[axes[0]]})")
-            ax.set_ylabel(f"{axes[1]} ({unit[axes[1]]})")
-            fixed = ", ".join(f"{k} = {v:.4g} {'deg' if k.startswith('r') else 'mm'}"
-                              for k, v in centre_cli.items() if k not in axes)
-            load = ", ".join(f"{v:g}" for v in np.asarray(wrench))
-            ax.set_title(f"{machine}: κ" + (f", {fixed}" if fixed else "")
-                         + f"\nW_M = ({load}) (N, N·m); grey: no assembly or singular", fontsize=8)
-            fig.tight_layout()
+            fig = task_map_figure(machine, axes, ca, cb, kappa, centre_cli, wrench)
             fig.savefig(tmp, format=suffix[1:])
             plt.close(fig)
     return path
+
+
+def task_map_figure(machine: str, axes, ca, cb, kappa, centre_cli: dict, wrench):
+    """The figure of :func:`task_kappa_map` (``ca``, ``cb``: the axes' values in mm | deg): κ on a log
+    colour scale with the ticks of every map (:func:`log_colour_bar`). Close it with ``plt.close``."""
+    import matplotlib  # deferred: matplotlib
+    plt = agg_pyplot()
+    unit = {k: ("deg" if k.startswith("r") else "mm") for k in axes}
+    fig, ax = plt.subplots(figsize=(5.6, 4.4), dpi=110)
+    finite = kappa[np.isfinite(kappa)]
+    lo, hi = float(finite.min()), float(finite.max())
+    norm = matplotlib.colors.LogNorm(lo, hi if hi > lo else lo * 1.001)
+    mesh = ax.pcolormesh(ca, cb, kappa.T, shading="nearest", cmap="viridis", norm=norm)
+    bar = fig.colorbar(mesh, ax=ax, label="κ (J⁻¹), log scale")
+    log_colour_bar(bar, norm.vmin, norm.vmax)
+    ax.set_facecolor("0.85")                      # NaN cells: grey (no assembly or singular)
+    ax.set_xlabel(f"{axes[0]} ({unit[axes[0]]})")
+    ax.set_ylabel(f"{axes[1]} ({unit[axes[1]]})")
+    fixed = ", ".join(f"{k} = {v:.4g} {'deg' if k.startswith('r') else 'mm'}"
+                      for k, v in centre_cli.items() if k not in axes)
+    load = ", ".join(f"{v:g}" for v in np.asarray(wrench))
+    ax.set_title(f"{machine}: κ" + (f", {fixed}" if fixed else "")
+                 + f"\nW_M = ({load}) (N, N·m); grey: no assembly or singular", fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def load_deflection(title: str, load_label: str, curves: dict, path: str | Path) -> Path:

@@ -251,3 +251,26 @@ def test_full_load_has_no_limit_keys(capsys):
     nl = _json(capsys, ["deform", "--machine", "3-rps", "--wrench", W, "--nonlinear", "--elements", "1",
                         "--steps", "1"])["nonlinear"]
     assert nl["load_factor"] == 1.0 and (nl["limit_load"], nl["limit_mode"], nl["limit_mode_words"]) == (None,) * 3
+
+
+# -- 5.5: map --machine shows its progress ---------------------------------------------------------------
+
+def test_map_machine_progress_bar_follows_the_rules(capsys, tmp_path):
+    argv = ["map", "--machine", "3-rps", "--axes", "rx,ry", "--limit", "4", "--step", "1", "--wrench", W,
+            "--out", str(tmp_path / "k.csv")]
+    assert main(argv + ["--progress"]) == 0                  # stderr is not a terminal here: --progress forces it
+    err = capsys.readouterr().err.replace("\r", "\n")
+    assert "κ map: assembling 3-RPS" in err and "κ map: stiffness of 3-RPS" in err and "81/81" in err
+    for extra in ([], ["--quiet"]):                          # not a terminal; --quiet: never
+        assert main(argv + extra) == 0
+        assert capsys.readouterr().err == ""
+    # the assembly's waves report every pose once, in order
+    from pmstiff.core.assembly import assemble_grid
+    m = gallery.build("3-rps")
+    seen = []
+    centre = m.task_values(m.home)
+    qs, where = assemble_grid(m, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]),
+                              on_wave=lambda done, n: seen.append((done, n)))
+    assert seen[-1] == (6, 6) and all(b[0] > a[0] for a, b in zip(seen, seen[1:])) and len(qs) == 6
+    ref, _ = assemble_grid(m, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]))
+    assert np.array_equal(qs, ref)                               # the callback changes nothing

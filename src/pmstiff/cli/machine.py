@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from ..core.conditioning import balanced_condition
 from ..core.screws import check_wrench
@@ -22,7 +23,7 @@ from ..io.plots import task_kappa_map
 from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
-from .args import parse_wrench
+from .args import parse_wrench, show_progress
 from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
@@ -161,12 +162,18 @@ def deform(mech, task: dict[str, float], wrench) -> dict:
             "kappa": float(mech.stiffness_index(q, wrench)), "residual": mech.closure_residual(q)}
 
 
-def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench):
+#: Poses per batch of κ in :func:`kappa_grid` (a progress bar step; the batch cost per pose is the same).
+KAPPA_CHUNK = 1000
+
+
+def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench,
+               *, progress: bool = False):
     """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
 
     Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
     z). Poses that do not assemble or are singular get NaN. One batched assembly: each pose starts
-    from its nearest solved neighbour, so the map stays on home's assembly branch.
+    from its nearest solved neighbour, so the map stays on home's assembly branch. ``progress``: a
+    tqdm bar on stderr over the assembly's waves, then over κ in batches of :data:`KAPPA_CHUNK`.
 
     Returns:
         (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.
@@ -190,11 +197,19 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
     offsets = np.arange(-n, n + 1) * step
     a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
     kappa = np.full((a.size, b.size), np.nan)
-    qs, where = assemble_grid(mech, centre, axes, a, b)
-    if len(qs):
-        k = mech.stiffness_index(qs, wrench, on_invalid="nan")
-        for (i, j), v in zip(where, k):
-            kappa[i, j] = v
+    bar = tqdm(total=a.size * b.size, desc=f"κ map: assembling {mech.name}", unit="pose", disable=not progress)
+    with bar:
+        def wave(done, _):
+            bar.update(done - bar.n)
+        qs, where = assemble_grid(mech, centre, axes, a, b, on_wave=wave)
+        bar.reset(total=len(qs))
+        bar.set_description(f"κ map: stiffness of {mech.name}")
+        k = np.empty(len(qs))
+        for start in range(0, len(qs), KAPPA_CHUNK):
+            k[start:start + KAPPA_CHUNK] = mech.stiffness_index(qs[start:start + KAPPA_CHUNK], wrench, on_invalid="nan")
+            bar.update(min(KAPPA_CHUNK, len(qs) - start))
+    for (i, j), v in zip(where, k):
+        kappa[i, j] = v
     return a, b, kappa
 
 
@@ -293,7 +308,8 @@ def cmd_map(args) -> int:
         centre = {k: _to_si(k, v) for k, v in task_in_cli_units(mech.task_values(mech.home)).items()}
     else:
         centre = parse_task(args.task, mech)
-    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
+    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w,
+                             progress=show_progress(args))
     if not np.isfinite(kappa).any():
         doubt = task_doubt(mech, centre) if args.task is not None else None
         raise InputError(f"--task {pose_words(mech, args.task)}: no pose of the grid assembles and is regular"

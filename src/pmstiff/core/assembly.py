@@ -186,19 +186,21 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     return solve(mech, q, free, target, f"assembly for task {target}")
 
 
-def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b):
+def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b, *, on_wave=None):
     """Configurations over a grid of two task coordinates, the others at ``centre`` (SI).
 
     One batched assembly (:mod:`pmstiff.core.batch_assembly`): each pose starts from its nearest
     solved neighbour, the first from the machine's home, so the grid stays on home's assembly
-    branch. A pose whose loops do not close is left out.
+    branch. A pose whose loops do not close is left out. ``on_wave(done, N)``: after each wave of
+    the continuation (:meth:`pmstiff.core.linkage.Linkage.assemble`), a progress bar.
 
     Returns:
         (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
         (``a[i]``, ``b[j]``).
     """
     A, B = np.meshgrid(np.asarray(a, float), np.asarray(b, float), indexing="ij")
-    Q = mech.assemble(task=dict(centre, **{axes[0]: A.ravel(), axes[1]: B.ravel()}), on_invalid="nan")
+    Q = mech.assemble(task=dict(centre, **{axes[0]: A.ravel(), axes[1]: B.ravel()}), on_invalid="nan",
+                      on_wave=on_wave)
     ok = np.isfinite(Q).all(1)
     nb = A.shape[1]
     where = [(int(k // nb), int(k % nb)) for k in np.flatnonzero(ok)]

@@ -282,14 +282,15 @@ def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
 
 
 def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
-                 linear: bool = False):
+                 linear: bool = False, on_wave=None):
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
     returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
     source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
     order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
-    source ``(N,)``: the pose each started from, −1 for the start configuration).
+    source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
+    runs after each wave (poses tried so far, solved or not): a progress bar.
     """
     N = len(X)
     Y = X * weights
@@ -314,6 +315,8 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
         Qw, ok = solve_wave(wave, Q0)
         Q[wave[ok]] = Qw[ok]
         solved[wave[ok]], done[wave] = True, True
+        if on_wave is not None:
+            on_wave(int(done.sum()), N)
         if ok.any():
             rest = np.flatnonzero(~done)
             if rest.size:
@@ -324,8 +327,9 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     return Q, solved, src
 
 
-def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
-    """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed."""
+def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None) -> np.ndarray:
+    """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed
+    (``on_wave``: see :func:`continuation`)."""
     if on_invalid not in ("raise", "nan"):
         raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
     model = mech.model
@@ -370,7 +374,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str) -> np.ndarray:
             return Q, ok
 
         what = "task"
-    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv)
+    Q, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv, on_wave)
     if on_invalid == "raise" and not solved.all():
         i = int(np.flatnonzero(~solved)[0])
         values = dict(zip(names, X[i].tolist()))

@@ -217,7 +217,8 @@ class Linkage:
         free = np.ones(self.model.nv, bool)
         return assembly.solve(self, self.start, free, None, "assembly from the home configuration")
 
-    def assemble(self, actuators=None, task: dict | None = None, q0=None, on_invalid: str = "raise") -> np.ndarray:
+    def assemble(self, actuators=None, task: dict | None = None, q0=None, on_invalid: str = "raise", *,
+                 on_wave=None) -> np.ndarray:
         """Close the loops with the actuators, or the task coordinates, fixed.
 
         Args:
@@ -226,6 +227,8 @@ class Linkage:
                 arrays (broadcast together, flattened to N poses).
             q0: ``(nq,)`` start (default :attr:`home`).
             on_invalid: ``"nan"`` gives NaN (rows) where the loops do not close.
+            on_wave: for a batch, ``on_wave(done, N)`` after each wave of the continuation (poses tried
+                so far, of N): a progress bar. Not called for a single pose.
 
         Returns:
             ``(nq,)``, or ``(N, nq)`` for a batch (continuation from solved neighbours,
@@ -240,7 +243,7 @@ class Linkage:
             PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced).
         """
         if assembly.is_batch(actuators, task, on_invalid):
-            q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid)
+            q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid, on_wave)
         else:
             q = assembly.assemble(self, actuators, task, q0, on_invalid)
         assembly.warn_limits(self, q)

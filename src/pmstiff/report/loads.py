@@ -171,6 +171,9 @@ def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, s
                       f"{100 * max(early):.2g} % up to 90 % of the FE's last load, "
                       f"{100 * errs[-1][1]:.2g} % at {errs[-1][0]:.4g}× (near the limit the tangent is soft "
                       "and small differences of the models show)." if early else ""))
+        if end.startswith("a limit point") and not path["converged"]:
+            fe_line += (f" The engine's limit load is {100 * (s[-1] / fe_reached - 1):+.1f} % off the FE's last "
+                        f"converged load ({s[-1]:.4g}× against {fe_reached:.4g}×).")
     curves["linear"] = ([0.0, top], [0.0, top * lin])
     png = plots.load_deflection(title, load_label, curves, out / f"{stem}.png")
     sec.files.append(png)

@@ -3,13 +3,15 @@ a rigid platform on six springs, two rigid links on rotational springs, central 
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar, root
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Mechanism, gallery
-from pmstiff.errors import ConvergenceError, InputError, SingularPoseError
+from pmstiff.errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
 from tests.support import machines as _machines
 
 W = np.array([3000.0, -2000.0, -10000.0, 200.0, 300.0, -100.0])
@@ -206,7 +208,9 @@ def test_the_example_of_docs_loads_runs_and_its_numbers_hold():
     from pathlib import Path
     text = (Path(__file__).resolve().parents[2] / "docs" / "loads.md").read_text()
     scope: dict = {}
-    exec(re.findall(r"```python\n(.*?)```", text, re.S)[0], scope)
+    with warnings.catch_warnings():                     # the example follows its own advice: no warning
+        warnings.simplefilter("error", PmStiffWarning)
+        exec(re.findall(r"```python\n(.*?)```", text, re.S)[0], scope)
     m, q, w, eq = scope["m"], scope["q"], scope["w"], scope["eq"]
     assert eq.load_factor == 1.0 and not eq.limit
     # 20× the load is still close to linear on this machine, within the size of K_C

@@ -137,7 +137,8 @@ def _cmd_deform(args) -> int:
             extra["gravity_m_s2"] = [float(v) for v in gravity]
         if nonlinear is not None:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, paper)
-    _finite([*([] if kappa is None else [kappa]), condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
+    _finite([condition, *paper, *K_cli.ravel(), *C_cli.ravel()] + ([] if kappa is None else [kappa]),
+            "deformation or stiffness")
     if args.json:
         files = {"name": design.name, "digest": digest(*urdf.generate(design)),
                  "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them

@@ -27,7 +27,8 @@ def add_arguments(p) -> None:
     """``--gravity[=gx,gy,gz]``, ``--nonlinear``, ``--elements N``, ``--steps N`` on ``deform``."""
     p.add_argument("--gravity", nargs="?", const="standard", metavar="GX,GY,GZ",
                    help="include the machine's own weight (masses of docs/format.md 3.7): standard gravity "
-                   "9.81 m/s² along the base's -z, or the given vector in m/s², base axes (default: off)")
+                   "9.81 m/s² along the base's -z, or the given vector in m/s², base axes (default: off); with a "
+                   "zero --wrench, the weight alone")
     p.add_argument("--nonlinear", action="store_true",
                    help="also solve the geometrically nonlinear equilibrium and print it beside the linear D_M")
     p.add_argument("--elements", metavar="N", help=f"with --nonlinear: springs per member (default {DEFAULT_ELEMENTS})")

@@ -15,9 +15,10 @@ import sys
 import numpy as np
 
 from ..core.screws import check_wrench
-from ..errors import InputError
+from ..errors import InputError, PmStiffWarning
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
+WRENCH_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 MM = 1e-3                     # m per mm
 DEG = math.pi / 180           # rad per deg
 
@@ -73,7 +74,7 @@ def parse_wrench(text: str) -> np.ndarray:
     """``"Fx,Fy,Fz,Mx,My,Mz"`` (N, N·m) → array of 6 floats.
 
     Raises:
-        InputError: not six comma-separated finite numbers, or a component the library
+        InputError: not six comma-separated numbers, a component not finite (named), or one the library
             refuses (:func:`pmstiff.core.screws.check_wrench`).
     """
     parts = [p for p in str(text).replace(" ", "").split(",")]
@@ -83,9 +84,40 @@ def parse_wrench(text: str) -> np.ndarray:
             values = np.array([float(p) for p in parts])
         except ValueError:
             values = None
-    if values is None or not np.isfinite(values).all():
+    if values is None:
         raise InputError(f"wrench {text!r}: expected six comma-separated numbers {WRENCH_HELP}")
+    bad = [f"{name} = {v:g}" for name, v in zip(WRENCH_NAMES, values) if not np.isfinite(v)]
+    if bad:
+        raise InputError(f"wrench {text!r}: {', '.join(bad)} not finite; expected six comma-separated "
+                         f"finite numbers {WRENCH_HELP}")
     return check_wrench(values)
+
+
+class WarningLines:
+    """The library's warnings of one command (recorded by :func:`pmstiff.cli.entry.main`), printed as one
+    ``pmstiff: warning: ...`` line each (a text once): at the command's end, or earlier through
+    :func:`print_warnings` (``view`` before it serves until Ctrl-C)."""
+
+    def __init__(self, caught: list) -> None:
+        self.caught, self.seen = caught, set()
+
+    def flush(self) -> None:
+        for w in self.caught:
+            text = " ".join(str(w.message).split())
+            if issubclass(w.category, PmStiffWarning) and text not in self.seen:
+                self.seen.add(text)
+                print(f"pmstiff: warning: {text}", file=sys.stderr, flush=True)
+        del self.caught[:]
+
+
+#: The running command's warnings, set by :func:`pmstiff.cli.entry.main` (None outside it).
+RUNNING: WarningLines | None = None
+
+
+def print_warnings() -> None:
+    """Print the running command's warnings so far (nothing outside :func:`pmstiff.cli.entry.main`)."""
+    if RUNNING is not None:
+        RUNNING.flush()
 
 
 def add_progress(p) -> None:

@@ -13,6 +13,7 @@ import argparse
 import contextlib
 import json
 import os
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -22,8 +23,7 @@ import numpy as np
 from .. import __version__, units
 from ..atomic import atomic_write
 from ..core.description import digest
-from ..core.screws import check_wrench
-from ..errors import InputError, PmStiffError, PmStiffWarning
+from ..errors import InputError, PmStiffError
 from ..fea.tools import quiet_exit
 from ..io import mapfile, outputs
 from ..machines.upr_pru import urdf, workspace
@@ -32,9 +32,11 @@ from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_rang
 from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
+from . import args as cli_args
 from . import explore, loads, machine, modes, validate, view
 from .args import (
     WRENCH_HELP,
+    WarningLines,
     add_design,
     add_pose,
     add_progress,
@@ -45,7 +47,7 @@ from .args import (
     positive_float,
     show_progress,
 )
-from .document import deform_document, deformation_lines, matrix_lines
+from .document import deform_document, deformation_lines, kappa_line, matrix_lines
 from .machine import add_machine_argument, cmd_deform, cmd_map, cmd_urdf
 
 __all__ = ["main", "build_parser", "parse_wrench"]
@@ -110,7 +112,7 @@ def _cmd_deform(args) -> int:
     _require_pose(args)
     gravity, nonlinear = loads.options(args)
     design = _design(args)
-    w = check_wrench(parse_wrench(args.wrench), nonzero=True)     # κ needs a load
+    w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
     manip = design
     if args.method == "pinocchio":
@@ -119,12 +121,12 @@ def _cmd_deform(args) -> int:
     res = evaluate(manip, z, b, g, args.method)        # raises at unreachable or singular poses
     K = res.K_M
     D = np.linalg.solve(K, w)                           # D_M = K_M⁻¹·W_M, κ (paper Eq. 22)
-    kappa = 1.0 / float(w @ D)
+    kappa = 1.0 / float(w @ D) if w.any() else None
     C = np.linalg.inv(K)
     C = (C + C.T) / 2
     # CLI units: D_M in mm and rad, so K_M maps (mm, rad) to (N, N·m) and C_M back.
     K_cli, C_cli = K / TO_PAPER[None, :], C * TO_PAPER[:, None]
-    kappa, condition, paper = float(kappa), float(res.condition), D * TO_PAPER
+    condition, paper = float(res.condition), D * TO_PAPER
     extra, nl = {}, None
     if loads.active(args):      # the weight and the nonlinear statics: through the generic mechanism
         from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
@@ -135,7 +137,8 @@ def _cmd_deform(args) -> int:
             extra["gravity_m_s2"] = [float(v) for v in gravity]
         if nonlinear is not None:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, paper)
-    _finite([kappa, condition, *paper, *K_cli.ravel(), *C_cli.ravel()], "deformation or stiffness")
+    _finite([condition, *paper, *K_cli.ravel(), *C_cli.ravel()] + ([] if kappa is None else [kappa]),
+            "deformation or stiffness")
     if args.json:
         files = {"name": design.name, "digest": digest(*urdf.generate(design)),
                  "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them
@@ -150,7 +153,7 @@ def _cmd_deform(args) -> int:
     print("\n".join(deformation_lines(w, paper)))
     for line in loads.lines(gravity, paper, nl):
         print(line)
-    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    print(kappa_line(kappa, condition))
     print("\n".join(matrix_lines("K_M", K_cli) + matrix_lines("C_M", C_cli)))
     return 0
 
@@ -229,7 +232,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--axes", metavar="A,B", help="with --machine: the two task coordinates of the map")
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--out", default="kappa_map.png", metavar="FILE",
-                   help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; default kappa_map.png)")
+                   help=f"file to write ({', '.join(outputs.MAP_EXTENSIONS)}; with --machine "
+                   f"{', '.join(outputs.MACHINE_MAP_EXTENSIONS)}; default kappa_map.png)")
     p.add_argument("--step", type=positive_float, default=1.0,
                    help="grid step (deg, default 1; with --machine: deg or mm as the axes)")
     p.add_argument("--limit", type=positive_float, default=40.0,
@@ -257,6 +261,8 @@ OUTPUTS = {
 def _check_outputs(args) -> None:
     """Refuse a bad output path before any work (see :mod:`pmstiff.io.outputs`)."""
     kind = OUTPUTS.get(getattr(args, "command", None))
+    if getattr(args, "command", None) == "map" and getattr(args, "machine", None):
+        kind = outputs.MACHINE_MAP_EXTENSIONS
     if kind is not None and getattr(args, "out", None) is not None:
         if kind == "folder":
             outputs.check_folder(args.out, "--out")
@@ -264,6 +270,28 @@ def _check_outputs(args) -> None:
             outputs.check_file(args.out, kind, "--out")
     if getattr(args, "html", None) is not None:
         outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
+
+
+#: A comma-separated list of numbers whose first is negative ("-9.81,0,0"): argparse takes it for an option.
+_NEGATIVE_LIST = re.compile(r"^-\.?\d[^=]*,")
+
+
+def join_negative_lists(argv: list[str]) -> list[str]:
+    """``--gravity -9.81,0,0`` → ``--gravity=-9.81,0,0`` (the same for ``--wrench``, any long option).
+
+    argparse reads a token with a leading ``-`` as an option unless it is a single negative number,
+    so a list of numbers starting with a negative one would be "unrecognized arguments". No option
+    of pmstiff starts with ``-`` and a digit, so such a token is always the value of the long option
+    before it.
+    """
+    out: list[str] = []
+    for token in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE_LIST.match(token) and prev.startswith("--") and "=" not in prev and prev != "--":
+            out[-1] = f"{prev}={token}"
+        else:
+            out.append(token)
+    return out
 
 
 def _one_line(text: str) -> str:
@@ -280,8 +308,9 @@ def main(argv: list[str] | None = None) -> int:
     code, error = 0, None
     with units.display("cli"), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        cli_args.RUNNING = lines = WarningLines(caught)
         try:
-            args = parser.parse_args(argv)
+            args = parser.parse_args(join_negative_lists(sys.argv[1:] if argv is None else list(argv)))
             _check_outputs(args)
             with np.errstate(all="ignore"):
                 code = args.func(args)
@@ -301,15 +330,12 @@ def main(argv: list[str] | None = None) -> int:
             if os.environ.get("PMSTIFF_DEBUG") == "1":
                 raise
             code, error = 2, f"{type(exc).__name__}: {exc} (unexpected; please report it)"
+        finally:
+            cli_args.RUNNING = None
     if error is not None:
         print(f"pmstiff: error: {_one_line(error)}", file=sys.stderr)
     elif code == 0:
-        seen = set()
-        for w in caught:
-            text = _one_line(w.message)
-            if issubclass(w.category, PmStiffWarning) and text not in seen:
-                seen.add(text)
-                print(f"pmstiff: warning: {text}", file=sys.stderr)
+        lines.flush()
     if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded
         quiet_exit()
     return code

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.screws import twist_words
 from ..errors import InputError
+from ..report.section import percent_differences
+from .args import parse_wrench
 
 #: ``--gravity`` without a value: standard gravity along the base's −z (m/s²).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
@@ -24,7 +27,8 @@ def add_arguments(p) -> None:
     """``--gravity[=gx,gy,gz]``, ``--nonlinear``, ``--elements N``, ``--steps N`` on ``deform``."""
     p.add_argument("--gravity", nargs="?", const="standard", metavar="GX,GY,GZ",
                    help="include the machine's own weight (masses of docs/format.md 3.7): standard gravity "
-                   "9.81 m/s² along the base's -z, or the given vector in m/s², base axes (default: off)")
+                   "9.81 m/s² along the base's -z, or the given vector in m/s², base axes (default: off); with a "
+                   "zero --wrench, the weight alone")
     p.add_argument("--nonlinear", action="store_true",
                    help="also solve the geometrically nonlinear equilibrium and print it beside the linear D_M")
     p.add_argument("--elements", metavar="N", help=f"with --nonlinear: springs per member (default {DEFAULT_ELEMENTS})")
@@ -49,6 +53,21 @@ def parse_gravity(text: str | None) -> np.ndarray | None:
         raise InputError(f"--gravity={text}: expected three comma-separated finite numbers gx,gy,gz "
                          "(m/s², base axes), e.g. --gravity=0,0,-9.81, or --gravity alone for that")
     return g
+
+
+def wrench_of(text: str, gravity) -> np.ndarray:
+    """``deform``'s ``--wrench`` (N, N·m): non-zero unless ``gravity`` (m/s², or None) is on, where a zero
+    wrench asks for the weight alone (D_M, no κ).
+
+    Raises:
+        InputError: malformed, or zero without ``--gravity``.
+    """
+    w = parse_wrench(text)
+    if gravity is None and not w.any():
+        raise InputError(f"--wrench {text}: expected a non-zero load (the stiffness index kappa = "
+                         "1/(W_M^T C_M W_M) needs one); add --gravity for the deflection under the machine's "
+                         "own weight alone")
+    return w
 
 
 def _whole(text: str | None, flag: str, default: int, limit: int) -> int:
@@ -91,22 +110,47 @@ def linear_cli(mech, q, w, gravity) -> np.ndarray:
 
 def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli) -> dict:
     """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "steps",
-    "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent"}``.
+    "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent",
+    "limit_load", "limit_mode", "limit_mode_words"}``.
+
+    At a limit point (``limit``) ``limit_load`` is ``{"force_N", "moment_Nm"}``, the load factor × the
+    wrench (and the weight, with gravity, scales with it), ``limit_mode`` the platform's motion there
+    (6 numbers at o, base axes, m and rad, largest 1) and ``limit_mode_words`` it in words; all three
+    ``null`` when the full load was reached.
 
     ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
     translation (first three) or rotation (last three), the linear D_M taken at the load factor
-    reached (the whole load, weight included, scales with it).
+    reached (the whole load, weight included, scales with it); ``null`` for a kind whose linear
+    part is round-off (:func:`pmstiff.report.section.percent_differences`).
     """
     eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements)
     D = eq.D * _TO_CLI
     lin = eq.load_factor * np.asarray(D_lin_cli, float)
-    scale = np.repeat([np.abs(lin[:3]).max(), np.abs(lin[3:]).max()], 3)
-    diff = np.where(scale > 0, 100.0 * (D - lin) / np.where(scale > 0, scale, 1.0), 0.0)
-    if not np.isfinite(np.concatenate([D, diff])).all():
+    if not np.isfinite(np.concatenate([D, lin])).all():
         raise InputError("the nonlinear deformation at this pose is not a finite number: expected a regular pose")
+    diff = percent_differences(lin, D, 1e3 * mech.length_scale)
+    limit_load = limit_mode = words = None
+    if eq.limit:
+        w_lim = eq.load_factor * np.asarray(w, float)
+        limit_load = {"force_N": list(map(float, w_lim[:3])), "moment_Nm": list(map(float, w_lim[3:]))}
+        mode = getattr(eq, "limit_mode", None)
+        if mode is not None:
+            limit_mode, words = list(map(float, mode)), twist_words(mode, mech.length_scale)
     return {"elements": elements, "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
             "message": eq.message, "translation_mm": list(map(float, D[:3])), "rotation_rad": list(map(float, D[3:])),
-            "difference_percent": list(map(float, diff))}
+            "difference_percent": [float(v) if np.isfinite(v) else None for v in diff],
+            "limit_load": limit_load, "limit_mode": limit_mode, "limit_mode_words": words}
+
+
+def limit_words(n: dict, gravity) -> str:
+    """The limit load of :func:`nonlinear_document` ``n`` in N and N·m and the platform's motion there."""
+    w = n["limit_load"]
+    text = (f"limit load F = ({', '.join(f'{v:.4g}' for v in w['force_N'])}) N, "
+            f"M = ({', '.join(f'{v:.4g}' for v in w['moment_Nm'])}) N·m at o, base axes"
+            + (f", with {n['load_factor']:.4g} × the machine's weight" if gravity is not None else ""))
+    if n["limit_mode_words"]:
+        text += f"; the platform's motion there: {n['limit_mode_words']}"
+    return text
 
 
 def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
@@ -118,13 +162,20 @@ def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
     if nonlinear is None:
         return out
     n = nonlinear
-    out.append(f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
-               f"load factor reached {n['load_factor']:.6g} ({n['message']})")
+    head = f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
+    if n["limit"] and n.get("limit_load"):
+        out.append(head + f"a limit point at load factor {n['load_factor']:.6g} (the tangent stiffness loses "
+                   "positive definiteness there)")
+        out.append("  " + limit_words(n, gravity))
+    else:
+        out.append(head + f"load factor reached {n['load_factor']:.6g} ({n['message']})")
     s = n["load_factor"]
     out.append("               linear" + (f" × {s:.6g}" if s < 1 else "         ") + "  nonlinear      difference "
                "(% of the largest linear translation | rotation)")
     D = n["translation_mm"] + n["rotation_rad"]
     names = ("dx (mm)", "dy (mm)", "dz (mm)", "dtheta (rad)", "dphi (rad)", "dpsi (rad)")
     for name, a, b, d in zip(names, s * np.asarray(D_lin_cli, float), D, n["difference_percent"]):
-        out.append(f"  {name:<12} {a:14.6e} {b:14.6e} {d:+10.3f} %")
+        out.append(f"  {name:<12} {a:14.6e} {b:14.6e} " + (f"{'/':>10}" if d is None else f"{d:+10.3f} %"))
+    if None in n["difference_percent"]:
+        out.append("  (/: the linear value of that kind is round-off, no percentage)")
     return out

@@ -14,6 +14,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from ..core.conditioning import balanced_condition
 from ..core.screws import check_wrench
@@ -22,8 +23,8 @@ from ..io.plots import task_kappa_map
 from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
-from .args import parse_wrench
-from .document import deform_document, deformation_lines
+from .args import parse_wrench, show_progress
+from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
@@ -37,7 +38,8 @@ def add_machine_argument(p, task: bool = True) -> None:
                    "instead of the paper's 2UPR-2PRU design")
     if task:
         p.add_argument("--task", metavar="z=600,ry=10,...",
-                       help="with --machine: the pose in the machine's task coordinates (mm, deg)")
+                       help="with --machine: the pose in the machine's task coordinates (mm, deg); "
+                       "default: its home pose")
 
 
 def load(path: str, urdf: str | None = None):
@@ -64,13 +66,32 @@ def parse_task(text: str, mech) -> dict[str, float]:
         out[name] = np.radians(x) if name in _ANGLES else x / 1e3
     expected = list(mech.task_coordinates)
     if set(out) != set(expected):
+        example = example_task(mech)
         raise InputError(f"--task {text!r}: expected a value for each of {expected} "
-                         f"(mm for x, y, z; deg for rx, ry, rz), e.g. "
-                         + ",".join(f"{c}={0 if c in _ANGLES else 500}" for c in expected))
+                         "(mm for x, y, z; deg for rx, ry, rz)" + (f", e.g. {example} (its home pose)" if example else ""))
     doubt = task_doubt(mech, out)
     if doubt:
         warnings.warn(f"--task {text}: {doubt}", PmStiffWarning, stacklevel=2)
     return out
+
+
+def example_task(mech) -> str | None:
+    """``--task`` text (mm, deg) of the machine's home pose, e.g. ``"x=0,y=0,z=2000,rx=0,ry=0,rz=0"``: a pose
+    that assembles, checked to be regular; None when the home pose is singular or has no task values."""
+    try:
+        values = task_in_cli_units(mech.task_values(mech.home))
+        mech.stiffness(mech.home)
+    except PmStiffError:
+        return None
+    return ",".join(f"{k}={v:.6g}" for k, v in values.items())
+
+
+def pose_words(mech, task: str | None) -> str:
+    """How the command line names the pose of ``--task`` (mm, deg): the text given, or the home pose's values."""
+    if task is not None:
+        return task
+    example = example_task(mech)
+    return "the home pose" + (f" ({example})" if example else "")
 
 
 #: A task position whose non-zero lengths are all under this (m) looks like metres typed as mm.
@@ -141,12 +162,18 @@ def deform(mech, task: dict[str, float], wrench) -> dict:
             "kappa": float(mech.stiffness_index(q, wrench)), "residual": mech.closure_residual(q)}
 
 
-def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench):
+#: Poses per batch of κ in :func:`kappa_grid` (a progress bar step; the batch cost per pose is the same).
+KAPPA_CHUNK = 1000
+
+
+def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench,
+               *, progress: bool = False):
     """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
 
     Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
     z). Poses that do not assemble or are singular get NaN. One batched assembly: each pose starts
-    from its nearest solved neighbour, so the map stays on home's assembly branch.
+    from its nearest solved neighbour, so the map stays on home's assembly branch. ``progress``: a
+    tqdm bar on stderr over the assembly's waves, then over κ in batches of :data:`KAPPA_CHUNK`.
 
     Returns:
         (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.
@@ -170,11 +197,19 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
     offsets = np.arange(-n, n + 1) * step
     a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
     kappa = np.full((a.size, b.size), np.nan)
-    qs, where = assemble_grid(mech, centre, axes, a, b)
-    if len(qs):
-        k = mech.stiffness_index(qs, wrench, on_invalid="nan")
-        for (i, j), v in zip(where, k):
-            kappa[i, j] = v
+    bar = tqdm(total=a.size * b.size, desc=f"κ map: assembling {mech.name}", unit="pose", disable=not progress)
+    with bar:
+        def wave(done, _):
+            bar.update(done - bar.n)
+        qs, where = assemble_grid(mech, centre, axes, a, b, on_wave=wave)
+        bar.reset(total=len(qs))
+        bar.set_description(f"κ map: stiffness of {mech.name}")
+        k = np.empty(len(qs))
+        for start in range(0, len(qs), KAPPA_CHUNK):
+            k[start:start + KAPPA_CHUNK] = mech.stiffness_index(qs[start:start + KAPPA_CHUNK], wrench, on_invalid="nan")
+            bar.update(min(KAPPA_CHUNK, len(qs) - start))
+    for (i, j), v in zip(where, k):
+        kappa[i, j] = v
     return a, b, kappa
 
 
@@ -183,8 +218,12 @@ def _to_si(name: str, value: float) -> float:
     return float(np.radians(value) if name in _ANGLES else value / 1e3)
 
 
-def _unit(name: str) -> str:
+def unit_of(name: str) -> str:
+    """The command line's unit of a task coordinate: ``"deg"`` for rx, ry, rz, ``"mm"`` for x, y, z."""
     return "deg" if name in _ANGLES else "mm"
+
+
+_unit = unit_of
 
 
 def _only_machine_options(args) -> None:
@@ -208,20 +247,17 @@ def task_named(task: str | None):
 
 
 def cmd_deform(args) -> int:
-    """``pmstiff deform --machine SPEC --task ... --wrench ...`` (mm, deg, N, N·m)."""
+    """``pmstiff deform --machine SPEC [--task ...] --wrench ...`` (mm, deg, N, N·m; default pose: home)."""
     _only_machine_options(args)
 
     mech = resolve(args.machine)
-    if args.task is None:
-        raise InputError(f"--machine {args.machine}: give the pose with --task, e.g. "
-                         + ",".join(f"{c}=0" for c in mech.task_coordinates) + " (mm, deg)")
     gravity, nonlinear = loads.options(args)
-    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    q = assemble_task(mech, args.task)
+    w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
+    q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
         K = mech.stiffness(q)
         D = np.linalg.solve(K, w)
-        kappa = 1.0 / float(w @ D)                       # of the wrench alone, as without the options
+        kappa = 1.0 / float(w @ D) if w.any() else None  # of the wrench alone, as without the options
         C = np.linalg.inv(K)
         to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
         K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
@@ -232,8 +268,8 @@ def cmd_deform(args) -> int:
         if nonlinear is not None:
             nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli)
     condition = float(balanced_condition(K))
-    pose = task_in_cli_units(mech.task_values(q))
-    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [kappa]])).all():
+    pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
+    if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [1.0 if kappa is None else kappa]])).all():
         raise InputError("the deformation at this pose is not a finite number: expected a regular pose")
     if args.json:
         d = mech.description
@@ -242,11 +278,11 @@ def cmd_deform(args) -> int:
                                          w, D_cli, kappa, condition, K_cli, C_cli, extra), indent=2, allow_nan=False))
         return 0
     print(f"machine: {mech.name}")
-    print("pose: " + ", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()))
+    print("pose: " + (", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()) or "home (no task coordinates)"))
     print("\n".join(deformation_lines(w, D_cli)))
     for line in loads.lines(gravity, D_cli, nl):
         print(line)
-    print(f"kappa = {kappa:.6g} J^-1   (balanced cond K_M = {condition:.3g})")
+    print(kappa_line(kappa, condition))
     for name, M, units in (("K_M", K_cli, "N/mm | N/rad, N·m/mm | N·m/rad"),
                            ("C_M", C_cli, "mm/N | mm/(N·m), rad/N | rad/(N·m)")):
         print(f"{name} (blocks: {units}):")
@@ -255,27 +291,31 @@ def cmd_deform(args) -> int:
 
 
 def cmd_map(args) -> int:
-    """``pmstiff map --machine SPEC --task ... --axes a,b --limit L --step S`` (mm | deg)."""
+    """``pmstiff map --machine SPEC [--task ...] --axes a,b --limit L --step S`` (mm | deg; default centre: home)."""
     _only_machine_options(args)
     mech = resolve(args.machine)
     names = list(mech.task_coordinates)
-    if args.task is None or args.axes is None:
-        raise InputError(f"--machine {args.machine}: give --task (the centre, e.g. "
-                         + ",".join(f"{c}=0" for c in names) + ") and --axes (two of " + ",".join(names) + ")")
+    if args.axes is None:
+        raise InputError(f"--machine {args.machine}: give --axes, two of {','.join(names)} (e.g. "
+                         f"{names[-2]},{names[-1]}), the map's coordinates around --task (default: the home pose)")
     axes = tuple(a.strip() for a in args.axes.split(","))
     if len(axes) != 2 or not set(axes) <= set(names):
         raise InputError(f"--axes {args.axes!r}: expected two task coordinates of {names}, e.g. {names[-2]},{names[-1]}")
     if _unit(axes[0]) != _unit(axes[1]):
         raise InputError(f"--axes {args.axes!r}: expected two angles or two lengths (one --limit, one --step)")
     w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    centre = parse_task(args.task, mech)
-    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w)
+    if args.task is None:       # home, in the command line's rounding (no 1e-15 deg offsets in the axes)
+        centre = {k: _to_si(k, v) for k, v in task_in_cli_units(mech.task_values(mech.home)).items()}
+    else:
+        centre = parse_task(args.task, mech)
+    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w,
+                             progress=show_progress(args))
     if not np.isfinite(kappa).any():
-        doubt = task_doubt(mech, centre)
-        raise InputError(f"--task {args.task}: no pose of the grid assembles and is regular"
+        doubt = task_doubt(mech, centre) if args.task is not None else None
+        raise InputError(f"--task {pose_words(mech, args.task)}: no pose of the grid assembles and is regular"
                          + (f" ({doubt})" if doubt else ""))
     task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
-    print(f"kappa over {axes[0]}, {axes[1]} around {args.task} (mm, deg): min {np.nanmin(kappa):.5g}, "
+    print(f"kappa over {axes[0]}, {axes[1]} around {pose_words(mech, args.task)} (mm, deg): min {np.nanmin(kappa):.5g}, "
           f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
           f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
     print(f"wrote {args.out}")

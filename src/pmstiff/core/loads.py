@@ -6,13 +6,29 @@ tree's statics) and :mod:`pmstiff.core.selfweight` (payload and members' own wei
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from ..errors import InputError, SingularPoseError
+from ..errors import InputError, PmStiffWarning, SingularPoseError
 from .nonlinear import Statics, check_steps
 from .refine import refined
 from .screws import check_gravity, check_wrench, wrench_rows
 from .selfweight import weighted_solution
+
+
+def _statics(mech, q, gravity, elements: int = 1, warn: bool = True, stacklevel: int = 4) -> Statics:
+    """:class:`Statics` of ``mech`` at ``q``; with ``warn``, a PmStiffWarning when gravity is on and
+    nothing that moves has mass (the weight adds nothing: usually masses missing from the description)."""
+    st = Statics(mech, q, gravity, elements)
+    if warn and st.gravity.any():
+        model = st.model
+        moving = sum(float(model.inertias[j].mass) for j in range(1, model.njoints))
+        if not moving > 0:
+            warnings.warn(f"{mech.name}: gravity {st.gravity.tolist()} m/s² on a machine with no moving mass (no "
+                          "URDF <inertial> on a moving link, no member density, no payload: docs/format.md 3.7); "
+                          "the weight adds nothing to the result", PmStiffWarning, stacklevel=stacklevel)
+    return st
 
 
 def _poses(mech, q, on_invalid: str = "raise"):
@@ -25,7 +41,9 @@ def solve(mech, q, wrench, gravity):
     qs, single = _poses(mech, q)
     w = wrench_rows(wrench, len(qs))
     g = check_gravity(gravity)
-    out = [weighted_solution(Statics(mech, qi, g), wi) for qi, wi in zip(qs, w)]
+    out = []
+    for i, (qi, wi) in enumerate(zip(qs, w)):         # a loop, not a comprehension: the warning's frame
+        out.append(weighted_solution(_statics(mech, qi, g, warn=i == 0), wi))
     return out[0] if single else out
 
 
@@ -42,7 +60,7 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
         if not np.isfinite(qi).all():                  # not a configuration (on_invalid="nan")
             continue
         try:
-            D[i] = Statics(mech, qi, g).linear_deformation(wi)
+            D[i] = _statics(mech, qi, g, warn=i == 0).linear_deformation(wi)
         except SingularPoseError:
             if on_invalid == "raise":
                 raise
@@ -63,7 +81,13 @@ def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, esti
     """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
     q, g = _checked(mech, q, wrench, gravity, steps)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_compliances.values())
-    return refined(lambda n: Statics(mech, q, g, n).equilibrium(wrench, steps), elements, mech.name,
+    built = []                                    # the no-mass warning once, on the first discretisation
+
+    def solve(n):
+        built.append(n)
+        return _statics(mech, q, g, n, warn=len(built) == 1, stacklevel=stacklevel + 1).equilibrium(wrench, steps)
+
+    return refined(solve, elements, mech.name,
                    bool(mech.members), mech.length_scale, estimate, stacklevel,
                    size=lambda n: mech.model.nv + 6 * n * len(mech.members) + joints)
 

@@ -167,9 +167,10 @@ def test_effective_masses_add_up_to_the_reflected_inertia(name):
     y = re.sub(r"nu: ([0-9.]+)\}", r"nu: \1, density: 7850.0}", y)
     y += "payload: {mass: 5.0, com: [0.01, 0, 0.02], inertia: [0.02, 0.03, 0.04, 0, 0, 0]}\n"
     m = pmstiff.Mechanism.from_texts(u, y)
+    # (the light-member model, elements=0: mass_matrix is its reflected inertia; the members weigh over 2 %)
     with pytest.raises(InputError, match=r"has \d+ mode") as info:
-        m.modes(m.home, 10_000)
+        m.modes(m.home, 10_000, elements=0)
     n = int(re.search(r"has (\d+) mode", str(info.value)).group(1))
-    modes = m.modes(m.home, n)
+    modes = m.modes(m.home, n, elements=0)
     assert np.allclose(modes.modal_masses.sum(0), np.diag(m.mass_matrix(m.home)), rtol=1e-10)
     assert np.all(np.diff(modes.frequencies) >= 0) and modes.dq.shape[1] == len(modes.columns)

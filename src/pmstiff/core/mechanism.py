@@ -198,10 +198,24 @@ class Mechanism(Linkage):
         ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`."""
         return self.modal_model.mass_matrix(q)
 
-    def modes(self, q, count: int = 6):
-        """The ``count`` lowest natural modes at ``q`` ``(nq,)``: :class:`pmstiff.core.modes.Modes` (Hz). Raises:
-        InputError (no mass, fewer than ``count`` modes with mass, bad ``q``); SingularPoseError (no stiffness)."""
-        return self.modal_model.modes(q, count)
+    def modes(self, q, count: int = 6, *, elements=None):
+        """The ``count`` lowest undamped natural modes at ``q`` ``(nq,)``, actuators locked:
+        :class:`pmstiff.core.modes.Modes` (Hz, platform shapes, each mode's platform and member energy share).
+
+        ``elements``: springs per member (:mod:`pmstiff.core.member_modes`): each member ``n`` springs in a
+        row, each piece carrying its own mass and rotary inertia, so that the members' own modes appear
+        and the frequencies converge to a consistent-mass beam model as n grows (1 to 32; the frequencies
+        are also computed with 2n, ``Modes.error``, and a change above 0.5 % warns). ``0``: the
+        light-member model (each member's mass on its two end frames, no member modes). ``None``
+        (default): the light-member model when every member weighs under 2 % of the moving mass
+        (there its error is about 0.05·m/M), else n = 1, 2, 4, 8, 16 until the ``count`` frequencies
+        change by less than 0.5 % from n to 2n (a PmStiffWarning at 16). docs/loads.md, section 7.
+
+        Raises:
+            InputError: no mass, more modes than the model has with mass (the message says how many), bad
+            ``q``, ``count`` or ``elements``. SingularPoseError: a motion without stiffness.
+        """
+        return self.modal_model.modes(q, count, elements)
 
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.

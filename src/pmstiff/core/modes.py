@@ -21,47 +21,27 @@ On the motions that keep every loop closed (null space of the closure rows):
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-from dataclasses import dataclass
+import warnings
 
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from ..errors import InputError, SingularPoseError
+from ..errors import InputError, PmStiffWarning, SingularPoseError
+from . import member_modes
 from .conditioning import SINGULAR_CONDITION, balanced_condition
+from .elastic import skew
 from .energy import RANK_RTOL, reduce
-from .inertia import bar_coefficients, link_inertias, member_length, payload_inertia, spatial_inertia
+from .inertia import bar_coefficients, link_inertias, member_length, member_mass, payload_inertia, spatial_inertia
+from .member_modes import MAX_ELEMENTS, check_elements
+from .mode_record import Modes, name_members
 from .stiffness import Solution, StiffnessModel
 
 MASS_RTOL = 1e-12         # μ below this × the largest: a motion that moves no mass
-
-
-@dataclass(frozen=True)
-class Modes:
-    """The lowest natural modes at one configuration (``count`` modes, ascending frequency).
-
-    Attributes:
-        frequencies: ``(count,)`` natural frequencies (Hz).
-        shapes: ``(count, 6)`` the platform's twist at o, base axes, linear first, of each
-            mass-normalised mode (m/√kg·… : the mode x has xᵀ·M·x = 1 kg·m² in SI coordinates).
-        dq: ``(count, nv + n_virtual)`` each mode's motion of every coordinate, named by
-            :attr:`columns`: first the model's ``nv`` velocities (passive joints; compliant actuators'
-            own motion at their column; rigid actuators 0), then each member's deflection twist at
-            its ``to`` origin (6 columns, base axes, m and rad), then each compliant joint's soft
-            axes (joint frame, m and rad).
-        modal_masses: ``(count, 6)`` effective modal masses for platform motion along each base
-            axis (kg on rows 0–2, kg·m² on 3–5): (xᵀ·M·r_d)² with r_d the machine's static motion for
-            a unit platform twist d; over all modes they sum to the diagonal of
-            :meth:`pmstiff.Mechanism.mass_matrix`. ``None`` where the platform is rigid in some
-            direction (K_M infinite: no static motion to project on, e.g. one slider).
-        columns: the names of the columns of ``dq``.
-    """
-
-    frequencies: np.ndarray
-    shapes: np.ndarray
-    dq: np.ndarray
-    modal_masses: np.ndarray | None
-    columns: tuple[str, ...]
+LIGHT_SHARE = 0.02        # every member under this share of the moving mass: the light-member model by default
+TOLERANCE = 0.005         # the frequencies' change between n and 2n springs per member that is converged
+REFINE = (1, 2, 4, 8, 16)  # springs per member tried by default for heavier members
 
 
 class ModalModel:
@@ -134,11 +114,73 @@ class ModalModel:
         out = R.T @ M @ R
         return (out + out.T) / 2
 
-    def modes(self, q, count: int = 6) -> Modes:
-        mech, sm = self.mech, self.sm
+    def modes(self, q, count: int = 6, elements=None) -> Modes:
+        """The ``count`` lowest modes at ``q`` (:meth:`pmstiff.Mechanism.modes`)."""
+        mech = self.mech
         q = mech.check_q(q)
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
             raise InputError(f"count = {count!r}: expected a positive whole number of modes")
+        count = int(count)
+        if elements is None:
+            return self._light(q, count) if self.heaviest_member(q)[1] < LIGHT_SHARE else self._refined(q, count)
+        if not (isinstance(elements, (int, np.integer)) and not isinstance(elements, bool) and elements == 0):
+            check_elements(elements)
+        if elements == 0:
+            return self._light(q, count)
+        n = int(elements)
+        modes = member_modes.modes(mech, q, count, n, self.columns, self.sm)
+        finer = member_modes.frequencies(mech, q, count, 2 * n)
+        error = np.abs(modes.frequencies / finer - 1)
+        if error.max() > TOLERANCE:
+            warnings.warn(f"{mech.name}: modes with elements={n}: the frequencies change by up to "
+                          f"{100 * error.max():.2g} % with {2 * n} springs per member (tolerance "
+                          f"{100 * TOLERANCE:g} %); expected more springs per member, e.g. elements={2 * n}, or "
+                          "elements=None to choose", PmStiffWarning, stacklevel=3)
+        return dataclasses.replace(modes, error=error)
+
+    def heaviest_member(self, q) -> tuple[str | None, float]:
+        """(the heaviest member's name, its share of the moving mass) at ``q`` (None, 0.0 without members'
+        density). The moving mass: the moving URDF links, the members and the payload."""
+        mech = self.mech
+        masses = {m.name: member_mass(mech, m, q) for m in mech.members if m.material.density is not None}
+        total = sum(mass for _, mass, _, _ in self.pieces) + sum(masses.values())
+        if not masses or total <= 0:
+            return None, 0.0
+        name = max(masses, key=masses.get)
+        return name, masses[name] / total
+
+    def _refined(self, q, count: int) -> Modes:
+        """The member-mass model refined n = 1, 2, 4, … :data:`REFINE` until the ``count`` frequencies change
+        by less than :data:`TOLERANCE` between n and 2n (the finer one returned); warns at the cap.
+
+        Raises:
+            InputError: ``count`` above the modes with mass at the last n compared from (8 springs).
+        """
+        mech = self.mech
+        last = None
+        for n in REFINE:
+            try:
+                modes = member_modes.modes(mech, q, count, n, self.columns, self.sm)
+            except member_modes.TooFewModes as exc:
+                if n >= REFINE[-2]:
+                    raise InputError(f"{exc} (the default elements=None compares {REFINE[-2]} with {REFINE[-1]} "
+                                     "springs per member at most; or an explicit elements=n)") from None
+                continue
+            if last is not None:
+                error = np.abs(last.frequencies / modes.frequencies - 1)
+                if error.max() <= TOLERANCE or n == REFINE[-1]:
+                    break
+            last = modes
+        if error.max() > TOLERANCE:
+            warnings.warn(f"{mech.name}: modes: the {count} lowest frequencies still change by up to "
+                          f"{100 * error.max():.2g} % between {REFINE[-2]} and {REFINE[-1]} springs per member "
+                          f"(tolerance {100 * TOLERANCE:g} %); expected fewer modes (count) or an explicit "
+                          f"elements= up to {MAX_ELEMENTS}", PmStiffWarning, stacklevel=3)
+        return dataclasses.replace(modes, error=error)
+
+    def _light(self, q, count: int) -> Modes:
+        """The light-member model (module docstring): members' mass on their end frames."""
+        mech, sm = self.mech, self.sm
         M, A, C = self.mass(q)
         n_p = len(sm.p_cols)
         s = np.concatenate([sm.p_scale, sm.e_scale])
@@ -170,12 +212,17 @@ class ModalModel:
         mu, W = np.linalg.eigh((B + B.T) / 2)
         top = mu[-1] if len(mu) else 0.0
         massive = int((mu > MASS_RTOL * top).sum()) if top > 0 else 0
+        # The motions that carry mass: the rank of the reduced mass (its eigenvalues fall from ~1e-4 of the
+        # largest to rounding, ~1e-16, on the gallery); the others are artefacts (3.2e7 Hz, NaN shapes).
+        lam = np.linalg.eigvalsh((M_eff + M_eff.T) / 2) if len(M_eff) else np.zeros(0)
+        massive = min(massive, int((lam > member_modes.MASS_RTOL * lam[-1]).sum()) if len(lam) and lam[-1] > 0 else 0)
         if massive == 0:
             raise InputError(f"{mech.name}: no mode has mass (no moving link has an <inertial>, no member a "
                              "density, no payload); expected masses (docs/format.md 3.7)")
         if count > massive:
             raise InputError(f"count = {count}: {mech.name} has {massive} mode(s) with mass at this configuration "
-                             "(the other motions move no mass); expected count <= " f"{massive}")
+                             "(the other motions move no mass; members' mass on their end frames); expected count "
+                             f"<= {massive}, or elements=n for the members' own modes")
         order = np.argsort(mu)[::-1][:count]
         Y = solve_triangular(L.T, W[:, order], lower=False)
         X = s[:, None] * (P @ Y - Z @ (Mzz_inv @ (Mpz.T @ Y)))
@@ -186,7 +233,38 @@ class ModalModel:
         X, shapes = X * sign, shapes * sign[:, None]
         R = self._static(q, rigid_ok=True)
         masses = None if R is None else (X.T @ M @ R) ** 2
-        return Modes(np.sqrt(1.0 / mu[order]) / (2 * np.pi), shapes, self._dq(X.T), masses, self.columns)
+        platform, members = self._shares(q, X)
+        member, share = name_members(platform, members)
+        return Modes(np.sqrt(1.0 / mu[order]) / (2 * np.pi), shapes, self._dq(X.T), masses, self.columns,
+                     platform, member, share, 0, None)
+
+    def _shares(self, q, X: np.ndarray) -> tuple[np.ndarray, dict]:
+        """The platform's and each member's share of the kinetic energy of the mass-normalised modes X."""
+        sm = self.sm
+        fb, Jp, Je, _, _ = sm.frame_jacobians(q[None])
+        Jx = np.concatenate([Jp, Je], -1)[0]
+        s = np.concatenate([sm.p_scale, sm.e_scale])
+        k_o = sm.k_platform
+        p_o = fb.p[0, k_o]
+        platform = np.zeros(X.shape[1])
+        for k, mass, lever, I in self.pieces:
+            R = fb.R[0, k]
+            V = Jx[k] @ X
+            e = np.einsum("ik,ij,jk->k", V, spatial_inertia(mass, R @ lever, R @ I @ R.T), V)
+            T = np.eye(6)
+            T[:3, 3:] = -skew(fb.p[0, k] - p_o)
+            diff = (Jx[k] - T @ Jx[k_o]) * s
+            diff[:3] /= sm.length
+            ref = np.abs(Jx[k_o] * s).max()
+            if np.abs(diff).max() <= 1e-9 * max(ref, 1e-300):
+                platform += e
+        members = {}
+        for m, k_a, k_b in self.bars:
+            L = float(np.linalg.norm(fb.p[0, k_b] - fb.p[0, k_a]))
+            caa, cab, cbb = bar_coefficients(member_length(m.segments, L, m.name), m.material.density, L)
+            Va, Vb = Jx[k_a, :3] @ X, Jx[k_b, :3] @ X
+            members[m.name] = (caa * (Va * Va).sum(0) + 2 * cab * (Va * Vb).sum(0) + cbb * (Vb * Vb).sum(0))
+        return platform, members
 
     def motion(self, q, modes: Modes, k: int) -> Solution:
         """Mode ``k`` of ``modes`` (computed at ``q``) as a :class:`Solution` (the motion of its mass-normalised

@@ -12,20 +12,27 @@ docs/format.md 3.7 added:
   rest of m at the COM), all on rigid links to the part. OpenSees' nodal mass is diagonal in
   base axes; the point masses carry any inertia tensor exactly.
 
-``eigen('-fullGenLapack', n)`` then gives ω². Massless directions give infinite eigenvalues; the
-joints' ``soft`` springs (idle motions: a rod spinning between two spherical joints) give
-spurious low ones where the idle motion carries inertia, so compare machines without idle motions.
+OpenSees assembles K and M (``integrator('GimmeMCK', ...)``, ``printA``); the generalised eigenproblem
+is solved on them with the massless degrees of freedom condensed statically, so that ``count`` is
+bounded by the mass-carrying ones and no eigenvalue comes from a singular mass (``eigen`` with
+``-fullGenLapack`` gave 2e153 Hz there, and "See log file" past the model's size). The joints'
+``soft`` springs (idle motions: a rod spinning between two spherical joints) give spurious low
+modes where the idle motion carries inertia, so compare machines without idle motions.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
+from ..core.mode_record import Modes
 from ..errors import ConvergenceError, InputError
 from .layout import layout
 from .linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, build, check_options, refuse_singular, spec_of
 from .masses import piece_parts
 from .tools import opensees
+
+MASS_RTOL = 1e-10         # eigenvalues of the assembled mass below this × the largest: massless directions
 
 
 class _MassProxy:
@@ -80,24 +87,38 @@ def _add_masses(fm, lay, pieces) -> None:
 
 
 def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
-          penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> np.ndarray:
-    """The ``count`` lowest natural frequencies (Hz, ascending) of the FE model at ``q`` ``(nq,)``.
+          penalty: float = DEFAULT_PENALTY, soft: float = DEFAULT_SOFT) -> Modes:
+    """The ``count`` lowest undamped natural modes of the FE model at ``q`` ``(nq,)``, actuators locked.
+
+    OpenSees assembles the stiffness and mass matrices (``integrator GimmeMCK``); the eigenproblem is
+    solved on them with the massless degrees of freedom condensed statically (exact for them), so
+    only the mass-carrying ones give modes: no spurious eigenvalue from LAPACK's QZ on a singular mass.
 
     Args:
         mechanism: a :class:`pmstiff.Mechanism` with elastic data and masses (docs/format.md 3.7).
         q: an assembled configuration.
-        count: how many frequencies.
+        count: how many modes, at most the model's mass-carrying degrees of freedom.
         elements: Timoshenko elements per member (consistent mass: more elements resolve more of
             the members' own modes); penalty, soft: the joint springs of :mod:`pmstiff.fea.linear`.
 
+    Returns:
+        :class:`pmstiff.core.modes.Modes` with ``frequencies`` (Hz, ascending), ``shapes`` (the platform's
+        twist at o of each mass-normalised mode, base axes, linear first), ``platform_share`` (the
+        platform part's bodies' share of the kinetic energy) and ``elements``; no ``dq``, ``columns``,
+        ``modal_masses``, ``member`` names or ``error``.
+
     Raises:
         ImportError: openseespy missing (with the install hint). DesignError: the description
-        cannot be modelled. InputError: bad q, count or options, or no mass.
-        SingularPoseError: the locked mechanism keeps a mobility.
+        cannot be modelled. InputError: bad q, count or options, no mass, or ``count`` above the
+        model's mass-carrying degrees of freedom (the message gives their number).
+        SingularPoseError: the locked mechanism keeps a mobility. ConvergenceError: the assembled
+        stiffness is not positive definite on the massless degrees of freedom.
     """
+    from ..core.inertia import spatial_inertia  # deferred: pinocchio
     elements, penalty, soft = check_options(elements, penalty, soft)
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise InputError(f"count = {count!r}: expected a positive whole number of modes")
+    count = int(count)
     q = mechanism.check_q(q)
     refuse_singular(mechanism, q, None)
     spec = spec_of(mechanism)
@@ -111,21 +132,69 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
     try:
         _, fm = build(_MassProxy(ops, densities), lay, elements, penalty, soft, model=True)
         _add_masses(fm, lay, pieces)
-        ops.constraints("Transformation")
-        ops.numberer("RCM")
-        ops.system("FullGeneral")
-        # Massless directions come out of LAPACK's QZ as huge eigenvalues of either sign, and
-        # OpenSees sorts them in with the others: ask for more and keep the positive finite ones.
-        n = int(count) + 24
-        while True:
-            w2 = np.array(ops.eigen("-fullGenLapack", n), float)
-            good = np.sort(w2[np.isfinite(w2) & (w2 > 0)])
-            if len(good) >= count or n > 4 * (count + 24) * 8:
-                break
-            n *= 2
+        K, M = _matrices(ops)
+        part = lay.platform[0]
+        master = fm.nodes[(part, 0)]
+        dofs = np.array(ops.nodeDOFs(master), int)
     finally:
         ops.wipe()
-    if len(good) < count:
-        raise ConvergenceError(f"{mechanism.name}: the FE eigen solve gave {len(good)} positive eigenvalues; "
-                               f"expected {count}")
-    return np.sqrt(good[:count]) / (2 * np.pi)
+    w2, Phi = _eigen(K, M, count, mechanism.name)
+    u = np.zeros((6, count))
+    ok = dofs >= 0
+    u[ok] = Phi[dofs[ok]]
+    p_m = np.asarray(lay.parts[part].points[0], float)
+    o = np.asarray(lay.parts[part].points[lay.platform[1]], float)
+    shapes = np.vstack([u[:3] + np.cross(u[3:], (o - p_m)[:, None], axis=0), u[3:]]).T
+    M_part = np.zeros((6, 6))
+    for k, mass, com, I in pieces:
+        if k == part:
+            M_part += spatial_inertia(mass, np.asarray(com, float) - p_m, I)
+    share = np.einsum("ik,ij,jk->k", u, M_part, u)
+    L = mechanism.length_scale
+    key = shapes * np.where(np.arange(6) < 3, 1 / L, 1.0)
+    sign = np.sign(key[np.arange(count), np.argmax(np.abs(key), 1)])
+    sign[sign == 0] = 1.0
+    return Modes(np.sqrt(w2) / (2 * np.pi), shapes * sign[:, None], None, None, (), share, (None,) * count,
+                 None, elements, None)
+
+
+def _matrices(ops) -> tuple[np.ndarray, np.ndarray]:
+    """The assembled (K, M) of the model in OpenSees (equation numbering, ``nodeDOFs``)."""
+    ops.constraints("Transformation")
+    ops.numberer("Plain")
+    ops.system("FullGeneral")
+    ops.algorithm("Linear")
+    ops.analysis("Transient")
+    out = []
+    for factors in ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0)):
+        ops.integrator("GimmeMCK", *factors)
+        ops.analyze(1, 0.0)                 # forms the system (the solve itself is not used: M is singular)
+        n = int(ops.systemSize())
+        out.append(np.array(ops.printA("-ret"), float).reshape(n, n))
+    K, M = out
+    return (K + K.T) / 2, (M + M.T) / 2
+
+
+def _eigen(K: np.ndarray, M: np.ndarray, count: int, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(ω² ``(count,)``, mass-normalised vectors ``(n, count)``) of (K, M), massless directions condensed."""
+    lam, V = np.linalg.eigh(M)
+    heavy = lam > MASS_RTOL * max(lam[-1], 1e-300)
+    massive = int(heavy.sum())
+    if count > massive:
+        raise InputError(f"count = {count}: the FE model of {name} has {massive} mass-carrying degrees of freedom "
+                         f"(so {massive} modes); expected count <= {massive}")
+    Vr, V0 = V[:, heavy], V[:, ~heavy]
+    Krr, K0r, K00 = Vr.T @ K @ Vr, V0.T @ K @ Vr, V0.T @ K @ V0
+    try:
+        B0 = scipy.linalg.cho_solve(scipy.linalg.cho_factor(K00), K0r) if V0.shape[1] else np.zeros((0, massive))
+        Kc = Krr - K0r.T @ B0
+        w2, A = scipy.linalg.eigh((Kc + Kc.T) / 2, np.diag(lam[heavy]), subset_by_index=[0, count - 1])
+    except np.linalg.LinAlgError:
+        raise ConvergenceError(f"{name}: the FE stiffness is not positive definite on the massless degrees of "
+                               "freedom; expected a machine without a mobility") from None
+    if w2[0] <= 0:
+        raise ConvergenceError(f"{name}: the FE stiffness is not positive definite (lowest ω² = {w2[0]:.3g}); "
+                               "expected a machine without a mobility")
+    Phi = Vr @ A - V0 @ (B0 @ A)
+    Phi /= np.sqrt(np.einsum("ik,ij,jk->k", Phi, M, Phi))
+    return w2, Phi

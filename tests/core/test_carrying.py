@@ -116,7 +116,7 @@ def test_the_fe_modes_put_the_crossbars_mass_where_the_engine_does():
     m = Mechanism.from_texts(*user_delta.texts(masses=True))
     q = _assemble(m, POSES[0])
     f_engine = m.modes(q, count=3).frequencies
-    f_fe = fea.modes(m, q, count=3)
+    f_fe = fea.modes(m, q, count=3).frequencies
     assert np.abs(f_fe / f_engine - 1).max() < 0.02
     # the crossbars' mass matters: without it the first frequency is well above
     light = Mechanism.from_texts(*user_delta.texts())

@@ -36,21 +36,27 @@ def test_light_members_match_fe(name, params):
     assert members > 0 and members <= 0.1 * (members + pay)
     q = m.home
     engine = m.modes(q).frequencies
-    fe = fea.modes(m, q, 6)
+    fe = fea.modes(m, q, 6).frequencies
     print(f"{name}: engine {np.round(engine, 3)} Hz, FE {np.round(fe, 3)} Hz")
     assert np.abs(fe / engine - 1).max() <= 0.02
 
 
 def test_heavy_members_show_their_own_modes():
-    # Members at ~9 % of the moving mass: the FE's members bend below the engine's fourth mode,
-    # which has no member modes; the three lowest (platform) modes still agree within 2 %.
+    # Members at ~9 % of the moving mass: the FE's members bend below the light-member model's fourth
+    # mode (elements=0: the members' mass on their ends, no member modes), whose three lowest (platform)
+    # modes still agree within 2 %. The default (members over 2 %: springs in a row carrying their mass)
+    # has the member modes too, and names them.
     require_module("openseespy.opensees", HINT)
     from pmstiff import fea
     m, _, _ = _massive("3-rps", 10.0)
     q = m.home
-    engine, fe = m.modes(q).frequencies, fea.modes(m, q, 6)
-    assert np.abs(fe[:3] / engine[:3] - 1).max() <= 0.02
-    assert fe[3] < 0.8 * engine[3]
+    light, fe = m.modes(q, elements=0).frequencies, fea.modes(m, q, 6)
+    assert np.abs(fe.frequencies[:3] / light[:3] - 1).max() <= 0.02
+    assert fe.frequencies[3] < 0.8 * light[3]
+    engine = m.modes(q)
+    assert engine.elements > 0 and np.abs(engine.frequencies / fe.frequencies - 1).max() <= 0.01
+    assert engine.member[:3] == (None,) * 3 and all(engine.member[3:])
+    assert np.abs(engine.platform_share - fe.platform_share).max() <= 0.01
 
 
 def test_rigid_platform_closed_form_fe():
@@ -59,7 +65,7 @@ def test_rigid_platform_closed_form_fe():
     from tests.core.test_modes import closed_form, rigid_ups
     m, g = rigid_ups()
     f = closed_form(g)[2]
-    assert np.abs(fea.modes(m, m.home) / f - 1).max() <= 1e-5      # the joint penalty's error
+    assert np.abs(fea.modes(m, m.home).frequencies / f - 1).max() <= 1e-5      # the joint penalty's error
 
 
 def _cantilever(L=0.8, d=0.03, M=10.0, density: float | None = 7850.0):
@@ -82,7 +88,7 @@ def _cantilever(L=0.8, d=0.03, M=10.0, density: float | None = 7850.0):
 
 
 def test_lumping_error_in_bending_as_documented():
-    # docs/format.md 3.7: the bar's linear-interpolation mass puts m/3 at the tip in bending where
+    # docs/format.md 3.7: the light-member model's bar (elements=0: linear interpolation) puts m/3 at the tip in bending where
     # the cantilever's cubic shape gives 33/140·m: the engine's bending frequency is low by about
     # 0.05·m/M. The FE (16 consistent-mass elements) is the beam's exact answer here.
     require_module("openseespy.opensees", HINT)
@@ -90,10 +96,11 @@ def test_lumping_error_in_bending_as_documented():
     m = _cantilever()
     bar = 7850.0 * np.pi * 0.03 ** 2 / 4 * 0.8
     ratio = bar / 10.0
-    engine, fe = m.modes(m.home, 2).frequencies, fea.modes(m, m.home, 2, elements=16)
+    engine, fe = m.modes(m.home, 2, elements=0).frequencies, fea.modes(m, m.home, 2, elements=16).frequencies
     want = np.sqrt((1 + ratio / 3) / (1 + 33 / 140 * ratio))    # Rayleigh, tip mass + bar
     assert np.allclose(fe / engine, want, rtol=2e-3)
     assert 0.04 * ratio < fe[0] / engine[0] - 1 < 0.06 * ratio
     # Without the bar's mass both are the tip mass on the Timoshenko cantilever.
     light = _cantilever(density=None)
-    assert np.allclose(fea.modes(light, light.home, 2), light.modes(light.home, 2).frequencies, rtol=1e-5)
+    assert np.allclose(fea.modes(light, light.home, 2).frequencies, light.modes(light.home, 2).frequencies,
+                       rtol=1e-5)

@@ -57,6 +57,7 @@ class TreeKinematics:
         rdata = rigid.createData()
         pin.computeJointJacobians(rigid, rdata, q)
         pin.updateFramePlacements(rigid, rdata)
+        Jr = np.asarray(rdata.J).reshape(6, rigid.nv)
         self.model = model
         axis_of = {}
         for s, _ in tree.springs:
@@ -80,7 +81,7 @@ class TreeKinematics:
             else:
                 r = rigid.joints[rigid.getJointId(name)]
                 M = rdata.oMi[rigid.getJointId(name)]
-                cols[:, idx] = rdata.J[:, r.idx_v:r.idx_v + r.nv]
+                cols[:, idx] = Jr[:, r.idx_v:r.idx_v + r.nv]
             oMi[j] = M.copy()
             support[j] = np.concatenate([support[int(model.parents[j])], idx])
         self.cols, self.oMi, self.support = cols, oMi, support

@@ -13,8 +13,8 @@ docs/format.md 3.7 added:
   base axes; the point masses carry any inertia tensor exactly.
 
 OpenSees assembles K and M (``integrator('GimmeMCK', ...)``, ``printA``); the generalised eigenproblem
-is solved on them with the massless degrees of freedom condensed statically, so that ``count`` is
-bounded by the mass-carrying ones and no eigenvalue comes from a singular mass (``eigen`` with
+is solved on them as μ = 1/ω² against the Cholesky factor of K, so that ``count`` is bounded by the
+mass-carrying degrees of freedom (the rank of M) and no eigenvalue comes from a singular mass (``eigen`` with
 ``-fullGenLapack`` gave 2e153 Hz there, and "See log file" past the model's size). The joints'
 ``soft`` springs (idle motions: a rod spinning between two spherical joints) give spurious low
 modes where the idle motion carries inertia, so compare machines without idle motions.
@@ -33,6 +33,7 @@ from .masses import piece_parts
 from .tools import opensees
 
 MASS_RTOL = 1e-10         # eigenvalues of the assembled mass below this × the largest: massless directions
+MU_RTOL = 1e-12           # μ = 1/ω² below this × the largest: not resolved above rounding (ω above 1e6 × the lowest)
 
 
 class _MassProxy:
@@ -91,8 +92,8 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
     """The ``count`` lowest undamped natural modes of the FE model at ``q`` ``(nq,)``, actuators locked.
 
     OpenSees assembles the stiffness and mass matrices (``integrator GimmeMCK``); the eigenproblem is
-    solved on them with the massless degrees of freedom condensed statically (exact for them), so
-    only the mass-carrying ones give modes: no spurious eigenvalue from LAPACK's QZ on a singular mass.
+    solved on them as μ = 1/ω² (module docstring), so only the mass-carrying degrees of freedom give
+    modes: no spurious eigenvalue from LAPACK's QZ on a singular mass.
 
     Args:
         mechanism: a :class:`pmstiff.Mechanism` with elastic data and masses (docs/format.md 3.7).
@@ -112,7 +113,7 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
         cannot be modelled. InputError: bad q, count or options, no mass, or ``count`` above the
         model's mass-carrying degrees of freedom (the message gives their number).
         SingularPoseError: the locked mechanism keeps a mobility. ConvergenceError: the assembled
-        stiffness is not positive definite on the massless degrees of freedom.
+        stiffness is not positive definite.
     """
     from ..core.inertia import spatial_inertia  # deferred: pinocchio
     elements, penalty, soft = check_options(elements, penalty, soft)
@@ -176,25 +177,28 @@ def _matrices(ops) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _eigen(K: np.ndarray, M: np.ndarray, count: int, name: str) -> tuple[np.ndarray, np.ndarray]:
-    """(ω² ``(count,)``, mass-normalised vectors ``(n, count)``) of (K, M), massless directions condensed."""
-    lam, V = np.linalg.eigh(M)
-    heavy = lam > MASS_RTOL * max(lam[-1], 1e-300)
-    massive = int(heavy.sum())
-    if count > massive:
-        raise InputError(f"count = {count}: the FE model of {name} has {massive} mass-carrying degrees of freedom "
-                         f"(so {massive} modes); expected count <= {massive}")
-    Vr, V0 = V[:, heavy], V[:, ~heavy]
-    Krr, K0r, K00 = Vr.T @ K @ Vr, V0.T @ K @ Vr, V0.T @ K @ V0
+    """(ω² ``(count,)``, mass-normalised vectors ``(n, count)``) of (K, M).
+
+    Solved as μ = 1/ω², the eigenvalues of L⁻¹·M·L⁻ᵀ with K = L·Lᵀ (K is positive definite: the joints'
+    penalty and soft springs hold every degree of freedom), so that massless directions give μ = 0
+    rather than a singular mass, and the lowest frequencies are the largest μ, computed to full
+    accuracy even with the joints' penalty in K (a static condensation of the massless degrees of
+    freedom loses them to cancellation). The modes with mass: the rank of M, and μ above rounding.
+    """
+    lam = np.linalg.eigvalsh(M)
+    rank = int((lam > MASS_RTOL * max(lam[-1], 1e-300)).sum())
     try:
-        B0 = scipy.linalg.cho_solve(scipy.linalg.cho_factor(K00), K0r) if V0.shape[1] else np.zeros((0, massive))
-        Kc = Krr - K0r.T @ B0
-        w2, A = scipy.linalg.eigh((Kc + Kc.T) / 2, np.diag(lam[heavy]), subset_by_index=[0, count - 1])
+        L = np.linalg.cholesky(K)
     except np.linalg.LinAlgError:
-        raise ConvergenceError(f"{name}: the FE stiffness is not positive definite on the massless degrees of "
-                               "freedom; expected a machine without a mobility") from None
-    if w2[0] <= 0:
-        raise ConvergenceError(f"{name}: the FE stiffness is not positive definite (lowest ω² = {w2[0]:.3g}); "
-                               "expected a machine without a mobility")
-    Phi = Vr @ A - V0 @ (B0 @ A)
+        raise ConvergenceError(f"{name}: the FE stiffness is not positive definite; expected a machine without "
+                               "a mobility") from None
+    B = scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, M, lower=True).T, lower=True)
+    mu, W = np.linalg.eigh((B + B.T) / 2)
+    massive = min(rank, int((mu > MU_RTOL * mu[-1]).sum()))
+    if count > massive:
+        raise InputError(f"count = {count}: the FE model of {name} has {massive} modes with mass (its mass matrix "
+                         f"has rank {rank}, {len(mu)} degrees of freedom); expected count <= {massive}")
+    order = np.argsort(mu)[::-1][:count]
+    Phi = scipy.linalg.solve_triangular(L.T, W[:, order], lower=False)
     Phi /= np.sqrt(np.einsum("ik,ij,jk->k", Phi, M, Phi))
-    return w2, Phi
+    return 1.0 / mu[order], Phi

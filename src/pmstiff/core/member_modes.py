@@ -241,7 +241,7 @@ class MemberModal:
             b = (kin.oMi[int(fb.parentJoint)] * fb.placement).translation
             for name in piece_names(m.name, self.pieces):
                 s, cols = springs[name]
-                M = kin.oMi[s.body] * s.placement
+                M = kin.points[s.name]
                 v, w = M.rotation @ X[cols[:3]], M.rotation @ X[cols[3:]]
                 out[:, c:c + 3] += (v + np.cross(w, (b - M.translation)[:, None], axis=0)).T
                 out[:, c + 3:c + 6] += w.T

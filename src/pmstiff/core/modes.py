@@ -153,8 +153,11 @@ class ModalModel:
         """The member-mass model refined n = 1, 2, 4, … :data:`REFINE` until the ``count`` frequencies change
         by less than :data:`TOLERANCE` between n and 2n (the finer one returned); warns at the cap.
 
+        At most as many modes as the model with one spring per member has (the light model's plus six
+        per member): each member then has at least 16 pieces per mode of its own at the cap.
+
         Raises:
-            InputError: ``count`` above the modes with mass at the last n compared from (8 springs).
+            InputError: ``count`` above that number (the message gives it).
         """
         mech = self.mech
         last = None
@@ -162,10 +165,8 @@ class ModalModel:
             try:
                 modes = member_modes.modes(mech, q, count, n, self.columns, self.sm)
             except member_modes.TooFewModes as exc:
-                if n >= REFINE[-2]:
-                    raise InputError(f"{exc} (the default elements=None compares {REFINE[-2]} with {REFINE[-1]} "
-                                     "springs per member at most; or an explicit elements=n)") from None
-                continue
+                raise InputError(f"{exc} (elements=None gives at most the modes of one spring per member; "
+                                 "an explicit elements=n has more)") from None
             if last is not None:
                 error = np.abs(last.frequencies / modes.frequencies - 1)
                 if error.max() <= TOLERANCE or n == REFINE[-1]:
@@ -273,6 +274,8 @@ class ModalModel:
         q = self.mech.check_q(q)
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < len(modes.frequencies):
             raise InputError(f"mode {k!r}: expected 0 <= k < {len(modes.frequencies)} (0-based, of the modes computed)")
+        if modes.dq is None:
+            raise InputError("modes without dq (pmstiff.fea.modes): expected the engine's Mechanism.modes")
         x = modes.dq[k]
         fb, _, _, C, comp = sm.frame_jacobians(q[None])
         theta = np.concatenate([[x[col] for _, col, _ in sm.act_k], x[nv:]])
@@ -287,6 +290,8 @@ class ModalModel:
             jt[name], jw[name] = np.r_[R @ local[:3], R @ local[3:]], np.r_[R @ load[:3], R @ load[3:]]
         forces = {a: k_a * x[col] for a, col, k_a in sm.act_k}
         energy = 0.5 * float(theta @ np.linalg.solve(C[0], theta))
+        if modes.elements > 1:          # the pieces' own bending stores energy too: the mode's own ½·ω²
+            energy = 0.5 * float((2 * np.pi * modes.frequencies[k]) ** 2)
         return Solution(np.array(modes.shapes[k]), np.array(x[:nv]), mt, mw, jt, jw, forces, energy)
 
     def _dq(self, X: np.ndarray) -> np.ndarray:
@@ -305,6 +310,10 @@ def mode_motion(mech, q, modes: Modes, k: int) -> Solution:
     ``D`` its platform twist at o (``modes.shapes[k]``), ``dq`` the joints' motion, each member's deflection
     twist and the wrench C⁻¹·θ that bends it so, compliant joints' twists in base axes, ``energy`` the strain
     energy ½·θᵀ·C⁻¹·θ (= ω²/2 for the mass-normalised shape). For drawing and animating the mode.
+
+    With ``modes.elements`` = n > 1 springs per member, a member's deflection twist is the sum of its
+    pieces' and its wrench C⁻¹·θ the tip wrench that would bend it so: a member bent by its own inertia
+    (a member mode) is drawn by that equivalent; ``energy`` is then the mode's strain energy ω²/2.
 
     Raises:
         InputError: ``k`` out of range, bad ``q``.

@@ -66,18 +66,18 @@ class TreeKinematics:
         cols = np.zeros((6, model.nv))
         oMi = [pin.SE3.Identity()] * model.njoints
         support = [np.zeros(0, int)] * model.njoints
+        points: dict = {}
         for j in range(1, model.njoints):
             jm, name = model.joints[j], model.names[j]
             idx = np.arange(jm.idx_v, jm.idx_v + jm.nv)
             if name in axis_of:
                 s, axis = axis_of[name]
-                M = rdata.oMi[s.body] * s.placement
-                e = M.rotation[:, axis % 3]
-                if axis < 3:
-                    cols[:3, idx[0]] = e
-                else:
-                    cols[3:, idx[0]] = e
-                    cols[:3, idx[0]] = np.cross(M.translation, e)
+                if s.name not in points:
+                    M = rdata.oMi[s.body] * s.placement
+                    R, p = M.rotation, M.translation
+                    points[s.name] = (M, np.vstack([np.hstack([R, _skew(p) @ R]), np.hstack([np.zeros((3, 3)), R])]))
+                M, cols6 = points[s.name]
+                cols[:, idx[0]] = cols6[:, axis]
             else:
                 r = rigid.joints[rigid.getJointId(name)]
                 M = rdata.oMi[rigid.getJointId(name)]
@@ -85,6 +85,7 @@ class TreeKinematics:
             oMi[j] = M.copy()
             support[j] = np.concatenate([support[int(model.parents[j])], idx])
         self.cols, self.oMi, self.support = cols, oMi, support
+        self.points = {name: M for name, (M, _) in points.items()}      # each spring's point and axes (world)
 
     def mass(self) -> np.ndarray:
         """``(nv, nv)`` the joint-space inertia of ``model`` (composite rigid bodies: Pinocchio's ``crba``)."""
@@ -95,11 +96,15 @@ class TreeKinematics:
         M = np.zeros((model.nv, model.nv))
         for j in range(1, model.njoints):
             jm = model.joints[j]
-            own = np.arange(jm.idx_v, jm.idx_v + jm.nv)
             sup = self.support[j]
-            block = cols[:, sup].T @ (Ic[j] @ cols[:, own])
-            M[np.ix_(sup, own)] = block
-            M[np.ix_(own, sup)] = block.T
+            if jm.nv == 1:
+                c = jm.idx_v
+                M[sup, c] = M[c, sup] = cols[:, sup].T @ (Ic[j] @ cols[:, c])
+            else:
+                own = np.arange(jm.idx_v, jm.idx_v + jm.nv)
+                block = cols[:, sup].T @ (Ic[j] @ cols[:, own])
+                M[np.ix_(sup, own)] = block
+                M[np.ix_(own, sup)] = block.T
         return M
 
     def frame_jacobian(self, frame: int) -> np.ndarray:
@@ -110,7 +115,7 @@ class TreeKinematics:
         sup = self.support[j]
         J = np.zeros((6, self.model.nv))
         J[:, sup] = self.cols[:, sup]
-        J[:3] -= np.cross(p, J[3:], axisa=0, axisb=0, axisc=0)
+        J[:3] -= _skew(p) @ J[3:]
         return J
 
     def velocities(self, j: int, X: np.ndarray) -> np.ndarray:
@@ -152,3 +157,8 @@ def add_member_inertias(mech, tree, kin: TreeKinematics, pieces: int) -> dict[st
                 model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
                 added.append((joint, inertia))
     return out
+
+
+def _skew(p) -> np.ndarray:
+    """``(3, 3)`` [p]×: [p]×·v = p × v."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])

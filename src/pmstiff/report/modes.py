@@ -2,8 +2,10 @@
 poses, a map of the lowest frequency over (β, γ) at z = 600 mm, and the FE check at one pose.
 
 The masses are the 2UPR–2PRU generator's (docs/format.md 3.7): the four links steel bars of the
-design's diameter (their mass lumped at the two ends by the bar's consistent translational mass), the
-platform a solid steel plate 2·l3 × 2·l1 × d/2, everything else massless; actuators locked.
+design's diameter, the platform a solid steel plate 2·l3 × 2·l1 × d/2, everything else massless;
+actuators locked. The links weigh over 2 % of the moving mass, so ``Mechanism.modes`` carries their
+mass along them (springs in a row, refined until the frequencies settle: docs/loads.md, section 7)
+and has their own bending modes.
 """
 
 from __future__ import annotations
@@ -84,9 +86,10 @@ def modes_section(out: str | Path, fe: bool = True) -> Section:
         where = [describe_twist(s, mech.length_scale) for s in modes.shapes[:3]]
         rows.append(f"| {', '.join(map(str, cases))} | {1e3 * z:g} | {np.degrees(b):g} | {np.degrees(g):g} | "
                     + " | ".join(f"{f:.4g}" for f in modes.frequencies) + " | "
-                    + "; ".join(f"{w['kind'][:5]}. {w['axis']}" for w in where) + " |")
+                    + "; ".join(f"{w['kind'][:5]}. {w['axis']}" for w in where) + " | "
+                    + ", ".join(name or "platform" for name in modes.member[3:]) + " |")
         if 3 in cases:
-            engine3, q3 = modes.frequencies, q
+            engine3, q3 = modes, q
     members, plate = _masses(mech, q3)
     rho = mech.members[0].material.density
     total = sum(members.values()) + plate
@@ -94,16 +97,21 @@ def modes_section(out: str | Path, fe: bool = True) -> Section:
     sec.lines += [
         f"Assumed masses (the 2UPR–2PRU generator, docs/format.md 3.7): the four links are steel bars "
         f"(ρ = {rho:g} kg/m³, d = {1e3 * d.d:g} mm) of {', '.join(f'{k} {v:.3g} kg' for k, v in members.items())} "
-        f"at case 3 (the UPR links' length is their stroke), each lumped at its two ends by the bar's consistent "
-        f"translational mass; the platform is a solid steel plate {2e3 * d.l3:g} × {2e3 * d.l1:g} × "
-        f"{0.5e3 * d.d:g} mm of {plate:.4g} kg; joints, sliders and the base carry no mass. Moving mass "
-        f"{total:.4g} kg, {100 * share:.0f} % of it in the links. Actuators locked.", "",
-        "| case(s) | z (mm) | β (deg) | γ (deg) | f1 | f2 | f3 | f4 | f5 | f6 (Hz) | modes 1–3 move the platform |",
-        "|---|---|---|---|---|---|---|---|---|---|---|", *rows, "",
+        f"at case 3 (the UPR links' length is their stroke), each carried along its length by "
+        f"{engine3.elements} springs in a row (the default refinement: the six frequencies change by at most "
+        f"{100 * engine3.error.max():.2g} % from {engine3.elements // 2} springs); the platform is a solid steel "
+        f"plate {2e3 * d.l3:g} × {2e3 * d.l1:g} × {0.5e3 * d.d:g} mm of {plate:.4g} kg; joints, sliders and the "
+        f"base carry no mass. Moving mass {total:.4g} kg, {100 * share:.0f} % of it in the links. Actuators "
+        "locked; undamped natural frequencies.", "",
+        "| case(s) | z (mm) | β (deg) | γ (deg) | f1 | f2 | f3 | f4 | f5 | f6 (Hz) | modes 1–3 move the platform | "
+        "modes 4–6: the member that moves most |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|", *rows, "",
         "At β = γ = 0, modes 1–3 move the platform along y, x and about z (its constrained directions, held by "
-        "the links' bending) and modes 4–6, an order higher, along z and about y and x (its task directions z, β, "
-        "γ, held by the locked actuators through the links' axial stiffness). transl./rotat.: the dominant part of the mode's "
-        "platform twist at o (rotation × the machine's size), along the base axis given."]
+        "the links' bending); modes 4–6 are the links' own bending modes (the link with the largest share of the "
+        "mode's kinetic energy; `Modes.member`), and the platform's modes along z and about y and x (its task "
+        "directions z, β, γ, held by the locked actuators through the links' axial stiffness) come near 1 kHz. "
+        "transl./rotat.: the dominant part of the mode's platform twist at o (rotation × the machine's size), "
+        "along the base axis given."]
     grid, freq = frequency_grid()
     path = plots.frequency_map(grid, freq, Path(out) / "modes_z600.png",
                                f"Lowest natural frequency at z = {1e3 * MAP_Z:g} mm (assumed masses)",
@@ -115,28 +123,31 @@ def modes_section(out: str | Path, fe: bool = True) -> Section:
                   f"grid in {MAP_STEP:g}° steps ({freq.size} poses): from {np.nanmin(freq):.4g} to "
                   f"{np.nanmax(freq):.4g} Hz over the {int(ok.sum())} valid poses; hatched: out of reach; "
                   "dashed: the singular lines.", "", f"![lowest natural frequency]({path.name})"]
-    sec.summary.append(f"modes: f1 at case 3 {engine3[0]:.4g} Hz; map at z = 600 mm {np.nanmin(freq):.4g}–"
+    sec.summary.append(f"modes: f1 at case 3 {engine3.frequencies[0]:.4g} Hz; map at z = 600 mm {np.nanmin(freq):.4g}–"
                        f"{np.nanmax(freq):.4g} Hz")
     if fe:
         sec.lines += ["", _fe_line(mech, q3, engine3, share)]
     return sec
 
 
-def _fe_line(mech, q, engine: np.ndarray, share: float) -> str:
+def _fe_line(mech, q, engine, share: float) -> str:
+    """The FE check at case 3: the FE's frequencies beside the engine's ``engine`` (:class:`Modes`)."""
     try:
-        f_fe = fea.modes(mech, q, 12)
+        fe = fea.modes(mech, q, 12)
     except ImportError as exc:
         return f"FE check skipped: OpenSees is not installed ({exc}; pip install 'pmstiff[fea]')."
     except PmStiffError as exc:                       # the report still builds; the line says why
         return f"FE check at case 3 not available: {exc}"
-    low = engine[engine <= 1.1 * f_fe.max()]
-    gap = [f"{100 * (e / f_fe[k] - 1):+.1f} %" for k, e in enumerate(low[:3])]
-    member = first_member_mode(engine, f_fe)
+    f_fe, f_e = fe.frequencies, engine.frequencies
+    gap = [f"{100 * (e / f_fe[k] - 1):+.1f} %" for k, e in enumerate(f_e[:3])]
+    member = next((f for f, p in zip(f_fe, fe.platform_share) if p < 0.5), None)
     light = share <= LIGHT
     return (f"FE check at case 3 (`pmstiff.fea.modes`: the frame model, consistent beam mass, "
-            f"{len(f_fe)} modes): {', '.join(f'{f:.4g}' for f in f_fe[:len(low) + 2])} Hz against the engine's "
-            f"{', '.join(f'{f:.4g}' for f in low)} Hz (engine − FE: {', '.join(gap)}). "
-            + ("The links are light (≤ 10 % of the moving mass), so the two agree." if light else
-               f"The links are not light ({100 * share:.0f} % of the moving mass): the engine lumps their mass "
-               "at their ends and has no mode of their own, the FE bends them")
-            + (f"; the first member mode is at {member:.4g} Hz (FE)." if member is not None and not light else "."))
+            f"{len(f_fe)} modes): {', '.join(f'{f:.4g}' for f in f_fe[:len(f_e) + 2])} Hz against the engine's "
+            f"{', '.join(f'{f:.4g}' for f in f_e)} Hz (engine − FE: {', '.join(gap)}; at most "
+            f"{100 * np.abs(f_e / f_fe[:len(f_e)] - 1).max():.2g} % over the six). "
+            + ("The links are light (≤ 10 % of the moving mass)." if light else
+               f"The links are not light ({100 * share:.0f} % of the moving mass): both models carry their mass "
+               f"along them (the engine with {engine.elements} springs per link) and have their own modes")
+            + (f"; the first member mode is at {member:.4g} Hz (FE; the platform has under half of its kinetic "
+               "energy)." if member is not None and not light else "."))

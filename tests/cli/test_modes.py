@@ -49,3 +49,20 @@ def test_bad_input_is_one_line(argv, words, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("pmstiff: error:") and words in err and "\n" not in err
+
+
+def test_elements_option_and_json_fields(capsys):
+    from pmstiff.machines.gallery import resolve
+    assert main(["modes", "--machine", "3-rps", "--count", "3", "--elements", "0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = resolve("3-rps")
+    light = m.modes(m.home, 3, elements=0)
+    assert out["elements"] == 0 and out["discretisation_error"] is None
+    assert np.allclose([r["frequency_Hz"] for r in out["modes"]], light.frequencies, rtol=1e-12)
+    assert np.allclose([r["platform_energy_share"] for r in out["modes"]], light.platform_share, rtol=1e-12)
+    # the gallery 3-RPS's legs weigh 14 % of the moving mass: by default they carry it along them
+    assert main(["modes", "--machine", "3-rps", "--count", "6"]) == 0
+    text = capsys.readouterr().out
+    assert "each member 16 springs carrying its mass" in text and "a mode of member leg" in text
+    assert main(["modes", "--machine", "3-rps", "--elements", "40"]) == 2
+    assert "elements = 40" in capsys.readouterr().err

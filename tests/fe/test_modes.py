@@ -9,6 +9,7 @@ import pytest
 
 from tests.support import require_module
 
+pytestmark = pytest.mark.fe
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 
 

@@ -42,3 +42,42 @@ def wrench_at(wrench, origin, point) -> np.ndarray:
     """A wrench (f; m) given at ``origin`` moved to ``point``: (f; m + (origin − point) × f)."""
     w = np.asarray(wrench, float)
     return np.concatenate([w[..., :3], w[..., 3:] + np.cross(np.asarray(origin) - np.asarray(point), w[..., :3])], -1)
+
+
+def timoshenko_clamped_pinned(E, G, kappa, rho, A, I, L, count: int, rotary: bool = True) -> np.ndarray:
+    """The ``count`` lowest bending frequencies (Hz) of a uniform Timoshenko beam clamped at x = 0 and pinned
+    at x = L (shear coefficient ``kappa``, rotary inertia ρ·I), from the exact frequency equation.
+
+    With w = W·e^{kx}, ψ = Ψ·e^{kx} in κGA(w″ − ψ′) + ρAω²w = 0 and EIψ″ + κGA(w′ − ψ) + ρIω²ψ = 0:
+    EI·κGA·k⁴ + (EI·ρA + κGA·ρI)·ω²·k² + ρAω²(ρIω² − κGA) = 0, roots k² = α², −β² (below the second
+    spectrum), w = A₁ cosh αx + A₂ sinh αx + A₃ cos βx + A₄ sin βx and ψ = g(A₁ sinh αx + A₂ cosh αx) +
+    h(A₃ sin βx − A₄ cos βx), g = (κGAα² + ρAω²)/(κGAα), h = (ρAω² − κGAβ²)/(κGAβ). Clamped: w = ψ = 0 at 0;
+    pinned: w = ψ′ = 0 at L; the frequencies are the zeros of that 4 × 4 determinant in ω. Without shear
+    and rotary inertia (G → ∞, ``rotary=False``: ρI = 0) they are (βL)²·√(EI/(ρA·L⁴)) with βL = 3.9266,
+    7.0686, 10.2102, ….
+    """
+    from scipy.optimize import brentq
+
+    kGA = kappa * G * A
+    rI = rho * I if rotary else 0.0
+
+    def det(w):
+        z = np.roots([E * I * kGA, (E * I * rho * A + kGA * rI) * w**2, rho * A * w**2 * (rI * w**2 - kGA)])
+        al, be = np.sqrt(z.real.max()), np.sqrt(-z.real.min())
+        g = (kGA * al**2 + rho * A * w**2) / (kGA * al)
+        h = (rho * A * w**2 - kGA * be**2) / (kGA * be)
+        ch, sh, c, s = np.cosh(al * L), np.sinh(al * L), np.cos(be * L), np.sin(be * L)
+        D = np.array([[1, 0, 1, 0], [0, g, 0, -h], [ch, sh, c, s],
+                      [g * al * ch, g * al * sh, h * be * c, h * be * s]])
+        return np.linalg.det(D) / ch**2
+
+    unit = np.sqrt(E * I / (rho * A * L**4))
+    grid = np.linspace(1.0, 20.0 * count**2, 400 * count**2) * unit
+    values = [det(w) for w in grid]
+    roots = []
+    for k in range(len(grid) - 1):
+        if np.sign(values[k]) != np.sign(values[k + 1]):
+            roots.append(brentq(det, grid[k], grid[k + 1], xtol=1e-13 * unit))
+            if len(roots) == count:
+                break
+    return np.array(roots) / (2 * np.pi)

@@ -23,22 +23,32 @@ def cmd_modes(args) -> int:
     mech = resolve(args.machine)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
-        modes = mech.modes(q, args.count)
+        modes = mech.modes(q, args.count, elements=args.elements)
     L = mech.length_scale
-    rows = [dict(mode=k + 1, frequency_Hz=float(f), **describe(s, L))
-            for k, (f, s) in enumerate(zip(modes.frequencies, modes.shapes))]
+    rows = [dict(mode=k + 1, frequency_Hz=float(f), **describe(s, L), platform_energy_share=float(p), member=name)
+            for k, (f, s, p, name) in enumerate(zip(modes.frequencies, modes.shapes, modes.platform_share,
+                                                     modes.member))]
     pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
+    error = None if modes.error is None else float(modes.error.max())
     if args.json:
-        print(json.dumps({"machine": mech.name, "pose": pose, "length_scale_m": L, "modes": rows}))
+        print(json.dumps({"machine": mech.name, "pose": pose, "length_scale_m": L, "elements": modes.elements,
+                          "discretisation_error": error, "modes": rows}))
         return 0
-    print(f"{mech.name}: natural modes, actuators locked"
-          + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} (mm, deg)" if pose else ", home pose"))
-    print(f"  (translation against rotation × {L * 1e3:.4g} mm, the machine's size)")
+    other = modes.elements // 2 if args.elements is None else 2 * modes.elements
+    model = ("members' mass on their end frames (no member modes)" if modes.elements == 0 else
+             f"each member {modes.elements} springs carrying its mass (frequencies within "
+             f"{100 * error:.2g} % of {other} springs)")
+    print(f"{mech.name}: undamped natural modes, actuators locked"
+          + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} (mm, deg)" if pose else ", home pose")
+          + f"; {model}")
+    print(f"  (translation against rotation × {L * 1e3:.4g} mm, the machine's size; platform: its share of the "
+          "mode's kinetic energy)")
     print("  mode   frequency (Hz)  moves the platform")
     for r in rows:
         d = ", ".join(f"{c:+.3f}" for c in r["direction"])
         print(f"  {r['mode']:>4}   {r['frequency_Hz']:>14.6g}  {r['kind']} along {r['axis']} "
-              f"({100 * r['share']:.0f} %; direction {d})")
+              f"({100 * r['share']:.0f} %; direction {d}); platform {100 * r['platform_energy_share']:.0f} %"
+              + (f"; a mode of member {r['member']}" if r["member"] else ""))
     return 0
 
 
@@ -48,5 +58,8 @@ def register(sub) -> None:
     p = sub.add_parser("modes", help="natural frequencies and mode shapes of a machine at a pose")
     add_machine_argument(p)
     p.add_argument("--count", type=int, default=6, help="how many modes (default 6)")
+    p.add_argument("--elements", type=int, default=None,
+                   help="springs per member carrying its mass (1-32; 0: the members' mass on their ends; "
+                        "default: chosen from the members' mass, docs/loads.md section 7)")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
     p.set_defaults(func=cmd_modes)

@@ -14,7 +14,9 @@ stiffness model already knows, including the virtual joints' share:
   order (d/L)²) and for its axial stretch. For bending it puts 1/3 of the bar's mass at the
   tip where the cubic shape of a cantilever gives 33/140: the frequency of a tip mass M on the
   bar is then low by about 0.05·m/M (0.5 % when the bar weighs 10 % of M). The bar's own
-  bending modes are not represented: :func:`pmstiff.fea.modes` has them;
+  bending modes are not represented here: :mod:`pmstiff.core.member_modes` (springs in a row
+  carrying the member's mass, the default above 2 % of the moving mass) and
+  :func:`pmstiff.fea.modes` have them;
 - the ``payload``: a rigid inertia on its frame.
 """
 

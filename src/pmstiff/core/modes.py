@@ -1,6 +1,12 @@
 """Natural frequencies and mode shapes of a described mechanism, actuators locked.
 
-Coordinates x = (passive joint velocities q̇, elastic coordinates θ) as in
+Two mass models (docs/loads.md, section 7): the light-member model here, each member's mass on its
+two end frames, and :mod:`pmstiff.core.member_modes`, each member n springs in a row carrying its
+own mass. :meth:`ModalModel.modes` picks the light one when every member weighs under
+:data:`LIGHT_SHARE` of the moving mass (its error, about 0.05·m/M, is then ≈ 0.1 %), else refines n
+= 1, 2, 4, 8, 16 until the frequencies change by less than :data:`TOLERANCE` from n to 2n.
+
+The light-member model. Coordinates x = (passive joint velocities q̇, elastic coordinates θ) as in
 :mod:`pmstiff.core.stiffness`: compliant actuators, members' 6-D deflections at their ``to``
 frame, compliant joints' soft axes. The stiffness is that model's, ½·θᵀ·C⁻¹·θ; the mass
 (:mod:`pmstiff.core.inertia`) is ½·ẋᵀ·M·ẋ with M = Σ Jᵀ·I·J over the links' spatial inertias at
@@ -16,7 +22,9 @@ On the motions that keep every loop closed (null space of the closure rows):
 - any other motion without deflection moves the platform: no stiffness, SingularPoseError;
 - ω² are the generalised eigenvalues of (G, M_eff), solved as μ = 1/ω² of M_eff against the
   Cholesky factor of G (G positive definite), so that massless motions give μ = 0 (an infinite
-  frequency) instead of a singular mass matrix. Decisions are made on length-scaled coordinates.
+  frequency) instead of a singular mass matrix. Decisions are made on length-scaled coordinates;
+  the modes with mass are at most the rank of M_eff (its eigenvalues fall from ~1e-4 of the largest
+  to rounding on the gallery), so that no artefact of rounding is returned as a mode.
 """
 
 from __future__ import annotations

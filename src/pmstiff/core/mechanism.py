@@ -209,7 +209,8 @@ class Mechanism(Linkage):
         light-member model (each member's mass on its two end frames, no member modes). ``None``
         (default): the light-member model when every member weighs under 2 % of the moving mass
         (there its error is about 0.05·m/M), else n = 1, 2, 4, 8, 16 until the ``count`` frequencies
-        change by less than 0.5 % from n to 2n (a PmStiffWarning at 16). docs/loads.md, section 7.
+        change by less than 0.5 % from n to 2n (a PmStiffWarning at 16), at most as many modes as one
+        spring per member has. docs/loads.md, section 7.
 
         Raises:
             InputError: no mass, more modes than the model has with mass (the message says how many), bad

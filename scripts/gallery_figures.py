@@ -128,8 +128,10 @@ def kappa_map(name: str, png: Path) -> Path:
 
 def frequency_map(name: str, png: Path) -> Path:
     """The lowest natural frequency (Hz, actuators locked, the generator's assumed masses) on a coarse
-    grid of the κ map's two task coordinates; unreachable, singular or without a mode: blank."""
-    grid = _task_grid(name, lambda m, q: m.modes(q, 1).frequencies[0], FREQUENCY_GRID)
+    grid of the κ map's two task coordinates; unreachable, singular or without a mode: blank. The
+    light-member model (``elements=0``): the platform's lowest mode, the members' mass on their ends
+    (their own modes, below the platform's on the 6-UPS: docs/loads.md section 7)."""
+    grid = _task_grid(name, lambda m, q: m.modes(q, 1, elements=0).frequencies[0], FREQUENCY_GRID)
     return _draw_map(name, grid, png, "lowest natural frequency (Hz)", "lowest natural frequency")
 
 

@@ -77,7 +77,7 @@ def _checked(mech, q, wrench, gravity, steps: int | None = None):
 
 
 def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, estimate: bool = True,
-                stacklevel: int = 5):
+                stacklevel: int = 4):
     """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
     q, g = _checked(mech, q, wrench, gravity, steps)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_compliances.values())
@@ -85,7 +85,7 @@ def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, esti
 
     def solve(n):
         built.append(n)
-        return _statics(mech, q, g, n, warn=len(built) == 1, stacklevel=stacklevel + 1).equilibrium(wrench, steps)
+        return _statics(mech, q, g, n, warn=len(built) == 1, stacklevel=stacklevel + 2).equilibrium(wrench, steps)
 
     return refined(solve, elements, mech.name,
                    bool(mech.members), mech.length_scale, estimate, stacklevel,
@@ -94,7 +94,7 @@ def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, esti
 
 def tangent_stiffness(mech, q, wrench, gravity, elements: int | None, estimate: bool = True) -> np.ndarray:
     """:meth:`pmstiff.Mechanism.tangent_stiffness`."""
-    eq = equilibrium(mech, q, wrench, gravity, 10, elements, estimate, stacklevel=6)
+    eq = equilibrium(mech, q, wrench, gravity, 10, elements, estimate, stacklevel=5)
     if eq.limit:
         raise SingularPoseError(f"{mech.name}: {eq.message}; no equilibrium under the full load")
     return eq.K_T

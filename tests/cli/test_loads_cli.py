@@ -114,3 +114,14 @@ def test_a_limit_point_is_reported_against_the_linear_solution_at_that_load_fact
     assert main(argv) == 0
     out = capsys.readouterr()
     assert f"linear × {eq.load_factor:.6g}" in out.out and "limit point at load factor" in out.out
+
+
+def test_the_nonlinear_default_is_the_api_s_converged_default(capsys, rps):
+    """`deform --nonlinear` without --elements refines as `Mechanism.equilibrium` does (docs/loads.md 5)."""
+    m, q = rps
+    w = np.array([2e4, -1e4, -5e4, 2e3, 1e3, 0.0])
+    doc = _json(capsys, RPS[:-1] + [",".join(map(str, w)), "--nonlinear", "--steps", "5"])["nonlinear"]
+    eq = m.equilibrium(q, w, steps=5)
+    assert doc["elements"] == eq.elements >= 4 and doc["estimated_error"] == pytest.approx(eq.error, rel=1e-12)
+    assert doc["estimated_error"] < 0.005
+    np.testing.assert_allclose(doc["translation_mm"], 1e3 * eq.D[:3], rtol=1e-12)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -149,13 +150,14 @@ def test_view_mode_refuses_a_wrench_and_says_which_modes_there_are(capsys, tmp_p
     assert main(["view", *pose, "--mode", "1", "--wrench", W, "--html", str(page)]) == 2
     err = capsys.readouterr().err
     assert "view --mode animates a natural mode, which carries no load: expected no --wrench" in err
-    assert main(["view", *pose, "--mode", "7", "--html", str(page)]) == 2
-    err = capsys.readouterr().err
     m = gallery.build("3-rps" if pose[0] == "--machine" else "2upr-2pru")
-    n = len(m.modes(m.home, 6).frequencies)
-    with pytest.raises(Exception, match="with mass"):
-        m.modes(m.home, n + 1)                                   # the API has no more than n modes there
-    assert "--mode 7: " in err and f"expected a mode from 1 to {n}" in err and "count" not in err
+    with pytest.raises(Exception, match=r"expected count <= \d+") as info:
+        m.modes(m.home, 999)                                     # the API says how many modes there are
+    n = int(re.search(r"expected count <= (\d+)", str(info.value)).group(1))
+    assert len(m.modes(m.home, n).frequencies) == n
+    assert main(["view", *pose, "--mode", str(n + 1), "--html", str(page)]) == 2
+    err = capsys.readouterr().err
+    assert f"--mode {n + 1}: " in err and f"expected a mode from 1 to {n}" in err and "count" not in err
     assert not page.exists()
 
 

@@ -17,8 +17,9 @@ from .args import parse_wrench
 
 #: ``--gravity`` without a value: standard gravity along the base's −z (m/s²).
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
-#: Springs per member of ``--nonlinear`` unless ``--elements`` says otherwise (docs/loads.md 5).
-DEFAULT_ELEMENTS = 8
+#: Springs per member of ``--nonlinear`` unless ``--elements`` says otherwise: None, refined until the
+#: estimated error is under 0.5 % (``Mechanism.equilibrium``, docs/loads.md 5).
+DEFAULT_ELEMENTS = None
 DEFAULT_STEPS = 10
 _TO_CLI = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
 
@@ -31,7 +32,8 @@ def add_arguments(p) -> None:
                    "zero --wrench, the weight alone")
     p.add_argument("--nonlinear", action="store_true",
                    help="also solve the geometrically nonlinear equilibrium and print it beside the linear D_M")
-    p.add_argument("--elements", metavar="N", help=f"with --nonlinear: springs per member (default {DEFAULT_ELEMENTS})")
+    p.add_argument("--elements", metavar="N", help="with --nonlinear: springs per member (default: refined until "
+                   "the estimated error is under 0.5 %%; a pinned N warns when it is further than that from 2N)")
     p.add_argument("--steps", metavar="N", help=f"with --nonlinear: load steps (default {DEFAULT_STEPS})")
 
 
@@ -70,7 +72,7 @@ def wrench_of(text: str, gravity) -> np.ndarray:
     return w
 
 
-def _whole(text: str | None, flag: str, default: int, limit: int) -> int:
+def _whole(text: str | None, flag: str, default: int | None, limit: int) -> int | None:
     if text is None:
         return default
     try:
@@ -82,8 +84,8 @@ def _whole(text: str | None, flag: str, default: int, limit: int) -> int:
     return n
 
 
-def options(args) -> tuple[np.ndarray | None, tuple[int, int] | None]:
-    """``(gravity (3,) or None, (elements, steps) or None)`` of the command line.
+def options(args) -> tuple[np.ndarray | None, tuple[int | None, int] | None]:
+    """``(gravity (3,) or None, (elements or None, steps) or None)`` of the command line.
 
     Raises:
         InputError: bad values, or ``--elements`` / ``--steps`` without ``--nonlinear``.
@@ -108,10 +110,13 @@ def linear_cli(mech, q, w, gravity) -> np.ndarray:
     return mech.deformation(q, w, gravity=gravity) * _TO_CLI
 
 
-def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli) -> dict:
-    """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "steps",
+def nonlinear_document(mech, q, w, gravity, elements: int | None, steps: int, D_lin_cli) -> dict:
+    """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "estimated_error", "steps",
     "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent",
     "limit_load", "limit_mode", "limit_mode_words"}``.
+
+    ``elements``: the springs per member used (refined when ``elements`` is None); ``estimated_error``
+    its estimated discretisation error (relative, ``Equilibrium.error``).
 
     At a limit point (``limit``) ``limit_load`` is ``{"force_N", "moment_Nm"}``, the load factor × the
     wrench (and the weight, with gravity, scales with it), ``limit_mode`` the platform's motion there
@@ -136,7 +141,8 @@ def nonlinear_document(mech, q, w, gravity, elements: int, steps: int, D_lin_cli
         mode = getattr(eq, "limit_mode", None)
         if mode is not None:
             limit_mode, words = list(map(float, mode)), twist_words(mode, mech.length_scale)
-    return {"elements": elements, "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
+    return {"elements": int(eq.elements), "estimated_error": None if eq.error is None else float(eq.error),
+            "steps": steps, "load_factor": float(eq.load_factor), "limit": bool(eq.limit),
             "message": eq.message, "translation_mm": list(map(float, D[:3])), "rotation_rad": list(map(float, D[3:])),
             "difference_percent": [float(v) if np.isfinite(v) else None for v in diff],
             "limit_load": limit_load, "limit_mode": limit_mode, "limit_mode_words": words}
@@ -162,7 +168,9 @@ def lines(gravity, D_lin_cli, nonlinear: dict | None) -> list[str]:
     if nonlinear is None:
         return out
     n = nonlinear
-    head = f"nonlinear equilibrium ({n['elements']} springs per member, {n['steps']} load steps): "
+    err = n.get("estimated_error")
+    head = (f"nonlinear equilibrium ({n['elements']} springs per member"
+            + (f", estimated error {100 * err:.2g} %" if err is not None else "") + f", {n['steps']} load steps): ")
     if n["limit"] and n.get("limit_load"):
         out.append(head + f"a limit point at load factor {n['load_factor']:.6g} (the tangent stiffness loses "
                    "positive definiteness there)")

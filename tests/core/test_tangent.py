@@ -22,7 +22,7 @@ def _rel(a, b) -> float:
 def test_the_analytic_tangent_equals_central_differences(name):
     m = gallery.build(name)
     st = Statics(m, m.home, (0.0, 0.0, -9.81), 2)
-    assert st.analytic is not None
+    assert st.mask is not None
     rng = np.random.default_rng(3)
     m_c = len(st.kinematics(st.q0)[0])
     lam = rng.normal(size=m_c) * 1e4

@@ -186,14 +186,17 @@ def test_a_1e8_pose_sweep_runs_in_under_2_gb():
     import subprocess
     import sys
     from pathlib import Path
+    # The peak resident size of this process alone: Linux copies the parent's resident size into a forked
+    # child's high-water mark (and keeps it across exec), so it is reset first (clear_refs 5) and read as VmHWM.
     code = (
-        "import resource, numpy as np\n"
+        "open('/proc/self/clear_refs', 'w').write('5')\n"
+        "import numpy as np\n"
         "from pmstiff import Design\n"
         "from pmstiff.explore import sweep\n"
         "from pmstiff.machines.upr_pru import batch\n"
         "z = np.linspace(0.45, 0.75, 161)\n"
         "ds = sweep([Design()], z, np.full(6, 100.0), step_deg=0.1, limit_deg=40.0)\n"
-        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024\n"
+        "peak = next(int(l.split()[1]) * 1024 for l in open('/proc/self/status') if l.startswith('VmHWM'))\n"
         "ang = np.radians(ds.beta.values)\n"
         "ref = batch.kappa_grid(Design(), z[80:81], ang, ang, np.full(6, 100.0)).kappa[0]\n"
         "same = np.array_equal(ds.kappa.values[0, 80], ref, equal_nan=True)\n"

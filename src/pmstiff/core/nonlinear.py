@@ -123,7 +123,7 @@ class Statics:
         locked = [act[i] for i, a in enumerate(mech.actuators) if a not in mech.actuator_stiffness]
         self.free = np.setdiff1d(np.arange(nv), locked)
         self.platform = mech.frame_id(mech.platform_frame)
-        self.analytic = tangent.Tangent(self) if tangent.supported(model) else None
+        self.mask = tangent.support_mask(model) if tangent.supported(model) else None
         self.closures = [(mech.frame_id(c.frame1), mech.frame_id(c.frame2), c.kind) for c in mech.closures]
         self.scale = model_mod.velocity_scale(model, mech.length_scale)
         for s, cols in self.tree.springs:
@@ -170,8 +170,8 @@ class Statics:
         where every joint allows it, else :meth:`tangent_differences`."""
         if not (s and (np.any(w) or self.gravity.any()) or np.any(lam)):
             return self.K.copy()
-        if self.analytic is not None:
-            return self.K + self.analytic(q, lam, w, s)
+        if self.mask is not None:
+            return self.K + tangent.geometric(self, self.mask, q, lam, w, s)
         return self.tangent_differences(q, lam, w, s)
 
     def tangent_differences(self, q, lam, w, s) -> np.ndarray:

@@ -64,45 +64,39 @@ def load_derivative(J, p, f, n, mask) -> np.ndarray:
     return np.where(mask, bracket, 0.0) + moving
 
 
-class Tangent:
-    """``∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v`` of :class:`pmstiff.core.nonlinear.Statics` on its augmented tree."""
+def geometric(st, mask, q, lam, w, s) -> np.ndarray:
+    """``∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v`` ``(nv, nv)`` of :class:`pmstiff.core.nonlinear.Statics` ``st`` on its
+    augmented tree, ``mask`` its :func:`support_mask` (the statics is not held: no reference cycle keeps its
+    ``pin.Data``, O(nv³) in Pinocchio 4.1, alive)."""
+    model, data = st.model, st.data
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
 
-    def __init__(self, statics) -> None:
-        self.st = statics
-        self.mask = support_mask(statics.model)
+    def frame(f):
+        return pin.getFrameJacobian(model, data, f, pin.WORLD), data.oMf[f]
 
-    def __call__(self, q, lam, w, s) -> np.ndarray:
-        st = self.st
-        model, data = st.model, st.data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-
-        def frame(f):
-            return pin.getFrameJacobian(model, data, f, pin.WORLD), data.oMf[f]
-
-        mask = self.mask
-        zero = np.zeros(3)
-        out = np.zeros((model.nv, model.nv))
-        if s and np.any(w):
-            J, M = frame(st.platform)
-            out -= s * load_derivative(J, M.translation, np.asarray(w[:3], float), np.asarray(w[3:], float), mask)
-        k = 0
-        for f1, f2, kind in st.closures:
-            (J1, M1), (J2, M2) = frame(f1), frame(f2)
-            if kind == "6d":
-                lr = lam[k:k + 3]
-                k += 3
-                if np.any(lr):
-                    mu = M2.rotation @ pin.Jlog3(M1.rotation.T @ M2.rotation).T @ lr
-                    out += load_derivative(J2, M2.translation, zero, mu, mask)
-                    out -= load_derivative(J1, M1.translation, zero, mu, mask)
-                    dmu = _cross(-mu, J2[3:]) + 0.5 * _cross(M2.rotation @ lr, J2[3:] - J1[3:])
-                    out += (J2[3:] - J1[3:]).T @ dmu
-            lt = lam[k:k + 3]
+    zero = np.zeros(3)
+    out = np.zeros((model.nv, model.nv))
+    if s and np.any(w):
+        J, M = frame(st.platform)
+        out -= s * load_derivative(J, M.translation, np.asarray(w[:3], float), np.asarray(w[3:], float), mask)
+    k = 0
+    for f1, f2, kind in st.closures:
+        (J1, M1), (J2, M2) = frame(f1), frame(f2)
+        if kind == "6d":
+            lr = lam[k:k + 3]
             k += 3
-            if np.any(lt):
-                out += load_derivative(J2, M2.translation, lt, zero, mask)
-                out -= load_derivative(J1, M1.translation, lt, zero, mask)
-        if s and st.gravity.any():
-            out += s * pin.computeGeneralizedGravityDerivatives(model, data, q)
-        return out
+            if np.any(lr):
+                mu = M2.rotation @ pin.Jlog3(M1.rotation.T @ M2.rotation).T @ lr
+                out += load_derivative(J2, M2.translation, zero, mu, mask)
+                out -= load_derivative(J1, M1.translation, zero, mu, mask)
+                dmu = _cross(-mu, J2[3:]) + 0.5 * _cross(M2.rotation @ lr, J2[3:] - J1[3:])
+                out += (J2[3:] - J1[3:]).T @ dmu
+        lt = lam[k:k + 3]
+        k += 3
+        if np.any(lt):
+            out += load_derivative(J2, M2.translation, lt, zero, mask)
+            out -= load_derivative(J1, M1.translation, lt, zero, mask)
+    if s and st.gravity.any():
+        out += s * pin.computeGeneralizedGravityDerivatives(model, data, q)
+    return out

@@ -70,3 +70,21 @@ def test_fe_shapes_are_mass_normalised_platform_twists():
     w2 = (2 * np.pi * modes.frequencies) ** 2
     assert np.abs(S @ K - w2[:, None] * (S @ M_o)).max() <= 1e-4 * w2.max() * np.abs(S @ M_o).max()
     assert np.allclose(modes.platform_share, 1.0, rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["2upr-2pru", "6-ups", "3-rps", "3-prs", "tricept", "exechon", "delta"])
+def test_the_default_modes_of_every_gallery_machine_agree_with_the_fe(name):
+    # The gallery's steel members weigh 4–18 % of the moving mass, so the default refines (springs in a row
+    # carrying their mass); its six lowest modes, member modes included, against the FE's six lowest.
+    require_module("openseespy.opensees", HINT)
+    import warnings
+
+    from pmstiff import fea, gallery
+    m = gallery.build(name)
+    q = m.home
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        engine = m.modes(q, 6)
+    fe = fea.modes(m, q, 6, elements=8)
+    assert engine.elements >= 1 and engine.error.max() < 0.005
+    assert np.abs(engine.frequencies / fe.frequencies - 1).max() < 0.01

@@ -8,6 +8,7 @@ came another way (``pytest.importorskip``, a ``skipif``).
 from __future__ import annotations
 
 import os
+import sys
 
 import pytest
 from hypothesis import settings
@@ -43,3 +44,28 @@ def pytest_make_collect_report(collector):
     report = outcome.get_result()
     if REQUIRE_ALL and report.skipped:
         report.outcome = "failed"
+
+
+@pytest.fixture(autouse=True)
+def _opensees_only_under_the_fe_marker(request, monkeypatch):
+    """A test that builds an OpenSees model carries the ``fe`` marker (:func:`tests.support.requires_opensees`),
+    so that ``-m "not fe"`` runs no OpenSees: any other test that builds one (or imports openseespy for the
+    first time) fails, naming the marker."""
+    if request.node.get_closest_marker("fe") is not None:
+        yield
+        return
+    had = "openseespy.opensees" in sys.modules
+    built = []
+    if had:
+        ops = sys.modules["openseespy.opensees"]
+        original = ops.model
+
+        def model(*args, **kwargs):
+            built.append(args)
+            return original(*args, **kwargs)
+
+        monkeypatch.setattr(ops, "model", model)
+    yield
+    if built or (not had and "openseespy.opensees" in sys.modules):
+        pytest.fail("this test uses OpenSees without the `fe` marker: decorate it with "
+                    "tests.support.requires_opensees (or mark it `fe`)", pytrace=False)

@@ -29,6 +29,8 @@ def test_licence_and_metadata_agree():
     assert project["license"] == "MIT" and project["license-files"] == ["LICENSE"]     # SPDX (PEP 639)
     assert not [c for c in project["classifiers"] if c.startswith("License ::")]       # superseded by it
     assert project["authors"] == project["maintainers"] == [{"name": "pmstiff developers"}]
+    import pmstiff
+    assert pmstiff.__version__ == project["version"]                    # one version, said twice
 
 
 def test_citation_cites_pmstiff_and_the_paper():

@@ -20,7 +20,7 @@ from .errors import (
 )
 from .machines.upr_pru.design import Design
 
-__version__ = "0.2.0"
+__version__ = "0.4.0.dev0"
 
 __all__ = [
     "Design", "Manipulator", "Mechanism", "load", "PmStiffError", "PmStiffWarning", "DesignError", "UnreachablePoseError",

@@ -90,7 +90,7 @@ def test_urdf_command_regenerates_checked_in_files(tmp_path, capsys):
 def test_version(capsys):
     with pytest.raises(SystemExit) as e:
         main(["--version"])
-    assert e.value.code == 0 and "pmstiff 0.2.0" in capsys.readouterr().out
+    assert e.value.code == 0 and "pmstiff 0.4.0.dev0" in capsys.readouterr().out
 
 
 def test_parse_wrench():

@@ -14,6 +14,8 @@ from pmstiff.data import paper_tables
 from pmstiff.errors import PmStiffWarning
 from tests.support import require_module
 
+pytestmark = pytest.mark.fe          # every test here builds OpenSees models
+
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 
 

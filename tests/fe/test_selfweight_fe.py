@@ -10,6 +10,8 @@ import pytest
 from pmstiff.errors import InputError
 from tests.support import require_module
 
+pytestmark = pytest.mark.fe          # every test here builds OpenSees models
+
 HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
 G = (0.3, -0.5, -9.81)                       # m/s², base axes: not only along -z
 W = np.array([10.0, -20.0, -300.0, 5.0, 0.0, 2.0])

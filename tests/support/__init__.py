@@ -33,6 +33,26 @@ def require_module(name: str, hint: str):
         need(f"missing {name} ({exc.__class__.__name__}: {exc}); {hint}")
 
 
+#: The one install hint of the finite-element tests.
+OPENSEES_HINT = "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3"
+
+
+def requires_opensees(test):
+    """A test that builds OpenSees models: the ``fe`` marker, and openseespy required (skipped without it,
+    failed under PMSTIFF_REQUIRE_ALL=1) before the test runs. Works on functions and classes."""
+    import functools
+
+    if isinstance(test, type):
+        return pytest.mark.fe(test)
+
+    @functools.wraps(test)
+    def run(*args, **kwargs):
+        require_module("openseespy.opensees", OPENSEES_HINT)
+        return test(*args, **kwargs)
+
+    return pytest.mark.fe(run)
+
+
 def require_binary(name: str, hint: str) -> str:
     path = shutil.which(name)
     if path is None:

@@ -234,6 +234,7 @@ def test_small_batches_match_the_compiled_kernel_including_near_singular():
     assert np.allclose(kb[np.isfinite(kb)], ks[np.isfinite(ks)], rtol=1e-10, atol=0)
 
 
+@pytest.mark.fe
 def test_fea_takes_a_manipulator():
     from tests.support import require_module
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")

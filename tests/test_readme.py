@@ -59,7 +59,12 @@ def argv_of(line: str) -> list[str]:
     return text.split()
 
 
-@pytest.mark.parametrize("index", range(len(blocks("python"))))
+def _fe_if(needs: bool, value):
+    """A parameter that builds OpenSees models carries the ``fe`` marker (``-m "not fe"`` runs none)."""
+    return pytest.param(value, marks=pytest.mark.fe) if needs else value
+
+
+@pytest.mark.parametrize("index", [_fe_if("fea." in b, i) for i, b in enumerate(blocks("python"))])
 def test_python_blocks_run(index, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)                       # a block may write files
     namespace: dict = {"__name__": "__readme__"}
@@ -91,7 +96,7 @@ def test_every_command_line_is_run_or_excluded_by_name():
         "pmstiff sweep --designs designs.toml --out results.nc --scheduler tcp://127.0.0.1:8786"]
 
 
-@pytest.mark.parametrize("line", [l for l in pmstiff_lines() if not excluded(l)],
+@pytest.mark.parametrize("line", [_fe_if(argv_of(l)[0] == "validate", l) for l in pmstiff_lines() if not excluded(l)],
                          ids=lambda l: " ".join(argv_of(l)[:3]))
 def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     argv = argv_of(line)

@@ -263,6 +263,7 @@ def test_single_pose_deform_does_not_import_numba():
     (["validate", "--poses", "0"], 2, 1),
     (["validate", "--poses", "1", "--seed", "-1"], 2, 1),
 ])
+@pytest.mark.fe
 def test_opensees_says_nothing_on_stderr(argv, code, lines):
     from tests.support import require_module
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")

@@ -97,6 +97,7 @@ def test_check_lists_what_each_member_carries(tmp_path, capsys):
     assert "platform frame" not in carries2
 
 
+@pytest.mark.fe
 def test_the_fe_model_of_the_user_delta_agrees():
     """A second method: the OpenSees frame model built from the same description."""
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3")
@@ -109,6 +110,7 @@ def test_the_fe_model_of_the_user_delta_agrees():
     assert np.abs(D_fe - np.linalg.solve(user_delta.stiffness(o), w)).max() < 1e-4 * np.abs(D_fe).max()
 
 
+@pytest.mark.fe
 def test_the_fe_modes_put_the_crossbars_mass_where_the_engine_does():
     """Links hung below the elbow ride on the arm member's deflection in the FE modal model too."""
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]' and apt-get install libblas3 liblapack3")

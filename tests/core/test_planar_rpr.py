@@ -33,6 +33,7 @@ def test_in_plane_stiffness_is_the_two_force_member_closed_form(rpr, pose):
     assert rpr.mobility(q).free == 3 and rpr.mobility(q).locked == 0
 
 
+@pytest.mark.fe
 def test_the_singular_pose_is_refused_by_engine_fe_and_cli(rpr, tmp_path, capsys):
     pytest.importorskip("openseespy")
     import pmstiff.fea

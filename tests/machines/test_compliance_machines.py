@@ -63,6 +63,7 @@ def test_one_u_joint_matrix_equals_its_two_revolutes_in_series(manip):
     assert np.abs(K_two - compliant.stiffness(manip.design, *pose)).max() > 0.01 * np.abs(K_two).max()
 
 
+@pytest.mark.fe
 @pytest.mark.parametrize("variant", ["actuators", "both"])
 def test_realistic_compliances_against_fe(manip, variant):
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
@@ -88,6 +89,7 @@ def _flex_machine(arm: bool):
     return mech, mech.assemble(actuators=lengths), fp
 
 
+@pytest.mark.fe
 def test_flexible_platform_is_legs_and_arms_in_series_fe():
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
@@ -131,6 +133,7 @@ def test_realistic_compliances_engine_against_screw_view(manip, variant):
         assert len(mech.joint_compliances) == (0 if variant == "actuators" else 14)
 
 
+@pytest.mark.fe
 def test_idealisation_section_numbers(manip, tmp_path):
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import data, fea

@@ -49,6 +49,7 @@ def test_table2_columns_are_the_analytic_numbers_the_weight_and_the_equilibrium(
     assert rows[(1, "δz (mm)")][1] == pytest.approx(dz, rel=1e-3) and dz < 0 < rows[(1, "δz (mm)")][0]
 
 
+@pytest.mark.fe
 def test_curve_points_are_the_apis_equilibria_and_the_fe_path(tmp_path):
     m = gallery.build("3-rps")
     s, D, end = loads.engine_path(m, m.home, W, steps=2, elements=1)

@@ -10,6 +10,8 @@ from pmstiff.machines.upr_pru.kinematics import helix_poses
 from pmstiff.machines.upr_pru.stiffness import deformation
 from pmstiff.report import paper as report
 
+pytestmark = pytest.mark.fe          # the report has its finite-element sections (the module's report is built once)
+
 
 def test_helix_tool_tip_error_below_1e_9_mm():
     t, q, err = report.helix_check(np.linspace(0, 20, 41))

@@ -119,3 +119,15 @@ def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     if argv[0] in ("map", "urdf", "view", "sweep", "optimize"):
         new = [p for p in tmp_path.rglob("*") if p.is_file() and p.name not in before]
         assert new and all(p.stat().st_size > 100 for p in new)
+
+
+def test_the_landing_page_example_runs_and_its_numbers_are_the_api_s(capsys):
+    """docs/index.md's first example (the site's landing page) runs, and prints what the API gives."""
+    page = (Path(__file__).resolve().parents[1] / "docs" / "index.md").read_text(encoding="utf-8")
+    (code,) = re.findall(r"^```python\n(.*?)^```", page, flags=re.S | re.M)
+    namespace: dict = {"__name__": "__index__"}
+    exec(compile(code, "docs/index.md python block", "exec"), namespace)
+    m, q, w = namespace["m"], namespace["q"], namespace["w"]
+    out = capsys.readouterr().out
+    assert f"dz = {1e3 * m.deformation(q, w)[2]:.4f} mm" in out
+    assert np.allclose(namespace["K"] @ namespace["D"], w, rtol=1e-9, atol=1e-6)

@@ -38,6 +38,7 @@ import scipy.linalg
 from ..errors import InputError, SingularPoseError
 from . import model as model_mod
 from . import virtual_tree
+from .energy import null_space
 from .inertia import payload_inertia
 from .mode_record import Modes, name_members
 from .tree_inertia import TreeKinematics, add_member_inertias
@@ -129,9 +130,9 @@ class MemberModal:
         # Idle motions: passive coordinates only, loops closed, platform still (no stiffness, condensed out
         # of the mass); a passive motion that keeps the loops closed and moves the platform is a mobility.
         pc = np.flatnonzero(~self.elastic[f])
-        Zp = _null(Jc[:, pc])
+        Zp = null_space(Jc[:, pc], RANK_RTOL)
         if Zp.shape[1]:
-            Zi = _null(np.vstack([Jc[:, pc], Jo[:, pc]]))
+            Zi = null_space(np.vstack([Jc[:, pc], Jo[:, pc]]), RANK_RTOL)
             if Zi.shape[1] < Zp.shape[1]:
                 raise SingularPoseError(f"{mech.name}: a mode has no stiffness: the locked mechanism keeps a mobility "
                                         "(a motion of its passive joints moves the platform without deflecting "
@@ -317,13 +318,3 @@ class _Kernel:
         out[self.ind] = Y
         out[self.dep] = self.T @ Y
         return out
-
-
-def _null(A: np.ndarray) -> np.ndarray:
-    """An orthonormal basis ``(n, k)`` of the null space of a scaled matrix ``(m, n)``."""
-    n = A.shape[1]
-    if A.shape[0] == 0:
-        return np.eye(n)
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    rank = int((s > RANK_RTOL * s[0]).sum()) if len(s) and s[0] > 0 else 0
-    return Vt[rank:].T

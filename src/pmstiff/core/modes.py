@@ -40,7 +40,7 @@ from ..errors import InputError, PmStiffWarning, SingularPoseError
 from . import member_modes
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .elastic import skew
-from .energy import RANK_RTOL, reduce
+from .energy import null_space, reduce
 from .inertia import bar_coefficients, link_inertias, member_length, member_mass, payload_inertia, spatial_inertia
 from .member_modes import MAX_ELEMENTS, check_elements
 from .mode_record import Modes, name_members
@@ -196,10 +196,10 @@ class ModalModel:
         As = A * sm.row_scale[:, None] * s[None, :]
         Ms = M * s[:, None] * s[None, :]
         Cs = C / (sm.e_scale[:, None] * sm.e_scale[None, :])
-        N = _null(As[:-6])
+        N = null_space(As[:-6])
         Z = np.zeros((len(s), 0))
         if n_p:
-            Zp = _null(As[:, :n_p])                              # passive, closure-keeping, platform still
+            Zp = null_space(As[:, :n_p])                              # passive, closure-keeping, platform still
             Z = np.concatenate([Zp, np.zeros((len(s) - n_p, Zp.shape[1]))], 0)
         U, _, _ = np.linalg.svd(N - Z @ (Z.T @ N), full_matrices=False)
         P = U[:, :N.shape[1] - Z.shape[1]]
@@ -327,13 +327,3 @@ def mode_motion(mech, q, modes: Modes, k: int) -> Solution:
         InputError: ``k`` out of range, bad ``q``.
     """
     return mech.modal_model.motion(q, modes, k)
-
-
-def _null(A: np.ndarray) -> np.ndarray:
-    """An orthonormal basis ``(n, k)`` of the null space of a scaled matrix ``(m, n)``."""
-    n = A.shape[1]
-    if A.shape[0] == 0:
-        return np.eye(n)
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    rank = int((s > RANK_RTOL * s[0]).sum()) if len(s) and s[0] > 0 else 0
-    return Vt[rank:].T

@@ -126,7 +126,7 @@ def test_report_stopped_midway_leaves_the_previous_report(tmp_path, monkeypatch)
 def test_report_replaces_the_previous_report_and_only_it(tmp_path, monkeypatch):
     out = tmp_path / "rep"
     _fake_report(out)
-    monkeypatch.setattr(report, "design_workspace_section", lambda manip, where: report.Section("stub"))
+    monkeypatch.setattr(report, "design_workspace_section", lambda manip, where: report.ReportSection("stub"))
     from pmstiff.report import checks as validate
     monkeypatch.setattr(validate, "sections", lambda *a, **k: [])
     path, summary = report.build(out, Design(l=0.7, name="other"))

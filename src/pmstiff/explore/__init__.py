@@ -10,8 +10,8 @@ functions; their modules are ``pmstiff.explore.sweep`` / ``.optimize`` in ``sys.
 from __future__ import annotations
 
 from ..io.designs import load_designs
-from .optimize import Bounds, OptimizationResult, ReportSection, optimize, report_section
+from .optimize import VARIABLES, Bounds, OptimizationResult, optimize
 from .sweep import UPR_PRU, Evaluator, sweep
 
-__all__ = ["sweep", "Evaluator", "UPR_PRU", "optimize", "Bounds", "OptimizationResult",
-           "report_section", "ReportSection", "load_designs"]
+__all__ = ["sweep", "Evaluator", "UPR_PRU", "optimize", "Bounds", "OptimizationResult", "VARIABLES",
+           "load_designs"]

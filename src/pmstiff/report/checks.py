@@ -30,7 +30,7 @@ from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import random_reachable_poses
 from ..machines.upr_pru.stiffness import deformation
 from ..units import TO_PAPER
-from .section import COMPONENTS, Section
+from .section import COMPONENTS, ReportSection, table
 
 #: Most random poses ``validate --poses`` takes (each is one FE solve, a few ms).
 MAX_POSES = 10000
@@ -183,11 +183,6 @@ def _fmt(v) -> str:
     return ", ".join(f"{x:.5g}" for x in v)
 
 
-def _table(head: tuple, rows) -> list[str]:
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-            + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows])
-
-
 def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], list[str]]:
     # The paper's Table 2 poses and ANSYS values belong to its Table 1 design.
     cases = linear_table(design, table2_poses()) if design == Design() else []
@@ -206,14 +201,14 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
                   f"{r['paper_fea'][j]:.5g}" + (" ¹" if (r["case"], j) == (4, 4) else ""))
                  for j, comp in enumerate(COMPONENTS)]
     if cases:
-        lines += _table(("case", "component", "analytic", "FE (OpenSees)", "paper FEA (ANSYS)"), rows)
+        lines += table(("case", "component", "analytic", "FE (OpenSees)", "paper FEA (ANSYS)"), rows)
         lines += ["", "¹ Printed in the paper as 4.16e-1, a misprint for about 4.16e-2 "
                   "(see the Table 3 section).", ""]
     rows = [(name, f"{max(r['err_translation'] for r in rs):.2e}",
              f"{max(r['err_rotation'] for r in rs):.2e}", "1e-4")
             for name, rs in (("Table 2 cases 1–4", cases),
                              (f"{len(rand)} random reachable poses", rand)) if rs]
-    lines += _table(("poses", "largest translation error", "largest rotation error", "bound"), rows)
+    lines += table(("poses", "largest translation error", "largest rotation error", "bound"), rows)
     probe = cases[2] if cases else rand[0]
     conv = convergence_study(design, *[probe[k] for k in ("z", "beta", "gamma", "wrench")])
     coeff = np.median([max(m["err_translation"], m["err_rotation"]) * m["penalty"]
@@ -221,11 +216,11 @@ def _linear_lines(design: Design, count: int, seed: int) -> tuple[list[str], lis
     lines += ["", f"Convergence at {'case 3' if cases else probe['label']} (relative errors). ElasticTimoshenkoBeam is exact for "
               "end-loaded beams, so the mesh does not matter; the joint springs give an error "
               f"≈ {coeff:.2g}/penalty until round-off takes over:", ""]
-    lines += _table(("elements per link", "translation", "rotation"),
+    lines += table(("elements per link", "translation", "rotation"),
                     [(m["elements"], f"{m['err_translation']:.2e}", f"{m['err_rotation']:.2e}")
                      for m in conv["mesh"]])
     lines.append("")
-    lines += _table(("joint penalty (× link stiffness)", "translation", "rotation"),
+    lines += table(("joint penalty (× link stiffness)", "translation", "rotation"),
                     [(f"{m['penalty']:.0e}", f"{m['err_translation']:.2e}",
                       f"{m['err_rotation']:.2e}") for m in conv["penalty"]])
     allr = cases + rand
@@ -251,7 +246,7 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
              "machine (pmstiff.fea.corotational), built from the 2UPR–2PRU's description. Dead "
              "loads; Newton, load steps ≤ 2 %.", "",
              "Element check on a cantilever of the link's section (16 elements, inextensible):", ""]
-    lines += _table(("test", "FE (x/L or u/L, y/L or v/L, rad)", "reference", "largest difference"),
+    lines += table(("test", "FE (x/L or u/L, y/L or v/L, rad)", "reference", "largest difference"),
                     [(c["name"], _fmt(c["fe"]), _fmt(c["reference"]), f"{c['error']:.1e}")
                      for c in st["cantilever"]])
     et, er = st["linear_limit"]
@@ -265,7 +260,7 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
     corrected = paper * np.array([data.MISPRINTS.get(("table3", 4, c), 1.0) for c in
                                   ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")])
     lin, nonl = TO_PAPER * c4["linear"], TO_PAPER * c4["nonlinear"]
-    lines += _table(("component", "linear model", "nonlinear FE", "paper FEA (ANSYS)"),
+    lines += table(("component", "linear model", "nonlinear FE", "paper FEA (ANSYS)"),
                     [(comp, f"{lin[j]:.5g}", f"{nonl[j]:.5g}",
                       f"{paper[j]:.5g}" + (" ¹" if corrected[j] != paper[j] else ""))
                      for j, comp in enumerate(COMPONENTS)])
@@ -279,7 +274,7 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
               f"{100 * c4['err_translation']:.2f} % (translation), "
               f"{100 * c4['err_rotation']:.2f} % (rotation); the nonlinear rotation is the "
               "platform's rotation vector.", ""]
-    lines += _table(("load factor", "Fx (N)", "translation error", "rotation error"),
+    lines += table(("load factor", "Fx (N)", "translation error", "rotation error"),
                     [(f"{lam:.3g}", f"{lam * w[0]:.4g}", f"{100 * a:.3f} %", f"{100 * b:.3f} %")
                      for lam, a, b in zip(sw["factors"], sw["err_translation"], sw["err_rotation"])])
 
@@ -293,7 +288,7 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
         d = TO_PAPER * m["nonlinear"]
         rows.append((m["elements"], _fmt(d[:3]), _fmt(d[3:]),
                      f"{100 * m['err_translation']:.2f} % / {100 * m['err_rotation']:.2f} %"))
-    lines += _table(("elements per link", "δx, δy, δz (mm)", "rotation (rad)",
+    lines += table(("elements per link", "δx, δy, δz (mm)", "rotation (rad)",
                      "linear-model error t / r"), rows)
     lines += ["", f"One nonlinear sweep ({len(sw['factors'])} recorded factors, to the full "
               f"load): {st['time']:.2f} s."]
@@ -305,7 +300,7 @@ def _nonlinear_lines(design: Design) -> tuple[list[str], list[str]]:
 
 def sections(design: Design, fea: bool = True, nonlinear: bool = False, count: int = 20,
              seed: int = 0) -> list:
-    """Report sections (:class:`pmstiff.report.Section`) of the FE checks, paper units.
+    """Report sections (:class:`pmstiff.io.markdown.ReportSection`) of the FE checks, paper units.
 
     With openseespy missing, one section that says so and gives the install hint.
 
@@ -317,13 +312,13 @@ def sections(design: Design, fea: bool = True, nonlinear: bool = False, count: i
     try:
         opensees()
     except ImportError as exc:
-        return [Section("Finite-element checks (skipped)", [f"Skipped: {exc}"],
+        return [ReportSection("Finite-element checks (skipped)", [f"Skipped: {exc}"],
                         [f"FE checks skipped: openseespy missing ({INSTALL_HINT})"])]
     out = []
     if fea:
         lines, summary = _linear_lines(design, count, seed)
-        out.append(Section("Finite-element check of the linear model (OpenSees)", lines, summary))
+        out.append(ReportSection("Finite-element check of the linear model (OpenSees)", lines, summary))
     if nonlinear:
         lines, summary = _nonlinear_lines(design)
-        out.append(Section("Large deformation: nonlinear FE against the linear model", lines, summary))
+        out.append(ReportSection("Large deformation: nonlinear FE against the linear model", lines, summary))
     return out

@@ -24,7 +24,7 @@ from ..fea.corotational import load_sweep
 from ..fea.linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, deformation, penalty_study, spec_of
 from ..fea.tools import INSTALL_HINT, opensees, relative_errors
 from ..machines import gallery
-from .section import Section
+from .section import ReportSection, table
 
 #: machines of the variants (docs/format.md 3.1 segments; 3.4 joint and actuator compliances)
 VARIANTS = {"stepped": ("3-rps", "tricept"), "compliant": ("6-ups", "exechon")}
@@ -157,11 +157,6 @@ def gallery_table(count: int = 3, seed: int = 0, machines=None, variants: bool =
     return rows
 
 
-def _table(head, rows) -> list[str]:
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-            + ["| " + " | ".join(str(c) for c in r) + " |" for r in rows])
-
-
 def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
     """Markdown lines and one summary line of a :func:`gallery_table`."""
     lines = [f"The OpenSees frame model built from each machine's description "
@@ -175,7 +170,7 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
     body = [(r["machine"], r.get("label") or r["variant"] or "gallery", r["poses"], f"{r['error']:.1e}",
              f"{BOUND:.0e}", f"{r['penalty_coefficient']:.2g}", f"{1e3 * r['time_engine']:.1f}",
              f"{1e3 * r['time_fe']:.1f}") for r in rows]
-    lines += _table(("machine", "description", "poses", "largest error", "bound",
+    lines += table(("machine", "description", "poses", "largest error", "bound",
                      "penalty error c (≈ c/penalty)", "engine ms/pose", "FE ms/pose"), body)
     if any(r.get("variant") for r in rows):          # a table of one description file has none
         lines += ["", "Variants: *stepped* members (a tube d 50 × t 4 mm for 120 mm, a 40 × 25 mm "
@@ -190,17 +185,17 @@ def gallery_lines(rows: list[dict]) -> tuple[list[str], list[str]]:
 
 
 def gallery_section(count: int = 3, seed: int = 0):
-    """The report section (:class:`pmstiff.report.Section`) with the table of every machine.
+    """The report section (:class:`pmstiff.io.markdown.ReportSection`) with the table of every machine.
 
     With openseespy missing, a section that says so and gives the install hint.
     """
     try:
         opensees()
     except ImportError as exc:
-        return Section("FE check of every gallery machine (skipped)", [f"Skipped: {exc}"],
+        return ReportSection("FE check of every gallery machine (skipped)", [f"Skipped: {exc}"],
                        [f"gallery FE check skipped: openseespy missing ({INSTALL_HINT})"])
     lines, summary = gallery_lines(gallery_table(count, seed))
-    return Section("Finite-element check of every gallery machine (OpenSees)", lines, summary)
+    return ReportSection("Finite-element check of every gallery machine (OpenSees)", lines, summary)
 
 
 def nonlinear_study(mech, q=None, wrench=None, target: float = 0.01, factors=None,
@@ -236,7 +231,7 @@ def nonlinear_lines(name: str, study: dict) -> list[str]:
              f"bodies) under the dead load F = ({', '.join(f'{v:.4g}' for v in w[:3])}) N, "
              f"M = ({', '.join(f'{v:.4g}' for v in w[3:])}) N·m at factor 1 (linear platform "
              f"deflection 1 % of ℓ = {study['length']:.3g} m), against the linear model.", ""]
-    lines += _table(("load factor", "translation error", "rotation error"),
+    lines += table(("load factor", "translation error", "rotation error"),
                     [(f"{lam:.3g}", f"{100 * a:.3f} %", f"{100 * b:.3f} %") for lam, a, b in
                      zip(study["factors"], study["err_translation"], study["err_rotation"])])
 

@@ -36,7 +36,7 @@ from ..machines.upr_pru.realistic import (
     stroke_range_note,
 )
 from ..machines.upr_pru.urdf import joint_limits
-from .section import Section
+from .section import ReportSection, table
 
 VARIANTS = ("ideal", "actuators", "joints", "both")
 _LABEL = {"ideal": "paper (rigid joints and actuators)", "actuators": "compliant actuators",
@@ -246,31 +246,32 @@ def ratio_figure(maps: KappaMaps, path: str | Path, load: str = "g") -> Path:
     return path
 
 
-def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), step_deg: float = 1.0,
-                         samples: int = 6):
-    """The report section "The paper's idealisation error" (numbers and one figure).
+@dataclass(frozen=True)
+class IdealisationStudy:
+    """The numbers of the idealisation section: the Table 2 cases (:func:`table2`), the κ maps
+    (:func:`kappa_maps`) and which joints matter (:func:`joint_breakdown`)."""
 
-    Args:
-        out_dir: where the figure is written.
-        manip: the Table 1 :class:`~pmstiff.machines.upr_pru.model.Manipulator` (default).
-        c: the assumed compliances. step_deg: map grid step (deg).
-        samples: poses of the map where the engine is run against the closed form.
+    cases: list
+    maps: KappaMaps
+    parts: dict
+    step_deg: float
 
-    Returns:
-        :class:`pmstiff.report.Section`.
-    """
+
+def idealisation_study(manip=None, c: Compliances = Compliances(), step_deg: float = 1.0,
+                       samples: int = 6) -> IdealisationStudy:
+    """Compute what :func:`idealisation_section` shows (``manip``: the Table 1 machine by default)."""
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     manip = Manipulator() if manip is None else manip
-    sec = Section("The paper's idealisation error: joint and actuator compliances")
     cases = table2(manip, c)
-    maps = kappa_maps(manip, c, step_deg=step_deg, samples=samples)
-    fig = ratio_figure(maps, out / "idealisation_kappa_ratio.png")
-    sec.files.append(fig)
-    rv = c.revolute
-    cr = c.cross
-    sec.lines += [
+    return IdealisationStudy(cases, kappa_maps(manip, c, step_deg=step_deg, samples=samples),
+                             joint_breakdown(manip, cases, c), step_deg)
+
+
+def _assumptions(manip, c: Compliances, cases) -> list[str]:
+    rv, cr = c.revolute, c.cross
+    agree = max(max(np.max(np.abs(t.engine[v] - t.closed_form[v]) / np.max(np.abs(t.closed_form[v])))
+                    for v in VARIANTS) for t in cases)
+    return [
         "The paper takes every joint and actuator as rigid. Here each gets catalogue-style stiffness; "
         "the values are assumed (typical sizes for this machine, docs/compliance.md):", "",
         f"- drives: {stroke_range_note(manip.design, c)}; nut {c.nut / 1e6:g} N/µm, support bearings "
@@ -284,13 +285,13 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
         f"{c.guide_carriage_gap * 1e3:g} mm apart.", "",
         "Computed with the generic engine on the machine's description with `elastic: {joints, actuators}` "
         "added (pmstiff.Mechanism); the closed-form screw view (machines/upr_pru/compliant.py) agrees to "
-        f"{max(max(np.max(np.abs(t.engine[v] - t.closed_form[v]) / np.max(np.abs(t.closed_form[v]))) for v in VARIANTS) for t in cases):.1e} "
-        "(relative, largest over the Table 2 D_M).", "",
-        "**D_M at the paper's Table 2 cases** (mm and rad; ratio to the paper's rigid-joint model):", "",
-        "| case | component | paper model | compliant actuators | ratio | compliant joints | ratio | both | ratio |",
-        "|---|---|---|---|---|---|---|---|---|"]
+        f"{agree:.1e} (relative, largest over the Table 2 D_M).", ""]
+
+
+def _deformation_tables(length: float, cases, parts: dict) -> list[str]:
+    rows = []
     for t in cases:
-        shown = {v: _cleaned(t.engine[v], manip.design.l) for v in VARIANTS}
+        shown = {v: _cleaned(t.engine[v], length) for v in VARIANTS}
         for i in range(6):
             scale = 1e3 if i < 3 else 1.0
             ideal = shown["ideal"][i] * scale
@@ -298,30 +299,30 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
             for v in VARIANTS[1:]:
                 val = shown[v][i] * scale
                 cells += [f"{val:.4g}", "/" if ideal == 0 else f"{val / ideal:.3g}"]
-            sec.lines.append(f"| {t.case} | {_NAMES[i]} ({_UNITS[i]}) | " + " | ".join(cells) + " |")
-    sec.lines += ["", "A negative ratio: the component changes sign (it is small against the others)."]
-    sec.lines += ["", "Size of the deformation, ‖(δx, δy, δz)‖ (mm) and ‖(δθ, δφ, δψ)‖ (rad), and its ratio "
-                  "to the paper's model:", "",
-                  "| case | paper ‖δ‖ (mm) | actuators | joints | both | paper ‖δθ‖ (rad) | actuators | joints | both |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+            rows.append([t.case, f"{_NAMES[i]} ({_UNITS[i]})", *cells])
+    lines = ["**D_M at the paper's Table 2 cases** (mm and rad; ratio to the paper's rigid-joint model):", ""]
+    lines += table(("case", "component", "paper model", "compliant actuators", "ratio", "compliant joints", "ratio",
+                    "both", "ratio"), rows)
+    lines += ["", "A negative ratio: the component changes sign (it is small against the others)."]
+    norms = []
     for t in cases:
-        shown = {v: _cleaned(t.engine[v], manip.design.l) for v in VARIANTS}
+        shown = {v: _cleaned(t.engine[v], length) for v in VARIANTS}
         nt = {v: 1e3 * np.linalg.norm(shown[v][:3]) for v in VARIANTS}
         nr = {v: np.linalg.norm(shown[v][3:]) for v in VARIANTS}
-        rt = " | ".join(f"{nt[v] / nt['ideal']:.3g}" for v in VARIANTS[1:])
-        rr = " | ".join("/" if nr["ideal"] == 0 else f"{nr[v] / nr['ideal']:.3g}" for v in VARIANTS[1:])
-        sec.lines.append(f"| {t.case} | {nt['ideal']:.4g} | {rt} | {nr['ideal']:.4g} | {rr} |")
-    parts = joint_breakdown(manip, cases, c)
-    sec.lines += ["", "Which joints: ‖δ‖ ratio with one kind of joint compliant at a time (actuators rigid):", "",
-                  "| case | " + " | ".join(parts) + " |", "|---|" + "---|" * len(parts)]
-    for t in cases:
-        sec.lines.append(f"| {t.case} | " + " | ".join(f"{parts[k][t.case]:.3g}" for k in parts) + " |")
-    sec.lines += ["", f"**κ over the Fig. 8 map** (z = {1e3 * maps.z:g} mm, β, γ ∈ [−40°, 40°] in "
-                  f"{step_deg:g}° steps, singular and unreachable poses left out): median and range of "
-                  "κ/κ(paper) per load.", "",
-                  "| load | W_M (N, N·m) | κ(paper) median (J⁻¹) | actuators | joints | both |",
-                  "|---|---|---|---|---|---|"]
-    summary_both = {}
+        norms.append([t.case, f"{nt['ideal']:.4g}", *(f"{nt[v] / nt['ideal']:.3g}" for v in VARIANTS[1:]),
+                      f"{nr['ideal']:.4g}",
+                      *("/" if nr["ideal"] == 0 else f"{nr[v] / nr['ideal']:.3g}" for v in VARIANTS[1:])])
+    lines += ["", "Size of the deformation, ‖(δx, δy, δz)‖ (mm) and ‖(δθ, δφ, δψ)‖ (rad), and its ratio "
+              "to the paper's model:", ""]
+    lines += table(("case", "paper ‖δ‖ (mm)", "actuators", "joints", "both", "paper ‖δθ‖ (rad)", "actuators",
+                    "joints", "both"), norms)
+    lines += ["", "Which joints: ‖δ‖ ratio with one kind of joint compliant at a time (actuators rigid):", ""]
+    lines += table(("case", *parts), [[t.case, *(f"{parts[k][t.case]:.3g}" for k in parts)] for t in cases])
+    return lines
+
+
+def _kappa_table(maps: KappaMaps, step_deg: float) -> tuple[list[str], dict]:
+    rows, both = [], {}
     for key, w in maps.loads.items():
         ideal = maps.kappa["ideal"][key]
         cells = []
@@ -330,15 +331,45 @@ def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), st
             r = r[np.isfinite(r)]
             cells.append(f"{np.median(r):.3g} ({r.min():.3g}–{r.max():.3g})")
             if v == "both":
-                summary_both[key] = float(np.median(r))
-        sec.lines.append(f"| {key} | [{', '.join(f'{x:g}' for x in w)}] | {np.nanmedian(ideal):.4g} | "
-                         + " | ".join(cells) + " |")
-    sec.lines += ["", f"The engine's K_M at {len(maps.samples)} sample poses of the map against the closed "
-                  "form: largest relative difference " + ", ".join(f"{v} {maps.engine_check[v]:.1e}"
-                                                                   for v in VARIANTS) + ".", "",
-                  f"![κ ratio]({fig.name})", ""]
-    case1 = cases[0]
+                both[key] = float(np.median(r))
+        rows.append([key, f"[{', '.join(f'{x:g}' for x in w)}]", f"{np.nanmedian(ideal):.4g}", *cells])
+    lines = ["", f"**κ over the Fig. 8 map** (z = {1e3 * maps.z:g} mm, β, γ ∈ [−40°, 40°] in "
+             f"{step_deg:g}° steps, singular and unreachable poses left out): median and range of "
+             "κ/κ(paper) per load.", ""]
+    lines += table(("load", "W_M (N, N·m)", "κ(paper) median (J⁻¹)", "actuators", "joints", "both"), rows)
+    lines += ["", f"The engine's K_M at {len(maps.samples)} sample poses of the map against the closed "
+              "form: largest relative difference " + ", ".join(f"{v} {maps.engine_check[v]:.1e}"
+                                                               for v in VARIANTS) + "."]
+    return lines, both
+
+
+def idealisation_section(out_dir, manip=None, c: Compliances = Compliances(), step_deg: float = 1.0,
+                         samples: int = 6):
+    """The report section "The paper's idealisation error" (numbers and one figure).
+
+    Args:
+        out_dir: where the figure is written.
+        manip: the Table 1 :class:`~pmstiff.machines.upr_pru.model.Manipulator` (default).
+        c: the assumed compliances. step_deg: map grid step (deg).
+        samples: poses of the map where the engine is run against the closed form.
+
+    Returns:
+        :class:`pmstiff.io.markdown.ReportSection`.
+    """
+    from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    manip = Manipulator() if manip is None else manip
+    study = idealisation_study(manip, c, step_deg, samples)
+    sec = ReportSection("The paper's idealisation error: joint and actuator compliances")
+    fig = ratio_figure(study.maps, out / "idealisation_kappa_ratio.png")
+    sec.files.append(fig)
+    sec.lines += _assumptions(manip, c, study.cases)
+    sec.lines += _deformation_tables(manip.design.l, study.cases, study.parts)
+    kappa, both = _kappa_table(study.maps, step_deg)
+    sec.lines += kappa + ["", f"![κ ratio]({fig.name})", ""]
+    case1 = study.cases[0]
     dz = case1.engine["both"][2] / case1.engine["ideal"][2]
     sec.summary.append(f"Idealisation error: Table 2 case 1 δz x{dz:.3g} with realistic joints and "
-                       f"drives; Fig. 8g median κ ratio {summary_both['g']:.3g}")
+                       f"drives; Fig. 8g median κ ratio {both['g']:.3g}")
     return sec

@@ -21,7 +21,7 @@ from ..fea.linear import spec_of
 from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru.stiffness import deformation
-from .section import COMPONENTS, Section, percent_differences, percent_text, round_off_cut
+from .section import COMPONENTS, ReportSection, masses, percent_differences, percent_text, round_off_cut
 
 GRAVITY = (0.0, 0.0, -9.81)
 ELEMENTS = 8
@@ -30,26 +30,20 @@ MAX_FACTOR = 10.0
 _TO_CLI = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
 
 
-def _masses(m) -> tuple[float, float]:
-    """(bodies, members) moving mass (kg) at home."""
-    from ..core.inertia import link_inertias, member_mass  # deferred: pinocchio
-    return (sum(I.mass for _, _, I in link_inertias(m.model)),
-            sum(member_mass(m, mem, m.home) for mem in m.members if mem.material.density))
-
-
 def _case_pose(m, case):
     return m.assemble(task={"z": case["z"] / 1e3, "ry": case["beta"], "rx": case["gamma"]})
 
 
-def table2_section(manip, case4=None, elements: int = ELEMENTS) -> Section:
+def table2_section(manip, case4=None, elements: int = ELEMENTS) -> ReportSection:
     """Table 2's four cases: linear (Table 3's numbers), with self-weight, nonlinear (8 springs per member).
 
     ``case4``: the nonlinear D (6,) at case 4 when already solved (the curve's point at 1×), or None;
     ``elements``: springs per member of the nonlinear column.
     """
     m = manip.mechanism
-    sec = Section("Table 2 cases under load: linear, with self-weight, nonlinear")
-    bodies, members = _masses(m)
+    sec = ReportSection("Table 2 cases under load: linear, with self-weight, nonlinear")
+    links, member_kg = masses(m, m.home)
+    bodies, members = sum(links.values()), sum(member_kg.values())
     sec.lines += [f"The 2UPR–2PRU with the generator's assumed masses (docs/format.md 3.7): steel members "
                   f"(7850 kg/m³) {members:.4g} kg, bodies (platform plate) {bodies:.4g} kg, "
                   f"{bodies + members:.4g} kg moving in all. Linear: Table 3's pmstiff column. With "
@@ -135,10 +129,10 @@ def engine_path(m, q, w, steps: int, elements: int = ELEMENTS) -> tuple[list, li
 
 
 def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, stem: str,
-                  elements: int = ELEMENTS, path=None) -> Section:
+                  elements: int = ELEMENTS, path=None) -> ReportSection:
     """The load–deflection curve of ``m`` at ``q`` along ``w``: engine (``elements`` springs per member;
     ``path`` its :func:`engine_path` when already solved), corotational FE and linear."""
-    sec = Section(title)
+    sec = ReportSection(title)
     s, D, end = path or engine_path(m, q, w, steps, elements)
     lin = np.linalg.norm(m.deformation(q, w)[:3]) * 1e3
     top = max(s[-1], 1.0)
@@ -194,7 +188,7 @@ UPR_STEPS = 20
 GALLERY_CURVE = ("3-rps", (2e4, -1e4, -5e4, 2e3, 1e3, 0.0))
 
 
-def sections(manip, out: Path) -> list[Section]:
+def sections(manip, out: Path) -> list[ReportSection]:
     """The three sections (Table 2 under load, the 2UPR–2PRU's curve, the gallery machine's)."""
     out = Path(out)
     case = data.paper_tables()["table2_cases"][3]

@@ -21,7 +21,7 @@ from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru import workspace
 from ..machines.upr_pru.design import Design
-from .section import Section
+from .section import ReportSection, masses
 
 NAME = "2upr-2pru"
 MAP_Z = 0.6               # m: the height of the frequency map (paper Fig. 8's)
@@ -40,14 +40,6 @@ def _poses() -> list[tuple[list[int], float, float, float]]:
         else:
             same[0].append(c["case"])
     return out
-
-
-def _masses(mech, q) -> tuple[dict, float]:
-    """({member: kg at q}, platform plate kg)."""
-    from ..core.inertia import link_inertias, member_mass  # deferred: pinocchio
-    members = {m.name: member_mass(mech, m, q) for m in mech.members}
-    plate = sum(I.mass for _, name, I in link_inertias(mech.model) if name == "platform")
-    return members, plate
 
 
 def first_member_mode(engine: np.ndarray, fe: np.ndarray) -> float | None:
@@ -72,13 +64,13 @@ def frequency_grid(step_deg: float = MAP_STEP, limit_deg: float = 40.0, z: float
     return grid, freq[0]
 
 
-def modes_section(out: str | Path, fe: bool = True) -> Section:
+def modes_section(out: str | Path, fe: bool = True) -> ReportSection:
     """The report section: assumed masses, the first six modes at Table 2's poses, the map of the
     lowest frequency at z = 600 mm (``out``/modes_z600.png) and, with ``fe`` and OpenSees, the FE
     frequencies at case 3 beside the engine's."""
     mech = gallery.build(NAME)
     d = Design()
-    sec = Section("Natural frequencies with assumed masses")
+    sec = ReportSection("Natural frequencies with assumed masses")
     rows, engine3, q3 = [], None, None
     for cases, z, b, g in _poses():
         q = mech.assemble(task=dict(z=z, ry=b, rx=g))
@@ -90,7 +82,8 @@ def modes_section(out: str | Path, fe: bool = True) -> Section:
                     + ", ".join(name or "platform" for name in modes.member[3:]) + " |")
         if 3 in cases:
             engine3, q3 = modes, q
-    members, plate = _masses(mech, q3)
+    links, members = masses(mech, q3)
+    plate = links.get("platform", 0.0)
     rho = mech.members[0].material.density
     total = sum(members.values()) + plate
     share = sum(members.values()) / total

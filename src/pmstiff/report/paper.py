@@ -14,7 +14,6 @@ import numpy as np
 
 from .. import data
 from ..errors import InputError
-from ..explore.optimize import report_section as exploration
 from ..io import plots
 from ..io.outputs import install_folder
 from ..machines.upr_pru import kinematics, workspace
@@ -22,11 +21,12 @@ from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.stiffness import deformation, evaluate, stiffness_index
 from ..units import TO_PAPER
 from . import checks as validate
+from .exploration import exploration_section as exploration
 from .gallery_checks import gallery_section
 from .idealisation import idealisation_section
 from .loads import sections as load_sections
 from .modes import modes_section
-from .section import COMPONENTS, Section, extra_missing
+from .section import COMPONENTS, ReportSection, extra_missing
 from .views import report_section as still_section
 
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
@@ -45,9 +45,9 @@ def helix_check(t=None):
     return t, q, np.linalg.norm(tip - tool, axis=-1)
 
 
-def kinematics_section(manip, out: Path) -> Section:
+def kinematics_section(manip, out: Path) -> ReportSection:
     """Inverse/forward kinematics checks and the helix actuator plot (paper Fig. 2) into ``out``."""
-    sec = Section("Kinematics checks")
+    sec = ReportSection("Kinematics checks")
     z, b, g = kinematics.random_reachable_poses(manip.design, 200)
     closure = float(np.max(manip.closure_residual(z, b, g)))
     fk_err = 0.0
@@ -107,9 +107,9 @@ def _pct(x):
     return "/" if x is None else f"{100 * x:+.3f} %"
 
 
-def table3_section(manip) -> Section:
+def table3_section(manip) -> ReportSection:
     """Paper Table 3: D_M of the four load cases against the paper's theory and FEA columns."""
-    sec = Section("Table 3: platform deformation in the four cases of Table 2")
+    sec = ReportSection("Table 3: platform deformation in the four cases of Table 2")
     rows = table3_rows(manip)
     cases = data.paper_tables()["table2_cases"]
     sec.lines += ["Loads at o, base axes. z in mm, angles in degrees, forces in N, moments in N·m.", "",
@@ -162,9 +162,9 @@ def symmetric_rounded(C, rel: float = _ROUNDOFF) -> np.ndarray:
     return np.where(np.abs(S) < rel * scale, 0.0, S)
 
 
-def compliance_section(manip) -> Section:
+def compliance_section(manip) -> ReportSection:
     """Paper Eqs. 11 and 16: the four limb compliances C_L at Table 2 case 3 (symmetric part)."""
-    sec = Section("Limb compliance matrices, Table 2 case 3")
+    sec = ReportSection("Limb compliance matrices, Table 2 case 3")
     c = data.paper_tables()["table2_cases"][2]
     res = evaluate(manip, c["z"] / 1e3, c["beta"], c["gamma"])
     names = ("UPR 1", "UPR 2", "PRU 3", "PRU 4")
@@ -184,18 +184,18 @@ def _fmt_stats(st: dict) -> str:
     return f"{st['min']:.4g} | {st['max']:.4g} | {st['mean']:.4g}"
 
 
-def workspace_sections(manip, out: Path, progress: bool = False) -> list[Section]:
+def workspace_sections(manip, out: Path, progress: bool = False) -> list[ReportSection]:
     """Paper Figs. 8, 9, the singularities and Table 4 (Table 1 design)."""
     tables = data.paper_tables()
     return [_figure8_section(manip, out, tables), _singularities_section(manip, tables),
             _figure9_section(manip, out, tables), _table4_section(manip, tables, progress)]
 
 
-def _figure8_section(manip, out: Path, tables: dict) -> Section:
+def _figure8_section(manip, out: Path, tables: dict) -> ReportSection:
     """Fig. 8: seven κ maps at the paper's height, one per single load."""
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
-    fig8 = Section(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
+    fig8 = ReportSection(f"Figure 8: κ at z = {f8['z']:g} mm under seven loads")
     fig8.lines += ["Full grid β, γ ∈ [−40°, 40°] in 1° steps (the paper shows the top-left quarter). "
                    "Grey hatch: out of reach; dashed: singular line (its β marked above the frame; the "
                    "β axis runs 1.5° past the grid so that a line on its border stays in view). Every map "
@@ -212,11 +212,11 @@ def _figure8_section(manip, out: Path, tables: dict) -> Section:
     return fig8
 
 
-def _singularities_section(manip, tables: dict) -> Section:
+def _singularities_section(manip, tables: dict) -> ReportSection:
     """The singular lines at Fig. 8's height, their Pinocchio check and κ on approach."""
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
-    sing = Section("Singularities")
+    sing = ReportSection("Singularities")
     sb = workspace.singular_beta(manip, z8)
     inside = sb[np.abs(sb) <= manip.design.beta_limit + np.radians(1)]
     sigma = workspace.limb_rank_margin(manip, z8, inside)
@@ -245,10 +245,10 @@ def _singularities_section(manip, tables: dict) -> Section:
     return sing
 
 
-def _figure9_section(manip, out: Path, tables: dict) -> Section:
+def _figure9_section(manip, out: Path, tables: dict) -> ReportSection:
     """Fig. 9: κ maps at four heights under the combined load."""
     w9 = tables["table4_kappa"]["wrench"]
-    fig9 = Section("Figure 9: κ at four heights, combined load")
+    fig9 = ReportSection("Figure 9: κ at four heights, combined load")
     fig9.lines += [f"W_M = {w9} (N, N·m); the same map rules as Fig. 8. Singular lines outside the "
                    "β range of the grid are not drawn; they are named under each map as outside.", ""]
     for k, zmm in zip("abcd", tables["figure9_heights"]):
@@ -263,10 +263,10 @@ def _figure9_section(manip, out: Path, tables: dict) -> Section:
     return fig9
 
 
-def _table4_section(manip, tables: dict, progress: bool) -> Section:
+def _table4_section(manip, tables: dict, progress: bool) -> ReportSection:
     """Table 4: κ statistics in the selected and other orientation ranges against the paper."""
     w9 = tables["table4_kappa"]["wrench"]
-    t4 = Section("Table 4: κ in the selected and other orientation ranges")
+    t4 = ReportSection("Table 4: κ in the selected and other orientation ranges")
     heights = [float(h) for h in tables["figure9_heights"]]
     rows = workspace.table4(manip, [h / 1e3 for h in heights], w9, progress=progress)
     t4.lines += ["Selected ranges: β ∈ [−40°, 0°] with γ ∈ [−40°, −20°] or [20°, 40°], borders "
@@ -309,13 +309,13 @@ def _table4_section(manip, tables: dict, progress: bool) -> Section:
     return t4
 
 
-def design_workspace_section(manip, out: Path) -> Section:
+def design_workspace_section(manip, out: Path) -> ReportSection:
     """κ maps of any design: the combined load of Fig. 9 at four heights across its z_range,
     over its orientation range, with the singular lines and whole-grid statistics."""
     d = manip.design
     w = data.paper_tables()["table4_kappa"]["wrench"]
     limit = float(np.floor(np.degrees(min(d.beta_limit, d.gamma_limit))))
-    sec = Section("κ over the workspace")
+    sec = ReportSection("κ over the workspace")
     sec.lines += [f"W_M = {w} (N, N·m) at o; β, γ ∈ [−{limit:g}°, {limit:g}°] in 1° steps; heights "
                   "spread over the design's z_range. Grey hatch: out of reach; dashed: singular line.", "",
                   "| z (mm) | κ min | max | mean (J⁻¹) | out of reach | singular β (deg) |",
@@ -336,7 +336,7 @@ def design_workspace_section(manip, out: Path) -> Section:
     return sec
 
 
-def render(design: Design, sections: list[Section]) -> str:
+def render(design: Design, sections: list[ReportSection]) -> str:
     """The Markdown text of a report: the design's header, then each section."""
     head = ["# pmstiff report", "",
             f"Design: **{design.name}** (hash `{design.digest()}`): l1 = {1e3 * design.l1:g} mm, "
@@ -384,9 +384,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             except ImportError as exc:                  # pymoo is the `explore` extra, not the base install
                 sections.append(extra_missing("Design exploration", "explore", exc))
             else:
-                pareto = [line[2:] for line in ex.lines if line.startswith("- ")]
-                sections.append(Section(ex.title, list(ex.lines), [f"design exploration: {'; '.join(pareto)}"],
-                                        [Path(f) for f in ex.figures]))
+                sections.append(ex)
         else:
             sections += [design_workspace_section(manip, tmp)]
             sections += validate.sections(manip.design, fea=True, nonlinear=False)

@@ -1,11 +1,14 @@
-"""A report section and the deformation columns that every section of the report shares."""
+"""What every section of the report shares: the deformation columns and their round-off rules (the
+section record and the Markdown table are :mod:`pmstiff.io.markdown`'s)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from pathlib import Path
-
 import numpy as np
+
+from ..io.markdown import ReportSection, table
+
+__all__ = ["COMPONENTS", "ROUND_OFF", "ReportSection", "table", "extra_missing", "round_off_cut",
+           "percent_differences", "percent_text", "masses"]
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 #: Round-off, relative: a component of D under this share of the largest of its kind prints as 0, and
@@ -14,20 +17,10 @@ COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "�
 ROUND_OFF = 1e-9
 
 
-@dataclass
-class Section:
-    """One part of the report: Markdown lines, summary lines for the terminal, files."""
-
-    title: str
-    lines: list[str] = field(default_factory=list)
-    summary: list[str] = field(default_factory=list)
-    files: list[Path] = field(default_factory=list)
-
-
-def extra_missing(title: str, extra: str, exc: Exception) -> Section:
+def extra_missing(title: str, extra: str, exc: Exception) -> ReportSection:
     """The one-line section of a part of the report whose optional dependencies are not installed."""
     line = f"Skipped: the `{extra}` extra is not installed ({exc})."
-    return Section(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])
+    return ReportSection(title, [line], [f"{title.lower()}: skipped, needs pip install 'pmstiff[{extra}]'"])
 
 
 def _kind_scales(linear, length: float) -> tuple[np.ndarray, np.ndarray]:
@@ -67,3 +60,14 @@ def percent_differences(linear, other, length: float) -> np.ndarray:
 def percent_text(value: float, spec: str = "+.2f") -> str:
     """A difference of :func:`percent_differences` as text: ``"+1.23 %"``, ``"/"`` where it is NaN."""
     return "/" if not np.isfinite(value) else f"{value:{spec}} %"
+
+
+def masses(mech, q) -> tuple[dict, dict]:
+    """The moving masses at ``q`` as the report states them: ``({URDF link: kg}, {member: kg})`` (links of
+    the rigid tree with an inertial; members with a density)."""
+    from ..core.inertia import link_inertias, member_mass  # deferred: pinocchio
+    links: dict = {}
+    for _, name, inertia in link_inertias(mech.model):
+        links[name] = links.get(name, 0.0) + float(inertia.mass)
+    members = {m.name: member_mass(mech, m, q) for m in mech.members if m.material.density}
+    return links, members

@@ -9,14 +9,14 @@ import numpy as np
 from .. import data
 from ..view.paper import still
 from ..view.stills import BrowserNotFoundError
-from .section import Section
+from .section import ReportSection
 
 
-def report_section(manip, out: str | Path = ".") -> Section:
+def report_section(manip, out: str | Path = ".") -> ReportSection:
     """Report section with a still of Table 2 case 3 deformed (``out``/viewer_case3.png);
     without Chromium it says how to enable the figure instead of failing."""
     case = data.paper_tables()["table2_cases"][2]
-    sec = Section("3-D view: Table 2 case 3, deformed")
+    sec = ReportSection("3-D view: Table 2 case 3, deformed")
     desc = (f"z = {case['z']:g} mm, β = {np.degrees(case['beta']):g}°, γ = {np.degrees(case['gamma']):g}°, "
             f"W_M = {case['wrench']} (N, N·m), displacements × 2000")
     try:

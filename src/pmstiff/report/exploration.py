@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..explore.optimize import VARIABLES, optimize
 from ..io.markdown import ReportSection
 
 
@@ -16,7 +17,6 @@ def exploration_section(out_dir: str | Path, generations: int = 4, population: i
     Raises:
         ImportError: the ``explore`` extra (pymoo) is not installed.
     """
-    from ..explore.optimize import VARIABLES, optimize  # deferred: pymoo, dask
     res = optimize(generations, population, seed, step_deg, heights, scheduler=scheduler)
     paths = res.write(out_dir)
     zmm = ", ".join(f"{1e3 * z:g}" for z in res.heights)

@@ -168,9 +168,11 @@ def test_optimize_is_reproducible_and_writes_the_pareto_plot(tmp_path, capsys):
     # The Pareto set is non-dominated.
     assert not any(opt._dominates(a.F[i], a.F[j]) for i in range(len(a.F)) for j in range(len(a.F)))
     assert np.allclose(a.F, opt.objectives(a.pareto, (0.45, 0.75), 40.0), rtol=1e-12)
-    sec = opt.report_section(tmp_path / "r", generations=1, population=4, step_deg=40.0)
+    from pmstiff.report.exploration import exploration_section   # the report's section of it
+    sec = exploration_section(tmp_path / "r", generations=1, population=4, step_deg=40.0)
     assert sec.title == "Design exploration" and (tmp_path / "r" / "pareto.png").read_bytes()[:4] == b"\x89PNG"
-    assert any("pareto.png" in line for line in sec.lines)
+    assert any("pareto.png" in line for line in sec.lines) and sec.summary[0].startswith("design exploration: ")
+    assert [p.name for p in sec.files] == ["pareto.png", "pareto.csv"]
     assert main(["optimize", "--out", str(tmp_path / "o"), "--generations", "1", "--population", "4",
                  "--step", "40", "--z", "450,750", "--quiet"]) == 0
     out = capsys.readouterr().out

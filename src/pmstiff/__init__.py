@@ -24,13 +24,14 @@ __version__ = "0.2.0"
 
 __all__ = [
     "Design", "Manipulator", "Mechanism", "load", "PmStiffError", "PmStiffWarning", "DesignError", "UnreachablePoseError",
-    "SingularPoseError", "InputError", "ConvergenceError", "__version__",
+    "SingularPoseError", "InputError", "ConvergenceError", "identify", "design_experiment", "__version__",
 ]
 
 
 #: Subpackages and modules reachable as attributes, imported on first access.
 _SUBMODULES = {"core": "core", "machines": "machines", "gallery": "machines.gallery", "fea": "fea", "view": "view",
-               "io": "io", "explore": "explore", "report": "report", "data": "data"}
+               "io": "io", "explore": "explore", "report": "report", "data": "data",
+               "identification": "identification"}
 
 
 def __getattr__(name: str):
@@ -40,6 +41,8 @@ def __getattr__(name: str):
     if name == "Mechanism":
         from .core.mechanism import Mechanism  # deferred: pinocchio
         return Mechanism
+    if name in ("identify", "design_experiment"):
+        return getattr(importlib.import_module(".identification", __name__), name)   # pinocchio on first use
     if name in _SUBMODULES:                     # pmstiff.fea.deformation(...) without an import line
         return importlib.import_module(f".{_SUBMODULES[name]}", __name__)
     raise AttributeError(f"module 'pmstiff' has no attribute {name!r}")

@@ -1,0 +1,321 @@
+"""``identify``: elastic parameters fitted to measured displacements, with what the data cannot tell.
+
+The parameters are fitted in logarithms (so they stay positive, and the sensitivity matrix is unit-free:
+∂(measurement / noise) / ∂(log value)) by scipy's ``least_squares`` on the exact derivatives of
+:class:`~pmstiff.identification.sensitivity.Sensitivity`. Directions of the log-parameters that the
+records do not determine — an exact null space of the scaled sensitivity matrix (singular value below
+1e-8 of the largest), or a relative standard error above 100 % — are held at their start and reported
+in words; the fit runs in the remaining subspace.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.optimize import least_squares
+from scipy.stats import chi2
+
+from ..atomic import atomic_path
+from ..core.description import load_yaml
+from ..core.elastic import skew
+from ..errors import InputError
+from .parameters import fitted_yaml, parse_parameters
+from .records import Records
+from .sensitivity import Sensitivity
+
+__all__ = ["Identification", "identify", "solve", "Problem", "observation", "RANK_RTOL", "ADEQUACY"]
+
+RANK_RTOL = 1e-8          # singular value / largest under which a direction is exactly undetermined
+ADEQUACY = 0.999          # chi-square quantile of the weighted residual above which the model misses something
+
+
+def observation(m, qs: np.ndarray, recs: Records) -> np.ndarray:
+    """``(N, rows, 6)``: per record, what each measured number is of the platform deflection D (m, rad at o):
+    a target r (platform frame) moves by δt + δθ × (R·r) (base axes), then the rotation rows if measured."""
+    pid = m.platform_frame
+    N, T = recs.targets.shape[:2]
+    rows = 3 * T + (3 if recs.rotation is not None else 0)
+    O = np.zeros((N, rows, 6))
+    for i, q in enumerate(qs):
+        R = m.placement(pid, q).rotation
+        for t in range(T):
+            O[i, 3 * t:3 * t + 3, :3] = np.eye(3)
+            O[i, 3 * t:3 * t + 3, 3:] = -skew(R @ recs.targets[i, t])
+        if recs.rotation is not None:
+            O[i, 3 * T:, 3:] = np.eye(3)
+    return O
+
+
+@dataclass(frozen=True)
+class Identification:
+    """The result of :func:`identify` (L parameters, N records).
+
+    Attributes:
+        parameters: ``(L,)`` labels; ``units``: their units.
+        start, estimate, std_error: ``(L,)`` SI values; ``std_error`` is ``inf`` where not determined.
+        determined: ``(L,)`` whether each parameter is determined by the records on its own.
+        correlation: ``(L, L)`` of the log-estimates (NaN rows for undetermined parameters).
+        residual: ``(N, rows)`` measured − predicted per record (targets' x, y, z in turn, m; then the
+            rotation, rad); ``record_rms`` ``(N,)`` m of the translations; ``rms`` all translations (m).
+        noise: the stated σ (m) or None; ``noise_used`` the σ the errors use (stated, else estimated).
+        rms_ratio: rms / stated noise (None without one); ``adequate``: the weighted residual within the
+            chi-square 99.9 % quantile (None without a stated noise).
+        singular_values: ``(L,)`` of the scaled sensitivity matrix ∂(y/σ)/∂log v at the estimate;
+            ``condition`` σ₁/σ_L (inf when rank deficient); ``observability`` O1–O5 (SPEC).
+        undetermined: sentences naming what the records cannot tell.
+        yaml_text, urdf_text: the fitted description; :attr:`mechanism` builds it; :meth:`write` writes it.
+        nfev: model evaluations of the solver; ``status``: its message.
+    """
+
+    parameters: tuple[str, ...]
+    units: tuple[str, ...]
+    start: np.ndarray
+    estimate: np.ndarray
+    std_error: np.ndarray
+    determined: np.ndarray
+    correlation: np.ndarray
+    residual: np.ndarray
+    record_rms: np.ndarray
+    rms: float
+    noise: float | None
+    noise_used: float
+    rms_ratio: float | None
+    adequate: bool | None
+    singular_values: np.ndarray
+    condition: float
+    observability: dict
+    undetermined: tuple[str, ...]
+    yaml_text: str
+    urdf_text: str
+    source: str
+    nfev: int
+    status: str
+
+    @functools.cached_property
+    def mechanism(self):
+        """The fitted :class:`pmstiff.Mechanism` (built on first use)."""
+        from ..core.mechanism import Mechanism  # deferred: pinocchio
+        return Mechanism.from_texts(self.urdf_text, self.yaml_text, source=f"{self.source} (fitted)")
+
+    @property
+    def verdict(self) -> str:
+        """One paragraph: what is determined, and whether the residual matches the noise."""
+        out = list(self.undetermined) or ["every parameter is determined by the records"]
+        if self.adequate is False:
+            out.append(f"the residual RMS {self.rms * 1e6:.3g} µm is {self.rms_ratio:.3g}× the stated noise "
+                       f"{self.noise * 1e6:.3g} µm: the model misses a compliance (or the noise is understated)")
+        elif self.adequate:
+            out.append(f"the residual RMS {self.rms * 1e6:.3g} µm matches the stated noise {self.noise * 1e6:.3g} µm "
+                       f"(ratio {self.rms_ratio:.3g})")
+        return "; ".join(out)
+
+    def table(self) -> str:
+        """A text table: parameter, start, estimate ± σ (relative), then the verdict."""
+        lines = [f"{'parameter':<32} {'start':>12} {'estimate':>12} {'sigma':>10}  unit"]
+        for k, name in enumerate(self.parameters):
+            rel = self.std_error[k] / self.estimate[k]
+            sig = "not det." if not np.isfinite(rel) else f"{rel:.2%}"
+            lines.append(f"{name:<32} {self.start[k]:>12.5g} {self.estimate[k]:>12.5g} {sig:>10}  {self.units[k]}")
+        return "\n".join(lines + ["", self.verdict])
+
+    def write(self, path: str | Path) -> tuple[Path, Path]:
+        """Write the fitted sidecar to ``path`` and its URDF beside it (``<stem>.urdf``, named by the YAML's
+        ``urdf`` key), both whole or neither. Returns (yaml_path, urdf_path). Raises: InputError."""
+        path = Path(path)
+        urdf_path = path.with_suffix(".urdf")
+        data = load_yaml(self.yaml_text, self.source)
+        data["urdf"] = urdf_path.name
+        header = self.yaml_text.split("\n", 1)[0]
+        text = header + "\n" + yaml.safe_dump(data, sort_keys=False, width=120, default_flow_style=None)
+        with atomic_path(urdf_path) as tu, atomic_path(path) as ty:
+            tu.write_text(self.urdf_text, encoding="utf-8", newline="\n")
+            ty.write_text(text, encoding="utf-8", newline="\n")
+        return path, urdf_path
+
+
+def _noise(value, what: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not (
+            np.isfinite(value) and value > 0):
+        raise InputError(f"{what} = {value!r}: expected a positive standard deviation (m; rad for rotations) or None")
+    return float(value)
+
+
+class Problem:
+    """The weighted least-squares problem of one record set (shared by identify and design_experiment)."""
+
+    def __init__(self, m, recs: Records, params, noise: float | None, rotation_noise: float | None):
+        self.m, self.params = m, params
+        self.sens = Sensitivity(m, recs.q, params)
+        self.O = observation(m, recs.q, recs)
+        T = recs.targets.shape[1]
+        sigma_t = 1.0 if noise is None else noise
+        sigma_r = rotation_noise if rotation_noise is not None else sigma_t / m.length_scale
+        self.sigma = np.array([sigma_t] * 3 * T + ([sigma_r] * 3 if recs.rotation is not None else []))
+        self.translation = np.arange(len(self.sigma)) < 3 * T
+        self.wrench = recs.wrench
+        self.start = np.log([p.start for p in params])
+
+    def predict(self, logv, derivative: bool = True):
+        """(y ``(N, rows)``, ∂y/∂log v ``(N, rows, L)`` or None)."""
+        D, dD = self.sens.deflection(np.exp(logv), self.wrench, derivative)
+        y = np.einsum("nrj,nj->nr", self.O, D)
+        return y, (None if dD is None else np.einsum("nrj,njl->nrl", self.O, dD))
+
+    def scaled_jacobian(self, logv) -> np.ndarray:
+        """``(N·rows, L)`` ∂(y/σ)/∂log v."""
+        J = self.predict(logv)[1] / self.sigma[None, :, None]
+        return J.reshape(-1, J.shape[-1])
+
+
+def identify(m, records: Records, parameters, noise: float | None = None, *,
+             rotation_noise: float | None = None) -> Identification:
+    """Fit elastic parameters of ``m`` to measured displacements (docs/identify.md).
+
+    Args:
+        m: the :class:`pmstiff.Mechanism` as described (its values are the start).
+        records: :class:`~pmstiff.identification.records.Records` with measured displacements (loaded minus
+            unloaded, so the linear model D = C_M·w applies).
+        parameters: names (docs/identify.md; :func:`~pmstiff.identification.parameters.parse_parameters`),
+            lists of names sharing one value, or ``{label: names}``.
+        noise: the measurements' standard deviation (m), or None to estimate it from the residual.
+        rotation_noise: σ of measured rotations (rad); default ``noise`` / the machine's size.
+
+    Returns:
+        :class:`Identification`.
+
+    Raises:
+        InputError: unknown parameter, records without measurements, too few measurements for the
+            parameters, bad noise. SingularPoseError: a record's pose where K_M is singular.
+    """
+    params = parse_parameters(m, parameters)
+    if not isinstance(records, Records):
+        raise InputError(f"records = {type(records).__name__}: expected pmstiff.identification.Records "
+                         "(records(...) or read_records(...))")
+    if records.displacement is None:
+        raise InputError("records have no measured displacement (a plan); expected measurements to fit")
+    noise, rotation_noise = _noise(noise, "noise"), _noise(rotation_noise, "rotation_noise")
+    prob = Problem(m, records, params, noise, rotation_noise)
+    y_meas = records.displacement.reshape(len(records), -1)
+    if records.rotation is not None:
+        y_meas = np.concatenate([y_meas, records.rotation], 1)
+    L, M = len(params), y_meas.size
+    if M < L + 1:
+        raise InputError(f"{len(records)} record(s) give {M} measured numbers for {L} parameters; expected more "
+                         f"measurements than parameters (at least {L + 1})")
+    return solve(m, prob, y_meas, noise)
+
+
+def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identification:
+    """The fit of :func:`identify` for a built :class:`Problem` and measurements ``y_meas`` ``(N, rows)``
+    (m, rad), checked by the caller. A study of many noise draws on one record set reuses ``prob``."""
+    params = prob.params
+    L, M = len(params), y_meas.size
+    sig = prob.sigma[None, :]
+
+    def decide(logv, s, statistical):
+        _, sv, Vt = np.linalg.svd(prob.scaled_jacobian(logv) / s, full_matrices=False)
+        keep = sv > RANK_RTOL * max(sv[0], 1e-300)
+        if statistical:
+            keep &= sv >= 1.0                    # a relative σ(log v) ≤ 100 % along the direction
+        return sv, Vt, keep
+
+    def fit(B):
+        """Least squares from the start along the columns of B: (log v, nfev, message, scale)."""
+        if not B.shape[1]:
+            return prob.start.copy(), 0, "no parameter determined", 1.0
+        x0 = prob.start
+        fun = lambda z: ((prob.predict(x0 + B @ z, False)[0] - y_meas) / sig).ravel()
+        jac = lambda z: prob.scaled_jacobian(x0 + B @ z) @ B
+        sol = least_squares(fun, np.zeros(B.shape[1]), jac=jac, method="lm" if M >= B.shape[1] else "trf",
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        s = 1.0 if noise is not None else float(np.sqrt(np.sum(sol.fun ** 2) / max(M - B.shape[1], 1))) or 1.0
+        return x0 + B @ sol.x, int(sol.nfev), str(sol.message), s
+
+    sv, Vt, keep = decide(prob.start, 1.0, noise is not None)
+    logv, nfev, status, s_used = fit(Vt[keep].T)
+    sv2, Vt2, keep2 = decide(logv, s_used, True)
+    if keep2.sum() != keep.sum():                # what is determined changed at the estimate: refit
+        logv, more, status, s_used = fit(Vt2[keep2].T)
+        nfev += more
+    y_fit = prob.predict(logv, False)[0]
+    resid = y_meas - y_fit
+    J = prob.scaled_jacobian(logv) / s_used
+    _, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = (sv > RANK_RTOL * max(sv[0], 1e-300)) & (sv >= 1.0)
+    B, Nn = Vt[keep].T, Vt[~keep].T
+    cov = B @ np.diag(1.0 / sv[keep] ** 2) @ B.T if B.shape[1] else np.zeros((L, L))
+    undet = np.linalg.norm(Nn, axis=1) > 0.1 if Nn.shape[1] else np.zeros(L, bool)
+    est = np.exp(logv)
+    se_log = np.sqrt(np.clip(np.diag(cov), 0, None))
+    std = np.where(undet, np.inf, est * se_log)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se_log, se_log)
+    corr[undet] = np.nan
+    corr[:, undet] = np.nan
+    tr = resid[:, prob.translation]
+    rms = float(np.sqrt(np.mean(tr ** 2)))
+    record_rms = np.sqrt(np.mean(tr ** 2, axis=1))
+    ratio = adequate = None
+    if noise is not None:
+        ratio = rms / noise
+        chi = float(np.sum((resid / sig) ** 2))
+        adequate = bool(chi <= chi2.ppf(ADEQUACY, max(M - B.shape[1], 1)))
+    sentences = _undetermined([p.label for p in params], Nn, prob.scaled_jacobian(prob.start))
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
+                          np.exp(prob.start), est, std, ~undet, corr, resid, record_rms, rms, noise,
+                          float(s_used if noise is None else noise), ratio, adequate, sv, cond,
+                          observability(sv, M), tuple(sentences), fitted_yaml(m, params, est),
+                          m.description.urdf_text, m.description.source, int(nfev), str(status))
+
+
+def observability(sv: np.ndarray, m: int) -> dict:
+    """O1–O5 of singular values σ₁ ≥ … ≥ σ_L of a scaled identification Jacobian with m rows (SPEC)."""
+    sv = np.asarray(sv, float)
+    L = len(sv)
+    with np.errstate(divide="ignore"):
+        return {"O1": float(np.exp(np.mean(np.log(sv))) / np.sqrt(m)) if sv.min() > 0 else 0.0,
+                "O2": float(sv[-1] / sv[0]), "O3": float(sv[-1]), "O4": float(sv[-1] ** 2 / sv[0]),
+                "O5": float(1.0 / np.sum(1.0 / sv)) if sv.min() > 0 else 0.0, "L": L}
+
+
+def _undetermined(labels, Nn: np.ndarray, J0: np.ndarray) -> list[str]:
+    """Sentences for the undetermined directions ``Nn`` ``(L, k)``: the parameters are grouped by the
+    null-space projector (a basis of several null directions mixes them arbitrarily; the projector does not)."""
+    if not Nn.shape[1]:
+        return []
+    P = Nn @ Nn.T
+    L = len(labels)
+    linked = np.abs(P) > 1e-3
+    seen, out = set(), []
+    loaded = np.linalg.norm(J0, axis=0)
+    for j in range(L):
+        if j in seen or P[j, j] <= 1e-2:
+            continue
+        comp, todo = [], [j]
+        while todo:
+            k = todo.pop()
+            if k in seen:
+                continue
+            seen.add(k)
+            comp.append(k)
+            todo += [i for i in np.flatnonzero(linked[k]) if i not in seen and P[i, i] > 1e-2]
+        comp.sort()
+        dim = int(round(np.trace(P[np.ix_(comp, comp)])))
+        names = [labels[k] for k in comp]
+        if len(comp) == 1:
+            why = ("no record loads it" if loaded[comp[0]] <= RANK_RTOL * max(loaded.max(), 1e-300)
+                   else "its relative standard error would exceed 100 %")
+            out.append(f"{names[0]} is not determined: {why}")
+        elif len(comp) == 2 and dim == 1 and P[comp[0], comp[1]] < 0:
+            out.append(f"{names[0]} and {names[1]} appear only in series: only their series value is determined")
+        else:
+            out.append(f"{', '.join(names)} are not separated: the records determine only {len(comp) - dim} "
+                       f"combination(s) of these {len(comp)}")
+    return out

@@ -91,7 +91,9 @@ def _items(name, mech) -> list[Item]:
         if parts[2] not in AXES:
             raise InputError(f"parameter {name!r}: axis {parts[2]!r}; expected one of {list(AXES)}")
         i = AXES.index(parts[2])
-        if np.count_nonzero(K - np.diag(np.diag(K))):
+        off = K.copy()
+        np.fill_diagonal(off, 0.0)
+        if np.count_nonzero(off):
             raise InputError(f"parameter {name!r}: the joint's stiffness is a coupled 6x6 matrix; expected six "
                              f"axis values to fit one axis (or fit 'joint:{parts[1]}', a factor on the matrix)")
         if not math.isfinite(K[i, i]):

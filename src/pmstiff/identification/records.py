@@ -27,7 +27,7 @@ TARGET = ("px", "py", "pz")
 DISPLACEMENT = ("dx", "dy", "dz")
 ROTATION = ("drx", "dry", "drz")
 FAR = 2.0            # machine sizes: a target farther from o than this is not on the platform (or in mm)
-LARGE = 0.01         # machine sizes: a measured displacement larger than this is not linear (or in mm)
+LARGE = 0.05         # machine sizes: a measured displacement larger than this is not small (or in mm)
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,7 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
         UnreachablePoseError: a pose where the loops do not close (the message names the record).
 
     Warns:
-        PmStiffWarning: a target farther than 2 machine sizes from o, or a displacement over 1 % of the
+        PmStiffWarning: a target farther than 2 machine sizes from o, or a displacement over 5 % of the
             machine's size (millimetres where metres are expected?).
     """
     if sum(x is not None for x in (q, task, actuators)) != 1:

@@ -7,8 +7,17 @@ import pytest
 
 from pmstiff import identify
 from tests.support import require_module
-from tests.support.identification import (AXIAL, TARGETS_3RPS, TARGETS_6UPS, loaded_records, poses, six_ups,
-                                          target_motion, three_rps, true_machine)
+from tests.support.identification import (
+    AXIAL,
+    TARGETS_3RPS,
+    TARGETS_6UPS,
+    loaded_records,
+    poses,
+    six_ups,
+    target_motion,
+    three_rps,
+    true_machine,
+)
 
 pytestmark = pytest.mark.fe
 

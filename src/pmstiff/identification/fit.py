@@ -11,7 +11,7 @@ in words; the fit runs in the remaining subspace.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +30,8 @@ from .sensitivity import Sensitivity
 __all__ = ["Identification", "identify", "solve", "Problem", "observation", "RANK_RTOL", "ADEQUACY"]
 
 RANK_RTOL = 1e-8          # singular value / largest under which a direction is exactly undetermined
+SHARE_EXACT = 1e-3        # component in an exact null direction that makes a parameter undetermined
+SHARE_WEAK = 0.1          # component in a weak direction (relative σ > 100 %) that does
 ADEQUACY = 0.999          # chi-square quantile of the weighted residual above which the model misses something
 
 
@@ -68,6 +70,7 @@ class Identification:
             ``condition`` σ₁/σ_L (inf when rank deficient); ``observability`` O1–O5 (SPEC).
         undetermined: sentences naming what the records cannot tell.
         yaml_text, urdf_text: the fitted description; :attr:`mechanism` builds it; :meth:`write` writes it.
+        described: the machine as described; ``specs`` the parsed parameters.
         nfev: model evaluations of the solver; ``status``: its message.
     """
 
@@ -89,11 +92,23 @@ class Identification:
     condition: float
     observability: dict
     undetermined: tuple[str, ...]
-    yaml_text: str
-    urdf_text: str
-    source: str
     nfev: int
     status: str
+    described: object = field(repr=False, compare=False)
+    specs: tuple = field(repr=False, compare=False)
+
+    @functools.cached_property
+    def yaml_text(self) -> str:
+        """The fitted sidecar's YAML text (the described one with the estimates; comments not kept)."""
+        return fitted_yaml(self.described, self.specs, self.estimate)
+
+    @property
+    def urdf_text(self) -> str:
+        return self.described.description.urdf_text
+
+    @property
+    def source(self) -> str:
+        return self.described.description.source
 
     @functools.cached_property
     def mechanism(self):
@@ -247,10 +262,16 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
     resid = y_meas - y_fit
     J = prob.scaled_jacobian(logv) / s_used
     _, sv, Vt = np.linalg.svd(J, full_matrices=False)
-    keep = (sv > RANK_RTOL * max(sv[0], 1e-300)) & (sv >= 1.0)
-    B, Nn = Vt[keep].T, Vt[~keep].T
+    exact = sv <= RANK_RTOL * max(sv[0], 1e-300)
+    keep = ~exact & (sv >= 1.0)
+    B = Vt[keep].T
     cov = B @ np.diag(1.0 / sv[keep] ** 2) @ B.T if B.shape[1] else np.zeros((L, L))
-    undet = np.linalg.norm(Nn, axis=1) > 0.1 if Nn.shape[1] else np.zeros(L, bool)
+    # A parameter with any share in an exact null direction is not determined on its own (a series spring
+    # that holds 3 % of the compliance still leaves its partner unknown by 3 %); in a merely weak direction
+    # (relative σ over 100 %) only those with a real share.
+    share_exact = np.linalg.norm(Vt[exact], axis=0) if exact.any() else np.zeros(L)
+    share_weak = np.linalg.norm(Vt[~exact & ~keep], axis=0) if (~exact & ~keep).any() else np.zeros(L)
+    undet = (share_exact > SHARE_EXACT) | (share_weak > SHARE_WEAK)
     est = np.exp(logv)
     se_log = np.sqrt(np.clip(np.diag(cov), 0, None))
     std = np.where(undet, np.inf, est * se_log)
@@ -266,13 +287,13 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
         ratio = rms / noise
         chi = float(np.sum((resid / sig) ** 2))
         adequate = bool(chi <= chi2.ppf(ADEQUACY, max(M - B.shape[1], 1)))
-    sentences = _undetermined([p.label for p in params], Nn, prob.scaled_jacobian(prob.start))
+    sentences = _undetermined([p.label for p in params], Vt[exact].T, Vt[~exact & ~keep].T,
+                              prob.scaled_jacobian(prob.start))
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
-                          np.exp(prob.start), est, std, ~undet, corr, resid, record_rms, rms, noise,
+                          np.array([p.start for p in params]), est, std, ~undet, corr, resid, record_rms, rms, noise,
                           float(s_used if noise is None else noise), ratio, adequate, sv, cond,
-                          observability(sv, M), tuple(sentences), fitted_yaml(m, params, est),
-                          m.description.urdf_text, m.description.source, int(nfev), str(status))
+                          observability(sv, M), tuple(sentences), int(nfev), str(status), m, params)
 
 
 def observability(sv: np.ndarray, m: int) -> dict:
@@ -285,37 +306,40 @@ def observability(sv: np.ndarray, m: int) -> dict:
                 "O5": float(1.0 / np.sum(1.0 / sv)) if sv.min() > 0 else 0.0, "L": L}
 
 
-def _undetermined(labels, Nn: np.ndarray, J0: np.ndarray) -> list[str]:
-    """Sentences for the undetermined directions ``Nn`` ``(L, k)``: the parameters are grouped by the
-    null-space projector (a basis of several null directions mixes them arbitrarily; the projector does not)."""
-    if not Nn.shape[1]:
-        return []
-    P = Nn @ Nn.T
-    L = len(labels)
-    linked = np.abs(P) > 1e-3
-    seen, out = set(), []
+def _undetermined(labels, exact: np.ndarray, weak: np.ndarray, J0: np.ndarray) -> list[str]:
+    """Sentences for the null directions ``exact`` ``(L, k)`` and the weak ones ``weak`` ``(L, k')``. The
+    parameters are grouped by the null-space projector (a basis of several null directions mixes them
+    arbitrarily; the projector does not)."""
+    out, seen = [], set()
     loaded = np.linalg.norm(J0, axis=0)
-    for j in range(L):
-        if j in seen or P[j, j] <= 1e-2:
+    for Nn, share, words in ((exact, SHARE_EXACT, None), (weak, SHARE_WEAK, "its relative standard error would "
+                                                                             "exceed 100 %")):
+        if not Nn.shape[1]:
             continue
-        comp, todo = [], [j]
-        while todo:
-            k = todo.pop()
-            if k in seen:
+        P = Nn @ Nn.T
+        part = np.sqrt(np.clip(np.diag(P), 0, None)) > share
+        linked = np.abs(P) > share ** 2 / 10
+        for j in np.flatnonzero(part):
+            if j in seen:
                 continue
-            seen.add(k)
-            comp.append(k)
-            todo += [i for i in np.flatnonzero(linked[k]) if i not in seen and P[i, i] > 1e-2]
-        comp.sort()
-        dim = int(round(np.trace(P[np.ix_(comp, comp)])))
-        names = [labels[k] for k in comp]
-        if len(comp) == 1:
-            why = ("no record loads it" if loaded[comp[0]] <= RANK_RTOL * max(loaded.max(), 1e-300)
-                   else "its relative standard error would exceed 100 %")
-            out.append(f"{names[0]} is not determined: {why}")
-        elif len(comp) == 2 and dim == 1 and P[comp[0], comp[1]] < 0:
-            out.append(f"{names[0]} and {names[1]} appear only in series: only their series value is determined")
-        else:
-            out.append(f"{', '.join(names)} are not separated: the records determine only {len(comp) - dim} "
-                       f"combination(s) of these {len(comp)}")
+            comp, todo = [], [int(j)]
+            while todo:
+                k = todo.pop()
+                if k in seen:
+                    continue
+                seen.add(k)
+                comp.append(k)
+                todo += [int(i) for i in np.flatnonzero(linked[k] & part) if i not in seen]
+            comp.sort()
+            dim = int(round(np.trace(P[np.ix_(comp, comp)])))
+            names = [labels[k] for k in comp]
+            if len(comp) == 1:
+                why = words or ("no record loads it" if loaded[comp[0]] <= RANK_RTOL * max(loaded.max(), 1e-300)
+                                else "it cannot be told from the records")
+                out.append(f"{names[0]} is not determined: {why}")
+            elif len(comp) == 2 and dim == 1 and P[comp[0], comp[1]] < 0 and words is None:
+                out.append(f"{names[0]} and {names[1]} appear only in series: only their series value is determined")
+            else:
+                out.append(f"{', '.join(names)} are not separated: the records determine only {len(comp) - dim} "
+                           f"combination(s) of these {len(comp)}" + (f" ({words})" if words else ""))
     return out

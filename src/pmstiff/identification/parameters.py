@@ -147,7 +147,8 @@ def parse_parameters(mech, parameters) -> tuple[Parameter, ...]:
         if len(units) > 1:
             raise InputError(f"parameter group {label!r} mixes kinds of values ({sorted(i.name for i in items)}); "
                              "expected values of one kind and unit to share one value")
-        start = float(np.exp(np.mean([np.log(it.start) for it in items])))
+        starts = {it.start for it in items}
+        start = starts.pop() if len(starts) == 1 else float(np.exp(np.mean([np.log(it.start) for it in items])))
         it0 = items[0]
         unit = ("N/m" if it0.axis < 3 else "N·m/rad") if it0.kind == "joint_axis" else _unit(it0.kind, mech, it0.target)
         out.append(Parameter(str(label), tuple(items), start, unit))

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import atomic_write
-from ..errors import ConvergenceError, InputError, PmStiffWarning, UnreachablePoseError
+from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning, UnreachablePoseError
 
 __all__ = ["Records", "records", "read_records", "write_records", "WRENCH", "TARGET", "DISPLACEMENT", "ROTATION"]
 
@@ -155,7 +155,7 @@ def _assemble(m, task, actuators) -> np.ndarray:
             q0 = q
         return np.array(out)
     except (TypeError, ValueError) as exc:
-        if isinstance(exc, InputError):
+        if isinstance(exc, PmStiffError):
             raise
         raise InputError(f"records: poses could not be read ({exc}); expected numbers (m, rad)") from None
 

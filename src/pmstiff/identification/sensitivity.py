@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 
 from ..core.elastic import member_compliance
-from ..core.energy import reduce
+from ..core.energy import RANK_RTOL, RIGID_TOL
 from ..errors import SingularPoseError
 
 __all__ = ["Sensitivity"]
@@ -75,6 +75,37 @@ class Sensitivity:
                 parts.append((sl, P, it.start))
             self.parts.append(parts)
         self.fixed = fixed
+        self._constraints()
+
+    def _constraints(self) -> None:
+        """The geometric half of :func:`pmstiff.core.energy.reduce`, once: the independent constraints V
+        ``(N, k, n_e)`` on the scaled elastic coordinates and Φ ``(N, k, 6)``, so K_M = Φᵀ·(V·C·Vᵀ)⁻¹·Φ
+        (scaled) for any C. The same steps and tolerances as ``reduce``; the test holds D to the engine's."""
+        sm = self.sm
+        rows = len(sm.row_scale)
+        Ap = self.A_p * sm.row_scale[None, :, None] * sm.p_scale[None, None, :]
+        Ae = self.A_e * sm.row_scale[None, :, None] * sm.e_scale[None, None, :]
+        N = len(Ap)
+        rank = lambda sv: sv > RANK_RTOL * np.where(sv[:, :1] > 0, sv[:, :1], 1.0)
+        rng = np.zeros((N, rows), bool)
+        if Ap.shape[2]:
+            U, sv, _ = np.linalg.svd(Ap, full_matrices=True)
+            rng[:, :sv.shape[1]] = rank(sv)
+        else:
+            U = np.broadcast_to(np.eye(rows), (N, rows, rows))
+        Wn = U * (~rng)[:, None, :]                           # left null space of the passive columns
+        Ms = np.swapaxes(Wn, -1, -2) @ Ae
+        U2, s2, V2t = np.linalg.svd(Ms, full_matrices=Ms.shape[2] < rows)
+        k2 = s2.shape[1]
+        keep = rank(s2)
+        keep_u = np.zeros((N, rows), bool)
+        keep_u[:, :k2] = keep
+        We = Wn[:, -6:, :]
+        self.rigid = np.abs(We @ (U2 * (~keep_u)[:, None, :])).max((-1, -2)) > RIGID_TOL
+        inv_s = np.where(keep, 1.0 / np.where(keep, s2, 1.0), 0.0)
+        self.Phi = (np.swapaxes(U2[:, :, :k2], -1, -2) @ np.swapaxes(We, -1, -2)) * inv_s[:, :, None]
+        self.V = V2t[:, :k2, :] * keep[:, :, None]
+        self.pad = ~keep
 
     def compliance(self, v) -> tuple[np.ndarray, list]:
         """(C ``(N, n_e, n_e)``, [∂C/∂log v_j ``(N, n_e, n_e)``]) at parameter values ``v`` (SI)."""
@@ -96,18 +127,27 @@ class Sensitivity:
         """
         sm = self.sm
         C, dC = self.compliance(v)
-        red = reduce(self.A_p, self.A_e, C, sm.row_scale, sm.p_scale, sm.e_scale)
-        K = red.K_M
-        if red.rigid.any() or not np.isfinite(K).all() or (np.linalg.eigvalsh(K)[:, 0] <= 0).any():
-            i = int(np.flatnonzero(red.rigid | ~(np.linalg.eigvalsh(np.nan_to_num(K))[:, 0] > 0))[0])
-            raise SingularPoseError(f"record {i}: K_M is singular or infinite at the parameter values "
-                                    f"{[float(x) for x in v]}; expected poses where every direction deforms")
+        es, Rs = sm.e_scale, sm.row_scale[-6:]
+        X = self.V @ (C / (es[:, None] * es[None, :])) @ np.swapaxes(self.V, -1, -2)
+        X = (X + np.swapaxes(X, -1, -2)) / 2
+        r = X.shape[1]
+        X[:, np.arange(r), np.arange(r)] += self.pad             # unit padding keeps X invertible
+        Y = np.linalg.solve(X, self.Phi)
+        K = Rs[:, None] * (np.swapaxes(self.Phi, -1, -2) @ Y) * Rs[None, :]
+        K = (K + np.swapaxes(K, -1, -2)) / 2
+        ok = ~self.rigid & np.isfinite(K).all((1, 2))
+        ok[ok] = np.linalg.eigvalsh(K[ok])[:, 0] > 0
+        if not ok.all():
+            raise SingularPoseError(f"record {int(np.flatnonzero(~ok)[0])}: K_M is singular or infinite at the "
+                                    f"parameter values {[float(x) for x in v]}; expected poses where every "
+                                    "direction deforms")
         CM = np.linalg.inv(K)
         CM = (CM + np.swapaxes(CM, -1, -2)) / 2
         D = np.einsum("nij,nj->ni", CM, wrench)
         if not derivative:
             return D, None
-        F = np.linalg.solve(C, red.theta_map)                   # (N, n_e, 6) forces per unit δ
+        # Forces per unit δ: F = C⁻¹·θ_map = diag(1/e_scale)·Vᵀ·X⁻¹·Φ·diag(Rs) (reduce's θ_map, C cancels).
+        F = (np.swapaxes(self.V, -1, -2) @ Y) / es[None, :, None] * Rs[None, None, :]
         f = np.einsum("nij,nj->ni", F, D)                        # forces under the wrench
         dD = np.empty(D.shape + (len(dC),))
         for j, d in enumerate(dC):

@@ -1,0 +1,234 @@
+"""pmstiff.identify and its pieces against independent computations: the engine through the YAML text for the
+sensitivities, noise draws for the standard errors, closed series springs, a missing compliance, bad input."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import pmstiff
+from pmstiff import InputError, PmStiffWarning, UnreachablePoseError, identify
+from pmstiff.core.mechanism import Mechanism
+from pmstiff.identification import read_records, records, write_records
+from pmstiff.identification.fit import Problem, solve
+from pmstiff.identification.parameters import fitted_yaml, parse_parameters
+from pmstiff.identification.sensitivity import Sensitivity
+from tests.support.identification import (
+    AXIAL,
+    TARGETS_3RPS,
+    loaded_records,
+    poses,
+    target_motion,
+    three_rps,
+    true_machine,
+)
+
+ACT = [f"actuator:leg{i}_p" for i in (1, 2, 3)]
+TILT = [f"joint:leg{i}_r:ry" for i in (1, 2, 3)]
+NOISE = 1.0e-5
+
+
+@pytest.fixture(scope="module")
+def m():
+    return three_rps()
+
+
+@pytest.fixture(scope="module")
+def rec(m):
+    rng = np.random.default_rng(2)
+    return loaded_records(m, poses(m, 30, rng), TARGETS_3RPS, rng, peak=4e-3, masks=AXIAL)
+
+
+def measured(mt, rec, rng, noise=NOISE):
+    y = target_motion(mt, rec, mt.deformation(rec.q, rec.wrench))
+    return rec.with_measurements(y + rng.normal(scale=noise, size=y.shape))
+
+
+def test_the_deflection_at_the_start_is_the_engines(m, rec):
+    s = Sensitivity(m, rec.q[:5], parse_parameters(m, ACT + TILT))
+    D = s.deflection([1e7] * 3 + [1e6] * 3, rec.wrench[:5], False)[0]
+    assert np.abs(D - m.deformation(rec.q[:5], rec.wrench[:5])).max() < 1e-10 * np.abs(D).max()
+
+
+def test_analytic_sensitivities_match_central_differences_of_the_engine(m, rec):
+    """Every kind of parameter; the differences go through the YAML text, the parser and the engine."""
+    names = ["actuator:leg1_p", ["actuator:leg2_p", "actuator:leg3_p"], "joint:leg1_r:ry", "joint:leg2_r",
+             "member:leg1:E", "member:leg2:G", "material:steel:E"]
+    names[-1] = "member:leg3:E"                        # a material shared with legs 1-2 would set them twice
+    P = parse_parameters(m, names)
+    qs, w = rec.q[:4], rec.wrench[:4]
+    v0 = np.array([p.start for p in P]) * np.linspace(0.8, 1.2, len(P))
+    D, dD = Sensitivity(m, qs, P).deflection(v0, w)
+    h = 1e-4
+    for j in range(len(P)):
+        up, down = v0.copy(), v0.copy()
+        up[j] *= np.exp(h)
+        down[j] *= np.exp(-h)
+        build = lambda v: Mechanism.from_texts(m.description.urdf_text, fitted_yaml(m, P, v)).deformation(qs, w)
+        fd = (build(up) - build(down)) / (2 * h)
+        assert np.abs(fd - dD[..., j]).max() < 1e-6 * np.abs(D).max(), P[j].label
+        assert np.abs(dD[..., j]).max() > 1e-4 * np.abs(D).max(), P[j].label    # each one matters here
+    assert np.abs(Sensitivity(m, qs, P).deflection(v0, w, False)[0] - build(v0)).max() < 1e-10 * np.abs(D).max()
+
+
+def test_noise_coverage_of_two_sigma(m, rec):
+    """Engine as the plant, 100 noise draws: the true value within 2σ in 90–99 % of the fits (pooled over
+    six parameters, expected 95.4 %)."""
+    names = ACT + TILT
+    true = np.array([1.2e7, 0.8e7, 1.1e7, 0.9e6, 1.25e6, 1.0e6])
+    mt = true_machine(m, names, true)
+    y0 = target_motion(mt, rec, mt.deformation(rec.q, rec.wrench)).reshape(len(rec), -1)
+    prob = Problem(m, rec, parse_parameters(m, names), NOISE, None)
+    rng = np.random.default_rng(7)
+    inside, ratios = [], []
+    for _ in range(100):
+        res = solve(m, prob, y0 + rng.normal(scale=NOISE, size=y0.shape), NOISE)
+        inside.append(np.abs(res.estimate - true) <= 2 * res.std_error)
+        ratios.append(res.rms_ratio)
+    cover = np.mean(inside)
+    assert 0.90 <= cover <= 0.99, cover
+    assert 0.9 < np.mean(ratios) < 1.05
+
+
+def test_series_springs_are_one_combination(m, rec):
+    """The R joint's bearing along the leg is in series with the actuator: 1/k_a + 1/k_z is all the data hold."""
+    rng = np.random.default_rng(3)
+    names = ["actuator:leg1_p", "joint:leg1_r:z", "actuator:leg2_p", "actuator:leg3_p"] + TILT
+    true = np.array([1.2e7, 4.0e8, 1.0e7, 0.9e7, 1.0e6, 1.1e6, 0.9e6])
+    res = identify(m, measured(true_machine(m, names, true), rec, rng), names, noise=NOISE)
+    assert res.undetermined == ("actuator:leg1_p and joint:leg1_r:z appear only in series: only their series "
+                                "value is determined",)
+    assert list(res.determined) == [False, False, True, True, True, True, True]
+    assert np.isinf(res.std_error[:2]).all()
+    series = lambda k: 1 / (1 / k[0] + 1 / k[1])
+    assert series(res.estimate) == pytest.approx(series(true), rel=0.01)
+    assert np.all((res.estimate[:2] / res.start[:2] > 0.5) & (res.estimate[:2] / res.start[:2] < 2))   # not wild
+    assert res.singular_values[-1] < 1e-8 * res.singular_values[0] and res.condition > 1e8
+
+
+def test_an_unloaded_joint_axis_is_not_determined(m, rec):
+    """The bearing's rotation about the leg: a spherical joint on top carries no moment about it."""
+    rng = np.random.default_rng(4)
+    res = identify(m, measured(m, rec, rng), ACT + ["joint:leg2_r:rz"], noise=NOISE)
+    assert res.undetermined == ("joint:leg2_r:rz is not determined: no record loads it",)
+    assert res.estimate[3] == pytest.approx(1.0e4, rel=1e-12) and res.start[3] == 1.0e4 and np.isinf(res.std_error[3])
+    assert res.determined[:3].all() and np.isnan(res.correlation[3]).all()
+
+
+def test_a_missing_compliance_shows_in_the_residual(rec):
+    """Plant with tilt bearings, model without them: the residual is many times the noise and the result says so."""
+    rng = np.random.default_rng(5)
+    plant, model = three_rps(), three_rps(bearings=False)
+    res = identify(model, measured(plant, rec, rng), ACT, noise=NOISE)
+    assert res.adequate is False and res.rms_ratio > 5
+    assert "misses a compliance" in res.verdict
+    good = identify(plant, measured(plant, rec, rng), ACT, noise=NOISE)
+    assert good.adequate and 0.85 < good.rms_ratio < 1.15
+
+
+def test_estimated_noise_and_group_parameter(m, rec):
+    """Without a stated noise σ comes from the residual; a group of three actuators is one value."""
+    rng = np.random.default_rng(6)
+    mt = true_machine(m, ACT + TILT, [1.1e7] * 3 + [1e6] * 3)
+    res = identify(m, measured(mt, rec, rng), {"legs": ACT})
+    assert res.parameters == ("legs",) and res.noise is None and res.adequate is None
+    assert res.estimate[0] == pytest.approx(1.1e7, rel=0.01)
+    assert res.noise_used == pytest.approx(NOISE, rel=0.1)
+    assert all(v == res.estimate[0] for v in res.mechanism.actuator_stiffness.values())
+
+
+def test_write_the_fitted_machine(m, rec, tmp_path):
+    rng = np.random.default_rng(8)
+    res = identify(m, measured(m, rec, rng), ACT + TILT, noise=NOISE)
+    yaml_path, urdf_path = res.write(tmp_path / "fitted.yaml")
+    assert urdf_path == tmp_path / "fitted.urdf" and urdf_path.read_text() == m.description.urdf_text
+    back = Mechanism.load(yaml_path)
+    assert [back.actuator_stiffness[f"leg{i}_p"] for i in (1, 2, 3)] == list(res.estimate[:3])
+    assert [back.joint_compliances[f"leg{i}_r"][4, 4] for i in (1, 2, 3)] == list(res.estimate[3:])
+    q = rec.q[0]
+    assert np.allclose(back.compliance(q), res.mechanism.compliance(q), rtol=1e-12, atol=0)
+    with pytest.raises(InputError, match="cannot write"):
+        res.write(tmp_path / "missing" / "fitted.yaml")
+    assert not (tmp_path / "missing").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fitted.urdf", "fitted.yaml"]
+
+
+def test_csv_round_trip(m, rec, tmp_path):
+    rng = np.random.default_rng(9)
+    r = measured(m, rec.subset(np.arange(5)), rng)
+    write_records(tmp_path / "data.csv", m, r)
+    back = read_records(m, tmp_path / "data.csv")
+    assert np.abs(back.q - r.q).max() < 1e-9
+    for a, b in ((back.wrench, r.wrench), (back.targets, r.targets), (back.displacement, r.displacement)):
+        assert np.array_equal(a, b)
+    head = (tmp_path / "data.csv").read_text().splitlines()[0]
+    assert head == "record,z,rx,ry,fx,fy,fz,mx,my,mz,px,py,pz,dx,dy,dz"
+
+
+def test_design_beats_random_sets(m):
+    """Greedy D-optimal choice of 8 of 40 poses × 6 wrenches: a smaller mean expected relative σ than the median
+    of 20 random sets of 8; the expected σ is the one identify reports on the same set (engine plant)."""
+    rng = np.random.default_rng(10)
+    cand = poses(m, 40, rng)
+    wrenches = np.vstack([np.eye(6)[:3] * 5e3, np.eye(6)[3:] * 1e3])
+    names = ACT + TILT
+    design = pmstiff.design_experiment(m, cand, wrenches, names, 8, targets=TARGETS_3RPS, noise=NOISE)
+    assert len(set(design.index)) == 8 and design.criterion == "D"
+    all_recs = records(m, task=cand, wrench=np.zeros(6), targets=TARGETS_3RPS)
+    W = len(wrenches)
+    prob = Problem(m, records(m, q=np.repeat(all_recs.q, W, 0), wrench=np.tile(wrenches, (40, 1)),
+                              targets=TARGETS_3RPS), parse_parameters(m, names), NOISE, None)
+    J = prob.predict(prob.start)[1] / NOISE
+    from pmstiff.identification.design import expected_std
+    random_means = [np.mean(expected_std(J[rng.choice(len(J), 8, replace=False)].reshape(-1, 6),
+                                         np.exp(prob.start)) / np.exp(prob.start)) for _ in range(20)]
+    assert np.mean(design.relative) < np.median(random_means)
+    print(f"designed {np.mean(design.relative):.4g}, random median {np.median(random_means):.4g}")
+    res = identify(m, measured(m, design.records, rng), names, noise=NOISE)
+    assert np.allclose(res.std_error, design.expected_std, rtol=0.1)    # σ at the estimate, not the start
+    o1 = pmstiff.design_experiment(m, cand, wrenches, names, 8, targets=TARGETS_3RPS, criterion="O1")
+    assert list(o1.index) == list(design.index)        # O1 ranks sets of equal size as D does
+
+
+def test_bad_input(m, rec):
+    rng = np.random.default_rng(12)
+    good = measured(m, rec.subset(np.arange(4)), rng)
+    with pytest.raises(InputError, match="'actuator:leg9_p'.*expected one of"):
+        identify(m, good, ["actuator:leg9_p"])
+    with pytest.raises(InputError, match="'joint:leg1_r:rx'.*rigid"):
+        identify(m, good, ["joint:leg1_r:rx"])
+    with pytest.raises(InputError, match="mixes kinds"):
+        identify(m, good, [["actuator:leg1_p", "joint:leg1_r:ry"]])
+    with pytest.raises(InputError, match="already set"):
+        identify(m, good, ["member:leg1:E", "material:steel:E"])
+    d = good.displacement.copy()
+    d[2, 1, 0] = np.nan
+    with pytest.raises(InputError, match=r"nan.*record 2"):
+        good.with_measurements(d)
+    one = records(m, q=good.q[:2], wrench=good.wrench[:2], targets=[[0.0, 0.0, 0.0]],
+                  displacement=good.displacement[:2, :1])
+    with pytest.raises(InputError, match="2 record.* give 6 measured numbers for 6 parameters.*at least 7"):
+        identify(m, one, ACT + TILT)
+    with pytest.raises(InputError, match="no measured displacement"):
+        identify(m, rec, ACT)
+    with pytest.raises(InputError, match="noise = -1"):
+        identify(m, good, ACT, noise=-1.0)
+    with pytest.raises(UnreachablePoseError, match="record 1 .*out of reach"):
+        records(m, actuators=[[0.66] * 3, [0.1, 0.1, 2.0]], wrench=np.zeros(6), targets=TARGETS_3RPS)
+    with pytest.warns(PmStiffWarning, match="in mm"):
+        records(m, q=good.q, wrench=good.wrench, targets=TARGETS_3RPS, displacement=good.displacement * 1e3)
+    with pytest.warns(PmStiffWarning, match="outside the platform's body, or in mm"):
+        records(m, q=good.q, wrench=good.wrench, targets=TARGETS_3RPS * 1e3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        records(m, q=good.q, wrench=good.wrench, targets=TARGETS_3RPS, displacement=good.displacement)
+
+
+def test_csv_errors(m, tmp_path):
+    p = tmp_path / "bad.csv"
+    p.write_text("record,z,rx,ry,fx,fy,fz,mx,my,mz,px,py,pz,dx,dy\n0,0.65,0,0,0,0,1,0,0,0,0,0,0,0,0\n")
+    with pytest.raises(InputError, match=r"missing \['dz'\]"):
+        read_records(m, p)
+    p.write_text("record,z,rx,ry,fx,fy,fz,mx,my,mz,px,py,pz,dx,dy,dz\n0,0.65,0,0,0,0,1,0,0,0,0,0,0,0,0,x\n")
+    with pytest.raises(InputError, match="line 2, column dz: got 'x'"):
+        read_records(m, p)

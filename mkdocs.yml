@@ -11,6 +11,7 @@ nav:
   - Compliances: compliance.md
   - Loads and limit loads: loads.md
   - Finite elements: fea.md
+  - The model from measurements: identify.md
   - Gallery: gallery.md
   - API:
       - Mechanism: api/mechanism.md

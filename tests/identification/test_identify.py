@@ -232,3 +232,33 @@ def test_csv_errors(m, tmp_path):
     p.write_text("record,z,rx,ry,fx,fy,fz,mx,my,mz,px,py,pz,dx,dy,dz\n0,0.65,0,0,0,0,1,0,0,0,0,0,0,0,0,x\n")
     with pytest.raises(InputError, match="line 2, column dz: got 'x'"):
         read_records(m, p)
+
+
+def test_6ups_actuator_and_member_axial_at_one_pose_are_in_series():
+    """At one pose the leg's length is fixed: k_a and E·A/L enter only as 1/k_a + L/(E·A)."""
+    from tests.support.identification import TARGETS_6UPS, six_ups
+    m6 = six_ups()
+    rng = np.random.default_rng(13)
+    task = {c: np.full(10, v) for c, v in dict(x=0.1, y=-0.05, z=2.0, rx=0.05, ry=0.0, rz=0.02).items()}
+    rec6 = loaded_records(m6, task, TARGETS_6UPS, rng, peak=2e-3)
+    names = ["actuator:leg1_p", "member:leg1:E"] + [f"actuator:leg{i}_p" for i in range(2, 7)]
+    true = np.array([6e7, 2.3e11, 5e7, 4.5e7, 5.5e7, 5e7, 6e7])
+    res = identify(m6, measured(true_machine(m6, names, true), rec6, rng), names, noise=NOISE)
+    assert res.undetermined == ("actuator:leg1_p and member:leg1:E appear only in series: only their series value "
+                                "is determined",)
+    assert list(res.determined) == [False, False] + [True] * 5
+    L = np.linalg.norm(m6.placement("leg1_tip", rec6.q[0]).translation
+                       - m6.placement("leg1_lower", rec6.q[0]).translation)
+    A = np.pi * 0.05 ** 2 / 4
+    series = lambda k, E: 1 / k + L / (E * A)
+    assert series(*res.estimate[:2]) == pytest.approx(series(*true[:2]), rel=0.01)
+    assert np.all(np.abs(np.log(res.estimate[:2] / res.start[:2])) < np.log(2))
+
+
+def test_with_values_refuses_a_wrong_count(m):
+    from pmstiff.identification import with_values
+    with pytest.raises(InputError, match="expected 3 finite positive numbers"):
+        with_values(m, ACT, [1e7, 1e7])
+    with pytest.raises(InputError, match="expected 3 finite positive numbers"):
+        with_values(m, ACT, [1e7, -1e7, 1e7])
+    assert with_values(m, ACT, [1e7, 2e7, 3e7]).actuator_stiffness == {"leg1_p": 1e7, "leg2_p": 2e7, "leg3_p": 3e7}

@@ -8,9 +8,9 @@ the engine's elastic layout are used.
 from __future__ import annotations
 
 from .design import ExperimentDesign, design_experiment
-from .fit import Identification, identify
-from .parameters import Parameter, parse_parameters
+from .fit import Identification, identify, predict
+from .parameters import Parameter, parse_parameters, with_values
 from .records import Records, read_records, records, write_records
 
 __all__ = ["identify", "Identification", "design_experiment", "ExperimentDesign", "Records", "records",
-           "read_records", "write_records", "Parameter", "parse_parameters"]
+           "read_records", "write_records", "predict", "with_values", "Parameter", "parse_parameters"]

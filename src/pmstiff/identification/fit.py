@@ -27,7 +27,7 @@ from .parameters import fitted_yaml, parse_parameters
 from .records import Records
 from .sensitivity import Sensitivity
 
-__all__ = ["Identification", "identify", "solve", "Problem", "observation", "RANK_RTOL", "ADEQUACY"]
+__all__ = ["Identification", "identify", "predict", "solve", "Problem", "observation", "RANK_RTOL", "ADEQUACY"]
 
 RANK_RTOL = 1e-8          # singular value / largest under which a direction is exactly undetermined
 SHARE_EXACT = 1e-3        # component in an exact null direction that makes a parameter undetermined
@@ -50,6 +50,15 @@ def observation(m, qs: np.ndarray, recs: Records) -> np.ndarray:
         if recs.rotation is not None:
             O[i, 3 * T:, 3:] = np.eye(3)
     return O
+
+
+def predict(m, recs: Records) -> np.ndarray:
+    """``(N, T, 3)`` the targets' displacements (base axes, m) that ``m``'s linear model predicts for the records'
+    poses and wrenches; with ``(N, T·3 + 3)`` rows flattened when the records measure the rotation (then last)."""
+    D = m.deformation(recs.q, recs.wrench)
+    y = np.einsum("nrj,nj->nr", observation(m, recs.q, recs), D)
+    T = recs.targets.shape[1]
+    return y if recs.rotation is not None else y.reshape(len(recs), T, 3)
 
 
 @dataclass(frozen=True)

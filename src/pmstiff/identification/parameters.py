@@ -27,7 +27,7 @@ import yaml
 from ..core.description import load_yaml
 from ..errors import InputError
 
-__all__ = ["Parameter", "Item", "parse_parameters", "fitted_yaml", "AXES"]
+__all__ = ["Parameter", "Item", "parse_parameters", "fitted_yaml", "with_values", "AXES"]
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -198,3 +198,21 @@ def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
                 spec["material"] = current
     text = yaml.safe_dump(data, sort_keys=False, width=120, default_flow_style=None)
     return f"# {mech.description.source}, elastic values fitted by pmstiff.identify (docs/identify.md)\n" + text
+
+
+def with_values(mech, parameters, values):
+    """``mech`` with the described values of ``parameters`` (names as :func:`parse_parameters`) set to ``values``
+    (SI), built from the edited YAML text: a "true" machine for a study, or a what-if.
+
+    Raises:
+        InputError: as :func:`parse_parameters`, a count of values that does not match, or values that are not
+            finite and positive.
+    """
+    from ..core.mechanism import Mechanism  # deferred: pinocchio
+    params = parse_parameters(mech, parameters)
+    v = np.asarray(values, float).ravel()
+    if v.shape != (len(params),) or not (np.isfinite(v) & (v > 0)).all():
+        raise InputError(f"values = {values!r:.80}: expected {len(params)} finite positive numbers (SI), one per "
+                         "parameter")
+    return Mechanism.from_texts(mech.description.urdf_text, fitted_yaml(mech, params, v),
+                                source=f"{mech.description.source} (with values)")

@@ -1,0 +1,68 @@
+"""``pmstiff identify``: a CSV of synthetic measurements in, the fitted description out; errors one line, exit 2,
+nothing written."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pmstiff import gallery
+from pmstiff.cli.entry import main
+from pmstiff.core.mechanism import Mechanism
+from pmstiff.identification import predict, records, with_values, write_records
+
+ACT = "actuator:leg1_p,actuator:leg2_p,actuator:leg3_p"
+TRUE = [1.2e7, 0.9e7, 1.05e7]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("identify")
+    _, yaml_path = gallery.write("3-rps", d, actuator_stiffness=1.0e7)
+    m = Mechanism.load(yaml_path)
+    rng = np.random.default_rng(1)
+    n = 12
+    task = {"z": rng.uniform(0.6, 0.7, n), "rx": rng.uniform(-0.1, 0.1, n), "ry": rng.uniform(-0.1, 0.1, n)}
+    w = np.zeros((n, 6))
+    w[:, 2] = -3.0e4
+    w[:, 3:5] = rng.uniform(-3e3, 3e3, (n, 2))
+    plan = records(m, task=task, wrench=w, targets=[[0.2, 0.0, 0.0], [-0.1, 0.17, 0.0]])
+    y = predict(with_values(m, ACT.split(","), TRUE), plan) + rng.normal(scale=1e-5, size=(n, 2, 3))
+    write_records(d / "data.csv", m, plan.with_measurements(y))
+    return d, yaml_path
+
+
+def test_identify_writes_the_fitted_machine(files, capsys):
+    d, yaml_path = files
+    out = d / "fitted.yaml"
+    code = main(["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv"),
+                 "--parameters", ACT, "--noise", "0.01", "--out", str(out), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and doc["adequate"] is True and doc["undetermined"] == []
+    est = [p["estimate"] for p in doc["parameters"]]
+    sig = [p["sigma"] for p in doc["parameters"]]
+    assert np.all(np.abs(np.array(est) - TRUE) < 3 * np.array(sig))
+    fitted = Mechanism.load(out)
+    assert [fitted.actuator_stiffness[f"leg{i}_p"] for i in (1, 2, 3)] == est
+    code = main(["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv"),
+                 "--parameters", "actuator:leg1_p+actuator:leg2_p+actuator:leg3_p"])
+    text = capsys.readouterr().out
+    assert code == 0 and "actuator:leg1_p+actuator:leg2_p+actuator:leg3_p" in text and "residual RMS" in text
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--parameters", "actuator:leg7_p"], "parameter 'actuator:leg7_p': 'leg7_p' is not a compliant actuator"),
+    (["--parameters", ACT, "--out", "fitted.txt"], "--out"),
+    (["--parameters", "actuator:leg1_p,,x"], "expected names separated by commas"),
+])
+def test_identify_errors_are_one_line_and_write_nothing(files, capsys, extra, message, tmp_path):
+    d, yaml_path = files
+    args = ["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv")] + extra
+    if "--out" not in extra:
+        args += ["--out", str(tmp_path / "fitted.yaml")]
+    else:
+        args[args.index("fitted.txt")] = str(tmp_path / "fitted.txt")
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("pmstiff: error: ") and message in err
+    assert list(tmp_path.iterdir()) == []

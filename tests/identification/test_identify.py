@@ -262,3 +262,41 @@ def test_with_values_refuses_a_wrong_count(m):
     with pytest.raises(InputError, match="expected 3 finite positive numbers"):
         with_values(m, ACT, [1e7, -1e7, 1e7])
     assert with_values(m, ACT, [1e7, 2e7, 3e7]).actuator_stiffness == {"leg1_p": 1e7, "leg2_p": 2e7, "leg3_p": 3e7}
+
+
+def test_measured_rotations_enter_with_their_noise(m, rec, tmp_path):
+    """Rotations measured too (rad, base axes): their rows follow the targets' and carry rotation_noise."""
+    rng = np.random.default_rng(14)
+    names = ACT + TILT
+    true = np.array([1.1e7, 0.95e7, 1.05e7, 1.1e6, 0.9e6, 1.0e6])
+    mt = true_machine(m, names, true)
+    D = mt.deformation(rec.q, rec.wrench)
+    y = target_motion(mt, rec, D) + rng.normal(scale=NOISE, size=rec.targets.shape)
+    rot = D[:, 3:] + rng.normal(scale=2e-5, size=(len(rec), 3))
+    r = rec.with_measurements(y, rot)
+    res = identify(m, r, names, noise=NOISE, rotation_noise=2e-5)
+    assert res.residual.shape == (len(rec), 12) and np.all(np.abs(res.estimate - true) < 3 * res.std_error)
+    only = identify(m, rec.with_measurements(y), names, noise=NOISE)
+    assert np.all(res.std_error < only.std_error)                      # the rotations add information
+    write_records(tmp_path / "rot.csv", m, r.subset(np.arange(3)))
+    back = read_records(m, tmp_path / "rot.csv")
+    assert np.array_equal(back.rotation, r.rotation[:3])
+    assert (tmp_path / "rot.csv").read_text().splitlines()[0].endswith(",dx,dy,dz,drx,dry,drz")
+
+
+def test_design_bad_input(m):
+    cand = {"z": [0.62, 0.66, 0.7], "rx": [0.0, 0.05, -0.05], "ry": [0.0, 0.0, 0.05]}
+    wrenches = np.eye(6) * 1e3
+    with pytest.raises(InputError, match="criterion = 'A'"):
+        pmstiff.design_experiment(m, cand, wrenches, ACT, 3, criterion="A")
+    with pytest.raises(InputError, match="n = 19: expected an integer from 1 to the 18"):
+        pmstiff.design_experiment(m, cand, wrenches, ACT, 19)
+    with pytest.raises(InputError, match=r"wrenches: got shape \(1, 5\)"):
+        pmstiff.design_experiment(m, cand, np.ones(5), ACT, 3)
+    with pytest.raises(InputError, match="noise = None"):
+        pmstiff.design_experiment(m, cand, wrenches, ACT, 3, noise=None)
+    with pytest.raises(InputError, match="expected pmstiff.identification.Records"):
+        identify(m, {"q": 1}, ACT)
+    with pytest.raises(InputError, match="parameters = None"):
+        identify(m, measured(m, records(m, task=cand, wrench=wrenches[:3], targets=TARGETS_3RPS),
+                             np.random.default_rng(0)), None)

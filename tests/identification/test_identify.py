@@ -300,3 +300,15 @@ def test_design_bad_input(m):
     with pytest.raises(InputError, match="parameters = None"):
         identify(m, measured(m, records(m, task=cand, wrench=wrenches[:3], targets=TARGETS_3RPS),
                              np.random.default_rng(0)), None)
+
+
+def test_a_wrench_at_a_point_moves_to_o_by_virtual_work(m, rec):
+    """Any small platform motion (v at o, ω) does the same work on the wrench at p as on its image at o."""
+    p = np.array([0.05, -0.02, 0.3])
+    at_p = records(m, q=rec.q[:3], wrench=rec.wrench[:3], targets=TARGETS_3RPS, at=p)
+    rng = np.random.default_rng(15)
+    for i in range(3):
+        v, omega = rng.normal(size=3), rng.normal(size=3)
+        r = m.placement("platform", rec.q[i]).homogeneous[:3, :3] @ p
+        work_p = rec.wrench[i, :3] @ (v + np.cross(omega, r)) + rec.wrench[i, 3:] @ omega
+        assert at_p.wrench[i] @ np.concatenate([v, omega]) == pytest.approx(work_p, rel=1e-12)

@@ -48,6 +48,11 @@ class Records:
     displacement: np.ndarray | None = None
     rotation: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        for a in (self.q, self.wrench, self.targets, self.displacement, self.rotation):
+            if isinstance(a, np.ndarray):
+                a.setflags(write=False)               # frozen: the arrays too
+
     def __len__(self) -> int:
         return len(self.q)
 
@@ -65,7 +70,7 @@ class Records:
 
 def _array(a, what: str, shape: tuple) -> np.ndarray:
     try:
-        x = np.asarray(a, float)
+        x = np.array(a, float)                 # a copy: the records never share the caller's arrays
     except (TypeError, ValueError):
         raise InputError(f"{what}: got {a!r:.80}; expected numbers of shape {shape}") from None
     if x.shape != shape:
@@ -81,11 +86,13 @@ def _array(a, what: str, shape: tuple) -> np.ndarray:
 
 
 def records(m, *, q=None, task=None, actuators=None, wrench, targets, displacement=None,
-            rotation=None) -> Records:
+            rotation=None, at=None) -> Records:
     """Records from arrays: the poses by exactly one of ``q`` ``(N, nq)``, ``task`` (``{coordinate: (N,)}``,
     m | rad) or ``actuators`` ``(N, n_act)`` (m | rad); ``wrench`` ``(N, 6)`` or ``(6,)`` at o, base axes
     (N, N·m); ``targets`` ``(T, 3)`` or ``(N, T, 3)`` in the platform frame (m); ``displacement``
     ``(N, T, 3)`` measured, base axes (m), or None for a plan; ``rotation`` ``(N, 3)`` rad or None.
+    ``at``: ``(3,)`` or ``(N, 3)`` the point of the platform (platform frame, m; a tool tip, a hook) where
+    the wrench acts, base axes still: it is moved to o (moment m_o = m + (R·p) × f).
 
     Raises:
         InputError: none or several pose inputs, shapes that do not match, values that are not finite.
@@ -113,6 +120,11 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
         qs = _assemble(m, task, actuators)
     N = len(qs)
     w = _array(wrench, "wrench", (N, 6))
+    if at is not None:
+        p = _array(at, "at", (N, 3))
+        for i in range(N):
+            r = m.placement(m.platform_frame, qs[i]).rotation @ p[i]
+            w[i, 3:] += np.cross(r, w[i, :3])
     shape = np.shape(targets)
     if len(shape) not in (2, 3) or shape[-1] != 3:
         raise InputError(f"targets: got shape {shape}; expected (T, 3) or (N, T, 3) points (m)")

@@ -44,24 +44,28 @@ def test_identify_writes_the_fitted_machine(files, capsys):
     assert np.all(np.abs(np.array(est) - TRUE) < 3 * np.array(sig))
     fitted = Mechanism.load(out)
     assert [fitted.actuator_stiffness[f"leg{i}_p"] for i in (1, 2, 3)] == est
+    fig = d / "fit.png"
     code = main(["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv"),
-                 "--parameters", "actuator:leg1_p+actuator:leg2_p+actuator:leg3_p"])
+                 "--parameters", "actuator:leg1_p+actuator:leg2_p+actuator:leg3_p", "--figure", str(fig)])
     text = capsys.readouterr().out
     assert code == 0 and "actuator:leg1_p+actuator:leg2_p+actuator:leg3_p" in text and "residual RMS" in text
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"wrote {fig}" in text
 
 
 @pytest.mark.parametrize("extra, message", [
     (["--parameters", "actuator:leg7_p"], "parameter 'actuator:leg7_p': 'leg7_p' is not a compliant actuator"),
     (["--parameters", ACT, "--out", "fitted.txt"], "--out"),
     (["--parameters", "actuator:leg1_p,,x"], "expected names separated by commas"),
+    (["--parameters", ACT, "--figure", "fit.gif"], "--figure"),
 ])
 def test_identify_errors_are_one_line_and_write_nothing(files, capsys, extra, message, tmp_path):
     d, yaml_path = files
     args = ["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv")] + extra
+    for name in ("fitted.txt", "fit.gif"):
+        if name in args:
+            args[args.index(name)] = str(tmp_path / name)
     if "--out" not in extra:
         args += ["--out", str(tmp_path / "fitted.yaml")]
-    else:
-        args[args.index("fitted.txt")] = str(tmp_path / "fitted.txt")
     assert main(args) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("pmstiff: error: ") and message in err

@@ -265,6 +265,8 @@ def _check_outputs(args) -> None:
             outputs.check_file(args.out, kind, "--out")
     if getattr(args, "html", None) is not None:
         outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
+    if getattr(args, "figure", None) is not None:
+        outputs.check_file(args.figure, (".png", ".pdf", ".svg"), "--figure")
 
 
 def _one_line(text: str) -> str:

@@ -3,7 +3,8 @@
 The measurements file is in SI units (m, rad, N, N·m; docs/identify.md 2), as a data file of the
 library; the command line's own numbers are in mm (``--noise``). Prints the estimates ± σ, what the
 records cannot tell and the residual against the noise; ``--out`` writes the fitted YAML and its URDF
-beside it, both whole or neither, and only after the fit succeeded.
+beside it, both whole or neither, and only after the fit succeeded; ``--figure`` draws measured against
+predicted displacements per target, before and after the fit.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import json
 
 from ..errors import InputError
 from ..identification import identify, read_records
+from ..io import plots
 from ..machines.gallery import resolve
 from .args import positive_float
 
@@ -34,6 +36,11 @@ def cmd_identify(args) -> int:
     noise = None if args.noise is None else args.noise * 1e-3
     res = identify(mech, recs, params, noise=noise)
     written = res.write(args.out) if args.out else None
+    if args.figure:
+        T = recs.targets.shape[1]
+        mm = lambda y: 1e3 * y[:, :3 * T].reshape(len(recs), T, 3)
+        plots.measured_predicted(f"{mech.name}: target displacements, measured and predicted (base axes)",
+                                 1e3 * recs.displacement, mm(res.prediction_start), mm(res.prediction), args.figure)
     if args.json:
         print(json.dumps({
             "machine": mech.name, "records": len(recs),
@@ -52,6 +59,8 @@ def cmd_identify(args) -> int:
           + f"; condition number {res.condition:.3g}")
     if written:
         print(f"wrote {written[0]} and {written[1]}")
+    if args.figure:
+        print(f"wrote {args.figure}")
     return 0
 
 
@@ -67,5 +76,7 @@ def register(sub) -> None:
     p.add_argument("--noise", type=positive_float, metavar="MM",
                    help="the measurements' standard deviation (mm); default: estimated from the residual")
     p.add_argument("--out", metavar="FILE.yaml", help="write the fitted description (and FILE.urdf beside it)")
+    p.add_argument("--figure", metavar="FILE.png",
+                   help="measured against predicted displacements per target, before and after the fit")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
     p.set_defaults(func=cmd_identify)

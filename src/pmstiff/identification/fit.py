@@ -70,6 +70,7 @@ class Identification:
         start, estimate, std_error: ``(L,)`` SI values; ``std_error`` is ``inf`` where not determined.
         determined: ``(L,)`` whether each parameter is determined by the records on its own.
         correlation: ``(L, L)`` of the log-estimates (NaN rows for undetermined parameters).
+        prediction, prediction_start: ``(N, rows)`` what the fitted and the described model predict.
         residual: ``(N, rows)`` measured − predicted per record (targets' x, y, z in turn, m; then the
             rotation, rad); ``record_rms`` ``(N,)`` m of the translations; ``rms`` all translations (m).
         noise: the stated σ (m) or None; ``noise_used`` the σ the errors use (stated, else estimated).
@@ -90,6 +91,8 @@ class Identification:
     std_error: np.ndarray
     determined: np.ndarray
     correlation: np.ndarray
+    prediction: np.ndarray
+    prediction_start: np.ndarray
     residual: np.ndarray
     record_rms: np.ndarray
     rms: float
@@ -300,7 +303,8 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
                               prob.scaled_jacobian(prob.start))
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
-                          np.array([p.start for p in params]), est, std, ~undet, corr, resid, record_rms, rms, noise,
+                          np.array([p.start for p in params]), est, std, ~undet, corr, y_fit,
+                          prob.predict(prob.start, False)[0], resid, record_rms, rms, noise,
                           float(s_used if noise is None else noise), ratio, adequate, sv, cond,
                           observability(sv, M), tuple(sentences), int(nfev), str(status), m, params)
 

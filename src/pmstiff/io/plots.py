@@ -249,3 +249,32 @@ def load_deflection(title: str, load_label: str, curves: dict, path: str | Path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def measured_predicted(title: str, measured, before, after, path: str | Path) -> Path:
+    """Measured against predicted target displacements, one panel per target: ``measured``, ``before`` (the
+    described model) and ``after`` (the fitted one), each ``(N, T, 3)`` in mm, base axes; a point per record
+    and component, on the diagonal when the model predicts the measurement."""
+    m, b, a = (np.asarray(x, float) for x in (measured, before, after))
+    T = m.shape[1]
+    plt = agg_pyplot()
+    fig, axes = plt.subplots(1, T, figsize=(3.4 * T + 0.6, 3.6), squeeze=False)
+    lim = float(max(np.abs(m).max(), np.abs(b).max(), np.abs(a).max())) * 1.05 or 1.0
+    for t, ax in enumerate(axes[0]):
+        ax.plot([-lim, lim], [-lim, lim], color="0.6", lw=0.8)
+        ax.scatter(m[:, t].ravel(), b[:, t].ravel(), s=10, facecolors="none", edgecolors="0.5", label="described")
+        ax.scatter(m[:, t].ravel(), a[:, t].ravel(), s=8, color="C0", label="fitted")
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.set_xlabel("measured (mm)")
+        ax.set_title(f"target {t + 1}", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("predicted (mm)")
+    axes[0][0].legend(fontsize=7, loc="upper left")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return Path(path)

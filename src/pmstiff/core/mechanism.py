@@ -135,6 +135,17 @@ class Mechanism(Linkage):
     def _stiffness(self):
         return StiffnessModel(self)
 
+    @property
+    def stiffness_model(self) -> StiffnessModel:
+        """The configuration-independent layout of the elastic problem (:class:`pmstiff.core.stiffness.StiffnessModel`:
+        elastic coordinates, their blocks and the energy method's matrices), for applications that reuse it
+        (the identification's sensitivities).
+
+        Raises:
+            InputError: no elastic data, or no platform frame.
+        """
+        return self._stiffness
+
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 

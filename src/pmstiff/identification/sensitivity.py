@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from ..core.elastic import member_compliance
+from ..core.elastic import member_compliance, section_axes
 from ..core.energy import RANK_RTOL, RIGID_TOL
 from ..errors import SingularPoseError
 
@@ -30,7 +30,7 @@ class Sensitivity:
     """D(v) and ∂D/∂log v of one mechanism at fixed configurations ``qs`` ``(N, nq)``."""
 
     def __init__(self, mech, qs: np.ndarray, params) -> None:
-        sm = mech._stiffness
+        sm = mech.stiffness_model
         self.sm, self.params = sm, params
         A_p, A_e, blocks, _ = sm.matrices(qs, dense=False)
         self.A_p, self.A_e = A_p, A_e
@@ -65,7 +65,7 @@ class Sensitivity:
                         fb = mech.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
                     m, ka, kb, c0, _ = mem[it.target]
                     a, b = fb.p[:, ka], fb.p[:, kb]
-                    axes = sm._section_axes(m, a, b, fb.R[:, ka])
+                    axes = section_axes(m, a, b, fb.R[:, ka], sm.length, mech.description.source)
                     key = it.kind[-1]
                     twice = dataclasses.replace(m.material, **{key: 2.0 * getattr(m.material, key)})
                     sl = slice(c0, c0 + 6)

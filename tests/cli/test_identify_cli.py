@@ -1,15 +1,16 @@
 """``pmstiff identify``: a CSV of synthetic measurements in, the fitted description out; errors one line, exit 2,
 nothing written."""
 
+import csv
 import json
 
 import numpy as np
 import pytest
 
-from pmstiff import gallery
+from pmstiff import InputError, design_experiment, gallery
 from pmstiff.cli.entry import main
 from pmstiff.core.mechanism import Mechanism
-from pmstiff.identification import predict, records, with_values, write_records
+from pmstiff.identification import predict, read_records, records, with_values, write_records
 
 ACT = "actuator:leg1_p,actuator:leg2_p,actuator:leg3_p"
 TRUE = [1.2e7, 0.9e7, 1.05e7]
@@ -70,3 +71,39 @@ def test_identify_errors_are_one_line_and_write_nothing(files, capsys, extra, me
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("pmstiff: error: ") and message in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_plan_measurements_then_identify(files, capsys):
+    """The plan's records are design_experiment's; filled in with measurements, pmstiff identify takes the file."""
+    d, yaml_path = files
+    rng = np.random.default_rng(2)
+    poses = {"z": rng.uniform(0.6, 0.7, 10), "rx": rng.uniform(-0.1, 0.1, 10), "ry": rng.uniform(-0.1, 0.1, 10)}
+    lines = "".join(f"{a:.17g},{b:.17g},{c:.17g}\n" for a, b, c in zip(*poses.values()))
+    (d / "poses.csv").write_text("z,rx,ry\n" + lines)
+    loads = "0,0,-30000,0,0,0;0,0,0,3000,0,0;0,0,0,0,3000,0"
+    plan_csv = d / "plan.csv"
+    code = main(["plan-measurements", "--machine", str(yaml_path), "--candidates", str(d / "poses.csv"),
+                 "--wrenches", loads, "--parameters", ACT, "-n", "6", "--targets", "200,0,0;-100,170,0",
+                 "--out", str(plan_csv)])
+    cap = capsys.readouterr()
+    text = cap.out
+    assert code == 0 and f"wrote {plan_csv}" in text, cap.err
+    m = Mechanism.load(yaml_path)
+    w = np.array([[0, 0, -3e4, 0, 0, 0], [0, 0, 0, 3e3, 0, 0], [0, 0, 0, 0, 3e3, 0]], float)
+    direct = design_experiment(m, poses, w, ACT.split(","), 6, targets=[[0.2, 0, 0], [-0.1, 0.17, 0]], noise=1e-5)
+    chosen = [int(line.split()[0]) for line in text.splitlines() if line.strip()[:1].isdigit() and
+              len(line.split()) == 3]
+    assert chosen == list(direct.index)
+    with pytest.raises(InputError, match="column dx: got ''"):
+        read_records(m, plan_csv)
+    rows = list(csv.reader(plan_csv.read_text().splitlines()))
+    plan = records(m, task={c: [float(r[1 + k]) for r in rows[1::2]] for k, c in enumerate(("z", "rx", "ry"))},
+                   wrench=[[float(v) for v in r[4:10]] for r in rows[1::2]], targets=[[0.2, 0, 0], [-0.1, 0.17, 0]])
+    y = predict(with_values(m, ACT.split(","), TRUE), plan)
+    for k, r in enumerate(rows[1:]):
+        r[-3:] = [repr(float(v)) for v in y[k // 2, k % 2]]
+    plan_csv.write_text("\n".join(",".join(r) for r in rows) + "\n")
+    code = main(["identify", "--machine", str(yaml_path), "--measurements", str(plan_csv), "--parameters", ACT,
+                 "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and np.allclose([p["estimate"] for p in doc["parameters"]], TRUE, rtol=1e-6)

@@ -252,6 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
 OUTPUTS = {
     "report": "folder", "urdf": "folder", "optimize": "folder",
     "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",), "identify": (".yaml", ".yml"),
+    "plan-measurements": (".csv",),
 }
 
 

@@ -1,4 +1,5 @@
-"""``pmstiff identify --machine NAME|FILE.yaml --measurements data.csv --parameters ... --out fitted.yaml``.
+"""``pmstiff identify --machine NAME|FILE.yaml --measurements data.csv --parameters ... --out fitted.yaml`` and
+``pmstiff plan-measurements --machine ... --candidates poses.csv --wrenches ... --parameters ... -n N``.
 
 The measurements file is in SI units (m, rad, N, N·m; docs/identify.md 2), as a data file of the
 library; the command line's own numbers are in mm (``--noise``). Prints the estimates ± σ, what the
@@ -9,13 +10,20 @@ predicted displacements per target, before and after the fit.
 
 from __future__ import annotations
 
+import csv
 import json
+import math
+from pathlib import Path
 
+import numpy as np
+
+from ..atomic import atomic_write
 from ..errors import InputError
-from ..identification import identify, read_records
+from ..identification import design_experiment, identify, read_records
+from ..identification.records import DISPLACEMENT, TARGET, WRENCH
 from ..io import plots
 from ..machines.gallery import resolve
-from .args import positive_float
+from .args import parse_wrench, positive_float
 
 
 def parameter_list(text: str) -> list:
@@ -64,8 +72,94 @@ def cmd_identify(args) -> int:
     return 0
 
 
+def _points_mm(text: str) -> np.ndarray:
+    """``"x,y,z;x,y,z"`` (mm) → ``(T, 3)`` m."""
+    try:
+        pts = np.array([[float(v) for v in p.split(",")] for p in str(text).split(";")]) * 1e-3
+    except ValueError:
+        pts = None
+    if pts is None or pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
+        raise InputError(f"--targets {text!r}: expected points x,y,z in the platform frame (mm), separated by ';'")
+    return pts
+
+
+def read_poses(mech, path) -> dict:
+    """A CSV of candidate poses: a header of the machine's task coordinates, SI values (m, rad)."""
+    try:
+        lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines()
+                 if ln.strip() and not ln.lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the candidates {str(path)!r} ({getattr(exc, 'strerror', None) or exc}); "
+                         "expected a CSV text file") from None
+    rows = list(csv.reader(lines))
+    task = list(mech.task_coordinates) if mech.task is not None else []
+    head = [h.strip() for h in rows[0]] if rows else []
+    if sorted(head) != sorted(task) or len(rows) < 2:
+        raise InputError(f"{path}: header {head}: expected the task coordinates {task} (SI: m, rad) and one pose "
+                         "per line")
+    out = {h: [] for h in head}
+    for k, row in enumerate(rows[1:], start=2):
+        try:
+            vals = [float(v) for v in row]
+        except ValueError:
+            vals = []
+        if len(vals) != len(head) or not all(map(math.isfinite, vals)):
+            raise InputError(f"{path}: line {k}: got {row}; expected {len(head)} finite numbers (m, rad)")
+        for h, v in zip(head, vals):
+            out[h].append(v)
+    return out
+
+
+def cmd_plan(args) -> int:
+    if args.machine is None:
+        raise InputError("pmstiff plan-measurements: expected --machine NAME|FILE.yaml")
+    params = parameter_list(args.parameters)
+    wrenches = np.array([parse_wrench(w) for w in str(args.wrenches).split(";")])
+    targets = _points_mm(args.targets)
+    mech = resolve(args.machine)
+    poses = read_poses(mech, args.candidates)
+    plan = design_experiment(mech, poses, wrenches, params, args.n, targets=targets, noise=args.noise * 1e-3,
+                             criterion=args.criterion)
+    task = list(mech.task_coordinates)
+    if args.out:
+        lines = [",".join(["record"] + task + list(WRENCH) + list(TARGET) + list(DISPLACEMENT))]
+        for i, q in enumerate(plan.records.q):
+            values = mech.task_values(q)
+            for t in plan.records.targets[i]:
+                lines.append(",".join([str(i)] + [repr(float(values[c])) for c in task]
+                                      + [repr(float(v)) for v in (*plan.records.wrench[i], *t)] + ["", "", ""]))
+        atomic_write(args.out, "\n".join(lines) + "\n")
+    W = len(wrenches)
+    print(f"{mech.name}: {args.n} of {len(poses[task[0]]) * W} candidate records ({args.criterion}-optimal, "
+          f"noise {args.noise:g} mm)")
+    print("  record  pose  wrench")
+    for i in plan.index:
+        print(f"  {i:>6}  {int(i) // W:>4}  {int(i) % W}")
+    print(f"{'parameter':<32} {'start':>12} {'expected sigma':>15}")
+    for name, s, r in zip(plan.parameters, plan.start, plan.relative):
+        print(f"{name:<32} {s:>12.5g} {('not det.' if not np.isfinite(r) else f'{r:.2%}'):>15}")
+    if args.out:
+        print(f"wrote {args.out} (fill in dx, dy, dz in m, then pmstiff identify --measurements {args.out})")
+    return 0
+
+
 def register(sub) -> None:
-    """Add ``pmstiff identify``."""
+    """Add ``pmstiff identify`` and ``pmstiff plan-measurements``."""
+    p = sub.add_parser("plan-measurements", help="choose the records to measure (D-optimal) for an identification")
+    p.add_argument("--machine", metavar="NAME|FILE.yaml", help="a gallery machine id or a description")
+    p.add_argument("--candidates", required=True, metavar="FILE.csv",
+                   help="candidate poses: a header of the task coordinates, SI values (m, rad)")
+    p.add_argument("--wrenches", required=True, metavar="FX,..,MZ;...",
+                   help="candidate loads at o, base axes (N, N·m), separated by ';'")
+    p.add_argument("--parameters", required=True, metavar="NAME,NAME+NAME,...", help="as for pmstiff identify")
+    p.add_argument("-n", type=int, required=True, help="how many records to choose")
+    p.add_argument("--targets", default="0,0,0", metavar="X,Y,Z;...",
+                   help="target points in the platform frame (mm), separated by ';' (default the origin)")
+    p.add_argument("--noise", type=positive_float, default=0.01, metavar="MM", help="measurement σ (mm, default 0.01)")
+    p.add_argument("--criterion", choices=("D", "O1", "O3"), default="D")
+    p.add_argument("--out", metavar="FILE.csv", help="write the plan as a measurements CSV with dx, dy, dz empty")
+    p.set_defaults(func=cmd_plan)
+
     p = sub.add_parser("identify", help="fit elastic values of a machine to measured displacements")
     p.add_argument("--machine", metavar="NAME|FILE.yaml", help="a gallery machine id or a description")
     p.add_argument("--measurements", required=True, metavar="FILE.csv",

@@ -295,6 +295,10 @@ def test_design_bad_input(m):
         pmstiff.design_experiment(m, cand, np.ones(5), ACT, 3)
     with pytest.raises(InputError, match="noise = None"):
         pmstiff.design_experiment(m, cand, wrenches, ACT, 3, noise=None)
+    from tests.support.identification import six_ups
+    with pytest.raises(InputError, match="records of configurations with 9 coordinates; expected 21"):
+        identify(six_ups(), measured(m, records(m, task=cand, wrench=wrenches[:3], targets=TARGETS_3RPS),
+                                     np.random.default_rng(0)), ["actuator:leg1_p"])
     with pytest.raises(InputError, match="expected pmstiff.identification.Records"):
         identify(m, {"q": 1}, ACT)
     with pytest.raises(InputError, match="parameters = None"):
@@ -312,3 +316,21 @@ def test_a_wrench_at_a_point_moves_to_o_by_virtual_work(m, rec):
         r = m.placement("platform", rec.q[i]).homogeneous[:3, :3] @ p
         work_p = rec.wrench[i, :3] @ (v + np.cross(omega, r)) + rec.wrench[i, 3:] @ omega
         assert at_p.wrench[i] @ np.concatenate([v, omega]) == pytest.approx(work_p, rel=1e-12)
+
+
+def test_sensitivities_on_the_legacy_format_machine():
+    """The 2UPR–2PRU's sidecar gives its members as pmstiff 0.1 `flexible_links`: E and G are edited there."""
+    from pmstiff import gallery
+    m2 = gallery.build("2upr-2pru")
+    qs = np.array([m2.home, m2.home])
+    w = np.array([[100.0, 50, -300, 10, 5, 2], [0, 0, 1000, 0, 30, 0]])
+    P = parse_parameters(m2, ["member:upr1:E", "member:pru3:G"])
+    v0 = np.array([p.start for p in P]) * [0.9, 1.1]
+    D, dD = Sensitivity(m2, qs, P).deflection(v0, w)
+    build = lambda v: Mechanism.from_texts(m2.description.urdf_text, fitted_yaml(m2, P, v)).deformation(qs, w)
+    assert "flexible_links" in fitted_yaml(m2, P, v0)
+    for j, h in enumerate((1e-4, 1e-4)):
+        up, down = v0.copy(), v0.copy()
+        up[j] *= np.exp(h)
+        down[j] *= np.exp(-h)
+        assert np.abs((build(up) - build(down)) / (2 * h) - dD[..., j]).max() < 1e-7 * np.abs(D).max()

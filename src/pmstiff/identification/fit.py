@@ -226,6 +226,9 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
                          "(records(...) or read_records(...))")
     if records.displacement is None:
         raise InputError("records have no measured displacement (a plan); expected measurements to fit")
+    if records.q.shape[1] != m.model.nq:
+        raise InputError(f"records of configurations with {records.q.shape[1]} coordinates; expected {m.model.nq}, "
+                         f"records made for {m.name}")
     noise, rotation_noise = _noise(noise, "noise"), _noise(rotation_noise, "rotation_noise")
     prob = Problem(m, records, params, noise, rotation_noise)
     y_meas = records.displacement.reshape(len(records), -1)

@@ -213,6 +213,8 @@ def test_bad_input(m, rec):
         identify(m, rec, ACT)
     with pytest.raises(InputError, match="noise = -1"):
         identify(m, good, ACT, noise=-1.0)
+    with pytest.raises(InputError, match=r"task values of lengths \[2, 3, 2\]"):
+        records(m, task=dict(z=[0.65, 0.66], rx=[0, 0, 0], ry=[0, 0]), wrench=np.zeros(6), targets=TARGETS_3RPS)
     with pytest.raises(UnreachablePoseError, match="record 1 .*out of reach"):
         records(m, actuators=[[0.66] * 3, [0.1, 0.1, 2.0]], wrench=np.zeros(6), targets=TARGETS_3RPS)
     with pytest.warns(PmStiffWarning, match="in mm"):

@@ -158,7 +158,8 @@ class Identification:
         data["urdf"] = urdf_path.name
         header = self.yaml_text.split("\n", 1)[0]
         text = header + "\n" + yaml.safe_dump(data, sort_keys=False, width=120, default_flow_style=None)
-        with atomic_path(urdf_path) as tu, atomic_path(path) as ty:
+        # The URDF lands first: should the YAML then fail, no sidecar names a missing URDF.
+        with atomic_path(path) as ty, atomic_path(urdf_path) as tu:
             tu.write_text(self.urdf_text, encoding="utf-8", newline="\n")
             ty.write_text(text, encoding="utf-8", newline="\n")
         return path, urdf_path

@@ -150,7 +150,10 @@ def _assemble(m, task, actuators) -> np.ndarray:
             if not isinstance(task, dict):
                 raise InputError(f"records: task = {task!r:.60}; expected {{coordinate: values}}")
             vals = {k: np.atleast_1d(np.asarray(v, float)) for k, v in task.items()}
-            n = max(len(v) for v in vals.values())
+            n = max([len(v) for v in vals.values()] or [0])
+            if not n or any(len(v) not in (1, n) for v in vals.values()):
+                raise InputError(f"records: task values of lengths {[len(v) for v in vals.values()]}; expected one "
+                                 "length N for every coordinate (or single values)")
             rows = [{k: float(v[i] if len(v) > 1 else v[0]) for k, v in vals.items()} for i in range(n)]
         else:
             a = np.atleast_2d(np.asarray(actuators, float))

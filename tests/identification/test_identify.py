@@ -336,3 +336,22 @@ def test_sensitivities_on_the_legacy_format_machine():
         up[j] *= np.exp(h)
         down[j] *= np.exp(-h)
         assert np.abs((build(up) - build(down)) / (2 * h) - dD[..., j]).max() < 1e-7 * np.abs(D).max()
+
+
+def test_a_joint_factor_scales_numbers_written_as_strings():
+    """PyYAML reads 2.0e8 (no sign in the exponent) as a string; the edited YAML scales it as the number."""
+    import yaml
+
+    from pmstiff.core.description import load_yaml
+    from pmstiff.identification import with_values
+    base = three_rps()
+    data = load_yaml(base.description.yaml_text, "t")
+    data["elastic"]["joints"]["leg1_r"]["stiffness"] = ["A", "A", "B", float("inf"), "C", "D"]
+    text = yaml.safe_dump(data, sort_keys=False, default_flow_style=False)
+    for key, number in (("A", "2.0e8"), ("B", "5.0e8"), ("C", "1.0e6"), ("D", "1.0e4")):
+        text = text.replace(f"- {key}\n", f"- {number}\n")
+    assert "2.0e8" in text and isinstance(load_yaml(text, "t")["elastic"]["joints"]["leg1_r"]["stiffness"][0], str)
+    m2 = Mechanism.from_texts(base.description.urdf_text, text)
+    K = np.diag(m2.joint_compliances["leg1_r"])
+    doubled = np.diag(with_values(m2, ["joint:leg1_r"], [2.0]).joint_compliances["leg1_r"])
+    assert list(doubled) == [4e8, 4e8, 1e9, np.inf, 2e6, 2e4] and list(K) == [2e8, 2e8, 5e8, np.inf, 1e6, 1e4]

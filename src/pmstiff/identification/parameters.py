@@ -155,10 +155,6 @@ def parse_parameters(mech, parameters) -> tuple[Parameter, ...]:
     return tuple(out)
 
 
-def _number(x: float) -> float:
-    return float(x)
-
-
 def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
     """The sidecar's YAML text with each parameter's items set to its value (SI), comments not kept.
 
@@ -176,13 +172,14 @@ def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
     for p, v in zip(params, values):
         for it in p.items:
             if it.kind == "actuator":
-                el["actuators"][it.target] = _number(v)
+                el["actuators"][it.target] = float(v)
             elif it.kind == "joint_axis":
                 stiffness = el["joints"][it.target]["stiffness"]
-                stiffness[it.axis] = _number(v)
+                stiffness[it.axis] = float(v)
             elif it.kind == "joint":
                 K = el["joints"][it.target]["stiffness"]
-                scale = lambda x: x if isinstance(x, str) or math.isinf(float(x)) else _number(float(x) * v)
+                # float(): YAML 1.1 leaves 1.0e9 a string, which the parser reads as that number.
+                scale = lambda x: float(x) if math.isinf(float(x)) else float(x) * float(v)
                 el["joints"][it.target]["stiffness"] = [[scale(x) for x in r] if isinstance(r, list) else scale(r)
                                                         for r in K]
             else:
@@ -194,7 +191,7 @@ def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
                 current = {k: val for k, val in current.items()}
                 current.setdefault("G", mat.G)              # E alone changes: G stays as described
                 current.setdefault("nu", mat.nu)            # ν keeps setting the shear coefficients
-                current[it.kind[-1]] = _number(v)
+                current[it.kind[-1]] = float(v)
                 spec["material"] = current
     text = yaml.safe_dump(data, sort_keys=False, width=120, default_flow_style=None)
     return f"# {mech.description.source}, elastic values fitted by pmstiff.identify (docs/identify.md)\n" + text

@@ -355,3 +355,17 @@ def test_a_joint_factor_scales_numbers_written_as_strings():
     K = np.diag(m2.joint_compliances["leg1_r"])
     doubled = np.diag(with_values(m2, ["joint:leg1_r"], [2.0]).joint_compliances["leg1_r"])
     assert list(doubled) == [4e8, 4e8, 1e9, np.inf, 2e6, 2e4] and list(K) == [2e8, 2e8, 5e8, np.inf, 1e6, 1e4]
+
+
+def test_one_axis_of_a_diagonal_matrix_stiffness():
+    import yaml
+
+    from pmstiff.core.description import load_yaml
+    from pmstiff.identification import with_values
+    base = three_rps()
+    data = load_yaml(base.description.yaml_text, "t")
+    K = np.diag([2e8, 2e8, 5e8, 1e9, 1e6, 1e4])
+    data["elastic"]["joints"]["leg2_r"]["stiffness"] = K.tolist()
+    m2 = Mechanism.from_texts(base.description.urdf_text, yaml.safe_dump(data, sort_keys=False))
+    K[4, 4] = 3e6
+    assert np.array_equal(with_values(m2, ["joint:leg2_r:ry"], [3e6]).joint_compliances["leg2_r"], K)

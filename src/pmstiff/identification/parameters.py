@@ -175,7 +175,10 @@ def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
                 el["actuators"][it.target] = float(v)
             elif it.kind == "joint_axis":
                 stiffness = el["joints"][it.target]["stiffness"]
-                stiffness[it.axis] = float(v)
+                if isinstance(stiffness[it.axis], list):            # a diagonal 6x6 written as a matrix
+                    stiffness[it.axis][it.axis] = float(v)
+                else:
+                    stiffness[it.axis] = float(v)
             elif it.kind == "joint":
                 K = el["joints"][it.target]["stiffness"]
                 # float(): YAML 1.1 leaves 1.0e9 a string, which the parser reads as that number.

@@ -33,7 +33,7 @@ from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
 from . import args as cli_args
-from . import explore, loads, machine, modes, validate, view
+from . import explore, identify, loads, machine, modes, validate, view
 from .args import (
     WRENCH_HELP,
     WarningLines,
@@ -247,6 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.register(sub)
     machine.register(sub)
     modes.register(sub)
+    identify.register(sub)
     return parser
 
 
@@ -254,7 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
 #: registered by other modules are listed here too, so every output path is checked the same way.
 OUTPUTS = {
     "report": "folder", "urdf": "folder", "optimize": "folder",
-    "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",),
+    "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",), "identify": (".yaml", ".yml"),
+    "plan-measurements": (".csv",),
 }
 
 
@@ -270,6 +272,8 @@ def _check_outputs(args) -> None:
             outputs.check_file(args.out, kind, "--out")
     if getattr(args, "html", None) is not None:
         outputs.check_file(args.html, outputs.HTML_EXTENSIONS, "--html")
+    if getattr(args, "figure", None) is not None:
+        outputs.check_file(args.figure, (".png", ".pdf", ".svg"), "--figure")
 
 
 #: A comma-separated list of numbers whose first is negative ("-9.81,0,0"): argparse takes it for an option.

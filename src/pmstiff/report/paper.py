@@ -24,6 +24,7 @@ from . import checks as validate
 from .exploration import exploration_section as exploration
 from .gallery_checks import gallery_section
 from .idealisation import idealisation_section
+from .identification import identification_section
 from .loads import sections as load_sections
 from .modes import modes_section
 from .section import COMPONENTS, ReportSection, extra_missing
@@ -360,7 +361,6 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
     Raises:
         InputError: ``out_dir`` is a file, or its parent folder cannot be written.
     """
-
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -379,12 +379,11 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
             sections += load_sections(manip, tmp)
             sections += [gallery_section(), idealisation_section(tmp, manip), modes_section(tmp)]
+            sections.append(identification_section())
             try:
-                ex = exploration(tmp)
+                sections.append(exploration(tmp))
             except ImportError as exc:                  # pymoo is the `explore` extra, not the base install
                 sections.append(extra_missing("Design exploration", "explore", exc))
-            else:
-                sections.append(ex)
         else:
             sections += [design_workspace_section(manip, tmp)]
             sections += validate.sections(manip.design, fea=True, nonlinear=False)

@@ -9,6 +9,7 @@ file, the key and what was expected. No Pinocchio here: the model is built in
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,14 +20,14 @@ from .elastic_spec import JointCompliance, Member, parse_elastic
 from .elastic_spec import number as _number
 from .mass_spec import Payload, parse_payload
 
-__all__ = ["Closure", "Task", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml",
+__all__ = ["Closure", "Task", "Tool", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml",
            "digest"]
 
 JOINT_TYPES = ("SPHERICAL", "FIXED", "CARDAN", "UJOINT_XY", "UJOINT_XZ", "UJOINT_YX", "UJOINT_YZ",
                "UJOINT_ZX", "UJOINT_ZY")
 TASK_COORDINATES = ("x", "y", "z", "rx", "ry", "rz")
 _TOP_KEYS = ("urdf", "name", "closed_loop", "type", "name_mot", "actuated", "joint_name", "joint_type",
-             "platform", "task", "home", "elastic", "flexible_links", "design", "payload")
+             "platform", "task", "home", "elastic", "flexible_links", "design", "payload", "tool")
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,16 @@ class Task:
 
 
 @dataclass(frozen=True)
+class Tool:
+    """The tool point (format.md 2.4): a URDF ``frame`` on the platform, or an ``offset`` (m) with an
+    orientation ``rpy`` (rad, R = Rz·Ry·Rx as in URDF) from the platform frame."""
+
+    frame: str | None = None
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
 class Description:
     """Everything a YAML sidecar says, validated (names not yet checked against the URDF)."""
 
@@ -66,6 +77,7 @@ class Description:
     actuator_stiffness: tuple[tuple[str, float], ...]
     has_elastic: bool
     payload: Payload | None = None
+    tool: Tool | None = None
     metadata: dict = field(default_factory=dict, compare=False, hash=False)
     yaml_text: str = field(default="", compare=False, hash=False, repr=False)
 
@@ -164,7 +176,8 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
         joint_types=tuple((n, t.upper()) for n, t in zip(names, types)), platform=platform, task=task,
         home=home, members=members, joint_compliances=joints, actuator_stiffness=act_k,
         has_elastic=elastic is not None or data.get("flexible_links") is not None,
-        payload=parse_payload(data.get("payload"), source), metadata=meta, yaml_text=yaml_text)
+        payload=parse_payload(data.get("payload"), source), tool=_tool(data.get("tool"), platform, where),
+        metadata=meta, yaml_text=yaml_text)
 
 
 def check_names(desc: Description, frames: set[str], joints: set[str], urdf_joints: set[str]) -> None:
@@ -204,6 +217,8 @@ def check_names(desc: Description, frames: set[str], joints: set[str], urdf_join
         frame(desc.task.frame, "task.frame")
     for name, _ in desc.home:
         joint(name, f"home.{name}")
+    if desc.tool is not None and desc.tool.frame is not None:
+        frame(desc.tool.frame, "tool.frame")
     if desc.payload is not None:
         if desc.payload.frame is None and desc.platform is None:
             raise InputError(f"{src}: key payload.frame: missing and no `platform`; expected a frame name")
@@ -279,6 +294,39 @@ def _task(spec, platform, where) -> Task | None:
     if not isinstance(order, str) or sorted(order) != ["x", "y", "z"]:
         raise InputError(f"{where('task.rotation_order')}: got {order!r}; expected a permutation of 'xyz'")
     return Task(_string(frame, where("task.frame")), tuple(coords), order)
+
+
+def _tool(spec, platform, where) -> Tool | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise InputError(f"{where('tool')}: got {spec!r}; expected a mapping with `frame` (a URDF frame on the "
+                         "platform) or `offset` ([x, y, z] in the platform frame, m, and optionally `rpy`)")
+    extra = sorted(set(spec) - {"frame", "offset", "rpy"})
+    if extra:
+        raise InputError(f"{where('tool')}: unknown key(s) {extra}; expected frame, or offset and rpy")
+    if ("frame" in spec) == ("offset" in spec):
+        raise InputError(f"{where('tool')}: got keys {sorted(spec)}; expected exactly one of `frame` (a URDF "
+                         "frame on the platform) or `offset` ([x, y, z] in the platform frame, m)")
+    if platform is None:
+        raise InputError(f"{where('tool')}: the tool sits on the platform, but there is no key platform; "
+                         "expected `platform: FRAME` too")
+    if "frame" in spec:
+        if "rpy" in spec:
+            raise InputError(f"{where('tool.rpy')}: given with `tool.frame`; the frame has its own orientation "
+                             "(rpy goes with `offset`)")
+        return Tool(frame=_string(spec["frame"], where("tool.frame")))
+    return Tool(offset=_triple(spec["offset"], where("tool.offset"), "m"),
+                rpy=_triple(spec.get("rpy", [0.0, 0.0, 0.0]), where("tool.rpy"), "rad"))
+
+
+def _triple(value, where: str, unit: str) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise InputError(f"{where}: got {value!r}; expected a list of three numbers [x, y, z] ({unit})")
+    out = tuple(_number(v, f"{where}[{k}]") for k, v in enumerate(value))
+    if not all(math.isfinite(x) for x in out):
+        raise InputError(f"{where}: got {value!r}; expected three finite numbers ({unit})")
+    return out
 
 
 def _home(spec, where) -> tuple[tuple[str, float], ...]:

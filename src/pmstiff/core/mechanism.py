@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import InputError
 from . import description as desc_mod
 from . import kinematics, loads, plausibility
+from . import tool as tool_mod
 from .description import Description, Member
 from .inertia import mass_summary
 from .kinematics import Mobility
@@ -42,6 +43,7 @@ class Mechanism(Linkage):
         super().__init__(description)
         kinematics.check_topology(self)
         plausibility.check(self)                    # warns on what looks like a unit slip
+        tool_mod.check(self)
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -135,7 +137,7 @@ class Mechanism(Linkage):
     def _stiffness(self):
         return StiffnessModel(self)
 
-    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
+    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 
         ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``. ``method``: ``"energy"`` (strain energy
@@ -148,20 +150,30 @@ class Mechanism(Linkage):
             InputError: no elastic data (the message names the keys to add), malformed ``q``, or a
                 configuration that is not assembled (closure residual above 1e-9 × max(1, length scale),
                 or a non-unit quaternion: :meth:`check_q` with ``assembled=True``); with ``on_invalid="nan"``
-                such a row is NaN instead.
+                such a row is NaN instead; ``at`` not ``"o"`` or ``"tool"``.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
                 :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
+
+        ``at="tool"``: the same stiffness at the tool point (YAML key ``tool``, docs/format.md 2.4; o
+        without one), base axes: T⁻ᵀ·K_M·T⁻¹ (:mod:`pmstiff.core.tool`).
         """
-        return self._stiffness.stiffness(q, on_invalid, method)
+        tool_mod.check_at(at)
+        K = self._stiffness.stiffness(q, on_invalid, method)
+        return K if at == "o" else tool_mod.stiffness_to_tool(self, tool_mod.checked(self, q, on_invalid), K)
 
-    def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)); Raises as :meth:`stiffness`."""
-        return self._stiffness.compliance(q, on_invalid, method)
+    def compliance(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
+        """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)), at o or (``at="tool"``) at the
+        tool, T·C_M·Tᵀ; Raises as :meth:`stiffness`."""
+        tool_mod.check_at(at)
+        C = self._stiffness.compliance(q, on_invalid, method)
+        return C if at == "o" else tool_mod.compliance_to_tool(self, tool_mod.checked(self, q, on_invalid), C)
 
-    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None) -> np.ndarray:
+    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None, *,
+                    at: str = "o") -> np.ndarray:
         """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o,
         plus, with ``gravity`` (m/s², base axes; None: no weight), the first-order deflection under the
-        machine's own weight (docs/loads.md).
+        machine's own weight (docs/loads.md). ``at="tool"``: the wrench is at the tool point (base axes)
+        and the result is the tool's twist, (v_o + ω × r; ω) with r = p_tool − p_o.
 
         Raises:
             InputError: malformed wrench (``None`` too: pass zeros for no load) or gravity, or a batch of
@@ -170,6 +182,8 @@ class Mechanism(Linkage):
         Warns:
             PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
         """
+        if tool_mod.check_at(at) == "tool":
+            return tool_mod.deformation(self, q, wrench, on_invalid, method, gravity)
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)

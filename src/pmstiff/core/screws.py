@@ -195,3 +195,41 @@ def check_gravity(gravity, warn: bool = True) -> np.ndarray:
         warnings.warn(f"gravity = {_short(g)}, |g| = {size:g} m/s², is over {GRAVITY_MAX:g} m/s² (10 times "
                       "Earth's); gravity is in m/s² (9810 would be Earth's in mm/s²)", PmStiffWarning, stacklevel=3)
     return g
+
+
+# -- carrying twists and wrenches between points (base axes, linear first) ---------------------------
+def _cross_matrix(r: np.ndarray) -> np.ndarray:
+    """``(..., 3, 3)`` [r]× with [r]×·v = r × v."""
+    z = np.zeros(r.shape[:-1])
+    return np.stack([np.stack([z, -r[..., 2], r[..., 1]], -1),
+                     np.stack([r[..., 2], z, -r[..., 0]], -1),
+                     np.stack([-r[..., 1], r[..., 0], z], -1)], -2)
+
+
+def twist_shift_matrix(r) -> np.ndarray:
+    """``(..., 6, 6)`` T with T·t_a = t_b, a twist at a carried to b = a + ``r`` (m), base axes.
+
+    v_b = v_a + ω × r, ω_b = ω_a: T = [[I, −[r]×], [0, I]]. A wrench goes the other way by Tᵀ:
+    w_a = Tᵀ·w_b (f_a = f_b, m_a = m_b + r × f_b), so that w_aᵀ·t_a = w_bᵀ·t_b; a stiffness carries as
+    K_b = T⁻ᵀ·K_a·T⁻¹ and a compliance as C_b = T·C_a·Tᵀ.
+    """
+    r = np.asarray(r, float)
+    T = np.broadcast_to(np.eye(6), r.shape[:-1] + (6, 6)).copy()
+    T[..., :3, 3:] = -_cross_matrix(r)
+    return T
+
+
+def shift_twist(twist, r) -> np.ndarray:
+    """A twist ``(..., 6)`` (m | rad, or m/s | rad/s) at a carried to b = a + ``r`` ``(..., 3)`` (m): (v + ω × r; ω)."""
+    t, r = np.asarray(twist, float), np.asarray(r, float)
+    shape = np.broadcast_shapes(t.shape[:-1], r.shape[:-1])
+    t, r = np.broadcast_to(t, shape + (6,)), np.broadcast_to(r, shape + (3,))
+    return np.concatenate([t[..., :3] + np.cross(t[..., 3:], r), t[..., 3:]], -1)
+
+
+def shift_wrench(wrench, r) -> np.ndarray:
+    """A wrench ``(..., 6)`` (N, N·m) at a carried to b = a + ``r`` ``(..., 3)`` (m): (f; m − r × f)."""
+    w, r = np.asarray(wrench, float), np.asarray(r, float)
+    shape = np.broadcast_shapes(w.shape[:-1], r.shape[:-1])
+    w, r = np.broadcast_to(w, shape + (6,)), np.broadcast_to(r, shape + (3,))
+    return np.concatenate([w[..., :3], w[..., 3:] - np.cross(r, w[..., :3])], -1)

@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import InputError
 from . import description as desc_mod
 from . import kinematics, loads, plausibility
+from . import path as path_mod
 from . import tool as tool_mod
 from .description import Description, Member
 from .inertia import mass_summary
@@ -239,6 +240,26 @@ class Mechanism(Linkage):
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
+
+    # -- the machine at work (pmstiff.core.path, pmstiff.core.compensation; docs/path.md) -----------------
+    def path_error(self, path, wrenches=None, *, on_invalid: str = "raise", gravity=None, at: str = "tool",
+                   nonlinear: bool = False):
+        """The tool's elastic error along a path: :class:`pmstiff.core.path.PathError` (batch-first).
+
+        ``path``: ``{task coordinate: (N,) array}`` (m, rad) or a CSV file (header: the task coordinates in
+        mm and degrees, optionally ``fx, fy, fz, mx, my, mz`` in N, N·m). ``wrenches``: ``(6,)`` or ``(N, 6)``
+        at the tool (``at``), base axes; None takes the CSV's. Linear (the deformation carried to the tool)
+        or, ``nonlinear=True``, :meth:`equilibrium` per point. ``on_invalid="nan"``: NaN rows (``valid``
+        False) where a point is out of reach or singular.
+
+        Raises:
+            InputError: malformed path, columns, wrenches (a count that is not the number of points), options.
+            UnreachablePoseError: a point out of reach (named). SingularPoseError, ConvergenceError: at a point.
+
+        Warns:
+            PmStiffWarning: a path that looks like the wrong unit (docs/path.md).
+        """
+        return path_mod.path_error(self, path, wrenches, gravity, nonlinear, at, on_invalid)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from . import compensation as compensation_mod
 from . import description as desc_mod
 from . import kinematics, loads, plausibility
 from . import path as path_mod
@@ -260,6 +261,23 @@ class Mechanism(Linkage):
             PmStiffWarning: a path that looks like the wrong unit (docs/path.md).
         """
         return path_mod.path_error(self, path, wrenches, gravity, nonlinear, at, on_invalid)
+
+    def compensate(self, path, wrenches=None, *, gravity=None, tol: float = 1e-9, nonlinear: bool = False,
+                   max_iter: int = 30):
+        """Commands that put the loaded tool on the nominal path: :class:`pmstiff.core.compensation.Compensation`.
+
+        ``path``, ``wrenches`` as :meth:`path_error` (at the tool). The commanded task values solve
+        y_ctrl(c, w) = y_ctrl,nominal for the tool's controlled coordinates (the task coordinates) to ``tol``
+        (m | rad) by the fixed point c ← c − G⁻¹·(y − y_nominal), G the rigid closed-loop Jacobian; the model
+        is the linear deformation, or ``nonlinear=True`` the equilibrium (docs/path.md). The actuator values
+        follow from the assembly; the error left on the other coordinates is ``uncorrectable``.
+
+        Raises:
+            InputError: as :meth:`path_error`; ``tol``, ``max_iter``. UnreachablePoseError: a nominal point out
+                of reach. ConvergenceError: a point that does not converge in ``max_iter`` steps, or whose
+                corrected command is out of reach (named). SingularPoseError: a singular point.
+        """
+        return compensation_mod.compensate(self, path, wrenches, gravity, tol, nonlinear, max_iter)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

@@ -1,0 +1,79 @@
+"""Compliance compensation (docs/path.md 3): a closed form (a rigid platform on six actuator springs), the
+commands' consistency with the closures, and its errors. Against the FE as the plant: tests/fe/test_compensation.py."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from pmstiff import gallery
+from pmstiff.errors import ConvergenceError, InputError, UnreachablePoseError
+from tests.core.test_nonlinear import _platform_pose, _spring_ups
+
+K = 2.0e6
+W = np.array([2.0e4, -1.5e4, -6.0e4, 3.0e3, -2.0e3, 4.0e3])
+
+
+def _leg_commands(geo, k, x_nom, w) -> np.ndarray:
+    """Rest lengths of six springs that hold a rigid platform at the pose ``x_nom`` (translation, rotation
+    vector from home) under ``w`` at o: the platform's balance is linear in the spring forces there."""
+    B, P, o = geo["B"], geo["P"], geo["o"]
+    p, R = o + x_nom[:3], Rotation.from_rotvec(x_nom[3:]).as_matrix()
+    S = p + (P - o) @ R.T
+    d = S - B
+    L = np.linalg.norm(d, axis=1)
+    A = np.vstack([d.T, np.cross(S - p, d).T])                  # F_i = s_i·d_i on the platform
+    s = np.linalg.solve(A, -w)
+    return L + s * L / k                                        # s_i = −k·(L_i − u_i)/L_i
+
+
+def test_six_springs_closed_form():
+    m, geo = _spring_ups(K)
+    x1 = np.array([0.01, -0.012, 0.02, 0.03, -0.02, 0.04])
+    R1 = Rotation.from_rotvec(x1[3:]).as_euler("XYZ")            # the task's rx, ry, rz (rotation_order xyz)
+    path = {"x": [0.0, x1[0]], "y": [0.0, x1[1]], "z": [geo["o"][2], geo["o"][2] + x1[2]],
+            "rx": [0.0, R1[0]], "ry": [0.0, R1[1]], "rz": [0.0, R1[2]]}
+    c = m.compensate(path, W, nonlinear=True, tol=1e-13)
+    assert c.model == "nonlinear" and c.controlled == ("x", "y", "z", "rx", "ry", "rz") and c.uncorrectable.shape == (2, 0)
+    for i, x in enumerate([np.zeros(6), x1]):
+        u = _leg_commands(geo, K, x, W)
+        L = np.linalg.norm(geo["o"] + x[:3] + (geo["P"] - geo["o"]) @ Rotation.from_rotvec(x[3:]).as_matrix().T
+                           - geo["B"], axis=1)
+        assert np.abs(c.actuators[i] - u).max() <= 1e-9 * np.abs(u - L).max()
+    # the uncompensated error was real, and equals the independent model's
+    assert np.abs(c.before[0, :3] - _platform_pose(geo, K, W)[:3]).max() <= 1e-9 * np.abs(c.before[0, :3]).max()
+    assert np.abs(c.before[0, :3]).max() > 1e-3
+
+
+def test_commands_are_consistent_with_every_closure():
+    m = gallery.build("2upr-2pru")                                   # redundantly actuated: 4 actuators, 3 DoF
+    t = np.linspace(0, 1, 6)
+    path = {"z": 0.6 + 0.02 * t, "ry": 0.05 * np.sin(3 * t), "rx": 0.05 * np.cos(3 * t)}
+    w = np.array([400.0, -300.0, -2000.0, 20.0, -30.0, 10.0])
+    c = m.compensate(path, w)
+    assert np.abs(c.residual).max() <= 1e-9
+    for i in range(6):
+        assert m.closure_residual(c.q[i]) < 1e-12
+        assert np.allclose(c.actuators[i], m.actuator_values(c.q[i]), rtol=0, atol=1e-15)
+        tv = m.task_values(c.q[i])
+        assert max(abs(tv[k] - c.task[k][i]) for k in path) < 1e-10
+    # the commands moved, by about the deflection, and left the parasitic part (x, y, rz) in place
+    assert np.abs(c.task["z"] - path["z"]).max() > 1e-7
+    assert c.uncontrolled == ("x", "y", "rz")
+    lin = m.path_error(path, w, at="o")
+    assert np.abs(c.before[:, :3] - lin.translation).max() <= 1e-6 * np.abs(lin.translation).max()
+
+
+def test_compensation_errors():
+    m = gallery.build("3-rps")
+    path = {"z": [0.65, 0.66], "rx": [0.0, 0.02], "ry": [0.0, 0.0]}
+    with pytest.raises(ConvergenceError, match="compensation of path point 0 did not converge in 1 steps"):
+        m.compensate(path, [3000.0, 0, -5000, 0, 0, 0], tol=1e-18, max_iter=1)
+    with pytest.raises(InputError, match="tol = -1"):
+        m.compensate(path, [3000.0, 0, -5000, 0, 0, 0], tol=-1)
+    with pytest.raises(InputError, match=r"2 wrenches \(shape \(2, 6\)\) for 3 configurations"):
+        m.compensate({k: v + [v[-1]] for k, v in path.items()}, np.zeros((2, 6)))
+    upr = gallery.build("2upr-2pru")
+    with pytest.raises(UnreachablePoseError, match="path point 1 of 2"):
+        upr.compensate({"z": [0.6, 0.6], "ry": [0.0, 1.5], "rx": [0.0, 0.0]}, np.zeros(6))

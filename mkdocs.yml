@@ -10,6 +10,7 @@ nav:
   - Description format: format.md
   - Compliances: compliance.md
   - Loads and limit loads: loads.md
+  - The machine at work: path.md
   - Finite elements: fea.md
   - Gallery: gallery.md
   - API:

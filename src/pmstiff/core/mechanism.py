@@ -23,6 +23,7 @@ from . import compensation as compensation_mod
 from . import description as desc_mod
 from . import kinematics, loads, plausibility
 from . import path as path_mod
+from . import placement as placement_mod
 from . import tool as tool_mod
 from .description import Description, Member
 from .inertia import mass_summary
@@ -278,6 +279,21 @@ class Mechanism(Linkage):
                 corrected command is out of reach (named). SingularPoseError: a singular point.
         """
         return compensation_mod.compensate(self, path, wrenches, gravity, tol, nonlinear, max_iter)
+
+    def place_path(self, path, wrenches=None, *, over: dict, gravity=None, at: str = "tool", measure: str = "max",
+                   grid: int = 5, refine: int = 6):
+        """Where to put the path: :class:`pmstiff.core.placement.Placement` (docs/path.md 5).
+
+        Searches rigid moves of the whole path, offsets ``over={coordinate: (low, high)}`` (m | rad) of some
+        of its task coordinates, for the least worst (``measure="max"``) or mean tool translation error of
+        :meth:`path_error` (linear), every point reachable and not singular: a ``grid`` of values per offset
+        in one batch, then a compass search from the best, its step halved ``refine`` times.
+
+        Raises:
+            InputError: as :meth:`path_error`; malformed ``over``, ``measure``, ``grid``, ``refine``.
+            UnreachablePoseError: no placement of the grid keeps every point reachable.
+        """
+        return placement_mod.place_path(self, path, wrenches, over, gravity, at, measure, grid, refine)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

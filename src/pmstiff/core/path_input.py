@@ -62,7 +62,7 @@ def read(mech, path, wrenches) -> tuple[dict, np.ndarray]:
         raise InputError(f"wrenches = None for a path of {n} points: expected (6,) one wrench for all, ({n}, 6) "
                          "one per point (N, N·m at the tool, base axes; zeros for none), or wrench columns "
                          f"{list(WRENCH_COLUMNS)} in the CSV")
-    w = from_file if from_file is not None else wrench_rows(wrenches, n)
+    w = wrench_rows(from_file if from_file is not None else wrenches, n)
     return task, np.array(w, float)
 
 

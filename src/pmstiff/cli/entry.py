@@ -32,7 +32,7 @@ from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_rang
 from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
-from . import explore, loads, machine, modes, validate, view
+from . import explore, loads, machine, modes, toolpath, validate, view
 from .args import (
     WRENCH_HELP,
     add_design,
@@ -243,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.register(sub)
     machine.register(sub)
     modes.register(sub)
+    toolpath.register(sub)
     return parser
 
 
@@ -250,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
 #: registered by other modules are listed here too, so every output path is checked the same way.
 OUTPUTS = {
     "report": "folder", "urdf": "folder", "optimize": "folder",
-    "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",),
+    "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",), "path": (".csv",),
 }
 
 

@@ -1,0 +1,122 @@
+"""``pmstiff path --machine NAME|FILE.yaml --path path.csv --out result.csv``: the tool's elastic error along a
+path, and with ``--compensate`` the commands that cancel it (docs/path.md).
+
+Command-line units: the path CSV in mm and degrees (wrench columns fx..mz in N, N·m, or ``--wrench``),
+``--tool x,y,z`` in mm in the platform frame. The result CSV has one row per point: the nominal task values
+(mm, deg), the wrench, ``valid``, the tool's error (loaded − nominal, mm and deg, base axes), κ (J⁻¹), the
+actuator loads (N | N·m); with ``--compensate`` the commanded task values (mm, deg), actuator values
+(mm | deg) and the error left on every coordinate of the tool (mm, deg; the controlled ones ≈ 0). It is
+written completely or not at all.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+
+import numpy as np
+
+from ..atomic import atomic_write
+from ..core.description import TASK_COORDINATES, Tool
+from ..errors import InputError
+from ..machines.gallery import resolve
+from . import loads
+from .args import parse_wrench
+
+_LENGTHS = ("x", "y", "z")
+
+
+def register(sub) -> None:
+    """Add ``pmstiff path`` to the sub-command parsers ``sub``."""
+    p = sub.add_parser("path", help="the tool's elastic error along a path CSV, and the compensating commands")
+    p.add_argument("--machine", required=True, metavar="NAME|FILE.yaml", help="a gallery id or a description")
+    p.add_argument("--path", required=True, metavar="FILE.csv",
+                   help="header: the task coordinates (mm, deg), optionally fx,fy,fz,mx,my,mz (N, N·m)")
+    p.add_argument("--tool", metavar="X,Y,Z", help="the tool point in the platform frame (mm; default: the YAML's "
+                   "`tool`, else o)")
+    p.add_argument("--wrench", metavar="FX,FY,FZ,MX,MY,MZ",
+                   help="one wrench at the tool for every point, base axes (N, N·m), if the CSV has none")
+    p.add_argument("--gravity", nargs="?", const="standard", metavar="GX,GY,GZ",
+                   help="include the machine's own weight: 9.81 m/s² along -z, or the given vector (m/s²)")
+    p.add_argument("--nonlinear", action="store_true", help="the nonlinear equilibrium at each point")
+    p.add_argument("--compensate", action="store_true", help="also the commands that cancel the error")
+    p.add_argument("--out", required=True, metavar="FILE.csv", help="the result table to write")
+    p.set_defaults(func=cmd_path)
+
+
+def _tool(mech, text: str | None):
+    if text is None:
+        return mech
+    try:
+        xyz = [float(v) * 1e-3 for v in text.replace(" ", "").split(",")]
+    except ValueError:
+        xyz = []
+    if len(xyz) != 3 or not np.isfinite(xyz).all():
+        raise InputError(f"--tool {text!r}: expected three comma-separated numbers x,y,z (mm, platform frame)")
+    if mech.platform_frame is None:
+        raise InputError(f"--tool: {mech.name} has no platform frame to carry a tool")
+    return type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))
+
+
+def _cli(name: str, values: np.ndarray) -> np.ndarray:
+    return values * 1e3 if name in _LENGTHS else np.degrees(values)
+
+
+def cmd_path(args) -> int:
+    """Run ``pmstiff path``; prints a summary and writes ``--out``."""
+    mech = _tool(resolve(args.machine), args.tool)
+    gravity = loads.parse_gravity(args.gravity)
+    wrench = None if args.wrench is None else parse_wrench(args.wrench)
+    e = mech.path_error(args.path, wrench, gravity=gravity, nonlinear=args.nonlinear, on_invalid="nan")
+    if not e.valid.any():
+        raise InputError(f"--path {args.path}: no point of the path is reachable and regular")
+    names = mech.task_coordinates
+    task = mech.task_values
+    nominal = {c: np.full(len(e.valid), np.nan) for c in names}
+    for i in np.flatnonzero(e.valid):
+        for c, v in task(e.q[i]).items():
+            nominal[c][i] = v
+    cols: dict[str, np.ndarray] = {"point": np.arange(len(e.valid))}
+    for c in names:
+        cols[f"{c}_{'mm' if c in _LENGTHS else 'deg'}"] = _cli(c, nominal[c])
+    for k, c in enumerate(("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")):
+        cols[c] = e.wrench[:, k]
+    cols["valid"] = e.valid.astype(int)
+    for k, c in enumerate(("ex_mm", "ey_mm", "ez_mm")):
+        cols[c] = e.translation[:, k] * 1e3
+    for k, c in enumerate(("erx_deg", "ery_deg", "erz_deg")):
+        cols[c] = np.degrees(e.rotation[:, k])
+    cols["kappa_per_J"] = e.kappa
+    for k, a in enumerate(mech.actuators):
+        cols[f"load_{a}"] = e.actuator_forces[:, k]
+    lines = [f"{mech.name}: {len(e.valid)} points ({int(e.valid.sum())} reachable), the tool's error under the load"
+             + (" (nonlinear)" if args.nonlinear else "") + f": largest {np.nanmax(np.linalg.norm(e.translation, axis=1)) * 1e3:.6g} mm"]
+    if args.compensate:
+        if not e.valid.all():
+            bad = int(np.flatnonzero(~e.valid)[0])
+            raise InputError(f"--compensate: path point {bad} is out of reach or singular; expected every point "
+                             "reachable")
+        c = mech.compensate(args.path, wrench, gravity=gravity, nonlinear=args.nonlinear)
+        for name in names:
+            cols[f"cmd_{name}_{'mm' if name in _LENGTHS else 'deg'}"] = _cli(name, c.task[name])
+        for k, a in enumerate(mech.actuators):
+            joint = mech.model.joints[mech.model.getJointId(a)]
+            prismatic = "P" in joint.shortname()
+            cols[f"cmd_{a}_{'mm' if prismatic else 'deg'}"] = c.actuators[:, k] * 1e3 if prismatic \
+                else np.degrees(c.actuators[:, k])
+        for k, name in enumerate(TASK_COORDINATES):
+            cols[f"after_{name}_{'mm' if name in _LENGTHS else 'deg'}"] = _cli(name, c.after[:, k])
+        left = ", ".join(f"{n} {np.abs(_cli(n, c.uncorrectable[:, k])).max():.4g} {'mm' if n in _LENGTHS else 'deg'}"
+                         for k, n in enumerate(c.uncontrolled))
+        lines.append(f"compensated on {', '.join(c.controlled)} in {c.iterations} steps ({c.model} model); "
+                     f"left, beyond the commands: {left or 'nothing'}")
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(list(cols))
+    for i in range(len(e.valid)):
+        writer.writerow([int(v[i]) if k in ("point", "valid") else f"{float(v[i]):.12g}" for k, v in cols.items()])
+    atomic_write(args.out, buf.getvalue())
+    print("\n".join(lines))
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,65 @@
+"""``pmstiff path``: the result CSV against the API (units converted here), and bad input that writes nothing."""
+
+from __future__ import annotations
+
+import csv
+import re
+
+import numpy as np
+import pytest
+
+from pmstiff import Mechanism, gallery
+from pmstiff.cli.entry import main
+
+W = np.array([300.0, 200.0, -800.0, 0.0, 0.0, 10.0])
+
+
+def _path(tmp_path, header="z,rx,ry", n=8):
+    t = np.linspace(0, 1, n)
+    rows = np.column_stack([620 + 40 * t, 4.6 * np.sin(2 * np.pi * t), 4.6 * np.cos(2 * np.pi * t)])
+    f = tmp_path / "p.csv"
+    np.savetxt(f, rows, delimiter=",", header=header, comments="")
+    return f, {"z": rows[:, 0] / 1e3, "rx": np.radians(rows[:, 1]), "ry": np.radians(rows[:, 2])}
+
+
+def _read(f) -> dict:
+    with open(f, encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def test_path_command_matches_the_api(tmp_path, capsys):
+    f, path = _path(tmp_path)
+    out = tmp_path / "r.csv"
+    code = main(["path", "--machine", "3-rps", "--path", str(f), "--tool", "0,0,-120", "--wrench",
+                 ",".join(map(str, W)), "--compensate", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0 and "left, beyond the commands: x" in text
+    got = _read(out)
+    g = gallery.build("3-rps")
+    m = Mechanism.from_texts(g.description.urdf_text, g.description.yaml_text + "tool: {offset: [0, 0, -0.12]}\n")
+    e, c = m.path_error(path, W), m.compensate(path, W)
+    assert np.allclose(got["ex_mm"], e.translation[:, 0] * 1e3, rtol=1e-9, atol=0)
+    assert np.allclose(got["erz_deg"], np.degrees(e.rotation[:, 2]), rtol=1e-9, atol=0)
+    assert np.allclose(got["load_leg2_p"], e.actuator_forces[:, 1], rtol=1e-9, atol=0)
+    assert np.allclose(got["cmd_z_mm"], c.task["z"] * 1e3, rtol=1e-11, atol=0)
+    assert np.allclose(got["cmd_leg1_p_mm"], c.actuators[:, 0] * 1e3, rtol=1e-11, atol=0)
+    assert np.allclose(got["after_y_mm"], c.uncorrectable[:, 1] * 1e3, rtol=1e-9, atol=0)
+    assert np.allclose(got["z_mm"], path["z"] * 1e3, rtol=1e-11)
+    assert got["valid"].tolist() == [1] * 8
+
+
+@pytest.mark.parametrize("header,extra,match", [
+    ("z,rx,speed", [], r"unknown \['speed'\], missing \['ry'\]"),
+    ("z,rx,ry", [], "wrenches = None"),
+    ("z,rx,ry", ["--tool", "0,0"], "--tool '0,0': expected three"),
+    ("z,rx,ry", ["--wrench", "1,2,3,4,5,6", "--gravity=1,2"], "--gravity=1,2: expected three"),
+])
+def test_bad_input_writes_nothing(tmp_path, capsys, header, extra, match):
+    f, _ = _path(tmp_path, header)
+    out = tmp_path / "r.csv"
+    code = main(["path", "--machine", "3-rps", "--path", str(f), "--out", str(out), *extra])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("pmstiff: error: ") and len(err.strip().splitlines()) == 1
+    assert re.search(match, err)
+    assert not out.exists()

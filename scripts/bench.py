@@ -7,7 +7,8 @@ runs of one path alternate, so that a busy spell of the machine (or of its hyper
 weighs on both alike. The per-pose Python loop that the compiled path is compared with
 is timed in the same run. Then every gallery machine end to end (assembly + κ) on a grid around
 home, batched against the per-pose loop (``bench_gallery.py``); ``scripts/bench gallery`` runs
-that part alone; then the machine under load (``bench_loads.py``, ``scripts/bench loads``).
+that part alone; then the machine under load (``bench_loads.py``, ``scripts/bench loads``); then the
+machine at work (``bench_path.py``, ``scripts/bench path``).
 """
 
 from __future__ import annotations
@@ -188,6 +189,7 @@ if __name__ == "__main__":
 
     import bench_gallery  # scripts/ is on the path when this file is run
     import bench_loads
+    import bench_path
     part = sys.argv[1:]
     if not part:
         main()
@@ -197,3 +199,7 @@ if __name__ == "__main__":
         if part:
             print(f"machine: {machine()}")
         bench_loads.run()
+    if part in ([], ["path"]):             # `scripts/bench path`: the machine at work only
+        if part:
+            print(f"machine: {machine()}")
+        bench_path.run()

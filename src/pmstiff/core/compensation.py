@@ -76,25 +76,32 @@ def tool_coordinates(mech, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     return task_values_batch(p, R, None, mech.task.rotation_order)[0]
 
 
-def loaded_tool(mech, q, w, gravity, nonlinear: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The loaded tool's pose ``(N, 3)``, ``(N, 3, 3)`` at configurations ``q`` under wrenches ``w`` at the tool.
+def loaded_tool(mech, q, w, gravity, nonlinear: bool, elements=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The loaded tool's pose ``(N, 3)``, ``(N, 3, 3)`` at configurations ``q`` under wrenches ``w`` at the tool,
+    and the springs per member each nonlinear equilibrium used ``(N,)`` (0 for the linear model).
 
     Linear: p_t + δp_t, exp(δθ)·R_t with δ the deformation carried to the tool; nonlinear: the platform's
-    equilibrium displacement D (translation, log of the rotation) carrying the tool rigidly.
+    equilibrium displacement D (translation, log of the rotation) carrying the tool rigidly, the springs
+    per member refined (``elements`` None) or pinned per point to ``elements`` ``(N,)`` without a new estimate.
     """
     p_t, R_t, r = tool.pose(mech, q)
     w_o = shift_wrench(w, -r)
+    used = np.zeros(len(q), int)
     if nonlinear:
         D = np.empty((len(q), 6))
         for i in range(len(q)):
-            eq = mech.equilibrium(q[i], w_o[i], gravity)
+            if elements is None:
+                eq = mech.equilibrium(q[i], w_o[i], gravity)
+            else:
+                eq = mech.equilibrium(q[i], w_o[i], gravity, elements=int(elements[i]), estimate=False)
             if eq.limit:
                 raise ConvergenceError(f"{mech.name}: compensation of path point {i}: {eq.message}")
             turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()
             D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
+            used[i] = eq.elements
     else:
         D = shift_twist(mech.deformation(q, w_o, gravity=gravity), r)
-    return p_t + D[:, :3], Rotation.from_rotvec(D[:, 3:]).as_matrix() @ R_t
+    return p_t + D[:, :3], Rotation.from_rotvec(D[:, 3:]).as_matrix() @ R_t, used
 
 
 def command_jacobian(mech, q) -> np.ndarray:
@@ -148,10 +155,13 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     q = q_nom.copy()
     before = after = None
     todo = np.arange(n)
+    elements = None
     for it in range(max_iter + 1):
-        e = _wrap(tool_coordinates(mech, *loaded_tool(mech, q[todo], w[todo], gravity, nonlinear)) - y_nom[todo])
-        if before is None:
-            before, after = e.copy(), e.copy()
+        p, R, used = loaded_tool(mech, q[todo], w[todo], gravity, nonlinear,
+                                 None if elements is None else elements[todo])
+        e = _wrap(tool_coordinates(mech, p, R) - y_nom[todo])
+        if before is None:                      # the first step refines the springs; the others keep them
+            before, after, elements = e.copy(), e.copy(), used
         after[todo] = e
         done = (np.abs(e[:, rows]) <= tol).all(1)
         todo = todo[~done]

@@ -155,9 +155,14 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
             D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
             kappa[i] = _kappa(w_o[i], np.linalg.inv(eq.K_T))
     elif len(idx):
-        D_o = mech.deformation(q[idx], w_o[idx], on_invalid, "auto", gravity)
+        C = mech.compliance(q[idx], on_invalid)                  # one stiffness evaluation for D and κ
+        with np.errstate(divide="ignore"):
+            kappa[idx] = 1.0 / np.einsum("ni,nij,nj->n", w_o[idx], C, w_o[idx])
+        if gravity is None:
+            D_o = np.einsum("nij,nj->ni", C, w_o[idx])
+        else:
+            D_o = mech.deformation(q[idx], w_o[idx], on_invalid, "auto", gravity)
         D[idx] = shift_twist(D_o, r[idx])
-        kappa[idx] = _kappa(w_o[idx], mech.compliance(q[idx], on_invalid))
     ok = np.isfinite(D).all(1)
     valid = valid & ok
     idx = np.flatnonzero(valid)

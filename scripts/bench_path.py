@@ -1,0 +1,50 @@
+"""The machine at work, timed (docs/path.md): ``path_error`` (linear, batched) on every gallery machine along a
+2000-point path around home, and ``compensate`` on the 6-UPS, linear and with the nonlinear model. One
+core (``scripts/bench path``), CPU time, after a warm-up."""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+
+from pmstiff import gallery
+
+
+def _path(m, n: int) -> dict:
+    t = np.linspace(0.0, 1.0, n)
+    home = m.task_values(m.home)
+    return {c: v + (0.02 * m.length_scale if c in ("x", "y", "z") else 0.05) * np.sin(2 * np.pi * t + k)
+            for k, (c, v) in enumerate(home.items())}
+
+
+def _cpu(fn) -> float:
+    t = time.process_time()
+    fn()
+    return time.process_time() - t
+
+
+def run() -> None:
+    w = np.array([100.0, 50.0, -300.0, 5.0, 3.0, 2.0])
+    print("path_error, linear, 2000 points around home (assembly included):")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in gallery.names():
+            m = gallery.build(name)
+            path = _path(m, 2000)
+            m.path_error({c: v[:10] for c, v in path.items()}, w, on_invalid="nan")
+            dt = _cpu(lambda: m.path_error(path, w, on_invalid="nan"))
+            print(f"  {name:<10} {2000 / dt:8.0f} points/s")
+        m = gallery.build("6-ups")
+        load = np.array([2e4, -1e4, -5e4, 2e3, 3e3, 1e3])
+        path = _path(m, 200)
+        dt = _cpu(lambda: m.compensate(path, load))
+        print(f"compensate, 6-UPS, 200 points, linear model: {dt:.2f} s")
+        few = {c: v[:10] for c, v in path.items()}
+        dt = _cpu(lambda: m.compensate(few, load, nonlinear=True))
+        print(f"compensate, 6-UPS, nonlinear model: {dt / 10:.2f} s per point ({200 * dt / 10:.0f} s for 200 points)")
+
+
+if __name__ == "__main__":
+    run()

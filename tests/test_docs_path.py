@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import csv
 import re
+import shlex
 from pathlib import Path
 
 import numpy as np
+
+from pmstiff.cli.entry import main
 
 PAGE = (Path(__file__).resolve().parents[1] / "docs" / "path.md").read_text(encoding="utf-8")
 
@@ -22,3 +26,15 @@ def test_the_path_page_example_runs(tmp_path, monkeypatch, capsys):
     assert np.abs(c.residual).max() <= 1e-9
     assert 150e-6 < np.abs(c.uncorrectable[:, :2]).max() < 250e-6        # "about 0.2 mm left on x and y"
     assert np.abs(scope["e_csv"].translation - e.translation).max() < 1e-12
+    best = scope["best"]
+    assert best.error <= np.nanmin(best.grid_error) and set(best.offset) == {"rx", "ry"}
+    # the page's command line, on the CSV its example wrote
+    lines = [ln for b in re.findall(r"^```sh\n(.*?)^```", PAGE, flags=re.S | re.M) for ln in b.splitlines()
+             if ln.startswith("pmstiff ")]
+    assert len(lines) == 1
+    assert main(shlex.split(lines[0])[1:]) == 0
+    with open("result.csv", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    ex = np.array([float(r["ex_mm"]) for r in rows])
+    assert np.allclose(ex, e.translation[:, 0] * 1e3, rtol=1e-10, atol=0)
+    assert np.allclose([float(r["after_x_mm"]) for r in rows], c.uncorrectable[:, 0] * 1e3, rtol=1e-9, atol=0)

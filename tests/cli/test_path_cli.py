@@ -63,3 +63,39 @@ def test_bad_input_writes_nothing(tmp_path, capsys, header, extra, match):
     assert code == 2 and err.startswith("pmstiff: error: ") and len(err.strip().splitlines()) == 1
     assert re.search(match, err)
     assert not out.exists()
+
+
+MILLING = """K_tc = 796.1
+K_rc = 168.8
+K_ac = 222.0
+K_te = 27.7
+K_re = 30.8
+K_ae = 1.7
+teeth = 3
+feed_per_tooth = 0.1
+axial_depth = 5
+radial_depth = 5
+diameter = 20
+mode = "down"
+"""
+
+
+def test_milling_wrench_from_a_toml(tmp_path, capsys):
+    from pmstiff.core.milling import Cut, wrenches
+    f, path = _path(tmp_path)
+    toml = tmp_path / "cut.toml"
+    toml.write_text(MILLING, encoding="utf-8")
+    out = tmp_path / "r.csv"
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 0
+    got = _read(out)
+    m = gallery.build("3-rps")
+    cut = Cut(K_tc=796.1e6, K_rc=168.8e6, K_ac=222.0e6, K_te=27.7e3, K_re=30.8e3, K_ae=1.7e3, teeth=3,
+              feed_per_tooth=0.1e-3, axial_depth=5e-3, radial_depth=5e-3, diameter=20e-3, mode="down")
+    w = wrenches(m.path_error(path, np.zeros(6)).position, cut)
+    assert np.allclose(np.column_stack([got[k] for k in ("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")]), w,
+                       rtol=1e-10, atol=1e-9)
+    assert np.allclose(got["ex_mm"], m.path_error(path, w).translation[:, 0] * 1e3, rtol=1e-10, atol=0)
+    toml.write_text(MILLING.replace("teeth = 3", "tooth = 3"), encoding="utf-8")
+    out.unlink()
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 2
+    assert "unknown keys ['tooth'], missing ['teeth']" in capsys.readouterr().err and not out.exists()

@@ -14,15 +14,22 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
+import sys
 
 import numpy as np
 
 from ..atomic import atomic_write
+from ..core import milling
 from ..core.description import TASK_COORDINATES, Tool
 from ..errors import InputError
 from ..machines.gallery import resolve
 from . import loads
 from .args import parse_wrench
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
 
 _LENGTHS = ("x", "y", "z")
 
@@ -37,6 +44,9 @@ def register(sub) -> None:
                    "`tool`, else o)")
     p.add_argument("--wrench", metavar="FX,FY,FZ,MX,MY,MZ",
                    help="one wrench at the tool for every point, base axes (N, N·m), if the CSV has none")
+    p.add_argument("--milling", metavar="FILE.toml",
+                   help="the mean milling wrench from cutting data (docs/path.md 4; N/mm², N/mm, mm), along the "
+                   "feed of each segment, instead of --wrench")
     p.add_argument("--gravity", nargs="?", const="standard", metavar="GX,GY,GZ",
                    help="include the machine's own weight: 9.81 m/s² along -z, or the given vector (m/s²)")
     p.add_argument("--nonlinear", action="store_true", help="the nonlinear equilibrium at each point")
@@ -59,6 +69,46 @@ def _tool(mech, text: str | None):
     return type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))
 
 
+#: ``--milling`` TOML keys and their factor to SI (N/mm² → N/m², N/mm → N/m, mm → m); ``mode`` and ``axis`` too.
+MILLING_KEYS = {"K_tc": 1e6, "K_rc": 1e6, "K_ac": 1e6, "K_te": 1e3, "K_re": 1e3, "K_ae": 1e3, "teeth": None,
+                "feed_per_tooth": 1e-3, "axial_depth": 1e-3, "radial_depth": 1e-3, "diameter": 1e-3}
+
+
+def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
+    """(:class:`pmstiff.core.milling.Cut` in SI, tool axis ``(3,)``) of a ``--milling`` TOML file (CLI units).
+
+    Raises:
+        InputError: unreadable, not TOML, unknown or missing keys, bad values (as :class:`Cut`).
+    """
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise InputError(f"--milling {path}: cannot read it ({exc.strerror}); expected a TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"--milling {path}: not TOML ({exc})") from None
+    allowed = set(MILLING_KEYS) | {"mode", "axis"}
+    unknown = sorted(set(data) - allowed)
+    missing = sorted(set(MILLING_KEYS) - set(data))
+    if unknown or missing:
+        raise InputError(f"--milling {path}: unknown keys {unknown}, missing {missing}; expected {sorted(MILLING_KEYS)} "
+                         "(N/mm², N/mm, mm), and optionally mode ('up' | 'down') and axis [x, y, z]")
+    values = {}
+    for k, f in MILLING_KEYS.items():
+        v = data[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError(f"--milling {path}: {k} = {v!r}: expected a number")
+        values[k] = v if f is None else float(v) * f
+    try:
+        cut = milling.Cut(**values, mode=data.get("mode", "up"))
+    except InputError as exc:
+        raise InputError(f"--milling {path}: {exc}") from None
+    axis = data.get("axis", [0.0, 0.0, 1.0])
+    if not isinstance(axis, list) or len(axis) != 3 or not all(isinstance(a, (int, float)) for a in axis):
+        raise InputError(f"--milling {path}: axis = {axis!r}: expected [x, y, z] (base axes)")
+    return cut, np.array(axis, float)
+
+
 def _cli(name: str, values: np.ndarray) -> np.ndarray:
     return values * 1e3 if name in _LENGTHS else np.degrees(values)
 
@@ -68,6 +118,15 @@ def cmd_path(args) -> int:
     mech = _tool(resolve(args.machine), args.tool)
     gravity = loads.parse_gravity(args.gravity)
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
+    if args.milling is not None:
+        if wrench is not None:
+            raise InputError("--milling and --wrench: expected one of them")
+        cut, axis = read_milling(args.milling)
+        unloaded = mech.path_error(args.path, np.zeros(6), on_invalid="nan")
+        if not unloaded.valid.all():
+            bad = int(np.flatnonzero(~unloaded.valid)[0])
+            raise InputError(f"--milling: path point {bad} is out of reach; the feed directions need every point")
+        wrench = milling.wrenches(unloaded.position, cut, axis)
     e = mech.path_error(args.path, wrench, gravity=gravity, nonlinear=args.nonlinear, on_invalid="nan")
     if not e.valid.any():
         raise InputError(f"--path {args.path}: no point of the path is reachable and regular")

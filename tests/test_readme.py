@@ -27,7 +27,8 @@ PROGRESS = {"sweep", "optimize"}
 #: Input files the README's commands name; the format is the one the README describes.
 FILES = {"designs.toml": '[[design]]\nname = "table 1"\n\n[[design]]\nl = 0.62\nd = 0.04\nname = "light"\n',
          "rps.toml": "[[design]]\nd = 0.03\n\n[[design]]\nd = 0.05\n",
-         "delta.toml": "[[design]]\nd_rod = 0.04\n"}
+         "delta.toml": "[[design]]\nd_rod = 0.04\n",
+         "path.csv": "z,rx,ry\n620,0,4.6\n630,2.5,3.9\n640,4.6,0\n"}
 
 
 def blocks(language: str) -> list[str]:

@@ -99,3 +99,19 @@ def test_milling_wrench_from_a_toml(tmp_path, capsys):
     out.unlink()
     assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 2
     assert "unknown keys ['tooth'], missing ['teeth']" in capsys.readouterr().err and not out.exists()
+
+
+def test_place_moves_the_path_first(tmp_path, capsys):
+    f, path = _path(tmp_path)
+    out = tmp_path / "r.csv"
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--wrench", ",".join(map(str, W)),
+                 "--place", "rx=-10:10,ry=-10:10", "--out", str(out)]) == 0
+    assert "placement: rx " in capsys.readouterr().out
+    m = gallery.build("3-rps")
+    p = m.place_path(path, W, over={"rx": (-np.radians(10), np.radians(10)), "ry": (-np.radians(10), np.radians(10))})
+    got = _read(out)
+    assert np.allclose(got["rx_deg"], np.degrees(path["rx"] + p.offset["rx"]), rtol=1e-10, atol=1e-9)
+    assert abs(np.sqrt(got["ex_mm"] ** 2 + got["ey_mm"] ** 2 + got["ez_mm"] ** 2).max() - p.error * 1e3) <= 1e-8 * p.error * 1e3
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--wrench", ",".join(map(str, W)),
+                 "--place", "rx=-10", "--out", str(tmp_path / "s.csv")]) == 2
+    assert "--place 'rx=-10': 'rx=-10' is not name=low:high" in capsys.readouterr().err

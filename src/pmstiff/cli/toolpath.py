@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 from ..atomic import atomic_write
-from ..core import milling
+from ..core import milling, path_input
 from ..core.description import TASK_COORDINATES, Tool
 from ..errors import InputError
 from ..machines.gallery import resolve
@@ -51,6 +51,9 @@ def register(sub) -> None:
                    help="include the machine's own weight: 9.81 m/s² along -z, or the given vector (m/s²)")
     p.add_argument("--nonlinear", action="store_true", help="the nonlinear equilibrium at each point")
     p.add_argument("--compensate", action="store_true", help="also the commands that cancel the error")
+    p.add_argument("--place", metavar="C=LO:HI,...",
+                   help="first move the whole path to the placement with the least worst tool error, searching "
+                   "these offsets of its task coordinates (mm, deg), e.g. rx=-5:5,ry=-5:5")
     p.add_argument("--out", required=True, metavar="FILE.csv", help="the result table to write")
     p.set_defaults(func=cmd_path)
 
@@ -113,32 +116,60 @@ def _cli(name: str, values: np.ndarray) -> np.ndarray:
     return values * 1e3 if name in _LENGTHS else np.degrees(values)
 
 
+def parse_place(text: str, mech) -> dict:
+    """``"rx=-5:5,ry=-5:5"`` (mm | deg) → ``{coordinate: (low, high)}`` in SI for ``place_path``.
+
+    Raises:
+        InputError: not ``name=low:high`` pairs of numbers.
+    """
+    out = {}
+    for part in (p for p in text.replace(" ", "").split(",") if p):
+        name, _, rng = part.partition("=")
+        lo, _, hi = rng.partition(":")
+        try:
+            a, b = float(lo), float(hi)
+        except ValueError:
+            raise InputError(f"--place {text!r}: {part!r} is not name=low:high (mm or deg)") from None
+        f = 1e-3 if name in _LENGTHS else np.pi / 180
+        out[name] = (a * f, b * f)
+    if not out:
+        raise InputError(f"--place {text!r}: expected name=low:high offsets, e.g. "
+                         + ",".join(f"{c}=-5:5" for c in mech.task_coordinates[:2]))
+    return out
+
+
 def cmd_path(args) -> int:
     """Run ``pmstiff path``; prints a summary and writes ``--out``."""
     mech = _tool(resolve(args.machine), args.tool)
     gravity = loads.parse_gravity(args.gravity)
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
+    if args.milling is not None and wrench is not None:
+        raise InputError("--milling and --wrench: expected one of them")
+    explicit = wrench is not None or args.milling is not None
+    task, w = path_input.read(mech, args.path, np.zeros(6) if explicit else None)
+    if wrench is not None:
+        w = np.broadcast_to(wrench, w.shape).copy()
     if args.milling is not None:
-        if wrench is not None:
-            raise InputError("--milling and --wrench: expected one of them")
         cut, axis = read_milling(args.milling)
-        unloaded = mech.path_error(args.path, np.zeros(6), on_invalid="nan")
+        unloaded = mech.path_error(task, np.zeros(6), on_invalid="nan")
         if not unloaded.valid.all():
             bad = int(np.flatnonzero(~unloaded.valid)[0])
             raise InputError(f"--milling: path point {bad} is out of reach; the feed directions need every point")
-        wrench = milling.wrenches(unloaded.position, cut, axis)
-    e = mech.path_error(args.path, wrench, gravity=gravity, nonlinear=args.nonlinear, on_invalid="nan")
+        w = milling.wrenches(unloaded.position, cut, axis)
+    lines = []
+    if args.place is not None:
+        placed = mech.place_path(task, w, over=parse_place(args.place, mech), gravity=gravity)
+        task = {c: v + placed.offset.get(c, 0.0) for c, v in task.items()}
+        lines.append("placement: " + ", ".join(f"{c} {_cli(c, np.array(v)):+.6g} {'mm' if c in _LENGTHS else 'deg'}"
+                                              for c, v in placed.offset.items())
+                     + f" (worst tool error there {placed.error * 1e3:.6g} mm, {placed.evaluations} placements tried)")
+    e = mech.path_error(task, w, gravity=gravity, nonlinear=args.nonlinear, on_invalid="nan")
     if not e.valid.any():
         raise InputError(f"--path {args.path}: no point of the path is reachable and regular")
     names = mech.task_coordinates
-    task = mech.task_values
-    nominal = {c: np.full(len(e.valid), np.nan) for c in names}
-    for i in np.flatnonzero(e.valid):
-        for c, v in task(e.q[i]).items():
-            nominal[c][i] = v
     cols: dict[str, np.ndarray] = {"point": np.arange(len(e.valid))}
     for c in names:
-        cols[f"{c}_{'mm' if c in _LENGTHS else 'deg'}"] = _cli(c, nominal[c])
+        cols[f"{c}_{'mm' if c in _LENGTHS else 'deg'}"] = _cli(c, task[c])
     for k, c in enumerate(("fx_N", "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm")):
         cols[c] = e.wrench[:, k]
     cols["valid"] = e.valid.astype(int)
@@ -149,14 +180,14 @@ def cmd_path(args) -> int:
     cols["kappa_per_J"] = e.kappa
     for k, a in enumerate(mech.actuators):
         cols[f"load_{a}"] = e.actuator_forces[:, k]
-    lines = [f"{mech.name}: {len(e.valid)} points ({int(e.valid.sum())} reachable), the tool's error under the load"
+    lines += [f"{mech.name}: {len(e.valid)} points ({int(e.valid.sum())} reachable), the tool's error under the load"
              + (" (nonlinear)" if args.nonlinear else "") + f": largest {np.nanmax(np.linalg.norm(e.translation, axis=1)) * 1e3:.6g} mm"]
     if args.compensate:
         if not e.valid.all():
             bad = int(np.flatnonzero(~e.valid)[0])
             raise InputError(f"--compensate: path point {bad} is out of reach or singular; expected every point "
                              "reachable")
-        c = mech.compensate(args.path, wrench, gravity=gravity, nonlinear=args.nonlinear)
+        c = mech.compensate(task, w, gravity=gravity, nonlinear=args.nonlinear)
         for name in names:
             cols[f"cmd_{name}_{'mm' if name in _LENGTHS else 'deg'}"] = _cli(name, c.task[name])
         for k, a in enumerate(mech.actuators):

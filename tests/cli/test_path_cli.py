@@ -32,7 +32,7 @@ def test_path_command_matches_the_api(tmp_path, capsys):
     f, path = _path(tmp_path)
     out = tmp_path / "r.csv"
     code = main(["path", "--machine", "3-rps", "--path", str(f), "--tool", "0,0,-120", "--wrench",
-                 ",".join(map(str, W)), "--compensate", "--out", str(out)])
+                 ",".join(map(str, W)), "--compensate", "--out", str(out), "--plot", str(tmp_path / "e.png")])
     text = capsys.readouterr().out
     assert code == 0 and "left, beyond the commands: x" in text
     got = _read(out)
@@ -47,6 +47,7 @@ def test_path_command_matches_the_api(tmp_path, capsys):
     assert np.allclose(got["after_y_mm"], c.uncorrectable[:, 1] * 1e3, rtol=1e-9, atol=0)
     assert np.allclose(got["z_mm"], path["z"] * 1e3, rtol=1e-11)
     assert got["valid"].tolist() == [1] * 8
+    assert (tmp_path / "e.png").stat().st_size > 1000
 
 
 @pytest.mark.parametrize("header,extra,match", [
@@ -54,6 +55,7 @@ def test_path_command_matches_the_api(tmp_path, capsys):
     ("z,rx,ry", [], "wrenches = None"),
     ("z,rx,ry", ["--tool", "0,0"], "--tool '0,0': expected three"),
     ("z,rx,ry", ["--wrench", "1,2,3,4,5,6", "--gravity=1,2"], "--gravity=1,2: expected three"),
+    ("z,rx,ry", ["--wrench", "1,2,3,4,5,6", "--plot", "e.txt"], "--plot 'e.txt': unknown extension"),
 ])
 def test_bad_input_writes_nothing(tmp_path, capsys, header, extra, match):
     f, _ = _path(tmp_path, header)

@@ -22,6 +22,7 @@ from ..atomic import atomic_write
 from ..core import milling, path_input
 from ..core.description import TASK_COORDINATES, Tool
 from ..errors import InputError
+from ..io import outputs, plots
 from ..machines.gallery import resolve
 from . import loads
 from .args import parse_wrench
@@ -55,6 +56,9 @@ def register(sub) -> None:
                    help="first move the whole path to the placement with the least worst tool error, searching "
                    "these offsets of its task coordinates (mm, deg), e.g. rx=-5:5,ry=-5:5")
     p.add_argument("--out", required=True, metavar="FILE.csv", help="the result table to write")
+    p.add_argument("--plot", metavar="FILE.png", help="also a figure of the tool error along the path (.png, .pdf, "
+                   ".svg): the translation before and, with --compensate, after on the controlled and the other "
+                   "coordinates")
     p.set_defaults(func=cmd_path)
 
 
@@ -139,7 +143,9 @@ def parse_place(text: str, mech) -> dict:
 
 
 def cmd_path(args) -> int:
-    """Run ``pmstiff path``; prints a summary and writes ``--out``."""
+    """Run ``pmstiff path``; prints a summary and writes ``--out`` (and ``--plot``)."""
+    if args.plot is not None:
+        outputs.check_file(args.plot, outputs.FIGURE_EXTENSIONS, "--plot")
     mech = _tool(resolve(args.machine), args.tool)
     gravity = loads.parse_gravity(args.gravity)
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
@@ -201,11 +207,24 @@ def cmd_path(args) -> int:
                          for k, n in enumerate(c.uncontrolled))
         lines.append(f"compensated on {', '.join(c.controlled)} in {c.iterations} steps ({c.model} model); "
                      f"left, beyond the commands: {left or 'nothing'}")
+    curves = {"|translation error| under the load": np.linalg.norm(e.translation, axis=1) * 1e3}
+    if args.compensate:
+        lengths = [TASK_COORDINATES.index(n) for n in ("x", "y", "z")]
+        ctrl = [k for k in lengths if TASK_COORDINATES[k] in c.controlled]
+        free = [k for k in lengths if TASK_COORDINATES[k] not in c.controlled]
+        if ctrl:
+            curves["after compensation, controlled " + ",".join(TASK_COORDINATES[k] for k in ctrl)] = \
+                np.linalg.norm(c.after[:, ctrl], axis=1) * 1e3
+        if free:
+            curves["after compensation, beyond the commands " + ",".join(TASK_COORDINATES[k] for k in free)] = \
+                np.linalg.norm(c.after[:, free], axis=1) * 1e3
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(list(cols))
     for i in range(len(e.valid)):
         writer.writerow([int(v[i]) if k in ("point", "valid") else f"{float(v[i]):.12g}" for k, v in cols.items()])
+    if args.plot is not None:
+        plots.path_errors(f"{mech.name}: tool error along the path", curves, args.plot)
     atomic_write(args.out, buf.getvalue())
     print("\n".join(lines))
     print(f"wrote {args.out}")

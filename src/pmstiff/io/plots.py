@@ -249,3 +249,25 @@ def load_deflection(title: str, load_label: str, curves: dict, path: str | Path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def path_errors(title: str, curves: dict, path: str | Path) -> Path:
+    """The tool's error along a path (``pmstiff path --plot``): ``curves`` ``{label: (N,) mm}`` against the
+    point index, on a log axis (zeros drawn at the axis floor)."""
+    plt = agg_pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    values = [np.abs(np.asarray(v, float)) for v in curves.values()]
+    finite = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in values] or [np.ones(1)])
+    floor = float(finite.min()) / 10 if finite.size else 1e-12
+    for label, v in zip(curves, values):
+        ax.semilogy(np.arange(len(v)), np.maximum(v, floor), marker="o", ms=3, label=label)
+    ax.set_xlabel("path point")
+    ax.set_ylabel("tool error (mm)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -59,5 +59,7 @@ def test_placement_input_errors():
         m.place_path(path, W, over={"z": (1, 0)})
     with pytest.raises(InputError, match="measure = 'median'"):
         m.place_path(path, W, over={"z": (0, 0.01)}, measure="median")
+    with pytest.raises(InputError, match="grid = 200 over 2 offsets is 40000 placements"):
+        m.place_path(path, W, over={"z": (0, 0.01), "rx": (0, 0.01)}, grid=200)
     with pytest.raises(UnreachablePoseError, match="no placement of the grid"):
         m.place_path(path, W, over={"ry": (1.5, 1.6)})

@@ -141,7 +141,7 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     """:meth:`pmstiff.Mechanism.compensate`."""
     if not (isinstance(tol, (int, float)) and not isinstance(tol, bool) and 0 < tol < np.inf):
         raise InputError(f"tol = {tol!r}: expected a positive number (m | rad)")
-    if not (isinstance(max_iter, int) and not isinstance(max_iter, bool) and max_iter >= 1):
+    if not (isinstance(max_iter, (int, np.integer)) and not isinstance(max_iter, bool) and max_iter >= 1):
         raise InputError(f"max_iter = {max_iter!r}: expected a positive integer")
     if not isinstance(nonlinear, bool):
         raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
@@ -156,7 +156,7 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     before = after = None
     todo = np.arange(n)
     elements = None
-    for it in range(max_iter + 1):
+    for it in range(int(max_iter) + 1):
         p, R, used = loaded_tool(mech, q[todo], w[todo], gravity, nonlinear,
                                  None if elements is None else elements[todo])
         e = _wrap(tool_coordinates(mech, p, R) - y_nom[todo])

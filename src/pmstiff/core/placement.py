@@ -18,6 +18,8 @@ from . import path_input
 from .path import PathError, path_error
 
 MEASURES = ("max", "mean")
+#: Most placements of the grid (each is a whole path through the batched assembly).
+MAX_GRID = 10000
 
 
 @dataclass(frozen=True)
@@ -67,11 +69,14 @@ def place_path(mech, path, wrenches, over, gravity=None, at: str = "tool", measu
     """:meth:`pmstiff.Mechanism.place_path`."""
     if measure not in MEASURES:
         raise InputError(f"measure = {measure!r}: expected 'max' or 'mean'")
-    if isinstance(grid, bool) or not isinstance(grid, int) or grid < 2:
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 2:
         raise InputError(f"grid = {grid!r}: expected an integer >= 2 (values per offset)")
-    if isinstance(refine, bool) or not isinstance(refine, int) or refine < 0:
+    if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or refine < 0:
         raise InputError(f"refine = {refine!r}: expected an integer >= 0 (halvings of the local search's step)")
     bounds = _bounds(mech, over)
+    if grid ** len(bounds) > MAX_GRID:
+        raise InputError(f"grid = {grid} over {len(bounds)} offsets is {grid ** len(bounds)} placements; expected at "
+                         f"most {MAX_GRID} (fewer values per offset: the local search refines the best)")
     task, w = path_input.read(mech, path, wrenches)
     n = len(w)
     names = list(bounds)

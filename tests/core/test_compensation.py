@@ -77,3 +77,23 @@ def test_compensation_errors():
     upr = gallery.build("2upr-2pru")
     with pytest.raises(UnreachablePoseError, match="path point 1 of 2"):
         upr.compensate({"z": [0.6, 0.6], "ry": [0.0, 1.5], "rx": [0.0, 0.0]}, np.zeros(6))
+
+
+def test_a_3rps_puts_its_tool_back_on_z_and_keeps_its_parasitic_error():
+    """Through path_error at the commanded path (another code path): the loaded tool lands on the nominal
+    tool's z, and its x, y are off by the uncorrectable part the compensation reports."""
+    g = gallery.build("3-rps")
+    from pmstiff import Mechanism
+    m = Mechanism.from_texts(g.description.urdf_text, g.description.yaml_text + "tool: {offset: [0.03, 0.0, -0.12]}\n")
+    t = np.linspace(0, 1, 8)
+    path = {"z": 0.62 + 0.04 * t, "rx": 0.08 * np.sin(2 * np.pi * t), "ry": 0.08 * np.cos(2 * np.pi * t)}
+    w = np.array([1500.0, -1000.0, -6000.0, 40.0, 60.0, 30.0])
+    c = m.compensate(path, w, tol=1e-12)
+    nominal = m.path_error(path, np.zeros(6)).position
+    loaded = m.path_error(c.task, w)
+    landed = loaded.position + loaded.translation
+    scale = np.abs(loaded.translation).max()
+    assert np.abs(landed[:, 2] - nominal[:, 2]).max() <= 1e-9 * scale
+    assert np.abs((landed - nominal)[:, :2] - c.uncorrectable[:, :2]).max() <= 1e-9 * scale
+    assert np.abs(c.uncorrectable[:, :2]).max() > 0.3 * np.abs(c.before[:, :2]).max()     # not corrected
+    assert np.allclose(c.actuator_forces, loaded.actuator_forces, rtol=1e-9, atol=0)

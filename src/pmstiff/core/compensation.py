@@ -26,7 +26,7 @@ from ..errors import ConvergenceError, InputError, SingularPoseError
 from . import tool
 from .batch_assembly import task_values_batch
 from .description import TASK_COORDINATES
-from .path import closure_motions, nominal
+from .path import actuator_forces, closure_motions, nominal
 from .screws import shift_twist, shift_wrench, twist_shift_matrix
 
 
@@ -43,6 +43,9 @@ class Compensation:
             over (x, y, z, rx, ry, rz) of the tool frame (m | rad; angles of ``task.rotation_order``).
         after: ``(N, 6)`` the same at the compensated commands.
         iterations: fixed-point steps taken. model: ``"linear"`` or ``"nonlinear"``. tol: the tolerance met.
+        actuator_forces: ``(N, n_act)`` the load on each actuator at the commanded pose (N | N·m), as
+            :attr:`pmstiff.core.path.PathError.actuator_forces` (for a redundantly actuated machine, the
+            least-norm split of rigid statics, not the elastic one).
     """
 
     task: dict
@@ -54,6 +57,7 @@ class Compensation:
     iterations: int
     model: str
     tol: float
+    actuator_forces: np.ndarray
 
     @property
     def uncontrolled(self) -> tuple[str, ...]:
@@ -182,5 +186,6 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
                                    f"{dict(zip(names, c[i].round(9).tolist()))} is out of reach")
         q[todo] = qs
     actuators = np.array([mech.actuator_values(qi) for qi in q])
+    forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech, q)[2]), gravity)
     return Compensation({k: c[:, j].copy() for j, k in enumerate(names)}, actuators, q, tuple(names), before,
-                        after, it, "nonlinear" if nonlinear else "linear", float(tol))
+                        after, it, "nonlinear" if nonlinear else "linear", float(tol), forces)

@@ -121,6 +121,16 @@ def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
     return np.einsum("nad,nd->na", np.linalg.pinv(np.swapaxes(A, 1, 2)), rhs)
 
 
+def actuator_forces(mech, qs: np.ndarray, w_o: np.ndarray, gravity) -> np.ndarray:
+    """``(N, n_act)`` the load on each actuator (N | N·m) under wrenches ``w_o`` at o: rigid statics
+    (:func:`actuator_loads`) without gravity, the engine's loaded solution (weight included) with it."""
+    if gravity is None:
+        return actuator_loads(mech, qs, w_o)
+    sols = mech.solve(qs, w_o, gravity)
+    sols = sols if isinstance(sols, list) else [sols]
+    return np.array([[s.actuator_forces[a] for a in mech.actuators] for s in sols])
+
+
 def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: str = "tool",
                on_invalid: str = "raise") -> PathError:
     """:meth:`pmstiff.Mechanism.path_error`."""
@@ -167,13 +177,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
     valid = valid & ok
     idx = np.flatnonzero(valid)
     if len(idx):
-        if gravity is None:
-            forces[idx] = actuator_loads(mech, q[idx], w_o[idx])
-        else:
-            sols = mech.solve(q[idx], w_o[idx], gravity)
-            sols = sols if isinstance(sols, list) else [sols]
-            for k, i in enumerate(idx):
-                forces[i] = [sols[k].actuator_forces[a] for a in mech.actuators]
+        forces[idx] = actuator_forces(mech, q[idx], w_o[idx], gravity)
     D[~valid], kappa[~valid] = np.nan, np.nan
     return PathError(D[:, :3], D[:, 3:], forces, kappa, valid, q, p_t, np.array(w, float), at, nonlinear)
 

@@ -75,6 +75,10 @@ def test_wrenches_follow_the_feed_direction():
     # the axial part of a segment is dropped: a ramp has the feed of its projection
     ramp = wrenches(np.column_stack([s, np.zeros(5), 0.1 * s]), cut)
     assert np.allclose(ramp, along_x, rtol=1e-14, atol=1e-12)
+    with pytest.raises(InputError, match="expected \\(N, 3\\) and \\(3,\\) arrays of numbers"):
+        wrenches("abc", cut)
+    with pytest.raises(InputError, match=r"axis of shape \(2,\)"):
+        wrenches(np.zeros((3, 3)) + np.arange(3)[:, None], cut, axis=(0.0, 1.0))
     with pytest.raises(InputError, match="path point 1: the segment to the next point has no component"):
         wrenches(np.array([[0.0, 0, 0], [1.0, 0, 0], [1.0, 0, 0.5]]), cut)
 

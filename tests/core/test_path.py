@@ -170,5 +170,7 @@ def test_bad_wrenches_and_points():
         m.path_error({"z": [0.6], "ry": [0.0]}, W)
     with pytest.raises(InputError, match="path point 0: z = 600 mm, ry = nan°"):
         m.path_error({"z": [0.6], "ry": [np.nan], "rx": [0.0]}, W)
+    with pytest.raises(InputError, match="expected arrays of numbers"):
+        m.path_error({"z": [True], "ry": [0.0], "rx": [0.0]}, W)
     with pytest.raises(InputError, match="on_invalid = 'skip'"):
         m.path_error(ok, W, on_invalid="skip")

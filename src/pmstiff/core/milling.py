@@ -125,10 +125,18 @@ def wrenches(positions, cut: Cut, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
         InputError: fewer than two points, positions or axis not finite, a zero axis, or a segment along the
             axis (no feed direction; the message names the point).
     """
-    p = np.asarray(positions, dtype=float)
+    try:
+        p = np.asarray(positions, dtype=float)
+        z = np.asarray(axis, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"positions {str(positions)[:40]!r}, axis {str(axis)[:40]!r}: expected (N, 3) and (3,) "
+                         "arrays of numbers (m, base axes)") from None
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2 or not np.isfinite(p).all():
         raise InputError(f"positions of shape {p.shape}: expected (N, 3) finite tool positions (m), N >= 2")
-    z = np.broadcast_to(np.asarray(axis, dtype=float), p.shape)
+    try:
+        z = np.broadcast_to(z, p.shape)
+    except ValueError:
+        raise InputError(f"axis of shape {z.shape}: expected (3,) or ({len(p)}, 3)") from None
     size = np.linalg.norm(z, axis=1)
     if not np.isfinite(z).all() or not (size > 0).all():
         raise InputError(f"axis {np.asarray(axis).tolist()}: expected a finite non-zero vector (3,) or (N, 3)")

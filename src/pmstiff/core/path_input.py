@@ -70,7 +70,10 @@ def _from_dict(mech, path: dict) -> dict:
     names = mech.task_coordinates
     _same_names(list(path), names, "path", "keys")
     try:
-        arrays = np.broadcast_arrays(*(np.asarray(path[c], dtype=float) for c in names))
+        raw = [np.asarray(path[c]) for c in names]
+        if any(a.dtype.kind not in "iuf" for a in raw):        # no booleans, strings, complex or objects
+            raise TypeError
+        arrays = np.broadcast_arrays(*(a.astype(float) for a in raw))
     except (TypeError, ValueError):
         raise InputError(f"path {_short(path)}: expected arrays of numbers (m, rad) that broadcast together, one "
                          f"per task coordinate {list(names)}") from None

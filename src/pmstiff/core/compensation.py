@@ -44,7 +44,7 @@ class Compensation:
         after: ``(N, 6)`` the same at the compensated commands.
         iterations: fixed-point steps taken. model: ``"linear"`` or ``"nonlinear"``. tol: the tolerance met.
         actuator_forces: ``(N, n_act)`` the load on each actuator at the commanded pose (N | N·m), as
-            :attr:`pmstiff.core.path.PathError.actuator_forces` (for a redundantly actuated machine, the
+            ``PathError.actuator_forces`` (:class:`pmstiff.core.path.PathError`) (for a redundantly actuated machine, the
             least-norm split of rigid statics, not the elastic one).
     """
 

@@ -68,6 +68,13 @@ def test_results_at_the_tool(rps, tooled):
                        np.r_[D_og[:3] + np.cross(D_og[3:], r), D_og[3:]], rtol=1e-12, atol=0)
     # without a tool key the tool is o
     assert np.array_equal(rps.deformation(q, W, at="tool"), rps.deformation(q, W))
+    # rows that are not configurations stay NaN rows (on_invalid="nan"), the others are untouched
+    bad = np.stack([q, np.full(q.shape, np.nan), q])
+    D_bad = tooled.deformation(bad, W, on_invalid="nan", at="tool")
+    assert np.isnan(D_bad[1]).all() and np.array_equal(D_bad[0], D_t) and np.array_equal(D_bad[2], D_t)
+    assert np.isnan(tooled.stiffness(bad, on_invalid="nan", at="tool")[1]).all()
+    with pytest.raises(InputError, match=r"2 wrenches \(shape \(2, 6\)\) for 3 configurations"):
+        tooled.deformation(bad, np.stack([W, W]), on_invalid="nan", at="tool")
     with pytest.raises(InputError, match="at = 'tip'"):
         tooled.stiffness(q, at="tip")
 

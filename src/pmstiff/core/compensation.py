@@ -11,7 +11,8 @@ carried to the tool (default), or the nonlinear equilibrium. The fixed point
 with G = ∂y_ctrl/∂c the rigid machine's closed-loop Jacobian at the nominal pose (tool coordinates
 per task coordinate, over the closure-keeping motions) is a chord method: it converges linearly at the
 rate at which the deflection changes with the commands, a few steps when the deflection is small
-against the workspace. What the commands cannot reach (a 3-DoF machine's parasitic coordinates) is the
+against the workspace. With the nonlinear model each outer step holds the nonlinear model's offset from
+the linear one and solves the linear model by that chord, so that few equilibria are needed. What the commands cannot reach (a 3-DoF machine's parasitic coordinates) is the
 residual on the other coordinates, reported, not hidden.
 """
 
@@ -157,18 +158,43 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     G = command_jacobian(mech, q_nom)
     c = np.column_stack([task[k] for k in names])
     q = q_nom.copy()
+
+    def step(idx: np.ndarray, e_ctrl: np.ndarray) -> None:
+        """The chord step c ← c − G⁻¹·e at points ``idx``, and their new configurations."""
+        c[idx] -= np.linalg.solve(G[idx], e_ctrl[..., None])[..., 0]
+        qs = mech.assemble(task={k: c[idx, j] for j, k in enumerate(names)}, on_invalid="nan")
+        qs = qs.reshape(len(idx), -1)
+        lost = ~np.isfinite(qs).all(1)
+        if lost.any():
+            i = int(idx[np.flatnonzero(lost)[0]])
+            raise ConvergenceError(f"{mech.name}: compensation of path point {i}: the corrected command "
+                                   f"{dict(zip(names, c[i].round(9).tolist()))} is out of reach")
+        q[idx] = qs
+
+    def linear_solve(idx: np.ndarray, target: np.ndarray) -> None:
+        """Solve the linear model's y_ctrl(c) = ``target`` at points ``idx`` (the inner loop of the nonlinear one)."""
+        for _ in range(int(max_iter)):
+            p, R, _ = loaded_tool(mech, q[idx], w[idx], gravity, False)
+            e = _wrap(tool_coordinates(mech, p, R) - target)[:, rows]
+            moving = ~(np.abs(e) <= tol / 10).all(1)
+            if not moving.any():
+                return
+            idx, target = idx[moving], target[moving]
+            step(idx, e[moving])
+
     before = after = None
     todo = np.arange(n)
     elements = None
     for it in range(int(max_iter) + 1):
         p, R, used = loaded_tool(mech, q[todo], w[todo], gravity, nonlinear,
                                  None if elements is None else elements[todo])
-        e = _wrap(tool_coordinates(mech, p, R) - y_nom[todo])
+        y = tool_coordinates(mech, p, R)
+        e = _wrap(y - y_nom[todo])
         if before is None:                      # the first step refines the springs; the others keep them
             before, after, elements = e.copy(), e.copy(), used
         after[todo] = e
         done = (np.abs(e[:, rows]) <= tol).all(1)
-        todo = todo[~done]
+        y, todo = y[~done], todo[~done]
         if not len(todo):
             break
         if it == max_iter:
@@ -176,15 +202,15 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
             raise ConvergenceError(f"{mech.name}: compensation of path point {i} did not converge in {max_iter} "
                                    f"steps: controlled error {np.abs(after[i, rows]).max():.3g} m | rad > tol = "
                                    f"{tol:g}; expected a deflection small against the workspace (or a larger tol)")
-        c[todo] -= np.linalg.solve(G[todo], e[~done][:, rows][..., None])[..., 0]
-        qs = mech.assemble(task={k: c[todo, j] for j, k in enumerate(names)}, on_invalid="nan")
-        qs = qs.reshape(len(todo), -1)
-        lost = ~np.isfinite(qs).all(1)
-        if lost.any():
-            i = int(todo[np.flatnonzero(lost)[0]])
-            raise ConvergenceError(f"{mech.name}: compensation of path point {i}: the corrected command "
-                                   f"{dict(zip(names, c[i].round(9).tolist()))} is out of reach")
-        q[todo] = qs
+        if nonlinear:
+            # Hold the nonlinear model's offset from the linear one at these commands and solve the linear
+            # model (cheap, batched): the offset changes little with the commands, so the next equilibrium
+            # usually meets tol; the chord alone would take one equilibrium more.
+            p, R, _ = loaded_tool(mech, q[todo], w[todo], gravity, False)
+            offset = _wrap(y - tool_coordinates(mech, p, R))
+            linear_solve(todo, y_nom[todo] - offset)
+        else:
+            step(todo, e[~done][:, rows])
     actuators = np.array([mech.actuator_values(qi) for qi in q])
     forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech, q)[2]), gravity)
     return Compensation({k: c[:, j].copy() for j, k in enumerate(names)}, actuators, q, tuple(names), before,

@@ -79,6 +79,11 @@ def test_results_at_the_tool(rps, tooled):
         tooled.stiffness(q, at="tip")
 
 
+def test_the_summary_names_the_tool(rps, tooled):
+    assert "tool point: offset (50, -20, -150) mm from the platform frame, rpy (0.1, 0.2, 0.3) rad" in tooled.summary()
+    assert "tool point" not in rps.summary()
+
+
 def test_tool_frame_and_its_orientation(rps, tooled):
     from pmstiff.core import tool
     p, R, r = tool.pose(tooled, tooled.home[None])

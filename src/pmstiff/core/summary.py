@@ -35,6 +35,12 @@ def summary(mech) -> str:
     for c in mech.closures:
         lines.append(f"    {c.kind}: {c.frame1} = {c.frame2}")
     lines.append(f"  platform frame: {mech.platform_frame}")
+    tool = mech.description.tool
+    if tool is not None:
+        lines.append(f"  tool point: frame {tool.frame}" if tool.frame is not None else
+                     "  tool point: offset (" + ", ".join(f"{1e3 * v:g}" for v in tool.offset)
+                     + ") mm from the platform frame" + (f", rpy ({', '.join(f'{v:g}' for v in tool.rpy)}) rad"
+                                                          if any(tool.rpy) else ""))
     if mech.task is not None:
         lines.append(f"  task coordinates: {', '.join(mech.task.coordinates)} "
                      f"(rotation order {mech.task.rotation_order}, frame {mech.task.frame})")

@@ -63,3 +63,35 @@ def test_compensated_commands_on_the_fe_plant(name, w, size):
         assert (gap <= 0.02).all()
         # and that part is not small: compensation did not remove it
         assert np.abs(after[:, free]).max() > 0.5 * np.abs(before[:, free]).max()
+
+
+def test_nonlinear_compensation_on_the_corotational_fe_plant():
+    """The issue's plant: the corotational FE model (geometrically nonlinear) of the 6-UPS under a large
+    load, fed the commands of the nonlinear compensation. A few points: each is a refined equilibrium."""
+    require_module("openseespy.opensees", HINT)
+    from pmstiff.fea import corotational
+    g = gallery.build("6-ups")
+    m = Mechanism.from_texts(g.description.urdf_text, g.description.yaml_text + f"tool: {{offset: {OFFSET}}}\n")
+    t = np.linspace(0.0, 0.8, 3)
+    path = {c: v + (0.04 if c in ("x", "y", "z") else 0.08) * np.sin(2 * np.pi * t + k)
+            for k, (c, v) in enumerate(m.task_values(m.home).items())}
+    w = np.array([5e4, -4e4, -1e5, 5e3, 8e3, 3e3])
+    comp = m.compensate(path, w, nonlinear=True)
+    assert comp.model == "nonlinear"
+
+    def plant(q):
+        p_t, R_t, r = tool.pose(m, q)
+        y = []
+        for i in range(len(q)):
+            D = corotational.deformation(m, q[i], np.r_[w[:3], w[3:] + np.cross(r[i], w[:3])])
+            turn = Rotation.from_rotvec(D[3:]).as_matrix()
+            y.append(tool_coordinates(m, (p_t[i] + D[:3] + turn @ r[i] - r[i])[None], (turn @ R_t[i])[None])[0])
+        return np.array(y)
+
+    q_nom = m.assemble(task=path)
+    y_nom = tool_coordinates(m, *tool.pose(m, q_nom)[:2])
+    before, after = plant(q_nom) - y_nom, plant(comp.q) - y_nom
+    assert (np.linalg.norm(before[:, :3], axis=1) >= 50e-6).all()
+    removed = 1 - np.abs(after).max(0) / np.abs(before).max(0)
+    print(f"6-UPS on the corotational FE: error removed {removed}")
+    assert (removed >= 0.98).all()

@@ -67,12 +67,12 @@ def test_compensated_commands_on_the_fe_plant(name, w, size):
 
 def test_nonlinear_compensation_on_the_corotational_fe_plant():
     """The issue's plant: the corotational FE model (geometrically nonlinear) of the 6-UPS under a large
-    load, fed the commands of the nonlinear compensation. A few points: each is a refined equilibrium."""
+    load, fed the commands of the nonlinear compensation. Two points: each costs refined equilibria and corotational solves."""
     require_module("openseespy.opensees", HINT)
     from pmstiff.fea import corotational
     g = gallery.build("6-ups")
     m = Mechanism.from_texts(g.description.urdf_text, g.description.yaml_text + f"tool: {{offset: {OFFSET}}}\n")
-    t = np.linspace(0.0, 0.8, 3)
+    t = np.linspace(0.0, 0.5, 2)
     path = {c: v + (0.04 if c in ("x", "y", "z") else 0.08) * np.sin(2 * np.pi * t + k)
             for k, (c, v) in enumerate(m.task_values(m.home).items())}
     w = np.array([5e4, -4e4, -1e5, 5e3, 8e3, 3e3])

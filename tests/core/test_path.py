@@ -143,8 +143,9 @@ def test_units_slips_warn(rps, tmp_path):
         rps.path_error(f, W, on_invalid="nan")
     with pytest.warns(PmStiffWarning, match="a dict path is in metres"):
         rps.path_error({"z": [650.0], "rx": [0.0], "ry": [0.0]}, W, on_invalid="nan")
-    with pytest.warns(PmStiffWarning, match="a dict path is in radians"):
+    with pytest.warns(PmStiffWarning, match="a dict path is in radians") as caught:
         rps.path_error({"z": [0.65], "rx": [0.0], "ry": [10.0]}, W, on_invalid="nan")
+    assert caught[0].filename == __file__                      # the warning points at the caller's line
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         rps.path_error(helix(3), W)                                   # a path in the right units is quiet

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -66,6 +67,15 @@ def read(mech, path, wrenches) -> tuple[dict, np.ndarray]:
     return task, np.array(w, float)
 
 
+def _caller_level() -> int:
+    """The ``stacklevel`` that points a warning at the first frame outside pmstiff (the user's call)."""
+    level, frame = 1, sys._getframe(1)
+    package = str(Path(__file__).resolve().parents[1])
+    while frame is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(package):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def _from_dict(mech, path: dict) -> dict:
     names = mech.task_coordinates
     _same_names(list(path), names, "path", "keys")
@@ -84,11 +94,11 @@ def _from_dict(mech, path: dict) -> dict:
     if lengths and np.nanmax(np.concatenate(lengths)) > mech.length_scale / UNIT_SLIP:
         warnings.warn(f"path: a translation of {np.nanmax(np.concatenate(lengths)):g} m, over "
                       f"{1 / UNIT_SLIP:g} times the machine's size ({mech.length_scale:.3g} m); a dict path is in "
-                      "metres (mm belong in a CSV)", PmStiffWarning, stacklevel=4)
+                      "metres (mm belong in a CSV)", PmStiffWarning, stacklevel=_caller_level())
     angles = [np.abs(task[c]) for c in names if c.startswith("r")]
     if angles and np.nanmax(np.concatenate(angles)) > 2 * math.pi:
         warnings.warn(f"path: a rotation of {np.nanmax(np.concatenate(angles)):g} rad, past 2π; a dict path is in "
-                      "radians (degrees belong in a CSV)", PmStiffWarning, stacklevel=4)
+                      "radians (degrees belong in a CSV)", PmStiffWarning, stacklevel=_caller_level())
     return task
 
 
@@ -131,7 +141,7 @@ def _read_csv(mech, file: Path) -> tuple[dict, np.ndarray | None]:
     if lengths and np.nanmax(np.concatenate(lengths)) < UNIT_SLIP * mech.length_scale:
         warnings.warn(f"{file}: every translation is under {UNIT_SLIP * mech.length_scale * 1e3:.3g} mm "
                       f"({UNIT_SLIP:g} of the machine's size, {mech.length_scale * 1e3:.4g} mm): a path CSV is in "
-                      "mm (metres typed?)", PmStiffWarning, stacklevel=4)
+                      "mm (metres typed?)", PmStiffWarning, stacklevel=_caller_level())
     w = np.column_stack([col[c] for c in WRENCH_COLUMNS]) if wrench_cols else None
     return task, w
 

@@ -33,7 +33,7 @@ from ..machines.upr_pru.stiffness import evaluate
 from ..report import paper as report
 from ..units import TO_PAPER
 from . import args as cli_args
-from . import explore, identify, loads, machine, modes, validate, view
+from . import explore, identify, loads, machine, modes, toolpath, validate, view
 from .args import (
     WRENCH_HELP,
     WarningLines,
@@ -248,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     machine.register(sub)
     modes.register(sub)
     identify.register(sub)
+    toolpath.register(sub)
     return parser
 
 
@@ -256,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
 OUTPUTS = {
     "report": "folder", "urdf": "folder", "optimize": "folder",
     "map": outputs.MAP_EXTENSIONS, "sweep": (".nc",), "identify": (".yaml", ".yml"),
-    "plan-measurements": (".csv",),
+    "plan-measurements": (".csv",), "path": (".csv",),
 }
 
 

@@ -19,8 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from . import compensation as compensation_mod
 from . import description as desc_mod
 from . import kinematics, loads, plausibility
+from . import path as path_mod
+from . import placement as placement_mod
+from . import tool as tool_mod
 from .description import Description, Member
 from .inertia import mass_summary
 from .kinematics import Mobility
@@ -42,6 +46,7 @@ class Mechanism(Linkage):
         super().__init__(description)
         kinematics.check_topology(self)
         plausibility.check(self)                    # warns on what looks like a unit slip
+        tool_mod.check(self)
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -146,7 +151,7 @@ class Mechanism(Linkage):
         """
         return self._stiffness
 
-    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
+    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 
         ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``. ``method``: ``"energy"`` (strain energy
@@ -159,20 +164,30 @@ class Mechanism(Linkage):
             InputError: no elastic data (the message names the keys to add), malformed ``q``, or a
                 configuration that is not assembled (closure residual above 1e-9 × max(1, length scale),
                 or a non-unit quaternion: :meth:`check_q` with ``assembled=True``); with ``on_invalid="nan"``
-                such a row is NaN instead.
+                such a row is NaN instead; ``at`` not ``"o"`` or ``"tool"``.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
                 :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
+
+        ``at="tool"``: the same stiffness at the tool point (YAML key ``tool``, docs/format.md 2.4; o
+        without one), base axes: T⁻ᵀ·K_M·T⁻¹ (:mod:`pmstiff.core.tool`).
         """
-        return self._stiffness.stiffness(q, on_invalid, method)
+        tool_mod.check_at(at)
+        K = self._stiffness.stiffness(q, on_invalid, method)
+        return K if at == "o" else tool_mod.stiffness_to_tool(self, tool_mod.checked(self, q, on_invalid), K)
 
-    def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)); Raises as :meth:`stiffness`."""
-        return self._stiffness.compliance(q, on_invalid, method)
+    def compliance(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
+        """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)), at o or (``at="tool"``) at the
+        tool, T·C_M·Tᵀ; Raises as :meth:`stiffness`."""
+        tool_mod.check_at(at)
+        C = self._stiffness.compliance(q, on_invalid, method)
+        return C if at == "o" else tool_mod.compliance_to_tool(self, tool_mod.checked(self, q, on_invalid), C)
 
-    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None) -> np.ndarray:
+    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None, *,
+                    at: str = "o") -> np.ndarray:
         """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o,
         plus, with ``gravity`` (m/s², base axes; None: no weight), the first-order deflection under the
-        machine's own weight (docs/loads.md).
+        machine's own weight (docs/loads.md). ``at="tool"``: the wrench is at the tool point (base axes)
+        and the result is the tool's twist, (v_o + ω × r; ω) with r = p_tool − p_o.
 
         Raises:
             InputError: malformed wrench (``None`` too: pass zeros for no load) or gravity, or a batch of
@@ -181,6 +196,8 @@ class Mechanism(Linkage):
         Warns:
             PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
         """
+        if tool_mod.check_at(at) == "tool":
+            return tool_mod.deformation(self, q, wrench, on_invalid, method, gravity)
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
@@ -236,6 +253,58 @@ class Mechanism(Linkage):
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
+
+    # -- the machine at work (pmstiff.core.path, pmstiff.core.compensation; docs/path.md) -----------------
+    def path_error(self, path, wrenches=None, *, on_invalid: str = "raise", gravity=None, at: str = "tool",
+                   nonlinear: bool = False):
+        """The tool's elastic error along a path: :class:`pmstiff.core.path.PathError` (batch-first).
+
+        ``path``: ``{task coordinate: (N,) array}`` (m, rad) or a CSV file (header: the task coordinates in
+        mm and degrees, optionally ``fx, fy, fz, mx, my, mz`` in N, N·m). ``wrenches``: ``(6,)`` or ``(N, 6)``
+        at the tool (``at``), base axes; None takes the CSV's. Linear (the deformation carried to the tool)
+        or, ``nonlinear=True``, :meth:`equilibrium` per point. ``on_invalid="nan"``: NaN rows (``valid``
+        False) where a point is out of reach or singular.
+
+        Raises:
+            InputError: malformed path, columns, wrenches (a count that is not the number of points), options.
+            UnreachablePoseError: a point out of reach (named). SingularPoseError, ConvergenceError: at a point.
+
+        Warns:
+            PmStiffWarning: a path that looks like the wrong unit (docs/path.md).
+        """
+        return path_mod.path_error(self, path, wrenches, gravity, nonlinear, at, on_invalid)
+
+    def compensate(self, path, wrenches=None, *, gravity=None, tol: float = 1e-9, nonlinear: bool = False,
+                   max_iter: int = 30):
+        """Commands that put the loaded tool on the nominal path: :class:`pmstiff.core.compensation.Compensation`.
+
+        ``path``, ``wrenches`` as :meth:`path_error` (at the tool). The commanded task values solve
+        y_ctrl(c, w) = y_ctrl,nominal for the tool's controlled coordinates (the task coordinates) to ``tol``
+        (m | rad) by the fixed point c ← c − G⁻¹·(y − y_nominal), G the rigid closed-loop Jacobian; the model
+        is the linear deformation, or ``nonlinear=True`` the equilibrium (docs/path.md). The actuator values
+        follow from the assembly; the error left on the other coordinates is ``uncorrectable``.
+
+        Raises:
+            InputError: as :meth:`path_error`; ``tol``, ``max_iter``. UnreachablePoseError: a nominal point out
+                of reach. ConvergenceError: a point that does not converge in ``max_iter`` steps, or whose
+                corrected command is out of reach (named). SingularPoseError: a singular point.
+        """
+        return compensation_mod.compensate(self, path, wrenches, gravity, tol, nonlinear, max_iter)
+
+    def place_path(self, path, wrenches=None, *, over: dict, gravity=None, at: str = "tool", measure: str = "max",
+                   grid: int = 5, refine: int = 6):
+        """Where to put the path: :class:`pmstiff.core.placement.Placement` (docs/path.md 5).
+
+        Searches rigid moves of the whole path, offsets ``over={coordinate: (low, high)}`` (m | rad) of some
+        of its task coordinates, for the least worst (``measure="max"``) or mean tool translation error of
+        :meth:`path_error` (linear), every point reachable and not singular: a ``grid`` of values per offset
+        in one batch, then a compass search from the best, its step halved ``refine`` times.
+
+        Raises:
+            InputError: as :meth:`path_error`; malformed ``over``, ``measure``, ``grid``, ``refine``.
+            UnreachablePoseError: no placement of the grid keeps every point reachable.
+        """
+        return placement_mod.place_path(self, path, wrenches, over, gravity, at, measure, grid, refine)
 
     # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
     @functools.cached_property

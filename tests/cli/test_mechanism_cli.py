@@ -20,7 +20,7 @@ def test_check_prints_limbs_mobility_and_member_compliances(capsys):
     assert "RPS      leg2_r -> leg2_p  (3d closure at leg2_tip)" in out
     assert "mobility at home: 3 DoF with actuators free, 0 locked" in out
     m = pmstiff.Mechanism.load(EXAMPLE)
-    L = np.linalg.norm(m.placement("leg2_tip", m.home).translation - m.placement("leg2_lower", m.home).translation)
+    L = np.linalg.norm(m.placement(m.home, "leg2_tip").translation - m.placement(m.home, "leg2_lower").translation)
     ea_l = 210.0e9 * np.pi * 0.03**2 / 4 / L
     assert f"axial EA/L = {ea_l:.4g} N/m" in out
 

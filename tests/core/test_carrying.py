@@ -30,7 +30,7 @@ def _rel(a, b) -> float:
 @pytest.mark.parametrize("o", POSES)
 def test_a_user_delta_with_rods_hung_below_the_elbow_meets_its_closed_form(user, o):
     q = _assemble(user, o)
-    assert np.allclose(user.placement("platform", q).translation, o, atol=1e-12)
+    assert np.allclose(user.placement(q, "platform").translation, o, atol=1e-12)
     K = user.stiffness(q, method="energy")
     assert _rel(K, user_delta.stiffness(o)) < 1e-9
     # the arms matter: the rigid-arm closed form is several times stiffer, and so is the engine without them

@@ -54,13 +54,13 @@ def test_doc_urdf_snippet_matches_the_file():
 def test_doc_example_stiffness_is_the_closed_form():
     m = pmstiff.Mechanism.load(EXAMPLES / "rps.yaml")
     q = m.home
-    o = m.placement("platform", q).translation
+    o = m.placement(q, "platform").translation
     d, E_, nu = 0.03, 210.0e9, 0.3
     A, I, G, k = np.pi * d**2 / 4, np.pi * d**4 / 64, E_ / (2 * (1 + nu)), 6 * (1 + nu) / (7 + 6 * nu)
     K = np.zeros((6, 6))
     for i in (1, 2, 3):
-        B = m.placement(f"leg{i}_lower", q)
-        P = m.placement(f"leg{i}_tip", q).translation
+        B = m.placement(q, f"leg{i}_lower")
+        P = m.placement(q, f"leg{i}_tip").translation
         L = np.linalg.norm(P - B.translation)
         s, r = (P - B.translation) / L, B.rotation[:, 1]                 # R axis: local y
         w1, w2 = (np.concatenate([u, np.cross(P - o, u)]) for u in (s, r))

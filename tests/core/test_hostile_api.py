@@ -144,7 +144,7 @@ ELASTIC = {                                   # method -> call with q
 KINEMATIC = {
     "closure_residual": lambda c, q: c.m.closure_residual(q),
     "mobility": lambda c, q: c.m.mobility(q),
-    "placement": lambda c, q: c.m.placement(c.m.platform_frame, q).translation,
+    "placement": lambda c, q: c.m.placement(q, c.m.platform_frame).translation,
     "task_values": lambda c, q: c.m.task_values(q),
     "actuator_values": lambda c, q: c.m.actuator_values(q),
     "closed_loop_jacobian": lambda c, q: c.m.closed_loop_jacobian(q),

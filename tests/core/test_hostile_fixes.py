@@ -39,7 +39,7 @@ def _load(tmp_path, files, urdf_text=None, yaml_text=None):
 
 def _closure_gaps(m, q) -> list[float]:
     """Each closure's largest position gap (m), from the two frames' placements (every closure is 3d)."""
-    return [float(np.abs(m.placement(c.frame2, q).translation - m.placement(c.frame1, q).translation).max())
+    return [float(np.abs(m.placement(q, c.frame2).translation - m.placement(q, c.frame1).translation).max())
             for c in m.closures]
 
 
@@ -99,7 +99,7 @@ def test_quaternion_norm_refused():
         with pytest.raises(InputError, match=f"joint 'leg0_s' has a quaternion .* of norm {scale:g};"):
             m.stiffness(q)
         with pytest.raises(InputError, match="leg0_s"):
-            m.placement("platform", q)
+            m.placement(q, "platform")
     q = m.home.copy()
     q[i:i + 4] *= 1 + 1e-12                           # round-off: accepted, the same K
     assert np.abs(m.stiffness(q) - K0).max() < 1e-9 * np.abs(K0).max()
@@ -161,7 +161,7 @@ def test_platform_mass_no_longer_vanishes(tmp_path, files, rps):
     assert platform == pytest.approx(40.8, abs=0.05)
     M = rps.mass_matrix(rps.home)
     legs = sum(7850.0 * np.pi * 0.05**2 / 4 * np.linalg.norm(                    # steel rods, d = 50 mm
-        rps.placement(mb.to_frame, rps.home).translation - rps.placement(mb.from_frame, rps.home).translation)
+        rps.placement(rps.home, mb.to_frame).translation - rps.placement(rps.home, mb.from_frame).translation)
         for mb in rps.members)
     # Along z the platform moves by one, each leg's tip by one and its foot not at all: a bar's
     # consistent mass there is m/3, so M_zz = m_platform + Σ m_leg/3 (50.9 kg; 10.1 kg without the platform).

@@ -77,9 +77,9 @@ def test_ups_equals_axial_line_sum(ups, method):
 def test_ups_away_from_home_equals_closed_form(ups):
     m, g = ups
     for q in _poses(m, 3, seed=1):
-        B = np.array([m.placement(f"leg{i}_cyl", q).translation for i in range(6)])
-        P = np.array([m.placement(f"leg{i}_rod", q).translation for i in range(6)])
-        o = m.placement("platform", q).translation
+        B = np.array([m.placement(q, f"leg{i}_cyl").translation for i in range(6)])
+        P = np.array([m.placement(q, f"leg{i}_rod").translation for i in range(6)])
+        o = m.placement(q, "platform").translation
         K_ref = _ups_closed_form({"B": B, "P": P, "o": o, "d": g["d"]})
         assert _rel(m.stiffness(q, method="energy"), K_ref) < 1e-10
         assert _rel(m.stiffness(q, method="limbs"), K_ref) < 1e-10
@@ -207,11 +207,11 @@ def test_solve_energy_balance_and_member_wrenches(rps):
     assert stored == pytest.approx(sol.energy, rel=1e-9)
     # Each leg is a serial chain: its member carries exactly what the limb transmits; the three
     # members' wrenches moved to o balance the load.
-    o = m.placement("platform", q).translation
+    o = m.placement(q, "platform").translation
     total = np.zeros(6)
     for member in m.members:
         wr = sol.member_wrenches[member.name]
-        tip = m.placement(member.to_frame, q).translation
+        tip = m.placement(q, member.to_frame).translation
         total += np.concatenate([wr[:3], wr[3:] + np.cross(tip - o, wr[:3])])
     np.testing.assert_allclose(total, w, rtol=1e-8, atol=1e-8 * np.abs(w).max())
 

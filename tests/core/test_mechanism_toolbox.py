@@ -60,7 +60,7 @@ def _toolbox_jacobian(m: pmstiff.Mechanism, q: np.ndarray, frame: str) -> np.nda
     act_model.dq_no = ad.dq_no
     J_local = jac.computeClosedLoopFrameJacobian(model, data, cms, cds, act_model, ad, q, m.frame_id(frame))
     # LOCAL -> LOCAL_WORLD_ALIGNED: rotate both parts to base axes.
-    R = m.placement(frame, q).rotation
+    R = m.placement(q, frame).rotation
     return np.vstack([R @ J_local[:3], R @ J_local[3:]])
 
 
@@ -82,13 +82,13 @@ def test_closed_loop_jacobian_is_the_derivative_of_assembly():
     q = m.home
     qa = m.actuator_values(q)
     J = m.closed_loop_jacobian(q)
-    M0, h = m.placement("platform", q), 1e-6
+    M0, h = m.placement(q, "platform"), 1e-6
     for k in range(len(qa)):
         cols = []
         for s in (1, -1):
             step = qa.copy()
             step[k] += s * h
-            M = m.placement("platform", m.assemble(actuators=step, q0=q))
+            M = m.placement(m.assemble(actuators=step, q0=q), "platform")
             # twist at the origin, base axes: (dp, log3(R·R0ᵀ))
             cols.append(np.concatenate([M.translation - M0.translation, pin.log3(M.rotation @ M0.rotation.T)]))
         fd = (cols[0] - cols[1]) / (2 * h)

@@ -32,7 +32,7 @@ def wrenches(n: int) -> np.ndarray:
 
 
 def lever(m, q) -> np.ndarray:
-    return m.placement("platform", q).rotation @ OFFSET
+    return m.placement(q, "platform").rotation @ OFFSET
 
 
 def test_linear_path_error_is_the_pointwise_deformation_at_the_tool(rps):
@@ -47,7 +47,7 @@ def test_linear_path_error_is_the_pointwise_deformation_at_the_tool(rps):
         D_o = rps.deformation(e.q[i], w_o)
         D_t = np.r_[D_o[:3] + np.cross(D_o[3:], r), D_o[3:]]
         assert np.abs(e.D[i] - D_t).max() <= 1e-12 * np.abs(D_t).max()
-        assert np.allclose(e.position[i], rps.placement("platform", e.q[i]).translation + r, rtol=0, atol=1e-15)
+        assert np.allclose(e.position[i], rps.placement(e.q[i], "platform").translation + r, rtol=0, atol=1e-15)
         assert abs(e.kappa[i] - rps.stiffness_index(e.q[i], w_o)) <= 1e-12 * e.kappa[i]
         # rigid statics against the engine's loaded solution, which holds every actuator
         f = rps.solve(e.q[i], w_o, gravity=(0.0, 0.0, 0.0)).actuator_forces

@@ -109,7 +109,7 @@ def test_tangent_stiffness_is_the_derivative_in_the_gravity_scale():
     eq = m.equilibrium(q, w, gravity=G, steps=2)
     assert eq.load_factor == 1.0 and not eq.limit
     # the weight's wrench at o in the deformed pose: the payload's COM moved with the platform
-    R = m.placement("platform", eq.q).rotation
+    R = m.placement(eq.q, "platform").rotation
     W_g = np.r_[M * G, np.cross(R @ COM, M * G)]
     h = 0.01
     dD = (m.equilibrium(q, w, gravity=(1 + h) * G, steps=2).D - m.equilibrium(q, w, gravity=(1 - h) * G, steps=2).D)

@@ -44,7 +44,7 @@ def test_carrying_formulas_by_hand():
 
 def test_results_at_the_tool(rps, tooled):
     q = tooled.home
-    M = tooled.placement("platform", q)
+    M = tooled.placement(q, "platform")
     r = M.rotation @ OFFSET
     w_o = np.r_[W[:3], W[3:] + np.cross(r, W[:3])]
     D_o = rps.deformation(q, w_o)
@@ -87,13 +87,13 @@ def test_the_summary_names_the_tool(rps, tooled):
 def test_tool_frame_and_its_orientation(rps, tooled):
     from pmstiff.core import tool
     p, R, r = tool.pose(tooled, tooled.home[None])
-    M = tooled.placement("platform", tooled.home)
+    M = tooled.placement(tooled.home, "platform")
     assert np.allclose(p[0], M.translation + M.rotation @ OFFSET, atol=1e-15)
     R_local = Rotation.from_euler("xyz", [0.1, 0.2, 0.3]).as_matrix()           # URDF rpy: Rz·Ry·Rx
     assert np.allclose(R[0], M.rotation @ R_local, atol=1e-15)
     # a URDF frame on the platform body gives the same tool as its offset
     framed = with_tool(rps, "tool: {frame: platform_s2}\n")
-    s2 = framed.placement("platform_s2", framed.home).translation
+    s2 = framed.placement(framed.home, "platform_s2").translation
     assert np.allclose(tool.pose(framed, framed.home[None])[0][0], s2, atol=1e-15)
 
 

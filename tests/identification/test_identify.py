@@ -249,8 +249,8 @@ def test_6ups_actuator_and_member_axial_at_one_pose_are_in_series():
     assert res.undetermined == ("actuator:leg1_p and member:leg1:E appear only in series: only their series value "
                                 "is determined",)
     assert list(res.determined) == [False, False] + [True] * 5
-    L = np.linalg.norm(m6.placement("leg1_tip", rec6.q[0]).translation
-                       - m6.placement("leg1_lower", rec6.q[0]).translation)
+    L = np.linalg.norm(m6.placement(rec6.q[0], "leg1_tip").translation
+                       - m6.placement(rec6.q[0], "leg1_lower").translation)
     A = np.pi * 0.05 ** 2 / 4
     series = lambda k, E: 1 / k + L / (E * A)
     assert series(*res.estimate[:2]) == pytest.approx(series(*true[:2]), rel=0.01)
@@ -315,7 +315,7 @@ def test_a_wrench_at_a_point_moves_to_o_by_virtual_work(m, rec):
     rng = np.random.default_rng(15)
     for i in range(3):
         v, omega = rng.normal(size=3), rng.normal(size=3)
-        r = m.placement("platform", rec.q[i]).homogeneous[:3, :3] @ p
+        r = m.placement(rec.q[i], "platform").homogeneous[:3, :3] @ p
         work_p = rec.wrench[i, :3] @ (v + np.cross(omega, r)) + rec.wrench[i, 3:] @ omega
         assert at_p.wrench[i] @ np.concatenate([v, omega]) == pytest.approx(work_p, rel=1e-12)
 

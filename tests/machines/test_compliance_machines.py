@@ -130,7 +130,7 @@ def test_realistic_compliances_engine_against_screw_view(manip, variant):
         assert np.linalg.norm(K - K_ref) <= 1e-9 * np.linalg.norm(K_ref)   # measured 1e-13
         assert set(mech.actuator_stiffness) == ({"upr1_p", "upr2_p", "pru3_p", "pru4_p"}
                                                 if variant != "joints" else set())
-        assert len(mech.joint_compliances) == (0 if variant == "actuators" else 14)
+        assert len(mech.joint_stiffness) == (0 if variant == "actuators" else 14)
 
 
 @pytest.mark.fe

@@ -162,7 +162,7 @@ def test_task_coordinates_round_trip(name, mechanisms):
 def test_delta_platform_only_translates(mechanisms):
     m = mechanisms["delta"]
     for pose in random_poses("delta", 3, seed=2):
-        R = m.placement("platform", m.assemble(task=pose)).rotation
+        R = m.placement(m.assemble(task=pose), "platform").rotation
         assert np.abs(R - np.eye(3)).max() < 1e-10
 
 
@@ -234,7 +234,7 @@ def test_6ups_stiffness_closed_form(mechanisms, scale, k_act):
     for pose in random_poses("6-ups", 5, seed=5):
         pose = {k: v * scale if k in "xyz" else v for k, v in pose.items()}
         q = m.assemble(task=pose)
-        M = m.placement("platform", q)
+        M = m.placement(q, "platform")
         s = M.translation + top @ M.rotation.T
         K = sum(np.outer(w, w) / (np.linalg.norm(s[i] - base[i]) / EA + series)
                 for i in range(6) for w in [_line(s[i], s[i] - base[i], M.translation)])
@@ -256,7 +256,7 @@ def test_3rps_stiffness_closed_form(mechanisms, k_act):
     axes = np.cross([0.0, 0.0, 1.0], base)
     for pose in random_poses("3-rps", 5, seed=6):
         q = m.assemble(task=pose)
-        M = m.placement("platform", q)
+        M = m.placement(q, "platform")
         s = M.translation + top @ M.rotation.T
         K = np.zeros((6, 6))
         for i in range(3):

@@ -63,7 +63,7 @@ def test_inconsistent_actuators_do_not_converge(mech, manip):
 def test_placement_matches_closed_form_platform(mech, manip):
     from pmstiff.machines.upr_pru.kinematics import platform_centre, rotation
     q = manip.configuration(0.55, -0.3, 0.25)
-    M = mech.placement("platform", q)
+    M = mech.placement(q, "platform")
     np.testing.assert_allclose(M.translation, platform_centre(0.55, -0.3), atol=1e-14)
     np.testing.assert_allclose(M.rotation, rotation(-0.3, 0.25), atol=1e-14)
 

@@ -72,7 +72,7 @@ def target_motion(m, rec, D) -> np.ndarray:
     with R from Pinocchio's placement of the platform frame."""
     out = np.empty(rec.targets.shape)
     for i, q in enumerate(rec.q):
-        R = m.placement(m.platform_frame, q).rotation
+        R = m.placement(q, m.platform_frame).rotation
         for t, r in enumerate(rec.targets[i]):
             out[i, t] = D[i, :3] + np.cross(D[i, 3:], R @ r)
     return out

@@ -86,7 +86,7 @@ def test_saved_page_animates_the_mode_shape(rps, tmp_path):
     sol = mode_motion(m, q, modes, 1)
     joints = {p: keys for p, keys in clips.items() if "/mode/joints/" in p}
     for mem in m.members:
-        X = m.placement(mem.to_frame, q).translation
+        X = m.placement(q, mem.to_frame).translation
         u = _frame_motion(m, q, sol, mem.to_frame)
         path = next(p for p, keys in joints.items() if np.linalg.norm(np.array(keys[".position"][0]["value"]) - X) < 1e-9)
         for sk, key in zip(s, joints[path][".position"]):

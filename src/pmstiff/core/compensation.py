@@ -96,9 +96,9 @@ def loaded_tool(mech, q, w, gravity, nonlinear: bool, elements=None) -> tuple[np
         D = np.empty((len(q), 6))
         for i in range(len(q)):
             if elements is None:
-                eq = mech.equilibrium(q[i], w_o[i], gravity)
+                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity)
             else:
-                eq = mech.equilibrium(q[i], w_o[i], gravity, elements=int(elements[i]), estimate=False)
+                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity, elements=int(elements[i]), estimate=False)
             if eq.limit:
                 raise ConvergenceError(f"{mech.name}: compensation of path point {i}: {eq.message}")
             turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()

@@ -200,7 +200,7 @@ class _Shape:
                 body[j] += T0
             for f in frames:
                 self.extra[f] = self.extra.get(f, 0.0) + T0
-        for name in mech.joint_compliances:
+        for name in mech.joint_stiffness:
             jid = int(model.getJointId(name))
             T0 = _at_origin(sol.joint_twists[name], data.oMi[jid].translation)
             for j in model_mod.subtree(model, jid):

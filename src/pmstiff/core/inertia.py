@@ -114,8 +114,8 @@ def member_mass(mech, member, q) -> float:
     rho = member.material.density
     if rho is None:
         return 0.0
-    L = float(np.linalg.norm(mech.placement(member.to_frame, q).translation
-                             - mech.placement(member.from_frame, q).translation))
+    L = float(np.linalg.norm(mech.placement(q, member.to_frame).translation
+                             - mech.placement(q, member.from_frame).translation))
     return sum(rho * A * (s1 - s0) for s0, s1, A in member_length(member.segments, L, member.name))
 
 

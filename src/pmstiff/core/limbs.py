@@ -100,7 +100,7 @@ class LimbLayout:
                                  "part), so the screw view cannot take it")
             members[k].append((m, pos[mech.frame_id(m.from_frame)], pos[mech.frame_id(m.to_frame)]))
         comp_j = [[] for _ in ends]
-        for name, K in mech.joint_compliances.items():
+        for name, K in mech.joint_stiffness.items():
             jid = int(model.getJointId(name))
             k = owner(jid)
             if k is None:

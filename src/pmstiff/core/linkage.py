@@ -18,6 +18,7 @@ import pinocchio as pin
 from ..errors import InputError
 from . import assembly, batch_assembly, configuration, frames, kinematics, tree
 from . import model as model_mod
+from .api import deprecated
 from .description import TASK_COORDINATES, Closure, Description
 from .kinematics import Mobility
 
@@ -163,12 +164,16 @@ class Linkage:
         return frames.evaluate(self.model, self.data, qs, frame_ids, self.support_mask(tuple(frame_ids)),
                                joint_ids, jacobians, layout=self.tree_layout, **flags)
 
-    def placement(self, frame: str, q) -> pin.SE3:
-        """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)``.
+    def placement(self, q, frame: str) -> pin.SE3:
+        """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)`` (q first, as everywhere; the 0.3 order
+        ``placement(frame, q)`` still works with a ``DeprecationWarning``).
 
         Raises:
             InputError: unknown frame or malformed ``q``.
         """
+        if isinstance(q, str) and not isinstance(frame, str):
+            deprecated("placement(frame, q)", "placement(q, frame)")
+            q, frame = frame, q
         fid, q = self.frame_id(frame), self.check_q(q)
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, fid).copy()
@@ -191,7 +196,7 @@ class Linkage:
         if self.task is None:
             raise InputError(f"{self.description.source}: no key task; expected task: {{coordinates: "
                              "[...]}} to use task coordinates")
-        M = self.placement(self.task.frame, q)
+        M = self.placement(q, self.task.frame)
         values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
         return {c: float(values[TASK_COORDINATES.index(c)]) for c in self.task.coordinates}
 

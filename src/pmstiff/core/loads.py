@@ -80,7 +80,7 @@ def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, esti
                 stacklevel: int = 4):
     """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
     q, g = _checked(mech, q, wrench, gravity, steps)
-    joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_compliances.values())
+    joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_stiffness.values())
     built = []                                    # the no-mass warning once, on the first discretisation
 
     def solve(n):

@@ -25,6 +25,7 @@ from . import kinematics, loads, plausibility
 from . import path as path_mod
 from . import placement as placement_mod
 from . import tool as tool_mod
+from .api import deprecated, keyword_options
 from .description import Description, Member
 from .inertia import mass_summary
 from .kinematics import Mobility
@@ -50,10 +51,12 @@ class Mechanism(Linkage):
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
-    def load(cls, first: str | Path, second: str | Path | None = None) -> "Mechanism":
-        """``Mechanism.load("robot.urdf", "robot.yaml")`` or ``Mechanism.load("robot.yaml")``.
+    def load(cls, yaml: str | Path, urdf: str | Path | None = None) -> "Mechanism":
+        """``Mechanism.load("robot.yaml")`` (the YAML names its URDF, key ``urdf``, relative to the YAML
+        file) or ``Mechanism.load("robot.yaml", urdf="robot.urdf")``.
 
-        With one argument the YAML names its URDF (key urdf``, relative to the YAML file).
+        The 0.3 spelling ``Mechanism.load("robot.urdf", "robot.yaml")`` (URDF first) still works, with a
+        ``DeprecationWarning``.
 
         Raises:
             InputError: a path that is not a str or Path, a file that cannot be read or is not
@@ -61,21 +64,24 @@ class Mechanism(Linkage):
                 including a URDF joint axis that is zero and an ``<inertial>`` that is malformed or
                 not physical (the message names the joint or link and the value; docs/format.md 1, 3.7).
         """
+        first, second = yaml, urdf
         for arg in (first,) if second is None else (first, second):
             if not isinstance(arg, (str, Path)):
                 raise InputError(f"Mechanism.load({arg!r}): expected the path (str or pathlib.Path) of a YAML "
-                                 "sidecar, or of a URDF and its sidecar")
+                                 "sidecar, and optionally of its URDF")
         if second is None:
             urdf_path, yaml_path = None, Path(first)
         else:
-            urdf_path, yaml_path = Path(first), Path(second)
-            if urdf_path.suffix.lower() in (".yaml", ".yml") and yaml_path.suffix.lower() == ".urdf":
+            yaml_path, urdf_path = Path(first), Path(second)
+            if yaml_path.suffix.lower() in (".urdf", ".xml") and urdf_path.suffix.lower() in (".yaml", ".yml"):
+                deprecated("Mechanism.load(urdf, yaml)", f"Mechanism.load({str(urdf_path)!r}, "
+                           f"urdf={str(yaml_path)!r})")
                 urdf_path, yaml_path = yaml_path, urdf_path
         yaml_text = _read(yaml_path, "YAML sidecar")
         if second is None and (yaml_path.suffix.lower() in (".urdf", ".xml") or yaml_text.lstrip().startswith("<")):
             raise InputError(f"{str(yaml_path)!r} is a URDF: a machine also needs its YAML sidecar (closures, "
                              "actuated joints, elastic data; docs/format.md). Pass both, "
-                             f"Mechanism.load({str(yaml_path)!r}, 'robot.yaml'), or give the sidecar alone "
+                             f"Mechanism.load('robot.yaml', urdf={str(yaml_path)!r}), or give the sidecar alone "
                              f"with the key `urdf: {yaml_path.name}`: Mechanism.load('robot.yaml')")
         urdf_text = None if urdf_path is None else _read(urdf_path, "URDF")
         return cls.from_texts(urdf_text, yaml_text, base_dir=yaml_path.parent, source=str(yaml_path),
@@ -108,9 +114,15 @@ class Mechanism(Linkage):
         return self.description.members
 
     @functools.cached_property
-    def joint_compliances(self) -> dict[str, np.ndarray]:
+    def joint_stiffness(self) -> dict[str, np.ndarray]:
         """``{joint: (6, 6) stiffness}`` (N/m, N, N·m/rad) in the joint frame; ``inf`` = rigid axis."""
         return {jc.joint: np.array(jc.stiffness) for jc in self.description.joint_compliances}
+
+    @property
+    def joint_compliances(self) -> dict[str, np.ndarray]:
+        """Deprecated since 0.4 (it holds stiffnesses): :attr:`joint_stiffness`."""
+        deprecated("Mechanism.joint_compliances", "Mechanism.joint_stiffness")
+        return self.joint_stiffness
 
     @functools.cached_property
     def actuator_stiffness(self) -> dict[str, float]:
@@ -120,7 +132,7 @@ class Mechanism(Linkage):
     @property
     def has_elastic(self) -> bool:
         """Whether any member, joint or actuator compliance is given."""
-        return bool(self.members or self.joint_compliances or self.actuator_stiffness)
+        return bool(self.members or self.joint_stiffness or self.actuator_stiffness)
 
     # -- text ------------------------------------------------------------------------------------------
     def describe_missing_elastic(self) -> str | None:
@@ -151,7 +163,8 @@ class Mechanism(Linkage):
         """
         return self._stiffness
 
-    def stiffness(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
+    @keyword_options("on_invalid", "method")
+    def stiffness(self, q, *, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 
         ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``. ``method``: ``"energy"`` (strain energy
@@ -175,14 +188,16 @@ class Mechanism(Linkage):
         K = self._stiffness.stiffness(q, on_invalid, method)
         return K if at == "o" else tool_mod.stiffness_to_tool(self, tool_mod.checked(self, q, on_invalid), K)
 
-    def compliance(self, q, on_invalid: str = "raise", method: str = "auto", *, at: str = "o") -> np.ndarray:
+    @keyword_options("on_invalid", "method")
+    def compliance(self, q, *, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
         """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)), at o or (``at="tool"``) at the
         tool, T·C_M·Tᵀ; Raises as :meth:`stiffness`."""
         tool_mod.check_at(at)
         C = self._stiffness.compliance(q, on_invalid, method)
         return C if at == "o" else tool_mod.compliance_to_tool(self, tool_mod.checked(self, q, on_invalid), C)
 
-    def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto", gravity=None, *,
+    @keyword_options("on_invalid", "method", "gravity")
+    def deformation(self, q, wrench, *, method: str = "auto", on_invalid: str = "raise", gravity=None,
                     at: str = "o") -> np.ndarray:
         """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o,
         plus, with ``gravity`` (m/s², base axes; None: no weight), the first-order deflection under the
@@ -202,11 +217,13 @@ class Mechanism(Linkage):
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
 
-    def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
+    @keyword_options("on_invalid", "method")
+    def stiffness_index(self, q, wrench, *, method: str = "auto", on_invalid: str = "raise"):
         """κ = 1 / (W_Mᵀ·C_M·W_M) (J⁻¹): a float, or ``(N,)`` for a batch. Raises as :meth:`deformation`."""
         return self._stiffness.stiffness_index(q, wrench, on_invalid, method)
 
-    def solve(self, q, wrench, gravity=None):
+    @keyword_options("gravity")
+    def solve(self, q, wrench, *, gravity=None):
         """The full linear solution under a wrench (and the weight, with ``gravity``):
         :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator.
 
@@ -217,7 +234,8 @@ class Mechanism(Linkage):
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
-    def equilibrium(self, q, wrench, gravity=None, steps: int = 10, elements: int | None = None, *,
+    @keyword_options("gravity", "steps", "elements")
+    def equilibrium(self, q, wrench, *, gravity=None, elements: int | None = None, steps: int = 10,
                     estimate: bool = True):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
         (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
@@ -244,7 +262,8 @@ class Mechanism(Linkage):
         """
         return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
 
-    def tangent_stiffness(self, q, wrench, gravity=None, elements: int | None = None, *,
+    @keyword_options("gravity", "elements")
+    def tangent_stiffness(self, q, wrench, *, gravity=None, elements: int | None = None,
                           estimate: bool = True) -> np.ndarray:
         """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load, with
         the springs per member of :meth:`equilibrium`.

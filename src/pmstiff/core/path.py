@@ -126,7 +126,7 @@ def actuator_forces(mech, qs: np.ndarray, w_o: np.ndarray, gravity) -> np.ndarra
     (:func:`actuator_loads`) without gravity, the engine's loaded solution (weight included) with it."""
     if gravity is None:
         return actuator_loads(mech, qs, w_o)
-    sols = mech.solve(qs, w_o, gravity)
+    sols = mech.solve(qs, w_o, gravity=gravity)
     sols = sols if isinstance(sols, list) else [sols]
     return np.array([[s.actuator_forces[a] for a in mech.actuators] for s in sols])
 
@@ -151,7 +151,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
     if nonlinear:
         for i in idx:
             try:
-                eq = mech.equilibrium(q[i], w_o[i], gravity)
+                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity)
             except (SingularPoseError, ConvergenceError) as exc:
                 if on_invalid == "raise":
                     raise type(exc)(f"path point {i}: {exc}") from None
@@ -171,7 +171,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
         if gravity is None:
             D_o = np.einsum("nij,nj->ni", C, w_o[idx])
         else:
-            D_o = mech.deformation(q[idx], w_o[idx], on_invalid, "auto", gravity)
+            D_o = mech.deformation(q[idx], w_o[idx], on_invalid=on_invalid, gravity=gravity)
         D[idx] = shift_twist(D_o, r[idx])
     ok = np.isfinite(D).all(1)
     valid = valid & ok

@@ -105,7 +105,7 @@ class StiffnessModel:
             e_scale.append(np.array([L, L, L, 1.0, 1.0, 1.0]))
         self.joint_blocks = []           # (joint name, index, axes kept, K on them, first column, mask)
         self.joint_ids = []
-        for name, K in mech.joint_compliances.items():
+        for name, K in mech.joint_stiffness.items():
             jid = int(model.getJointId(name))
             axes = np.flatnonzero(np.isfinite(np.diag(K)))
             subtree = model_mod.subtree(model, jid)
@@ -388,8 +388,8 @@ def _soft_axes(fb, kj: int, axes) -> np.ndarray:
 
 def member_summary(mech, member, q) -> str:
     """Length and elementary stiffnesses of a member at ``q``: EA/L, 3EI/L³ (tip), GJ/L."""
-    a = mech.placement(member.from_frame, q).translation
-    b = mech.placement(member.to_frame, q).translation
+    a = mech.placement(q, member.from_frame).translation
+    b = mech.placement(q, member.to_frame).translation
     L = float(np.linalg.norm(b - a))
     sec = member.segments[0][1]
     E, G = member.material.E, member.material.G

@@ -71,7 +71,7 @@ def summary(mech) -> str:
                 lines.append("      " + member_summary(mech, m, q))
             except PmStiffError as exc:
                 lines.append(f"      ({exc})")
-    for name, K in mech.joint_compliances.items():
+    for name, K in mech.joint_stiffness.items():
         lines.append(f"  compliant joint {name}: stiffness diag {np.diag(K).tolist()} (N/m, N·m/rad)")
     for name, k in mech.actuator_stiffness.items():
         lines.append(f"  compliant actuator {name}: k = {k:.4g} "

@@ -125,6 +125,6 @@ def deformation(mech, q, wrench, on_invalid: str, method: str, gravity) -> np.nd
     r = pose(mech, q)[2]
     r_safe = np.where(np.isfinite(r), r, 0.0)                        # NaN rows (on_invalid="nan") stay NaN below
     w_o = shift_wrench(w, -r_safe)
-    D = mech.deformation(q, w_o[0] if q.ndim == 1 else w_o, on_invalid, method, gravity)
+    D = mech.deformation(q, w_o[0] if q.ndim == 1 else w_o, method=method, on_invalid=on_invalid, gravity=gravity)
     out = shift_twist(D, r[0] if q.ndim == 1 else r)
     return out

@@ -107,7 +107,7 @@ def member_springs(mech, q: np.ndarray, pieces: int = 1) -> list[Spring]:
                 frames = frozenset(k for k, f in enumerate(model.frames) if int(f.parentJoint) == body
                                    and not (f.type == pin.FrameType.JOINT and k == _joint_frame(model, body)))
         out += _pieces(mech, m, data, fa, fb, on, pieces, joints, frames, whole)
-    for name, Kj in mech.joint_compliances.items():
+    for name, Kj in mech.joint_stiffness.items():
         jid = int(model.getJointId(name))
         axes = tuple(int(a) for a in np.flatnonzero(np.isfinite(np.diag(Kj))))
         joints = frozenset(j for j in range(1, model.njoints) if model.parents[j] == jid)

@@ -311,7 +311,7 @@ def spec_of(mechanism) -> FrameSpec:
     return FrameSpec(mechanism.model, mechanism.platform_frame,
                      tuple((c.frame1, c.frame2, c.kind) for c in mechanism.closures),
                      tuple(mechanism.actuators), tuple(members),
-                     dict(mechanism.actuator_stiffness), dict(mechanism.joint_compliances),
+                     dict(mechanism.actuator_stiffness), dict(mechanism.joint_stiffness),
                      name=mechanism.name)
 
 

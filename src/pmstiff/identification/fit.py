@@ -43,7 +43,7 @@ def observation(m, qs: np.ndarray, recs: Records) -> np.ndarray:
     rows = 3 * T + (3 if recs.rotation is not None else 0)
     O = np.zeros((N, rows, 6))
     for i, q in enumerate(qs):
-        R = m.placement(pid, q).rotation
+        R = m.placement(q, pid).rotation
         for t in range(T):
             O[i, 3 * t:3 * t + 3, :3] = np.eye(3)
             O[i, 3 * t:3 * t + 3, 3:] = -skew(R @ recs.targets[i, t])

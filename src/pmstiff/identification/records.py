@@ -123,7 +123,7 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
     if at is not None:
         p = _array(at, "at", (N, 3))
         for i in range(N):
-            r = m.placement(m.platform_frame, qs[i]).rotation @ p[i]
+            r = m.placement(qs[i], m.platform_frame).rotation @ p[i]
             w[i, 3:] += np.cross(r, w[i, :3])
     shape = np.shape(targets)
     if len(shape) not in (2, 3) or shape[-1] != 3:

@@ -1,0 +1,72 @@
+"""0.4's calling convention (q first, the load, then keyword-only options) and the shims that keep 0.3's
+spellings working for one release with a DeprecationWarning naming the new one (pmstiff.core.api)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmstiff import Mechanism, gallery
+
+W = np.array([10.0, -20.0, -1000.0, 5.0, 0.0, 2.0])
+
+
+@pytest.fixture(scope="module")
+def rps():
+    return gallery.build("3-rps")
+
+
+def test_options_by_position_still_work_and_say_the_keyword(rps):
+    q = rps.home
+    with pytest.warns(DeprecationWarning, match=r"on_invalid, method by position .* use stiffness\(\.\.\., "
+                                                 r"on_invalid=\.\.\., method=\.\.\.\)"):
+        K_old = rps.stiffness(q, "raise", "energy")
+    np.testing.assert_array_equal(K_old, rps.stiffness(q, method="energy", on_invalid="raise"))
+    with pytest.warns(DeprecationWarning, match="gravity by position"):
+        D_old = rps.deformation(q, W, "raise", "auto", (0.0, 0.0, -9.81))
+    np.testing.assert_array_equal(D_old, rps.deformation(q, W, gravity=(0.0, 0.0, -9.81)))
+    with pytest.warns(DeprecationWarning, match="gravity, steps, elements by position"):
+        eq_old = rps.equilibrium(q, W, None, 2, 1)
+    eq = rps.equilibrium(q, W, steps=2, elements=1)
+    np.testing.assert_array_equal(eq_old.D, eq.D)
+    with pytest.warns(DeprecationWarning, match="gravity by position"):
+        rps.solve(q, W, None)
+
+
+def test_the_shim_refuses_what_python_would(rps):
+    with pytest.raises(TypeError, match="multiple values for argument 'method'"):
+        with pytest.warns(DeprecationWarning):
+            rps.stiffness(rps.home, "raise", "energy", method="limbs")
+    with pytest.raises(TypeError, match="at most"):
+        rps.stiffness(rps.home, "raise", "energy", "o")
+
+
+def test_one_keyword_order_everywhere():
+    import inspect
+    order = ("method", "on_invalid", "gravity", "elements", "at")
+    for name in ("stiffness", "compliance", "deformation", "stiffness_index", "solve", "equilibrium",
+                 "tangent_stiffness", "path_error", "modes"):
+        params = inspect.signature(inspect.unwrap(getattr(Mechanism, name))).parameters.values()
+        kw = [p.name for p in params if p.kind is p.KEYWORD_ONLY and p.name in order]
+        assert kw == sorted(kw, key=order.index), (name, kw)
+        assert not [p.name for p in params if p.kind is not p.KEYWORD_ONLY and p.name in order], name
+
+
+def test_load_takes_the_yaml_first(tmp_path):
+    urdf, yaml = gallery.write("3-rps", tmp_path)
+    a = Mechanism.load(yaml)
+    b = Mechanism.load(yaml, urdf=urdf)
+    with pytest.warns(DeprecationWarning, match=r"Mechanism.load\(urdf, yaml\) is deprecated .* use "
+                                                 r"Mechanism.load\('.*3-rps.yaml', urdf='.*3-rps.urdf'\)"):
+        c = Mechanism.load(urdf, yaml)
+    for m in (b, c):
+        np.testing.assert_array_equal(m.stiffness(m.home), a.stiffness(a.home))
+
+
+def test_renamed_attributes_and_the_q_first_placement(rps):
+    with pytest.warns(DeprecationWarning, match="joint_compliances .* use Mechanism.joint_stiffness"):
+        old = rps.joint_compliances
+    assert old.keys() == rps.joint_stiffness.keys()
+    with pytest.warns(DeprecationWarning, match=r"placement\(frame, q\) .* use placement\(q, frame\)"):
+        M_old = rps.placement("platform", rps.home)
+    np.testing.assert_array_equal(M_old.homogeneous, rps.placement(rps.home, "platform").homogeneous)

@@ -33,12 +33,14 @@ def test_options_by_position_still_work_and_say_the_keyword(rps):
         rps.solve(q, W, None)
 
 
-def test_the_shim_refuses_what_python_would(rps):
-    with pytest.raises(TypeError, match="multiple values for argument 'method'"):
-        with pytest.warns(DeprecationWarning):
-            rps.stiffness(rps.home, "raise", "energy", method="limbs")
-    with pytest.raises(TypeError, match="at most"):
+def test_the_shim_refuses_more_options_than_0_3_had_and_keeps_warnings_at_the_caller(rps):
+    with pytest.raises(TypeError, match=r"stiffness\(\) takes at most 2 options by position"):
         rps.stiffness(rps.home, "raise", "energy", "o")
+    # the method's own warnings still name the caller's line, with or without the shim's
+    with pytest.warns(Warning) as caught:
+        rps.deformation(rps.home, W, "raise", "auto", (0.0, 0.0, -9810.0))
+    assert {w.filename for w in caught} == {__file__}
+    assert {w.category.__name__ for w in caught} == {"DeprecationWarning", "PmStiffWarning"}
 
 
 def test_one_keyword_order_everywhere():

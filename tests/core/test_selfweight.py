@@ -158,3 +158,22 @@ def test_gravity_on_a_machine_without_mass_warns_once_per_call():
         warnings.simplefilter("error", PmStiffWarning)
         _ups(density=False)[0].deformation(m.home, w, gravity=G)
         m.deformation(m.home, w)                                        # and no gravity, no warning
+
+
+def test_solve_with_weight_is_one_batched_record_as_without():
+    """A batch of poses under weight gives one Solution whose fields gain the leading N, each row the
+    single pose's own (it was a list of records)."""
+    m = gallery.build("3-rps")
+    qs = np.stack([m.home, m.assemble(task={"z": 0.62, "rx": 0.05, "ry": -0.02})])
+    w = np.array([[0.0, 0.0, -1000.0, 0.0, 0.0, 0.0], [100.0, 0.0, -500.0, 0.0, 20.0, 0.0]])
+    sol = m.solve(qs, w, gravity=G)
+    assert sol.D.shape == (2, 6) and sol.energy.shape == (2,)
+    for i in range(2):
+        one = m.solve(qs[i], w[i], gravity=G)
+        np.testing.assert_allclose(sol.D[i], one.D, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(sol.dq[i], one.dq, rtol=0, atol=1e-15)
+        assert sol.energy[i] == pytest.approx(one.energy, rel=1e-14)
+        for a in m.actuators:
+            assert sol.actuator_forces[a][i] == pytest.approx(one.actuator_forces[a], rel=1e-14)
+        for name in one.member_wrenches:
+            np.testing.assert_allclose(sol.member_wrenches[name][i], one.member_wrenches[name], rtol=0, atol=1e-9)

@@ -7,8 +7,6 @@ by position, still runs and gets a ``DeprecationWarning`` that names the keyword
 
 from __future__ import annotations
 
-import functools
-import inspect
 import warnings
 
 #: The release that drops the 0.3 spellings.
@@ -21,32 +19,23 @@ def deprecated(old: str, new: str, stacklevel: int = 3) -> None:
                   stacklevel=stacklevel)
 
 
-def keyword_options(*old_order: str):
-    """Decorate a method whose options became keyword-only: ``old_order`` names the options in their 0.3
-    positional order, after the parameters that stay positional. Extra positional arguments are taken
-    as those options, with a deprecation warning naming the keywords."""
+def legacy(where: str, given: tuple, order: tuple, /, **current):
+    """The option values of a method whose options became keyword-only: ``given`` the extra positional
+    arguments of a 0.3-style call (``*_positional`` in the signature), ``order`` their names in 0.3's
+    order, ``current`` the keyword values (in the order they are returned). With positional options a
+    ``DeprecationWarning`` names the keywords. The shim runs inside the method, so that the method's own
+    warnings keep pointing at the caller's line.
 
-    def wrap(fn):
-        params = inspect.signature(fn).parameters.values()
-        n_pos = sum(p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) for p in params)
-
-        @functools.wraps(fn)
-        def run(*args, **kwargs):
-            if len(args) > n_pos:
-                extra = args[n_pos:]
-                if len(extra) > len(old_order):
-                    raise TypeError(f"{fn.__qualname__}() takes at most {n_pos - 1 + len(old_order)} positional "
-                                    f"arguments ({len(args) - 1} given)")
-                names = old_order[:len(extra)]
-                for name, value in zip(names, extra):
-                    if name in kwargs:
-                        raise TypeError(f"{fn.__qualname__}() got multiple values for argument {name!r}")
-                    kwargs[name] = value
-                deprecated(f"{fn.__qualname__}() with {', '.join(names)} by position",
-                           f"{fn.__name__}(..., {', '.join(f'{n}=...' for n in names)})")
-                args = args[:n_pos]
-            return fn(*args, **kwargs)
-
-        return run
-
-    return wrap
+    Raises:
+        TypeError: more positional options than 0.3 had.
+    """
+    if not given:
+        return tuple(current.values())
+    if len(given) > len(order):
+        raise TypeError(f"{where}() takes at most {len(order)} options by position (0.3's {', '.join(order)}; "
+                        f"{len(given)} given): pass them by keyword")
+    names = order[:len(given)]
+    current.update(zip(names, given))
+    deprecated(f"{where}() with {', '.join(names)} by position",
+               f"{where.rsplit('.', 1)[-1]}(..., {', '.join(f'{n}=...' for n in names)})", stacklevel=4)
+    return tuple(current.values())

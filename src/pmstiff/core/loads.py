@@ -15,6 +15,7 @@ from .nonlinear import Statics, check_steps
 from .refine import refined
 from .screws import check_gravity, check_wrench, wrench_rows
 from .selfweight import weighted_solution
+from .stiffness import Solution
 
 
 def _statics(mech, q, gravity, elements: int = 1, warn: bool = True, stacklevel: int = 4) -> Statics:
@@ -36,15 +37,31 @@ def _poses(mech, q, on_invalid: str = "raise"):
     return qs.reshape(-1, mech.model.nq), qs.ndim == 1
 
 
+def _stacked(solutions) -> Solution:
+    """One batched :class:`Solution` of per-pose ones: every field gains the leading N."""
+    first = solutions[0]
+
+    def rows(get):
+        return np.stack([np.asarray(get(s), float) for s in solutions])
+
+    def per_key(name):
+        return {k: rows(lambda s: getattr(s, name)[k]) for k in getattr(first, name)}
+
+    return Solution(rows(lambda s: s.D), rows(lambda s: s.dq), per_key("member_twists"), per_key("member_wrenches"),
+                    per_key("joint_twists"), per_key("joint_wrenches"), per_key("actuator_forces"),
+                    rows(lambda s: s.energy))
+
+
 def solve(mech, q, wrench, gravity):
-    """:meth:`pmstiff.Mechanism.solve` with weight: one :class:`Solution` per pose (a list for a batch)."""
+    """:meth:`pmstiff.Mechanism.solve` with weight: a :class:`Solution`, batched as without weight (one pose:
+    its fields without the leading N; a batch: every field with it)."""
     qs, single = _poses(mech, q)
     w = wrench_rows(wrench, len(qs))
-    g = check_gravity(gravity)
+    g = check_gravity(gravity, stacklevel=4)
     out = []
     for i, (qi, wi) in enumerate(zip(qs, w)):         # a loop, not a comprehension: the warning's frame
         out.append(weighted_solution(_statics(mech, qi, g, warn=i == 0), wi))
-    return out[0] if single else out
+    return out[0] if single else _stacked(out)
 
 
 def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.ndarray:
@@ -54,7 +71,7 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
                          "energy method; expected method='auto' or 'energy'")
     qs, single = _poses(mech, q, on_invalid)
     w = wrench_rows(wrench, len(qs))
-    g = check_gravity(gravity)
+    g = check_gravity(gravity, stacklevel=4)
     D = np.full((len(qs), 6), np.nan)
     for i, (qi, wi) in enumerate(zip(qs, w)):
         if not np.isfinite(qi).all():                  # not a configuration (on_invalid="nan")
@@ -67,19 +84,19 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
     return D[0] if single else D
 
 
-def _checked(mech, q, wrench, gravity, steps: int | None = None):
+def _checked(mech, q, wrench, gravity, steps: int | None = None, stacklevel: int = 5):
     """The inputs of :func:`equilibrium` and :func:`tangent_stiffness`, checked before any work."""
     q = mech.check_q(q, assembled=True)
     check_wrench(wrench)
     if steps is not None:
         check_steps(steps)
-    return q, check_gravity(gravity)
+    return q, check_gravity(gravity, stacklevel=stacklevel)
 
 
 def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, estimate: bool = True,
                 stacklevel: int = 4):
     """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
-    q, g = _checked(mech, q, wrench, gravity, steps)
+    q, g = _checked(mech, q, wrench, gravity, steps, stacklevel + 1)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_stiffness.values())
     built = []                                    # the no-mass warning once, on the first discretisation
 

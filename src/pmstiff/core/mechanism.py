@@ -25,7 +25,7 @@ from . import kinematics, loads, plausibility
 from . import path as path_mod
 from . import placement as placement_mod
 from . import tool as tool_mod
-from .api import deprecated, keyword_options
+from .api import deprecated, legacy
 from .description import Description, Member
 from .inertia import mass_summary
 from .kinematics import Mobility
@@ -163,8 +163,7 @@ class Mechanism(Linkage):
         """
         return self._stiffness
 
-    @keyword_options("on_invalid", "method")
-    def stiffness(self, q, *, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
+    def stiffness(self, q, *_positional, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
         """K_M ``(6, 6)`` (N/m, N, N·m/rad) at the platform frame's origin, base axes, linear first.
 
         ``q`` ``(nq,)`` or a batch ``(N, nq)`` → ``(N, 6, 6)``. ``method``: ``"energy"`` (strain energy
@@ -184,20 +183,22 @@ class Mechanism(Linkage):
         ``at="tool"``: the same stiffness at the tool point (YAML key ``tool``, docs/format.md 2.4; o
         without one), base axes: T⁻ᵀ·K_M·T⁻¹ (:mod:`pmstiff.core.tool`).
         """
+        method, on_invalid = legacy("Mechanism.stiffness", _positional, ("on_invalid", "method"), method=method,
+                                    on_invalid=on_invalid)
         tool_mod.check_at(at)
         K = self._stiffness.stiffness(q, on_invalid, method)
         return K if at == "o" else tool_mod.stiffness_to_tool(self, tool_mod.checked(self, q, on_invalid), K)
 
-    @keyword_options("on_invalid", "method")
-    def compliance(self, q, *, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
+    def compliance(self, q, *_positional, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
         """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)), at o or (``at="tool"``) at the
         tool, T·C_M·Tᵀ; Raises as :meth:`stiffness`."""
+        method, on_invalid = legacy("Mechanism.compliance", _positional, ("on_invalid", "method"), method=method,
+                                    on_invalid=on_invalid)
         tool_mod.check_at(at)
         C = self._stiffness.compliance(q, on_invalid, method)
         return C if at == "o" else tool_mod.compliance_to_tool(self, tool_mod.checked(self, q, on_invalid), C)
 
-    @keyword_options("on_invalid", "method", "gravity")
-    def deformation(self, q, wrench, *, method: str = "auto", on_invalid: str = "raise", gravity=None,
+    def deformation(self, q, wrench, *_positional, method: str = "auto", on_invalid: str = "raise", gravity=None,
                     at: str = "o") -> np.ndarray:
         """D_M = C_M·W_M ``(6,)`` | ``(N, 6)`` (m, rad) under a wrench ``(6,)`` | ``(N, 6)`` (N, N·m) at o,
         plus, with ``gravity`` (m/s², base axes; None: no weight), the first-order deflection under the
@@ -211,31 +212,34 @@ class Mechanism(Linkage):
         Warns:
             PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
         """
+        method, on_invalid, gravity = legacy("Mechanism.deformation", _positional, ("on_invalid", "method", "gravity"),
+                                             method=method, on_invalid=on_invalid, gravity=gravity)
         if tool_mod.check_at(at) == "tool":
             return tool_mod.deformation(self, q, wrench, on_invalid, method, gravity)
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
 
-    @keyword_options("on_invalid", "method")
-    def stiffness_index(self, q, wrench, *, method: str = "auto", on_invalid: str = "raise"):
+    def stiffness_index(self, q, wrench, *_positional, method: str = "auto", on_invalid: str = "raise"):
         """κ = 1 / (W_Mᵀ·C_M·W_M) (J⁻¹): a float, or ``(N,)`` for a batch. Raises as :meth:`deformation`."""
+        method, on_invalid = legacy("Mechanism.stiffness_index", _positional, ("on_invalid", "method"),
+                                    method=method, on_invalid=on_invalid)
         return self._stiffness.stiffness_index(q, wrench, on_invalid, method)
 
-    @keyword_options("gravity")
-    def solve(self, q, wrench, *, gravity=None):
+    def solve(self, q, wrench, *_positional, gravity=None):
         """The full linear solution under a wrench (and the weight, with ``gravity``):
-        :class:`pmstiff.core.stiffness.Solution`; with gravity its ``actuator_forces`` hold every actuator.
+        :class:`pmstiff.core.stiffness.Solution`, one record for one pose or a batch (every field with the
+        leading N for a batch); with gravity its ``actuator_forces`` hold every actuator.
 
         Raises:
             InputError, SingularPoseError: as :meth:`deformation` (``on_invalid="raise"``).
         """
+        (gravity,) = legacy("Mechanism.solve", _positional, ("gravity",), gravity=gravity)
         if gravity is not None:
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
-    @keyword_options("gravity", "steps", "elements")
-    def equilibrium(self, q, wrench, *, gravity=None, elements: int | None = None, steps: int = 10,
+    def equilibrium(self, q, wrench, *_positional, gravity=None, elements: int | None = None, steps: int = 10,
                     estimate: bool = True):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
         (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
@@ -260,10 +264,11 @@ class Mechanism(Linkage):
         Warns:
             PmStiffWarning: as :meth:`deformation`.
         """
+        gravity, steps, elements = legacy("Mechanism.equilibrium", _positional, ("gravity", "steps", "elements"),
+                                          gravity=gravity, steps=steps, elements=elements)
         return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
 
-    @keyword_options("gravity", "elements")
-    def tangent_stiffness(self, q, wrench, *, gravity=None, elements: int | None = None,
+    def tangent_stiffness(self, q, wrench, *_positional, gravity=None, elements: int | None = None,
                           estimate: bool = True) -> np.ndarray:
         """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load, with
         the springs per member of :meth:`equilibrium`.
@@ -271,6 +276,8 @@ class Mechanism(Linkage):
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
+        gravity, elements = legacy("Mechanism.tangent_stiffness", _positional, ("gravity", "elements"),
+                                   gravity=gravity, elements=elements)
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
 
     # -- the machine at work (pmstiff.core.path, pmstiff.core.compensation; docs/path.md) -----------------

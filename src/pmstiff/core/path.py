@@ -126,9 +126,8 @@ def actuator_forces(mech, qs: np.ndarray, w_o: np.ndarray, gravity) -> np.ndarra
     (:func:`actuator_loads`) without gravity, the engine's loaded solution (weight included) with it."""
     if gravity is None:
         return actuator_loads(mech, qs, w_o)
-    sols = mech.solve(qs, w_o, gravity=gravity)
-    sols = sols if isinstance(sols, list) else [sols]
-    return np.array([[s.actuator_forces[a] for a in mech.actuators] for s in sols])
+    sol = mech.solve(np.atleast_2d(qs), np.atleast_2d(w_o), gravity=gravity)      # one batched record
+    return np.column_stack([sol.actuator_forces[a] for a in mech.actuators])
 
 
 def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: str = "tool",
@@ -165,7 +164,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
             D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
             kappa[i] = _kappa(w_o[i], np.linalg.inv(eq.K_T))
     elif len(idx):
-        C = mech.compliance(q[idx], on_invalid)                  # one stiffness evaluation for D and κ
+        C = mech.compliance(q[idx], on_invalid=on_invalid)                # one stiffness evaluation for D and κ
         with np.errstate(divide="ignore"):
             kappa[idx] = 1.0 / np.einsum("ni,nij,nj->n", w_o[idx], C, w_o[idx])
         if gravity is None:

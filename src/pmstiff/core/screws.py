@@ -208,7 +208,7 @@ def twist_words(shape, length: float) -> str:
 GRAVITY_MAX = 100.0
 
 
-def check_gravity(gravity, warn: bool = True) -> np.ndarray:
+def check_gravity(gravity, warn: bool = True, stacklevel: int = 3) -> np.ndarray:
     """``(3,)`` gravity (m/s², base axes) from ``None`` (no weight) or three finite numbers.
 
     Raises:
@@ -229,7 +229,7 @@ def check_gravity(gravity, warn: bool = True) -> np.ndarray:
     size = float(np.linalg.norm(g))
     if warn and size > GRAVITY_MAX:
         warnings.warn(f"gravity = {_short(g)}, |g| = {size:g} m/s², is over {GRAVITY_MAX:g} m/s² (10 times "
-                      "Earth's); gravity is in m/s² (9810 would be Earth's in mm/s²)", PmStiffWarning, stacklevel=3)
+                      "Earth's); gravity is in m/s² (9810 would be Earth's in mm/s²)", PmStiffWarning, stacklevel=stacklevel)
     return g
 
 

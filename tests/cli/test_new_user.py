@@ -253,9 +253,9 @@ def test_load_of_a_urdf_alone_says_a_yaml_sidecar_is_needed_and_how(tmp_path):
     with pytest.raises(InputError) as err:
         Mechanism.load(urdf_path)
     text = str(err.value)
-    assert "YAML sidecar" in text and f"Mechanism.load({str(urdf_path)!r}, 'robot.yaml')" in text
+    assert "YAML sidecar" in text and f"Mechanism.load('robot.yaml', urdf={str(urdf_path)!r})" in text
     assert f"urdf: {urdf_path.name}" in text and "not valid YAML" not in text
-    assert Mechanism.load(urdf_path, yaml_path).name == Mechanism.load(yaml_path).name   # the two ways it names
+    assert Mechanism.load(yaml_path, urdf=urdf_path).name == Mechanism.load(yaml_path).name   # the two ways it names
 
 
 def test_method_limbs_refusal_names_method_energy():

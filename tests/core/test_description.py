@@ -31,7 +31,7 @@ def test_doc_example_is_the_shipped_file_and_loads():
     assert m.closure_residual(m.home) < 1e-12
     assert (m.mobility().free, m.mobility().locked) == (3, 0)
     assert m.task_coordinates == ("z", "rx", "ry")
-    m2 = pmstiff.Mechanism.load(EXAMPLES / "rps.urdf", EXAMPLES / "rps.yaml")
+    m2 = pmstiff.Mechanism.load(EXAMPLES / "rps.yaml", urdf=EXAMPLES / "rps.urdf")
     np.testing.assert_array_equal(m2.home, m.home)
 
 

@@ -576,7 +576,7 @@ LOAD = [
     ("directory", lambda d: Mechanism.load(d), r"cannot read"),
     ("missing", lambda d: Mechanism.load(d / "nothing.yaml"), r"nothing\.yaml"),
     ("urdf-alone", lambda d: Mechanism.load(d / "3-rps.urdf"), r"is a URDF"),
-    ("second-none-type", lambda d: Mechanism.load(d / "3-rps.urdf", 5), r"\b5\b"),
+    ("second-none-type", lambda d: Mechanism.load(d / "3-rps.yaml", 5), r"\b5\b"),
     ("from_texts-none", lambda d: Mechanism.from_texts(None, None), r"None"),
     ("from_texts-bytes", lambda d: Mechanism.from_texts(None, b"name: x"), r"bytes|b'name: x'"),
 ]

@@ -57,7 +57,8 @@ def test_gravity_enters_the_tangent_and_the_displacement(machines):
     for i in range(6):
         e = np.zeros(6)
         e[i] = 0.1 if i < 3 else 0.01
-        C_fd[:, i] = (m.equilibrium(q, w + e, g, 1).D - m.equilibrium(q, w - e, g, 1).D) / (2 * e[i])
+        C_fd[:, i] = (m.equilibrium(q, w + e, gravity=g, steps=1).D
+                      - m.equilibrium(q, w - e, gravity=g, steps=1).D) / (2 * e[i])
     assert _rel(np.linalg.inv(eq.K_T), C_fd) < 1e-6
 
 

@@ -64,4 +64,4 @@ def test_3rps_actuators_and_r_joint_bearings_from_the_fe_plant():
     assert res.determined.all() and res.adequate
     fitted = res.mechanism
     assert fitted.actuator_stiffness["leg2_p"] == pytest.approx(res.estimate[1], rel=1e-12)
-    assert fitted.joint_compliances["leg3_r"][4, 4] == pytest.approx(res.estimate[5], rel=1e-12)
+    assert fitted.joint_stiffness["leg3_r"][4, 4] == pytest.approx(res.estimate[5], rel=1e-12)

@@ -144,7 +144,7 @@ def test_write_the_fitted_machine(m, rec, tmp_path):
     assert urdf_path == tmp_path / "fitted.urdf" and urdf_path.read_text() == m.description.urdf_text
     back = Mechanism.load(yaml_path)
     assert [back.actuator_stiffness[f"leg{i}_p"] for i in (1, 2, 3)] == list(res.estimate[:3])
-    assert [back.joint_compliances[f"leg{i}_r"][4, 4] for i in (1, 2, 3)] == list(res.estimate[3:])
+    assert [back.joint_stiffness[f"leg{i}_r"][4, 4] for i in (1, 2, 3)] == list(res.estimate[3:])
     q = rec.q[0]
     assert np.allclose(back.compliance(q), res.mechanism.compliance(q), rtol=1e-12, atol=0)
     with pytest.raises(InputError, match="cannot write"):
@@ -352,8 +352,8 @@ def test_a_joint_factor_scales_numbers_written_as_strings():
         text = text.replace(f"- {key}\n", f"- {number}\n")
     assert "2.0e8" in text and isinstance(load_yaml(text, "t")["elastic"]["joints"]["leg1_r"]["stiffness"][0], str)
     m2 = Mechanism.from_texts(base.description.urdf_text, text)
-    K = np.diag(m2.joint_compliances["leg1_r"])
-    doubled = np.diag(with_values(m2, ["joint:leg1_r"], [2.0]).joint_compliances["leg1_r"])
+    K = np.diag(m2.joint_stiffness["leg1_r"])
+    doubled = np.diag(with_values(m2, ["joint:leg1_r"], [2.0]).joint_stiffness["leg1_r"])
     assert list(doubled) == [4e8, 4e8, 1e9, np.inf, 2e6, 2e4] and list(K) == [2e8, 2e8, 5e8, np.inf, 1e6, 1e4]
 
 
@@ -368,4 +368,4 @@ def test_one_axis_of_a_diagonal_matrix_stiffness():
     data["elastic"]["joints"]["leg2_r"]["stiffness"] = K.tolist()
     m2 = Mechanism.from_texts(base.description.urdf_text, yaml.safe_dump(data, sort_keys=False))
     K[4, 4] = 3e6
-    assert np.array_equal(with_values(m2, ["joint:leg2_r:ry"], [3e6]).joint_compliances["leg2_r"], K)
+    assert np.array_equal(with_values(m2, ["joint:leg2_r:ry"], [3e6]).joint_stiffness["leg2_r"], K)

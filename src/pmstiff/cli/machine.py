@@ -45,7 +45,7 @@ def add_machine_argument(p, task: bool = True) -> None:
 def load(path: str, urdf: str | None = None):
     """The :class:`pmstiff.Mechanism` of a description file. Raises InputError."""
     from ..core.mechanism import Mechanism  # deferred: pinocchio
-    return Mechanism.load(path) if urdf is None else Mechanism.load(urdf, path)
+    return Mechanism.load(path) if urdf is None else Mechanism.load(path, urdf=urdf)
 
 
 def parse_task(text: str, mech) -> dict[str, float]:

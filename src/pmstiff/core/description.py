@@ -134,7 +134,7 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
     if urdf_text is None:
         if "urdf" not in data:
             raise InputError(f"{source}: no URDF given and no key urdf; expected the URDF path "
-                             "(relative to the YAML) or Mechanism.load(urdf, yaml)")
+                             "(relative to the YAML) or Mechanism.load(yaml, urdf=...)")
         path = Path(base_dir or ".") / _string(data["urdf"], where("urdf"))
         try:
             urdf_text = path.read_text(encoding="utf-8")

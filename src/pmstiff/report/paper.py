@@ -26,8 +26,10 @@ from .gallery_checks import gallery_section
 from .idealisation import idealisation_section
 from .identification import identification_section
 from .loads import sections as load_sections
+from .machining import machining_section
 from .modes import modes_section
-from .section import COMPONENTS, ReportSection, extra_missing
+from .section import COMPONENTS, ReportSection, extra_missing, symmetric_rounded
+from .section import SYMMETRIC_ROUND_OFF as _ROUNDOFF
 from .views import report_section as still_section
 
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
@@ -143,24 +145,6 @@ def table3_section(manip) -> ReportSection:
                     f"{'*' if r['misprint'] else ' '} {_pct(r['err_fea']):>9}" for r in rows]
     sec.summary.append("  * printed exponent taken as a misprint (x0.1), see the report")
     return sec
-
-
-_ROUNDOFF = 1e-10      # relative to max|C_L|: entries below are products' round-off
-
-
-def symmetric_rounded(C, rel: float = _ROUNDOFF) -> np.ndarray:
-    """The symmetric part of a matrix with round-off-level entries (below ``rel``·max|C|) set to 0.
-
-    Args:
-        C: ``(..., n, n)``; rel: the relative threshold.
-
-    Returns:
-        ``(..., n, n)`` (C + Cᵀ)/2 with the small entries exactly 0.
-    """
-    C = np.asarray(C, float)
-    S = (C + np.swapaxes(C, -1, -2)) / 2
-    scale = np.abs(S).max(axis=(-2, -1), keepdims=True)
-    return np.where(np.abs(S) < rel * scale, 0.0, S)
 
 
 def compliance_section(manip) -> ReportSection:
@@ -379,7 +363,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
             sections += load_sections(manip, tmp)
             sections += [gallery_section(), idealisation_section(tmp, manip), modes_section(tmp)]
-            sections.append(identification_section())
+            sections += [identification_section(), machining_section(tmp)]
             try:
                 sections.append(exploration(tmp))
             except ImportError as exc:                  # pymoo is the `explore` extra, not the base install

@@ -8,7 +8,7 @@ import numpy as np
 from ..io.markdown import ReportSection, table
 
 __all__ = ["COMPONENTS", "ROUND_OFF", "ReportSection", "table", "extra_missing", "round_off_cut",
-           "percent_differences", "percent_text", "masses"]
+           "percent_differences", "percent_text", "masses", "symmetric_rounded", "SYMMETRIC_ROUND_OFF"]
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 #: Round-off, relative: a component of D under this share of the largest of its kind prints as 0, and
@@ -71,3 +71,22 @@ def masses(mech, q) -> tuple[dict, dict]:
         links[name] = links.get(name, 0.0) + float(inertia.mass)
     members = {m.name: member_mass(mech, m, q) for m in mech.members if m.material.density}
     return links, members
+
+
+#: Relative to max|C|: entries below are products' round-off (the limb compliances C_L of the report).
+SYMMETRIC_ROUND_OFF = 1e-10
+
+
+def symmetric_rounded(C, rel: float = SYMMETRIC_ROUND_OFF) -> np.ndarray:
+    """The symmetric part of a matrix with round-off-level entries (below ``rel``·max|C|) set to 0.
+
+    Args:
+        C: ``(..., n, n)``; rel: the relative threshold.
+
+    Returns:
+        ``(..., n, n)`` (C + Cᵀ)/2 with the small entries exactly 0.
+    """
+    C = np.asarray(C, float)
+    S = (C + np.swapaxes(C, -1, -2)) / 2
+    scale = np.abs(S).max(axis=(-2, -1), keepdims=True)
+    return np.where(np.abs(S) < rel * scale, 0.0, S)

@@ -124,3 +124,37 @@ def test_batched_task_angles_equal_scipy(order):
     R = Rotation.random(200, random_state=3)
     got = _tait_bryan(R.as_matrix(), *["xyz".index(a) for a in order])
     np.testing.assert_allclose(got, R.as_euler(order.upper()), rtol=0, atol=1e-12)
+
+
+def test_batched_log3_near_a_half_turn_and_at_rest_equals_pinocchio():
+    import pinocchio as pin
+
+    from pmstiff.core.batch_assembly import log3
+    rng = np.random.default_rng(6)
+    axes = rng.normal(size=(9, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    th = np.array([0.0, 1e-9, 9e-5, 1.1e-4, np.pi - 2e-3, np.pi - 9e-4, np.pi - 1e-6, np.pi, 1.5])
+    R = np.array([pin.exp3(a * t) for a, t in zip(axes, th)])
+    got = log3(R)
+    ref = np.array([pin.log3(M) for M in R])
+    # at a half-turn r and −r are the same rotation
+    same = np.minimum(np.abs(got - ref).max(1), np.abs(got + ref).max(1))
+    assert same.max() < 1e-9 and np.abs(got[:4] - ref[:4]).max() < 1e-15
+
+
+@pytest.mark.parametrize("name", ["2upr-2pru", "exechon"])
+def test_a_wider_wave_reach_gives_the_same_configurations_in_fewer_waves(name):
+    from pmstiff.core.batch_assembly import WAVE_REACH, assemble_batch
+    m = gallery.build(name)
+    t = np.linspace(0.0, 1.0, 300)
+    home = m.task_values(m.home)
+    task = {c: v + (0.02 * m.length_scale if c in ("x", "y", "z") else 0.05) * np.sin(2 * np.pi * t + k)
+            for k, (c, v) in enumerate(home.items())}
+    waves = {}
+    qs = {}
+    for reach in (WAVE_REACH, 3.0):
+        calls = []
+        qs[reach] = assemble_batch(m, None, task, None, "raise", lambda done, n: calls.append(done), reach=reach)
+        waves[reach] = len(calls)
+    assert np.abs(qs[3.0] - qs[WAVE_REACH]).max() < 1e-12
+    assert waves[3.0] < waves[WAVE_REACH] / 2

@@ -175,3 +175,12 @@ def test_bad_wrenches_and_points():
         m.path_error({"z": [True], "ry": [0.0], "rx": [0.0]}, W)
     with pytest.raises(InputError, match="on_invalid = 'skip'"):
         m.path_error(ok, W, on_invalid="skip")
+
+
+def test_the_path_assembly_is_the_batched_assembly():
+    """path_error assembles with a wider wave reach (core.path.PATH_REACH): the same configurations."""
+    m = gallery.build("2upr-2pru")
+    t = np.linspace(0.0, 1.0, 200)
+    path = {"z": 0.6 + 0.02 * t, "ry": 0.1 * np.sin(4 * np.pi * t), "rx": 0.1 * np.cos(4 * np.pi * t)}
+    e = m.path_error(path, W)
+    assert np.abs(e.q - m.assemble(task=path)).max() < 1e-12

@@ -35,8 +35,23 @@ WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the
 
 
 def log3(R: np.ndarray) -> np.ndarray:
-    """``(n, 3)`` rotation vectors of ``(n, 3, 3)`` rotations (Pinocchio's ``log3``, batched)."""
-    return Rotation.from_matrix(R).as_rotvec()
+    """``(n, 3)`` rotation vectors of ``(n, 3, 3)`` rotations (Pinocchio's ``log3``, batched).
+
+    θ = atan2(s, c) with s = |vee(R − Rᵀ)|/2 = sin θ, c = (tr R − 1)/2, and r = θ/s · vee(R − Rᵀ)/2 (its
+    series 1 + θ²/6 + 7θ⁴/360 where s is small and c > 0); scipy's quaternion route for the few rotations
+    within 1e-3 of a half-turn, where that quotient loses its digits.
+    """
+    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], -1)
+    s = np.linalg.norm(v, axis=-1)
+    c = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
+    th = np.arctan2(s, c)
+    small = s < 1e-4
+    f = np.where(small, 1.0 + th**2 / 6 + 7 * th**4 / 360, th / np.where(small, 1.0, s))
+    out = f[:, None] * v
+    far = (c < 0) & (np.pi - th < 1e-3)
+    if far.any():
+        out[far] = Rotation.from_matrix(R[far]).as_rotvec()
+    return out
 
 
 def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -287,7 +302,7 @@ def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
 
 
 def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
-                 linear: bool = False, on_wave=None):
+                 linear: bool = False, on_wave=None, reach: float = WAVE_REACH):
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
@@ -295,7 +310,8 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
     order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
     source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
-    runs after each wave (poses tried so far, solved or not): a progress bar.
+    runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
+    unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
     """
     N = len(X)
     Y = X * weights
@@ -306,7 +322,7 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     while not done.all():
         left = np.flatnonzero(~done)
         dmin = d[left].min()
-        wave = left[d[left] <= dmin * WAVE_REACH + 1e-12]
+        wave = left[d[left] <= dmin * reach + 1e-12]
         starts = src[wave]
         Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
         if linear:
@@ -332,9 +348,9 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     return Q, solved, src
 
 
-def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None) -> np.ndarray:
+def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, reach: float = WAVE_REACH) -> np.ndarray:
     """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed
-    (``on_wave``: see :func:`continuation`)."""
+    (``on_wave``, ``reach``: see :func:`continuation`)."""
     if on_invalid not in ("raise", "nan"):
         raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
     model = mech.model
@@ -390,7 +406,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None) -> 
     if not len(X):
         return Q
     Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv,
-                                   on_wave)
+                                   on_wave, reach)
     if on_invalid == "raise" and not solved.all():
         k = int(np.flatnonzero(~solved)[0])
         i = int(np.flatnonzero(finite)[k])

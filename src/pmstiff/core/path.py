@@ -14,11 +14,16 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
-from . import path_input, tool
-from .batch_assembly import closure_error_batch
+from . import assembly, path_input, tool
+from .batch_assembly import assemble_batch, closure_error_batch
 from .kinematics import MOBILITY_RTOL
 from .screws import shift_twist, shift_wrench
 
+#: The batched assembly's wave reach along a path (:func:`pmstiff.core.batch_assembly.continuation`; 1.5 for
+#: a grid): a path is a chain of small steps, so a wave takes the poses within 3 × the nearest one's distance
+#: from a solved pose (each still starting from its nearest solved pose): a third of the waves of a path
+#: sampled finely, the same configurations (to round-off, within the 1e-12 closure tolerance).
+PATH_REACH = 3.0
 
 @dataclass(frozen=True)
 class PathError:
@@ -77,7 +82,12 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
     if on_invalid == "raise" and not finite.all():
         i = int(np.flatnonzero(~finite)[0])
         raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
-    q = mech.assemble(task=task, on_invalid="nan").reshape(len(X), -1)
+    if assembly.is_batch(None, task, "nan"):
+        q = assemble_batch(mech, None, task, None, "nan", reach=PATH_REACH)
+        assembly.warn_limits(mech, q)
+    else:
+        q = mech.assemble(task=task, on_invalid="nan")
+    q = q.reshape(len(X), -1)
     valid = np.isfinite(q).all(1)
     if on_invalid == "raise" and not valid.all():
         i = int(np.flatnonzero(~valid)[0])

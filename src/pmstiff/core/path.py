@@ -105,16 +105,24 @@ def _values(mech, x) -> str:
 def closure_motions(mech, qs: np.ndarray) -> np.ndarray:
     """``(N, nv, d)`` a basis of the joint motions that keep every loop closed (actuators free), at ``qs``.
 
-    d is the mobility at the first pose; velocity coordinates are length-scaled for the SVD
-    (:attr:`pmstiff.core.linkage.Linkage.v_scale`).
+    d is the mobility at the first pose; velocity coordinates are length-scaled
+    (:attr:`pmstiff.core.linkage.Linkage.v_scale`). The basis is any one (what uses it does not depend on
+    the choice): when the closure rows are independent at the first pose, the trailing columns of the
+    complete QR factor of the scaled Jacobian's transpose (a third of the batched SVD's time), else the
+    trailing right singular vectors.
     """
     n, nv = len(qs), mech.model.nv
     Jc = closure_error_batch(mech, qs)[1]
     if Jc.shape[1] == 0:
         return np.broadcast_to(np.eye(nv), (n, nv, nv)).copy()
     s = mech.v_scale
-    _, sigma, Vt = np.linalg.svd(Jc * s, full_matrices=True)
-    rank = int((sigma[0] > MOBILITY_RTOL * sigma[0].max()).sum())
+    A = Jc * s
+    sigma = np.linalg.svd(A[0], compute_uv=False)
+    rank = int((sigma > MOBILITY_RTOL * sigma.max()).sum())
+    if rank == A.shape[1]:
+        Q = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")[0]
+        return s[None, :, None] * Q[:, :, rank:]
+    Vt = np.linalg.svd(A, full_matrices=True)[2]
     return s[None, :, None] * np.swapaxes(Vt[:, rank:], 1, 2)
 
 

@@ -136,6 +136,8 @@ def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
     B = J_o @ N                                              # platform twist per motion
     A = N[:, mech.actuator_v]                                # actuator rates per motion
     rhs = np.einsum("nkd,nk->nd", B, w_o)
+    if A.shape[1] == A.shape[2]:                             # as many actuators as motions: one answer
+        return np.linalg.solve(np.swapaxes(A, 1, 2), rhs[..., None])[..., 0]
     return np.einsum("nad,nd->na", np.linalg.pinv(np.swapaxes(A, 1, 2)), rhs)
 
 
@@ -189,11 +191,20 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
         if gravity is None:
             D_o = np.einsum("nij,nj->ni", C, w_o[idx])
         else:
-            D_o = mech.deformation(q[idx], w_o[idx], on_invalid, "auto", gravity)
+            try:                        # one solution per point gives D and the actuator loads together
+                sols = mech.solve(q[idx], w_o[idx], gravity)
+            except SingularPoseError:
+                if on_invalid == "raise":
+                    raise
+                D_o = mech.deformation(q[idx], w_o[idx], on_invalid, "auto", gravity)
+            else:
+                D_o = np.array([s.D for s in sols])
+                weighted = np.array([[s.actuator_forces[a] for a in mech.actuators] for s in sols])
+                forces[idx] = weighted
         D[idx] = shift_twist(D_o, r[idx])
     ok = np.isfinite(D).all(1)
     valid = valid & ok
-    idx = np.flatnonzero(valid)
+    idx = np.flatnonzero(valid & ~np.isfinite(forces).all(1))
     if len(idx):
         forces[idx] = actuator_forces(mech, q[idx], w_o[idx], gravity)
     D[~valid], kappa[~valid] = np.nan, np.nan

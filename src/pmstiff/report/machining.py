@@ -15,10 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.compensation import Compensation
 from ..core.milling import Cut, mean_forces, wrenches
-from ..core.path import PathError
-from ..core.placement import Placement
 from ..io import plots
 from ..io.markdown import ReportSection, table
 from ..machines.upr_pru import kinematics
@@ -38,15 +35,17 @@ _COORDS = ("x", "y", "z", "rx", "ry", "rz")
 
 @dataclass(frozen=True)
 class MachiningStudy:
-    """What the section prints, as computed (SI): the path, its wrenches, and the three results."""
+    """What the section prints, as computed (SI): the path, its wrenches, and the three results
+    (:class:`pmstiff.core.path.PathError`, :class:`pmstiff.core.compensation.Compensation`,
+    :class:`pmstiff.core.placement.Placement`)."""
 
     mech: object
     times: np.ndarray
     task: dict
     wrench: np.ndarray
-    error: PathError
-    compensation: Compensation
-    placement: Placement
+    error: object
+    compensation: object
+    placement: object
     seconds: float
 
 

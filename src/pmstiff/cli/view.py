@@ -49,6 +49,9 @@ def register(subparsers) -> None:
                    "and moment at its `to` end (at A_i for the 2UPR-2PRU)")
     p.add_argument("--mode", type=int, metavar="K", help="animate natural mode K (1: the lowest) instead of a "
                    "deformation (--scale: its peak magnification of the mass-normalised shape)")
+    p.add_argument("--path", metavar="PATH.csv", help="with --machine: animate the machine along a tool path CSV "
+                   "(docs/path.md 2: mm, deg, optional wrench columns; else --wrench at the tool), its deformation "
+                   "magnified, with the nominal and the loaded tool traces")
     add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
     p.set_defaults(func=_cmd_view)
 
@@ -58,6 +61,8 @@ def _cmd_view(args) -> int:
         return cmd_view(args)
     if getattr(args, "task", None) is not None:
         raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
+    if getattr(args, "path", None) is not None:
+        raise InputError("view --path needs --machine NAME|FILE.yaml (the machine to move along it)")
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     design = Design.from_toml(args.design) if args.design else None
     if args.mode is not None:
@@ -145,6 +150,8 @@ def cmd_view(args) -> int:
     if getattr(args, "mode", None) is not None:
         _no_load_with_mode(args)
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
+    if getattr(args, "path", None) is not None:
+        return serve_or_report(_path_view(mech, args), args.html)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
         if getattr(args, "mode", None) is not None:
@@ -153,3 +160,16 @@ def cmd_view(args) -> int:
             viewer = mechanism.show(mech, q, _wrench(args), args.scale, args.html,
                                     member_wrenches=limb_wrenches)
     return serve_or_report(viewer, args.html)
+
+
+def _path_view(mech, args):
+    """``view --machine … --path PATH.csv``: :func:`pmstiff.view.path.animate_path` (``--wrench`` at the tool
+    for every point, else the CSV's wrench columns)."""
+    from ..view import path as path_view  # deferred: pinocchio
+    for opt in ("task", "mode"):
+        if getattr(args, opt, None) is not None:
+            raise InputError(f"view --path: expected no --{opt} (the path sets the poses, and carries loads)")
+    if getattr(args, "limb_wrenches", False):
+        raise InputError("view --path: expected no --limb-wrenches (one pose's member wrenches)")
+    wrench = None if args.wrench is None else parse_wrench(args.wrench)
+    return path_view.animate_path(mech, args.path, wrench, args.scale, args.html)

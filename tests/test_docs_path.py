@@ -31,10 +31,15 @@ def test_the_path_page_example_runs(tmp_path, monkeypatch, capsys):
     # the page's command line, on the CSV its example wrote
     lines = [ln for b in re.findall(r"^```sh\n(.*?)^```", PAGE, flags=re.S | re.M) for ln in b.splitlines()
              if ln.startswith("pmstiff ")]
-    assert len(lines) == 1
+    assert len(lines) == 2 and lines[1].startswith("pmstiff view ")
     assert main(shlex.split(lines[0])[1:]) == 0
     with open("result.csv", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
     ex = np.array([float(r["ex_mm"]) for r in rows])
     assert np.allclose(ex, e.translation[:, 0] * 1e3, rtol=1e-10, atol=0)
     assert np.allclose([float(r["after_x_mm"]) for r in rows], c.uncorrectable[:, 0] * 1e3, rtol=1e-9, atol=0)
+    # the view along the path (docs/path.md 7b): the page, its tool error range the one of path_error
+    assert main(shlex.split(lines[1])[1:]) == 0
+    err = np.linalg.norm(e.translation, axis=1)
+    assert (f"tool error {1e3 * err.min():.4g}–{1e3 * err.max():.4g} mm"
+            in Path("path.html").read_text(encoding="utf-8"))

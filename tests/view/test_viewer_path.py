@@ -74,9 +74,17 @@ def test_cli_view_path(rps, tmp_path, capsys):
     e = gallery.build("3-rps").path_error(path, W)          # no YAML tool: the tool is o
     np.testing.assert_allclose(_vertices(obj["/meshcat/pmstiff/trace/loaded"]), e.position + 100 * e.translation,
                                atol=1e-6)
+    # --tool: the traces are the tool's (here the fixture's YAML tool, the same offset)
+    assert cli.main(["view", "--machine", "3-rps", "--path", str(csv), "--wrench", "300,-200,-1000,5,6,7",
+                     "--tool", "0,0,-120", "--scale", "100", "--html", str(page)]) == 0
+    obj = {c["path"]: c["object"] for c in _page_commands(page) if c["type"] == "set_object"}
+    e = rps.path_error(path, W)
+    np.testing.assert_allclose(_vertices(obj["/meshcat/pmstiff/trace/nominal"]), e.position, atol=1e-6)
     capsys.readouterr()
     for argv, words in ((["--path", str(csv)], "view --path needs --machine"),
                         (["--machine", "3-rps", "--path", str(csv), "--mode", "1"], "expected no --mode"),
+                        (["--machine", "3-rps", "--tool", "0,0,-120"], "view --tool belongs to --path"),
+                        (["--machine", "3-rps", "--path", str(csv), "--tool", "0,0"], "--tool '0,0'"),
                         (["--machine", "3-rps", "--path", str(tmp_path / "none.csv"), "--wrench", "1,0,0,0,0,0"],
                          "none.csv")):
         assert cli.main(["view", *argv, "--html", str(tmp_path / "bad.html")]) == 2

@@ -62,7 +62,12 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_path)
 
 
-def _tool(mech, text: str | None):
+def with_tool(mech, text: str | None):
+    """``mech`` with its tool at ``--tool X,Y,Z`` (mm, platform frame), or as it is for None.
+
+    Raises:
+        InputError: not three finite numbers; a machine without a platform frame.
+    """
     if text is None:
         return mech
     try:
@@ -146,7 +151,7 @@ def cmd_path(args) -> int:
     """Run ``pmstiff path``; prints a summary and writes ``--out`` (and ``--plot``)."""
     if args.plot is not None:
         outputs.check_file(args.plot, outputs.FIGURE_EXTENSIONS, "--plot")
-    mech = _tool(resolve(args.machine), args.tool)
+    mech = with_tool(resolve(args.machine), args.tool)
     gravity = loads.parse_gravity(args.gravity)
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
     if args.milling is not None and wrench is not None:

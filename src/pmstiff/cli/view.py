@@ -14,6 +14,7 @@ from ..machines.upr_pru.design import Design
 from ..view import paper
 from .args import parse_wrench, print_warnings
 from .machine import add_machine_argument, assemble_task, load, task_named
+from .toolpath import with_tool
 
 #: ``view --wrench`` unless given: the paper's Table 2 case 3 (N, N·m).
 DEFAULT_WRENCH = "100,100,100,100,100,100"
@@ -52,6 +53,8 @@ def register(subparsers) -> None:
     p.add_argument("--path", metavar="PATH.csv", help="with --machine: animate the machine along a tool path CSV "
                    "(docs/path.md 2: mm, deg, optional wrench columns; else --wrench at the tool), its deformation "
                    "magnified, with the nominal and the loaded tool traces")
+    p.add_argument("--tool", metavar="X,Y,Z", help="with --path: the tool point in the platform frame (mm; default: "
+                   "the YAML's `tool`, else o)")
     add_arguments(p)                                   # --machine FILE.yaml | NAME, --task
     p.set_defaults(func=_cmd_view)
 
@@ -63,6 +66,8 @@ def _cmd_view(args) -> int:
         raise InputError("view --task needs --machine FILE.yaml; the built-in 2UPR-2PRU takes --z, --beta, --gamma")
     if getattr(args, "path", None) is not None:
         raise InputError("view --path needs --machine NAME|FILE.yaml (the machine to move along it)")
+    if getattr(args, "tool", None) is not None:
+        raise InputError("view --tool belongs to --path (with --machine)")
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     design = Design.from_toml(args.design) if args.design else None
     if args.mode is not None:
@@ -150,6 +155,8 @@ def cmd_view(args) -> int:
     if getattr(args, "mode", None) is not None:
         _no_load_with_mode(args)
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
+    if getattr(args, "tool", None) is not None and getattr(args, "path", None) is None:
+        raise InputError("view --tool belongs to --path: expected --path PATH.csv with it")
     if getattr(args, "path", None) is not None:
         return serve_or_report(_path_view(mech, args), args.html)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
@@ -172,4 +179,4 @@ def _path_view(mech, args):
     if getattr(args, "limb_wrenches", False):
         raise InputError("view --path: expected no --limb-wrenches (one pose's member wrenches)")
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
-    return path_view.animate_path(mech, args.path, wrench, args.scale, args.html)
+    return path_view.animate_path(with_tool(mech, args.tool), args.path, wrench, args.scale, args.html)

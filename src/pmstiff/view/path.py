@@ -6,7 +6,7 @@ point's wrench (at the tool, carried to o) with every drawn point at X + scale·
 animates poses, so each rigid link, piece of a member's centre line and edge of the platform's hull is a
 unit tube placed and stretched between its two drawn ends each frame (:func:`pmstiff.view.modes.segment_matrix`),
 each joint a sphere moved to its drawn point. Two polylines stay on the page: the nominal tool trace
-(:attr:`pmstiff.core.path.PathError.position`) and the loaded one magnified like the machine,
+(``position`` of :class:`pmstiff.core.path.PathError`) and the loaded one magnified like the machine,
 position + scale·translation (the linear ``path_error``).
 """
 

@@ -29,7 +29,7 @@ from .mechanism import COLOURS, draw_base, draw_state, stretch_note, title
 from .scene import draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import Viewer, start_viewer
 
-__all__ = ["animate", "peak_matrix", "segment_matrix"]
+__all__ = ["animate", "peak_matrix", "segment_matrix", "normal_to", "set_pose"]
 
 STATIONS = 9              # points per member's centre line (8 tube pieces)
 
@@ -47,7 +47,7 @@ def segment_matrix(a, b, ref) -> np.ndarray:
     return T
 
 
-def _normal(d) -> np.ndarray:
+def normal_to(d) -> np.ndarray:
     """A unit vector normal to ``d``."""
     d = np.asarray(d, float)
     t = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 * np.linalg.norm(d) else [1.0, 0.0, 0.0])
@@ -61,7 +61,7 @@ def peak_matrix(o, D, s: float) -> tuple[np.ndarray, np.ndarray]:
     D = np.asarray(D, float)
     w = np.linalg.norm(D[3:])
     e = D[3:] / w if w > 0 else np.array([0.0, 0.0, 1.0])
-    n = _normal(e)
+    n = normal_to(e)
     Q = np.column_stack([n, np.cross(e, n), e])
     a = s * w
     ang = np.arctan(a)
@@ -146,7 +146,7 @@ def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction)
     r_link, r_member, r_joint = 0.006 * size, 0.009 * size, 0.016 * size
     smax = float(np.abs(s).max())
     for name, (a0, b0), (ua, ub), kind in _pieces(unit):
-        ref = _normal(b0 - a0)
+        ref = normal_to(b0 - a0)
         r = r_member if kind == "member" else r_link
         node[name].set_object(tube_geometry(mg, np.array([[0.0, 0, 0], [1.0, 0, 0]]), r, 8),
                               mg.MeshPhongMaterial(color=COLOURS[kind]))
@@ -154,7 +154,7 @@ def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction)
         for k, sk in enumerate(s):
             T = segment_matrix(a0 + sk * ua, b0 + sk * ub, ref)
             with anim.at_frame(vis, k) as frame:
-                _set_pose(frame["pmstiff/mode"][name], T)
+                set_pose(frame["pmstiff/mode"][name], T)
     drawn = []
     for X0, X1 in zip(unit.joints0, unit.joints1):
         if any(np.linalg.norm(X0 - d) <= 1e-3 * r_joint for d in drawn):
@@ -175,7 +175,7 @@ def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction)
         node["platform"].set_transform(parent)
         for k, sk in enumerate(s):
             with anim.at_frame(vis, k) as frame:
-                _set_pose(frame["pmstiff/mode/platform"], peak_matrix(o, unit.D, sk)[0])
+                set_pose(frame["pmstiff/mode/platform"], peak_matrix(o, unit.D, sk)[0])
     vis.set_animation(anim, play=play, repetitions=1000)
     pts = [unit.joints0, unit.frames0, *unit.members0.values(), peak.joints1, peak.frames1,
            2 * unit.joints0 - peak.joints1, 2 * unit.frames0 - peak.frames1]
@@ -196,7 +196,7 @@ def _draw(vis, mg, unit, peak, s, heading, mode, f, modes, fps, play, direction)
                 shape=peak, unit=unit, s=s, fps=fps)
 
 
-def _set_pose(frame, T: np.ndarray) -> None:
+def set_pose(frame, T: np.ndarray) -> None:
     """Key frame of a node's pose and scale from a ``(4, 4)`` rotation·scale matrix (columns' norms)."""
     S = np.linalg.norm(T[:3, :3], axis=0)
     R = np.eye(4)

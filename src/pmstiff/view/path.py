@@ -18,7 +18,7 @@ from ..core.deformed import auto_scale, check_scale, deformed_mechanism
 from ..core.screws import shift_wrench
 from ..errors import InputError
 from .mechanism import COLOURS, draw_base
-from .modes import _normal, _set_pose, segment_matrix
+from .modes import normal_to, segment_matrix, set_pose
 from .scene import draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import Viewer, start_viewer
 
@@ -92,14 +92,14 @@ def _draw(vis, mg, mech, e, shapes, scale, nominal, loaded, fps, play, direction
     radius = dict(link=0.006 * size, member=0.009 * size, platform=0.008 * size)
     frames = [_pieces(dm) for dm in shapes]
     for j, (name, (a, b), kind) in enumerate(frames[0]):
-        ref = _normal(b - a)
+        ref = normal_to(b - a)
         node[name].set_object(tube_geometry(mg, np.array([[0.0, 0, 0], [1.0, 0, 0]]), radius[kind], 8),
                               mg.MeshPhongMaterial(color=COLOURS[kind]))
         node[name].set_transform(segment_matrix(a, b, ref))
         for k, pieces in enumerate(frames):
             a_k, b_k = pieces[j][1]
             with anim.at_frame(vis, k) as frame:
-                _set_pose(frame["pmstiff/path"][name], segment_matrix(a_k, b_k, ref))
+                set_pose(frame["pmstiff/path"][name], segment_matrix(a_k, b_k, ref))
     r_joint = 0.016 * size
     for j, X in enumerate(first.joints1):
         path = f"joints/{j}"

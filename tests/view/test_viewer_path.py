@@ -80,8 +80,12 @@ def test_cli_view_path(rps, tmp_path, capsys):
     obj = {c["path"]: c["object"] for c in _page_commands(page) if c["type"] == "set_object"}
     e = rps.path_error(path, W)
     np.testing.assert_allclose(_vertices(obj["/meshcat/pmstiff/trace/nominal"]), e.position, atol=1e-6)
+    far = tmp_path / "far.csv"
+    far.write_text("z,ry,rx\n600,0,0\n600,85.9437,0\n", encoding="utf-8")         # the 2UPR-2PRU's ry past reach
     capsys.readouterr()
-    for argv, words in ((["--path", str(csv)], "view --path needs --machine"),
+    for argv, words in ((["--machine", "2upr-2pru", "--path", str(far), "--wrench", "1,0,0,0,0,0"],
+                         "path point 1 of 2 (z = 600 mm, ry = 85.9437°"),
+                        (["--path", str(csv)], "view --path needs --machine"),
                         (["--machine", "3-rps", "--path", str(csv), "--mode", "1"], "expected no --mode"),
                         (["--machine", "3-rps", "--tool", "0,0,-120"], "view --tool belongs to --path"),
                         (["--machine", "3-rps", "--path", str(csv), "--tool", "0,0"], "--tool '0,0'"),

@@ -14,11 +14,16 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
-from . import path_input, tool
-from .batch_assembly import closure_error_batch
+from . import assembly, path_input, tool
+from .batch_assembly import assemble_batch, closure_error_batch
 from .kinematics import MOBILITY_RTOL
 from .screws import shift_twist, shift_wrench
 
+#: The batched assembly's wave reach along a path (:func:`pmstiff.core.batch_assembly.continuation`; 1.5 for
+#: a grid): a path is a chain of small steps, so a wave takes the poses within 3 × the nearest one's distance
+#: from a solved pose (each still starting from its nearest solved pose): a third of the waves of a path
+#: sampled finely, the same configurations (to round-off, within the 1e-12 closure tolerance).
+PATH_REACH = 3.0
 
 @dataclass(frozen=True)
 class PathError:
@@ -77,7 +82,12 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
     if on_invalid == "raise" and not finite.all():
         i = int(np.flatnonzero(~finite)[0])
         raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
-    q = mech.assemble(task=task, on_invalid="nan").reshape(len(X), -1)
+    if assembly.is_batch(None, task, "nan"):
+        q = assemble_batch(mech, None, task, None, "nan", reach=PATH_REACH)
+        assembly.warn_limits(mech, q)
+    else:
+        q = mech.assemble(task=task, on_invalid="nan")
+    q = q.reshape(len(X), -1)
     valid = np.isfinite(q).all(1)
     if on_invalid == "raise" and not valid.all():
         i = int(np.flatnonzero(~valid)[0])
@@ -95,16 +105,24 @@ def _values(mech, x) -> str:
 def closure_motions(mech, qs: np.ndarray) -> np.ndarray:
     """``(N, nv, d)`` a basis of the joint motions that keep every loop closed (actuators free), at ``qs``.
 
-    d is the mobility at the first pose; velocity coordinates are length-scaled for the SVD
-    (:attr:`pmstiff.core.linkage.Linkage.v_scale`).
+    d is the mobility at the first pose; velocity coordinates are length-scaled
+    (:attr:`pmstiff.core.linkage.Linkage.v_scale`). The basis is any one (what uses it does not depend on
+    the choice): when the closure rows are independent at the first pose, the trailing columns of the
+    complete QR factor of the scaled Jacobian's transpose (a third of the batched SVD's time), else the
+    trailing right singular vectors.
     """
     n, nv = len(qs), mech.model.nv
     Jc = closure_error_batch(mech, qs)[1]
     if Jc.shape[1] == 0:
         return np.broadcast_to(np.eye(nv), (n, nv, nv)).copy()
     s = mech.v_scale
-    _, sigma, Vt = np.linalg.svd(Jc * s, full_matrices=True)
-    rank = int((sigma[0] > MOBILITY_RTOL * sigma[0].max()).sum())
+    A = Jc * s
+    sigma = np.linalg.svd(A[0], compute_uv=False)
+    rank = int((sigma > MOBILITY_RTOL * sigma.max()).sum())
+    if rank == A.shape[1]:
+        Q = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")[0]
+        return s[None, :, None] * Q[:, :, rank:]
+    Vt = np.linalg.svd(A, full_matrices=True)[2]
     return s[None, :, None] * np.swapaxes(Vt[:, rank:], 1, 2)
 
 
@@ -118,6 +136,8 @@ def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
     B = J_o @ N                                              # platform twist per motion
     A = N[:, mech.actuator_v]                                # actuator rates per motion
     rhs = np.einsum("nkd,nk->nd", B, w_o)
+    if A.shape[1] == A.shape[2]:                             # as many actuators as motions: one answer
+        return np.linalg.solve(np.swapaxes(A, 1, 2), rhs[..., None])[..., 0]
     return np.einsum("nad,nd->na", np.linalg.pinv(np.swapaxes(A, 1, 2)), rhs)
 
 
@@ -170,11 +190,19 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
         if gravity is None:
             D_o = np.einsum("nij,nj->ni", C, w_o[idx])
         else:
-            D_o = mech.deformation(q[idx], w_o[idx], on_invalid=on_invalid, gravity=gravity)
+            try:                        # one solution per point gives D and the actuator loads together
+                sol = mech.solve(q[idx], w_o[idx], gravity=gravity)
+            except SingularPoseError:
+                if on_invalid == "raise":
+                    raise
+                D_o = mech.deformation(q[idx], w_o[idx], on_invalid=on_invalid, gravity=gravity)
+            else:
+                D_o = np.atleast_2d(sol.D)
+                forces[idx] = np.column_stack([np.atleast_1d(sol.actuator_forces[a]) for a in mech.actuators])
         D[idx] = shift_twist(D_o, r[idx])
     ok = np.isfinite(D).all(1)
     valid = valid & ok
-    idx = np.flatnonzero(valid)
+    idx = np.flatnonzero(valid & ~np.isfinite(forces).all(1))
     if len(idx):
         forces[idx] = actuator_forces(mech, q[idx], w_o[idx], gravity)
     D[~valid], kappa[~valid] = np.nan, np.nan

@@ -30,6 +30,7 @@ from ..machines.upr_pru import urdf, workspace
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
 from ..machines.upr_pru.stiffness import evaluate
+from ..machines.upr_pru.task import task_of
 from ..report import paper as report
 from ..units import TO_PAPER
 from . import args as cli_args
@@ -131,7 +132,7 @@ def _cmd_deform(args) -> int:
     if loads.active(args):      # the weight and the nonlinear statics: through the generic mechanism
         from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
         mech = (manip if args.method == "pinocchio" else Manipulator(design)).mechanism
-        q = mech.assemble(task={"z": z, "ry": b, "rx": g})
+        q = mech.assemble(task=task_of(z, b, g))
         paper = loads.linear_cli(mech, q, w, gravity)
         if gravity is not None:
             extra["gravity_m_s2"] = [float(v) for v in gravity]

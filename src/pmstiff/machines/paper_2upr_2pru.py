@@ -12,19 +12,18 @@ from __future__ import annotations
 import numpy as np
 
 from ._description import yaml_number
-from ._legs import task_arrays
 from .upr_pru import kinematics, urdf
 from .upr_pru.design import Design
+from .upr_pru.task import TASK, pose_of, task_of
 
 NAME = "2upr-2pru"
-TASK = ("z", "ry", "rx")
 ACTUATORS = ("upr1_p", "upr2_p", "pru3_p", "pru4_p")
 Params = Design
 
 
 def home_task(params: Design = Design()) -> dict[str, float]:
     """Task coordinates of the home pose: z in the middle of ``z_range``, β = γ = 0 (m, rad)."""
-    return {"z": 0.5 * (params.z_range[0] + params.z_range[1]), "ry": 0.0, "rx": 0.0}
+    return task_of(0.5 * (params.z_range[0] + params.z_range[1]), 0.0, 0.0)
 
 
 def inverse_kinematics(params: Design, pose) -> np.ndarray:
@@ -35,7 +34,7 @@ def inverse_kinematics(params: Design, pose) -> np.ndarray:
         InputError: a coordinate is missing, unknown or not finite.
         UnreachablePoseError: a PRU link is too short (names the limb).
     """
-    z, beta, gamma = task_arrays(pose, TASK)
+    z, beta, gamma = pose_of(pose)
     return kinematics.inverse_displacement(params, z, beta, gamma)
 
 
@@ -44,7 +43,7 @@ def generate(params: Design = Design()) -> tuple[str, str]:
     when that generator does not write it)."""
     urdf_text, closures = urdf.generate(params)
     home = home_task(params)
-    joints = kinematics.assemble(params, home["z"], home["ry"], home["rx"]).joints
+    joints = kinematics.assemble(params, *pose_of(home)).joints
     values = {f"{limb}_{joint}": float(joints[k, j]) + 0.0
               for k, limb in enumerate(kinematics.LIMBS) for j, joint in enumerate(kinematics.JOINTS[limb])}
     lines = [] if any(line.startswith("task:") for line in closures.splitlines()) else \

@@ -21,6 +21,7 @@ from ..fea.linear import spec_of
 from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru.stiffness import deformation
+from ..machines.upr_pru.task import task_of
 from .section import COMPONENTS, ReportSection, masses, percent_differences, percent_text, round_off_cut
 
 GRAVITY = (0.0, 0.0, -9.81)
@@ -31,7 +32,7 @@ _TO_CLI = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
 
 
 def _case_pose(m, case):
-    return m.assemble(task={"z": case["z"] / 1e3, "ry": case["beta"], "rx": case["gamma"]})
+    return m.assemble(task=task_of(case["z"] / 1e3, case["beta"], case["gamma"]))
 
 
 def table2_section(manip, case4=None, elements: int = ELEMENTS) -> ReportSection:

@@ -21,6 +21,7 @@ from ..io import plots
 from ..machines import gallery
 from ..machines.upr_pru import workspace
 from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.task import task_of
 from .section import ReportSection, masses
 
 NAME = "2upr-2pru"
@@ -73,7 +74,7 @@ def modes_section(out: str | Path, fe: bool = True) -> ReportSection:
     sec = ReportSection("Natural frequencies with assumed masses")
     rows, engine3, q3 = [], None, None
     for cases, z, b, g in _poses():
-        q = mech.assemble(task=dict(z=z, ry=b, rx=g))
+        q = mech.assemble(task=task_of(z, b, g))
         modes = mech.modes(q, 6)
         where = [describe_twist(s, mech.length_scale) for s in modes.shapes[:3]]
         rows.append(f"| {', '.join(map(str, cases))} | {1e3 * z:g} | {np.degrees(b):g} | {np.degrees(g):g} | "

@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import helix_poses
+from ..machines.upr_pru.task import task_of
 from .scene import draw_legend, draw_robot, project, set_camera, translation_matrix, tube_geometry, visual_points
 from .server import Server
 from .session import Viewer, start_viewer
@@ -47,7 +48,7 @@ def _at_pose(manip, pose, scale):
         raise InputError(f"pose = {pose!r}: expected (z, beta, gamma) in m, rad, rad") from None
     scale = check_scale(scale)
     mech = manip.mechanism
-    q = mech.assemble(task={"z": z, "ry": beta, "rx": gamma}, q0=manip.configuration(z, beta, gamma))
+    q = mech.assemble(task=task_of(z, beta, gamma), q0=manip.configuration(z, beta, gamma))
     return mech, q, scale, title(manip, (z, beta, gamma))
 
 

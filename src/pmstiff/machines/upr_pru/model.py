@@ -1,11 +1,14 @@
-"""The Pinocchio model of the 2UPR–2PRU manipulator: tree, closures, actuation.
+"""The 2UPR–2PRU on Pinocchio: a thin adapter of the paper's pose (z, β, γ) over its :class:`~pmstiff.Mechanism`.
 
-:class:`Manipulator` builds (lazily, once) the Pinocchio ``model`` of the URDF
-tree of :mod:`pmstiff.machines.upr_pru.urdf`, its visual geometry, the three 6D loop closures of
-the YAML sidecar and the actuated joint indices. Its methods give every quantity
-the stiffness code needs from Pinocchio alone: configurations, closure errors,
-a numerical forward kinematics, the limbs' joint twists at o and the end points
-of the flexible links. All poses are batch-first ``(z, beta, gamma)`` in SI.
+:class:`Manipulator` holds the design's URDF tree (:mod:`pmstiff.machines.upr_pru.urdf`) and YAML sidecar,
+and the generic :attr:`~Manipulator.mechanism` built from them; its Pinocchio ``model`` is the mechanism's.
+The closed forms (paper Eqs. 1–4, :mod:`~pmstiff.machines.upr_pru.kinematics`) are its fast path:
+configurations, closure errors, the limbs' joint twists at o and the end points of the flexible links at
+the closed-form assembly. The forward kinematics is the mechanism's assembly with the actuators fixed,
+read back through the one pose ↔ task mapping (:mod:`~pmstiff.machines.upr_pru.task`). The three 6D
+closures are also given as ``pin.RigidConstraintModel`` (:attr:`~Manipulator.constraint_models`, for
+:func:`load`); tests/support/constraint_fk.py solves them as an independent second computation. All poses
+are batch-first ``(z, beta, gamma)`` in SI.
 
 One ``pin.Data`` is kept per manipulator: a :class:`Manipulator` is not
 thread-safe; use one per thread.
@@ -24,13 +27,11 @@ from ...core.mechanism import Mechanism
 from ...errors import ConvergenceError, InputError
 from . import urdf
 from .design import Design
-from .kinematics import JOINTS, LIMBS, angles_from_rotation, assemble
+from .kinematics import JOINTS, LIMBS, assemble
+from .task import pose_of
 
 URDF_DIR = Path(__file__).resolve().parents[4] / "urdf"
-_FK_TOL = 1e-12          # closure residual (m | rad) accepted by forward_kinematics
-_FK_POLISH = 1e-15       # keep iterating below _FK_TOL while steps still help, up to this
-_FK_MAX_ITER = 60
-_SVD_RTOL = 1e-10        # singular values below rtol·s_max are dropped (rank-deficient closures)
+_GUESS_ITER = 30          # Gauss–Newton steps of the forward kinematics' start (Eq. 4 least squares)
 
 
 class Manipulator:
@@ -96,12 +97,12 @@ class Manipulator:
     # -- Pinocchio objects ---------------------------------------------------------------
     @functools.cached_property
     def model(self) -> pin.Model:
-        """The Pinocchio model of the tree (nq = nv = 16)."""
-        return pin.buildModelFromXML(self.urdf_text)
+        """The Pinocchio model of the tree (nq = nv = 16): :attr:`mechanism`'s."""
+        return self.mechanism.model
 
     @functools.cached_property
     def data(self) -> pin.Data:
-        """The working ``pin.Data`` of :attr:`model` used by every method."""
+        """The working ``pin.Data`` of :attr:`model` used by every method (not the mechanism's)."""
         return self.model.createData()
 
     @functools.cached_property
@@ -123,10 +124,6 @@ class Manipulator:
             cm.name = f"{name1}-{name2}"
             out.append(cm)
         return out
-
-    @functools.cached_property
-    def _constraint_datas(self) -> list:
-        return [cm.createData() for cm in self.constraint_models]
 
     @functools.cached_property
     def actuation(self) -> np.ndarray:
@@ -246,32 +243,17 @@ class Manipulator:
             out[n] = worst
         return float(out[0]) if shape == () else out.reshape(shape)
 
-    def _closure_error(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Stacked log6(c1Mc2) of the closures ``(18,)`` and its derivative ``(18, nv)``."""
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)              # also runs forwardKinematics
-        err, jac = np.empty(6 * len(self.constraint_models)), np.empty((6 * len(self.constraint_models), model.nv))
-        for k, (cm, cd) in enumerate(zip(self.constraint_models, self._constraint_datas)):
-            cm.calc(model, data, cd)                           # SPEC: else the Jacobian is stale
-            M = cd.c1Mc2
-            err[6 * k:6 * k + 6] = pin.log6(M).vector
-            # Jc·v is the velocity of c1 relative to c2, in c1; hence
-            # d log6(c1Mc2)/dq = -Jlog6(M)·Ad(M⁻¹)·Jc (checked against differences).
-            Jc = pin.getConstraintJacobian(model, data, cm, cd)
-            jac[6 * k:6 * k + 6] = -pin.Jlog6(M) @ M.inverse().action @ Jc
-        return err, jac
-
     @functools.cached_property
     def home(self) -> np.ndarray:
-        """``(nq,)`` start of :meth:`forward_kinematics`: z = mean(z_range), β = γ = 0."""
+        """``(nq,)`` the closed-form configuration at z = mean(z_range), β = γ = 0."""
         return self.configuration(float(np.mean(self.design.z_range)), 0.0, 0.0)
 
     def forward_kinematics(self, q_actuators) -> tuple:
         """Pose (z, β, γ) of given actuator values, by closing the loops numerically.
 
-        Independent of paper Eq. 4: the actuated joints are fixed, the 12 passive
-        joints solve the 18 closure equations (rank-deficient by design) by damped
-        Gauss–Newton with an SVD pseudo-inverse, from :attr:`home`.
+        Independent of paper Eq. 4: :meth:`pmstiff.Mechanism.assemble` of :attr:`mechanism` with the
+        actuators fixed (from :attr:`home`), read back through
+        :func:`pmstiff.machines.upr_pru.task.pose_of`.
 
         Args:
             q_actuators: ``(..., 4)`` UPR strokes and PRU slider heights (m).
@@ -287,49 +269,51 @@ class Manipulator:
         """
         qa = _check_actuators(q_actuators)
         flat = qa.reshape(-1, 4)
+        mech = self.mechanism
         out = np.empty((len(flat), 3))
         for n, values in enumerate(flat):
-            out[n] = self._solve_fk(values)
+            try:
+                q = mech.assemble(actuators=values, q0=self._start_near(values))
+            except ConvergenceError as exc:
+                raise ConvergenceError(
+                    f"forward kinematics of q = {values.tolist()!r} m did not converge: {exc}; expected "
+                    "actuator values of an assembled pose (four actuators drive three degrees of freedom)") from None
+            out[n] = pose_of(mech.task_values(q))
         if qa.ndim == 1:
             return tuple(float(v) for v in out[0])
         return tuple(out[:, k].reshape(qa.shape[:-1]) for k in range(3))
 
-    def _solve_fk(self, values: np.ndarray) -> np.ndarray:
-        # Every joint has one coordinate, so idx_q = idx_v and one index serves q and v.
-        passive = np.setdiff1d(np.arange(self.model.nv), self.actuation)
-        q = self.home.copy()
-        q[self.actuation] = values
-        err, jac = self._closure_error(q)
-        norm, lam = np.linalg.norm(err), 1e-9
-        for _ in range(_FK_MAX_ITER):
-            if norm < _FK_POLISH:
+    def _start_near(self, values: np.ndarray) -> np.ndarray:
+        """``(nq,)`` the closed-form configuration of the pose whose Eq. 4 actuator values are nearest
+        ``values`` (least squares, Gauss–Newton from z = mean(z_range), β = γ = 0): the engine's start.
+        The engine's own continuation interpolates all four actuators, which leaves the assembled set
+        (four actuators, three degrees of freedom); this start is already on it, or next to it."""
+        pose = np.array([float(np.mean(self.design.z_range)), 0.0, 0.0])
+
+        def residual(p):
+            return assemble(self.design, *p, on_unreachable="nan").q - values
+
+        r = residual(pose)
+        for _ in range(_GUESS_ITER):
+            h = 1e-7 * np.array([max(1.0, abs(pose[0])), 1.0, 1.0])
+            J = np.stack([(residual(pose + dp) - residual(pose - dp)) / (2 * h[k])
+                          for k, dp in enumerate(np.diag(h))], axis=1)
+            if not (np.isfinite(J).all() and np.isfinite(r).all()):
                 break
-            U, s, Vt = np.linalg.svd(jac[:, passive], full_matrices=False)
-            keep = s > _SVD_RTOL * s[0]
-            s, U, Vt = s[keep], U[:, keep], Vt[keep]
-            step = -Vt.T @ ((s / (s**2 + lam)) * (U.T @ err))
-            trial = q.copy()
-            trial[passive] += step
-            trial_err, trial_jac = self._closure_error(trial)
-            trial_norm = np.linalg.norm(trial_err)
-            if trial_norm < norm:                              # accept; trust Gauss–Newton more
-                q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
-                lam = max(lam * 0.1, 1e-15)
-            elif norm < _FK_TOL:                               # converged; polishing stalled
-                break
-            else:                                              # reject; damp (Levenberg–Marquardt)
-                lam *= 100.0
-                if lam > 1e6:
+            step, share = np.linalg.lstsq(J, -r, rcond=None)[0], 1.0
+            while share > 1e-3:                                 # backtrack: stay reachable, go down
+                trial = pose + share * step
+                r_trial = residual(trial)
+                if np.isfinite(r_trial).all() and np.abs(trial[1:]).max() < np.pi / 2 and trial[0] > 0 \
+                        and np.linalg.norm(r_trial) < np.linalg.norm(r):
                     break
-        if not norm < _FK_TOL:
-            raise ConvergenceError(
-                f"forward kinematics of q = {values.tolist()!r} m did not converge: closure "
-                f"residual {norm:.3g} (m | rad) > {_FK_TOL:g}; expected actuator values of an "
-                "assembled pose (four actuators drive three degrees of freedom)")
-        pin.forwardKinematics(self.model, self.data, q)
-        M = pin.updateFramePlacement(self.model, self.data, self._ids["platform"])
-        beta, gamma = angles_from_rotation(M.rotation)
-        return np.array([M.translation[2], beta, gamma])
+                share /= 2
+            else:
+                break
+            pose, r = trial, r_trial
+            if np.linalg.norm(share * step) < 1e-15:
+                break
+        return self.configuration(*pose)
 
     def limb_jacobians(self, z, beta, gamma) -> np.ndarray:
         """Twists of each limb's joints at o, base axes, linear first: ``(..., 4, 6, 4)``.

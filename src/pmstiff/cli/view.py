@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..machines import gallery
 from ..machines.upr_pru.design import Design
+from ..machines.upr_pru.task import TASK
 from ..view import paper
 from .args import parse_wrench, print_warnings
 from .machine import add_machine_argument, assemble_task, load, task_named
@@ -82,7 +83,7 @@ def _paper_mode(args, design) -> int:
         raise InputError("view --mode needs --z (mm), --beta and --gamma (deg) for the 2UPR-2PRU")
     values = {} if design is None else {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
     mech = gallery.build("2upr-2pru", **values)
-    task = f"z={args.z:.17g},ry={args.beta:.17g},rx={args.gamma:.17g}"
+    task = ",".join(f"{k}={v:.17g}" for k, v in zip(TASK, (args.z, args.beta, args.gamma)))    # mm, deg
     q = assemble_task(mech, task)
     with task_named(task):
         viewer = _animate(mech, q, args)

@@ -137,9 +137,10 @@ def test_no_import_cycle():
 
 
 def test_the_graph_sees_function_level_imports():
-    """The graph is built from every statement: the FE front end's first-use import of the Pinocchio model."""
-    assert "pmstiff.machines.upr_pru.model" in GRAPH["pmstiff.fea.frontend"]
-    assert "pmstiff.machines.upr_pru.model" not in EAGER["pmstiff.fea.frontend"]
+    """The graph is built from every statement: the paper machine's FE module's first-use import of the
+    Pinocchio model."""
+    assert "pmstiff.machines.upr_pru.model" in GRAPH["pmstiff.fea.paper"]
+    assert "pmstiff.machines.upr_pru.model" not in EAGER["pmstiff.fea.paper"]
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

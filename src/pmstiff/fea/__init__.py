@@ -7,9 +7,9 @@
 of), :mod:`~pmstiff.fea.layout` (members, rigid parts and joint releases at a configuration),
 :mod:`~pmstiff.fea.tools` (openseespy, option checks, error measure), :mod:`~pmstiff.fea.linear`
 (the linear model), :mod:`~pmstiff.fea.stepping` (load steps), :mod:`~pmstiff.fea.corotational`
-(large deformation, any mechanism), :mod:`~pmstiff.fea.frontend` (the entry point above),
-:mod:`~pmstiff.fea.paper_nonlinear` (the 2UPR–2PRU's Design and pose through the corotational
-model), :mod:`~pmstiff.fea.modes` (natural frequencies by ``eigen``). OpenSees is imported on
+(large deformation, any mechanism), :mod:`~pmstiff.fea.paper` (the 2UPR–2PRU's Design and poses through
+the linear and corotational models; :mod:`~pmstiff.fea.paper_nonlinear` is the old name of its nonlinear
+half), :mod:`~pmstiff.fea.frontend` (the entry point above), :mod:`~pmstiff.fea.modes` (natural frequencies by ``eigen``). OpenSees is imported on
 first use.
 """
 

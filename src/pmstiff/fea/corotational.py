@@ -4,7 +4,7 @@ The same parts, joints and beams as the linear model (:func:`pmstiff.fea.layout.
 every piece turns with its body (``geomTransf('Corotational')``): a ``zeroLength`` joint keeps
 its axes fixed in space and ``rigidLink`` is a small-rotation constraint, so under large motions
 neither releases the right directions. The paper's 2UPR–2PRU uses this model too, through
-:mod:`pmstiff.fea.paper_nonlinear` (a Design and a pose in, this model of its description out).
+:mod:`pmstiff.fea.paper` (a Design and a pose in, this model of its description out).
 
 - a member is ``elements`` corotational ``forceBeamColumn`` elements with an elastic
   Timoshenko section (shear coefficients A_y/A, A_z/A) per segment;

@@ -4,7 +4,7 @@ Linear: the OpenSees frame model (:mod:`pmstiff.fea`) against the strain-energy
 model (:mod:`pmstiff.machines.upr_pru.stiffness`) at Table 2's four cases and at random reachable
 poses, beside the paper's ANSYS values. Nonlinear: the corotational model of any described
 machine (:mod:`pmstiff.fea.corotational`, for the 2UPR–2PRU through
-:mod:`pmstiff.fea.paper_nonlinear`) checked on large-deflection cantilevers, then the
+:mod:`pmstiff.fea.paper`) checked on large-deflection cantilevers, then the
 linear model's error against it at Table 2 case 4 and along a load-scaling sweep.
 
 Dicts carry SI values (m, rad, N, N·m, s); the Markdown tables print paper units
@@ -23,7 +23,7 @@ from scipy.integrate import quad, solve_bvp
 from .. import data
 from ..fea import DEFAULT_PENALTY, convergence_study
 from ..fea import deformation as fea_deformation
-from ..fea import paper_nonlinear as nl
+from ..fea import paper as nl
 from ..fea.corotational import cantilever
 from ..fea.tools import INSTALL_HINT, opensees, relative_errors
 from ..machines.upr_pru.design import Design
@@ -144,7 +144,7 @@ def nonlinear_study(design: Design, elements: int = 8, factors=None, mesh=(4, 8,
     Returns:
         dict with ``cantilever`` (:func:`cantilever_checks`), ``linear_limit`` (relative
         errors of the nonlinear model at 1e-6 of the load against the analytic model),
-        ``sweep`` (:func:`pmstiff.fea.paper_nonlinear.load_sweep` at the case 3/4 pose),
+        ``sweep`` (:func:`pmstiff.fea.paper.load_sweep` at the case 3/4 pose),
         ``thresholds`` {0.01: factor, 0.05: factor} where the linear error passes 1 % and
         5 % (None if never), ``case4`` (linear and nonlinear (6,) at the full load, errors,
         ``converged``, ``reached``), ``mesh`` (full-load results per mesh size) and

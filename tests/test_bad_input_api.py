@@ -52,7 +52,7 @@ def test_collapsed_upr_limb_is_named_on_every_path(call):
                 elif call == "stiffness_big":
                     stiffness(d, np.full(SMALL_BATCH, z), b, g)
                 elif call == "pinocchio":
-                    stiffness(Manipulator(d), z, b, g, method="pinocchio")
+                    stiffness(d, z, b, g, method="pinocchio")
                 elif call == "evaluate":
                     evaluate(d, z, b, g)
                 elif call == "deformation":
@@ -174,9 +174,28 @@ def test_machine_functions_check_their_arguments(tmp_path):
         kinematics.helix_poses(Design.prototype(), [0.0, np.nan])
     with pytest.raises(InputError, match="cannot write"):
         Design().to_toml(tmp_path)
-    # A Manipulator is a design everywhere.
-    assert np.array_equal(kinematics.assemble(Manipulator(), 0.6, 0.1, 0.2).q,
-                          kinematics.assemble(Design(), 0.6, 0.1, 0.2).q)
+    # A Manipulator still works where a Design is taken, with a DeprecationWarning at the caller's line.
+    with pytest.warns(DeprecationWarning, match=r"pass manip\.design") as caught:
+        q = kinematics.assemble(Manipulator(), 0.6, 0.1, 0.2).q
+    assert caught[0].filename == __file__
+    assert np.array_equal(q, kinematics.assemble(Design(), 0.6, 0.1, 0.2).q)
+
+
+def test_a_manipulator_for_a_design_is_deprecated_once_per_call_at_the_callers_line():
+    """Nested public calls (deformation → κ → poses) still point the warning at the user's line."""
+    from pmstiff.machines.upr_pru import workspace
+    w = np.array([100.0, -50, 20, 5, 1, -2])
+    with pytest.warns(DeprecationWarning) as caught:
+        D = deformation(Manipulator(), 0.6, 0.2, 0.1, w)
+        K = stiffness(Manipulator(), 0.6, 0.2, 0.1, method="pinocchio")
+        sigma = workspace.limb_rank_margin(Manipulator(), 0.6, np.array([0.0, 0.3]))
+    assert {c.filename for c in caught} == {__file__} and all(c.category is DeprecationWarning for c in caught)
+    assert np.array_equal(D, deformation(Design(), 0.6, 0.2, 0.1, w))
+    assert np.array_equal(K, stiffness(Design(), 0.6, 0.2, 0.1, method="pinocchio"))
+    assert np.array_equal(sigma, workspace.limb_rank_margin(Design(), 0.6, np.array([0.0, 0.3])))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)              # a Design does not warn
+        deformation(Design(), 0.6, 0.2, 0.1, w)
 
 
 @pytest.mark.parametrize("kw", [{"method": None}, {"method": ["analytic"]}, {"on_invalid": None},
@@ -240,7 +259,8 @@ def test_fea_takes_a_manipulator():
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
     w = np.array([100.0, -50, 20, 5, 1, -2])
-    a = fea.deformation(Manipulator(), 0.6, 0.2, 0.1, w, elements=1)
+    with pytest.warns(DeprecationWarning, match=r"pass manip\.design"):
+        a = fea.deformation(Manipulator(), 0.6, 0.2, 0.1, w, elements=1)
     b = fea.deformation(Design(), 0.6, 0.2, 0.1, w, elements=1)
     assert np.array_equal(a, b)
     assert np.allclose(a, deformation(Design(), 0.6, 0.2, 0.1, w), rtol=1e-4, atol=0)

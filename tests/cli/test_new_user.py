@@ -15,6 +15,7 @@ import pytest
 from pmstiff import gallery
 from pmstiff.cli import main
 from pmstiff.errors import InputError, PmStiffError
+from tests.support import requires_opensees
 
 ROOT = Path(__file__).resolve().parents[2]
 W = np.array([0.0, 0.0, -1000.0, 0.0, 0.0, 0.0])
@@ -318,18 +319,13 @@ def test_singular_beta_with_an_array_of_heights_is_an_input_error():
     np.testing.assert_array_equal(roots, singular_beta(d, 0.6))
     assert np.degrees(roots).round(2).tolist() == [-55.62, -39.99, 39.99, 55.62]
     # Independent (Pinocchio): a PRU limb's twist matrix loses rank at the root inside the grid.
-    from pmstiff import Manipulator
     from pmstiff.machines.upr_pru.workspace import limb_rank_margin
-    margin = limb_rank_margin(Manipulator(d), 0.6, np.array([roots[2] - 0.1, roots[2]]))
+    margin = limb_rank_margin(d, 0.6, np.array([roots[2] - 0.1, roots[2]]))
     assert margin.min(axis=-1)[1] < 1e-6 < margin.min(axis=-1)[0]
 
 
+@requires_opensees
 def test_no_opensees_farewell_on_stderr_after_python_use_of_fea():
-    from pmstiff.fea import opensees
-    try:
-        opensees()
-    except ImportError as exc:
-        pytest.skip(str(exc))
     code = ("import numpy as np, pmstiff.fea as fea; from pmstiff import Design\n"
             "D = fea.deformation(Design(), 0.6, 0.1, 0.05, np.full(6, 100.0))\n"
             "import sys; print('dz', D[2]); print('still mine', file=sys.stderr)\n")

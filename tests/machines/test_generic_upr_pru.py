@@ -89,7 +89,7 @@ def _check_against_closed_form(manip, count: int, seed: int, tol: float = 1e-9):
     from pmstiff.machines.upr_pru import stiffness as closed
     z, b, g = random_reachable_poses(manip.design, count, seed=seed, margin=1e-3)
     qs = manip.configuration(z, b, g)
-    K_ref = closed.evaluate(manip, z, b, g, method="analytic").K_M
+    K_ref = closed.evaluate(manip.design, z, b, g, method="analytic").K_M
     for method in ("limbs", "energy"):
         K = manip.mechanism.stiffness(qs, method=method)
         err = np.abs(K - K_ref).max((-1, -2)) / np.abs(K_ref).max((-1, -2))
@@ -111,7 +111,7 @@ def test_screw_view_limbs_match_paper_wrench_spaces(mech, manip):
     limbs = mech.limb_wrenches(q)
     assert [lw.name for lw in limbs] == ["platform", "upr2_tip", "pru3_tip", "pru4_tip"]
     K = sum(lw.W @ np.linalg.inv(lw.C) @ lw.W.T for lw in limbs)
-    K_ref = closed.evaluate(manip, 0.62, -0.25, 0.3).K_M
+    K_ref = closed.evaluate(manip.design, 0.62, -0.25, 0.3).K_M
     np.testing.assert_allclose(K, K_ref, rtol=0, atol=1e-10 * np.abs(K_ref).max())
     # Each limb transmits 3 wrenches (paper Section 3): W is reciprocal to the limb's passive twists.
     J = manip.limb_jacobians(0.62, -0.25, 0.3)
@@ -127,6 +127,6 @@ def test_generic_deformation_and_kappa_equal_closed_form(mech, manip):
     z, b, g = random_reachable_poses(manip.design, 20, seed=5, margin=1e-3)
     w = np.array([100.0, -50.0, 800.0, 10.0, -20.0, 5.0])
     qs = manip.configuration(z, b, g)
-    D_ref = closed.deformation(manip, z, b, g, w)
+    D_ref = closed.deformation(manip.design, z, b, g, w)
     np.testing.assert_allclose(mech.deformation(qs, w), D_ref, rtol=1e-9, atol=1e-9 * np.abs(D_ref).max())
-    np.testing.assert_allclose(mech.stiffness_index(qs, w), closed.stiffness_index(manip, z, b, g, w), rtol=1e-9)
+    np.testing.assert_allclose(mech.stiffness_index(qs, w), closed.stiffness_index(manip.design, z, b, g, w), rtol=1e-9)

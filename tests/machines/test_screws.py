@@ -26,7 +26,7 @@ def test_pinocchio_wrench_spans_equal_the_paper_screws(pose):
     a = assemble(ROBOT.design, *pose)
     W_paper = analytic_wrenches(a)
     J = ROBOT.limb_jacobians(*pose)
-    res = evaluate(ROBOT, *pose, method="pinocchio")
+    res = evaluate(ROBOT.design, *pose, method="pinocchio")
     for i in range(4):
         scale = np.linalg.norm(J[i]) * np.linalg.norm(W_paper[i])
         # Constraint wrenches are reciprocal to every joint twist of the limb.
@@ -43,8 +43,8 @@ def test_pinocchio_wrench_spans_equal_the_paper_screws(pose):
 @settings(max_examples=100, deadline=None)
 @given(reachable_pose())
 def test_both_methods_give_the_same_stiffness(pose):
-    Ka = evaluate(ROBOT, *pose, method="analytic").K_M
-    Kp = evaluate(ROBOT, *pose, method="pinocchio").K_M
+    Ka = evaluate(ROBOT.design, *pose, method="analytic").K_M
+    Kp = evaluate(ROBOT.design, *pose, method="pinocchio").K_M
     assert np.abs(Kp - Ka).max() < 1e-9 * np.abs(Ka).max()
     assert np.abs(Kp - Kp.T).max() == 0 and np.linalg.eigvalsh(Kp).min() > 0
 
@@ -54,7 +54,7 @@ def test_both_methods_on_another_design_batch():
     d = Design(l1=0.2, l2=0.3, l3=0.15, l4=0.3, l=0.6, d=0.03)
     z, b, g = np.array([0.4, 0.5, 0.55]), np.array([0.2, -0.3, 0.0]), np.array([-0.1, 0.4, 0.0])
     Ka = evaluate(d, z, b, g).K_M
-    Kp = evaluate(Manipulator(d), z, b, g, method="pinocchio").K_M
+    Kp = evaluate(d, z, b, g, method="pinocchio").K_M
     assert np.abs(Kp - Ka).max() < 1e-9 * np.abs(Ka).max()
 
 

@@ -74,11 +74,12 @@ def test_member_wrenches_are_the_limb_shares(pose, wrench):
     """The mechanism's member wrenches (at A_i) are the closed-form shares W_L·C_L⁻¹·W_Lᵀ·D_M of the
     paper's model moved to A_i; at o they sum to the external wrench (K_M·D_M = W_M)."""
     from pmstiff.machines.upr_pru.model import Manipulator
+    from pmstiff.machines.upr_pru.task import task_of
     manip = Manipulator()
     mech, w = manip.mechanism, np.asarray(wrench, float)
-    q = mech.assemble(task={"z": pose[0], "ry": pose[1], "rx": pose[2]})
+    q = mech.assemble(task=task_of(*pose))
     sol = mech.solve(q, w)
-    s, D = evaluate(manip, *pose), deformation(manip, *pose, w)
+    s, D = evaluate(manip.design, *pose), deformation(manip.design, *pose, w)
     shares = limb_shares(s.W_L, s.C_L, D)
     A, _, o = manip.link_endpoints(*pose)
     data = mech.model.createData()

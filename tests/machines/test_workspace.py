@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from pmstiff import Design, InputError, Manipulator
+from pmstiff import Design, InputError
 from pmstiff.machines.upr_pru import workspace as ws
 from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.machines.upr_pru.stiffness import stiffness_index
@@ -29,7 +29,7 @@ def test_singular_beta_matches_a_root_search_and_pinocchio():
     sb600 = ws.singular_beta(d, 0.6)
     inner = sb600[np.abs(sb600) < np.radians(45)]
     assert np.degrees(inner) == pytest.approx([-40, 40], abs=0.05)        # paper: β = ±40°
-    sigma = ws.limb_rank_margin(Manipulator(d), 0.6, np.concatenate([inner, [0.0, 0.3]]))
+    sigma = ws.limb_rank_margin(d, 0.6, np.concatenate([inner, [0.0, 0.3]]))
     assert sigma[:2].min(-1).max() < 1e-12                                # one PRU limb loses rank
     assert sigma[2:].min() > 0.1                                          # both keep it elsewhere
 
@@ -48,7 +48,7 @@ def test_grid_masks_and_values():
 
 
 def test_pinocchio_grid_equals_analytic():
-    m = Manipulator()
+    m = Design()
     a = ws.orientation_grid(m, 0.65, W, step_deg=10.0)
     p = ws.orientation_grid(m, 0.65, W, step_deg=10.0, method="pinocchio")
     assert np.array_equal(np.isnan(a.kappa), np.isnan(p.kappa))

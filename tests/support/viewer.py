@@ -25,7 +25,7 @@ HINT = "install it: apt-get install -y --no-install-recommends chromium"
 def _expected_platform_joints(manip, pose, wrench, scale):
     """A_i + scale·(δ + δθ × (A_i − o)): the platform joints moved with the platform, from D_M."""
     A, _, o = manip.link_endpoints(*pose)
-    D = deformation(manip, *pose, wrench)
+    D = deformation(manip.design, *pose, wrench)
     return A + scale * (D[:3] + np.cross(D[3:], A - o)), scale * np.linalg.norm(
         D[:3] + np.cross(D[3:], A - o), axis=-1)
 

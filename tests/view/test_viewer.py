@@ -121,14 +121,19 @@ def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench,
     from pmstiff.machines.upr_pru.model import Manipulator
     from pmstiff.view import paper as viewer
     manip = Manipulator(design)
-    v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
+    if design == Design():
+        v = viewer.show(manip, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
+    else:                                          # a Design still works, deprecated
+        with pytest.warns(DeprecationWarning, match=r"pass pmstiff\.Manipulator\(design\)") as caught:
+            v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
+        assert caught[0].filename == __file__
     assert v.closed and _children_running_meshcat() == []
     dm, info = v.info["shape"], v.info
     heading = (f"2UPR–2PRU ({design.name}): z = {1e3 * pose[0]:.6g} mm, β = {np.degrees(pose[1]):.6g}°, "
                f"γ = {np.degrees(pose[2]):.6g}°")
     assert info["title"] == info["legend"][0] == heading and info["scale"] == scale
     assert info["legend"][1].startswith(f"× {scale:g}: displacements")
-    D = deformation(manip, *pose, wrench)
+    D = deformation(design, *pose, wrench)
     np.testing.assert_allclose(dm.D, D, rtol=0, atol=1e-9 * np.abs(D).max())
     A, B, o = manip.link_endpoints(*pose)
     np.testing.assert_allclose(dm.origin, o, atol=1e-12)
@@ -146,7 +151,7 @@ def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench,
     assert np.abs(dm.platform1 - rigid).max() <= 1e-6 * magnified.max()
     assert all(np.linalg.norm(dm.platform0 - a, axis=-1).min() <= 1e-12 for a in A)   # A_i on the platform
     # The limb arrows: the closed-form shares W_L·C_L⁻¹·W_Lᵀ·D_M moved to A_i, drawn at the drawn A_i.
-    s = evaluate(manip, *pose)
+    s = evaluate(manip.design, *pose)
     at_A = wrench_at(limb_shares(s.W_L, s.C_L, D), o, A)
     largest = max(np.linalg.norm(np.asarray(wrench[:3], float)), np.linalg.norm(at_A[:, :3], axis=-1).max())
     assert info["force_m_per_N"] == pytest.approx(0.35 * dm.size / largest, rel=1e-9)
@@ -210,7 +215,7 @@ def test_scene_geometry_numbers(manip, tmp_path):
         ghost = f"/meshcat/pmstiff/undeformed/members/{limb}"
         np.testing.assert_allclose(T[ghost][:3, 3] + _vertices(obj[ghost])[-10:].mean(0), A[k], atol=1e-6)
     # The deformed platform's mesh is the ghost's moved by X ↦ X + scale·(δ + δθ × (X − o)).
-    D = deformation(manip, *POSE3, CASE3["wrench"])
+    D = deformation(manip.design, *POSE3, CASE3["wrench"])
     ghost = _vertices(obj["/meshcat/pmstiff/undeformed/platform"]) + T["/meshcat/pmstiff/undeformed/platform"][:3, 3]
     drawn = _vertices(obj["/meshcat/pmstiff/deformed/platform"]) + T["/meshcat/pmstiff/deformed/platform"][:3, 3]
     assert len(ghost) == len(drawn) >= 5 and all(np.linalg.norm(ghost - a, axis=-1).min() < 1e-6 for a in A)

@@ -29,7 +29,7 @@ from ..io import mapfile, outputs
 from ..machines.upr_pru import urdf, workspace
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import check_pose_arrays, warn_outside_z_range
-from ..machines.upr_pru.stiffness import evaluate
+from ..machines.upr_pru.stiffness import as_manipulator, evaluate
 from ..machines.upr_pru.task import task_of
 from ..report import paper as report
 from ..units import TO_PAPER
@@ -115,11 +115,7 @@ def _cmd_deform(args) -> int:
     design = _design(args)
     w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
-    manip = design
-    if args.method == "pinocchio":
-        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
-        manip = Manipulator(design)
-    res = evaluate(manip, z, b, g, args.method)        # raises at unreachable or singular poses
+    res = evaluate(design, z, b, g, args.method)       # raises at unreachable or singular poses
     K = res.K_M
     D = np.linalg.solve(K, w)                           # D_M = K_M⁻¹·W_M, κ (paper Eq. 22)
     kappa = 1.0 / float(w @ D) if w.any() else None
@@ -130,8 +126,7 @@ def _cmd_deform(args) -> int:
     condition, paper = float(res.condition), D * TO_PAPER
     extra, nl = {}, None
     if loads.active(args):      # the weight and the nonlinear statics: through the generic mechanism
-        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
-        mech = (manip if args.method == "pinocchio" else Manipulator(design)).mechanism
+        mech = as_manipulator(design).mechanism         # the design's cached Manipulator (pinocchio)
         q = mech.assemble(task=task_of(z, b, g))
         paper = loads.linear_cli(mech, q, w, gravity)
         if gravity is not None:
@@ -170,13 +165,8 @@ def _cmd_map(args) -> int:
     z = mm_to_m(args.z)
     check_pose_arrays(z, 0.0, 0.0)
     warn_outside_z_range(design, z)
-    if args.method == "pinocchio":
-        from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
-        manip = Manipulator(design)
-    else:
-        manip = design
     out = Path(args.out)
-    grid = workspace.orientation_grid(manip, z, w, args.step, args.limit, args.method,
+    grid = workspace.orientation_grid(design, z, w, args.step, args.limit, args.method,
                                       progress=show_progress(args))
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "

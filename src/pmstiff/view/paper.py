@@ -13,6 +13,7 @@ PNG (:func:`still`).
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -41,7 +42,10 @@ def _at_pose(manip, pose, scale):
     """
     from ..core.deformed import check_scale  # deferred: pinocchio
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
-    manip = Manipulator(manip) if isinstance(manip, Design) else manip
+    if isinstance(manip, Design):
+        warnings.warn("passing a Design to pmstiff.view.paper.show/still is deprecated since 0.4.0: pass "
+                      "pmstiff.Manipulator(design)", DeprecationWarning, stacklevel=3)
+        manip = Manipulator(manip)
     try:
         z, beta, gamma = (float(v) for v in pose)
     except (TypeError, ValueError):
@@ -63,7 +67,7 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
     deflected beam, so limbs and joints meet the deformed platform.
 
     Args:
-        manip: a :class:`~pmstiff.machines.upr_pru.model.Manipulator` (or a :class:`~pmstiff.machines.upr_pru.design.Design`).
+        manip: a :class:`~pmstiff.machines.upr_pru.model.Manipulator` (a Design is deprecated).
         pose: (z, beta, gamma) in m, rad, rad.
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), not zero.
         scale: magnification of every displacement (dimensionless, >= 0).

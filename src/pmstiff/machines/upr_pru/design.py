@@ -252,19 +252,37 @@ class Design:
 
 
 def as_design(manip) -> Design:
-    """The :class:`Design` of a Design or of a Manipulator (anything whose ``.design`` is one).
+    """The :class:`Design` the paper machine's functions take.
+
+    A :class:`~pmstiff.Manipulator` (anything whose ``.design`` is a Design) is still accepted, with a
+    DeprecationWarning pointing at the first caller outside pmstiff: pass its ``.design``
+    (``method="pinocchio"`` builds the design's Manipulator itself, once).
 
     Raises:
         InputError: ``manip`` is neither.
+
+    Warns:
+        DeprecationWarning: ``manip`` is a Manipulator (deprecated in 0.4.0).
     """
     if isinstance(manip, Design):
         return manip
     design = getattr(manip, "design", None)
     if isinstance(design, Design):
+        warnings.warn("passing a Manipulator where the 2UPR-2PRU's functions take a pmstiff.Design is "
+                      "deprecated since 0.4.0: pass manip.design (method='pinocchio' builds its Manipulator)",
+                      DeprecationWarning, stacklevel=_outside_stacklevel())
         return design
     text = repr(manip)
     raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "
                      "pmstiff.Design or a pmstiff.Manipulator")
+
+
+def _outside_stacklevel() -> int:
+    """The ``stacklevel`` of the first frame outside pmstiff, seen from :func:`as_design`'s caller."""
+    frame, level = sys._getframe(2), 2
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("pmstiff."):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def _g(x) -> str:

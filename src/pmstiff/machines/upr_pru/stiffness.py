@@ -76,7 +76,7 @@ def _manipulator(design: Design):
 
 
 def as_manipulator(manip):
-    """The Manipulator of a Design (cached), or ``manip`` itself."""
+    """The Manipulator of a Design (cached, one per design), or ``manip`` itself."""
     return _manipulator(manip) if isinstance(manip, Design) else manip
 
 
@@ -140,7 +140,8 @@ def evaluate(manip, z, beta, gamma, method: str = "analytic",
     """K_M and its ingredients for a batch of poses (the numpy reference path).
 
     Args:
-        manip: a :class:`~pmstiff.Design` or :class:`~pmstiff.Manipulator`.
+        manip: a :class:`~pmstiff.Design`; ``method="pinocchio"`` uses its cached
+            :class:`~pmstiff.Manipulator` (passing a Manipulator is deprecated: DeprecationWarning).
         z, beta, gamma: poses (m, rad, rad), broadcastable, shape ``(...)``.
         method: ``"analytic"`` (paper screws) or ``"pinocchio"`` (frame Jacobians).
         on_unreachable, on_singular: ``"raise"`` or ``"nan"`` (NaN and a mask).

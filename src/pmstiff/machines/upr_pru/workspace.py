@@ -137,7 +137,7 @@ def limb_rank_margin(manip, z: float, beta, gamma=0.0) -> np.ndarray:
     The twists are scaled to unit angular and l-sized linear parts; the value drops
     to zero at an inverse-kinematic singularity, confirming :func:`singular_beta`.
     """
-    m = as_manipulator(manip)
+    m = as_manipulator(_design(manip))           # a Manipulator warns (deprecated)
     beta = np.asarray(beta, float)
     J = m.limb_jacobians(np.full(beta.shape, z), beta, np.broadcast_to(gamma, beta.shape))[..., 2:, :, :]
     J = J.copy()
@@ -151,7 +151,7 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     """κ over β, γ ∈ [−limit, limit] at height z (paper Figs. 8, 9).
 
     Args:
-        manip: a Design or Manipulator. z: height of o (m).
+        manip: a :class:`~pmstiff.Design` (a Manipulator is deprecated). z: height of o (m).
         wrench: W_M (N, N·m) at o, base axes.
         step_deg, limit_deg: grid step and half-range (deg).
         method: "analytic" (compiled closed forms) or "pinocchio" (row by row).

@@ -27,7 +27,7 @@ from .idealisation import idealisation_section
 from .identification import identification_section
 from .loads import sections as load_sections
 from .modes import modes_section
-from .section import COMPONENTS, ReportSection, extra_missing
+from .section import COMPONENTS, ReportSection, design_of, extra_missing
 from .views import report_section as still_section
 
 COLUMNS = ("dx_mm", "dy_mm", "dz_mm", "dtheta_rad", "dphi_rad", "dpsi_rad")
@@ -88,7 +88,7 @@ def table3_rows(manip, method: str = "analytic") -> list[dict]:
     rows = []
     for case in data.paper_tables()["table2_cases"]:
         n = case["case"]
-        ours = TO_PAPER * deformation(manip.design, case["z"] / 1e3, case["beta"], case["gamma"],
+        ours = TO_PAPER * deformation(design_of(manip), case["z"] / 1e3, case["beta"], case["gamma"],
                                       case["wrench"], method)
         for j, col in enumerate(COLUMNS):
             factor = data.MISPRINTS.get(("table3", n, col), 1.0)
@@ -167,7 +167,7 @@ def compliance_section(manip) -> ReportSection:
     """Paper Eqs. 11 and 16: the four limb compliances C_L at Table 2 case 3 (symmetric part)."""
     sec = ReportSection("Limb compliance matrices, Table 2 case 3")
     c = data.paper_tables()["table2_cases"][2]
-    res = evaluate(manip.design, c["z"] / 1e3, c["beta"], c["gamma"])
+    res = evaluate(design_of(manip), c["z"] / 1e3, c["beta"], c["gamma"])
     names = ("UPR 1", "UPR 2", "PRU 3", "PRU 4")
     sec.lines += ["Paper Eqs. 11 and 16 in the basis (actuation force, constraint force, constraint "
                   "couple); entries in m/N, 1/N and rad/(N·m). C_L is symmetric: printed is its "
@@ -203,7 +203,7 @@ def _figure8_section(manip, out: Path, tables: dict) -> ReportSection:
                    "has a log colour scale with 1-2-5 ticks (1…9 within a narrow range) and 10° axis ticks.",
                    ""]
     for key in "abcdefg":
-        g = workspace.orientation_grid(manip.design, z8, f8[key])
+        g = workspace.orientation_grid(design_of(manip), z8, f8[key])
         path = plots.kappa_map(g, out / f"fig8{key}.png", f"Fig. 8{key}: W_M = {f8[key]} (N, N·m)")
         fig8.files.append(path)
         fig8.lines += [f"**8{key}** W_M = {f8[key]} (N, N·m): κ from {np.nanmin(g.kappa):.4g} to "
@@ -218,10 +218,10 @@ def _singularities_section(manip, tables: dict) -> ReportSection:
     f8 = tables["figure8_loads"]
     z8 = f8["z"] / 1e3
     sing = ReportSection("Singularities")
-    sb = workspace.singular_beta(manip.design, z8)
+    sb = workspace.singular_beta(design_of(manip), z8)
     inside = sb[np.abs(sb) <= manip.design.beta_limit + np.radians(1)]
-    sigma = workspace.limb_rank_margin(manip.design, z8, inside)
-    away = workspace.limb_rank_margin(manip.design, z8, np.array([0.0]))
+    sigma = workspace.limb_rank_margin(design_of(manip), z8, inside)
+    away = workspace.limb_rank_margin(design_of(manip), z8, np.array([0.0]))
     sing.lines += [f"A PRU link parallel to x (the square root of Eq. 4 vanishes) at z = {f8['z']:g} mm: "
                    f"β = {', '.join(f'{np.degrees(b):+.4f}°' for b in inside)} (paper: "
                    f"{', '.join(f'{b:+g}°' for b in f8['singular_beta_deg'])}); the singularity does not "
@@ -235,7 +235,7 @@ def _singularities_section(manip, tables: dict) -> ReportSection:
     bs = inside[inside > 0][0] if (inside > 0).any() else inside[0]
     for delta in (10.0, 5.0, 1.0, 0.1, 0.01, 0.001):
         b = bs - np.sign(bs) * np.radians(delta)
-        ks = [float(stiffness_index(manip.design, z8, b, 0.0, f8[k])) for k in "abcdef"]
+        ks = [float(stiffness_index(design_of(manip), z8, b, 0.0, f8[k])) for k in "abcdef"]
         sing.lines.append(f"| {-np.sign(bs) * delta:+g} | " + " | ".join(f"{k:.5g}" for k in ks) + " |")
     sing.lines += ["", "In this model κ stays finite and continuous up to the singular line: with the "
                    "actuators locked, each PRU limb still transmits three independent wrenches there, so "
@@ -253,7 +253,7 @@ def _figure9_section(manip, out: Path, tables: dict) -> ReportSection:
     fig9.lines += [f"W_M = {w9} (N, N·m); the same map rules as Fig. 8. Singular lines outside the "
                    "β range of the grid are not drawn; they are named under each map as outside.", ""]
     for k, zmm in zip("abcd", tables["figure9_heights"]):
-        g = workspace.orientation_grid(manip.design, zmm / 1e3, w9)
+        g = workspace.orientation_grid(design_of(manip), zmm / 1e3, w9)
         path = plots.kappa_map(g, out / f"fig9{k}.png", f"Fig. 9{k}: z = {zmm:g} mm, W_M = {w9} (N, N·m)")
         fig9.files.append(path)
         unreachable = int((~g.reachable).sum())
@@ -269,7 +269,7 @@ def _table4_section(manip, tables: dict, progress: bool) -> ReportSection:
     w9 = tables["table4_kappa"]["wrench"]
     t4 = ReportSection("Table 4: κ in the selected and other orientation ranges")
     heights = [float(h) for h in tables["figure9_heights"]]
-    rows = workspace.table4(manip.design, [h / 1e3 for h in heights], w9, progress=progress)
+    rows = workspace.table4(design_of(manip), [h / 1e3 for h in heights], w9, progress=progress)
     t4.lines += ["Selected ranges: β ∈ [−40°, 0°] with γ ∈ [−40°, −20°] or [20°, 40°], borders "
                  "inclusive; other: the rest of the ±40° grid (1° steps). Poses out of reach are excluded "
                  "and counted. κ in J⁻¹.", "",
@@ -323,7 +323,7 @@ def design_workspace_section(manip, out: Path) -> ReportSection:
                   "|---|---|---|---|---|---|"]
     figures = []
     for k, z in enumerate(np.linspace(*d.z_range, 4)):
-        g = workspace.orientation_grid(manip.design, float(z), w, 1.0, limit)
+        g = workspace.orientation_grid(design_of(manip), float(z), w, 1.0, limit)
         st = workspace.region_stats(g.kappa, np.ones(g.kappa.shape, bool))
         sb = [f"{np.degrees(b):+.2f}" for b in g.singular_beta if abs(b) <= np.radians(limit + 1)]
         sec.lines.append(f"| {1e3 * z:.4g} | {_fmt_stats(st)} | {st['excluded']} of {g.kappa.size} | "

@@ -8,7 +8,7 @@ import numpy as np
 from ..io.markdown import ReportSection, table
 
 __all__ = ["COMPONENTS", "ROUND_OFF", "ReportSection", "table", "extra_missing", "round_off_cut",
-           "percent_differences", "percent_text", "masses"]
+           "percent_differences", "percent_text", "masses", "design_of"]
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 #: Round-off, relative: a component of D under this share of the largest of its kind prints as 0, and
@@ -71,3 +71,9 @@ def masses(mech, q) -> tuple[dict, dict]:
         links[name] = links.get(name, 0.0) + float(inertia.mass)
     members = {m.name: member_mass(mech, m, q) for m in mech.members if m.material.density}
     return links, members
+
+
+def design_of(manip):
+    """The 2UPR–2PRU's Design of a report section's machine (the sections take its Manipulator or Design):
+    what the paper functions take."""
+    return getattr(manip, "design", manip)

@@ -251,9 +251,11 @@ class Manipulator:
     def forward_kinematics(self, q_actuators) -> tuple:
         """Pose (z, β, γ) of given actuator values, by closing the loops numerically.
 
-        Independent of paper Eq. 4: :meth:`pmstiff.Mechanism.assemble` of :attr:`mechanism` with the
-        actuators fixed (from :attr:`home`), read back through
-        :func:`pmstiff.machines.upr_pru.task.pose_of`.
+        :meth:`pmstiff.Mechanism.assemble` of :attr:`mechanism` with the actuators fixed (the loops
+        closed by the engine to 1e-12), read back through :func:`pmstiff.machines.upr_pru.task.pose_of`.
+        The engine starts from the closed-form configuration of the pose whose paper Eq. 4 actuator values
+        are nearest (least squares): the engine's own continuation interpolates all four actuators, off
+        the assembled set, and does not reach every pose from :attr:`home`.
 
         Args:
             q_actuators: ``(..., 4)`` UPR strokes and PRU slider heights (m).

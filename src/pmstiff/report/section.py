@@ -8,7 +8,7 @@ import numpy as np
 from ..io.markdown import ReportSection, table
 
 __all__ = ["COMPONENTS", "ROUND_OFF", "ReportSection", "table", "extra_missing", "round_off_cut",
-           "percent_differences", "percent_text", "masses", "symmetric_rounded", "SYMMETRIC_ROUND_OFF"]
+           "percent_differences", "percent_text", "masses", "symmetric_rounded", "SYMMETRIC_ROUND_OFF", "design_of"]
 
 COMPONENTS = ("δx (mm)", "δy (mm)", "δz (mm)", "δθ (rad)", "δφ (rad)", "δψ (rad)")
 #: Round-off, relative: a component of D under this share of the largest of its kind prints as 0, and
@@ -90,3 +90,9 @@ def symmetric_rounded(C, rel: float = SYMMETRIC_ROUND_OFF) -> np.ndarray:
     S = (C + np.swapaxes(C, -1, -2)) / 2
     scale = np.abs(S).max(axis=(-2, -1), keepdims=True)
     return np.where(np.abs(S) < rel * scale, 0.0, S)
+
+
+def design_of(manip):
+    """The 2UPR–2PRU's Design of a report section's machine (the sections take its Manipulator or Design):
+    what the paper functions take."""
+    return getattr(manip, "design", manip)

@@ -120,17 +120,12 @@ def test_the_default_equilibrium_of_every_gallery_machine_is_within_1_percent_of
     corotational FE (8 elements per member; its K_T by central differences of its load map, ±2 % of the
     largest load component), at a load that moves the platform by 0.5 % of the machine's
     size or loads a member to 30 % of its Euler load. There K_0 is 6–13 % from the FE's K_T on all but the
-    6-UPS and the Delta."""
+    6-UPS and the Delta (0.02–0.3 %: their K_T is checked through D only)."""
     from pmstiff.fea.tools import relative_errors
     m = gallery.build(name)
     q = m.home
     w = _sane_load(m, q, [0.6, -0.3, 1.0, 0.1, 0.2, -0.05], 0.005)
     D = _fe_path(m, q, w, (1.0,))[-1]
-    h = 0.02 * np.abs(w).max() * np.r_[[1.0] * 3, [m.length_scale] * 3]
-    C = np.column_stack([(_fe_path(m, q, w + h[i] * e, (1.0,))[-1] - _fe_path(m, q, w - h[i] * e, (1.0,))[-1])
-                         / (2 * h[i]) for i, e in enumerate(np.eye(6))])
-    K_fe = np.linalg.inv(C)
-    d = np.sqrt(np.abs(np.diag(K_fe)))
     with warnings.catch_warnings():
         warnings.simplefilter("error", PmStiffWarning)
         eq = m.equilibrium(q, w)
@@ -139,7 +134,18 @@ def test_the_default_equilibrium_of_every_gallery_machine_is_within_1_percent_of
     assert err < 0.01
     # and no worse than the linear answer (which is 0.04 % off on the 6-UPS there, 2–6 % on the others)
     assert err <= max(max(relative_errors(m.deformation(q, w), D, m.length_scale)), 1e-3)
-    assert (np.abs(eq.K_T - K_fe) / np.outer(d, d)).max() < 0.01
+    if name in ("6-ups", "delta"):
+        return                  # the load changes their K by 0.02–0.3 % only: a K_T check would test K_0
+    h = 0.02 * np.abs(w).max() * np.r_[[1.0] * 3, [m.length_scale] * 3]
+    C = np.column_stack([(_fe_path(m, q, w + h[i] * e, (1.0,))[-1] - _fe_path(m, q, w - h[i] * e, (1.0,))[-1])
+                         / (2 * h[i]) for i, e in enumerate(np.eye(6))])
+    K_fe = np.linalg.inv(C)
+    d = np.sqrt(np.abs(np.diag(K_fe)))
+
+    def off(K):
+        return (np.abs(K - K_fe) / np.outer(d, d)).max()
+
+    assert off(eq.K_T) < 0.01 and off(m.stiffness(q)) > 0.05            # the load changes K there
 
 
 def test_a_user_3rps_under_a_pure_moment_converges_by_default_and_one_spring_is_flagged():

@@ -45,7 +45,7 @@ def test_saved_page_animates_the_path_and_draws_both_traces(rps, tmp_path):
     (anim,) = [c for c in cmds if c["type"] == "set_animation"]
     clips = {a["path"]: {t["name"]: t["keys"] for t in a["clip"]["tracks"]} for a in anim["animations"]}
     # a joint sphere at each point: the deformed machine at that point's nominal pose under its wrench
-    r = e.position - np.array([rps.placement("platform", q).translation for q in e.q])
+    r = e.position - np.array([rps.placement(q, "platform").translation for q in e.q])
     w_o = shift_wrench(e.wrench, -r)
     track = clips["/meshcat/pmstiff/path/joints/0"][".position"]
     assert [k["time"] for k in track] == list(range(N))

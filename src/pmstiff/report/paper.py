@@ -363,7 +363,7 @@ def build(out_dir: str | Path = "out", design: Design | None = None) -> tuple[Pa
             sections += validate.sections(manip.design, fea=True, nonlinear=True)
             sections += load_sections(manip, tmp)
             sections += [gallery_section(), idealisation_section(tmp, manip), modes_section(tmp)]
-            sections += [identification_section(), machining_section(tmp)]
+            sections += [identification_section(), machining_section(tmp, points=16)]
             try:
                 sections.append(exploration(tmp))
             except ImportError as exc:                  # pymoo is the `explore` extra, not the base install

@@ -56,7 +56,7 @@ def animate_path(mech, path, wrenches=None, scale: float | None = None, html=Non
     n = len(e.q)
     if n < 2:
         raise InputError(f"path of {n} point: expected at least 2 points to animate")
-    origins = np.array([mech.placement(mech.platform_frame, q).translation for q in e.q])
+    origins = np.array([mech.placement(q, mech.platform_frame).translation for q in e.q])
     w_o = shift_wrench(e.wrench, -(e.position - origins))
     worst = int(np.argmax(np.linalg.norm(e.translation, axis=1)))
     scale = auto_scale(mech, e.q[worst], w_o[worst]) if scale is None else check_scale(scale)

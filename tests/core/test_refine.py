@@ -123,3 +123,40 @@ def test_the_legs_of_a_6ups_buckle_towards_euler_as_the_springs_double():
         F[n] = eq.load_factor * 1e9
     assert F_euler < F[4] < F[2]
     assert 3.5 < (F[2] - F_euler) / (F[4] - F_euler) < 5.0
+
+
+def _series(fail=(), c: float = 0.3):
+    """A fake solve(n): D = 1 + c/n² (every entry), K = I; ConvergenceError for n in ``fail``."""
+    from pmstiff.errors import ConvergenceError
+    calls = []
+
+    def solve(n):
+        calls.append(n)
+        if n in fail:
+            raise ConvergenceError(f"n = {n}")
+        return _record(np.full(6, 1.0 + c / n**2), np.eye(6))
+    return solve, calls
+
+
+def test_the_search_stops_at_the_first_doubling_within_the_tolerance():
+    solve, calls = _series(c=0.03)                 # changes 2.25 %, 0.56 %, 0.14 %: /3 under 0.5 % from 2 → 4
+    eq = refine.refined(solve, None, "fake", True)
+    assert calls == [1, 2, 4] and eq.elements == 4
+    D2, D4 = 1 + 0.03 / 4, 1 + 0.03 / 16
+    assert eq.error == pytest.approx(abs(D2 - D4) / D4 / 3, rel=1e-12)
+
+
+def test_two_failures_in_a_row_raise_and_a_failed_finest_returns_the_best_with_a_warning():
+    from pmstiff.errors import ConvergenceError
+    solve, calls = _series(fail=(1, 2))
+    with pytest.raises(ConvergenceError, match="n = 2"):
+        refine.refined(solve, None, "fake", True)
+    solve, calls = _series(fail=(16,), c=30.0)    # never converged by 8, then the finest fails
+    with pytest.warns(PmStiffWarning, match="8 springs per member is the finest that converged"):
+        eq = refine.refined(solve, None, "fake", True)
+    assert calls == [1, 2, 4, 8, 16] and eq.elements == 8 and eq.error is None
+    solve, calls = _series(fail=(4,), c=30.0)     # a failure between: 8 has nothing to compare with, 16 does
+    with pytest.warns(PmStiffWarning, match="estimated error"):
+        eq = refine.refined(solve, None, "fake", True)
+    assert eq.elements == 16 and eq.error == pytest.approx(
+        refine.change(_record(np.full(6, 1 + 30 / 64), np.eye(6)), _record(np.full(6, 1 + 30 / 256), np.eye(6))) / 3)

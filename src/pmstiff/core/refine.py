@@ -97,7 +97,7 @@ def refined(solve, elements, name: str, has_members: bool, scale: float = 1.0, e
                           f"{est:.2%} from {2 * n} springs (tolerance {TOLERANCE:.1%}); use elements=None to refine "
                           "until converged (docs/loads.md 5)", PmStiffWarning, stacklevel=stacklevel)
         return dataclasses.replace(out, elements=n, error=est)
-    last, failure, step = None, None, None
+    last, failure, step, best = None, None, None, None
     sequence = [k for k in SEQUENCE if k <= 2 or size is None or size(k) <= MAX_NV]
     for n in sequence:
         try:
@@ -105,23 +105,23 @@ def refined(solve, elements, name: str, has_members: bool, scale: float = 1.0, e
         except ConvergenceError as exc:          # a coarse chain may stall where a finer one finds the limit
             if failure is not None and last is None:
                 raise                            # twice in a row: the load is past what the machine holds
-            last, failure = None, exc
+            last, failure, step = None, exc, None
             continue
         if last is not None:
             step = change(last, out, scale)
             if step / 3 < TOLERANCE:
                 return dataclasses.replace(out, elements=n, error=step / 3)
-        last = out
-    if last is None:
+        last = best = dataclasses.replace(out, elements=n, error=None if step is None else step / 3)
+    if best is None:
         raise failure
     n = sequence[-1]
     cap = "" if n == SEQUENCE[-1] else f" (more would pass {MAX_NV} coordinates, the size this refinement stops at)"
-    if step is None:                              # only the finest chain converged: nothing to compare with
-        warnings.warn(f"{name}: the nonlinear equilibrium converged only with {n} springs per member{cap}, "
-                      "so its discretisation error cannot be estimated (Equilibrium.error is None; "
-                      "docs/loads.md 5)", PmStiffWarning, stacklevel=stacklevel)
-        return dataclasses.replace(last, elements=n, error=None)
+    if last is None or step is None:              # the finest failed, or had nothing to compare with
+        warnings.warn(f"{name}: the nonlinear equilibrium with {best.elements} springs per member is the finest "
+                      f"that converged and compared (up to {n}{cap}), so its discretisation error cannot be "
+                      "estimated (Equilibrium.error is None; docs/loads.md 5)", PmStiffWarning, stacklevel=stacklevel)
+        return dataclasses.replace(best, error=None)
     warnings.warn(f"{name}: with {n} springs per member{cap} the nonlinear answer's estimated error is "
                   f"{step / 3:.2%} (it changed by {step:.2%} from {n // 2}; tolerance {TOLERANCE:.1%}): "
                   "Equilibrium.error (docs/loads.md 5)", PmStiffWarning, stacklevel=stacklevel)
-    return dataclasses.replace(last, elements=n, error=step / 3)
+    return best

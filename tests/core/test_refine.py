@@ -4,6 +4,7 @@ at the neighbouring discretisations; tests/fe/test_nonlinear.py holds the defaul
 
 from __future__ import annotations
 
+import re
 import warnings
 
 import numpy as np
@@ -160,3 +161,16 @@ def test_two_failures_in_a_row_raise_and_a_failed_finest_returns_the_best_with_a
         eq = refine.refined(solve, None, "fake", True)
     assert eq.elements == 16 and eq.error == pytest.approx(
         refine.change(_record(np.full(6, 1 + 30 / 64), np.eye(6)), _record(np.full(6, 1 + 30 / 256), np.eye(6))) / 3)
+
+
+def test_springs_per_member_that_pinocchio_could_not_hold_are_refused_before_any_memory():
+    """A user Delta's nine members with 16 springs each make a tree of ~890 coordinates: a Pinocchio 4.1 Data of
+    it would take ~23 GB (it was killed by the OOM killer); refused, naming the most springs that fit."""
+    m = gallery.build("delta")
+    nv16 = m.model.nv + 6 * 16 * len(m.members)
+    assert nv16 > refine.LIMIT_NV
+    with pytest.raises(InputError, match=rf"elements = 16 springs per member make a tree of {nv16} coordinates.*"
+                                         rf"expected at most {refine.LIMIT_NV} coordinates: elements <= (\d+)") as err:
+        m.equilibrium(m.home, MOMENT, elements=16, estimate=False)
+    most = int(re.search(r"elements <= (\d+)", str(err.value)).group(1))
+    assert m.model.nv + 6 * most * len(m.members) <= refine.LIMIT_NV < m.model.nv + 6 * (most + 1) * len(m.members)

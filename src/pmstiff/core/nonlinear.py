@@ -29,7 +29,7 @@ import scipy.linalg
 from ..errors import ConvergenceError, InputError, SingularPoseError
 from . import model as model_mod
 from . import selfweight, tangent, virtual_tree
-from .refine import check_elements
+from .refine import check_elements, check_size
 from .screws import check_gravity, check_wrench
 
 MAX_NEWTON = 25
@@ -105,6 +105,7 @@ class Statics:
         self.elements = int(elements)
         self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0, self.elements))
         model = self.model = self.tree.model
+        check_size(mech.name, self.elements, model.nv, len(mech.members))     # before any pin.Data of it
         self.gravity = check_gravity(gravity, warn=False)        # the entry points warn (pmstiff.core.loads)
         model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
         # One Data: Pinocchio 4.1 allocates nv³ second-order tensors in each (1.4 s and 0.9 GB at nv = 300),

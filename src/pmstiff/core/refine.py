@@ -39,6 +39,20 @@ MAX_ELEMENTS = 64
 RESOLUTION = 1e-10                   # displacement differences below this (× length, or rad) are round-off
 MAX_NV = 330                         # the automatic refinement's largest augmented tree (coordinates): Pinocchio
                                      # 4.1's Data holds nv³ tensors, 1 GB and 1.5 s to create at nv = 330
+LIMIT_NV = 600                       # the largest at all (a pinned n): 6.9 GB of Data; 900 would be 23 GB
+
+
+def check_size(name: str, n: int, nv: int, members: int) -> None:
+    """Refuse an augmented tree that Pinocchio 4.1 could not hold: a ``pin.Data`` of it needs 4·nv³ doubles.
+
+    Raises:
+        InputError: ``nv`` above :data:`LIMIT_NV`, naming the springs per member and the memory it would take.
+    """
+    if nv > LIMIT_NV:
+        per = max(1, (LIMIT_NV - (nv - 6 * n * members)) // (6 * max(members, 1)))   # each piece adds 6
+        raise InputError(f"{name}: elements = {n} springs per member make a tree of {nv} coordinates, whose Pinocchio "
+                         f"Data would need {4 * 8 * nv**3 / 1e9:.3g} GB (nv³ tensors in Pinocchio 4.1); expected at "
+                         f"most {LIMIT_NV} coordinates: elements <= {per} here, or elements=None (docs/loads.md 5)")
 
 
 def check_elements(elements) -> int | None:

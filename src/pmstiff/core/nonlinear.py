@@ -388,10 +388,3 @@ class Statics:
     def linear_deformation(self, wrench) -> np.ndarray:
         """D (6,) at o, base axes (m, rad): the first-order platform motion under the wrench and the weight."""
         return self.kinematics(self.q0)[2] @ self.linear(wrench)[0]
-
-    def tangent_stiffness(self, wrench) -> np.ndarray:
-        """K_T (6, 6) at the equilibrium under the full ``wrench``."""
-        eq = self.equilibrium(wrench)
-        if eq.limit:
-            raise SingularPoseError(f"{self.mech.name}: {eq.message}; no equilibrium under the full load")
-        return eq.K_T

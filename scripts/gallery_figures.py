@@ -143,9 +143,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-pictures", action="store_true")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    maps = not args.no_maps and importlib.util.find_spec("pmstiff.core.stiffness") is not None
+    maps = not args.no_maps and importlib.util.find_spec("pmstiff.core.stiffness.cartesian") is not None
     if not args.no_maps and not maps:
-        print("κ maps skipped: the engine's stiffness (pmstiff.core.stiffness) is not available", file=sys.stderr)
+        print("κ maps skipped: the engine's stiffness (pmstiff.core.stiffness.cartesian) is not available", file=sys.stderr)
     for name in args.only or gallery.names():
         if not args.no_pictures:
             print(picture(name, out / f"{name}.png"))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pmstiff import Design, DesignError, InputError, Manipulator, SingularPoseError, UnreachablePoseError
-from pmstiff.core.conditioning import SINGULAR_CONDITION, balanced_condition
+from pmstiff.core.stiffness.conditioning import SINGULAR_CONDITION, balanced_condition
 from pmstiff.errors import PmStiffWarning
 from pmstiff.machines.upr_pru.stiffness import SMALL_BATCH, deformation, evaluate, stiffness, stiffness_index
 
@@ -162,7 +162,8 @@ def test_not_a_manipulator(manip):
 
 
 def test_machine_functions_check_their_arguments(tmp_path):
-    from pmstiff.machines.upr_pru import compliance, kinematics, urdf
+    from pmstiff.machines.upr_pru import beam_compliance as compliance
+    from pmstiff.machines.upr_pru import kinematics, urdf
     for f in (lambda: kinematics.assemble(None, 0.6, 0, 0), lambda: kinematics.tool_tip("x", 0.6, 0, 0),
               lambda: urdf.generate(None), lambda: compliance.beam_compliance(3, [0, 0, 1], [0, 0, 0], 0)):
         with pytest.raises(InputError, match="expected a pmstiff.Design"):

@@ -16,7 +16,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "pmstiff"
 
 #: Rank of each top-level part of the package; "" is the package's own __init__ (the façade).
-RANK = {"errors": 0, "units": 0, "data": 0, "atomic": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3, "identification": 3,
+RANK = {"errors": 0, "units": 0, "data": 0, "atomic": 0, "checks": 0, "deprecation": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3, "identification": 3,
         "view": 4, "explore": 4, "report": 5, "cli": 6, "__main__": 7}
 #: Third-party packages slow enough to import that a module may import a pmstiff module on first use
 #: to keep them out of ``import pmstiff`` and ``pmstiff --help``.
@@ -92,9 +92,25 @@ def _loads(module: str) -> set[str]:
     return heavy
 
 
-def _rank(module: str) -> tuple[str, int]:
-    part = module.split(".")[1] if "." in module else ""
+#: The core's own chain, bottom up (issue 25): a core module imports from its own subpackage or one below;
+#: ``core.mechanism`` and ``core.summary`` sit on top of all of them.
+CORE_RANK = {"spatial": 1.1, "elasticity": 1.2, "description": 1.3, "kinematics": 1.4, "stiffness": 1.5,
+             "loads": 1.6, "modes": 1.7, "machining": 1.8, "summary": 1.85, "mechanism": 1.9}
+
+
+def _rank(module: str) -> tuple[str, float]:
+    parts = module.split(".")
+    if parts[1:2] == ["core"] and len(parts) > 2:
+        return f"core.{parts[2]}", CORE_RANK[parts[2]]
+    part = parts[1] if len(parts) > 1 else ""
     return part, RANK[part]
+
+
+def test_every_core_module_sits_in_a_ranked_subpackage():
+    """Nothing flat in core but the two modules on top (the 0.3 layout had 33 flat modules)."""
+    flat = {p.stem for p in (SRC / "core").glob("*.py")} - {"__init__"}
+    assert flat == {"mechanism", "summary"}
+    assert {p.parent.name for p in (SRC / "core").glob("*/__init__.py")} == set(CORE_RANK) - flat
 
 
 def test_every_part_has_a_rank():
@@ -165,6 +181,6 @@ def test_function_level_imports_defer_a_heavy_dependency(module):
 
 def test_core_names_no_machine():
     words = ("upr_pru", "2upr", "gough", "stewart", "tricept", "exechon", "delta", "3-rps", "3-prs")
-    for path in (SRC / "core").glob("*.py"):
+    for path in (SRC / "core").rglob("*.py"):
         text = path.read_text(encoding="utf-8").lower()
         assert not [w for w in words if w in text], path.name

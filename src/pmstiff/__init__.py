@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 
+from .deprecation import install as _install_moved_modules
 from .errors import (
     ConvergenceError,
     DesignError,
@@ -19,6 +20,8 @@ from .errors import (
     UnreachablePoseError,
 )
 from .machines.upr_pru.design import Design
+
+_install_moved_modules()      # 0.3's module paths keep importing, with a DeprecationWarning
 
 __version__ = "0.4.0.dev0"
 

@@ -26,7 +26,7 @@ def test_deform_json_is_the_api_in_cli_units(capsys):
     K = np.array(out["K_M"]["matrix"])                # maps (mm, rad) to (N, N·m)
     assert np.allclose(K @ (np.r_[1e3 * D[:3], D[3:]]), W, rtol=1e-8, atol=1e-8 * np.abs(W).max())
     assert out["pose"] == {"z_mm": 650.0, "rx_deg": 5.0, "ry_deg": -3.0}
-    from pmstiff.core.conditioning import balanced_condition
+    from pmstiff.core.stiffness.conditioning import balanced_condition
     Ks = m.stiffness(q)
     ell2 = np.trace(Ks[3:, 3:]) / np.trace(Ks[:3, :3])               # cond₂(S·K·S), S = diag(1, 1/ℓ)
     S = np.diag([1, 1, 1] + [ell2**-0.5] * 3)

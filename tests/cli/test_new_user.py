@@ -106,12 +106,12 @@ def test_docs_yaml_numbers_are_floats_to_pyyaml_and_the_note_says_how():
 
 
 def test_error_messages_echo_numbers_as_numbers(tmp_path):
-    from pmstiff.core import elastic_spec
+    from pmstiff.core.description import elastic_spec
     with pytest.raises(InputError) as err:
         elastic_spec._joint_stiffness({"stiffness": ["2.0e8", "2.0e8", "2.0e8", "1.0e6", "1.0e6"]}, "m.yaml: j")
     assert "[200000000.0, 200000000.0, 200000000.0, 1000000.0, 1000000.0]" in str(err.value)
     assert "'2.0e8'" not in str(err.value)
-    from pmstiff.core.elastic import positive
+    from pmstiff.core.elasticity.elastic import positive
     with pytest.raises(InputError, match=r"got -200000000\.0; expected a finite positive"):
         positive("-2.0e8", "m.yaml: actuators.p")
 

@@ -166,7 +166,7 @@ def test_view_scale_too_large_warns_on_the_command_line(capsys, tmp_path, monkey
     page = tmp_path / "v.html"
     m = gallery.build("3-rps")
     sol = m.solve(m.home, [100.0] * 6)
-    from pmstiff.core.deformed import deformed_mechanism
+    from pmstiff.core.loads.deformed import deformed_mechanism
     turn1 = float(np.linalg.norm(deformed_mechanism(m, m.home, np.array([100.0] * 6), 1.0, 3, solution=sol)
                                  .body_twist[:, 3:], axis=-1).max())          # the largest turn at scale 1
     for scale, warns in ((0.5 * LARGE_TURN / turn1, False), (2 * LARGE_TURN / turn1, True)):
@@ -192,7 +192,7 @@ def test_view_scale_too_large_warns_on_the_command_line(capsys, tmp_path, monkey
 # -- 5.12: modes about an axis, the JSON's schema and units ---------------------------------------------
 
 def test_modes_say_about_and_the_axis(capsys):
-    from pmstiff.core.screws import direction_words, twist_words
+    from pmstiff.core.spatial.screws import direction_words, twist_words
     assert direction_words([0.722, -0.692, 0.0]) == "(0.72, −0.69, 0)" and direction_words([0, 0.999, 0.045]) == "+y"
     assert twist_words([0, 0, 0, 0.722, -0.692, 0], 1.0) == "rotation about (0.72, −0.69, 0)"
     assert twist_words([0, 0, -1, 0.0, 0.3, 0], 1.0) == "mostly translation along −z with rotation about +y"
@@ -267,7 +267,7 @@ def test_map_machine_progress_bar_follows_the_rules(capsys, tmp_path):
         assert main(argv + extra) == 0
         assert capsys.readouterr().err == ""
     # the assembly's waves report every pose once, in order
-    from pmstiff.core.assembly import assemble_grid
+    from pmstiff.core.kinematics.assembly import assemble_grid
     m = gallery.build("3-rps")
     seen = []
     centre = m.task_values(m.home)

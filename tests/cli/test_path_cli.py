@@ -83,7 +83,7 @@ mode = "down"
 
 
 def test_milling_wrench_from_a_toml(tmp_path, capsys):
-    from pmstiff.core.milling import Cut, wrenches
+    from pmstiff.core.machining.milling import Cut, wrenches
     f, path = _path(tmp_path)
     toml = tmp_path / "cut.toml"
     toml.write_text(MILLING, encoding="utf-8")

@@ -1,12 +1,15 @@
 """0.4's calling convention (q first, the load, then keyword-only options) and the shims that keep 0.3's
-spellings working for one release with a DeprecationWarning naming the new one (pmstiff.core.api)."""
+spellings working for one release with a DeprecationWarning naming the new one (pmstiff.deprecation)."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
 
 from pmstiff import Mechanism, gallery
+from pmstiff.deprecation import MOVED
 
 W = np.array([10.0, -20.0, -1000.0, 5.0, 0.0, 2.0])
 
@@ -72,3 +75,36 @@ def test_renamed_attributes_and_the_q_first_placement(rps):
     with pytest.warns(DeprecationWarning, match=r"placement\(frame, q\) .* use placement\(q, frame\)"):
         M_old = rps.placement("platform", rps.home)
     np.testing.assert_array_equal(M_old.homogeneous, rps.placement(rps.home, "platform").homogeneous)
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_a_0_3_module_path_still_imports_and_names_its_new_home(old):
+    """Every module that 0.4 moved (core's flat modules into subpackages, and the renamed fea and paper
+    machine modules): the 0.3 path still gives the same objects, after one DeprecationWarning naming the
+    new path. Where a 0.4 package took the old module's name, its names resolve from the package."""
+    import importlib
+    import sys
+    new = importlib.import_module(f"pmstiff.{MOVED[old]}")
+    public = sorted(n for n in vars(new) if not n.startswith("_") and getattr(vars(new)[n], "__module__", None)
+                    == new.__name__)
+    assert public, new.__name__
+    name = public[0]
+    if hasattr(sys.modules.get(f"pmstiff.{old}"), "__path__"):                                   # a 0.4 package of that name: forget a name it handed out
+        vars(sys.modules[f"pmstiff.{old}"]).pop(name, None)
+    else:
+        sys.modules.pop(f"pmstiff.{old}", None)
+    with pytest.warns(DeprecationWarning, match=rf"pmstiff\.{re.escape(old)}\b.* use pmstiff\.{re.escape(MOVED[old])}"):
+        module = importlib.import_module(f"pmstiff.{old}")
+        got = getattr(module, name)
+    assert got is getattr(new, name)
+
+
+def test_the_moved_module_warning_points_at_the_import_line(tmp_path):
+    """The warning names the user's file and line (not the import system's), so Python's default filter
+    shows it in a user's script."""
+    import subprocess
+    import sys
+    script = tmp_path / "old_user.py"
+    script.write_text("import warnings\nwarnings.simplefilter('always')\nfrom pmstiff.core.milling import Cut\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, check=True)
+    assert f"{script}:3: DeprecationWarning: the module pmstiff.core.milling" in out.stderr

@@ -92,7 +92,7 @@ def test_unreachable_poses_nan_or_named():
 
 
 def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
-    from pmstiff.core.assembly import assemble_grid
+    from pmstiff.core.kinematics.assembly import assemble_grid
     m = gallery.build("tricept")
     home = m.task_values(m.home)
     a = home["x"] + np.array([-0.02, 0.0, 0.02])
@@ -106,7 +106,7 @@ def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
 def test_batched_log3_and_jlog3_equal_pinocchio():
     import pinocchio as pin
 
-    from pmstiff.core.batch_assembly import jlog3, log3
+    from pmstiff.core.kinematics.batch_assembly import jlog3, log3
     rng = np.random.default_rng(5)
     r = rng.normal(size=(12, 3)) * np.array([[1e-6], [1e-3], [0.1], [1.0], [2.0], [3.0]] * 2)
     R = np.array([pin.exp3(v) for v in r])
@@ -120,7 +120,7 @@ def test_batched_log3_and_jlog3_equal_pinocchio():
 def test_batched_task_angles_equal_scipy(order):
     from scipy.spatial.transform import Rotation
 
-    from pmstiff.core.batch_assembly import _tait_bryan
+    from pmstiff.core.kinematics.batch_assembly import _tait_bryan
     R = Rotation.random(200, random_state=3)
     got = _tait_bryan(R.as_matrix(), *["xyz".index(a) for a in order])
     np.testing.assert_allclose(got, R.as_euler(order.upper()), rtol=0, atol=1e-12)
@@ -129,7 +129,7 @@ def test_batched_task_angles_equal_scipy(order):
 def test_batched_log3_near_a_half_turn_and_at_rest_equals_pinocchio():
     import pinocchio as pin
 
-    from pmstiff.core.batch_assembly import log3
+    from pmstiff.core.kinematics.batch_assembly import log3
     rng = np.random.default_rng(6)
     axes = rng.normal(size=(9, 3))
     axes /= np.linalg.norm(axes, axis=1)[:, None]
@@ -144,7 +144,7 @@ def test_batched_log3_near_a_half_turn_and_at_rest_equals_pinocchio():
 
 @pytest.mark.parametrize("name", ["2upr-2pru", "exechon"])
 def test_a_wider_wave_reach_gives_the_same_configurations_in_fewer_waves(name):
-    from pmstiff.core.batch_assembly import WAVE_REACH, assemble_batch
+    from pmstiff.core.kinematics.batch_assembly import WAVE_REACH, assemble_batch
     m = gallery.build(name)
     t = np.linspace(0.0, 1.0, 300)
     home = m.task_values(m.home)

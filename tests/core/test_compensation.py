@@ -1,5 +1,5 @@
 """Compliance compensation (docs/path.md 3): a closed form (a rigid platform on six actuator springs), the
-commands' consistency with the closures, and its errors. Against the FE as the plant: tests/fe/test_compensation.py."""
+commands' consistency with the closures, and its errors. Against the FE as the plant: tests/fea/test_compensation.py."""
 
 from __future__ import annotations
 

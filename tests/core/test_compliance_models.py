@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pmstiff.core.actuators import (
+from pmstiff.core.elasticity.actuators import (
     approximate_root_diameter,
     axial_from_rotary,
     ball_screw_stiffness,
     nut_stiffness_at_preload,
     rotary_stiffness,
 )
-from pmstiff.core.bearings import (
+from pmstiff.core.elasticity.bearings import (
     BearingPair,
     linear_guide_stiffness,
     revolute_joint_stiffness,
@@ -287,7 +287,7 @@ def _polygon_integrals(p):
 @pytest.mark.slow
 def test_polygon_circle_against_closed_forms():
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
-    from pmstiff.core.polygon_section import polygon_section
+    from pmstiff.core.elasticity.polygon_section import polygon_section
     d = 0.05
     pts = _circle(d / 2, 96) + [0.3, -0.1]                        # anywhere: the centroid is the axis
     got = polygon_section(pts, nu=0.0)
@@ -301,7 +301,7 @@ def test_polygon_circle_against_closed_forms():
 
 def test_polygon_tube_against_closed_forms():
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
-    from pmstiff.core.polygon_section import explicit_from_polygon
+    from pmstiff.core.elasticity.polygon_section import explicit_from_polygon
     d, di = 0.05, 0.03
     outer, inner = _circle(d / 2, 96), _circle(di / 2, 96)
     got = explicit_from_polygon({"shape": "polygon", "points": outer.tolist(), "holes": [inner.tolist()]},
@@ -317,7 +317,7 @@ def test_polygon_tube_against_closed_forms():
 
 def test_polygon_rectangle_against_the_series():
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
-    from pmstiff.core.polygon_section import polygon_section
+    from pmstiff.core.elasticity.polygon_section import polygon_section
     b, h = 0.04, 0.02                                              # b along y, h along z
     got = polygon_section([[0, 0], [b, 0], [b, h], [0, h]], nu=0.0)
     n = np.arange(1, 200, 2)
@@ -331,7 +331,7 @@ def test_polygon_rectangle_against_the_series():
 
 def test_polygon_not_principal_names_the_angle_and_the_turn_works():
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
-    from pmstiff.core.polygon_section import explicit_from_polygon, polygon_section
+    from pmstiff.core.elasticity.polygon_section import explicit_from_polygon, polygon_section
     angle = np.array([[0, 0], [0.05, 0], [0.05, 0.005], [0.005, 0.005], [0.005, 0.03], [0, 0.03]])
     got = polygon_section(angle, mesh_size=2e-6)
     with pytest.raises(InputError, match="deg"):
@@ -351,8 +351,8 @@ def test_polygon_member_is_the_rectangle_member():
     # The engine's Timoshenko member with a polygon section against its own solid_rectangle,
     # at ν = 0 where the warping shear coefficient is Cowper's 5/6; b along the section y.
     require_module("sectionproperties", "pip install 'pmstiff[sections]'")
-    from pmstiff.core.elastic import Material, make_section, member_compliance, section_frame
-    from pmstiff.core.polygon_section import section_from_polygon
+    from pmstiff.core.elasticity.elastic import Material, make_section, member_compliance, section_frame
+    from pmstiff.core.elasticity.polygon_section import section_from_polygon
     b, h = 0.04, 0.025
     rect = make_section({"shape": "solid_rectangle", "b": b, "h": h}, "rect")
     poly = section_from_polygon({"shape": "polygon", "points": [[-b / 2, -h / 2], [b / 2, -h / 2],

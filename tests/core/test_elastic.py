@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pmstiff import Design, InputError
-from pmstiff.core.elastic import Material, make_section, member_compliance, section_frame
-from pmstiff.machines.upr_pru.compliance import beam_compliance
+from pmstiff.core.elasticity.elastic import Material, make_section, member_compliance, section_frame
+from pmstiff.machines.upr_pru.beam_compliance import beam_compliance
 
 E, NU = 200.0e9, 0.29
 STEEL = Material.from_moduli("steel", E, nu=NU)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from pmstiff import Mechanism, gallery
-from pmstiff.core.configuration import ASSEMBLED_TOL
-from pmstiff.core.screws import GRAVITY_MAX
+from pmstiff.core.kinematics.configuration import ASSEMBLED_TOL
+from pmstiff.core.spatial.screws import GRAVITY_MAX
 from pmstiff.errors import ConvergenceError, InputError, PmStiffWarning
 from tests.support.machines import rps3
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pmstiff
-from pmstiff.core.inertia import bar_coefficients, link_inertias, member_mass
+from pmstiff.core.loads.inertia import bar_coefficients, link_inertias, member_mass
 from pmstiff.errors import InputError
 from tests.support.machines import ups6
 

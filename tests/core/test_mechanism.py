@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import pmstiff
-from pmstiff.core.elastic import twist_transport
+from pmstiff.core.spatial.screws import twist_transport
 from tests.support.machines import NU, E, rps3, ups6
 
 

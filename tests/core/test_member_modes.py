@@ -13,8 +13,8 @@ import pytest
 
 import pmstiff
 from pmstiff import gallery
-from pmstiff.core.member_modes import MemberModal
-from pmstiff.core.modes import mode_motion
+from pmstiff.core.modes.member_modes import MemberModal
+from pmstiff.core.modes.natural import mode_motion
 from pmstiff.errors import InputError, PmStiffWarning
 from tests.support.beams import timoshenko_clamped_pinned
 from tests.support.heavy import clamped_pinned_tube, tube_rps
@@ -102,7 +102,7 @@ def test_without_member_mass_springs_in_a_row_are_the_light_model(leg_bodies):
 def test_light_members_by_default_are_todays_model():
     # Members under 2 % of the moving mass: the default is the light-member model, bit for bit, and gives
     # what it gave before springs in a row existed (the numbers of that code).
-    from tests.fe.test_modes import _massive
+    from tests.fea.test_modes import _massive
     m, _, _ = _massive("3-rps")
     assert m.modal_model.heaviest_member(m.home)[1] < 0.02
     modes = m.modes(m.home)

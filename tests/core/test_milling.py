@@ -1,4 +1,4 @@
-"""Mean milling forces (pmstiff.core.milling) against a direct quadrature of the instantaneous chip-thickness
+"""Mean milling forces (pmstiff.core.machining.milling) against a direct quadrature of the instantaneous chip-thickness
 forces of every tooth over one tooth period, written here from the mechanistic model (Altintas, ch. 2)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from pmstiff.core.milling import Cut, immersion, mean_forces, wrenches
+from pmstiff.core.machining.milling import Cut, immersion, mean_forces, wrenches
 from pmstiff.errors import InputError
 
 # Al 7050 with a carbide end mill (coefficients of the order Altintas tabulates), SI.

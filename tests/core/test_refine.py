@@ -1,6 +1,6 @@
 """The springs per member of the nonlinear statics: refined until converged, or pinned with an estimate
-(pmstiff.core.refine, docs/loads.md 5). The estimates are checked against solutions the test makes itself
-at the neighbouring discretisations; tests/fe/test_nonlinear.py holds the defaults to the corotational FE."""
+(pmstiff.core.loads.refine, docs/loads.md 5). The estimates are checked against solutions the test makes itself
+at the neighbouring discretisations; tests/fea/test_nonlinear.py holds the defaults to the corotational FE."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from pmstiff import gallery
-from pmstiff.core import refine
-from pmstiff.core.nonlinear import Equilibrium
+from pmstiff.core.loads import refine
+from pmstiff.core.loads.nonlinear import Equilibrium
 from pmstiff.errors import InputError, PmStiffWarning
 
 MOMENT = 300 * np.array([0.0, 0.0, 0.0, 0.8, -0.55, 0.06])       # N·m: a pure moment at o
@@ -103,7 +103,7 @@ def test_the_legs_of_a_6ups_buckle_towards_euler_as_the_springs_double():
     the Euler estimate (the load that takes the legs' linear axial force to π²EI/L²) as 1/n²."""
     import pinocchio as pin
 
-    from pmstiff.core.virtual_tree import member_springs
+    from pmstiff.core.loads.virtual_tree import member_springs
     m = gallery.build("6-ups")
     q = m.home
     sol = m.solve(q, [0.0, 0.0, -1.0, 0.0, 0.0, 0.0])

@@ -1,4 +1,4 @@
-"""The nonlinear statics' geometric tangent from the Jacobians (pmstiff.core.tangent) against central
+"""The nonlinear statics' geometric tangent from the Jacobians (pmstiff.core.loads.tangent) against central
 differences of the exact generalised forces, on every gallery machine's augmented tree."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 
 from pmstiff import gallery
-from pmstiff.core import tangent
-from pmstiff.core.nonlinear import Statics
+from pmstiff.core.loads import tangent
+from pmstiff.core.loads.nonlinear import Statics
 
 W = np.array([3000.0, -2000.0, -10000.0, 200.0, 300.0, -100.0])
 

@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Mechanism, gallery
-from pmstiff.core.screws import shift_twist, shift_wrench, twist_shift_matrix
+from pmstiff.core.spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
 from pmstiff.errors import InputError
 
 OFFSET = np.array([0.05, -0.02, -0.15])
@@ -85,7 +85,7 @@ def test_the_summary_names_the_tool(rps, tooled):
 
 
 def test_tool_frame_and_its_orientation(rps, tooled):
-    from pmstiff.core import tool
+    from pmstiff.core.kinematics import tool
     p, R, r = tool.pose(tooled, tooled.home[None])
     M = tooled.placement(tooled.home, "platform")
     assert np.allclose(p[0], M.translation + M.rotation @ OFFSET, atol=1e-15)

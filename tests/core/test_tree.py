@@ -1,4 +1,4 @@
-"""The compiled kinematics (pmstiff.core.tree) against Pinocchio's, and the engine on top of it
+"""The compiled kinematics (pmstiff.core.kinematics.tree) against Pinocchio's, and the engine on top of it
 against the engine on Pinocchio's kinematics."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from pmstiff import Mechanism, gallery
-from pmstiff.core import frames, tree
+from pmstiff.core.kinematics import frames, tree
 from tests.support.machines import rps3, ups6
 
 W = np.array([20.0, -50.0, -1000.0, 10.0, 5.0, -3.0])
@@ -130,8 +130,8 @@ def test_machines_kinematics_and_stiffness_equal_the_pinocchio_path(label, mech)
 
 @pytest.mark.parametrize("label,mech", _machines(), ids=lambda v: v if isinstance(v, str) else "")
 def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
-    """A_p and A_e of the energy method against frames.frame_jacobians_of and elastic.twist_transport."""
-    from pmstiff.core.elastic import twist_transport
+    """A_p and A_e of the energy method against frames.frame_jacobians_of and screws.twist_transport."""
+    from pmstiff.core.spatial.screws import twist_transport
     sm = mech._stiffness
     rng = np.random.default_rng(4)
     qs = _random_q(mech.model, rng, 4)
@@ -148,7 +148,7 @@ def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
 
 
 def test_triangular_condition_bound():
-    from pmstiff.core.energy_rows import triangular_condition
+    from pmstiff.core.stiffness.energy_rows import triangular_condition
     R = np.triu(np.random.default_rng(0).normal(size=(20, 9, 9))) + 2 * np.eye(9)
     fro = np.linalg.norm(R, axis=(1, 2)) * np.linalg.norm(np.linalg.inv(R), axis=(1, 2))
     got = triangular_condition(R)

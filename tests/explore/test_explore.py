@@ -59,7 +59,7 @@ def test_chunking_does_not_change_a_bit_and_netcdf_round_trips(tmp_path):
 
 def _reference_evaluate(design, z, beta, gamma, wrench):
     """The numpy path (stiffness.evaluate, per pose) as a sweep evaluator: an independent route."""
-    from pmstiff.core.conditioning import is_singular
+    from pmstiff.core.stiffness.conditioning import is_singular
     from pmstiff.machines.upr_pru.stiffness import evaluate
     Zg, Bg, Gg = np.meshgrid(z, beta, gamma, indexing="ij")
     s = evaluate(design, Zg, Bg, Gg, on_unreachable="nan", on_singular="nan")

@@ -342,7 +342,7 @@ def test_a_joint_factor_scales_numbers_written_as_strings():
     """PyYAML reads 2.0e8 (no sign in the exponent) as a string; the edited YAML scales it as the number."""
     import yaml
 
-    from pmstiff.core.description import load_yaml
+    from pmstiff.core.description.sidecar import load_yaml
     from pmstiff.identification import with_values
     base = three_rps()
     data = load_yaml(base.description.yaml_text, "t")
@@ -360,7 +360,7 @@ def test_a_joint_factor_scales_numbers_written_as_strings():
 def test_one_axis_of_a_diagonal_matrix_stiffness():
     import yaml
 
-    from pmstiff.core.description import load_yaml
+    from pmstiff.core.description.sidecar import load_yaml
     from pmstiff.identification import with_values
     base = three_rps()
     data = load_yaml(base.description.yaml_text, "t")

@@ -56,7 +56,7 @@ def test_public_functions_use_it_and_keep_errors():
 
 def _expected_status(design, z, b, g):
     """The status the one threshold decides: kinematics first, then core.conditioning on raw K_M."""
-    from pmstiff.core.conditioning import is_singular
+    from pmstiff.core.stiffness.conditioning import is_singular
     K_raw, raw = batch.stiffness(design, z, b, g, _check=False)
     return np.where(raw != 0, raw, np.where(is_singular(K_raw), batch.SINGULAR, batch.VALID)), raw
 
@@ -83,7 +83,7 @@ def test_status_is_the_conditioning_decision():
 
 
 def test_grid_kernel_against_flat_kernel_and_numpy():
-    from pmstiff.core.conditioning import balanced_condition
+    from pmstiff.core.stiffness.conditioning import balanced_condition
     d = Design()
     zs, bs, gs = np.array([0.45, 0.6, 0.75]), np.radians(np.arange(-40, 41, 8.0)), np.radians([-30, 0, 17.5])
     w = np.array([100.0, -50.0, 30.0, 5.0, 12.0, -8.0])
@@ -172,7 +172,7 @@ def test_the_pose_loops_vectorise(name):
     uncached compile, since numba does not show the assembly of cached code."""
     from numba import njit
 
-    from pmstiff.core.conditioning import SINGULAR_CONDITION
+    from pmstiff.core.stiffness.conditioning import SINGULAR_CONDITION
     from pmstiff.machines.upr_pru.kernel import FASTMATH
     fn = njit(error_model="numpy", fastmath=FASTMATH)(getattr(batch, name).py_func)
     d = Design()

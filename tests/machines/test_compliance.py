@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Design
-from pmstiff.machines.upr_pru.compliance import (
+from pmstiff.machines.upr_pru.beam_compliance import (
     beam_compliance,
     limb_beam_compliance,
     limb_compliance,

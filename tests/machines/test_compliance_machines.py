@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from pmstiff.core.bearings import BearingPair, revolute_joint_stiffness, universal_joint_stiffness
+from pmstiff.core.elasticity.bearings import BearingPair, revolute_joint_stiffness, universal_joint_stiffness
 from tests.support import require_module
 
 
@@ -22,7 +22,8 @@ def manip():
 
 
 def test_screw_view_without_compliances_is_the_paper_model(manip):
-    from pmstiff.machines.upr_pru import compliant, stiffness
+    from pmstiff.machines.upr_pru import joint_compliance as compliant
+    from pmstiff.machines.upr_pru import stiffness
     z, b, g = np.array([0.5, 0.6, 0.7]), np.array([0.3, -0.2, 0.1]), np.array([-0.25, 0.35, 0.0])
     K = compliant.stiffness(manip.design, z, b, g)
     K_ref = stiffness.evaluate(manip.design, z, b, g).K_M
@@ -32,7 +33,7 @@ def test_screw_view_without_compliances_is_the_paper_model(manip):
 def test_joint_frames_are_pinocchio_placements(manip):
     import pinocchio as pin
 
-    from pmstiff.machines.upr_pru import compliant
+    from pmstiff.machines.upr_pru import joint_compliance as compliant
     from pmstiff.machines.upr_pru.kinematics import assemble
     pose = (0.62, 0.31, -0.27)
     model = manip.mechanism.model
@@ -48,7 +49,7 @@ def test_joint_frames_are_pinocchio_placements(manip):
 def test_one_u_joint_matrix_equals_its_two_revolutes_in_series(manip):
     # The cross as two bearing pairs on u1 and u2, or as one 6x6 on u2 (its first axis seen
     # from u2's frame turned by -θ2 about x): the same K_M.
-    from pmstiff.machines.upr_pru import compliant
+    from pmstiff.machines.upr_pru import joint_compliance as compliant
     from pmstiff.machines.upr_pru.kinematics import assemble
     pose = (0.6, 0.25, 0.3)
     theta2 = float(assemble(manip.design, *pose).joints[0, 1])
@@ -68,7 +69,7 @@ def test_one_u_joint_matrix_equals_its_two_revolutes_in_series(manip):
 def test_realistic_compliances_against_fe(manip, variant):
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
-    from pmstiff.machines.upr_pru.realistic import Compliances
+    from pmstiff.machines.upr_pru.catalogue import Compliances
     from pmstiff.report.idealisation import _closed_form, _stroke, compliant_mechanism
     pose, w = (0.6, 0.45, -0.3), np.array([100.0, -60.0, 250.0, 40.0, 30.0, -20.0])
     c = Compliances()
@@ -119,7 +120,7 @@ def test_flexible_platform_engine_against_series_springs():
 
 @pytest.mark.parametrize("variant", ["actuators", "joints", "both"])
 def test_realistic_compliances_engine_against_screw_view(manip, variant):
-    from pmstiff.machines.upr_pru.realistic import Compliances
+    from pmstiff.machines.upr_pru.catalogue import Compliances
     from pmstiff.report.idealisation import _closed_form, _stroke, compliant_mechanism
     c = Compliances()
     for pose in ((0.6, 0.45, -0.3), (0.7, -0.2, 0.55)):

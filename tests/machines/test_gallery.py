@@ -181,8 +181,8 @@ def test_radial_legs_stay_in_their_planes():
 
 # -- stiffness against SPEC's closed forms ---------------------------------------------------------
 def _need_stiffness():
-    if importlib.util.find_spec("pmstiff.core.stiffness") is None:
-        need("the engine's stiffness (pmstiff.core.stiffness) is not merged yet")
+    if importlib.util.find_spec("pmstiff.core.stiffness.cartesian") is None:
+        need("the engine's stiffness (pmstiff.core.stiffness.cartesian) is not merged yet")
 
 
 def _line(point, direction, o):

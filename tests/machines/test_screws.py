@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from scipy.linalg import subspace_angles
 
 from pmstiff import Design, InputError, Manipulator
-from pmstiff.core.screws import line_wrench, reciprocal_wrenches
+from pmstiff.core.spatial.screws import line_wrench, reciprocal_wrenches
 from pmstiff.machines.upr_pru.kinematics import assemble
 from pmstiff.machines.upr_pru.screws import analytic_wrenches
 from pmstiff.machines.upr_pru.stiffness import evaluate

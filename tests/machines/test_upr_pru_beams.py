@@ -1,4 +1,4 @@
-"""The 2UPR–2PRU's limb links as the generic core draws them (:func:`pmstiff.core.elastic.member_field`,
+"""The 2UPR–2PRU's limb links as the generic core draws them (:func:`pmstiff.core.elasticity.elastic.member_field`,
 the member wrenches of :meth:`pmstiff.Mechanism.solve`) against closed forms: textbook cantilevers,
 the paper's strain-energy compliance (compliance.py) and the screw model's limb shares (Eq. 21)."""
 
@@ -9,8 +9,8 @@ import pinocchio as pin
 import pytest
 
 from pmstiff import InputError
-from pmstiff.core.elastic import Material, make_section, member_field, section_frame
-from pmstiff.machines.upr_pru.compliance import beam_compliance
+from pmstiff.core.elasticity.elastic import Material, make_section, member_field, section_frame
+from pmstiff.machines.upr_pru.beam_compliance import beam_compliance
 from pmstiff.machines.upr_pru.stiffness import deformation, evaluate
 from tests.support.beams import limb_shares, wrench_at
 from tests.support.viewer import CASE3, POSE3

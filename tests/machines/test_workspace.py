@@ -127,7 +127,7 @@ def test_absurd_steps_are_refused_before_allocating(step):
 
 
 def test_grid_condition_is_the_balanced_one_and_huge_loads_are_refused():
-    from pmstiff.core.conditioning import balanced_condition
+    from pmstiff.core.stiffness.conditioning import balanced_condition
     from pmstiff.machines.upr_pru.stiffness import stiffness
     d = Design()
     g = ws.orientation_grid(d, 0.6, W, step_deg=20.0)

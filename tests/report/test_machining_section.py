@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pmstiff.core.milling import wrenches
+from pmstiff.core.machining.milling import wrenches
 from pmstiff.machines.upr_pru import kinematics
 from pmstiff.machines.upr_pru.design import Design
 from pmstiff.report import machining

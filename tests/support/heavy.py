@@ -1,5 +1,5 @@
 """Machines whose members weigh: the gallery 3-RPS on steel-tube legs under a 27 kg platform, and one
-steel tube clamped at the base and pinned at its tip (tests/core/test_member_modes.py, tests/fe)."""
+steel tube clamped at the base and pinned at its tip (tests/core/test_member_modes.py, tests/fea)."""
 
 from __future__ import annotations
 

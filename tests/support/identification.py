@@ -1,11 +1,11 @@
-"""Machines, poses, loads and plants for the identification tests (tests/identification, tests/fe)."""
+"""Machines, poses, loads and plants for the identification tests (tests/identification, tests/fea)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from pmstiff import gallery
-from pmstiff.core.description import load_yaml
+from pmstiff.core.description.sidecar import load_yaml
 from pmstiff.core.mechanism import Mechanism
 from pmstiff.identification import records
 from pmstiff.identification.fit import observation

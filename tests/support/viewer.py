@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pmstiff.core.model import carried_by_member, is_carried
+from pmstiff.core.kinematics.model import carried_by_member, is_carried
 from pmstiff.data import paper_tables
 from pmstiff.machines.upr_pru.stiffness import deformation
 

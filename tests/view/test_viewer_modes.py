@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 import pmstiff.machines.gallery as gallery
 from pmstiff import InputError
 from pmstiff.cli import entry as cli
-from pmstiff.core.modes import mode_motion
+from pmstiff.core.modes.natural import mode_motion
 from tests.support import require_binary
 from tests.support.viewer import HINT, _children_running_meshcat, _frame_motion, _page_commands, _vertices
 

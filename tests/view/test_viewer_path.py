@@ -10,8 +10,8 @@ import pytest
 import pmstiff.machines.gallery as gallery
 from pmstiff import Mechanism
 from pmstiff.cli import entry as cli
-from pmstiff.core.deformed import deformed_mechanism
-from pmstiff.core.screws import shift_wrench
+from pmstiff.core.loads.deformed import deformed_mechanism
+from pmstiff.core.spatial.screws import shift_wrench
 from tests.support import require_binary
 from tests.support.viewer import HINT, _children_running_meshcat, _page_commands, _vertices
 

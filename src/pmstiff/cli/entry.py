@@ -22,9 +22,9 @@ import numpy as np
 
 from .. import __version__, units
 from ..atomic import atomic_write
-from ..core.description import digest
+from ..core.description.sidecar import digest
 from ..errors import InputError, PmStiffError
-from ..fea.tools import quiet_exit
+from ..fea.opensees import quiet_exit
 from ..io import mapfile, outputs
 from ..machines.upr_pru import urdf, workspace
 from ..machines.upr_pru.design import Design

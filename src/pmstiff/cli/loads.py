@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.screws import twist_words
+from ..core.spatial.screws import twist_words
 from ..errors import InputError
 from ..report.section import percent_differences
 from .args import parse_wrench

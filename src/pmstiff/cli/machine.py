@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ..core.conditioning import balanced_condition
-from ..core.screws import check_wrench
+from ..core.spatial.screws import check_wrench
+from ..core.stiffness.conditioning import balanced_condition
 from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning, SingularPoseError
 from ..io.plots import task_kappa_map
 from ..machines import gallery
@@ -182,7 +182,7 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
         InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
             task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
     """
-    from ..core.assembly import assemble_grid  # deferred: pinocchio
+    from ..core.kinematics.assembly import assemble_grid  # deferred: pinocchio
     names = list(mech.task_coordinates)
     if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
         raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import json
 
-from ..core.screws import describe_twist as describe
-from ..core.screws import direction_words
+from ..core.spatial.screws import describe_twist as describe
+from ..core.spatial.screws import direction_words
 from ..errors import InputError
 from ..machines.gallery import resolve
 from .document import MODES_SCHEMA

@@ -19,8 +19,8 @@ import sys
 import numpy as np
 
 from ..atomic import atomic_write
-from ..core import milling, path_input
-from ..core.description import TASK_COORDINATES, Tool
+from ..core.description.sidecar import TASK_COORDINATES, Tool
+from ..core.machining import milling, path_input
 from ..errors import InputError
 from ..io import outputs, plots
 from ..machines.gallery import resolve
@@ -87,7 +87,7 @@ MILLING_KEYS = {"K_tc": 1e6, "K_rc": 1e6, "K_ac": 1e6, "K_te": 1e3, "K_re": 1e3,
 
 
 def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
-    """(:class:`pmstiff.core.milling.Cut` in SI, tool axis ``(3,)``) of a ``--milling`` TOML file (CLI units).
+    """(:class:`pmstiff.core.machining.milling.Cut` in SI, tool axis ``(3,)``) of a ``--milling`` TOML file (CLI units).
 
     Raises:
         InputError: unreadable, not TOML, unknown or missing keys, bad values (as :class:`Cut`).

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ..fea.tools import INSTALL_HINT, opensees
+from ..fea.opensees import INSTALL_HINT, opensees
 from ..machines.gallery import names
 from ..machines.upr_pru.design import Design
 from ..report.checks import MAX_POSES, sections

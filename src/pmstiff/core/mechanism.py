@@ -1,10 +1,10 @@
 """`Mechanism`: a parallel manipulator from a URDF and its YAML sidecar (docs/format.md).
 
 The public object of the generic engine: loading and checking the description, and on top of
-the closed-loop kinematics of :class:`~pmstiff.core.linkage.Linkage` (the Pinocchio tree, its
+the closed-loop kinematics of :class:`~pmstiff.core.kinematics.linkage.Linkage` (the Pinocchio tree, its
 closures and actuation, assembly, residual, mobility, task coordinates) the elastic data and what
-follows from it: the stiffness (:mod:`pmstiff.core.stiffness`), the loads (:mod:`pmstiff.core.loads`)
-and the modes (:mod:`pmstiff.core.modes`). ``q`` is always Pinocchio's configuration vector of
+follows from it: the stiffness (:mod:`pmstiff.core.stiffness.cartesian`), the loads (:mod:`pmstiff.core.loads.entry`)
+and the modes (:mod:`pmstiff.core.modes.natural`). ``q`` is always Pinocchio's configuration vector of
 :attr:`Mechanism.model`.
 
 One ``pin.Data`` is kept per mechanism: a :class:`Mechanism` is not thread-safe; use one per
@@ -18,21 +18,23 @@ from pathlib import Path
 
 import numpy as np
 
+from ..deprecation import deprecated, legacy
 from ..errors import InputError
-from . import compensation as compensation_mod
-from . import description as desc_mod
-from . import kinematics, loads, plausibility
-from . import path as path_mod
-from . import placement as placement_mod
-from . import tool as tool_mod
-from .api import deprecated, legacy
-from .description import Description, Member
-from .inertia import mass_summary
-from .kinematics import Mobility
-from .limbs import limb_wrenches
-from .linkage import Linkage
-from .modes import ModalModel
-from .stiffness import StiffnessModel
+from .description import plausibility
+from .description import sidecar as desc_mod
+from .description.sidecar import Description, Member
+from .kinematics import mobility as kinematics
+from .kinematics import tool as tool_mod
+from .kinematics.linkage import Linkage
+from .kinematics.mobility import Mobility
+from .loads import entry as loads
+from .loads.inertia import mass_summary
+from .machining import compensation as compensation_mod
+from .machining import path as path_mod
+from .machining import placement as placement_mod
+from .modes.natural import ModalModel
+from .stiffness.cartesian import StiffnessModel
+from .stiffness.limbs import limb_wrenches
 from .summary import summary
 
 __all__ = ["Mechanism", "Mobility"]
@@ -147,14 +149,14 @@ class Mechanism(Linkage):
         """A text summary for ``pmstiff check``: limbs, joints, closures, mobility, members, masses."""
         return summary(self) + mass_summary(self)
 
-    # -- stiffness (pmstiff.core.stiffness) ------------------------------------------------------------
+    # -- stiffness (pmstiff.core.stiffness.cartesian) ------------------------------------------------------------
     @functools.cached_property
     def _stiffness(self):
         return StiffnessModel(self)
 
     @property
     def stiffness_model(self) -> StiffnessModel:
-        """The configuration-independent layout of the elastic problem (:class:`pmstiff.core.stiffness.StiffnessModel`:
+        """The configuration-independent layout of the elastic problem (:class:`pmstiff.core.stiffness.cartesian.StiffnessModel`:
         elastic coordinates, their blocks and the energy method's matrices), for applications that reuse it
         (the identification's sensitivities).
 
@@ -178,10 +180,10 @@ class Mechanism(Linkage):
                 or a non-unit quaternion: :meth:`check_q` with ``assembled=True``); with ``on_invalid="nan"``
                 such a row is NaN instead; ``at`` not ``"o"`` or ``"tool"``.
             SingularPoseError: the locked mechanism keeps a mobility, or K_M is singular by
-                :data:`pmstiff.core.conditioning.SINGULAR_CONDITION`.
+                :data:`pmstiff.core.stiffness.conditioning.SINGULAR_CONDITION`.
 
         ``at="tool"``: the same stiffness at the tool point (YAML key ``tool``, docs/format.md 2.4; o
-        without one), base axes: T⁻ᵀ·K_M·T⁻¹ (:mod:`pmstiff.core.tool`).
+        without one), base axes: T⁻ᵀ·K_M·T⁻¹ (:mod:`pmstiff.core.kinematics.tool`).
         """
         method, on_invalid = legacy("Mechanism.stiffness", _positional, ("on_invalid", "method"), method=method,
                                     on_invalid=on_invalid)
@@ -210,7 +212,7 @@ class Mechanism(Linkage):
                 wrenches ``(M, 6)`` with M not the number of configurations; otherwise as :meth:`stiffness`.
 
         Warns:
-            PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.screws.GRAVITY_MAX`; a slip of units).
+            PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.spatial.screws.GRAVITY_MAX`; a slip of units).
         """
         method, on_invalid, gravity = legacy("Mechanism.deformation", _positional, ("on_invalid", "method", "gravity"),
                                              method=method, on_invalid=on_invalid, gravity=gravity)
@@ -228,7 +230,7 @@ class Mechanism(Linkage):
 
     def solve(self, q, wrench, *_positional, gravity=None):
         """The full linear solution under a wrench (and the weight, with ``gravity``):
-        :class:`pmstiff.core.stiffness.Solution`, one record for one pose or a batch (every field with the
+        :class:`pmstiff.core.stiffness.cartesian.Solution`, one record for one pose or a batch (every field with the
         leading N for a batch); with gravity its ``actuator_forces`` hold every actuator.
 
         Raises:
@@ -243,11 +245,11 @@ class Mechanism(Linkage):
                     estimate: bool = True):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
         (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
-        :class:`pmstiff.core.nonlinear.Equilibrium`.
+        :class:`pmstiff.core.loads.nonlinear.Equilibrium`.
 
         Each member is a row of springs (docs/loads.md 5). ``elements=None`` (default) doubles them from
-        1 until one doubling changes the answer by less than :data:`pmstiff.core.refine.TOLERANCE`
-        (0.5 %, :mod:`pmstiff.core.refine`); ``elements=n`` pins n and estimates its error against 2n.
+        1 until one doubling changes the answer by less than :data:`pmstiff.core.loads.refine.TOLERANCE`
+        (0.5 %, :mod:`pmstiff.core.loads.refine`); ``elements=n`` pins n and estimates its error against 2n.
         The result says what it used (``elements``) and the estimated error (``error``).
         ``estimate=False`` with a pinned n skips the estimate (``error`` None) for a study of its own.
 
@@ -280,10 +282,10 @@ class Mechanism(Linkage):
                                    gravity=gravity, elements=elements)
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
 
-    # -- the machine at work (pmstiff.core.path, pmstiff.core.compensation; docs/path.md) -----------------
+    # -- the machine at work (pmstiff.core.machining.path, pmstiff.core.machining.compensation; docs/path.md) -----------------
     def path_error(self, path, wrenches=None, *, on_invalid: str = "raise", gravity=None, at: str = "tool",
                    nonlinear: bool = False):
-        """The tool's elastic error along a path: :class:`pmstiff.core.path.PathError` (batch-first).
+        """The tool's elastic error along a path: :class:`pmstiff.core.machining.path.PathError` (batch-first).
 
         ``path``: ``{task coordinate: (N,) array}`` (m, rad) or a CSV file (header: the task coordinates in
         mm and degrees, optionally ``fx, fy, fz, mx, my, mz`` in N, N·m). ``wrenches``: ``(6,)`` or ``(N, 6)``
@@ -302,7 +304,7 @@ class Mechanism(Linkage):
 
     def compensate(self, path, wrenches=None, *, gravity=None, tol: float = 1e-9, nonlinear: bool = False,
                    max_iter: int = 30):
-        """Commands that put the loaded tool on the nominal path: :class:`pmstiff.core.compensation.Compensation`.
+        """Commands that put the loaded tool on the nominal path: :class:`pmstiff.core.machining.compensation.Compensation`.
 
         ``path``, ``wrenches`` as :meth:`path_error` (at the tool). The commanded task values solve
         y_ctrl(c, w) = y_ctrl,nominal for the tool's controlled coordinates (the task coordinates) to ``tol``
@@ -319,7 +321,7 @@ class Mechanism(Linkage):
 
     def place_path(self, path, wrenches=None, *, over: dict, gravity=None, at: str = "tool", measure: str = "max",
                    grid: int = 5, refine: int = 6):
-        """Where to put the path: :class:`pmstiff.core.placement.Placement` (docs/path.md 5).
+        """Where to put the path: :class:`pmstiff.core.machining.placement.Placement` (docs/path.md 5).
 
         Searches rigid moves of the whole path, offsets ``over={coordinate: (low, high)}`` (m | rad) of some
         of its task coordinates, for the least worst (``measure="max"``) or mean tool translation error of
@@ -332,10 +334,10 @@ class Mechanism(Linkage):
         """
         return placement_mod.place_path(self, path, wrenches, over, gravity, at, measure, grid, refine)
 
-    # -- masses and modes (pmstiff.core.inertia, pmstiff.core.modes) ------------------------------------
+    # -- masses and modes (pmstiff.core.loads.inertia, pmstiff.core.modes.natural) ------------------------------------
     @functools.cached_property
     def modal_model(self) -> ModalModel:
-        """The configuration-independent layout of the mass model and the modes (:mod:`pmstiff.core.modes`)."""
+        """The configuration-independent layout of the mass model and the modes (:mod:`pmstiff.core.modes.natural`)."""
         return ModalModel(self)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -346,9 +348,9 @@ class Mechanism(Linkage):
 
     def modes(self, q, count: int = 6, *, elements=None):
         """The ``count`` lowest undamped natural modes at ``q`` ``(nq,)``, actuators locked:
-        :class:`pmstiff.core.modes.Modes` (Hz, platform shapes, each mode's platform and member energy share).
+        :class:`pmstiff.core.modes.natural.Modes` (Hz, platform shapes, each mode's platform and member energy share).
 
-        ``elements``: springs per member (:mod:`pmstiff.core.member_modes`): each member ``n`` springs in a
+        ``elements``: springs per member (:mod:`pmstiff.core.modes.member_modes`): each member ``n`` springs in a
         row, each piece carrying its own mass and rotary inertia, so that the members' own modes appear
         and the frequencies converge to a consistent-mass beam model as n grows (1 to 32; the frequencies
         are also computed with 2n, ``Modes.error``, and a change above 0.5 % warns). ``0``: the

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import PmStiffError
-from .kinematics import member_carries
-from .stiffness import member_summary
+from .kinematics.mobility import member_carries
+from .stiffness.cartesian import member_summary
 
 
 def summary(mech) -> str:

@@ -25,7 +25,7 @@ import hashlib
 
 import numpy as np
 
-from ..core.assembly import assemble_grid
+from ..core.kinematics.assembly import assemble_grid
 from ..core.mechanism import Mechanism
 from ..errors import InputError
 from ..machines import gallery

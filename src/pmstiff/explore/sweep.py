@@ -31,8 +31,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import __version__
-from ..core.conditioning import SINGULAR_CONDITION
-from ..core.screws import check_wrench
+from ..core.spatial.screws import check_wrench
+from ..core.stiffness.conditioning import SINGULAR_CONDITION
 from ..errors import InputError
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.workspace import grid_axis_deg, grid_size

@@ -28,16 +28,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.screws import check_wrench
+from ..core.spatial.screws import check_wrench
 from ..errors import ConvergenceError, InputError
 from .layout import FrameSpec, Layout, layout
 from .linear import FrameModel, deformation_spec, spec_of
+from .opensees import check_options, new_model, opensees, perpendicular, relative_errors
 from .spec import Beam, Part, Segment
 from .stepping import check_factors, load_path, threshold
-from .tools import check_options, new_model, opensees, perpendicular, relative_errors
 
 # 1e5/1e-5 hold the 2UPR–2PRU's linear limit to 1e-5 of its closed form with 8 elements per member
-# (the penalty error goes with 1/stiff: tests/fe). 1e6/1e-6 converge too (every gallery machine, the
+# (the penalty error goes with 1/stiff: tests/fea). 1e6/1e-6 converge too (every gallery machine, the
 # 2UPR–2PRU at the full Table 2 case 4 load) and move that result by 2.5e-5: the extra decade of
 # stiff-to-soft ratio buys nothing the checks can see.
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness

@@ -7,7 +7,7 @@ models of :mod:`pmstiff.fea.linear` (linear) and :mod:`pmstiff.fea.corotational`
 
 - **parts**: rigid pieces, each a set of points (joint origins, frames, member ends) at
   their positions at q. A body of the tree is one part, split where a member carries some
-  of it (docs/format.md 3.1, :func:`pmstiff.core.model.carried_by_member`): a member whose
+  of it (docs/format.md 3.1, :func:`pmstiff.core.kinematics.model.carried_by_member`): a member whose
   ``to`` frame is on another body than its ``from`` frame carries every point of the ``to``
   body; one on a single body carries the points at its ``to`` point and the URDF subtree of
   its ``to`` frame. Locked actuators and 6d closures weld parts together
@@ -22,7 +22,7 @@ models of :mod:`pmstiff.fea.linear` (linear) and :mod:`pmstiff.fea.corotational`
 A member spanning joints is placed after them in the series (its start point rides on the
 ``to`` body's part): in a serial chain the transmitted wrench is the same through every
 element, so at first order the order of joints and deflections does not change the result
-(the engine's rule for deflection twists, :mod:`pmstiff.core.deformed`).
+(the engine's rule for deflection twists, :mod:`pmstiff.core.loads.deformed`).
 
 Positions in m, base axes; stiffnesses N/m, N·m/rad.
 """
@@ -178,8 +178,8 @@ class _Builder:
             self.where[("ms", k)], group[("ms", k)] = self.pos[m.frame_from], ("body", B)
 
     def carry_same_body(self) -> None:
-        """Members on one body carry what :func:`pmstiff.core.model.carried_by_member` says."""
-        from ..core.model import carried_by_member  # deferred: pinocchio
+        """Members on one body carry what :func:`pmstiff.core.kinematics.model.carried_by_member` says."""
+        from ..core.kinematics.model import carried_by_member  # deferred: pinocchio
         taken, fid = {}, self.fid
         for k, m in enumerate(self.spec.members):
             X = self.body_of[m.frame_to]

@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.screws import check_gravity, check_wrench
+from ..core.spatial.screws import check_gravity, check_wrench
 from ..errors import DesignError, InputError, SingularPoseError
 from .layout import layout
 from .masses import add_weights, piece_parts
+from .opensees import check_options as check
+from .opensees import new_model, opensees, relative_errors
 from .spec import FrameSpec, Layout, MemberSpec, Segment
-from .tools import check_options as check
-from .tools import new_model, opensees, relative_errors
 
 DEFAULT_PENALTY = 1e6
 DEFAULT_SOFT = 1e-8

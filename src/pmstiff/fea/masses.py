@@ -25,7 +25,7 @@ def piece_parts(mech, lay, q) -> list:
     """
     import pinocchio as pin  # deferred: pinocchio
 
-    from ..core.inertia import link_inertias, payload_inertia  # deferred: pinocchio
+    from ..core.loads.inertia import link_inertias, payload_inertia  # deferred: pinocchio
     model = mech.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)

@@ -25,12 +25,12 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from ..core.mode_record import Modes
+from ..core.modes.mode_record import Modes
 from ..errors import ConvergenceError, InputError
 from .layout import layout
 from .linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, DEFAULT_SOFT, build, check_options, refuse_singular, spec_of
 from .masses import piece_parts
-from .tools import opensees
+from .opensees import opensees
 
 MASS_RTOL = 1e-10         # eigenvalues of the assembled mass below this × the largest: massless directions
 MU_RTOL = 1e-12           # μ = 1/ω² below this × the largest: not resolved above rounding (ω above 1e6 × the lowest)
@@ -103,7 +103,7 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
             the members' own modes); penalty, soft: the joint springs of :mod:`pmstiff.fea.linear`.
 
     Returns:
-        :class:`pmstiff.core.modes.Modes` with ``frequencies`` (Hz, ascending), ``shapes`` (the platform's
+        :class:`pmstiff.core.modes.natural.Modes` with ``frequencies`` (Hz, ascending), ``shapes`` (the platform's
         twist at o of each mass-normalised mode, base axes, linear first), ``platform_share`` (the
         platform part's bodies' share of the kinetic energy) and ``elements``; no ``dq``, ``columns``,
         ``modal_masses``, ``member`` names or ``error``.
@@ -115,7 +115,7 @@ def modes(mechanism, q, count: int = 6, elements: int = DEFAULT_ELEMENTS,
         SingularPoseError: the locked mechanism keeps a mobility. ConvergenceError: the assembled
         stiffness is not positive definite.
     """
-    from ..core.inertia import spatial_inertia  # deferred: pinocchio
+    from ..core.loads.inertia import spatial_inertia  # deferred: pinocchio
     elements, penalty, soft = check_options(elements, penalty, soft)
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise InputError(f"count = {count!r}: expected a positive whole number of modes")

@@ -27,15 +27,15 @@ import functools
 
 import numpy as np
 
-from ..core.screws import check_wrench
+from ..core.spatial.screws import check_wrench
 from ..errors import ConvergenceError, InputError
 from ..machines.upr_pru.design import Design, as_design
 from ..machines.upr_pru.kinematics import assemble
 from ..machines.upr_pru.stiffness import deformation as analytic
 from . import corotational
 from .linear import deformation_spec, spec_of
+from .opensees import DEFAULT_PENALTY, check_options, opensees, relative_errors
 from .stepping import check_factors, threshold
-from .tools import DEFAULT_PENALTY, check_options, opensees, relative_errors
 
 __all__ = ["upr_pru_spec", "linear_deformation", "convergence_study", "deformation_path",
            "nonlinear_deformation", "load_sweep", "threshold"]
@@ -104,7 +104,7 @@ def convergence_study(design: Design, z: float, beta: float, gamma: float, wrenc
     Returns:
         ``{"analytic": (6,), "mesh": [{"elements", "deformation", "err_translation",
         "err_rotation"}...], "penalty": [{"penalty", ...}...]}``; errors are relative
-        (see :func:`pmstiff.fea.tools.relative_errors`).
+        (see :func:`pmstiff.fea.opensees.relative_errors`).
 
     Raises:
         ImportError, UnreachablePoseError, InputError: see :func:`linear_deformation`.

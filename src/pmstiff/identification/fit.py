@@ -20,8 +20,8 @@ from scipy.optimize import least_squares
 from scipy.stats import chi2
 
 from ..atomic import atomic_path
-from ..core.description import load_yaml
-from ..core.elastic import skew
+from ..core.description.sidecar import load_yaml
+from ..core.spatial.screws import skew
 from ..errors import InputError
 from .parameters import fitted_yaml, parse_parameters
 from .records import Records

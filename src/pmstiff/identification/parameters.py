@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from ..core.description import load_yaml
+from ..core.description.sidecar import load_yaml
 from ..errors import InputError
 
 __all__ = ["Parameter", "Item", "parse_parameters", "fitted_yaml", "with_values", "AXES"]

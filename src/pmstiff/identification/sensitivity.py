@@ -1,6 +1,6 @@
 """The platform deflection as a function of the fitted parameters, with its exact derivatives.
 
-The energy method (:mod:`pmstiff.core.energy`) holds every elastic coordinate's compliance C in
+The energy method (:mod:`pmstiff.core.stiffness.energy`) holds every elastic coordinate's compliance C in
 blocks; the geometry (closure and platform rows) does not depend on the elastic values. Each described
 value enters C linearly in its inverse: an actuator 1/k, a joint axis 1/k, a member's Timoshenko
 compliance P_E/E + P_G/G (P_E, P_G from two evaluations of the beam compliance, exact since it is
@@ -19,8 +19,8 @@ import dataclasses
 
 import numpy as np
 
-from ..core.elastic import member_compliance, section_axes
-from ..core.energy import RANK_RTOL, RIGID_TOL
+from ..core.elasticity.elastic import member_compliance, section_axes
+from ..core.stiffness.energy import RANK_RTOL, RIGID_TOL
 from ..errors import SingularPoseError
 
 __all__ = ["Sensitivity"]
@@ -78,7 +78,7 @@ class Sensitivity:
         self._constraints()
 
     def _constraints(self) -> None:
-        """The geometric half of :func:`pmstiff.core.energy.reduce`, once: the independent constraints V
+        """The geometric half of :func:`pmstiff.core.stiffness.energy.reduce`, once: the independent constraints V
         ``(N, k, n_e)`` on the scaled elastic coordinates and Φ ``(N, k, 6)``, so K_M = Φᵀ·(V·C·Vᵀ)⁻¹·Φ
         (scaled) for any C. The same steps and tolerances as ``reduce``; the test holds D to the engine's."""
         sm = self.sm

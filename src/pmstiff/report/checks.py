@@ -25,7 +25,7 @@ from ..fea import DEFAULT_PENALTY, convergence_study
 from ..fea import deformation as fea_deformation
 from ..fea import paper as nl
 from ..fea.corotational import cantilever
-from ..fea.tools import INSTALL_HINT, opensees, relative_errors
+from ..fea.opensees import INSTALL_HINT, opensees, relative_errors
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import random_reachable_poses
 from ..machines.upr_pru.stiffness import deformation

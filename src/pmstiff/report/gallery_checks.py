@@ -22,7 +22,7 @@ import yaml
 from ..errors import ConvergenceError, InputError, PmStiffError
 from ..fea.corotational import load_sweep
 from ..fea.linear import DEFAULT_ELEMENTS, DEFAULT_PENALTY, deformation, penalty_study, spec_of
-from ..fea.tools import INSTALL_HINT, opensees, relative_errors
+from ..fea.opensees import INSTALL_HINT, opensees, relative_errors
 from ..machines import gallery
 from .section import ReportSection, table
 

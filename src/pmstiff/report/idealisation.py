@@ -1,6 +1,6 @@
 """The paper's idealisation error: what realistic joint and actuator compliances do to the 2UPR–2PRU.
 
-The paper takes every joint and actuator as rigid. :mod:`pmstiff.machines.upr_pru.realistic`
+The paper takes every joint and actuator as rigid. :mod:`pmstiff.machines.upr_pru.catalogue`
 gives them catalogue-style stiffness (ball-screw drives, bearing pairs, U-joint crosses, linear
 guides; assumed values in docs/compliance.md). This module adds them to the machine's own
 description (its URDF and YAML, with ``elastic: {joints, actuators}``), loads it as a
@@ -9,7 +9,7 @@ description (its URDF and YAML, with ``elastic: {joints, actuators}``), loads it
 * D_M at the paper's Table 2 cases (from :func:`pmstiff.data.paper_tables`), rigid joints and
   actuators against actuators only, joints only and both;
 * κ over the Fig. 8 map (z = 600 mm, its seven loads). The map uses the closed-form screw view
-  (:mod:`pmstiff.machines.upr_pru.compliant`, vectorised); the generic engine is run at sample
+  (:mod:`pmstiff.machines.upr_pru.joint_compliance`, vectorised); the generic engine is run at sample
   poses of the map and the largest difference between the two is reported.
 """
 
@@ -24,17 +24,17 @@ import numpy as np
 import yaml
 
 from .. import data
-from ..core.conditioning import is_singular
+from ..core.stiffness.conditioning import is_singular
 from ..io.plots import agg_pyplot
-from ..machines.upr_pru import compliant
-from ..machines.upr_pru.kinematics import assemble
-from ..machines.upr_pru.realistic import (
+from ..machines.upr_pru import joint_compliance as compliant
+from ..machines.upr_pru.catalogue import (
     Compliances,
     actuator_stiffness,
     elastic_block,
     joint_stiffness,
     stroke_range_note,
 )
+from ..machines.upr_pru.kinematics import assemble
 from ..machines.upr_pru.urdf import joint_limits
 from .section import ReportSection, table
 
@@ -275,7 +275,7 @@ def _assumptions(manip, c: Compliances, cases) -> list[str]:
         "The paper takes every joint and actuator as rigid. Here each gets catalogue-style stiffness; "
         "the values are assumed (typical sizes for this machine, docs/compliance.md):", "",
         f"- drives: {stroke_range_note(manip.design, c)}; nut {c.nut / 1e6:g} N/µm, support bearings "
-        f"{c.support / 1e6:g} N/µm (catalogue formula, pmstiff.core.actuators);",
+        f"{c.support / 1e6:g} N/µm (catalogue formula, pmstiff.core.elasticity.actuators);",
         f"- R joints: bearing pair k_r = {rv.k_radial / 1e6:g} N/µm, k_a = {rv.k_axial / 1e6:g} N/µm each, "
         f"spacing {rv.spacing * 1e3:g} mm ({rv.arrangement});",
         f"- U joints: each revolute of the cross on k_r = {cr.k_radial / 1e6:g} N/µm, thrust "
@@ -284,7 +284,7 @@ def _assumptions(manip, c: Compliances, cases) -> list[str]:
         f"{c.guide_lateral / 1e6:g} N/µm lateral, rails {c.guide_rail_gap * 1e3:g} mm and carriages "
         f"{c.guide_carriage_gap * 1e3:g} mm apart.", "",
         "Computed with the generic engine on the machine's description with `elastic: {joints, actuators}` "
-        "added (pmstiff.Mechanism); the closed-form screw view (machines/upr_pru/compliant.py) agrees to "
+        "added (pmstiff.Mechanism); the closed-form screw view (machines/upr_pru/joint_compliance.py) agrees to "
         f"{agree:.1e} (relative, largest over the Table 2 D_M).", ""]
 
 

@@ -17,7 +17,7 @@ NOISE = 10e-6
 def identification_section(seed: int = 0, poses: int = 30) -> ReportSection:
     """Fit the gallery 3-RPS's three actuator stiffnesses (described 1e7 N/m) to ``poses`` records of a
     "real" machine with :data:`TRUE` values, three targets measured with :data:`NOISE` Gaussian noise (the
-    engine of the real description as the plant; tests/fe/test_identify_fe.py uses the FE model)."""
+    engine of the real description as the plant; tests/fea/test_identify_fe.py uses the FE model)."""
     m = gallery.build("3-rps", actuator_stiffness=1.0e7)
     names = [f"actuator:leg{i}_p" for i in (1, 2, 3)]
     real = with_values(m, names, list(TRUE))

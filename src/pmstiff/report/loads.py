@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import data
-from ..core.screws import twist_words
+from ..core.spatial.screws import twist_words
 from ..errors import ConvergenceError
 from ..fea import corotational
 from ..fea.linear import spec_of
@@ -95,7 +95,7 @@ LIMIT_STEP = 1e-4
 
 def limit_text(m, w, factor: float, mode) -> str:
     """A limit point at ``factor`` × ``w`` (N, N·m at o, base axes): the load in N and N·m and, with
-    ``mode`` (6,) the platform's motion there (:attr:`pmstiff.core.nonlinear.Equilibrium.limit_mode`),
+    ``mode`` (6,) the platform's motion there (:attr:`pmstiff.core.loads.nonlinear.Equilibrium.limit_mode`),
     that motion in words."""
     wl = factor * np.asarray(w, float)
     text = (f"a limit point at {factor:.4g}×: F = ({', '.join(f'{v:.4g}' for v in wl[:3])}) N, "
@@ -111,7 +111,7 @@ def engine_path(m, q, w, steps: int, elements: int = ELEMENTS) -> tuple[list, li
     ``steps`` increments of MAX_FACTOR / ``steps`` ×, halved near the end down to :data:`LIMIT_STEP`,
     so that a limit load comes out to 1e-3 × ``w`` (:func:`limit_text`).
     """
-    from ..core.nonlinear import Statics  # deferred: pinocchio
+    from ..core.loads.nonlinear import Statics  # deferred: pinocchio
     s_got, D_got = [0.0], [np.zeros(6)]
 
     def record(s, D):
@@ -185,7 +185,7 @@ def curve_section(title: str, m, q, w, load_label: str, steps: int, out: Path, s
 
 #: Load steps of the 2UPR–2PRU's curve over 0–10× case 4 (0.5× each: one lands on case 4 itself).
 UPR_STEPS = 20
-#: The gallery machine of the second curve (4 springs per member: within 1 % of the FE, tests/fe), its reference load (N, N·m at o, base axes).
+#: The gallery machine of the second curve (4 springs per member: within 1 % of the FE, tests/fea), its reference load (N, N·m at o, base axes).
 GALLERY_CURVE = ("3-rps", (2e4, -1e4, -5e4, 2e3, 1e3, 0.0))
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.milling import Cut, mean_forces, wrenches
+from ..core.machining.milling import Cut, mean_forces, wrenches
 from ..io import plots
 from ..io.markdown import ReportSection, table
 from ..machines.upr_pru import kinematics
@@ -36,8 +36,8 @@ _COORDS = ("x", "y", "z", "rx", "ry", "rz")
 @dataclass(frozen=True)
 class MachiningStudy:
     """What the section prints, as computed (SI): the path, its wrenches, and the three results
-    (:class:`pmstiff.core.path.PathError`, :class:`pmstiff.core.compensation.Compensation`,
-    :class:`pmstiff.core.placement.Placement`)."""
+    (:class:`pmstiff.core.machining.path.PathError`, :class:`pmstiff.core.machining.compensation.Compensation`,
+    :class:`pmstiff.core.machining.placement.Placement`)."""
 
     mech: object
     times: np.ndarray

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import data, fea
-from ..core.screws import describe_twist
+from ..core.spatial.screws import describe_twist
 from ..errors import PmStiffError
 from ..io import plots
 from ..machines import gallery

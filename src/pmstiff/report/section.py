@@ -65,7 +65,7 @@ def percent_text(value: float, spec: str = "+.2f") -> str:
 def masses(mech, q) -> tuple[dict, dict]:
     """The moving masses at ``q`` as the report states them: ``({URDF link: kg}, {member: kg})`` (links of
     the rigid tree with an inertial; members with a density)."""
-    from ..core.inertia import link_inertias, member_mass  # deferred: pinocchio
+    from ..core.loads.inertia import link_inertias, member_mass  # deferred: pinocchio
     links: dict = {}
     for _, name, inertia in link_inertias(mech.model):
         links[name] = links.get(name, 0.0) + float(inertia.mass)

@@ -1,8 +1,8 @@
 """A natural mode of any described machine, animated in meshcat: ``pmstiff view --mode K``.
 
-The mode's motion (:func:`pmstiff.core.modes.mode_motion`: joints, members' and compliant joints'
+The mode's motion (:func:`pmstiff.core.modes.natural.mode_motion`: joints, members' and compliant joints'
 deflections of its mass-normalised shape) is a first-order displacement field u(X), as a deflection
-under a load is (:mod:`pmstiff.core.deformed`). Every drawn point swings as X + s(t)·u(X) with
+under a load is (:mod:`pmstiff.core.loads.deformed`). Every drawn point swings as X + s(t)·u(X) with
 s(t) = scale·sin(2πt/T), one cycle drawn in ``frames`` key frames and played slowed to ``period``
 seconds. meshcat animates poses, not vertices, so each drawn piece is a rigid object whose pose
 keeps it on the field:
@@ -22,8 +22,8 @@ import re
 
 import numpy as np
 
-from ..core.deformed import auto_scale, check_scale, deformed_mechanism
-from ..core.modes import mode_motion
+from ..core.loads.deformed import auto_scale, check_scale, deformed_mechanism
+from ..core.modes.natural import mode_motion
 from ..errors import InputError
 from .mechanism import COLOURS, draw_base, draw_state, stretch_note, title
 from .scene import draw_legend, set_background, set_camera, translation_matrix, tube_geometry
@@ -83,7 +83,7 @@ def animate(mech, q, mode: int, scale: float | None = None, html=None, open_brow
         q: ``(nq,)`` an assembled configuration.
         mode: which mode, 1-based, ascending frequency.
         scale: the peak magnification of the mass-normalised shape (√kg); ``None``: automatic
-            (:func:`pmstiff.core.deformed.auto_scale`: the largest motion about 10 % of the machine).
+            (:func:`pmstiff.core.loads.deformed.auto_scale`: the largest motion about 10 % of the machine).
         html: write the self-contained page (animation included) and stop the server.
         frames: key frames per cycle (>= 4). period: the drawn cycle (s; the real one is 1/f).
         play: start playing (False: the page shows the peak, for stills).
@@ -91,7 +91,7 @@ def animate(mech, q, mode: int, scale: float | None = None, html=None, open_brow
 
     Returns:
         the :class:`pmstiff.view.session.Viewer` (live unless ``html``); ``info`` holds ``frequency``
-        (Hz), ``shape`` (the :class:`~pmstiff.core.deformed.DeformedMechanism` at the peak),
+        (Hz), ``shape`` (the :class:`~pmstiff.core.loads.deformed.DeformedMechanism` at the peak),
         ``unit`` (at scale 1), ``s`` (each frame's magnification), ``modes``.
 
     Raises:

@@ -2,11 +2,11 @@
 
 One key frame per path point: the machine at that point's nominal configuration, deformed under that
 point's wrench (at the tool, carried to o) with every drawn point at X + scale·u(X)
-(:func:`pmstiff.core.deformed.deformed_mechanism`, as ``pmstiff view --machine`` draws one pose). meshcat
+(:func:`pmstiff.core.loads.deformed.deformed_mechanism`, as ``pmstiff view --machine`` draws one pose). meshcat
 animates poses, so each rigid link, piece of a member's centre line and edge of the platform's hull is a
 unit tube placed and stretched between its two drawn ends each frame (:func:`pmstiff.view.modes.segment_matrix`),
 each joint a sphere moved to its drawn point. Two polylines stay on the page: the nominal tool trace
-(``position`` of :class:`pmstiff.core.path.PathError`) and the loaded one magnified like the machine,
+(``position`` of :class:`pmstiff.core.machining.path.PathError`) and the loaded one magnified like the machine,
 position + scale·translation (the linear ``path_error``).
 """
 
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.deformed import auto_scale, check_scale, deformed_mechanism
-from ..core.screws import shift_wrench
+from ..core.loads.deformed import auto_scale, check_scale, deformed_mechanism
+from ..core.spatial.screws import shift_wrench
 from ..errors import InputError
 from .mechanism import COLOURS, draw_base
 from .modes import normal_to, segment_matrix, set_pose
@@ -35,7 +35,7 @@ def animate_path(mech, path, wrenches=None, scale: float | None = None, html=Non
     Args:
         mech: a :class:`pmstiff.Mechanism` with elastic data (its YAML ``tool``, else o, is the tool).
         path, wrenches: as :meth:`pmstiff.Mechanism.path_error` (m, rad; N, N·m at the tool, base axes).
-        scale: the magnification; ``None``: automatic (:func:`pmstiff.core.deformed.auto_scale` at the point
+        scale: the magnification; ``None``: automatic (:func:`pmstiff.core.loads.deformed.auto_scale` at the point
             of the largest tool error).
         html: write the self-contained page (animation included) and stop the server.
         fps: path points per second of the animation. play: start playing (False: the first point).
@@ -43,7 +43,7 @@ def animate_path(mech, path, wrenches=None, scale: float | None = None, html=Non
 
     Returns:
         the :class:`pmstiff.view.session.Viewer`; ``info`` holds ``error`` (the
-        :class:`pmstiff.core.path.PathError`), ``scale``, ``nominal`` and ``loaded`` ``(N, 3)`` (the traces, m),
+        :class:`pmstiff.core.machining.path.PathError`), ``scale``, ``nominal`` and ``loaded`` ``(N, 3)`` (the traces, m),
         ``camera``, ``legend``.
 
     Raises:

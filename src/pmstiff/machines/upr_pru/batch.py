@@ -8,7 +8,7 @@ outputs and nothing more. Tests hold it to the generic path to 1e-10.
 
 Status codes per pose: 0 valid, 1 unreachable, 2 singular: a PRU link parallel
 to x, or K_M not positive definite, or its balanced condition number above
-:data:`pmstiff.core.conditioning.SINGULAR_CONDITION` (the one threshold every
+:data:`pmstiff.core.stiffness.conditioning.SINGULAR_CONDITION` (the one threshold every
 path applies). Values there are NaN.
 """
 
@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ...core.conditioning import SINGULAR_CONDITION
-from ...core.screws import check_wrench
+from ...core.spatial.screws import check_wrench
+from ...core.stiffness.conditioning import SINGULAR_CONDITION
 from ...errors import InputError
 from .design import Design
 from .kernel import FASTMATH as _FM

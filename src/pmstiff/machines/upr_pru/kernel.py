@@ -7,7 +7,7 @@ Eq. 21 accumulated as rank-one updates, a 6×6 Cholesky factorisation
 K_M = L·Lᵀ and the inverse factor L⁻¹, from which κ = 1/|L⁻¹·W_M|² (Eq. 22),
 D_M = L⁻ᵀ·L⁻¹·W_M and the compliance C_M = L⁻ᵀ·L⁻¹ follow.
 
-Singularity is decided as :func:`pmstiff.core.conditioning.is_singular` does:
+Singularity is decided as :func:`pmstiff.core.stiffness.conditioning.is_singular` does:
 cond₂(S·K·S) > SINGULAR_CONDITION with S = diag(1, 1, 1, 1/ℓ, 1/ℓ, 1/ℓ) and
 ℓ² = tr K_rr / tr K_tt. The Cholesky factor of S·K·S is S·L, so with
 K̃ = S·K·S the cheap bounds tr K̃ · tr K̃⁻¹ / 36 ≤ cond₂(K̃) ≤ tr K̃ · tr K̃⁻¹

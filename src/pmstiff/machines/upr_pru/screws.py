@@ -2,14 +2,14 @@
 
 Each limb matrix ``W_L`` holds three columns in the paper's order: the actuation
 force, the constraint force, the constraint couple. Wrenches at o, base axes,
-linear part first (:mod:`pmstiff.core.screws`).
+linear part first (:mod:`pmstiff.core.spatial.screws`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ...core.screws import couple_wrench, line_wrench
+from ...core.spatial.screws import couple_wrench, line_wrench
 from .kinematics import Assembly
 
 

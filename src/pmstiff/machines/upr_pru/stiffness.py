@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import units
-from ...core.conditioning import SINGULAR_CONDITION, balanced_condition
-from ...core.screws import check_wrench, reciprocal_wrenches
+from ...core.spatial.screws import check_wrench, reciprocal_wrenches
+from ...core.stiffness.conditioning import SINGULAR_CONDITION, balanced_condition
 from ...errors import InputError, SingularPoseError
-from .compliance import beam_compliance, limb_beam_compliance, limb_compliance
+from .beam_compliance import beam_compliance, limb_beam_compliance, limb_compliance
 from .design import Design, as_design
 from .kinematics import Assembly, assemble, check_pose_arrays, warn_outside_z_range
 from .screws import analytic_wrenches
@@ -44,12 +44,12 @@ class Stiffness:
         W_L: ``(..., 4, 6, 3)`` limb wrench bases (unit screws for "analytic").
         C_L: ``(..., 4, 3, 3)`` limb compliances in that basis.
         condition: ``(...)`` balanced condition number of K_M
-            (:func:`pmstiff.core.conditioning.balanced_condition`); inf at a limb
+            (:func:`pmstiff.core.stiffness.conditioning.balanced_condition`); inf at a limb
             singularity, NaN where unreachable.
         reachable: ``(...)`` False where a limb cannot reach (K_M is NaN there).
         singular: ``(...)`` True at an inverse-kinematic singularity (a PRU link
             parallel to x), where a limb's joint twists lose rank, or where the balanced
-            condition number exceeds :data:`~pmstiff.core.conditioning.SINGULAR_CONDITION`
+            condition number exceeds :data:`~pmstiff.core.stiffness.conditioning.SINGULAR_CONDITION`
             (K_M is NaN there).
     """
 
@@ -153,7 +153,7 @@ def evaluate(manip, z, beta, gamma, method: str = "analytic",
         UnreachablePoseError: a limb cannot reach (``on_unreachable="raise"``).
         SingularPoseError: a pose is singular (``on_singular="raise"``): a PRU link
             parallel to x, a limb whose joint twists lose rank, or a balanced condition
-            number of K_M above :data:`~pmstiff.core.conditioning.SINGULAR_CONDITION`.
+            number of K_M above :data:`~pmstiff.core.stiffness.conditioning.SINGULAR_CONDITION`.
             The message names the pose and, where one is to blame, the limb.
         InputError: bad manipulator, method, flag or pose arrays.
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from ...core.conditioning import balanced_condition
-from ...core.screws import check_wrench
+from ...core.spatial.screws import check_wrench
+from ...core.stiffness.conditioning import balanced_condition
 from ...errors import InputError
 from .design import as_design as _design
 from .stiffness import as_manipulator, check_method, evaluate
@@ -38,7 +38,7 @@ class OrientationGrid:
         singular: ``(nb, ng)`` the singular curve (a PRU link parallel to x) crosses the
             cell, i.e. lies within half a step in β, or the pose is exactly singular.
         condition: ``(nb, ng)`` balanced condition number cond₂(S·K_M·S) of
-            :mod:`pmstiff.core.conditioning` (NaN where κ is).
+            :mod:`pmstiff.core.stiffness.conditioning` (NaN where κ is).
         singular_beta: β of the inverse-kinematic singularities at this height (rad).
     """
 

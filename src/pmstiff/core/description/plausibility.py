@@ -1,0 +1,76 @@
+"""Warnings for descriptions that are valid but look like a unit slip (docs/format.md 3.6).
+
+The YAML's own sizes are checked as they are parsed (:mod:`pmstiff.core.description.elastic_spec`); here the
+URDF's geometry and the sections against their members, once the Pinocchio model exists. Each
+finding is one :class:`~pmstiff.errors.PmStiffWarning` that names the file.
+"""
+
+from __future__ import annotations
+
+import warnings
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from ...errors import PmStiffWarning
+from .elastic_spec import LONG_M
+
+__all__ = ["check", "section_width"]
+
+
+def section_width(section) -> float:
+    """The largest size across a section (m): its largest defining dimension (a diameter, a side)
+    or, for a polygon, the larger side of its bounding box; at least the diameter of a circle of
+    the same area."""
+    sizes = [2.0 * np.sqrt(section.A / np.pi)]
+    for key, value in section.dims:
+        if key == "points":
+            sizes.append(float(np.ptp(np.asarray(value, float), axis=0).max()))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool) and key != "mesh_size":
+            sizes.append(float(value))
+    return max(sizes)
+
+
+def _largest_joint_offset(urdf_text: str) -> tuple[float, str] | None:
+    """(length m, joint name) of the URDF joint whose ``<origin xyz>`` is the longest, or None."""
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError:                       # Pinocchio read it; nothing to say here
+        return None
+    found = []
+    for joint in root.iter("joint"):
+        origin = joint.find("origin")
+        if origin is not None:
+            try:
+                xyz = [float(v) for v in origin.get("xyz", "0 0 0").split()]
+            except ValueError:
+                continue
+            found.append((float(np.linalg.norm(xyz)), joint.get("name", "?")))
+    return max(found) if found else None
+
+
+def check(mech) -> None:
+    """Warn (PmStiffWarning) when a URDF's offsets look like millimetres (a joint's origin more than
+    100 m from its parent link) or when a member's section is larger across than the member is long at
+    the start configuration (a section in mm, or a member between the wrong frames)."""
+    d, model = mech.description, mech.model
+    far = _largest_joint_offset(d.urdf_text)
+    if far is not None and far[0] > LONG_M:
+        warnings.warn(f"{d.urdf_source}: joint {far[1]!r} is {far[0]:g} m from its parent link (its <origin>, "
+                      f"over {LONG_M:g} m); URDF lengths are in m (a URDF written in mm?)",
+                      PmStiffWarning, stacklevel=3)
+    if not mech.members:
+        return
+    q = mech.start
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    for m in mech.members:
+        a, b = (data.oMf[mech.frame_id(f)].translation for f in (m.from_frame, m.to_frame))
+        length = float(np.linalg.norm(b - a))
+        width = max(section_width(sec) for _, sec in m.segments)
+        if width > length:
+            warnings.warn(f"{d.source}: member {m.name!r}: its section is {width:g} m across, more than the "
+                          f"member's length {length:g} m (from {m.from_frame} to {m.to_frame}); section sizes "
+                          "are in m (a section in mm?), and a beam model needs a section smaller than "
+                          "its length", PmStiffWarning, stacklevel=3)

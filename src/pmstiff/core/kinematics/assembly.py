@@ -1,0 +1,351 @@
+"""Closing the loops: closure equations, task coordinates, damped Gauss–Newton.
+
+Closure residuals (exact derivatives, so Gauss–Newton converges quadratically):
+- ``6d``: r = log3(R1ᵀ·R2) (rad) and p2 − p1 (m); d log3(R)/dt = Jlog3(R)·R2ᵀ·(ω2 − ω1).
+- ``3d``: r = p2 − p1.
+
+Lower-mobility machines have redundant 6D closure rows, so the step is an SVD pseudo-inverse
+with a relative tolerance, damped (Levenberg–Marquardt) when a step does not reduce the
+residual; configurations are moved with ``pin.integrate`` (nq ≠ nv with spherical joints).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from ...errors import ConvergenceError, InputError, PmStiffWarning
+from ..description.sidecar import TASK_COORDINATES
+from . import model as model_mod
+
+MAX_ITER = 80
+SVD_RTOL = 1e-10
+
+
+def closure_error(mech, q: np.ndarray, task: dict | None = None):
+    """Stacked residual ``(m,)`` (m | rad), its derivative ``(m, nv)`` and ``(m,)`` True on length rows.
+
+    ``task`` ``{coordinate: target}`` appends the task coordinates' errors.
+    """
+    fb = mech.frame_batch(q[None], mech.kin_frames, jacobians=True)
+    p, R, J = fb.p[0], fb.R[0], fb.J[0]
+    res, jac, lin = [], [], []
+    for k1, k2, kind in mech.closure_index:
+        if kind == "6d":
+            Rrel = R[k1].T @ R[k2]
+            res.append(pin.log3(Rrel))
+            jac.append(pin.Jlog3(Rrel) @ R[k2].T @ (J[k2, 3:] - J[k1, 3:]))
+            lin.append(np.zeros(3, bool))
+        res.append(p[k2] - p[k1])
+        jac.append(J[k2, :3] - J[k1, :3])
+        lin.append(np.ones(3, bool))
+    if task:
+        kt = mech.task_index
+        values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
+        for name, target in task.items():
+            i = TASK_COORDINATES.index(name)
+            err = values[i] - target
+            if i >= 3:
+                err = (err + np.pi) % (2 * np.pi) - np.pi
+            res.append(np.atleast_1d(err))
+            jac.append(rates[i][None])
+            lin.append(np.array([i < 3]))
+    if not res:
+        return np.zeros(0), np.zeros((0, mech.model.nv)), np.zeros(0, bool)
+    return np.concatenate(res), np.concatenate(jac), np.concatenate(lin)
+
+
+
+def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: str):
+    """All six coordinates (x, y, z, rx, ry, rz) of a frame and their derivatives ``(6, nv)``.
+
+    R = R_a(a)·R_b(b)·R_c(c) for ``order`` "abc" (intrinsic); the angle about axis x is rx etc.
+    """
+    angles = Rotation.from_matrix(R).as_euler(order.upper())
+    values = np.empty(6)
+    values[:3] = p
+    for axis, angle in zip(order, angles):
+        values[3 + "xyz".index(axis)] = angle
+    if J is None:
+        return values, None
+    # ω = e_a·ȧ + R_a·e_b·ḃ + R_a·R_b·e_c·ċ (world axes): invert for the angle rates.
+    e = np.eye(3)
+    Ra = Rotation.from_euler(order[0], angles[0]).as_matrix()
+    Rb = Rotation.from_euler(order[1], angles[1]).as_matrix()
+    idx = ["xyz".index(a) for a in order]
+    E = np.stack([e[idx[0]], Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], 1)
+    angle_rates = np.linalg.solve(E, J[3:])
+    rates = np.empty((6, J.shape[1]))
+    rates[:3] = J[:3]
+    for k, axis in enumerate(order):
+        rates[3 + "xyz".index(axis)] = angle_rates[k]
+    return values, rates
+
+
+def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str) -> np.ndarray:
+    """Close the loops from ``q0`` moving only the velocity coordinates where ``free_v``.
+
+    Raises:
+        ConvergenceError: the residual stays above the tolerance (names ``what``).
+    """
+    model = mech.model
+    tol = 1e-12 * max(1.0, mech.length_scale)
+    L = mech.length_scale
+    scale = mech.v_scale[free_v]
+    q = q0.copy()
+    err, jac, lin = closure_error(mech, q, task)
+    if err.size == 0:
+        return q
+    rows = np.where(lin, 1.0 / L, 1.0)          # residual in units of rotation (m / m)
+    norm, lam = np.linalg.norm(err), 1e-12
+    for _ in range(MAX_ITER):
+        A = rows[:, None] * jac[:, free_v] * scale[None, :]
+        U, s, Vt = np.linalg.svd(A, full_matrices=False)
+        if s.size == 0 or s[0] == 0:
+            break
+        keep = s > SVD_RTOL * s[0]
+        s, U, Vt = s[keep], U[:, keep], Vt[keep]
+        step = np.zeros(model.nv)
+        step[free_v] = -scale * (Vt.T @ ((s / (s**2 + lam * s[0] ** 2)) * (U.T @ (rows * err))))
+        trial = pin.integrate(model, q, step)
+        trial_err, trial_jac, _ = closure_error(mech, trial, task)
+        trial_norm = np.linalg.norm(trial_err)
+        if trial_norm < norm:
+            q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
+            lam = max(lam * 0.1, 1e-16)
+            if norm == 0.0:
+                break
+        elif norm < tol:
+            break
+        else:
+            lam *= 100.0
+            if lam > 1e4:
+                break
+    if not norm < tol:
+        raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
+                               f"(m | rad) > {tol:.3g}, largest {_largest(mech, err, rows, task)}; expected values "
+                               "of an assembled pose")
+    return q
+
+
+def _largest(mech, err: np.ndarray, rows: np.ndarray, task: dict | None) -> str:
+    """Where the residual ``err`` (rows of :func:`closure_error`) is largest (lengths per unit of the
+    machine's size ``rows``): ``at closure [frame1, frame2]`` (names the limb) or ``in task coordinate z``."""
+    scaled = np.abs(err * rows)
+    k = 0
+    where, worst = "", -1.0
+    for c in mech.closures:
+        size = 6 if c.kind == "6d" else 3
+        v = float(scaled[k:k + size].max())
+        if v > worst:
+            where, worst = f"at closure [{c.frame1}, {c.frame2}]", v
+        k += size
+    for name in (task or {}):
+        if float(scaled[k]) > worst:
+            where, worst = f"in task coordinate {name}", float(scaled[k])
+        k += 1
+    return where
+
+
+def is_batch(actuators, task, on_invalid: str = "raise") -> bool:
+    """Whether an assembly request is a batch (actuators ``(N, n_act)`` or task arrays).
+
+    Raises:
+        InputError: neither or both of ``actuators`` and ``task``, or a bad ``on_invalid``.
+    """
+    if (actuators is None) == (task is None):
+        raise InputError("assemble: expected exactly one of actuators=[...] or task={...}")
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    try:
+        if actuators is not None:
+            return np.ndim(actuators) == 2
+        return isinstance(task, dict) and any(np.ndim(v) >= 1 for v in task.values())
+    except (TypeError, ValueError):
+        return False
+
+
+def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray:
+    """One pose of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there).
+
+    From ``q0`` (default: home) first; when that does not converge, by continuation along the straight
+    line from ``q0``'s values to the target (:func:`_attempts`), as a batch continues from its solved
+    neighbours. With ``on_invalid="nan"``, NaN where the values are not finite or the loops do not close.
+    """
+    is_batch(actuators, task, on_invalid)
+    q = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
+    free = np.ones(mech.model.nv, bool)
+    if actuators is not None:
+        try:
+            values = np.asarray(actuators, float)
+        except (TypeError, ValueError):
+            raise InputError(f"actuators = {actuators!r}: expected {len(mech.actuators)} numbers") from None
+        n = len(mech.actuators)
+        if values.ndim > 1 or values.size != n:
+            raise InputError(f"actuators = {values.tolist()!r} (shape {values.shape}): expected {n} values "
+                             f"(m | rad) for {list(mech.actuators)}, or (N, {n}) for a batch")
+        if not np.isfinite(values).all():
+            if on_invalid == "nan":
+                return np.full(mech.model.nq, np.nan)
+            raise InputError(f"actuators = {values.tolist()!r} is not finite: expected {n} finite values "
+                             f"(m | rad) for {list(mech.actuators)}")
+        free[mech.actuator_v] = False
+        what = f"assembly for actuators {[float(v) for v in values]}"
+        start = mech.actuator_values(q)
+
+        def attempt(x):
+            return lambda q_from: solve(mech, _with_values(mech, q_from, x), free, None, what)
+        return _attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid)
+    if mech.task is None:
+        raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
+                         "[...]}} to assemble from task coordinates")
+    if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
+        raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+    target = {}
+    for k, v in task.items():
+        try:
+            if isinstance(v, (str, bytes, bool)):
+                raise TypeError
+            target[k] = float(v)
+        except (TypeError, ValueError):
+            raise InputError(f"task[{k!r}] = {v!r}: expected a number (m | rad)") from None
+    bad = [k for k, v in target.items() if not np.isfinite(v)]
+    if bad:
+        if on_invalid == "nan":
+            return np.full(mech.model.nq, np.nan)
+        raise InputError(f"task[{bad[0]!r}] = {target[bad[0]]} is not finite: expected a finite number (m | rad)")
+    names = list(target)
+    goal = np.array([target[k] for k in names])
+    angles = np.array([k not in ("x", "y", "z") for k in names])
+    values = mech.task_values(q)
+    start = np.array([values[k] for k in names])
+    what = f"assembly for task {target}"
+
+    def attempt(x):
+        return lambda q_from: solve(mech, q_from, free, dict(zip(names, x)), what)
+    return _attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
+
+
+def _with_values(mech, q, values) -> np.ndarray:
+    """``q`` with the actuators set to ``values`` (m | rad, ``name_mot`` order)."""
+    q = q.copy()
+    for name, value in zip(mech.actuators, values):
+        i, vals = model_mod.joint_values(mech.model, name, float(value))
+        q[i:i + len(vals)] = vals
+    return q
+
+
+#: Smallest step of the continuation of :func:`_attempts`, as a share of the way.
+MIN_SHARE = 1.0 / 512
+
+
+def _attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
+    """The configuration at ``goal`` (task or actuator values): from ``q0`` directly, else by continuation.
+
+    ``attempt(x)`` returns the solver of the values ``x`` from a configuration. The continuation walks
+    the straight line from ``start`` (``q0``'s values; angles the short way round) to ``goal``, each step
+    from the last solved configuration, doubling a step that converges and halving one that does not,
+    down to :data:`MIN_SHARE` of the way.
+    """
+    try:
+        return attempt(goal)(q0)
+    except ConvergenceError as exc:
+        first = exc
+    way = goal - start
+    way[angles] = (way[angles] + np.pi) % (2 * np.pi) - np.pi
+    q, s, ds = q0, 0.0, 0.5
+    while ds >= MIN_SHARE:
+        t = min(1.0, s + ds)
+        try:
+            q = attempt(goal if t == 1.0 else start + t * way)(q)
+        except ConvergenceError:
+            ds /= 2
+            continue
+        if t == 1.0:
+            return q
+        s, ds = t, 2 * ds
+    if on_invalid == "nan":
+        return np.full(mech.model.nq, np.nan)
+    head, sep, tail = str(first).rpartition("; expected")
+    raise ConvergenceError(f"{head} (from the start; by continuation from it the loops close up to {s:.0%} of "
+                           f"the way){sep}{tail}") from None
+
+
+def assemble_grid(mech, centre: dict, axes: tuple[str, str], a, b, *, on_wave=None):
+    """Configurations over a grid of two task coordinates, the others at ``centre`` (SI).
+
+    One batched assembly (:mod:`pmstiff.core.kinematics.batch_assembly`): each pose starts from its nearest
+    solved neighbour, the first from the machine's home, so the grid stays on home's assembly
+    branch. A pose whose loops do not close is left out. ``on_wave(done, N)``: after each wave of
+    the continuation (:meth:`pmstiff.core.kinematics.linkage.Linkage.assemble`), a progress bar.
+
+    Returns:
+        (qs ``(M, nq)``, where): the configurations found and their grid indices ``(i, j)``
+        (``a[i]``, ``b[j]``).
+    """
+    A, B = np.meshgrid(np.asarray(a, float), np.asarray(b, float), indexing="ij")
+    Q = mech.assemble(task=dict(centre, **{axes[0]: A.ravel(), axes[1]: B.ravel()}), on_invalid="nan",
+                      on_wave=on_wave)
+    ok = np.isfinite(Q).all(1)
+    nb = A.shape[1]
+    where = [(int(k // nb), int(k % nb)) for k in np.flatnonzero(ok)]
+    return Q[ok], where
+
+
+def limited_joints(model) -> list[tuple[str, int, float, float, bool]]:
+    """(name, q index, lower, upper, revolute) of the one-coordinate joints with URDF limits.
+
+    A zero range (lower = upper, what a ``<limit>`` without bounds reads as) counts as no limit.
+    """
+    out = []
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq != 1:
+            continue
+        a, b = float(lo[jm.idx_q]), float(hi[jm.idx_q])
+        if np.isfinite(a) and np.isfinite(b) and b > a:
+            out.append((model.names[j], jm.idx_q, a, b, not jm.shortname().startswith("JointModelP")))
+    return out
+
+
+def warn_limits(mech, Q) -> None:
+    """One PmStiffWarning when assembled configurations put joints past their URDF limits.
+
+    Assembly does not enforce limits (docs/format.md section 1); a revolute joint counts as
+    within them when some turn of its angle (± 2π·k) is. NaN rows (not assembled) are skipped.
+    """
+    Q = np.atleast_2d(np.asarray(Q, float))
+    rows = np.flatnonzero(np.isfinite(Q).all(1))
+    if not rows.size:
+        return
+    past = np.zeros(len(Q), bool)
+    worst = None
+    for name, i, a, b, revolute in limited_joints(mech.model):
+        v = Q[rows, i]
+        tol = 1e-9 * max(1.0, b - a)
+        if revolute:                      # the turn of v nearest above a, then is it below b?
+            v = a + np.mod(v - a, 2 * np.pi)
+            out = v > b + tol
+            beyond = np.where(out, np.minimum(v - b, a + 2 * np.pi - v), 0.0)
+        else:
+            out = (v < a - tol) | (v > b + tol)
+            beyond = np.where(out, np.maximum(a - v, v - b), 0.0)
+        if out.any():
+            past[rows[out]] = True
+            k = int(np.argmax(beyond / (b - a)))
+            share = float(beyond[k] / (b - a))
+            if worst is None or share > worst[0]:
+                unit = "rad" if revolute else "m"
+                worst = (share, f"joint {name} at {float(Q[rows[k], i]):.6g} {unit}, outside its limits "
+                                f"[{a:.6g}, {b:.6g}] {unit}", int(rows[k]))
+    if worst is None:
+        return
+    where = (f"configuration {worst[2]} of {len(Q)} ({int(past.sum())} past a limit)" if len(Q) > 1
+             else "the configuration")
+    warnings.warn(f"{mech.name}: {where} puts a joint past its URDF limits, {worst[1]}; assembly does "
+                  "not enforce joint limits (docs/format.md section 1): expected a pose within the "
+                  "joints' strokes, or limits that cover it", PmStiffWarning, stacklevel=3)

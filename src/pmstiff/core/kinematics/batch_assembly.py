@@ -1,0 +1,418 @@
+"""Batched assembly: many poses closed at once, each starting from a solved neighbour.
+
+The closure residual and its derivative are those of :mod:`pmstiff.core.kinematics.assembly`, evaluated for
+a stack of configurations (one frame batch, then numpy over the poses). Newton runs on every pose
+of a *wave* at once: poses are taken in waves by their distance to the poses already solved (the
+task or actuator values scaled by the machine's size, angles as they are), and each starts from
+its nearest solved pose (the first wave from the start configuration, as a single-pose
+``assemble`` does). A small step from a solved neighbour keeps the assembly branch; docs/format.md
+section 4 says how.
+
+The step is the Levenberg–Marquardt (Tikhonov) form of the single-pose solver's damped
+pseudo-inverse, δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or the column form when A has more rows than
+columns), with μ = λ·‖A‖²_F and λ ≥ 1e-12: the directions the single-pose solver truncates are
+damped instead, so redundant 6D closure rows do not spoil the step.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pinocchio as pin
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ...errors import ConvergenceError, InputError
+from ..description.sidecar import TASK_COORDINATES
+from ..spatial.screws import skew
+from . import model as model_mod
+from .assembly import MAX_ITER
+from .tree import integrate as tree_integrate
+
+LAM_MIN = 1e-12
+POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
+WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
+
+
+def log3(R: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` rotation vectors of ``(n, 3, 3)`` rotations (Pinocchio's ``log3``, batched).
+
+    θ = atan2(s, c) with s = |vee(R − Rᵀ)|/2 = sin θ, c = (tr R − 1)/2, and r = θ/s · vee(R − Rᵀ)/2 (its
+    series 1 + θ²/6 + 7θ⁴/360 where s is small and c > 0); scipy's quaternion route for the few rotations
+    within 1e-3 of a half-turn, where that quotient loses its digits.
+    """
+    v = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], -1)
+    s = np.linalg.norm(v, axis=-1)
+    c = 0.5 * (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1.0)
+    th = np.arctan2(s, c)
+    small = s < 1e-4
+    f = np.where(small, 1.0 + th**2 / 6 + 7 * th**4 / 360, th / np.where(small, 1.0, s))
+    out = f[:, None] * v
+    far = (c < 0) & (np.pi - th < 1e-3)
+    if far.any():
+        out[far] = Rotation.from_matrix(R[far]).as_rotvec()
+    return out
+
+
+def jlog3(R: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` Pinocchio's ``Jlog3`` (the inverse right Jacobian of exp) at ``R = exp(r)``."""
+    th = np.linalg.norm(r, axis=-1)
+    S = skew(r)
+    small = th < 1e-2                    # the closed form cancels there: its series instead
+    t = np.where(small, 1.0, th)
+    # 1/θ² − (1 + cos θ)/(2θ sin θ) = 1/12 + θ²/720 + θ⁴/30240 + …
+    c = np.where(small, 1 / 12 + th**2 / 720 + th**4 / 30240, 1 / t**2 - (1 + np.cos(t)) / (2 * t * np.sin(t)))
+    return np.eye(3) + 0.5 * S + c[:, None, None] * (S @ S)
+
+
+def _axis_rotations(axis: int, a: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` rotations by ``a`` (rad) about base axis ``axis`` (0, 1, 2)."""
+    R = np.zeros((len(a), 3, 3))
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    c, s = np.cos(a), np.sin(a)
+    R[:, axis, axis] = 1.0
+    R[:, i, i], R[:, i, j], R[:, j, i], R[:, j, j] = c, -s, s, c
+    return R
+
+
+def _tait_bryan(R: np.ndarray, i: int, j: int, k: int) -> np.ndarray:
+    """``(n, 3)`` angles (a, b, c) of R = R_i(a)·R_j(b)·R_k(c), (i, j, k) a permutation of the axes
+    (what scipy's intrinsic ``as_euler`` gives, b in [−π/2, π/2])."""
+    e = 1.0 if (j - i) % 3 == 1 else -1.0              # even permutation of (x, y, z)
+    b = np.arcsin(np.clip(e * R[:, i, k], -1.0, 1.0))
+    a = np.arctan2(-e * R[:, j, k], R[:, k, k])
+    c = np.arctan2(-e * R[:, i, j], R[:, i, i])
+    return np.stack([a, b, c], 1)
+
+
+def task_values_batch(p, R, J, order: str, angles: bool = True):
+    """Batched :func:`pmstiff.core.kinematics.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates.
+
+    ``angles=False``: positions only (the angle entries are left unset)."""
+    n = len(p)
+    values = np.empty((n, 6))
+    values[:, :3] = p
+    if not angles:
+        if J is None:
+            return values, None
+        rates = np.empty((n, 6, J.shape[-1]))
+        rates[:, :3] = J[:, :3]
+        return values, rates
+    idx = ["xyz".index(a) for a in order]
+    angles = _tait_bryan(R, *idx)
+    for k, a in enumerate(idx):
+        values[:, 3 + a] = angles[:, k]
+    if J is None:
+        return values, None
+    e = np.eye(3)
+    Ra, Rb = _axis_rotations(idx[0], angles[:, 0]), _axis_rotations(idx[1], angles[:, 1])
+    E = np.stack([np.broadcast_to(e[idx[0]], (n, 3)), Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], -1)
+    angle_rates = np.linalg.solve(E, J[:, 3:])
+    rates = np.empty((n, 6, J.shape[-1]))
+    rates[:, :3] = J[:, :3]
+    for k, a in enumerate(idx):
+        rates[:, 3 + a] = angle_rates[:, k]
+    return values, rates
+
+
+def closure_error_batch(mech, qs: np.ndarray, task_names=(), targets=None, jacobians: bool = True):
+    """Residuals ``(n, m)``, derivatives ``(n, m, nv)`` and ``(m,)`` True on length rows.
+
+    The rows of :func:`pmstiff.core.kinematics.assembly.closure_error`, for ``qs`` ``(n, nq)``; ``targets``
+    ``(n, len(task_names))`` appends the task coordinates' errors.
+    """
+    fb = mech.frame_batch(qs, mech.kin_frames, jacobians=jacobians)
+    p, R, J = fb.p, fb.R, fb.J
+    res, jac, lin = [], [], []
+    for k1, k2, kind in mech.closure_index:
+        if kind == "6d":
+            Rrel = np.swapaxes(R[:, k1], -1, -2) @ R[:, k2]
+            r = log3(Rrel)
+            res.append(r)
+            if jacobians:
+                jac.append(jlog3(Rrel, r) @ np.swapaxes(R[:, k2], -1, -2) @ (J[:, k2, 3:] - J[:, k1, 3:]))
+            lin.append(np.zeros(3, bool))
+        res.append(p[:, k2] - p[:, k1])
+        if jacobians:
+            jac.append(J[:, k2, :3] - J[:, k1, :3])
+        lin.append(np.ones(3, bool))
+    if len(task_names):
+        kt = mech.task_index
+        values, rates = task_values_batch(p[:, kt], R[:, kt], J[:, kt] if jacobians else None,
+                                          mech.task.rotation_order, bool(set(task_names) - {"x", "y", "z"}))
+        for c, name in enumerate(task_names):
+            i = TASK_COORDINATES.index(name)
+            err = values[:, i] - targets[:, c]
+            if i >= 3:
+                err = (err + np.pi) % (2 * np.pi) - np.pi
+            res.append(err[:, None])
+            if jacobians:
+                jac.append(rates[:, i][:, None])
+            lin.append(np.array([i < 3]))
+    n, nv = len(qs), mech.model.nv
+    if not res:
+        return np.zeros((n, 0)), np.zeros((n, 0, nv)), np.zeros(0, bool)
+    return (np.concatenate(res, 1), np.concatenate(jac, 1) if jacobians else None, np.concatenate(lin))
+
+
+def integrate(mech, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
+    """``pin.integrate`` of each row: vectorised on the compiled tree, per pose otherwise."""
+    model = mech.model
+    if model.nq == model.nv:
+        return qs + vs
+    if mech.tree_layout is not None:
+        return tree_integrate(mech.tree_layout, qs, vs)
+    return np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
+
+
+@numba.njit(cache=True)
+def _damped_steps(A, b, lam):
+    """Per pose n: −Aᵀ·(A·Aᵀ + μ·I)⁻¹·b (or −(AᵀA + μ·I)⁻¹·Aᵀ·b when A is tall), μ = λ·‖A‖²_F,
+    by Cholesky: ``A`` ``(n, m, k)``, ``b`` ``(n, m)`` → ``(n, k)``."""
+    n, m, k = A.shape
+    r = min(m, k)
+    out = np.empty((n, k))
+    G = np.empty((r, r))
+    y = np.empty(r)
+    for p in range(n):
+        a = A[p]
+        mu = 0.0
+        for i in range(m):
+            for j in range(k):
+                mu += a[i, j] * a[i, j]
+        mu = lam[p] * max(mu, 1e-300)
+        for i in range(r):                                  # G and its right-hand side
+            for j in range(i + 1):
+                acc = 0.0
+                if m <= k:
+                    for c in range(k):
+                        acc += a[i, c] * a[j, c]
+                else:
+                    for c in range(m):
+                        acc += a[c, i] * a[c, j]
+                G[i, j] = acc
+            G[i, i] += mu
+            if m <= k:
+                y[i] = b[p, i]
+            else:
+                acc = 0.0
+                for c in range(m):
+                    acc += a[c, i] * b[p, c]
+                y[i] = acc
+        for j in range(r):                                  # G = L·Lᵀ in the lower triangle
+            d = G[j, j]
+            for c in range(j):
+                d -= G[j, c] * G[j, c]
+            d = np.sqrt(d) if d > 0 else np.nan
+            G[j, j] = d
+            for i in range(j + 1, r):
+                acc = G[i, j]
+                for c in range(j):
+                    acc -= G[i, c] * G[j, c]
+                G[i, j] = acc / d
+        for i in range(r):                                  # L·z = y, then Lᵀ·x = z
+            acc = y[i]
+            for c in range(i):
+                acc -= G[i, c] * y[c]
+            y[i] = acc / G[i, i]
+        for i in range(r - 1, -1, -1):
+            acc = y[i]
+            for c in range(i + 1, r):
+                acc -= G[c, i] * y[c]
+            y[i] = acc / G[i, i]
+        if m <= k:
+            for c in range(k):
+                acc = 0.0
+                for i in range(m):
+                    acc += a[i, c] * y[i]
+                out[p, c] = -acc
+        else:
+            for c in range(k):
+                out[p, c] = -y[c]
+    return out
+
+
+def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
+    """Close the loops of every row of ``Q0`` ``(n, nq)`` moving only the columns ``free_v``.
+
+    Returns:
+        (Q ``(n, nq)``, converged ``(n,)``, residual norms ``(n,)``).
+    """
+    model = mech.model
+    L = mech.length_scale
+    tol = 1e-12 * max(1.0, L)
+    scale = mech.v_scale[free_v]
+    Q = np.array(Q0, float)
+    n = len(Q)
+    err, jac, lin = closure_error_batch(mech, Q, task_names, targets)
+    if err.shape[1] == 0:
+        return Q, np.ones(n, bool), np.zeros(n)
+    rows = np.where(lin, 1.0 / L, 1.0)
+    norm = np.linalg.norm(err, axis=1)
+    lam = np.full(n, LAM_MIN)
+    active = norm >= POLISH * tol
+    for _ in range(MAX_ITER):
+        idx = np.flatnonzero(active)
+        if not idx.size:
+            break
+        A = rows[None, :, None] * jac[idx][:, :, free_v] * scale[None, None, :]
+        b = rows[None, :] * err[idx]
+        dv = _damped_steps(np.ascontiguousarray(A), np.ascontiguousarray(b), lam[idx])
+        step = np.zeros((idx.size, model.nv))
+        step[:, free_v] = scale * dv
+        trial = integrate(mech, Q[idx], step)
+        t_err, t_jac, _ = closure_error_batch(mech, trial, task_names,
+                                               None if targets is None else targets[idx])
+        t_norm = np.linalg.norm(t_err, axis=1)
+        better = t_norm < norm[idx]
+        good = idx[better]
+        Q[good], err[good], jac[good], norm[good] = trial[better], t_err[better], t_jac[better], t_norm[better]
+        lam[good] = np.maximum(lam[good] * 0.1, LAM_MIN)
+        worse = idx[~better]
+        lam[worse] *= 100.0
+        # Stop: far below the tolerance (polished as the single-pose solver, whose poses agree to
+        # round-off), or a step that no longer helps (converged if below the tolerance).
+        active[good[norm[good] < POLISH * tol]] = False
+        active[worse[(norm[worse] < tol) | (lam[worse] > 1e4)]] = False
+    return Q, norm < tol, norm
+
+
+def _check_batch_task(mech, task: dict):
+    names = tuple(mech.task.coordinates)
+    try:
+        arrays = np.broadcast_arrays(*[np.asarray(task[c], float) for c in names])
+    except (TypeError, ValueError):
+        raise InputError(f"task = {task!r}: expected numbers or arrays of one shape (m | rad) for "
+                         f"each of {list(names)}") from None
+    return names, np.stack([a.reshape(-1) for a in arrays], 1)
+
+
+def _finite_rows(X: np.ndarray, names, what: str, on_invalid: str) -> np.ndarray:
+    """``(N,)`` True on the rows of ``X`` that are finite; raises for the first other with ``"raise"``."""
+    ok = np.isfinite(X).all(1)
+    if not ok.all() and on_invalid == "raise":
+        bad = int(np.flatnonzero(~ok)[0])
+        raise InputError(f"{what} pose {bad} = {dict(zip(names, X[bad].tolist()))} is not finite: expected "
+                         "finite values (m | rad)")
+    return ok
+
+
+def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
+    return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
+
+
+def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
+                 linear: bool = False, on_wave=None, reach: float = WAVE_REACH):
+    """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
+
+    ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
+    returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
+    source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
+    order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
+    source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
+    runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
+    unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
+    """
+    N = len(X)
+    Y = X * weights
+    Q = np.full((N, len(start_q)), np.nan)
+    solved, done = np.zeros(N, bool), np.zeros(N, bool)
+    d = np.linalg.norm(Y - start_x * weights, axis=1)
+    src = np.full(N, -1)
+    while not done.all():
+        left = np.flatnonzero(~done)
+        dmin = d[left].min()
+        wave = left[d[left] <= dmin * reach + 1e-12]
+        starts = src[wave]
+        Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
+        if linear:
+            back = np.where(starts >= 0, src[np.maximum(starts, 0)], -1)
+            two = np.flatnonzero(back >= 0)
+            if two.size:
+                i, s_, ss = wave[two], starts[two], back[two]
+                step = Y[s_] - Y[ss]
+                straight = np.linalg.norm(Y[i] - Y[s_] - step, axis=1) <= 0.1 * np.linalg.norm(step, axis=1)
+                Q0[two[straight]] = 2 * Q[s_[straight]] - Q[ss[straight]]
+        Qw, ok = solve_wave(wave, Q0)
+        Q[wave[ok]] = Qw[ok]
+        solved[wave[ok]], done[wave] = True, True
+        if on_wave is not None:
+            on_wave(int(done.sum()), N)
+        if ok.any():
+            rest = np.flatnonzero(~done)
+            if rest.size:
+                new = wave[ok]
+                dn, kn = cKDTree(Y[new]).query(Y[rest])
+                closer = dn < d[rest]
+                d[rest[closer]], src[rest[closer]] = dn[closer], new[kn[closer]]
+    return Q, solved, src
+
+
+def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, reach: float = WAVE_REACH) -> np.ndarray:
+    """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed
+    (``on_wave``, ``reach``: see :func:`continuation`)."""
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    model = mech.model
+    start = mech.home.copy() if q0 is None else mech.check_q(q0).copy()
+    free = np.ones(model.nv, bool)
+    if actuators is not None:
+        try:
+            A = np.asarray(actuators, float)
+        except (TypeError, ValueError):
+            raise InputError(f"actuators = {actuators!r}: expected (N, {len(mech.actuators)}) numbers") from None
+        n_act = len(mech.actuators)
+        if A.ndim != 2 or A.shape[1] != n_act:
+            raise InputError(f"actuators of shape {A.shape}: expected (N, {n_act}) finite values (m | rad) "
+                             f"for {list(mech.actuators)}")
+        finite = _finite_rows(A, mech.actuators, "actuator", on_invalid)
+        A = A[finite]
+        free[mech.actuator_v] = False
+        slots = [model_mod.joint_values(model, a, 0.0)[0] for a in mech.actuators]
+        nqs = [model.joints[model.getJointId(a)].nq for a in mech.actuators]
+        lengths = np.array([model.joints[model.getJointId(a)].shortname().startswith("JointModelP")
+                            for a in mech.actuators])
+        x0 = mech.actuator_values(start)
+
+        def solve_wave(idx, Q0):
+            Q0 = Q0.copy()
+            for c, (i, nq) in enumerate(zip(slots, nqs)):
+                if nq == 2:
+                    Q0[:, i], Q0[:, i + 1] = np.cos(A[idx, c]), np.sin(A[idx, c])
+                else:
+                    Q0[:, i] = A[idx, c]
+            Q, ok, _ = solve_batch(mech, Q0, free)
+            return Q, ok
+
+        X, names, what = A, list(mech.actuators), "actuators"
+    else:
+        if mech.task is None:
+            raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
+                             "[...]}} to assemble from task coordinates")
+        if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
+            raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+        names, X = _check_batch_task(mech, task)
+        finite = _finite_rows(X, names, "task", on_invalid)
+        X = X[finite]
+        lengths = np.array([c in ("x", "y", "z") for c in names])
+        x0 = np.array([mech.task_values(start)[c] for c in names])
+
+        def solve_wave(idx, Q0):
+            Q, ok, _ = solve_batch(mech, Q0, free, names, X[idx])
+            return Q, ok
+
+        what = "task"
+    Q = np.full((len(finite), model.nq), np.nan)
+    if not len(X):
+        return Q
+    Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv,
+                                   on_wave, reach)
+    if on_invalid == "raise" and not solved.all():
+        k = int(np.flatnonzero(~solved)[0])
+        i = int(np.flatnonzero(finite)[k])
+        values = dict(zip(names, X[k].tolist()))
+        raise ConvergenceError(f"{mech.name}: assembly of pose {i} of the batch ({what} {values}) did not "
+                               "converge (closure residual above 1e-12 m | rad from its nearest solved "
+                               "neighbour); expected values of an assembled pose")
+    Q[finite] = Q_ok
+    return Q

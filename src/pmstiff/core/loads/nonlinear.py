@@ -1,0 +1,390 @@
+"""Geometrically nonlinear statics of the elastic mechanism: equilibrium, tangent stiffness, limit loads.
+
+The unknowns are the coordinates of the augmented tree (:mod:`pmstiff.core.loads.virtual_tree`): the
+passive joints, the compliant actuators and every virtual joint; locked actuators keep their
+values. The potential is V = ½·Δᵀ·K·Δ (Δ = pin.difference from the unloaded configuration: the
+virtual deflections θ and the compliant actuators' strokes) plus the bodies' weight; the loads are a
+wrench w at o, base axes, fixed in direction (a dead load), and gravity; the closures are equality
+constraints c(q) = 0 with multipliers λ. Equilibrium (docs/loads.md), for a load factor s:
+
+    r = K·Δ + s·(g(q) − J_oᵀ·w) + J_cᵀ·λ = 0,   c(q) = 0,
+
+with g(q) Pinocchio's generalised gravity of the augmented tree. Newton on (q, λ) with load steps,
+its tangent H = ∂r/∂v at fixed λ: K plus the geometric term ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (by
+central differences of the exact Jacobians and gravity torques). The tangent stiffness
+at o is the Schur complement K_T = (G·X)⁻¹ with [[H, J_cᵀ], [J_c, 0]]·[X; Λ] = [J_oᵀ; 0] and G
+the derivative of the platform displacement D = (p − p₀, log3(R·R₀ᵀ)). At zero load K_T is the
+linear K_M. A load step after which the constrained tangent H (on ker J_c) is no longer
+positive definite, or past which no equilibrium can be reached, is a limit point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.linalg
+
+from ...errors import ConvergenceError, InputError, SingularPoseError
+from ..kinematics import model as model_mod
+from ..spatial.screws import check_gravity, check_wrench
+from . import selfweight, tangent, virtual_tree
+from .refine import check_elements, check_size
+
+MAX_NEWTON = 25
+MIN_STEP = 1e-6                     # smallest load increment (of the full load) before giving up
+JUMP = 20.0                         # a step moving this many times the last one's rate has jumped branch
+
+
+def check_steps(steps) -> int:
+    """The number of load steps. Raises: InputError (not a whole number >= 1)."""
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+    return int(steps)
+
+
+def _folds_near(seen, s: float, resolution: float = 0.0) -> bool:
+    """Whether the lowest eigenvalue falls to zero just past ``s``: near a fold it goes as √(s_c − s),
+    so its square is linear in s; near a bifurcation (a straight column buckling) it is linear in s
+    itself. Extrapolate the last two converged points both ways; near means within 0.1 % of ``s`` or
+    a few of the smallest load increments (``resolution``), the closest the stepping can get."""
+    if len(seen) < 2:
+        return False
+    (s1, e1), (s2, e2) = seen[-2], seen[-1]
+    if not (e2 < e1 and s2 > s1):
+        return False
+    fold = s2 + e2**2 * (s2 - s1) / (e1**2 - e2**2)
+    branch = s2 + e2 * (s2 - s1) / (e1 - e2)
+    return min(fold, branch) - s <= max(1e-3 * s, 4 * resolution, 1e-300)
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A nonlinear equilibrium under ``load_factor`` × the load.
+
+    Attributes:
+        D: ``(6,)`` platform displacement at o: translation (m) and the log of its rotation
+            (rad), base axes.
+        load_factor: the share of the load reached (1.0 = the full load).
+        K_T: ``(6, 6)`` tangent stiffness at the solution (N/m | N·m/rad), dw/dD.
+        q: ``(nq,)`` the rigid tree's coordinates of the deformed configuration.
+        theta: ``{spring: (k,)}`` each member's (``"member NAME"``) and compliant joint's
+            (``"joint NAME"``) virtual deflection in the frame of its point (m, rad).
+        limit: True when a limit point (K_T no longer positive definite) came before the full load.
+        message: how the load stepping ended.
+        limit_mode: at a limit point, the platform's motion there ``(6,)`` at o, base axes (linear
+            first), scaled so that its largest entry is 1; None when the full load was reached.
+        elements: springs per member used (:mod:`pmstiff.core.loads.refine`).
+        error: the estimated discretisation error of the answer in the measure of
+            :mod:`pmstiff.core.loads.refine` (relative; 0 without members), None when not estimated.
+    """
+
+    D: np.ndarray
+    load_factor: float
+    K_T: np.ndarray
+    q: np.ndarray
+    theta: dict
+    limit: bool
+    message: str
+    limit_mode: np.ndarray | None = None
+    elements: int = 1
+    error: float | None = None
+
+
+class Statics:
+    """The nonlinear statics of ``mech`` around the unloaded, assembled configuration ``q0``."""
+
+    def __init__(self, mech, q0: np.ndarray, gravity=None, elements: int = 1) -> None:
+        self.mech = mech
+        q0 = mech.check_q(q0, assembled=True)
+        mech.stiffness(q0, method="energy")                      # the linear problem must be well posed
+        if check_elements(elements) is None:
+            raise InputError("elements = None: Statics takes a whole number of springs per member "
+                             "(Mechanism.equilibrium refines for None)")
+        self.elements = int(elements)
+        self.tree = virtual_tree.build(mech.model, virtual_tree.member_springs(mech, q0, self.elements))
+        model = self.model = self.tree.model
+        check_size(mech.name, self.elements, model.nv, len(mech.members))     # before any pin.Data of it
+        self.gravity = check_gravity(gravity, warn=False)        # the entry points warn (pmstiff.core.loads.entry)
+        model.gravity = pin.Motion(np.r_[self.gravity, 0.0, 0.0, 0.0])
+        # One Data: Pinocchio 4.1 allocates nv³ second-order tensors in each (1.4 s and 0.9 GB at nv = 300),
+        # and appending bodies leaves a Data valid (it holds no inertia values).
+        self.data = model.createData()
+        self.weights = selfweight.member_forces(selfweight.add_masses(mech, self.tree, q0, int(elements), self.data),
+                                                self.gravity, model.nv)
+        self.q0 = self.tree.lift(q0)
+        nv = model.nv
+        self.K = np.zeros((nv, nv))
+        for s, cols in self.tree.springs:
+            self.K[np.ix_(cols, cols)] = s.K
+        act = self.tree.v_index[mech.actuator_v]
+        for a, k in mech.actuator_stiffness.items():
+            self.K[act[mech.actuators.index(a)], act[mech.actuators.index(a)]] = k
+        locked = [act[i] for i, a in enumerate(mech.actuators) if a not in mech.actuator_stiffness]
+        self.free = np.setdiff1d(np.arange(nv), locked)
+        self.platform = mech.frame_id(mech.platform_frame)
+        self.mask = tangent.support_mask(model) if tangent.supported(model) else None
+        self.closures = [(mech.frame_id(c.frame1), mech.frame_id(c.frame2), c.kind) for c in mech.closures]
+        self.scale = model_mod.velocity_scale(model, mech.length_scale)
+        for s, cols in self.tree.springs:
+            self.scale[cols] = np.where(np.array(s.axes) < 3, mech.length_scale, 1.0)
+        pin.framesForwardKinematics(model, self.data, self.q0)
+        self.M0 = self.data.oMf[self.platform].copy()
+        ev = np.linalg.eigvalsh(self._reduced(self.K, self.kinematics(self.q0)[1])[0])
+        self.idle = int((np.abs(ev) <= 1e-12 * max(np.abs(ev).max(), 1e-300)).sum())   # zero-energy motions
+
+    # -- pieces of the equations ------------------------------------------------------------------
+    def kinematics(self, q):
+        """At the augmented configuration ``q``: the closure residual c (m | rad), its Jacobian J_c
+        ``(m, nv)``, the platform's Jacobian J_o ``(6, nv)`` (at o, base axes) and its placement."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+
+        def J(f):
+            return pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+
+        res, jac = [], []
+        for f1, f2, kind in self.closures:
+            M1, M2, J1, J2 = data.oMf[f1], data.oMf[f2], J(f1), J(f2)
+            if kind == "6d":
+                Rrel = M1.rotation.T @ M2.rotation
+                res.append(pin.log3(Rrel))
+                jac.append(pin.Jlog3(Rrel) @ M2.rotation.T @ (J2[3:] - J1[3:]))
+            res.append(M2.translation - M1.translation)
+            jac.append(J2[:3] - J1[:3])
+        c = np.concatenate(res) if res else np.zeros(0)
+        A = np.concatenate(jac) if jac else np.zeros((0, model.nv))
+        return c, A, J(self.platform), data.oMf[self.platform].copy()
+
+    def _forces(self, q, lam, w, s):
+        """s·(g(q) − J_oᵀ·w) + J_cᵀ·λ: the configuration-dependent generalised forces (nv,)."""
+        _, A, Jo, _ = self.kinematics(q)
+        f = A.T @ lam - s * (Jo.T @ w)
+        if s and self.gravity.any():
+            f += s * (pin.computeGeneralizedGravity(self.model, self.data, q) - self.weights)
+        return f
+
+    def _tangent(self, q, lam, w, s) -> np.ndarray:
+        """H = K + ∂(s·(g − J_oᵀ·w) + J_cᵀ·λ)/∂v (nv, nv): from the Jacobians (:mod:`pmstiff.core.loads.tangent`)
+        where every joint allows it, else :meth:`tangent_differences`."""
+        if not (s and (np.any(w) or self.gravity.any()) or np.any(lam)):
+            return self.K.copy()
+        if self.mask is not None:
+            return self.K + tangent.geometric(self, self.mask, q, lam, w, s)
+        return self.tangent_differences(q, lam, w, s)
+
+    def tangent_differences(self, q, lam, w, s) -> np.ndarray:
+        """H by central differences of the exact generalised forces (the reference of the analytic one)."""
+        nv = self.model.nv
+        H = self.K.copy()
+        for i in range(nv):
+            h = 1e-6 * self.scale[i]
+            e = np.zeros(nv)
+            e[i] = h
+            fp = self._forces(pin.integrate(self.model, q, e), lam, w, s)
+            fm = self._forces(pin.integrate(self.model, q, -e), lam, w, s)
+            H[:, i] += (fp - fm) / (2 * h)
+        return H
+
+    def _kkt(self, H, A):
+        f = self.free
+        n, m = len(f), A.shape[0]
+        S = self.scale[f]
+        top = np.hstack([H[np.ix_(f, f)] * S[None] * S[:, None], (A[:, f] * S).T])
+        M = np.vstack([top, np.hstack([A[:, f] * S, np.zeros((m, m))])])
+        d = 1.0 / np.sqrt(np.maximum(np.abs(M).max(1), 1e-300))
+        return M, d, S, n
+
+    def _factor(self, H, A):
+        """A solver of the scaled, equilibrated KKT system: (rhs_v (nv,), rhs_c) -> (dv (nv,), dλ).
+
+        LU when the system is regular; least squares when it is not (redundant closure rows of a
+        lower-mobility machine with a rigid limb, or idle motions).
+        """
+        M, d, S, n = self._kkt(H, A)
+        Ms = M * d[:, None] * d[None]
+        try:
+            lu = scipy.linalg.lu_factor(Ms, check_finite=False)
+            regular = np.abs(np.diag(lu[0])).min() > 1e-13 * np.abs(np.diag(lu[0])).max()
+        except (ValueError, np.linalg.LinAlgError):
+            regular = False
+
+        def solve(rhs_v, rhs_c):
+            rhs = np.concatenate([rhs_v[self.free] * S, rhs_c]) * d
+            sol = (scipy.linalg.lu_solve(lu, rhs, check_finite=False) if regular
+                   else np.linalg.lstsq(Ms, rhs, rcond=1e-13)[0]) * d
+            dv = np.zeros(self.model.nv)
+            dv[self.free] = sol[:n] * S
+            return dv, sol[n:]
+        return solve
+
+    def _solve(self, H, A, rhs_v, rhs_c):
+        """Solve the scaled KKT system once; (dv on the free columns (nv,), dλ)."""
+        return self._factor(H, A)(rhs_v, rhs_c)
+
+    def _null(self, A) -> np.ndarray:
+        """A basis (free, k) of the scaled closure Jacobian's kernel on the free columns."""
+        As = A[:, self.free] * self.scale[self.free]
+        if not As.shape[0]:
+            return np.eye(len(self.free))
+        _, s, Vt = np.linalg.svd(As)
+        r = int((s > 1e-10 * max(s.max(), 1e-300)).sum())
+        return Vt[r:].T
+
+    def _reduced(self, H, A):
+        """The scaled tangent on ker J_c, ``(Hn, N)`` with N the basis of :meth:`_null`."""
+        S = self.scale[self.free]
+        N = self._null(A)
+        return N.T @ (H[np.ix_(self.free, self.free)] * S[None] * S[:, None]) @ N, N
+
+    def _reduced_min_eig(self, H, A) -> tuple[float, np.ndarray]:
+        """Smallest eigenvalue of the symmetrised reduced tangent (relative), and its motion (nv,).
+
+        Zero-energy motions that the loads do not touch (a rod spinning between two spherical
+        joints) are neither stable nor unstable: the unloaded machine has :attr:`idle` of them, and
+        the eigenvalues nearest zero, that many, are left out at every state.
+        """
+        Hn, N = self._reduced(H, A)
+        ev, vec = np.linalg.eigh((Hn + Hn.T) / 2)
+        big = max(np.abs(ev).max(), 1e-300)
+        keep = np.ones(len(ev), bool)
+        keep[np.argsort(np.abs(ev))[:self.idle]] = False
+        k = int(np.flatnonzero(keep)[0]) if keep.any() else 0
+        motion = np.zeros(self.model.nv)
+        motion[self.free] = (N @ vec[:, k]) * self.scale[self.free]
+        return float(ev[k] / big), motion
+
+    def _compliance(self, H, A, Jo) -> np.ndarray:
+        """dD/dw at o: B·Hr⁻¹·Bᵀ on the closure-keeping motions that have energy (null-space form)."""
+        Hn, N = self._reduced(H, A)
+        B = (Jo[:, self.free] * self.scale[self.free]) @ N
+        _, s, Vt = np.linalg.svd(np.vstack([Hn / max(np.abs(Hn).max(), 1e-300), B / max(np.abs(B).max(), 1e-300)]))
+        P = Vt[:int((s > 1e-12 * s.max()).sum())].T
+        return (B @ P) @ np.linalg.solve(P.T @ Hn @ P, (B @ P).T)
+
+    # -- the solver --------------------------------------------------------------------------------
+    def _newton(self, q, lam, w, s):
+        """Converged (q, λ) under ``s`` × (the wrench ``w`` and gravity), or None.
+
+        The tangent is taken at the first iteration and again only when a step does not shrink
+        the correction fourfold (a chord Newton: the residual is exact, so is the solution).
+        """
+        model = self.model
+        solve, last = None, np.inf
+        for _ in range(MAX_NEWTON):
+            c, A, _, _ = self.kinematics(q)
+            r = self.K @ pin.difference(model, self.q0, q) + self._forces(q, lam, w, s)
+            if solve is None:
+                solve = self._factor(self._tangent(q, lam, w, s), A)
+            dv, dlam = solve(-r, -c)
+            if not np.isfinite(dv).all():
+                return None
+            q, lam = pin.integrate(model, q, dv), lam + dlam
+            size = np.abs(dv / self.scale).max()
+            if size < 1e-12 and np.abs(c).max(initial=0.0) < 1e-11 * self.mech.length_scale:
+                return q, lam
+            if size > 0.25 * last:
+                solve = None
+            last = size
+        return None
+
+    def equilibrium(self, wrench, steps: int = 10, on_step=None, min_step: float = MIN_STEP) -> Equilibrium:
+        """The load stepping of docs/loads.md 5; ``on_step(s, D)`` runs after each converged step (load
+        factor, platform displacement (6,)), ``min_step`` is the smallest increment (of the full load)."""
+        w_full = check_wrench(wrench)
+        check_steps(steps)
+        m0 = len(self.kinematics(self.q0)[0])
+        q, lam, s, ds = self.q0.copy(), np.zeros(m0), 0.0, 1.0 / steps
+        eig0 = self._reduced_min_eig(self.K, self.kinematics(self.q0)[1])[0]
+        seen = [(0.0, eig0)]                            # (load factor, reduced tangent's lowest eigenvalue)
+        rate = None                                     # the last accepted step's motion per unit load factor
+        limit, message, limit_mode = False, "full load reached", None
+        while s < 1.0 - 1e-15:
+            target = 1.0 if s + ds > 1.0 - 1e-12 else s + ds
+            out = self._newton(q, lam, w_full, target)
+            ok = out is not None
+            if ok:
+                H = self._tangent(out[0], out[1], w_full, target)
+                eig, _ = self._reduced_min_eig(H, self.kinematics(out[0])[1])
+                moved = np.abs(pin.difference(self.model, q, out[0]) / self.scale).max() / (target - s)
+                # a step that moves far more than the last one did per unit load has jumped to
+                # another branch (past a snap-through): not an equilibrium reached by the loading
+                ok = eig > 0 and (rate is None or moved <= JUMP * rate)
+            if ok:
+                q, lam, s, rate = out[0], out[1], target, moved
+                seen.append((s, eig))
+                if on_step is not None:
+                    on_step(s, self.displacement(q))
+                continue
+            ds /= 2
+            if ds < min_step:
+                H = self._tangent(q, lam, w_full, s)
+                eig, motion = self._reduced_min_eig(H, self.kinematics(q)[1])
+                if eig < 1e-2 * eig0 or _folds_near(seen, s, min_step):
+                    limit = True
+                    Jo = self.kinematics(q)[2]
+                    mode = Jo @ motion
+                    mode /= np.abs(mode).max() if np.abs(mode).max() > 0 else 1.0
+                    limit_mode = mode
+                    message = (f"limit point at load factor {s:.6g}: the tangent stiffness loses positive "
+                               f"definiteness; the platform's mode there (at o, base axes) "
+                               f"{np.array2string(mode, precision=3, suppress_small=True)}")
+                    break
+                raise ConvergenceError(f"{self.mech.name}: the nonlinear equilibrium did not converge beyond load "
+                                       f"factor {s:.6g} of the load (wrench {w_full.tolist()} N, N·m; gravity "
+                                       f"{self.gravity.tolist()} m/s²); the tangent is "
+                                       "still positive definite there, so this is not a limit point")
+        return self._result(q, lam, s, w_full, limit, message, limit_mode)
+
+    def displacement(self, q) -> np.ndarray:
+        """The platform's displacement D (6,) at o, base axes, of the configuration ``q``."""
+        M = self.kinematics(q)[3]
+        return np.concatenate([M.translation - self.M0.translation, pin.log3(M.rotation @ self.M0.rotation.T)])
+
+    def _result(self, q, lam, s, w, limit, message, limit_mode=None) -> Equilibrium:
+        c, A, Jo, M = self.kinematics(q)
+        dR = M.rotation @ self.M0.rotation.T
+        D = np.concatenate([M.translation - self.M0.translation, pin.log3(dR)])
+        G = np.eye(6)
+        G[3:, 3:] = pin.Jlog3(dR) @ dR.T
+        # The platform is elastic in every direction (the linear K_M exists: checked at the start), so
+        # C is invertible; near a limit point K_T is nearly singular, which is the point.
+        K_T = np.linalg.inv(G @ self._compliance(self._tangent(q, lam, w, s), A, Jo))
+        theta = {sp.name: pin.difference(self.model, self.q0, q)[cols] for sp, cols in self.tree.springs}
+        return Equilibrium(D, float(s), K_T, self.tree.rigid(q), theta, limit, message, limit_mode, self.elements)
+
+    def linear(self, wrench):
+        """The first-order solution under ``wrench`` and the weight: (x (nv,), λ, Q (nv,)).
+
+        x minimises ½·xᵀ·K·x − Qᵀ·x over the closure-keeping motions (locked actuators fixed),
+        Q = J_oᵀ·w − g(q₀) + the members' own weight on their deflections (null-space form).
+
+        Raises:
+            SingularPoseError: the load drives a motion that deflects nothing.
+        """
+        w = check_wrench(wrench)
+        c, A, Jo, _ = self.kinematics(self.q0)
+        Q = Jo.T @ w + self.weights
+        if self.gravity.any():
+            Q = Q - pin.computeGeneralizedGravity(self.model, self.data, self.q0)
+        Hn, N = self._reduced(self.K, A)
+        S = self.scale[self.free]
+        b = N.T @ (S * Q[self.free])
+        ev, V = np.linalg.eigh((Hn + Hn.T) / 2)
+        live = ev > 1e-12 * max(ev.max(), 1e-300)
+        idle = V[:, ~live].T @ b
+        if np.abs(idle).max(initial=0.0) > 1e-9 * max(np.abs(b).max(), 1e-300):
+            raise SingularPoseError(f"{self.mech.name}: the load drives a motion that deflects no member, "
+                                    "compliant joint or actuator (a mechanism); expected a machine that holds it")
+        y = V[:, live] @ ((V[:, live].T @ b) / ev[live])
+        x = np.zeros(self.model.nv)
+        x[self.free] = S * (N @ y)
+        lam = np.linalg.lstsq(A[:, self.free].T, Q[self.free] - (self.K @ x)[self.free], rcond=None)[0] \
+            if A.shape[0] else np.zeros(0)
+        return x, lam, Q
+
+    def linear_deformation(self, wrench) -> np.ndarray:
+        """D (6,) at o, base axes (m, rad): the first-order platform motion under the wrench and the weight."""
+        return self.kinematics(self.q0)[2] @ self.linear(wrench)[0]

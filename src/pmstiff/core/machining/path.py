@@ -1,0 +1,215 @@
+"""The elastic error along a tool path (docs/path.md): :func:`path_error` behind ``Mechanism.path_error``.
+
+Each point of the path is a task pose (:mod:`pmstiff.core.machining.path_input`) assembled by the batched assembly,
+loaded by a wrench at the tool (base axes). The linear error is the deformation at o carried to the tool
+(:mod:`pmstiff.core.kinematics.tool`); the nonlinear one is the tool's displacement at the equilibrium of
+:meth:`pmstiff.Mechanism.equilibrium`, the rigid platform carrying the tool: p_t' = p_o + D_p + exp(θ)·r.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ...errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
+from ..kinematics import assembly, tool
+from ..kinematics.batch_assembly import assemble_batch, closure_error_batch
+from ..kinematics.mobility import MOBILITY_RTOL
+from ..spatial.screws import shift_twist, shift_wrench
+from . import path_input
+
+#: The batched assembly's wave reach along a path (:func:`pmstiff.core.kinematics.batch_assembly.continuation`; 1.5 for
+#: a grid): a path is a chain of small steps, so a wave takes the poses within 3 × the nearest one's distance
+#: from a solved pose (each still starting from its nearest solved pose): a third of the waves of a path
+#: sampled finely, the same configurations (to round-off, within the 1e-12 closure tolerance).
+PATH_REACH = 3.0
+
+@dataclass(frozen=True)
+class PathError:
+    """The tool's elastic error at each of ``N`` path points (batch-first; NaN rows where ``valid`` is False).
+
+    Attributes:
+        translation: ``(N, 3)`` the tool point's displacement under the load, loaded − nominal (m, base axes).
+        rotation: ``(N, 3)`` the tool's small rotation (rad, base axes; nonlinear: the log of the rotation).
+        actuator_forces: ``(N, n_act)`` the generalised force the load puts on each actuator (N | N·m,
+            ``name_mot`` order; negative: a prismatic actuator in compression): rigid statics at the
+            nominal pose without gravity, the linear solution's (every actuator, the weight included) with it.
+        kappa: ``(N,)`` κ = 1/(Wᵀ·C·W) (J⁻¹) of the wrench at the point (inf for a zero wrench; the same at o
+            and at the tool); nonlinear: with the tangent compliance K_T⁻¹.
+        valid: ``(N,)`` False where the point is out of reach or singular (``on_invalid="nan"``).
+        q: ``(N, nq)`` the nominal (unloaded) configurations.
+        position: ``(N, 3)`` the nominal position of the point the error is at (m, base axes).
+        wrench: ``(N, 6)`` the wrench at that point (N, N·m, base axes).
+        at: ``"tool"`` or ``"o"``. nonlinear: whether the equilibrium was used.
+    """
+
+    translation: np.ndarray
+    rotation: np.ndarray
+    actuator_forces: np.ndarray
+    kappa: np.ndarray
+    valid: np.ndarray
+    q: np.ndarray
+    position: np.ndarray
+    wrench: np.ndarray
+    at: str = "tool"
+    nonlinear: bool = False
+
+    @property
+    def D(self) -> np.ndarray:
+        """``(N, 6)`` translation and rotation together (m, rad), linear first."""
+        return np.concatenate([self.translation, self.rotation], 1)
+
+
+def check_on_invalid(on_invalid) -> str:
+    """Raises: InputError for anything but ``"raise"`` or ``"nan"``."""
+    if on_invalid not in ("raise", "nan"):
+        raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
+    return on_invalid
+
+
+def nominal(mech, path, wrenches, on_invalid: str = "raise"):
+    """(task ``{c: (N,)}``, wrenches ``(N, 6)``, nominal configurations ``(N, nq)``, valid ``(N,)``).
+
+    Raises:
+        InputError: as :func:`pmstiff.core.machining.path_input.read`; a value that is not finite (``"raise"``).
+        UnreachablePoseError: (``"raise"``) a point whose loops do not close, naming the point and its values.
+    """
+    check_on_invalid(on_invalid)
+    task, w = path_input.read(mech, path, wrenches)
+    X = np.column_stack([task[c] for c in mech.task_coordinates])
+    finite = np.isfinite(X).all(1)
+    if on_invalid == "raise" and not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
+    if assembly.is_batch(None, task, "nan"):
+        q = assemble_batch(mech, None, task, None, "nan", reach=PATH_REACH)
+        assembly.warn_limits(mech, q)
+    else:
+        q = mech.assemble(task=task, on_invalid="nan")
+    q = q.reshape(len(X), -1)
+    valid = np.isfinite(q).all(1)
+    if on_invalid == "raise" and not valid.all():
+        i = int(np.flatnonzero(~valid)[0])
+        raise UnreachablePoseError(f"{mech.name}: path point {i} of {len(X)} ({_values(mech, X[i])}) is out of "
+                                   "reach: its loops do not close; expected a pose in the workspace (or "
+                                   "on_invalid='nan' for NaN rows)")
+    return task, w, q, valid
+
+
+def _values(mech, x) -> str:
+    return ", ".join(f"{c} = {v * 1e3:.6g} mm" if c in ("x", "y", "z") else f"{c} = {np.degrees(v):.6g}°"
+                     for c, v in zip(mech.task_coordinates, x))
+
+
+def closure_motions(mech, qs: np.ndarray) -> np.ndarray:
+    """``(N, nv, d)`` a basis of the joint motions that keep every loop closed (actuators free), at ``qs``.
+
+    d is the mobility at the first pose; velocity coordinates are length-scaled
+    (:attr:`pmstiff.core.kinematics.linkage.Linkage.v_scale`). The basis is any one (what uses it does not depend on
+    the choice): when the closure rows are independent at the first pose, the trailing columns of the
+    complete QR factor of the scaled Jacobian's transpose (a third of the batched SVD's time), else the
+    trailing right singular vectors.
+    """
+    n, nv = len(qs), mech.model.nv
+    Jc = closure_error_batch(mech, qs)[1]
+    if Jc.shape[1] == 0:
+        return np.broadcast_to(np.eye(nv), (n, nv, nv)).copy()
+    s = mech.v_scale
+    A = Jc * s
+    sigma = np.linalg.svd(A[0], compute_uv=False)
+    rank = int((sigma > MOBILITY_RTOL * sigma.max()).sum())
+    if rank == A.shape[1]:
+        Q = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")[0]
+        return s[None, :, None] * Q[:, :, rank:]
+    Vt = np.linalg.svd(A, full_matrices=True)[2]
+    return s[None, :, None] * np.swapaxes(Vt[:, rank:], 1, 2)
+
+
+def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
+    """``(N, n_act)`` rigid statics: τ with τᵀ·q̇_act = w_oᵀ·t_o on every closure-keeping motion (N | N·m).
+
+    Least squares for a redundantly actuated machine (the minimum-norm split, not the elastic one).
+    """
+    N = closure_motions(mech, qs)
+    J_o = mech.frame_batch(qs, (mech.frame_id(mech.platform_frame),)).J[:, 0]
+    B = J_o @ N                                              # platform twist per motion
+    A = N[:, mech.actuator_v]                                # actuator rates per motion
+    rhs = np.einsum("nkd,nk->nd", B, w_o)
+    if A.shape[1] == A.shape[2]:                             # as many actuators as motions: one answer
+        return np.linalg.solve(np.swapaxes(A, 1, 2), rhs[..., None])[..., 0]
+    return np.einsum("nad,nd->na", np.linalg.pinv(np.swapaxes(A, 1, 2)), rhs)
+
+
+def actuator_forces(mech, qs: np.ndarray, w_o: np.ndarray, gravity) -> np.ndarray:
+    """``(N, n_act)`` the load on each actuator (N | N·m) under wrenches ``w_o`` at o: rigid statics
+    (:func:`actuator_loads`) without gravity, the engine's loaded solution (weight included) with it."""
+    if gravity is None:
+        return actuator_loads(mech, qs, w_o)
+    sol = mech.solve(np.atleast_2d(qs), np.atleast_2d(w_o), gravity=gravity)      # one batched record
+    return np.column_stack([sol.actuator_forces[a] for a in mech.actuators])
+
+
+def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: str = "tool",
+               on_invalid: str = "raise") -> PathError:
+    """:meth:`pmstiff.Mechanism.path_error`."""
+    tool.check_at(at)
+    if not isinstance(nonlinear, bool):
+        raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
+    _, w, q, valid = nominal(mech, path, wrenches, on_invalid)
+    n = len(q)
+    p_t, _, r = tool.pose(mech, q)
+    if at == "o":
+        p_t = p_t - r
+        r = np.where(np.isfinite(r), 0.0, np.nan)
+    w_o = shift_wrench(w, -r)
+    D = np.full((n, 6), np.nan)
+    kappa = np.full(n, np.nan)
+    forces = np.full((n, len(mech.actuators)), np.nan)
+    idx = np.flatnonzero(valid)
+    if nonlinear:
+        for i in idx:
+            try:
+                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity)
+            except (SingularPoseError, ConvergenceError) as exc:
+                if on_invalid == "raise":
+                    raise type(exc)(f"path point {i}: {exc}") from None
+                continue
+            if eq.limit:
+                if on_invalid == "raise":
+                    raise ConvergenceError(f"{mech.name}: path point {i}: {eq.message}; no equilibrium under the "
+                                           "full load")
+                continue
+            turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()
+            D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
+            kappa[i] = _kappa(w_o[i], np.linalg.inv(eq.K_T))
+    elif len(idx):
+        C = mech.compliance(q[idx], on_invalid=on_invalid)                # one stiffness evaluation for D and κ
+        with np.errstate(divide="ignore"):
+            kappa[idx] = 1.0 / np.einsum("ni,nij,nj->n", w_o[idx], C, w_o[idx])
+        if gravity is None:
+            D_o = np.einsum("nij,nj->ni", C, w_o[idx])
+        else:
+            try:                        # one solution per point gives D and the actuator loads together
+                sol = mech.solve(q[idx], w_o[idx], gravity=gravity)
+            except SingularPoseError:
+                if on_invalid == "raise":
+                    raise
+                D_o = mech.deformation(q[idx], w_o[idx], on_invalid=on_invalid, gravity=gravity)
+            else:
+                D_o = np.atleast_2d(sol.D)
+                forces[idx] = np.column_stack([np.atleast_1d(sol.actuator_forces[a]) for a in mech.actuators])
+        D[idx] = shift_twist(D_o, r[idx])
+    ok = np.isfinite(D).all(1)
+    valid = valid & ok
+    idx = np.flatnonzero(valid & ~np.isfinite(forces).all(1))
+    if len(idx):
+        forces[idx] = actuator_forces(mech, q[idx], w_o[idx], gravity)
+    D[~valid], kappa[~valid] = np.nan, np.nan
+    return PathError(D[:, :3], D[:, 3:], forces, kappa, valid, q, p_t, np.array(w, float), at, nonlinear)
+
+
+def _kappa(w: np.ndarray, C: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return 1.0 / np.einsum("...i,...ij,...j->...", w, C, w)

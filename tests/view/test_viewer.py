@@ -122,11 +122,15 @@ def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench,
     from pmstiff.view import paper as viewer
     manip = Manipulator(design)
     if design == Design():
-        v = viewer.show(manip, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
+        v = viewer.show(manip, pose, wrench, scale, html=tmp_path / "p.html", member_wrenches=True)
     else:                                          # a Design still works, deprecated
-        with pytest.warns(DeprecationWarning, match=r"pass pmstiff\.Manipulator\(design\)") as caught:
+        with pytest.warns(DeprecationWarning) as caught:
             v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
-        assert caught[0].filename == __file__
+        assert "pass pmstiff.Manipulator(design)" in str(caught[0].message) and caught[0].filename == __file__
+        # and 0.3's keyword, which warns too, at the caller's line
+        assert [(str(w.message), w.filename) for w in caught if "limb_wrenches" in str(w.message)] == [(
+            "pmstiff.view.paper.show(..., limb_wrenches=) is deprecated since pmstiff 0.4 and goes in 0.5: use "
+            "show(..., member_wrenches=)", __file__)]
     assert v.closed and _children_running_meshcat() == []
     dm, info = v.info["shape"], v.info
     heading = (f"2UPR–2PRU ({design.name}): z = {1e3 * pose[0]:.6g} mm, β = {np.degrees(pose[1]):.6g}°, "
@@ -178,7 +182,7 @@ def test_bad_input_is_refused_before_any_server_or_file(manip, tmp_path):
             (dict(wrench=np.zeros(6)), InputError, "wrench is zero")):
         args = dict(pose=POSE3, wrench=CASE3["wrench"], scale=2000.0) | kwargs
         with pytest.raises(error, match=message):
-            viewer.show(manip, args["pose"], args["wrench"], args["scale"], html=page, limb_wrenches=True)
+            viewer.show(manip, args["pose"], args["wrench"], args["scale"], html=page, member_wrenches=True)
     assert not list(tmp_path.iterdir()) and _children_running_meshcat() == []
 
 
@@ -188,7 +192,7 @@ def test_scene_geometry_numbers(manip, tmp_path):
     undeformed mechanism; the platform's mesh is the ghost's moved by D_M; the load arrow ends at o."""
     from pmstiff.view import paper as viewer
     scale = 2000.0
-    v = viewer.show(manip, POSE3, CASE3["wrench"], scale, html=tmp_path / "s.html", limb_wrenches=True)
+    v = viewer.show(manip, POSE3, CASE3["wrench"], scale, html=tmp_path / "s.html", member_wrenches=True)
     assert v.closed and _children_running_meshcat() == [] and v.url == (tmp_path / "s.html").as_uri()
     page = (tmp_path / "s.html").read_text()
     assert "MeshCat.Viewer" in page and "arrow 1 m ≙" in page and "http://127.0.0.1" not in page

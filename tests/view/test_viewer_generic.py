@@ -10,8 +10,8 @@ import pytest
 import pmstiff.machines.gallery as gallery
 from pmstiff import InputError
 from pmstiff.cli import entry as cli
-from pmstiff.core.deformed import deformed_mechanism
-from pmstiff.core.elastic import Material, make_section, member_compliance, member_field, section_frame
+from pmstiff.core.elasticity.elastic import Material, make_section, member_compliance, member_field, section_frame
+from pmstiff.core.loads.deformed import deformed_mechanism
 from tests.support import require_binary
 from tests.support.beams import cantilever, wrench_at
 from tests.support.viewer import HINT, _children_running_meshcat, _frame_motion, _page_commands, _vertices
@@ -116,8 +116,8 @@ def _compliant(kind):
     if kind == "flexible platform":
         from tests.machines.test_compliance_machines import _flex_machine
         return _flex_machine(True)[:2]
+    from pmstiff.machines.upr_pru.catalogue import Compliances
     from pmstiff.machines.upr_pru.model import Manipulator
-    from pmstiff.machines.upr_pru.realistic import Compliances
     from pmstiff.report.idealisation import compliant_mechanism
     return compliant_mechanism(Manipulator(), (0.6, 0.45, -0.3), Compliances(), joints=True, actuators=True)
 
@@ -230,7 +230,7 @@ def test_member_wrenches_drawn_at_their_ends_are_the_statics_of_the_6_ups(machin
 def test_live_viewer_on_loopback_stops_and_auto_scale(machines):
     import re
 
-    from pmstiff.core.deformed import auto_scale
+    from pmstiff.core.loads.deformed import auto_scale
     from pmstiff.view import mechanism as viewer_generic
     m, q, w = machines["3-rps"]
     with viewer_generic.show(m, q, w) as v:
@@ -253,16 +253,22 @@ def test_cli_view_machine_file_and_gallery_name(tmp_path, capsys):
                      "0,0,-1000,0,0,0", "--scale", "500", "--html", str(out)]) == 0
     assert "3-RPS: z = 600 mm, rx = 5°, ry = 10°" in out.read_text() and "× 500: displacements" in out.read_text()
     out2 = tmp_path / "d.html"
-    assert cli.main(["view", "--machine", "delta", "--limb-wrenches", "--html", str(out2)]) == 0
+    assert cli.main(["view", "--machine", "delta", "--member-wrenches", "--html", str(out2)]) == 0
     assert out2.stat().st_size > 10_000 and "force / moment each member carries, at its far (to) end" in out2.read_text()
     capsys.readouterr()
+    out3 = tmp_path / "old.html"                           # 0.3's flag name: the same page, and one warning line
+    assert cli.main(["view", "--machine", "delta", "--limb-wrenches", "--html", str(out3)]) == 0
+    assert capsys.readouterr().err.strip() == ("pmstiff: warning: --limb-wrenches is deprecated since pmstiff 0.4 "
+                                               "and goes in 0.5: use --member-wrenches")
+    assert "force / moment each member carries, at its far (to) end" in out3.read_text()
+    out3.unlink()
     for argv, message in (
             (["--machine", str(yaml_path), "--task", "z=600", "--html", str(tmp_path / "a.html")], "expected a value for each"),
             (["--machine", str(yaml_path), "--z", "600", "--html", str(tmp_path / "b.html")], "--z belongs"),
             (["--task", "z=600", "--html", str(tmp_path / "c.html")], "--task needs --machine"),
             (["--machine", "3-rps", "--scale", "1e308", "--html", str(tmp_path / "e.html")], "not finite"),
-            (["--machine", "3-rps", "--mode", "1", "--limb-wrenches", "--html", str(tmp_path / "f.html")],
-             "expected no --limb-wrenches")):
+            (["--machine", "3-rps", "--mode", "1", "--member-wrenches", "--html", str(tmp_path / "f.html")],
+             "expected no --member-wrenches")):
         assert cli.main(["view", *argv]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("pmstiff: error: ") and message in err, err

@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from ..core.screws import check_wrench
+from ..core.spatial.screws import check_wrench
 from ..errors import InputError, PmStiffWarning
 
 WRENCH_HELP = "Fx,Fy,Fz,Mx,My,Mz at o, base axes (N and N·m)"
@@ -75,7 +75,7 @@ def parse_wrench(text: str) -> np.ndarray:
 
     Raises:
         InputError: not six comma-separated numbers, a component not finite (named), or one the library
-            refuses (:func:`pmstiff.core.screws.check_wrench`).
+            refuses (:func:`pmstiff.core.spatial.screws.check_wrench`).
     """
     parts = [p for p in str(text).replace(" ", "").split(",")]
     values = None
@@ -108,6 +108,20 @@ class WarningLines:
                 self.seen.add(text)
                 print(f"pmstiff: warning: {text}", file=sys.stderr, flush=True)
         del self.caught[:]
+
+
+class DeprecatedFlag(argparse.Action):
+    """A flag under its 0.3 name (``new``: the 0.4 one, whose ``dest`` it sets): works until 0.5, and says so
+    in one ``pmstiff: warning:`` line."""
+
+    def __init__(self, option_strings, dest, new: str, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=False, **kwargs)
+        self.new = new
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"pmstiff: warning: {option_string} is deprecated since pmstiff 0.4 and goes in 0.5: use {self.new}",
+              file=sys.stderr, flush=True)
+        setattr(namespace, self.dest, True)
 
 
 #: The running command's warnings, set by :func:`pmstiff.cli.entry.main` (None outside it).

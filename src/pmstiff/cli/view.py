@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import time
 from pathlib import Path
@@ -13,7 +14,7 @@ from ..machines import gallery
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.task import TASK
 from ..view import paper
-from .args import parse_wrench, print_warnings
+from .args import DeprecatedFlag, parse_wrench, print_warnings
 from .machine import add_machine_argument, assemble_task, load, task_named
 from .toolpath import with_tool
 
@@ -27,7 +28,7 @@ def _wrench(args):
 
 def _no_load_with_mode(args) -> None:
     """``view --mode`` animates a natural mode: a load, its limb wrenches or the helix have no place in it."""
-    given = [f"--{n.replace('_', '-')}" for n in ("wrench", "limb_wrenches", "trajectory")
+    given = [f"--{n.replace('_', '-')}" for n in ("wrench", "member_wrenches", "trajectory")
              if getattr(args, n, None) not in (None, False)]
     if given:
         raise InputError(f"view --mode animates a natural mode, which carries no load: expected no "
@@ -47,8 +48,10 @@ def register(subparsers) -> None:
                    "automatic for --machine)")
     p.add_argument("--html", metavar="FILE", help="write a self-contained page instead of serving")
     p.add_argument("--trajectory", choices=("helix",), help="animate the prototype on paper Eq. 5")
-    p.add_argument("--limb-wrenches", action="store_true", help="draw each limb's (flexible member's) force "
+    p.add_argument("--member-wrenches", action="store_true", help="draw each flexible member's force "
                    "and moment at its `to` end (at A_i for the 2UPR-2PRU)")
+    p.add_argument("--limb-wrenches", action=DeprecatedFlag, dest="member_wrenches", new="--member-wrenches",
+                   help=argparse.SUPPRESS)             # 0.3's name, until 0.5
     p.add_argument("--mode", type=int, metavar="K", help="animate natural mode K (1: the lowest) instead of a "
                    "deformation (--scale: its peak magnification of the mass-normalised shape)")
     p.add_argument("--path", metavar="PATH.csv", help="with --machine: animate the machine along a tool path CSV "
@@ -81,7 +84,7 @@ def _cmd_view(args) -> int:
         pose = (args.z / 1e3, np.radians(args.beta), np.radians(args.gamma))
         scale = 2000.0 if args.scale is None else args.scale
         viewer = paper.show(Manipulator(design), pose, _wrench(args), scale, args.html,
-                      args.limb_wrenches)
+                      member_wrenches=args.member_wrenches)
     return serve_or_report(viewer, args.html)
 
 
@@ -152,7 +155,7 @@ def cmd_view(args) -> int:
         if getattr(args, opt, None) is not None:
             raise InputError(f"view --machine: --{opt} belongs to the built-in 2UPR-2PRU; expected --task "
                              "for the pose of a described machine")
-    limb_wrenches = getattr(args, "limb_wrenches", False)
+    member_wrenches = getattr(args, "member_wrenches", False)
     if getattr(args, "mode", None) is not None:
         _no_load_with_mode(args)
     mech = load_machine(args.machine, getattr(args, "machine_urdf", None))
@@ -166,7 +169,7 @@ def cmd_view(args) -> int:
             viewer = _animate(mech, q, args)
         else:
             viewer = mechanism.show(mech, q, _wrench(args), args.scale, args.html,
-                                    member_wrenches=limb_wrenches)
+                                    member_wrenches=member_wrenches)
     return serve_or_report(viewer, args.html)
 
 
@@ -177,7 +180,7 @@ def _path_view(mech, args):
     for opt in ("task", "mode"):
         if getattr(args, opt, None) is not None:
             raise InputError(f"view --path: expected no --{opt} (the path sets the poses, and carries loads)")
-    if getattr(args, "limb_wrenches", False):
-        raise InputError("view --path: expected no --limb-wrenches (one pose's member wrenches)")
+    if getattr(args, "member_wrenches", False):
+        raise InputError("view --path: expected no --member-wrenches (one pose's member wrenches)")
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
     return path_view.animate_path(with_tool(mech, args.tool), args.path, wrench, args.scale, args.html)

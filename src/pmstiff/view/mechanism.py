@@ -1,6 +1,6 @@
 """3-D view of any described machine, elastically deformed: ``pmstiff view --machine FILE.yaml``.
 
-The scene comes from :func:`pmstiff.core.deformed.deformed_mechanism` (every drawn point at
+The scene comes from :func:`pmstiff.core.loads.deformed.deformed_mechanism` (every drawn point at
 X + scale·u(X), u the first-order displacement field of :meth:`pmstiff.Mechanism.solve`):
 
 - joints as small spheres at the joint origins, rigid links as tubes between consecutive joint
@@ -8,7 +8,7 @@ X + scale·u(X), u the first-order displacement field of :meth:`pmstiff.Mechanis
   the platform as the hull of its points, the base as the hull of the base joints;
 - the undeformed mechanism as a ghost, the deformed one solid, the force and moment at o as
   arrows drawn over the scene, a legend naming the machine, the pose (mm, deg) and the scale;
-- on request (``member_wrenches``, ``pmstiff view --limb-wrenches``), each member's force and
+- on request (``member_wrenches``, ``pmstiff view --member-wrenches``), each member's force and
   moment at its drawn ``to`` end: the wrench it carries, from the same solution.
 
 The paper machine's view (:mod:`pmstiff.view.paper`) is this one with its own heading. It uses
@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.deformed import DeformedMechanism, auto_scale, deformed_mechanism
-from ..core.screws import check_wrench
+from ..core.loads.deformed import DeformedMechanism, auto_scale, deformed_mechanism
+from ..core.spatial.screws import check_wrench
 from ..errors import InputError, PmStiffWarning
 from .scene import draw_arrow, draw_legend, set_background, set_camera, translation_matrix, tube_geometry
 from .session import start_viewer
@@ -82,7 +82,7 @@ def _plain(x: float) -> str:
 
 def scene(mech, q, wrench, scale: float | None = None, n: int = 30) -> tuple[DeformedMechanism, np.ndarray]:
     """(the drawn geometry, the wrench ``(6,)``) of ``q`` under ``wrench``, ``scale=None``: automatic
-    (:func:`pmstiff.core.deformed.auto_scale`, the largest motion drawn at about 10 % of the machine).
+    (:func:`pmstiff.core.loads.deformed.auto_scale`, the largest motion drawn at about 10 % of the machine).
 
     Raises:
         InputError: bad wrench or scale, a magnified geometry that is not finite.
@@ -223,12 +223,12 @@ def show(mech, q, wrench, scale: float | None = None, html: str | Path | None = 
         direction: ``(3,)`` camera direction, target → camera (base axes); default (1, −1.25, 0.55).
         heading: the legend's first line and the page title; default :func:`title`.
         member_wrenches: also draw each member's force and moment (N, N·m) at its drawn ``to`` end
-            (``member_wrenches`` of :class:`pmstiff.core.deformed.DeformedMechanism`), on the load's scales.
+            (``member_wrenches`` of :class:`pmstiff.core.loads.deformed.DeformedMechanism`), on the load's scales.
 
     Returns:
         the :class:`pmstiff.view.session.Viewer` (live unless ``html``: close it, or use ``with``);
         its ``info``: ``legend``, ``title``, ``camera``, ``scale``, ``D_M`` (6,), ``shape`` (the
-        :class:`~pmstiff.core.deformed.DeformedMechanism`), ``arrows`` ``{key: (start, end)}`` (m;
+        :class:`~pmstiff.core.loads.deformed.DeformedMechanism`), ``arrows`` ``{key: (start, end)}`` (m;
         keys ``force``, ``moment``, ``members/<name>/force|moment``), ``force_m_per_N``,
         ``moment_m_per_Nm``.
 

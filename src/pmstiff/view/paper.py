@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..deprecation import deprecated
 from ..errors import InputError
 from ..machines.upr_pru.design import Design
 from ..machines.upr_pru.kinematics import helix_poses
@@ -40,7 +41,7 @@ def _at_pose(manip, pose, scale):
     Raises:
         InputError: bad pose or scale. UnreachablePoseError: the pose is out of reach.
     """
-    from ..core.deformed import check_scale  # deferred: pinocchio
+    from ..core.loads.deformed import check_scale  # deferred: pinocchio
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     if isinstance(manip, Design):
         warnings.warn("passing a Design to pmstiff.view.paper.show/still is deprecated since 0.4.0: pass "
@@ -57,12 +58,12 @@ def _at_pose(manip, pose, scale):
 
 
 def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = None,
-         limb_wrenches: bool = False, open_browser: bool = False) -> Viewer:
+         member_wrenches: bool = False, open_browser: bool = False, *, limb_wrenches: bool | None = None) -> Viewer:
     """Draw a pose and the elastically deformed mechanism under ``wrench`` in meshcat.
 
     :func:`pmstiff.view.mechanism.show` of the manipulator's mechanism at the pose, headed by
     :func:`title`. Ghost: the undeformed mechanism. Solid: the deformed one, magnified ``scale``
-    times to first order (:func:`pmstiff.core.deformed.deformed_mechanism`): the platform moved by
+    times to first order (:func:`pmstiff.core.loads.deformed.deformed_mechanism`): the platform moved by
     D_M, each limb's joints by the passive motions of the solution and its link drawn as its
     deflected beam, so limbs and joints meet the deformed platform.
 
@@ -72,8 +73,9 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
         wrench: W_M = (Fx, Fy, Fz, Mx, My, Mz) at o, base axes (N, N·m), not zero.
         scale: magnification of every displacement (dimensionless, >= 0).
         html: write the self-contained page there and stop the server.
-        limb_wrenches: also draw each limb's force and moment at A_i (the load its link carries).
+        member_wrenches: also draw each limb's force and moment at A_i (the load its link carries).
         open_browser: open ``url`` in the default browser.
+        limb_wrenches: 0.3's name of ``member_wrenches`` (deprecated, until 0.5).
 
     Returns:
         the :class:`Viewer`: live (close it, or use ``with``) unless ``html`` is given; its ``info``
@@ -86,7 +88,8 @@ def show(manip, pose, wrench, scale: float = 2000.0, html: str | Path | None = N
     """
     from . import mechanism  # deferred: pinocchio (the generic viewer's deformed shape)
     mech, q, scale, heading = _at_pose(manip, pose, scale)
-    return mechanism.show(mech, q, wrench, scale, html, open_browser, heading=heading, member_wrenches=limb_wrenches)
+    member_wrenches = _member_wrenches("show", member_wrenches, limb_wrenches)
+    return mechanism.show(mech, q, wrench, scale, html, open_browser, heading=heading, member_wrenches=member_wrenches)
 
 
 def title(manip, pose) -> str:
@@ -143,7 +146,8 @@ def animate_helix(html: str | Path | None = None, design=None, t=None, fps: floa
 
 
 def still(manip, pose, wrench, scale: float = 2000.0, png_path: str | Path = "view.png",
-          limb_wrenches: bool = False, window: tuple[int, int] = (800, 600)) -> Path:
+          member_wrenches: bool = False, window: tuple[int, int] = (800, 600), *,
+          limb_wrenches: bool | None = None) -> Path:
     """PNG of :func:`show`'s scene (legend overlay, no control panel) by headless Chromium.
 
     Raises:
@@ -152,4 +156,13 @@ def still(manip, pose, wrench, scale: float = 2000.0, png_path: str | Path = "vi
     browser()                                        # fail before building the scene
     from . import mechanism  # deferred: pinocchio (the generic viewer's deformed shape)
     mech, q, scale, heading = _at_pose(manip, pose, scale)
-    return mechanism.still(mech, q, wrench, png_path, scale, window, heading=heading, member_wrenches=limb_wrenches)
+    member_wrenches = _member_wrenches("still", member_wrenches, limb_wrenches)
+    return mechanism.still(mech, q, wrench, png_path, scale, window, heading=heading, member_wrenches=member_wrenches)
+
+
+def _member_wrenches(where: str, member_wrenches: bool, limb_wrenches: bool | None) -> bool:
+    """``member_wrenches``, or 0.3's ``limb_wrenches=`` with a DeprecationWarning."""
+    if limb_wrenches is None:
+        return member_wrenches
+    deprecated(f"pmstiff.view.paper.{where}(..., limb_wrenches=)", f"{where}(..., member_wrenches=)", stacklevel=4)
+    return limb_wrenches

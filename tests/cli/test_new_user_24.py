@@ -271,8 +271,8 @@ def test_map_machine_progress_bar_follows_the_rules(capsys, tmp_path):
     m = gallery.build("3-rps")
     seen = []
     centre = m.task_values(m.home)
-    qs, where = assemble_grid(m, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]),
+    qs, where = assemble_grid(m.linkage, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]),
                               on_wave=lambda done, n: seen.append((done, n)))
     assert seen[-1] == (6, 6) and all(b[0] > a[0] for a, b in zip(seen, seen[1:])) and len(qs) == 6
-    ref, _ = assemble_grid(m, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]))
+    ref, _ = assemble_grid(m.linkage, centre, ("rx", "ry"), np.radians([-2.0, 0, 2]), np.radians([-1.0, 1]))
     assert np.array_equal(qs, ref)                               # the callback changes nothing

@@ -108,3 +108,19 @@ def test_the_moved_module_warning_points_at_the_import_line(tmp_path):
     script.write_text("import warnings\nwarnings.simplefilter('always')\nfrom pmstiff.core.milling import Cut\n")
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, check=True)
     assert f"{script}:3: DeprecationWarning: the module pmstiff.core.milling" in out.stderr
+
+
+def test_the_mechanism_shows_its_api_and_holds_its_linkage(rps):
+    """Mechanism holds a Linkage (as Pinocchio pairs Model and Data) instead of being one: the layout the
+    algorithms read is on ``m.linkage`` only, and the kinematics a user asks for answer on both."""
+    from pmstiff.core.kinematics.linkage import Linkage
+    from pmstiff.core.mechanism import KINEMATICS
+    public = {n for n in dir(rps) if not n.startswith("_")}
+    layout = {"kin_frames", "closure_index", "support_mask", "tree_layout", "frame_batch", "v_scale", "unit_blocks",
+              "actuator_v", "task_index", "start", "data"}
+    assert isinstance(rps.linkage, Linkage) and not isinstance(rps, Linkage)
+    assert not public & layout and layout <= set(dir(rps.linkage))
+    assert set(KINEMATICS) <= public and {"assemble", "placement", "home", "model", "mobility"} <= set(KINEMATICS)
+    np.testing.assert_array_equal(rps.home, rps.linkage.home)
+    assert rps.assemble == rps.linkage.assemble and rps.model is rps.linkage.model
+    assert "Close the loops" in Mechanism.assemble.__doc__          # the linkage's docs, on the mechanism

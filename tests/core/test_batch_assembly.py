@@ -97,7 +97,7 @@ def test_assemble_grid_is_the_batched_assembly_with_grid_indices():
     home = m.task_values(m.home)
     a = home["x"] + np.array([-0.02, 0.0, 0.02])
     b = home["y"] + np.array([-0.01, 0.01])
-    qs, where = assemble_grid(m, home, ("x", "y"), a, b)
+    qs, where = assemble_grid(m.linkage, home, ("x", "y"), a, b)
     assert where == [(i, j) for i in range(3) for j in range(2)]
     for q, (i, j) in zip(qs, where):
         assert m.task_values(q) == pytest.approx(dict(home, x=a[i], y=b[j]), abs=1e-12)
@@ -154,7 +154,7 @@ def test_a_wider_wave_reach_gives_the_same_configurations_in_fewer_waves(name):
     qs = {}
     for reach in (WAVE_REACH, 3.0):
         calls = []
-        qs[reach] = assemble_batch(m, None, task, None, "raise", lambda done, n: calls.append(done), reach=reach)
+        qs[reach] = assemble_batch(m.linkage, None, task, None, "raise", lambda done, n: calls.append(done), reach=reach)
         waves[reach] = len(calls)
     assert np.abs(qs[3.0] - qs[WAVE_REACH]).max() < 1e-12
     assert waves[3.0] < waves[WAVE_REACH] / 2

@@ -127,7 +127,7 @@ def test_mass_block_is_crba():
     q = m.home
     M = m.modal_model.mass(q)[0]
     p = m.modal_model.sm.p_cols
-    crba = pin.crba(m.model, m.data, q)
+    crba = pin.crba(m.model, m.linkage.data, q)
     crba = np.triu(crba) + np.triu(crba, 1).T
     assert np.abs(M[:len(p), :len(p)] - crba[np.ix_(p, p)]).max() <= 1e-12 * np.abs(crba).max()
 

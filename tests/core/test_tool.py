@@ -86,7 +86,7 @@ def test_the_summary_names_the_tool(rps, tooled):
 
 def test_tool_frame_and_its_orientation(rps, tooled):
     from pmstiff.core.kinematics import tool
-    p, R, r = tool.pose(tooled, tooled.home[None])
+    p, R, r = tool.pose(tooled.linkage, tooled.home[None])
     M = tooled.placement(tooled.home, "platform")
     assert np.allclose(p[0], M.translation + M.rotation @ OFFSET, atol=1e-15)
     R_local = Rotation.from_euler("xyz", [0.1, 0.2, 0.3]).as_matrix()           # URDF rpy: Rz·Ry·Rx
@@ -94,7 +94,7 @@ def test_tool_frame_and_its_orientation(rps, tooled):
     # a URDF frame on the platform body gives the same tool as its offset
     framed = with_tool(rps, "tool: {frame: platform_s2}\n")
     s2 = framed.placement(framed.home, "platform_s2").translation
-    assert np.allclose(tool.pose(framed, framed.home[None])[0][0], s2, atol=1e-15)
+    assert np.allclose(tool.pose(framed.linkage, framed.home[None])[0][0], s2, atol=1e-15)
 
 
 @pytest.mark.parametrize("text,match", [

@@ -104,10 +104,10 @@ def test_uncovered_joint_types_keep_pinocchio():
 
 @pytest.mark.parametrize("label,mech", _machines(), ids=lambda v: v if isinstance(v, str) else "")
 def test_machines_kinematics_and_stiffness_equal_the_pinocchio_path(label, mech):
-    assert mech.tree_layout is not None
+    assert mech.linkage.tree_layout is not None
     rng = np.random.default_rng(1)
     model = mech.model
-    _compare(model, mech.tree_layout, _random_q(model, rng, 5), list(range(model.nframes)), list(range(1, model.njoints)))
+    _compare(model, mech.linkage.tree_layout, _random_q(model, rng, 5), list(range(model.nframes)), list(range(1, model.njoints)))
     # The engine on the compiled kinematics equals the engine on Pinocchio's, at assembled poses.
     ref = Mechanism(mech.description)
     ref.__dict__["_tree"] = None
@@ -136,9 +136,9 @@ def test_compiled_energy_rows_equal_the_numpy_stacks(label, mech):
     rng = np.random.default_rng(4)
     qs = _random_q(mech.model, rng, 4)
     A_p, A_e, _, _ = sm.matrices(qs)
-    fb = mech.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
+    fb = mech.linkage.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
     F = sm.n_rows
-    J = frames.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech.support_mask(sm.frames)[:F])
+    J = frames.frame_jacobians_of(fb.J_world, fb.p[:, :F], mech.linkage.support_mask(sm.frames)[:F])
     np.testing.assert_allclose(A_p, sm.rows(J[..., sm.p_cols]), rtol=0, atol=1e-13)
     for k, (_, col, _) in enumerate(sm.act_k):
         np.testing.assert_allclose(A_e[:, :, k], sm.rows(J[..., col:col + 1])[..., 0], rtol=0, atol=1e-13)

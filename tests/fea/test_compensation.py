@@ -22,7 +22,7 @@ OFFSET = [0.04, -0.03, -0.12]
 
 def _plant_error(m, linear, q, w, y_nominal) -> np.ndarray:
     """(N, 6) loaded − nominal tool coordinates with the FE model's deformation at configurations ``q``."""
-    p_t, R_t, r = tool.pose(m, q)
+    p_t, R_t, r = tool.pose(m.linkage, q)
     w_o = np.column_stack([np.broadcast_to(w[:3], r.shape), w[3:] + np.cross(r, w[:3])])
     D = linear.deformation(m, q, w_o)
     D_t = np.column_stack([D[:, :3] + np.cross(D[:, 3:], r), D[:, 3:]])
@@ -48,7 +48,7 @@ def test_compensated_commands_on_the_fe_plant(name, w, size):
             for k, (c, v) in enumerate(home.items())}
     comp = m.compensate(path, w)
     q_nom = m.assemble(task=path)
-    y_nom = tool_coordinates(m, *tool.pose(m, q_nom)[:2])
+    y_nom = tool_coordinates(m, *tool.pose(m.linkage, q_nom)[:2])
     before = _plant_error(m, linear, q_nom, w, y_nom)
     after = _plant_error(m, linear, comp.q, w, y_nom)
     assert (np.linalg.norm(before[:, :3], axis=1) >= 50e-6).all()           # loads that move the tool
@@ -80,7 +80,7 @@ def test_nonlinear_compensation_on_the_corotational_fe_plant():
     assert comp.model == "nonlinear"
 
     def plant(q):
-        p_t, R_t, r = tool.pose(m, q)
+        p_t, R_t, r = tool.pose(m.linkage, q)
         y = []
         for i in range(len(q)):
             D = corotational.deformation(m, q[i], np.r_[w[:3], w[3:] + np.cross(r[i], w[:3])])
@@ -89,7 +89,7 @@ def test_nonlinear_compensation_on_the_corotational_fe_plant():
         return np.array(y)
 
     q_nom = m.assemble(task=path)
-    y_nom = tool_coordinates(m, *tool.pose(m, q_nom)[:2])
+    y_nom = tool_coordinates(m, *tool.pose(m.linkage, q_nom)[:2])
     before, after = plant(q_nom) - y_nom, plant(comp.q) - y_nom
     assert (np.linalg.norm(before[:, :3], axis=1) >= 50e-6).all()
     removed = 1 - np.abs(after).max(0) / np.abs(before).max(0)

@@ -201,7 +201,7 @@ def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: flo
     with bar:
         def wave(done, _):
             bar.update(done - bar.n)
-        qs, where = assemble_grid(mech, centre, axes, a, b, on_wave=wave)
+        qs, where = assemble_grid(mech.linkage, centre, axes, a, b, on_wave=wave)
         bar.reset(total=len(qs))
         bar.set_description(f"κ map: stiffness of {mech.name}")
         k = np.empty(len(qs))

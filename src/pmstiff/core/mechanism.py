@@ -19,9 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..deprecation import deprecated, legacy
-from ..errors import InputError
-from .description import plausibility
-from .description import sidecar as desc_mod
+from .description import files, plausibility
 from .description.sidecar import Description, Member
 from .kinematics import mobility as kinematics
 from .kinematics import tool as tool_mod
@@ -37,19 +35,54 @@ from .stiffness.cartesian import StiffnessModel
 from .stiffness.limbs import limb_wrenches
 from .summary import summary
 
-__all__ = ["Mechanism", "Mobility"]
+__all__ = ["Mechanism", "Mobility", "KINEMATICS"]
 
-class Mechanism(Linkage):
-    """A closed-loop mechanism: tree, closures, actuators, platform (:class:`Linkage`), elastic data.
+class _Kinematic:
+    """A name of :attr:`Mechanism.linkage` that is also the mechanism's: the kinematics a user asks for
+    (documented on :class:`~pmstiff.core.kinematics.linkage.Linkage`)."""
 
-    Build it with :meth:`load` or :meth:`from_texts`.
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+        self.__doc__ = getattr(getattr(Linkage, name, None), "__doc__", None) or f"The linkage's ``{name}``."
+
+    def __get__(self, mech, owner=None):
+        return self if mech is None else getattr(mech.linkage, self.name)
+
+
+class Mechanism:
+    """A closed-loop mechanism: its :attr:`linkage` (tree, closures, actuators, platform) and elastic data.
+
+    Build it with :meth:`load` or :meth:`from_texts`. The kinematics a user asks for are the linkage's and
+    answer on the mechanism too (``m.assemble``, ``m.placement``, ``m.home``, ...: :data:`KINEMATICS`); the
+    layout the algorithms read (frame indices, scales, the compiled tree) stays on ``m.linkage``, in the
+    manner of Pinocchio's Model and Data.
     """
 
+    description = _Kinematic()
+    name = _Kinematic()
+    model = _Kinematic()
+    actuators = _Kinematic()
+    closures = _Kinematic()
+    platform_frame = _Kinematic()
+    task = _Kinematic()
+    task_coordinates = _Kinematic()
+    length_scale = _Kinematic()
+    home = _Kinematic()
+    frame_id = _Kinematic()
+    check_q = _Kinematic()
+    placement = _Kinematic()
+    closure_residual = _Kinematic()
+    task_values = _Kinematic()
+    actuator_values = _Kinematic()
+    assemble = _Kinematic()
+    mobility = _Kinematic()
+    closed_loop_jacobian = _Kinematic()
+
     def __init__(self, description: Description) -> None:
-        super().__init__(description)
+        self.linkage = Linkage(description)
         kinematics.check_topology(self)
         plausibility.check(self)                    # warns on what looks like a unit slip
-        tool_mod.check(self)
+        tool_mod.check(self.linkage)
 
     # -- construction --------------------------------------------------------------------------
     @classmethod
@@ -66,28 +99,7 @@ class Mechanism(Linkage):
                 including a URDF joint axis that is zero and an ``<inertial>`` that is malformed or
                 not physical (the message names the joint or link and the value; docs/format.md 1, 3.7).
         """
-        first, second = yaml, urdf
-        for arg in (first,) if second is None else (first, second):
-            if not isinstance(arg, (str, Path)):
-                raise InputError(f"Mechanism.load({arg!r}): expected the path (str or pathlib.Path) of a YAML "
-                                 "sidecar, and optionally of its URDF")
-        if second is None:
-            urdf_path, yaml_path = None, Path(first)
-        else:
-            yaml_path, urdf_path = Path(first), Path(second)
-            if yaml_path.suffix.lower() in (".urdf", ".xml") and urdf_path.suffix.lower() in (".yaml", ".yml"):
-                deprecated("Mechanism.load(urdf, yaml)", f"Mechanism.load({str(urdf_path)!r}, "
-                           f"urdf={str(yaml_path)!r})")
-                urdf_path, yaml_path = yaml_path, urdf_path
-        yaml_text = _read(yaml_path, "YAML sidecar")
-        if second is None and (yaml_path.suffix.lower() in (".urdf", ".xml") or yaml_text.lstrip().startswith("<")):
-            raise InputError(f"{str(yaml_path)!r} is a URDF: a machine also needs its YAML sidecar (closures, "
-                             "actuated joints, elastic data; docs/format.md). Pass both, "
-                             f"Mechanism.load('robot.yaml', urdf={str(yaml_path)!r}), or give the sidecar alone "
-                             f"with the key `urdf: {yaml_path.name}`: Mechanism.load('robot.yaml')")
-        urdf_text = None if urdf_path is None else _read(urdf_path, "URDF")
-        return cls.from_texts(urdf_text, yaml_text, base_dir=yaml_path.parent, source=str(yaml_path),
-                              urdf_source=None if urdf_path is None else str(urdf_path))
+        return cls(files.read(yaml, urdf))
 
     @classmethod
     def from_texts(cls, urdf_text: str | None, yaml_text: str, base_dir: str | Path | None = None,
@@ -99,12 +111,7 @@ class Mechanism(Linkage):
         Raises:
             InputError: as :meth:`load`.
         """
-        for text, what in ((yaml_text, "yaml_text"), (urdf_text, "urdf_text")):
-            if not isinstance(text, str) and not (text is None and what == "urdf_text"):
-                raise InputError(f"Mechanism.from_texts: {what} = {text!r:.60}: expected the file's text (a str)"
-                                 + (", or None to read the URDF the YAML names" if what == "urdf_text" else ""))
-        d = desc_mod.parse(yaml_text, source, urdf_text, base_dir, urdf_source or f"{source} (URDF)")
-        return cls(d)
+        return cls(files.parse_texts(urdf_text, yaml_text, base_dir, source, urdf_source))
 
     def __repr__(self) -> str:
         return (f"Mechanism({self.name!r}, nq={self.model.nq}, nv={self.model.nv}, "
@@ -189,7 +196,7 @@ class Mechanism(Linkage):
                                     on_invalid=on_invalid)
         tool_mod.check_at(at)
         K = self._stiffness.stiffness(q, on_invalid, method)
-        return K if at == "o" else tool_mod.stiffness_to_tool(self, tool_mod.checked(self, q, on_invalid), K)
+        return K if at == "o" else tool_mod.stiffness_to_tool(self.linkage, tool_mod.checked(self.linkage, q, on_invalid), K)
 
     def compliance(self, q, *_positional, method: str = "auto", on_invalid: str = "raise", at: str = "o") -> np.ndarray:
         """C_M = K_M⁻¹ ``(6, 6)`` or ``(N, 6, 6)`` (m/N, 1/N, rad/(N·m)), at o or (``at="tool"``) at the
@@ -198,7 +205,7 @@ class Mechanism(Linkage):
                                     on_invalid=on_invalid)
         tool_mod.check_at(at)
         C = self._stiffness.compliance(q, on_invalid, method)
-        return C if at == "o" else tool_mod.compliance_to_tool(self, tool_mod.checked(self, q, on_invalid), C)
+        return C if at == "o" else tool_mod.compliance_to_tool(self.linkage, tool_mod.checked(self.linkage, q, on_invalid), C)
 
     def deformation(self, q, wrench, *_positional, method: str = "auto", on_invalid: str = "raise", gravity=None,
                     at: str = "o") -> np.ndarray:
@@ -217,7 +224,7 @@ class Mechanism(Linkage):
         method, on_invalid, gravity = legacy("Mechanism.deformation", _positional, ("on_invalid", "method", "gravity"),
                                              method=method, on_invalid=on_invalid, gravity=gravity)
         if tool_mod.check_at(at) == "tool":
-            return tool_mod.deformation(self, q, wrench, on_invalid, method, gravity)
+            return loads.deformation_at_tool(self, q, wrench, on_invalid, method, gravity)
         if gravity is not None:
             return loads.deformation(self, q, wrench, gravity, on_invalid, method)
         return self._stiffness.deformation(q, wrench, on_invalid, method)
@@ -375,12 +382,5 @@ class Mechanism(Linkage):
         return limb_wrenches(self, self.check_q(q))
 
 
-def _read(path: Path, what: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read the {what} {str(path)!r} ({exc.strerror}); expected a readable file") \
-            from None
-    except UnicodeDecodeError as exc:
-        raise InputError(f"cannot read the {what} {str(path)!r}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} "
-                         f"at position {exc.start}); expected a text file") from None
+#: The linkage's names that answer on a :class:`Mechanism` too (its kinematic API).
+KINEMATICS = tuple(n for n, v in vars(Mechanism).items() if isinstance(v, _Kinematic))

@@ -87,7 +87,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
         for i, zi in enumerate(z):
             centre = dict(home, z=float(zi))
             a, b = (beta, gamma) if rotational else (home[angles[0]] + beta, home[angles[1]] + gamma)
-            qs, where = assemble_grid(mech, centre, angles, a, b)
+            qs, where = assemble_grid(mech.linkage, centre, angles, a, b)
             if not len(qs):
                 continue
             K = mech.stiffness(qs, on_invalid="nan")

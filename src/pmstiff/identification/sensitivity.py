@@ -62,7 +62,7 @@ class Sensitivity:
                         P = P * keep[:, None] * keep[None, :]
                 else:
                     if fb is None:
-                        fb = mech.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
+                        fb = mech.linkage.frame_batch(qs, sm.frames, True, tuple(sm.joint_ids), frame_jacobians=False)
                     m, ka, kb, c0, _ = mem[it.target]
                     a, b = fb.p[:, ka], fb.p[:, kb]
                     axes = section_axes(m, a, b, fb.R[:, ka], sm.length, mech.description.source)

@@ -62,7 +62,7 @@ def check(mech) -> None:
                       PmStiffWarning, stacklevel=3)
     if not mech.members:
         return
-    q = mech.start
+    q = mech.linkage.start
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     for m in mech.members:

@@ -1,6 +1,6 @@
 """`Linkage`: the closed-loop kinematics of a description, the layout that the core modules share.
 
-What a :class:`~pmstiff.core.mechanism.Mechanism` is before its elasticity: the Pinocchio tree
+What a :class:`~pmstiff.core.mechanism.Mechanism` holds as its ``linkage``: the Pinocchio tree
 (joints rebuilt), its closures, actuators, platform and task frames, with the indices and scales
 the algorithms read (:attr:`kin_frames`, :attr:`closure_index`, :attr:`v_scale`, ...), placements
 and Jacobians of chosen frames per configuration (:meth:`frame_batch`), assembly and mobility. In

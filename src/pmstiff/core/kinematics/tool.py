@@ -12,7 +12,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ...errors import InputError
-from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix, wrench_rows
+from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
 
 #: The points a result can be asked at: ``"o"`` (the platform frame's origin) or ``"tool"``.
 AT = ("o", "tool")
@@ -117,14 +117,3 @@ def checked(mech, q, on_invalid: str) -> np.ndarray:
     """``q`` checked as the stiffness methods check it (assembled; NaN rows with ``on_invalid="nan"``)."""
     return mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
 
-
-def deformation(mech, q, wrench, on_invalid: str, method: str, gravity) -> np.ndarray:
-    """:meth:`pmstiff.Mechanism.deformation` with ``at="tool"``: the wrench at the tool in, its twist out."""
-    q = checked(mech, q, on_invalid)
-    w = wrench_rows(wrench, 1 if q.ndim == 1 else len(q))          # the counts checked before carrying
-    r = pose(mech, q)[2]
-    r_safe = np.where(np.isfinite(r), r, 0.0)                        # NaN rows (on_invalid="nan") stay NaN below
-    w_o = shift_wrench(w, -r_safe)
-    D = mech.deformation(q, w_o[0] if q.ndim == 1 else w_o, method=method, on_invalid=on_invalid, gravity=gravity)
-    out = shift_twist(D, r[0] if q.ndim == 1 else r)
-    return out

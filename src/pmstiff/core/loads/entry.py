@@ -11,7 +11,8 @@ import warnings
 import numpy as np
 
 from ...errors import InputError, PmStiffWarning, SingularPoseError
-from ..spatial.screws import check_gravity, check_wrench, wrench_rows
+from ..kinematics import tool
+from ..spatial.screws import check_gravity, check_wrench, shift_twist, shift_wrench, wrench_rows
 from ..stiffness.cartesian import Solution
 from .nonlinear import Statics, check_steps
 from .refine import refined
@@ -83,6 +84,17 @@ def deformation(mech, q, wrench, gravity, on_invalid: str, method: str) -> np.nd
                 raise
     return D[0] if single else D
 
+
+
+def deformation_at_tool(mech, q, wrench, on_invalid: str, method: str, gravity) -> np.ndarray:
+    """:meth:`pmstiff.Mechanism.deformation` with ``at="tool"``: the wrench at the tool in, its twist out."""
+    q = tool.checked(mech.linkage, q, on_invalid)
+    w = wrench_rows(wrench, 1 if q.ndim == 1 else len(q))          # the counts checked before carrying
+    r = tool.pose(mech.linkage, q)[2]
+    r_safe = np.where(np.isfinite(r), r, 0.0)                        # NaN rows (on_invalid="nan") stay NaN below
+    w_o = shift_wrench(w, -r_safe)
+    D = mech.deformation(q, w_o[0] if q.ndim == 1 else w_o, method=method, on_invalid=on_invalid, gravity=gravity)
+    return shift_twist(D, r[0] if q.ndim == 1 else r)
 
 def _checked(mech, q, wrench, gravity, steps: int | None = None, stacklevel: int = 5):
     """The inputs of :func:`equilibrium` and :func:`tangent_stiffness`, checked before any work."""

@@ -118,7 +118,7 @@ class Statics:
         self.K = np.zeros((nv, nv))
         for s, cols in self.tree.springs:
             self.K[np.ix_(cols, cols)] = s.K
-        act = self.tree.v_index[mech.actuator_v]
+        act = self.tree.v_index[mech.linkage.actuator_v]
         for a, k in mech.actuator_stiffness.items():
             self.K[act[mech.actuators.index(a)], act[mech.actuators.index(a)]] = k
         locked = [act[i] for i, a in enumerate(mech.actuators) if a not in mech.actuator_stiffness]

@@ -140,7 +140,7 @@ def weighted_solution(statics, wrench):
             mt[name], mw[name] = base(local_t), base(local_w)
         else:
             jt[name], jw[name] = base(local_t), base(local_w)
-    act = tree.v_index[mech.actuator_v]
+    act = tree.v_index[mech.linkage.actuator_v]
     forces = {a: float(carried[act[i]]) for i, a in enumerate(mech.actuators)}
     D = Jo @ x
     return Solution(D, x[tree.v_index], mt, mw, jt, jw, forces, float(0.5 * Q @ x))

@@ -89,7 +89,7 @@ def loaded_tool(mech, q, w, gravity, nonlinear: bool, elements=None) -> tuple[np
     equilibrium displacement D (translation, log of the rotation) carrying the tool rigidly, the springs
     per member refined (``elements`` None) or pinned per point to ``elements`` ``(N,)`` without a new estimate.
     """
-    p_t, R_t, r = tool.pose(mech, q)
+    p_t, R_t, r = tool.pose(mech.linkage, q)
     w_o = shift_wrench(w, -r)
     used = np.zeros(len(q), int)
     if nonlinear:
@@ -121,10 +121,10 @@ def command_jacobian(mech, q) -> np.ndarray:
     if Nm.shape[2] != len(names):
         raise SingularPoseError(f"{mech.name}: the machine has {Nm.shape[2]} degrees of freedom at path point 0 "
                                 f"and {len(names)} task coordinates {list(names)}; expected as many")
-    fb = mech.frame_batch(q, (mech.frame_id(mech.platform_frame), mech.frame_id(mech.task.frame)))
+    fb = mech.linkage.frame_batch(q, (mech.frame_id(mech.platform_frame), mech.frame_id(mech.task.frame)))
     order = mech.task.rotation_order
     rates_task = task_values_batch(fb.p[:, 1], fb.R[:, 1], fb.J[:, 1] @ Nm, order)[1][:, rows]
-    p_t, R_t, r = tool.pose(mech, q)
+    p_t, R_t, r = tool.pose(mech.linkage, q)
     J_t = twist_shift_matrix(r) @ fb.J[:, 0] @ Nm
     rates_tool = task_values_batch(p_t, R_t, J_t, order)[1][:, rows]
     cond = np.linalg.cond(rates_task)
@@ -154,7 +154,7 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     names = mech.task_coordinates
     n = len(q_nom)
     rows = [TASK_COORDINATES.index(c) for c in names]
-    y_nom = tool_coordinates(mech, *tool.pose(mech, q_nom)[:2])
+    y_nom = tool_coordinates(mech, *tool.pose(mech.linkage, q_nom)[:2])
     G = command_jacobian(mech, q_nom)
     c = np.column_stack([task[k] for k in names])
     q = q_nom.copy()
@@ -212,6 +212,6 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
         else:
             step(todo, e[~done][:, rows])
     actuators = np.array([mech.actuator_values(qi) for qi in q])
-    forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech, q)[2]), gravity)
+    forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech.linkage, q)[2]), gravity)
     return Compensation({k: c[:, j].copy() for j, k in enumerate(names)}, actuators, q, tuple(names), before,
                         after, it, "nonlinear" if nonlinear else "linear", float(tol), forces)

@@ -84,8 +84,8 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
         i = int(np.flatnonzero(~finite)[0])
         raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
     if assembly.is_batch(None, task, "nan"):
-        q = assemble_batch(mech, None, task, None, "nan", reach=PATH_REACH)
-        assembly.warn_limits(mech, q)
+        q = assemble_batch(mech.linkage, None, task, None, "nan", reach=PATH_REACH)
+        assembly.warn_limits(mech.linkage, q)
     else:
         q = mech.assemble(task=task, on_invalid="nan")
     q = q.reshape(len(X), -1)
@@ -113,10 +113,10 @@ def closure_motions(mech, qs: np.ndarray) -> np.ndarray:
     trailing right singular vectors.
     """
     n, nv = len(qs), mech.model.nv
-    Jc = closure_error_batch(mech, qs)[1]
+    Jc = closure_error_batch(mech.linkage, qs)[1]
     if Jc.shape[1] == 0:
         return np.broadcast_to(np.eye(nv), (n, nv, nv)).copy()
-    s = mech.v_scale
+    s = mech.linkage.v_scale
     A = Jc * s
     sigma = np.linalg.svd(A[0], compute_uv=False)
     rank = int((sigma > MOBILITY_RTOL * sigma.max()).sum())
@@ -133,9 +133,9 @@ def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
     Least squares for a redundantly actuated machine (the minimum-norm split, not the elastic one).
     """
     N = closure_motions(mech, qs)
-    J_o = mech.frame_batch(qs, (mech.frame_id(mech.platform_frame),)).J[:, 0]
+    J_o = mech.linkage.frame_batch(qs, (mech.frame_id(mech.platform_frame),)).J[:, 0]
     B = J_o @ N                                              # platform twist per motion
-    A = N[:, mech.actuator_v]                                # actuator rates per motion
+    A = N[:, mech.linkage.actuator_v]                                # actuator rates per motion
     rhs = np.einsum("nkd,nk->nd", B, w_o)
     if A.shape[1] == A.shape[2]:                             # as many actuators as motions: one answer
         return np.linalg.solve(np.swapaxes(A, 1, 2), rhs[..., None])[..., 0]
@@ -159,7 +159,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
         raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
     _, w, q, valid = nominal(mech, path, wrenches, on_invalid)
     n = len(q)
-    p_t, _, r = tool.pose(mech, q)
+    p_t, _, r = tool.pose(mech.linkage, q)
     if at == "o":
         p_t = p_t - r
         r = np.where(np.isfinite(r), 0.0, np.nan)

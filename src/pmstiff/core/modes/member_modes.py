@@ -89,7 +89,7 @@ class MemberModal:
         for s, cols in self.tree.springs:
             K[np.ix_(cols, cols)] = s.K
             elastic[cols] = True
-        act = self.tree.v_index[mech.actuator_v]
+        act = self.tree.v_index[mech.linkage.actuator_v]
         for a, k in mech.actuator_stiffness.items():
             c = act[mech.actuators.index(a)]
             K[c, c] = k

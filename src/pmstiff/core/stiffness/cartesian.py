@@ -67,7 +67,7 @@ class StiffnessModel:
                              "(K_M is given at its origin)")
         L = self.length = mech.length_scale
         self.platform = mech.frame_id(mech.platform_frame)
-        frames = list(mech.kin_frames)
+        frames = list(mech.linkage.kin_frames)
         for m in mech.members:
             for name in (m.from_frame, m.to_frame):
                 frames.append(mech.frame_id(name))
@@ -75,7 +75,7 @@ class StiffnessModel:
         self.frames = tuple(dict.fromkeys(frames + [self.platform] + list(extra_frames)))
         idx = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = idx[self.platform]
-        self.n_rows = len(mech.kin_frames)          # closure frames and the platform come first
+        self.n_rows = len(mech.linkage.kin_frames)          # closure frames and the platform come first
         self.closure_rows = [(idx[mech.frame_id(c.frame1)], idx[mech.frame_id(c.frame2)], c.kind)
                              for c in mech.closures]
         f1, f2, comp = [], [], []
@@ -89,10 +89,10 @@ class StiffnessModel:
         self._row_i = np.array(comp + list(range(6)), np.int64)
         # Unknowns: passive joint velocities, then elastic coordinates (compliant actuators'
         # velocities, members' 6-D deflections, compliant joints' deflections on their soft axes).
-        act_v = dict(zip(mech.actuators, mech.actuator_v))
-        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.actuator_v).astype(np.int64)
+        act_v = dict(zip(mech.actuators, mech.linkage.actuator_v))
+        self.p_cols = np.setdiff1d(np.arange(model.nv), mech.linkage.actuator_v).astype(np.int64)
         self.act_k = [(a, int(act_v[a]), k) for a, k in mech.actuator_stiffness.items()]
-        e_scale = [mech.v_scale[[c for _, c, _ in self.act_k]]]
+        e_scale = [mech.linkage.v_scale[[c for _, c, _ in self.act_k]]]
         n = len(self.act_k)
         tol = 1e-9 * L
         self.member_blocks = []          # (member, k_from, k_to, first elastic column, carried (F,) mask)
@@ -120,7 +120,7 @@ class StiffnessModel:
             m = blk[0]
             groups.setdefault((repr(m.segments), repr(m.material), m.section_y), []).append(blk)
         self.member_groups = list(groups.values())
-        self.p_scale = mech.v_scale[self.p_cols]
+        self.p_scale = mech.linkage.v_scale[self.p_cols]
         self.e_scale = np.concatenate(e_scale)
         # Closure rows: 6d = (linear, angular), 3d = linear only; then the platform's 6 rows.
         self.row_scale = np.array([r for _, _, kind in self.closure_rows
@@ -135,13 +135,13 @@ class StiffnessModel:
         mech = self.mech
         # Jacobians only at the frames of the rows (closure frames and the platform: the first
         # frames); the members' frames only need their placements.
-        fb = mech.frame_batch(qs, self.frames, True, tuple(self.joint_ids), frame_jacobians=False)
+        fb = mech.linkage.frame_batch(qs, self.frames, True, tuple(self.joint_ids), frame_jacobians=False)
         F = self.n_rows
         N = len(qs)
         rows = self.rows
         R_ = len(self.row_scale)
         p_rows = np.ascontiguousarray(fb.p[:, :F])
-        fmask = np.ascontiguousarray(mech.support_mask(self.frames)[:F])
+        fmask = np.ascontiguousarray(mech.linkage.support_mask(self.frames)[:F])
         idx = (self._row_f1, self._row_f2, self._row_i)
         A_p = np.empty((N, R_, len(self.p_cols)))
         energy_rows.joint_rows(p_rows, fb.J_world, fmask, self.p_cols, *idx, A_p, 0)
@@ -196,7 +196,7 @@ class StiffnessModel:
         compliance.
         """
         mech = self.mech
-        fb = mech.frame_batch(qs, self.frames, True, tuple(self.joint_ids))
+        fb = mech.linkage.frame_batch(qs, self.frames, True, tuple(self.joint_ids))
         N, F = fb.p.shape[:2]
         Je = np.zeros((N, F, 6, self.n_e))
         C = np.zeros((N, self.n_e, self.n_e))
@@ -359,7 +359,7 @@ class StiffnessModel:
             mw[m.name] = np.linalg.solve(comp[m.name], mt[m.name][..., None])[..., 0]
         jt, jw = {}, {}
         if self.joint_blocks:
-            fb = self.mech.frame_batch(qs, (), False, tuple(self.joint_ids))
+            fb = self.mech.linkage.frame_batch(qs, (), False, tuple(self.joint_ids))
         for name, kj, axes, K_j, c0, _ in self.joint_blocks:
             k = len(axes)
             local, load = np.zeros((len(qs), 6)), np.zeros((len(qs), 6))

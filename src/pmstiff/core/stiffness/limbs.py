@@ -88,7 +88,7 @@ class LimbLayout:
         self.frames = tuple(idx)
         pos = {fid: k for k, fid in enumerate(self.frames)}
         self.k_platform = pos[mech.frame_id(mech.platform_frame)]
-        act_v = dict(zip(mech.actuators, mech.actuator_v))
+        act_v = dict(zip(mech.actuators, mech.linkage.actuator_v))
         owner = lambda j: next((k for k, ch in enumerate(chains) if j in ch), None)
         members = [[] for _ in ends]
         for m in mech.members:
@@ -123,12 +123,12 @@ class LimbLayout:
         self.joint_ids = tuple(sorted({jid for lb in self.limbs for _, jid, _ in lb.comp_joints}))
         self.round = all(sec.round for m in mech.members for _, sec in m.segments)
         self.length = mech.length_scale
-        self.v_scale = mech.v_scale
+        self.v_scale = mech.linkage.v_scale
 
     def parts(self, qs: np.ndarray):
         """Per limb ``(T (N, 6, k) passive twists at o, C (N, 6, 6) compliance at o)``."""
         mech = self.mech
-        fb = mech.frame_batch(qs, self.frames, True, self.joint_ids, frame_jacobians=False,
+        fb = mech.linkage.frame_batch(qs, self.frames, True, self.joint_ids, frame_jacobians=False,
                                rotations=not self.round)
         o = fb.p[:, self.k_platform]
         N = len(o)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..batches import over_poses
 from ..deprecation import deprecated, legacy
 from .description import files, plausibility
 from .description.sidecar import Description, Member
@@ -41,12 +42,18 @@ class _Kinematic:
     """A name of :attr:`Mechanism.linkage` that is also the mechanism's: the kinematics a user asks for
     (documented on :class:`~pmstiff.core.kinematics.linkage.Linkage`)."""
 
-    def __set_name__(self, owner, name: str) -> None:
+    def __init__(self, name: str) -> None:
         self.name = name
         self.__doc__ = getattr(getattr(Linkage, name, None), "__doc__", None) or f"The linkage's ``{name}``."
 
     def __get__(self, mech, owner=None):
         return self if mech is None else getattr(mech.linkage, self.name)
+
+
+#: The linkage's names that answer on a :class:`Mechanism` too (its kinematic API).
+KINEMATICS = ("description", "name", "model", "actuators", "closures", "platform_frame", "task", "task_coordinates",
+              "length_scale", "home", "frame_id", "check_q", "placement", "closure_residual", "task_values",
+              "actuator_values", "assemble", "mobility", "closed_loop_jacobian")
 
 
 class Mechanism:
@@ -57,26 +64,6 @@ class Mechanism:
     layout the algorithms read (frame indices, scales, the compiled tree) stays on ``m.linkage``, in the
     manner of Pinocchio's Model and Data.
     """
-
-    description = _Kinematic()
-    name = _Kinematic()
-    model = _Kinematic()
-    actuators = _Kinematic()
-    closures = _Kinematic()
-    platform_frame = _Kinematic()
-    task = _Kinematic()
-    task_coordinates = _Kinematic()
-    length_scale = _Kinematic()
-    home = _Kinematic()
-    frame_id = _Kinematic()
-    check_q = _Kinematic()
-    placement = _Kinematic()
-    closure_residual = _Kinematic()
-    task_values = _Kinematic()
-    actuator_values = _Kinematic()
-    assemble = _Kinematic()
-    mobility = _Kinematic()
-    closed_loop_jacobian = _Kinematic()
 
     def __init__(self, description: Description) -> None:
         self.linkage = Linkage(description)
@@ -252,7 +239,8 @@ class Mechanism:
                     estimate: bool = True):
         """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
         (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
-        :class:`pmstiff.core.loads.nonlinear.Equilibrium`.
+        :class:`pmstiff.core.loads.nonlinear.Equilibrium`. A batch ``q`` ``(N, nq)`` (a wrench ``(6,)`` for
+        all or ``(N, 6)``) gives one record with a leading N on every field (:mod:`pmstiff.batches`).
 
         Each member is a row of springs (docs/loads.md 5). ``elements=None`` (default) doubles them from
         1 until one doubling changes the answer by less than :data:`pmstiff.core.loads.refine.TOLERANCE`
@@ -275,18 +263,24 @@ class Mechanism:
         """
         gravity, steps, elements = legacy("Mechanism.equilibrium", _positional, ("gravity", "steps", "elements"),
                                           gravity=gravity, steps=steps, elements=elements)
+        if np.ndim(q) == 2:                          # a batch: one record, every field with a leading N
+            return over_poses(lambda qk, wk: loads.equilibrium(self, qk, wk, gravity, steps, elements, estimate),
+                              q, wrench)
         return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
 
     def tangent_stiffness(self, q, wrench, *_positional, gravity=None, elements: int | None = None,
                           estimate: bool = True) -> np.ndarray:
         """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load, with
-        the springs per member of :meth:`equilibrium`.
+        the springs per member of :meth:`equilibrium`; ``(N, 6, 6)`` for a batch as :meth:`equilibrium`'s.
 
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
         gravity, elements = legacy("Mechanism.tangent_stiffness", _positional, ("gravity", "elements"),
                                    gravity=gravity, elements=elements)
+        if np.ndim(q) == 2:
+            return over_poses(lambda qk, wk: loads.tangent_stiffness(self, qk, wk, gravity, elements, estimate),
+                              q, wrench)
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
 
     # -- the machine at work (pmstiff.core.machining.path, pmstiff.core.machining.compensation; docs/path.md) -----------------
@@ -349,13 +343,14 @@ class Mechanism:
 
     def mass_matrix(self, q) -> np.ndarray:
         """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
-        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`
-        (``q`` must be assembled)."""
-        return self.modal_model.mass_matrix(q)
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy; ``(N, 6, 6)`` for a batch
+        ``q`` ``(N, nq)``. Raises as :meth:`modes` (``q`` must be assembled)."""
+        return over_poses(self.modal_model.mass_matrix, q)
 
     def modes(self, q, count: int = 6, *, elements=None):
         """The ``count`` lowest undamped natural modes at ``q`` ``(nq,)``, actuators locked:
-        :class:`pmstiff.core.modes.natural.Modes` (Hz, platform shapes, each mode's platform and member energy share).
+        :class:`pmstiff.core.modes.natural.Modes` (Hz, platform shapes, each mode's platform and member energy share);
+        a batch ``(N, nq)`` gives one record with a leading N on every field (:mod:`pmstiff.batches`).
 
         ``elements``: springs per member (:mod:`pmstiff.core.modes.member_modes`): each member ``n`` springs in a
         row, each piece carrying its own mass and rotary inertia, so that the members' own modes appear
@@ -371,16 +366,19 @@ class Mechanism:
             InputError: no mass, more modes than the model has with mass (the message says how many), bad
             ``q`` (or one that is not assembled), ``count`` or ``elements``. SingularPoseError: a motion without stiffness.
         """
+        if np.ndim(q) == 2:
+            return over_poses(lambda qk: self.modal_model.modes(qk, count, elements), q)
         return self.modal_model.modes(q, count, elements)
 
     def limb_wrenches(self, q):
-        """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.
+        """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``; for a batch
+        ``q`` ``(N, nq)``, an N-tuple of those lists.
 
         Raises:
             InputError: a limb is not a serial chain with its own members.
         """
-        return limb_wrenches(self, self.check_q(q))
+        return over_poses(lambda qk: limb_wrenches(self, self.check_q(qk)), q)
 
 
-#: The linkage's names that answer on a :class:`Mechanism` too (its kinematic API).
-KINEMATICS = tuple(n for n, v in vars(Mechanism).items() if isinstance(v, _Kinematic))
+for _name in KINEMATICS:
+    setattr(Mechanism, _name, _Kinematic(_name))

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ...deprecation import deprecated
+from ...errors import InputError
 from ..spatial.screws import skew
 
 
@@ -32,6 +34,40 @@ class FrameBatch:
     joint_p: np.ndarray
     joint_R: np.ndarray
     J_world: np.ndarray
+
+
+@dataclass(frozen=True)
+class FramePose:
+    """Where a frame is: ``translation`` ``(3,)`` (m) and ``rotation`` ``(3, 3)`` in base axes, or ``(N, 3)``
+    and ``(N, 3, 3)`` for a batch of configurations (the attribute names of ``pin.SE3``, which 0.3 returned:
+    its methods still answer for one pose, with a ``DeprecationWarning``; :meth:`se3` is the ``pin.SE3``)."""
+
+    translation: np.ndarray
+    rotation: np.ndarray
+
+    @property
+    def homogeneous(self) -> np.ndarray:
+        """``(4, 4)`` or ``(N, 4, 4)`` homogeneous matrices."""
+        M = np.zeros(self.translation.shape[:-1] + (4, 4))
+        M[..., :3, :3], M[..., :3, 3], M[..., 3, 3] = self.rotation, self.translation, 1.0
+        return M
+
+    def se3(self) -> pin.SE3:
+        """The ``pin.SE3`` of one pose.
+
+        Raises:
+            InputError: a batch (one SE3 per pose: ``[FramePose(t, R).se3() for t, R in zip(...)]``).
+        """
+        if self.translation.ndim != 1:
+            raise InputError(f"FramePose of {len(self.translation)} configurations: se3() is one pose's; "
+                             "expected the pose of one configuration")
+        return pin.SE3(np.array(self.rotation), np.array(self.translation))
+
+    def __getattr__(self, name: str):
+        if name.startswith("_") or not hasattr(pin.SE3, name):
+            raise AttributeError(f"'FramePose' object has no attribute {name!r}")
+        deprecated(f"placement(...).{name} (a pin.SE3 until 0.4)", f"placement(...).se3().{name}")
+        return getattr(self.se3(), name)
 
 
 def support_mask(model: pin.Model, frame_ids) -> np.ndarray:

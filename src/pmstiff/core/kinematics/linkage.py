@@ -165,9 +165,10 @@ class Linkage:
         return frames.evaluate(self.model, self.data, qs, frame_ids, self.support_mask(tuple(frame_ids)),
                                joint_ids, jacobians, layout=self.tree_layout, **flags)
 
-    def placement(self, q, frame: str) -> pin.SE3:
-        """Pose ``oMf`` of any frame at configuration ``q`` ``(nq,)`` (q first, as everywhere; the 0.3 order
-        ``placement(frame, q)`` still works with a ``DeprecationWarning``).
+    def placement(self, q, frame: str) -> frames.FramePose:
+        """Where ``frame`` is at ``q`` ``(nq,)`` or ``(N, nq)``: :class:`~pmstiff.core.kinematics.frames.FramePose`
+        (``translation`` m, ``rotation``, ``homogeneous``; a leading N for a batch). q first, as everywhere;
+        the 0.3 order ``placement(frame, q)`` still works with a ``DeprecationWarning``.
 
         Raises:
             InputError: unknown frame or malformed ``q``.
@@ -175,9 +176,13 @@ class Linkage:
         if isinstance(q, str) and not isinstance(frame, str):
             deprecated("placement(frame, q)", "placement(q, frame)")
             q, frame = frame, q
-        fid, q = self.frame_id(frame), self.check_q(q)
+        fid, q = self.frame_id(frame), self.check_q(q, batch=True)
+        if q.ndim == 2:                                  # a batch: the compiled frames (to 1e-12)
+            fb = self.frame_batch(q, (fid,), jacobians=False)
+            return frames.FramePose(fb.p[:, 0], fb.R[:, 0])
         pin.forwardKinematics(self.model, self.data, q)
-        return pin.updateFramePlacement(self.model, self.data, fid).copy()
+        M = pin.updateFramePlacement(self.model, self.data, fid)
+        return frames.FramePose(np.array(M.translation), np.array(M.rotation))
 
     def closure_residual(self, q) -> float:
         """Largest closure error at ``q``: m for positions, rad for orientations.

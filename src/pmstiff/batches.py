@@ -1,0 +1,63 @@
+"""One pose or a batch: the rule every ``Mechanism`` method follows (STYLE.md, issue 25).
+
+A method takes ``q`` of shape ``(nq,)`` or ``(N, nq)`` and its per-pose loads of shape ``(6,)`` (the
+same for every pose) or ``(N, 6)``. For one pose it returns the answer; for a batch, an array with a
+leading N where the answer is one quantity, and one record of the same type whose every field has a
+leading N where it is a record (:func:`stack`). Methods whose work is batched already (the stiffness
+family) do not loop; the others loop over the poses here (:func:`over_poses`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .errors import InputError
+
+
+def over_poses(one, q, *loads, where: str = "q"):
+    """``one(q, *loads)`` for one pose ``(nq,)``; for a batch ``(N, nq)`` ``one`` on each row (a load
+    ``(6,)`` for every pose or ``(N, 6)`` one per pose) and the answers stacked (:func:`stack`).
+
+    Raises:
+        InputError: an empty batch, or a load whose rows are not N (and what ``one`` raises).
+    """
+    if np.ndim(q) != 2:                                  # one pose, or something ``one`` names as wrong
+        return one(q, *loads)
+    q = np.asarray(q)
+    if len(q) == 0:
+        raise InputError(f"q of shape {q.shape}: expected one configuration (nq,) or a batch (N, nq) with N ≥ 1")
+    n = len(q)
+    rows = []
+    for load in loads:
+        a = None if load is None else np.asarray(load)
+        if a is not None and a.ndim == 2 and len(a) != n:
+            raise InputError(f"a batch of {len(a)} loads (shape {a.shape}) for {n} configurations: expected one "
+                             "load (6,) for all or (N, 6), one per configuration")
+        rows.append(a if a is None or a.ndim < 2 else list(a))
+    answers = [one(q[k], *(r[k] if isinstance(r, list) else r for r in rows)) for k in range(n)]
+    return stack(answers)
+
+
+def stack(answers: list):
+    """The answers of N poses as one: arrays stacked along a new first axis; records (frozen dataclasses)
+    as one record of the same type with every field stacked the same way (numbers and arrays as arrays,
+    ``None`` where every pose has None, other values as an N-tuple); anything else as an N-tuple."""
+    first = answers[0]
+    if dataclasses.is_dataclass(first) and not isinstance(first, type):
+        return type(first)(**{f.name: _field([getattr(a, f.name) for a in answers])
+                              for f in dataclasses.fields(first)})
+    return _field(answers)
+
+
+def _field(values: list):
+    if all(v is None for v in values):
+        return None
+    arrays = [np.asarray(v) for v in values if isinstance(v, (int, float, np.number, np.ndarray))
+              and not isinstance(v, bool)]
+    if len(arrays) == len(values) and len({a.shape for a in arrays}) == 1:
+        return np.stack(arrays)
+    if all(isinstance(v, (bool, np.bool_)) for v in values):
+        return np.array(values, bool)
+    return tuple(values)

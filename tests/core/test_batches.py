@@ -47,7 +47,7 @@ def test_the_0_3_se3_methods_still_answer_and_say_so(rps):
     with pytest.raises(InputError, match="se3\\(\\) is one pose's"):
         m.placement(qs, "platform").se3()
     with pytest.raises(AttributeError):
-        P.no_such_thing
+        assert P.no_such_thing is None      # never reached
 
 
 def test_equilibrium_and_its_tangent_of_a_batch_are_the_poses_stacked(rps):

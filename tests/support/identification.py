@@ -67,12 +67,15 @@ def true_machine(m, names, values) -> Mechanism:
                                 source="true")
 
 
-def target_motion(m, rec, D) -> np.ndarray:
+def target_motion(m, rec, D, finite: bool = False) -> np.ndarray:
     """``(N, T, 3)`` target displacements (base axes) of platform deflections ``D`` ``(N, 6)``: δt + δθ × (R·r),
-    with R from Pinocchio's placement of the platform frame."""
+    with R from Pinocchio's placement of the platform frame; ``finite``: D's rotation part is a rotation vector
+    θ (a nonlinear model's), and a target moves by t + (exp(θ) − I)·R·r (exp by scipy)."""
+    from scipy.spatial.transform import Rotation
     out = np.empty(rec.targets.shape)
     for i, q in enumerate(rec.q):
         R = m.placement(q, m.platform_frame).rotation
+        turn = Rotation.from_rotvec(D[i, 3:]).as_matrix() - np.eye(3)
         for t, r in enumerate(rec.targets[i]):
-            out[i, t] = D[i, :3] + np.cross(D[i, 3:], R @ r)
+            out[i, t] = D[i, :3] + (turn @ R @ r if finite else np.cross(D[i, 3:], R @ r))
     return out

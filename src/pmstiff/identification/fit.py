@@ -5,7 +5,9 @@ The parameters are fitted in logarithms (so they stay positive, and the sensitiv
 :class:`~pmstiff.identification.sensitivity.Sensitivity`. Directions of the log-parameters that the
 records do not determine — an exact null space of the scaled sensitivity matrix (singular value below
 1e-8 of the largest), or a relative standard error above 100 % — are held at their start and reported
-in words; the fit runs in the remaining subspace.
+in words; the fit runs in the remaining subspace. With ``nonlinear=True`` the prediction is the engine's
+nonlinear equilibrium per record, fitted by rounds that hold its offset from the linear model
+(:mod:`pmstiff.identification.nonlinear`).
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ from scipy.stats import chi2
 
 from ..atomic import atomic_path
 from ..core.description.sidecar import load_yaml
-from ..core.spatial.screws import skew
 from ..errors import InputError
+from .nonlinear import refit
 from .parameters import fitted_yaml, parse_parameters
+from .prediction import model_options, observation, predict
 from .records import Records
 from .sensitivity import Sensitivity
 
@@ -33,32 +36,6 @@ RANK_RTOL = 1e-8          # singular value / largest under which a direction is 
 SHARE_EXACT = 1e-3        # component in an exact null direction that makes a parameter undetermined
 SHARE_WEAK = 0.1          # component in a weak direction (relative σ > 100 %) that does
 ADEQUACY = 0.999          # chi-square quantile of the weighted residual above which the model misses something
-
-
-def observation(m, qs: np.ndarray, recs: Records) -> np.ndarray:
-    """``(N, rows, 6)``: per record, what each measured number is of the platform deflection D (m, rad at o):
-    a target r (platform frame) moves by δt + δθ × (R·r) (base axes), then the rotation rows if measured."""
-    pid = m.platform_frame
-    N, T = recs.targets.shape[:2]
-    rows = 3 * T + (3 if recs.rotation is not None else 0)
-    O = np.zeros((N, rows, 6))
-    for i, q in enumerate(qs):
-        R = m.placement(q, pid).rotation
-        for t in range(T):
-            O[i, 3 * t:3 * t + 3, :3] = np.eye(3)
-            O[i, 3 * t:3 * t + 3, 3:] = -skew(R @ recs.targets[i, t])
-        if recs.rotation is not None:
-            O[i, 3 * T:, 3:] = np.eye(3)
-    return O
-
-
-def predict(m, recs: Records) -> np.ndarray:
-    """``(N, T, 3)`` the targets' displacements (base axes, m) that ``m``'s linear model predicts for the records'
-    poses and wrenches; with ``(N, T·3 + 3)`` rows flattened when the records measure the rotation (then last)."""
-    D = m.deformation(recs.q, recs.wrench)
-    y = np.einsum("nrj,nj->nr", observation(m, recs.q, recs), D)
-    T = recs.targets.shape[1]
-    return y if recs.rotation is not None else y.reshape(len(recs), T, 3)
 
 
 @dataclass(frozen=True)
@@ -82,6 +59,8 @@ class Identification:
         yaml_text, urdf_text: the fitted description; :attr:`mechanism` builds it; :meth:`write` writes it.
         described: the machine as described; ``specs`` the parsed parameters.
         nfev: model evaluations of the solver; ``status``: its message.
+        model: "linear" or "nonlinear" (the engine's equilibrium per record); ``rounds``: the nonlinear fit's
+            rounds (0 for the linear model).
     """
 
     parameters: tuple[str, ...]
@@ -108,6 +87,8 @@ class Identification:
     status: str
     described: object = field(repr=False, compare=False)
     specs: tuple = field(repr=False, compare=False)
+    model: str = "linear"
+    rounds: int = 0
 
     @functools.cached_property
     def yaml_text(self) -> str:
@@ -188,11 +169,13 @@ class Problem:
         self.translation = np.arange(len(self.sigma)) < 3 * T
         self.wrench = recs.wrench
         self.start = np.log([p.start for p in params])
+        self.offset = 0.0          # ``(N, rows)`` added to the linear prediction (the nonlinear fit's rounds)
 
     def predict(self, logv, derivative: bool = True):
-        """(y ``(N, rows)``, ∂y/∂log v ``(N, rows, L)`` or None)."""
+        """(y ``(N, rows)`` the linear prediction plus ``offset``, ∂y/∂log v ``(N, rows, L)`` of the linear
+        model or None)."""
         D, dD = self.sens.deflection(np.exp(logv), self.wrench, derivative)
-        y = np.einsum("nrj,nj->nr", self.O, D)
+        y = np.einsum("nrj,nj->nr", self.O, D) + self.offset
         return y, (None if dD is None else np.einsum("nrj,njl->nrl", self.O, dD))
 
     def scaled_jacobian(self, logv) -> np.ndarray:
@@ -202,7 +185,8 @@ class Problem:
 
 
 def identify(m, records: Records, parameters, noise: float | None = None, *,
-             rotation_noise: float | None = None) -> Identification:
+             rotation_noise: float | None = None, nonlinear: bool = False,
+             elements: int | None = None) -> Identification:
     """Fit elastic parameters of ``m`` to measured displacements (docs/identify.md).
 
     Args:
@@ -213,13 +197,23 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
             lists of names sharing one value, or ``{label: names}``.
         noise: the measurements' standard deviation (m), or None to estimate it from the residual.
         rotation_noise: σ of measured rotations (rad); default ``noise`` / the machine's size.
+        nonlinear: predict each record by the engine's geometrically nonlinear equilibrium under its wrench
+            from the unloaded pose (:meth:`pmstiff.Mechanism.equilibrium`, weight not included, as in the
+            linear model) instead of D = C_M·w: for loads whose deflection departs from linear by a share
+            comparable with the noise over the deflection (docs/identify.md 4). Costs some equilibria per
+            record (:mod:`pmstiff.identification.nonlinear`).
+        elements: the nonlinear model's springs per member; None: refined at the described values, then kept.
 
     Returns:
         :class:`Identification`.
 
     Raises:
         InputError: unknown parameter, records without measurements, too few measurements for the
-            parameters, bad noise. SingularPoseError: a record's pose where K_M is singular.
+            parameters, bad noise, ``nonlinear`` or ``elements``. SingularPoseError: a record's pose where K_M is singular.
+        ConvergenceError: (nonlinear) a record's load passes a limit point.
+
+    Warns:
+        PmStiffWarning: (nonlinear) the rounds did not settle.
     """
     params = parse_parameters(m, parameters)
     if not isinstance(records, Records):
@@ -231,6 +225,7 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
         raise InputError(f"records of configurations with {records.q.shape[1]} coordinates; expected {m.model.nq}, "
                          f"records made for {m.name}")
     noise, rotation_noise = _noise(noise, "noise"), _noise(rotation_noise, "rotation_noise")
+    elements = model_options(nonlinear, elements)
     prob = Problem(m, records, params, noise, rotation_noise)
     y_meas = records.displacement.reshape(len(records), -1)
     if records.rotation is not None:
@@ -239,6 +234,8 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
     if M < L + 1:
         raise InputError(f"{len(records)} record(s) give {M} measured numbers for {L} parameters; expected more "
                          f"measurements than parameters (at least {L + 1})")
+    if nonlinear:
+        return refit(m, prob, records, y_meas, noise, solve, elements)
     return solve(m, prob, y_meas, noise)
 
 

@@ -116,12 +116,13 @@ def test_an_unloaded_joint_axis_is_not_determined(m, rec):
 
 
 def test_a_missing_compliance_shows_in_the_residual(rec):
-    """Plant with tilt bearings, model without them: the residual is many times the noise and the result says so."""
+    """Plant with tilt bearings, model without them: the residual is many times the noise (46× here,
+    docs/identify.md 4) and the result says so."""
     rng = np.random.default_rng(5)
     plant, model = three_rps(), three_rps(bearings=False)
     res = identify(model, measured(plant, rec, rng), ACT, noise=NOISE)
-    assert res.adequate is False and res.rms_ratio > 5
-    assert "misses a compliance" in res.verdict
+    assert res.adequate is False and 20 < res.rms_ratio < 100
+    assert f"is {res.rms_ratio:.3g}× the stated noise" in res.verdict and "misses a compliance" in res.verdict
     good = identify(plant, measured(plant, rec, rng), ACT, noise=NOISE)
     assert good.adequate and 0.85 < good.rms_ratio < 1.15
 
@@ -166,8 +167,9 @@ def test_csv_round_trip(m, rec, tmp_path):
 
 
 def test_design_beats_random_sets(m):
-    """Greedy D-optimal choice of 8 of 40 poses × 6 wrenches: a smaller mean expected relative σ than the median
-    of 20 random sets of 8; the expected σ is the one identify reports on the same set (engine plant)."""
+    """Greedy D-optimal choice of 8 of 40 poses × 6 wrenches: a mean expected relative σ at least 10 % smaller
+    than the median of 20 random sets of 8 (1.6 % against 1.9 %, 16 % smaller: docs/identify.md 5); the expected
+    σ is the one identify reports on the same set (engine plant)."""
     rng = np.random.default_rng(10)
     cand = poses(m, 40, rng)
     wrenches = np.vstack([np.eye(6)[:3] * 5e3, np.eye(6)[3:] * 1e3])
@@ -182,7 +184,7 @@ def test_design_beats_random_sets(m):
     from pmstiff.identification.design import expected_std
     random_means = [np.mean(expected_std(J[rng.choice(len(J), 8, replace=False)].reshape(-1, 6),
                                          np.exp(prob.start)) / np.exp(prob.start)) for _ in range(20)]
-    assert np.mean(design.relative) < np.median(random_means)
+    assert np.mean(design.relative) < 0.9 * np.median(random_means)
     print(f"designed {np.mean(design.relative):.4g}, random median {np.median(random_means):.4g}")
     res = identify(m, measured(m, design.records, rng), names, noise=NOISE)
     assert np.allclose(res.std_error, design.expected_std, rtol=0.1)    # σ at the estimate, not the start
@@ -255,6 +257,22 @@ def test_6ups_actuator_and_member_axial_at_one_pose_are_in_series():
     series = lambda k, E: 1 / k + L / (E * A)
     assert series(*res.estimate[:2]) == pytest.approx(series(*true[:2]), rel=0.01)
     assert np.all(np.abs(np.log(res.estimate[:2] / res.start[:2])) < np.log(2))
+
+
+def test_6ups_actuator_and_member_axial_over_varied_leg_lengths_separate_weakly():
+    """Over 30 poses (legs ±10 %) L changes, so k_a and E·A/L separate, but with a σ many times that of an
+    actuator fitted alone (docs/identify.md 4: 11–24 % against 0.8–1.1 % over four draws)."""
+    from tests.support.identification import TARGETS_6UPS, six_ups
+    m6 = six_ups(2e8)
+    rng = np.random.default_rng(1)
+    rec6 = loaded_records(m6, poses(m6, 30, rng), TARGETS_6UPS, rng, peak=1e-3)
+    names = ["actuator:leg1_p", "member:leg1:E"] + [f"actuator:leg{i}_p" for i in range(2, 7)]
+    res = identify(m6, measured(m6, rec6, rng), names, noise=NOISE)
+    rel = res.std_error / res.estimate
+    assert res.determined.all() and not res.undetermined
+    assert np.all((0.08 < rel[:2]) & (rel[:2] < 0.3)) and np.all(rel[2:] < 0.015), rel
+    assert res.correlation[0, 1] < -0.9                       # in series: one up, the other down
+    assert np.all(np.abs(res.estimate / res.start - 1) < 3 * rel)
 
 
 def test_with_values_refuses_a_wrong_count(m):

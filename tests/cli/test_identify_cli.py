@@ -53,11 +53,30 @@ def test_identify_writes_the_fitted_machine(files, capsys):
     assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and f"wrote {fig}" in text
 
 
+def test_identify_nonlinear(files, capsys, tmp_path):
+    """--nonlinear fits the nonlinear model: noiseless records of it (4 records, 2 springs per member) give back
+    the true values."""
+    d, yaml_path = files
+    m = Mechanism.load(yaml_path)
+    plan = read_records(m, d / "data.csv").subset(np.arange(4))
+    y = predict(with_values(m, ACT.split(","), TRUE), plan, nonlinear=True, elements=2)
+    write_records(tmp_path / "nl.csv", m, plan.with_measurements(y))
+    args = ["identify", "--machine", str(yaml_path), "--measurements", str(tmp_path / "nl.csv"), "--parameters", ACT]
+    assert main(args + ["--nonlinear", "--elements", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["model"] == "nonlinear" and doc["rounds"] >= 2
+    assert np.allclose([p["estimate"] for p in doc["parameters"]], TRUE, rtol=1e-4)
+    assert main(args) == 0
+    assert "3 parameters, linear model" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("extra, message", [
     (["--parameters", "actuator:leg7_p"], "parameter 'actuator:leg7_p': 'leg7_p' is not a compliant actuator"),
     (["--parameters", ACT, "--out", "fitted.txt"], "--out"),
     (["--parameters", "actuator:leg1_p,,x"], "expected names separated by commas"),
     (["--parameters", ACT, "--figure", "fit.gif"], "--figure"),
+    (["--parameters", ACT, "--elements", "2"], "--elements 2: an option of --nonlinear"),
+    (["--parameters", ACT, "--nonlinear", "--elements", "x"], "--elements x: expected a whole number from 1 to 64"),
 ])
 def test_identify_errors_are_one_line_and_write_nothing(files, capsys, extra, message, tmp_path):
     d, yaml_path = files

@@ -35,6 +35,18 @@ def parameter_list(text: str) -> list:
     return [t if "+" not in t else [s.strip() for s in t.split("+")] for t in items]
 
 
+def _elements(args) -> int | None:
+    """``--elements N`` (springs per member of the nonlinear model), only with ``--nonlinear``; InputError else."""
+    if args.elements is None:
+        return None
+    if not args.nonlinear:
+        raise InputError(f"--elements {args.elements}: an option of --nonlinear (add --nonlinear)")
+    n = int(args.elements) if args.elements.isdigit() else 0
+    if not 1 <= n <= 64:
+        raise InputError(f"--elements {args.elements}: expected a whole number from 1 to 64")
+    return n
+
+
 def cmd_identify(args) -> int:
     if args.machine is None:
         raise InputError("pmstiff identify: expected --machine NAME|FILE.yaml (a gallery id or a description)")
@@ -42,7 +54,7 @@ def cmd_identify(args) -> int:
     mech = resolve(args.machine)
     recs = read_records(mech, args.measurements)
     noise = None if args.noise is None else args.noise * 1e-3
-    res = identify(mech, recs, params, noise=noise)
+    res = identify(mech, recs, params, noise=noise, nonlinear=args.nonlinear, elements=_elements(args))
     written = res.write(args.out) if args.out else None
     if args.figure:
         T = recs.targets.shape[1]
@@ -56,12 +68,13 @@ def cmd_identify(args) -> int:
                             "sigma": None if sd == float("inf") else float(sd), "determined": bool(d)}
                            for n, u, s, e, sd, d in zip(res.parameters, res.units, res.start, res.estimate,
                                                         res.std_error, res.determined)],
-            "undetermined": list(res.undetermined), "rms_mm": res.rms * 1e3,
+            "undetermined": list(res.undetermined), "rms_mm": res.rms * 1e3, "model": res.model, "rounds": res.rounds,
             "noise_mm": None if noise is None else noise * 1e3, "adequate": res.adequate,
             "condition": res.condition if res.condition != float("inf") else None,
             "written": None if written is None else [str(p) for p in written]}, allow_nan=False))
         return 0
-    print(f"{mech.name}: {len(recs)} records, {len(res.parameters)} parameters")
+    print(f"{mech.name}: {len(recs)} records, {len(res.parameters)} parameters, {res.model} model"
+          + (f" ({res.rounds} rounds)" if res.rounds else ""))
     print(res.table())
     print(f"residual RMS {res.rms * 1e3:.4g} mm" + ("" if noise is None else f" against the noise {args.noise:g} mm")
           + f"; condition number {res.condition:.3g}")
@@ -169,6 +182,10 @@ def register(sub) -> None:
                         "material:NAME:E|G; '+' joins names that share one value")
     p.add_argument("--noise", type=positive_float, metavar="MM",
                    help="the measurements' standard deviation (mm); default: estimated from the residual")
+    p.add_argument("--nonlinear", action="store_true",
+                   help="predict each record by the nonlinear equilibrium (loads in the nonlinear range; slower)")
+    p.add_argument("--elements", metavar="N", help="with --nonlinear: springs per member (default: refined at the "
+                   "described values, docs/loads.md 5)")
     p.add_argument("--out", metavar="FILE.yaml", help="write the fitted description (and FILE.urdf beside it)")
     p.add_argument("--figure", metavar="FILE.png",
                    help="measured against predicted displacements per target, before and after the fit")

@@ -26,14 +26,14 @@ def test_sweep_equals_direct_kernel_calls_and_reductions():
     for i, d in enumerate(DESIGNS):
         r = batch.kappa_grid(d, Z, ang, ang, W, compliance=True)
         assert np.array_equal(ds.kappa.values[i], r.kappa, equal_nan=True)
-        assert np.array_equal(ds.cause.values[i], r.status)
-        ok = r.status == 0
+        assert np.array_equal(ds.cause.values[i], r.cause)
+        ok = r.cause == 0
         assert 0 < ok.sum() < ok.size
         assert float(ds.kappa_mean[i]) == pytest.approx(r.kappa[ok].mean(), rel=1e-13)
         assert float(ds.kappa_min[i]) == r.kappa[ok].min() and float(ds.kappa_max[i]) == r.kappa[ok].max()
         assert float(ds.compliance_t_max[i]) == np.nanmax(r.compliance_t)
         assert float(ds.compliance_r_max[i]) == np.nanmax(r.compliance_r)
-        assert float(ds.reachable_fraction[i]) == pytest.approx((r.status != 1).mean(), abs=1e-15)
+        assert float(ds.reachable_fraction[i]) == pytest.approx((r.cause != 1).mean(), abs=1e-15)
         assert float(ds.valid_fraction[i]) == pytest.approx(ok.mean(), abs=1e-15)
         assert str(ds.digest.values[i]) == d.digest() and float(ds.l.values[i]) == d.l
         assert str(ds.name.values[i]) == d.name
@@ -151,7 +151,7 @@ def test_objectives_of_table1_by_direct_computation():
     F = opt.objectives([Design()], heights, 20.0)[0]
     ang = np.radians(np.arange(-40, 41, 20.0))
     worst = min(np.nanmin(batch.kappa_grid(Design(), heights, ang, ang, w).kappa) for w in loads)
-    st = batch.kappa_grid(Design(), heights, ang, ang, loads[0]).status
+    st = batch.kappa_grid(Design(), heights, ang, ang, loads[0]).cause
     d = Design()
     mass = 7850 * np.pi * d.d**2 / 4 * (2 * np.sqrt((d.l2 - d.l1)**2 + 0.75**2) + 2 * d.l)
     assert F[0] == pytest.approx(worst, rel=1e-13) and F[1] == pytest.approx((st != 1).mean(), abs=1e-15)

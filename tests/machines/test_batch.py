@@ -90,7 +90,7 @@ def test_grid_kernel_against_flat_kernel_and_numpy():
     r = batch.kappa_grid(d, zs, bs, gs, w, condition=True, compliance=True)
     Z, B, G = np.meshgrid(zs, bs, gs, indexing="ij")
     k, st = batch.kappa(d, Z, B, G, w)
-    assert np.array_equal(r.status, st) and (st == 0).sum() > 50 and (st == 1).sum() > 5
+    assert np.array_equal(r.cause, st) and (st == 0).sum() > 50 and (st == 1).sum() > 5
     ok = st == 0
     assert np.abs(r.kappa[ok] / k[ok] - 1).max() < 1e-12 and np.isnan(r.kappa[~ok]).all()
     K, _ = batch.stiffness(d, Z, B, G)
@@ -241,3 +241,12 @@ def test_another_process_gives_the_same_bits():
                          env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root / "src"), str(root)])})
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == _bits()
+
+
+def test_the_grid_s_missing_kappa_code_is_called_cause_as_in_a_sweep():
+    """One name for one code (issue 25): the grid's ``cause`` is the sweep dataset's; 0.3's ``status`` warns."""
+    r = batch.kappa_grid(Design(), np.array([0.55]), np.radians([0.0, 89.0]), np.radians([0.0]),
+                         np.array([0.0, 0.0, -100.0, 0.0, 0.0, 0.0]))
+    with pytest.warns(DeprecationWarning, match="GridResult.status is deprecated .* use GridResult.cause"):
+        old = r.status
+    assert old is r.cause and r.cause.dtype == np.int8 and set(r.cause.ravel()) <= {0, 1, 2}

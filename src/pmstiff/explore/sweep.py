@@ -74,7 +74,7 @@ class Evaluator:
 def _upr_pru_evaluate(design, z, beta, gamma, wrench):
     from ..machines.upr_pru import batch  # deferred: numba
     r = batch.kappa_grid(design, z, beta, gamma, wrench, compliance=True)
-    return r.kappa, r.status, _nanmax_rows(r.compliance_t), _nanmax_rows(r.compliance_r)
+    return r.kappa, r.cause, _nanmax_rows(r.compliance_t), _nanmax_rows(r.compliance_r)
 
 
 def _nanmax_rows(a: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ from numba import njit, prange
 
 from ...core.spatial.screws import check_wrench
 from ...core.stiffness.conditioning import SINGULAR_CONDITION
+from ...deprecation import deprecated
 from ...errors import InputError
 from .design import Design
 from .kernel import FASTMATH as _FM
@@ -336,17 +337,24 @@ class GridResult:
     """κ and its companions on the grid z × β × γ, arrays ``(nz, nb, ng)``.
 
     Attributes:
-        kappa: stiffness index (J⁻¹), NaN where status ≠ 0. status: 0, 1 or 2 (int8).
+        kappa: stiffness index (J⁻¹), NaN where cause ≠ 0. cause: why a κ is missing, 0 (valid),
+            1 (unreachable) or 2 (singular), int8; the name of the same code in a sweep's dataset.
         condition: balanced condition number cond₂(S·K_M·S), or None if not asked.
         compliance_t, compliance_r: largest eigenvalue of the translational (m/N) and
             rotational (rad/(N·m)) 3×3 blocks of C_M = K_M⁻¹, or None if not asked.
     """
 
     kappa: np.ndarray
-    status: np.ndarray
+    cause: np.ndarray
     condition: np.ndarray | None = None
     compliance_t: np.ndarray | None = None
     compliance_r: np.ndarray | None = None
+
+    @property
+    def status(self) -> np.ndarray:
+        """0.3's name of :attr:`cause` (deprecated, until 0.5)."""
+        deprecated("GridResult.status", "GridResult.cause")
+        return self.cause
 
 
 def _axis(name: str, values, positive: bool = False) -> np.ndarray:

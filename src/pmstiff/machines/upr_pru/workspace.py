@@ -173,7 +173,7 @@ def orientation_grid(manip, z: float, wrench, step_deg: float = 1.0, limit_deg: 
     beta, gamma = np.radians(bd), np.radians(gd)
     from . import batch  # deferred: numba
     r = batch.kappa_grid(design, [z], beta, gamma, w, condition=True)
-    kappa, status, condition = r.kappa[0], r.status[0], r.condition[0]
+    kappa, status, condition = r.kappa[0], r.cause[0], r.condition[0]
     reachable = status != batch.UNREACHABLE
     if method == "pinocchio":
         rows = range(len(beta))

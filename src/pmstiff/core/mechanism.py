@@ -248,11 +248,12 @@ class Mechanism:
             return loads.solve(self, q, wrench, gravity)
         return self._stiffness.solve(q, wrench)
 
-    def equilibrium(self, q, wrench, *_positional, gravity=None, elements: int | None = None, steps: int = 10,
-                    estimate: bool = True):
-        """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m at o, base axes) and ``gravity``
-        (m/s², base axes; None: no weight), from the unloaded assembled ``q`` in ``steps`` load steps:
-        :class:`pmstiff.core.loads.nonlinear.Equilibrium`.
+    def equilibrium(self, q, wrench, *_positional, gravity=None, elements: int | None = None, at: str = "o",
+                    steps: int = 10, estimate: bool = True):
+        """Geometrically nonlinear equilibrium under ``wrench`` (N, N·m, base axes, at o or with ``at="tool"`` at
+        the tool point, acting there on the deformed platform) and ``gravity`` (m/s², base axes; None: no weight),
+        from the unloaded assembled ``q`` in ``steps`` load steps: :class:`pmstiff.core.loads.nonlinear.Equilibrium`,
+        its D and K_T at the same point.
 
         Each member is a row of springs (docs/loads.md 5). ``elements=None`` (default) doubles them from
         1 until one doubling changes the answer by less than :data:`pmstiff.core.loads.refine.TOLERANCE`
@@ -260,34 +261,31 @@ class Mechanism:
         The result says what it used (``elements``) and the estimated error (``error``).
         ``estimate=False`` with a pinned n skips the estimate (``error`` None) for a study of its own.
 
-        Warns:
-            PmStiffWarning: the refinement stopped at 16 springs unconverged, or a pinned n is
-                estimated further than the tolerance from 2n.
-
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
             InputError: a configuration that is not assembled, malformed wrench (``None`` too: pass
-                zeros), gravity, ``steps`` or ``elements``.
+                zeros), gravity, ``steps``, ``elements`` or ``at``.
             SingularPoseError: as :meth:`stiffness`.
 
         Warns:
-            PmStiffWarning: as :meth:`deformation`.
+            PmStiffWarning: as :meth:`deformation`; the refinement stopped at 16 springs unconverged, or a
+                pinned n is estimated further than the tolerance from 2n.
         """
         gravity, steps, elements = legacy("Mechanism.equilibrium", _positional, ("gravity", "steps", "elements"),
                                           gravity=gravity, steps=steps, elements=elements)
-        return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate)
+        return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate, at=at)
 
-    def tangent_stiffness(self, q, wrench, *_positional, gravity=None, elements: int | None = None,
+    def tangent_stiffness(self, q, wrench, *_positional, gravity=None, elements: int | None = None, at: str = "o",
                           estimate: bool = True) -> np.ndarray:
-        """K_T = K_0 + K_C (6, 6) at o, base axes (N/m | N·m/rad), at the equilibrium under the load, with
-        the springs per member of :meth:`equilibrium`.
+        """K_T = K_0 + K_C (6, 6) (N/m | N·m/rad) at the equilibrium under the load, with the springs per member
+        of :meth:`equilibrium`: dw/dD at o, base axes, or with ``at="tool"`` at the tool (the wrench there).
 
         Raises:
             SingularPoseError: a limit point comes before the full load. Others as :meth:`equilibrium`.
         """
         gravity, elements = legacy("Mechanism.tangent_stiffness", _positional, ("gravity", "elements"),
                                    gravity=gravity, elements=elements)
-        return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate)
+        return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate, at=at)
 
     # -- the machine at work (pmstiff.core.machining.path, pmstiff.core.machining.compensation; docs/path.md) -----------------
     def path_error(self, path, wrenches=None, *, on_invalid: str = "raise", gravity=None, at: str = "tool",
@@ -347,13 +345,15 @@ class Mechanism:
         """The configuration-independent layout of the mass model and the modes (:mod:`pmstiff.core.modes.natural`)."""
         return ModalModel(self)
 
-    def mass_matrix(self, q) -> np.ndarray:
+    def mass_matrix(self, q, *, at: str = "o") -> np.ndarray:
         """Reflected inertia ``(6, 6)`` (kg, kg·m, kg·m²) at o, base axes, linear first: kinetic energy
-        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy. Raises as :meth:`modes`
-        (``q`` must be assembled)."""
-        return self.modal_model.mass_matrix(q)
+        ½·δᵀ·M·δ when the platform moves by δ, the rest with least strain energy; ``at="tool"``: δ the tool's
+        twist, T⁻ᵀ·M·T⁻¹. Raises as :meth:`modes` (``q`` must be assembled)."""
+        tool_mod.check_at(at)
+        M = self.modal_model.mass_matrix(q)
+        return M if at == "o" else tool_mod.stiffness_to_tool(self.linkage, self.check_q(q), M)
 
-    def modes(self, q, count: int = 6, *, elements=None):
+    def modes(self, q, count: int = 6, *, elements=None, at: str = "o"):
         """The ``count`` lowest undamped natural modes at ``q`` ``(nq,)``, actuators locked:
         :class:`pmstiff.core.modes.natural.Modes` (Hz, platform shapes, each mode's platform and member energy share).
 
@@ -367,11 +367,17 @@ class Mechanism:
         change by less than 0.5 % from n to 2n (a PmStiffWarning at 16), at most as many modes as one
         spring per member has. docs/loads.md, section 7.
 
+        ``at="tool"``: the shapes are the tool's twists (v_o + ω × r; ω), base axes (``Modes.at``); the modal
+        masses stay those of the platform's motion at o.
+
         Raises:
             InputError: no mass, more modes than the model has with mass (the message says how many), bad
-            ``q`` (or one that is not assembled), ``count`` or ``elements``. SingularPoseError: a motion without stiffness.
+            ``q`` (or one that is not assembled), ``count``, ``elements`` or ``at``. SingularPoseError: a motion
+            without stiffness.
         """
-        return self.modal_model.modes(q, count, elements)
+        tool_mod.check_at(at)
+        modes = self.modal_model.modes(q, count, elements)
+        return modes if at == "o" else tool_mod.modes_to_tool(self.linkage, self.check_q(q), modes)
 
     def limb_wrenches(self, q):
         """Screw view: per serial limb, its wrench basis W ``(6, k)`` and compliance C ``(k, k)``.

@@ -8,6 +8,8 @@ the tool to o by m_o = m_t + r × f, with r = p_tool − p_o (base axes, m) at t
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -117,3 +119,8 @@ def checked(mech, q, on_invalid: str) -> np.ndarray:
     """``q`` checked as the stiffness methods check it (assembled; NaN rows with ``on_invalid="nan"``)."""
     return mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
 
+
+def modes_to_tool(mech, q, modes):
+    """:class:`pmstiff.core.modes.mode_record.Modes` with its shapes (platform twists at o) as the tool's twists,
+    ``at="tool"``; the rest of the record as it is."""
+    return dataclasses.replace(modes, shapes=shift_twist(modes.shapes, lever(mech, q)), at="tool")

@@ -19,10 +19,10 @@ from .refine import refined
 from .selfweight import weighted_solution
 
 
-def _statics(mech, q, gravity, elements: int = 1, warn: bool = True, stacklevel: int = 4) -> Statics:
+def _statics(mech, q, gravity, elements: int = 1, warn: bool = True, stacklevel: int = 4, at: str = "o") -> Statics:
     """:class:`Statics` of ``mech`` at ``q``; with ``warn``, a PmStiffWarning when gravity is on and
     nothing that moves has mass (the weight adds nothing: usually masses missing from the description)."""
-    st = Statics(mech, q, gravity, elements)
+    st = Statics(mech, q, gravity, elements, at)
     if warn and st.gravity.any():
         model = st.model
         moving = sum(float(model.inertias[j].mass) for j in range(1, model.njoints))
@@ -106,24 +106,33 @@ def _checked(mech, q, wrench, gravity, steps: int | None = None, stacklevel: int
 
 
 def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, estimate: bool = True,
-                stacklevel: int = 4):
-    """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`)."""
+                stacklevel: int = 4, at: str = "o", start=None):
+    """:meth:`pmstiff.Mechanism.equilibrium`: the springs per member refined or checked (:mod:`.refine`).
+
+    ``start``: an :class:`Equilibrium` of a nearby problem (the previous point of a path, the same point at a
+    corrected command; the same ``at``) whose solution each discretisation with as many coordinates tries first
+    (:meth:`Statics.equilibrium`); the answer is the same equilibrium to Newton's tolerance, in fewer iterations.
+    """
+    tool.check_at(at)
     q, g = _checked(mech, q, wrench, gravity, steps, stacklevel + 1)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_stiffness.values())
     built = []                                    # the no-mass warning once, on the first discretisation
+    state = None if start is None or start.at != at else start.state
 
     def solve(n):
         built.append(n)
-        return _statics(mech, q, g, n, warn=len(built) == 1, stacklevel=stacklevel + 2).equilibrium(wrench, steps)
+        st = _statics(mech, q, g, n, warn=len(built) == 1, stacklevel=stacklevel + 2, at=at)
+        return st.equilibrium(wrench, steps, start=state)
 
     return refined(solve, elements, mech.name,
                    bool(mech.members), mech.length_scale, estimate, stacklevel,
                    size=lambda n: mech.model.nv + 6 * n * len(mech.members) + joints)
 
 
-def tangent_stiffness(mech, q, wrench, gravity, elements: int | None, estimate: bool = True) -> np.ndarray:
+def tangent_stiffness(mech, q, wrench, gravity, elements: int | None, estimate: bool = True,
+                      at: str = "o") -> np.ndarray:
     """:meth:`pmstiff.Mechanism.tangent_stiffness`."""
-    eq = equilibrium(mech, q, wrench, gravity, 10, elements, estimate, stacklevel=5)
+    eq = equilibrium(mech, q, wrench, gravity, 10, elements, estimate, stacklevel=5, at=at)
     if eq.limit:
         raise SingularPoseError(f"{mech.name}: {eq.message}; no equilibrium under the full load")
     return eq.K_T

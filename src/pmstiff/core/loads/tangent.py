@@ -1,8 +1,8 @@
 """The geometric part of the nonlinear statics' tangent, from the Jacobians themselves (no differences).
 
 The configuration-dependent generalised forces of :mod:`pmstiff.core.loads.nonlinear` are loads at frames:
-the dead wrench at o, the closure forces λ (a force at each closure point, and for a 6d closure a
-moment), and gravity. A load at a frame gives τ_i = J_i·F with J the world (spatial) Jacobian, F the
+the dead wrench at o (or at the tool: a frame on the platform's body), the closure forces λ (a force at
+each closure point, and for a 6d closure a moment), and gravity. A load at a frame gives τ_i = J_i·F with J the world (spatial) Jacobian, F the
 load as a spatial force at the world origin. For joints whose motion subspace is constant in their own
 frame (revolute, prismatic, spherical, free-flyer: what the gallery and the augmented tree use), the
 world Jacobian's columns change as
@@ -78,7 +78,7 @@ def geometric(st, mask, q, lam, w, s) -> np.ndarray:
     zero = np.zeros(3)
     out = np.zeros((model.nv, model.nv))
     if s and np.any(w):
-        J, M = frame(st.platform)
+        J, M = frame(st.point)
         out -= s * load_derivative(J, M.translation, np.asarray(w[:3], float), np.asarray(w[3:], float), mask)
     k = 0
     for f1, f2, kind in st.closures:

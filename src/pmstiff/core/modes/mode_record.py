@@ -16,7 +16,7 @@ class Modes:
 
     Attributes:
         frequencies: ``(count,)`` natural frequencies (Hz).
-        shapes: ``(count, 6)`` the platform's twist at o, base axes, linear first, of each
+        shapes: ``(count, 6)`` the platform's twist at o (or at the tool, ``at``), base axes, linear first, of each
             mass-normalised mode: xᵀ·M·x = 1, a pure number (SI coordinates: translations in 1/√kg,
             rotations in 1/(m·√kg); the motion η·x of a modal coordinate η in m·√kg has the kinetic
             energy ½·η̇² and the strain energy ½·ω²·η²).
@@ -45,6 +45,7 @@ class Modes:
             between ``n`` and ``2n`` springs per member (the model returned is the finer one when
             ``elements`` was chosen, the one asked for otherwise); ``None`` for the light-member model and
             the FE.
+        at: ``"o"`` or ``"tool"``: the point whose twists ``shapes`` are (:meth:`pmstiff.Mechanism.modes`).
     """
 
     frequencies: np.ndarray
@@ -57,6 +58,7 @@ class Modes:
     member_share: np.ndarray | None = None
     elements: int = 0
     error: np.ndarray | None = None
+    at: str = "o"
 
 
 def name_members(platform: np.ndarray, members: dict) -> tuple[tuple, np.ndarray]:

@@ -41,9 +41,12 @@ def run() -> None:
         path = _path(m, 200)
         dt = _cpu(lambda: m.compensate(path, load))
         print(f"compensate, 6-UPS, 200 points, linear model: {dt:.2f} s")
-        few = {c: v[:10] for c, v in path.items()}
-        dt = _cpu(lambda: m.compensate(few, load, nonlinear=True))
-        print(f"compensate, 6-UPS, nonlinear model: {dt / 10:.2f} s per point ({200 * dt / 10:.0f} s for 200 points)")
+        m.compensate({c: v[:2] for c, v in path.items()}, load, nonlinear=True)          # warm-up
+        out = {}
+        dt = _cpu(lambda: out.setdefault("c", m.compensate(path, load, nonlinear=True)))
+        c = out["c"]
+        print(f"compensate, 6-UPS, 200 points, nonlinear model: {dt:.1f} s ({dt / 200:.3f} s per point; "
+              f"{c.iterations} iteration(s), springs per member {sorted(set(c.elements.tolist()))})")
 
 
 if __name__ == "__main__":

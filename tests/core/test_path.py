@@ -7,7 +7,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from pmstiff import Mechanism, gallery
 from pmstiff.errors import InputError, PmStiffWarning, UnreachablePoseError
@@ -68,9 +67,12 @@ def test_path_error_is_invariant_to_the_batch_split(rps):
 
 
 def test_nonlinear_points():
-    """A 6-UPS on actuator springs (no members: one equilibrium, no refinement) with a tool offset."""
+    """A 6-UPS on actuator springs (no members: one equilibrium, no refinement) with a tool offset: the wrench acts
+    at the tool point of the deformed platform (a rigid platform on six springs solved independently:
+    tests/core/test_tool_loads.py), each point started from the previous one's solution."""
     from tests.core.test_nonlinear import _spring_ups
-    base, _ = _spring_ups(2.0e6)
+    from tests.core.test_tool_loads import _rigid_platform
+    base, geo = _spring_ups(2.0e6)
     m = Mechanism.from_texts(base.description.urdf_text, base.description.yaml_text
                              + f"tool: {{offset: {OFFSET.tolist()}}}\n")
     path = {"x": [0.0, 0.01], "y": [0.0, -0.01], "z": [0.8, 0.82], "rx": [0.0, 0.05], "ry": [0.0, 0.02],
@@ -78,13 +80,10 @@ def test_nonlinear_points():
     w = np.array([2.0e4, -1.5e4, -6.0e4, 3.0e3, -2.0e3, 4.0e3])
     e = m.path_error(path, w, nonlinear=True)
     for i in range(2):
-        r = lever(m, e.q[i])
-        w_o = np.r_[w[:3], w[3:] + np.cross(r, w[:3])]
-        eq = m.equilibrium(e.q[i], w_o)
-        turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()
-        assert np.abs(e.translation[i] - (eq.D[:3] + turn @ r - r)).max() <= 1e-12 * np.abs(eq.D).max()
-        assert np.abs(e.rotation[i] - eq.D[3:]).max() <= 1e-14
-        assert abs(e.kappa[i] - 1 / (w_o @ np.linalg.solve(eq.K_T, w_o))) <= 1e-12 * e.kappa[i]
+        eq = m.equilibrium(e.q[i], w, at="tool")                       # from the unloaded pose, in load steps
+        assert np.abs(e.D[i] - eq.D).max() <= 1e-10 * np.abs(eq.D).max()
+        assert abs(e.kappa[i] - 1 / (w @ np.linalg.solve(eq.K_T, w))) <= 1e-9 * e.kappa[i]
+    assert np.abs(e.D[1] - _rigid_platform(m, geo, e.q[1], w, True, OFFSET)).max() <= 1e-9 * np.abs(e.D[1]).max()
     # the nonlinear answer differs from the linear one at this load (it is not the linear one relabelled)
     lin = m.path_error(path, w)
     assert np.abs(e.D - lin.D).max() > 1e-3 * np.abs(lin.D).max()

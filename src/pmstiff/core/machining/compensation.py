@@ -27,6 +27,7 @@ from ...errors import ConvergenceError, InputError, SingularPoseError
 from ..description.sidecar import TASK_COORDINATES
 from ..kinematics import tool
 from ..kinematics.batch_assembly import task_values_batch
+from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
 from .path import actuator_forces, closure_motions, nominal
 
@@ -47,6 +48,8 @@ class Compensation:
         actuator_forces: ``(N, n_act)`` the load on each actuator at the commanded pose (N | N·m), as
             ``PathError.actuator_forces`` (:class:`pmstiff.core.machining.path.PathError`) (for a redundantly actuated machine, the
             least-norm split of rigid statics, not the elastic one).
+        elements: ``(N,)`` the springs per member of each point's equilibria (:mod:`pmstiff.core.refine`; 0 for
+            the linear model).
     """
 
     task: dict
@@ -59,6 +62,7 @@ class Compensation:
     model: str
     tol: float
     actuator_forces: np.ndarray
+    elements: np.ndarray | None = None
 
     @property
     def uncontrolled(self) -> tuple[str, ...]:
@@ -81,31 +85,35 @@ def tool_coordinates(mech, p: np.ndarray, R: np.ndarray) -> np.ndarray:
     return task_values_batch(p, R, None, mech.task.rotation_order)[0]
 
 
-def loaded_tool(mech, q, w, gravity, nonlinear: bool, elements=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def loaded_tool(mech, q, w, gravity, nonlinear: bool, elements=None, memo: dict | None = None,
+                points=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The loaded tool's pose ``(N, 3)``, ``(N, 3, 3)`` at configurations ``q`` under wrenches ``w`` at the tool,
     and the springs per member each nonlinear equilibrium used ``(N,)`` (0 for the linear model).
 
-    Linear: p_t + δp_t, exp(δθ)·R_t with δ the deformation carried to the tool; nonlinear: the platform's
-    equilibrium displacement D (translation, log of the rotation) carrying the tool rigidly, the springs
-    per member refined (``elements`` None) or pinned per point to ``elements`` ``(N,)`` without a new estimate.
+    Linear: p_t + δp_t, exp(δθ)·R_t with δ the deformation carried to the tool; nonlinear: the tool's displacement
+    at the equilibrium with the wrench at the tool point of the deformed platform (``at="tool"``), the springs per
+    member refined (``elements`` None) or pinned per point to ``elements`` ``(N,)`` without a new estimate.
+    ``memo`` ``{path point: Equilibrium}`` (updated) and ``points`` ``(N,)`` (the path points of ``q``): each
+    equilibrium starts from that point's last one, else from the previous point's (the same answer, fewer
+    Newton iterations: :func:`pmstiff.core.loads.entry.equilibrium`).
     """
     p_t, R_t, r = tool.pose(mech.linkage, q)
-    w_o = shift_wrench(w, -r)
     used = np.zeros(len(q), int)
-    if nonlinear:
-        D = np.empty((len(q), 6))
-        for i in range(len(q)):
-            if elements is None:
-                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity)
-            else:
-                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity, elements=int(elements[i]), estimate=False)
-            if eq.limit:
-                raise ConvergenceError(f"{mech.name}: compensation of path point {i}: {eq.message}")
-            turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()
-            D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
-            used[i] = eq.elements
-    else:
-        D = shift_twist(mech.deformation(q, w_o, gravity=gravity), r)
+    if not nonlinear:
+        D = shift_twist(mech.deformation(q, shift_wrench(w, -r), gravity=gravity), r)
+        return p_t + D[:, :3], Rotation.from_rotvec(D[:, 3:]).as_matrix() @ R_t, used
+    memo = {} if memo is None else memo
+    points = np.arange(len(q)) if points is None else points
+    D = np.empty((len(q), 6))
+    prev = None
+    for i, k in enumerate(points.tolist()):
+        pinned = None if elements is None else int(elements[i])
+        # stacklevel: the user's call of Mechanism.compensate
+        eq = loads.equilibrium(mech, q[i], w[i], gravity, 10, pinned, pinned is None, stacklevel=6, at="tool",
+                               start=memo.get(k, prev))
+        if eq.limit:
+            raise ConvergenceError(f"{mech.name}: compensation of path point {k}: {eq.message}")
+        D[i], used[i], memo[k], prev = eq.D, eq.elements, eq, eq
     return p_t + D[:, :3], Rotation.from_rotvec(D[:, 3:]).as_matrix() @ R_t, used
 
 
@@ -185,9 +193,10 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     before = after = None
     todo = np.arange(n)
     elements = None
+    memo: dict = {}
     for it in range(int(max_iter) + 1):
         p, R, used = loaded_tool(mech, q[todo], w[todo], gravity, nonlinear,
-                                 None if elements is None else elements[todo])
+                                 None if elements is None else elements[todo], memo, todo)
         y = tool_coordinates(mech, p, R)
         e = _wrap(y - y_nom[todo])
         if before is None:                      # the first step refines the springs; the others keep them
@@ -214,4 +223,4 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     actuators = np.array([mech.actuator_values(qi) for qi in q])
     forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech.linkage, q)[2]), gravity)
     return Compensation({k: c[:, j].copy() for j, k in enumerate(names)}, actuators, q, tuple(names), before,
-                        after, it, "nonlinear" if nonlinear else "linear", float(tol), forces)
+                        after, it, "nonlinear" if nonlinear else "linear", float(tol), forces, elements)

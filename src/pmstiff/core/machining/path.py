@@ -3,7 +3,8 @@
 Each point of the path is a task pose (:mod:`pmstiff.core.machining.path_input`) assembled by the batched assembly,
 loaded by a wrench at the tool (base axes). The linear error is the deformation at o carried to the tool
 (:mod:`pmstiff.core.kinematics.tool`); the nonlinear one is the tool's displacement at the equilibrium of
-:meth:`pmstiff.Mechanism.equilibrium`, the rigid platform carrying the tool: p_t' = p_o + D_p + exp(θ)·r.
+:meth:`pmstiff.Mechanism.equilibrium` with ``at="tool"``: the wrench acts at the tool point of the deformed
+platform (its moment arm turns with the platform), each point's equilibrium started from the previous one's.
 """
 
 from __future__ import annotations
@@ -11,12 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ...errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
 from ..kinematics import assembly, tool
 from ..kinematics.batch_assembly import assemble_batch, closure_error_batch
 from ..kinematics.mobility import MOBILITY_RTOL
+from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench
 from . import path_input
 
@@ -37,7 +38,7 @@ class PathError:
             ``name_mot`` order; negative: a prismatic actuator in compression): rigid statics at the
             nominal pose without gravity, the linear solution's (every actuator, the weight included) with it.
         kappa: ``(N,)`` κ = 1/(Wᵀ·C·W) (J⁻¹) of the wrench at the point (inf for a zero wrench; the same at o
-            and at the tool); nonlinear: with the tangent compliance K_T⁻¹.
+            and at the tool); nonlinear: with the tangent compliance K_T⁻¹ at the point (the wrench acting there).
         valid: ``(N,)`` False where the point is out of reach or singular (``on_invalid="nan"``).
         q: ``(N, nq)`` the nominal (unloaded) configurations.
         position: ``(N, 3)`` the nominal position of the point the error is at (m, base axes).
@@ -169,9 +170,10 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
     forces = np.full((n, len(mech.actuators)), np.nan)
     idx = np.flatnonzero(valid)
     if nonlinear:
+        prev = None
         for i in idx:
             try:
-                eq = mech.equilibrium(q[i], w_o[i], gravity=gravity)
+                eq = loads.equilibrium(mech, q[i], w[i], gravity, 10, None, stacklevel=5, at=at, start=prev)
             except (SingularPoseError, ConvergenceError) as exc:
                 if on_invalid == "raise":
                     raise type(exc)(f"path point {i}: {exc}") from None
@@ -181,9 +183,8 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
                     raise ConvergenceError(f"{mech.name}: path point {i}: {eq.message}; no equilibrium under the "
                                            "full load")
                 continue
-            turn = Rotation.from_rotvec(eq.D[3:]).as_matrix()
-            D[i] = np.r_[eq.D[:3] + turn @ r[i] - r[i], eq.D[3:]]
-            kappa[i] = _kappa(w_o[i], np.linalg.inv(eq.K_T))
+            D[i], prev = eq.D, eq
+            kappa[i] = _kappa(w[i], np.linalg.inv(eq.K_T))
     elif len(idx):
         C = mech.compliance(q[idx], on_invalid=on_invalid)                # one stiffness evaluation for D and κ
         with np.errstate(divide="ignore"):

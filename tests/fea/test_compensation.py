@@ -67,7 +67,8 @@ def test_compensated_commands_on_the_fe_plant(name, w, size):
 
 def test_nonlinear_compensation_on_the_corotational_fe_plant():
     """The issue's plant: the corotational FE model (geometrically nonlinear) of the 6-UPS under a large
-    load, fed the commands of the nonlinear compensation. Two points: each costs refined equilibria and corotational solves."""
+    load at the tool (its arm turning with the platform, as the engine's), fed the commands of the nonlinear
+    compensation. Two points: each costs refined equilibria and corotational solves."""
     require_module("openseespy.opensees", HINT)
     from pmstiff.fea import corotational
     g = gallery.build("6-ups")
@@ -83,7 +84,7 @@ def test_nonlinear_compensation_on_the_corotational_fe_plant():
         p_t, R_t, r = tool.pose(m.linkage, q)
         y = []
         for i in range(len(q)):
-            D = corotational.deformation(m, q[i], np.r_[w[:3], w[3:] + np.cross(r[i], w[:3])])
+            D = corotational.deformation(m, q[i], w, point=r[i])          # the wrench at the tool node
             turn = Rotation.from_rotvec(D[3:]).as_matrix()
             y.append(tool_coordinates(m, (p_t[i] + D[:3] + turn @ r[i] - r[i])[None], (turn @ R_t[i])[None])[0])
         return np.array(y)

@@ -194,14 +194,16 @@ def build(ops, lay: Layout, elements: int, **options) -> tuple[CorotationalFrame
 
 
 def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int = 4,
-                     max_step: float = 0.05, min_step: float = 1e-6, **options) -> dict:
+                     max_step: float = 0.05, min_step: float = 1e-6, point=None, **options) -> dict:
     """Nonlinear platform deformation at o under the load scaled by each factor.
 
     Args:
         spec: the machine (:func:`pmstiff.fea.linear.spec_of` of a Mechanism). q: (nq,).
-        wrench: (6,) dead load at o, base axes (N, N·m).
+        wrench: (6,) dead load at o, base axes (N, N·m); with ``point``, at that point.
         factors: increasing load factors to record (the last is the goal).
         elements: corotational elements per member. max_step, min_step: load steps.
+        point: ``(3,)`` r = p − p_o (m, base axes, unloaded): the load acts at a node there, joined to o by a
+            stiff beam, so that its arm turns with the platform (a tool point); None: at o.
         options: ``stiff``, ``soft``, ``joint_length`` of :class:`CorotationalFrame`.
 
     Returns:
@@ -221,7 +223,13 @@ def deformation_path(spec: FrameSpec, q, wrench, factors=(1.0,), elements: int =
     ops = opensees()
     try:
         f, o, probes = build(ops, lay, elements, **options)
-        return load_path(ops, f, o, probes, w, factors, max_step, min_step, iterations=25)
+        node = o
+        if point is not None:
+            r = np.asarray(point, float).reshape(3)
+            if np.abs(r).max() > 0:
+                node = f.node(f.xyz[o] + r)
+                f.rigid(o, node)
+        return load_path(ops, f, node, probes, w, factors, max_step, min_step, iterations=25)
     finally:
         ops.wipe()
 
@@ -259,14 +267,15 @@ def load_sweep(mechanism, q, wrench, factors=None, elements: int = 4, reference=
             "thresholds": {lv: threshold(lam, worst, lv) for lv in levels}}
 
 
-def deformation(mechanism, q, wrench, elements: int = 4, **options) -> np.ndarray:
-    """Geometrically nonlinear platform deformation at o, (6,) (m; rotation vector, rad).
+def deformation(mechanism, q, wrench, elements: int = 4, point=None, **options) -> np.ndarray:
+    """Geometrically nonlinear platform deformation at o, (6,) (m; rotation vector, rad), under the dead
+    ``wrench`` at o or at ``point`` (r from o, base axes: :func:`deformation_path`).
 
     Raises:
         ConvergenceError: Newton failed before the full load. See also :func:`deformation_path`.
     """
     spec = mechanism if isinstance(mechanism, FrameSpec) else spec_of(mechanism)
-    out = deformation_path(spec, q, wrench, (1.0,), elements, **options)
+    out = deformation_path(spec, q, wrench, (1.0,), elements, point=point, **options)
     if not out["converged"]:
         raise ConvergenceError(f"nonlinear FE solve stopped at load factor {out['reached']:.4g} "
                                "of the requested load: expected to reach 1")

@@ -149,3 +149,22 @@ def test_modes_and_inertia_at_the_tool_are_the_twists_carried():
     assert _rel(M_t, Ti.T @ M_o @ Ti) < 1e-14
     with pytest.raises(InputError, match="at = 'TOOL'"):
         m.modes(q, 3, at="TOOL")
+
+
+def test_a_start_from_a_nearby_solution_gives_the_load_stepped_equilibrium(springs):
+    """Statics.equilibrium(start=): Newton at the full load from a neighbour's solution (what path_error and
+    compensate do along a path); a start that does not fit or that Newton leaves far behind goes back to the steps."""
+    m, _ = springs
+    q0 = m.assemble(task={"x": 0.0, "y": 0.0, "z": 0.8, "rx": 0.0, "ry": 0.0, "rz": 0.0})
+    q1 = m.assemble(task={"x": 0.003, "y": -0.002, "z": 0.805, "rx": 0.01, "ry": 0.0, "rz": -0.01})
+    near = Statics(m, q0, None, 1, "tool").equilibrium(W)
+    st = Statics(m, q1, None, 1, "tool")
+    stepped = st.equilibrium(W)
+    started = st.equilibrium(W, start=near.state)
+    assert started.message.startswith("full load reached (Newton from a nearby solution)")
+    assert stepped.message == "full load reached"
+    assert _rel(started.D, stepped.D) < 1e-10 and _rel(started.K_T, stepped.K_T) < 1e-8
+    # a start of another tree, or one Newton moves by more than half its own deflection: the load steps
+    dv, lam = near.state
+    assert st.equilibrium(W, start=(dv[:-1], lam)).message == "full load reached"
+    assert st.equilibrium(W, start=(-dv, lam)).message == "full load reached"

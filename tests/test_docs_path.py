@@ -26,6 +26,11 @@ def test_the_path_page_example_runs(tmp_path, monkeypatch, capsys):
     assert np.abs(c.residual).max() <= 1e-9
     assert 150e-6 < np.abs(c.uncorrectable[:, :2]).max() < 250e-6        # "about 0.2 mm left on x and y"
     assert np.abs(scope["e_csv"].translation - e.translation).max() < 1e-12
+    # section 1's results at the tool: the tangent at zero load is the linear stiffness there
+    m, eq = scope["m"], scope["eq"]
+    assert eq.at == "tool" and scope["modes"].at == "tool"
+    K_lin = m.stiffness(m.home, at="tool")
+    assert np.abs(scope["K_tool"] - K_lin).max() < 1e-9 * np.abs(K_lin).max()
     best = scope["best"]
     assert best.error <= np.nanmin(best.grid_error) and set(best.offset) == {"rx", "ry"}
     # the page's command line, on the CSV its example wrote

@@ -48,7 +48,7 @@ class Compensation:
         actuator_forces: ``(N, n_act)`` the load on each actuator at the commanded pose (N | N·m), as
             ``PathError.actuator_forces`` (:class:`pmstiff.core.machining.path.PathError`) (for a redundantly actuated machine, the
             least-norm split of rigid statics, not the elastic one).
-        elements: ``(N,)`` the springs per member of each point's equilibria (:mod:`pmstiff.core.refine`; 0 for
+        elements: ``(N,)`` the springs per member of each point's equilibria (:mod:`pmstiff.core.loads.refine`; 0 for
             the linear model).
     """
 

@@ -176,7 +176,7 @@ def test_machine_functions_check_their_arguments(tmp_path):
     with pytest.raises(InputError, match="cannot write"):
         Design().to_toml(tmp_path)
     # A Manipulator still works where a Design is taken, with a DeprecationWarning at the caller's line.
-    with pytest.warns(DeprecationWarning, match=r"pass manip\.design") as caught:
+    with pytest.warns(DeprecationWarning, match=r"use manip\.design") as caught:
         q = kinematics.assemble(Manipulator(), 0.6, 0.1, 0.2).q
     assert caught[0].filename == __file__
     assert np.array_equal(q, kinematics.assemble(Design(), 0.6, 0.1, 0.2).q)
@@ -260,7 +260,7 @@ def test_fea_takes_a_manipulator():
     require_module("openseespy.opensees", "pip install 'pmstiff[fea]'")
     from pmstiff import fea
     w = np.array([100.0, -50, 20, 5, 1, -2])
-    with pytest.warns(DeprecationWarning, match=r"pass manip\.design"):
+    with pytest.warns(DeprecationWarning, match=r"use manip\.design"):
         a = fea.deformation(Manipulator(), 0.6, 0.2, 0.1, w, elements=1)
     b = fea.deformation(Design(), 0.6, 0.2, 0.1, w, elements=1)
     assert np.array_equal(a, b)

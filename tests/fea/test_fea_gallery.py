@@ -153,7 +153,8 @@ def test_upr_pru_calls_agree():
     man = Manipulator(Design())
     w = np.array([100.0, -50.0, 200.0, 10.0, 20.0, -5.0])
     a = fea.deformation(Design(), 0.6, 0.2, 0.1, w)
-    b = fea.deformation(man, 0.6, 0.2, 0.1, w)
+    with pytest.warns(DeprecationWarning, match=r"use manip\.design"):      # 0.3's Manipulator still works
+        b = fea.deformation(man, 0.6, 0.2, 0.1, w)
     c = fea.deformation(man.mechanism, man.configuration(0.6, 0.2, 0.1), w, elements=8)
     np.testing.assert_allclose(b, a, rtol=1e-12)
     np.testing.assert_allclose(c, a, rtol=1e-9, atol=1e-15)

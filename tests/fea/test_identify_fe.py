@@ -32,10 +32,9 @@ from tests.support.identification import (
 
 pytestmark = pytest.mark.fe
 NOISE = 1.0e-5
-#: The pin and slide beams' length ε (m). The default, 1e-3 of the longest member (0.7 mm on the 3-RPS), is
-#: about what a 1e7 N/m actuator compresses under these loads: its spring beam would collapse, and the FE
-#: stops at 40–80 % of the load. At 1 cm a converged answer moves by less than 2e-6 of the deflection.
-JOINT_LENGTH = 0.01
+#: The pin and slide beams' length ε is the FE's default, 1e-2 of the longest member (6.6 mm on the 3-RPS). Until
+#: 0.4 it was 1e-3 (0.7 mm), about what a 1e7 N/m actuator compresses under these loads: its spring beam
+#: collapsed and the FE stopped at 40–80 % of the load (13 of these 30 3-RPS records).
 #: Load steps of 25 % (the default is 5 %): the answer is the same equilibrium (checked on record 0 against
 #: the default steps) at a fifth of the time.
 MAX_STEP = 0.25
@@ -60,7 +59,7 @@ def measure(m, rec, names, start, rng) -> Plant:
     spec = spec_of(mt)
 
     def fe(i, **steps):
-        out = deformation_path(spec, rec.q[i], rec.wrench[i], elements=2, joint_length=JOINT_LENGTH, **steps)
+        out = deformation_path(spec, rec.q[i], rec.wrench[i], elements=2, **steps)
         assert out["converged"], (i, out["reached"])
         return out["D"][-1]
 

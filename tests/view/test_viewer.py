@@ -126,7 +126,7 @@ def test_thin_layer_draws_the_pose_the_paper_model_deforms(design, pose, wrench,
     else:                                          # a Design still works, deprecated
         with pytest.warns(DeprecationWarning) as caught:
             v = viewer.show(design, pose, wrench, scale, html=tmp_path / "p.html", limb_wrenches=True)
-        assert "pass pmstiff.Manipulator(design)" in str(caught[0].message) and caught[0].filename == __file__
+        assert "use pmstiff.Manipulator(design)" in str(caught[0].message) and caught[0].filename == __file__
         # and 0.3's keyword, which warns too, at the caller's line
         assert [(str(w.message), w.filename) for w in caught if "limb_wrenches" in str(w.message)] == [(
             "pmstiff.view.paper.show(..., limb_wrenches=) is deprecated since pmstiff 0.4 and goes in 0.5: use "

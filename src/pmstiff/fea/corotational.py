@@ -42,7 +42,7 @@ from .stepping import check_factors, load_path, threshold
 # stiff-to-soft ratio buys nothing the checks can see.
 STIFF = 1e5          #: joints and rigid parts over the stiffest member's stiffness
 SOFT = 1e-5          #: free joint motions over the same
-JOINT_LENGTH = 1e-3  #: ε of the pin beams, as a fraction of the longest member
+JOINT_LENGTH = 1e-2  #: ε of the pin and slide beams, as a fraction of the longest member (docs/fea.md)
 
 
 class CorotationalFrame:

@@ -13,7 +13,6 @@ PNG (:func:`still`).
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +43,7 @@ def _at_pose(manip, pose, scale):
     from ..core.loads.deformed import check_scale  # deferred: pinocchio
     from ..machines.upr_pru.model import Manipulator  # deferred: pinocchio
     if isinstance(manip, Design):
-        warnings.warn("passing a Design to pmstiff.view.paper.show/still is deprecated since 0.4.0: pass "
-                      "pmstiff.Manipulator(design)", DeprecationWarning, stacklevel=3)
+        deprecated("passing a Design to pmstiff.view.paper.show/still", "pmstiff.Manipulator(design)", stacklevel=4)
         manip = Manipulator(manip)
     try:
         z, beta, gamma = (float(v) for v in pose)

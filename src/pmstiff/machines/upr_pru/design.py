@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...deprecation import deprecated
 from ...errors import DesignError, InputError, PmStiffWarning
 
 if sys.version_info >= (3, 11):
@@ -268,9 +269,8 @@ def as_design(manip) -> Design:
         return manip
     design = getattr(manip, "design", None)
     if isinstance(design, Design):
-        warnings.warn("passing a Manipulator where the 2UPR-2PRU's functions take a pmstiff.Design is "
-                      "deprecated since 0.4.0: pass manip.design (method='pinocchio' builds its Manipulator)",
-                      DeprecationWarning, stacklevel=_outside_stacklevel())
+        deprecated("passing a Manipulator where the 2UPR-2PRU's functions take a pmstiff.Design",
+                   "manip.design (method='pinocchio' builds its Manipulator)", stacklevel=_outside_stacklevel() + 1)
         return design
     text = repr(manip)
     raise InputError(f"manip = {text if len(text) <= 60 else text[:57] + '...'}: expected a "

@@ -203,7 +203,9 @@ class Mechanism:
 
         Raises:
             InputError: malformed wrench (``None`` too: pass zeros for no load) or gravity, or a batch of
-                wrenches ``(M, 6)`` with M not the number of configurations; otherwise as :meth:`stiffness`.
+                wrenches ``(M, 6)`` with M not the number of configurations; ``method="limbs"`` with ``gravity``
+                (the members' weight loads them along their length: the energy method, which ``"auto"``
+                picks then); otherwise as :meth:`stiffness`.
 
         Warns:
             PmStiffWarning: ``gravity`` above 100 m/s² (:data:`pmstiff.core.spatial.screws.GRAVITY_MAX`; a slip of units).

@@ -371,8 +371,8 @@ class Mechanism:
 
         Raises:
             InputError: no mass, more modes than the model has with mass (the message says how many), bad
-            ``q`` (or one that is not assembled), ``count``, ``elements`` or ``at``. SingularPoseError: a motion
-            without stiffness.
+                ``q`` (or one that is not assembled), ``count``, ``elements`` or ``at``.
+            SingularPoseError: a motion without stiffness.
         """
         tool_mod.check_at(at)
         if np.ndim(q) == 2:

@@ -301,6 +301,67 @@ def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
     return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
 
 
+class _Front:
+    """The distance of every unsolved pose to its nearest solved one, kept exact where it matters.
+
+    A wave needs the exact distance only of the poses within ``reach`` × the smallest distance of
+    a solved pose; far poses may keep a larger one. So a newly solved pose updates only its
+    neighbours within ``radius`` (pairs found once by a k-d tree): every distance up to ``radius``
+    is then exact, and a wave that would reach beyond it first recomputes all distances (and
+    widens ``radius``). This gives the waves of updating every pose after every wave, in time
+    proportional to the poses rather than to poses × waves.
+    """
+
+    def __init__(self, Y: np.ndarray, d: np.ndarray, src: np.ndarray, reach: float) -> None:
+        self.Y, self.d, self.src = np.ascontiguousarray(Y), d, src
+        self.tree = cKDTree(Y)
+        nn = self.tree.query(Y[:256], k=2)[0][:, 1] if len(Y) > 1 else np.zeros(1)
+        self._neighbours(1.6 * reach * float(np.median(nn)))   # a grid's wave: within reach × its step
+
+    def _neighbours(self, radius: float) -> None:
+        self.radius = radius
+        pairs = self.tree.query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
+        a, b = np.r_[pairs[:, 0], pairs[:, 1]], np.r_[pairs[:, 1], pairs[:, 0]]
+        order = np.argsort(a, kind="stable")
+        self.nbr = np.ascontiguousarray(b[order], np.int64)
+        self.first = np.r_[0, np.cumsum(np.bincount(a, minlength=len(self.Y)))].astype(np.int64)
+
+    def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
+        """The next wave among the unsolved poses ``left``."""
+        dmin = self.d[left].min()
+        if dmin * reach + 1e-12 >= self.radius and solved.any():
+            solved_idx = np.flatnonzero(solved)
+            dn, kn = cKDTree(self.Y[solved_idx]).query(self.Y[left])
+            closer = dn < self.d[left]
+            self.d[left[closer]], self.src[left[closer]] = dn[closer], solved_idx[kn[closer]]
+            dmin = self.d[left].min()
+            if dmin * reach + 1e-12 >= self.radius:
+                self._neighbours(2.0 * (dmin * reach + 1e-12))
+        return left[self.d[left] <= dmin * reach + 1e-12]
+
+    def update(self, new: np.ndarray, done: np.ndarray) -> None:
+        """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""
+        _update_front(self.Y, new.astype(np.int64), self.first, self.nbr, done, self.d, self.src)
+
+
+@numba.njit(cache=True)
+def _update_front(Y, new, first, nbr, done, d, src):
+    """d[i], src[i] of each unsolved neighbour i of a new pose j that is closer (on a tie: the first j)."""
+    for a in range(len(new)):
+        j = new[a]
+        for t in range(first[j], first[j + 1]):
+            i = nbr[t]
+            if done[i]:
+                continue
+            s = 0.0
+            for c in range(Y.shape[1]):
+                e = Y[i, c] - Y[j, c]
+                s += e * e
+            v = np.sqrt(s)
+            if v < d[i]:
+                d[i], src[i] = v, j
+
+
 def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
                  linear: bool = False, on_wave=None, reach: float = WAVE_REACH):
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
@@ -319,10 +380,9 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     solved, done = np.zeros(N, bool), np.zeros(N, bool)
     d = np.linalg.norm(Y - start_x * weights, axis=1)
     src = np.full(N, -1)
+    front = _Front(Y, d, src, reach)
     while not done.all():
-        left = np.flatnonzero(~done)
-        dmin = d[left].min()
-        wave = left[d[left] <= dmin * reach + 1e-12]
+        wave = front.wave(np.flatnonzero(~done), reach, solved)
         starts = src[wave]
         Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
         if linear:
@@ -338,13 +398,8 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
         solved[wave[ok]], done[wave] = True, True
         if on_wave is not None:
             on_wave(int(done.sum()), N)
-        if ok.any():
-            rest = np.flatnonzero(~done)
-            if rest.size:
-                new = wave[ok]
-                dn, kn = cKDTree(Y[new]).query(Y[rest])
-                closer = dn < d[rest]
-                d[rest[closer]], src[rest[closer]] = dn[closer], new[kn[closer]]
+        if ok.any() and not done.all():
+            front.update(wave[ok], done)
     return Q, solved, src
 
 

@@ -25,12 +25,13 @@ from scipy.spatial.transform import Rotation
 from ...errors import ConvergenceError, InputError
 from ..description.sidecar import TASK_COORDINATES
 from ..spatial.screws import skew
+from . import compiled_closure, compiled_newton
 from . import model as model_mod
 from .assembly import MAX_ITER
 from .tree import integrate as tree_integrate
 
-LAM_MIN = 1e-12
-POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
+LAM_MIN = compiled_newton.LAM_MIN
+POLISH = compiled_newton.POLISH           # iterate to this fraction of the tolerance while steps still help
 WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
 
 
@@ -167,68 +168,16 @@ def integrate(mech, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
 
 @numba.njit(cache=True)
 def _damped_steps(A, b, lam):
-    """Per pose n: −Aᵀ·(A·Aᵀ + μ·I)⁻¹·b (or −(AᵀA + μ·I)⁻¹·Aᵀ·b when A is tall), μ = λ·‖A‖²_F,
-    by Cholesky: ``A`` ``(n, m, k)``, ``b`` ``(n, m)`` → ``(n, k)``."""
+    """Per pose n: :func:`pmstiff.core.kinematics.compiled_newton.damped_step` of ``A`` ``(n, m, k)``, ``b`` ``(n, m)``,
+    ``lam`` ``(n,)`` → ``(n, k)``."""
     n, m, k = A.shape
     r = min(m, k)
     out = np.empty((n, k))
     G = np.empty((r, r))
     y = np.empty(r)
+    T = np.empty((k, m))
     for p in range(n):
-        a = A[p]
-        mu = 0.0
-        for i in range(m):
-            for j in range(k):
-                mu += a[i, j] * a[i, j]
-        mu = lam[p] * max(mu, 1e-300)
-        for i in range(r):                                  # G and its right-hand side
-            for j in range(i + 1):
-                acc = 0.0
-                if m <= k:
-                    for c in range(k):
-                        acc += a[i, c] * a[j, c]
-                else:
-                    for c in range(m):
-                        acc += a[c, i] * a[c, j]
-                G[i, j] = acc
-            G[i, i] += mu
-            if m <= k:
-                y[i] = b[p, i]
-            else:
-                acc = 0.0
-                for c in range(m):
-                    acc += a[c, i] * b[p, c]
-                y[i] = acc
-        for j in range(r):                                  # G = L·Lᵀ in the lower triangle
-            d = G[j, j]
-            for c in range(j):
-                d -= G[j, c] * G[j, c]
-            d = np.sqrt(d) if d > 0 else np.nan
-            G[j, j] = d
-            for i in range(j + 1, r):
-                acc = G[i, j]
-                for c in range(j):
-                    acc -= G[i, c] * G[j, c]
-                G[i, j] = acc / d
-        for i in range(r):                                  # L·z = y, then Lᵀ·x = z
-            acc = y[i]
-            for c in range(i):
-                acc -= G[i, c] * y[c]
-            y[i] = acc / G[i, i]
-        for i in range(r - 1, -1, -1):
-            acc = y[i]
-            for c in range(i + 1, r):
-                acc -= G[c, i] * y[c]
-            y[i] = acc / G[i, i]
-        if m <= k:
-            for c in range(k):
-                acc = 0.0
-                for i in range(m):
-                    acc += a[i, c] * y[i]
-                out[p, c] = -acc
-        else:
-            for c in range(k):
-                out[p, c] = -y[c]
+        compiled_newton.damped_step(A[p], b[p], lam[p], G, y, out[p], T)
     return out
 
 
@@ -237,7 +186,13 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
 
     Returns:
         (Q ``(n, nq)``, converged ``(n,)``, residual norms ``(n,)``).
+
+    On the compiled pass (:mod:`pmstiff.core.kinematics.compiled_newton`) where the mechanism has one, else numpy.
     """
+    K = compiled_closure.for_batch(mech, len(Q0))
+    if K is not None:
+        compiled_closure.announce(compiled_newton.solve_wave)
+        return compiled_newton.solve(mech, K, Q0, free_v, task_names, targets)
     model = mech.model
     L = mech.length_scale
     tol = 1e-12 * max(1.0, L)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import InputError
+from . import compiled_closure, compiled_newton
 from .batch_assembly import closure_error_batch
 
 ASSEMBLED_TOL = 1e-9      # closure residual per unit of max(1, length scale) that counts as assembled
@@ -126,7 +127,12 @@ def check(mech, q, batch: bool = False, assembled: bool = False, on_invalid: str
 
 
 def residuals(mech, qs: np.ndarray) -> np.ndarray:
-    """``(n, m)`` the closure rows (m | rad) at every configuration of ``qs`` ``(n, nq)``."""
+    """``(n, m)`` the closure rows (m | rad) at every configuration of ``qs`` ``(n, nq)`` (compiled where the
+    mechanism's batches are)."""
+    K = compiled_closure.for_batch(mech, len(qs))
+    if K is not None:
+        compiled_closure.announce(compiled_newton.residual_rows)
+        return compiled_newton.residuals(mech, K, qs)
     return closure_error_batch(mech, qs, jacobians=False)[0]
 
 

@@ -18,7 +18,7 @@ import pinocchio as pin
 from ...deprecation import deprecated
 from ...errors import InputError
 from ..description.sidecar import TASK_COORDINATES, Closure, Description
-from . import assembly, batch_assembly, configuration, frames, tree
+from . import assembly, batch_assembly, compiled_closure, configuration, frames, tree
 from . import mobility as kinematics
 from . import model as model_mod
 from .mobility import Mobility
@@ -159,6 +159,12 @@ class Linkage:
     def tree_layout(self):
         """The compiled kinematics' layout (:mod:`pmstiff.core.kinematics.tree`), ``None`` where it does not apply."""
         return tree.layout(self.model)
+
+    @functools.cached_property
+    def compiled_kinematics(self) -> compiled_closure.Kinematics | None:
+        """The compiled pass's arrays (:mod:`pmstiff.core.kinematics.compiled_closure`), ``None`` where it does not
+        apply (a joint type the compiled tree does not know): batches then run on the numpy path."""
+        return compiled_closure.kinematics(self)
 
     def frame_batch(self, qs, frame_ids, jacobians=True, joint_ids=(), **flags) -> frames.FrameBatch:
         """Placements (and Jacobians) of ``frame_ids`` at every configuration of ``qs`` (:func:`frames.evaluate`)."""

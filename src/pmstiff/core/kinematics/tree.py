@@ -72,6 +72,14 @@ def _joint_kind(jm):
     return None
 
 
+def unknown_joint(model: pin.Model) -> tuple[str, str] | None:
+    """(name, Pinocchio type) of the first joint the compiled path does not cover, ``None`` if none."""
+    for j in range(1, model.njoints):
+        if _joint_kind(model.joints[j]) is None:
+            return model.names[j], model.joints[j].shortname()
+    return None
+
+
 def layout(model: pin.Model) -> Layout | None:
     """The compiled path's arrays of ``model``, or ``None`` if a joint type is not covered."""
     nj = model.njoints
@@ -94,7 +102,7 @@ def layout(model: pin.Model) -> Layout | None:
 
 
 @numba.njit(cache=True)
-def _axis_rotation(a, c, s, out):
+def axis_rotation(a, c, s, out):
     """Rodrigues: rotation by the angle (cos c, sin s) about the unit axis ``a``."""
     t = 1.0 - c
     x, y, z = a[0], a[1], a[2]
@@ -128,7 +136,7 @@ def _quat_rotation(x, y, z, w, out):
 
 
 @numba.njit(cache=True)
-def _matmul3(A, B, out):
+def matmul3(A, B, out):
     for i in range(3):
         for k in range(3):
             out[i, k] = A[i, 0] * B[0, k] + A[i, 1] * B[1, k] + A[i, 2] * B[2, k]
@@ -148,14 +156,14 @@ def _set_column(Jw, col, p, w, rotation):
 
 
 @numba.njit(cache=True)
-def _pose(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w):
+def joint_poses(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w):
     """oMi of every joint into (oR, op); with ``want_J`` every joint's world twist into Jw (6, nv).
 
     ``base``, ``Rj``, ``Rk`` (3, 3) and ``w`` (3,) are scratch; ``oR[0]``, ``op[0]`` the identity."""
     nj = len(kind)
     for j in range(1, nj):
         pa = parent[j]
-        _matmul3(oR[pa], M_R[j], base)
+        matmul3(oR[pa], M_R[j], base)
         for i in range(3):
             op[j, i] = op[pa, i] + oR[pa, i, 0] * M_p[j, 0] + oR[pa, i, 1] * M_p[j, 1] + oR[pa, i, 2] * M_p[j, 2]
         k = kind[j]
@@ -170,27 +178,27 @@ def _pose(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, R
             continue
         if k == REVOLUTE or k == CONTINUOUS:
             if k == REVOLUTE:
-                _axis_rotation(a1[j], np.cos(q[qi]), np.sin(q[qi]), Rj)
+                axis_rotation(a1[j], np.cos(q[qi]), np.sin(q[qi]), Rj)
             else:
-                _axis_rotation(a1[j], q[qi], q[qi + 1], Rj)
-            _matmul3(base, Rj, oR[j])
+                axis_rotation(a1[j], q[qi], q[qi + 1], Rj)
+            matmul3(base, Rj, oR[j])
             if want_J:
                 for i in range(3):
                     w[i] = base[i, 0] * a1[j, 0] + base[i, 1] * a1[j, 1] + base[i, 2] * a1[j, 2]
                 _set_column(Jw, vi, op[j], w, True)
         elif k == SPHERICAL:
             _quat_rotation(q[qi], q[qi + 1], q[qi + 2], q[qi + 3], Rj)
-            _matmul3(base, Rj, oR[j])
+            matmul3(base, Rj, oR[j])
             if want_J:
                 for c in range(3):
                     for i in range(3):
                         w[i] = oR[j, i, c]
                     _set_column(Jw, vi + c, op[j], w, True)
         else:                                            # UNIVERSAL: about axis1, then the moved axis2
-            _axis_rotation(a1[j], np.cos(q[qi]), np.sin(q[qi]), Rj)
-            _matmul3(base, Rj, Rk)
-            _axis_rotation(a2[j], np.cos(q[qi + 1]), np.sin(q[qi + 1]), Rj)
-            _matmul3(Rk, Rj, oR[j])
+            axis_rotation(a1[j], np.cos(q[qi]), np.sin(q[qi]), Rj)
+            matmul3(base, Rj, Rk)
+            axis_rotation(a2[j], np.cos(q[qi + 1]), np.sin(q[qi + 1]), Rj)
+            matmul3(Rk, Rj, oR[j])
             if want_J:
                 for i in range(3):
                     w[i] = base[i, 0] * a1[j, 0] + base[i, 1] * a1[j, 1] + base[i, 2] * a1[j, 2]
@@ -214,11 +222,11 @@ def batch(qs, kind, parent, M_R, M_p, a1, a2, iq, iv, frame_joint, frame_R, fram
     Jw = np.zeros((6, nv))
     base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     for n in range(N):
-        _pose(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w)
+        joint_poses(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w)
         for f in range(len(frames)):
             fid = frames[f]
             j = frame_joint[fid]
-            _matmul3(oR[j], frame_R[fid], R_out[n, f])
+            matmul3(oR[j], frame_R[fid], R_out[n, f])
             for i in range(3):
                 p_out[n, f, i] = op[j, i] + oR[j, i, 0] * frame_p[fid, 0] + oR[j, i, 1] * frame_p[fid, 1] \
                     + oR[j, i, 2] * frame_p[fid, 2]

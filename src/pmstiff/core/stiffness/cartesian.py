@@ -17,9 +17,10 @@ import numpy as np
 
 from ...errors import InputError, SingularPoseError
 from ..elasticity.elastic import member_compliance, section_axes
+from ..kinematics import compiled_closure
 from ..kinematics import model as model_mod
 from ..spatial.screws import twist_transport, wrench_rows
-from . import energy_rows
+from . import compiled_stiffness, energy_rows
 from .conditioning import SINGULAR_CONDITION, balanced_condition
 from .energy import dense_blocks, reduce, stiffness_only
 from .limbs import LimbLayout, limb_layout
@@ -276,13 +277,23 @@ class StiffnessModel:
                 raise InputError(f'method="limbs": {exc}; method="energy" (or the default "auto") '
                                  "takes any mechanism") from None
         K, rigid = np.full((N, 6, 6), np.nan), np.zeros(N, bool)
-        valid = np.flatnonzero(np.isfinite(qs).all(1))          # NaN rows: not configurations (check_q)
-        # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
-        # energy matrices is some 100 MB, and the arithmetic then waits on memory).
-        for s in range(0, len(valid), CHUNK):
-            rows = valid[s:s + CHUNK]
-            K[rows], rigid[rows] = self._chunk(qs[rows], method)
-        bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
+        kin = compiled_closure.for_batch(self.mech, N)
+        if kin is not None:
+            # The compiled pass (pmstiff.core.stiffness.compiled_stiffness); the poses it leaves undecided on numpy.
+            compiled_closure.announce(compiled_stiffness.stiffness_batch)
+            K, bad, todo = compiled_stiffness.evaluate(self, kin, *self._compiled, qs, method)
+            todo = np.flatnonzero(todo)
+            if todo.size:
+                K[todo], rigid[todo] = self._chunk(qs[todo], method)
+                bad[todo] = rigid[todo] | ~(balanced_condition(K[todo]) <= SINGULAR_CONDITION)
+        else:
+            valid = np.flatnonzero(np.isfinite(qs).all(1))      # NaN rows: not configurations (check_q)
+            # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
+            # energy matrices is some 100 MB, and the arithmetic then waits on memory).
+            for s in range(0, len(valid), CHUNK):
+                rows = valid[s:s + CHUNK]
+                K[rows], rigid[rows] = self._chunk(qs[rows], method)
+            bad = rigid | ~(balanced_condition(K) <= SINGULAR_CONDITION)
         if bad.any() and on_invalid == "raise":
             i = int(np.flatnonzero(bad)[0])
             self.raise_singular(qs[i], i, len(qs), K[i], bool(rigid[i]))
@@ -292,6 +303,11 @@ class StiffnessModel:
             C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
         K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
         return K, C, bad
+
+    @functools.cached_property
+    def _compiled(self):
+        """The compiled pass's arrays (:func:`pmstiff.core.stiffness.compiled_stiffness.elastic`)."""
+        return compiled_stiffness.elastic(self)
 
     def _chunk(self, qs, method: str):
         """(K, rigid) of some poses: the screw view, the energy method where it cannot."""

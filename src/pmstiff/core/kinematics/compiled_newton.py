@@ -1,0 +1,218 @@
+"""A wave of the batched assembly in one compiled pass: damped Gauss–Newton, pose by pose.
+
+:func:`pmstiff.core.kinematics.batch_assembly.solve_batch` iterates with numpy over the poses of a wave
+still active; here each pose runs the same iteration on its own inside one numba loop, parallel
+over poses (``prange``): the closure rows of :mod:`pmstiff.core.kinematics.compiled_closure`, the damped step
+δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or its column form), q ⊕ δ, the trial kept where it lowers the residual
+(λ ÷ 10) or refused (λ × 100), and the same stopping rules. A pose's iterations do not depend on
+the other poses, so the result is the same on any number of threads, bit for bit. The continuation
+that schedules the waves stays in :func:`pmstiff.core.kinematics.batch_assembly.continuation`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .assembly import MAX_ITER
+from .compiled_closure import closure_rows, integrate, row_layout, scratch
+
+LAM_MIN = 1e-12
+POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
+CHUNK = 4                 # poses per task of the parallel loop (its work arrays are allocated per task)
+
+
+@numba.njit(cache=True)
+def gram(B, G):
+    """The upper triangle of G = B·Bᵀ (``B`` ``(r, n)``), four entries at a time so that the sums pipeline
+    (each still in column order)."""
+    r, n = B.shape
+    for i in range(r):
+        bi = B[i]
+        j = i
+        while j + 3 < r:
+            b0, b1, b2, b3 = B[j], B[j + 1], B[j + 2], B[j + 3]
+            s0 = s1 = s2 = s3 = 0.0
+            for c in range(n):
+                x = bi[c]
+                s0 += x * b0[c]
+                s1 += x * b1[c]
+                s2 += x * b2[c]
+                s3 += x * b3[c]
+            G[i, j], G[i, j + 1], G[i, j + 2], G[i, j + 3] = s0, s1, s2, s3
+            j += 4
+        while j < r:
+            bj = B[j]
+            s0 = 0.0
+            for c in range(n):
+                s0 += bi[c] * bj[c]
+            G[i, j] = s0
+            j += 1
+
+
+@numba.njit(cache=True)
+def damped_step(a, b, lam, G, y, out, T):
+    """−aᵀ·(a·aᵀ + μ·I)⁻¹·b (or −(aᵀa + μ·I)⁻¹·aᵀ·b when ``a`` ``(m, k)`` is tall) into ``out`` ``(k,)``,
+    μ = λ·‖a‖²_F, by Cholesky; ``G`` ``(r, r)`` and ``y`` ``(r,)`` (r = min(m, k)) and ``T`` ``(k, m)``
+    (for a tall ``a``) are work arrays. G holds the upper triangle (U = Lᵀ); the factorisation and the
+    solves run over independent entries innermost, so that they pipeline."""
+    m, k = a.shape
+    r = min(m, k)
+    if m <= k:
+        gram(a, G)
+        for i in range(r):
+            y[i] = b[i]
+    else:
+        for c in range(m):
+            for i in range(k):
+                T[i, c] = a[c, i]
+        gram(T, G)
+        for i in range(k):
+            acc = 0.0
+            for c in range(m):
+                acc += T[i, c] * b[c]
+            y[i] = acc
+    mu = 0.0                                            # ‖a‖²_F = trace of the Gram matrix
+    for i in range(r):
+        mu += G[i, i]
+    mu = lam * max(mu, 1e-300)
+    for i in range(r):
+        G[i, i] += mu
+    for j in range(r):                                  # G = Uᵀ·U, right-looking
+        d = G[j, j]
+        d = np.sqrt(d) if d > 0 else np.nan
+        G[j, j] = d
+        for i in range(j + 1, r):
+            G[j, i] /= d
+        for l in range(j + 1, r):
+            gjl = G[j, l]
+            for i in range(l, r):
+                G[l, i] -= gjl * G[j, i]
+    for c in range(r):                                  # Uᵀ·z = y, column by column
+        y[c] /= G[c, c]
+        yc = y[c]
+        for i in range(c + 1, r):
+            y[i] -= G[c, i] * yc
+    for c in range(r - 1, -1, -1):                      # U·x = z
+        y[c] /= G[c, c]
+        yc = y[c]
+        for i in range(c):
+            y[i] -= G[i, c] * yc
+    if m <= k:
+        for c in range(k):
+            out[c] = 0.0
+        for i in range(m):
+            yi = y[i]
+            for c in range(k):
+                out[c] -= a[i, c] * yi
+    else:
+        for c in range(k):
+            out[c] = -y[c]
+
+
+@numba.njit(cache=True)
+def _norm(v):
+    s = 0.0
+    for i in range(len(v)):
+        s += v[i] * v[i]
+    return np.sqrt(s)
+
+
+@numba.njit(cache=True)
+def newton(q, target, free, scale, rows, tol, idx, K, S, W):
+    """Close the loops at ``q`` (updated in place) moving the velocity columns ``free``; ``W`` the work
+    arrays of :func:`_work`. Returns (converged, residual norm)."""
+    err, jac, t_err, t_jac, A, b, G, y, dv, step, trial, Tw = W
+    m, k = A.shape
+    closure_rows(q, K, idx, target, True, S, err, jac)
+    norm = _norm(err)
+    lam = LAM_MIN
+    active = norm >= POLISH * tol
+    step[:] = 0.0
+    for _ in range(MAX_ITER):
+        if not active:
+            break
+        for i in range(m):
+            for c in range(k):
+                A[i, c] = rows[i] * jac[i, free[c]] * scale[c]
+            b[i] = rows[i] * err[i]
+        damped_step(A, b, lam, G, y, dv, Tw)
+        for c in range(k):
+            step[free[c]] = scale[c] * dv[c]
+        integrate(q, step, K, trial)
+        closure_rows(trial, K, idx, target, True, S, t_err, t_jac)
+        t_norm = _norm(t_err)
+        if t_norm < norm:
+            q[:] = trial
+            err, t_err = t_err, err
+            jac, t_jac = t_jac, jac
+            norm = t_norm
+            lam = max(lam * 0.1, LAM_MIN)
+            # Stop far below the tolerance (polished as the single-pose solver), or where a step no
+            # longer helps (converged if below the tolerance).
+            if norm < POLISH * tol:
+                active = False
+        else:
+            lam *= 100.0
+            if norm < tol or lam > 1e4:
+                active = False
+    return norm < tol, norm
+
+
+@numba.njit(cache=True)
+def _work(m, k, nv, nq):
+    r = min(m, k)
+    return (np.empty(m), np.empty((m, nv)), np.empty(m), np.empty((m, nv)), np.empty((m, k)), np.empty(m),
+            np.empty((r, r)), np.empty(r), np.empty(k), np.zeros(nv), np.empty(nq), np.empty((k, m)))
+
+
+@numba.njit(cache=True, parallel=True)
+def solve_wave(Q, T, free, scale, rows, tol, idx, K, ok, norm):
+    """:func:`newton` for every row of ``Q`` ``(n, nq)`` (in place), targets ``T`` ``(n, len(idx))``."""
+    n, nq = Q.shape
+    m, nv = len(rows), K.mask.shape[1]
+    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
+        S = scratch(K, m)
+        W = _work(m, len(free), nv, nq)
+        for p in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            ok[p], norm[p] = newton(Q[p], T[p], free, scale, rows, tol, idx, K, S, W)
+
+
+@numba.njit(cache=True, parallel=True)
+def residual_rows(Q, K, out):
+    """The closure rows ``out`` ``(n, m)`` (m | rad) at every row of ``Q`` ``(n, nq)``."""
+    n, m = out.shape
+    idx = np.zeros(0, np.int64)
+    target = np.zeros(0)
+    jac = np.zeros((0, 0))
+    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
+        S = scratch(K, m)
+        for p in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            closure_rows(Q[p], K, idx, target, False, S, out[p], jac)
+
+
+def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
+    """:func:`pmstiff.core.kinematics.batch_assembly.solve_batch` on the compiled pass (``K``: the mechanism's
+    :class:`pmstiff.core.kinematics.compiled_closure.Kinematics`). Returns (Q ``(n, nq)``, converged ``(n,)``,
+    residual norms ``(n,)``)."""
+    L = mech.length_scale
+    lin, idx = row_layout(mech, task_names)
+    Q = np.array(Q0, float, order="C")
+    n = len(Q)
+    if not len(lin):
+        return Q, np.ones(n, bool), np.zeros(n)
+    free = np.flatnonzero(free_v).astype(np.int64)
+    T = np.zeros((n, 0)) if targets is None else np.ascontiguousarray(targets, float).reshape(n, len(idx))
+    ok, norm = np.empty(n, np.bool_), np.empty(n)
+    solve_wave(Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0),
+               1e-12 * max(1.0, L), idx, K, ok, norm)
+    return Q, ok, norm
+
+
+def residuals(mech, K, qs: np.ndarray) -> np.ndarray:
+    """``(n, m)`` the closure rows at ``qs`` ``(n, nq)`` (m | rad), as
+    :func:`pmstiff.core.kinematics.configuration.residuals`."""
+    m = sum(6 if kind == "6d" else 3 for _, _, kind in mech.closure_index)
+    out = np.empty((len(qs), m))
+    residual_rows(np.ascontiguousarray(qs, float), K, out)
+    return out

@@ -1,0 +1,297 @@
+"""K_M of a batch in one compiled pass: kinematics, the screw view or the energy method, the
+singularity test, pose by pose and parallel over poses (numba ``prange``).
+
+Per pose: the joints' placements and world twists (:mod:`pmstiff.core.kinematics.tree`), the frames'
+placements, then K_M by the screw view where the mechanism's limbs are serial
+(:class:`pmstiff.core.stiffness.limbs.LimbLayout`: per limb its passive twists at o, their Householder
+complement W, C_L = Wᵀ·C·W, K_M += W·C_L⁻¹·Wᵀ), else or where a limb's twists lose rank by the
+energy method (:mod:`pmstiff.core.stiffness.compiled_energy`), and whether K_M is singular by the balanced
+condition number (:mod:`pmstiff.core.stiffness.conditioning`). A pose the compiled pass leaves undecided
+(what the numpy path hands to its full reduction, or a member it cannot evaluate) is marked, and
+:class:`pmstiff.core.stiffness.cartesian.StiffnessModel` computes it on the numpy path, which stays the
+reference the tests hold this to. Every pose is computed on its own: the same bits on any number
+of threads.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from ..kinematics.tree import joint_poses, matmul3
+from . import compiled_energy as ce
+from . import compiled_members as cm
+from .compiled_linalg import cholesky, cholesky_solve, complement, condition_at_most
+from .conditioning import SINGULAR_CONDITION
+
+CHUNK = 4
+
+
+class Elastic(NamedTuple):
+    """The arrays of a :class:`pmstiff.core.stiffness.cartesian.StiffnessModel` (energy rows and blocks) and of its
+    limb layout (``lb_*``), laid out once per mechanism (see :func:`elastic`)."""
+
+    frames: np.ndarray
+    joints: np.ndarray
+    k_platform: int
+    f1: np.ndarray
+    f2: np.ndarray
+    comp: np.ndarray
+    fmask: np.ndarray
+    p_cols: np.ndarray
+    act_cols: np.ndarray
+    act_k: np.ndarray
+    mem_c0: np.ndarray
+    carried: np.ndarray
+    cj_joint: np.ndarray
+    cj_first: np.ndarray
+    cj_axes: np.ndarray
+    cj_kfirst: np.ndarray
+    cj_Kinv: np.ndarray
+    cj_c0: np.ndarray
+    cj_mask: np.ndarray
+    row_scale: np.ndarray
+    p_scale: np.ndarray
+    e_scale: np.ndarray
+    n_e: int
+    v_scale: np.ndarray
+    limbs: bool
+    lb_round: bool
+    lb_first: np.ndarray
+    lb_cols: np.ndarray
+    lb_point: np.ndarray
+    lb_mfirst: np.ndarray
+    lb_members: np.ndarray
+    lb_jfirst: np.ndarray
+    lb_joints: np.ndarray
+    lb_afirst: np.ndarray
+    lb_act_cols: np.ndarray
+    lb_act_k: np.ndarray
+
+
+def _csr(groups, dtype) -> tuple[np.ndarray, np.ndarray]:
+    first = np.r_[0, np.cumsum([len(g) for g in groups])].astype(np.int64)
+    flat = np.array([v for g in groups for v in g], dtype)
+    return first, flat
+
+
+def elastic(sm) -> tuple[Elastic, cm.Members]:
+    """The arrays of StiffnessModel ``sm`` (and of its limb layout, where the screw view applies)."""
+    mech = sm.mech
+    pos = {fid: k for k, fid in enumerate(sm.frames)}
+    F = sm.n_rows
+    i64 = lambda v: np.array(v, np.int64)
+    members = cm.members(mech, pos)
+    by_name = {m.name: k for k, m in enumerate(mech.members)}
+    mem_c0 = np.zeros(len(mech.members), np.int64)
+    carried = np.zeros((len(mech.members), F), np.bool_)
+    for m, _, _, c0, mask in sm.member_blocks:
+        mem_c0[by_name[m.name]], carried[by_name[m.name]] = c0, mask[:F]
+    cj = sm.joint_blocks
+    cj_first, cj_axes = _csr([axes for _, _, axes, _, _, _ in cj], np.int64)
+    cj_kfirst, cj_Kinv = _csr([np.linalg.inv(K).ravel() for _, _, _, K, _, _ in cj], float)
+    joint_index = {name: kj for name, kj, *_ in cj}
+    limbs = sm.limbs
+    use = limbs is not None and all(len(lb.passive_v) + 3 * (lb.closure_point is not None) < 6 for lb in limbs.limbs)
+    lbs = limbs.limbs if use else ()
+    lpos = {k: pos[fid] for k, fid in enumerate(limbs.frames)} if use else {}
+    lb_first, lb_cols = _csr([lb.passive_v for lb in lbs], np.int64)
+    lb_mfirst, lb_members = _csr([[by_name[m.name] for m, _, _ in lb.members] for lb in lbs], np.int64)
+    lb_jfirst, lb_joints = _csr([[joint_index[name] for name, _, _ in lb.comp_joints] for lb in lbs], np.int64)
+    lb_afirst, lb_act_cols = _csr([[c for c, _ in lb.comp_actuators] for lb in lbs], np.int64)
+    lb_act_k = np.array([k for lb in lbs for _, k in lb.comp_actuators], float)
+    lb_point = i64([-1 if lb.closure_point is None else lpos[lb.closure_point] for lb in lbs])
+    E = Elastic(i64(sm.frames), i64(sm.joint_ids), int(sm.k_platform), sm._row_f1, sm._row_f2, sm._row_i,
+                np.ascontiguousarray(mech.support_mask(sm.frames)[:F], np.bool_), sm.p_cols,
+                i64([c for _, c, _ in sm.act_k]), np.array([k for _, _, k in sm.act_k], float), mem_c0, carried,
+                i64([kj for _, kj, *_ in cj]), cj_first, cj_axes, cj_kfirst, cj_Kinv, i64([c0 for *_, c0, _ in cj]),
+                np.array([mask[:F] for *_, mask in cj], np.bool_).reshape(len(cj), F),
+                sm.row_scale, np.ascontiguousarray(sm.p_scale, float), np.ascontiguousarray(sm.e_scale, float),
+                int(sm.n_e), np.ascontiguousarray(mech.v_scale, float), bool(use), bool(use and limbs.round),
+                lb_first, lb_cols, lb_point, lb_mfirst, lb_members, lb_jfirst, lb_joints, lb_afirst, lb_act_cols,
+                lb_act_k)
+    return E, members
+
+
+@numba.njit(cache=True)
+def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
+    """K_M = Σ W·C_L⁻¹·Wᵀ ``(6, 6)`` into ``K`` (:meth:`pmstiff.core.stiffness.limbs.LimbLayout.stiffness` for one
+    pose). Returns 1 where every limb's passive twists had full rank, 0 where the energy method must
+    take the pose, −1 where a member cannot be evaluated (the numpy path decides)."""
+    o = p[E.k_platform]
+    L = length
+    rows = np.array([1 / L, 1 / L, 1 / L, 1.0, 1.0, 1.0])
+    K[:, :] = 0.0
+    C, Cj, ax = np.empty((6, 6)), np.empty((6, 6)), np.empty((3, 3))
+    Q, L6 = np.empty((6, 6)), np.empty((6, 6))
+    X = np.empty((6, 6))
+    ok = 1
+    for lb in range(len(E.lb_first) - 1):
+        c0, c1 = E.lb_first[lb], E.lb_first[lb + 1]
+        extra = 3 if E.lb_point[lb] >= 0 else 0
+        k = c1 - c0 + extra
+        T = np.empty((6, k))
+        for a in range(c1 - c0):                        # passive twists at o, scaled
+            c = E.lb_cols[c0 + a]
+            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+            s = E.v_scale[c]
+            T[0, a] = (Jw[0, c] + wy * o[2] - wz * o[1]) * rows[0] * s
+            T[1, a] = (Jw[1, c] + wz * o[0] - wx * o[2]) * rows[1] * s
+            T[2, a] = (Jw[2, c] + wx * o[1] - wy * o[0]) * rows[2] * s
+            T[3, a], T[4, a], T[5, a] = wx * rows[3] * s, wy * rows[4] * s, wz * rows[5] * s
+        if extra:                                       # rotations about the 3d closure point
+            pc = p[E.lb_point[lb]]
+            rx, ry, rz = o[0] - pc[0], o[1] - pc[1], o[2] - pc[2]
+            for i in range(3):
+                a = c1 - c0 + i
+                w = np.zeros(3)
+                w[i] = 1.0
+                T[0, a] = (w[1] * rz - w[2] * ry) * rows[0]
+                T[1, a] = (w[2] * rx - w[0] * rz) * rows[1]
+                T[2, a] = (w[0] * ry - w[1] * rx) * rows[2]
+                T[3, a], T[4, a], T[5, a] = w[0], w[1], w[2]
+        C[:, :] = 0.0
+        for t in range(E.lb_mfirst[lb], E.lb_mfirst[lb + 1]):
+            j = E.lb_members[t]
+            pa, pb = p[M.a[j]], p[M.b[j]]
+            if not cm.axes(M, j, pa, pb, R[M.a[j]], not E.lb_round, length, ax):
+                return -1
+            if not cm.compliance(M, j, pa, pb, o, ax, Cj):
+                return -1
+            C += Cj
+        for t in range(E.lb_jfirst[lb], E.lb_jfirst[lb + 1]):
+            b = E.lb_joints[t]
+            kj = E.cj_joint[b]
+            Rj, pj = joint_R[kj], joint_p[kj]
+            n = E.cj_first[b + 1] - E.cj_first[b]
+            Xj = np.empty((6, n))
+            rx, ry, rz = o[0] - pj[0], o[1] - pj[1], o[2] - pj[2]
+            for a in range(n):
+                axis = E.cj_axes[E.cj_first[b] + a]
+                u = np.zeros(3)
+                w = np.zeros(3)
+                for i in range(3):
+                    u[i] = Rj[i, axis] if axis < 3 else 0.0
+                    w[i] = Rj[i, axis - 3] if axis >= 3 else 0.0
+                Xj[0, a] = u[0] + w[1] * rz - w[2] * ry
+                Xj[1, a] = u[1] + w[2] * rx - w[0] * rz
+                Xj[2, a] = u[2] + w[0] * ry - w[1] * rx
+                Xj[3, a], Xj[4, a], Xj[5, a] = w[0], w[1], w[2]
+            f = E.cj_kfirst[b]
+            for r in range(6):
+                for s in range(6):
+                    acc = 0.0
+                    for a in range(n):
+                        for d in range(n):
+                            acc += Xj[r, a] * E.cj_Kinv[f + a * n + d] * Xj[s, d]
+                    C[r, s] += acc
+        for t in range(E.lb_afirst[lb], E.lb_afirst[lb + 1]):
+            c = E.lb_act_cols[t]
+            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+            tw = np.array([Jw[0, c] + wy * o[2] - wz * o[1], Jw[1, c] + wz * o[0] - wx * o[2],
+                           Jw[2, c] + wx * o[1] - wy * o[0], wx, wy, wz])
+            for r in range(6):
+                for s in range(6):
+                    C[r, s] += tw[r] * tw[s] / E.lb_act_k[t]
+        good = complement(T, 1e-9, Q, np.empty((6, k)))
+        n = 6 - k
+        W = np.empty((6, n))
+        for r in range(6):
+            for a in range(n):
+                W[r, a] = Q[r, k + a] * rows[r]
+        CL = np.empty((n, n))
+        for a in range(n):
+            for b in range(n):
+                acc = 0.0
+                for r in range(6):
+                    acc2 = 0.0
+                    for s in range(6):
+                        acc2 += C[r, s] * W[s, b]
+                    acc += W[r, a] * acc2
+                CL[a, b] = acc if good else (1.0 if a == b else 0.0)
+        Lc = L6[:n, :n]
+        cholesky(CL, Lc)
+        Y = np.ascontiguousarray(W.T)
+        cholesky_solve(Lc, Y)                           # C_L⁻¹·Wᵀ
+        for r in range(6):
+            for s in range(6):
+                acc = 0.0
+                for a in range(n):
+                    acc += W[r, a] * Y[a, s]
+                X[r, s] = acc
+        K += X
+        if not good:
+            ok = 0
+    return ok
+
+
+@numba.njit(cache=True)
+def regular(K):
+    """Whether K_M ``(6, 6)`` passes :data:`SINGULAR_CONDITION` on its balanced matrix
+    (:func:`pmstiff.core.stiffness.conditioning.balanced_condition`)."""
+    for i in range(6):
+        for j in range(6):
+            if not np.isfinite(K[i, j]):
+                return False
+    tt, rr = K[0, 0] + K[1, 1] + K[2, 2], K[3, 3] + K[4, 4] + K[5, 5]
+    if not (tt != 0 and rr / tt > 0 and np.isfinite(rr / tt)):
+        return False
+    ell = np.sqrt(rr / tt)
+    s = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
+    Kb = np.empty((6, 6))
+    for i in range(6):
+        for j in range(6):
+            Kb[i, j] = (K[i, j] * s[i] * s[j] + K[j, i] * s[j] * s[i]) / 2
+    return condition_at_most(Kb, np.empty((6, 6)), SINGULAR_CONDITION)
+
+
+@numba.njit(cache=True, parallel=True)
+def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
+    """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular) and ``todo`` ``(n,)`` (left to the numpy
+    path) at every row of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
+    (:class:`pmstiff.core.kinematics.compiled_closure.Kinematics`)."""
+    n = Q.shape[0]
+    nj, nv, F, nJ = len(K.kind), K.mask.shape[1], len(E.frames), len(E.joints)
+    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
+        oR, op, Jw = np.empty((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((6, nv))
+        oR[0] = np.eye(3)
+        base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+        p, R = np.empty((F, 3)), np.empty((F, 3, 3))
+        jp, jR = np.empty((nJ, 3)), np.empty((nJ, 3, 3))
+        for t in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            q = Q[t]
+            todo[t] = False
+            if not np.isfinite(q).all():
+                K_out[t] = np.nan
+                bad[t] = True
+                continue
+            joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
+                        base, Rj, Rk, w)
+            for f in range(F):
+                fid = E.frames[f]
+                j = K.frame_joint[fid]
+                matmul3(oR[j], K.frame_R[fid], R[f])
+                for i in range(3):
+                    p[f, i] = op[j, i] + oR[j, i, 0] * K.frame_p[fid, 0] + oR[j, i, 1] * K.frame_p[fid, 1] \
+                        + oR[j, i, 2] * K.frame_p[fid, 2]
+            for k in range(nJ):
+                jp[k] = op[E.joints[k]]
+                jR[k] = oR[E.joints[k]]
+            got = limb_stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t]) if use_limbs else 0
+            if got == 0:
+                got = 1 if ce.stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t]) else -1
+            if got < 0:
+                todo[t] = True
+                continue
+            bad[t] = not regular(K_out[t])
+
+
+def evaluate(sm, K, E, M, qs: np.ndarray, method: str):
+    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_batch` for ``qs`` ``(N, nq)``."""
+    n = len(qs)
+    K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
+    stiffness_batch(np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"),
+                    K_out, bad, todo)
+    return K_out, bad, todo

@@ -76,7 +76,7 @@ def for_batch(mech, n: int) -> Kinematics | None:
     K = mech.compiled_kinematics
     if K is None and n > 1 and mech.tree_layout is None and not mech.__dict__.get("_numpy_path_told"):
         mech.__dict__["_numpy_path_told"] = True
-        name, kind = unknown_joint(mech.model)
+        name, kind = unknown_joint(mech.model) or ("?", "joint type")
         warnings.warn(f"{mech.name}: joint {name!r} is a {kind}, which the compiled pass does not take "
                       "(revolute, continuous, prismatic, spherical and universal joints only): batched "
                       "assembly and stiffness run on the numpy path, the same results some 10-100 times "

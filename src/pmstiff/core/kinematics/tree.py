@@ -156,6 +156,18 @@ def _set_column(Jw, col, p, w, rotation):
 
 
 @numba.njit(cache=True)
+def _principal(a):
+    """0, 1, 2 where ``a`` is the base axis e_x, e_y, e_z; −1 otherwise."""
+    if a[1] == 0.0 and a[2] == 0.0 and a[0] == 1.0:
+        return 0
+    if a[0] == 0.0 and a[2] == 0.0 and a[1] == 1.0:
+        return 1
+    if a[0] == 0.0 and a[1] == 0.0 and a[2] == 1.0:
+        return 2
+    return -1
+
+
+@numba.njit(cache=True)
 def joint_poses(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w):
     """oMi of every joint into (oR, op); with ``want_J`` every joint's world twist into Jw (6, nv).
 
@@ -163,11 +175,27 @@ def joint_poses(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, b
     nj = len(kind)
     for j in range(1, nj):
         pa = parent[j]
-        matmul3(oR[pa], M_R[j], base)
         for i in range(3):
             op[j, i] = op[pa, i] + oR[pa, i, 0] * M_p[j, 0] + oR[pa, i, 1] * M_p[j, 1] + oR[pa, i, 2] * M_p[j, 2]
         k = kind[j]
         qi, vi = iq[j], iv[j]
+        ax = _principal(a1[j]) if k == REVOLUTE or k == CONTINUOUS else -1
+        if ax >= 0:
+            # About a base axis e_ax: M_R·R_ax(θ) mixes two columns of M_R, and the joint's world axis is
+            # column ax of oR[j] (what a rotation about it leaves in place).
+            c, s_ = (np.cos(q[qi]), np.sin(q[qi])) if k == REVOLUTE else (q[qi], q[qi + 1])
+            b, d = (ax + 1) % 3, (ax + 2) % 3
+            for i in range(3):
+                Rj[i, ax] = M_R[j, i, ax]
+                Rj[i, b] = c * M_R[j, i, b] + s_ * M_R[j, i, d]
+                Rj[i, d] = c * M_R[j, i, d] - s_ * M_R[j, i, b]
+            matmul3(oR[pa], Rj, oR[j])
+            if want_J:
+                for i in range(3):
+                    w[i] = oR[j, i, ax]
+                _set_column(Jw, vi, op[j], w, True)
+            continue
+        matmul3(oR[pa], M_R[j], base)
         if k == PRISMATIC:
             oR[j] = base
             for i in range(3):

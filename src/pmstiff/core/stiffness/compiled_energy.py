@@ -64,29 +64,57 @@ def _transport_columns(E, p, origin, u, w, carried, A, col):
 
 
 @numba.njit(cache=True)
-def matrices(E, M, p, R, Jw, joint_p, joint_R, length, Ap, Ae, Cm):
+def _member_columns(E, p, b, carried, A, c0):
+    """Columns c0…c0 + 5 of ``A``: a member's six unit deflection twists at its ``to`` origin ``b``
+    moved to each carried frame of the rows (:func:`pmstiff.core.stiffness.energy_rows.member_rows`)."""
+    for r in range(len(E.f1)):
+        i = E.comp[r]
+        for k in range(6):
+            A[r, c0 + k] = 0.0
+        for side in range(2):
+            f = E.f1[r] if side == 0 else E.f2[r]
+            if f < 0 or not carried[f]:
+                continue
+            s = 1.0 if side == 0 else -1.0
+            A[r, c0 + i] += s                             # the identity blocks
+            if i < 3:                                     # −[r]× with r = p_f − b
+                rx, ry, rz = p[f, 0] - b[0], p[f, 1] - b[1], p[f, 2] - b[2]
+                if i == 0:
+                    A[r, c0 + 4] += s * rz
+                    A[r, c0 + 5] -= s * ry
+                elif i == 1:
+                    A[r, c0 + 3] -= s * rz
+                    A[r, c0 + 5] += s * rx
+                else:
+                    A[r, c0 + 3] += s * ry
+                    A[r, c0 + 4] -= s * rx
+
+
+@numba.njit(cache=True)
+def work(E, M):
+    """Work arrays of :func:`stiffness` (one set per thread)."""
+    rows, n_p, n_e = len(E.f1), len(E.p_cols), E.n_e
+    r0 = max(rows - n_p, 1)
+    return (np.zeros((rows, n_p)), np.zeros((rows, n_e)), np.empty((len(M.a), 6, 6)), np.zeros((n_p, rows)),
+            np.empty((rows, r0)), np.empty((r0, n_e)), np.empty((r0, r0)), np.empty((r0, r0)), np.empty((r0, r0)),
+            np.empty((r0, 6)), np.empty((r0, 6)), np.zeros((6, 6)), np.zeros(3), np.zeros(3), np.empty((3, 3)))
+
+
+@numba.njit(cache=True)
+def matrices(E, M, p, R, Jw, joint_p, joint_R, length, Ap, Ae, Cm, u, w, ax, mwork):
     """A_p ``(rows, n_p)``, A_e ``(rows, n_e)`` (unscaled) and the members' compliances ``Cm``
     ``(M, 6, 6)`` at their ``to`` origins. False where a member cannot be evaluated."""
     for k in range(len(E.p_cols)):
         _joint_column(E, p, Jw, E.p_cols[k], Ap, k)
     for k in range(len(E.act_cols)):
         _joint_column(E, p, Jw, E.act_cols[k], Ae, k)
-    u, w = np.zeros(3), np.zeros(3)
-    ax = np.empty((3, 3))
     for j in range(len(M.a)):
         pa, pb = p[M.a[j]], p[M.b[j]]
         if not cm.axes(M, j, pa, pb, R[M.a[j]], True, length, ax):
             return False
-        if not cm.compliance(M, j, pa, pb, pb, ax, Cm[j]):
+        if not cm.compliance(M, j, pa, pb, pb, ax, Cm[j], mwork):
             return False
-        for k in range(6):
-            u[:] = 0.0
-            w[:] = 0.0
-            if k < 3:
-                u[k] = 1.0
-            else:
-                w[k - 3] = 1.0
-            _transport_columns(E, p, pb, u, w, E.carried[j], Ae, E.mem_c0[j] + k)
+        _member_columns(E, p, pb, E.carried[j], Ae, E.mem_c0[j])
     for b in range(len(E.cj_joint)):
         kj = E.cj_joint[b]
         Rj = joint_R[kj]
@@ -120,16 +148,17 @@ def _block(E, Cm, blk, C):
 
 
 @numba.njit(cache=True)
-def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
-    """K_M ``(6, 6)`` at o (base axes) by the energy method, into ``K``. False where the numpy path
+def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
+    """K_M ``(6, 6)`` at o (base axes) by the energy method, into ``K`` (``work`` from :func:`work`,
+    ``mwork`` from :func:`pmstiff.core.stiffness.compiled_members.scratch`). False where the numpy path
     must decide (a member it cannot evaluate, nearly dependent columns or constraints)."""
     rows, n_p, n_e = len(E.f1), len(E.p_cols), E.n_e
     r0 = rows - n_p
     if n_p == 0 or r0 < 1 or n_e < r0:
         return False
-    Ap, Ae = np.zeros((rows, n_p)), np.zeros((rows, n_e))
-    Cm = np.empty((len(M.a), 6, 6))
-    if not matrices(E, M, p, R, Jw, joint_p, joint_R, length, Ap, Ae, Cm):
+    Ap, Ae, Cm, V, W, Ms, G, L, X, MC, Y, C, u, w, ax = work
+    Ae[:, :] = 0.0
+    if not matrices(E, M, p, R, Jw, joint_p, joint_R, length, Ap, Ae, Cm, u, w, ax, mwork):
         return False
     for r in range(rows):
         for c in range(n_p):
@@ -137,7 +166,6 @@ def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
         for c in range(n_e):
             Ae[r, c] *= E.row_scale[r] * E.e_scale[c]
     # Householder QR of Ap: reflectors v_j (unit), R in the upper triangle of Ap.
-    V = np.zeros((n_p, rows))
     for j in range(n_p):
         nx = 0.0
         for i in range(j, rows):
@@ -161,7 +189,7 @@ def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
     if not triangular_condition(Ap[:n_p, :n_p]) < GRAM_RTOL ** -0.5:
         return False
     # W = Q[:, n_p:]: the reflectors applied, last first, to the trailing columns of the identity.
-    W = np.zeros((rows, r0))
+    W[:, :] = 0.0
     for c in range(r0):
         W[n_p + c, c] = 1.0
     for j in range(n_p - 1, -1, -1):
@@ -171,33 +199,32 @@ def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
                 d += V[j, i] * W[i, c]
             for i in range(j, rows):
                 W[i, c] -= 2 * V[j, i] * d
-    Ms = np.zeros((r0, n_e))                            # Wᵀ·Ae, skipping Ae's zeros
+    Ms[:, :] = 0.0                                      # Wᵀ·Ae, skipping Ae's zeros
     for i in range(rows):
         for c in range(n_e):
             a = Ae[i, c]
             if a != 0.0:
                 for k in range(r0):
                     Ms[k, c] += W[i, k] * a
-    G = np.empty((r0, r0))
     for i in range(r0):
         for j in range(i + 1):
             acc = 0.0
             for c in range(n_e):
                 acc += Ms[i, c] * Ms[j, c]
             G[i, j] = G[j, i] = acc
-    L = np.empty((r0, r0))
     if not ratio_above(G, L, GRAM_RTOL):
         return False
-    X = np.zeros((r0, r0))
-    C = np.zeros((6, 6))
-    MC = np.empty((r0, 6))
+    X[:, :] = 0.0
     for blk in range(len(E.act_cols) + len(E.mem_c0) + len(E.cj_joint)):
         c0, k = _block(E, Cm, blk, C)
+        for a in range(k):                              # the block's compliance, scaled
+            for b in range(k):
+                C[a, b] = C[a, b] / (E.e_scale[c0 + a] * E.e_scale[c0 + b])
         for i in range(r0):
             for b in range(k):
                 acc = 0.0
                 for a in range(k):
-                    acc += Ms[i, c0 + a] * (C[a, b] / (E.e_scale[c0 + a] * E.e_scale[c0 + b]))
+                    acc += Ms[i, c0 + a] * C[a, b]
                 MC[i, b] = acc
         for i in range(r0):
             for j in range(r0):
@@ -210,8 +237,7 @@ def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
             X[i, j] = X[j, i] = (X[i, j] + X[j, i]) / 2
     if not cholesky(X, L):
         return False
-    Y = np.empty((r0, 6))                               # W_eᵀ
-    for i in range(r0):
+    for i in range(r0):                                 # Y = W_eᵀ
         for a in range(6):
             Y[i, a] = W[rows - 6 + a, i]
     cholesky_solve(L, Y)

@@ -5,7 +5,7 @@ solve, NaN on a non-positive pivot) and of the decisions of :mod:`pmstiff.core.s
 :mod:`pmstiff.core.stiffness.conditioning` (a triangular factor's condition bound, an eigenvalue ratio
 against a threshold): plain loops, no LAPACK call, so that a pose's bits do not depend on the
 thread that computes it. An eigenvalue ratio is first bracketed from traces (λ_max within
-[tr/n, tr], λ_min within [1/tr(A⁻¹), n/tr(A⁻¹)]); only a ratio within that bracket of the
+[max A_ii, tr A], λ_min within [1/tr A⁻¹, 1/max (A⁻¹)_ii]); only a ratio within that bracket of the
 threshold takes the cyclic Jacobi eigenvalues, which are accurate to round-off as LAPACK's.
 """
 
@@ -16,16 +16,13 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def complement(T, tol, Q, A):
-    """An orthonormal basis of the complement of the columns of ``T`` ``(m, k)`` in ``Q[:, k:]`` (``Q``
-    ``(m, m)``), by Householder QR as :func:`pmstiff.core.stiffness.stacked.complement`; ``A`` ``(m, k)`` work.
-    Returns True where T has full column rank (every |R_jj| > ``tol``)."""
+def complement(T, tol, W, A, V):
+    """An orthonormal basis ``W`` ``(m, m − k)`` of the complement of the columns of ``T`` ``(m, k)``: the
+    trailing columns of Q of its Householder QR (the reflectors of :func:`pmstiff.core.stiffness.stacked.complement`,
+    applied last first to the identity's trailing columns); ``A`` ``(m, k)``, ``V`` ``(k, m)`` work. Returns
+    True where T has full column rank (every |R_jj| > ``tol``)."""
     m, k = T.shape
     A[:, :] = T
-    Q[:, :] = 0.0
-    for i in range(m):
-        Q[i, i] = 1.0
-    v = np.empty(m)
     good = True
     for j in range(k):
         nx = 0.0
@@ -35,25 +32,29 @@ def complement(T, tol, Q, A):
         alpha = -nx if A[j, j] >= 0 else nx
         nv = 0.0
         for i in range(j, m):
-            v[i] = A[i, j] - alpha if i == j else A[i, j]
-            nv += v[i] * v[i]
+            V[j, i] = A[i, j] - alpha if i == j else A[i, j]
+            nv += V[j, i] * V[j, i]
         nv = np.sqrt(nv)
         s = nv if nv > 0 else 1.0
         for i in range(j, m):
-            v[i] /= s
+            V[j, i] /= s
         for c in range(j + 1, k):
             d = 0.0
             for i in range(j, m):
-                d += v[i] * A[i, c]
+                d += V[j, i] * A[i, c]
             for i in range(j, m):
-                A[i, c] -= 2 * v[i] * d
-        for r in range(m):
+                A[i, c] -= 2 * V[j, i] * d
+        good &= nx > tol
+    W[:, :] = 0.0
+    for c in range(m - k):
+        W[k + c, c] = 1.0
+    for j in range(k - 1, -1, -1):
+        for c in range(m - k):
             d = 0.0
             for i in range(j, m):
-                d += Q[r, i] * v[i]
+                d += V[j, i] * W[i, c]
             for i in range(j, m):
-                Q[r, i] -= 2 * d * v[i]
-        good &= nx > tol
+                W[i, c] -= 2 * V[j, i] * d
     return good
 
 
@@ -96,38 +97,45 @@ def cholesky_solve(L, B):
 
 
 @numba.njit(cache=True)
-def inverse_trace(L):
-    """tr((L·Lᵀ)⁻¹) = ‖L⁻¹‖²_F of a Cholesky factor ``L`` ``(n, n)``."""
+def inverse_diagonal(L):
+    """(tr((L·Lᵀ)⁻¹), the largest diagonal entry of (L·Lᵀ)⁻¹) of a Cholesky factor ``L`` ``(n, n)``:
+    column by column of L⁻¹, (A⁻¹)_ii = ‖L⁻¹·e_i‖²... summed over the rows of L⁻¹'s column i."""
     n = L.shape[0]
     X = np.zeros((n, n))
-    s = 0.0
     for c in range(n):
         for i in range(c, n):
             acc = 1.0 if i == c else 0.0
             for k in range(c, i):
                 acc -= L[i, k] * X[k, c]
             X[i, c] = acc / L[i, i]
-            s += X[i, c] * X[i, c]
-    return s
+    tr, top = 0.0, 0.0
+    for i in range(n):                                  # (A⁻¹)_ii = Σ_k (L⁻¹)_ki²
+        d = 0.0
+        for k in range(i, n):
+            d += X[k, i] * X[k, i]
+        tr += d
+        top = max(top, d)
+    return tr, top
 
 
 @numba.njit(cache=True)
 def eigenvalues(A, out):
-    """Eigenvalues of symmetric ``A`` ``(n, n)`` into ``out`` ``(n,)``, ascending (cyclic Jacobi)."""
+    """Eigenvalues of symmetric ``A`` ``(n, n)`` into ``out`` ``(n,)``, ascending (cyclic Jacobi, to round-off)."""
     n = A.shape[0]
     B = A.copy()
-    for _ in range(100):
+    for _ in range(60):
         off, scale = 0.0, 0.0
         for i in range(n):
             scale += B[i, i] * B[i, i]
             for j in range(i + 1, n):
                 off += B[i, j] * B[i, j]
-        if off <= 1e-36 * scale or off == 0.0:
+        if off <= 1e-30 * scale:
             break
         for p in range(n - 1):
             for q in range(p + 1, n):
                 apq = B[p, q]
-                if apq == 0.0:
+                if abs(apq) <= 1e-18 * np.sqrt(abs(B[p, p] * B[q, q])):
+                    B[p, q] = B[q, p] = 0.0
                     continue
                 theta = (B[q, q] - B[p, p]) / (2.0 * apq)
                 t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
@@ -145,17 +153,26 @@ def eigenvalues(A, out):
 
 
 @numba.njit(cache=True)
+def _brackets(A, L):
+    """(low, high) with low ≤ λ_min/λ_max ≤ high for symmetric positive definite ``A`` (Cholesky factor
+    ``L``): λ_max within [max A_ii, tr A], λ_min within [1/tr A⁻¹, 1/max (A⁻¹)_ii]."""
+    n = A.shape[0]
+    tr, top = 0.0, 0.0
+    for i in range(n):
+        tr += A[i, i]
+        top = max(top, A[i, i])
+    ti, top_inv = inverse_diagonal(L)
+    return 1.0 / (ti * tr), 1.0 / (top_inv * top)
+
+
+@numba.njit(cache=True)
 def ratio_above(A, L, threshold):
     """Whether λ_min/λ_max of symmetric positive semi-definite ``A`` ``(n, n)`` exceeds ``threshold``
     (False where A is not positive definite); ``L`` ``(n, n)`` work."""
     n = A.shape[0]
     if not cholesky(A, L):
         return False
-    tr = 0.0
-    for i in range(n):
-        tr += A[i, i]
-    ti = inverse_trace(L)
-    low, high = 1.0 / (tr * ti), n * n / (tr * ti)     # brackets of λ_min/λ_max
+    low, high = _brackets(A, L)
     if low > threshold:
         return True
     if high <= threshold:
@@ -170,20 +187,15 @@ def condition_at_most(A, L, limit):
     """Whether cond₂ of symmetric ``A`` ``(n, n)`` is at most ``limit`` (False unless A is positive
     definite): :func:`pmstiff.core.stiffness.conditioning.balanced_condition` ≤ limit, on the balanced matrix."""
     n = A.shape[0]
-    if not cholesky(A, L):
-        ev = np.empty(n)                     # a pivot at round-off: decide on the eigenvalues
-        eigenvalues(A, ev)
-        return ev[0] > 0 and ev[n - 1] / ev[0] <= limit
-    tr = 0.0
-    for i in range(n):
-        tr += A[i, i]
-    ti = inverse_trace(L)
-    low, high = tr * ti / (n * n), tr * ti           # brackets of λ_max/λ_min
-    if high <= limit:
-        return True
-    if low > limit:
-        return False
     ev = np.empty(n)
+    if not cholesky(A, L):
+        eigenvalues(A, ev)                   # a pivot at round-off: decide on the eigenvalues
+        return ev[0] > 0 and ev[n - 1] / ev[0] <= limit
+    low, high = _brackets(A, L)               # of 1/cond
+    if low >= 1.0 / limit:
+        return True
+    if high < 1.0 / limit:
+        return False
     eigenvalues(A, ev)
     return ev[0] > 0 and ev[n - 1] / ev[0] <= limit
 

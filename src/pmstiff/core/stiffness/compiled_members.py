@@ -93,14 +93,24 @@ def axes(M, j, pa, pb, R_from, use_R, scale, out):
 
 
 @numba.njit(cache=True)
-def compliance(M, j, pa, pb, point, R, C):
+def scratch():
+    """Work arrays of :func:`compliance` (one set per thread)."""
+    return np.empty((6, 3, 3)), np.empty(3)
+
+
+@numba.njit(cache=True)
+def compliance(M, j, pa, pb, point, R, C, S):
     """The 6 × 6 compliance ``C`` (m/N, 1/N, rad/(N·m)) of member ``j`` clamped at ``pa``, for a wrench at
-    ``point``, base axes (principal axes ``R``). False where its segments do not fit its length."""
+    ``point``, base axes (principal axes ``R``; ``S`` from :func:`scratch`). False where its segments do
+    not fit its length."""
     sx, sy, sz = R[0, 0], R[1, 0], R[2, 0]
     L = np.sqrt((pb[0] - pa[0]) ** 2 + (pb[1] - pa[1]) ** 2 + (pb[2] - pa[2]) ** 2)
-    Cff, Cmf, Cmm = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))
-    Mf, Mm, MS = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    s = np.array([sx, sy, sz])
+    W, s = S
+    Cff, Cmf, Cmm, Mf, Mm, MS = W[0], W[1], W[2], W[3], W[4], W[5]
+    Cff[:, :] = 0.0
+    Cmf[:, :] = 0.0
+    Cmm[:, :] = 0.0
+    s[0], s[1], s[2] = sx, sy, sz
     start = 0.0
     n_seg = M.first[j + 1] - M.first[j]
     for k in range(n_seg):

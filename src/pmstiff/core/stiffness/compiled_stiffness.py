@@ -116,121 +116,136 @@ def elastic(sm) -> tuple[Elastic, cm.Members]:
 
 
 @numba.njit(cache=True)
-def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K):
-    """K_M = Σ W·C_L⁻¹·Wᵀ ``(6, 6)`` into ``K`` (:meth:`pmstiff.core.stiffness.limbs.LimbLayout.stiffness` for one
-    pose). Returns 1 where every limb's passive twists had full rank, 0 where the energy method must
-    take the pose, −1 where a member cannot be evaluated (the numpy path decides)."""
+def limb_work():
+    """Work arrays of :func:`limb_stiffness` (one set per thread)."""
+    m6 = np.empty((6, 6))
+    return (m6.copy(), m6.copy(), np.empty((3, 3)), m6.copy(), m6.copy(), m6.copy(), m6.copy(), m6.copy(),
+            m6.copy(), m6.copy(), np.empty(6), np.empty(6), np.empty(6))
+
+
+@numba.njit(cache=True)
+def _at_o(Jw, c, o, out):
+    """Joint column ``c``'s twist at o (base axes) into ``out`` (6,)."""
+    wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+    out[0] = Jw[0, c] + wy * o[2] - wz * o[1]
+    out[1] = Jw[1, c] + wz * o[0] - wx * o[2]
+    out[2] = Jw[2, c] + wx * o[1] - wy * o[0]
+    out[3], out[4], out[5] = wx, wy, wz
+
+
+@numba.njit(cache=True)
+def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
+    """K_M = Σ W·C_L⁻¹·Wᵀ ``(6, 6)`` into ``K`` (:meth:`pmstiff.core.stiffness.limbs.LimbLayout.stiffness`
+    for one pose; ``work`` from :func:`limb_work`, ``mwork`` from :func:`compiled_members.scratch`).
+    Returns 1 where every limb's passive twists had full rank, 0 where the energy method must take the
+    pose, −1 where a member cannot be evaluated (the numpy path decides)."""
+    C, Cj, ax, Tb, Ab, Vb, Wb, CLb, Lb, Yb, rows, tw, u = work
     o = p[E.k_platform]
-    L = length
-    rows = np.array([1 / L, 1 / L, 1 / L, 1.0, 1.0, 1.0])
+    rows[0] = rows[1] = rows[2] = 1 / length
+    rows[3] = rows[4] = rows[5] = 1.0
     K[:, :] = 0.0
-    C, Cj, ax = np.empty((6, 6)), np.empty((6, 6)), np.empty((3, 3))
-    Q, L6 = np.empty((6, 6)), np.empty((6, 6))
-    X = np.empty((6, 6))
     ok = 1
     for lb in range(len(E.lb_first) - 1):
         c0, c1 = E.lb_first[lb], E.lb_first[lb + 1]
-        extra = 3 if E.lb_point[lb] >= 0 else 0
-        k = c1 - c0 + extra
-        T = np.empty((6, k))
+        k = c1 - c0 + (3 if E.lb_point[lb] >= 0 else 0)
+        n = 6 - k
+        T, A, V, W = Tb[:, :k], Ab[:, :k], Vb[:k, :], Wb[:, :n]
         for a in range(c1 - c0):                        # passive twists at o, scaled
             c = E.lb_cols[c0 + a]
-            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
-            s = E.v_scale[c]
-            T[0, a] = (Jw[0, c] + wy * o[2] - wz * o[1]) * rows[0] * s
-            T[1, a] = (Jw[1, c] + wz * o[0] - wx * o[2]) * rows[1] * s
-            T[2, a] = (Jw[2, c] + wx * o[1] - wy * o[0]) * rows[2] * s
-            T[3, a], T[4, a], T[5, a] = wx * rows[3] * s, wy * rows[4] * s, wz * rows[5] * s
-        if extra:                                       # rotations about the 3d closure point
+            _at_o(Jw, c, o, tw)
+            for r in range(6):
+                T[r, a] = tw[r] * rows[r] * E.v_scale[c]
+        if k > c1 - c0:                                 # rotations about the 3d closure point
             pc = p[E.lb_point[lb]]
             rx, ry, rz = o[0] - pc[0], o[1] - pc[1], o[2] - pc[2]
             for i in range(3):
                 a = c1 - c0 + i
-                w = np.zeros(3)
-                w[i] = 1.0
-                T[0, a] = (w[1] * rz - w[2] * ry) * rows[0]
-                T[1, a] = (w[2] * rx - w[0] * rz) * rows[1]
-                T[2, a] = (w[0] * ry - w[1] * rx) * rows[2]
-                T[3, a], T[4, a], T[5, a] = w[0], w[1], w[2]
+                w0, w1, w2 = (1.0 if i == 0 else 0.0), (1.0 if i == 1 else 0.0), (1.0 if i == 2 else 0.0)
+                T[0, a] = (w1 * rz - w2 * ry) * rows[0]
+                T[1, a] = (w2 * rx - w0 * rz) * rows[1]
+                T[2, a] = (w0 * ry - w1 * rx) * rows[2]
+                T[3, a], T[4, a], T[5, a] = w0, w1, w2
         C[:, :] = 0.0
         for t in range(E.lb_mfirst[lb], E.lb_mfirst[lb + 1]):
             j = E.lb_members[t]
             pa, pb = p[M.a[j]], p[M.b[j]]
             if not cm.axes(M, j, pa, pb, R[M.a[j]], not E.lb_round, length, ax):
                 return -1
-            if not cm.compliance(M, j, pa, pb, o, ax, Cj):
+            if not cm.compliance(M, j, pa, pb, o, ax, Cj, mwork):
                 return -1
-            C += Cj
+            for r in range(6):
+                for q in range(6):
+                    C[r, q] += Cj[r, q]
         for t in range(E.lb_jfirst[lb], E.lb_jfirst[lb + 1]):
-            b = E.lb_joints[t]
-            kj = E.cj_joint[b]
-            Rj, pj = joint_R[kj], joint_p[kj]
-            n = E.cj_first[b + 1] - E.cj_first[b]
-            Xj = np.empty((6, n))
-            rx, ry, rz = o[0] - pj[0], o[1] - pj[1], o[2] - pj[2]
-            for a in range(n):
-                axis = E.cj_axes[E.cj_first[b] + a]
-                u = np.zeros(3)
-                w = np.zeros(3)
-                for i in range(3):
-                    u[i] = Rj[i, axis] if axis < 3 else 0.0
-                    w[i] = Rj[i, axis - 3] if axis >= 3 else 0.0
-                Xj[0, a] = u[0] + w[1] * rz - w[2] * ry
-                Xj[1, a] = u[1] + w[2] * rx - w[0] * rz
-                Xj[2, a] = u[2] + w[0] * ry - w[1] * rx
-                Xj[3, a], Xj[4, a], Xj[5, a] = w[0], w[1], w[2]
-            f = E.cj_kfirst[b]
-            for r in range(6):
-                for s in range(6):
-                    acc = 0.0
-                    for a in range(n):
-                        for d in range(n):
-                            acc += Xj[r, a] * E.cj_Kinv[f + a * n + d] * Xj[s, d]
-                    C[r, s] += acc
+            _joint_compliance(E, E.lb_joints[t], joint_p, joint_R, o, C, Cj)
         for t in range(E.lb_afirst[lb], E.lb_afirst[lb + 1]):
-            c = E.lb_act_cols[t]
-            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
-            tw = np.array([Jw[0, c] + wy * o[2] - wz * o[1], Jw[1, c] + wz * o[0] - wx * o[2],
-                           Jw[2, c] + wx * o[1] - wy * o[0], wx, wy, wz])
+            _at_o(Jw, E.lb_act_cols[t], o, tw)
             for r in range(6):
-                for s in range(6):
-                    C[r, s] += tw[r] * tw[s] / E.lb_act_k[t]
-        good = complement(T, 1e-9, Q, np.empty((6, k)))
-        n = 6 - k
-        W = np.empty((6, n))
+                for q in range(6):
+                    C[r, q] += tw[r] * tw[q] / E.lb_act_k[t]
+        good = complement(T, 1e-9, W, A, V)
         for r in range(6):
             for a in range(n):
-                W[r, a] = Q[r, k + a] * rows[r]
-        CL = np.empty((n, n))
+                W[r, a] *= rows[r]                     # reciprocal to T: Wᵀ·T = Wsᵀ·D·T = 0
+        CL, Lc, Y = CLb[:n, :n], Lb[:n, :n], Yb[:n, :]
+        for a in range(n):
+            for r in range(6):                          # Y = Wᵀ·C (rows of Y), then C_L = Y·W
+                acc = 0.0
+                for q in range(6):
+                    acc += W[q, a] * C[q, r]
+                Y[a, r] = acc
         for a in range(n):
             for b in range(n):
                 acc = 0.0
                 for r in range(6):
-                    acc2 = 0.0
-                    for s in range(6):
-                        acc2 += C[r, s] * W[s, b]
-                    acc += W[r, a] * acc2
+                    acc += Y[a, r] * W[r, b]
                 CL[a, b] = acc if good else (1.0 if a == b else 0.0)
-        Lc = L6[:n, :n]
         cholesky(CL, Lc)
-        Y = np.ascontiguousarray(W.T)
+        for a in range(n):
+            for r in range(6):
+                Y[a, r] = W[r, a]
         cholesky_solve(Lc, Y)                           # C_L⁻¹·Wᵀ
         for r in range(6):
-            for s in range(6):
+            for q in range(6):
                 acc = 0.0
                 for a in range(n):
-                    acc += W[r, a] * Y[a, s]
-                X[r, s] = acc
-        K += X
+                    acc += W[r, a] * Y[a, q]
+                K[r, q] += acc
         if not good:
             ok = 0
     return ok
 
 
 @numba.njit(cache=True)
-def regular(K):
+def _joint_compliance(E, b, joint_p, joint_R, o, C, X):
+    """C += Xj·K⁻¹·Xjᵀ of compliant joint ``b`` (its soft axes moved to o); ``X`` (6, 6) work."""
+    kj = E.cj_joint[b]
+    Rj, pj = joint_R[kj], joint_p[kj]
+    n = E.cj_first[b + 1] - E.cj_first[b]
+    rx, ry, rz = o[0] - pj[0], o[1] - pj[1], o[2] - pj[2]
+    for a in range(n):
+        axis = E.cj_axes[E.cj_first[b] + a]
+        for i in range(3):
+            X[i, a] = Rj[i, axis] if axis < 3 else 0.0
+            X[3 + i, a] = Rj[i, axis - 3] if axis >= 3 else 0.0
+        w0, w1, w2 = X[3, a], X[4, a], X[5, a]
+        X[0, a] += w1 * rz - w2 * ry
+        X[1, a] += w2 * rx - w0 * rz
+        X[2, a] += w0 * ry - w1 * rx
+    f = E.cj_kfirst[b]
+    for r in range(6):
+        for s in range(6):
+            acc = 0.0
+            for a in range(n):
+                for d in range(n):
+                    acc += X[r, a] * E.cj_Kinv[f + a * n + d] * X[s, d]
+            C[r, s] += acc
+
+
+@numba.njit(cache=True)
+def regular(K, work):
     """Whether K_M ``(6, 6)`` passes :data:`SINGULAR_CONDITION` on its balanced matrix
-    (:func:`pmstiff.core.stiffness.conditioning.balanced_condition`)."""
+    (:func:`pmstiff.core.stiffness.conditioning.balanced_condition`); ``work`` from :func:`limb_work`."""
     for i in range(6):
         for j in range(6):
             if not np.isfinite(K[i, j]):
@@ -239,12 +254,13 @@ def regular(K):
     if not (tt != 0 and rr / tt > 0 and np.isfinite(rr / tt)):
         return False
     ell = np.sqrt(rr / tt)
-    s = np.array([1.0, 1.0, 1.0, 1 / ell, 1 / ell, 1 / ell])
-    Kb = np.empty((6, 6))
+    Kb, L = work[0], work[1]
     for i in range(6):
+        si = 1.0 if i < 3 else 1 / ell
         for j in range(6):
-            Kb[i, j] = (K[i, j] * s[i] * s[j] + K[j, i] * s[j] * s[i]) / 2
-    return condition_at_most(Kb, np.empty((6, 6)), SINGULAR_CONDITION)
+            sj = 1.0 if j < 3 else 1 / ell
+            Kb[i, j] = (K[i, j] * si * sj + K[j, i] * sj * si) / 2
+    return condition_at_most(Kb, L, SINGULAR_CONDITION)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -260,6 +276,7 @@ def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
         base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
         p, R = np.empty((F, 3)), np.empty((F, 3, 3))
         jp, jR = np.empty((nJ, 3)), np.empty((nJ, 3, 3))
+        lw, mw, ew = limb_work(), cm.scratch(), ce.work(E, M)
         for t in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             q = Q[t]
             todo[t] = False
@@ -279,13 +296,13 @@ def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
             for k in range(nJ):
                 jp[k] = op[E.joints[k]]
                 jR[k] = oR[E.joints[k]]
-            got = limb_stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t]) if use_limbs else 0
+            got = limb_stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], lw, mw) if use_limbs else 0
             if got == 0:
-                got = 1 if ce.stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t]) else -1
+                got = 1 if ce.stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], ew, mw) else -1
             if got < 0:
                 todo[t] = True
                 continue
-            bad[t] = not regular(K_out[t])
+            bad[t] = not regular(K_out[t], lw)
 
 
 def evaluate(sm, K, E, M, qs: np.ndarray, method: str):

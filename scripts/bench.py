@@ -6,7 +6,8 @@ is the best of a few repeats after a warm-up (compilation excluded); the 1- and 
 runs of one path alternate, so that a busy spell of the machine (or of its hypervisor)
 weighs on both alike. The per-pose Python loop that the compiled path is compared with
 is timed in the same run. Then every gallery machine end to end (assembly + κ) on a grid around
-home, batched against the per-pose loop (``bench_gallery.py``); ``scripts/bench gallery`` runs
+home: the compiled pass on 1 and 2 threads, the numpy path and the per-pose loop, and a
+``pmstiff map --machine`` of a user's 6-UPS (``bench_gallery.py``); ``scripts/bench gallery`` runs
 that part alone; then the machine under load (``bench_loads.py``, ``scripts/bench loads``); then the
 machine at work (``bench_path.py``, ``scripts/bench path``).
 """
@@ -194,6 +195,8 @@ if __name__ == "__main__":
     if not part:
         main()
     if part in ([], ["gallery"]):          # `scripts/bench gallery`: the gallery machines only
+        if part:
+            print(f"machine: {machine()}")
         bench_gallery.run()
     if part in ([], ["loads"]):            # `scripts/bench loads`: the machine under load only
         if part:

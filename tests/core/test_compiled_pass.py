@@ -125,9 +125,12 @@ def test_the_kernel_decides_the_poses_itself(pair):
         assert not todo.any()
 
 
-def test_one_and_two_threads_give_the_same_bits():
+def test_one_and_two_threads_give_the_same_bits(monkeypatch):
+    """Every wave and batch through the parallel loops (none left to the calling thread), on 1 and on N
+    threads: the same configurations, K_M and κ to the last bit."""
     if numba.config.NUMBA_NUM_THREADS < 2:
         need("numba has one thread here: nothing to compare")
+    monkeypatch.setattr(compiled_newton, "SERIAL_BELOW", 2)
     runs = []
     m, d = gallery.build("6-ups"), Mechanism.from_texts(*user_delta.texts())
     for threads in (1, numba.config.NUMBA_NUM_THREADS):
@@ -136,10 +139,12 @@ def test_one_and_two_threads_give_the_same_bits():
             out = []
             for mech in (m, d):
                 Q = mech.assemble(task=_task(mech), on_invalid="nan")
-                out += [Q, mech.stiffness(Q, on_invalid="nan"), mech.stiffness(Q, on_invalid="nan", method="energy")]
+                out += [Q, mech.stiffness(Q, on_invalid="nan"), mech.stiffness(Q, on_invalid="nan", method="energy"),
+                        mech.stiffness_index(Q, W, on_invalid="nan")]
             runs.append(out)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert compiled_newton.solve_wave.signatures and compiled_stiffness.stiffness_batch.signatures
     for a, b in zip(*runs):
         assert np.array_equal(a, b, equal_nan=True)
         assert np.isfinite(a).any()

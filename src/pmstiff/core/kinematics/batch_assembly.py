@@ -191,7 +191,6 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
     """
     K = compiled_closure.for_batch(mech, len(Q0))
     if K is not None:
-        compiled_closure.announce(compiled_newton.solve_wave)
         return compiled_newton.solve(mech, K, Q0, free_v, task_names, targets)
     model = mech.model
     L = mech.length_scale
@@ -276,10 +275,7 @@ class _Front:
     def _neighbours(self, radius: float) -> None:
         self.radius = radius
         pairs = self.tree.query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
-        a, b = np.r_[pairs[:, 0], pairs[:, 1]], np.r_[pairs[:, 1], pairs[:, 0]]
-        order = np.argsort(a, kind="stable")
-        self.nbr = np.ascontiguousarray(b[order], np.int64)
-        self.first = np.r_[0, np.cumsum(np.bincount(a, minlength=len(self.Y)))].astype(np.int64)
+        self.first, self.nbr = _neighbour_lists(np.ascontiguousarray(pairs, np.int64), len(self.Y))
 
     def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
         """The next wave among the unsolved poses ``left``."""
@@ -297,6 +293,26 @@ class _Front:
     def update(self, new: np.ndarray, done: np.ndarray) -> None:
         """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""
         _update_front(self.Y, new.astype(np.int64), self.first, self.nbr, done, self.d, self.src)
+
+
+@numba.njit(cache=True)
+def _neighbour_lists(pairs, n):
+    """(first ``(n + 1,)``, neighbours): each pose's neighbours from the pairs ``(P, 2)``, both ways."""
+    first = np.zeros(n + 1, np.int64)
+    for k in range(pairs.shape[0]):
+        first[pairs[k, 0] + 1] += 1
+        first[pairs[k, 1] + 1] += 1
+    for i in range(n):
+        first[i + 1] += first[i]
+    fill = first[:-1].copy()
+    nbr = np.empty(2 * pairs.shape[0], np.int64)
+    for k in range(pairs.shape[0]):
+        a, b = pairs[k, 0], pairs[k, 1]
+        nbr[fill[a]] = b
+        fill[a] += 1
+        nbr[fill[b]] = a
+        fill[b] += 1
+    return first, nbr
 
 
 @numba.njit(cache=True)

@@ -15,11 +15,12 @@ import numba
 import numpy as np
 
 from .assembly import MAX_ITER
-from .compiled_closure import closure_rows, integrate, row_layout, scratch
+from .compiled_closure import announce, closure_rows, integrate, row_layout, scratch
 
 LAM_MIN = 1e-12
 POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
 CHUNK = 4                 # poses per task of the parallel loop (its work arrays are allocated per task)
+SERIAL_BELOW = 64         # fewer poses than this run in the calling thread
 
 
 @numba.njit(cache=True)
@@ -166,29 +167,50 @@ def _work(m, k, nv, nq):
             np.empty((r, r)), np.empty(r), np.empty(k), np.zeros(nv), np.empty(nq), np.empty((k, m)))
 
 
+@numba.njit(cache=True)
+def solve_poses(Q, T, free, scale, rows, tol, idx, K, ok, norm, lo, hi):
+    """:func:`newton` for rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)`` (in place), targets ``T`` ``(n, len(idx))``."""
+    nq = Q.shape[1]
+    m, nv = len(rows), K.mask.shape[1]
+    S = scratch(K, m)
+    W = _work(m, len(free), nv, nq)
+    for p in range(lo, hi):
+        ok[p], norm[p] = newton(Q[p], T[p], free, scale, rows, tol, idx, K, S, W)
+
+
 @numba.njit(cache=True, parallel=True)
 def solve_wave(Q, T, free, scale, rows, tol, idx, K, ok, norm):
-    """:func:`newton` for every row of ``Q`` ``(n, nq)`` (in place), targets ``T`` ``(n, len(idx))``."""
-    n, nq = Q.shape
-    m, nv = len(rows), K.mask.shape[1]
+    """:func:`solve_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
+    n = Q.shape[0]
     for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        S = scratch(K, m)
-        W = _work(m, len(free), nv, nq)
-        for p in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
-            ok[p], norm[p] = newton(Q[p], T[p], free, scale, rows, tol, idx, K, S, W)
+        solve_poses(Q, T, free, scale, rows, tol, idx, K, ok, norm, ch * CHUNK, min(n, (ch + 1) * CHUNK))
+
+
+@numba.njit(cache=True)
+def residual_poses(Q, K, out, lo, hi):
+    """The closure rows ``out`` ``(n, m)`` (m | rad) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``."""
+    m = out.shape[1]
+    idx = np.zeros(0, np.int64)
+    target = np.zeros(0)
+    jac = np.zeros((0, 0))
+    S = scratch(K, m)
+    for p in range(lo, hi):
+        closure_rows(Q[p], K, idx, target, False, S, out[p], jac)
 
 
 @numba.njit(cache=True, parallel=True)
 def residual_rows(Q, K, out):
-    """The closure rows ``out`` ``(n, m)`` (m | rad) at every row of ``Q`` ``(n, nq)``."""
-    n, m = out.shape
-    idx = np.zeros(0, np.int64)
-    target = np.zeros(0)
-    jac = np.zeros((0, 0))
+    """:func:`residual_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
+    n = Q.shape[0]
     for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        S = scratch(K, m)
-        for p in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
-            closure_rows(Q[p], K, idx, target, False, S, out[p], jac)
+        residual_poses(Q, K, out, ch * CHUNK, min(n, (ch + 1) * CHUNK))
+
+
+def parallel(n: int) -> bool:
+    """Whether ``n`` poses go to the parallel loop: a wave of a few poses (or one thread) runs in the
+    calling thread, where waking the pool would cost more than it gives (and, on a busy machine, a
+    parallel loop waits for its slowest thread)."""
+    return n >= SERIAL_BELOW and numba.get_num_threads() > 1
 
 
 def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
@@ -204,8 +226,14 @@ def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=No
     free = np.flatnonzero(free_v).astype(np.int64)
     T = np.zeros((n, 0)) if targets is None else np.ascontiguousarray(targets, float).reshape(n, len(idx))
     ok, norm = np.empty(n, np.bool_), np.empty(n)
-    solve_wave(Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0),
-               1e-12 * max(1.0, L), idx, K, ok, norm)
+    args = (Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0), 1e-12 * max(1.0, L),
+            idx, K, ok, norm)
+    if parallel(n):
+        announce(solve_wave)
+        solve_wave(*args)
+    else:
+        announce(solve_poses)
+        solve_poses(*args, 0, n)
     return Q, ok, norm
 
 
@@ -214,5 +242,11 @@ def residuals(mech, K, qs: np.ndarray) -> np.ndarray:
     :func:`pmstiff.core.kinematics.configuration.residuals`."""
     m = sum(6 if kind == "6d" else 3 for _, _, kind in mech.closure_index)
     out = np.empty((len(qs), m))
-    residual_rows(np.ascontiguousarray(qs, float), K, out)
+    qs = np.ascontiguousarray(qs, float)
+    if parallel(len(qs)):
+        announce(residual_rows)
+        residual_rows(qs, K, out)
+    else:
+        announce(residual_poses)
+        residual_poses(qs, K, out, 0, len(qs))
     return out

@@ -131,7 +131,6 @@ def residuals(mech, qs: np.ndarray) -> np.ndarray:
     mechanism's batches are)."""
     K = compiled_closure.for_batch(mech, len(qs))
     if K is not None:
-        compiled_closure.announce(compiled_newton.residual_rows)
         return compiled_newton.residuals(mech, K, qs)
     return closure_error_batch(mech, qs, jacobians=False)[0]
 

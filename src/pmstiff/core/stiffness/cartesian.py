@@ -280,7 +280,6 @@ class StiffnessModel:
         kin = compiled_closure.for_batch(self.mech, N)
         if kin is not None:
             # The compiled pass (pmstiff.core.stiffness.compiled_stiffness); the poses it leaves undecided on numpy.
-            compiled_closure.announce(compiled_stiffness.stiffness_batch)
             K, bad, todo = compiled_stiffness.evaluate(self, kin, *self._compiled, qs, method)
             todo = np.flatnonzero(todo)
             if todo.size:

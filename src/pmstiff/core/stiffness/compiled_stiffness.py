@@ -20,6 +20,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ..kinematics.compiled_closure import announce
+from ..kinematics.compiled_newton import parallel
 from ..kinematics.tree import joint_poses, matmul3
 from . import compiled_energy as ce
 from . import compiled_members as cm
@@ -263,52 +265,64 @@ def regular(K, work):
     return condition_at_most(Kb, L, SINGULAR_CONDITION)
 
 
+@numba.njit(cache=True)
+def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
+    """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular) and ``todo`` ``(n,)`` (left to the numpy
+    path) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
+    (:class:`pmstiff.core.kinematics.compiled_closure.Kinematics`)."""
+    nj, nv, F, nJ = len(K.kind), K.mask.shape[1], len(E.frames), len(E.joints)
+    oR, op, Jw = np.empty((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((6, nv))
+    oR[0] = np.eye(3)
+    base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    p, R = np.empty((F, 3)), np.empty((F, 3, 3))
+    jp, jR = np.empty((nJ, 3)), np.empty((nJ, 3, 3))
+    lw, mw, ew = limb_work(), cm.scratch(), ce.work(E, M)
+    for t in range(lo, hi):
+        q = Q[t]
+        todo[t] = False
+        if not np.isfinite(q).all():
+            K_out[t] = np.nan
+            bad[t] = True
+            continue
+        joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
+                    base, Rj, Rk, w)
+        for f in range(F):
+            fid = E.frames[f]
+            j = K.frame_joint[fid]
+            matmul3(oR[j], K.frame_R[fid], R[f])
+            for i in range(3):
+                p[f, i] = op[j, i] + oR[j, i, 0] * K.frame_p[fid, 0] + oR[j, i, 1] * K.frame_p[fid, 1] \
+                    + oR[j, i, 2] * K.frame_p[fid, 2]
+        for k in range(nJ):
+            jp[k] = op[E.joints[k]]
+            jR[k] = oR[E.joints[k]]
+        got = limb_stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], lw, mw) if use_limbs else 0
+        if got == 0:
+            got = 1 if ce.stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], ew, mw) else -1
+        if got < 0:
+            todo[t] = True
+            continue
+        bad[t] = not regular(K_out[t], lw)
+
+
 @numba.njit(cache=True, parallel=True)
 def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
-    """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular) and ``todo`` ``(n,)`` (left to the numpy
-    path) at every row of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
-    (:class:`pmstiff.core.kinematics.compiled_closure.Kinematics`)."""
+    """:func:`stiffness_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
     n = Q.shape[0]
-    nj, nv, F, nJ = len(K.kind), K.mask.shape[1], len(E.frames), len(E.joints)
     for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        oR, op, Jw = np.empty((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((6, nv))
-        oR[0] = np.eye(3)
-        base, Rj, Rk, w = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
-        p, R = np.empty((F, 3)), np.empty((F, 3, 3))
-        jp, jR = np.empty((nJ, 3)), np.empty((nJ, 3, 3))
-        lw, mw, ew = limb_work(), cm.scratch(), ce.work(E, M)
-        for t in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
-            q = Q[t]
-            todo[t] = False
-            if not np.isfinite(q).all():
-                K_out[t] = np.nan
-                bad[t] = True
-                continue
-            joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
-                        base, Rj, Rk, w)
-            for f in range(F):
-                fid = E.frames[f]
-                j = K.frame_joint[fid]
-                matmul3(oR[j], K.frame_R[fid], R[f])
-                for i in range(3):
-                    p[f, i] = op[j, i] + oR[j, i, 0] * K.frame_p[fid, 0] + oR[j, i, 1] * K.frame_p[fid, 1] \
-                        + oR[j, i, 2] * K.frame_p[fid, 2]
-            for k in range(nJ):
-                jp[k] = op[E.joints[k]]
-                jR[k] = oR[E.joints[k]]
-            got = limb_stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], lw, mw) if use_limbs else 0
-            if got == 0:
-                got = 1 if ce.stiffness(E, M, p, R, Jw, jp, jR, length, K_out[t], ew, mw) else -1
-            if got < 0:
-                todo[t] = True
-                continue
-            bad[t] = not regular(K_out[t], lw)
+        stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, ch * CHUNK, min(n, (ch + 1) * CHUNK))
 
 
 def evaluate(sm, K, E, M, qs: np.ndarray, method: str):
     """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_batch` for ``qs`` ``(N, nq)``."""
     n = len(qs)
     K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
-    stiffness_batch(np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"),
-                    K_out, bad, todo)
+    args = (np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"), K_out,
+            bad, todo)
+    if parallel(n):
+        announce(stiffness_batch)
+        stiffness_batch(*args)
+    else:
+        announce(stiffness_poses)
+        stiffness_poses(*args, 0, n)
     return K_out, bad, todo

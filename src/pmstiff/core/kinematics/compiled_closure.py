@@ -33,7 +33,9 @@ class Kinematics(NamedTuple):
     """The compiled closure rows' arrays of one mechanism: :class:`pmstiff.core.kinematics.tree.Layout`'s, then
     the evaluated frames (``frames`` ``(F,)`` ids, ``mask`` ``(F, nv)`` the joints that move each),
     ``closures`` ``(C, 3)`` (positions of frame1 and frame2 in ``frames``, 1 for ``6d``), the task
-    frame's position (−1: none) and its rotation order ``order`` ``(3,)`` (axes 0, 1, 2)."""
+    frame's position (−1: none) and its rotation order ``order`` ``(3,)`` (axes 0, 1, 2); ``sup_first``,
+    ``sup_cols``: each frame's supporting velocity columns, ``cl_first``, ``cl_cols``: each closure's (either
+    frame's), so that the loops skip the columns that are zero for every configuration."""
 
     kind: np.ndarray
     parent: np.ndarray
@@ -51,6 +53,10 @@ class Kinematics(NamedTuple):
     closures: np.ndarray
     task_frame: int
     order: np.ndarray
+    sup_first: np.ndarray
+    sup_cols: np.ndarray
+    cl_first: np.ndarray
+    cl_cols: np.ndarray
 
 
 def kinematics(mech) -> Kinematics | None:
@@ -63,10 +69,14 @@ def kinematics(mech) -> Kinematics | None:
     closures = np.array([(k1, k2, kind == "6d") for k1, k2, kind in mech.closure_index], np.int64).reshape(-1, 3)
     task = mech.task
     order = np.array(["xyz".index(a) for a in (task.rotation_order if task is not None else "xyz")], np.int64)
+    mask = np.ascontiguousarray(mech.support_mask(frames), np.bool_)
+    sup = [np.flatnonzero(row) for row in mask]
+    union = [np.flatnonzero(mask[k1] | mask[k2]) for k1, k2, _ in closures]
+    csr = lambda groups: (np.r_[0, np.cumsum([len(g) for g in groups])].astype(np.int64),
+                          np.concatenate(groups + [np.zeros(0)]).astype(np.int64))
     return Kinematics(lay.kind.astype(np.int64), lay.parent, lay.M_R, lay.M_p, lay.axis1, lay.axis2, lay.idx_q,
-                      lay.idx_v, lay.frame_joint, lay.frame_R, lay.frame_p, np.array(frames, np.int64),
-                      np.ascontiguousarray(mech.support_mask(frames), np.bool_), closures,
-                      int(mech.task_index) if task is not None else -1, order)
+                      lay.idx_v, lay.frame_joint, lay.frame_R, lay.frame_p, np.array(frames, np.int64), mask, closures,
+                      int(mech.task_index) if task is not None else -1, order, *csr(sup), *csr(union))
 
 
 def for_batch(mech, n: int) -> Kinematics | None:
@@ -122,14 +132,15 @@ def row_layout(mech, task_names) -> tuple[np.ndarray, np.ndarray]:
 
 @numba.njit(cache=True)
 def scratch(K, m):
-    """Work arrays of :func:`closure_rows` for ``m`` rows (tuple; one per thread)."""
+    """Work arrays of :func:`closure_rows` for ``m`` rows (tuple; one per thread). The Jacobians start at
+    zero and only their supporting columns are written."""
     nj, F, nv = len(K.kind), len(K.frames), K.mask.shape[1]
     oR = np.empty((nj, 3, 3))
     oR[0] = np.eye(3)
     op = np.zeros((nj, 3))
     m3 = np.empty((3, 3))
     return (oR, op, np.zeros((6, nv)), m3.copy(), m3.copy(), m3.copy(), np.empty(3), np.empty((F, 3)),
-            np.empty((F, 3, 3)), np.zeros((F, 6, nv)), m3.copy(), m3.copy(), np.empty(6), np.empty((6, nv)),
+            np.empty((F, 3, 3)), np.zeros((F, 6, nv)), m3.copy(), m3.copy(), np.empty(6), np.zeros((6, nv)),
             np.empty(3), m3.copy(), m3.copy(), m3.copy(), m3.copy())
 
 
@@ -140,7 +151,6 @@ def frames_at(q, K, want_J, S):
     oR, op, Jw, base, Rj, Rk, w, pf, Rf, Jf = S[0], S[1], S[2], S[3], S[4], S[5], S[6], S[7], S[8], S[9]
     joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, want_J,
                 base, Rj, Rk, w)
-    nv = Jw.shape[1]
     for f in range(len(K.frames)):
         fid = K.frames[f]
         j = K.frame_joint[fid]
@@ -150,16 +160,13 @@ def frames_at(q, K, want_J, S):
                 + oR[j, i, 2] * K.frame_p[fid, 2]
         if want_J:
             px, py, pz = pf[f, 0], pf[f, 1], pf[f, 2]
-            for c in range(nv):
-                if K.mask[f, c]:
-                    wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
-                    Jf[f, 0, c] = Jw[0, c] + wy * pz - wz * py
-                    Jf[f, 1, c] = Jw[1, c] + wz * px - wx * pz
-                    Jf[f, 2, c] = Jw[2, c] + wx * py - wy * px
-                    Jf[f, 3, c], Jf[f, 4, c], Jf[f, 5, c] = wx, wy, wz
-                else:
-                    for r in range(6):
-                        Jf[f, r, c] = 0.0
+            for t in range(K.sup_first[f], K.sup_first[f + 1]):
+                c = K.sup_cols[t]
+                wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+                Jf[f, 0, c] = Jw[0, c] + wy * pz - wz * py
+                Jf[f, 1, c] = Jw[1, c] + wz * px - wx * pz
+                Jf[f, 2, c] = Jw[2, c] + wx * py - wy * px
+                Jf[f, 3, c], Jf[f, 4, c], Jf[f, 5, c] = wx, wy, wz
 
 
 @numba.njit(cache=True)
@@ -255,7 +262,6 @@ def task_rows(K, kt, idx, target, want_J, S, err, jac, r0):
     """The task coordinates' errors (and rates) into rows r0… of ``err`` (``jac``): the values of
     :func:`pmstiff.core.kinematics.batch_assembly.task_values_batch` minus ``target``, angles wrapped to (−π, π]."""
     pf, Rf, Jf, values, rates = S[7], S[8], S[9], S[12], S[13]
-    nv = Jf.shape[2]
     angles = False
     for c in range(len(idx)):
         angles |= idx[c] >= 3
@@ -280,7 +286,8 @@ def task_rows(K, kt, idx, target, want_J, S, err, jac, r0):
                 E[i, 2] = RR[i, a2]
             inverse3(E, inv)
             for k in range(3):
-                for col in range(nv):
+                for t in range(K.sup_first[kt], K.sup_first[kt + 1]):
+                    col = K.sup_cols[t]
                     rates[3 + K.order[k], col] = inv[k, 0] * Jf[kt, 3, col] + inv[k, 1] * Jf[kt, 4, col] \
                         + inv[k, 2] * Jf[kt, 5, col]
     for c in range(len(idx)):
@@ -290,7 +297,8 @@ def task_rows(K, kt, idx, target, want_J, S, err, jac, r0):
             v = (v + np.pi) % (2 * np.pi) - np.pi
         err[r0 + c] = v
         if want_J:
-            for col in range(nv):
+            for t in range(K.sup_first[kt], K.sup_first[kt + 1]):
+                col = K.sup_cols[t]
                 jac[r0 + c, col] = Jf[kt, i, col] if i < 3 else rates[i, col]
 
 
@@ -300,7 +308,6 @@ def closure_rows(q, K, idx, target, want_J, S, err, jac):
     at ``q``: the closures', then the task coordinates' ``idx`` against ``target``."""
     frames_at(q, K, want_J, S)
     pf, Rf, Jf, Rrel, M, v3 = S[7], S[8], S[9], S[10], S[11], S[14]
-    nv = Jf.shape[2]
     r = 0
     for c in range(K.closures.shape[0]):
         k1, k2 = K.closures[c, 0], K.closures[c, 1]
@@ -317,7 +324,8 @@ def closure_rows(q, K, idx, target, want_J, S, err, jac):
                 for a in range(3):
                     for b in range(3):
                         M[a, b] = Jl[a, 0] * R2[b, 0] + Jl[a, 1] * R2[b, 1] + Jl[a, 2] * R2[b, 2]
-                for col in range(nv):
+                for t in range(K.cl_first[c], K.cl_first[c + 1]):
+                    col = K.cl_cols[t]
                     d0 = Jf[k2, 3, col] - Jf[k1, 3, col]
                     d1 = Jf[k2, 4, col] - Jf[k1, 4, col]
                     d2 = Jf[k2, 5, col] - Jf[k1, 5, col]
@@ -327,7 +335,8 @@ def closure_rows(q, K, idx, target, want_J, S, err, jac):
         for i in range(3):
             err[r + i] = pf[k2, i] - pf[k1, i]
             if want_J:
-                for col in range(nv):
+                for t in range(K.cl_first[c], K.cl_first[c + 1]):
+                    col = K.cl_cols[t]
                     jac[r + i, col] = Jf[k2, i, col] - Jf[k1, i, col]
         r += 3
     if len(idx):

@@ -163,7 +163,8 @@ def newton(q, target, free, scale, rows, tol, idx, K, S, W):
 @numba.njit(cache=True)
 def _work(m, k, nv, nq):
     r = min(m, k)
-    return (np.empty(m), np.empty((m, nv)), np.empty(m), np.empty((m, nv)), np.empty((m, k)), np.empty(m),
+    # The Jacobians start at zero: closure_rows writes their supporting columns only.
+    return (np.empty(m), np.zeros((m, nv)), np.empty(m), np.zeros((m, nv)), np.empty((m, k)), np.empty(m),
             np.empty((r, r)), np.empty(r), np.empty(k), np.zeros(nv), np.empty(nq), np.empty((k, m)))
 
 

@@ -117,7 +117,7 @@ def announce(kernel) -> None:
     if not cached:
         _TOLD.append(True)
         print("pmstiff: compiling the batched assembly and stiffness kernels (numba; once per environment, "
-              "about a minute; later runs load them from the cache)", file=sys.stderr, flush=True)
+              "one to three minutes; later runs load them from the cache)", file=sys.stderr, flush=True)
 
 
 def row_layout(mech, task_names) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,7 @@ from pmstiff.core.stiffness import compiled_stiffness
 from pmstiff.errors import InputError, PmStiffWarning
 from tests.support import need, planar_rpr, user_delta
 
-MACHINES = gallery.names() + ("user delta", "planar 3-rpr")
+MACHINES = gallery.names() + ("user delta", "planar 3-rpr", "3-rps, continuous joints")
 W = np.array([20.0, -50.0, -1000.0, 10.0, 5.0, -3.0])
 TOL_Q = 1e-12               # m | rad, configurations
 TOL_K = 1e-11               # relative to the largest entry of K_M (see test_stiffness_holds_to_the_numpy_reference)
@@ -31,6 +31,9 @@ def _machine(name, tmp_path_factory):
         return Mechanism.from_texts(*user_delta.texts())
     if name == "planar 3-rpr":
         return Mechanism.load(planar_rpr.write(tmp_path_factory.mktemp("rpr")))
+    if name == "3-rps, continuous joints":             # (cos, sin) coordinates: nq 15, nv 9
+        urdf, yaml = gallery.files("3-rps")
+        return Mechanism.from_texts(urdf.replace('type="revolute"', 'type="continuous"'), yaml)
     return gallery.build(name)
 
 
@@ -64,6 +67,7 @@ SINGULAR = {"planar 3-rpr": 3}
 def pair(request, tmp_path_factory):
     """(machine, compiled mechanism, numpy reference, task grid, Q compiled, Q reference, waves)."""
     m = _machine(request.param, tmp_path_factory)
+    assert m.model.nq > m.model.nv or request.param != "3-rps, continuous joints"
     ref = compiled_closure.numpy_reference(m)
     assert m.compiled_kinematics is not None and ref.compiled_kinematics is None
     task = _task(m, request.param in FAR)

@@ -125,7 +125,7 @@ def test_the_kernel_decides_the_poses_itself(pair):
     _, m, _, _, Q, _, _ = pair
     sm = m.stiffness_model
     for method in ("auto", "energy"):
-        _, _, todo = compiled_stiffness.evaluate(sm, m.compiled_kinematics, *sm._compiled, Q, method)
+        _, _, todo = compiled_stiffness.evaluate(sm, m.compiled_kinematics, Q, method)
         assert not todo.any()
 
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pinocchio as pin
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ...errors import ConvergenceError, InputError
@@ -28,11 +27,11 @@ from ..spatial.screws import skew
 from . import compiled_closure, compiled_newton
 from . import model as model_mod
 from .assembly import MAX_ITER
+from .continuation import WAVE_REACH, continuation
 from .tree import integrate as tree_integrate
 
 LAM_MIN = compiled_newton.LAM_MIN
 POLISH = compiled_newton.POLISH           # iterate to this fraction of the tolerance while steps still help
-WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
 
 
 def log3(R: np.ndarray) -> np.ndarray:
@@ -255,128 +254,9 @@ def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
     return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
 
 
-class _Front:
-    """The distance of every unsolved pose to its nearest solved one, kept exact where it matters.
-
-    A wave needs the exact distance only of the poses within ``reach`` × the smallest distance of
-    a solved pose; far poses may keep a larger one. So a newly solved pose updates only its
-    neighbours within ``radius`` (pairs found once by a k-d tree): every distance up to ``radius``
-    is then exact, and a wave that would reach beyond it first recomputes all distances (and
-    widens ``radius``). This gives the waves of updating every pose after every wave, in time
-    proportional to the poses rather than to poses × waves.
-    """
-
-    def __init__(self, Y: np.ndarray, d: np.ndarray, src: np.ndarray, reach: float) -> None:
-        self.Y, self.d, self.src = np.ascontiguousarray(Y), d, src
-        self.tree = cKDTree(Y)
-        nn = self.tree.query(Y[:256], k=2)[0][:, 1] if len(Y) > 1 else np.zeros(1)
-        self._neighbours(1.6 * reach * float(np.median(nn)))   # a grid's wave: within reach × its step
-
-    def _neighbours(self, radius: float) -> None:
-        self.radius = radius
-        pairs = self.tree.query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
-        self.first, self.nbr = _neighbour_lists(np.ascontiguousarray(pairs, np.int64), len(self.Y))
-
-    def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
-        """The next wave among the unsolved poses ``left``."""
-        dmin = self.d[left].min()
-        if dmin * reach + 1e-12 >= self.radius and solved.any():
-            solved_idx = np.flatnonzero(solved)
-            dn, kn = cKDTree(self.Y[solved_idx]).query(self.Y[left])
-            closer = dn < self.d[left]
-            self.d[left[closer]], self.src[left[closer]] = dn[closer], solved_idx[kn[closer]]
-            dmin = self.d[left].min()
-            if dmin * reach + 1e-12 >= self.radius:
-                self._neighbours(2.0 * (dmin * reach + 1e-12))
-        return left[self.d[left] <= dmin * reach + 1e-12]
-
-    def update(self, new: np.ndarray, done: np.ndarray) -> None:
-        """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""
-        _update_front(self.Y, new.astype(np.int64), self.first, self.nbr, done, self.d, self.src)
-
-
-@numba.njit(cache=True)
-def _neighbour_lists(pairs, n):
-    """(first ``(n + 1,)``, neighbours): each pose's neighbours from the pairs ``(P, 2)``, both ways."""
-    first = np.zeros(n + 1, np.int64)
-    for k in range(pairs.shape[0]):
-        first[pairs[k, 0] + 1] += 1
-        first[pairs[k, 1] + 1] += 1
-    for i in range(n):
-        first[i + 1] += first[i]
-    fill = first[:-1].copy()
-    nbr = np.empty(2 * pairs.shape[0], np.int64)
-    for k in range(pairs.shape[0]):
-        a, b = pairs[k, 0], pairs[k, 1]
-        nbr[fill[a]] = b
-        fill[a] += 1
-        nbr[fill[b]] = a
-        fill[b] += 1
-    return first, nbr
-
-
-@numba.njit(cache=True)
-def _update_front(Y, new, first, nbr, done, d, src):
-    """d[i], src[i] of each unsolved neighbour i of a new pose j that is closer (on a tie: the first j)."""
-    for a in range(len(new)):
-        j = new[a]
-        for t in range(first[j], first[j + 1]):
-            i = nbr[t]
-            if done[i]:
-                continue
-            s = 0.0
-            for c in range(Y.shape[1]):
-                e = Y[i, c] - Y[j, c]
-                s += e * e
-            v = np.sqrt(s)
-            if v < d[i]:
-                d[i], src[i] = v, j
-
-
-def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
-                 linear: bool = False, on_wave=None, reach: float = WAVE_REACH):
-    """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
-
-    ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
-    returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
-    source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
-    order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
-    source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
-    runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
-    unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
-    """
-    N = len(X)
-    Y = X * weights
-    Q = np.full((N, len(start_q)), np.nan)
-    solved, done = np.zeros(N, bool), np.zeros(N, bool)
-    d = np.linalg.norm(Y - start_x * weights, axis=1)
-    src = np.full(N, -1)
-    front = _Front(Y, d, src, reach)
-    while not done.all():
-        wave = front.wave(np.flatnonzero(~done), reach, solved)
-        starts = src[wave]
-        Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
-        if linear:
-            back = np.where(starts >= 0, src[np.maximum(starts, 0)], -1)
-            two = np.flatnonzero(back >= 0)
-            if two.size:
-                i, s_, ss = wave[two], starts[two], back[two]
-                step = Y[s_] - Y[ss]
-                straight = np.linalg.norm(Y[i] - Y[s_] - step, axis=1) <= 0.1 * np.linalg.norm(step, axis=1)
-                Q0[two[straight]] = 2 * Q[s_[straight]] - Q[ss[straight]]
-        Qw, ok = solve_wave(wave, Q0)
-        Q[wave[ok]] = Qw[ok]
-        solved[wave[ok]], done[wave] = True, True
-        if on_wave is not None:
-            on_wave(int(done.sum()), N)
-        if ok.any() and not done.all():
-            front.update(wave[ok], done)
-    return Q, solved, src
-
-
 def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, reach: float = WAVE_REACH) -> np.ndarray:
     """Batched :meth:`Mechanism.assemble`: ``(N, nq)`` configurations, NaN rows where allowed
-    (``on_wave``, ``reach``: see :func:`continuation`)."""
+    (``on_wave``, ``reach``: see :func:`pmstiff.core.kinematics.continuation.continuation`)."""
     if on_invalid not in ("raise", "nan"):
         raise InputError(f"on_invalid = {on_invalid!r}: expected 'raise' or 'nan'")
     model = mech.model

@@ -6,7 +6,7 @@ over poses (``prange``): the closure rows of :mod:`pmstiff.core.kinematics.compi
 δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or its column form), q ⊕ δ, the trial kept where it lowers the residual
 (λ ÷ 10) or refused (λ × 100), and the same stopping rules. A pose's iterations do not depend on
 the other poses, so the result is the same on any number of threads, bit for bit. The continuation
-that schedules the waves stays in :func:`pmstiff.core.kinematics.batch_assembly.continuation`.
+that schedules the waves stays in :func:`pmstiff.core.kinematics.continuation.continuation`.
 """
 
 from __future__ import annotations

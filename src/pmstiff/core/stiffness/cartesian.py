@@ -278,13 +278,8 @@ class StiffnessModel:
                                  "takes any mechanism") from None
         K, rigid = np.full((N, 6, 6), np.nan), np.zeros(N, bool)
         kin = compiled_closure.for_batch(self.mech, N)
-        if kin is not None:
-            # The compiled pass (pmstiff.core.stiffness.compiled_stiffness); the poses it leaves undecided on numpy.
-            K, bad, todo = compiled_stiffness.evaluate(self, kin, *self._compiled, qs, method)
-            todo = np.flatnonzero(todo)
-            if todo.size:
-                K[todo], rigid[todo] = self._chunk(qs[todo], method)
-                bad[todo] = rigid[todo] | ~(balanced_condition(K[todo]) <= SINGULAR_CONDITION)
+        if kin is not None:                 # the compiled pass; the poses it leaves undecided by _chunk
+            K, bad, rigid = compiled_stiffness.stiffness_of(self, kin, qs, method)
         else:
             valid = np.flatnonzero(np.isfinite(qs).all(1))      # NaN rows: not configurations (check_q)
             # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
@@ -302,11 +297,6 @@ class StiffnessModel:
             C = np.where(bad[:, None, None], np.nan, (C + np.swapaxes(C, -1, -2)) / 2)
         K = np.where(bad[:, None, None], np.nan, (K + np.swapaxes(K, -1, -2)) / 2)
         return K, C, bad
-
-    @functools.cached_property
-    def _compiled(self):
-        """The compiled pass's arrays (:func:`pmstiff.core.stiffness.compiled_stiffness.elastic`)."""
-        return compiled_stiffness.elastic(self)
 
     def _chunk(self, qs, method: str):
         """(K, rigid) of some poses: the screw view, the energy method where it cannot."""

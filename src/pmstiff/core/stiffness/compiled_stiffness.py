@@ -26,7 +26,7 @@ from ..kinematics.tree import joint_poses, matmul3
 from . import compiled_energy as ce
 from . import compiled_members as cm
 from .compiled_linalg import cholesky, cholesky_solve, complement, condition_at_most
-from .conditioning import SINGULAR_CONDITION
+from .conditioning import SINGULAR_CONDITION, balanced_condition
 
 CHUNK = 4
 
@@ -313,8 +313,12 @@ def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
         stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, ch * CHUNK, min(n, (ch + 1) * CHUNK))
 
 
-def evaluate(sm, K, E, M, qs: np.ndarray, method: str):
-    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_batch` for ``qs`` ``(N, nq)``."""
+def evaluate(sm, K, qs: np.ndarray, method: str):
+    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_batch` for ``qs`` ``(N, nq)``; ``sm``
+    the StiffnessModel (its arrays laid out once, :func:`elastic`), ``K`` the tree's arrays."""
+    if "_compiled_arrays" not in sm.__dict__:
+        sm.__dict__["_compiled_arrays"] = elastic(sm)
+    E, M = sm.__dict__["_compiled_arrays"]
     n = len(qs)
     K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
     args = (np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"), K_out,
@@ -326,3 +330,15 @@ def evaluate(sm, K, E, M, qs: np.ndarray, method: str):
         announce(stiffness_poses)
         stiffness_poses(*args, 0, n)
     return K_out, bad, todo
+
+
+def stiffness_of(sm, K, qs: np.ndarray, method: str):
+    """(K_M ``(N, 6, 6)``, singular ``(N,)``, rigid ``(N,)``) of StiffnessModel ``sm`` at ``qs``: the kernel,
+    and the numpy path (``sm._chunk``, its full reduction) for the poses the kernel leaves undecided."""
+    K_M, bad, todo = evaluate(sm, K, qs, method)
+    rigid = np.zeros(len(qs), bool)
+    todo = np.flatnonzero(todo)
+    if todo.size:
+        K_M[todo], rigid[todo] = sm._chunk(qs[todo], method)
+        bad[todo] = rigid[todo] | ~(balanced_condition(K_M[todo]) <= SINGULAR_CONDITION)
+    return K_M, bad, rigid

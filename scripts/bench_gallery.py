@@ -132,8 +132,8 @@ def run() -> None:
         steal = _steal_between(before, cpu_ticks())
         t_n, k_n = _best(lambda ref=ref, task=task: batched(ref, task), 1)
         old = Mechanism(mech.description)
-        old.__dict__["tree_layout"] = None            # Pinocchio's kinematics, as before batching
-        old.__dict__["compiled_kinematics"] = None
+        old.linkage.__dict__["tree_layout"] = None    # Pinocchio's kinematics, as before batching
+        old.linkage.__dict__["compiled_kinematics"] = None
         row = np.arange(N_SIDE) * N_SIDE + N_SIDE // 2
         t_l, k_l = _best(lambda old=old, task=task, row=row: per_pose(old, task, row), 1)
         agree = np.nanmax(np.abs(k_c / k_n - 1))

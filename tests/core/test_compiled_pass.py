@@ -69,7 +69,7 @@ def pair(request, tmp_path_factory):
     m = _machine(request.param, tmp_path_factory)
     assert m.model.nq > m.model.nv or request.param != "3-rps, continuous joints"
     ref = compiled_closure.numpy_reference(m)
-    assert m.compiled_kinematics is not None and ref.compiled_kinematics is None
+    assert m.linkage.compiled_kinematics is not None and ref.linkage.compiled_kinematics is None
     task = _task(m, request.param in FAR)
     waves = []
     Q = m.assemble(task=task, on_invalid="nan", on_wave=lambda done, n: waves.append(done))
@@ -125,7 +125,7 @@ def test_the_kernel_decides_the_poses_itself(pair):
     _, m, _, _, Q, _, _ = pair
     sm = m.stiffness_model
     for method in ("auto", "energy"):
-        _, _, todo = compiled_stiffness.evaluate(sm, m.compiled_kinematics, Q, method)
+        _, _, todo = compiled_stiffness.evaluate(sm, m.linkage.compiled_kinematics, Q, method)
         assert not todo.any()
 
 
@@ -175,11 +175,11 @@ def test_a_joint_the_kernel_does_not_know_takes_the_numpy_path_with_one_warning(
     from pmstiff.core.kinematics import tree
     (tmp_path / "plain").mkdir()
     plain = Mechanism.load(planar_rpr.write(tmp_path / "plain"))
-    assert plain.compiled_kinematics is not None
+    assert plain.linkage.compiled_kinematics is not None
     known = tree._joint_kind
     monkeypatch.setattr(tree, "_joint_kind", lambda jm: None if jm.shortname() == "JointModelRZ" else known(jm))
     m = Mechanism.load(planar_rpr.write(tmp_path))
-    assert m.compiled_kinematics is None
+    assert m.linkage.compiled_kinematics is None
     task = {"x": np.linspace(-0.05, 0.05, 4), "y": 0.02, "rz": 0.1}
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")

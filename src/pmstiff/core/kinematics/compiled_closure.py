@@ -95,10 +95,10 @@ def for_batch(mech, n: int) -> Kinematics | None:
 
 
 def numpy_reference(mech):
-    """A copy of ``mech`` (the same description) whose batches run on the numpy path: the reference the
-    compiled pass is held to (tests, benchmarks)."""
+    """A copy of ``mech`` (a Linkage, or a Mechanism and its linkage; the same description) whose batches
+    run on the numpy path: the reference the compiled pass is held to (tests, benchmarks)."""
     ref = type(mech)(mech.description)
-    ref.__dict__["compiled_kinematics"] = None
+    getattr(ref, "linkage", ref).__dict__["compiled_kinematics"] = None
     return ref
 
 

@@ -277,7 +277,7 @@ class StiffnessModel:
                 raise InputError(f'method="limbs": {exc}; method="energy" (or the default "auto") '
                                  "takes any mechanism") from None
         K, rigid = np.full((N, 6, 6), np.nan), np.zeros(N, bool)
-        kin = compiled_closure.for_batch(self.mech, N)
+        kin = compiled_closure.for_batch(self.mech.linkage, N)
         if kin is not None:                 # the compiled pass; the poses it leaves undecided by _chunk
             K, bad, rigid = compiled_stiffness.stiffness_of(self, kin, qs, method)
         else:

@@ -106,12 +106,12 @@ def elastic(sm) -> tuple[Elastic, cm.Members]:
     lb_act_k = np.array([k for lb in lbs for _, k in lb.comp_actuators], float)
     lb_point = i64([-1 if lb.closure_point is None else lpos[lb.closure_point] for lb in lbs])
     E = Elastic(i64(sm.frames), i64(sm.joint_ids), int(sm.k_platform), sm._row_f1, sm._row_f2, sm._row_i,
-                np.ascontiguousarray(mech.support_mask(sm.frames)[:F], np.bool_), sm.p_cols,
+                np.ascontiguousarray(mech.linkage.support_mask(sm.frames)[:F], np.bool_), sm.p_cols,
                 i64([c for _, c, _ in sm.act_k]), np.array([k for _, _, k in sm.act_k], float), mem_c0, carried,
                 i64([kj for _, kj, *_ in cj]), cj_first, cj_axes, cj_kfirst, cj_Kinv, i64([c0 for *_, c0, _ in cj]),
                 np.array([mask[:F] for *_, mask in cj], np.bool_).reshape(len(cj), F),
                 sm.row_scale, np.ascontiguousarray(sm.p_scale, float), np.ascontiguousarray(sm.e_scale, float),
-                int(sm.n_e), np.ascontiguousarray(mech.v_scale, float), bool(use), bool(use and limbs.round),
+                int(sm.n_e), np.ascontiguousarray(mech.linkage.v_scale, float), bool(use), bool(use and limbs.round),
                 lb_first, lb_cols, lb_point, lb_mfirst, lb_members, lb_jfirst, lb_joints, lb_afirst, lb_act_cols,
                 lb_act_k)
     return E, members

@@ -26,6 +26,29 @@ TOL_Q = 1e-12               # m | rad, configurations
 TOL_K = 1e-11               # relative to the largest entry of K_M (see test_stiffness_holds_to_the_numpy_reference)
 
 
+DEFAULT_MIN_POSES = compiled_closure.MIN_POSES
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _compiled_from_one_pose():
+    """These grids are small (21–37 poses, several waves): compile them as a batch of MIN_POSES would be
+    (module scope: before the module's fixtures assemble)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(compiled_closure, "MIN_POSES", 1)
+        yield
+
+
+def test_a_single_pose_and_a_small_batch_stay_on_the_numpy_path(monkeypatch):
+    """A first call never waits for the compiler: under MIN_POSES (64) the numpy path answers."""
+    monkeypatch.setattr(compiled_closure, "MIN_POSES", DEFAULT_MIN_POSES)
+    assert DEFAULT_MIN_POSES == 64
+    m = gallery.build("3-rps")
+    kin = m.linkage.compiled_kinematics
+    assert kin is not None
+    assert compiled_closure.for_batch(m.linkage, 1) is None and compiled_closure.for_batch(m.linkage, 63) is None
+    assert compiled_closure.for_batch(m.linkage, 64) is kin
+
+
 def _machine(name, tmp_path_factory):
     if name == "user delta":
         return Mechanism.from_texts(*user_delta.texts())

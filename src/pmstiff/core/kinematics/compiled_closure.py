@@ -79,12 +79,19 @@ def kinematics(mech) -> Kinematics | None:
                       int(mech.task_index) if task is not None else -1, order, *csr(sup), *csr(union))
 
 
+#: Fewest poses of a batch (or a continuation wave) that run compiled: smaller ones, a single pose above all,
+#: run on the numpy path, so that a first call never waits for the compiler (as the paper machine's kernel).
+MIN_POSES = 64
+
+
 def for_batch(mech, n: int) -> Kinematics | None:
-    """``mech.compiled_kinematics`` for a batch of ``n`` poses. ``None``: the numpy path; for a machine
-    the compiled pass cannot take (a joint type it does not know) one PmStiffWarning per mechanism says
-    so, at its first batch of more than one pose."""
+    """``mech.compiled_kinematics`` for a batch of ``n`` poses: ``None`` (the numpy path) under
+    :data:`MIN_POSES`, and for a machine the compiled pass cannot take (a joint type it does not know),
+    which one PmStiffWarning per mechanism says at its first batch that would have run compiled."""
+    if n < MIN_POSES:
+        return None
     K = mech.compiled_kinematics
-    if K is None and n > 1 and mech.tree_layout is None and not mech.__dict__.get("_numpy_path_told"):
+    if K is None and mech.tree_layout is None and not mech.__dict__.get("_numpy_path_told"):
         mech.__dict__["_numpy_path_told"] = True
         name, kind = unknown_joint(mech.model) or ("?", "joint type")
         warnings.warn(f"{mech.name}: joint {name!r} is a {kind}, which the compiled pass does not take "

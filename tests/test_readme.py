@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pmstiff.cli.entry import main
+from tests.support import quiet
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
 #: README command lines the tests do not run (matched by prefix), and why. Asserted below, so
@@ -114,8 +115,8 @@ def test_command_lines_run(line, tmp_path, monkeypatch, capsys):
     assert main(argv) == 0
     out, err = capsys.readouterr()
     assert out.strip() and "Traceback" not in err and "pmstiff: error" not in err
-    if argv[0] not in PROGRESS:
-        assert err == ""
+    if argv[0] not in PROGRESS:                  # nothing on stderr but numba's once-per-environment notice
+        assert quiet(err) == "", err
     assert not re.search(r"\b(nan|inf|Infinity|NaN)\b", out)
     if argv[0] in ("map", "urdf", "view", "sweep", "optimize"):
         new = [p for p in tmp_path.rglob("*") if p.is_file() and p.name not in before]

@@ -16,6 +16,7 @@ import pytest
 from pmstiff import Design
 from pmstiff.cli.entry import main
 from pmstiff.errors import PmStiffWarning
+from tests.support import quiet
 
 POSE = ["--z", "600", "--beta", "10", "--gamma", "5"]
 W = ["--wrench", "100,100,100,100,100,100"]
@@ -204,7 +205,7 @@ def finite_json(text):
 @pytest.mark.slow
 def test_good_command_lines_finite(files, capsys):
     code, out, err = run(["deform", *POSE, *W, "--json"], capsys)
-    assert code == 0 and err == ""
+    assert code == 0 and quiet(err) == ""
     doc = finite_json(out)
     assert doc["design"]["digest"] == Design().digest()
     K = np.array(doc["K_M"]["matrix"])
@@ -215,11 +216,11 @@ def test_good_command_lines_finite(files, capsys):
     assert np.allclose(C @ np.full(6, 100.0), D, rtol=1e-10, atol=0)
     assert doc["K_M"]["block_units"] == [["N/mm", "N/rad"], ["N·m/mm", "N·m/rad"]]
     code, out, err = run(["deform", *POSE, *W], capsys)
-    assert code == 0 and err == "" and "K_M (blocks" in out and "C_M (blocks" in out
+    assert code == 0 and quiet(err) == "" and "K_M (blocks" in out and "C_M (blocks" in out
     assert "nan" not in out.lower() and "inf" not in out.lower()
     code, out, err = run(["map", "--z", "600", "--wrench", "1,0,0,0,0,0", "--step", "20",
                           "--out", "m.svg", "--quiet"], capsys)
-    assert code == 0 and err == "" and (files / "m.svg").read_text().lstrip().startswith("<?xml")
+    assert code == 0 and quiet(err) == "" and (files / "m.svg").read_text().lstrip().startswith("<?xml")
     assert not [p for p in files.iterdir() if p.name.startswith(".m.")]    # no temporary left
 
 
@@ -254,7 +255,7 @@ def test_single_pose_deform_does_not_import_numba():
                 "import pmstiff.machines.upr_pru.stiffness as s\n"
                 "s.stiffness_index(s.Design(), [0.6] * 10, 0.1, 0.1, [1] * 6)\n"
                 "print(code, sorted(m for m in sys.modules if m.split('.')[0] == 'numba'))")
-    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert r.returncode == 0 and quiet(r.stderr) == "", r.stderr
     assert r.stdout.splitlines()[-1] == "0 []"
 
 

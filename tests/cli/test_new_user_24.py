@@ -10,6 +10,7 @@ import pytest
 
 from pmstiff.cli import main
 from pmstiff.machines import gallery
+from tests.support import quiet
 
 W = "0,0,-1000,0,0,0"
 
@@ -139,7 +140,7 @@ def test_gravity_without_mass_prints_a_warning_line(capsys, tmp_path):
     warned = [line for line in out.err.splitlines() if line.startswith("pmstiff: warning: ")]
     assert len(warned) == 1 and "no moving mass" in warned[0]
     assert main(argv) == 0                                          # without --gravity: nothing to say
-    assert capsys.readouterr().err == ""
+    assert quiet(capsys.readouterr().err) == ""
 
 
 # -- 5.8: view --mode and a load, a scale too large -------------------------------------------------------
@@ -265,7 +266,7 @@ def test_map_machine_progress_bar_follows_the_rules(capsys, tmp_path):
     assert "κ map: assembling 3-RPS" in err and "κ map: stiffness of 3-RPS" in err and "81/81" in err
     for extra in ([], ["--quiet"]):                          # not a terminal; --quiet: never
         assert main(argv + extra) == 0
-        assert capsys.readouterr().err == ""
+        assert quiet(capsys.readouterr().err) == ""
     # the assembly's waves report every pose once, in order
     from pmstiff.core.kinematics.assembly import assemble_grid
     m = gallery.build("3-rps")

@@ -11,6 +11,7 @@ import pytest
 from pmstiff import Mechanism, gallery
 from pmstiff.cli import main
 from pmstiff.errors import PmStiffWarning
+from tests.support import quiet
 
 WRENCH = "0,0,-1000,0,0,0"
 
@@ -76,7 +77,7 @@ def test_a_section_larger_than_its_member_warns_naming_the_member(rps, capsys):
 
 def test_task_in_metres_on_the_command_line_warns(capsys):
     assert main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", WRENCH]) == 0
-    assert capsys.readouterr().err == ""
+    assert quiet(capsys.readouterr().err) == ""
     assert main(["deform", "--machine", "3-rps", "--task", "z=0.65,rx=5,ry=0", "--wrench", WRENCH]) == 0
     err = capsys.readouterr().err.splitlines()
     assert err[0] == ("pmstiff: warning: --task z=0.65,rx=5,ry=0: z = 0.65 mm is under 1 mm: the command line "

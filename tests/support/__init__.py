@@ -53,6 +53,12 @@ def requires_opensees(test):
     return pytest.mark.fe(run)
 
 
+def quiet(err: str) -> str:
+    """A command's stderr without numba's once-per-environment compile notice (``pmstiff: compiling ...``,
+    printed by the first batch that compiles in a fresh clone, whichever test that is)."""
+    return "".join(line for line in err.splitlines(keepends=True) if not line.startswith("pmstiff: compiling "))
+
+
 def require_binary(name: str, hint: str) -> str:
     path = shutil.which(name)
     if path is None:

@@ -33,7 +33,7 @@ def run() -> None:
         for name in gallery.names():
             m = gallery.build(name)
             path = _path(m, 2000)
-            m.path_error({c: v[:10] for c, v in path.items()}, w, on_invalid="nan")
+            m.path_error({c: v[:100] for c, v in path.items()}, w, on_invalid="nan")   # warm-up: compiled (≥ 64)
             dt = _cpu(lambda: m.path_error(path, w, on_invalid="nan"))
             print(f"  {name:<10} {2000 / dt:8.0f} points/s")
         m = gallery.build("6-ups")

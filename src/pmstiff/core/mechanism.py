@@ -38,6 +38,7 @@ from .summary import summary
 
 __all__ = ["Mechanism", "Mobility", "KINEMATICS"]
 
+
 class _Kinematic:
     """A name of :attr:`Mechanism.linkage` that is also the mechanism's: the kinematics a user asks for
     (documented on :class:`~pmstiff.core.kinematics.linkage.Linkage`)."""

@@ -1,12 +1,14 @@
 """The machine at work, timed (docs/path.md): ``path_error`` (linear, batched) on every gallery machine along a
 2000-point path around home, and ``compensate`` on the 6-UPS, linear and with the nonlinear model. One
-core (``scripts/bench path``), CPU time, after a warm-up."""
+core (``scripts/bench path``: numba's pool on one thread), CPU time after a warm-up; ``path_error`` the best
+of three runs (a busy spell of the machine or its hypervisor lengthens a run, never shortens it)."""
 
 from __future__ import annotations
 
 import time
 import warnings
 
+import numba
 import numpy as np
 
 from pmstiff import gallery
@@ -26,6 +28,7 @@ def _cpu(fn) -> float:
 
 
 def run() -> None:
+    numba.set_num_threads(1)
     w = np.array([100.0, 50.0, -300.0, 5.0, 3.0, 2.0])
     print("path_error, linear, 2000 points around home (assembly included):")
     with warnings.catch_warnings():
@@ -34,7 +37,7 @@ def run() -> None:
             m = gallery.build(name)
             path = _path(m, 2000)
             m.path_error({c: v[:100] for c, v in path.items()}, w, on_invalid="nan")   # warm-up: compiled (≥ 64)
-            dt = _cpu(lambda: m.path_error(path, w, on_invalid="nan"))
+            dt = min(_cpu(lambda: m.path_error(path, w, on_invalid="nan")) for _ in range(3))
             print(f"  {name:<10} {2000 / dt:8.0f} points/s")
         m = gallery.build("6-ups")
         load = np.array([2e4, -1e4, -5e4, 2e3, 3e3, 1e3])

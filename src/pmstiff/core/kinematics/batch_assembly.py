@@ -180,15 +180,18 @@ def _damped_steps(A, b, lam):
     return out
 
 
-def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
+def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None, batch: int | None = None):
     """Close the loops of every row of ``Q0`` ``(n, nq)`` moving only the columns ``free_v``.
 
     Returns:
         (Q ``(n, nq)``, converged ``(n,)``, residual norms ``(n,)``).
 
-    On the compiled pass (:mod:`pmstiff.core.kinematics.compiled_newton`) where the mechanism has one, else numpy.
+    On the compiled pass (:mod:`pmstiff.core.kinematics.compiled_newton`) where the mechanism has one, for a
+    batch of ``batch`` poses (default n; a continuation wave: its whole batch, so that the small waves of
+    a long path run compiled as its big ones) from :data:`~pmstiff.core.kinematics.compiled_closure.MIN_POSES`,
+    else numpy.
     """
-    K = compiled_closure.for_batch(mech, len(Q0))
+    K = compiled_closure.for_batch(mech, len(Q0) if batch is None else batch)
     if K is not None:
         return compiled_newton.solve(mech, K, Q0, free_v, task_names, targets)
     model = mech.model
@@ -287,7 +290,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
                     Q0[:, i], Q0[:, i + 1] = np.cos(A[idx, c]), np.sin(A[idx, c])
                 else:
                     Q0[:, i] = A[idx, c]
-            Q, ok, _ = solve_batch(mech, Q0, free)
+            Q, ok, _ = solve_batch(mech, Q0, free, batch=len(X))
             return Q, ok
 
         X, names, what = A, list(mech.actuators), "actuators"
@@ -304,7 +307,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
         x0 = np.array([mech.task_values(start)[c] for c in names])
 
         def solve_wave(idx, Q0):
-            Q, ok, _ = solve_batch(mech, Q0, free, names, X[idx])
+            Q, ok, _ = solve_batch(mech, Q0, free, names, X[idx], batch=len(X))
             return Q, ok
 
         what = "task"

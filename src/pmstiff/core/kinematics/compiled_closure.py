@@ -110,12 +110,16 @@ def numpy_reference(mech):
 
 
 _TOLD = []
+_SEEN = set()                   # the kernels already looked at (numba's signatures take a while to list)
 
 
 def announce(kernel) -> None:
     """One line on stderr, once per process, before numba compiles ``kernel`` for the first time in
     this environment (no cached build beside the sources yet)."""
-    if _TOLD or kernel.signatures:
+    if _TOLD or kernel in _SEEN:
+        return
+    _SEEN.add(kernel)
+    if kernel.signatures:
         return
     try:
         cached = bool(kernel._cache._cache_file._load_index())     # numba's cache index, if current

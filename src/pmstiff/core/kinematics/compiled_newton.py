@@ -207,6 +207,29 @@ def residual_rows(Q, K, out):
         residual_poses(Q, K, out, ch * CHUNK, min(n, (ch + 1) * CHUNK))
 
 
+@numba.njit(cache=True)
+def jacobian_poses(Q, K, frame, jac, J, lo, hi):
+    """The closure rows' derivatives ``jac`` ``(n, m, nv)`` (zero on entry) and the LOCAL_WORLD_ALIGNED
+    Jacobian ``J`` ``(n, 6, nv)`` of frame ``frame`` (a position in ``K.frames``) at rows ``lo``…``hi − 1``
+    of ``Q`` ``(n, nq)``."""
+    m = jac.shape[1]
+    idx = np.zeros(0, np.int64)
+    target = np.zeros(0)
+    err = np.empty(m)
+    S = scratch(K, m)
+    for p in range(lo, hi):
+        closure_rows(Q[p], K, idx, target, True, S, err, jac[p])
+        J[p] = S[9][frame]
+
+
+@numba.njit(cache=True, parallel=True)
+def jacobian_rows(Q, K, frame, jac, J):
+    """:func:`jacobian_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
+    n = Q.shape[0]
+    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
+        jacobian_poses(Q, K, frame, jac, J, ch * CHUNK, min(n, (ch + 1) * CHUNK))
+
+
 def parallel(n: int) -> bool:
     """Whether ``n`` poses go to the parallel loop: a wave of a few poses (or one thread) runs in the
     calling thread, where waking the pool would cost more than it gives (and, on a busy machine, a
@@ -251,3 +274,20 @@ def residuals(mech, K, qs: np.ndarray) -> np.ndarray:
         announce(residual_poses)
         residual_poses(qs, K, out, 0, len(qs))
     return out
+
+
+def jacobians(mech, K, qs: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """(``(n, m, nv)`` the closure rows' derivatives, ``(n, 6, nv)`` the LOCAL_WORLD_ALIGNED Jacobian of
+    ``mech.kin_frames[frame]``) at ``qs`` ``(n, nq)``, as :func:`pmstiff.core.kinematics.batch_assembly.closure_error_batch`
+    and :meth:`pmstiff.core.kinematics.linkage.Linkage.frame_batch`."""
+    m = sum(6 if kind == "6d" else 3 for _, _, kind in mech.closure_index)
+    qs = np.ascontiguousarray(qs, float)
+    nv = K.mask.shape[1]
+    jac, J = np.zeros((len(qs), m, nv)), np.empty((len(qs), 6, nv))
+    if parallel(len(qs)):
+        announce(jacobian_rows)
+        jacobian_rows(qs, K, frame, jac, J)
+    else:
+        announce(jacobian_poses)
+        jacobian_poses(qs, K, frame, jac, J, 0, len(qs))
+    return jac, J

@@ -31,7 +31,8 @@ class _Front:
         self.Y, self.d, self.src = np.ascontiguousarray(Y), d, src
         self.tree = cKDTree(Y)
         nn = self.tree.query(Y[:256], k=2)[0][:, 1] if len(Y) > 1 else np.zeros(1)
-        self._neighbours(1.6 * reach * float(np.median(nn)))   # a grid's wave: within reach × its step
+        self.step = float(np.median(nn))                         # the poses' spacing
+        self._neighbours(1.6 * reach * self.step)                # a grid's wave: within reach × its step
 
     def _neighbours(self, radius: float) -> None:
         self.radius = radius
@@ -39,7 +40,8 @@ class _Front:
         self.first, self.nbr = _neighbour_lists(np.ascontiguousarray(pairs, np.int64), len(self.Y))
 
     def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
-        """The next wave among the unsolved poses ``left``."""
+        """The next wave among the unsolved poses ``left``: those within ``reach`` × the smallest distance,
+        and (a start far from the poses) within that distance + (``reach`` − 1) × their spacing."""
         dmin = self.d[left].min()
         if dmin * reach + 1e-12 >= self.radius and solved.any():
             solved_idx = np.flatnonzero(solved)
@@ -49,7 +51,7 @@ class _Front:
             dmin = self.d[left].min()
             if dmin * reach + 1e-12 >= self.radius:
                 self._neighbours(2.0 * (dmin * reach + 1e-12))
-        return left[self.d[left] <= dmin * reach + 1e-12]
+        return left[self.d[left] <= min(dmin * reach, dmin + (reach - 1.0) * self.step) + 1e-12]
 
     def update(self, new: np.ndarray, done: np.ndarray) -> None:
         """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""

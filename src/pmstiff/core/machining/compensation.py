@@ -25,11 +25,11 @@ from scipy.spatial.transform import Rotation
 
 from ...errors import ConvergenceError, InputError, SingularPoseError
 from ..description.sidecar import TASK_COORDINATES
-from ..kinematics import tool
+from ..kinematics import motions, tool
 from ..kinematics.batch_assembly import task_values_batch
 from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
-from .path import actuator_forces, closure_motions, nominal
+from .path import actuator_forces, nominal
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,7 @@ def command_jacobian(mech, q) -> np.ndarray:
     """
     names = mech.task_coordinates
     rows = [TASK_COORDINATES.index(c) for c in names]
-    Nm = closure_motions(mech, q)
+    Nm = motions.closure_motions(mech.linkage, q)
     if Nm.shape[2] != len(names):
         raise SingularPoseError(f"{mech.name}: the machine has {Nm.shape[2]} degrees of freedom at path point 0 "
                                 f"and {len(names)} task coordinates {list(names)}; expected as many")

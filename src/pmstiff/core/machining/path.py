@@ -14,9 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
-from ..kinematics import assembly, tool
-from ..kinematics.batch_assembly import assemble_batch, closure_error_batch
-from ..kinematics.mobility import MOBILITY_RTOL
+from ..kinematics import assembly, motions, tool
+from ..kinematics.batch_assembly import assemble_batch
 from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench
 from . import path_input
@@ -104,39 +103,15 @@ def _values(mech, x) -> str:
                      for c, v in zip(mech.task_coordinates, x))
 
 
-def closure_motions(mech, qs: np.ndarray) -> np.ndarray:
-    """``(N, nv, d)`` a basis of the joint motions that keep every loop closed (actuators free), at ``qs``.
-
-    d is the mobility at the first pose; velocity coordinates are length-scaled
-    (:attr:`pmstiff.core.kinematics.linkage.Linkage.v_scale`). The basis is any one (what uses it does not depend on
-    the choice): when the closure rows are independent at the first pose, the trailing columns of the
-    complete QR factor of the scaled Jacobian's transpose (a third of the batched SVD's time), else the
-    trailing right singular vectors.
-    """
-    n, nv = len(qs), mech.model.nv
-    Jc = closure_error_batch(mech.linkage, qs)[1]
-    if Jc.shape[1] == 0:
-        return np.broadcast_to(np.eye(nv), (n, nv, nv)).copy()
-    s = mech.linkage.v_scale
-    A = Jc * s
-    sigma = np.linalg.svd(A[0], compute_uv=False)
-    rank = int((sigma > MOBILITY_RTOL * sigma.max()).sum())
-    if rank == A.shape[1]:
-        Q = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")[0]
-        return s[None, :, None] * Q[:, :, rank:]
-    Vt = np.linalg.svd(A, full_matrices=True)[2]
-    return s[None, :, None] * np.swapaxes(Vt[:, rank:], 1, 2)
-
-
 def actuator_loads(mech, qs: np.ndarray, w_o: np.ndarray) -> np.ndarray:
     """``(N, n_act)`` rigid statics: τ with τᵀ·q̇_act = w_oᵀ·t_o on every closure-keeping motion (N | N·m).
 
     Least squares for a redundantly actuated machine (the minimum-norm split, not the elastic one).
     """
-    N = closure_motions(mech, qs)
-    J_o = mech.linkage.frame_batch(qs, (mech.frame_id(mech.platform_frame),)).J[:, 0]
+    Jc, J_o = motions.jacobians(mech.linkage, qs, mech.frame_id(mech.platform_frame))
+    N = motions.closure_motions(mech.linkage, qs, Jc)
     B = J_o @ N                                              # platform twist per motion
-    A = N[:, mech.linkage.actuator_v]                                # actuator rates per motion
+    A = N[:, mech.linkage.actuator_v]                        # actuator rates per motion
     rhs = np.einsum("nkd,nk->nd", B, w_o)
     if A.shape[1] == A.shape[2]:                             # as many actuators as motions: one answer
         return np.linalg.solve(np.swapaxes(A, 1, 2), rhs[..., None])[..., 0]

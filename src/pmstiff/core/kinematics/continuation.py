@@ -40,8 +40,9 @@ class _Front:
         self.first, self.nbr = _neighbour_lists(np.ascontiguousarray(pairs, np.int64), len(self.Y))
 
     def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
-        """The next wave among the unsolved poses ``left``: those within ``reach`` × the smallest distance,
-        and (a start far from the poses) within that distance + (``reach`` − 1) × their spacing."""
+        """The next wave among the unsolved poses ``left``: those within ``reach`` × the smallest distance and
+        within that distance + (``reach`` − 1) × the poses' spacing (a gap in the poses), the nearest only
+        (and its ties) before any is solved (a start far from the poses: they start from the nearest)."""
         dmin = self.d[left].min()
         if dmin * reach + 1e-12 >= self.radius and solved.any():
             solved_idx = np.flatnonzero(solved)
@@ -51,7 +52,8 @@ class _Front:
             dmin = self.d[left].min()
             if dmin * reach + 1e-12 >= self.radius:
                 self._neighbours(2.0 * (dmin * reach + 1e-12))
-        return left[self.d[left] <= min(dmin * reach, dmin + (reach - 1.0) * self.step) + 1e-12]
+        band = min(dmin * reach, dmin + (reach - 1.0) * self.step) if solved.any() else dmin * (1.0 + 1e-9)
+        return left[self.d[left] <= band + 1e-12]
 
     def update(self, new: np.ndarray, done: np.ndarray) -> None:
         """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""
@@ -102,8 +104,8 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
     returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
-    source's own step in a straight line starts from the extrapolation 2·q_s − q_ss (an error of
-    order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
+    source's own step in a straight line, α times as far, starts from the extrapolation
+    q_s + α·(q_s − q_ss) (an error of order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
     source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
     runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
     unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
@@ -124,9 +126,12 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
             two = np.flatnonzero(back >= 0)
             if two.size:
                 i, s_, ss = wave[two], starts[two], back[two]
-                step = Y[s_] - Y[ss]
-                straight = np.linalg.norm(Y[i] - Y[s_] - step, axis=1) <= 0.1 * np.linalg.norm(step, axis=1)
-                Q0[two[straight]] = 2 * Q[s_[straight]] - Q[ss[straight]]
+                step, off = Y[s_] - Y[ss], Y[i] - Y[s_]
+                a = np.einsum("ij,ij->i", off, step) / np.maximum(np.einsum("ij,ij->i", step, step), 1e-300)
+                straight = (a > 0) & (np.linalg.norm(off - a[:, None] * step, axis=1)
+                                      <= 0.1 * np.linalg.norm(off, axis=1))
+                k = two[straight]
+                Q0[k] = Q[s_[straight]] + a[straight, None] * (Q[s_[straight]] - Q[ss[straight]])
         Qw, ok = solve_wave(wave, Q0)
         Q[wave[ok]] = Qw[ok]
         solved[wave[ok]], done[wave] = True, True

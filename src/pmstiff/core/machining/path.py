@@ -21,10 +21,12 @@ from ..spatial.screws import shift_twist, shift_wrench
 from . import path_input
 
 #: The batched assembly's wave reach along a path (:func:`pmstiff.core.kinematics.batch_assembly.continuation`; 1.5 for
-#: a grid): a path is a chain of small steps, so a wave takes the poses within 3 × the nearest one's distance
-#: from a solved pose (each still starting from its nearest solved pose): a third of the waves of a path
-#: sampled finely, the same configurations (to round-off, within the 1e-12 closure tolerance).
-PATH_REACH = 3.0
+#: a grid): a path is a chain of small steps, so a wave takes the poses up to 10 spacings beyond the solved
+#: ones, each from its nearest solved pose, extrapolated along the path (the secant of its last two): a
+#: tenth of the waves of a path sampled finely, the same configurations (to round-off, within the 1e-12
+#: closure tolerance).
+PATH_REACH = 10.0
+
 
 @dataclass(frozen=True)
 class PathError:

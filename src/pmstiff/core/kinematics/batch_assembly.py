@@ -31,7 +31,7 @@ from .continuation import WAVE_REACH, continuation
 from .tree import integrate as tree_integrate
 
 LAM_MIN = compiled_newton.LAM_MIN
-POLISH = compiled_newton.POLISH           # iterate to this fraction of the tolerance while steps still help
+POLISH = compiled_newton.POLISH           # a pose converged above this fraction of the tolerance takes a chord step
 
 
 def log3(R: np.ndarray) -> np.ndarray:
@@ -207,28 +207,52 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
     norm = np.linalg.norm(err, axis=1)
     lam = np.full(n, LAM_MIN)
     active = norm >= POLISH * tol
+    fresh = np.ones(n, bool)                         # jac is at Q
+    tgt = (lambda k: None) if targets is None else (lambda k: targets[k])
+
+    def trial(k, A, b, lam_k, want_J=False):         # q ⊕ the damped step, its residual (and Jacobian)
+        step = np.zeros((len(k), model.nv))
+        step[:, free_v] = scale * _damped_steps(np.ascontiguousarray(A), np.ascontiguousarray(b), lam_k)
+        t = integrate(mech, Q[k], step)
+        t_err, t_jac = closure_error_batch(mech, t, task_names, tgt(k), jacobians=want_J)[:2]
+        return t, t_err, np.linalg.norm(t_err, axis=1), t_jac
+
     for _ in range(MAX_ITER):
         idx = np.flatnonzero(active)
         if not idx.size:
             break
+        stale = idx[~fresh[idx]]
+        if stale.size:
+            err[stale], jac[stale] = closure_error_batch(mech, Q[stale], task_names, tgt(stale))[:2]
+            fresh[stale] = True
         A = rows[None, :, None] * jac[idx][:, :, free_v] * scale[None, None, :]
-        b = rows[None, :] * err[idx]
-        dv = _damped_steps(np.ascontiguousarray(A), np.ascontiguousarray(b), lam[idx])
-        step = np.zeros((idx.size, model.nv))
-        step[:, free_v] = scale * dv
-        trial = integrate(mech, Q[idx], step)
-        t_err, t_jac, _ = closure_error_batch(mech, trial, task_names,
-                                               None if targets is None else targets[idx])
-        t_norm = np.linalg.norm(t_err, axis=1)
+        # Far above the tolerance, a trial is evaluated with its Jacobian (as the compiled pass decides)
+        far = norm[idx] > compiled_newton.JACOBIAN_ABOVE * tol
+        t, t_err, t_norm = np.empty((len(idx), Q.shape[1])), np.empty_like(err[idx]), np.empty(len(idx))
+        for sel, want_J in ((far, True), (~far, False)):
+            if sel.any():
+                t[sel], t_err[sel], t_norm[sel], t_jac = trial(idx[sel], A[sel], rows[None, :] * err[idx[sel]],
+                                                               lam[idx[sel]], want_J)
+                if want_J:
+                    kept = t_norm[sel] < norm[idx[sel]]
+                    jac[idx[sel][kept]] = t_jac[kept]
         better = t_norm < norm[idx]
         good = idx[better]
-        Q[good], err[good], jac[good], norm[good] = trial[better], t_err[better], t_jac[better], t_norm[better]
+        Q[good], err[good], norm[good], fresh[good] = t[better], t_err[better], t_norm[better], far[better]
+        # Kept below the tolerance: converged; above POLISH × it, one chord step polishes (the factor of
+        # the step just taken), kept where it lowers the residual, as the compiled pass does.
+        done = better & (t_norm < tol)
+        polish = done & (t_norm >= POLISH * tol)
+        if polish.any():
+            k = idx[polish]
+            t, t_err, t_norm = trial(k, A[polish], rows[None, :] * err[k], lam[k])[:3]
+            lower = t_norm < norm[k]
+            Q[k[lower]], err[k[lower]], norm[k[lower]] = t[lower], t_err[lower], t_norm[lower]
+        active[idx[done]] = False
         lam[good] = np.maximum(lam[good] * 0.1, LAM_MIN)
         worse = idx[~better]
         lam[worse] *= 100.0
-        # Stop: far below the tolerance (polished as the single-pose solver, whose poses agree to
-        # round-off), or a step that no longer helps (converged if below the tolerance).
-        active[good[norm[good] < POLISH * tol]] = False
+        # A step that no longer helps: stop (converged if below the tolerance).
         active[worse[(norm[worse] < tol) | (lam[worse] > 1e4)]] = False
     return Q, norm < tol, norm
 

@@ -18,7 +18,8 @@ from .assembly import MAX_ITER
 from .compiled_closure import announce, closure_rows, integrate, row_layout, scratch
 
 LAM_MIN = 1e-12
-POLISH = 1e-3             # iterate to this fraction of the tolerance while steps still help
+POLISH = 1e-3             # a pose converged above this fraction of the tolerance takes a chord step
+JACOBIAN_ABOVE = 1e6      # a trial from a residual above this × the tolerance is evaluated with its Jacobian
 CHUNK = 4                 # poses per task of the parallel loop (its work arrays are allocated per task)
 SERIAL_BELOW = 64         # fewer poses than this run in the calling thread
 
@@ -55,24 +56,25 @@ def gram(B, G):
 def damped_step(a, b, lam, G, y, out, T):
     """−aᵀ·(a·aᵀ + μ·I)⁻¹·b (or −(aᵀa + μ·I)⁻¹·aᵀ·b when ``a`` ``(m, k)`` is tall) into ``out`` ``(k,)``,
     μ = λ·‖a‖²_F, by Cholesky; ``G`` ``(r, r)`` and ``y`` ``(r,)`` (r = min(m, k)) and ``T`` ``(k, m)``
-    (for a tall ``a``) are work arrays. G holds the upper triangle (U = Lᵀ); the factorisation and the
-    solves run over independent entries innermost, so that they pipeline."""
+    (for a tall ``a``) are work arrays, G and T left as :func:`damped_resolve` takes them."""
+    damped_factor(a, lam, G, T)
+    damped_resolve(a, b, G, y, out, T)
+
+
+@numba.njit(cache=True)
+def damped_factor(a, lam, G, T):
+    """The Cholesky factor U (upper triangle of ``G``, U = Lᵀ) of a·aᵀ + μ·I (or aᵀa + μ·I, with aᵀ in
+    ``T``, when ``a`` is tall). The factorisation runs over independent entries innermost, so that it
+    pipelines."""
     m, k = a.shape
     r = min(m, k)
     if m <= k:
         gram(a, G)
-        for i in range(r):
-            y[i] = b[i]
     else:
         for c in range(m):
             for i in range(k):
                 T[i, c] = a[c, i]
         gram(T, G)
-        for i in range(k):
-            acc = 0.0
-            for c in range(m):
-                acc += T[i, c] * b[c]
-            y[i] = acc
     mu = 0.0                                            # ‖a‖²_F = trace of the Gram matrix
     for i in range(r):
         mu += G[i, i]
@@ -89,6 +91,23 @@ def damped_step(a, b, lam, G, y, out, T):
             gjl = G[j, l]
             for i in range(l, r):
                 G[l, i] -= gjl * G[j, i]
+
+
+@numba.njit(cache=True)
+def damped_resolve(a, b, G, y, out, T):
+    """:func:`damped_step`'s answer for the right-hand side ``b`` from the factor :func:`damped_factor` left
+    in ``G`` (and ``T``)."""
+    m, k = a.shape
+    r = min(m, k)
+    if m <= k:
+        for i in range(r):
+            y[i] = b[i]
+    else:
+        for i in range(k):
+            acc = 0.0
+            for c in range(m):
+                acc += T[i, c] * b[c]
+            y[i] = acc
     for c in range(r):                                  # Uᵀ·z = y, column by column
         y[c] /= G[c, c]
         yc = y[c]
@@ -120,39 +139,66 @@ def _norm(v):
 
 
 @numba.njit(cache=True)
+def _trial(q, dv, free, scale, K, idx, target, want_J, S, step, trial, t_err, t_jac):
+    """q ⊕ (``scale`` · ``dv`` on the columns ``free``) into ``trial``, its residual rows into ``t_err``
+    (and with ``want_J`` their derivatives into ``t_jac``); returns their norm."""
+    for c in range(len(free)):
+        step[free[c]] = scale[c] * dv[c]
+    integrate(q, step, K, trial)
+    closure_rows(trial, K, idx, target, want_J, S, t_err, t_jac)
+    return _norm(t_err)
+
+
+@numba.njit(cache=True)
 def newton(q, target, free, scale, rows, tol, idx, K, S, W):
     """Close the loops at ``q`` (updated in place) moving the velocity columns ``free``; ``W`` the work
-    arrays of :func:`_work`. Returns (converged, residual norm)."""
+    arrays of :func:`_work`. Returns (converged, residual norm).
+
+    A trial from a residual under :data:`JACOBIAN_ABOVE` × the tolerance (a Newton step then ends far
+    below it) is evaluated without its Jacobian, which only a trial kept still above the tolerance
+    needs. One kept below the tolerance but not yet polished takes one chord step (the last Jacobian,
+    the factor of the step just taken: a step that small is as good as Newton's), kept if it lowers the
+    residual: polished as the single-pose solver, without another Jacobian."""
     err, jac, t_err, t_jac, A, b, G, y, dv, step, trial, Tw = W
     m, k = A.shape
     closure_rows(q, K, idx, target, True, S, err, jac)
     norm = _norm(err)
     lam = LAM_MIN
     active = norm >= POLISH * tol
+    fresh = True                                        # jac is at q
     step[:] = 0.0
     for _ in range(MAX_ITER):
         if not active:
             break
+        if not fresh:
+            closure_rows(q, K, idx, target, True, S, err, jac)
+            fresh = True
         for i in range(m):
             for c in range(k):
                 A[i, c] = rows[i] * jac[i, free[c]] * scale[c]
             b[i] = rows[i] * err[i]
         damped_step(A, b, lam, G, y, dv, Tw)
-        for c in range(k):
-            step[free[c]] = scale[c] * dv[c]
-        integrate(q, step, K, trial)
-        closure_rows(trial, K, idx, target, True, S, t_err, t_jac)
-        t_norm = _norm(t_err)
+        want_J = norm > JACOBIAN_ABOVE * tol
+        t_norm = _trial(q, dv, free, scale, K, idx, target, want_J, S, step, trial, t_err, t_jac)
         if t_norm < norm:
             q[:] = trial
             err, t_err = t_err, err
-            jac, t_jac = t_jac, jac
+            if want_J:
+                jac, t_jac = t_jac, jac
             norm = t_norm
-            lam = max(lam * 0.1, LAM_MIN)
-            # Stop far below the tolerance (polished as the single-pose solver), or where a step no
-            # longer helps (converged if below the tolerance).
-            if norm < POLISH * tol:
+            fresh = want_J
+            if norm < tol:
                 active = False
+                if norm >= POLISH * tol:                # the chord step that polishes
+                    for i in range(m):
+                        b[i] = rows[i] * err[i]
+                    damped_resolve(A, b, G, y, dv, Tw)
+                    t_norm = _trial(q, dv, free, scale, K, idx, target, False, S, step, trial, t_err, t_jac)
+                    if t_norm < norm:
+                        q[:] = trial
+                        err, t_err = t_err, err
+                        norm = t_norm
+            lam = max(lam * 0.1, LAM_MIN)
         else:
             lam *= 100.0
             if norm < tol or lam > 1e4:

@@ -171,7 +171,7 @@ def test_one_and_two_threads_give_the_same_bits(monkeypatch):
             runs.append(out)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert compiled_newton.solve_wave.signatures and compiled_stiffness.stiffness_batch.signatures
+    assert numba.config.NUMBA_NUM_THREADS in compiled_newton._POOLS           # the blocks ran on the pool
     for a, b in zip(*runs):
         assert np.array_equal(a, b, equal_nan=True)
         assert np.isfinite(a).any()
@@ -244,3 +244,29 @@ def test_the_first_compilation_says_so_and_the_cache_serves_the_next_process(tmp
     assert len(first) == 1 and first[0].startswith("pmstiff: compiling the batched assembly and stiffness kernels")
     assert second == []
     assert list((tmp_path / "cache").rglob("*.nbi"))
+
+
+def _stiffness_in_child(mech, Q, out):
+    out.put(mech.stiffness(Q, on_invalid="nan"))
+
+
+def test_a_forked_process_computes_on_pools_of_its_own():
+    """The parent's pool threads do not exist in a forked child (a Dask or multiprocessing worker): the child
+    starts its own pool instead of waiting on the parent's, and gets the parent's bits."""
+    import multiprocessing
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        need("numba has one thread here: no pool")
+    m = gallery.build("6-ups")
+    Q = m.assemble(task=_task(m), on_invalid="nan")
+    Q = np.concatenate([Q] * (compiled_newton.SERIAL_BELOW // len(Q) + 1))
+    K = m.stiffness(Q, on_invalid="nan")
+    assert compiled_newton._POOLS                                  # the parent used its pool
+    ctx = multiprocessing.get_context("fork")
+    out = ctx.Queue()
+    child = ctx.Process(target=_stiffness_in_child, args=(m, Q, out))
+    child.start()
+    K_child = out.get(timeout=120)
+    child.join(timeout=60)
+    assert child.exitcode == 0
+    assert np.array_equal(K, K_child, equal_nan=True)

@@ -1,8 +1,8 @@
 """A wave of the batched assembly in one compiled pass: damped Gauss–Newton, pose by pose.
 
 :func:`pmstiff.core.kinematics.batch_assembly.solve_batch` iterates with numpy over the poses of a wave
-still active; here each pose runs the same iteration on its own inside one numba loop, parallel
-over poses (``prange``): the closure rows of :mod:`pmstiff.core.kinematics.compiled_closure`, the damped step
+still active; here each pose runs the same iteration on its own inside one numba loop, over blocks
+of poses on a pool of threads (:func:`over_poses`): the closure rows of :mod:`pmstiff.core.kinematics.compiled_closure`, the damped step
 δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or its column form), q ⊕ δ, the trial kept where it lowers the residual
 (λ ÷ 10) or refused (λ × 100), and the same stopping rules. A pose's iterations do not depend on
 the other poses, so the result is the same on any number of threads, bit for bit. The continuation
@@ -10,6 +10,9 @@ that schedules the waves stays in :func:`pmstiff.core.kinematics.continuation.co
 """
 
 from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -20,7 +23,7 @@ from .compiled_closure import announce, closure_rows, integrate, row_layout, scr
 LAM_MIN = 1e-12
 POLISH = 1e-3             # a pose converged above this fraction of the tolerance takes a chord step
 JACOBIAN_ABOVE = 1e6      # a trial from a residual above this × the tolerance is evaluated with its Jacobian
-CHUNK = 4                 # poses per task of the parallel loop (its work arrays are allocated per task)
+BLOCKS = 2                # blocks of poses per thread of the pool (each allocates its work arrays)
 SERIAL_BELOW = 64         # fewer poses than this run in the calling thread
 
 
@@ -214,7 +217,7 @@ def _work(m, k, nv, nq):
             np.empty((r, r)), np.empty(r), np.empty(k), np.zeros(nv), np.empty(nq), np.empty((k, m)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def solve_poses(Q, T, free, scale, rows, tol, idx, K, ok, norm, lo, hi):
     """:func:`newton` for rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)`` (in place), targets ``T`` ``(n, len(idx))``."""
     nq = Q.shape[1]
@@ -225,15 +228,7 @@ def solve_poses(Q, T, free, scale, rows, tol, idx, K, ok, norm, lo, hi):
         ok[p], norm[p] = newton(Q[p], T[p], free, scale, rows, tol, idx, K, S, W)
 
 
-@numba.njit(cache=True, parallel=True)
-def solve_wave(Q, T, free, scale, rows, tol, idx, K, ok, norm):
-    """:func:`solve_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
-    n = Q.shape[0]
-    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        solve_poses(Q, T, free, scale, rows, tol, idx, K, ok, norm, ch * CHUNK, min(n, (ch + 1) * CHUNK))
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def residual_poses(Q, K, out, lo, hi):
     """The closure rows ``out`` ``(n, m)`` (m | rad) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``."""
     m = out.shape[1]
@@ -245,15 +240,7 @@ def residual_poses(Q, K, out, lo, hi):
         closure_rows(Q[p], K, idx, target, False, S, out[p], jac)
 
 
-@numba.njit(cache=True, parallel=True)
-def residual_rows(Q, K, out):
-    """:func:`residual_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
-    n = Q.shape[0]
-    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        residual_poses(Q, K, out, ch * CHUNK, min(n, (ch + 1) * CHUNK))
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def jacobian_poses(Q, K, frame, jac, J, lo, hi):
     """The closure rows' derivatives ``jac`` ``(n, m, nv)`` (zero on entry) and the LOCAL_WORLD_ALIGNED
     Jacobian ``J`` ``(n, 6, nv)`` of frame ``frame`` (a position in ``K.frames``) at rows ``lo``…``hi − 1``
@@ -268,19 +255,28 @@ def jacobian_poses(Q, K, frame, jac, J, lo, hi):
         J[p] = S[9][frame]
 
 
-@numba.njit(cache=True, parallel=True)
-def jacobian_rows(Q, K, frame, jac, J):
-    """:func:`jacobian_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
-    n = Q.shape[0]
-    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        jacobian_poses(Q, K, frame, jac, J, ch * CHUNK, min(n, (ch + 1) * CHUNK))
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+os.register_at_fork(after_in_child=_POOLS.clear)     # a forked child has none of its parent's threads
 
 
-def parallel(n: int) -> bool:
-    """Whether ``n`` poses go to the parallel loop: a wave of a few poses (or one thread) runs in the
-    calling thread, where waking the pool would cost more than it gives (and, on a busy machine, a
-    parallel loop waits for its slowest thread)."""
-    return n >= SERIAL_BELOW and numba.get_num_threads() > 1
+def over_poses(kernel, n: int, *args) -> None:
+    """``kernel(*args, lo, hi)`` over the poses 0…n − 1: in the calling thread for fewer than
+    :data:`SERIAL_BELOW` poses or one thread (``numba.get_num_threads()``), where waking a pool would cost
+    more than it gives; else in :data:`BLOCKS` blocks per thread on a pool of that many threads (the kernels
+    release the GIL). A pose is computed the same way in any block, so the result is the same on any
+    number of threads, bit for bit; and no parallel variant of a kernel is compiled (it would double the
+    first run's compilation)."""
+    announce(kernel)
+    threads = numba.get_num_threads()
+    if n < SERIAL_BELOW or threads < 2:
+        kernel(*args, 0, n)
+        return
+    pool = _POOLS.get(threads)
+    if pool is None:
+        pool = _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="pmstiff-poses")
+    edges = np.linspace(0, n, BLOCKS * threads + 1).round().astype(int)
+    for job in [pool.submit(kernel, *args, int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:]) if hi > lo]:
+        job.result()
 
 
 def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):
@@ -298,12 +294,7 @@ def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=No
     ok, norm = np.empty(n, np.bool_), np.empty(n)
     args = (Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0), 1e-12 * max(1.0, L),
             idx, K, ok, norm)
-    if parallel(n):
-        announce(solve_wave)
-        solve_wave(*args)
-    else:
-        announce(solve_poses)
-        solve_poses(*args, 0, n)
+    over_poses(solve_poses, n, *args)
     return Q, ok, norm
 
 
@@ -313,12 +304,7 @@ def residuals(mech, K, qs: np.ndarray) -> np.ndarray:
     m = sum(6 if kind == "6d" else 3 for _, _, kind in mech.closure_index)
     out = np.empty((len(qs), m))
     qs = np.ascontiguousarray(qs, float)
-    if parallel(len(qs)):
-        announce(residual_rows)
-        residual_rows(qs, K, out)
-    else:
-        announce(residual_poses)
-        residual_poses(qs, K, out, 0, len(qs))
+    over_poses(residual_poses, len(qs), qs, K, out)
     return out
 
 
@@ -330,10 +316,5 @@ def jacobians(mech, K, qs: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarr
     qs = np.ascontiguousarray(qs, float)
     nv = K.mask.shape[1]
     jac, J = np.zeros((len(qs), m, nv)), np.empty((len(qs), 6, nv))
-    if parallel(len(qs)):
-        announce(jacobian_rows)
-        jacobian_rows(qs, K, frame, jac, J)
-    else:
-        announce(jacobian_poses)
-        jacobian_poses(qs, K, frame, jac, J, 0, len(qs))
+    over_poses(jacobian_poses, len(qs), qs, K, frame, jac, J)
     return jac, J

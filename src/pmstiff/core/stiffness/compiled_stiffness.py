@@ -1,5 +1,6 @@
 """K_M of a batch in one compiled pass: kinematics, the screw view or the energy method, the
-singularity test, pose by pose and parallel over poses (numba ``prange``).
+singularity test, pose by pose, over blocks of poses on a pool of threads
+(:func:`pmstiff.core.kinematics.compiled_newton.over_poses`).
 
 Per pose: the joints' placements and world twists (:mod:`pmstiff.core.kinematics.tree`), the frames'
 placements, then K_M by the screw view where the mechanism's limbs are serial
@@ -20,15 +21,12 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..kinematics.compiled_closure import announce
-from ..kinematics.compiled_newton import parallel
+from ..kinematics.compiled_newton import over_poses
 from ..kinematics.tree import joint_poses, matmul3
 from . import compiled_energy as ce
 from . import compiled_members as cm
 from .compiled_linalg import cholesky, cholesky_solve, complement, condition_at_most
 from .conditioning import SINGULAR_CONDITION, balanced_condition
-
-CHUNK = 4
 
 
 class Elastic(NamedTuple):
@@ -265,7 +263,7 @@ def regular(K, work):
     return condition_at_most(Kb, L, SINGULAR_CONDITION)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
     """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular) and ``todo`` ``(n,)`` (left to the numpy
     path) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
@@ -305,17 +303,10 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
         bad[t] = not regular(K_out[t], lw)
 
 
-@numba.njit(cache=True, parallel=True)
-def stiffness_batch(Q, K, E, M, length, use_limbs, K_out, bad, todo):
-    """:func:`stiffness_poses` of every row of ``Q``, parallel over blocks of :data:`CHUNK` poses."""
-    n = Q.shape[0]
-    for ch in numba.prange((n + CHUNK - 1) // CHUNK):
-        stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, ch * CHUNK, min(n, (ch + 1) * CHUNK))
-
-
 def evaluate(sm, K, qs: np.ndarray, method: str):
-    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_batch` for ``qs`` ``(N, nq)``; ``sm``
-    the StiffnessModel (its arrays laid out once, :func:`elastic`), ``K`` the tree's arrays."""
+    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_poses` for ``qs`` ``(N, nq)``
+    (:func:`~pmstiff.core.kinematics.compiled_newton.over_poses`); ``sm`` the StiffnessModel (its arrays laid
+    out once, :func:`elastic`), ``K`` the tree's arrays."""
     if "_compiled_arrays" not in sm.__dict__:
         sm.__dict__["_compiled_arrays"] = elastic(sm)
     E, M = sm.__dict__["_compiled_arrays"]
@@ -323,12 +314,7 @@ def evaluate(sm, K, qs: np.ndarray, method: str):
     K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
     args = (np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"), K_out,
             bad, todo)
-    if parallel(n):
-        announce(stiffness_batch)
-        stiffness_batch(*args)
-    else:
-        announce(stiffness_poses)
-        stiffness_poses(*args, 0, n)
+    over_poses(stiffness_poses, n, *args)
     return K_out, bad, todo
 
 

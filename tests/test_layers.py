@@ -16,7 +16,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "pmstiff"
 
 #: Rank of each top-level part of the package; "" is the package's own __init__ (the façade).
-RANK = {"errors": 0, "units": 0, "data": 0, "atomic": 0, "checks": 0, "deprecation": 0, "batches": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3, "identification": 3,
+RANK = {"errors": 0, "units": 0, "data": 0, "atomic": 0, "checks": 0, "deprecation": 0, "batches": 0, "kernel_cache": 0, "core": 1, "machines": 2, "": 2.5, "fea": 3, "io": 3, "identification": 3,
         "view": 4, "explore": 4, "report": 5, "cli": 6, "__main__": 7}
 #: Third-party packages slow enough to import that a module may import a pmstiff module on first use
 #: to keep them out of ``import pmstiff`` and ``pmstiff --help``.

@@ -10,9 +10,9 @@ q ⊕ v (``pin.integrate``) of one configuration. :mod:`pmstiff.core.kinematics.
 Gauss–Newton of a wave of poses on them.
 
 No fastmath: the results are held to the numpy path at 1e-12 and a pose's bits must not depend on
-the thread that computes it. numba's cache tracks each function's own file only: after editing
-this module, the kernels that call it in other modules keep their cached code until their own
-file changes (delete the ``*.nbi`` index files of ``__pycache__`` to recompile them).
+the thread that computes it. numba's cache tracks each function's own file only; the core's kernel
+modules are tied together (:data:`pmstiff.core.KERNEL_MODULES`, :mod:`pmstiff.kernel_cache`), so that
+editing one recompiles the kernels that call it in the others.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ def mobility(mech, q=None) -> Mobility:
         if locked:
             keep[mech.actuator_v] = False
         A = rows_c[:, None] * Jc[:, keep] * cols[keep]
-        N = _null_space(A)
+        N = null_space(A)
         B = rows_e[:, None] * Je[:, keep] * cols[keep] @ N
         out.append(_rank(B))
     return Mobility(free=out[0], locked=out[1])
@@ -153,12 +153,15 @@ def _check_carried(mech, k: int, m) -> None:
             "subtree holds the next joints (docs/format.md 3.1), or `from` on the base side of a joint")
 
 
-def _null_space(A: np.ndarray, rtol: float = MOBILITY_RTOL) -> np.ndarray:
+def null_space(A: np.ndarray, rtol: float = MOBILITY_RTOL) -> np.ndarray:
+    """An orthonormal basis ``(n, k)`` of the null space of a scaled matrix ``(m, n)`` (rank: the singular
+    values above ``rtol`` × the largest)."""
+    n = A.shape[1]
     if A.shape[0] == 0:
-        return np.eye(A.shape[1])
+        return np.eye(n)
     _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    r = int((s > rtol * max(s[0] if s.size else 0.0, 1e-300)).sum()) if s.size and s[0] > 0 else 0
-    return Vt[r:].T
+    rank = int((s > rtol * s[0]).sum()) if len(s) and s[0] > 0 else 0
+    return Vt[rank:].T
 
 
 def _rank(B: np.ndarray, rtol: float = MOBILITY_RTOL) -> int:

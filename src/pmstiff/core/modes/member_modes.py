@@ -37,10 +37,10 @@ import scipy.linalg
 
 from ...errors import InputError, SingularPoseError
 from ..kinematics import model as model_mod
+from ..kinematics.mobility import null_space
 from ..loads import virtual_tree
 from ..loads.inertia import payload_inertia
 from ..loads.virtual_tree import piece_names
-from ..stiffness.energy import null_space
 from .mode_record import Modes, name_members
 from .tree_inertia import TreeKinematics, add_member_inertias
 

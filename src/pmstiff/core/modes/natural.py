@@ -37,6 +37,7 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from ...errors import InputError, PmStiffWarning, SingularPoseError
+from ..kinematics.mobility import null_space
 from ..loads.inertia import (
     bar_coefficients,
     link_inertias,
@@ -48,7 +49,7 @@ from ..loads.inertia import (
 from ..spatial.screws import skew
 from ..stiffness.cartesian import Solution, StiffnessModel
 from ..stiffness.conditioning import SINGULAR_CONDITION, balanced_condition
-from ..stiffness.energy import null_space, reduce
+from ..stiffness.energy import reduce
 from . import member_modes
 from .member_modes import MAX_ELEMENTS, check_elements
 from .mode_record import Modes, name_members

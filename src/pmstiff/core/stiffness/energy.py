@@ -165,14 +165,3 @@ def stiffness_only(A_p: np.ndarray, A_e: np.ndarray, blocks, row_scale: np.ndarr
     Rs = row_scale[-6:]
     K = Rs[:, None] * (We @ np.linalg.solve(X, np.swapaxes(We, -1, -2))) * Rs[None, :]
     return (K + np.swapaxes(K, -1, -2)) / 2, done
-
-
-def null_space(A: np.ndarray, rtol: float = RANK_RTOL) -> np.ndarray:
-    """An orthonormal basis ``(n, k)`` of the null space of a scaled matrix ``(m, n)`` (rank: the singular
-    values above ``rtol`` × the largest)."""
-    n = A.shape[1]
-    if A.shape[0] == 0:
-        return np.eye(n)
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    rank = int((s > rtol * s[0]).sum()) if len(s) and s[0] > 0 else 0
-    return Vt[rank:].T

@@ -10,6 +10,7 @@ family) do not loop; the others loop over the poses here (:func:`over_poses`).
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 
@@ -36,8 +37,32 @@ def over_poses(one, q, *loads, where: str = "q"):
             raise InputError(f"a batch of {len(a)} loads (shape {a.shape}) for {n} configurations: expected one "
                              "load (6,) for all or (N, 6), one per configuration")
         rows.append(a if a is None or a.ndim < 2 else list(a))
-    answers = [one(q[k], *(r[k] if isinstance(r, list) else r for r in rows)) for k in range(n)]
+    told = []
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            try:
+                answers = [one(q[k], *(r[k] if isinstance(r, list) else r for r in rows)) for k in range(n)]
+            finally:
+                told = seen[:]
+    finally:                                             # told even where a pose raises
+        _retell(told)
     return stack(answers)
+
+
+def _retell(told) -> None:
+    """The warnings of a batch's poses, each once: one that a pose pointed at this loop (its stack level
+    counts the frames of a single pose's call) points at the user's call of the method instead."""
+    said = set()
+    for w in told:
+        key = (str(w.message), w.category, w.filename, w.lineno)
+        if key in said:
+            continue
+        said.add(key)
+        if w.filename == __file__:
+            warnings.warn(w.message, w.category, stacklevel=4)     # _retell, over_poses, the method, its caller
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
 
 
 def stack(answers: list):

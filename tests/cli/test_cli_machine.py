@@ -34,6 +34,40 @@ def test_deform_json_is_the_api_in_cli_units(capsys):
     assert out["condition_K_M"] == pytest.approx(float(balanced_condition(Ks)), rel=1e-12)
 
 
+def test_deform_at_the_tool_is_the_load_carried_to_o_and_the_twist_back(capsys, tmp_path):
+    """``--tool X,Y,Z``: the wrench acts at the tool and D_M, K_M, κ are the tool's. Against the answer at o
+    with the carrying written out: w_o = (f, m + r × f), D_t = (d + θ × r, θ), r = R·offset; ``--tool``
+    alone takes the YAML's tool."""
+    offset = np.array([0.05, -0.02, -0.15])
+    args = ["deform", "--machine", "3-rps", "--task", "z=650,rx=5,ry=-3", "--wrench", ",".join(map(str, W)),
+            "--json", "--tool", "50,-20,-150"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = gallery.build("3-rps")
+    q = m.assemble(task={"z": 0.65, "rx": np.radians(5), "ry": np.radians(-3)})
+    r = m.placement(q, "platform").rotation @ offset
+    f, mo = np.array(W[:3]), np.array(W[3:])
+    D_o = m.deformation(q, np.r_[f, mo + np.cross(r, f)])
+    D_t = np.r_[D_o[:3] + np.cross(D_o[3:], r), D_o[3:]]
+    assert out["at"] == "tool" and out["tool_mm"] == pytest.approx([50.0, -20.0, -150.0], abs=1e-12)
+    assert np.allclose(out["deformation"]["translation_mm"], 1e3 * D_t[:3], rtol=1e-9, atol=1e-12)
+    assert np.allclose(out["deformation"]["rotation_rad"], D_t[3:], rtol=1e-9, atol=1e-15)
+    assert out["kappa_per_J"] == pytest.approx(1 / float(np.dot(W, D_t)), rel=1e-9)
+    K = np.array(out["K_M"]["matrix"])                # the tool's: maps its twist (mm, rad) to W at the tool
+    assert np.allclose(K @ np.r_[1e3 * D_t[:3], D_t[3:]], W, rtol=1e-8, atol=1e-8 * np.abs(W).max())
+    d = m.description
+    (tmp_path / "3-rps.urdf").write_text(d.urdf_text)                  # the name the YAML's urdf key gives
+    (tmp_path / "r.yaml").write_text(d.yaml_text + f"tool: {{offset: {offset.tolist()}}}\n")
+    text = [a for a in args if a != "50,-20,-150"]
+    text[text.index("3-rps")] = str(tmp_path / "r.yaml")
+    assert main(text) == 0
+    again = json.loads(capsys.readouterr().out)
+    for part in ("translation_mm", "rotation_rad"):
+        assert again["deformation"][part] == pytest.approx(out["deformation"][part], rel=1e-12)
+    assert main(["deform", "--machine", "3-rps", "--wrench", "0,0,-100,0,0,0", "--tool"]) == 2
+    assert "has no key tool; expected --tool X,Y,Z" in capsys.readouterr().err
+
+
 def test_map_csv_holds_kappa_of_the_assembled_poses(tmp_path, capsys):
     out = tmp_path / "k.csv"
     assert main(["map", "--machine", "6-ups", "--task", "x=0,y=0,z=2000,rx=0,ry=0,rz=0", "--axes",

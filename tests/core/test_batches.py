@@ -86,3 +86,15 @@ def test_modes_mass_matrix_and_limb_wrenches_of_a_batch(rps):
     np.testing.assert_allclose(K, m.stiffness(qs[1], method="energy"), rtol=1e-9, atol=1e-9 * np.abs(K).max())
     with pytest.raises(InputError, match=r"shape \(1, 3, 9\)"):
         m.mass_matrix(np.zeros((1, 3, 9)))
+
+
+def test_a_batch_warns_at_the_users_call(rps):
+    """A warning a pose raises points where the user called the method, as for one pose (it pointed into the
+    loop over the poses), and each message once."""
+    m, qs = rps
+    W = np.array([2e3, -1e3, -5e3, 2e2, 1e2, 0.0])          # one spring per member is over 0.5 % off here
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        m.equilibrium(qs[[0, 0]], np.stack([W, W]), steps=5, elements=1)         # one pose twice: told once
+    told = [w for w in seen if "springs per member" in str(w.message)]
+    assert len(told) == 1 and told[0].filename == __file__

@@ -9,11 +9,13 @@ Argument types raise ``argparse.ArgumentTypeError``, which argparse turns into o
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 
 import numpy as np
 
+from ..core.description.sidecar import Tool
 from ..core.spatial.screws import check_wrench
 from ..errors import InputError, PmStiffWarning
 
@@ -160,3 +162,22 @@ def add_pose(p, required: bool = True) -> None:
     p.add_argument("--z", type=finite_float, required=required, help="height of o (mm)")
     p.add_argument("--beta", type=finite_float, required=required, help="rotation β about y (deg)")
     p.add_argument("--gamma", type=finite_float, required=required, help="rotation γ about u (deg)")
+
+
+def with_tool(mech, text: str | None):
+    """``mech`` with its tool at ``--tool X,Y,Z`` (mm, platform frame), or as it is for None.
+
+    Raises:
+        InputError: not three finite numbers; a machine without a platform frame.
+    """
+    if text is None:
+        return mech
+    try:
+        xyz = [float(v) * 1e-3 for v in text.replace(" ", "").split(",")]
+    except ValueError:
+        xyz = []
+    if len(xyz) != 3 or not np.isfinite(xyz).all():
+        raise InputError(f"--tool {text!r}: expected three comma-separated numbers x,y,z (mm, platform frame)")
+    if mech.platform_frame is None:
+        raise InputError(f"--tool: {mech.name} has no platform frame to carry a tool")
+    return type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))

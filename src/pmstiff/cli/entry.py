@@ -110,6 +110,8 @@ def _require_pose(args) -> None:
 def _cmd_deform(args) -> int:
     if args.machine:
         return cmd_deform(args)
+    if args.tool is not None:
+        raise InputError("--tool goes with --machine (the paper's 2UPR-2PRU answers at o)")
     _require_pose(args)
     gravity, nonlinear = loads.options(args)
     design = _design(args)
@@ -213,6 +215,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
     p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--tool", nargs="?", const="", metavar="X,Y,Z",
+                   help="with --machine: the load at the tool point and every result there (base axes): X,Y,Z "
+                   "in the platform frame (mm), or alone for the YAML's `tool` (default: at o)")
     loads.add_arguments(p)
     p.set_defaults(func=_cmd_deform)
 

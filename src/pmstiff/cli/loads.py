@@ -105,12 +105,12 @@ def active(args) -> bool:
     return getattr(args, "gravity", None) is not None or bool(getattr(args, "nonlinear", False))
 
 
-def linear_cli(mech, q, w, gravity) -> np.ndarray:
-    """The linear D_M (mm, rad) with the weight under ``gravity`` (m/s²) or without (None)."""
-    return mech.deformation(q, w, gravity=gravity) * _TO_CLI
+def linear_cli(mech, q, w, gravity, at: str = "o") -> np.ndarray:
+    """The linear D_M (mm, rad) with the weight under ``gravity`` (m/s²) or without (None), at ``at``."""
+    return mech.deformation(q, w, gravity=gravity, at=at) * _TO_CLI
 
 
-def nonlinear_document(mech, q, w, gravity, elements: int | None, steps: int, D_lin_cli) -> dict:
+def nonlinear_document(mech, q, w, gravity, elements: int | None, steps: int, D_lin_cli, at: str = "o") -> dict:
     """The nonlinear equilibrium beside the linear D_M (mm, rad): ``{"elements", "estimated_error", "steps",
     "load_factor", "limit", "message", "translation_mm", "rotation_rad", "difference_percent",
     "limit_load", "limit_mode", "limit_mode_words"}``.
@@ -120,7 +120,7 @@ def nonlinear_document(mech, q, w, gravity, elements: int | None, steps: int, D_
 
     At a limit point (``limit``) ``limit_load`` is ``{"force_N", "moment_Nm"}``, the load factor × the
     wrench (and the weight, with gravity, scales with it), ``limit_mode`` the platform's motion there
-    (6 numbers at o, base axes, m and rad, largest 1) and ``limit_mode_words`` it in words; all three
+    (6 numbers at ``at``, o or the tool, base axes, m and rad, largest 1) and ``limit_mode_words`` it in words; all three
     ``null`` when the full load was reached.
 
     ``difference_percent``: each component's (nonlinear − linear) in % of the largest linear
@@ -128,7 +128,7 @@ def nonlinear_document(mech, q, w, gravity, elements: int | None, steps: int, D_
     reached (the whole load, weight included, scales with it); ``null`` for a kind whose linear
     part is round-off (:func:`pmstiff.report.section.percent_differences`).
     """
-    eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements)
+    eq = mech.equilibrium(q, w, gravity=gravity, steps=steps, elements=elements, at=at)
     D = eq.D * _TO_CLI
     lin = eq.load_factor * np.asarray(D_lin_cli, float)
     if not np.isfinite(np.concatenate([D, lin])).all():

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from ..core.kinematics import tool
 from ..core.spatial.screws import check_wrench
 from ..core.stiffness.conditioning import balanced_condition
 from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning, SingularPoseError
@@ -23,7 +24,7 @@ from ..io.plots import task_kappa_map
 from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
-from .args import parse_wrench, show_progress
+from .args import parse_wrench, show_progress, with_tool
 from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
@@ -250,23 +251,25 @@ def cmd_deform(args) -> int:
     """``pmstiff deform --machine SPEC [--task ...] --wrench ...`` (mm, deg, N, N·m; default pose: home)."""
     _only_machine_options(args)
 
-    mech = resolve(args.machine)
+    mech, at = tool_of(resolve(args.machine), args.tool)
     gravity, nonlinear = loads.options(args)
     w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
-        K = mech.stiffness(q)
+        K = mech.stiffness(q, at=at)
         D = np.linalg.solve(K, w)
         kappa = 1.0 / float(w @ D) if w.any() else None  # of the wrench alone, as without the options
         C = np.linalg.inv(K)
         to_cli = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])
         K_cli, C_cli, D_cli = K / to_cli[None, :], (C + C.T) / 2 * to_cli[:, None], D * to_cli
         extra, nl = {}, None
+        if at == "tool":
+            extra["at"], extra["tool_mm"] = "tool", [float(v) * 1e3 for v in tool.local_pose(mech)[0]]
         if gravity is not None:
-            D_cli = loads.linear_cli(mech, q, w, gravity)
+            D_cli = loads.linear_cli(mech, q, w, gravity, at)
             extra["gravity_m_s2"] = [float(v) for v in gravity]
         if nonlinear is not None:
-            nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli)
+            nl = extra["nonlinear"] = loads.nonlinear_document(mech, q, w, gravity, *nonlinear, D_cli, at)
     condition = float(balanced_condition(K))
     pose = task_in_cli_units(mech.task_values(q)) if mech.task is not None else {}
     if not np.isfinite(np.concatenate([K_cli.ravel(), C_cli.ravel(), D_cli, [1.0 if kappa is None else kappa]])).all():
@@ -279,6 +282,9 @@ def cmd_deform(args) -> int:
         return 0
     print(f"machine: {mech.name}")
     print("pose: " + (", ".join(f"{k} = {v:.6g} {_unit(k)}" for k, v in pose.items()) or "home (no task coordinates)"))
+    if at == "tool":
+        print("at the tool: ({}) mm in the platform frame; the load acts there, and D_M, K_M, C_M and kappa are "
+              "the tool's (base axes)".format(", ".join(f"{v:g}" for v in extra["tool_mm"])))
     print("\n".join(deformation_lines(w, D_cli)))
     for line in loads.lines(gravity, D_cli, nl):
         print(line)
@@ -288,6 +294,23 @@ def cmd_deform(args) -> int:
         print(f"{name} (blocks: {units}):")
         print("\n".join("  " + " ".join(f"{v:13.6e}" for v in row) for row in M))
     return 0
+
+
+def tool_of(mech, text: str | None):
+    """(``mech``, ``"o"``) without ``--tool``; with ``--tool X,Y,Z`` (mm, platform frame) the mechanism with
+    that tool and ``"tool"``; with ``--tool`` alone, the YAML's tool and ``"tool"``.
+
+    Raises:
+        InputError: a malformed point, no platform frame, or ``--tool`` alone on a YAML without ``tool``.
+    """
+    if text is None:
+        return mech, "o"
+    if text == "":
+        if mech.description.tool is None:
+            raise InputError(f"--tool: {mech.description.source} has no key tool; expected --tool X,Y,Z (mm, "
+                             "platform frame) or a tool: key (docs/format.md 2.4)")
+        return mech, "tool"
+    return with_tool(mech, text), "tool"
 
 
 def cmd_map(args) -> int:

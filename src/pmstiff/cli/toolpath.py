@@ -12,20 +12,19 @@ written completely or not at all.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import sys
 
 import numpy as np
 
 from ..atomic import atomic_write
-from ..core.description.sidecar import TASK_COORDINATES, Tool
+from ..core.description.sidecar import TASK_COORDINATES
 from ..core.machining import milling, path_input
 from ..errors import InputError
 from ..io import outputs, plots
 from ..machines.gallery import resolve
 from . import loads
-from .args import parse_wrench
+from .args import parse_wrench, with_tool
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -60,25 +59,6 @@ def register(sub) -> None:
                    ".svg): the translation before and, with --compensate, after on the controlled and the other "
                    "coordinates")
     p.set_defaults(func=cmd_path)
-
-
-def with_tool(mech, text: str | None):
-    """``mech`` with its tool at ``--tool X,Y,Z`` (mm, platform frame), or as it is for None.
-
-    Raises:
-        InputError: not three finite numbers; a machine without a platform frame.
-    """
-    if text is None:
-        return mech
-    try:
-        xyz = [float(v) * 1e-3 for v in text.replace(" ", "").split(",")]
-    except ValueError:
-        xyz = []
-    if len(xyz) != 3 or not np.isfinite(xyz).all():
-        raise InputError(f"--tool {text!r}: expected three comma-separated numbers x,y,z (mm, platform frame)")
-    if mech.platform_frame is None:
-        raise InputError(f"--tool: {mech.name} has no platform frame to carry a tool")
-    return type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))
 
 
 #: ``--milling`` TOML keys and their factor to SI (N/mm² → N/m², N/mm → N/m, mm → m); ``mode`` and ``axis`` too.

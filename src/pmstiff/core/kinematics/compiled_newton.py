@@ -2,7 +2,8 @@
 
 :func:`pmstiff.core.kinematics.batch_assembly.solve_batch` iterates with numpy over the poses of a wave
 still active; here each pose runs the same iteration on its own inside one numba loop, over blocks
-of poses on a pool of threads (:func:`over_poses`): the closure rows of :mod:`pmstiff.core.kinematics.compiled_closure`, the damped step
+of poses on a pool of threads (:func:`over_blocks`): the closure rows of
+:mod:`pmstiff.core.kinematics.compiled_closure`, the damped step
 δ = −Aᵀ·(A·Aᵀ + μ·I)⁻¹·r (or its column form), q ⊕ δ, the trial kept where it lowers the residual
 (λ ÷ 10) or refused (λ × 100), and the same stopping rules. A pose's iterations do not depend on
 the other poses, so the result is the same on any number of threads, bit for bit. The continuation
@@ -259,7 +260,7 @@ _POOLS: dict[int, ThreadPoolExecutor] = {}
 os.register_at_fork(after_in_child=_POOLS.clear)     # a forked child has none of its parent's threads
 
 
-def over_poses(kernel, n: int, *args) -> None:
+def over_blocks(kernel, n: int, *args) -> None:
     """``kernel(*args, lo, hi)`` over the poses 0…n − 1: in the calling thread for fewer than
     :data:`SERIAL_BELOW` poses or one thread (``numba.get_num_threads()``), where waking a pool would cost
     more than it gives; else in :data:`BLOCKS` blocks per thread on a pool of that many threads (the kernels
@@ -294,7 +295,7 @@ def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=No
     ok, norm = np.empty(n, np.bool_), np.empty(n)
     args = (Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0), 1e-12 * max(1.0, L),
             idx, K, ok, norm)
-    over_poses(solve_poses, n, *args)
+    over_blocks(solve_poses, n, *args)
     return Q, ok, norm
 
 
@@ -304,7 +305,7 @@ def residuals(mech, K, qs: np.ndarray) -> np.ndarray:
     m = sum(6 if kind == "6d" else 3 for _, _, kind in mech.closure_index)
     out = np.empty((len(qs), m))
     qs = np.ascontiguousarray(qs, float)
-    over_poses(residual_poses, len(qs), qs, K, out)
+    over_blocks(residual_poses, len(qs), qs, K, out)
     return out
 
 
@@ -316,5 +317,5 @@ def jacobians(mech, K, qs: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarr
     qs = np.ascontiguousarray(qs, float)
     nv = K.mask.shape[1]
     jac, J = np.zeros((len(qs), m, nv)), np.empty((len(qs), 6, nv))
-    over_poses(jacobian_poses, len(qs), qs, K, frame, jac, J)
+    over_blocks(jacobian_poses, len(qs), qs, K, frame, jac, J)
     return jac, J

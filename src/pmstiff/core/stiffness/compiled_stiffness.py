@@ -1,6 +1,6 @@
 """K_M of a batch in one compiled pass: kinematics, the screw view or the energy method, the
 singularity test, pose by pose, over blocks of poses on a pool of threads
-(:func:`pmstiff.core.kinematics.compiled_newton.over_poses`).
+(:func:`pmstiff.core.kinematics.compiled_newton.over_blocks`).
 
 Per pose: the joints' placements and world twists (:mod:`pmstiff.core.kinematics.tree`), the frames'
 placements, then K_M by the screw view where the mechanism's limbs are serial
@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..kinematics.compiled_newton import over_poses
+from ..kinematics.compiled_newton import over_blocks
 from ..kinematics.tree import joint_poses, matmul3
 from . import compiled_energy as ce
 from . import compiled_members as cm
@@ -305,7 +305,7 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
 
 def evaluate(sm, K, qs: np.ndarray, method: str):
     """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_poses` for ``qs`` ``(N, nq)``
-    (:func:`~pmstiff.core.kinematics.compiled_newton.over_poses`); ``sm`` the StiffnessModel (its arrays laid
+    (:func:`~pmstiff.core.kinematics.compiled_newton.over_blocks`); ``sm`` the StiffnessModel (its arrays laid
     out once, :func:`elastic`), ``K`` the tree's arrays."""
     if "_compiled_arrays" not in sm.__dict__:
         sm.__dict__["_compiled_arrays"] = elastic(sm)
@@ -314,7 +314,7 @@ def evaluate(sm, K, qs: np.ndarray, method: str):
     K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
     args = (np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"), K_out,
             bad, todo)
-    over_poses(stiffness_poses, n, *args)
+    over_blocks(stiffness_poses, n, *args)
     return K_out, bad, todo
 
 

@@ -71,3 +71,24 @@ def test_elements_option_and_json_fields(capsys):
     assert "each member 16 springs carrying its mass" in text and "a mode of member leg" in text
     assert main(["modes", "--machine", "3-rps", "--elements", "40"]) == 2
     assert "elements = 40" in capsys.readouterr().err
+
+
+def test_tool_describes_the_tools_motion(capsys):
+    """``--tool X,Y,Z``: each mode described by the tool's twist, the platform's at o carried by hand
+    (v_t = v_o + ω × r, r = R·offset); the frequencies do not change."""
+    from pmstiff.machines.gallery import resolve
+    argv = ["modes", "--machine", "3-rps", "--task", "z=600,rx=5,ry=0", "--count", "4", "--json"]
+    assert main(argv + ["--tool", "0,0,-300"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    m = resolve("3-rps")
+    q = m.assemble(task={"z": 0.6, "rx": np.radians(5.0), "ry": 0.0})
+    modes = m.modes(q, 4)
+    r = m.placement(q, "platform").rotation @ np.array([0.0, 0.0, -0.3])
+    assert out["at"] == "tool"
+    assert np.allclose([row["frequency_Hz"] for row in out["modes"]], modes.frequencies, rtol=1e-12)
+    for row, s in zip(out["modes"], modes.shapes):
+        carried = np.r_[s[:3] + np.cross(s[3:], r), s[3:]]
+        d = describe(carried, m.length_scale)
+        assert row["kind"] == d["kind"] and row["share"] == pytest.approx(d["share"], abs=1e-9)
+        assert abs(abs(np.dot(row["direction"], d["direction"])) - 1) < 1e-9
+    assert main(argv) == 0 and json.loads(capsys.readouterr().out)["at"] == "o"

@@ -1,10 +1,10 @@
 """``pmstiff modes --machine NAME [--task ...]``: the natural frequencies at a pose and where each mode moves.
 
 Command-line units: mm and degrees for the pose; the table prints Hz, and each mode's platform
-motion at o (base axes) as mostly translation (along a direction) or mostly rotation (about an axis),
+motion at o (or, with ``--tool``, the tool's; base axes) as mostly translation (along a direction) or mostly rotation (about an axis),
 the base axis when it is within 5° of one, else the direction's components. ``--json`` prints the
 ``pmstiff.modes/1`` document: ``{"schema", "machine", "pose" (keyed ``z_mm``, ``rx_deg``, …),
-"length_scale_m", "modes": [{"mode", "frequency_Hz", "kind", "axis" (the nearest base axis),
+"length_scale_m", "at" (``"o"`` or ``"tool"``), "modes": [{"mode", "frequency_Hz", "kind", "axis" (the nearest base axis),
 "direction", "share", "words"}]}``.
 """
 
@@ -17,7 +17,7 @@ from ..core.spatial.screws import direction_words
 from ..errors import InputError
 from ..machines.gallery import resolve
 from .document import MODES_SCHEMA
-from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named, unit_of
+from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named, tool_of, unit_of
 
 
 def cmd_modes(args) -> int:
@@ -26,10 +26,10 @@ def cmd_modes(args) -> int:
         raise InputError("pmstiff modes: expected --machine NAME|FILE.yaml (a gallery id or a description)")
     if isinstance(args.count, int) and args.count < 1:
         raise InputError(f"--count {args.count}: expected a positive number of modes")
-    mech = resolve(args.machine)
+    mech, at = tool_of(resolve(args.machine), args.tool)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
     with task_named(args.task):
-        modes = mech.modes(q, args.count, elements=args.elements)
+        modes = mech.modes(q, args.count, elements=args.elements, at=at)
     L = mech.length_scale
     rows = []
     for k, (f, s, p, name) in enumerate(zip(modes.frequencies, modes.shapes, modes.platform_share, modes.member)):
@@ -43,7 +43,7 @@ def cmd_modes(args) -> int:
         print(json.dumps({"schema": MODES_SCHEMA, "machine": mech.name,
                           "pose": {f"{k}_{unit_of(k)}": v for k, v in pose.items()},
                           "length_scale_m": L, "elements": modes.elements, "discretisation_error": error,
-                          "modes": rows}))
+                          "at": at, "modes": rows}))
         return 0
     other = modes.elements // 2 if args.elements is None else 2 * modes.elements
     model = ("members' mass on their end frames (no member modes)" if modes.elements == 0 else
@@ -54,7 +54,7 @@ def cmd_modes(args) -> int:
           + f"; {model}")
     print(f"  (translation against rotation × {L * 1e3:.4g} mm, the machine's size; platform: its share of the "
           "mode's kinetic energy)")
-    print("  mode   frequency (Hz)  moves the platform")
+    print("  mode   frequency (Hz)  " + ("moves the tool" if at == "tool" else "moves the platform"))
     for r in rows:
         d = ", ".join(f"{c:+.3f}" for c in r["direction"])
         print(f"  {r['mode']:>4}   {r['frequency_Hz']:>14.6g}  {r['words']} "
@@ -72,5 +72,8 @@ def register(sub) -> None:
     p.add_argument("--elements", type=int, default=None,
                    help="springs per member carrying its mass (1-32; 0: the members' mass on their ends; "
                         "default: chosen from the members' mass, docs/loads.md section 7)")
+    p.add_argument("--tool", nargs="?", const="", metavar="X,Y,Z",
+                   help="describe each mode by the tool's motion: X,Y,Z in the platform frame (mm), or alone for "
+                   "the YAML's `tool` (default: the platform's, at o)")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
     p.set_defaults(func=cmd_modes)

@@ -44,8 +44,10 @@ def stiffness() -> None:
     """K_M of a batch (screw view and energy method, with the closure check), from configurations assembled
     on the numpy path (a small batch: nothing compiled there), and the paper machine's grid kernels."""
     from pmstiff import Design, gallery
+    from pmstiff.core.kinematics import compiled_closure
     from pmstiff.machines.upr_pru import batch
 
+    compiled_closure._TOLD.append(True)            # the other group says that numba compiles: once is enough
     for name in ("6-ups", "delta"):
         m = gallery.build(name)
         Q = np.tile(m.assemble(task=_grid(m, 3)), (8, 1))        # 72 poses: compiled

@@ -344,9 +344,9 @@ def test_readme_first_run_timing_is_what_a_user_sees():
     quick = text[text.index("## Quick start"):text.index("## Command line")]
     # what this session measured in fresh clones: the demo with pip's cache warm, the first run's downloads,
     # and the suite cold and warm (the issue of 0.3: the README said 5.5 min where a user saw 7 min 9 s)
-    assert re.search(r"`scripts/demo` took 4\.5 min \(creating `\.venv` and installing", quick)
+    assert re.search(r"`scripts/demo` took 3\.5 min \(creating `\.venv` and installing", quick)
     assert "0.3's first run took 7 min 9 s in all" in quick
-    assert re.search(r"`scripts/test` in a fresh clone ran its [\d ]+ tests in 6 min 20 s", quick)
+    assert re.search(r"`scripts/test` run first in a fresh clone took 5 min 35 s after its install", quick)
     assert "about a minute" not in text
     env = (ROOT / "scripts" / "_env").read_text(encoding="utf-8")
-    assert "takes a minute" not in env and "compiles for 2-4 min" in env
+    assert "takes a minute" not in env and "compiles its kernels for 1-2 min" in env

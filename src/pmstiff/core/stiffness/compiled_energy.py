@@ -214,27 +214,38 @@ def stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
             G[i, j] = G[j, i] = acc
     if not ratio_above(G, L, GRAM_RTOL):
         return False
-    X[:, :] = 0.0
-    for blk in range(len(E.act_cols) + len(E.mem_c0) + len(E.cj_joint)):
-        c0, k = _block(E, Cm, blk, C)
-        for a in range(k):                              # the block's compliance, scaled
-            for b in range(k):
-                C[a, b] = C[a, b] / (E.e_scale[c0 + a] * E.e_scale[c0 + b])
+    for c in range(n_e):                                # Ms·S⁻¹: the blocks' compliances unscaled
+        inv = 1.0 / E.e_scale[c]
+        for i in range(r0):
+            Ms[i, c] *= inv
+    X[:, :] = 0.0                                       # X = Σ Ms_b·C_b·Ms_bᵀ, lower triangle
+    nA, nM = len(E.act_cols), len(E.mem_c0)
+    for a in range(nA):
+        ca = 1.0 / E.act_k[a]
+        for i in range(r0):
+            for j in range(i + 1):
+                X[i, j] += Ms[i, a] * ca * Ms[j, a]
+    for blk in range(nA, nA + nM + len(E.cj_joint)):
+        if blk < nA + nM:
+            c0, k, Cb = E.mem_c0[blk - nA], 6, Cm[blk - nA]
+        else:
+            c0, k = _block(E, Cm, blk, C)
+            Cb = C
         for i in range(r0):
             for b in range(k):
                 acc = 0.0
                 for a in range(k):
-                    acc += Ms[i, c0 + a] * C[a, b]
+                    acc += Ms[i, c0 + a] * Cb[a, b]
                 MC[i, b] = acc
         for i in range(r0):
-            for j in range(r0):
+            for j in range(i + 1):
                 acc = 0.0
                 for b in range(k):
                     acc += MC[i, b] * Ms[j, c0 + b]
                 X[i, j] += acc
     for i in range(r0):
         for j in range(i):
-            X[i, j] = X[j, i] = (X[i, j] + X[j, i]) / 2
+            X[j, i] = X[i, j]
     if not cholesky(X, L):
         return False
     for i in range(r0):                                 # Y = W_eᵀ

@@ -72,3 +72,14 @@ def test_a_pose_off_its_sources_line_starts_from_the_source():
         if corner in idx:
             k = int(np.flatnonzero(idx == corner)[0])
             assert np.array_equal(Q0[k], Q[src[corner]])
+
+
+def test_repeated_poses_do_not_shrink_the_waves():
+    """A path whose every point is there three times (a dwell): the spacing that bounds a wave is that of
+    distinct poses, so it takes no more waves than the path once (a zero spacing made a wave of each
+    distance from the solved poses)."""
+    h = 0.01
+    X = (np.arange(120) * h)[:, None] * np.array([[1.0, 0.5]])
+    once = _run(X, X[0], reach=10.0)[3]
+    thrice = _run(np.repeat(X, 3, axis=0), X[0], reach=10.0)
+    assert thrice[1].all() and len(thrice[3]) <= len(once)

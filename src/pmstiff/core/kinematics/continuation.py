@@ -31,8 +31,9 @@ class _Front:
         self.Y, self.d, self.src = np.ascontiguousarray(Y), d, src
         self.tree = cKDTree(Y)
         nn = self.tree.query(Y[:256], k=2)[0][:, 1] if len(Y) > 1 else np.zeros(1)
-        self.step = float(np.median(nn))                         # the poses' spacing
-        self._neighbours(1.6 * reach * self.step)                # a grid's wave: within reach × its step
+        apart = nn[nn > 0]
+        self.step = float(np.median(apart)) if apart.size else np.inf   # the spacing of distinct poses
+        self._neighbours(1.6 * reach * float(np.median(nn)))     # a grid's wave: within reach × its step
 
     def _neighbours(self, radius: float) -> None:
         self.radius = radius

@@ -26,7 +26,17 @@ import numpy as np
 
 from ...errors import PmStiffWarning
 from ..description.sidecar import TASK_COORDINATES
-from .tree import CONTINUOUS, PRISMATIC, REVOLUTE, SPHERICAL, UNIVERSAL, joint_poses, matmul3, unknown_joint
+from .tree import (
+    CONTINUOUS,
+    PRISMATIC,
+    REVOLUTE,
+    SPHERICAL,
+    UNIVERSAL,
+    frame_placement,
+    joint_poses,
+    matmul3,
+    unknown_joint,
+)
 
 
 class Kinematics(NamedTuple):
@@ -163,12 +173,7 @@ def frames_at(q, K, want_J, S):
     joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, want_J,
                 base, Rj, Rk, w)
     for f in range(len(K.frames)):
-        fid = K.frames[f]
-        j = K.frame_joint[fid]
-        matmul3(oR[j], K.frame_R[fid], Rf[f])
-        for i in range(3):
-            pf[f, i] = op[j, i] + oR[j, i, 0] * K.frame_p[fid, 0] + oR[j, i, 1] * K.frame_p[fid, 1] \
-                + oR[j, i, 2] * K.frame_p[fid, 2]
+        frame_placement(K.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, Rf[f], pf[f])
         if want_J:
             px, py, pz = pf[f, 0], pf[f, 1], pf[f, 2]
             for t in range(K.sup_first[f], K.sup_first[f + 1]):

@@ -237,6 +237,17 @@ def joint_poses(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, b
 
 
 @numba.njit(cache=True)
+def frame_placement(fid, oR, op, frame_joint, frame_R, frame_p, R_out, p_out):
+    """The placement of frame ``fid`` from its joint's (``oR``, ``op`` of every joint): rotation into ``R_out``
+    ``(3, 3)``, position into ``p_out`` ``(3,)``."""
+    j = frame_joint[fid]
+    matmul3(oR[j], frame_R[fid], R_out)
+    for i in range(3):
+        p_out[i] = op[j, i] + oR[j, i, 0] * frame_p[fid, 0] + oR[j, i, 1] * frame_p[fid, 1] \
+            + oR[j, i, 2] * frame_p[fid, 2]
+
+
+@numba.njit(cache=True)
 def batch(qs, kind, parent, M_R, M_p, a1, a2, iq, iv, frame_joint, frame_R, frame_p, frames, mask, joints,
           want_J, frame_J, p_out, R_out, J_out, Jw_out, jp_out, jR_out):
     """Fill the outputs of :func:`evaluate` for every row of ``qs``."""
@@ -252,12 +263,7 @@ def batch(qs, kind, parent, M_R, M_p, a1, a2, iq, iv, frame_joint, frame_R, fram
     for n in range(N):
         joint_poses(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w)
         for f in range(len(frames)):
-            fid = frames[f]
-            j = frame_joint[fid]
-            matmul3(oR[j], frame_R[fid], R_out[n, f])
-            for i in range(3):
-                p_out[n, f, i] = op[j, i] + oR[j, i, 0] * frame_p[fid, 0] + oR[j, i, 1] * frame_p[fid, 1] \
-                    + oR[j, i, 2] * frame_p[fid, 2]
+            frame_placement(frames[f], oR, op, frame_joint, frame_R, frame_p, R_out[n, f], p_out[n, f])
             if want_J and frame_J:
                 px, py, pz = p_out[n, f, 0], p_out[n, f, 1], p_out[n, f, 2]
                 for c in range(nv):

@@ -22,7 +22,7 @@ import numba
 import numpy as np
 
 from ..kinematics.compiled_newton import over_blocks
-from ..kinematics.tree import joint_poses, matmul3
+from ..kinematics.tree import frame_placement, joint_poses
 from . import compiled_energy as ce
 from . import compiled_members as cm
 from .compiled_linalg import cholesky, cholesky_solve, complement, condition_at_most
@@ -285,12 +285,7 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
         joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
                     base, Rj, Rk, w)
         for f in range(F):
-            fid = E.frames[f]
-            j = K.frame_joint[fid]
-            matmul3(oR[j], K.frame_R[fid], R[f])
-            for i in range(3):
-                p[f, i] = op[j, i] + oR[j, i, 0] * K.frame_p[fid, 0] + oR[j, i, 1] * K.frame_p[fid, 1] \
-                    + oR[j, i, 2] * K.frame_p[fid, 2]
+            frame_placement(E.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, R[f], p[f])
         for k in range(nJ):
             jp[k] = op[E.joints[k]]
             jR[k] = oR[E.joints[k]]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pmstiff.cli.entry import main
-from tests.support import quiet
+from tests.support import OPENSEES_HINT, quiet, require_module
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
 #: README command lines the tests do not run (matched by prefix), and why. Asserted below, so
@@ -68,6 +68,8 @@ def _fe_if(needs: bool, value):
 
 @pytest.mark.parametrize("index", [_fe_if("fea." in b, i) for i, b in enumerate(blocks("python"))])
 def test_python_blocks_run(index, tmp_path, monkeypatch, capsys):
+    if "fea." in blocks("python")[index]:
+        require_module("openseespy.opensees", OPENSEES_HINT)
     monkeypatch.chdir(tmp_path)                       # a block may write files
     namespace: dict = {"__name__": "__readme__"}
     exec(compile(blocks("python")[index], f"README.md python block {index}", "exec"), namespace)

@@ -12,7 +12,7 @@ import pytest
 
 from pmstiff import Mechanism, SingularPoseError
 from pmstiff.cli.entry import main
-from tests.support import planar_rpr
+from tests.support import planar_rpr, requires_opensees
 
 PLANE = [0, 1, 5]                                  # x, y, rz of K_M
 
@@ -33,9 +33,8 @@ def test_in_plane_stiffness_is_the_two_force_member_closed_form(rpr, pose):
     assert rpr.mobility(q).free == 3 and rpr.mobility(q).locked == 0
 
 
-@pytest.mark.fe
+@requires_opensees
 def test_the_singular_pose_is_refused_by_engine_fe_and_cli(rpr, tmp_path, capsys):
-    pytest.importorskip("openseespy")
     import pmstiff.fea
     q = rpr.assemble(task={"x": 0.0, "y": 0.0, "rz": np.radians(-60.0)})   # every leg through the centre
     assert rpr.mobility(q).locked > 0

@@ -12,6 +12,7 @@ from pmstiff.data import paper_tables
 from pmstiff.machines import gallery
 from pmstiff.machines.upr_pru.design import Design
 from pmstiff.report.modes import first_member_mode, frequency_grid, modes_section
+from tests.support import requires_opensees
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +54,8 @@ def test_map_is_the_lowest_mode_at_its_poses(section, mech):
     assert f"from {np.nanmin(freq):.4g} to {np.nanmax(freq):.4g} Hz" in "\n".join(sec.lines)
 
 
+@requires_opensees
 def test_fe_line_and_first_member_mode(section):
-    pytest.importorskip("openseespy")
     _, sec = section
     line = next(line for line in sec.lines if line.startswith("FE check at case 3"))
     assert "not light" in line and "first member mode is at" in line

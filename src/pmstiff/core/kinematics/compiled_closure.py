@@ -165,7 +165,7 @@ def scratch(K, m):
             np.empty(3), m3.copy(), m3.copy(), m3.copy(), m3.copy())
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def frames_at(q, K, want_J, S):
     """Placements (and Jacobians) of the frames of ``K`` at ``q`` into ``S`` (:func:`scratch`): the
     formulas of :func:`pmstiff.core.kinematics.tree.batch`."""
@@ -173,7 +173,7 @@ def frames_at(q, K, want_J, S):
     joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, want_J,
                 base, Rj, Rk, w)
     for f in range(len(K.frames)):
-        frame_placement(K.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, Rf[f], pf[f])
+        frame_placement(f, K.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, Rf, pf)
         if want_J:
             px, py, pz = pf[f, 0], pf[f, 1], pf[f, 2]
             for t in range(K.sup_first[f], K.sup_first[f + 1]):
@@ -214,7 +214,7 @@ def rotvec_far(R, out):
     out[0], out[1], out[2] = scale * x, scale * y, scale * z
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def log3(R, out):
     """Rotation vector of R (:func:`pmstiff.core.kinematics.batch_assembly.log3` for one rotation)."""
     vx, vy, vz = 0.5 * (R[2, 1] - R[1, 2]), 0.5 * (R[0, 2] - R[2, 0]), 0.5 * (R[1, 0] - R[0, 1])
@@ -228,7 +228,7 @@ def log3(R, out):
     out[0], out[1], out[2] = f * vx, f * vy, f * vz
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def jlog3(r, out):
     """Pinocchio's Jlog3 at exp(r) (:func:`pmstiff.core.kinematics.batch_assembly.jlog3` for one rotation)."""
     th = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
@@ -248,7 +248,7 @@ def jlog3(r, out):
     out[2, 1] += 0.5 * r[0]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _axis_rotation(axis, a, out):
     out[:] = 0.0
     i, j = (axis + 1) % 3, (axis + 2) % 3
@@ -257,7 +257,7 @@ def _axis_rotation(axis, a, out):
     out[i, i], out[i, j], out[j, i], out[j, j] = c, -s, s, c
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def inverse3(A, out):
     """The inverse of a 3 × 3 matrix by its cofactors."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -273,7 +273,7 @@ def inverse3(A, out):
     out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / det
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def task_rows(K, kt, idx, target, want_J, S, err, jac, r0):
     """The task coordinates' errors (and rates) into rows r0… of ``err`` (``jac``): the values of
     :func:`pmstiff.core.kinematics.batch_assembly.task_values_batch` minus ``target``, angles wrapped to (−π, π]."""

@@ -134,7 +134,7 @@ def damped_resolve(a, b, G, y, out, T):
             out[c] = -y[c]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _norm(v):
     s = 0.0
     for i in range(len(v)):

@@ -101,7 +101,7 @@ def layout(model: pin.Model) -> Layout | None:
                   model.nq, model.nv)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def axis_rotation(a, c, s, out):
     """Rodrigues: rotation by the angle (cos c, sin s) about the unit axis ``a``."""
     t = 1.0 - c
@@ -117,7 +117,7 @@ def axis_rotation(a, c, s, out):
     out[2, 2] = c + t * z * z
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _quat_rotation(x, y, z, w, out):
     """Eigen's Quaternion::toRotationMatrix (what Pinocchio's spherical joint uses)."""
     tx, ty, tz = 2.0 * x, 2.0 * y, 2.0 * z
@@ -135,14 +135,14 @@ def _quat_rotation(x, y, z, w, out):
     out[2, 2] = 1.0 - (txx + tyy)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def matmul3(A, B, out):
     for i in range(3):
         for k in range(3):
             out[i, k] = A[i, 0] * B[0, k] + A[i, 1] * B[1, k] + A[i, 2] * B[2, k]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _set_column(Jw, col, p, w, rotation):
     """Twist at the world origin of a unit motion: rotation about w through p, or translation w."""
     if rotation:
@@ -155,7 +155,7 @@ def _set_column(Jw, col, p, w, rotation):
         Jw[3, col] = Jw[4, col] = Jw[5, col] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _principal(a):
     """0, 1, 2 where ``a`` is the base axis e_x, e_y, e_z; −1 otherwise."""
     if a[1] == 0.0 and a[2] == 0.0 and a[0] == 1.0:
@@ -236,14 +236,17 @@ def joint_poses(q, kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, b
                 _set_column(Jw, vi + 1, op[j], w, True)
 
 
-@numba.njit(cache=True)
-def frame_placement(fid, oR, op, frame_joint, frame_R, frame_p, R_out, p_out):
-    """The placement of frame ``fid`` from its joint's (``oR``, ``op`` of every joint): rotation into ``R_out``
-    ``(3, 3)``, position into ``p_out`` ``(3,)``."""
+@numba.njit(cache=True, inline="always")
+def frame_placement(f, fid, oR, op, frame_joint, frame_R, frame_p, R_out, p_out):
+    """The placement of frame ``fid`` from its joint's (``oR``, ``op`` of every joint) into row ``f`` of
+    ``R_out`` ``(F, 3, 3)`` and ``p_out`` ``(F, 3)``. Indexed in full, not through row views: a view made
+    and passed for each frame cost more than the arithmetic."""
     j = frame_joint[fid]
-    matmul3(oR[j], frame_R[fid], R_out)
     for i in range(3):
-        p_out[i] = op[j, i] + oR[j, i, 0] * frame_p[fid, 0] + oR[j, i, 1] * frame_p[fid, 1] \
+        for k in range(3):
+            R_out[f, i, k] = oR[j, i, 0] * frame_R[fid, 0, k] + oR[j, i, 1] * frame_R[fid, 1, k] \
+                + oR[j, i, 2] * frame_R[fid, 2, k]
+        p_out[f, i] = op[j, i] + oR[j, i, 0] * frame_p[fid, 0] + oR[j, i, 1] * frame_p[fid, 1] \
             + oR[j, i, 2] * frame_p[fid, 2]
 
 
@@ -263,7 +266,7 @@ def batch(qs, kind, parent, M_R, M_p, a1, a2, iq, iv, frame_joint, frame_R, fram
     for n in range(N):
         joint_poses(qs[n], kind, parent, M_R, M_p, a1, a2, iq, iv, oR, op, Jw, want_J, base, Rj, Rk, w)
         for f in range(len(frames)):
-            frame_placement(frames[f], oR, op, frame_joint, frame_R, frame_p, R_out[n, f], p_out[n, f])
+            frame_placement(f, frames[f], oR, op, frame_joint, frame_R, frame_p, R_out[n], p_out[n])
             if want_J and frame_J:
                 px, py, pz = p_out[n, f, 0], p_out[n, f, 1], p_out[n, f, 2]
                 for c in range(nv):

@@ -20,7 +20,7 @@ from .compiled_linalg import cholesky, cholesky_solve, ratio_above, triangular_c
 from .energy import GRAM_RTOL
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _joint_column(E, p, Jw, c, A, col):
     """Column ``col`` of ``A``: the closure and platform rows of joint column ``c`` of the world twists."""
     wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
@@ -43,7 +43,7 @@ def _joint_column(E, p, Jw, c, A, col):
         A[r, col] = val
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _transport_columns(E, p, origin, u, w, carried, A, col):
     """Column ``col`` of ``A``: the twist (u; w) at ``origin`` moved to each carried frame of the rows."""
     for r in range(len(E.f1)):
@@ -63,7 +63,7 @@ def _transport_columns(E, p, origin, u, w, carried, A, col):
         A[r, col] = val
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _member_columns(E, p, b, carried, A, c0):
     """Columns c0…c0 + 5 of ``A``: a member's six unit deflection twists at its ``to`` origin ``b``
     moved to each carried frame of the rows (:func:`pmstiff.core.stiffness.energy_rows.member_rows`)."""
@@ -127,7 +127,7 @@ def matrices(E, M, p, R, Jw, joint_p, joint_R, length, Ap, Ae, Cm, u, w, ax, mwo
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _block(E, Cm, blk, C):
     """(first column, size) of elastic block ``blk`` (actuators, members, compliant joints), its
     compliance into ``C`` ``(6, 6)``."""

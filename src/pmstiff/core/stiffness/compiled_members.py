@@ -59,7 +59,7 @@ def members(mech, position: dict) -> Members:
                    np.array(rnd, np.bool_))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def axes(M, j, pa, pb, R_from, use_R, scale, out):
     """Principal axes (columns x = axis, y, z) of member ``j`` from ``pa`` to ``pb`` into ``out`` (3, 3):
     the ``section_y`` in the ``from`` frame ``R_from``, else its x axis (y where nearly along the member);

@@ -123,7 +123,7 @@ def limb_work():
             m6.copy(), m6.copy(), np.empty(6), np.empty(6), np.empty(6))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _at_o(Jw, c, o, out):
     """Joint column ``c``'s twist at o (base axes) into ``out`` (6,)."""
     wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
@@ -216,7 +216,7 @@ def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
     return ok
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _joint_compliance(E, b, joint_p, joint_R, o, C, X):
     """C += Xj·K⁻¹·Xjᵀ of compliant joint ``b`` (its soft axes moved to o); ``X`` (6, 6) work."""
     kj = E.cj_joint[b]
@@ -285,7 +285,7 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
         joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
                     base, Rj, Rk, w)
         for f in range(F):
-            frame_placement(E.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, R[f], p[f])
+            frame_placement(f, E.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, R, p)
         for k in range(nJ):
             jp[k] = op[E.joints[k]]
             jR[k] = oR[E.joints[k]]

@@ -579,6 +579,9 @@ LOAD = [
     ("second-none-type", lambda d: Mechanism.load(d / "3-rps.yaml", 5), r"\b5\b"),
     ("from_texts-none", lambda d: Mechanism.from_texts(None, None), r"None"),
     ("from_texts-bytes", lambda d: Mechanism.from_texts(None, b"name: x"), r"bytes|b'name: x'"),
+    ("constructor-path", lambda d: Mechanism(str(d / "3-rps.yaml")), r"expected a Description.*Mechanism\.load\("),
+    ("constructor-pathlib", lambda d: Mechanism(d / "3-rps.yaml"), r"expected a Description.*Mechanism\.load\("),
+    ("constructor-none", lambda d: Mechanism(None), r"Mechanism\(None\): expected a Description"),
 ]
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..batches import over_poses
 from ..deprecation import deprecated, legacy
+from ..errors import InputError
 from .description import files, plausibility
 from .description.sidecar import Description, Member
 from .kinematics import mobility as kinematics
@@ -67,6 +68,11 @@ class Mechanism:
     """
 
     def __init__(self, description: Description) -> None:
+        if not isinstance(description, Description):
+            got = repr(description) if len(repr(description)) <= 60 else repr(description)[:57] + "..."
+            hint = f"; for files, Mechanism.load({got})" if isinstance(description, (str, Path)) else ""
+            raise InputError(f"Mechanism({got}): expected a Description (from Mechanism.load, Mechanism.from_texts "
+                             f"or a gallery machine){hint}")
         self.linkage = Linkage(description)
         kinematics.check_topology(self)
         plausibility.check(self)                    # warns on what looks like a unit slip

@@ -349,4 +349,4 @@ def test_readme_first_run_timing_is_what_a_user_sees():
     assert re.search(r"`scripts/test` run first in a fresh clone took 5 min 35 s after its install", quick)
     assert "about a minute" not in text
     env = (ROOT / "scripts" / "_env").read_text(encoding="utf-8")
-    assert "takes a minute" not in env and "compiles its kernels for 1-2 min" in env
+    assert "takes a minute" not in env and "compiles its kernels for 1-3 min" in env

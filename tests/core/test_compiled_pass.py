@@ -148,8 +148,18 @@ def test_the_kernel_decides_the_poses_itself(pair):
     _, m, _, _, Q, _, _ = pair
     sm = m.stiffness_model
     for method in ("auto", "energy"):
-        _, _, todo = compiled_stiffness.evaluate(sm, m.linkage.compiled_kinematics, Q, method)
+        _, _, todo, closure = compiled_stiffness.evaluate(sm, m.linkage.compiled_kinematics, Q, method)
         assert not todo.any()
+    # the kernel's closure check against the numpy residual rows, off the assembled poses (1-dof joints moved)
+    from pmstiff.core.kinematics.batch_assembly import closure_error_batch
+    ok = np.isfinite(Q).all(1)
+    cols = [j.idx_q for j in list(m.model.joints)[1:] if j.nq == 1]
+    Qp = Q[ok].copy()
+    Qp[:, cols] += 1e-6 * np.random.default_rng(0).standard_normal((len(Qp), len(cols)))
+    closure = compiled_stiffness.evaluate(sm, m.linkage.compiled_kinematics, Qp, "auto")[3]
+    rows = closure_error_batch(m.linkage, Qp, jacobians=False)[0]
+    np.testing.assert_allclose(closure, np.abs(rows).max(1), rtol=1e-9)
+    assert closure.min() > 1e-8
 
 
 def test_one_and_two_threads_give_the_same_bits(monkeypatch):
@@ -189,6 +199,40 @@ def test_bad_rows_of_a_batch_are_refused_or_nan_as_on_the_numpy_path(pair):
             mech.stiffness(q)
         with pytest.raises(InputError, match="configuration 1 of the batch: closure residual"):
             mech.stiffness_index(np.delete(q, 1, 0), W)
+    told = []
+    for mech in (m, ref):
+        with pytest.raises(InputError) as err:
+            mech.deformation(np.delete(q, 1, 0), W)
+        told.append(str(err.value))
+    assert told[0] == told[1]                           # the kernel's check defers to check_q's words
+
+
+def test_the_stiffness_kernel_checks_the_closure_itself(pair, monkeypatch):
+    """An assembled batch on the compiled pass is checked by the stiffness kernel (no residual pass of its
+    own), with the tolerance of ``check_q``: a configuration just above it is refused, just below accepted."""
+    from pmstiff.core.kinematics import compiled_newton, configuration
+    _, m, _, _, Q, _, _ = pair
+    q = Q[np.isfinite(Q).all(1)][:6].copy()
+    calls = []
+    with monkeypatch.context() as mp:
+        mp.setattr(compiled_newton, "residual_poses", lambda *a: calls.append(a))
+        kappa = m.stiffness_index(q, W)
+    assert not calls and np.isfinite(kappa).all()
+    tol = configuration.ASSEMBLED_TOL * max(1.0, m.length_scale)
+    i = next(j.idx_q for j in list(m.model.joints)[1:] if j.nq == 1)      # a revolute or prismatic joint's q
+    step = np.zeros(m.model.nq)
+    step[i] = 1e-6
+    rate = (m.closure_residual(q[2] + step) - m.closure_residual(q[2])) / 1e-6
+    seen = set()
+    for scale in (0.5, 2.0):
+        q2 = q.copy()
+        q2[2] = q[2] + step * (scale * tol / rate / 1e-6)
+        r = m.closure_residual(q2[2])
+        seen.add(r > tol)
+        K = m.stiffness(q2, on_invalid="nan")
+        assert np.isnan(K[2]).all() == (r > tol), (scale, r, tol)
+        assert np.isfinite(K[[0, 1, 3, 4, 5]]).all()
+    assert seen == {False, True}
 
 
 def test_a_joint_the_kernel_does_not_know_takes_the_numpy_path_with_one_warning(tmp_path, monkeypatch):

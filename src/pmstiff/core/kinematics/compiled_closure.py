@@ -359,6 +359,26 @@ def closure_rows(q, K, idx, target, want_J, S, err, jac):
         task_rows(K, K.task_frame, idx, target, want_J, S, err, jac, r)
 
 
+@numba.njit(cache=True, inline="always")
+def closure_worst(K, oR, op, p2, R2, Rrel, v3):
+    """The largest closure row (m | rad; :func:`closure_rows`' without the task's) from the joints' ``oR``, ``op``;
+    ``p2`` ``(2, 3)``, ``R2`` ``(2, 3, 3)``, ``Rrel`` ``(3, 3)``, ``v3`` ``(3,)`` scratch."""
+    worst = 0.0
+    for c in range(K.closures.shape[0]):
+        frame_placement(0, K.frames[K.closures[c, 0]], oR, op, K.frame_joint, K.frame_R, K.frame_p, R2, p2)
+        frame_placement(1, K.frames[K.closures[c, 1]], oR, op, K.frame_joint, K.frame_R, K.frame_p, R2, p2)
+        if K.closures[c, 2]:
+            for a in range(3):
+                for b in range(3):
+                    Rrel[a, b] = R2[0, 0, a] * R2[1, 0, b] + R2[0, 1, a] * R2[1, 1, b] + R2[0, 2, a] * R2[1, 2, b]
+            log3(Rrel, v3)
+            for i in range(3):
+                worst = max(worst, abs(v3[i]))
+        for i in range(3):
+            worst = max(worst, abs(p2[1, i] - p2[0, i]))
+    return worst
+
+
 @numba.njit(cache=True)
 def integrate(q, v, K, out):
     """``pin.integrate`` of one configuration (:func:`pmstiff.core.kinematics.tree.integrate`'s rules) into ``out``."""

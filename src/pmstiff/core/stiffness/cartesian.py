@@ -221,10 +221,11 @@ class StiffnessModel:
         return section_axes(m, a, b, R_from, self.length, self.mech.description.source)
 
     # -- public computations --------------------------------------------------------------------------
-    def _batch(self, q, on_invalid: str = "raise"):
-        """(configurations ``(N, nq)``, single): assembled ones; with ``on_invalid="nan"`` the rows that
-        are not (:meth:`pmstiff.core.kinematics.linkage.Linkage.check_q`) come as NaN rows."""
-        q = self.mech.check_q(q, batch=True, assembled=True, on_invalid=on_invalid)
+    def _batch(self, q, on_invalid: str = "raise", compiled: bool = False):
+        """(configurations ``(N, nq)``, single): assembled ones (``check_q``; NaN rows with ``on_invalid="nan"``);
+        with ``compiled`` (a caller of :meth:`_evaluate`) a batch on the compiled pass leaves the closure to it."""
+        deferred = compiled and np.ndim(q) == 2 and compiled_closure.for_batch(self.mech.linkage, len(q)) is not None
+        q = self.mech.check_q(q, batch=True, assembled=not deferred, on_invalid=on_invalid)
         return q.reshape(-1, self.mech.model.nq), q.ndim == 1
 
     def _reduce(self, qs, on_invalid: str = "raise"):
@@ -279,7 +280,7 @@ class StiffnessModel:
         K, rigid = np.full((N, 6, 6), np.nan), np.zeros(N, bool)
         kin = compiled_closure.for_batch(self.mech.linkage, N)
         if kin is not None:                 # the compiled pass; the poses it leaves undecided by _chunk
-            K, bad, rigid = compiled_stiffness.stiffness_of(self, kin, qs, method)
+            K, bad, rigid = compiled_stiffness.stiffness_of(self, kin, qs, method, on_invalid)
         else:
             valid = np.flatnonzero(np.isfinite(qs).all(1))      # NaN rows: not configurations (check_q)
             # Chunks of poses keep the per-pose stacks in cache (a whole 64 × 64 map of a parallel robot's
@@ -319,17 +320,17 @@ class StiffnessModel:
         return K, rigid
 
     def stiffness(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q, on_invalid)
+        qs, single = self._batch(q, on_invalid, compiled=True)
         K = self._evaluate(qs, on_invalid, method, False)[0]
         return K[0] if single else K
 
     def compliance(self, q, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q, on_invalid)
+        qs, single = self._batch(q, on_invalid, compiled=True)
         C = self._evaluate(qs, on_invalid, method, True)[1]
         return C[0] if single else C
 
     def deformation(self, q, wrench, on_invalid: str = "raise", method: str = "auto") -> np.ndarray:
-        qs, single = self._batch(q, on_invalid)
+        qs, single = self._batch(q, on_invalid, compiled=True)
         D = self._deform(qs, wrench_rows(wrench, len(qs)), on_invalid, method)
         return D[0] if single else D
 
@@ -340,7 +341,7 @@ class StiffnessModel:
         return np.where(bad[:, None], np.nan, D)
 
     def stiffness_index(self, q, wrench, on_invalid: str = "raise", method: str = "auto"):
-        qs, single = self._batch(q, on_invalid)
+        qs, single = self._batch(q, on_invalid, compiled=True)
         w = wrench_rows(wrench, len(qs))
         if not (np.abs(w) > 0).any(-1).all():
             raise InputError("wrench is zero: expected a non-zero load for the stiffness index")

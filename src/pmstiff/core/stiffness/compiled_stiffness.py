@@ -21,7 +21,9 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ..kinematics.compiled_closure import closure_worst
 from ..kinematics.compiled_newton import over_blocks
+from ..kinematics.configuration import ASSEMBLED_TOL
 from ..kinematics.tree import frame_placement, joint_poses
 from . import compiled_energy as ce
 from . import compiled_members as cm
@@ -264,9 +266,10 @@ def regular(K, work):
 
 
 @numba.njit(cache=True, nogil=True)
-def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
-    """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular) and ``todo`` ``(n,)`` (left to the numpy
-    path) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
+def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, closure, lo, hi):
+    """K_M ``K_out`` ``(n, 6, 6)``, ``bad`` ``(n,)`` (singular), ``todo`` ``(n,)`` (left to the numpy
+    path) and ``closure`` ``(n,)`` (the largest closure residual, m | rad: the assembly check, from the
+    placements computed here anyway) at rows ``lo``…``hi − 1`` of ``Q`` ``(n, nq)``; ``K`` the tree's arrays
     (:class:`pmstiff.core.kinematics.compiled_closure.Kinematics`)."""
     nj, nv, F, nJ = len(K.kind), K.mask.shape[1], len(E.frames), len(E.joints)
     oR, op, Jw = np.empty((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((6, nv))
@@ -275,15 +278,18 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
     p, R = np.empty((F, 3)), np.empty((F, 3, 3))
     jp, jR = np.empty((nJ, 3)), np.empty((nJ, 3, 3))
     lw, mw, ew = limb_work(), cm.scratch(), ce.work(E, M)
+    p2, R2, Rrel, v3 = np.empty((2, 3)), np.empty((2, 3, 3)), np.empty((3, 3)), np.empty(3)
     for t in range(lo, hi):
         q = Q[t]
         todo[t] = False
         if not np.isfinite(q).all():
             K_out[t] = np.nan
             bad[t] = True
+            closure[t] = np.nan
             continue
         joint_poses(q, K.kind, K.parent, K.M_R, K.M_p, K.axis1, K.axis2, K.idx_q, K.idx_v, oR, op, Jw, True,
                     base, Rj, Rk, w)
+        closure[t] = closure_worst(K, oR, op, p2, R2, Rrel, v3)
         for f in range(F):
             frame_placement(f, E.frames[f], oR, op, K.frame_joint, K.frame_R, K.frame_p, R, p)
         for k in range(nJ):
@@ -299,7 +305,7 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, lo, hi):
 
 
 def evaluate(sm, K, qs: np.ndarray, method: str):
-    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``) of :func:`stiffness_poses` for ``qs`` ``(N, nq)``
+    """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``, closure ``(N,)``) of :func:`stiffness_poses` for ``qs`` ``(N, nq)``
     (:func:`~pmstiff.core.kinematics.compiled_newton.over_blocks`); ``sm`` the StiffnessModel (its arrays laid
     out once, :func:`elastic`), ``K`` the tree's arrays."""
     if "_compiled_arrays" not in sm.__dict__:
@@ -307,16 +313,25 @@ def evaluate(sm, K, qs: np.ndarray, method: str):
     E, M = sm.__dict__["_compiled_arrays"]
     n = len(qs)
     K_out, bad, todo = np.empty((n, 6, 6)), np.zeros(n, np.bool_), np.zeros(n, np.bool_)
+    closure = np.empty(n)
     args = (np.ascontiguousarray(qs, float), K, E, M, float(sm.length), bool(E.limbs and method != "energy"), K_out,
-            bad, todo)
+            bad, todo, closure)
     over_blocks(stiffness_poses, n, *args)
-    return K_out, bad, todo
+    return K_out, bad, todo, closure
 
 
-def stiffness_of(sm, K, qs: np.ndarray, method: str):
+def stiffness_of(sm, K, qs: np.ndarray, method: str, on_invalid: str):
     """(K_M ``(N, 6, 6)``, singular ``(N,)``, rigid ``(N,)``) of StiffnessModel ``sm`` at ``qs``: the kernel,
-    and the numpy path (``sm._chunk``, its full reduction) for the poses the kernel leaves undecided."""
-    K_M, bad, todo = evaluate(sm, K, qs, method)
+    and the numpy path (``sm._chunk``, its full reduction) for the poses the kernel leaves undecided.
+
+    The kernel also checks that each configuration is assembled (the rule of ``check_q(..., assembled=True)``,
+    which the caller left to it); where one is not, ``check_q`` on the batch raises its error (``on_invalid=
+    "raise"``) or names the rows, which come out singular (NaN)."""
+    K_M, bad, todo, closure = evaluate(sm, K, qs, method)
+    finite = np.isfinite(qs).all(1)
+    if not (closure[finite] <= ASSEMBLED_TOL * max(1.0, sm.mech.length_scale)).all():
+        open_ = ~np.isfinite(sm.mech.check_q(qs, batch=True, assembled=True, on_invalid=on_invalid)).all(1) & finite
+        K_M[open_], bad[open_], todo[open_] = np.nan, True, False
     rigid = np.zeros(len(qs), bool)
     todo = np.flatnonzero(todo)
     if todo.size:

@@ -27,15 +27,16 @@ W = np.array([0.0, 0.0, -100.0, 0.0, 1.0, 0.0])
 
 def assembly() -> None:
     """The batched assembly's Newton (compiled and the numpy reference's steps), the continuation's
-    helpers, the closure Jacobians of a batch and the paper machine's pose kernels (the groups take
+    helpers and extrapolation, the closure Jacobians of a batch and the paper machine's pose kernels (the groups take
     about as long)."""
     from pmstiff import Design, gallery
-    from pmstiff.core.kinematics import compiled_closure, motions
+    from pmstiff.core.kinematics import compiled_closure, compiled_newton, motions
     from pmstiff.machines.upr_pru import batch
 
     m = gallery.build("6-ups")
     Q = m.assemble(task=_grid(m))                              # 64 poses: compiled
     motions.jacobians(m.linkage, Q, m.frame_id(m.platform_frame))
+    compiled_newton.secant(m.linkage.compiled_kinematics, Q, Q, np.ones(len(Q)))     # spherical joints' starts
     compiled_closure.numpy_reference(m).assemble(task=_grid(m, 3))
     batch.kappa(Design(), np.full(64, 0.7), np.linspace(-0.3, 0.3, 64), np.zeros(64), W, with_deformation=True)
 

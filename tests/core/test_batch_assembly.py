@@ -158,3 +158,46 @@ def test_a_wider_wave_reach_gives_the_same_configurations_in_fewer_waves(name):
         waves[reach] = len(calls)
     assert np.abs(qs[3.0] - qs[WAVE_REACH]).max() < 1e-12
     assert waves[3.0] < waves[WAVE_REACH] / 2
+
+
+def test_a_spherical_jointed_path_starts_each_pose_from_the_secant_on_the_joints_groups(monkeypatch):
+    """A 6-UPS written with spherical joints (quaternions: nq ≠ nv) along a straight path: a pose that continues
+    its source's step starts from q_s ⊕ α·(q_s ⊖ q_ss), Pinocchio's integrate and difference, so its start is a
+    second-order guess (much nearer its solution than its source is); the compiled and the numpy secant agree."""
+    import pinocchio as pin
+
+    from pmstiff import Mechanism
+    from pmstiff.core.kinematics import batch_assembly, compiled_closure, compiled_newton
+    from tests.support.machines import ups6
+
+    u, y, _ = ups6(spherical_base=True)
+    m = Mechanism.from_texts(u, y)
+    assert m.model.nq > m.model.nv
+    home = m.task_values(m.home)
+    n = 80
+    task = dict(home, x=home["x"] + np.linspace(0.0, 0.04, n), rz=home["rz"] + np.linspace(0.0, 0.2, n))
+    waves = []
+    real = batch_assembly.continuation
+
+    def continuation(X, start, x0, weights, solve_wave, *a):
+        def recorded(idx, Q0):
+            waves.append((idx.copy(), Q0.copy()))
+            return solve_wave(idx, Q0)
+        return real(X, start, x0, weights, recorded, *a)
+
+    monkeypatch.setattr(batch_assembly, "continuation", continuation)
+    Q = m.assemble(task=task)
+    monkeypatch.undo()
+    model = m.model
+    idx = np.concatenate([w[0] for w in waves[2:]])
+    Q0 = np.vstack([w[1] for w in waves[2:]])
+    assert len(idx) > n // 2
+    guess = np.array([np.abs(pin.difference(model, a, b)).max() for a, b in zip(Q0, Q[idx])])
+    step = np.abs(pin.difference(model, Q[0], Q[1])).max()
+    assert np.median(guess) < 0.05 * step
+    # the kernel's secant against Pinocchio's group operations
+    rng = np.random.default_rng(1)
+    Qs, Qss, a = Q[1:41], Q[:40], rng.uniform(0.5, 3.0, 40)
+    ref = np.array([pin.integrate(model, qs, ai * pin.difference(model, qss, qs)) for qs, qss, ai in zip(Qs, Qss, a)])
+    np.testing.assert_allclose(compiled_newton.secant(m.linkage.compiled_kinematics, Qs, Qss, a), ref, atol=1e-12)
+    assert compiled_closure.for_batch(m.linkage, n) is not None

@@ -82,6 +82,14 @@ def test_every_joint_type_equals_pinocchio():
     vs = rng.normal(size=(20, model.nv))
     ref = np.array([pin.integrate(model, q, v) for q, v in zip(qs, vs)])
     np.testing.assert_allclose(tree.integrate(lay, qs, vs), ref, rtol=0, atol=1e-12)
+    # the difference, against Pinocchio's, on pairs a moderate step apart and on random pairs (a spherical
+    # joint's quaternions of either sign: the shorter rotation)
+    q1s = np.array([pin.integrate(model, q, 0.3 * v) for q, v in zip(qs, vs)])
+    q1s[::2, model.joints[3].idx_q:model.joints[3].idx_q + 4] *= -1.0
+    for a, b in ((qs, q1s), (qs, _random_q(model, rng, 20))):
+        ref = np.array([pin.difference(model, q0, q1) for q0, q1 in zip(a, b)])
+        np.testing.assert_allclose(tree.difference(lay, a, b), ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tree.difference(lay, qs, qs), 0.0, atol=1e-15)
 
 
 def test_unaligned_continuous_joint_from_a_urdf():

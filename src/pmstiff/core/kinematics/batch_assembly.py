@@ -28,6 +28,7 @@ from . import compiled_closure, compiled_newton
 from . import model as model_mod
 from .assembly import MAX_ITER
 from .continuation import WAVE_REACH, continuation
+from .tree import difference as tree_difference
 from .tree import integrate as tree_integrate
 
 LAM_MIN = compiled_newton.LAM_MIN
@@ -277,6 +278,24 @@ def _finite_rows(X: np.ndarray, names, what: str, on_invalid: str) -> np.ndarray
     return ok
 
 
+def _secant(mech, n: int):
+    """The continuation's extrapolation (:func:`pmstiff.core.kinematics.continuation.continuation`'s ``linear``):
+    q_s + α·(q_s − q_ss) where configurations add, q_s ⊕ α·(q_s ⊖ q_ss) on the compiled tree's groups (a
+    spherical or continuous joint; compiled where the batch of ``n`` poses is), none on a tree it does not know."""
+    if mech.model.nq == mech.model.nv:
+        return True
+    lay = mech.tree_layout
+    if lay is None:
+        return False
+
+    def secant(Qs, Qss, a):
+        K = compiled_closure.for_batch(mech, n)
+        if K is not None:
+            return compiled_newton.secant(K, Qs, Qss, a)
+        return tree_integrate(lay, Qs, a[:, None] * tree_difference(lay, Qss, Qs))
+    return secant
+
+
 def _metric(mech, names_are_lengths: np.ndarray) -> np.ndarray:
     return np.where(names_are_lengths, 1.0 / mech.length_scale, 1.0)
 
@@ -338,8 +357,8 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
     Q = np.full((len(finite), model.nq), np.nan)
     if not len(X):
         return Q
-    Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, model.nq == model.nv,
-                                   on_wave, reach)
+    Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, _secant(mech, len(X)), on_wave,
+                                   reach)
     if on_invalid == "raise" and not solved.all():
         k = int(np.flatnonzero(~solved)[0])
         i = int(np.flatnonzero(finite)[k])

@@ -20,6 +20,7 @@ import numpy as np
 
 from .assembly import MAX_ITER
 from .compiled_closure import announce, closure_rows, integrate, row_layout, scratch
+from .tree import CONTINUOUS, PRISMATIC, REVOLUTE, SPHERICAL, UNIVERSAL
 
 LAM_MIN = 1e-12
 POLISH = 1e-3             # a pose converged above this fraction of the tolerance takes a chord step
@@ -256,6 +257,44 @@ def jacobian_poses(Q, K, frame, jac, J, lo, hi):
         J[p] = S[9][frame]
 
 
+@numba.njit(cache=True)
+def difference(q0, q1, K, out):
+    """``pin.difference`` of one configuration (q₁ ⊖ q₀, :func:`pmstiff.core.kinematics.tree.difference`'s
+    rules) into ``out``."""
+    for j in range(1, len(K.kind)):
+        k, qi, vi = K.kind[j], K.idx_q[j], K.idx_v[j]
+        if k == REVOLUTE or k == PRISMATIC:
+            out[vi] = q1[qi] - q0[qi]
+        elif k == UNIVERSAL:
+            out[vi], out[vi + 1] = q1[qi] - q0[qi], q1[qi + 1] - q0[qi + 1]
+        elif k == CONTINUOUS:
+            c0, s0, c1, s1 = q0[qi], q0[qi + 1], q1[qi], q1[qi + 1]
+            out[vi] = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+        elif k == SPHERICAL:
+            x0, y0, z0, w0 = q0[qi], q0[qi + 1], q0[qi + 2], q0[qi + 3]
+            x1, y1, z1, w1 = q1[qi], q1[qi + 1], q1[qi + 2], q1[qi + 3]
+            x = w0 * x1 - x0 * w1 - y0 * z1 + z0 * y1
+            y = w0 * y1 + x0 * z1 - y0 * w1 - z0 * x1
+            z = w0 * z1 - x0 * y1 + y0 * x1 - z0 * w1
+            w = w0 * w1 + x0 * x1 + y0 * y1 + z0 * z1
+            if w < 0:                                   # the shorter rotation
+                x, y, z, w = -x, -y, -z, -w
+            n = np.sqrt(x * x + y * y + z * z)
+            f = 2.0 / max(w, 1e-300) if n < 1e-8 else 2.0 * np.arctan2(n, w) / n
+            out[vi], out[vi + 1], out[vi + 2] = x * f, y * f, z * f
+
+
+@numba.njit(cache=True, nogil=True)
+def secant_poses(Qs, Qss, a, K, out, lo, hi):
+    """q_s ⊕ α·(q_s ⊖ q_ss) into ``out`` at rows ``lo``…``hi − 1``: the continuation's extrapolated starts."""
+    v = np.empty(K.mask.shape[1])
+    for p in range(lo, hi):
+        difference(Qss[p], Qs[p], K, v)
+        for c in range(len(v)):
+            v[c] *= a[p]
+        integrate(Qs[p], v, K, out[p])
+
+
 _POOLS: dict[int, ThreadPoolExecutor] = {}
 os.register_at_fork(after_in_child=_POOLS.clear)     # a forked child has none of its parent's threads
 
@@ -319,3 +358,11 @@ def jacobians(mech, K, qs: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarr
     jac, J = np.zeros((len(qs), m, nv)), np.empty((len(qs), 6, nv))
     over_blocks(jacobian_poses, len(qs), qs, K, frame, jac, J)
     return jac, J
+
+
+def secant(K, Qs: np.ndarray, Qss: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``(n, nq)`` q_s ⊕ α·(q_s ⊖ q_ss) of each row (``K``: the mechanism's compiled kinematics)."""
+    Qs, Qss = np.ascontiguousarray(Qs, float), np.ascontiguousarray(Qss, float)
+    out = np.empty_like(Qs)
+    over_blocks(secant_poses, len(Qs), Qs, Qss, np.ascontiguousarray(a, float), K, out)
+    return out

@@ -104,9 +104,11 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
-    returns (Q, converged). ``linear``: configurations add (nq = nv), so a pose that continues its
-    source's own step in a straight line, α times as far, starts from the extrapolation
-    q_s + α·(q_s − q_ss) (an error of order h² instead of h: one Newton iteration fewer). Returns (Q ``(N, nq)``, solved ``(N,)``,
+    returns (Q, converged). ``linear``: a pose that continues its source's own step in a straight line,
+    α times as far, starts from the extrapolation q_s + α·(q_s − q_ss) (an error of order h² instead of
+    h: one Newton iteration fewer); ``True`` where configurations add (nq = nv), else a function
+    ``(Q_s, Q_ss, α)`` → the extrapolated configurations (on the joints' groups, q_s ⊕ α·(q_s ⊖ q_ss));
+    ``False``: each pose starts from its source. Returns (Q ``(N, nq)``, solved ``(N,)``,
     source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
     runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
     unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
@@ -132,7 +134,8 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
                 straight = (a > 0) & (np.linalg.norm(off - a[:, None] * step, axis=1)
                                       <= 0.1 * np.linalg.norm(off, axis=1))
                 k = two[straight]
-                Q0[k] = Q[s_[straight]] + a[straight, None] * (Q[s_[straight]] - Q[ss[straight]])
+                Qs, Qss, a = Q[s_[straight]], Q[ss[straight]], a[straight]
+                Q0[k] = Qs + a[:, None] * (Qs - Qss) if linear is True else linear(Qs, Qss, a)
         Qw, ok = solve_wave(wave, Q0)
         Q[wave[ok]] = Qw[ok]
         solved[wave[ok]], done[wave] = True, True

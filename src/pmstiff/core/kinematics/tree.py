@@ -324,6 +324,33 @@ def integrate(lay: Layout, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
     return out
 
 
+def difference(lay: Layout, q0s: np.ndarray, q1s: np.ndarray) -> np.ndarray:
+    """``pin.difference`` of each row (q₁ ⊖ q₀: the v with q₀ ⊕ v = q₁, :func:`integrate`'s inverse),
+    vectorised: q₁ − q₀, except continuous joints (the angle from q₀'s (cos, sin) to q₁'s) and spherical
+    ones (log of conj(quat₀)·quat₁, in the joint frame, the shorter way round)."""
+    out = np.zeros((len(q0s), lay.nv))
+    for j in range(1, len(lay.kind)):
+        k, qi, vi = lay.kind[j], lay.idx_q[j], lay.idx_v[j]
+        if k in (REVOLUTE, PRISMATIC):
+            out[:, vi] = q1s[:, qi] - q0s[:, qi]
+        elif k == UNIVERSAL:
+            out[:, vi:vi + 2] = q1s[:, qi:qi + 2] - q0s[:, qi:qi + 2]
+        elif k == CONTINUOUS:
+            c0, s0, c1, s1 = q0s[:, qi], q0s[:, qi + 1], q1s[:, qi], q1s[:, qi + 1]
+            out[:, vi] = np.arctan2(c0 * s1 - s0 * c1, c0 * c1 + s0 * s1)
+        else:
+            x0, y0, z0, w0 = q0s[:, qi:qi + 4].T
+            x1, y1, z1, w1 = q1s[:, qi:qi + 4].T
+            r = np.stack([w0 * x1 - x0 * w1 - y0 * z1 + z0 * y1, w0 * y1 + x0 * z1 - y0 * w1 - z0 * x1,
+                          w0 * z1 - x0 * y1 + y0 * x1 - z0 * w1, w0 * w1 + x0 * x1 + y0 * y1 + z0 * z1], 1)
+            r *= np.where(r[:, 3:] < 0, -1.0, 1.0)                  # the shorter rotation
+            n = np.linalg.norm(r[:, :3], axis=1)
+            small = n < 1e-8
+            f = np.where(small, 2.0 / np.maximum(r[:, 3], 1e-300), 2.0 * np.arctan2(n, r[:, 3]) / np.where(small, 1.0, n))
+            out[:, vi:vi + 3] = r[:, :3] * f[:, None]
+    return out
+
+
 def _quat_times_exp(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     th = np.linalg.norm(v, axis=1)
     half = th / 2

@@ -98,3 +98,31 @@ def test_a_batch_warns_at_the_users_call(rps):
         m.equilibrium(qs[[0, 0]], np.stack([W, W]), steps=5, elements=1)         # one pose twice: told once
     told = [w for w in seen if "springs per member" in str(w.message)]
     assert len(told) == 1 and told[0].filename == __file__
+
+
+def test_the_kinematic_methods_of_a_batch_are_the_poses_stacked(rps):
+    """closure_residual, task_values, actuator_values, mobility and closed_loop_jacobian on (N, nq), against each
+    pose's call; the task values also against the poses' own placements (scipy's intrinsic angles). They took
+    one configuration only (task_values failed inside numpy's broadcasting)."""
+    from scipy.spatial.transform import Rotation
+
+    m, qs = rps
+    off = qs.copy()
+    off[:, 0] += 1e-4                                     # open loops: a residual to compare
+    np.testing.assert_allclose(m.closure_residual(off), [m.closure_residual(q) for q in off], rtol=1e-12)
+    assert m.closure_residual(qs).shape == (3,) and (m.closure_residual(qs) < 1e-12).all()
+    tv = m.task_values(qs)
+    P = m.placement(qs, "platform")
+    rx, ry, _ = Rotation.from_matrix(P.rotation).as_euler("XYZ").T
+    np.testing.assert_allclose(tv["z"], P.translation[:, 2], atol=1e-15)
+    np.testing.assert_allclose(np.column_stack([tv["rx"], tv["ry"]]), np.column_stack([rx, ry]), atol=1e-13)
+    for k, q in enumerate(qs):
+        assert {c: float(v[k]) for c, v in tv.items()} == pytest.approx(m.task_values(q), abs=1e-13)
+    A = m.actuator_values(qs)
+    assert A.shape == (3, 3)
+    np.testing.assert_array_equal(A, [m.actuator_values(q) for q in qs])
+    mob = m.mobility(qs)
+    assert mob.free.tolist() == [3, 3, 3] and mob.locked.tolist() == [0, 0, 0]
+    J = m.closed_loop_jacobian(qs)
+    assert J.shape == (3, 6, 3)
+    np.testing.assert_array_equal(J, [m.closed_loop_jacobian(q) for q in qs])

@@ -241,3 +241,49 @@ def test_zero_axis_named_at_load(tmp_path, files, joint):
     u2 = u[:block.start()] + re.sub(r'<axis xyz="[^"]*"/>', '<axis xyz="0 0 0"/>', block[0]) + u[block.end():]
     with pytest.raises(InputError, match=rf"joint '{joint}' \({block[1]}\) has <axis xyz='0 0 0'>"):
         _load(tmp_path, files, urdf_text=u2)
+
+
+def test_a_limb_rigid_against_a_wrench_is_named_rigid_on_every_path():
+    """A 3-RPS with rigid legs (no members, only its actuators' springs): each leg's second constraint wrench,
+    a force along its revolute axis, meets no compliance, so K_M is infinite in x, y and rz. The screw view's
+    C_L is then singular; it said "balanced condition number nan" instead of the rigid direction (the energy
+    method's words), on one pose, method="limbs", and a compiled batch."""
+    from pmstiff.errors import SingularPoseError
+
+    urdf, yaml, _ = rps3()
+    yaml = yaml.split("elastic:\n")[0] + "elastic:\n  actuators: {leg0_p: 1.0e+7, leg1_p: 1.0e+7, leg2_p: 1.0e+7}\n"
+    m = Mechanism.from_texts(urdf, yaml)
+    qs = np.tile(m.home, (70, 1))
+    for call in (lambda: m.stiffness(m.home), lambda: m.stiffness(m.home, method="limbs"),
+                 lambda: m.compliance(qs), lambda: m.stiffness(qs, method="energy")):
+        with pytest.raises(SingularPoseError, match="the platform is rigid in some direction"):
+            call()
+    assert np.isnan(m.stiffness(qs, on_invalid="nan")).all()
+
+
+def test_description_slips_a_user_writing_a_new_machine_made():
+    """Found writing a 6-PUS and a 3-UPU from the docs: a member from a frame to itself was told to swap its
+    ends; a 3-DoF joint named as an actuator, with its spring given, was told its spring's joint was not
+    actuated; a task angle in degrees or a length in mm assembled (or failed) without a word; a machine with
+    no members printed an empty heading in its summary."""
+    urdf, yaml, _ = rps3()
+    with pytest.raises(InputError, match="`from` and `to` are the same frame 'leg1_tip'"):
+        Mechanism.from_texts(urdf, yaml.replace("from: leg1_lower, to: leg1_tip", "from: leg1_tip, to: leg1_tip"))
+    springs = "  actuators: {leg0_p: 1.0e+7, leg1_p: 1.0e+7, leg2_p: 1.0e+7}\n"
+    with pytest.raises(InputError, match=r"name_mot\[0\]: joint 'leg0_s' has 3 degrees of freedom"):
+        Mechanism.from_texts(urdf, yaml.replace("name_mot: ['leg0_p'", "name_mot: ['leg0_s'") + springs)
+    m = Mechanism.from_texts(urdf, yaml)
+    home = m.task_values(m.home)
+    for key, value, words in (("rx", 30.0, "rx = 30 rad is more than a full turn"),
+                              ("z", 650.0, "z = 650 m is over 100 times the machine's size")):
+        with pytest.warns(PmStiffWarning, match=words):
+            try:                                        # the turn may close the loops the short way round
+                m.assemble(task=dict(home, **{key: value}))
+            except ConvergenceError:
+                pass
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                  # in range: no word
+        m.assemble(task=dict(home, rx=0.05))
+        m.assemble(task={c: home[c] + np.array([0.0, 0.01]) for c in home})
+    rigid = Mechanism.from_texts(urdf, yaml.split("elastic:\n")[0] + "elastic:\n" + springs)
+    assert "flexible members: none (rigid links)" in rigid.summary()

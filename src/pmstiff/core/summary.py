@@ -57,7 +57,7 @@ def summary(mech) -> str:
     if missing:
         lines.append(f"  elastic data: none. {missing}")
         return "\n".join(lines) + "\n"
-    lines.append("  flexible members:")
+    lines.append("  flexible members:" if mech.members else "  flexible members: none (rigid links)")
     for m in mech.members:
         lines.append(f"    {m.name}: {m.from_frame} -> {m.to_frame}, {len(m.segments)} segment(s), "
                      f"E = {m.material.E:.4g} Pa, G = {m.material.G:.4g} Pa")

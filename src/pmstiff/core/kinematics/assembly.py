@@ -312,6 +312,29 @@ def limited_joints(model) -> list[tuple[str, int, float, float, bool]]:
     return out
 
 
+def warn_units(mech, task) -> None:
+    """One PmStiffWarning per task coordinate whose values look like a unit slip: an angle of more than a full
+    turn (degrees for radians) or a length over 100 machine sizes and 100 m (mm for m)."""
+    if not isinstance(task, dict):
+        return
+    for c, v in task.items():
+        try:
+            a = np.abs(np.asarray(v, float))
+        except (TypeError, ValueError):
+            continue                                    # the assembly names what is not a number
+        a = a[np.isfinite(a)]
+        if not a.size:
+            continue
+        big = float(a.max())
+        if c in ("rx", "ry", "rz") and big > 2 * np.pi:
+            warnings.warn(f"{mech.name}: task {c} = {big:g} rad is more than a full turn; task angles are in "
+                          "radians (a value in degrees?)", PmStiffWarning, stacklevel=3)
+        elif c in ("x", "y", "z") and big > 100.0 * max(1.0, mech.length_scale):
+            warnings.warn(f"{mech.name}: task {c} = {big:g} m is over 100 times the machine's size "
+                          f"({mech.length_scale:.3g} m); task lengths are in m (a value in mm?)", PmStiffWarning,
+                          stacklevel=3)
+
+
 def warn_limits(mech, Q) -> None:
     """One PmStiffWarning when assembled configurations put joints past their URDF limits.
 

@@ -15,6 +15,7 @@ import functools
 import numpy as np
 import pinocchio as pin
 
+from ...batches import over_poses
 from ...deprecation import deprecated
 from ...errors import InputError
 from ..description.sidecar import TASK_COORDINATES, Closure, Description
@@ -190,17 +191,23 @@ class Linkage:
         M = pin.updateFramePlacement(self.model, self.data, fid)
         return frames.FramePose(np.array(M.translation), np.array(M.rotation))
 
-    def closure_residual(self, q) -> float:
-        """Largest closure error at ``q``: m for positions, rad for orientations.
+    def closure_residual(self, q):
+        """Largest closure error at ``q``: m for positions, rad for orientations (a float; ``(N,)`` for a
+        batch ``(N, nq)``).
 
         Raises:
             InputError: malformed ``q``.
         """
-        err = assembly.closure_error(self, self.check_q(q))[0]
+        q = self.check_q(q, batch=True)
+        if q.ndim == 2:
+            r = configuration.residuals(self, q)
+            return np.abs(r).max(1) if r.shape[1] else np.zeros(len(q))
+        err = assembly.closure_error(self, q)[0]
         return float(np.abs(err).max()) if err.size else 0.0
 
-    def task_values(self, q) -> dict[str, float]:
-        """``{coordinate: value}`` of the YAML's task coordinates at ``q`` (m | rad).
+    def task_values(self, q) -> dict:
+        """``{coordinate: value}`` of the YAML's task coordinates at ``q`` (m | rad; floats, or ``(N,)`` arrays
+        for a batch ``(N, nq)``).
 
         Raises:
             InputError: the description has no ``task``, or malformed ``q``.
@@ -209,13 +216,17 @@ class Linkage:
             raise InputError(f"{self.description.source}: no key task; expected task: {{coordinates: "
                              "[...]}} to use task coordinates")
         M = self.placement(q, self.task.frame)
+        if M.translation.ndim == 2:
+            values = batch_assembly.task_values_batch(M.translation, M.rotation, None, self.task.rotation_order)[0]
+            return {c: values[:, TASK_COORDINATES.index(c)] for c in self.task.coordinates}
         values = assembly.task_coordinates(M.translation, M.rotation, None, self.task.rotation_order)[0]
         return {c: float(values[TASK_COORDINATES.index(c)]) for c in self.task.coordinates}
 
     def actuator_values(self, q) -> np.ndarray:
-        """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order."""
-        q = self.check_q(q)
-        return np.array([model_mod.joint_value(self.model, a, q) for a in self.actuators])
+        """``(n_act,)`` actuator values at ``q`` (m | rad), ``name_mot`` order; ``(N, n_act)`` for a batch."""
+        q = self.check_q(q, batch=True)
+        one = lambda qk: np.array([model_mod.joint_value(self.model, a, qk) for a in self.actuators])
+        return np.array([one(qk) for qk in q]).reshape(len(q), -1) if q.ndim == 2 else one(q)
 
     # -- assembly ----------------------------------------------------------------------------------
     @functools.cached_property
@@ -272,8 +283,10 @@ class Linkage:
                 for a batch it names the pose's index and values.
 
         Warns:
-            PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced).
+            PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced); a task angle of
+                more than a full turn (degrees?) or a length over 100 machine sizes (mm?).
         """
+        assembly.warn_units(self, task)
         if assembly.is_batch(actuators, task, on_invalid):
             q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid, on_wave)
         else:
@@ -286,7 +299,8 @@ class Linkage:
         return assembly.closure_error(self, q)[1]
 
     def mobility(self, q=None) -> Mobility:
-        """Platform degrees of freedom at ``q`` (default :attr:`home`), actuators free and locked.
+        """Platform degrees of freedom at ``q`` (default :attr:`home`), actuators free and locked (for a batch
+        ``(N, nq)``, one Mobility whose fields are ``(N,)``).
 
         The rank of the platform frame's twist over the joint motions that keep every loop
         closed (SVD on length-scaled Jacobians, relative tolerance 1e-9).
@@ -294,10 +308,11 @@ class Linkage:
         Raises:
             InputError: no ``platform`` frame, or malformed ``q``.
         """
-        return kinematics.mobility(self, q)
+        return over_poses(lambda qk: kinematics.mobility(self, qk), q)
 
     def closed_loop_jacobian(self, q, frame: str | None = None) -> np.ndarray:
-        """``(6, n_act)`` twist of ``frame`` (default: the platform) per unit actuator velocity.
+        """``(6, n_act)`` twist of ``frame`` (default: the platform) per unit actuator velocity; ``(N, 6, n_act)``
+        for a batch ``(N, nq)``.
 
         LOCAL_WORLD_ALIGNED: at the frame's origin, base axes, linear rows first. The passive
         joints follow the closures by least squares, q̇_free = −J_free⁺·J_act·q̇_act (exact for a
@@ -306,4 +321,4 @@ class Linkage:
         Raises:
             InputError: unknown frame, no platform, malformed ``q``.
         """
-        return kinematics.closed_loop_jacobian(self, q, frame)
+        return over_poses(lambda qk: kinematics.closed_loop_jacobian(self, qk, frame), q)

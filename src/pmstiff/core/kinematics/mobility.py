@@ -90,12 +90,12 @@ def check_topology(mech) -> None:
     names = {f.name for f in model.frames}
     movable = {model.names[j] for j in range(1, model.njoints)}
     d_urdf = set(model_mod.urdf_joints(d.urdf_text, d.urdf_source))
+    for k, a in enumerate(mech.actuators):          # before the names: an actuator's spring names the joint
+        j = model.getJointId(a)
+        if j < model.njoints and model.joints[j].nv != 1:
+            raise InputError(f"{d.source}: key name_mot[{k}]: joint {a!r} has {model.joints[j].nv} degrees of "
+                             "freedom; expected a revolute or prismatic actuator")
     desc_mod.check_names(d, names, movable, d_urdf)
-    for k, a in enumerate(mech.actuators):
-        if model.joints[model.getJointId(a)].nv != 1:
-            raise InputError(f"{d.source}: key name_mot[{k}]: joint {a!r} has "
-                             f"{model.joints[model.getJointId(a)].nv} degrees of freedom; expected "
-                             "a revolute or prismatic actuator")
     for k, c in enumerate(mech.closures):
         if c.frame1 == c.frame2:
             raise InputError(f"{d.source}: key closed_loop[{k}]: [{c.frame1}, {c.frame2}] closes a "
@@ -137,6 +137,9 @@ def member_carries(mech, member) -> tuple[tuple[str, ...], tuple[str, ...], bool
 def _check_carried(mech, k: int, m) -> None:
     """A member must not carry its own `from` frame, and must move the platform or a closure."""
     where = f"{mech.description.source}: member {m.name!r} (elastic.members[{k}] or flexible_links)"
+    if m.from_frame == m.to_frame:
+        raise InputError(f"{where}: `from` and `to` are the same frame {m.from_frame!r}: expected the member's two "
+                         "ends, `from` on the base side and `to` on the side it carries")
     model = mech.model
     fa = mech.frame_id(m.from_frame)
     carried = model_mod.carried_by_member(model, fa, mech.frame_id(m.to_frame), 1e-9 * mech.length_scale)

@@ -140,7 +140,8 @@ def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
     """K_M = Σ W·C_L⁻¹·Wᵀ ``(6, 6)`` into ``K`` (:meth:`pmstiff.core.stiffness.limbs.LimbLayout.stiffness`
     for one pose; ``work`` from :func:`limb_work`, ``mwork`` from :func:`compiled_members.scratch`).
     Returns 1 where every limb's passive twists had full rank, 0 where the energy method must take the
-    pose, −1 where a member cannot be evaluated (the numpy path decides)."""
+    pose (a limb's passive twists rank-deficient, or its compliance C_L not positive definite: the limb is
+    rigid against a wrench), −1 where a member cannot be evaluated (the numpy path decides)."""
     C, Cj, ax, Tb, Ab, Vb, Wb, CLb, Lb, Yb, rows, tw, u = work
     o = p[E.k_platform]
     rows[0] = rows[1] = rows[2] = 1 / length
@@ -202,7 +203,8 @@ def limb_stiffness(E, M, p, R, Jw, joint_p, joint_R, length, K, work, mwork):
                 for r in range(6):
                     acc += Y[a, r] * W[r, b]
                 CL[a, b] = acc if good else (1.0 if a == b else 0.0)
-        cholesky(CL, Lc)
+        if not cholesky(CL, Lc):                        # the limb rigid against a wrench: the energy method says so
+            return 0
         for a in range(n):
             for r in range(6):
                 Y[a, r] = W[r, a]

@@ -165,7 +165,8 @@ class LimbLayout:
 
     def stiffness(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """K_M = Σ W·(Wᵀ·C·W)⁻¹·Wᵀ ``(N, 6, 6)`` and ``(N,)`` True where every limb's passive twists
-        had full rank (elsewhere K is not valid: the caller uses the energy method)."""
+        had full rank and its C_L was positive definite (elsewhere K is not valid: the caller uses the energy
+        method, which also tells a limb rigid against a wrench)."""
         N = len(qs)
         K = np.zeros((N, 6, 6))
         ok = np.ones(N, bool)
@@ -179,8 +180,9 @@ class LimbLayout:
             W = Ws * rows[:, None]                               # reciprocal to T: Wᵀ·T = Wsᵀ·D·T = 0
             CL = np.swapaxes(W, -1, -2) @ C @ W
             CL = np.where(good[:, None, None], CL, np.eye(6 - k))
-            K += W @ spd_solve(CL, np.swapaxes(W, -1, -2))
-            ok &= good
+            X = spd_solve(CL, np.swapaxes(W, -1, -2))
+            K += W @ X
+            ok &= good & np.isfinite(X).all((1, 2))     # C_L not positive definite: a rigid limb, the energy method
         return K, ok
 
 

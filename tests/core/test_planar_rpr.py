@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pmstiff import Mechanism, SingularPoseError
+from pmstiff import ConvergenceError, Mechanism, PmStiffWarning, SingularPoseError
 from pmstiff.cli.entry import main
 from tests.support import planar_rpr, requires_opensees
 
@@ -58,3 +59,33 @@ def test_submodules_are_attributes_of_the_package():
                          env={"PYTHONPATH": str(src), "PATH": "/usr/bin:/bin"})
     assert out.stdout.split() == ["deformation", "2upr-2pru"]
     assert "AttributeError: module 'pmstiff' has no attribute 'nothing'" in out.stderr
+
+
+def test_task_coordinates_that_do_not_fix_the_platform_warn_once(tmp_path):
+    """[x, y, z] on the planar 3-RPR: the loops hold z, and rz is set by nothing (the assembly returned some rz,
+    without a word). The first task assembly says both, once; the machine's own [x, y, rz] says nothing."""
+    path = planar_rpr.write(tmp_path)
+    path.write_text(path.read_text().replace("coordinates: [x, y, rz]", "coordinates: [x, y, z]"))
+    m = Mechanism.load(path)
+    with pytest.warns(PmStiffWarning, match=r"\['x', 'y', 'z'\] do not fix the platform at home: the loops hold z "
+                                            r"fixed and they leave 1 of the platform's 3 degrees of freedom unfixed"):
+        m.assemble(task={"x": 0.01, "y": 0.0, "z": 0.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m.assemble(task={"x": 0.02, "y": 0.0, "z": 0.0})                      # once per mechanism
+        (tmp_path / "good").mkdir()
+        good = Mechanism.load(planar_rpr.write(tmp_path / "good"))
+        good.assemble(task={"x": 0.01, "y": 0.0, "rz": 0.0})
+
+
+def test_welds_on_a_geometry_off_the_plane_say_why_the_loops_stay_open(tmp_path):
+    """A pin 1e-10 m out of the plane: the 6d welds cannot close to 1e-12; the error says the rows are dependent
+    (the welds over-constrain the machine) and points to the planar geometry."""
+    path = planar_rpr.write(tmp_path)
+    urdf = path.with_suffix(".urdf")
+    text = urdf.read_text()
+    i = text.index(' 0" rpy="0 0 ', text.index('name="leg2_r"'))
+    urdf.write_text(text[:i] + ' 1e-10" rpy="0 0 ' + text[i + len(' 0" rpy="0 0 '):])
+    with pytest.raises(ConvergenceError, match=r"closure residual 1e-10 .*the rows are dependent there \(rank \d+ "
+                                               r"of 12\): an overconstrained machine .*exactly planar"):
+        assert Mechanism.load(path).home is None          # never reached: home raises

@@ -125,9 +125,16 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
             if lam > 1e4:
                 break
     if not norm < tol:
+        hint = ""
+        A = rows[:, None] * jac[:, free_v] * scale[None, :]
+        rank = int((np.linalg.svd(A, compute_uv=False) > SVD_RTOL * max(np.abs(A).max(), 1e-300)).sum())
+        if norm < 1e-6 * max(1.0, L) and rank < A.shape[0]:
+            hint = (f"; the rows are dependent there (rank {rank} of {A.shape[0]}): an overconstrained machine "
+                    "closes only where its geometry is consistent to the tolerance (a planar machine's 6d welds "
+                    "need it exactly planar, docs/format.md 6), or this is a singular pose")
         raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
                                f"(m | rad) > {tol:.3g}, largest {_largest(mech, err, rows, task)}; expected values "
-                               "of an assembled pose")
+                               f"of an assembled pose{hint}")
     return q
 
 

@@ -11,13 +11,14 @@ thread-safe; use one per thread (or per Dask task).
 from __future__ import annotations
 
 import functools
+import warnings
 
 import numpy as np
 import pinocchio as pin
 
 from ...batches import over_poses
 from ...deprecation import deprecated
-from ...errors import InputError
+from ...errors import InputError, PmStiffWarning
 from ..description.sidecar import TASK_COORDINATES, Closure, Description
 from . import assembly, batch_assembly, compiled_closure, configuration, frames, tree
 from . import mobility as kinematics
@@ -284,9 +285,14 @@ class Linkage:
 
         Warns:
             PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced); a task angle of
-                more than a full turn (degrees?) or a length over 100 machine sizes (mm?).
+                more than a full turn (degrees?) or a length over 100 machine sizes (mm?); once per mechanism,
+                task coordinates that do not fix the platform at home.
         """
         assembly.warn_units(self, task)
+        if task is not None and "_task_checked" not in self.__dict__:
+            self.__dict__["_task_checked"] = words = kinematics.task_defect(self)
+            if words:
+                warnings.warn(words, PmStiffWarning, stacklevel=2)
         if assembly.is_batch(actuators, task, on_invalid):
             q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid, on_wave)
         else:

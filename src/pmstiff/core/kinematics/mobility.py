@@ -10,8 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import InputError, PmStiffError
 from ..description import sidecar as desc_mod
+from ..description.sidecar import TASK_COORDINATES
 from . import assembly
 from . import model as model_mod
 
@@ -54,6 +55,41 @@ def mobility(mech, q=None) -> Mobility:
         B = rows_e[:, None] * Je[:, keep] * cols[keep] @ N
         out.append(_rank(B))
     return Mobility(free=out[0], locked=out[1])
+
+
+def task_defect(mech) -> str | None:
+    """Words for task coordinates that do not fix the platform at :attr:`home` (None where they do, or where
+    there is no task, platform or assembled home to tell): coordinates the loops hold fixed, or platform
+    motions that no coordinate sees (the assembly would pick one pose of a family)."""
+    if mech.task is None or mech.platform_frame is None:
+        return None
+    try:
+        q = mech.home
+    except PmStiffError:
+        return None
+    _, Jc, lin = assembly.closure_error(mech, q)
+    L, cols = mech.length_scale, mech.v_scale
+    N = null_space(np.where(lin, 1 / L, 1.0)[:, None] * Jc * cols) if Jc.shape[0] else np.eye(len(cols))
+    fb = mech.frame_batch(q[None], (mech.frame_id(mech.task.frame), mech.frame_id(mech.platform_frame)))
+    rates = assembly.task_coordinates(fb.p[0, 0], fb.R[0, 0], fb.J[0, 0], mech.task.rotation_order)[1]
+    names = list(mech.task.coordinates)
+    rows = np.array([1 / L if c in ("x", "y", "z") else 1.0 for c in names])
+    T = rows[:, None] * rates[[TASK_COORDINATES.index(c) for c in names]] * cols @ N
+    P = np.array([1 / L] * 3 + [1.0] * 3)[:, None] * fb.J[0, 1] * cols @ N
+    held = [c for c, row in zip(names, T) if np.linalg.norm(row) <= MOBILITY_RTOL * max(1.0, np.abs(T).max())]
+    rank = _rank(T)
+    left = _rank(np.vstack([T, P])) - rank
+    words = []
+    if rank < len(names):
+        words.append(f"the loops hold {', '.join(held) if held else 'a combination of them'} fixed")
+    if left:
+        words.append(f"they leave {left} of the platform's {_rank(P)} degrees of freedom unfixed (the assembly "
+                     "picks one pose of a family)")
+    if not words:
+        return None
+    return (f"{mech.description.source}: task coordinates {names} do not fix the platform at home: "
+            f"{' and '.join(words)}; expected as many coordinates as the platform's degrees of freedom, each "
+            "one the mechanism moves (docs/format.md 2.3)")
 
 
 def closed_loop_jacobian(mech, q, frame: str | None = None) -> np.ndarray:

@@ -387,3 +387,125 @@ def test_one_axis_of_a_diagonal_matrix_stiffness():
     m2 = Mechanism.from_texts(base.description.urdf_text, yaml.safe_dump(data, sort_keys=False))
     K[4, 4] = 3e6
     assert np.array_equal(with_values(m2, ["joint:leg2_r:ry"], [3e6]).joint_stiffness["leg2_r"], K)
+
+
+def test_a_named_materials_value_is_set_on_the_material_and_can_be_set_again(m):
+    """with_values on 'material:steel:E' sets the named material (it gave each member an inline copy and left
+    'steel' as described, so the same parameter then named no member); G stays as described; the members'
+    moduli are the value set, each time."""
+    from pmstiff.identification import with_values
+    G = m.members[0].material.G
+    once = with_values(m, ["material:steel:E"], [1.9e11])
+    twice = with_values(once, ["material:steel:E", "material:steel:G"], [1.8e11, 7.0e10])
+    assert [(x.material.name, x.material.E, x.material.G) for x in once.members] == [("steel", 1.9e11, G)] * 3
+    assert [(x.material.E, x.material.G) for x in twice.members] == [(1.8e11, 7.0e10)] * 3
+    member = with_values(once, ["member:leg2:E"], [1.5e11])          # one member: its own copy, the rest named
+    assert [x.material.E for x in member.members] == [1.9e11, 1.5e11, 1.9e11]
+
+
+def test_measurements_of_the_wrong_shape_are_refused_not_broadcast(m, rec):
+    """A displacement of one target for two, one record's for all, or a scalar was broadcast to (N, T, 3) and
+    fitted (wrong values, no word); a rotation likewise."""
+    from pmstiff.identification import predict
+    rec = rec.with_measurements(predict(m, rec))
+    N, T = rec.displacement.shape[:2]
+    assert T > 1
+    for bad in (rec.displacement[:, :1], rec.displacement[0], 1e-4, rec.displacement.ravel()):
+        with pytest.raises(InputError, match=rf"displacement: got shape .*; expected \({N}, {T}, 3\)"):
+            rec.with_measurements(bad)
+        with pytest.raises(InputError, match="displacement: got shape"):
+            records(m, q=rec.q, wrench=rec.wrench, targets=rec.targets, displacement=bad)
+    with pytest.raises(InputError, match=rf"rotation: got shape \(3,\); expected \({N}, 3\)"):
+        rec.with_measurements(rec.displacement, rotation=[0.0, 0.0, 1e-5])
+    np.testing.assert_array_equal(rec.with_measurements(rec.displacement.tolist()).displacement, rec.displacement)
+
+
+def test_a_spring_far_stiffer_than_described_is_undetermined_and_does_not_bias_the_others():
+    """The docs' 3-RPS with one actuator 1000× stiffer than described: the first fit carries it out of the
+    records' sight. It came back at its described value, marked determined (σ 0.3 %), and the other two were
+    biased by its described compliance (residual 35× the noise). Now it is undetermined where the fit left it,
+    and the others are the true values within 3σ (the noise is drawn)."""
+    from pmstiff import gallery
+    from pmstiff.identification import predict, with_values
+    m = gallery.build("3-rps", actuator_stiffness=1.0e7)
+    names = ["actuator:leg1_p", "actuator:leg2_p", "actuator:leg3_p"]
+    rng = np.random.default_rng(0)
+    n = 10
+    task = {"z": rng.uniform(0.6, 0.7, n), "rx": rng.uniform(-0.1, 0.1, n), "ry": rng.uniform(-0.1, 0.1, n)}
+    w = np.zeros((n, 6))
+    w[:, 2], w[:, 3:5] = -3.0e4, rng.uniform(-3.0e3, 3.0e3, (n, 2))
+    plan = records(m, task=task, wrench=w, targets=[[0.2, 0.0, 0.0], [-0.1, 0.17, 0.0], [-0.1, -0.17, 0.05]])
+    true = [1.0e10, 0.9e7, 1.05e7]
+    measured = predict(with_values(m, names, true), plan) + np.random.default_rng(3).normal(scale=NOISE,
+                                                                                          size=(n, 3, 3))
+    res = identify(m, plan.with_measurements(measured), names, noise=NOISE)
+    assert res.determined.tolist() == [False, True, True] and np.isinf(res.std_error[0])
+    assert res.estimate[0] > 100 * 1.0e7
+    assert (np.abs(res.estimate[1:] - true[1:]) < 3 * res.std_error[1:]).all()
+    assert res.adequate and any("actuator:leg1_p went to" in s for s in res.undetermined)
+
+
+def test_a_fit_sent_to_zero_stiffness_says_it_diverged_and_compares_the_measurements(m, rec):
+    from pmstiff import ConvergenceError
+    from pmstiff.identification import predict
+    with pytest.warns(PmStiffWarning, match="beyond small deflections: in mm"):
+        mm = rec.with_measurements(predict(m, rec) * 1e3)                  # measured in mm
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)                      # no numpy warning leaks out
+        with pytest.raises(ConvergenceError, match=r"the fit diverged.*1e\+03× what the described machine "
+                                                   r"predicts.*in mm\?"):
+            identify(m, mm, ACT)
+
+
+def test_records_that_load_nothing_give_zero_observability_not_nan(m, rec):
+    r0 = records(m, q=rec.q, wrench=np.zeros(6), targets=rec.targets, displacement=np.zeros(rec.targets.shape))
+    res = identify(m, r0, ACT)
+    assert all(np.isfinite(v) for v in res.observability.values()) and res.observability["O2"] == 0.0
+    assert not res.determined.any()
+
+
+def test_hostile_inputs_of_the_identification_layer_are_named(m, rec, tmp_path):
+    """The sweep's cases (numpy, attribute or type errors from inside, silent acceptance): each is an InputError
+    naming the value, or a warning where the input has no effect or looks like a unit slip."""
+    from pmstiff.identification import Records, design_experiment, predict, with_values, write_records
+    good = rec.with_measurements(predict(m, rec))
+    nq = m.model.nq
+    cases = [
+        (lambda: records(m, q=[list(rec.q[0]), list(rec.q[0][:-1])], wrench=np.zeros(6), targets=TARGETS_3RPS),
+         rf"q = .*expected configurations \(N, {nq}\)"),
+        (lambda: records(m, q="abc", wrench=np.zeros(6), targets=TARGETS_3RPS), "q = 'abc'"),
+        (lambda: records(m, q=rec.q, wrench=np.zeros(6), targets=[[0, 0, 0], [1, 1]]), r"targets = .*\(T, 3\)"),
+        (lambda: records(m, q=rec.q, wrench=np.zeros(6), targets=np.zeros((0, 3))), r"T ≥ 1"),
+        (lambda: records(m, q=rec.q, wrench=None, targets=TARGETS_3RPS), "wrench = None"),
+        (lambda: records(m, task={"z": [0.65, np.inf], "rx": 0.0, "ry": 0.0}, wrench=np.zeros(6),
+                         targets=TARGETS_3RPS), r"record 1 \(z = inf.*\) is not finite"),
+        (lambda: design_experiment(m, "poses.csv", np.zeros(6), ACT, 2), "candidates = 'poses.csv'"),
+        (lambda: design_experiment(m, rec.q, "0,0,-1000,0,0,0", ACT, 2), "wrenches = '0,0,-1000"),
+        (lambda: design_experiment(m, rec.q, [[0, 0, -1000, 0, 0, 0], [1, 2, 3]], ACT, 2), r"wrenches = "),
+        (lambda: design_experiment(m, rec.q, [[True] * 6], ACT, 2), r"wrenches = \[\[True"),
+        (lambda: identify(m, good, [5]), "entry 5; expected a name"),
+        (lambda: with_values(m, ACT, "abc"), "values = 'abc'"),
+        (lambda: write_records(tmp_path / "plan.csv", m, rec), "no measured displacement"),
+        (lambda: write_records(tmp_path / "x.csv", m, {"q": rec.q}), "recs = dict"),
+        (lambda: predict(m, None), "recs = NoneType"),
+        (lambda: Records(rec.q, rec.wrench[:5], rec.targets, good.displacement), r"wrench of shape \(5, 6\)"),
+        (lambda: good.subset([10 ** 4]), r"subset\(\[10000\]\)"),
+        (lambda: identify(m, good, ACT, noise=NOISE).write(tmp_path / "fit.urdf"), "the URDF is written beside it"),
+        (lambda: identify(m, good, ACT, noise=NOISE).write(None), r"write\(None\)"),
+    ]
+    for call, words in cases:
+        with pytest.raises(InputError, match=words):
+            call()
+    assert not (tmp_path / "fit.urdf").exists() and not (tmp_path / "plan.csv").exists()
+    with pytest.warns(PmStiffWarning, match="rotation_noise = 1e-05 rad has no effect"):
+        identify(m, good, ACT, noise=NOISE, rotation_noise=1e-5)
+    with pytest.warns(PmStiffWarning, match="beyond small deflections: in mm"):
+        rec.with_measurements(good.displacement * 1e3)
+    csv = tmp_path / "m.csv"
+    write_records(csv, m, good)
+    head, rest = csv.read_text().split("\n", 1)
+    csv.write_text(head + ",dz\n" + "\n".join(r + ",0.0" for r in rest.strip().split("\n")) + "\n")
+    with pytest.raises(InputError, match=r"columns \['dz'\] appear more than once"):
+        read_records(m, csv)
+    csv.write_text("\ufeff" + head + "\n" + rest)                 # a spreadsheet's byte-order mark
+    np.testing.assert_allclose(read_records(m, csv).displacement, good.displacement, rtol=1e-15)

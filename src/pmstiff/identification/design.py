@@ -16,6 +16,7 @@ has full rank; it does not enter the reported standard errors.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -94,11 +95,19 @@ def design_experiment(m, candidates, wrenches, parameters, n: int, *, targets=((
     params = parse_parameters(m, parameters)
     if isinstance(candidates, dict):
         poses = records(m, task=candidates, wrench=np.zeros(6), targets=targets).q
+    elif isinstance(candidates, (str, Path)):
+        raise InputError(f"candidates = {str(candidates)!r}: expected configurations (K, nq) or {{task coordinate: "
+                         "(K,)}} (read a file with read_records first)")
     else:
         poses = records(m, q=candidates, wrench=np.zeros(6), targets=targets).q
-    w = np.atleast_2d(np.asarray(wrenches, float))
+    try:
+        w = np.atleast_2d(np.array(wrenches, float))
+    except (TypeError, ValueError):
+        w = None
+    if w is None or np.asarray(wrenches).dtype.kind not in "iuf":
+        raise InputError(f"wrenches = {wrenches!r:.60}: expected numbers, (W, 6) or (6,) loads at o (N, N·m)")
     if w.ndim != 2 or w.shape[1] != 6:
-        raise InputError(f"wrenches: got shape {w.shape}; expected (W, 6) loads (N, N·m)")
+        raise InputError(f"wrenches: got shape {w.shape}; expected (W, 6) or (6,) loads at o (N, N·m)")
     K, W = len(poses), len(w)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= K * W:
         raise InputError(f"n = {n!r}: expected an integer from 1 to the {K * W} candidate records")

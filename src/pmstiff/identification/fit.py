@@ -4,8 +4,8 @@ The parameters are fitted in logarithms (so they stay positive, and the sensitiv
 ∂(measurement / noise) / ∂(log value)) by scipy's ``least_squares`` on the exact derivatives of
 :class:`~pmstiff.identification.sensitivity.Sensitivity`. Directions of the log-parameters that the
 records do not determine — an exact null space of the scaled sensitivity matrix (singular value below
-1e-8 of the largest), or a relative standard error above 100 % — are held at their start and reported
-in words; the fit runs in the remaining subspace. With ``nonlinear=True`` the prediction is the engine's
+1e-8 of the largest), or a relative standard error above 100 % — are held at their start (or where a first
+fit carried them out of the records' sight) and reported in words; the fit runs in the remaining subspace. With ``nonlinear=True`` the prediction is the engine's
 nonlinear equilibrium per record, fitted by rounds that hold its offset from the linear model
 (:mod:`pmstiff.identification.nonlinear`).
 """
@@ -13,6 +13,7 @@ nonlinear equilibrium per record, fitted by rounds that hold its offset from the
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from scipy.stats import chi2
 
 from ..atomic import atomic_path
 from ..core.description.sidecar import load_yaml
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
 from .nonlinear import refit
 from .parameters import fitted_yaml, parse_parameters
 from .prediction import model_options, observation, predict
@@ -35,6 +36,7 @@ __all__ = ["Identification", "identify", "predict", "solve", "Problem", "observa
 RANK_RTOL = 1e-8          # singular value / largest under which a direction is exactly undetermined
 SHARE_EXACT = 1e-3        # component in an exact null direction that makes a parameter undetermined
 SHARE_WEAK = 0.1          # component in a weak direction (relative σ > 100 %) that does
+FAR_STIFFER = 100.0       # an undetermined estimate this many times its start: fitted out of the records' sight
 ADEQUACY = 0.999          # chi-square quantile of the weighted residual above which the model misses something
 
 
@@ -133,7 +135,12 @@ class Identification:
     def write(self, path: str | Path) -> tuple[Path, Path]:
         """Write the fitted sidecar to ``path`` and its URDF beside it (``<stem>.urdf``, named by the YAML's
         ``urdf`` key), both whole or neither. Returns (yaml_path, urdf_path). Raises: InputError."""
+        if not isinstance(path, (str, Path)) or not str(path):
+            raise InputError(f"write({path!r:.60}): expected the path of the fitted YAML (a .yaml file)")
         path = Path(path)
+        if path.suffix.lower() == ".urdf":
+            raise InputError(f"write({str(path)!r}): expected the YAML's path; the URDF is written beside it "
+                             "(<stem>.urdf)")
         urdf_path = path.with_suffix(".urdf")
         data = load_yaml(self.yaml_text, self.source)
         data["urdf"] = urdf_path.name
@@ -210,10 +217,11 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
     Raises:
         InputError: unknown parameter, records without measurements, too few measurements for the
             parameters, bad noise, ``nonlinear`` or ``elements``. SingularPoseError: a record's pose where K_M is singular.
-        ConvergenceError: (nonlinear) a record's load passes a limit point.
+        ConvergenceError: the fit diverged (parameters sent to 0 or inf: measurements in mm, say); (nonlinear) a
+            record's load passes a limit point.
 
     Warns:
-        PmStiffWarning: (nonlinear) the rounds did not settle.
+        PmStiffWarning: (nonlinear) the rounds did not settle; a ``rotation_noise`` for records without rotations.
     """
     params = parse_parameters(m, parameters)
     if not isinstance(records, Records):
@@ -225,6 +233,9 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
         raise InputError(f"records of configurations with {records.q.shape[1]} coordinates; expected {m.model.nq}, "
                          f"records made for {m.name}")
     noise, rotation_noise = _noise(noise, "noise"), _noise(rotation_noise, "rotation_noise")
+    if rotation_noise is not None and records.rotation is None:
+        warnings.warn(f"rotation_noise = {rotation_noise:g} rad has no effect: the records measure no rotation",
+                      PmStiffWarning, stacklevel=2)
     elements = model_options(nonlinear, elements)
     prob = Problem(m, records, params, noise, rotation_noise)
     y_meas = records.displacement.reshape(len(records), -1)
@@ -253,23 +264,29 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
             keep &= sv >= 1.0                    # a relative σ(log v) ≤ 100 % along the direction
         return sv, Vt, keep
 
-    def fit(B):
-        """Least squares from the start along the columns of B: (log v, nfev, message, scale)."""
+    def fit(B, x0):
+        """Least squares from ``x0`` along the columns of B: (log v, nfev, message, scale)."""
         if not B.shape[1]:
-            return prob.start.copy(), 0, "no parameter determined", 1.0
-        x0 = prob.start
+            return x0.copy(), 0, "no parameter determined", 1.0
         fun = lambda z: ((prob.predict(x0 + B @ z, False)[0] - y_meas) / sig).ravel()
         jac = lambda z: prob.scaled_jacobian(x0 + B @ z) @ B
-        sol = least_squares(fun, np.zeros(B.shape[1]), jac=jac, method="lm" if M >= B.shape[1] else "trf",
-                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        try:
+            with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+                sol = least_squares(fun, np.zeros(B.shape[1]), jac=jac, method="lm" if M >= B.shape[1] else "trf",
+                                    xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+        except SingularPoseError as exc:
+            raise _diverged(prob, y_meas, exc) from None
         s = 1.0 if noise is not None else float(np.sqrt(np.sum(sol.fun ** 2) / max(M - B.shape[1], 1))) or 1.0
         return x0 + B @ sol.x, int(sol.nfev), str(sol.message), s
 
     sv, Vt, keep = decide(prob.start, 1.0, noise is not None)
-    logv, nfev, status, s_used = fit(Vt[keep].T)
+    logv, nfev, status, s_used = fit(Vt[keep].T, prob.start)
     sv2, Vt2, keep2 = decide(logv, s_used, True)
-    if keep2.sum() != keep.sum():                # what is determined changed at the estimate: refit
-        logv, more, status, s_used = fit(Vt2[keep2].T)
+    if keep2.sum() != keep.sum():
+        # What is determined changed at the estimate: refit along what is determined there, from the
+        # estimate, so that a direction the fit carried out of the records' sight (a spring fitted so stiff
+        # that no record feels it) stays where the data put it rather than biasing the others from the start.
+        logv, more, status, s_used = fit(Vt2[keep2].T, logv)
         nfev += more
     y_fit = prob.predict(logv, False)[0]
     resid = y_meas - y_fit
@@ -302,6 +319,10 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
         adequate = bool(chi <= chi2.ppf(ADEQUACY, max(M - B.shape[1], 1)))
     sentences = _undetermined([p.label for p in params], Vt[exact].T, Vt[~exact & ~keep].T,
                               prob.scaled_jacobian(prob.start))
+    start = np.array([p.start for p in params])
+    sentences += [f"{p.label} went to {e / v0:.3g}× its described value, where the records no longer feel it: "
+                  "far stiffer than described, by more than they can tell"
+                  for p, e, v0, u in zip(params, est, start, undet) if u and e > FAR_STIFFER * v0]
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
                           np.array([p.start for p in params]), est, std, ~undet, corr, y_fit,
@@ -310,13 +331,26 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
                           observability(sv, M), tuple(sentences), int(nfev), str(status), m, params)
 
 
+def _diverged(prob: Problem, y_meas: np.ndarray, exc) -> Exception:
+    """The ConvergenceError of a fit that sent the parameters where K_M is singular (values to 0 or inf):
+    the measurements against what the described machine predicts (a unit slip shows as a factor of 1000)."""
+    y0 = prob.predict(prob.start, False)[0][:, prob.translation]
+    tr = y_meas[:, prob.translation]
+    ratio = float(np.sqrt(np.mean(tr ** 2)) / max(np.sqrt(np.mean(y0 ** 2)), 1e-300))
+    return ConvergenceError(f"the fit diverged: it sent the parameters where K_M is singular ({exc}); the measured "
+                            f"displacements are {ratio:.3g}× what the described machine predicts (RMS "
+                            f"{np.sqrt(np.mean(tr ** 2)):.3g} m): measurements in mm? SI units (m) expected, or "
+                            "a model that cannot explain the data")
+
+
 def observability(sv: np.ndarray, m: int) -> dict:
     """O1–O5 of singular values σ₁ ≥ … ≥ σ_L of a scaled identification Jacobian with m rows (SPEC)."""
     sv = np.asarray(sv, float)
     L = len(sv)
+    top = sv[0] if sv[0] > 0 else np.inf                 # no record loads anything: every index 0, not NaN
     with np.errstate(divide="ignore"):
         return {"O1": float(np.exp(np.mean(np.log(sv))) / np.sqrt(m)) if sv.min() > 0 else 0.0,
-                "O2": float(sv[-1] / sv[0]), "O3": float(sv[-1]), "O4": float(sv[-1] ** 2 / sv[0]),
+                "O2": float(sv[-1] / top), "O3": float(sv[-1]), "O4": float(sv[-1] ** 2 / top),
                 "O5": float(1.0 / np.sum(1.0 / sv)) if sv.min() > 0 else 0.0, "L": L}
 
 

@@ -124,7 +124,12 @@ def parse_parameters(mech, parameters) -> tuple[Parameter, ...]:
     if isinstance(parameters, dict):
         entries = list(parameters.items())
     elif isinstance(parameters, (list, tuple)):
-        entries = [(p if isinstance(p, str) else "+".join(map(str, p)), p) for p in parameters]
+        bad = [p for p in parameters if not isinstance(p, str) and not (isinstance(p, (list, tuple)) and p
+                                                                         and all(isinstance(n, str) for n in p))]
+        if bad:
+            raise InputError(f"parameters: entry {bad[0]!r:.60}; expected a name such as 'actuator:leg1_p' or a "
+                             "list of names sharing one value")
+        entries = [(p if isinstance(p, str) else "+".join(p), p) for p in parameters]
     else:
         raise InputError(f"parameters = {parameters!r:.80}: expected a list of names (or lists of names sharing one "
                          "value) or a mapping {label: names}")
@@ -132,7 +137,9 @@ def parse_parameters(mech, parameters) -> tuple[Parameter, ...]:
         raise InputError("parameters = []: expected at least one parameter name")
     out, seen = [], {}
     for label, spec in entries:
-        names = [spec] if isinstance(spec, str) else list(spec)
+        names = [spec] if isinstance(spec, str) else list(spec) if isinstance(spec, (list, tuple)) else None
+        if names is None or not all(isinstance(n, str) for n in names):
+            raise InputError(f"parameter group {label!r}: {spec!r:.60}; expected a name or a list of names")
         if not names:
             raise InputError(f"parameter group {label!r} is empty; expected names")
         items = [it for n in names for it in _items(n, mech)]
@@ -158,7 +165,8 @@ def parse_parameters(mech, parameters) -> tuple[Parameter, ...]:
 def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
     """The sidecar's YAML text with each parameter's items set to its value (SI), comments not kept.
 
-    Members whose material is a shared name get their own copy of it when only they change.
+    A ``material:NAME:…`` parameter sets the named material; members whose material is a shared name get
+    their own copy of it when only they change (``member:…``).
     """
     data = copy.deepcopy(load_yaml(mech.description.yaml_text, mech.description.source))
     el = data.setdefault("elastic", {}) if "elastic" in data or "flexible_links" not in data else data.get("elastic")
@@ -185,6 +193,10 @@ def fitted_yaml(mech, params: tuple[Parameter, ...], values) -> str:
                 scale = lambda x: float(x) if math.isinf(float(x)) else float(x) * float(v)
                 el["joints"][it.target]["stiffness"] = [[scale(x) for x in r] if isinstance(r, list) else scale(r)
                                                         for r in K]
+            elif it.name.startswith("material:") and isinstance(member_specs[it.target]["material"], str):
+                entry = materials[member_specs[it.target]["material"]]       # the named material itself
+                entry.setdefault("G", by_name[it.target].material.G)
+                entry[it.kind[-1]] = float(v)
             else:
                 spec = member_specs[it.target]
                 mat = by_name[it.target].material
@@ -210,7 +222,10 @@ def with_values(mech, parameters, values):
     """
     from ..core.mechanism import Mechanism  # deferred: pinocchio
     params = parse_parameters(mech, parameters)
-    v = np.asarray(values, float).ravel()
+    try:
+        v = np.array(values, float).ravel()
+    except (TypeError, ValueError):
+        v = np.zeros(0)
     if v.shape != (len(params),) or not (np.isfinite(v) & (v > 0)).all():
         raise InputError(f"values = {values!r:.80}: expected {len(params)} finite positive numbers (SI), one per "
                          "parameter")

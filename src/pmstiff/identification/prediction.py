@@ -45,6 +45,8 @@ def predict(m, recs: Records, *, nonlinear: bool = False, elements: int | None =
     Raises:
         InputError: bad ``nonlinear`` or ``elements``. ConvergenceError, SingularPoseError: at a record.
     """
+    if not isinstance(recs, Records):
+        raise InputError(f"predict: recs = {type(recs).__name__}; expected Records (records(...) or read_records)")
     elements = model_options(nonlinear, elements)
     if nonlinear:
         y = equilibrium_prediction(m, recs, elements)[0]

@@ -49,6 +49,14 @@ class Records:
     rotation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        N = len(np.asarray(self.q))
+        T = np.shape(self.targets)[1] if np.ndim(self.targets) == 3 else -1
+        for what, a, shape in (("q", self.q, (N, np.shape(self.q)[-1])), ("wrench", self.wrench, (N, 6)),
+                               ("targets", self.targets, (N, T, 3)), ("displacement", self.displacement, (N, T, 3)),
+                               ("rotation", self.rotation, (N, 3))):
+            if a is not None and (not isinstance(a, np.ndarray) or a.shape != shape or a.dtype.kind != "f"):
+                raise InputError(f"Records: {what} of shape {np.shape(a)}; expected float arrays of shape {shape} "
+                                 "for N records of T targets (records(...) builds them)")
         for a in (self.q, self.wrench, self.targets, self.displacement, self.rotation):
             if isinstance(a, np.ndarray):
                 a.setflags(write=False)               # frozen: the arrays too
@@ -57,15 +65,42 @@ class Records:
         return len(self.q)
 
     def subset(self, index) -> "Records":
-        """The records at ``index`` (an index array)."""
-        pick = lambda a: None if a is None else a[np.asarray(index)]
+        """The records at ``index`` (an index array).
+
+        Raises:
+            InputError: an index that is not an integer of 0…N − 1."""
+        index = np.asarray(index)
+        if index.dtype.kind not in "iu" or index.size and not ((index >= -len(self)) & (index < len(self))).all():
+            raise InputError(f"subset({index.tolist()!r:.80}): expected record indices 0…{len(self) - 1}")
+        pick = lambda a: None if a is None else a[index]
         return Records(pick(self.q), pick(self.wrench), pick(self.targets), pick(self.displacement),
                        pick(self.rotation))
 
-    def with_measurements(self, displacement, rotation=None) -> "Records":
-        """The same poses and loads with these measurements (``(N, T, 3)`` m; ``(N, 3)`` rad)."""
-        return Records(self.q, self.wrench, self.targets, _array(displacement, "displacement", self.targets.shape),
-                       None if rotation is None else _array(rotation, "rotation", (len(self.q), 3)))
+    def with_measurements(self, displacement, rotation=None, *, length_scale: float | None = None) -> "Records":
+        """The same poses and loads with these measurements (``(N, T, 3)`` m; ``(N, 3)`` rad).
+
+        Warns:
+            PmStiffWarning: a displacement over 5 % of ``length_scale`` (the machine's size, m; default: the
+                targets' largest distance from o) is beyond small deflections (mm?)."""
+        d = _measured(displacement, "displacement", self.targets.shape)
+        L = length_scale or float(np.linalg.norm(self.targets, axis=-1).max()) or None
+        if L is not None:
+            _warn_large(d, L)
+        return Records(self.q, self.wrench, self.targets, d,
+                       None if rotation is None else _measured(rotation, "rotation", (len(self.q), 3)))
+
+
+def _measured(a, what: str, shape: tuple) -> np.ndarray:
+    """A measurement of exactly ``shape`` (one per record and target; ``(N, 3)`` for one target), not
+    broadcast: a measurement repeated across records or targets is a slip, not data."""
+    try:
+        x = np.array(a, float)
+    except (TypeError, ValueError):
+        raise InputError(f"{what}: got {a!r:.80}; expected numbers of shape {shape}") from None
+    if x.shape != shape and not (len(shape) == 3 and shape[1] == 1 and x.shape == (shape[0], 3)):
+        raise InputError(f"{what}: got shape {x.shape}; expected {shape}, one measurement per record"
+                         + (" and target" if len(shape) == 3 else "") + " (m | rad)")
+    return _array(x.reshape(shape), what, shape)
 
 
 def _array(a, what: str, shape: tuple) -> np.ndarray:
@@ -80,7 +115,7 @@ def _array(a, what: str, shape: tuple) -> np.ndarray:
             raise InputError(f"{what}: got shape {x.shape}; expected {shape}") from None
     bad = np.argwhere(~np.isfinite(x))
     if len(bad):
-        raise InputError(f"{what}: value {x[tuple(bad[0])]!r} at index {tuple(int(i) for i in bad[0])} (record "
+        raise InputError(f"{what}: value {float(x[tuple(bad[0])])!r} at index {tuple(int(i) for i in bad[0])} (record "
                          f"{int(bad[0][0])}); expected finite numbers (SI units)")
     return x
 
@@ -105,7 +140,10 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
     if sum(x is not None for x in (q, task, actuators)) != 1:
         raise InputError("records: expected exactly one of q=, task= or actuators= for the poses")
     if q is not None:
-        qs = np.atleast_2d(np.asarray(q, float))
+        try:
+            qs = np.atleast_2d(np.array(q, float))
+        except (TypeError, ValueError):
+            raise InputError(f"records: q = {q!r:.60}; expected configurations (N, {m.model.nq})") from None
         if qs.ndim != 2 or qs.shape[1] != m.model.nq:
             raise InputError(f"records: q of shape {qs.shape}; expected (N, {m.model.nq})")
         bad = np.flatnonzero(~np.isfinite(qs).all(1))
@@ -119,29 +157,38 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
     else:
         qs = _assemble(m, task, actuators)
     N = len(qs)
+    if wrench is None or isinstance(wrench, (bool, str)) or np.asarray(wrench).dtype.kind not in "iuf":
+        raise InputError(f"wrench = {wrench!r:.60}; expected numbers (6,) or (N, 6) at o, base axes (N, N·m)")
     w = _array(wrench, "wrench", (N, 6))
     if at is not None:
         p = _array(at, "at", (N, 3))
         for i in range(N):
             r = m.placement(qs[i], m.platform_frame).rotation @ p[i]
             w[i, 3:] += np.cross(r, w[i, :3])
-    shape = np.shape(targets)
-    if len(shape) not in (2, 3) or shape[-1] != 3:
-        raise InputError(f"targets: got shape {shape}; expected (T, 3) or (N, T, 3) points (m)")
+    try:
+        shape = np.array(targets, float).shape
+    except (TypeError, ValueError):
+        raise InputError(f"targets = {targets!r:.60}; expected (T, 3) or (N, T, 3) points (m)") from None
+    if len(shape) not in (2, 3) or shape[-1] != 3 or shape[-2] == 0:
+        raise InputError(f"targets: got shape {shape}; expected (T, 3) or (N, T, 3) points (m), T ≥ 1")
     t = _array(targets, "targets", (N,) + tuple(shape[-2:]))
-    d = None if displacement is None else _array(np.reshape(displacement, t.shape) if np.size(displacement) == t.size
-                                                 else displacement, "displacement", t.shape)
-    r = None if rotation is None else _array(rotation, "rotation", (N, 3))
+    d = None if displacement is None else _measured(displacement, "displacement", t.shape)
+    r = None if rotation is None else _measured(rotation, "rotation", (N, 3))
     L = m.length_scale
     if (np.linalg.norm(t, axis=-1) > FAR * L).any():
         warnings.warn(f"targets: a point {np.linalg.norm(t, axis=-1).max():.4g} m from the platform origin, more "
                       f"than {FAR:g} machine sizes ({L:.3g} m): outside the platform's body, or in mm? SI units "
                       "(m) expected", PmStiffWarning, stacklevel=2)
-    if d is not None and np.abs(d).max() > LARGE * L:
+    if d is not None:
+        _warn_large(d, L)
+    return Records(qs, w, t, d, r)
+
+
+def _warn_large(d: np.ndarray, L: float) -> None:
+    if np.abs(d).max() > LARGE * L:
         warnings.warn(f"displacement: {np.abs(d).max():.4g} m is more than {LARGE:.0%} of the machine's size "
                       f"({L:.3g} m), beyond small deflections: in mm? SI units (m) expected", PmStiffWarning,
-                      stacklevel=2)
-    return Records(qs, w, t, d, r)
+                      stacklevel=3)
 
 
 def _assemble(m, task, actuators) -> np.ndarray:
@@ -160,8 +207,9 @@ def _assemble(m, task, actuators) -> np.ndarray:
             rows = list(a)
         out, q0 = [], None
         for i, row in enumerate(rows):
-            if (np.isnan(list(row.values())) if isinstance(row, dict) else np.isnan(row)).any():
-                raise InputError(f"records: the pose of record {i} has NaN; expected finite values (m, rad)")
+            if not np.isfinite(list(row.values()) if isinstance(row, dict) else row).all():
+                raise InputError(f"records: the pose of record {i} ({_pose(row)}) is not finite; expected finite "
+                                 "values (m, rad)")
             try:
                 q = m.assemble(task=row, q0=q0) if isinstance(row, dict) else m.assemble(actuators=row, q0=q0)
             except ConvergenceError as exc:
@@ -200,7 +248,10 @@ def read_records(m, path: str | Path) -> Records:
     rows = list(csv.reader(lines))
     if len(rows) < 2:
         raise InputError(f"{path}: expected a header line and at least one row of measurements")
-    head = [h.strip() for h in rows[0]]
+    head = [h.strip().lstrip("\ufeff") for h in rows[0]]          # a spreadsheet's byte-order mark
+    twice = sorted({h for h in head if head.count(h) > 1})
+    if twice:
+        raise InputError(f"{path}: header {head}: columns {twice} appear more than once; expected each once")
     task = tuple(m.task_coordinates) if m.task is not None else ()
     pose = [h for h in head if h in task] or [h for h in head if h in m.actuators]
     if not pose:
@@ -255,7 +306,15 @@ def read_records(m, path: str | Path) -> Records:
 
 
 def write_records(path: str | Path, m, recs: Records) -> None:
-    """Write ``recs`` as the CSV of :func:`read_records` (task coordinates when the machine has them)."""
+    """Write ``recs`` as the CSV of :func:`read_records` (task coordinates when the machine has them).
+
+    Raises:
+        InputError: ``recs`` not Records, or a plan (no measured displacement)."""
+    if not isinstance(recs, Records):
+        raise InputError(f"write_records: recs = {type(recs).__name__}; expected Records (records(...))")
+    if recs.displacement is None:
+        raise InputError("write_records: the records have no measured displacement (a plan); expected "
+                         "measurements (Records.with_measurements)")
     task = tuple(m.task_coordinates) if m.task is not None else ()
     head = ["record"] + (list(task) or list(m.actuators)) + list(WRENCH) + list(TARGET) + list(DISPLACEMENT)
     if recs.rotation is not None:

@@ -126,3 +126,22 @@ def test_plan_measurements_then_identify(files, capsys):
                  "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 0 and np.allclose([p["estimate"] for p in doc["parameters"]], TRUE, rtol=1e-6)
+
+
+def test_measurements_in_mm_fail_on_one_line_that_keeps_the_warning(files, capsys, tmp_path):
+    """Displacements written in mm: the fit diverges (stiffnesses to 0). It said K_M was singular, and the
+    reader's "in mm?" warning was dropped with the failed run; the one error line now says the fit diverged,
+    the measurements against the described prediction (about 1000×), and carries the warning."""
+    d, yaml_path = files
+    m = Mechanism.load(yaml_path)
+    rec = read_records(m, d / "data.csv")
+    with pytest.warns(Warning):
+        write_records(tmp_path / "mm.csv", m, rec.with_measurements(rec.displacement * 1e3))
+    out = tmp_path / "fit.yaml"
+    code = main(["identify", "--machine", str(yaml_path), "--measurements", str(tmp_path / "mm.csv"),
+                 "--parameters", ACT, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and not out.exists()
+    ratio = float(err.split("the measured displacements are ")[1].split("×")[0])
+    assert 700 < ratio < 1400
+    assert "the fit diverged" in err and "(after the warning: displacement:" in err and "in mm?" in err

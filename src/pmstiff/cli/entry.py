@@ -2,7 +2,8 @@
 
 Errors print one line ``pmstiff: error: ...`` in the command line's units and exit
 with status 2; warnings of the library (:class:`~pmstiff.errors.PmStiffWarning`)
-print one ``pmstiff: warning: ...`` line each after a successful run. Nothing else
+print one ``pmstiff: warning: ...`` line each after a successful run; after a failed one, the first
+of them joins the error's line (a unit slip that led to the error stays in sight). Nothing else
 reaches stderr: numpy's floating-point warnings are handled where they arise, and
 OpenSees's farewell line at interpreter exit is discarded.
 """
@@ -23,7 +24,7 @@ import numpy as np
 from .. import __version__, units
 from ..atomic import atomic_write
 from ..core.description.sidecar import digest
-from ..errors import InputError, PmStiffError
+from ..errors import InputError, PmStiffError, PmStiffWarning
 from ..fea.opensees import quiet_exit
 from ..io import mapfile, outputs
 from ..machines.upr_pru import urdf, workspace
@@ -334,7 +335,12 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             cli_args.RUNNING = None
     if error is not None:
-        print(f"pmstiff: error: {_one_line(error)}", file=sys.stderr)
+        # The one line also carries the first warning the run gave before it failed (a unit slip that led
+        # to the error, say), which would otherwise be lost with the run.
+        told = next((" ".join(str(w.message).split()) for w in caught if issubclass(w.category, PmStiffWarning)),
+                    None)
+        print(f"pmstiff: error: {_one_line(error)}" + (f" (after the warning: {told})" if told else ""),
+              file=sys.stderr)
     elif code == 0:
         lines.flush()
     if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded

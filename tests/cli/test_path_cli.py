@@ -52,7 +52,7 @@ def test_path_command_matches_the_api(tmp_path, capsys):
 
 @pytest.mark.parametrize("header,extra,match", [
     ("z,rx,speed", [], r"unknown \['speed'\], missing \['ry'\]"),
-    ("z,rx,ry", [], "wrenches = None"),
+    ("z,rx,ry", [], r"no wrench columns fx,fy,fz,mx,my,mz .*; expected them, or --wrench .* or --milling"),
     ("z,rx,ry", ["--tool", "0,0"], "--tool '0,0': expected three"),
     ("z,rx,ry", ["--wrench", "1,2,3,4,5,6", "--gravity=1,2"], "--gravity=1,2: expected three"),
     ("z,rx,ry", ["--wrench", "1,2,3,4,5,6", "--plot", "e.txt"], "--plot 'e.txt': unknown extension"),

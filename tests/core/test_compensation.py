@@ -97,3 +97,12 @@ def test_a_3rps_puts_its_tool_back_on_z_and_keeps_its_parasitic_error():
     assert np.abs((landed - nominal)[:, :2] - c.uncorrectable[:, :2]).max() <= 1e-9 * scale
     assert np.abs(c.uncorrectable[:, :2]).max() > 0.3 * np.abs(c.before[:, :2]).max()     # not corrected
     assert np.allclose(c.actuator_forces, loaded.actuator_forces, rtol=1e-9, atol=0)
+
+
+def test_a_numpy_tolerance_is_a_number():
+    m = gallery.build("3-rps")
+    path = {"z": [0.65, 0.66], "rx": [0.0, 0.02], "ry": [0.0, 0.0]}
+    w = [3000.0, 0, -5000, 0, 0, 0]
+    a, b = m.compensate(path, w, tol=np.float32(1e-6)), m.compensate(path, w, tol=float(np.float32(1e-6)))
+    assert type(a.tol) is float and a.tol == b.tol
+    assert np.array_equal(a.actuators, b.actuators) and np.abs(a.residual).max() <= a.tol

@@ -4,13 +4,14 @@ forces of every tooth over one tooth period, written here from the mechanistic m
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from pmstiff.core.machining.milling import Cut, immersion, mean_forces, wrenches
-from pmstiff.errors import InputError
+from pmstiff.core.machining.milling import Cut, immersion, mean_forces, tooth_forces, wrenches
+from pmstiff.errors import InputError, PmStiffWarning
 
 # Al 7050 with a carbide end mill (coefficients of the order Altintas tabulates), SI.
 BASE = dict(K_tc=796.1e6, K_rc=168.8e6, K_ac=222.0e6, K_te=27.7e3, K_re=30.8e3, K_ae=1.7e3, teeth=3,
@@ -89,3 +90,36 @@ def test_wrenches_follow_the_feed_direction():
 def test_bad_cutting_data(change, match):
     with pytest.raises(InputError, match=match):
         Cut(**{**BASE, "radial_depth": 5e-3, **change})
+
+
+def test_numpy_scalars_are_numbers():
+    plain = Cut(**BASE, radial_depth=5e-3)
+    numpy = Cut(**{**BASE, "teeth": np.int64(3), "diameter": np.float32(0.02), "K_tc": np.float32(796.1e6)},
+                radial_depth=np.float64(5e-3))
+    assert type(numpy.teeth) is int and type(numpy.diameter) is float and numpy.teeth == 3
+    same = Cut(**{**BASE, "diameter": float(np.float32(0.02)), "K_tc": float(np.float32(796.1e6))}, radial_depth=5e-3)
+    assert np.array_equal(mean_forces(numpy), mean_forces(same))
+    assert np.abs(mean_forces(numpy) - mean_forces(plain)).max() <= 1e-6 * np.abs(mean_forces(plain)).max()
+
+
+@pytest.mark.parametrize("call,match", [
+    (lambda cut: mean_forces(None), r"cut = None: expected a Cut"),
+    (lambda cut: wrenches(np.eye(3), {**BASE, "radial_depth": 5e-3}), r"cut = \{'K_tc'.*expected a Cut.*Cut\(\*\*cut\)"),
+    (lambda cut: wrenches(np.eye(3), None), r"cut = None: expected a Cut"),
+    (lambda cut: tooth_forces(cut, "abc"), r"phi = 'abc': expected finite immersion angles \(rad\)"),
+    (lambda cut: tooth_forces(cut, np.nan), r"phi = nan: expected finite"),
+    (lambda cut: tooth_forces(cut, None), r"phi = None: expected finite"),
+])
+def test_not_a_cut_and_bad_angles(call, match):
+    with pytest.raises(InputError, match=match):
+        call(Cut(**BASE, radial_depth=5e-3))
+
+
+def test_cutting_data_in_mm_warns():
+    with pytest.warns(PmStiffWarning, match=r"axial_depth = 5 m, radial_depth = 5 m, diameter = 20 m, over 1 m.*"
+                                            r"in mm\?") as caught:
+        Cut(**{**BASE, "axial_depth": 5.0, "diameter": 20.0}, radial_depth=5.0)
+    assert caught[0].filename == __file__                      # the warning points at the caller's line
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Cut(**BASE, radial_depth=5e-3)                         # SI data is quiet

@@ -183,3 +183,16 @@ def test_the_path_assembly_is_the_batched_assembly():
     path = {"z": 0.6 + 0.02 * t, "ry": 0.1 * np.sin(4 * np.pi * t), "rx": 0.1 * np.cos(4 * np.pi * t)}
     e = m.path_error(path, W)
     assert np.abs(e.q - m.assemble(task=path)).max() < 1e-12
+
+
+@pytest.mark.parametrize("cell,column", [("nan", 0), ("inf", 1), ("-inf", 4)])
+def test_a_csv_cell_that_is_not_finite_names_its_row(rps, tmp_path, cell, column):
+    header = ["z", "rx", "ry", "fx", "fy", "fz", "mx", "my", "mz"]
+    row = ["650", "0", "0", *map(str, W)]
+    bad = [cell if k == column else v for k, v in enumerate(row)]
+    f = tmp_path / "path.csv"
+    f.write_text("\n".join(",".join(r) for r in [header, row, row, bad, row]) + "\n", encoding="utf-8")
+    for on_invalid in ("raise", "nan"):                      # a hole in the table, not an unreachable pose
+        with pytest.raises(InputError, match=rf"row 3 \(path point 2\), column {header[column]}: got '{cell}'; "
+                                             "expected a finite number"):
+            rps.path_error(f, on_invalid=on_invalid)

@@ -63,3 +63,18 @@ def test_placement_input_errors():
         m.place_path(path, W, over={"z": (0, 0.01), "rx": (0, 0.01)}, grid=200)
     with pytest.raises(UnreachablePoseError, match="no placement of the grid"):
         m.place_path(path, W, over={"ry": (1.5, 1.6)})
+
+
+def test_bounds_that_are_not_two_numbers_and_points_that_are_not_finite():
+    m = gallery.build("2upr-2pru")
+    path = {"z": [0.6, 0.61], "ry": [0.0, 0.0], "rx": [0.0, 0.0]}
+    with pytest.raises(InputError, match=r"over\['z'\] = '01': expected \(low, high\) offsets, two numbers"):
+        m.place_path(path, W, over={"z": "01"}, grid=2, refine=0)
+    with pytest.raises(InputError, match=r"over\['z'\] = \(False, True\): expected \(low, high\) offsets"):
+        m.place_path(path, W, over={"z": (False, True)}, grid=2, refine=0)
+    with pytest.raises(InputError, match=r"path point 1: z = nan mm, ry = 0°, rx = 0°: expected finite values"):
+        m.place_path({**path, "z": [0.6, np.nan]}, W, over={"z": (0.0, 0.01)}, grid=2, refine=0)
+    # numpy scalars are numbers: the same placement as Python floats
+    a = m.place_path(path, W, over={"z": (np.float32(0.0), np.float64(0.01))}, grid=2, refine=0)
+    b = m.place_path(path, W, over={"z": (0.0, float(np.float64(0.01)))}, grid=2, refine=0)
+    assert a.offset == b.offset and a.error == b.error

@@ -3,13 +3,15 @@ hand-written rigid-body carrying (cross products) and the energy's invariance.""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from pmstiff import Mechanism, gallery
 from pmstiff.core.spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
-from pmstiff.errors import InputError
+from pmstiff.errors import InputError, PmStiffWarning
 
 OFFSET = np.array([0.05, -0.02, -0.15])
 W = np.array([300.0, -200.0, -1000.0, 5.0, 6.0, 7.0])
@@ -110,3 +112,21 @@ def test_tool_frame_and_its_orientation(rps, tooled):
 def test_bad_tool_keys(rps, text, match):
     with pytest.raises(InputError, match=match):
         with_tool(rps, text)
+
+
+@pytest.mark.parametrize("text,match", [
+    ("tool: {offset: [0, 0, -120]}\n", r"key tool.offset: \[0.0, 0.0, -120.0\] is 120 m .*over 43.3 m .*in mm\?"),
+    ("tool: {offset: [0, 0, -1.0e6]}\n", r"key tool.offset: .* is 1e\+06 m .*in mm\?"),
+    ("tool: {offset: [0, 0, -0.12], rpy: [0, 0, 90]}\n", r"key tool.rpy: \[0.0, 0.0, 90.0\] has 90 rad, past 2π.*"
+                                                          r"in degrees\?"),
+])
+def test_tool_keys_in_the_wrong_units_warn(rps, text, match):
+    with pytest.warns(PmStiffWarning, match=match) as caught:
+        with_tool(rps, text)
+    assert caught[0].filename == __file__                      # the warning points at the caller's line
+
+
+def test_a_tool_in_si_is_quiet(rps):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with_tool(rps, "tool: {offset: [0, 0, -40], rpy: [0, 0, 6.28]}\n")    # under 100 machine sizes, 2π

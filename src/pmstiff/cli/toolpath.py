@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import sys
 
 import numpy as np
@@ -20,7 +21,8 @@ import numpy as np
 from ..atomic import atomic_write
 from ..core.description.sidecar import TASK_COORDINATES
 from ..core.machining import milling, path_input
-from ..errors import InputError
+from ..core.spatial.screws import wrench_rows
+from ..errors import InputError, UnreachablePoseError
 from ..io import outputs, plots
 from ..machines.gallery import resolve
 from . import loads
@@ -64,6 +66,7 @@ def register(sub) -> None:
 #: ``--milling`` TOML keys and their factor to SI (N/mm² → N/m², N/mm → N/m, mm → m); ``mode`` and ``axis`` too.
 MILLING_KEYS = {"K_tc": 1e6, "K_rc": 1e6, "K_ac": 1e6, "K_te": 1e3, "K_re": 1e3, "K_ae": 1e3, "teeth": None,
                 "feed_per_tooth": 1e-3, "axial_depth": 1e-3, "radial_depth": 1e-3, "diameter": 1e-3}
+_MILLING_UNITS = {1e6: "N/mm²", 1e3: "N/mm"}
 
 
 def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
@@ -90,7 +93,17 @@ def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
         v = data[k]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise InputError(f"--milling {path}: {k} = {v!r}: expected a number")
+        # checked here in the file's units (Cut's own checks speak m)
+        if k == "teeth" and not (isinstance(v, int) and v >= 1):
+            raise InputError(f"--milling {path}: teeth = {v!r}: expected a positive whole number")
+        if k in milling.LENGTHS and not 0 < v < math.inf:
+            raise InputError(f"--milling {path}: {k} = {v:g} mm: expected a positive length (mm)")
+        if f in _MILLING_UNITS and not math.isfinite(v):
+            raise InputError(f"--milling {path}: {k} = {v:g}: expected a finite number ({_MILLING_UNITS[f]})")
         values[k] = v if f is None else float(v) * f
+    if data["radial_depth"] > data["diameter"]:
+        raise InputError(f"--milling {path}: radial_depth = {data['radial_depth']:g} mm is over the diameter "
+                         f"{data['diameter']:g} mm; expected 0 < radial_depth <= diameter (mm)")
     try:
         cut = milling.Cut(**values, mode=data.get("mode", "up"))
     except InputError as exc:
@@ -109,7 +122,8 @@ def parse_place(text: str, mech) -> dict:
     """``"rx=-5:5,ry=-5:5"`` (mm | deg) → ``{coordinate: (low, high)}`` in SI for ``place_path``.
 
     Raises:
-        InputError: not ``name=low:high`` pairs of numbers.
+        InputError: not ``name=low:high`` pairs of numbers; a name that is not a task coordinate, or given
+            twice; bounds not finite or low > high (in the CLI's units).
     """
     out = {}
     for part in (p for p in text.replace(" ", "").split(",") if p):
@@ -119,12 +133,44 @@ def parse_place(text: str, mech) -> dict:
             a, b = float(lo), float(hi)
         except ValueError:
             raise InputError(f"--place {text!r}: {part!r} is not name=low:high (mm or deg)") from None
+        if name not in mech.task_coordinates:
+            raise InputError(f"--place {text!r}: {name!r} is not a task coordinate of {mech.name}; expected some "
+                             f"of {list(mech.task_coordinates)}")
+        if name in out:
+            raise InputError(f"--place {text!r}: {name} is given twice; expected each coordinate once")
+        if not (math.isfinite(a) and math.isfinite(b) and a <= b):
+            raise InputError(f"--place {text!r}: {name}={lo}:{hi} ({_unit(name)}): expected finite low <= high")
         f = 1e-3 if name in _LENGTHS else np.pi / 180
         out[name] = (a * f, b * f)
     if not out:
         raise InputError(f"--place {text!r}: expected name=low:high offsets, e.g. "
                          + ",".join(f"{c}=-5:5" for c in mech.task_coordinates[:2]))
     return out
+
+
+def _unit(name: str) -> str:
+    return "mm" if name in _LENGTHS else "deg"
+
+
+def _wrenches(mech, path: str, wrench, milling_file) -> tuple[dict, np.ndarray]:
+    """(task, ``(N, 6)`` wrenches) of ``--path`` with ``--wrench`` (``(6,)`` or None) or ``--milling`` (zeros here;
+    the caller replaces them), in the CLI's words.
+
+    Raises:
+        InputError: the file's wrench columns and ``--wrench`` | ``--milling`` both, or none of the three.
+    """
+    task, in_file = path_input.poses(mech, path)
+    given = "--wrench" if wrench is not None else "--milling" if milling_file is not None else None
+    cols = ",".join(path_input.WRENCH_COLUMNS)
+    if in_file is not None and given is not None:
+        raise InputError(f"--path {path}: the file has the wrench columns {cols} and {given} was given too; "
+                         "expected one of them")
+    if in_file is None and given is None:
+        raise InputError(f"--path {path}: no wrench columns {cols} (N, N·m) in the file; expected them, or "
+                         "--wrench FX,FY,FZ,MX,MY,MZ (N, N·m at the tool, base axes) or --milling FILE.toml")
+    n = len(next(iter(task.values())))
+    w = in_file if in_file is not None else np.zeros(6) if wrench is None else wrench
+    return task, np.array(wrench_rows(w, n), float)
 
 
 def cmd_path(args) -> int:
@@ -136,10 +182,7 @@ def cmd_path(args) -> int:
     wrench = None if args.wrench is None else parse_wrench(args.wrench)
     if args.milling is not None and wrench is not None:
         raise InputError("--milling and --wrench: expected one of them")
-    explicit = wrench is not None or args.milling is not None
-    task, w = path_input.read(mech, args.path, np.zeros(6) if explicit else None)
-    if wrench is not None:
-        w = np.broadcast_to(wrench, w.shape).copy()
+    task, w = _wrenches(mech, args.path, wrench, args.milling)
     if args.milling is not None:
         cut, axis = read_milling(args.milling)
         unloaded = mech.path_error(task, np.zeros(6), on_invalid="nan")
@@ -149,7 +192,13 @@ def cmd_path(args) -> int:
         w = milling.wrenches(unloaded.position, cut, axis)
     lines = []
     if args.place is not None:
-        placed = mech.place_path(task, w, over=parse_place(args.place, mech), gravity=gravity)
+        over = parse_place(args.place, mech)
+        try:
+            placed = mech.place_path(task, w, over=over, gravity=gravity)
+        except UnreachablePoseError:           # its message speaks SI and the keyword `over`
+            raise UnreachablePoseError(f"--place {args.place!r}: at no placement of the grid over these offsets "
+                                       "is every path point reachable and away from singularities; expected "
+                                       f"offsets (mm, deg) that keep the path in {mech.name}'s workspace") from None
         task = {c: v + placed.offset.get(c, 0.0) for c, v in task.items()}
         lines.append("placement: " + ", ".join(f"{c} {_cli(c, np.array(v)):+.6g} {'mm' if c in _LENGTHS else 'deg'}"
                                               for c, v in placed.offset.items())

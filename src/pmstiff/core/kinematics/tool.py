@@ -9,15 +9,19 @@ the tool to o by m_o = m_t + r × f, with r = p_tool − p_o (base axes, m) at t
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ...errors import InputError
+from ...errors import InputError, PmStiffWarning
+from ..description.elastic_spec import LONG_M
 from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
 
 #: The points a result can be asked at: ``"o"`` (the platform frame's origin) or ``"tool"``.
 AT = ("o", "tool")
+#: A tool offset farther from o than this many machine sizes, or than :data:`LONG_M` (m), looks like mm.
+FAR = 100.0
 
 
 def check_at(at) -> str:
@@ -37,9 +41,16 @@ def check(mech) -> None:
 
     Raises:
         InputError: naming the file, the key and both frames' bodies.
+
+    Warns:
+        PmStiffWarning: a ``tool.offset`` over :data:`FAR` machine sizes or over :data:`LONG_M` (m) from o
+            (mm typed for m), a ``tool.rpy`` angle past 2π (degrees typed for radians).
     """
     tool = mech.description.tool
-    if tool is None or tool.frame is None:
+    if tool is None:
+        return
+    if tool.frame is None:
+        _check_units(mech, tool)
         return
     model = mech.model
     jt = model.frames[mech.frame_id(tool.frame)].parentJoint
@@ -48,6 +59,21 @@ def check(mech) -> None:
         raise InputError(f"{mech.description.source}: key tool.frame: frame {tool.frame!r} moves with joint "
                          f"{model.names[jt]!r}, the platform {mech.platform_frame!r} with {model.names[jp]!r}; "
                          "expected a frame fixed to the platform's body")
+
+
+def _check_units(mech, tool) -> None:
+    where = mech.description.source
+    far = float(np.linalg.norm(tool.offset))
+    limit = min(FAR * mech.length_scale, LONG_M)
+    if far > limit:
+        # stacklevel 5: here, check, Mechanism.__init__, from_texts | load, the user's call
+        warnings.warn(f"{where}: key tool.offset: {list(tool.offset)} is {far:g} m from the platform frame's "
+                      f"origin, over {limit:.3g} m ({FAR:g} machine sizes of {mech.length_scale:.3g} m, at most "
+                      f"{LONG_M:g} m): tool.offset is in m (in mm?)", PmStiffWarning, stacklevel=5)
+    turns = [a for a in tool.rpy if abs(a) > 2 * np.pi]
+    if turns:
+        warnings.warn(f"{where}: key tool.rpy: {list(tool.rpy)} has {turns[0]:g} rad, past 2π: tool.rpy is in "
+                      "rad (in degrees?)", PmStiffWarning, stacklevel=5)
 
 
 def local_pose(mech) -> tuple[np.ndarray, np.ndarray]:

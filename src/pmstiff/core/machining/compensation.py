@@ -18,6 +18,7 @@ residual on the other coordinates, reported, not hidden.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,8 +153,9 @@ def _wrap(e: np.ndarray) -> np.ndarray:
 def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear: bool = False,
                max_iter: int = 30) -> Compensation:
     """:meth:`pmstiff.Mechanism.compensate`."""
-    if not (isinstance(tol, (int, float)) and not isinstance(tol, bool) and 0 < tol < np.inf):
+    if not (isinstance(tol, numbers.Real) and not isinstance(tol, (bool, np.bool_)) and 0 < tol < np.inf):
         raise InputError(f"tol = {tol!r}: expected a positive number (m | rad)")
+    tol = float(tol)
     if not (isinstance(max_iter, (int, np.integer)) and not isinstance(max_iter, bool) and max_iter >= 1):
         raise InputError(f"max_iter = {max_iter!r}: expected a positive integer")
     if not isinstance(nonlinear, bool):

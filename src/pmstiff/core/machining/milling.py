@@ -27,11 +27,18 @@ the wrench is the force and the spindle torque at the tool point.
 from __future__ import annotations
 
 import math
+import numbers
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import InputError, PmStiffWarning
+
+#: The lengths of a :class:`Cut` (m).
+LENGTHS = ("feed_per_tooth", "axial_depth", "radial_depth", "diameter")
+#: A cutter length (m) above this looks like mm typed for m.
+LONG = 1.0
 
 
 @dataclass(frozen=True)
@@ -43,6 +50,15 @@ class Cut:
         K_te, K_re, K_ae: edge force coefficients (N/m).
         teeth: number of teeth N. feed_per_tooth: c (m). axial_depth: a (m). radial_depth: a_e (m).
         diameter: D (m). mode: ``"up"`` or ``"down"`` milling.
+
+    Numbers may be numpy scalars (kept as Python floats and int).
+
+    Raises:
+        InputError: a coefficient not finite, a length not positive, teeth not a positive integer,
+            a_e > D, a mode not ``"up"`` or ``"down"``.
+
+    Warns:
+        PmStiffWarning: a length over :data:`LONG` (1 m): mm typed for m.
     """
 
     K_tc: float
@@ -61,32 +77,74 @@ class Cut:
     def __post_init__(self) -> None:
         for name in ("K_tc", "K_rc", "K_ac", "K_te", "K_re", "K_ae"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not _real(v) or not math.isfinite(v):
                 raise InputError(f"Cut: {name} = {v!r}: expected a finite number (N/m² | N/m)")
-        for name in ("feed_per_tooth", "axial_depth", "radial_depth", "diameter"):
+            object.__setattr__(self, name, float(v))        # numpy scalars as Python floats (no float32 sums)
+        for name in LENGTHS:
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v < math.inf:
+            if not _real(v) or not 0 < v < math.inf:
                 raise InputError(f"Cut: {name} = {v!r}: expected a positive length (m)")
-        if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 1:
-            raise InputError(f"Cut: teeth = {self.teeth!r}: expected a positive integer")
+            object.__setattr__(self, name, float(v))
+        teeth = self.teeth
+        if isinstance(teeth, (bool, np.bool_)) or not isinstance(teeth, numbers.Integral) or teeth < 1:
+            raise InputError(f"Cut: teeth = {teeth!r}: expected a positive integer")
+        object.__setattr__(self, "teeth", int(teeth))
         if self.radial_depth > self.diameter:
             raise InputError(f"Cut: radial_depth = {self.radial_depth:g} m is over the diameter {self.diameter:g} m; "
                              "expected 0 < a_e <= D")
         if self.mode not in ("up", "down"):
             raise InputError(f"Cut: mode = {self.mode!r}: expected 'up' or 'down'")
+        big = [f"{name} = {getattr(self, name):g} m" for name in LENGTHS if getattr(self, name) > LONG]
+        if big:
+            # stacklevel 3: the caller of the dataclass's __init__
+            warnings.warn(f"Cut: {', '.join(big)}, over {LONG:g} m: a milling cutter's lengths are in m here "
+                          "(in mm?)", PmStiffWarning, stacklevel=3)
+
+
+def _real(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def check_cut(cut) -> Cut:
+    """``cut`` as given, if it is a :class:`Cut`.
+
+    Raises:
+        InputError: anything else (a dict of its fields too).
+    """
+    if not isinstance(cut, Cut):
+        text = repr(cut) if len(repr(cut)) <= 60 else repr(cut)[:57] + "..."
+        hint = "; for a dict of its fields, Cut(**cut)" if isinstance(cut, dict) else ""
+        raise InputError(f"cut = {text}: expected a Cut (pmstiff.core.machining.milling.Cut, SI){hint}")
+    return cut
 
 
 def immersion(cut: Cut) -> tuple[float, float]:
-    """(φ_st, φ_ex) of the cutting arc (rad)."""
+    """(φ_st, φ_ex) of the cutting arc (rad).
+
+    Raises:
+        InputError: ``cut`` not a :class:`Cut`.
+    """
+    check_cut(cut)
     arc = math.acos(1.0 - 2.0 * cut.radial_depth / cut.diameter)
     return (0.0, arc) if cut.mode == "up" else (math.pi - arc, math.pi)
 
 
 def tooth_forces(cut: Cut, phi) -> np.ndarray:
     """``(..., 4)`` one tooth's F_x, F_y, F_z (N, feed frame) and torque about +z (N·m) at immersion ``phi``
-    (rad, any real: taken modulo 2π; zero outside the cutting arc)."""
-    phi = np.asarray(phi, float)
+    (rad, any real: taken modulo 2π; zero outside the cutting arc).
+
+    Raises:
+        InputError: ``cut`` not a :class:`Cut`; ``phi`` not finite numbers.
+    """
     st, ex = immersion(cut)
+    try:
+        raw = np.asarray(phi)
+    except ValueError:                                       # ragged nested lists
+        raw = np.asarray(None)
+    if raw.dtype.kind not in "iuf" or not np.isfinite(raw).all():      # no str, None, bool, NaN
+        text = repr(phi) if len(repr(phi)) <= 60 else repr(phi)[:57] + "..."
+        raise InputError(f"phi = {text}: expected finite immersion angles (rad)")
+    phi = raw.astype(float)
     p = np.mod(phi, 2 * math.pi)
     cutting = (p >= st) & (p <= ex)
     h = cut.feed_per_tooth * np.sin(p)
@@ -97,7 +155,12 @@ def tooth_forces(cut: Cut, phi) -> np.ndarray:
 
 
 def mean_forces(cut: Cut) -> np.ndarray:
-    """``(4,)`` the mean F̄_x, F̄_y, F̄_z (N, feed frame) and T̄ (N·m about +z), closed form (module docstring)."""
+    """``(4,)`` the mean F̄_x, F̄_y, F̄_z (N, feed frame) and T̄ (N·m about +z), closed form (module docstring).
+
+    Raises:
+        InputError: ``cut`` not a :class:`Cut`.
+    """
+    check_cut(cut)
     N, a, c, D = cut.teeth, cut.axial_depth, cut.feed_per_tooth, cut.diameter
 
     def primitive(f):
@@ -122,9 +185,10 @@ def wrenches(positions, cut: Cut, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
     (x_f·F̄_x + y_f·F̄_y + z_f·F̄_z; z_f·T̄).
 
     Raises:
-        InputError: fewer than two points, positions or axis not finite, a zero axis, or a segment along the
-            axis (no feed direction; the message names the point).
+        InputError: ``cut`` not a :class:`Cut`; fewer than two points, positions or axis not finite, a zero
+            axis, or a segment along the axis (no feed direction; the message names the point).
     """
+    check_cut(cut)
     try:
         p = np.asarray(positions, dtype=float)
         z = np.asarray(axis, dtype=float)

@@ -81,10 +81,8 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
     check_on_invalid(on_invalid)
     task, w = path_input.read(mech, path, wrenches)
     X = np.column_stack([task[c] for c in mech.task_coordinates])
-    finite = np.isfinite(X).all(1)
-    if on_invalid == "raise" and not finite.all():
-        i = int(np.flatnonzero(~finite)[0])
-        raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
+    if on_invalid == "raise":
+        check_finite(mech, task)
     if assembly.is_batch(None, task, "nan"):
         q = assemble_batch(mech.linkage, None, task, None, "nan", reach=PATH_REACH)
         assembly.warn_limits(mech.linkage, q)
@@ -98,6 +96,15 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
                                    "reach: its loops do not close; expected a pose in the workspace (or "
                                    "on_invalid='nan' for NaN rows)")
     return task, w, q, valid
+
+
+def check_finite(mech, task: dict) -> None:
+    """Raises: InputError naming the first path point of ``task`` ``{c: (N,)}`` with a value that is not finite."""
+    X = np.column_stack([task[c] for c in mech.task_coordinates])
+    finite = np.isfinite(X).all(1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise InputError(f"path point {i}: {_values(mech, X[i])}: expected finite values")
 
 
 def _values(mech, x) -> str:

@@ -37,24 +37,14 @@ def read(mech, path, wrenches) -> tuple[dict, np.ndarray]:
 
     Raises:
         InputError: no task in the description; unknown or missing coordinates or columns; cells that
-            are not numbers; wrench columns and ``wrenches`` both given, or neither; a wrench count that
-            is not the number of points (the message names both).
+            are not finite numbers (naming the row and column); wrench columns and ``wrenches`` both
+            given, or neither; a wrench count that is not the number of points (the message names both).
 
     Warns:
         PmStiffWarning: translations that look like the wrong unit (m for mm in a CSV, mm for m in a
             dict), or dict rotations past 2π (degrees for radians).
     """
-    if mech.task is None:
-        raise InputError(f"{mech.description.source}: no key task; a path is a sequence of task poses, expected "
-                         "task: {coordinates: [...]} in the YAML")
-    names = mech.task_coordinates
-    if isinstance(path, (str, Path)):
-        task, from_file = _read_csv(mech, Path(path))
-    elif isinstance(path, dict):
-        task, from_file = _from_dict(mech, path), None
-    else:
-        raise InputError(f"path = {type(path).__name__}: expected a dict {{coordinate: array}} of the task "
-                         f"coordinates {list(names)} (m, rad) or the path of a CSV file (mm, degrees)")
+    task, from_file = poses(mech, path)
     n = len(next(iter(task.values())))
     if from_file is not None and wrenches is not None:
         raise InputError(f"{path}: the file has the wrench columns {list(WRENCH_COLUMNS)} and wrenches were given "
@@ -65,6 +55,22 @@ def read(mech, path, wrenches) -> tuple[dict, np.ndarray]:
                          f"{list(WRENCH_COLUMNS)} in the CSV")
     w = wrench_rows(from_file if from_file is not None else wrenches, n)
     return task, np.array(w, float)
+
+
+def poses(mech, path) -> tuple[dict, np.ndarray | None]:
+    """(task ``{coordinate: (N,)}`` in m | rad, the CSV's wrench columns ``(N, 6)`` in N, N·m or None).
+
+    Raises and warns as :func:`read`, but for the wrenches (the caller pairs them with the file's).
+    """
+    if mech.task is None:
+        raise InputError(f"{mech.description.source}: no key task; a path is a sequence of task poses, expected "
+                         "task: {coordinates: [...]} in the YAML")
+    if isinstance(path, (str, Path)):
+        return _read_csv(mech, Path(path))
+    if isinstance(path, dict):
+        return _from_dict(mech, path), None
+    raise InputError(f"path = {type(path).__name__}: expected a dict {{coordinate: array}} of the task "
+                     f"coordinates {list(mech.task_coordinates)} (m, rad) or the path of a CSV file (mm, degrees)")
 
 
 def _caller_level() -> int:
@@ -135,6 +141,9 @@ def _read_csv(mech, file: Path) -> tuple[dict, np.ndarray | None]:
             except ValueError:
                 raise InputError(f"{file}: row {i + 1}, column {header[k]}: got {cell.strip()!r}; expected a "
                                  "number") from None
+            if not math.isfinite(values[i, k]):        # 'nan', 'inf': a hole in the table, not a pose
+                raise InputError(f"{file}: row {i + 1} (path point {i}), column {header[k]}: got "
+                                 f"{cell.strip()!r}; expected a finite number")
     col = {h: values[:, k] for k, h in enumerate(header)}
     task = {c: col[c] * (1e-3 if c in ("x", "y", "z") else math.pi / 180) for c in names}
     lengths = [np.abs(task[c]) for c in names if c in ("x", "y", "z")]

@@ -9,13 +9,14 @@ compass search (steps along each offset, halved when no step improves) inside th
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...errors import InputError, UnreachablePoseError
 from . import path_input
-from .path import PathError, path_error
+from .path import PathError, check_finite, path_error
 
 MEASURES = ("max", "mean")
 #: Most placements of the grid (each is a whole path through the batched assembly).
@@ -54,10 +55,11 @@ def _bounds(mech, over) -> dict:
     for c, b in over.items():
         if c not in mech.task_coordinates:
             raise InputError(f"over: {c!r} is not a task coordinate; expected some of {list(mech.task_coordinates)}")
-        try:
-            lo, hi = (float(v) for v in b)
-        except (TypeError, ValueError):
-            raise InputError(f"over[{c!r}] = {b!r}: expected (low, high) offsets (m | rad)") from None
+        # a str iterates to characters ('01' -> 0, 1) and bools are ints: neither is a pair of offsets
+        pair = list(b) if isinstance(b, (tuple, list, np.ndarray)) else []
+        if len(pair) != 2 or any(isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real) for v in pair):
+            raise InputError(f"over[{c!r}] = {b!r}: expected (low, high) offsets, two numbers (m | rad)")
+        lo, hi = (float(v) for v in pair)
         if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
             raise InputError(f"over[{c!r}] = {b!r}: expected finite low <= high")
         out[c] = (lo, hi)
@@ -78,6 +80,7 @@ def place_path(mech, path, wrenches, over, gravity=None, at: str = "tool", measu
         raise InputError(f"grid = {grid} over {len(bounds)} offsets is {grid ** len(bounds)} placements; expected at "
                          f"most {MAX_GRID} (fewer values per offset: the local search refines the best)")
     task, w = path_input.read(mech, path, wrenches)
+    check_finite(mech, task)
     n = len(w)
     names = list(bounds)
 

@@ -196,3 +196,14 @@ def test_a_csv_cell_that_is_not_finite_names_its_row(rps, tmp_path, cell, column
         with pytest.raises(InputError, match=rf"row 3 \(path point 2\), column {header[column]}: got '{cell}'; "
                                              "expected a finite number"):
             rps.path_error(f, on_invalid=on_invalid)
+
+
+def test_a_csv_saved_by_a_spreadsheet_with_a_byte_order_mark_reads_as_without(rps, tmp_path):
+    """Excel's "CSV UTF-8" starts with a byte-order mark: the first column read as '\\ufeffz' (unknown)."""
+    header = ["z", "rx", "ry", "fx", "fy", "fz", "mx", "my", "mz"]
+    rows = [header] + [[str(650 + k), "0", "0", *map(str, W)] for k in range(3)]
+    text = "\n".join(",".join(r) for r in rows) + "\n"
+    plain, bom = tmp_path / "plain.csv", tmp_path / "bom.csv"
+    plain.write_text(text, encoding="utf-8")
+    bom.write_text("\ufeff" + text, encoding="utf-8")
+    np.testing.assert_array_equal(rps.path_error(bom).translation, rps.path_error(plain).translation)

@@ -240,7 +240,7 @@ def read_records(m, path: str | Path) -> Records:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")                   # -sig: a spreadsheet's byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read the measurements {str(path)!r} ({getattr(exc, 'strerror', None) or exc}); "
                          "expected a CSV text file") from None
@@ -248,7 +248,7 @@ def read_records(m, path: str | Path) -> Records:
     rows = list(csv.reader(lines))
     if len(rows) < 2:
         raise InputError(f"{path}: expected a header line and at least one row of measurements")
-    head = [h.strip().lstrip("\ufeff") for h in rows[0]]          # a spreadsheet's byte-order mark
+    head = [h.strip() for h in rows[0]]
     twice = sorted({h for h in head if head.count(h) > 1})
     if twice:
         raise InputError(f"{path}: header {head}: columns {twice} appear more than once; expected each once")

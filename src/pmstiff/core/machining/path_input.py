@@ -111,7 +111,7 @@ def _from_dict(mech, path: dict) -> dict:
 def _read_csv(mech, file: Path) -> tuple[dict, np.ndarray | None]:
     names = mech.task_coordinates
     try:
-        with file.open(encoding="utf-8", newline="") as fh:
+        with file.open(encoding="utf-8-sig", newline="") as fh:         # -sig: a spreadsheet's byte-order mark
             rows = [r for r in csv.reader(fh) if r and any(cell.strip() for cell in r)]
     except OSError as exc:
         raise InputError(f"cannot read the path {str(file)!r} ({exc.strerror}); expected a readable CSV file") \

@@ -287,3 +287,37 @@ def test_description_slips_a_user_writing_a_new_machine_made():
         m.assemble(task={c: home[c] + np.array([0.0, 0.01]) for c in home})
     rigid = Mechanism.from_texts(urdf, yaml.split("elastic:\n")[0] + "elastic:\n" + springs)
     assert "flexible members: none (rigid links)" in rigid.summary()
+
+
+def test_stepped_members_that_do_not_fit_say_so_and_check_reports_their_series_stiffness():
+    """Found writing a 3-PRS with stepped legs: segments longer than the member passed `check` and failed later
+    without naming the member; a last segment's `length` short of the member was ignored without a word; and
+    `check` printed EA/L of the first segment's section over the whole length. The summary's axial, bending
+    and torsional figures are the series closed forms of the segments."""
+    urdf, yaml, geo = rps3()
+    rod = yaml.split("sections: {rod: ")[1].split("}")[0] + "}"
+    yaml = yaml.replace("sections: {rod: " + rod, "sections: {rod: " + rod + ", tube: {shape: hollow_circle, d: 0.05, "
+                        "t: 0.005}")
+    member = "{name: leg1, from: leg1_lower, to: leg1_tip, section: rod, material: steel}"
+    assert member in yaml
+    stepped = lambda segs: yaml.replace(member, "{name: leg1, from: leg1_lower, to: leg1_tip, material: steel, "
+                                                f"segments: {segs}}}")
+    L = float(np.linalg.norm(geo["P"][1] - geo["B"][1]))
+    with pytest.warns(PmStiffWarning, match=r"member 'leg1': its segments before the last add up to 5 m, at least"):
+        m = Mechanism.from_texts(urdf, stepped("[{length: 5.0, section: tube}, {section: rod}]"))
+    with pytest.raises(InputError, match=r"member 'leg1': segment 0: the segments' lengths add up to more"):
+        m.stiffness(m.home)
+    with pytest.warns(PmStiffWarning, match=r"segments\[1\]\.length = 0.1 m has no effect: the last segment takes "
+                                            rf"the rest of the member, {L - 0.2:.6g} m"):
+        Mechanism.from_texts(urdf, stepped("[{length: 0.2, section: tube}, {length: 0.1, section: rod}]"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = Mechanism.from_texts(urdf, stepped("[{length: 0.2, section: tube}, {section: rod}]"))
+    mat = m.members[1].material
+    tube, rodsec = (s for _, s in m.members[1].segments)
+    axial = 1 / (0.2 / (mat.E * tube.A) + (L - 0.2) / (mat.E * rodsec.A))
+    tip = 1 / ((L**3 - (L - 0.2) ** 3) / (3 * mat.E * tube.Iy) + (L - 0.2) ** 3 / (3 * mat.E * rodsec.Iy))
+    torsion = 1 / (0.2 / (mat.G * tube.J) + (L - 0.2) / (mat.G * rodsec.J))
+    line = next(x for x in m.summary().splitlines() if "2 segments in series" in x)
+    assert f"axial EA/L = {axial:.4g} N/m" in line and f"3EI/L^3 = {tip:.4g} / {tip:.4g}" in line
+    assert f"torsion GJ/L = {torsion:.4g} N·m/rad" in line

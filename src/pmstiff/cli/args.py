@@ -12,6 +12,7 @@ import argparse
 import dataclasses
 import math
 import sys
+import warnings
 
 import numpy as np
 
@@ -180,4 +181,18 @@ def with_tool(mech, text: str | None):
         raise InputError(f"--tool {text!r}: expected three comma-separated numbers x,y,z (mm, platform frame)")
     if mech.platform_frame is None:
         raise InputError(f"--tool: {mech.name} has no platform frame to carry a tool")
-    return type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        out = type(mech)(dataclasses.replace(mech.description, tool=Tool(offset=tuple(xyz))))
+    for w in seen:                                   # the description's words for its tool key: said below
+        if "key tool.offset" not in str(w.message):
+            warnings.warn(w.message, w.category, stacklevel=2)
+    far = float(np.linalg.norm(xyz))
+    if far > 100.0 * mech.length_scale:
+        warnings.warn(f"--tool {text}: the tool is {far * 1e3:g} mm from the platform frame's origin, over 100 "
+                      f"times the machine's size ({mech.length_scale * 1e3:.4g} mm); --tool is in mm", PmStiffWarning,
+                      stacklevel=2)
+    elif 0 < far < 1e-3:
+        warnings.warn(f"--tool {text}: the tool is {far * 1e3:g} mm from the platform frame's origin; --tool is "
+                      "in mm (a point in m?)", PmStiffWarning, stacklevel=2)
+    return out

@@ -64,6 +64,8 @@ def parse_task(text: str, mech) -> dict[str, float]:
             raise InputError(f"--task {text!r}: {part!r} is not name=number (mm or deg)") from None
         if not np.isfinite(x):
             raise InputError(f"--task {text!r}: {part!r}: expected a finite number")
+        if name in out:
+            raise InputError(f"--task {text!r}: {name} is given twice; expected each coordinate once")
         out[name] = np.radians(x) if name in _ANGLES else x / 1e3
     expected = list(mech.task_coordinates)
     if set(out) != set(expected):

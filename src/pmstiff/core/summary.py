@@ -6,7 +6,6 @@ import numpy as np
 
 from ..errors import PmStiffError
 from .kinematics.mobility import member_carries
-from .stiffness.cartesian import member_summary
 
 
 def summary(mech) -> str:
@@ -93,3 +92,25 @@ def _kind(model, j: int) -> str:
     if short.startswith("JointModelP"):
         return "P"
     return "R"
+
+
+def member_summary(mech, member, q) -> str:
+    """Length and elementary stiffnesses of a member at ``q``: EA/L, 3EI/L³ (tip), GJ/L."""
+    a = mech.placement(q, member.from_frame).translation
+    b = mech.placement(q, member.to_frame).translation
+    L = float(np.linalg.norm(b - a))
+    E, G = member.material.E, member.material.G
+    # Segment by segment (the last takes the rest): the series axial and torsional flexibilities, and the
+    # tip's under a transverse force, ∫(L − x)²/EI dx = Σ ((L − s₀)³ − (L − s₁)³) / 3EI.
+    axial = torsion = bend_y = bend_z = 0.0
+    s0 = 0.0
+    for k, (seg, sec) in enumerate(member.segments):
+        s1 = L if seg is None or k == len(member.segments) - 1 else min(s0 + seg, L)
+        axial += (s1 - s0) / (E * sec.A)
+        torsion += (s1 - s0) / (G * sec.J)
+        cube = ((L - s0) ** 3 - (L - s1) ** 3) / 3
+        bend_y, bend_z = bend_y + cube / (E * sec.Iy), bend_z + cube / (E * sec.Iz)
+        s0 = s1
+    stepped = f", {len(member.segments)} segments in series" if len(member.segments) > 1 else ""
+    return (f"length {L * 1e3:.4g} mm{stepped}: axial EA/L = {1 / axial:.4g} N/m, bending 3EI/L^3 = "
+            f"{1 / bend_y:.4g} / {1 / bend_z:.4g} N/m (about y / z), torsion GJ/L = {1 / torsion:.4g} N·m/rad")

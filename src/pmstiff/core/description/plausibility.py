@@ -74,3 +74,26 @@ def check(mech) -> None:
                           f"member's length {length:g} m (from {m.from_frame} to {m.to_frame}); section sizes "
                           "are in m (a section in mm?), and a beam model needs a section smaller than "
                           "its length", PmStiffWarning, stacklevel=3)
+        _check_segments(d.source, m, length)
+
+
+def _check_segments(source: str, m, length: float) -> None:
+    """A stepped member's lengths against its length at the start: segments before the last that leave it no
+    room (every evaluation there fails), or a last segment's `length` that the member does not have (the last
+    segment takes the rest: the value has no effect)."""
+    if len(m.segments) < 2:
+        return
+    where = f"{source}: member {m.name!r}"
+    before = sum(seg for seg, _ in m.segments[:-1])
+    if before >= length * (1 - 1e-12):
+        warnings.warn(f"{where}: its segments before the last add up to {before:g} m, at least the member's "
+                      f"length {length:g} m at the start configuration ({m.from_frame} to {m.to_frame}): the "
+                      "last has no length left, and the stiffness fails at such a pose; expected lengths that "
+                      "add up to less than the member", PmStiffWarning, stacklevel=4)
+        return
+    last = m.segments[-1][0]
+    if last is not None and abs(before + last - length) > 1e-9 * max(1.0, length):
+        warnings.warn(f"{where}: segments[{len(m.segments) - 1}].length = {last:g} m has no effect: the last "
+                      f"segment takes the rest of the member, {length - before:g} m at the start configuration; "
+                      "expected no `length` on the last segment, or lengths that add up to the member's",
+                      PmStiffWarning, stacklevel=4)

@@ -167,7 +167,7 @@ def section_axes(m, a, b, R_from, length: float, source: str) -> np.ndarray:
     return section_frame(a, b, y)
 
 
-def member_compliance(a, b, point, frame, segments, material: Material) -> np.ndarray:
+def member_compliance(a, b, point, frame, segments, material: Material, where: str = "a stepped member") -> np.ndarray:
     """Timoshenko compliance of a member clamped at ``a``, for a wrench at ``point``, base axes.
 
     Args:
@@ -193,8 +193,8 @@ def member_compliance(a, b, point, frame, segments, material: Material) -> np.nd
     for k, (length, sec) in enumerate(segments):
         end = L if (length is None or k == len(segments) - 1) else start + length
         if length is not None and (start + length > L * (1 + 1e-12)).any():
-            raise InputError(f"segment {k} of a stepped member: lengths add up to more than the member's "
-                             f"length {float(L.min()):.6g} m at some configuration")
+            raise InputError(f"{where}: segment {k}: the segments' lengths add up to more than the member's "
+                             f"length {float(L.min()):.6g} m at some configuration; expected lengths that fit it")
         ky, kz = sec.shear_coefficients(material.nu)
         df = np.array([1 / (material.E * sec.A), 1 / (material.G * ky * sec.A), 1 / (material.G * kz * sec.A)])
         dm = np.array([1 / (material.G * sec.J), 1 / (material.E * sec.Iy), 1 / (material.E * sec.Iz)])

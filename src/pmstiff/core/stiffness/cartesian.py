@@ -166,7 +166,9 @@ class StiffnessModel:
                 for m, k1, k2, *_ in group:
                     self._section_axes(m, fb.p[:, k1], fb.p[:, k2], fb.R[:, k1])
                 raise
-            Cm = member_compliance(a, b, b, axes, m0.segments, m0.material).reshape(N, G, 6, 6)
+            names = ", ".join(repr(g[0].name) for g in group)
+            Cm = member_compliance(a, b, b, axes, m0.segments, m0.material,
+                                   f"{self.mech.description.source}: member {names}").reshape(N, G, 6, 6)
             energy_rows.member_rows(p_rows, np.ascontiguousarray(fb.p[:, kb]),
                                     np.array([g[4][:F] for g in group]), np.array([g[3] for g in group], np.int64),
                                     *idx, A_e)
@@ -207,7 +209,8 @@ class StiffnessModel:
         comp = {}
         for m, ka, kb, c0, mask in self.member_blocks:
             a, b = fb.p[:, ka], fb.p[:, kb]
-            Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material)
+            Cm = member_compliance(a, b, b, self._section_axes(m, a, b, fb.R[:, ka]), m.segments, m.material,
+                                   f"{self.mech.description.source}: member {m.name!r}")
             comp[m.name] = Cm
             C[:, c0:c0 + 6, c0:c0 + 6] = Cm
             Je[:, mask, :, c0:c0 + 6] = twist_transport(fb.p[:, mask] - b[:, None])
@@ -390,17 +393,3 @@ def _soft_axes(fb, kj: int, axes) -> np.ndarray:
     X[:, :3, :3] = R
     X[:, 3:, 3:] = R
     return X[:, :, axes]
-
-
-def member_summary(mech, member, q) -> str:
-    """Length and elementary stiffnesses of a member at ``q``: EA/L, 3EI/L³ (tip), GJ/L."""
-    a = mech.placement(q, member.from_frame).translation
-    b = mech.placement(q, member.to_frame).translation
-    L = float(np.linalg.norm(b - a))
-    sec = member.segments[0][1]
-    E, G = member.material.E, member.material.G
-    stepped = " (first segment's section)" if len(member.segments) > 1 else ""
-    return (f"length {L * 1e3:.4g} mm{stepped}: axial EA/L = {E * sec.A / L:.4g} N/m, bending 3EI/L^3 = "
-            f"{3 * E * sec.Iy / L**3:.4g} / {3 * E * sec.Iz / L**3:.4g} N/m (about y / z), "
-            f"torsion GJ/L = {G * sec.J / L:.4g} N·m/rad")
-

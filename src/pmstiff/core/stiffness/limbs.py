@@ -145,7 +145,8 @@ class LimbLayout:
                 a, b = fb.p[:, ka], fb.p[:, kb]
                 axes = section_axes(m, a, b, None if self.round else fb.R[:, ka], self.length,
                                     mech.description.source)
-                C += member_compliance(a, b, o, axes, m.segments, m.material)
+                C += member_compliance(a, b, o, axes, m.segments, m.material,
+                                       f"{mech.description.source}: member {m.name!r}")
             for _, jid, K in lb.comp_joints:
                 kj = self.joint_ids.index(jid)
                 axes = np.flatnonzero(np.isfinite(np.diag(K)))

@@ -1,0 +1,30 @@
+"""Command-line slips a user writing a machine of their own made (found by a new user's run): each is one line
+in the command line's words and units, exit 2 for an error, a warning for a value that looks like a unit slip."""
+
+from __future__ import annotations
+
+import json
+
+from pmstiff.cli.entry import main
+
+
+def test_a_task_coordinate_given_twice_is_refused(capsys):
+    code = main(["deform", "--machine", "3-rps", "--task", "z=650,z=660,rx=0,ry=0", "--wrench", "0,0,-1000,0,0,0"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "z is given twice; expected each coordinate once" in err
+
+
+def test_a_tool_point_in_metres_or_far_away_is_told_in_mm(capsys):
+    """--tool is in mm: 0,0,-0.1 (m typed) was silent; 0,0,-100000 was told as the YAML key tool.offset in m."""
+    for tool, words in (("0,0,-0.1", "the tool is 0.1 mm from the platform frame's origin; --tool is in mm (a point "
+                                     "in m?)"),
+                        ("0,0,-100000", "the tool is 100000 mm from the platform frame's origin, over 100 times the "
+                                        "machine's size")):
+        code = main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", "0,0,-1000,0,0,0",
+                     "--tool", tool, "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0 and json.loads(out)["at"] == "tool"
+        assert f"pmstiff: warning: --tool {tool}: {words}" in err and "tool.offset" not in err
+    code = main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", "0,0,-1000,0,0,0",
+                 "--tool", "0,0,-120"])
+    assert code == 0 and "warning" not in capsys.readouterr().err

@@ -28,3 +28,15 @@ def test_a_tool_point_in_metres_or_far_away_is_told_in_mm(capsys):
     code = main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", "0,0,-1000,0,0,0",
                  "--tool", "0,0,-120"])
     assert code == 0 and "warning" not in capsys.readouterr().err
+
+
+def test_the_paper_machines_method_next_to_a_machine_is_refused(capsys):
+    """--method analytic next to --machine was accepted without a word (the JSON said "auto"); --method pinocchio
+    was refused with words about the pose. Both are refused, naming the option only."""
+    for method in ("analytic", "pinocchio"):
+        code = main(["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--wrench", "0,0,-1000,0,0,0",
+                     "--method", method])
+        err = capsys.readouterr().err
+        assert code == 2 and "--method: options of the paper's 2UPR-2PRU, not of --machine 3-rps\n" in err
+    assert main(["deform", "--z", "600", "--beta", "0", "--gamma", "0", "--wrench", "0,0,-100,0,0,0"]) == 0
+    assert "method: analytic" in capsys.readouterr().out

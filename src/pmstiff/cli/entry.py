@@ -118,7 +118,7 @@ def _cmd_deform(args) -> int:
     design = _design(args)
     w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     z, b, g = mm_to_m(args.z), deg_to_rad(args.beta), deg_to_rad(args.gamma)
-    res = evaluate(design, z, b, g, args.method)       # raises at unreachable or singular poses
+    res = evaluate(design, z, b, g, args.method or "analytic")       # raises at unreachable or singular poses
     K = res.K_M
     D = np.linalg.solve(K, w)                           # D_M = K_M⁻¹·W_M, κ (paper Eq. 22)
     kappa = 1.0 / float(w @ D) if w.any() else None
@@ -142,13 +142,13 @@ def _cmd_deform(args) -> int:
         files = {"name": design.name, "digest": digest(*urdf.generate(design)),
                  "urdf": urdf.URDF_NAME, "yaml": urdf.CLOSURES_NAME}             # as `pmstiff urdf` writes them
         print(json.dumps(deform_document(
-            "2upr-2pru", files, {"name": design.name, "digest": design.digest()}, args.method,
+            "2upr-2pru", files, {"name": design.name, "digest": design.digest()}, args.method or "analytic",
             {"z_mm": args.z, "beta_deg": args.beta, "gamma_deg": args.gamma}, w, paper, kappa, condition,
             K_cli, C_cli, extra), indent=2, allow_nan=False))
         return 0
     print(f"design: {design.name} ({design.digest()})")
     print(f"pose: z = {args.z:g} mm, beta = {args.beta:g} deg, gamma = {args.gamma:g} deg; "
-          f"method: {args.method}")
+          f"method: {args.method or 'analytic'}")
     print("\n".join(deformation_lines(w, paper)))
     for line in loads.lines(gravity, paper, nl):
         print(line)
@@ -169,7 +169,7 @@ def _cmd_map(args) -> int:
     check_pose_arrays(z, 0.0, 0.0)
     warn_outside_z_range(design, z)
     out = Path(args.out)
-    grid = workspace.orientation_grid(design, z, w, args.step, args.limit, args.method,
+    grid = workspace.orientation_grid(design, z, w, args.step, args.limit, args.method or "analytic",
                                       progress=show_progress(args))
     if not np.isfinite(grid.kappa).any():
         raise InputError(f"z = {args.z:g} mm: no pose of the grid is reachable and regular "
@@ -178,7 +178,7 @@ def _cmd_map(args) -> int:
     sb = ", ".join(f"{np.degrees(b):+.3f}" for b in grid.singular_beta
                    if abs(b) <= np.radians(args.limit) + np.radians(args.step))
     print(f"kappa at z = {args.z:g} mm over beta, gamma in [-{args.limit:g}, {args.limit:g}] deg "
-          f"(step {args.step:g} deg, {args.method}): min {np.nanmin(grid.kappa):.5g}, "
+          f"(step {args.step:g} deg, {args.method or 'analytic'}): min {np.nanmin(grid.kappa):.5g}, "
           f"max {np.nanmax(grid.kappa):.5g}, mean {np.nanmean(grid.kappa):.5g} J^-1")
     print(f"out of reach: {int((~grid.reachable).sum())} of {grid.kappa.size} poses; "
           f"singular beta: {sb or 'none in range'} deg")
@@ -214,7 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_pose(p, required=False)
     add_machine_argument(p)
     p.add_argument("--wrench", required=True, help=WRENCH_HELP)
-    p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
+    p.add_argument("--method", choices=("analytic", "pinocchio"), default=None,
+                   help="the 2UPR-2PRU's formulation (default analytic)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--tool", nargs="?", const="", metavar="X,Y,Z",
                    help="with --machine: the load at the tool point and every result there (base axes): X,Y,Z "
@@ -235,7 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="grid step (deg, default 1; with --machine: deg or mm as the axes)")
     p.add_argument("--limit", type=positive_float, default=40.0,
                    help="grid half-range (deg, default 40; with --machine: around the --task values)")
-    p.add_argument("--method", choices=("analytic", "pinocchio"), default="analytic")
+    p.add_argument("--method", choices=("analytic", "pinocchio"), default=None,
+                   help="the 2UPR-2PRU's formulation (default analytic)")
     add_progress(p)
     p.set_defaults(func=_cmd_map)
 

@@ -231,12 +231,11 @@ _unit = unit_of
 
 def _only_machine_options(args) -> None:
     """Refuse the 2UPR–2PRU's own options next to ``--machine``."""
-    given = [f"--{n}" for n in ("design", "z", "beta", "gamma") if getattr(args, n, None) is not None]
-    if getattr(args, "method", "analytic") != "analytic":
-        given.append("--method")
+    pose = [f"--{n}" for n in ("z", "beta", "gamma") if getattr(args, n, None) is not None]
+    given = [f"--{n}" for n in ("design", "method") if getattr(args, n, None) is not None] + pose
     if given:
         raise InputError(f"{', '.join(given)}: options of the paper's 2UPR-2PRU, not of --machine "
-                         f"{args.machine} (its pose is --task, in mm and deg)")
+                         f"{args.machine}" + (" (its pose is --task, in mm and deg)" if pose else ""))
 
 
 @contextlib.contextmanager

@@ -78,3 +78,22 @@ def test_bounds_that_are_not_two_numbers_and_points_that_are_not_finite():
     a = m.place_path(path, W, over={"z": (np.float32(0.0), np.float64(0.01))}, grid=2, refine=0)
     b = m.place_path(path, W, over={"z": (0.0, float(np.float64(0.01)))}, grid=2, refine=0)
     assert a.offset == b.offset and a.error == b.error
+
+
+def test_the_search_says_only_what_the_placement_found_says(rps):
+    """Trial placements past the joints' URDF limits printed a warning each search round (8 lines on the command
+    line); now place_path tells what the placement it returns tells, the same words as path_error there."""
+    import warnings
+
+    path, over = circle(6), {"z": (-0.6, 0.6)}
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        p = rps.place_path(path, W, over=over, grid=5, refine=3)
+    with warnings.catch_warnings(record=True) as direct:
+        warnings.simplefilter("always")
+        rps.path_error({c: v + p.offset.get(c, 0.0) for c, v in path.items()}, W, on_invalid="nan")
+    assert [str(w.message) for w in seen] == [str(w.message) for w in direct]
+    with warnings.catch_warnings(record=True) as trials:            # the grid itself does go past the limits
+        warnings.simplefilter("always")
+        rps.path_error({c: v + (0.6 if c == "z" else 0.0) for c, v in path.items()}, W, on_invalid="nan")
+    assert any("URDF limits" in str(w.message) for w in trials)

@@ -10,11 +10,12 @@ compass search (steps along each offset, halved when no step improves) inside th
 from __future__ import annotations
 
 import numbers
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError, UnreachablePoseError
+from ...errors import InputError, PmStiffWarning, UnreachablePoseError
 from . import path_input
 from .path import PathError, check_finite, path_error
 
@@ -89,7 +90,9 @@ def place_path(mech, path, wrenches, over, gravity=None, at: str = "tool", measu
         moved = {c: np.tile(task[c], len(offsets)) for c in task}
         for k, c in enumerate(names):
             moved[c] = moved[c] + np.repeat(offsets[:, k], n)
-        e = path_error(mech, moved, np.tile(w, (len(offsets), 1)), gravity, False, at, "nan")
+        with warnings.catch_warnings():      # a trial placement's words (joints past their limits, ...): the
+            warnings.simplefilter("ignore", PmStiffWarning)       # placement found says its own at the end
+            e = path_error(mech, moved, np.tile(w, (len(offsets), 1)), gravity, False, at, "nan")
         err = np.linalg.norm(e.translation, axis=1).reshape(len(offsets), n)
         ok = e.valid.reshape(len(offsets), n).all(1)
         c = err.max(1) if measure == "max" else err.mean(1)

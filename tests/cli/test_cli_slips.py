@@ -40,3 +40,20 @@ def test_the_paper_machines_method_next_to_a_machine_is_refused(capsys):
         assert code == 2 and "--method: options of the paper's 2UPR-2PRU, not of --machine 3-rps\n" in err
     assert main(["deform", "--z", "600", "--beta", "0", "--gamma", "0", "--wrench", "0,0,-100,0,0,0"]) == 0
     assert "method: analytic" in capsys.readouterr().out
+
+
+def test_the_librarys_keyword_words_are_said_as_flags(capsys, tmp_path):
+    """Messages are written once, in the library, with its keywords (elements=None, Mechanism.load(yaml,
+    urdf=...)); the command line says its flags instead."""
+    from pmstiff.cli.args import cli_words
+
+    assert cli_words("e.g. elements=8, or elements=None to choose") == "e.g. --elements 8, or no --elements to choose"
+    assert cli_words("expected fewer modes (count) or an explicit elements= up to 32") == \
+        "expected fewer modes (--count) or an explicit --elements N up to 32"
+    code = main(["modes", "--machine", "3-rps", "--elements", "64"])
+    err = capsys.readouterr().err
+    assert code == 2 and "elements=" not in err and "None" not in err and "--elements" in err
+    (tmp_path / "m.yaml").write_text("name: x\nclosed_loop: []\n")
+    code = main(["check", str(tmp_path / "m.yaml")])
+    err = capsys.readouterr().err
+    assert code == 2 and "no key urdf" in err and "Mechanism.load" not in err

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import re
 import sys
 import warnings
 
@@ -96,6 +97,23 @@ def parse_wrench(text: str) -> np.ndarray:
     return check_wrench(values)
 
 
+#: The Python API's words in messages and the command line's for them (a message is written once, in the
+#: library; the command line says its own flags).
+CLI_WORDS = ((re.compile(r"\(or None: chosen"), "(or no --elements: chosen"),
+             (re.compile(r"\belements=None\b"), "no --elements"),
+             (re.compile(r"\ban explicit elements=(?![\w])"), "an explicit --elements N"),
+             (re.compile(r"\belements=(\d+|n)\b"), r"--elements \1"),
+             (re.compile(r"fewer modes \(count\)"), "fewer modes (--count)"),
+             (re.compile(r" or Mechanism\.load\(yaml, urdf=\.\.\.\)"), ""))
+
+
+def cli_words(text: str) -> str:
+    """``text`` (a library message, one line) in the command line's words: ``--elements`` for ``elements=``."""
+    for pattern, words in CLI_WORDS:
+        text = pattern.sub(words, text)
+    return text
+
+
 class WarningLines:
     """The library's warnings of one command (recorded by :func:`pmstiff.cli.entry.main`), printed as one
     ``pmstiff: warning: ...`` line each (a text once): at the command's end, or earlier through
@@ -106,7 +124,7 @@ class WarningLines:
 
     def flush(self) -> None:
         for w in self.caught:
-            text = " ".join(str(w.message).split())
+            text = cli_words(" ".join(str(w.message).split()))
             if issubclass(w.category, PmStiffWarning) and text not in self.seen:
                 self.seen.add(text)
                 print(f"pmstiff: warning: {text}", file=sys.stderr, flush=True)

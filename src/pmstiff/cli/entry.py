@@ -299,7 +299,7 @@ def join_negative_lists(argv: list[str]) -> list[str]:
 
 
 def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
+    return cli_args.cli_words(" ".join(str(text).split()))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -339,8 +339,8 @@ def main(argv: list[str] | None = None) -> int:
     if error is not None:
         # The one line also carries the first warning the run gave before it failed (a unit slip that led
         # to the error, say), which would otherwise be lost with the run.
-        told = next((" ".join(str(w.message).split()) for w in caught if issubclass(w.category, PmStiffWarning)),
-                    None)
+        told = next((cli_args.cli_words(" ".join(str(w.message).split())) for w in caught
+                     if issubclass(w.category, PmStiffWarning)), None)
         print(f"pmstiff: error: {_one_line(error)}" + (f" (after the warning: {told})" if told else ""),
               file=sys.stderr)
     elif code == 0:

@@ -490,6 +490,7 @@ def test_hostile_inputs_of_the_identification_layer_are_named(m, rec, tmp_path):
         (lambda: predict(m, None), "recs = NoneType"),
         (lambda: Records(rec.q, rec.wrench[:5], rec.targets, good.displacement), r"wrench of shape \(5, 6\)"),
         (lambda: good.subset([10 ** 4]), r"subset\(\[10000\]\)"),
+        (lambda: good.subset([]), r"subset\(\[\]\): expected record indices"),
         (lambda: identify(m, good, ACT, noise=NOISE).write(tmp_path / "fit.urdf"), "the URDF is written beside it"),
         (lambda: identify(m, good, ACT, noise=NOISE).write(None), r"write\(None\)"),
     ]
@@ -497,6 +498,8 @@ def test_hostile_inputs_of_the_identification_layer_are_named(m, rec, tmp_path):
         with pytest.raises(InputError, match=words):
             call()
     assert not (tmp_path / "fit.urdf").exists() and not (tmp_path / "plan.csv").exists()
+    mask = np.arange(len(good)) % 2 == 0                              # a boolean mask picks as its indices
+    np.testing.assert_array_equal(good.subset(mask).q, good.subset(np.flatnonzero(mask)).q)
     with pytest.warns(PmStiffWarning, match="rotation_noise = 1e-05 rad has no effect"):
         identify(m, good, ACT, noise=NOISE, rotation_noise=1e-5)
     with pytest.warns(PmStiffWarning, match="beyond small deflections: in mm"):

@@ -65,13 +65,16 @@ class Records:
         return len(self.q)
 
     def subset(self, index) -> "Records":
-        """The records at ``index`` (an index array).
+        """The records at ``index`` (an index array, or a boolean mask of the N records).
 
         Raises:
-            InputError: an index that is not an integer of 0…N − 1."""
+            InputError: an index that is not an integer of 0…N − 1, a mask of another length, no record."""
         index = np.asarray(index)
-        if index.dtype.kind not in "iu" or index.size and not ((index >= -len(self)) & (index < len(self))).all():
-            raise InputError(f"subset({index.tolist()!r:.80}): expected record indices 0…{len(self) - 1}")
+        if index.dtype == bool and index.shape == (len(self),):
+            index = np.flatnonzero(index)
+        if index.dtype.kind not in "iu" or not index.size or not ((index >= -len(self)) & (index < len(self))).all():
+            raise InputError(f"subset({index.tolist()!r:.80}): expected record indices 0…{len(self) - 1} (at least "
+                             "one), or a boolean mask of the records")
         pick = lambda a: None if a is None else a[index]
         return Records(pick(self.q), pick(self.wrench), pick(self.targets), pick(self.displacement),
                        pick(self.rotation))

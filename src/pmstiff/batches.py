@@ -22,9 +22,11 @@ def over_poses(one, q, *loads, where: str = "q"):
     ``(6,)`` for every pose or ``(N, 6)`` one per pose) and the answers stacked (:func:`stack`).
 
     Raises:
-        InputError: an empty batch, or a load whose rows are not N (and what ``one`` raises).
+        InputError: an empty batch, a load whose rows are not N, a batch of loads for one pose (and what
+            ``one`` raises).
     """
     if np.ndim(q) != 2:                                  # one pose, or something ``one`` names as wrong
+        one_pose_loads(*loads)
         return one(q, *loads)
     q = np.asarray(q)
     if len(q) == 0:
@@ -48,6 +50,17 @@ def over_poses(one, q, *loads, where: str = "q"):
     finally:                                             # told even where a pose raises
         _retell(told)
     return stack(answers)
+
+
+def one_pose_loads(*loads) -> None:
+    """Refuse a batch of loads ``(N, 6)`` for one configuration (a method of one pose would fail inside).
+
+    Raises:
+        InputError: a load with two or more dimensions."""
+    for load in loads:
+        if load is not None and not isinstance(load, str) and np.ndim(load) >= 2:
+            raise InputError(f"a batch of loads (shape {np.shape(load)}) for one configuration: expected one load "
+                             "(6,), or configurations (N, nq), one per load")
 
 
 def _retell(told) -> None:

@@ -321,3 +321,38 @@ def test_stepped_members_that_do_not_fit_say_so_and_check_reports_their_series_s
     line = next(x for x in m.summary().splitlines() if "2 segments in series" in x)
     assert f"axial EA/L = {axial:.4g} N/m" in line and f"3EI/L^3 = {tip:.4g} / {tip:.4g}" in line
     assert f"torsion GJ/L = {torsion:.4g} N·m/rad" in line
+
+
+def test_explore_and_load_slips_a_new_user_made(tmp_path):
+    """Found by a new user's sweeps and loads: designs that leave a field unset next to one that sets it made
+    the coordinate text ('None') or failed after the whole sweep; designs that are not parameter sets, a
+    task_poses or an evaluator of the wrong kind, a batch of wrenches for one configuration, and an
+    optimisation result written to a path that cannot be a folder raised from inside."""
+    from pmstiff.explore.gallery_sweep import gallery_evaluator
+    from pmstiff.explore.sweep import sweep
+
+    ev = gallery_evaluator("3-rps")
+    grid = dict(step_deg=20, limit_deg=20, evaluator=ev)
+    w = [0.0, 0.0, -1000.0, 0.0, 0.0, 0.0]
+    for designs in ([gallery.params("3-rps", actuator_stiffness=1e8), gallery.params("3-rps")],
+                    [gallery.params("3-rps"), gallery.params("3-rps", actuator_stiffness=1e8)]):
+        ds = sweep(designs, [0.65], w, **grid)
+        k = [float(d.actuator_stiffness) if d.actuator_stiffness is not None else np.nan for d in designs]
+        np.testing.assert_array_equal(ds["actuator_stiffness"].values, k)
+        assert ds["digest"].values.tolist() == [ev.digest(d) for d in designs]
+    for bad, words in (([[0.04]], r"design \[0.04\]: expected the generator parameters of '3-rps'"),
+                       (["abc"], "design 'abc': expected")):
+        with pytest.raises(InputError, match=words):
+            sweep(bad, [0.65], w, **grid)
+    with pytest.raises(InputError, match="task_poses = 'a': expected a positive integer"):
+        sweep([gallery.params("3-rps")], [0.65], w, task_poses="a", **grid)
+    with pytest.raises(InputError, match="evaluator = '3-rps': expected an Evaluator"):
+        sweep([gallery.params("3-rps")], [0.65], w, step_deg=20, limit_deg=20, evaluator="3-rps")
+    m = gallery.build("3-rps")
+    with pytest.raises(InputError, match=r"a batch of loads \(shape \(2, 6\)\) for one configuration"):
+        m.equilibrium(m.home, np.ones((2, 6)), elements=1, estimate=False)
+    from pmstiff.explore.optimize import OptimizationResult
+    (tmp_path / "file").write_text("x")
+    for where, words in ((tmp_path / "file", "cannot write in"), (None, r"write\(None\)")):
+        with pytest.raises(InputError, match=words):
+            OptimizationResult.write(None, where)

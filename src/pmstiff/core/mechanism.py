@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..batches import over_poses
+from ..batches import one_pose_loads, over_poses
 from ..deprecation import deprecated, legacy
 from ..errors import InputError
 from .description import files, plausibility
@@ -273,6 +273,7 @@ class Mechanism:
         if np.ndim(q) == 2:                          # a batch: one record, every field with a leading N
             return over_poses(lambda qk, wk: loads.equilibrium(self, qk, wk, gravity, steps, elements, estimate,
                                                                at=at), q, wrench)
+        one_pose_loads(wrench)
         return loads.equilibrium(self, q, wrench, gravity, steps, elements, estimate, at=at)
 
     def tangent_stiffness(self, q, wrench, *_positional, gravity=None, elements: int | None = None, at: str = "o",
@@ -289,6 +290,7 @@ class Mechanism:
         if np.ndim(q) == 2:
             return over_poses(lambda qk, wk: loads.tangent_stiffness(self, qk, wk, gravity, elements, estimate,
                                                                      at=at), q, wrench)
+        one_pose_loads(wrench)
         return loads.tangent_stiffness(self, q, wrench, gravity, elements, estimate, at=at)
 
     # -- the machine at work (pmstiff.core.machining.path, pmstiff.core.machining.compensation; docs/path.md) -----------------

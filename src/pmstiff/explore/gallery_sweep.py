@@ -72,7 +72,7 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
     angles, rotational = _grid(name, gallery.build(name), angles)
 
     def evaluate(design, z, beta, gamma, wrench):
-        values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
+        values = _values(design, name)
         values.pop("name", None)                     # a design's label, not a generator parameter
         if masses:
             urdf, yaml = gallery.files(name, **values)
@@ -106,12 +106,12 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
         return (kappa, cause, ct, cr, freq) if frequency else (kappa, cause, ct, cr)
 
     def fields(design) -> dict:
-        values = dataclasses.asdict(design) if dataclasses.is_dataclass(design) else dict(design)
-        return {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v))
-                for k, v in values.items()}
+        return {k: (float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else
+                    None if v is None else str(v)) for k, v in _values(design, name).items()}
 
     def digest(design) -> str:
-        values = {k: v for k, v in fields(design).items() if k != "name"}        # the parameters only
+        # the parameters only; an unset one as the text "None", as digests have always been written
+        values = {k: "None" if v is None else v for k, v in fields(design).items() if k != "name"}
         key = sorted(values.items()) + ([masses] if masses else [])
         return hashlib.sha256(repr(key).encode()).hexdigest()[:12]
 
@@ -119,3 +119,16 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
         return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} as beta, gamma)", evaluate, fields, digest)
     return Evaluator(f"gallery:{name} ({angles[0]}, {angles[1]} offsets from home)", evaluate, fields, digest,
                      axes=angles, axis_unit="m", positive_heights=False)
+
+
+def _values(design, name: str) -> dict:
+    """A design's generator parameters as a dict (a ``gallery.params`` record or a mapping).
+
+    Raises:
+        InputError: anything else."""
+    if dataclasses.is_dataclass(design) and not isinstance(design, type):
+        return dataclasses.asdict(design)
+    if isinstance(design, dict):
+        return dict(design)
+    raise InputError(f"design {design!r:.60}: expected the generator parameters of {name!r} as a dict or "
+                     f"pmstiff.gallery.params({name!r}, ...)")

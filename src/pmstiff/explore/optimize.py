@@ -164,8 +164,14 @@ class OptimizationResult:
     def write(self, out_dir: str | Path) -> list[Path]:
         """``pareto.png`` (worst-case κ against mass, colour: reachable fraction, Table 1
         starred) and ``pareto.csv`` (mm, J⁻¹, kg) in ``out_dir``; returns the paths."""
+        if not isinstance(out_dir, (str, Path)) or not str(out_dir):
+            raise InputError(f"write({out_dir!r:.60}): expected a folder for pareto.png and pareto.csv")
         out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot write in {str(out_dir)!r} ({exc.strerror or exc}); expected a folder that "
+                             "can be made or written") from None
         png, table = out_dir / "pareto.png", out_dir / "pareto.csv"
         with atomic_path(png) as tmp:
             _plot(self, tmp)

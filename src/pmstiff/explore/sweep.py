@@ -185,6 +185,11 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
     designs = list(designs) if isinstance(designs, (list, tuple)) else [designs]
     if not designs:
         raise InputError("designs = []: expected at least one design")
+    if evaluator is not None and not all(hasattr(evaluator, a) for a in ("evaluate", "axes", "fields", "digest")):
+        raise InputError(f"evaluator = {evaluator!r:.60}: expected an Evaluator, e.g. "
+                         "pmstiff.explore.gallery_sweep.gallery_evaluator(NAME) for a gallery machine")
+    if isinstance(task_poses, bool) or not isinstance(task_poses, (int, np.integer)) or task_poses < 1:
+        raise InputError(f"task_poses = {task_poses!r}: expected a positive integer (poses per task)")
     ev = evaluator or evaluator_for(designs[0])
     if evaluator is None:
         for d in designs:
@@ -268,11 +273,12 @@ def _dataset(ev: Evaluator, designs: Sequence, z, ang, w, grid: dict, kappa, cau
     coords: dict = {"design": np.arange(len(designs)), "z": ("z", z, {"units": "m"}),
                     a: (a, ang, {"units": ev.axis_unit}), b: (b, ang, {"units": ev.axis_unit}),
                     "digest": ("design", [ev.digest(d) for d in designs])}
-    for key in fields[0]:
+    for key in dict.fromkeys(k for f in fields for k in f):       # every design's fields, first seen first
         vals = [f.get(key) for f in fields]
-        coords[key] = ("design", np.array(vals, dtype=object if isinstance(vals[0], str) else float))
-        if isinstance(vals[0], str):
-            coords[key] = ("design", np.array(vals, dtype=str))
+        if any(isinstance(v, str) for v in vals):
+            coords[key] = ("design", np.array(["" if v is None else str(v) for v in vals], dtype=str))
+        else:                                        # a field a design leaves unset (None, absent): NaN
+            coords[key] = ("design", np.array([np.nan if v is None else float(v) for v in vals], float))
     red = _reduce(kappa, cause, ct, cr)
     units = {"kappa_mean": "J-1", "kappa_min": "J-1", "kappa_max": "J-1", "compliance_t_max": "m/N",
              "compliance_r_max": "rad/(N m)", "reachable_fraction": "1", "valid_fraction": "1"}

@@ -356,3 +356,15 @@ def test_explore_and_load_slips_a_new_user_made(tmp_path):
     for where, words in ((tmp_path / "file", "cannot write in"), (None, r"write\(None\)")):
         with pytest.raises(InputError, match=words):
             OptimizationResult.write(None, where)
+
+
+def test_optimize_names_bounds_and_heights_that_are_not_numbers():
+    """Bounds of strings, None, a tuple or an infinite upper bound, and heights of text, raised inside
+    optimize (or named a design instead of the bound)."""
+    from pmstiff.explore.optimize import Bounds, optimize
+
+    for bounds in (Bounds(lower=("a",) * 6), None, (0.1,) * 6, Bounds(upper=(np.inf,) * 6)):
+        with pytest.raises(InputError, match=r"expected Bounds\(lower, upper\), six finite"):
+            optimize(generations=1, population=4, bounds=bounds)
+    with pytest.raises(InputError, match="heights = 'abc': expected positive heights"):
+        optimize(generations=1, population=4, heights="abc")

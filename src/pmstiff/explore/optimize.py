@@ -238,11 +238,18 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
             raise InputError(f"{name} = {v!r}: expected an integer ≥ {lo}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**32:
         raise InputError(f"seed = {seed!r}: expected an integer in [0, 2**32)")
-    lo, hi = np.asarray(bounds.lower, float), np.asarray(bounds.upper, float)
-    if lo.shape != (6,) or hi.shape != (6,) or not (np.isfinite(lo).all() and (0 < lo).all() and (lo < hi).all()):
-        raise InputError(f"bounds {bounds!r}: expected six 0 < lower < upper (m)")
+    try:
+        lo, hi = np.asarray(bounds.lower, float), np.asarray(bounds.upper, float)
+    except (AttributeError, TypeError, ValueError):
+        lo = hi = np.zeros(0)
+    if lo.shape != (6,) or hi.shape != (6,) or not (np.isfinite(lo).all() and np.isfinite(hi).all()
+                                                    and (0 < lo).all() and (lo < hi).all()):
+        raise InputError(f"bounds {bounds!r:.120}: expected Bounds(lower, upper), six finite 0 < lower < upper (m)")
     check_scheduler(scheduler)
-    heights = np.linspace(*WORKSPACE_Z, 4) if heights is None else np.atleast_1d(np.asarray(heights, float))
+    try:
+        heights = np.linspace(*WORKSPACE_Z, 4) if heights is None else np.atleast_1d(np.asarray(heights, float))
+    except (TypeError, ValueError):
+        raise InputError(f"heights = {heights!r:.60}: expected positive heights (m)") from None
     if not (heights.size and (heights > 0).all() and np.isfinite(heights).all()):
         raise InputError(f"heights = {heights!r}: expected positive heights (m)")
     try:

@@ -442,7 +442,8 @@ def test_a_spring_far_stiffer_than_described_is_undetermined_and_does_not_bias_t
     assert res.determined.tolist() == [False, True, True] and np.isinf(res.std_error[0])
     assert res.estimate[0] > 100 * 1.0e7
     assert (np.abs(res.estimate[1:] - true[1:]) < 3 * res.std_error[1:]).all()
-    assert res.adequate and any("actuator:leg1_p went to" in s for s in res.undetermined)
+    assert res.adequate and res.undetermined == (next(s for s in res.undetermined if "it went to" in s),)
+    assert res.undetermined[0].startswith("actuator:leg1_p is not determined: it went to")
 
 
 def test_a_fit_sent_to_zero_stiffness_says_it_diverged_and_compares_the_measurements(m, rec):

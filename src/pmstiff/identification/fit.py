@@ -320,9 +320,10 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
     sentences = _undetermined([p.label for p in params], Vt[exact].T, Vt[~exact & ~keep].T,
                               prob.scaled_jacobian(prob.start))
     start = np.array([p.start for p in params])
-    sentences += [f"{p.label} went to {e / v0:.3g}× its described value, where the records no longer feel it: "
-                  "far stiffer than described, by more than they can tell"
-                  for p, e, v0, u in zip(params, est, start, undet) if u and e > FAR_STIFFER * v0]
+    far = {p.label: e / v0 for p, e, v0, u in zip(params, est, start, undet) if u and e > FAR_STIFFER * v0}
+    sentences = [t for t in sentences if not any(t.startswith(f"{k} is not determined:") for k in far)]
+    sentences += [f"{k} is not determined: it went to {r:.3g}× its described value, where the records no longer "
+                  "feel it (far stiffer than described, by more than they can tell)" for k, r in far.items()]
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
                           np.array([p.start for p in params]), est, std, ~undet, corr, y_fit,

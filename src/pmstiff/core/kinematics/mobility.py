@@ -39,22 +39,27 @@ def mobility(mech, q=None) -> Mobility:
     if mech.platform_frame is None:
         raise InputError(f"{mech.description.source}: no key platform; expected the platform frame")
     q = mech.home if q is None else mech.check_q(q)
-    err, Jc, lin = assembly.closure_error(mech, q)
-    fb = mech.frame_batch(q[None], (mech.frame_id(mech.platform_frame),))
-    Je = fb.J[0, 0]
-    L, cols = mech.length_scale, mech.v_scale
-    rows_c = np.where(lin, 1 / L, 1.0)
-    rows_e = np.array([1 / L] * 3 + [1.0] * 3)
+    Je = mech.frame_batch(q[None], (mech.frame_id(mech.platform_frame),)).J[0, 0]
     out = []
     for locked in (False, True):
         keep = np.ones(mech.model.nv, bool)
         if locked:
             keep[mech.actuator_v] = False
-        A = rows_c[:, None] * Jc[:, keep] * cols[keep]
-        N = null_space(A)
-        B = rows_e[:, None] * Je[:, keep] * cols[keep] @ N
-        out.append(_rank(B))
+        out.append(_rank(_scaled_twists(mech, Je, keep, _closed_motions(mech, q, keep))))
     return Mobility(free=out[0], locked=out[1])
+
+
+def _closed_motions(mech, q, keep) -> np.ndarray:
+    """An orthonormal basis ``(k, f)`` of the motions of the joint columns ``keep`` that keep every loop closed
+    at ``q``, in scaled coordinates (velocity columns × ``v_scale``, length rows ÷ the machine's size)."""
+    _, Jc, lin = assembly.closure_error(mech, q)
+    return null_space(np.where(lin, 1 / mech.length_scale, 1.0)[:, None] * Jc[:, keep] * mech.v_scale[keep])
+
+
+def _scaled_twists(mech, J, keep, N) -> np.ndarray:
+    """A frame's twists ``(6, f)`` (linear rows ÷ the machine's size) over the scaled motions ``N``."""
+    rows = np.array([1 / mech.length_scale] * 3 + [1.0] * 3)
+    return rows[:, None] * J[:, keep] * mech.v_scale[keep] @ N
 
 
 def task_defect(mech) -> str | None:
@@ -67,15 +72,14 @@ def task_defect(mech) -> str | None:
         q = mech.home
     except PmStiffError:
         return None
-    _, Jc, lin = assembly.closure_error(mech, q)
-    L, cols = mech.length_scale, mech.v_scale
-    N = null_space(np.where(lin, 1 / L, 1.0)[:, None] * Jc * cols) if Jc.shape[0] else np.eye(len(cols))
+    every = np.ones(mech.model.nv, bool)
+    N = _closed_motions(mech, q, every)
     fb = mech.frame_batch(q[None], (mech.frame_id(mech.task.frame), mech.frame_id(mech.platform_frame)))
     rates = assembly.task_coordinates(fb.p[0, 0], fb.R[0, 0], fb.J[0, 0], mech.task.rotation_order)[1]
     names = list(mech.task.coordinates)
-    rows = np.array([1 / L if c in ("x", "y", "z") else 1.0 for c in names])
-    T = rows[:, None] * rates[[TASK_COORDINATES.index(c) for c in names]] * cols @ N
-    P = np.array([1 / L] * 3 + [1.0] * 3)[:, None] * fb.J[0, 1] * cols @ N
+    rows = np.array([1 / mech.length_scale if c in ("x", "y", "z") else 1.0 for c in names])
+    T = rows[:, None] * rates[[TASK_COORDINATES.index(c) for c in names]] * mech.v_scale @ N
+    P = _scaled_twists(mech, fb.J[0, 1], every, N)
     held = [c for c, row in zip(names, T) if np.linalg.norm(row) <= MOBILITY_RTOL * max(1.0, np.abs(T).max())]
     rank = _rank(T)
     left = _rank(np.vstack([T, P])) - rank

@@ -37,6 +37,11 @@ def display(system: str):
         _system.reset(token)
 
 
+def system() -> str:
+    """The units messages are formatted in now: ``"si"`` or ``"cli"``."""
+    return _system.get()
+
+
 def number(x, digits: int = 6) -> str:
     """A plain number, ``%g`` with ``digits`` significant digits (``inf``/``nan`` spelled out)."""
     try:

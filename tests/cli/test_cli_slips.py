@@ -57,3 +57,11 @@ def test_the_librarys_keyword_words_are_said_as_flags(capsys, tmp_path):
     code = main(["check", str(tmp_path / "m.yaml")])
     err = capsys.readouterr().err
     assert code == 2 and "no key urdf" in err and "Mechanism.load" not in err
+
+
+def test_a_task_angle_over_a_turn_is_told_in_degrees_without_the_radians_hint(capsys):
+    """The command line reads degrees: rz = 400 is told as 400 deg, without the API's "in degrees?" hint."""
+    code = main(["deform", "--machine", "6-ups", "--task", "x=0,y=0,z=2000,rx=0,ry=0,rz=400",
+                 "--wrench", "0,0,0,0,0,500"])
+    err = capsys.readouterr().err
+    assert code == 0 and "task rz = 400 deg is more than a full turn\n" in err and "radians" not in err

@@ -274,7 +274,8 @@ def test_description_slips_a_user_writing_a_new_machine_made():
         Mechanism.from_texts(urdf, yaml.replace("name_mot: ['leg0_p'", "name_mot: ['leg0_s'") + springs)
     m = Mechanism.from_texts(urdf, yaml)
     home = m.task_values(m.home)
-    for key, value, words in (("rx", 30.0, "rx = 30 rad is more than a full turn"),
+    for key, value, words in (("rx", 30.0, r"rx = 30 rad \(1718.87 deg\) is more than a full turn; task angles are "
+                                          r"in radians \(a value in degrees\?\)"),
                               ("z", 650.0, "z = 650 m is over 100 times the machine's size")):
         with pytest.warns(PmStiffWarning, match=words):
             try:                                        # the turn may close the loops the short way round

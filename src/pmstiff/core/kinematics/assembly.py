@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
+from ... import units
 from ...errors import ConvergenceError, InputError, PmStiffWarning
 from ..description.sidecar import TASK_COORDINATES
 from . import model as model_mod
@@ -333,12 +334,15 @@ def warn_units(mech, task) -> None:
         if not a.size:
             continue
         big = float(a.max())
+        si = units.system() == "si"                     # the command line reads its own units already
         if c in ("rx", "ry", "rz") and big > 2 * np.pi:
-            warnings.warn(f"{mech.name}: task {c} = {big:g} rad is more than a full turn; task angles are in "
-                          "radians (a value in degrees?)", PmStiffWarning, stacklevel=3)
+            warnings.warn(f"{mech.name}: task {c} = {units.angle(big)} is more than a full turn"
+                          + ("; task angles are in radians (a value in degrees?)" if si else ""),
+                          PmStiffWarning, stacklevel=3)
         elif c in ("x", "y", "z") and big > 100.0 * max(1.0, mech.length_scale):
-            warnings.warn(f"{mech.name}: task {c} = {big:g} m is over 100 times the machine's size "
-                          f"({mech.length_scale:.3g} m); task lengths are in m (a value in mm?)", PmStiffWarning,
+            warnings.warn(f"{mech.name}: task {c} = {units.length(big)} is over 100 times the machine's size "
+                          f"({units.length(mech.length_scale, 3)})"
+                          + ("; task lengths are in m (a value in mm?)" if si else ""), PmStiffWarning,
                           stacklevel=3)
 
 

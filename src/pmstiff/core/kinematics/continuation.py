@@ -40,25 +40,87 @@ class _Front:
         pairs = self.tree.query_pairs(radius, output_type="ndarray") if radius > 0 else np.zeros((0, 2), int)
         self.first, self.nbr = _neighbour_lists(np.ascontiguousarray(pairs, np.int64), len(self.Y))
 
-    def wave(self, left: np.ndarray, reach: float, solved: np.ndarray) -> np.ndarray:
-        """The next wave among the unsolved poses ``left``: those within ``reach`` × the smallest distance and
-        within that distance + (``reach`` − 1) × the poses' spacing (a gap in the poses), the nearest only
-        (and its ties) before any is solved (a start far from the poses: they start from the nearest)."""
+    def wave(self, done: np.ndarray, solved: np.ndarray, reach: float) -> np.ndarray:
+        """The next wave (ascending) among the unsolved poses (not ``done``): those within ``reach`` × the
+        smallest distance and within that distance + (``reach`` − 1) × the poses' spacing (a gap in the
+        poses), the nearest only (and its ties) before any is solved (a start far from the poses: they
+        start from the nearest)."""
+        any_solved = bool(solved.any())
+        wave, exact = _next_wave(self.d, done, any_solved, reach, self.radius, self.step)
+        if exact:
+            return wave
+        left, solved_idx = np.flatnonzero(~done), np.flatnonzero(solved)       # beyond the exact distances
+        dn, kn = cKDTree(self.Y[solved_idx]).query(self.Y[left])
+        closer = dn < self.d[left]
+        self.d[left[closer]], self.src[left[closer]] = dn[closer], solved_idx[kn[closer]]
         dmin = self.d[left].min()
-        if dmin * reach + 1e-12 >= self.radius and solved.any():
-            solved_idx = np.flatnonzero(solved)
-            dn, kn = cKDTree(self.Y[solved_idx]).query(self.Y[left])
-            closer = dn < self.d[left]
-            self.d[left[closer]], self.src[left[closer]] = dn[closer], solved_idx[kn[closer]]
-            dmin = self.d[left].min()
-            if dmin * reach + 1e-12 >= self.radius:
-                self._neighbours(2.0 * (dmin * reach + 1e-12))
-        band = min(dmin * reach, dmin + (reach - 1.0) * self.step) if solved.any() else dmin * (1.0 + 1e-9)
-        return left[self.d[left] <= band + 1e-12]
+        if dmin * reach + 1e-12 >= self.radius:
+            self._neighbours(1.25 * (dmin * reach + 1e-12))
+        return _next_wave(self.d, done, any_solved, reach, np.inf, self.step)[0]
 
     def update(self, new: np.ndarray, done: np.ndarray) -> None:
         """Newly solved poses ``new`` (ascending) update their unsolved neighbours."""
         _update_front(self.Y, new.astype(np.int64), self.first, self.nbr, done, self.d, self.src)
+
+
+@numba.njit(cache=True)
+def _next_wave(d, done, any_solved, reach, radius, step):
+    """(the wave of :meth:`_Front.wave`, True), or (no poses, False) where that wave would reach
+    ``radius`` (the distances beyond it are not exact yet)."""
+    dmin = np.inf
+    for i in range(len(d)):
+        if not done[i] and d[i] < dmin:
+            dmin = d[i]
+    if any_solved:
+        if dmin * reach + 1e-12 >= radius:
+            return np.zeros(0, np.int64), False
+        band = min(dmin * reach, dmin + (reach - 1.0) * step)
+    else:
+        band = dmin * (1.0 + 1e-9)
+    n = 0
+    for i in range(len(d)):
+        if not done[i] and d[i] <= band + 1e-12:
+            n += 1
+    wave = np.empty(n, np.int64)
+    n = 0
+    for i in range(len(d)):
+        if not done[i] and d[i] <= band + 1e-12:
+            wave[n] = i
+            n += 1
+    return wave, True
+
+
+@numba.njit(cache=True)
+def _straight(Y, wave, src):
+    """(positions in ``wave``, α): the poses whose source s continues its own source's step in a straight
+    line, α times as far (Y_i − Y_s within a tenth of its length of α·(Y_s − Y_ss), α > 0)."""
+    k = np.empty(len(wave), np.int64)
+    alpha = np.empty(len(wave))
+    n = 0
+    for t in range(len(wave)):
+        i = wave[t]
+        s = src[i]
+        if s < 0 or src[s] < 0:
+            continue
+        ss = src[s]
+        so = st = 0.0
+        for c in range(Y.shape[1]):
+            step, off = Y[s, c] - Y[ss, c], Y[i, c] - Y[s, c]
+            so += off * step
+            st += step * step
+        a = so / max(st, 1e-300)
+        if not a > 0:
+            continue
+        r2 = o2 = 0.0
+        for c in range(Y.shape[1]):
+            step, off = Y[s, c] - Y[ss, c], Y[i, c] - Y[s, c]
+            e = off - a * step
+            r2 += e * e
+            o2 += off * off
+        if np.sqrt(r2) <= 0.1 * np.sqrt(o2):
+            k[n], alpha[n] = t, a
+            n += 1
+    return k[:n], alpha[:n]
 
 
 @numba.njit(cache=True)
@@ -118,29 +180,25 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     Q = np.full((N, len(start_q)), np.nan)
     solved, done = np.zeros(N, bool), np.zeros(N, bool)
     d = np.linalg.norm(Y - start_x * weights, axis=1)
-    src = np.full(N, -1)
+    src = np.full(N, -1, np.int64)
     front = _Front(Y, d, src, reach)
-    while not done.all():
-        wave = front.wave(np.flatnonzero(~done), reach, solved)
+    n_done = 0
+    while n_done < N:
+        wave = front.wave(done, solved, reach)
         starts = src[wave]
         Q0 = np.where((starts < 0)[:, None], start_q[None], Q[np.maximum(starts, 0)])
         if linear:
-            back = np.where(starts >= 0, src[np.maximum(starts, 0)], -1)
-            two = np.flatnonzero(back >= 0)
-            if two.size:
-                i, s_, ss = wave[two], starts[two], back[two]
-                step, off = Y[s_] - Y[ss], Y[i] - Y[s_]
-                a = np.einsum("ij,ij->i", off, step) / np.maximum(np.einsum("ij,ij->i", step, step), 1e-300)
-                straight = (a > 0) & (np.linalg.norm(off - a[:, None] * step, axis=1)
-                                      <= 0.1 * np.linalg.norm(off, axis=1))
-                k = two[straight]
-                Qs, Qss, a = Q[s_[straight]], Q[ss[straight]], a[straight]
+            k, a = _straight(front.Y, wave, src)
+            if k.size:
+                Qs, Qss = Q[starts[k]], Q[src[starts[k]]]
                 Q0[k] = Qs + a[:, None] * (Qs - Qss) if linear is True else linear(Qs, Qss, a)
         Qw, ok = solve_wave(wave, Q0)
-        Q[wave[ok]] = Qw[ok]
-        solved[wave[ok]], done[wave] = True, True
+        good = wave[ok]
+        Q[good] = Qw[ok]
+        solved[good], done[wave] = True, True
+        n_done += len(wave)
         if on_wave is not None:
-            on_wave(int(done.sum()), N)
-        if ok.any() and not done.all():
-            front.update(wave[ok], done)
+            on_wave(n_done, N)
+        if good.size and n_done < N:
+            front.update(good, done)
     return Q, solved, src

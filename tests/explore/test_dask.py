@@ -139,3 +139,18 @@ def _slow():
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
     from tests.support.slow_evaluator import slow_evaluate
     return slow_evaluate
+
+
+def test_a_script_starting_the_local_cluster_outside_a_main_guard_is_told_so(tmp_path):
+    """Python's spawn start method imports the script in each worker, which then starts a cluster of its
+    own: distributed answers with two hundred lines of tracebacks; pmstiff names the guard."""
+    script = tmp_path / "unguarded.py"
+    script.write_text("from pmstiff import Design\nfrom pmstiff.explore import sweep\n"
+                      "sweep([Design()], [0.6], [0, 0, -100, 0, 0, 0], step_deg=20.0, scheduler='local')\n")
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=120,
+                         cwd=tmp_path)
+    assert run.returncode == 1
+    last = run.stderr.strip().splitlines()[-1]
+    assert last.startswith("pmstiff.errors.InputError: scheduler = 'local'")
+    assert 'if __name__ == "__main__":' in last

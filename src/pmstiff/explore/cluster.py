@@ -13,6 +13,7 @@ its task index.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import uuid
 from typing import Any, Callable, Iterator, Sequence
 
@@ -21,6 +22,8 @@ from tqdm import tqdm
 from ..errors import InputError
 
 _HINT = "pip install 'pmstiff[explore]'"
+_UNGUARDED = ("a script that starts it must do so under `if __name__ == \"__main__\":` (each worker process "
+              "imports the script, and would run it again)")
 
 
 def check_scheduler(scheduler) -> None:
@@ -46,10 +49,16 @@ def client(scheduler: str, timeout: float = 30.0):
     or a ``tcp://`` address (the cluster is left running)."""
     distributed = _distributed()
     if scheduler == "local":
-        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                      host="127.0.0.1", dashboard_address=None,
-                                      silence_logs=40) as cluster, \
-                distributed.Client(cluster, timeout=timeout) as c:
+        if getattr(multiprocessing.current_process(), "_inheriting", False):
+            # a worker being started imports the parent's script, which would start a cluster again
+            raise InputError(f"scheduler = 'local' while a worker process starts: {_UNGUARDED}")
+        try:
+            cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                               dashboard_address=None, silence_logs=40)
+        except RuntimeError as exc:
+            raise InputError(f"scheduler = 'local': the embedded Dask cluster did not start ({exc}); "
+                             f"{_UNGUARDED}") from None
+        with cluster, distributed.Client(cluster, timeout=timeout) as c:
             yield c
     else:
         try:

@@ -188,6 +188,8 @@ def test_bad_input_is_named():
         m.equilibrium(m.home, W, gravity=(0, -9.81))
     with pytest.raises(InputError, match="steps"):
         m.equilibrium(m.home, W, steps=0)
+    with pytest.raises(InputError, match=r"steps = 1000000: expected .* from 1 to 1000"):
+        m.equilibrium(m.home, W, steps=10**6)              # ran for some 25 minutes
     with pytest.raises(InputError, match="wrench"):
         m.equilibrium(m.home, [1.0, 2.0])
     q = m.home.copy()

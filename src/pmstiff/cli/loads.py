@@ -96,8 +96,9 @@ def options(args) -> tuple[np.ndarray | None, tuple[int | None, int] | None]:
         if given:
             raise InputError(f"{', '.join(given)}: options of --nonlinear (add --nonlinear)")
         return gravity, None
+    from ..core.loads.nonlinear import MAX_STEPS  # deferred: numba, which a linear deform does not need
     return gravity, (_whole(args.elements, "--elements", DEFAULT_ELEMENTS, 64),
-                     _whole(args.steps, "--steps", DEFAULT_STEPS, 1000))
+                     _whole(args.steps, "--steps", DEFAULT_STEPS, MAX_STEPS))
 
 
 def active(args) -> bool:

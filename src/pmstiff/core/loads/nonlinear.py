@@ -41,10 +41,16 @@ MIN_STEP = 1e-6                     # smallest load increment (of the full load)
 JUMP = 20.0                         # a step moving this many times the last one's rate has jumped branch
 
 
+#: The most load steps asked for: the steps shrink by themselves where Newton needs it (``min_step``), so
+#: more only cost time (a million took some 25 minutes).
+MAX_STEPS = 1000
+
+
 def check_steps(steps) -> int:
-    """The number of load steps. Raises: InputError (not a whole number >= 1)."""
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-        raise InputError(f"steps = {steps!r}: expected a positive whole number of load steps")
+    """The number of load steps. Raises: InputError (not a whole number from 1 to :data:`MAX_STEPS`)."""
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+        raise InputError(f"steps = {steps!r}: expected a whole number of load steps from 1 to {MAX_STEPS} (the "
+                         "steps shrink by themselves where the load needs it)")
     return int(steps)
 
 

@@ -40,6 +40,8 @@ def test_identify_writes_the_fitted_machine(files, capsys):
                  "--parameters", ACT, "--noise", "0.01", "--out", str(out), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 0 and doc["adequate"] is True and doc["undetermined"] == []
+    records = np.loadtxt(d / "data.csv", delimiter=",", skiprows=1, ndmin=2)[:, 0]
+    assert doc["schema"] == "pmstiff.identify/1" and doc["records"] == len(set(records))
     est = [p["estimate"] for p in doc["parameters"]]
     sig = [p["sigma"] for p in doc["parameters"]]
     assert np.all(np.abs(np.array(est) - TRUE) < 3 * np.array(sig))

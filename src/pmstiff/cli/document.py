@@ -17,6 +17,8 @@ def block_units(kind: str) -> list[list[str]]:
 DEFORM_SCHEMA = "pmstiff.deform/1"
 #: The layout of ``modes --json`` (:mod:`pmstiff.cli.modes`).
 MODES_SCHEMA = "pmstiff.modes/1"
+#: The layout of ``identify --json`` (:mod:`pmstiff.cli.identify`, docs/identify.md section 7).
+IDENTIFY_SCHEMA = "pmstiff.identify/1"
 
 
 def deform_document(machine: str, description: dict, design: dict | None, method: str, pose: dict,

@@ -24,6 +24,7 @@ from ..identification.records import DISPLACEMENT, TARGET, WRENCH
 from ..io import plots
 from ..machines.gallery import resolve
 from .args import parse_wrench, positive_float
+from .document import IDENTIFY_SCHEMA
 
 
 def parameter_list(text: str) -> list:
@@ -63,7 +64,7 @@ def cmd_identify(args) -> int:
                                  1e3 * recs.displacement, mm(res.prediction_start), mm(res.prediction), args.figure)
     if args.json:
         print(json.dumps({
-            "machine": mech.name, "records": len(recs),
+            "schema": IDENTIFY_SCHEMA, "machine": mech.name, "records": len(recs),
             "parameters": [{"name": n, "unit": u, "start": float(s), "estimate": float(e),
                             "sigma": None if sd == float("inf") else float(sd), "determined": bool(d)}
                            for n, u, s, e, sd, d in zip(res.parameters, res.units, res.start, res.estimate,

@@ -39,3 +39,15 @@ def positive_array(value, where: str) -> np.ndarray:
     if not np.isfinite(a).all() or not (a > 0).all():
         raise InputError(f"{where}: got {shown(value)!r}; expected finite values > 0 in SI units")
     return a
+
+
+def flag(value, where: str) -> bool:
+    """A yes/no option: ``True`` or ``False`` (numpy's too), never a truthy stand-in such as ``"no"``,
+    which Python would take for True.
+
+    Raises:
+        InputError: naming ``where`` and the value.
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{where} = {value!r}: expected True or False")
+    return bool(value)

@@ -97,6 +97,16 @@ def test_bad_springs_per_member_are_named(bad):
         m.equilibrium(m.home, MOMENT, elements=bad)
 
 
+@pytest.mark.parametrize("bad", ["no", 0, None])
+def test_estimate_must_be_true_or_false(rps, bad):
+    """``estimate="no"`` is truthy: it ran the estimate it was meant to skip. Refused, naming the value."""
+    w = np.array([0.0, 0.0, -2.0e3, 0.0, 0.0, 0.0])
+    for call in (rps.equilibrium, rps.tangent_stiffness):
+        with pytest.raises(InputError, match=rf"^estimate = {re.escape(repr(bad))}: expected True or False$"):
+            call(rps.home, w, elements=2, estimate=bad)
+    assert rps.equilibrium(rps.home, w, elements=2, estimate=np.False_).error is None   # numpy's bool is a bool
+
+
 def test_the_legs_of_a_6ups_buckle_towards_euler_as_the_springs_double():
     """A vertical dead load on the gallery 6-UPS: its six pinned–pinned legs (U below, S above) buckle together,
     a bifurcation the stepping must call a limit point. With n springs per leg the limit load comes down on

@@ -90,6 +90,7 @@ def test_a_plugged_in_evaluator_gives_the_same_sweep():
     ({"heights": [0.5, -1]}, "positive heights"), ({"heights": "a"}, "heights"),
     ({"wrench": np.zeros(6)}, "non-zero"), ({"scheduler": "udp://x"}, "scheduler"),
     ({"step_deg": 0.0}, "step_deg"), ({"heights": np.linspace(0.4, 0.8, 5000), "step_deg": 0.5}, "at most"),
+    ({"progress": "no"}, r"^progress = 'no': expected True or False$"),
 ])
 def test_sweep_bad_input(kwargs, match):
     args = {"designs": DESIGNS, "heights": Z, "wrench": W, "step_deg": 10.0, **kwargs}
@@ -179,6 +180,15 @@ def test_optimize_is_reproducible_and_writes_the_pareto_plot(tmp_path, capsys):
     assert "4 design evaluations in" in out and (tmp_path / "o" / "pareto.csv").is_file()
     with pytest.raises(InputError, match="population"):
         opt.optimize(population=2)
+
+
+@pytest.mark.parametrize("kwargs, words", [({"progress": "no"}, "progress = 'no'"),
+                                           ({"frequency": "yes"}, "frequency = 'yes'"),
+                                           ({"frequency": 0}, "frequency = 0")])
+def test_optimize_refuses_a_yes_no_option_that_is_not_a_bool(kwargs, words):
+    """A string is truthy: ``frequency="no"`` ran the four-objective search. Refused before any work."""
+    with pytest.raises(InputError, match=rf"^{words}: expected True or False$"):
+        opt.optimize(generations=1, population=4, **kwargs)
 
 
 @pytest.mark.slow

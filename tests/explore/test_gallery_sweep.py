@@ -65,6 +65,25 @@ def test_grids_a_machine_does_not_have_are_refused():
         sweep([gallery.params("3-rps")], [-0.6], W, step_deg=10, limit_deg=10, evaluator=gallery_evaluator("3-rps"))
 
 
+@pytest.mark.parametrize("angles", ["rx", "rxry"])
+def test_a_bare_string_of_angles_is_named_as_given_not_as_letters(angles):
+    """``angles="rx"`` was iterated into ('r', 'x') and the message showed those letters."""
+    with pytest.raises(InputError) as err:
+        gallery_evaluator("3-rps", angles=angles)
+    assert str(err.value) == (f"gallery machine '3-rps': angles = {angles!r}; expected a pair of task coordinate "
+                              "names such as ('rx', 'ry'), not one string")
+    with pytest.raises(InputError, match=r"got angles = \('rx',\)$"):    # one name in a list: still one
+        gallery_evaluator("3-rps", angles=["rx"])
+    with pytest.raises(InputError, match=r"angles = 5; expected a pair"):
+        gallery_evaluator("3-rps", angles=5)
+
+
+def test_frequency_must_be_true_or_false():
+    with pytest.raises(InputError, match=r"^frequency = 'no': expected True or False$"):
+        gallery_evaluator("3-rps", frequency="no")
+    assert gallery_evaluator("3-rps", frequency=np.False_).machine == "gallery:3-rps (rx, ry as beta, gamma)"
+
+
 def test_cli_sweep_of_a_gallery_machine_is_the_python_sweep(tmp_path, capsys):
     import xarray as xr
 

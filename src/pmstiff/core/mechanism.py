@@ -261,7 +261,7 @@ class Mechanism:
         Raises:
             ConvergenceError: no equilibrium beyond some load factor that is not a limit point.
             InputError: a configuration that is not assembled, malformed wrench (``None`` too: pass
-                zeros), gravity, ``steps``, ``elements`` or ``at``.
+                zeros), gravity, ``steps``, ``elements``, ``at`` or ``estimate`` (True or False).
             SingularPoseError: as :meth:`stiffness`.
 
         Warns:

@@ -25,6 +25,7 @@ import hashlib
 
 import numpy as np
 
+from ..checks import flag
 from ..core.kinematics.assembly import assemble_grid
 from ..core.mechanism import Mechanism
 from ..errors import InputError
@@ -41,6 +42,10 @@ def _grid(name: str, mech, angles) -> tuple[tuple[str, str], bool]:
     rot = [c for c in task if c in _ROTATIONS]
     if angles is None:
         angles = tuple(rot[:2]) if len(rot) >= 2 else _PLANE
+    if not isinstance(angles, (list, tuple)) or not all(isinstance(a, str) for a in angles):
+        # a bare string would iterate into letters: "rx" read as ('r', 'x')
+        raise InputError(f"gallery machine {name!r}: angles = {angles!r}; expected a pair of task coordinate "
+                         f"names such as {tuple(rot[:2]) if len(rot) >= 2 else _PLANE!r}, not one string")
     angles = tuple(angles)
     if "z" in task and len(angles) == 2 and len(set(angles)) == 2:
         if set(angles) <= set(rot):
@@ -66,9 +71,11 @@ def gallery_evaluator(name: str, angles: tuple[str, str] | None = None, frequenc
             coordinates, or x and y if it has fewer than two.
 
     Raises:
-        InputError: unknown machine, or a grid its task coordinates do not have.
+        InputError: unknown machine, ``angles`` not a pair of names (a bare string too) or a grid its
+            task coordinates do not have, ``frequency`` not True or False.
     """
     module = gallery.machine(name)
+    frequency = flag(frequency, "frequency")
     angles, rotational = _grid(name, gallery.build(name), angles)
 
     def evaluate(design, z, beta, gamma, wrench):

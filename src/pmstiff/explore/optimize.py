@@ -29,6 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..atomic import atomic_path
+from ..checks import flag
 from ..data import paper_tables
 from ..errors import InputError, PmStiffError
 from ..io.plots import agg_pyplot
@@ -230,7 +231,7 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
         frequency: a fourth objective, maximise the lowest natural frequency (:func:`lowest_frequency`).
 
     Raises:
-        InputError: bad counts, seed, bounds or scheduler.
+        InputError: bad counts, seed, bounds or scheduler; ``progress`` or ``frequency`` not True or False.
         ImportError: pymoo is missing (``pip install 'pmstiff[explore]'``).
     """
     for name, v, lo in (("generations", generations, 1), ("population", population, 4)):
@@ -238,6 +239,7 @@ def optimize(generations: int = 8, population: int = 16, seed: int = 1, step_deg
             raise InputError(f"{name} = {v!r}: expected an integer ≥ {lo}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**32:
         raise InputError(f"seed = {seed!r}: expected an integer in [0, 2**32)")
+    progress, frequency = flag(progress, "progress"), flag(frequency, "frequency")
     try:
         lo, hi = np.asarray(bounds.lower, float), np.asarray(bounds.upper, float)
     except (AttributeError, TypeError, ValueError):

@@ -31,6 +31,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import __version__
+from ..checks import flag
 from ..core.spatial.screws import check_wrench
 from ..core.stiffness.conditioning import SINGULAR_CONDITION
 from ..errors import InputError
@@ -179,7 +180,7 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
         ``frequency_min`` per design.
 
     Raises:
-        InputError: bad designs, heights, grid, wrench or scheduler, or a sweep above
+        InputError: bad designs, heights, grid, wrench, scheduler or ``progress`` (True or False), or a sweep above
             :data:`MAX_SWEEP_POSES` poses (refused before any allocation).
     """
     designs = list(designs) if isinstance(designs, (list, tuple)) else [designs]
@@ -190,6 +191,7 @@ def sweep(designs, heights, wrench, step_deg: float = 1.0, limit_deg: float = 40
                          "pmstiff.explore.gallery_sweep.gallery_evaluator(NAME) for a gallery machine")
     if isinstance(task_poses, bool) or not isinstance(task_poses, (int, np.integer)) or task_poses < 1:
         raise InputError(f"task_poses = {task_poses!r}: expected a positive integer (poses per task)")
+    progress = flag(progress, "progress")
     ev = evaluator or evaluator_for(designs[0])
     if evaluator is None:
         for d in designs:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ..checks import flag
 from ..core.loads.refine import check_elements
 from ..core.spatial.screws import skew
 from ..errors import ConvergenceError, InputError
@@ -94,8 +95,7 @@ def equilibrium_prediction(m, recs: Records, elements=None) -> tuple[np.ndarray,
 
 def model_options(nonlinear, elements) -> int | None:
     """The checked ``elements`` of the nonlinear model (None: refined); InputError on bad options."""
-    if not isinstance(nonlinear, bool):
-        raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
+    flag(nonlinear, "nonlinear")
     if elements is not None and not nonlinear:
         raise InputError(f"elements = {elements!r} with the linear model: springs per member are the nonlinear "
                          "model's (nonlinear=True); expected None")

@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 
+from ...checks import flag
 from ...errors import InputError, PmStiffWarning, SingularPoseError
 from ..kinematics import tool
 from ..spatial.screws import check_gravity, check_wrench, shift_twist, shift_wrench, wrench_rows
@@ -113,6 +114,7 @@ def equilibrium(mech, q, wrench, gravity, steps: int, elements: int | None, esti
     corrected command; the same ``at``) whose solution each discretisation with as many coordinates tries first
     (:meth:`Statics.equilibrium`); the answer is the same equilibrium to Newton's tolerance, in fewer iterations.
     """
+    estimate = flag(estimate, "estimate")
     tool.check_at(at)
     q, g = _checked(mech, q, wrench, gravity, steps, stacklevel + 1)
     joints = sum(int(np.isfinite(np.diag(K)).sum()) for K in mech.joint_stiffness.values())

@@ -1,6 +1,7 @@
 """pmstiff.identify and its pieces against independent computations: the engine through the YAML text for the
 sensitivities, noise draws for the standard errors, closed series springs, a missing compliance, bad input."""
 
+import re
 import warnings
 
 import numpy as np
@@ -456,6 +457,56 @@ def test_a_fit_sent_to_zero_stiffness_says_it_diverged_and_compares_the_measurem
         with pytest.raises(ConvergenceError, match=r"the fit diverged.*1e\+03× what the described machine "
                                                    r"predicts.*in mm\?"):
             identify(m, mm, ACT)
+
+
+def test_one_spring_the_records_push_past_infinity_is_a_convergence_error_not_an_inf_estimate(m, rec):
+    """Measurements of the wrong sign (unloaded minus loaded) fitted by one bearing axis: the cost falls without
+    end as the axis stiffens. It came back inf (noise estimated) or 5.6e12× described (noise stated), "far stiffer
+    than described". Now a ConvergenceError as with several parameters. The compliance the records ask for is
+    checked against the engine's own deflections through the YAML (a secant near zero compliance), and the
+    scale of the measurements is exactly −1."""
+    from pmstiff import ConvergenceError
+    from pmstiff.identification import predict, with_values
+    name = "joint:leg1_r:x"
+    y0 = predict(m, rec)
+    flipped = rec.with_measurements(-y0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)                      # no numpy warning leaks out
+        with pytest.raises(ConvergenceError, match=rf"^the fit diverged: it sent {name} to .*; the measured "
+                                                   r"displacements are -1× what the described machine predicts "
+                                                   r"\(RMS .* m\): measurements of the wrong sign\?"):
+            identify(m, flipped, [name])
+        with pytest.raises(ConvergenceError) as err:
+            identify(m, flipped, [name], noise=NOISE)
+    got = re.search(r"a compliance of (\S+) ± (\S+) times the described one fits them", str(err.value))
+    assert got, str(err.value)
+    # independent: the engine at compliance shares c = 1e-12 and 1e-6 of the described one (linear near 0)
+    k0 = parse_parameters(m, [name])[0].start
+    ya, yb = (predict(with_values(m, [name], [k0 / c]), rec).ravel() for c in (1e-12, 1e-6))
+    slope = (yb - ya) / (1e-6 - 1e-12)
+    best = 1e-12 + slope @ (-y0.ravel() - ya) / (slope @ slope)
+    assert float(got[1]) == pytest.approx(best, rel=2e-3) and best < -100
+    assert float(got[2]) == pytest.approx(NOISE / np.linalg.norm(slope), rel=0.03)
+
+
+def test_one_actuator_fitted_to_measurements_in_mm_is_a_convergence_error_not_a_numpy_error():
+    """The gallery 3-RPS, one actuator, displacements in mm: the solver sent the stiffness where the reduced
+    compliance is singular and numpy's LinAlgError ('Singular matrix') came out of identify."""
+    from pmstiff import ConvergenceError, gallery
+    from pmstiff.identification import predict
+    m = gallery.build("3-rps", actuator_stiffness=1.0e7)
+    rng = np.random.default_rng(0)
+    home = {"z": 0.65, "rx": 0.0, "ry": 0.0}
+    plan = records(m, task={k: v + rng.uniform(-0.02, 0.02, 12) for k, v in home.items()},
+                   wrench=rng.normal(size=(12, 6)) * 1e3, targets=[[0.05, 0, 0], [0, 0.05, 0], [0, 0, 0.05]])
+    y = predict(m, plan)
+    assert 1e-3 < np.abs(y).max() < 4e-3                      # 2 mm in m; its 2 m in mm warns below
+    with pytest.warns(PmStiffWarning, match="beyond small deflections: in mm"):
+        mm = plan.with_measurements(y * 1e3)
+    with pytest.raises(ConvergenceError, match=r"^the fit diverged: it sent the parameters where K_M is singular "
+                                               r".*; the measured displacements are 1e\+03× what the described "
+                                               r"machine predicts .*: measurements in mm\? SI units \(m\) expected"):
+        identify(m, mm, ["actuator:leg1_p"])
 
 
 def test_records_that_load_nothing_give_zero_observability_not_nan(m, rec):

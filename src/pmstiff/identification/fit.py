@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 from scipy.optimize import least_squares
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 from ..atomic import atomic_path
 from ..core.description.sidecar import load_yaml
-from ..errors import ConvergenceError, InputError, PmStiffWarning, SingularPoseError
+from ..errors import InputError, PmStiffWarning, SingularPoseError
+from .divergence import check_far, diverged
 from .nonlinear import refit
 from .parameters import fitted_yaml, parse_parameters
 from .prediction import model_options, observation, predict
@@ -181,7 +182,9 @@ class Problem:
     def predict(self, logv, derivative: bool = True):
         """(y ``(N, rows)`` the linear prediction plus ``offset``, ∂y/∂log v ``(N, rows, L)`` of the linear
         model or None)."""
-        D, dD = self.sens.deflection(np.exp(logv), self.wrench, derivative)
+        with np.errstate(over="ignore"):             # a value sent to inf is a rigid part: the compliance is 0
+            v = np.exp(logv)
+        D, dD = self.sens.deflection(v, self.wrench, derivative)
         y = np.einsum("nrj,nj->nr", self.O, D) + self.offset
         return y, (None if dD is None else np.einsum("nrj,njl->nrl", self.O, dD))
 
@@ -217,8 +220,9 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
     Raises:
         InputError: unknown parameter, records without measurements, too few measurements for the
             parameters, bad noise, ``nonlinear`` or ``elements``. SingularPoseError: a record's pose where K_M is singular.
-        ConvergenceError: the fit diverged (parameters sent to 0 or inf: measurements in mm, say); (nonlinear) a
-            record's load passes a limit point.
+        ConvergenceError: the fit diverged (parameters sent to 0 or inf: measurements in mm, say, or of the
+            wrong sign, which ask for a negative compliance: :mod:`pmstiff.identification.divergence`);
+            (nonlinear) a record's load passes a limit point.
 
     Warns:
         PmStiffWarning: (nonlinear) the rounds did not settle; a ``rotation_noise`` for records without rotations.
@@ -270,27 +274,27 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
             return x0.copy(), 0, "no parameter determined", 1.0
         fun = lambda z: ((prob.predict(x0 + B @ z, False)[0] - y_meas) / sig).ravel()
         jac = lambda z: prob.scaled_jacobian(x0 + B @ z) @ B
-        try:
-            with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-                sol = least_squares(fun, np.zeros(B.shape[1]), jac=jac, method="lm" if M >= B.shape[1] else "trf",
-                                    xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
-        except SingularPoseError as exc:
-            raise _diverged(prob, y_meas, exc) from None
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            sol = least_squares(fun, np.zeros(B.shape[1]), jac=jac, method="lm" if M >= B.shape[1] else "trf",
+                                xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
         s = 1.0 if noise is not None else float(np.sqrt(np.sum(sol.fun ** 2) / max(M - B.shape[1], 1))) or 1.0
         return x0 + B @ sol.x, int(sol.nfev), str(sol.message), s
 
     sv, Vt, keep = decide(prob.start, 1.0, noise is not None)
-    logv, nfev, status, s_used = fit(Vt[keep].T, prob.start)
-    sv2, Vt2, keep2 = decide(logv, s_used, True)
-    if keep2.sum() != keep.sum():
-        # What is determined changed at the estimate: refit along what is determined there, from the
-        # estimate, so that a direction the fit carried out of the records' sight (a spring fitted so stiff
-        # that no record feels it) stays where the data put it rather than biasing the others from the start.
-        logv, more, status, s_used = fit(Vt2[keep2].T, logv)
-        nfev += more
-    y_fit = prob.predict(logv, False)[0]
+    try:
+        logv, nfev, status, s_used = fit(Vt[keep].T, prob.start)
+        sv2, Vt2, keep2 = decide(logv, s_used, True)
+        if keep2.sum() != keep.sum():
+            # What is determined changed at the estimate: refit along what is determined there, from the
+            # estimate, so that a direction the fit carried out of the records' sight (a spring fitted so stiff
+            # that no record feels it) stays where the data put it rather than biasing the others from the start.
+            logv, more, status, s_used = fit(Vt2[keep2].T, logv)
+            nfev += more
+        y_fit = prob.predict(logv, False)[0]
+        J = prob.scaled_jacobian(logv) / s_used
+    except SingularPoseError as exc:          # values sent to 0 or inf, where K_M is singular
+        raise diverged(prob, y_meas, f"it sent the parameters where K_M is singular ({exc})") from None
     resid = y_meas - y_fit
-    J = prob.scaled_jacobian(logv) / s_used
     _, sv, Vt = np.linalg.svd(J, full_matrices=False)
     exact = sv <= RANK_RTOL * max(sv[0], 1e-300)
     keep = ~exact & (sv >= 1.0)
@@ -302,7 +306,12 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
     share_exact = np.linalg.norm(Vt[exact], axis=0) if exact.any() else np.zeros(L)
     share_weak = np.linalg.norm(Vt[~exact & ~keep], axis=0) if (~exact & ~keep).any() else np.zeros(L)
     undet = (share_exact > SHARE_EXACT) | (share_weak > SHARE_WEAK)
-    est = np.exp(logv)
+    start = np.array([p.start for p in params])
+    with np.errstate(over="ignore"):
+        est = np.exp(logv)
+    far = np.flatnonzero(undet & (est > FAR_STIFFER * start))
+    # a spring sent out of the records' sight is reported; one the records push past infinity is an error
+    check_far(prob, y_meas, logv, far, ~undet, None if noise is None else 1.0)
     se_log = np.sqrt(np.clip(np.diag(cov), 0, None))
     std = np.where(undet, np.inf, est * se_log)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -316,32 +325,19 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
     if noise is not None:
         ratio = rms / noise
         chi = float(np.sum((resid / sig) ** 2))
-        adequate = bool(chi <= chi2.ppf(ADEQUACY, max(M - B.shape[1], 1)))
+        adequate = bool(chi <= chdtri(max(M - B.shape[1], 1), 1.0 - ADEQUACY))      # the chi-square quantile
     sentences = _undetermined([p.label for p in params], Vt[exact].T, Vt[~exact & ~keep].T,
                               prob.scaled_jacobian(prob.start))
-    start = np.array([p.start for p in params])
-    far = {p.label: e / v0 for p, e, v0, u in zip(params, est, start, undet) if u and e > FAR_STIFFER * v0}
-    sentences = [t for t in sentences if not any(t.startswith(f"{k} is not determined:") for k in far)]
+    went = {params[k].label: est[k] / start[k] for k in far}
+    sentences = [t for t in sentences if not any(t.startswith(f"{k} is not determined:") for k in went)]
     sentences += [f"{k} is not determined: it went to {r:.3g}× its described value, where the records no longer "
-                  "feel it (far stiffer than described, by more than they can tell)" for k, r in far.items()]
+                  "feel it (far stiffer than described, by more than they can tell)" for k, r in went.items()]
     cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
     return Identification(tuple(p.label for p in params), tuple(p.unit for p in params),
                           np.array([p.start for p in params]), est, std, ~undet, corr, y_fit,
                           prob.predict(prob.start, False)[0], resid, record_rms, rms, noise,
                           float(s_used if noise is None else noise), ratio, adequate, sv, cond,
                           observability(sv, M), tuple(sentences), int(nfev), str(status), m, params)
-
-
-def _diverged(prob: Problem, y_meas: np.ndarray, exc) -> Exception:
-    """The ConvergenceError of a fit that sent the parameters where K_M is singular (values to 0 or inf):
-    the measurements against what the described machine predicts (a unit slip shows as a factor of 1000)."""
-    y0 = prob.predict(prob.start, False)[0][:, prob.translation]
-    tr = y_meas[:, prob.translation]
-    ratio = float(np.sqrt(np.mean(tr ** 2)) / max(np.sqrt(np.mean(y0 ** 2)), 1e-300))
-    return ConvergenceError(f"the fit diverged: it sent the parameters where K_M is singular ({exc}); the measured "
-                            f"displacements are {ratio:.3g}× what the described machine predicts (RMS "
-                            f"{np.sqrt(np.mean(tr ** 2)):.3g} m): measurements in mm? SI units (m) expected, or "
-                            "a model that cannot explain the data")
 
 
 def observability(sv: np.ndarray, m: int) -> dict:

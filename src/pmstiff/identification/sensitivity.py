@@ -132,10 +132,15 @@ class Sensitivity:
         X = (X + np.swapaxes(X, -1, -2)) / 2
         r = X.shape[1]
         X[:, np.arange(r), np.arange(r)] += self.pad             # unit padding keeps X invertible
-        Y = np.linalg.solve(X, self.Phi)
+        finite = np.isfinite(X).all((1, 2))
+        try:
+            Y = np.linalg.solve(np.where(finite[:, None, None], X, np.eye(r)), self.Phi)
+        except np.linalg.LinAlgError:
+            # a compliance sent to 0 (a value to inf) leaves X singular where nothing else gives: K_M infinite
+            Y = np.full(self.Phi.shape, np.inf)
         K = Rs[:, None] * (np.swapaxes(self.Phi, -1, -2) @ Y) * Rs[None, :]
         K = (K + np.swapaxes(K, -1, -2)) / 2
-        ok = ~self.rigid & np.isfinite(K).all((1, 2))
+        ok = ~self.rigid & finite & np.isfinite(K).all((1, 2))
         ok[ok] = np.linalg.eigvalsh(K[ok])[:, 0] > 0
         if not ok.all():
             raise SingularPoseError(f"record {int(np.flatnonzero(~ok)[0])}: K_M is singular or infinite at the "

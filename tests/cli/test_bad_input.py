@@ -190,6 +190,53 @@ def test_check_refuses_a_negative_urdf_mass(tmp_path, capsys):
                                                    "got -40.8; expected a finite positive number"), err
 
 
+#: edits of the gallery 3-RPS URDF that urdfdom (Pinocchio's C++ parser) refused, or read in part, after
+#: printing "Error: ..." lines on the process's stderr, and the one line that reports each now
+MALFORMED_URDF = [
+    ("parent-link-missing", ('<parent link="leg1_lower"/>', '<parent link="nowhere"/>'),
+     "joint 'leg1_p': parent link 'nowhere' is not a <link> of the URDF; expected one of 'base', 'leg1_lower', "),
+    ("not-well-formed", ("</robot>", ""), "not a valid URDF (XML error: no element found: line "),
+    ("child-twice", ('<child link="leg2_upper"/>', '<child link="leg1_upper"/>'),
+     "joint 'leg2_p': link 'leg1_upper' is already the child of joint 'leg1_p'; expected a tree, one parent "
+     "joint per link (loops close in the YAML's closed_loop)"),
+    ("unknown-type", ('<joint name="leg1_p" type="prismatic">', '<joint name="leg1_p" type="slider">'),
+     "joint 'leg1_p' has type 'slider'; expected one of revolute, continuous, prismatic, fixed, floating, planar"),
+    ("limit-without-effort", ('effort="10000.0" velocity="1.0"/>', 'velocity="1.0"/>'),
+     "joint 'leg1_r' <limit>: no effort; expected effort=\"...\" (a number)"),
+    ("origin-of-two", ('<origin xyz="0.35 0.0 0.0"', '<origin xyz="0.35 0.0"'),
+     "joint 'leg1_r' <origin xyz>: got '0.35 0.0'; expected 3 finite numbers separated by spaces"),
+    ("visual-cylinder-without-length", ('<cylinder radius="0.4025" length="0.01"/>', '<cylinder radius="0.4025"/>'),
+     "link 'base' <visual> <cylinder>: no length; expected length=\"...\""),
+]
+
+
+@pytest.mark.parametrize("edit, words", [c[1:] for c in MALFORMED_URDF], ids=[c[0] for c in MALFORMED_URDF])
+def test_a_malformed_urdf_is_one_pmstiff_line_and_no_cpp_output(tmp_path, capfd, edit, words):
+    """capfd reads file descriptor 2, where urdfdom's C++ lines went (``Error: Failed to build tree: parent link
+    [nowhere] of joint [leg1_p] not found ... at line 262 in .../model.cpp``); a broken <visual> was even
+    accepted after them. Now the URDF is checked in Python before Pinocchio sees it."""
+    from pmstiff import gallery
+    urdf, yaml_path = gallery.write("3-rps", tmp_path)
+    text = urdf.read_text()
+    assert edit[0] in text
+    urdf.write_text(text.replace(edit[0], edit[1], 1))
+    code = main(["check", str(yaml_path)])
+    out, err = capfd.readouterr()
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith(f"pmstiff: error: {urdf}: {words}"), err
+
+
+def test_a_urdf_with_an_undefined_parent_link_prints_one_line_from_a_fresh_process(tmp_path):
+    from pmstiff import gallery
+    urdf, yaml_path = gallery.write("3-rps", tmp_path)
+    urdf.write_text(urdf.read_text().replace('<parent link="leg1_lower"/>', '<parent link="nowhere"/>', 1))
+    r = _python("import sys\nfrom pmstiff.cli import main\nsys.exit(main(sys.argv[1:]))", "check", str(yaml_path))
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.splitlines() == [f"pmstiff: error: {urdf}: joint 'leg1_p': parent link 'nowhere' is not a "
+                                     "<link> of the URDF; expected one of 'base', 'leg1_lower', 'leg1_s1_link', "
+                                     "'leg1_s2_link', 'leg1_s3_link', 'leg1_tip', 'leg1_upper', 'leg2_lower', ..."]
+
+
 def test_no_numpy_repr_and_cli_units_in_messages(files, capsys):
     code, _, err = run(["deform", "--z", "750", "--beta", "40", "--gamma", "0", *W], capsys)
     assert code == 2

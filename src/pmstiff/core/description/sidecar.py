@@ -19,6 +19,7 @@ from ...errors import InputError
 from .elastic_spec import JointCompliance, Member, parse_elastic
 from .elastic_spec import number as _number
 from .mass_spec import Payload, parse_payload
+from .urdf_check import check_urdf
 
 __all__ = ["Closure", "Task", "Tool", "Member", "JointCompliance", "Description", "parse", "check_names", "load_yaml",
            "digest"]
@@ -123,7 +124,8 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
         urdf_source: the URDF's name in messages.
 
     Raises:
-        InputError: any malformed key (the message names ``source`` and the key).
+        InputError: any malformed key (the message names ``source`` and the key), or a malformed URDF
+            (:func:`pmstiff.core.description.urdf_check.check_urdf`).
     """
     data = load_yaml(yaml_text, source)
     unknown = sorted(k for k in data if k not in _TOP_KEYS and not str(k).startswith("x-"))
@@ -170,6 +172,7 @@ def parse(yaml_text: str, source: str = "<yaml>", urdf_text: str | None = None,
     elastic = data.get("elastic")
     members, joints, act_k = parse_elastic(elastic, data.get("flexible_links"), source)
     meta = {k: v for k, v in data.items() if k == "design" or str(k).startswith("x-")}
+    check_urdf(urdf_text, urdf_source or "<urdf>")            # before Pinocchio's parser prints its own errors
     return Description(
         name=str(data.get("name", "")), source=source, urdf_text=urdf_text,
         urdf_source=urdf_source or "<urdf>", closures=closures, actuators=actuators,

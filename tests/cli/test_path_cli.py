@@ -41,13 +41,32 @@ def test_path_command_matches_the_api(tmp_path, capsys):
     e, c = m.path_error(path, W), m.compensate(path, W)
     assert np.allclose(got["ex_mm"], e.translation[:, 0] * 1e3, rtol=1e-9, atol=0)
     assert np.allclose(got["erz_deg"], np.degrees(e.rotation[:, 2]), rtol=1e-9, atol=0)
-    assert np.allclose(got["load_leg2_p"], e.actuator_forces[:, 1], rtol=1e-9, atol=0)
+    assert np.allclose(got["load_leg2_p_N"], e.actuator_forces[:, 1], rtol=1e-9, atol=0)
+    # every column but the counters carries its unit, the actuator loads too (they had none)
+    assert [k for k in got if not re.search(r"_(mm|deg|N|Nm|per_J)$", k)] == ["point", "valid"]
     assert np.allclose(got["cmd_z_mm"], c.task["z"] * 1e3, rtol=1e-11, atol=0)
     assert np.allclose(got["cmd_leg1_p_mm"], c.actuators[:, 0] * 1e3, rtol=1e-11, atol=0)
     assert np.allclose(got["after_y_mm"], c.uncorrectable[:, 1] * 1e3, rtol=1e-9, atol=0)
     assert np.allclose(got["z_mm"], path["z"] * 1e3, rtol=1e-11)
     assert got["valid"].tolist() == [1] * 8
     assert (tmp_path / "e.png").stat().st_size > 1000
+
+
+def test_the_loads_of_turning_actuators_are_labelled_in_newton_metres(tmp_path, capsys):
+    """The Delta's motors turn: their loads are moments, ``load_<motor>_Nm``, equal to the API's (N·m)."""
+    xyz = np.array([[0.0, 0.0, -1000.0], [30.0, -20.0, -980.0], [-40.0, 10.0, -1020.0]])      # mm
+    f = tmp_path / "p.csv"
+    np.savetxt(f, xyz, delimiter=",", header="x,y,z", comments="")
+    out = tmp_path / "r.csv"
+    assert main(["path", "--machine", "delta", "--path", str(f), "--wrench", "20,-30,-150,0,0,0",
+                 "--out", str(out)]) == 0
+    got = _read(out)
+    m = gallery.build("delta")
+    e = m.path_error({c: xyz[:, k] / 1e3 for k, c in enumerate("xyz")}, np.array([20.0, -30, -150, 0, 0, 0]))
+    assert [k for k in got if k.startswith("load_")] == [f"load_{a}_Nm" for a in m.actuators]
+    for k, a in enumerate(m.actuators):
+        assert np.allclose(got[f"load_{a}_Nm"], e.actuator_forces[:, k], rtol=1e-9, atol=0)
+    assert np.abs(e.actuator_forces).max() > 1.0                       # the motors do carry the load
 
 
 @pytest.mark.parametrize("header,extra,match", [

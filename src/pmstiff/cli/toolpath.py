@@ -118,6 +118,11 @@ def _cli(name: str, values: np.ndarray) -> np.ndarray:
     return values * 1e3 if name in _LENGTHS else np.degrees(values)
 
 
+def _prismatic(mech, actuator: str) -> bool:
+    """Whether ``actuator`` slides (its columns in mm and N) or turns (deg and N·m)."""
+    return "P" in mech.model.joints[mech.model.getJointId(actuator)].shortname()
+
+
 def parse_place(text: str, mech) -> dict:
     """``"rx=-5:5,ry=-5:5"`` (mm | deg) → ``{coordinate: (low, high)}`` in SI for ``place_path``.
 
@@ -219,7 +224,7 @@ def cmd_path(args) -> int:
         cols[c] = np.degrees(e.rotation[:, k])
     cols["kappa_per_J"] = e.kappa
     for k, a in enumerate(mech.actuators):
-        cols[f"load_{a}"] = e.actuator_forces[:, k]
+        cols[f"load_{a}_{'N' if _prismatic(mech, a) else 'Nm'}"] = e.actuator_forces[:, k]
     lines += [f"{mech.name}: {len(e.valid)} points ({int(e.valid.sum())} reachable), the tool's error under the load"
              + (" (nonlinear)" if args.nonlinear else "") + f": largest {np.nanmax(np.linalg.norm(e.translation, axis=1)) * 1e3:.6g} mm"]
     if args.compensate:
@@ -231,8 +236,7 @@ def cmd_path(args) -> int:
         for name in names:
             cols[f"cmd_{name}_{'mm' if name in _LENGTHS else 'deg'}"] = _cli(name, c.task[name])
         for k, a in enumerate(mech.actuators):
-            joint = mech.model.joints[mech.model.getJointId(a)]
-            prismatic = "P" in joint.shortname()
+            prismatic = _prismatic(mech, a)
             cols[f"cmd_{a}_{'mm' if prismatic else 'deg'}"] = c.actuators[:, k] * 1e3 if prismatic \
                 else np.degrees(c.actuators[:, k])
         for k, name in enumerate(TASK_COORDINATES):

@@ -25,8 +25,8 @@ from .tree import CONTINUOUS, PRISMATIC, REVOLUTE, SPHERICAL, UNIVERSAL
 LAM_MIN = 1e-12
 POLISH = 1e-3             # a pose converged above this fraction of the tolerance takes a chord step
 JACOBIAN_ABOVE = 1e6      # a trial from a residual above this × the tolerance is evaluated with its Jacobian
-BLOCKS = 2                # blocks of poses per thread of the pool (each allocates its work arrays)
-SERIAL_BELOW = 64         # fewer poses than this run in the calling thread
+BLOCKS = 1                # blocks of poses per thread of the pool (each allocates its work arrays)
+SERIAL_BELOW = 32         # fewer poses than this run in the calling thread
 
 
 @numba.njit(cache=True)
@@ -302,10 +302,10 @@ os.register_at_fork(after_in_child=_POOLS.clear)     # a forked child has none o
 def over_blocks(kernel, n: int, *args) -> None:
     """``kernel(*args, lo, hi)`` over the poses 0…n − 1: in the calling thread for fewer than
     :data:`SERIAL_BELOW` poses or one thread (``numba.get_num_threads()``), where waking a pool would cost
-    more than it gives; else in :data:`BLOCKS` blocks per thread on a pool of that many threads (the kernels
-    release the GIL). A pose is computed the same way in any block, so the result is the same on any
-    number of threads, bit for bit; and no parallel variant of a kernel is compiled (it would double the
-    first run's compilation)."""
+    more than it gives; else in :data:`BLOCKS` blocks per thread, the first in the calling thread and the
+    others on a pool of the other threads (the kernels release the GIL). A pose is computed the same way
+    in any block, so the result is the same on any number of threads, bit for bit; and no parallel variant
+    of a kernel is compiled (it would double the first run's compilation)."""
     announce(kernel)
     threads = numba.get_num_threads()
     if n < SERIAL_BELOW or threads < 2:
@@ -313,10 +313,15 @@ def over_blocks(kernel, n: int, *args) -> None:
         return
     pool = _POOLS.get(threads)
     if pool is None:
-        pool = _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="pmstiff-poses")
+        pool = _POOLS[threads] = ThreadPoolExecutor(threads - 1, thread_name_prefix="pmstiff-poses")
     edges = np.linspace(0, n, BLOCKS * threads + 1).round().astype(int)
-    for job in [pool.submit(kernel, *args, int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:]) if hi > lo]:
-        job.result()
+    blocks = [(int(lo), int(hi)) for lo, hi in zip(edges[:-1], edges[1:]) if hi > lo]
+    jobs = [pool.submit(kernel, *args, lo, hi) for lo, hi in blocks[1:]]
+    try:
+        kernel(*args, *blocks[0])
+    finally:
+        for job in jobs:
+            job.result()
 
 
 def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=None):

@@ -135,11 +135,12 @@ def assemble_task(mech, text: str):
     """
     try:
         return mech.assemble(task=parse_task(text, mech))
-    except ConvergenceError:
+    except ConvergenceError as exc:
         doubt = task_doubt(mech, parse_task(text, mech))
+        limb = getattr(exc, "limb", "")
         raise InputError(f"--task {text} (mm, deg): {mech.name} does not assemble there (the loops do "
-                         "not close); expected a pose inside its workspace" + (f" ({doubt})" if doubt else "")) \
-            from None
+                         "not close" + (f": {limb}" if limb else "") + "); expected a pose inside its workspace"
+                         + (f" ({doubt})" if doubt else "")) from None
 
 
 def task_in_cli_units(values: dict[str, float]) -> dict[str, float]:

@@ -26,15 +26,16 @@ MAX_ITER = 80
 SVD_RTOL = 1e-10
 
 
-def closure_error(mech, q: np.ndarray, task: dict | None = None):
+def closure_error(mech, q: np.ndarray, task: dict | None = None, closures=None):
     """Stacked residual ``(m,)`` (m | rad), its derivative ``(m, nv)`` and ``(m,)`` True on length rows.
 
-    ``task`` ``{coordinate: target}`` appends the task coordinates' errors.
+    ``task`` ``{coordinate: target}`` appends the task coordinates' errors; ``closures`` (positions in
+    ``mech.closures``; default all) the loops to close.
     """
     fb = mech.frame_batch(q[None], mech.kin_frames, jacobians=True)
     p, R, J = fb.p[0], fb.R[0], fb.J[0]
     res, jac, lin = [], [], []
-    for k1, k2, kind in mech.closure_index:
+    for k1, k2, kind in _chosen(mech.closure_index, closures):
         if kind == "6d":
             Rrel = R[k1].T @ R[k2]
             res.append(pin.log3(Rrel))
@@ -58,6 +59,10 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None):
         return np.zeros(0), np.zeros((0, mech.model.nv)), np.zeros(0, bool)
     return np.concatenate(res), np.concatenate(jac), np.concatenate(lin)
 
+
+
+def _chosen(items, closures):
+    return list(items) if closures is None else [c for k, c in enumerate(items) if k in closures]
 
 
 def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: str):
@@ -86,8 +91,9 @@ def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: 
     return values, rates
 
 
-def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str) -> np.ndarray:
-    """Close the loops from ``q0`` moving only the velocity coordinates where ``free_v``.
+def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str, closures=None) -> np.ndarray:
+    """Close the loops from ``q0`` moving only the velocity coordinates where ``free_v`` (``closures``: the
+    loops to close, as :func:`closure_error`'s).
 
     Raises:
         ConvergenceError: the residual stays above the tolerance (names ``what``).
@@ -97,7 +103,7 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
     L = mech.length_scale
     scale = mech.v_scale[free_v]
     q = q0.copy()
-    err, jac, lin = closure_error(mech, q, task)
+    err, jac, lin = closure_error(mech, q, task, closures)
     if err.size == 0:
         return q
     rows = np.where(lin, 1.0 / L, 1.0)          # residual in units of rotation (m / m)
@@ -112,7 +118,7 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
         step = np.zeros(model.nv)
         step[free_v] = -scale * (Vt.T @ ((s / (s**2 + lam * s[0] ** 2)) * (U.T @ (rows * err))))
         trial = pin.integrate(model, q, step)
-        trial_err, trial_jac, _ = closure_error(mech, trial, task)
+        trial_err, trial_jac, _ = closure_error(mech, trial, task, closures)
         trial_norm = np.linalg.norm(trial_err)
         if trial_norm < norm:
             q, err, jac, norm = trial, trial_err, trial_jac, trial_norm
@@ -134,18 +140,18 @@ def solve(mech, q0: np.ndarray, free_v: np.ndarray, task: dict | None, what: str
                     "closes only where its geometry is consistent to the tolerance (a planar machine's 6d welds "
                     "need it exactly planar, docs/format.md 6), or this is a singular pose")
         raise ConvergenceError(f"{mech.name}: {what} did not converge: closure residual {norm:.3g} "
-                               f"(m | rad) > {tol:.3g}, largest {_largest(mech, err, rows, task)}; expected values "
+                               f"(m | rad) > {tol:.3g}, largest {_largest(mech, err, rows, task, closures)}; expected values "
                                f"of an assembled pose{hint}")
     return q
 
 
-def _largest(mech, err: np.ndarray, rows: np.ndarray, task: dict | None) -> str:
+def _largest(mech, err: np.ndarray, rows: np.ndarray, task: dict | None, closures=None) -> str:
     """Where the residual ``err`` (rows of :func:`closure_error`) is largest (lengths per unit of the
     machine's size ``rows``): ``at closure [frame1, frame2]`` (names the limb) or ``in task coordinate z``."""
     scaled = np.abs(err * rows)
     k = 0
     where, worst = "", -1.0
-    for c in mech.closures:
+    for c in _chosen(mech.closures, closures):
         size = 6 if c.kind == "6d" else 3
         v = float(scaled[k:k + size].max())
         if v > worst:
@@ -180,7 +186,7 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     """One pose of :meth:`pmstiff.core.mechanism.Mechanism.assemble` (see there).
 
     From ``q0`` (default: home) first; when that does not converge, by continuation along the straight
-    line from ``q0``'s values to the target (:func:`_attempts`), as a batch continues from its solved
+    line from ``q0``'s values to the target (:func:`attempts`), as a batch continues from its solved
     neighbours. With ``on_invalid="nan"``, NaN where the values are not finite or the loops do not close.
     """
     is_batch(actuators, task, on_invalid)
@@ -206,7 +212,7 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
 
         def attempt(x):
             return lambda q_from: solve(mech, _with_values(mech, q_from, x), free, None, what)
-        return _attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid)
+        return attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid)
     if mech.task is None:
         raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                          "[...]}} to assemble from task coordinates")
@@ -234,7 +240,7 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
 
     def attempt(x):
         return lambda q_from: solve(mech, q_from, free, dict(zip(names, x)), what)
-    return _attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
+    return attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
 
 
 def _with_values(mech, q, values) -> np.ndarray:
@@ -246,11 +252,11 @@ def _with_values(mech, q, values) -> np.ndarray:
     return q
 
 
-#: Smallest step of the continuation of :func:`_attempts`, as a share of the way.
+#: Smallest step of the continuation of :func:`attempts`, as a share of the way.
 MIN_SHARE = 1.0 / 512
 
 
-def _attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
+def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
     """The configuration at ``goal`` (task or actuator values): from ``q0`` directly, else by continuation.
 
     ``attempt(x)`` returns the solver of the values ``x`` from a configuration. The continuation walks

@@ -18,9 +18,9 @@ import pinocchio as pin
 
 from ...batches import over_poses
 from ...deprecation import deprecated
-from ...errors import InputError, PmStiffWarning
+from ...errors import ConvergenceError, InputError, PmStiffWarning
 from ..description.sidecar import TASK_COORDINATES, Closure, Description
-from . import assembly, batch_assembly, compiled_closure, configuration, frames, tree
+from . import assembly, batch_assembly, compiled_closure, configuration, frames, reach, tree
 from . import mobility as kinematics
 from . import model as model_mod
 from .mobility import Mobility
@@ -280,8 +280,9 @@ class Linkage:
             InputError: neither or both of ``actuators`` and ``task``, wrong count or names, values
                 that are not finite (with ``on_invalid="nan"``: NaN, rows of a batch).
             ConvergenceError: the loops do not close (unreachable or inconsistent values): the
-                message names the closure (limb) or task coordinate where the residual is largest;
-                for a batch it names the pose's index and values.
+                message names the closure (limb) or task coordinate where the residual is largest and,
+                for a task pose, the limbs that do not reach it on their own
+                (:mod:`pmstiff.core.kinematics.reach`); for a batch it names the pose's index and values.
 
         Warns:
             PmStiffWarning: a configuration puts a joint past its URDF limits (not enforced); a task angle of
@@ -296,7 +297,12 @@ class Linkage:
         if assembly.is_batch(actuators, task, on_invalid):
             q = batch_assembly.assemble_batch(self, actuators, task, q0, on_invalid, on_wave)
         else:
-            q = assembly.assemble(self, actuators, task, q0, on_invalid)
+            try:
+                q = assembly.assemble(self, actuators, task, q0, on_invalid)
+            except ConvergenceError as exc:
+                if task is None:
+                    raise
+                raise reach.explained(self, exc, q0, task) from None
         assembly.warn_limits(self, q)
         return q
 

@@ -1,0 +1,45 @@
+"""An unreachable task pose names the limb that does not reach it (pmstiff.core.kinematics.reach), checked
+against the closed form of a five-bar's reach: a limb reaches the end point only within L1 + L2 of its
+pivot."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmstiff import ConvergenceError, Mechanism
+from pmstiff.cli.entry import main
+from tests.support import five_bar
+
+
+@pytest.fixture(scope="module")
+def machine():
+    return Mechanism.from_texts(*five_bar.texts())
+
+
+def _reaches(P):
+    return np.linalg.norm(np.asarray(P) - five_bar.PIVOTS, axis=1) <= five_bar.L1 + five_bar.L2
+
+
+def test_the_limb_out_of_reach_is_named(machine):
+    beyond_2, beyond_1 = (-0.35, 0.30), (0.35, 0.30)
+    assert list(_reaches(beyond_2)) == [True, False] and list(_reaches(beyond_1)) == [False, True]
+    with pytest.raises(ConvergenceError, match=r"the limb of joints act2, b2, p2 does not close its loop \[tip2, ee\]"):
+        machine.assemble(task=dict(zip("xy", beyond_2)))
+    # limb 1 carries the platform frame: the tree alone does not reach the pose
+    with pytest.raises(ConvergenceError, match=r"the chain that carries the task frame 'ee' \(joints act1, b1\) does "
+                                               "not reach it"):
+        machine.assemble(task=dict(zip("xy", beyond_1)))
+    q = machine.assemble(task={"x": -0.30, "y": 0.30})             # both within reach: it assembles
+    assert abs(machine.task_values(q)["x"] + 0.30) < 1e-12 and _reaches((-0.30, 0.30)).all()
+
+
+def test_the_command_line_names_it_in_its_one_line(machine, tmp_path, capsys):
+    urdf, yaml = five_bar.texts()
+    (tmp_path / "five_bar.urdf").write_text(urdf)
+    (tmp_path / "five_bar.yaml").write_text(f"urdf: five_bar.urdf\n{yaml}")
+    code = main(["deform", "--machine", str(tmp_path / "five_bar.yaml"), "--task", "x=-350,y=300",
+                 "--wrench", "1,0,0,0,0,0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "does not assemble there (the loops do not close: the limb of joints act2, b2, p2" in err[0]

@@ -216,8 +216,7 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     if mech.task is None:
         raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                          "[...]}} to assemble from task coordinates")
-    if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
-        raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+    check_task_keys(mech, task)
     target = {}
     for k, v in task.items():
         try:
@@ -241,6 +240,21 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     def attempt(x):
         return lambda q_from: solve(mech, q_from, free, dict(zip(names, x)), what)
     return attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
+
+
+def check_task_keys(mech, task) -> None:
+    """Raises InputError unless ``task`` is a dict with a value for each of the YAML's task coordinates,
+    naming the keys it has that are not among them and those it lacks."""
+    names = list(mech.task.coordinates)
+    if not isinstance(task, dict):
+        raise InputError(f"task = {task!r}: expected a dict with a value for each of {names}")
+    unknown = [k for k in task if k not in names]
+    missing = [k for k in names if k not in task]
+    if unknown or missing:
+        said = [f"unknown key{'s' * (len(unknown) > 1)} {unknown}"] if unknown else []
+        said += [f"no value for {missing}"] if missing else []
+        raise InputError(f"task = {task!r}: {'; '.join(said)}; expected a value for each of {names} (the task "
+                         f"coordinates of {mech.description.source})")
 
 
 def _with_values(mech, q, values) -> np.ndarray:

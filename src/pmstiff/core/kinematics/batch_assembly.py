@@ -24,7 +24,7 @@ from scipy.spatial.transform import Rotation
 from ...errors import ConvergenceError, InputError
 from ..description.sidecar import TASK_COORDINATES
 from ..spatial.screws import skew
-from . import compiled_closure, compiled_newton
+from . import assembly, compiled_closure, compiled_newton
 from . import model as model_mod
 from .assembly import MAX_ITER
 from .continuation import WAVE_REACH, continuation
@@ -341,8 +341,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
         if mech.task is None:
             raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                              "[...]}} to assemble from task coordinates")
-        if not isinstance(task, dict) or set(task) != set(mech.task.coordinates):
-            raise InputError(f"task = {task!r}: expected a value for each of {list(mech.task.coordinates)}")
+        assembly.check_task_keys(mech, task)
         names, X = _check_batch_task(mech, task)
         finite = _finite_rows(X, names, "task", on_invalid)
         X = X[finite]

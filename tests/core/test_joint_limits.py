@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from pmstiff import gallery
-from pmstiff.core.kinematics.assembly import warn_limits
+from pmstiff.core.kinematics.cautions import warn_limits
 from pmstiff.errors import PmStiffWarning
 from pmstiff.machines import rps
 

@@ -97,3 +97,22 @@ def test_task_far_from_home_on_the_command_line_says_why_it_does_not_assemble(ca
     from pmstiff.cli.machine import task_doubt
     assert task_doubt(m, {"z": 0.65, "rx": 0.0, "ry": 0.0}) is None
     assert task_doubt(m, {"z": 0.0, "rx": 0.1, "ry": 0.0}) is None            # zero is a position, not a slip
+
+
+def test_home_and_actuator_values_in_degrees_or_mm_warn():
+    """A five-bar's home angles typed in degrees assembled another configuration without a word (x = 210.6 mm
+    instead of 20 mm); actuator angles in degrees too."""
+    from tests.support import five_bar
+    urdf, yaml = five_bar.texts()
+    start = yaml.index("home: {") + len("home: {")
+    end = yaml.index("}", start)
+    pairs = [p.split(": ") for p in yaml[start:end].split(", ")]
+    in_degrees = ", ".join(f"{k}: {np.degrees(float(v)):.6e}" for k, v in pairs)
+    _, told = _warnings(lambda: Mechanism.from_texts(urdf, yaml[:start] + in_degrees + yaml[end:]))
+    act1 = float(f"{np.degrees(float(dict(pairs)['act1'])):.6e}")
+    assert any(re.search(rf"key home\.act1: {act1:g} rad, past 2π: .* in rad \(in degrees\?\)", t) for t in told), told
+    m = Mechanism.from_texts(urdf, yaml)
+    _, told = _warnings(lambda: m.assemble(actuators=np.degrees(m.actuator_values(m.home))))
+    assert [t for t in told if "actuator act1" in t and "more than a full turn" in t and "in degrees?" in t]
+    _, told = _warnings(lambda: m.assemble(actuators=m.actuator_values(m.home)))
+    assert not told                                                    # radians: no warning

@@ -60,6 +60,7 @@ def check(mech) -> None:
         warnings.warn(f"{d.urdf_source}: joint {far[1]!r} is {far[0]:g} m from its parent link (its <origin>, "
                       f"over {LONG_M:g} m); URDF lengths are in m (a URDF written in mm?)",
                       PmStiffWarning, stacklevel=3)
+    _check_home(mech)
     if not mech.members:
         return
     q = mech.linkage.start
@@ -75,6 +76,24 @@ def check(mech) -> None:
                           "are in m (a section in mm?), and a beam model needs a section smaller than "
                           "its length", PmStiffWarning, stacklevel=3)
         _check_segments(d.source, m, length)
+
+
+def _check_home(mech) -> None:
+    """Warn on a ``home`` value that looks like a unit slip: a turning joint's past 2π (degrees?), a sliding
+    one's over 100 machine sizes and 100 m (mm?)."""
+    d, model = mech.description, mech.model
+    for name, value in d.home:
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq != 1 or not isinstance(value, (int, float)):
+            continue
+        sliding = joint.shortname().startswith("JointModelP")
+        if not sliding and abs(value) > 2 * np.pi:
+            warnings.warn(f"{d.source}: key home.{name}: {value:g} rad, past 2π: home values of turning joints are "
+                          "in rad (in degrees?)", PmStiffWarning, stacklevel=3)
+        elif sliding and abs(value) > 100.0 * max(1.0, mech.length_scale):
+            warnings.warn(f"{d.source}: key home.{name}: {value:g} m, over 100 times the machine's size "
+                          f"({mech.length_scale:.3g} m): home values of sliding joints are in m (in mm?)",
+                          PmStiffWarning, stacklevel=3)
 
 
 def _check_segments(source: str, m, length: float) -> None:

@@ -20,7 +20,7 @@ from ...batches import over_poses
 from ...deprecation import deprecated
 from ...errors import ConvergenceError, InputError, PmStiffWarning
 from ..description.sidecar import TASK_COORDINATES, Closure, Description
-from . import assembly, batch_assembly, compiled_closure, configuration, frames, reach, tree
+from . import assembly, batch_assembly, cautions, compiled_closure, configuration, frames, reach, tree
 from . import mobility as kinematics
 from . import model as model_mod
 from .mobility import Mobility
@@ -289,7 +289,7 @@ class Linkage:
                 more than a full turn (degrees?) or a length over 100 machine sizes (mm?); once per mechanism,
                 task coordinates that do not fix the platform at home.
         """
-        assembly.warn_units(self, task)
+        cautions.warn_units(self, task, actuators)
         if task is not None and "_task_checked" not in self.__dict__:
             self.__dict__["_task_checked"] = words = kinematics.task_defect(self)
             if words:
@@ -303,7 +303,7 @@ class Linkage:
                 if task is None:
                     raise
                 raise reach.explained(self, exc, q0, task) from None
-        assembly.warn_limits(self, q)
+        cautions.warn_limits(self, q)
         return q
 
     # -- mobility ----------------------------------------------------------------------------------

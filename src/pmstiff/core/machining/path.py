@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
-from ..kinematics import assembly, motions, tool
+from ..kinematics import assembly, cautions, motions, tool
 from ..kinematics.batch_assembly import assemble_batch
 from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench
@@ -85,7 +85,7 @@ def nominal(mech, path, wrenches, on_invalid: str = "raise"):
         check_finite(mech, task)
     if assembly.is_batch(None, task, "nan"):
         q = assemble_batch(mech.linkage, None, task, None, "nan", reach=PATH_REACH)
-        assembly.warn_limits(mech.linkage, q)
+        cautions.warn_limits(mech.linkage, q)
     else:
         q = mech.assemble(task=task, on_invalid="nan")
     q = q.reshape(len(X), -1)

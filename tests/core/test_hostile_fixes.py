@@ -256,7 +256,7 @@ def test_a_limb_rigid_against_a_wrench_is_named_rigid_on_every_path():
     qs = np.tile(m.home, (70, 1))
     for call in (lambda: m.stiffness(m.home), lambda: m.stiffness(m.home, method="limbs"),
                  lambda: m.compliance(qs), lambda: m.stiffness(qs, method="energy")):
-        with pytest.raises(SingularPoseError, match="the platform is rigid in some direction"):
+        with pytest.raises(SingularPoseError, match="the platform is rigid in x, y, rz "):
             call()
     assert np.isnan(m.stiffness(qs, on_invalid="nan")).all()
 
@@ -369,3 +369,15 @@ def test_optimize_names_bounds_and_heights_that_are_not_numbers():
             optimize(generations=1, population=4, bounds=bounds)
     with pytest.raises(InputError, match="heights = 'abc': expected positive heights"):
         optimize(generations=1, population=4, heights="abc")
+
+
+def test_the_rigid_directions_of_a_planar_machine_of_rigid_links_are_named():
+    """A five-bar with rigid links and two actuator springs: out of its plane (z, rx, ry) nothing deforms, and
+    in it the platform frame turns with its distal link, so one combination of x, y, rz is rigid too; a
+    user was told "expected elastic data on every limb", though every limb had its spring."""
+    from pmstiff.errors import SingularPoseError
+    from tests.support import five_bar
+
+    m = Mechanism.from_texts(*five_bar.texts(members_on=False))
+    with pytest.raises(SingularPoseError, match=r"rigid in z, rx, ry and 1 other direction \(no member"):
+        m.stiffness(m.home)

@@ -34,8 +34,8 @@ def _fixed(parent, child, xyz):
             f'<origin xyz="{xyz}"/></joint><link name="{child}"/>')
 
 
-def texts() -> tuple[str, str]:
-    """(URDF, YAML) of the five-bar at HOME, actuator springs and steel tubes."""
+def texts(members_on: bool = True) -> tuple[str, str]:
+    """(URDF, YAML) of the five-bar at HOME, actuator springs and steel tubes (``members_on=False``: rigid links)."""
     (t1, f1), (t2, f2) = _angles(HOME)
     urdf = ('<?xml version="1.0"?><robot name="five_bar"><link name="base"/>'
             + _revolute("act1", "base", "prox1", f"{-A} 0 0") + _fixed("prox1", "elbow1", f"{L1} 0 0")
@@ -44,9 +44,11 @@ def texts() -> tuple[str, str]:
             + _revolute("b2", "elbow2", "dist2", "0 0 0") + _fixed("dist2", "end2", f"{L2} 0 0")
             + _revolute("p2", "end2", "tip2", "0 0 0") + "</robot>")
     home = dict(act1=t1, b1=f1 - t1, act2=t2, b2=f2 - t2, p2=f1 - f2)
-    members = "\n".join(f"    - {{name: {n}, from: {a}, to: {b}, section: tube, material: steel}}"
-                        for n, a, b in (("prox1", "prox1", "elbow1"), ("dist1", "dist1", "ee"),
-                                        ("prox2", "prox2", "elbow2"), ("dist2", "dist2", "end2")))
+    members = "".join(f"    - {{name: {n}, from: {a}, to: {b}, section: tube, material: steel}}\n"
+                      for n, a, b in (("prox1", "prox1", "elbow1"), ("dist1", "dist1", "ee"),
+                                      ("prox2", "prox2", "elbow2"), ("dist2", "dist2", "end2")))
+    beams = ("  materials: {steel: {E: 210.0e+9, nu: 0.3}}\n  sections: {tube: {shape: hollow_circle, d: 0.03, "
+             "t: 0.003}}\n  members:\n" + members) if members_on else ""
     yaml = f"""name: five-bar
 closed_loop: [[tip2, ee]]
 type: [6d]
@@ -55,10 +57,6 @@ platform: ee
 task: {{coordinates: [x, y]}}
 home: {{{", ".join(f"{k}: {float(v):.17e}" for k, v in home.items())}}}
 elastic:
-  materials: {{steel: {{E: 210.0e+9, nu: 0.3}}}}
-  sections: {{tube: {{shape: hollow_circle, d: 0.03, t: 0.003}}}}
-  members:
-{members}
-  actuators: {{act1: 2.0e+4, act2: 2.0e+4}}
+{beams}  actuators: {{act1: 2.0e+4, act2: 2.0e+4}}
 """
     return urdf, yaml

@@ -22,7 +22,7 @@ from ..kinematics import model as model_mod
 from ..spatial.screws import twist_transport, wrench_rows
 from . import compiled_stiffness, energy_rows
 from .conditioning import SINGULAR_CONDITION, balanced_condition
-from .energy import dense_blocks, reduce, stiffness_only
+from .energy import dense_blocks, reduce, rigid_directions, stiffness_only
 from .limbs import LimbLayout, limb_layout
 from .stacked import spd_solve
 
@@ -247,10 +247,12 @@ class StiffnessModel:
         mobility left, or an ill-conditioned K_M, named in the message."""
         name = f"{self.mech.name}: configuration {i} of the batch" if n > 1 else self.mech.name
         if rigid:
+            A_p, A_e = self.matrices(np.asarray(q, float)[None])[:2]
+            where = rigid_directions(A_p[0], A_e[0], self.row_scale, self.p_scale, self.e_scale)
             raise SingularPoseError(
-                f"{name}: the platform is rigid in some direction (no member, "
-                "compliant joint or compliant actuator deforms when it moves that way), so K_M is infinite; "
-                "expected elastic data on every limb (docs/format.md section 3)")
+                f"{name}: the platform is rigid in {where} (no member, compliant joint or compliant actuator "
+                "deforms when it moves that way), so K_M is infinite; expected one that does in every direction "
+                "(docs/format.md section 3; a planar machine of rigid links is rigid out of its plane)")
         if self.mech.mobility(q).locked > 0:
             why = ("the locked mechanism keeps a mobility: a motion of its passive joints moves the platform "
                    "without deflecting anything")

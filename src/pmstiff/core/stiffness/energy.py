@@ -53,6 +53,50 @@ def _svd_rank(s: np.ndarray, rtol: float) -> np.ndarray:
     return s > rtol * np.where(top > 0, top, 1.0)
 
 
+def _constraints(A_p, Ae, row_scale, p_scale):
+    """The steps of :func:`reduce` up to its constraints: Ap's SVD (U, s, Vᵀ, range), the left null space Wn
+    of Ap (range columns zeroed), the SVD U2, s2, V2ᵀ of Wnᵀ·Ae (``keep``: its independent rows), the
+    platform rows We of Wn, and the platform parts of the redundant constraints (what the structure holds
+    without deforming anything), all scaled."""
+    N, rows, n_p = A_p.shape
+    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
+    if n_p:
+        U, s, Vt = np.linalg.svd(Ap, full_matrices=True)
+        rng = np.zeros((N, rows), bool)
+        rng[:, :s.shape[1]] = _svd_rank(s, RANK_RTOL)
+    else:
+        U, s, Vt = np.broadcast_to(np.eye(rows), (N, rows, rows)), np.zeros((N, 0)), np.zeros((N, 0, 0))
+        rng = np.zeros((N, rows), bool)
+    Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
+    Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
+    # Only V's first min(rows, n_e) rows are used: the full V (n_e × n_e) is wasted work when n_e > rows.
+    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=Ms.shape[2] < rows)
+    keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
+    keep_u = np.zeros((N, rows), bool)
+    keep_u[:, :s2.shape[1]] = keep
+    We = Wn[:, -6:, :]                               # platform rows of the wrenches (scaled)
+    return (U, s, Vt, rng), (Wn, U2, s2, V2t, keep), We, We @ (U2 * (~keep_u)[:, None, :])
+
+
+def rigid_directions(A_p: np.ndarray, A_e: np.ndarray, row_scale: np.ndarray, p_scale: np.ndarray,
+                     e_scale: np.ndarray) -> str:
+    """The platform directions of one pose (``A_p``, ``A_e`` of :func:`reduce` for one configuration) that
+    deform nothing, in words: the task axes the rigid part holds (``"z, rx, ry"``), or how many directions
+    and that they lie along none of the axes."""
+    Ae = A_e[None] * row_scale[None, :, None] * e_scale[None, None, :]
+    held = _constraints(A_p[None], Ae, row_scale, p_scale)[3][0]
+    U, s, _ = np.linalg.svd(held)
+    B = U[:, :int((s > RIGID_TOL).sum())]            # the wrenches held rigidly, orthonormal (scaled)
+    along = [a for k, a in enumerate(("x", "y", "z", "rx", "ry", "rz"))
+             if np.linalg.norm(B.T[:, k]) > 1 - 1e-6]
+    n, other = B.shape[1], B.shape[1] - len(along)
+    if not other:
+        return ", ".join(along)
+    if along:
+        return f"{', '.join(along)} and {other} other direction{'s' * (other > 1)}"
+    return f"{n} direction{'s' * (n > 1)}, none along a base axis"
+
+
 def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarray,
            p_scale: np.ndarray, e_scale: np.ndarray) -> Reduced:
     """The compliance-form reduction of a batch.
@@ -65,27 +109,12 @@ def reduce(A_p: np.ndarray, A_e: np.ndarray, C: np.ndarray, row_scale: np.ndarra
         p_scale, e_scale: ``(n_p,)``, ``(n_e,)`` coordinate scales (length for translations).
     """
     N, rows, n_p = A_p.shape
-    Ap = A_p * row_scale[None, :, None] * p_scale[None, None, :]
     Ae = A_e * row_scale[None, :, None] * e_scale[None, None, :]
     Cs = C / (e_scale[:, None] * e_scale[None, :])
-    if n_p:
-        U, s, Vt = np.linalg.svd(Ap, full_matrices=True)
-        rng = np.zeros((N, rows), bool)
-        rng[:, :s.shape[1]] = _svd_rank(s, RANK_RTOL)
-    else:
-        U, s, Vt = np.broadcast_to(np.eye(rows), (N, rows, rows)), np.zeros((N, 0)), np.zeros((N, 0, 0))
-        rng = np.zeros((N, rows), bool)
-    Wn = U * (~rng)[:, None, :]                      # left null space of Ap, range columns zeroed
-    Ms = np.swapaxes(Wn, -1, -2) @ Ae                # (N, rows, n_e), zero rows where padded
-    # Only V's first min(rows, n_e) rows are used: the full V (n_e × n_e) is wasted work when n_e > rows.
-    U2, s2, V2t = np.linalg.svd(Ms, full_matrices=Ms.shape[2] < rows)
+    (U, s, Vt, rng), (Wn, U2, s2, V2t, keep), We, held = _constraints(A_p, Ae, row_scale, p_scale)
     k2 = s2.shape[1]
-    keep = _svd_rank(s2, RANK_RTOL)                  # (N, k2) independent constraints
-    keep_u = np.zeros((N, rows), bool)
-    keep_u[:, :k2] = keep
-    We = Wn[:, -6:, :]                               # platform rows of the wrenches (scaled)
     # A redundant constraint with a platform part: the platform cannot move that way at all.
-    rigid = np.abs(We @ (U2 * (~keep_u)[:, None, :])).max((-1, -2)) > RIGID_TOL
+    rigid = np.abs(held).max((-1, -2)) > RIGID_TOL
     inv_s = np.where(keep, 1.0 / np.where(keep, s2, 1.0), 0.0)
     Phi = (np.swapaxes(U2[:, :, :k2], -1, -2) @ np.swapaxes(We, -1, -2)) * inv_s[:, :, None]   # (N, k2, 6)
     V = V2t[:, :k2, :] * keep[:, :, None]             # (N, k2, n_e) orthonormal rows (padded zeros)

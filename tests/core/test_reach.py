@@ -43,3 +43,16 @@ def test_the_command_line_names_it_in_its_one_line(machine, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "does not assemble there (the loops do not close: the limb of joints act2, b2, p2" in err[0]
+
+
+def test_check_exits_1_when_the_home_pose_does_not_assemble(tmp_path, capsys):
+    """Limb 2's pivot 5 m away: no configuration closes the loop (each limb reaches 0.5 m); `check` prints
+    what the description means and says so, then exits 1 (it exited 0)."""
+    urdf, yaml = five_bar.texts()
+    (tmp_path / "far.urdf").write_text(urdf.replace(f'<origin xyz="{five_bar.A} 0 0"/>', '<origin xyz="5 0 0"/>'))
+    (tmp_path / "far.yaml").write_text(f"urdf: far.urdf\n{yaml}")
+    assert main(["check", str(tmp_path / "far.yaml")]) == 1
+    assert "home pose: not assembled (" in capsys.readouterr().out
+    (tmp_path / "near.urdf").write_text(urdf)
+    (tmp_path / "near.yaml").write_text(f"urdf: near.urdf\n{yaml}")
+    assert main(["check", str(tmp_path / "near.yaml")]) == 0

@@ -383,8 +383,13 @@ def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
 
 
 def _cmd_check(args) -> int:
+    """Print the summary; exit status 1 when the home pose does not assemble (the summary says why)."""
     mech = load(args.file, args.urdf) if args.urdf else resolve(args.file)
     print(mech.summary(), end="")
+    try:
+        _ = mech.home                                   # cached: the summary assembled it already
+    except PmStiffError:
+        return 1
     return 0
 
 

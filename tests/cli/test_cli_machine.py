@@ -101,7 +101,7 @@ def test_urdf_of_a_gallery_machine_loads_and_checks(tmp_path, capsys):
     (["deform", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--z", "600", "--wrench", "0,0,1,0,0,0"], "--z"),
     (["deform", "--machine", "nope", "--task", "z=1", "--wrench", "0,0,1,0,0,0"], "gallery id"),
     (["deform", "--machine", "delta", "--task", "x=0,y=0,z=5000", "--wrench", "0,0,1,0,0,0"],
-     "--task x=0,y=0,z=5000 (mm, deg): Delta (parallelogram forearms) does not assemble there"),
+     "--task x=0,y=0,z=5000 (mm): Delta (parallelogram forearms) does not assemble there"),
     (["deform", "--z", "600", "--wrench", "0,0,1,0,0,0"], "--beta, --gamma"),
     (["deform", "--z", "600", "--beta", "0", "--gamma", "0", "--task", "z=1", "--wrench", "0,0,1,0,0,0"], "--task"),
     (["map", "--machine", "3-rps", "--task", "z=650,rx=0,ry=0", "--axes", "z,rx", "--wrench", "0,0,1,0,0,0",

@@ -56,3 +56,16 @@ def test_check_exits_1_when_the_home_pose_does_not_assemble(tmp_path, capsys):
     (tmp_path / "near.urdf").write_text(urdf)
     (tmp_path / "near.yaml").write_text(f"urdf: near.urdf\n{yaml}")
     assert main(["check", str(tmp_path / "near.yaml")]) == 0
+
+
+def test_a_pose_in_metres_on_the_command_line_is_told_once_in_its_units(tmp_path, capsys):
+    """--task in m on the five-bar (mm expected): the error said the hint twice (its own doubt and the warning
+    before it) and labelled its lengths-only task (mm, deg)."""
+    urdf, yaml = five_bar.texts()
+    (tmp_path / "five_bar.urdf").write_text(urdf)
+    (tmp_path / "five_bar.yaml").write_text(f"urdf: five_bar.urdf\n{yaml}")
+    code = main(["deform", "--machine", str(tmp_path / "five_bar.yaml"), "--task", "x=0.02,y=0.35",
+                 "--wrench", "1,0,0,0,0,0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert err[0].startswith("pmstiff: error: --task x=0.02,y=0.35 (mm): ") and err[0].count("is under 1 mm") == 1

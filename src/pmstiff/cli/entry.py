@@ -341,8 +341,10 @@ def main(argv: list[str] | None = None) -> int:
         # to the error, say), which would otherwise be lost with the run.
         told = next((cli_args.cli_words(" ".join(str(w.message).split())) for w in caught
                      if issubclass(w.category, PmStiffWarning)), None)
-        print(f"pmstiff: error: {_one_line(error)}" + (f" (after the warning: {told})" if told else ""),
-              file=sys.stderr)
+        line = _one_line(error)
+        if told and told.split(": ", 1)[-1] in line:        # the error says it already
+            told = None
+        print(f"pmstiff: error: {line}" + (f" (after the warning: {told})" if told else ""), file=sys.stderr)
     elif code == 0:
         lines.flush()
     if any(name.startswith("openseespy") for name in sys.modules):   # however it was loaded

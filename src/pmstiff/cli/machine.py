@@ -28,6 +28,14 @@ from .args import parse_wrench, show_progress, with_tool
 from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
+
+
+def task_units(mech) -> str:
+    """``"(mm, deg)"``, or ``"(mm)"`` | ``"(deg)"`` where the task coordinates are all lengths | all angles."""
+    names = tuple(mech.task.coordinates) if mech.task is not None else ()
+    kinds = [u for u, has in (("mm", any(c not in _ANGLES for c in names)), ("deg", any(c in _ANGLES for c in names)))
+             if has]
+    return f"({', '.join(kinds or ['mm', 'deg'])})"
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
 MAX_MAP_POSES = 40000
 
@@ -138,7 +146,7 @@ def assemble_task(mech, text: str):
     except ConvergenceError as exc:
         doubt = task_doubt(mech, parse_task(text, mech))
         limb = getattr(exc, "limb", "")
-        raise InputError(f"--task {text} (mm, deg): {mech.name} does not assemble there (the loops do "
+        raise InputError(f"--task {text} {task_units(mech)}: {mech.name} does not assemble there (the loops do "
                          "not close" + (f": {limb}" if limb else "") + "); expected a pose inside its workspace"
                          + (f" ({doubt})" if doubt else "")) from None
 
@@ -340,7 +348,8 @@ def cmd_map(args) -> int:
         raise InputError(f"--task {pose_words(mech, args.task)}: no pose of the grid assembles and is regular"
                          + (f" ({doubt})" if doubt else ""))
     task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
-    print(f"kappa over {axes[0]}, {axes[1]} around {pose_words(mech, args.task)} (mm, deg): min {np.nanmin(kappa):.5g}, "
+    print(f"kappa over {axes[0]}, {axes[1]} around {pose_words(mech, args.task)} {task_units(mech)}: "
+          f"min {np.nanmin(kappa):.5g}, "
           f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
           f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
     print(f"wrote {args.out}")

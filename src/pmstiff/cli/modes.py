@@ -17,7 +17,7 @@ from ..core.spatial.screws import direction_words
 from ..errors import InputError
 from ..machines.gallery import resolve
 from .document import MODES_SCHEMA
-from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named, tool_of, unit_of
+from .machine import add_machine_argument, assemble_task, task_in_cli_units, task_named, task_units, tool_of, unit_of
 
 
 def cmd_modes(args) -> int:
@@ -50,7 +50,7 @@ def cmd_modes(args) -> int:
              f"each member {modes.elements} springs carrying its mass (frequencies within "
              f"{100 * error:.2g} % of {other} springs)")
     print(f"{mech.name}: undamped natural modes, actuators locked"
-          + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} (mm, deg)" if pose else ", home pose")
+          + (f", at {', '.join(f'{k} = {v:g}' for k, v in pose.items())} {task_units(mech)}" if pose else ", home pose")
           + f"; {model}")
     print(f"  (translation against rotation × {L * 1e3:.4g} mm, the machine's size; platform: its share of the "
           "mode's kinetic energy)")

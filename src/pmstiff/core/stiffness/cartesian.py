@@ -341,6 +341,8 @@ class StiffnessModel:
 
     def _deform(self, qs, w, on_invalid, method) -> np.ndarray:
         K, _, bad = self._evaluate(qs, on_invalid, method, False)
+        if compiled_closure.for_batch(self.mech.linkage, len(qs)) is not None:
+            return compiled_stiffness.deformations(K, w, bad)
         # K_M·D = W by a Cholesky vectorised over the batch (one LAPACK call per pose costs more).
         D = spd_solve(np.where(bad[:, None, None], np.eye(6), K), w[..., None])[..., 0]
         return np.where(bad[:, None], np.nan, D)

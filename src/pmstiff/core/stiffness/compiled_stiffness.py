@@ -306,6 +306,28 @@ def stiffness_poses(Q, K, E, M, length, use_limbs, K_out, bad, todo, closure, lo
         bad[t] = not regular(K_out[t], lw)
 
 
+@numba.njit(cache=True, nogil=True)
+def deformation_poses(K, W, bad, D, lo, hi):
+    """D ``(n, 6)`` with K_M·D = W by Cholesky at rows ``lo``…``hi − 1`` of ``K`` ``(n, 6, 6)``, ``W`` ``(n, 6)``;
+    NaN where ``bad`` or K_M is not positive definite (as :func:`pmstiff.core.stiffness.stacked.spd_solve`)."""
+    L, B = np.zeros((6, 6)), np.empty((6, 1))
+    for t in range(lo, hi):
+        if bad[t] or not cholesky(K[t], L):
+            D[t] = np.nan
+            continue
+        B[:, 0] = W[t]
+        cholesky_solve(L, B)
+        D[t] = B[:, 0]
+
+
+def deformations(K: np.ndarray, W: np.ndarray, bad: np.ndarray) -> np.ndarray:
+    """``(n, 6)`` :func:`deformation_poses` of a batch, over blocks of poses on the pool of threads."""
+    D = np.empty((len(K), 6))
+    over_blocks(deformation_poses, len(K), np.ascontiguousarray(K, float), np.ascontiguousarray(W, float),
+                np.ascontiguousarray(bad, np.bool_), D)
+    return D
+
+
 def evaluate(sm, K, qs: np.ndarray, method: str):
     """(K ``(N, 6, 6)``, bad ``(N,)``, todo ``(N,)``, closure ``(N,)``) of :func:`stiffness_poses` for ``qs`` ``(N, nq)``
     (:func:`~pmstiff.core.kinematics.compiled_newton.over_blocks`); ``sm`` the StiffnessModel (its arrays laid

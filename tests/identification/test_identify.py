@@ -503,6 +503,9 @@ def test_one_actuator_fitted_to_measurements_in_mm_is_a_convergence_error_not_a_
     assert 1e-3 < np.abs(y).max() < 4e-3                      # 2 mm in m; its 2 m in mm warns below
     with pytest.warns(PmStiffWarning, match="beyond small deflections: in mm"):
         mm = plan.with_measurements(y * 1e3)
+    far = float(np.linalg.norm(plan.targets, axis=-1).max())       # with_measurements knows no machine size
+    with pytest.warns(PmStiffWarning, match=rf"5% of the targets' farthest distance from o \({far:.3g} m\)"):
+        plan.with_measurements(y * 1e3)
     with pytest.raises(ConvergenceError, match=r"^the fit diverged: it sent the parameters where K_M is singular "
                                                r".*; the measured displacements are 1e\+03× what the described "
                                                r"machine predicts .*: measurements in mm\? SI units \(m\) expected"):

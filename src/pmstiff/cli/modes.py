@@ -46,7 +46,8 @@ def cmd_modes(args) -> int:
                           "at": at, "modes": rows}))
         return 0
     other = modes.elements // 2 if args.elements is None else 2 * modes.elements
-    model = ("members' mass on their end frames (no member modes)" if modes.elements == 0 else
+    model = ("no members (rigid links)" if not mech.members else
+             "members' mass on their end frames (no member modes)" if modes.elements == 0 else
              f"each member {modes.elements} springs carrying its mass (frequencies within "
              f"{100 * error:.2g} % of {other} springs)")
     print(f"{mech.name}: undamped natural modes, actuators locked"

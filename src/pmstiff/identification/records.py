@@ -88,7 +88,7 @@ class Records:
         d = _measured(displacement, "displacement", self.targets.shape)
         L = length_scale or float(np.linalg.norm(self.targets, axis=-1).max()) or None
         if L is not None:
-            _warn_large(d, L)
+            _warn_large(d, L, "the machine's size" if length_scale else "the targets' farthest distance from o")
         return Records(self.q, self.wrench, self.targets, d,
                        None if rotation is None else _measured(rotation, "rotation", (len(self.q), 3)))
 
@@ -187,9 +187,9 @@ def records(m, *, q=None, task=None, actuators=None, wrench, targets, displaceme
     return Records(qs, w, t, d, r)
 
 
-def _warn_large(d: np.ndarray, L: float) -> None:
+def _warn_large(d: np.ndarray, L: float, what: str = "the machine's size") -> None:
     if np.abs(d).max() > LARGE * L:
-        warnings.warn(f"displacement: {np.abs(d).max():.4g} m is more than {LARGE:.0%} of the machine's size "
+        warnings.warn(f"displacement: {np.abs(d).max():.4g} m is more than {LARGE:.0%} of {what} "
                       f"({L:.3g} m), beyond small deflections: in mm? SI units (m) expected", PmStiffWarning,
                       stacklevel=3)
 

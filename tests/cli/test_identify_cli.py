@@ -147,3 +147,14 @@ def test_measurements_in_mm_fail_on_one_line_that_keeps_the_warning(files, capsy
     ratio = float(err.split("the measured displacements are ")[1].split("×")[0])
     assert 700 < ratio < 1400
     assert "the fit diverged" in err and "(after the warning: displacement:" in err and "in mm?" in err
+
+
+def test_a_noise_given_in_metres_warns(files, capsys):
+    """--noise 1e-5 (the data's σ in m, typed where mm are expected): 0.01 µm, finer than any deflection
+    measurement; it said only "against the noise 1e-05 mm"."""
+    d, yaml_path = files
+    args = ["identify", "--machine", str(yaml_path), "--measurements", str(d / "data.csv"), "--parameters", ACT]
+    assert main(args + ["--noise", "1e-5"]) == 0
+    assert "pmstiff: warning: --noise 1e-05 mm is under 0.1 µm: --noise is in mm (a value in m?)" in capsys.readouterr().err
+    assert main(args + ["--noise", "0.01"]) == 0
+    assert "warning" not in capsys.readouterr().err

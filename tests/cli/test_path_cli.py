@@ -122,6 +122,28 @@ def test_milling_wrench_from_a_toml(tmp_path, capsys):
     assert "unknown keys ['tooth'], missing ['teeth']" in capsys.readouterr().err and not out.exists()
 
 
+def test_milling_lengths_that_look_like_metres_or_micrometres_warn_in_the_files_units(tmp_path, capsys):
+    """A --milling file written in SI (N/m², m) gives the same forces (the products are unit-invariant) and a
+    torque 1000× too small, without a word; a diameter in µm was told "in m here" (the file takes mm)."""
+    f, _ = _path(tmp_path)
+    toml, out = tmp_path / "cut.toml", tmp_path / "r.csv"
+    si = MILLING.replace("K_tc = 796.1", "K_tc = 796.1e6").replace("feed_per_tooth = 0.1", "feed_per_tooth = 0.1e-3")
+    toml.write_text(si.replace("diameter = 20", "diameter = 20e-3").replace("radial_depth = 5", "radial_depth = 5e-3"),
+                    encoding="utf-8")
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert ("diameter = 0.02 mm (under 0.1 mm), feed_per_tooth = 0.0001 mm (under 0.001 mm): the file's lengths "
+            "are in mm (values in m?)") in err
+    toml.write_text(MILLING.replace("diameter = 20", "diameter = 20000"), encoding="utf-8")
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "diameter = 20000 mm, over 1000 mm: the file's lengths are in mm (values in µm?)" in err
+    assert "in m here" not in err and err.count("pmstiff: warning:") == 1
+    toml.write_text(MILLING, encoding="utf-8")
+    assert main(["path", "--machine", "3-rps", "--path", str(f), "--milling", str(toml), "--out", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
 def test_place_moves_the_path_first(tmp_path, capsys):
     f, path = _path(tmp_path)
     out = tmp_path / "r.csv"

@@ -13,12 +13,13 @@ from __future__ import annotations
 import csv
 import json
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..atomic import atomic_write
-from ..errors import InputError
+from ..errors import InputError, PmStiffWarning
 from ..identification import design_experiment, identify, read_records
 from ..identification.records import DISPLACEMENT, TARGET, WRENCH
 from ..io import plots
@@ -54,7 +55,7 @@ def cmd_identify(args) -> int:
     params = parameter_list(args.parameters)
     mech = resolve(args.machine)
     recs = read_records(mech, args.measurements)
-    noise = None if args.noise is None else args.noise * 1e-3
+    noise = None if args.noise is None else _noise_m(args.noise)
     res = identify(mech, recs, params, noise=noise, nonlinear=args.nonlinear, elements=_elements(args))
     written = res.write(args.out) if args.out else None
     if args.figure:
@@ -84,6 +85,18 @@ def cmd_identify(args) -> int:
     if args.figure:
         print(f"wrote {args.figure}")
     return 0
+
+
+#: A --noise under this (mm) is finer than any deflection measurement: a value in m, most likely.
+FINE_NOISE_MM = 1e-4
+
+
+def _noise_m(noise_mm: float) -> float:
+    """--noise (mm) in m, with a PmStiffWarning when it looks like metres (under 0.1 µm)."""
+    if noise_mm < FINE_NOISE_MM:
+        warnings.warn(f"--noise {noise_mm:g} mm is under {FINE_NOISE_MM * 1e3:g} µm: --noise is in mm (a value in m?)",
+                      PmStiffWarning, stacklevel=2)
+    return noise_mm * 1e-3
 
 
 def _points_mm(text: str) -> np.ndarray:
@@ -132,7 +145,7 @@ def cmd_plan(args) -> int:
     targets = _points_mm(args.targets)
     mech = resolve(args.machine)
     poses = read_poses(mech, args.candidates)
-    plan = design_experiment(mech, poses, wrenches, params, args.n, targets=targets, noise=args.noise * 1e-3,
+    plan = design_experiment(mech, poses, wrenches, params, args.n, targets=targets, noise=_noise_m(args.noise),
                              criterion=args.criterion)
     task = list(mech.task_coordinates)
     if args.out:

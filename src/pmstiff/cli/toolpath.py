@@ -15,6 +15,7 @@ import csv
 import io
 import math
 import sys
+import warnings
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from ..atomic import atomic_write
 from ..core.description.sidecar import TASK_COORDINATES
 from ..core.machining import milling, path_input
 from ..core.spatial.screws import wrench_rows
-from ..errors import InputError, UnreachablePoseError
+from ..errors import InputError, PmStiffWarning, UnreachablePoseError
 from ..io import outputs, plots
 from ..machines.gallery import resolve
 from . import loads
@@ -69,6 +70,22 @@ MILLING_KEYS = {"K_tc": 1e6, "K_rc": 1e6, "K_ac": 1e6, "K_te": 1e3, "K_re": 1e3,
 _MILLING_UNITS = {1e6: "N/mm²", 1e3: "N/mm"}
 
 
+#: --milling lengths (mm) that look like metres: a cutter under 0.1 mm across, a feed under 1 µm a tooth
+SMALL_MM = {"diameter": 0.1, "feed_per_tooth": 1e-3}
+
+
+def _warn_milling_units(path: str, data: dict) -> None:
+    """A PmStiffWarning for --milling lengths (mm) that look like metres or like µm."""
+    small = [f"{k} = {data[k]:g} mm (under {low:g} mm)" for k, low in SMALL_MM.items() if data[k] < low]
+    big = [f"{k} = {data[k]:g} mm" for k in milling.LENGTHS if data[k] > 1e3 * milling.LONG]
+    if small:
+        warnings.warn(f"--milling {path}: {', '.join(small)}: the file's lengths are in mm (values in m?)",
+                      PmStiffWarning, stacklevel=3)
+    if big:
+        warnings.warn(f"--milling {path}: {', '.join(big)}, over {1e3 * milling.LONG:g} mm: the file's lengths are "
+                      "in mm (values in µm?)", PmStiffWarning, stacklevel=3)
+
+
 def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
     """(:class:`pmstiff.core.machining.milling.Cut` in SI, tool axis ``(3,)``) of a ``--milling`` TOML file (CLI units).
 
@@ -104,8 +121,11 @@ def read_milling(path: str) -> tuple[milling.Cut, np.ndarray]:
     if data["radial_depth"] > data["diameter"]:
         raise InputError(f"--milling {path}: radial_depth = {data['radial_depth']:g} mm is over the diameter "
                          f"{data['diameter']:g} mm; expected 0 < radial_depth <= diameter (mm)")
+    _warn_milling_units(path, data)
     try:
-        cut = milling.Cut(**values, mode=data.get("mode", "up"))
+        with warnings.catch_warnings():                 # its unit warning speaks m; the file's said above
+            warnings.simplefilter("ignore", PmStiffWarning)
+            cut = milling.Cut(**values, mode=data.get("mode", "up"))
     except InputError as exc:
         raise InputError(f"--milling {path}: {exc}") from None
     axis = data.get("axis", [0.0, 0.0, 1.0])

@@ -28,6 +28,7 @@ DISPLACEMENT = ("dx", "dy", "dz")
 ROTATION = ("drx", "dry", "drz")
 FAR = 2.0            # machine sizes: a target farther from o than this is not on the platform (or in mm)
 LARGE = 0.05         # machine sizes: a measured displacement larger than this is not small (or in mm)
+FAR_POSE = 10.0      # machine sizes: a record's position this far from the base origin that does not assemble (mm?)
 
 
 @dataclass(frozen=True)
@@ -216,7 +217,11 @@ def _assemble(m, task, actuators) -> np.ndarray:
             try:
                 q = m.assemble(task=row, q0=q0) if isinstance(row, dict) else m.assemble(actuators=row, q0=q0)
             except ConvergenceError as exc:
-                raise UnreachablePoseError(f"records: record {i} ({_pose(row)}) is out of reach: {exc}") from None
+                far = isinstance(row, dict) and any(abs(v) > FAR_POSE * m.length_scale for k, v in row.items()
+                                                    if k in ("x", "y", "z"))
+                hint = (f" (a position over {FAR_POSE:g} machine sizes, {m.length_scale:.3g} m, from the origin: in mm? "
+                        "the records' poses are in m)") if far else ""
+                raise UnreachablePoseError(f"records: record {i} ({_pose(row)}) is out of reach{hint}: {exc}") from None
             out.append(q)
             q0 = q
         return np.array(out)

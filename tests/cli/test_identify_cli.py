@@ -112,9 +112,13 @@ def test_plan_measurements_then_identify(files, capsys):
     m = Mechanism.load(yaml_path)
     w = np.array([[0, 0, -3e4, 0, 0, 0], [0, 0, 0, 3e3, 0, 0], [0, 0, 0, 0, 3e3, 0]], float)
     direct = design_experiment(m, poses, w, ACT.split(","), 6, targets=[[0.2, 0, 0], [-0.1, 0.17, 0]], noise=1e-5)
-    chosen = [int(line.split()[0]) for line in text.splitlines() if line.strip()[:1].isdigit() and
-              len(line.split()) == 3]
-    assert chosen == list(direct.index)
+    table = [line.split(None, 3) for line in text.splitlines() if line.strip()[:1].isdigit() and "z = " in line]
+    assert [int(r[0]) for r in table] == list(direct.index)
+    for r in table:                                         # each record's pose, printed in mm and deg
+        k = int(r[1])
+        shown = dict(kv.split(" = ") for kv in r[3].split(", "))
+        assert np.allclose([float(shown[c]) for c in ("z", "rx", "ry")],
+                           [1e3 * poses["z"][k], np.degrees(poses["rx"][k]), np.degrees(poses["ry"][k])], rtol=1e-5)
     with pytest.raises(InputError, match="column dx: got ''"):
         read_records(m, plan_csv)
     rows = list(csv.reader(plan_csv.read_text().splitlines()))

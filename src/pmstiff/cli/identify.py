@@ -26,6 +26,7 @@ from ..io import plots
 from ..machines.gallery import resolve
 from .args import parse_wrench, positive_float
 from .document import IDENTIFY_SCHEMA
+from .machine import task_in_cli_units, task_units
 
 
 def parameter_list(text: str) -> list:
@@ -153,15 +154,16 @@ def cmd_plan(args) -> int:
         for i, q in enumerate(plan.records.q):
             values = mech.task_values(q)
             for t in plan.records.targets[i]:
-                lines.append(",".join([str(i)] + [repr(float(values[c])) for c in task]
+                lines.append(",".join([str(i)] + [f"{float(values[c]):.15g}" for c in task]
                                       + [repr(float(v)) for v in (*plan.records.wrench[i], *t)] + ["", "", ""]))
         atomic_write(args.out, "\n".join(lines) + "\n")
     W = len(wrenches)
     print(f"{mech.name}: {args.n} of {len(poses[task[0]]) * W} candidate records ({args.criterion}-optimal, "
           f"noise {args.noise:g} mm)")
-    print("  record  pose  wrench")
-    for i in plan.index:
-        print(f"  {i:>6}  {int(i) // W:>4}  {int(i) % W}")
+    print(f"  record  pose  wrench  pose {task_units(mech)}")
+    for i, q in zip(plan.index, plan.records.q):
+        at = ", ".join(f"{k} = {v:g}" for k, v in task_in_cli_units(mech.task_values(q)).items())
+        print(f"  {i:>6}  {int(i) // W:>4}  {int(i) % W:>6}  {at}")
     print(f"{'parameter':<32} {'start':>12} {'expected sigma':>15}")
     for name, s, r in zip(plan.parameters, plan.start, plan.relative):
         print(f"{name:<32} {s:>12.5g} {('not det.' if not np.isfinite(r) else f'{r:.2%}'):>15}")

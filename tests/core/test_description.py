@@ -177,3 +177,35 @@ def test_yaml11_float_strings_are_numbers():
     urdf, yaml_text, _ = rps3()
     m = pmstiff.Mechanism.from_texts(urdf, yaml_text.replace(f"E: {E!r}", "E: 210e9"))
     assert m.members[0].material.E == 210e9
+
+
+def test_every_urdf_pinocchio_reads_in_example_robot_data_passes_the_python_check():
+    """The URDF check that keeps urdfdom's C++ lines off the terminal refuses nothing Pinocchio reads: it
+    refused go2's and tiago_pro's visuals (material name="", which urdfdom takes)."""
+    import importlib.metadata
+    import os
+
+    import pinocchio as pin
+
+    from pmstiff.core.description.urdf_check import check_urdf
+    share = Path(importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share"))
+    files = sorted((share / "example-robot-data" / "robots").rglob("*.urdf"))
+    assert len(files) > 30
+    read = 0
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        for f in files:
+            text = f.read_text(encoding="utf-8")
+            os.dup2(null, 2)                                # urdfdom's own lines, for the files it refuses
+            try:
+                pin.buildModelFromXML(text)
+            except Exception:                               # Pinocchio refuses it too: nothing to hold
+                continue
+            finally:
+                os.dup2(saved, 2)
+            check_urdf(text, str(f))
+            read += 1
+    finally:
+        os.close(null)
+        os.close(saved)
+    assert read > 30

@@ -51,7 +51,7 @@ def check_urdf(urdf_text: str, source: str) -> None:
     if not root.get("name"):
         raise InputError(f"{source}: <robot> has no name; expected <robot name=\"...\">")
     for material in root.findall("material"):
-        if not material.get("name"):
+        if material.get("name") is None:                 # urdfdom takes name="" (example-robot-data does)
             raise InputError(f"{source}: a <material> without a name; expected <material name=\"...\">")
     links = _named(root, "link", source)
     if not links:
@@ -163,7 +163,7 @@ def _shape(element, where: str) -> None:
     if shape.tag == "mesh" and shape.get("scale") is not None:
         _vector(shape.get("scale"), 3, f"{where} <mesh scale>")
     material = element.find("material")
-    if element.tag == "visual" and material is not None and not material.get("name"):
+    if element.tag == "visual" and material is not None and material.get("name") is None:
         raise InputError(f"{where} <material> has no name; expected <material name=\"...\">")
 
 

@@ -110,7 +110,9 @@ def test_home_and_actuator_values_in_degrees_or_mm_warn():
     in_degrees = ", ".join(f"{k}: {np.degrees(float(v)):.6e}" for k, v in pairs)
     _, told = _warnings(lambda: Mechanism.from_texts(urdf, yaml[:start] + in_degrees + yaml[end:]))
     act1 = float(f"{np.degrees(float(dict(pairs)['act1'])):.6e}")
-    assert any(re.search(rf"key home\.act1: {act1:g} rad, past 2π: .* in rad \(in degrees\?\)", t) for t in told), told
+    home = [t for t in told if "key home:" in t]
+    assert len(home) == 1 and re.search(rf"key home: act1 = {act1:g}, b1 = .*, p2 = .* rad, past 2π: .* in rad "
+                                        r"\(in degrees\?\)", home[0]), told
     m = Mechanism.from_texts(urdf, yaml)
     _, told = _warnings(lambda: m.assemble(actuators=np.degrees(m.actuator_values(m.home))))
     assert [t for t in told if "actuator act1" in t and "more than a full turn" in t and "in degrees?" in t]

@@ -79,21 +79,25 @@ def check(mech) -> None:
 
 
 def _check_home(mech) -> None:
-    """Warn on a ``home`` value that looks like a unit slip: a turning joint's past 2π (degrees?), a sliding
-    one's over 100 machine sizes and 100 m (mm?)."""
+    """One warning for the ``home`` values that look like a unit slip: turning joints' past 2π (degrees?),
+    sliding ones' over 100 machine sizes and 100 m (mm?)."""
     d, model = mech.description, mech.model
+    turns, slides = [], []
     for name, value in d.home:
         joint = model.joints[model.getJointId(name)]
-        if joint.nq != 1 or not isinstance(value, (int, float)):
+        if joint.nq != 1:
             continue
-        sliding = joint.shortname().startswith("JointModelP")
-        if not sliding and abs(value) > 2 * np.pi:
-            warnings.warn(f"{d.source}: key home.{name}: {value:g} rad, past 2π: home values of turning joints are "
-                          "in rad (in degrees?)", PmStiffWarning, stacklevel=3)
-        elif sliding and abs(value) > 100.0 * max(1.0, mech.length_scale):
-            warnings.warn(f"{d.source}: key home.{name}: {value:g} m, over 100 times the machine's size "
-                          f"({mech.length_scale:.3g} m): home values of sliding joints are in m (in mm?)",
-                          PmStiffWarning, stacklevel=3)
+        if not joint.shortname().startswith("JointModelP"):
+            turns += [f"{name} = {value:g}"] if abs(value) > 2 * np.pi else []
+        elif abs(value) > 100.0 * max(1.0, mech.length_scale):
+            slides.append(f"{name} = {value:g}")
+    if turns:
+        warnings.warn(f"{d.source}: key home: {', '.join(turns)} rad, past 2π: home values of turning joints are in "
+                      "rad (in degrees?)", PmStiffWarning, stacklevel=3)
+    if slides:
+        warnings.warn(f"{d.source}: key home: {', '.join(slides)} m, over 100 times the machine's size "
+                      f"({mech.length_scale:.3g} m): home values of sliding joints are in m (in mm?)",
+                      PmStiffWarning, stacklevel=3)
 
 
 def _check_segments(source: str, m, length: float) -> None:

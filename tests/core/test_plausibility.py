@@ -115,6 +115,7 @@ def test_home_and_actuator_values_in_degrees_or_mm_warn():
                                         r"\(in degrees\?\)", home[0]), told
     m = Mechanism.from_texts(urdf, yaml)
     _, told = _warnings(lambda: m.assemble(actuators=np.degrees(m.actuator_values(m.home))))
-    assert [t for t in told if "actuator act1" in t and "more than a full turn" in t and "in degrees?" in t]
+    acts = [t for t in told if t.startswith(f"{m.name}: actuator act1 = ")]
+    assert len(acts) == 1 and ", act2 = " in acts[0] and "more than a full turn" in acts[0] and "in degrees?" in acts[0]
     _, told = _warnings(lambda: m.assemble(actuators=m.actuator_values(m.home)))
     assert not told                                                    # radians: no warning

@@ -63,19 +63,24 @@ def _warn_actuator_units(mech, actuators) -> None:
     except (TypeError, ValueError):
         return                                          # the assembly names what is not right
     si = units.system() == "si"
+    turns, slides = [], []
     for k, name in enumerate(mech.actuators):
         a = A[:, k][np.isfinite(A[:, k])]
         big = float(a.max()) if a.size else 0.0
         sliding = mech.model.joints[mech.model.getJointId(name)].shortname().startswith("JointModelP")
         if not sliding and big > 2 * np.pi:
-            warnings.warn(f"{mech.name}: actuator {name} = {units.angle(big)} is more than a full turn"
-                          + ("; actuator values of turning joints are in radians (a value in degrees?)" if si else ""),
-                          PmStiffWarning, stacklevel=4)
+            turns.append(f"{name} = {units.angle(big)}")
         elif sliding and big > 100.0 * max(1.0, mech.length_scale):
-            warnings.warn(f"{mech.name}: actuator {name} = {units.length(big)} is over 100 times the machine's size "
-                          f"({units.length(mech.length_scale, 3)})"
-                          + ("; actuator values of sliding joints are in m (a value in mm?)" if si else ""),
-                          PmStiffWarning, stacklevel=4)
+            slides.append(f"{name} = {units.length(big)}")
+    if turns:
+        warnings.warn(f"{mech.name}: actuator {', '.join(turns)}: more than a full turn"
+                      + ("; actuator values of turning joints are in radians (a value in degrees?)" if si else ""),
+                      PmStiffWarning, stacklevel=4)
+    if slides:
+        warnings.warn(f"{mech.name}: actuator {', '.join(slides)}: over 100 times the machine's size "
+                      f"({units.length(mech.length_scale, 3)})"
+                      + ("; actuator values of sliding joints are in m (a value in mm?)" if si else ""),
+                      PmStiffWarning, stacklevel=4)
 
 
 def warn_limits(mech, Q) -> None:

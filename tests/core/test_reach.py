@@ -74,9 +74,9 @@ def test_a_pose_in_metres_on_the_command_line_is_told_once_in_its_units(tmp_path
 def test_a_records_pose_in_mm_that_does_not_assemble_says_mm(machine):
     """A five-bar's record at x = 20, y = 350 "m" (mm typed for m): out of reach, and the error hints at the
     unit (it gave the closure residual only: the position, under 100 m, does not warn)."""
-    from pmstiff import UnreachablePoseError
+    from pmstiff import PmStiffWarning, UnreachablePoseError
     from pmstiff.identification import records
-    with pytest.raises(UnreachablePoseError, match=r"record 1 \(x = 20, y = 350\) is out of reach \(a position over "
+    with pytest.warns(PmStiffWarning, match=r"task y = 350 m is over 100 times"), pytest.raises(UnreachablePoseError, match=r"record 1 \(x = 20, y = 350\) is out of reach \(a position over "
                                                     r"10 machine sizes, .* in mm\? the records' poses are in m\)"):
         records(machine, task={"x": [0.02, 20.0], "y": [0.35, 350.0]}, wrench=[1.0, 0, 0, 0, 0, 0],
                 targets=[[0.0, 0.0, 0.0]])

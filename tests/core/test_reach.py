@@ -80,3 +80,11 @@ def test_a_records_pose_in_mm_that_does_not_assemble_says_mm(machine):
                                                     r"10 machine sizes, .* in mm\? the records' poses are in m\)"):
         records(machine, task={"x": [0.02, 20.0], "y": [0.35, 350.0]}, wrench=[1.0, 0, 0, 0, 0, 0],
                 targets=[[0.0, 0.0, 0.0]])
+
+
+def test_a_batch_names_the_limb_of_its_first_pose_out_of_reach(machine):
+    xs = np.r_[np.linspace(-0.05, 0.05, 70), -0.35]
+    with pytest.raises(ConvergenceError, match=r"pose 70 of the batch .*; the limb of joints act2, b2, p2 does not close"):
+        machine.assemble(task={"x": xs, "y": np.r_[np.full(70, 0.35), 0.30]})
+    Q = machine.assemble(task={"x": xs, "y": np.r_[np.full(70, 0.35), 0.30]}, on_invalid="nan")
+    assert np.isnan(Q[70]).all() and np.isfinite(Q[:70]).all()

@@ -28,6 +28,7 @@ from . import assembly, compiled_closure, compiled_newton
 from . import model as model_mod
 from .assembly import MAX_ITER
 from .continuation import WAVE_REACH, continuation
+from .reach import out_of_reach
 from .tree import difference as tree_difference
 from .tree import integrate as tree_integrate
 
@@ -362,8 +363,9 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
         k = int(np.flatnonzero(~solved)[0])
         i = int(np.flatnonzero(finite)[k])
         values = dict(zip(names, X[k].tolist()))
+        limb = out_of_reach(mech, start, values) if what == "task" else ""
         raise ConvergenceError(f"{mech.name}: assembly of pose {i} of the batch ({what} {values}) did not "
                                "converge (closure residual above 1e-12 m | rad from its nearest solved "
-                               "neighbour); expected values of an assembled pose")
+                               "neighbour); expected values of an assembled pose" + (f"; {limb}" if limb else ""))
     Q[finite] = Q_ok
     return Q

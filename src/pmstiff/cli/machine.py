@@ -248,12 +248,12 @@ def _only_machine_options(args) -> None:
 
 
 @contextlib.contextmanager
-def task_named(task: str | None):
-    """Name a singular pose by its ``--task`` (mm, deg) in the error raised inside."""
+def task_named(task: str | None, mech=None):
+    """Name a singular pose by its ``--task`` (in :func:`task_units` of ``mech``) in the error raised inside."""
     try:
         yield
     except SingularPoseError as exc:
-        where = f"--task {task} (mm, deg)" if task else "the home pose"
+        where = f"--task {task} {task_units(mech) if mech is not None else '(mm, deg)'}" if task else "the home pose"
         raise SingularPoseError(f"{where} is a singular pose: {exc}") from None
 
 
@@ -265,7 +265,7 @@ def cmd_deform(args) -> int:
     gravity, nonlinear = loads.options(args)
     w = loads.wrench_of(args.wrench, gravity)                   # κ needs a load, the weight alone not
     q = mech.home if args.task is None else assemble_task(mech, args.task)
-    with task_named(args.task):
+    with task_named(args.task, mech):
         K = mech.stiffness(q, at=at)
         D = np.linalg.solve(K, w)
         kappa = 1.0 / float(w @ D) if w.any() else None  # of the wrench alone, as without the options

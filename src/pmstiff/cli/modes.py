@@ -28,7 +28,7 @@ def cmd_modes(args) -> int:
         raise InputError(f"--count {args.count}: expected a positive number of modes")
     mech, at = tool_of(resolve(args.machine), args.tool)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
-    with task_named(args.task):
+    with task_named(args.task, mech):
         modes = mech.modes(q, args.count, elements=args.elements, at=at)
     L = mech.length_scale
     rows = []

@@ -98,7 +98,7 @@ def _paper_mode(args, design) -> int:
     mech = gallery.build("2upr-2pru", **values)
     task = ",".join(f"{k}={v:.17g}" for k, v in zip(TASK, (args.z, args.beta, args.gamma)))    # mm, deg
     q = assemble_task(mech, task)
-    with task_named(task):
+    with task_named(task, mech):
         viewer = _animate(mech, q, args)
     return serve_or_report(viewer, args.html)
 
@@ -164,7 +164,7 @@ def cmd_view(args) -> int:
     if getattr(args, "path", None) is not None:
         return serve_or_report(_path_view(mech, args), args.html)
     q = mech.home if args.task is None else assemble_task(mech, args.task)
-    with task_named(args.task):
+    with task_named(args.task, mech):
         if getattr(args, "mode", None) is not None:
             viewer = _animate(mech, q, args)
         else:

@@ -209,3 +209,67 @@ def test_every_urdf_pinocchio_reads_in_example_robot_data_passes_the_python_chec
         os.close(null)
         os.close(saved)
     assert read > 30
+
+
+_TINY = ('<robot name="r"{attrs}>{materials}<link name="a"/><link name="b"/><joint name="j" type="revolute">'
+         '<parent link="a"/><child link="b"/><origin xyz="{xyz}"/><axis xyz="0 0 1"/>'
+         '<limit lower="-1" upper="1" effort="{effort}" velocity="1"/></joint></robot>')
+
+
+@pytest.mark.parametrize("change", [
+    {"attrs": ' xmlns="http://www.ros.org"'},                              # a default namespace: read
+    {"attrs": ' version="1.0"'},
+    {"materials": '<xacro:property name="a" value="1"/>'},                # xacro's leftover, undeclared
+    {"attrs": ' xacro:version="1"'},
+    {"materials": '<material name="m"><color rgba="1 0 0 1"/></material>'},
+    {"attrs": ' version="2.0"'},                                           # refused by urdfdom
+    {"effort": "1 "},                                                      # a trailing space
+    {"effort": "\u0661"},                                                  # an Arabic-Indic digit
+    {"xyz": "0\t0 0"},                                                     # a tab is not a separator
+    {"xyz": "0&#9;0 0"},
+    {"materials": '<material name="m"/><material name="m"/>'},            # defined twice
+    {"materials": '<material name="m"><color rgba="red"/></material>'},
+])
+def test_the_urdf_check_agrees_with_pinocchio(change):
+    """What the Python check refuses is what urdfdom refuses (and prints its own lines for), and the other way
+    round (found by a hostile sweep: a default namespace was refused; trailing spaces, non-ASCII digits, tabs,
+    twice-defined materials and a version 2.0 passed to urdfdom's lines)."""
+    import os
+
+    import pinocchio as pin
+
+    from pmstiff.core.description.urdf_check import check_urdf
+    text = _TINY.format(**{"attrs": "", "materials": "", "xyz": "0 0 0", "effort": "1", **change})
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 2)
+    try:
+        pin.buildModelFromXML(text)
+        pinocchio_reads = True
+    except Exception:
+        pinocchio_reads = False
+    finally:
+        os.dup2(saved, 2)
+        os.close(null)
+        os.close(saved)
+    try:
+        check_urdf(text, "t.urdf")
+        refused = None
+    except InputError as exc:
+        refused = str(exc)
+    if "rgba" in change.get("materials", "") and "red" in change["materials"]:
+        assert refused and "rgba" in refused                               # urdfdom logs and drops it
+    else:
+        assert (refused is None) == pinocchio_reads, refused
+
+
+def test_a_namespaced_or_xacro_marked_urdf_builds_the_machine_it_describes():
+    """A default xmlns on <robot> and an undeclared xacro prefix: urdfdom reads both; so does pmstiff, to the
+    same machine (the check refused both; the model's own parse too)."""
+    from tests.support import five_bar
+    urdf, yaml = five_bar.texts()
+    plain = pmstiff.Mechanism.from_texts(urdf, yaml)
+    for marked in (urdf.replace('<robot name="five_bar">', '<robot name="five_bar" xmlns="http://www.ros.org">'),
+                   urdf.replace('<link name="base"/>', '<link name="base"/><xacro:property name="l" value="1"/>')):
+        m = pmstiff.Mechanism.from_texts(marked, yaml)
+        assert np.array_equal(m.home, plain.home)
+        assert np.allclose(m.stiffness(m.home), plain.stiffness(plain.home), rtol=1e-14, atol=0)

@@ -8,13 +8,13 @@ finding is one :class:`~pmstiff.errors.PmStiffWarning` that names the file.
 from __future__ import annotations
 
 import warnings
-import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
 
 from ...errors import PmStiffWarning
 from .elastic_spec import LONG_M
+from .urdf_check import parse_xml
 
 __all__ = ["check", "section_width"]
 
@@ -34,10 +34,7 @@ def section_width(section) -> float:
 
 def _largest_joint_offset(urdf_text: str) -> tuple[float, str] | None:
     """(length m, joint name) of the URDF joint whose ``<origin xyz>`` is the longest, or None."""
-    try:
-        root = ET.fromstring(urdf_text)
-    except ET.ParseError:                       # Pinocchio read it; nothing to say here
-        return None
+    root = parse_xml(urdf_text, "<urdf>")      # checked already (urdf_check): it parses
     found = []
     for joint in root.iter("joint"):
         origin = joint.find("origin")

@@ -21,7 +21,7 @@ import xml.etree.ElementTree as ET
 
 from ...errors import InputError
 
-__all__ = ["check_urdf"]
+__all__ = ["check_urdf", "parse_xml"]
 
 JOINT_KINDS = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 #: per joint child element: (numbers it must have, numbers it may have); urdfdom refuses the joint otherwise
@@ -33,7 +33,35 @@ _JOINT_NUMBERS = {"limit": (("effort", "velocity"), ("lower", "upper")),
 #: geometry element: (its attributes, how many numbers each holds)
 _GEOMETRY = {"box": {"size": 3}, "cylinder": {"radius": 1, "length": 1}, "sphere": {"radius": 1},
              "mesh": {"filename": 0}}
-_NUMBER = re.compile(r"\s*[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?\s*")    # what urdfdom's C++ reads as a double
+#: a vector attribute with a tab or a line break in it, which urdfdom does not take for a separator
+_SPLIT_VECTOR = re.compile(r"""\b(xyz|rpy|rgba|size|scale)\s*=\s*["']([^"']*[\t\r\n][^"']*)["']""")
+# what urdfdom's C++ reads as a double: ASCII digits, nothing after the number
+_NUMBER = re.compile(r" *[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+
+
+def parse_xml(urdf_text: str, source: str):
+    """The URDF's XML root as urdfdom reads it: a default namespace dropped from the tags, prefixes used
+    undeclared (xacro's leftovers) declared.
+
+    Raises:
+        InputError: not XML, or a vector attribute with a tab or line break (the XML parser would read a
+            space there; urdfdom does not).
+    """
+    broken = _SPLIT_VECTOR.search(urdf_text)               # the XML parser turns these into spaces; urdfdom does not
+    if broken:
+        raise InputError(f"{source}: {broken.group(1)} = {broken.group(2)!r}: a tab or line break inside the numbers; "
+                         "expected them separated by spaces")
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError as exc:
+        root = _prefixes_declared(urdf_text) if "unbound prefix" in str(exc) else None
+        if root is None:
+            raise InputError(f"{source}: not a valid URDF (XML error: {exc})") from None
+    if root.tag.startswith("{"):                          # a default namespace (xmlns="..."), which urdfdom ignores
+        for element in root.iter():
+            if isinstance(element.tag, str):
+                element.tag = element.tag.split("}", 1)[-1]
+    return root
 
 
 def check_urdf(urdf_text: str, source: str) -> None:
@@ -42,17 +70,22 @@ def check_urdf(urdf_text: str, source: str) -> None:
     Raises:
         InputError: naming ``source``, the element and what was expected.
     """
-    try:
-        root = ET.fromstring(urdf_text)
-    except ET.ParseError as exc:
-        raise InputError(f"{source}: not a valid URDF (XML error: {exc})") from None
+    root = parse_xml(urdf_text, source)
     if root.tag != "robot":
         raise InputError(f"{source}: the root element is <{root.tag}>; expected <robot name=\"...\"> (a URDF)")
     if not root.get("name"):
         raise InputError(f"{source}: <robot> has no name; expected <robot name=\"...\">")
+    if root.get("version") not in (None, "1.0", "1.1"):
+        raise InputError(f"{source}: <robot version={root.get('version')!r}>; expected version 1.0 or 1.1 (or none)")
+    seen = set()
     for material in root.findall("material"):
-        if material.get("name") is None:                 # urdfdom takes name="" (example-robot-data does)
+        name = material.get("name")
+        if name is None:                                  # urdfdom takes name="" (example-robot-data does)
             raise InputError(f"{source}: a <material> without a name; expected <material name=\"...\">")
+        if name in seen:
+            raise InputError(f"{source}: material {name!r} is defined twice; expected each material name once")
+        seen.add(name)
+        _color(material, f"{source}: material {name!r}")
     links = _named(root, "link", source)
     if not links:
         raise InputError(f"{source}: no <link>; expected the links of the machine's tree")
@@ -104,6 +137,18 @@ def check_urdf(urdf_text: str, source: str) -> None:
                          "closed_loop)")
 
 
+def _prefixes_declared(urdf_text: str):
+    """The XML root with the namespace prefixes it uses undeclared (xacro's leftovers, which urdfdom
+    ignores) declared, or None where that does not make it XML."""
+    used = set(re.findall(r"</?([A-Za-z_][\w.-]*):[A-Za-z_]", urdf_text))
+    used |= set(re.findall(r"\s([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*\s*=", urdf_text))
+    declared = " ".join(f'xmlns:{p}="urn:undeclared:{p}"' for p in sorted(used - {"xml", "xmlns"}))
+    try:
+        return ET.fromstring(re.sub(r"<robot\b", f"<robot {declared}", urdf_text, count=1))
+    except ET.ParseError:
+        return None
+
+
 def _named(root, tag: str, source: str) -> dict:
     """``{name: element}`` of the ``<tag>`` children of ``<robot>``; InputError on a missing or repeated name."""
     out = {}
@@ -126,7 +171,7 @@ def _origin(element, where: str) -> None:
 
 
 def _vector(text: str, count: int, where: str) -> None:
-    parts = text.split()
+    parts = [p for p in text.split(" ") if p]            # urdfdom splits on spaces only (a tab is not one)
     if len(parts) != count or not all(_is_number(p) for p in parts):
         wanted = "a finite number" if count == 1 else f"{count} finite numbers separated by spaces"
         raise InputError(f"{where}: got {text!r}; expected {wanted}")
@@ -165,6 +210,14 @@ def _shape(element, where: str) -> None:
     material = element.find("material")
     if element.tag == "visual" and material is not None and material.get("name") is None:
         raise InputError(f"{where} <material> has no name; expected <material name=\"...\">")
+
+
+def _color(material, where: str) -> None:
+    """A top-level material's ``<color rgba>``: four finite numbers (urdfdom logs and drops it otherwise; in a
+    ``<visual>`` it takes any)."""
+    color = material.find("color")
+    if color is not None:
+        _vector(color.get("rgba", ""), 4, f"{where} <color rgba>")
 
 
 def _some(names) -> str:

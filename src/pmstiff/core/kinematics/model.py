@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from ...errors import InputError
 from ..description.mass_spec import check_urdf_inertials
+from ..description.urdf_check import parse_xml
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
@@ -27,11 +28,7 @@ def urdf_joints(urdf_text: str, source: str) -> dict[str, str]:
     Raises:
         InputError: not parseable XML.
     """
-    try:
-        root = ET.fromstring(urdf_text)
-    except ET.ParseError as exc:
-        raise InputError(f"{source}: not a valid URDF (XML error: {exc})") from None
-    return {j.get("name"): j.get("type") for j in root.iter("joint")}
+    return {j.get("name"): j.get("type") for j in parse_xml(urdf_text, source).iter("joint")}
 
 
 def build_model(urdf_text: str, joint_types: tuple[tuple[str, str], ...], source: str) -> pin.Model:
@@ -49,7 +46,7 @@ def build_model(urdf_text: str, joint_types: tuple[tuple[str, str], ...], source
         if kind in ("floating", "planar"):
             raise InputError(f"{source}: joint {name!r} of type {kind!r}; expected revolute, continuous, "
                              "prismatic or fixed (docs/format.md section 1)")
-    root = ET.fromstring(urdf_text)
+    root = parse_xml(urdf_text, source)
     replace = {}
     if joint_types:
         by_name = {j.get("name"): j for j in root.iter("joint")}

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from ...checks import flag
 from ...errors import ConvergenceError, InputError, SingularPoseError
 from ..description.sidecar import TASK_COORDINATES
 from ..kinematics import motions, tool
@@ -158,8 +159,7 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     tol = float(tol)
     if not (isinstance(max_iter, (int, np.integer)) and not isinstance(max_iter, bool) and max_iter >= 1):
         raise InputError(f"max_iter = {max_iter!r}: expected a positive integer")
-    if not isinstance(nonlinear, bool):
-        raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
+    nonlinear = flag(nonlinear, "nonlinear")
     task, w, q_nom, _ = nominal(mech, path, wrenches)
     names = mech.task_coordinates
     n = len(q_nom)

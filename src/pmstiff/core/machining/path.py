@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...checks import flag
 from ...errors import ConvergenceError, InputError, SingularPoseError, UnreachablePoseError
 from ..kinematics import assembly, cautions, motions, tool
 from ..kinematics.batch_assembly import assemble_batch
@@ -140,8 +141,7 @@ def path_error(mech, path, wrenches, gravity=None, nonlinear: bool = False, at: 
                on_invalid: str = "raise") -> PathError:
     """:meth:`pmstiff.Mechanism.path_error`."""
     tool.check_at(at)
-    if not isinstance(nonlinear, bool):
-        raise InputError(f"nonlinear = {nonlinear!r}: expected True or False")
+    nonlinear = flag(nonlinear, "nonlinear")
     _, w, q, valid = nominal(mech, path, wrenches, on_invalid)
     n = len(q)
     p_t, _, r = tool.pose(mech.linkage, q)

@@ -85,6 +85,8 @@ def test_task_in_metres_on_the_command_line_warns(capsys):
     # and the platform 0.65 mm above the base puts the legs under their stroke (its URDF limits)
     assert len(err) == 2 and err[1].startswith("pmstiff: warning: 3-RPS: the configuration puts a joint "
                                                "past its URDF limits, joint leg")
+    # in the command line's units: the stroke [263.059, 1183.77] mm of the gallery's legs (it said m)
+    assert re.search(r"at [\d.]+ mm, outside its limits \[263\.059, 1183\.77\] mm", err[1]), err[1]
 
 
 def test_task_far_from_home_on_the_command_line_says_why_it_does_not_assemble(capsys):
@@ -119,3 +121,14 @@ def test_home_and_actuator_values_in_degrees_or_mm_warn():
     assert len(acts) == 1 and ", act2 = " in acts[0] and "more than a full turn" in acts[0] and "in degrees?" in acts[0]
     _, told = _warnings(lambda: m.assemble(actuators=m.actuator_values(m.home)))
     assert not told                                                    # radians: no warning
+
+
+def test_a_continuous_joints_home_in_degrees_warns_too():
+    """A continuous joint (cos, sin in q: two coordinates) was skipped by the home check."""
+    from tests.support import five_bar
+    urdf, yaml = five_bar.texts()
+    urdf = urdf.replace('<joint name="p2" type="revolute">', '<joint name="p2" type="continuous">')
+    start = yaml.index("p2: ") + len("p2: ")
+    end = yaml.index("}", start)
+    _, told = _warnings(lambda: Mechanism.from_texts(urdf, yaml[:start] + "90.0" + yaml[end:]))
+    assert [t for t in told if re.search(r"key home: p2 = 90 rad, past 2π", t)], told

@@ -82,7 +82,7 @@ def _check_home(mech) -> None:
     turns, slides = [], []
     for name, value in d.home:
         joint = model.joints[model.getJointId(name)]
-        if joint.nq != 1:
+        if joint.nv != 1:                                 # one coordinate (a continuous joint's cos, sin: nq 2)
             continue
         if not joint.shortname().startswith("JointModelP"):
             turns += [f"{name} = {value:g}"] if abs(value) > 2 * np.pi else []

@@ -110,9 +110,11 @@ def warn_limits(mech, Q) -> None:
             k = int(np.argmax(beyond / (b - a)))
             share = float(beyond[k] / (b - a))
             if worst is None or share > worst[0]:
-                unit = "rad" if revolute else "m"
-                worst = (share, f"joint {name} at {float(Q[rows[k], i]):.6g} {unit}, outside its limits "
-                                f"[{a:.6g}, {b:.6g}] {unit}", int(rows[k]))
+                cli = units.system() == "cli"              # the command line's own units
+                unit, f = ("deg", 180 / np.pi) if revolute and cli else ("rad", 1.0) if revolute else \
+                    ("mm", 1e3) if cli else ("m", 1.0)
+                worst = (share, f"joint {name} at {f * float(Q[rows[k], i]):.6g} {unit}, outside its limits "
+                                f"[{f * a:.6g}, {f * b:.6g}] {unit}", int(rows[k]))
     if worst is None:
         return
     where = (f"configuration {worst[2]} of {len(Q)} ({int(past.sum())} past a limit)" if len(Q) > 1

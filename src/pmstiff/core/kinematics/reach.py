@@ -4,7 +4,9 @@ Where the loops do not close at a task pose, the residual the solver is left wit
 limbs by the least squares, so its largest row need not be the limb that is short. The pose is tried
 again (from the same start, by the same continuation) with the tree alone, the chain that carries the
 task frame, and then with each closure alone: a limb that cannot close its own loop at the pose, the
-others left open, is out of reach whatever they do.
+others left open, is out of reach whatever they do. That is what the solver finds from the start
+configuration: one that stalls on the way (a pose hundreds of machine sizes off) names the chain too, so
+the words say "from the start configuration".
 """
 
 from __future__ import annotations
@@ -45,11 +47,12 @@ def out_of_reach(mech, q: np.ndarray, task: dict) -> str:
     if not closes(()):
         frame = mech.task.frame
         return (f"the chain that carries the task frame {frame!r} (joints {_joints(mech, None, frame)}) does "
-                "not reach it even with every closure left open")
+                "not reach it from the start configuration even with every closure left open")
     short = [c for k, c in enumerate(mech.closures) if not closes((k,))]
     if short:
         return "; ".join(f"the limb of joints {_joints(mech, c.frame1, c.frame2)} does not close its loop "
-                         f"[{c.frame1}, {c.frame2}] there even with the other loops left open" for c in short)
+                         f"[{c.frame1}, {c.frame2}] there from the start configuration even with the other loops "
+                         "left open" for c in short)
     return "each limb reaches it with the other loops left open, not all together" if len(mech.closures) > 1 else ""
 
 

@@ -34,13 +34,17 @@ def test_the_limb_out_of_reach_is_named(machine):
     assert abs(machine.task_values(q)["x"] + 0.30) < 1e-12 and _reaches((-0.30, 0.30)).all()
 
 
-def test_the_command_line_names_it_in_its_one_line(machine, tmp_path, capsys):
+def _deform(folder, task: str, capsys) -> tuple[int, list[str]]:
+    """``pmstiff deform`` of the five-bar (its files written to ``folder``) at ``--task``: (code, stderr lines)."""
     urdf, yaml = five_bar.texts()
-    (tmp_path / "five_bar.urdf").write_text(urdf)
-    (tmp_path / "five_bar.yaml").write_text(f"urdf: five_bar.urdf\n{yaml}")
-    code = main(["deform", "--machine", str(tmp_path / "five_bar.yaml"), "--task", "x=-350,y=300",
-                 "--wrench", "1,0,0,0,0,0"])
-    err = capsys.readouterr().err.strip().splitlines()
+    (folder / "five_bar.urdf").write_text(urdf)
+    (folder / "five_bar.yaml").write_text(f"urdf: five_bar.urdf\n{yaml}")
+    code = main(["deform", "--machine", str(folder / "five_bar.yaml"), "--task", task, "--wrench", "1,0,0,0,0,0"])
+    return code, capsys.readouterr().err.strip().splitlines()
+
+
+def test_the_command_line_names_it_in_its_one_line(machine, tmp_path, capsys):
+    code, err = _deform(tmp_path, "x=-350,y=300", capsys)
     assert code == 2 and len(err) == 1
     assert "does not assemble there (the loops do not close: the limb of joints act2, b2, p2" in err[0]
 
@@ -61,12 +65,7 @@ def test_check_exits_1_when_the_home_pose_does_not_assemble(tmp_path, capsys):
 def test_a_pose_in_metres_on_the_command_line_is_told_once_in_its_units(tmp_path, capsys):
     """--task in m on the five-bar (mm expected): the error said the hint twice (its own doubt and the warning
     before it) and labelled its lengths-only task (mm, deg)."""
-    urdf, yaml = five_bar.texts()
-    (tmp_path / "five_bar.urdf").write_text(urdf)
-    (tmp_path / "five_bar.yaml").write_text(f"urdf: five_bar.urdf\n{yaml}")
-    code = main(["deform", "--machine", str(tmp_path / "five_bar.yaml"), "--task", "x=0.02,y=0.35",
-                 "--wrench", "1,0,0,0,0,0"])
-    err = capsys.readouterr().err.strip().splitlines()
+    code, err = _deform(tmp_path, "x=0.02,y=0.35", capsys)
     assert code == 2 and len(err) == 1
     assert err[0].startswith("pmstiff: error: --task x=0.02,y=0.35 (mm): ") and err[0].count("is under 1 mm") == 1
 

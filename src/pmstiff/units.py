@@ -66,6 +66,16 @@ def angle(x, digits: int = 6) -> str:
     return f"{number(x, digits)} rad ({deg})"
 
 
+def past_a_turn(angle) -> bool:
+    """Whether an angle (rad) looks like degrees typed for radians: more than a full turn."""
+    return abs(angle) > 2 * math.pi
+
+
+def far_beyond(length, size: float) -> bool:
+    """Whether a length (m) looks like mm typed for m: over 100 machine sizes ``size`` (m) and over 100 m."""
+    return abs(length) > 100.0 * max(1.0, size)
+
+
 def _scaled(x, factor):
     try:
         return float(x) * factor

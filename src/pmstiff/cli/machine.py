@@ -32,10 +32,10 @@ _ANGLES = ("rx", "ry", "rz")
 
 def task_units(mech) -> str:
     """``"(mm, deg)"``, or ``"(mm)"`` | ``"(deg)"`` where the task coordinates are all lengths | all angles."""
-    names = tuple(mech.task.coordinates) if mech.task is not None else ()
-    kinds = [u for u, has in (("mm", any(c not in _ANGLES for c in names)), ("deg", any(c in _ANGLES for c in names)))
-             if has]
-    return f"({', '.join(kinds or ['mm', 'deg'])})"
+    found = {unit_of(c) for c in (mech.task.coordinates if mech.task is not None else ())} or {"mm", "deg"}
+    return f"({', '.join(u for u in ('mm', 'deg') if u in found)})"
+
+
 #: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
 MAX_MAP_POSES = 40000
 

@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
+from ... import units
 from ...errors import PmStiffWarning
 from .elastic_spec import LONG_M
 from .urdf_check import parse_xml
@@ -84,9 +85,9 @@ def _check_home(mech) -> None:
         joint = model.joints[model.getJointId(name)]
         if joint.nv != 1:                                 # one coordinate (a continuous joint's cos, sin: nq 2)
             continue
-        if not joint.shortname().startswith("JointModelP"):
-            turns += [f"{name} = {value:g}"] if abs(value) > 2 * np.pi else []
-        elif abs(value) > 100.0 * max(1.0, mech.length_scale):
+        if not joint.shortname().startswith("JointModelP"):      # a turning joint
+            turns += [f"{name} = {value:g}"] if units.past_a_turn(value) else []
+        elif units.far_beyond(value, mech.length_scale):
             slides.append(f"{name} = {value:g}")
     if turns:
         warnings.warn(f"{d.source}: key home: {', '.join(turns)} rad, past 2π: home values of turning joints are in "

@@ -10,6 +10,7 @@ import numpy as np
 
 from ... import units
 from ...errors import PmStiffWarning
+from . import model as model_mod
 
 
 def limited_joints(model) -> list[tuple[str, int, float, float, bool]]:
@@ -25,7 +26,7 @@ def limited_joints(model) -> list[tuple[str, int, float, float, bool]]:
             continue
         a, b = float(lo[jm.idx_q]), float(hi[jm.idx_q])
         if np.isfinite(a) and np.isfinite(b) and b > a:
-            out.append((model.names[j], jm.idx_q, a, b, not jm.shortname().startswith("JointModelP")))
+            out.append((model.names[j], jm.idx_q, a, b, not model_mod.slides(jm)))
     return out
 
 
@@ -46,11 +47,11 @@ def warn_units(mech, task, actuators=None) -> None:
             continue
         big = float(a.max())
         si = units.system() == "si"                     # the command line reads its own units already
-        if c in ("rx", "ry", "rz") and big > 2 * np.pi:
+        if c in ("rx", "ry", "rz") and units.past_a_turn(big):
             warnings.warn(f"{mech.name}: task {c} = {units.angle(big)} is more than a full turn"
                           + ("; task angles are in radians (a value in degrees?)" if si else ""),
                           PmStiffWarning, stacklevel=3)
-        elif c in ("x", "y", "z") and big > 100.0 * max(1.0, mech.length_scale):
+        elif c in ("x", "y", "z") and units.far_beyond(big, mech.length_scale):
             warnings.warn(f"{mech.name}: task {c} = {units.length(big)} is over 100 times the machine's size "
                           f"({units.length(mech.length_scale, 3)})"
                           + ("; task lengths are in m (a value in mm?)" if si else ""), PmStiffWarning,
@@ -67,10 +68,10 @@ def _warn_actuator_units(mech, actuators) -> None:
     for k, name in enumerate(mech.actuators):
         a = A[:, k][np.isfinite(A[:, k])]
         big = float(a.max()) if a.size else 0.0
-        sliding = mech.model.joints[mech.model.getJointId(name)].shortname().startswith("JointModelP")
-        if not sliding and big > 2 * np.pi:
+        sliding = model_mod.slides(mech.model.joints[mech.model.getJointId(name)])
+        if not sliding and units.past_a_turn(big):
             turns.append(f"{name} = {units.angle(big)}")
-        elif sliding and big > 100.0 * max(1.0, mech.length_scale):
+        elif sliding and units.far_beyond(big, mech.length_scale):
             slides.append(f"{name} = {units.length(big)}")
     if turns:
         warnings.warn(f"{mech.name}: actuator {', '.join(turns)}: more than a full turn"

@@ -192,6 +192,11 @@ def length_scale(model: pin.Model) -> float:
     return float(big) if big > 0 else 1.0
 
 
+def slides(joint) -> bool:
+    """Whether a Pinocchio joint model is prismatic (PX, PY, PZ, PrismaticUnaligned)."""
+    return joint.shortname().startswith("JointModelP")
+
+
 def velocity_scale(model: pin.Model, length: float) -> np.ndarray:
     """``(nv,)`` scale of each velocity coordinate: ``length`` for prismatic axes, 1 for rotations.
 
@@ -201,7 +206,7 @@ def velocity_scale(model: pin.Model, length: float) -> np.ndarray:
     out = np.ones(model.nv)
     for j in range(1, model.njoints):
         jm = model.joints[j]
-        if jm.shortname().startswith("JointModelP"):         # PX, PY, PZ, PrismaticUnaligned
+        if slides(jm):
             out[jm.idx_v:jm.idx_v + jm.nv] = length
     return out
 

@@ -162,8 +162,9 @@ def test_a_wider_wave_reach_gives_the_same_configurations_in_fewer_waves(name):
 
 def test_a_spherical_jointed_path_starts_each_pose_from_the_secant_on_the_joints_groups(monkeypatch):
     """A 6-UPS written with spherical joints (quaternions: nq ≠ nv) along a straight path: a pose that continues
-    its source's step starts from q_s ⊕ α·(q_s ⊖ q_ss), Pinocchio's integrate and difference, so its start is a
-    second-order guess (much nearer its solution than its source is); the compiled and the numpy secant agree."""
+    its source's step starts from q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) over the poses before it on the line, Pinocchio's
+    integrate and difference, so its start is a guess of order h² to h⁴ (much nearer its solution than its
+    source is); the compiled extrapolation agrees with Pinocchio's."""
     import pinocchio as pin
 
     from pmstiff import Mechanism
@@ -197,7 +198,9 @@ def test_a_spherical_jointed_path_starts_each_pose_from_the_secant_on_the_joints
     assert np.median(guess) < 0.05 * step
     # the kernel's secant against Pinocchio's group operations
     rng = np.random.default_rng(1)
-    Qs, Qss, a = Q[1:41], Q[:40], rng.uniform(0.5, 3.0, 40)
-    ref = np.array([pin.integrate(model, qs, ai * pin.difference(model, qss, qs)) for qs, qss, ai in zip(Qs, Qss, a)])
-    np.testing.assert_allclose(compiled_newton.secant(m.linkage.compiled_kinematics, Qs, Qss, a), ref, atol=1e-12)
+    Qs, Qc, c = Q[3:43], np.stack([Q[2:42], Q[1:41], Q[:40]], axis=1), rng.uniform(-3.0, 3.0, (40, 3))
+    c[::2, 1:] = 0.0                                   # the secant alone: c = (−α, 0, 0)
+    ref = np.array([pin.integrate(model, qs, sum(cj * pin.difference(model, qs, qj) for cj, qj in zip(cs, qc)))
+                    for qs, qc, cs in zip(Qs, Qc, c)])
+    np.testing.assert_allclose(compiled_newton.secant(m.linkage.compiled_kinematics, Qs, Qc, c), ref, atol=1e-12)
     assert compiled_closure.for_batch(m.linkage, n) is not None

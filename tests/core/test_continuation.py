@@ -1,6 +1,7 @@
 """The continuation's schedule (:func:`pmstiff.core.kinematics.continuation.continuation`) on a stand-in solver
 whose configurations are a known function of the pose: which poses each wave takes, from where, and the
-secant start q_s + α·(q_s − q_ss) of a pose that continues its source's step."""
+extrapolated start of a pose that continues its source's step (the secant, or the polynomial through the
+poses before it on the line)."""
 
 from __future__ import annotations
 
@@ -59,6 +60,31 @@ def test_a_pose_along_its_sources_step_starts_from_the_secant():
         assert hit[two_back].all()
         beyond += (two_back & far).sum()
     assert extrapolated >= 0.9 * len(X) and beyond >= 0.5 * len(X)              # α ≠ 1 too
+
+
+def test_a_grids_line_extrapolates_a_cubic_exactly():
+    """Poses along a line spaced unevenly (each step 1.1 × the last): where a pose at most two of its source's
+    steps on has three solved poses before it on the line, its start is the cubic through them and its
+    source, exact for configurations cubic in the pose (the secant's error is of order h²)."""
+    s = np.cumsum(0.01 * 1.1 ** np.arange(40))
+    X = s[:, None] * np.array([[1.0, -0.5]])
+
+    def cubic(x):
+        return np.column_stack([x[:, 0] ** 3, x[:, 0] ** 2 - x[:, 1], 2.0 * x[:, 0] + x[:, 1] ** 3])
+
+    Q, solved, src, waves = _run(X, X[0], reach=1.5, q_of=cubic)
+    four_back = 0
+    for idx, Q0 in waves[1:]:
+        chain = [idx]
+        for _ in range(4):
+            chain.append(np.where(chain[-1] >= 0, src[np.maximum(chain[-1], 0)], -1))
+        s, ss = chain[1], chain[2]
+        near = np.linalg.norm(X[idx] - X[s], axis=1) <= 2.0 * np.linalg.norm(X[s] - X[ss], axis=1)
+        deep = (chain[4] >= 0) & near
+        err = np.abs(Q0 - cubic(X[idx])).max(1)
+        assert (err[deep] <= 1e-13 * np.abs(Q).max()).all()
+        four_back += deep.sum()
+    assert four_back >= len(X) - 6
 
 
 def test_a_pose_off_its_sources_line_starts_from_the_source():

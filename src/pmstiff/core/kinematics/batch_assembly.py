@@ -281,19 +281,20 @@ def _finite_rows(X: np.ndarray, names, what: str, on_invalid: str) -> np.ndarray
 
 def _secant(mech, n: int):
     """The continuation's extrapolation (:func:`pmstiff.core.kinematics.continuation.continuation`'s ``linear``):
-    q_s + α·(q_s − q_ss) where configurations add, q_s ⊕ α·(q_s ⊖ q_ss) on the compiled tree's groups (a
-    spherical or continuous joint; compiled where the batch of ``n`` poses is), none on a tree it does not know."""
+    q_s + Σ_j c_j·(q_j − q_s) where configurations add, q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) on the compiled tree's groups
+    (a spherical or continuous joint; compiled where the batch of ``n`` poses is), none on a tree it does not
+    know."""
     if mech.model.nq == mech.model.nv:
         return True
     lay = mech.tree_layout
     if lay is None:
         return False
 
-    def secant(Qs, Qss, a):
+    def secant(Qs, Qc, c):
         K = compiled_closure.for_batch(mech, n)
         if K is not None:
-            return compiled_newton.secant(K, Qs, Qss, a)
-        return tree_integrate(lay, Qs, a[:, None] * tree_difference(lay, Qss, Qs))
+            return compiled_newton.secant(K, Qs, Qc, c)
+        return tree_integrate(lay, Qs, sum(c[:, j, None] * tree_difference(lay, Qs, Qc[:, j]) for j in range(c.shape[1])))
     return secant
 
 

@@ -285,13 +285,18 @@ def difference(q0, q1, K, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def secant_poses(Qs, Qss, a, K, out, lo, hi):
-    """q_s ⊕ α·(q_s ⊖ q_ss) into ``out`` at rows ``lo``…``hi − 1``: the continuation's extrapolated starts."""
-    v = np.empty(K.mask.shape[1])
+def secant_poses(Qs, Qc, c, K, out, lo, hi):
+    """q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) into ``out`` at rows ``lo``…``hi − 1`` (``Qc`` ``(n, J, nq)``, ``c`` ``(n, J)``):
+    the continuation's extrapolated starts."""
+    nv = K.mask.shape[1]
+    v, d = np.empty(nv), np.empty(nv)
     for p in range(lo, hi):
-        difference(Qss[p], Qs[p], K, v)
-        for c in range(len(v)):
-            v[c] *= a[p]
+        v[:] = 0.0
+        for j in range(Qc.shape[1]):
+            if c[p, j] != 0.0:
+                difference(Qs[p], Qc[p, j], K, d)
+                for i in range(nv):
+                    v[i] += c[p, j] * d[i]
         integrate(Qs[p], v, K, out[p])
 
 
@@ -365,9 +370,10 @@ def jacobians(mech, K, qs: np.ndarray, frame: int) -> tuple[np.ndarray, np.ndarr
     return jac, J
 
 
-def secant(K, Qs: np.ndarray, Qss: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """``(n, nq)`` q_s ⊕ α·(q_s ⊖ q_ss) of each row (``K``: the mechanism's compiled kinematics)."""
-    Qs, Qss = np.ascontiguousarray(Qs, float), np.ascontiguousarray(Qss, float)
+def secant(K, Qs: np.ndarray, Qc: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``(n, nq)`` q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) of each row (``Qc`` ``(n, J, nq)``, ``c`` ``(n, J)``; ``K``: the
+    mechanism's compiled kinematics)."""
+    Qs, Qc = np.ascontiguousarray(Qs, float), np.ascontiguousarray(Qc, float)
     out = np.empty_like(Qs)
-    over_blocks(secant_poses, len(Qs), Qs, Qss, np.ascontiguousarray(a, float), K, out)
+    over_blocks(secant_poses, len(Qs), Qs, Qc, np.ascontiguousarray(c, float), K, out)
     return out

@@ -14,6 +14,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 WAVE_REACH = 1.5          # a wave: the unsolved poses within this factor of the nearest distance
+ORDER = 3                 # an extrapolated start: a polynomial through up to this many solved poses of its chain,
+COLLINEAR = 1e-3          # those on the chain's line within this fraction of a step, spaced 0.5-2 times apart,
+FAR = 2.0                 # for a pose at most this many steps on (farther: the secant of the last two)
 
 
 class _Front:
@@ -124,6 +127,58 @@ def _straight(Y, wave, src):
 
 
 @numba.njit(cache=True)
+def _extrapolation(Y, idx, src, alpha):
+    """(chain ``(n, ORDER)``, c ``(n, ORDER)``): the start of pose ``idx[r]``, α = ``alpha[r]`` steps on from its
+    source s along the line of s's own step (:func:`_straight`), is q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) over the poses
+    ``chain[r]``: s's source, its source's source, … while each continues the line (within :data:`COLLINEAR`
+    of a step, 0.5-2 times as long as the next), up to :data:`ORDER` of them where α ≤ :data:`FAR`. c are
+    the Lagrange weights at α of the poses' positions along the line (s at 0, s's source at −1): −α for the
+    secant alone, an error of order h^(k+1) through k poses. Unused entries: s itself, weight 0."""
+    n = len(idx)
+    chain = np.empty((n, ORDER), np.int64)
+    coef = np.zeros((n, ORDER))
+    pts = np.empty(ORDER + 1, np.int64)
+    t = np.empty(ORDER + 1)
+    for r in range(n):
+        a = alpha[r]
+        pts[0] = s = src[idx[r]]
+        pts[1] = src[s]
+        t[0], t[1] = 0.0, -1.0
+        deg = 1
+        while deg < ORDER and a <= FAR:
+            nxt = src[pts[deg]]
+            if nxt < 0:
+                break
+            so = st = 0.0
+            for c in range(Y.shape[1]):
+                step, prior = Y[pts[deg - 1], c] - Y[pts[deg], c], Y[pts[deg], c] - Y[nxt, c]
+                so += prior * step
+                st += step * step
+            b = so / max(st, 1e-300)
+            if not 0.5 < b < 2.0:
+                break
+            e2 = p2 = 0.0
+            for c in range(Y.shape[1]):
+                step, prior = Y[pts[deg - 1], c] - Y[pts[deg], c], Y[pts[deg], c] - Y[nxt, c]
+                e2 += (prior - b * step) ** 2
+                p2 += prior * prior
+            if np.sqrt(e2) > COLLINEAR * np.sqrt(p2):
+                break
+            deg += 1
+            pts[deg] = nxt
+            t[deg] = t[deg - 1] - b * (t[deg - 2] - t[deg - 1])
+        for j in range(ORDER):
+            chain[r, j] = pts[j + 1] if j < deg else s
+        for j in range(1, deg + 1):
+            w = 1.0
+            for i in range(deg + 1):
+                if i != j:
+                    w *= (a - t[i]) / (t[j] - t[i])
+            coef[r, j - 1] = w
+    return chain, coef
+
+
+@numba.njit(cache=True)
 def _neighbour_lists(pairs, n):
     """(first ``(n + 1,)``, neighbours): each pose's neighbours from the pairs ``(P, 2)``, both ways."""
     first = np.zeros(n + 1, np.int64)
@@ -167,9 +222,11 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
     returns (Q, converged). ``linear``: a pose that continues its source's own step in a straight line,
-    α times as far, starts from the extrapolation q_s + α·(q_s − q_ss) (an error of order h² instead of
-    h: one Newton iteration fewer); ``True`` where configurations add (nq = nv), else a function
-    ``(Q_s, Q_ss, α)`` → the extrapolated configurations (on the joints' groups, q_s ⊕ α·(q_s ⊖ q_ss));
+    α times as far, starts from the polynomial through the solved poses of that line
+    (:func:`_extrapolation`: q_s − α·(q_ss − q_s) from two, an error of order h² instead of h; through
+    four on a grid's line, h⁴, where a Newton step lands below the tolerance and needs no polishing);
+    ``True`` where configurations add (nq = nv), else a function ``(Q_s, Q_chain, c)`` → the extrapolated
+    configurations on the joints' groups, q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) (``Q_chain`` ``(n, ORDER, nq)``);
     ``False``: each pose starts from its source. Returns (Q ``(N, nq)``, solved ``(N,)``,
     source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
     runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
@@ -190,8 +247,9 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
         if linear:
             k, a = _straight(front.Y, wave, src)
             if k.size:
-                Qs, Qss = Q[starts[k]], Q[src[starts[k]]]
-                Q0[k] = Qs + a[:, None] * (Qs - Qss) if linear is True else linear(Qs, Qss, a)
+                chain, c = _extrapolation(front.Y, wave[k], src, a)
+                Qs, Qc = Q[starts[k]], Q[chain]
+                Q0[k] = Qs + np.einsum("nj,njq->nq", c, Qc - Qs[:, None]) if linear is True else linear(Qs, Qc, c)
         Qw, ok = solve_wave(wave, Q0)
         good = wave[ok]
         Q[good] = Qw[ok]

@@ -36,7 +36,7 @@ def assembly() -> None:
     m = gallery.build("6-ups")
     Q = m.assemble(task=_grid(m))                              # 64 poses: compiled
     motions.jacobians(m.linkage, Q, m.frame_id(m.platform_frame))
-    compiled_newton.secant(m.linkage.compiled_kinematics, Q, Q, np.ones(len(Q)))     # spherical joints' starts
+    compiled_newton.secant(m.linkage.compiled_kinematics, Q, Q[:, None], -np.ones((len(Q), 1)))   # spherical joints' starts
     compiled_closure.numpy_reference(m).assemble(task=_grid(m, 3))
     batch.kappa(Design(), np.full(64, 0.7), np.linspace(-0.3, 0.3, 64), np.zeros(64), W, with_deformation=True)
 

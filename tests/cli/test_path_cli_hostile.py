@@ -43,13 +43,20 @@ def test_a_nan_cell_names_its_row(tmp_path, capsys):
     ("q=-5:5", "--place 'q=-5:5': 'q' is not a task coordinate of 3-RPS; expected some of ['z', 'rx', 'ry']"),
     ("z=5:-5", "--place 'z=5:-5': z=5:-5 (mm): expected finite low <= high"),
     ("rx=nan:5", "--place 'rx=nan:5': rx=nan:5 (deg): expected finite low <= high"),
-    ("ry=140:150", "--place 'ry=140:150': at no placement of the grid over these offsets is every path point "
-                   "reachable"),
 ])
 def test_place_speaks_the_command_line(tmp_path, capsys, place, words):
     err = _error(tmp_path, capsys, ["--path", str(_path(tmp_path)), "--wrench", WRENCH, "--place", place])
     assert words in err and "over[" not in err and "over:" not in err
-    assert "2.44" not in err                                   # 140° not reported in rad
+
+
+def test_place_where_no_placement_reaches_says_so(tmp_path, capsys):
+    """Every placement at ry = 90°, the gimbal lock of the 3-RPS's xyz angles (its legs reach any tilt, turned
+    over past 90°: strokes are not enforced)."""
+    f = tmp_path / "flat.csv"
+    f.write_text("z,rx,ry\n" + "".join(f"{620 + 10 * k},0,0\n" for k in range(5)), encoding="utf-8")
+    err = _error(tmp_path, capsys, ["--path", str(f), "--wrench", WRENCH, "--place", "ry=90:90"])
+    assert "--place 'ry=90:90': at no placement of the grid over these offsets is every path point reachable" in err
+    assert "1.57" not in err                                   # 90° not reported in rad
 
 
 @pytest.mark.parametrize("change,words", [

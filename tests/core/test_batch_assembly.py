@@ -120,9 +120,9 @@ def test_batched_log3_and_jlog3_equal_pinocchio():
 def test_batched_task_angles_equal_scipy(order):
     from scipy.spatial.transform import Rotation
 
-    from pmstiff.core.kinematics.batch_assembly import _tait_bryan
+    from pmstiff.core.kinematics.angles import tait_bryan
     R = Rotation.random(200, random_state=3)
-    got = _tait_bryan(R.as_matrix(), *["xyz".index(a) for a in order])
+    got = tait_bryan(R.as_matrix(), *["xyz".index(a) for a in order])
     np.testing.assert_allclose(got, R.as_euler(order.upper()), rtol=0, atol=1e-12)
 
 

@@ -63,7 +63,8 @@ def _machine(name, tmp_path_factory):
 def _task(m, far: bool = True) -> dict:
     """A 6 × 6 grid over the first two task coordinates, wide enough for several continuation waves, then
     (``far``) a pose out of reach: ry 2.5 rad from home (10 m along x on the machines without ry; the
-    Tricept's prismatic legs reach any such, strokes not enforced). The 3-RPR turns from home to its
+    Tricept's prismatic legs reach any such, and the 6-UPS's, 3-RPS's, 3-PRS's and Exechon's any tilt,
+    turned over past 90°, in steps from the grid: strokes are not enforced). The 3-RPR turns from home to its
     singular poses at rz = −60° (every leg through one point)."""
     home = m.task_values(m.home)
     if m.name == "planar 3-RPR":
@@ -82,7 +83,7 @@ def _task(m, far: bool = True) -> dict:
 
 
 #: Rows of the grid out of reach (the far pose), and singular (the 3-RPR's rz = −60°).
-FAR = {name: 1 for name in MACHINES if name not in ("tricept", "planar 3-rpr")}
+FAR = {name: 1 for name in ("2upr-2pru", "delta", "user delta")}
 SINGULAR = {"planar 3-rpr": 3}
 
 
@@ -119,7 +120,7 @@ def test_the_compiled_wave_is_what_runs(pair, monkeypatch):
     ref.assemble(task=task, on_invalid="nan")
     assert not calls
     m.assemble(task=task, on_invalid="nan")
-    assert sum(calls) == np.broadcast_arrays(*task.values())[0].size      # every pose, once, in some wave
+    assert sum(calls) >= np.broadcast_arrays(*task.values())[0].size      # every pose (a far one in steps)
 
 
 @pytest.mark.parametrize("method", ["auto", "energy"])

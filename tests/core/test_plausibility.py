@@ -89,13 +89,17 @@ def test_task_in_metres_on_the_command_line_warns(capsys):
     assert re.search(r"at [\d.]+ mm, outside its limits \[263\.059, 1183\.77\] mm", err[1]), err[1]
 
 
-def test_task_far_from_home_on_the_command_line_says_why_it_does_not_assemble(capsys):
-    assert main(["deform", "--machine", "3-rps", "--task", "z=650000,rx=0,ry=0", "--wrench", WRENCH]) == 2
-    err = capsys.readouterr().err
+def test_task_far_from_home_on_the_command_line_says_how_far(capsys):
+    """z = 650 000 mm (a slip for 650 mm): the 3-RPS's legs reach it (strokes not enforced), in at most
+    MAX_STEPS steps from home (it took 10 000 steps of 0.1 machine sizes, half a minute); the line says
+    how far that is from home, and the leg past its stroke."""
+    assert main(["deform", "--machine", "3-rps", "--task", "z=650000,rx=0,ry=0", "--wrench", WRENCH]) == 0
+    out, err = capsys.readouterr()
     m = gallery.build("3-rps")
     home_z = m.task_values(m.home)["z"]
-    assert err.startswith("pmstiff: error: --task z=650000,rx=0,ry=0 (mm, deg): 3-RPS does not assemble")
+    assert "pose: z = 650000 mm" in out
     assert f"the position is {abs(650000 - 1e3 * home_z):.4g} mm from the home pose's (z = {1e3 * home_z:.4g} mm)" in err
+    assert "joint leg1_p at 650000 mm, outside its limits" in err
     from pmstiff.cli.machine import task_doubt
     assert task_doubt(m, {"z": 0.65, "rx": 0.0, "ry": 0.0}) is None
     assert task_doubt(m, {"z": 0.0, "rx": 0.1, "ry": 0.0}) is None            # zero is a position, not a slip

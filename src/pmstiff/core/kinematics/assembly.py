@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from ...errors import ConvergenceError, InputError
 from ..description.sidecar import TASK_COORDINATES
 from . import model as model_mod
+from .angles import canonical, gimbal_lock, tait_bryan
 
 MAX_ITER = 80
 SVD_RTOL = 1e-10
@@ -43,8 +44,10 @@ def closure_error(mech, q: np.ndarray, task: dict | None = None, closures=None):
         lin.append(np.ones(3, bool))
     if task:
         kt = mech.task_index
-        values, rates = task_coordinates(p[kt], R[kt], J[kt], mech.task.rotation_order)
-        for name, target in task.items():
+        order = mech.task.rotation_order
+        values, rates = task_coordinates(p[kt], R[kt], J[kt], order)
+        goal = canonical(task, np.array(list(task.values()), float), order)   # the middle angle within ±90°
+        for name, target in zip(task, goal):
             i = TASK_COORDINATES.index(name)
             err = values[i] - target
             if i >= 3:
@@ -67,7 +70,8 @@ def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: 
 
     R = R_a(a)·R_b(b)·R_c(c) for ``order`` "abc" (intrinsic); the angle about axis x is rx etc.
     """
-    angles = Rotation.from_matrix(R).as_euler(order.upper())
+    idx = ["xyz".index(a) for a in order]
+    angles = tait_bryan(np.asarray(R)[None], *idx)[0]
     values = np.empty(6)
     values[:3] = p
     for axis, angle in zip(order, angles):
@@ -78,7 +82,6 @@ def task_coordinates(p: np.ndarray, R: np.ndarray, J: np.ndarray | None, order: 
     e = np.eye(3)
     Ra = Rotation.from_euler(order[0], angles[0]).as_matrix()
     Rb = Rotation.from_euler(order[1], angles[1]).as_matrix()
-    idx = ["xyz".index(a) for a in order]
     E = np.stack([e[idx[0]], Ra @ e[idx[1]], Ra @ Rb @ e[idx[2]]], 1)
     angle_rates = np.linalg.solve(E, J[3:])
     rates = np.empty((6, J.shape[1]))
@@ -209,7 +212,9 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
 
         def attempt(x):
             return lambda q_from: solve(mech, _with_values(mech, q_from, x), free, None, what)
-        return attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid)
+        metric = np.array([1.0 / mech.length_scale if model_mod.slides(mech.model.joints[mech.model.getJointId(a)])
+                           else 1.0 for a in mech.actuators])
+        return attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid, metric)
     if mech.task is None:
         raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                          "[...]}} to assemble from task coordinates")
@@ -228,6 +233,11 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
             return np.full(mech.model.nq, np.nan)
         raise InputError(f"task[{bad[0]!r}] = {target[bad[0]]} is not finite: expected a finite number (m | rad)")
     names = list(target)
+    locked = gimbal_lock(names, np.array(list(target.values())), mech.task.rotation_order)
+    if locked:
+        if on_invalid == "nan":
+            return np.full(mech.model.nq, np.nan)
+        raise InputError(f"task {target}: {locked}")
     goal = np.array([target[k] for k in names])
     angles = np.array([k not in ("x", "y", "z") for k in names])
     values = mech.task_values(q)
@@ -263,26 +273,41 @@ def _with_values(mech, q, values) -> np.ndarray:
     return q
 
 
-#: Smallest step of the continuation of :func:`attempts`, as a share of the way.
+#: Smallest step of the continuation of :func:`attempts`, as a share of the way (of the largest step, for
+#: a pose more than 1 / MIN_SHARE largest steps off).
 MIN_SHARE = 1.0 / 512
+#: Largest step of that continuation (rad; lengths in machine sizes): a pose farther from its start is
+#: reached along the line in steps of at most this, so that it stays on the start's assembly branch; in
+#: at most MAX_STEPS steps (a pose more than 10 machine sizes off: longer ones).
+MAX_STEP = 0.1
+MAX_STEPS = 100
 
 
-def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
-    """The configuration at ``goal`` (task or actuator values): from ``q0`` directly, else by continuation.
+def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str, metric=None) -> np.ndarray:
+    """The configuration at ``goal`` (task or actuator values): from ``q0`` directly where it is within
+    :data:`MAX_STEP` of ``start``, else by continuation (and directly if that does not get there).
 
     ``attempt(x)`` returns the solver of the values ``x`` from a configuration. The continuation walks
     the straight line from ``start`` (``q0``'s values; angles the short way round) to ``goal``, each step
-    from the last solved configuration, doubling a step that converges and halving one that does not,
-    down to :data:`MIN_SHARE` of the way.
+    from the last solved configuration, doubling a step that converges (up to :data:`MAX_STEP`, or a
+    :data:`MAX_STEPS`-th of the way) and halving one that does not, down to :data:`MIN_SHARE` of the way
+    (or of the largest step). ``metric``:
+    the values' scale to radians (default: 1 on ``angles``, 1 / machine size on lengths). A large step
+    from ``q0`` may land on another assembly branch (another working mode of a limb): a pose far off is
+    reached in steps.
     """
-    try:
-        return attempt(goal)(q0)
-    except ConvergenceError as exc:
-        first = exc
     way = goal - start
     way[angles] = (way[angles] + np.pi) % (2 * np.pi) - np.pi
-    q, s, ds = q0, 0.0, 0.5
-    while ds >= MIN_SHARE:
+    metric = np.where(angles, 1.0, 1.0 / mech.length_scale) if metric is None else metric
+    longest = max(MAX_STEP / max(float(np.linalg.norm(way * metric)), 1e-300), 1.0 / MAX_STEPS)  # of the way
+    first = None
+    if longest >= 1.0:
+        try:
+            return attempt(goal)(q0)
+        except ConvergenceError as exc:
+            first = exc
+    q, s, ds = q0, 0.0, min(0.5, longest)
+    while ds >= MIN_SHARE * min(1.0, longest):
         t = min(1.0, s + ds)
         try:
             q = attempt(goal if t == 1.0 else start + t * way)(q)
@@ -291,7 +316,12 @@ def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str)
             continue
         if t == 1.0:
             return q
-        s, ds = t, 2 * ds
+        s, ds = t, min(2 * ds, longest)
+    if first is None:
+        try:
+            return attempt(goal)(q0)
+        except ConvergenceError as exc:
+            first = exc
     if on_invalid == "nan":
         return np.full(mech.model.nq, np.nan)
     head, sep, tail = str(first).rpartition("; expected")

@@ -26,6 +26,7 @@ from ..description.sidecar import TASK_COORDINATES
 from ..spatial.screws import skew
 from . import assembly, compiled_closure, compiled_newton
 from . import model as model_mod
+from .angles import canonical, gimbal_lock, tait_bryan
 from .assembly import MAX_ITER
 from .continuation import WAVE_REACH, continuation
 from .reach import out_of_reach
@@ -77,16 +78,6 @@ def _axis_rotations(axis: int, a: np.ndarray) -> np.ndarray:
     return R
 
 
-def _tait_bryan(R: np.ndarray, i: int, j: int, k: int) -> np.ndarray:
-    """``(n, 3)`` angles (a, b, c) of R = R_i(a)·R_j(b)·R_k(c), (i, j, k) a permutation of the axes
-    (what scipy's intrinsic ``as_euler`` gives, b in [−π/2, π/2])."""
-    e = 1.0 if (j - i) % 3 == 1 else -1.0              # even permutation of (x, y, z)
-    b = np.arcsin(np.clip(e * R[:, i, k], -1.0, 1.0))
-    a = np.arctan2(-e * R[:, j, k], R[:, k, k])
-    c = np.arctan2(-e * R[:, i, j], R[:, i, i])
-    return np.stack([a, b, c], 1)
-
-
 def task_values_batch(p, R, J, order: str, angles: bool = True):
     """Batched :func:`pmstiff.core.kinematics.assembly.task_coordinates`: ``(n, 6)`` values, ``(n, 6, nv)`` rates.
 
@@ -101,7 +92,7 @@ def task_values_batch(p, R, J, order: str, angles: bool = True):
         rates[:, :3] = J[:, :3]
         return values, rates
     idx = ["xyz".index(a) for a in order]
-    angles = _tait_bryan(R, *idx)
+    angles = tait_bryan(R, *idx)
     for k, a in enumerate(idx):
         values[:, 3 + a] = angles[:, k]
     if J is None:
@@ -193,6 +184,8 @@ def solve_batch(mech, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets
     a long path run compiled as its big ones) from :data:`~pmstiff.core.kinematics.compiled_closure.MIN_POSES`,
     else numpy.
     """
+    if targets is not None:                             # the middle angle within ±90°: what the residual reaches
+        targets = canonical(task_names, targets, mech.task.rotation_order)
     K = compiled_closure.for_batch(mech, len(Q0) if batch is None else batch)
     if K is not None:
         return compiled_newton.solve(mech, K, Q0, free_v, task_names, targets)
@@ -279,6 +272,18 @@ def _finite_rows(X: np.ndarray, names, what: str, on_invalid: str) -> np.ndarray
     return ok
 
 
+def _not_locked(mech, names, X: np.ndarray, on_invalid: str) -> np.ndarray:
+    """``(N,)`` False on the task rows at the gimbal lock of the task's angles (:func:`gimbal_lock`); raises
+    for the first with ``"raise"``."""
+    order = mech.task.rotation_order
+    ok = np.array([not gimbal_lock(names, x, order) for x in X]) if "r" + order[1] in names else np.ones(len(X), bool)
+    if not ok.all() and on_invalid == "raise":
+        bad = int(np.flatnonzero(~ok)[0])
+        raise InputError(f"task pose {bad} = {dict(zip(names, X[bad].tolist()))}: "
+                         f"{gimbal_lock(names, X[bad], order)}")
+    return ok
+
+
 def _secant(mech, n: int):
     """The continuation's extrapolation (:func:`pmstiff.core.kinematics.continuation.continuation`'s ``linear``):
     q_s + Σ_j c_j·(q_j − q_s) where configurations add, q_s ⊕ Σ_j c_j·(q_j ⊖ q_s) on the compiled tree's groups
@@ -328,13 +333,13 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
                             for a in mech.actuators])
         x0 = mech.actuator_values(start)
 
-        def solve_wave(idx, Q0):
+        def solve_at(V, Q0):
             Q0 = Q0.copy()
             for c, (i, nq) in enumerate(zip(slots, nqs)):
                 if nq == 2:
-                    Q0[:, i], Q0[:, i + 1] = np.cos(A[idx, c]), np.sin(A[idx, c])
+                    Q0[:, i], Q0[:, i + 1] = np.cos(V[:, c]), np.sin(V[:, c])
                 else:
-                    Q0[:, i] = A[idx, c]
+                    Q0[:, i] = V[:, c]
             Q, ok, _ = solve_batch(mech, Q0, free, batch=len(X))
             return Q, ok
 
@@ -345,21 +350,43 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
                              "[...]}} to assemble from task coordinates")
         assembly.check_task_keys(mech, task)
         names, X = _check_batch_task(mech, task)
-        finite = _finite_rows(X, names, "task", on_invalid)
+        finite = _finite_rows(X, names, "task", on_invalid) & _not_locked(mech, names, X, on_invalid)
         X = X[finite]
         lengths = np.array([c in ("x", "y", "z") for c in names])
         x0 = np.array([mech.task_values(start)[c] for c in names])
 
-        def solve_wave(idx, Q0):
-            Q, ok, _ = solve_batch(mech, Q0, free, names, X[idx], batch=len(X))
+        def solve_at(V, Q0):
+            Q, ok, _ = solve_batch(mech, Q0, free, names, V, batch=len(X))
             return Q, ok
 
         what = "task"
     Q = np.full((len(finite), model.nq), np.nan)
     if not len(X):
         return Q
-    Q_ok, solved, _ = continuation(X, start, x0, _metric(mech, lengths), solve_wave, _secant(mech, len(X)), on_wave,
-                                   reach)
+    metric = _metric(mech, lengths)
+
+    def solve_far(idx, Q_src, X_src):
+        """Poses more than MAX_STEP from their sources: along the line in steps of at most that, all of them a
+        step at a time (a first wave from a far start, a scattered batch: a step straight from the source may
+        land on another assembly branch); one that stalls on the way, as a single pose (halving its steps)."""
+        way = X[idx] - X_src
+        k = np.clip(np.ceil(np.linalg.norm(way * metric, axis=1) / assembly.MAX_STEP), 1, assembly.MAX_STEPS)
+        Q, ok = Q_src.copy(), np.ones(len(idx), bool)
+        for j in range(1, int(k.max()) + 1):
+            live = np.flatnonzero(ok & (j <= k))
+            if not live.size:
+                break
+            Qn, okn = solve_at(X_src[live] + (j / k[live])[:, None] * way[live], Q[live])
+            Q[live[okn]], ok[live[~okn]] = Qn[okn], False
+        for r in np.flatnonzero(~ok):
+            values = dict(zip(names, X[idx[r]].tolist()))
+            Q[r] = assembly.assemble(mech, None, values, Q_src[r], "nan") if what == "task" else \
+                assembly.assemble(mech, X[idx[r]], None, Q_src[r], "nan")
+            ok[r] = np.isfinite(Q[r]).all()
+        return Q, ok
+
+    Q_ok, solved, _ = continuation(X, start, x0, metric, lambda idx, Q0: solve_at(X[idx], Q0), _secant(mech, len(X)),
+                                   on_wave, reach, (assembly.MAX_STEP, solve_far))
     if on_invalid == "raise" and not solved.all():
         k = int(np.flatnonzero(~solved)[0])
         i = int(np.flatnonzero(finite)[k])

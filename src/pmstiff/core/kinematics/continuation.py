@@ -217,7 +217,7 @@ def _update_front(Y, new, first, nbr, done, d, src):
 
 
 def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weights: np.ndarray, solve_wave,
-                 linear: bool = False, on_wave=None, reach: float = WAVE_REACH):
+                 linear: bool = False, on_wave=None, reach: float = WAVE_REACH, far=None):
     """Solve the poses ``X`` ``(N, d)`` in waves from ``start_q`` ``(nq,)``, whose values are ``start_x``.
 
     ``solve_wave(idx, Q0)`` closes the loops of poses ``idx`` from ``Q0`` ``(len(idx), nq)`` and
@@ -230,7 +230,11 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
     ``False``: each pose starts from its source. Returns (Q ``(N, nq)``, solved ``(N,)``,
     source ``(N,)``: the pose each started from, −1 for the start configuration). ``on_wave(done, N)``
     runs after each wave (poses tried so far, solved or not): a progress bar. ``reach``: a wave is the
-    unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one.
+    unsolved poses within ``reach`` × the nearest unsolved pose's distance to a solved one. ``far``:
+    (step, ``solve_far(idx, Q_src, X_src)`` → (Q, converged)): the poses of a wave more than ``step`` from
+    their sources (the start configuration included) are solved by it from their sources' configurations
+    and values (in steps along the line), not with the others: a start that far may land a pose on
+    another assembly branch.
     """
     N = len(X)
     Y = X * weights
@@ -250,7 +254,19 @@ def continuation(X: np.ndarray, start_q: np.ndarray, start_x: np.ndarray, weight
                 chain, c = _extrapolation(front.Y, wave[k], src, a)
                 Qs, Qc = Q[starts[k]], Q[chain]
                 Q0[k] = Qs + np.einsum("nj,njq->nq", c, Qc - Qs[:, None]) if linear is True else linear(Qs, Qc, c)
-        Qw, ok = solve_wave(wave, Q0)
+        if far is None:
+            Qw, ok = solve_wave(wave, Q0)
+        else:
+            Qw, ok = np.empty_like(Q0), np.zeros(len(wave), bool)
+            alone = front.d[wave] > far[0]
+            near, away = np.flatnonzero(~alone), np.flatnonzero(alone)
+            if near.size:
+                Qw[near], ok[near] = solve_wave(wave[near], Q0[near])
+            if away.size:
+                s = starts[away]
+                Q_src = np.where((s < 0)[:, None], start_q[None], Q[np.maximum(s, 0)])
+                X_src = np.where((s < 0)[:, None], start_x[None], X[np.maximum(s, 0)])
+                Qw[away], ok[away] = far[1](wave[away], Q_src, X_src)
         good = wave[ok]
         Q[good] = Qw[ok]
         solved[good], done[wave] = True, True

@@ -272,8 +272,9 @@ class Linkage:
 
         Returns:
             ``(nq,)``, or ``(N, nq)`` for a batch (continuation from solved neighbours,
-            docs/format.md section 4): closure residual below 1e-12 (m | rad). A single pose that
-            does not converge from ``q0`` is reached by continuation along the line from ``q0``'s
+            docs/format.md section 4): closure residual below 1e-12 (m | rad). A single pose more than
+            0.1 (rad, or machine sizes) from ``q0``'s values, or that does not converge from ``q0``, is
+            reached by continuation in steps along the line from ``q0``'s
             values to the target.
 
         Raises:

@@ -127,22 +127,22 @@ def command_jacobian(mech, q) -> np.ndarray:
     """
     names = mech.task_coordinates
     rows = [TASK_COORDINATES.index(c) for c in names]
-    Nm = motions.closure_motions(mech.linkage, q)
-    if Nm.shape[2] != len(names):
-        raise SingularPoseError(f"{mech.name}: the machine has {Nm.shape[2]} degrees of freedom at path point 0 "
-                                f"and {len(names)} task coordinates {list(names)}; expected as many")
+    Nm = motions.closure_motions(mech.linkage, q)      # with idle motions (a rod spinning about its line) too
+    if Nm.shape[2] < len(names):
+        raise SingularPoseError(f"{mech.name}: the loops leave {Nm.shape[2]} motions along the path and there are "
+                                f"{len(names)} task coordinates {list(names)}; expected at least as many")
     fb = mech.linkage.frame_batch(q, (mech.frame_id(mech.platform_frame), mech.frame_id(mech.task.frame)))
     order = mech.task.rotation_order
     rates_task = task_values_batch(fb.p[:, 1], fb.R[:, 1], fb.J[:, 1] @ Nm, order)[1][:, rows]
     p_t, R_t, r = tool.pose(mech.linkage, q)
     J_t = twist_shift_matrix(r) @ fb.J[:, 0] @ Nm
     rates_tool = task_values_batch(p_t, R_t, J_t, order)[1][:, rows]
-    cond = np.linalg.cond(rates_task)
+    cond = np.linalg.cond(rates_task)                  # (n_c, motions): the idle motions move neither
     if not (cond < 1e12).all():
         i = int(np.flatnonzero(~(cond < 1e12))[0])
         raise SingularPoseError(f"{mech.name}: at path point {i} the task coordinates do not set the pose "
                                 f"(condition number {cond[i]:.3g}); expected a point away from singularities")
-    return rates_tool @ np.linalg.inv(rates_task)
+    return rates_tool @ np.linalg.pinv(rates_task)
 
 
 def _wrap(e: np.ndarray) -> np.ndarray:

@@ -1,0 +1,65 @@
+"""The task's angles: Tait–Bryan angles of a rotation, and a target's angles written with the middle one
+within ±90°.
+
+R = R_a(α)·R_b(β)·R_c(γ) for a rotation order "abc" (intrinsic, docs/format.md): the angles of a rotation
+are read with β in [−π/2, π/2] (scipy's ``as_euler``); (α + π, π − β, γ + π) is the same rotation, so a
+target with |β| > π/2 is that one. At |β| = π/2 (gimbal lock) α and γ turn about one axis and the angles
+do not fix the orientation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: A target's middle angle this close to ±π/2 (rad) is at the gimbal lock of the task's angles.
+GIMBAL = 1e-9
+
+
+def tait_bryan(R: np.ndarray, i: int, j: int, k: int) -> np.ndarray:
+    """``(n, 3)`` angles (a, b, c) of R ``(n, 3, 3)`` = R_i(a)·R_j(b)·R_k(c), (i, j, k) a permutation of the
+    axes (what scipy's intrinsic ``as_euler`` gives, b in [−π/2, π/2], without its gimbal-lock warning)."""
+    e = 1.0 if (j - i) % 3 == 1 else -1.0              # even permutation of (x, y, z)
+    b = np.arcsin(np.clip(e * R[:, i, k], -1.0, 1.0))
+    a = np.arctan2(-e * R[:, j, k], R[:, k, k])
+    c = np.arctan2(-e * R[:, i, j], R[:, i, i])
+    return np.stack([a, b, c], 1)
+
+
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def canonical(names, X: np.ndarray, order: str) -> np.ndarray:
+    """Task values ``X`` ``(n, len(names))`` (or ``(len(names),)``) with the middle angle of ``order`` in
+    [−π/2, π/2]: where it is past ±π/2, (α + π, π − β, γ + π) on those of the three that are task
+    coordinates (the same rotation; the angles the solver's residual can reach). Others unchanged."""
+    names = list(names)
+    mid = "r" + order[1]
+    if mid not in names:
+        return X
+    X = np.array(X, float)
+    rows = X.reshape(-1, len(names))
+    b = _wrap(rows[:, names.index(mid)])
+    past = np.abs(b) > np.pi / 2
+    if past.any():
+        rows[past, names.index(mid)] = np.where(b[past] > 0, np.pi, -np.pi) - b[past]
+        for axis in (order[0], order[2]):
+            if "r" + axis in names:
+                c = names.index("r" + axis)
+                rows[past, c] = _wrap(rows[past, c] + np.pi)
+    return X
+
+
+def gimbal_lock(names, values, order: str) -> str:
+    """Words for a target whose middle angle of ``order`` is at ±90° (``values`` ``(len(names),)``), else ""."""
+    names = list(names)
+    mid = "r" + order[1]
+    if mid not in names or not np.isfinite(values[names.index(mid)]):
+        return ""
+    b = _wrap(float(values[names.index(mid)]))
+    if abs(abs(b) - np.pi / 2) > GIMBAL:
+        return ""
+    outer = " and ".join("r" + a for a in (order[0], order[2]))
+    return (f"{mid} = {np.degrees(b):+.0f} deg is the gimbal lock of the task's {order} angles ({outer} turn "
+            f"about one axis there and do not fix the orientation); expected |{mid}| ≠ 90 deg, or another "
+            "rotation_order in the YAML's task")

@@ -9,6 +9,7 @@ import pytest
 
 import pmstiff
 from pmstiff.cli import machine as cli_machine
+from pmstiff.cli import task_map
 from pmstiff.cli.entry import main
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "docs" / "examples" / "rps.yaml"
@@ -60,7 +61,7 @@ def test_kappa_grid_matches_pointwise():
     m = cli_machine.load(str(EXAMPLE))
     w = np.array([0.0, 0.0, -500.0, 0.0, 0.0, 0.0])
     centre = {"z": 0.64, "rx": np.radians(1.0), "ry": 0.0}
-    a, b, kappa = cli_machine.kappa_grid(m, centre, ("rx", "ry"), np.radians(4), np.radians(4), w)
+    a, b, kappa = task_map.kappa_grid(m, centre, ("rx", "ry"), np.radians(4), np.radians(4), w)
     assert kappa.shape == (3, 3) and np.isfinite(kappa).all()
     assert a[1] == pytest.approx(np.radians(1.0)) and b[1] == 0.0
     q = m.assemble(task={"z": 0.64, "rx": a[0], "ry": b[2]})

@@ -50,7 +50,8 @@ from .args import (
     show_progress,
 )
 from .document import deform_document, deformation_lines, kappa_line, matrix_lines
-from .machine import add_machine_argument, cmd_deform, cmd_map, cmd_urdf
+from .machine import add_machine_argument, cmd_deform, cmd_urdf
+from .task_map import cmd_map
 
 __all__ = ["main", "build_parser", "parse_wrench"]
 

@@ -14,17 +14,14 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ..core.kinematics import tool
-from ..core.spatial.screws import check_wrench
 from ..core.stiffness.conditioning import balanced_condition
 from ..errors import ConvergenceError, InputError, PmStiffError, PmStiffWarning, SingularPoseError
-from ..io.plots import task_kappa_map
 from ..machines import gallery
 from ..machines.gallery import resolve
 from . import loads
-from .args import parse_wrench, show_progress, with_tool
+from .args import with_tool
 from .document import deform_document, deformation_lines, kappa_line
 
 _ANGLES = ("rx", "ry", "rz")
@@ -36,8 +33,6 @@ def task_units(mech) -> str:
     return f"({', '.join(u for u in ('mm', 'deg') if u in found)})"
 
 
-#: Most poses of ``pmstiff map --machine`` (each is one Gauss–Newton assembly, about a millisecond).
-MAX_MAP_POSES = 40000
 
 
 def add_machine_argument(p, task: bool = True) -> None:
@@ -78,7 +73,10 @@ def parse_task(text: str, mech) -> dict[str, float]:
     expected = list(mech.task_coordinates)
     if set(out) != set(expected):
         example = example_task(mech)
-        raise InputError(f"--task {text!r}: expected a value for each of {expected} "
+        unknown, missing = [k for k in out if k not in expected], [k for k in expected if k not in out]
+        said = ([f"{', '.join(unknown)} {'is not a task coordinate' if len(unknown) == 1 else 'are not task coordinates'}"
+                 f" of {mech.name}"] if unknown else []) + ([f"no value for {', '.join(missing)}"] if missing else [])
+        raise InputError(f"--task {text!r}: {'; '.join(said)}; expected a value for each of {expected} "
                          "(mm for x, y, z; deg for rx, ry, rz)" + (f", e.g. {example} (its home pose)" if example else ""))
     doubt = task_doubt(mech, out)
     if doubt:
@@ -173,56 +171,6 @@ def deform(mech, task: dict[str, float], wrench) -> dict:
             "D_mm_rad": [float(v) for v in np.concatenate([D[:3] * 1e3, D[3:]])],
             "kappa": float(mech.stiffness_index(q, wrench)), "residual": mech.closure_residual(q)}
 
-
-#: Poses per batch of κ in :func:`kappa_grid` (a progress bar step; the batch cost per pose is the same).
-KAPPA_CHUNK = 1000
-
-
-def kappa_grid(mech, centre: dict[str, float], axes: tuple[str, str], limit: float, step: float, wrench,
-               *, progress: bool = False):
-    """κ over two task coordinates around ``centre`` (SI), the others held at their ``centre`` value.
-
-    Each axis runs over centre ± ``limit`` by ``step``, both in SI (rad for rx, ry, rz; m for x, y,
-    z). Poses that do not assemble or are singular get NaN. One batched assembly: each pose starts
-    from its nearest solved neighbour, so the map stays on home's assembly branch. ``progress``: a
-    tqdm bar on stderr over the assembly's waves, then over κ in batches of :data:`KAPPA_CHUNK`.
-
-    Returns:
-        (a, b, kappa): axis values ``(na,)``, ``(nb,)`` (SI) and ``(na, nb)`` J⁻¹.
-
-    Raises:
-        InputError: ``axes`` are not two distinct task coordinates, ``centre`` does not give every
-            task coordinate, or the grid has more than :data:`MAX_MAP_POSES` poses.
-    """
-    from ..core.kinematics.assembly import assemble_grid  # deferred: pinocchio
-    names = list(mech.task_coordinates)
-    if len(axes) != 2 or axes[0] == axes[1] or not set(axes) <= set(names):
-        raise InputError(f"--axes {','.join(axes)}: expected two different task coordinates of {names}")
-    if set(centre) != set(names):
-        raise InputError(f"--task: expected a value for each of {names}")
-    if not (np.isfinite(limit) and np.isfinite(step) and limit > 0 and step > 0):
-        raise InputError(f"--limit {limit:g}, --step {step:g}: expected positive numbers")
-    n = int(np.floor(limit / step + 1e-9))
-    if (2 * n + 1) ** 2 > MAX_MAP_POSES:
-        raise InputError(f"--limit / --step: {(2 * n + 1) ** 2} poses, expected at most {MAX_MAP_POSES} "
-                         "(each pose is one closed-loop assembly)")
-    offsets = np.arange(-n, n + 1) * step
-    a, b = centre[axes[0]] + offsets, centre[axes[1]] + offsets
-    kappa = np.full((a.size, b.size), np.nan)
-    bar = tqdm(total=a.size * b.size, desc=f"κ map: assembling {mech.name}", unit="pose", disable=not progress)
-    with bar:
-        def wave(done, _):
-            bar.update(done - bar.n)
-        qs, where = assemble_grid(mech.linkage, centre, axes, a, b, on_wave=wave)
-        bar.reset(total=len(qs))
-        bar.set_description(f"κ map: stiffness of {mech.name}")
-        k = np.empty(len(qs))
-        for start in range(0, len(qs), KAPPA_CHUNK):
-            k[start:start + KAPPA_CHUNK] = mech.stiffness_index(qs[start:start + KAPPA_CHUNK], wrench, on_invalid="nan")
-            bar.update(min(KAPPA_CHUNK, len(qs) - start))
-    for (i, j), v in zip(where, k):
-        kappa[i, j] = v
-    return a, b, kappa
 
 
 
@@ -323,39 +271,6 @@ def tool_of(mech, text: str | None):
     return with_tool(mech, text), "tool"
 
 
-def cmd_map(args) -> int:
-    """``pmstiff map --machine SPEC [--task ...] --axes a,b --limit L --step S`` (mm | deg; default centre: home)."""
-    _only_machine_options(args)
-    mech = resolve(args.machine)
-    names = list(mech.task_coordinates)
-    if args.axes is None:
-        raise InputError(f"--machine {args.machine}: give --axes, two of {','.join(names)} (e.g. "
-                         f"{names[-2]},{names[-1]}), the map's coordinates around --task (default: the home pose)")
-    axes = tuple(a.strip() for a in args.axes.split(","))
-    if len(axes) != 2 or not set(axes) <= set(names):
-        raise InputError(f"--axes {args.axes!r}: expected two task coordinates of {names}, e.g. {names[-2]},{names[-1]}")
-    if _unit(axes[0]) != _unit(axes[1]):
-        raise InputError(f"--axes {args.axes!r}: expected two angles or two lengths (one --limit, one --step)")
-    w = check_wrench(parse_wrench(args.wrench), nonzero=True)
-    if args.task is None:       # home, in the command line's rounding (no 1e-15 deg offsets in the axes)
-        centre = {k: _to_si(k, v) for k, v in task_in_cli_units(mech.task_values(mech.home)).items()}
-    else:
-        centre = parse_task(args.task, mech)
-    a, b, kappa = kappa_grid(mech, centre, axes, _to_si(axes[0], args.limit), _to_si(axes[0], args.step), w,
-                             progress=show_progress(args))
-    if not np.isfinite(kappa).any():
-        doubt = task_doubt(mech, centre) if args.task is not None else None
-        raise InputError(f"--task {pose_words(mech, args.task)}: no pose of the grid assembles and is regular"
-                         + (f" ({doubt})" if doubt else ""))
-    task_kappa_map(mech.name, axes, a, b, kappa, task_in_cli_units(centre), w, args.out)
-    print(f"kappa over {axes[0]}, {axes[1]} around {pose_words(mech, args.task)} {task_units(mech)}: "
-          f"min {np.nanmin(kappa):.5g}, "
-          f"max {np.nanmax(kappa):.5g}, mean {np.nanmean(kappa):.5g} J^-1; "
-          f"{int(np.isnan(kappa).sum())} of {kappa.size} poses do not assemble or are singular")
-    print(f"wrote {args.out}")
-    return 0
-
-
 def cmd_urdf(args) -> int:
     """``pmstiff urdf --machine NAME [--param k=v ...]`` or ``--machine FILE.yaml``: write its files."""
     _only_machine_options(args)
@@ -393,7 +308,10 @@ def write_files(mech, out_dir: str | Path) -> tuple[Path, Path]:
 
 def _cmd_check(args) -> int:
     """Print the summary; exit status 1 when the home pose does not assemble (the summary says why)."""
-    mech = load(args.file, args.urdf) if args.urdf else resolve(args.file)
+    if (args.file is None) == (args.machine is None):
+        raise InputError("check: expected the machine once, as FILE.yaml or --machine FILE.yaml (or a gallery id)")
+    spec = args.file if args.file is not None else args.machine
+    mech = load(spec, args.urdf) if args.urdf else resolve(spec)
     print(mech.summary(), end="")
     try:
         _ = mech.home                                   # cached: the summary assembled it already
@@ -405,6 +323,8 @@ def _cmd_check(args) -> int:
 def register(sub) -> None:
     """Add ``pmstiff check FILE.yaml``."""
     p = sub.add_parser("check", help="load a machine description and print what it means")
-    p.add_argument("file", metavar="FILE.yaml", help="the YAML sidecar (docs/format.md) or a gallery machine id")
+    p.add_argument("file", metavar="FILE.yaml", nargs="?",
+                   help="the YAML sidecar (docs/format.md) or a gallery machine id")
+    p.add_argument("--machine", metavar="FILE.yaml", help="the same, as the other commands take it")
     p.add_argument("--urdf", metavar="FILE.urdf", help="the URDF, when the YAML has no `urdf` key")
     p.set_defaults(func=_cmd_check)

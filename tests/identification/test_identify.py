@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import pmstiff
-from pmstiff import InputError, PmStiffWarning, UnreachablePoseError, identify
+from pmstiff import ConvergenceError, InputError, PmStiffWarning, UnreachablePoseError, identify
 from pmstiff.core.mechanism import Mechanism
 from pmstiff.identification import read_records, records, write_records
 from pmstiff.identification.fit import Problem, solve
@@ -455,7 +455,7 @@ def test_a_fit_sent_to_zero_stiffness_says_it_diverged_and_compares_the_measurem
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)                      # no numpy warning leaks out
         with pytest.raises(ConvergenceError, match=r"the fit diverged.*1e\+03× what the described machine "
-                                                   r"predicts.*in mm\?"):
+                                                   r"predicts.*in mm, or loads in kN\?"):
             identify(m, mm, ACT)
 
 
@@ -508,15 +508,34 @@ def test_one_actuator_fitted_to_measurements_in_mm_is_a_convergence_error_not_a_
         plan.with_measurements(y * 1e3)
     with pytest.raises(ConvergenceError, match=r"^the fit diverged: it sent the parameters where K_M is singular "
                                                r".*; the measured displacements are 1e\+03× what the described "
-                                               r"machine predicts .*: measurements in mm\? SI units \(m\) expected"):
+                                               r"machine predicts .*: measurements in mm, or loads in kN\? SI units \(m, N\) expected"):
         identify(m, mm, ["actuator:leg1_p"])
 
 
-def test_records_that_load_nothing_give_zero_observability_not_nan(m, rec):
+def test_records_that_load_nothing_are_an_input_error(m, rec):
+    """Every load zero: the displacements say nothing of the stiffness (the fit returned the start values as
+    fitted, every parameter 'not determined', and the command line wrote them out)."""
     r0 = records(m, q=rec.q, wrench=np.zeros(6), targets=rec.targets, displacement=np.zeros(rec.targets.shape))
-    res = identify(m, r0, ACT)
-    assert all(np.isfinite(v) for v in res.observability.values()) and res.observability["O2"] == 0.0
-    assert not res.determined.any()
+    with pytest.raises(InputError, match=r"every one of the \d+ records has a zero load: nothing loads the machine"):
+        identify(m, r0, ACT)
+
+
+def test_a_fit_a_thousand_times_off_the_description_is_a_divergence(m, rec):
+    """Displacements in mm with the legs' E fitted too: the fit landed every value ~1/1300 of its description,
+    "determined" (a 3-UPU's records with poses × 57.3 went 1e4× off so); a determined value more than 1000×
+    (or under a thousandth of) its described one, not explaining the records or with records of another
+    scale than the machine's, is the records'. A machine truly 5000× stiffer in its actuators, whose
+    records it explains, is fitted as such."""
+    from pmstiff.identification import predict, with_values
+    legs = ACT + [f"member:leg{i}:E" for i in (1, 2, 3)]
+    with pytest.warns(PmStiffWarning, match="in mm"):
+        mm = rec.with_measurements(predict(m, rec) * 1e3)
+    with pytest.raises(ConvergenceError, match=r"the fit diverged: it sent member:leg1:E to 0.000\d+× its described "
+                                               r"value.*1e\+03× what the described machine predicts"):
+        identify(m, mm, legs, noise=NOISE * 1e3)
+    start = identify(m, rec.with_measurements(predict(m, rec)), ACT).start
+    stiff = identify(m, rec.with_measurements(predict(with_values(m, ACT, 5000 * start), rec)), ACT)
+    np.testing.assert_allclose(stiff.estimate / start, 5000.0, rtol=1e-6)
 
 
 def test_hostile_inputs_of_the_identification_layer_are_named(m, rec, tmp_path):
@@ -567,3 +586,19 @@ def test_hostile_inputs_of_the_identification_layer_are_named(m, rec, tmp_path):
         read_records(m, csv)
     csv.write_text("\ufeff" + head + "\n" + rest)                 # a spreadsheet's byte-order mark
     np.testing.assert_allclose(read_records(m, csv).displacement, good.displacement, rtol=1e-15)
+
+
+def test_the_plan_says_which_parameters_its_records_cannot_tell_as_identify_does(m):
+    """One candidate pose: leg 1's E and G are only in series there. The plan's expected σ was inf for every
+    parameter (the information matrix is singular); it is inf for that pair only, and the others' σ is what
+    identify gives on the plan's records."""
+    from pmstiff import design_experiment
+    from pmstiff.identification import predict
+    names = ACT + ["member:leg1:E", "member:leg1:G"]
+    home = m.task_values(m.home)
+    loads = np.vstack([np.eye(6)[:3] * 2e3, np.eye(6)[3:] * 50.0])
+    plan = design_experiment(m, {c: [v] for c, v in home.items()}, loads, names, 6, targets=TARGETS_3RPS,
+                             noise=NOISE)
+    res = identify(m, plan.records.with_measurements(predict(m, plan.records)), names, noise=NOISE)
+    assert list(np.isinf(plan.relative)) == list(~res.determined) == [False, False, False, True, True]
+    np.testing.assert_allclose(plan.relative[:3], (res.std_error / res.estimate)[:3], rtol=1e-6)

@@ -166,7 +166,7 @@ def cmd_plan(args) -> int:
         print(f"  {i:>6}  {int(i) // W:>4}  {int(i) % W:>6}  {at}")
     print(f"{'parameter':<32} {'start':>12} {'expected sigma':>15}")
     for name, s, r in zip(plan.parameters, plan.start, plan.relative):
-        print(f"{name:<32} {s:>12.5g} {('not det.' if not np.isfinite(r) else f'{r:.2%}'):>15}")
+        print(f"{name:<32} {s:>12.5g} {('not det.' if not r < 1.0 else f'{r:.2%}'):>15}")   # identify's rule
     if args.out:
         print(f"wrote {args.out} (fill in dx, dy, dz in m, then pmstiff identify --measurements {args.out})")
     return 0

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .fit import Problem, _noise, observability
+from .fit import RANK_RTOL, SHARE_EXACT, Problem, _noise, observability
 from .parameters import parse_parameters
 from .records import Records, records
 
@@ -56,11 +56,15 @@ class ExperimentDesign:
 
 
 def expected_std(J: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """``(L,)`` σ of the parameters (SI) from a scaled sensitivity matrix ``(rows, L)`` of log-parameters."""
+    """``(L,)`` σ of the parameters (SI) from a scaled sensitivity matrix ``(rows, L)`` of log-parameters: inf for
+    those with a share in a direction the records do not see at all (two springs only in series), as
+    :func:`pmstiff.identify` says; the others' from the directions they do see."""
     _, sv, Vt = np.linalg.svd(J, full_matrices=False)
-    if sv[-1] <= 1e-8 * max(sv[0], 1e-300):
-        return np.full(len(start), np.inf)
-    return start * np.sqrt(np.diag(Vt.T @ np.diag(1.0 / sv ** 2) @ Vt))
+    exact = sv <= RANK_RTOL * max(sv[0], 1e-300)
+    std = start * np.sqrt(np.sum((Vt[~exact] / sv[~exact, None]) ** 2, axis=0))
+    if exact.any():
+        std[np.linalg.norm(Vt[exact], axis=0) > SHARE_EXACT] = np.inf
+    return std
 
 
 def _score(info: np.ndarray, criterion: str) -> float:

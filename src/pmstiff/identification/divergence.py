@@ -19,11 +19,17 @@ import numpy as np
 
 from ..errors import ConvergenceError
 
-__all__ = ["diverged", "check_far", "NEGATIVE_Z", "CLAMP", "SLIP"]
+__all__ = ["diverged", "check_far", "measured_scale", "NEGATIVE_Z", "CLAMP", "SLIP"]
 
 NEGATIVE_Z = 5.0          # best compliance share this many standard errors below 0: the records ask for c < 0
 CLAMP = 1.0e12            # the linearisation of a parameter fitted past this many times its start is taken here
 SLIP = 30.0               # measurements this many times the prediction: a unit slip (mm for m) is the first guess
+
+
+def measured_scale(prob, y_meas: np.ndarray) -> float:
+    """The least-squares scale of the measured displacements over the described machine's (1000: mm for m)."""
+    y0 = prob.predict(prob.start, False)[0][:, prob.translation]
+    return float(np.sum(y0 * y_meas[:, prob.translation]) / max(np.sum(y0 * y0), 1e-300))
 
 
 def diverged(prob, y_meas: np.ndarray, cause: str) -> ConvergenceError:
@@ -34,16 +40,19 @@ def diverged(prob, y_meas: np.ndarray, cause: str) -> ConvergenceError:
     Args:
         prob: the :class:`~pmstiff.identification.fit.Problem`; ``y_meas`` ``(N, rows)`` m, rad.
     """
-    y0 = prob.predict(prob.start, False)[0][:, prob.translation]
+    scale = measured_scale(prob, y_meas)
     tr = y_meas[:, prob.translation]
-    scale = float(np.sum(y0 * tr) / max(np.sum(y0 * y0), 1e-300))
     if scale < 0:
         hint = "measurements of the wrong sign? loaded minus unloaded expected, or a model that cannot explain them"
     elif scale > SLIP:
-        hint = "measurements in mm? SI units (m) expected, or a model that cannot explain the data"
+        hint = ("measurements in mm, or loads in kN? SI units (m, N) expected, or a model that cannot explain the "
+                "data")
+    elif scale < 1.0 / SLIP:
+        hint = "loads in mN, or measurements in km? SI units (m, N) expected, or poses far from where they were taken"
     else:
-        hint = ("a model that cannot explain the data (values it does not fit far from the machine's, or a "
-                "compliance it leaves out)")
+        hint = ("poses other than where the records were taken (degrees for radians, mm for m?), or a model "
+                "that cannot explain the data (values it does not fit far from the machine's, a compliance it "
+                "leaves out)")
     return ConvergenceError(f"the fit diverged: {cause}; the measured displacements are {scale:.3g}× what the "
                             f"described machine predicts (RMS {np.sqrt(np.mean(tr ** 2)):.3g} m): {hint}")
 

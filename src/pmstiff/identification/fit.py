@@ -25,7 +25,7 @@ from scipy.special import chdtri
 from ..atomic import atomic_path
 from ..core.description.sidecar import load_yaml
 from ..errors import InputError, PmStiffWarning, SingularPoseError
-from .divergence import check_far, diverged
+from .divergence import SLIP, check_far, diverged, measured_scale
 from .nonlinear import refit
 from .parameters import fitted_yaml, parse_parameters
 from .prediction import model_options, observation, predict
@@ -38,6 +38,7 @@ RANK_RTOL = 1e-8          # singular value / largest under which a direction is 
 SHARE_EXACT = 1e-3        # component in an exact null direction that makes a parameter undetermined
 SHARE_WEAK = 0.1          # component in a weak direction (relative σ > 100 %) that does
 FAR_STIFFER = 100.0       # an undetermined estimate this many times its start: fitted out of the records' sight
+FAR_OFF = 1000.0          # a determined estimate this many times (or this share of) its start, not fitting: not the machine
 ADEQUACY = 0.999          # chi-square quantile of the weighted residual above which the model misses something
 
 
@@ -246,6 +247,10 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
     if records.rotation is not None:
         y_meas = np.concatenate([y_meas, records.rotation], 1)
     L, M = len(params), y_meas.size
+    if not np.any(records.wrench):
+        raise InputError(f"every one of the {len(records)} records has a zero load: nothing loads the machine, so "
+                         "the displacements say nothing of its stiffness; expected the wrench each record applied "
+                         "(N, N·m at o, base axes)")
     if M < L + 1:
         raise InputError(f"{len(records)} record(s) give {M} measured numbers for {L} parameters; expected more "
                          f"measurements than parameters (at least {L + 1})")
@@ -326,6 +331,12 @@ def solve(m, prob: Problem, y_meas: np.ndarray, noise: float | None) -> Identifi
         ratio = rms / noise
         chi = float(np.sum((resid / sig) ** 2))
         adequate = bool(chi <= chdtri(max(M - B.shape[1], 1), 1.0 - ADEQUACY))      # the chi-square quantile
+    off = [k for k in np.flatnonzero(~undet) if not 1.0 / FAR_OFF < est[k] / start[k] < FAR_OFF]
+    if off and (adequate is False or not 1.0 / SLIP < measured_scale(prob, y_meas) < SLIP):
+        # a stiffness 1000× off its description that does not even explain the records, or records of another
+        # scale than the machine's: their units, poses or loads, not the machine
+        raise diverged(prob, y_meas, "it sent " + ", ".join(f"{params[k].label} to {est[k] / start[k]:.3g}× its "
+                                                            "described value" for k in off))
     sentences = _undetermined([p.label for p in params], Vt[exact].T, Vt[~exact & ~keep].T,
                               prob.scaled_jacobian(prob.start))
     went = {params[k].label: est[k] / start[k] for k in far}

@@ -54,3 +54,23 @@ def test_compensation_of_a_machine_with_idle_motions(hexa):
     loaded = np.column_stack([values[c] for c in ("x", "y", "z")]) + D[:, :3]
     assert np.abs(D[:, :3]).max() > 1e-6                             # the load moves it
     np.testing.assert_allclose(loaded, nominal, atol=1e-9)
+
+
+def test_the_loaded_equilibrium_with_idle_motions_is_that_of_the_machine_without_them(hexa):
+    """The rods' spins have no stiffness and no load works on them: the equilibrium's Newton steps along them
+    were anything (numpy's eigh failed, or 40× the time, with scipy's singular-matrix warnings). The same
+    hexapod with universal joints across the rods (no spin) is the independent answer."""
+    import warnings
+
+    from scipy.linalg import LinAlgWarning
+    m = hexa[0]
+    u = Mechanism.from_texts(*hx.texts(ujoint=True))
+    assert u.mobility(u.home).free == 6
+    w = 20.0 * np.array([60.0, -40.0, -150.0, 0.5, -0.3, 2.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LinAlgWarning)
+        spun = m.equilibrium(m.home, w, elements=2)
+    held = u.equilibrium(u.home, w, elements=2)
+    lin = u.deformation(u.home, w)
+    assert np.abs(held.D - lin).max() > 1e-3 * np.abs(lin).max()           # the nonlinear answer differs
+    np.testing.assert_allclose(spun.D, held.D, atol=1e-9 * np.abs(held.D).max())

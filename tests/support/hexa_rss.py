@@ -62,33 +62,52 @@ def _f(v):
     return " ".join(repr(float(t)) for t in v)
 
 
-def texts() -> tuple[str, str]:
-    """(URDF, YAML): crank springs, steel tube rods as members, rigid cranks."""
+def _rpy(R):
+    """URDF rpy of R = Rz(y)·Ry(p)·Rx(r)."""
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(-np.clip(R[2, 0], -1, 1)), np.arctan2(R[1, 0], R[0, 0])])
+
+
+def _along(d):
+    """A rotation whose z axis is along ``d``."""
+    z = d / np.linalg.norm(d)
+    x = np.cross([0.3, 0.5, 0.8], z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def texts(ujoint: bool = False) -> tuple[str, str]:
+    """(URDF, YAML): crank springs, steel tube rods as members, rigid cranks. ``ujoint``: each rod's joint at
+    its crank is a universal joint whose axes are across the rod (no spin about it): the same machine without
+    its idle motions."""
     B, X, Y, P, _ = geometry()
     o0 = np.array([0.0, 0.0, Z0])
     xml, closures, names, kinds = ['<?xml version="1.0"?><robot name="hexa_rss"><link name="base"/>'], [], [], []
     members = []
+    rods = {}
     for i in range(6):
         n = i + 1
+        rod = o0 + P[i] - B[i] - ARM * X[i]
+        rods[i] = Rs = _along(rod) if ujoint else np.eye(3)
         xml.append(f'<joint name="crank{n}" type="revolute"><parent link="base"/><child link="crank{n}"/>'
                    f'<origin xyz="{_f(B[i])}"/><axis xyz="{_f(Y[i])}"/><limit lower="-1.5" upper="1.5" effort="0" '
                    f'velocity="0"/></joint><link name="crank{n}"/>'
                    f'<joint name="tip{n}_j" type="fixed"><parent link="crank{n}"/><child link="tip{n}"/>'
                    f'<origin xyz="{_f(ARM * X[i])}"/></joint><link name="tip{n}"/>'
                    f'<joint name="rod{n}_s" type="revolute"><parent link="tip{n}"/><child link="rod{n}"/>'
-                   '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="0" velocity="0"/></joint>'
+                   f'<origin xyz="0 0 0" rpy="{_f(_rpy(Rs))}"/><axis xyz="0 0 1"/>'
+                   '<limit lower="-3" upper="3" effort="0" velocity="0"/></joint>'
                    f'<link name="rod{n}"/><joint name="end{n}_j" type="fixed"><parent link="rod{n}"/>'
-                   f'<child link="end{n}"/><origin xyz="{_f(o0 + P[i] - B[i] - ARM * X[i])}"/></joint>'
+                   f'<child link="end{n}"/><origin xyz="{_f(Rs.T @ rod)}"/></joint>'
                    f'<link name="end{n}"/>')
         names.append(f"rod{n}_s")
-        kinds.append("SPHERICAL")
+        kinds.append("UJOINT_XY" if ujoint else "SPHERICAL")
         members.append({"name": f"rod{n}", "from": f"rod{n}", "to": f"end{n}", "section": "rod", "material": "steel"})
         if i:
             closures.append([f"end{n}", f"p{n}"])
     xml.append('<joint name="top1" type="revolute"><parent link="end1"/><child link="top1"/><axis xyz="1 0 0"/>'
                '<limit lower="-3" upper="3" effort="0" velocity="0"/></joint><link name="top1"/>'
                f'<joint name="platform_j" type="fixed"><parent link="top1"/><child link="platform"/>'
-               f'<origin xyz="{_f(-P[0])}"/></joint><link name="platform"/>')
+               f'<origin xyz="{_f(-rods[0].T @ P[0])}" rpy="{_f(_rpy(rods[0].T))}"/></joint><link name="platform"/>')
     names.append("top1")
     kinds.append("SPHERICAL")
     for i in range(1, 6):

@@ -50,6 +50,16 @@ def canonical(names, X: np.ndarray, order: str) -> np.ndarray:
     return X
 
 
+def locked(names, X: np.ndarray, order: str) -> np.ndarray:
+    """``(n,)`` True on the rows of ``X`` ``(n, len(names))`` whose middle angle of ``order`` is at ±90°."""
+    names = list(names)
+    mid = "r" + order[1]
+    if mid not in names:
+        return np.zeros(len(X), bool)
+    with np.errstate(invalid="ignore"):
+        return np.abs(np.abs(_wrap(np.asarray(X, float)[:, names.index(mid)])) - np.pi / 2) <= GIMBAL
+
+
 def gimbal_lock(names, values, order: str) -> str:
     """Words for a target whose middle angle of ``order`` is at ±90° (``values`` ``(len(names),)``), else ""."""
     names = list(names)

@@ -26,7 +26,7 @@ from ..description.sidecar import TASK_COORDINATES
 from ..spatial.screws import skew
 from . import assembly, compiled_closure, compiled_newton
 from . import model as model_mod
-from .angles import canonical, gimbal_lock, tait_bryan
+from .angles import canonical, gimbal_lock, locked, tait_bryan
 from .assembly import MAX_ITER
 from .continuation import WAVE_REACH, continuation
 from .reach import out_of_reach
@@ -276,7 +276,7 @@ def _not_locked(mech, names, X: np.ndarray, on_invalid: str) -> np.ndarray:
     """``(N,)`` False on the task rows at the gimbal lock of the task's angles (:func:`gimbal_lock`); raises
     for the first with ``"raise"``."""
     order = mech.task.rotation_order
-    ok = np.array([not gimbal_lock(names, x, order) for x in X]) if "r" + order[1] in names else np.ones(len(X), bool)
+    ok = ~locked(names, X, order)
     if not ok.all() and on_invalid == "raise":
         bad = int(np.flatnonzero(~ok)[0])
         raise InputError(f"task pose {bad} = {dict(zip(names, X[bad].tolist()))}: "

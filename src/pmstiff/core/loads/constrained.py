@@ -16,15 +16,34 @@ import scipy.linalg
 class Constrained:
     """The scaled, constrained linear algebra on the columns ``free`` ``(n,)`` of ``nv``, scale ``(nv,)``."""
 
+    #: Spring on the idle motions in the KKT system, relative to its largest diagonal entry of the tangent.
+    IDLE_SPRING = 1e-8
+
     def __init__(self, free: np.ndarray, scale: np.ndarray, nv: int) -> None:
         self.free, self.scale, self.nv = free, scale, nv
+        self.idle = np.zeros((len(free), 0))     # the unloaded machine's idle motions (scaled free columns)
+
+    def set_idle(self, K, A, tol: float = 1e-12) -> int:
+        """Keep the zero-energy motions of the tangent ``K`` on ker J_c (a rod spinning between two spherical
+        joints); returns how many. The KKT system gives them a spring of :data:`IDLE_SPRING` of its scale:
+        no load works on them, so the equilibrium is the same (the residual stays exact), and the Newton
+        step is defined (their pivots are round-off, and a step along them was anything: 40× the time
+        or a NaN)."""
+        Hn, N = self.reduced(K, A)
+        ev, vec = np.linalg.eigh((Hn + Hn.T) / 2)
+        small = np.abs(ev) <= tol * max(np.abs(ev).max(initial=0.0), 1e-300)
+        self.idle = N @ vec[:, small]
+        return int(small.sum())
 
     def kkt(self, H, A):
         """The scaled KKT matrix, its row equilibration ``d``, the free columns' scale and their count."""
         f = self.free
         n, m = len(f), A.shape[0]
         S = self.scale[f]
-        top = np.hstack([H[np.ix_(f, f)] * S[None] * S[:, None], (A[:, f] * S).T])
+        Hs = H[np.ix_(f, f)] * S[None] * S[:, None]
+        if self.idle.shape[1]:
+            Hs = Hs + self.IDLE_SPRING * np.abs(np.diag(Hs)).max() * (self.idle @ self.idle.T)
+        top = np.hstack([Hs, (A[:, f] * S).T])
         M = np.vstack([top, np.hstack([A[:, f] * S, np.zeros((m, m))])])
         d = 1.0 / np.sqrt(np.maximum(np.abs(M).max(1), 1e-300))
         return M, d, S, n

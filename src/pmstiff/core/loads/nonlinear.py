@@ -165,8 +165,7 @@ class Statics:
         self.la = Constrained(self.free, self.scale, nv)
         pin.framesForwardKinematics(model, self.data, self.q0)
         self.M0 = self.data.oMf[self.point].copy()
-        ev = np.linalg.eigvalsh(self.la.reduced(self.K, self.kinematics(self.q0)[1])[0])
-        self.idle = int((np.abs(ev) <= 1e-12 * max(np.abs(ev).max(), 1e-300)).sum())   # zero-energy motions
+        self.idle = self.la.set_idle(self.K, self.kinematics(self.q0)[1])       # zero-energy motions
 
     # -- pieces of the equations ------------------------------------------------------------------
     def kinematics(self, q):

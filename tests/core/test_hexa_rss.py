@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pmstiff import Mechanism
+from pmstiff import Mechanism, PmStiffWarning
 from tests.support import hexa_rss as hx
 
 TASK = ("x", "y", "z", "rx", "ry", "rz")
@@ -74,3 +74,12 @@ def test_the_loaded_equilibrium_with_idle_motions_is_that_of_the_machine_without
     lin = u.deformation(u.home, w)
     assert np.abs(held.D - lin).max() > 1e-3 * np.abs(lin).max()           # the nonlinear answer differs
     np.testing.assert_allclose(spun.D, held.D, atol=1e-9 * np.abs(held.D).max())
+
+
+def test_the_screw_view_asked_for_says_when_the_energy_method_answers(hexa):
+    """A rod free to spin makes its limb's passive twists dependent: method="limbs" gave the energy method's K_M
+    without a word (docs/format.md: "limbs" forces the screw view)."""
+    m = hexa[0]
+    with pytest.warns(PmStiffWarning, match=r'method="limbs": at 1 of 1 poses a limb\'s passive twists are dependent'):
+        K = m.stiffness(m.home, method="limbs")
+    np.testing.assert_allclose(K, m.stiffness(m.home, method="energy"), rtol=0, atol=1e-9 * np.abs(K).max())

@@ -11,11 +11,12 @@ actuator keeps its joint velocity with energy ½·k·δq². A deflection moves t
 from __future__ import annotations
 
 import functools
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError, SingularPoseError
+from ...errors import InputError, PmStiffWarning, SingularPoseError
 from ..elasticity.elastic import member_compliance, section_axes
 from ..kinematics import compiled_closure
 from ..kinematics import model as model_mod
@@ -311,6 +312,10 @@ class StiffnessModel:
         else:
             K, ok = np.zeros((len(qs), 6, 6)), np.zeros(len(qs), bool)
         rigid = np.zeros(len(qs), bool)
+        if method == "limbs" and not ok.all():
+            warnings.warn(f'{self.mech.name}: method="limbs": at {int((~ok).sum())} of {len(qs)} poses a limb\'s '
+                          "passive twists are dependent (a rod spinning between two S joints): the energy method",
+                          PmStiffWarning, stacklevel=5)
         if not ok.all():
             # The energy method for the poses the screw view cannot take (rank-deficient limbs):
             # K_M alone by the smaller factorisations, the full reduction where they do not apply.

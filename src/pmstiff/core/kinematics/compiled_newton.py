@@ -333,17 +333,22 @@ def solve(mech, K, Q0: np.ndarray, free_v: np.ndarray, task_names=(), targets=No
     """:func:`pmstiff.core.kinematics.batch_assembly.solve_batch` on the compiled pass (``K``: the mechanism's
     :class:`pmstiff.core.kinematics.compiled_closure.Kinematics`). Returns (Q ``(n, nq)``, converged ``(n,)``,
     residual norms ``(n,)``)."""
-    L = mech.length_scale
-    lin, idx = row_layout(mech, task_names)
     Q = np.array(Q0, float, order="C")
     n = len(Q)
-    if not len(lin):
+    key = (tuple(task_names), np.asarray(free_v, bool).tobytes())
+    cache = mech.__dict__.setdefault("_newton_layouts", {})          # the same for every wave of a batch
+    if key not in cache:
+        L = mech.length_scale
+        lin, idx = row_layout(mech, task_names)
+        free = np.flatnonzero(free_v).astype(np.int64)
+        cache[key] = (len(lin), idx, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0),
+                      1e-12 * max(1.0, L))
+    m, idx, free, scale, rows, tol = cache[key]
+    if not m:
         return Q, np.ones(n, bool), np.zeros(n)
-    free = np.flatnonzero(free_v).astype(np.int64)
     T = np.zeros((n, 0)) if targets is None else np.ascontiguousarray(targets, float).reshape(n, len(idx))
     ok, norm = np.empty(n, np.bool_), np.empty(n)
-    args = (Q, T, free, np.ascontiguousarray(mech.v_scale[free]), np.where(lin, 1.0 / L, 1.0), 1e-12 * max(1.0, L),
-            idx, K, ok, norm)
+    args = (Q, T, free, scale, rows, tol, idx, K, ok, norm)
     over_blocks(solve_poses, n, *args)
     return Q, ok, norm
 

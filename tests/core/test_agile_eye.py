@@ -70,3 +70,18 @@ def test_a_batch_far_from_home_stays_on_homes_working_mode(eye):
         Q = eye.assemble(task={"rx": t[:, 0], "ry": t[:, 1], "rz": t[:, 2]})
         for k in range(0, 70, 10):
             _check(eye, Q[k], t[k])
+
+
+@pytest.mark.parametrize("order", ["xyz", "xzy", "yxz", "yzx", "zxy", "zyx"])
+def test_the_canonical_angles_are_the_same_rotation(order):
+    """(a + π, π − b, c + π) for a middle angle past ±90°, against scipy's rotation of the angles as given."""
+    from scipy.spatial.transform import Rotation
+
+    from pmstiff.core.kinematics.angles import canonical
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-4.0, 4.0, (200, 3))
+    names = ["r" + a for a in order]
+    Y = canonical(names, X, order)
+    assert (np.abs(Y[:, 1]) <= np.pi / 2).all() and (np.abs(X[:, 1]) > np.pi / 2).sum() > 50
+    np.testing.assert_allclose(Rotation.from_euler(order.upper(), Y).as_matrix(),
+                               Rotation.from_euler(order.upper(), X).as_matrix(), atol=1e-12)

@@ -80,6 +80,6 @@ def test_the_screw_view_asked_for_says_when_the_energy_method_answers(hexa):
     """A rod free to spin makes its limb's passive twists dependent: method="limbs" gave the energy method's K_M
     without a word (docs/format.md: "limbs" forces the screw view)."""
     m = hexa[0]
-    with pytest.warns(PmStiffWarning, match=r'method="limbs": at 1 of 1 poses a limb\'s passive twists are dependent'):
+    with pytest.warns(PmStiffWarning, match=r'method="limbs": the screw view does not take 1 of 1 poses'):
         K = m.stiffness(m.home, method="limbs")
     np.testing.assert_allclose(K, m.stiffness(m.home, method="energy"), rtol=0, atol=1e-9 * np.abs(K).max())

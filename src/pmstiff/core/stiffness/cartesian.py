@@ -313,9 +313,9 @@ class StiffnessModel:
             K, ok = np.zeros((len(qs), 6, 6)), np.zeros(len(qs), bool)
         rigid = np.zeros(len(qs), bool)
         if method == "limbs" and not ok.all():
-            warnings.warn(f'{self.mech.name}: method="limbs": at {int((~ok).sum())} of {len(qs)} poses a limb\'s '
-                          "passive twists are dependent (a rod spinning between two S joints): the energy method",
-                          PmStiffWarning, stacklevel=5)
+            warnings.warn(f'{self.mech.name}: method="limbs": the screw view does not take {int((~ok).sum())} of '
+                          f"{len(qs)} poses (a limb's passive twists dependent, a rod spinning between S joints, or its "
+                          "compliance singular): the energy method", PmStiffWarning, stacklevel=5)
         if not ok.all():
             # The energy method for the poses the screw view cannot take (rank-deficient limbs):
             # K_M alone by the smaller factorisations, the full reduction where they do not apply.

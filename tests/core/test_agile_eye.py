@@ -53,7 +53,7 @@ def test_a_batch_across_90_deg_assembles(eye, n):
 
 
 def test_the_gimbal_lock_of_the_task_angles_is_said(eye):
-    with pytest.raises(InputError, match=r"ry = \+90 deg is the gimbal lock of the task's xyz angles"):
+    with pytest.raises(InputError, match=r"ry = \+90 deg is at the gimbal lock of the task's xyz angles"):
         eye.assemble(task={"rx": 0.3, "ry": np.pi / 2, "rz": 0.2})
     ry = np.array([0.2, np.pi / 2, 0.25])
     Q = eye.assemble(task={"rx": 0.3, "ry": ry, "rz": 0.2}, on_invalid="nan")
@@ -85,3 +85,15 @@ def test_the_canonical_angles_are_the_same_rotation(order):
     assert (np.abs(Y[:, 1]) <= np.pi / 2).all() and (np.abs(X[:, 1]) > np.pi / 2).sum() > 50
     np.testing.assert_allclose(Rotation.from_euler(order.upper(), Y).as_matrix(),
                                Rotation.from_euler(order.upper(), X).as_matrix(), atol=1e-12)
+
+
+def test_forward_kinematics_takes_a_motor_angle_by_any_turn(eye):
+    """The same motor angles written in [0, 2π) (an encoder's 0..360°): the steps from home went almost a full
+    turn the long way round, through singularities, and landed on another branch (the platform 1.3 off)."""
+    t = (0.3, 0.2, -0.4)
+    A = ae.actuators(ae.rotation(*t))
+    turned = np.where(A < 0, A + 2 * np.pi, A)
+    assert (turned != A).any()
+    _check(eye, eye.assemble(actuators=turned), t, mode=False)
+    for q in eye.assemble(actuators=np.tile(turned, (70, 1))):
+        _check(eye, q, t, mode=False)

@@ -46,6 +46,31 @@ def test_six_springs_closed_form():
     assert np.abs(c.before[0, :3]).max() > 1e-3
 
 
+def test_a_path_written_past_90_deg_is_compensated_and_answered_in_its_angles():
+    """The six-spring closed form at a pose written (rx + π, π − ry, rz + π): the same rest lengths, and the
+    commands in the path's own angles (they came back as the other triple and ry unwrapped to 420°, in 29
+    steps, each warning that the library's own values were degrees)."""
+    import warnings
+
+    from pmstiff import PmStiffWarning
+    m, geo = _spring_ups(K)
+    x1 = np.array([0.01, -0.012, 0.02, 0.03, -0.02, 0.04])
+    a, b, g = Rotation.from_rotvec(x1[3:]).as_euler("XYZ")
+    path = {"x": [x1[0]], "y": [x1[1]], "z": [geo["o"][2] + x1[2]], "rx": [a + np.pi], "ry": [np.pi - b],
+            "rz": [g + np.pi]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PmStiffWarning)
+        c = m.compensate(path, W, nonlinear=True, tol=1e-13)
+    plain = m.compensate(dict(path, rx=[a], ry=[b], rz=[g]), W, nonlinear=True, tol=1e-13)
+    assert c.iterations == plain.iterations
+    u = _leg_commands(geo, K, x1, W)
+    L = np.linalg.norm(geo["o"] + x1[:3] + (geo["P"] - geo["o"]) @ Rotation.from_rotvec(x1[3:]).as_matrix().T
+                       - geo["B"], axis=1)
+    assert np.abs(c.actuators[0] - u).max() <= 1e-9 * np.abs(u - L).max()
+    for k in ("rx", "ry", "rz"):
+        assert abs(c.task[k][0] - path[k][0]) < 0.1                           # its own triple, not π or 2π off
+
+
 def test_commands_are_consistent_with_every_closure():
     m = gallery.build("2upr-2pru")                                   # redundantly actuated: 4 actuators, 3 DoF
     t = np.linspace(0, 1, 6)

@@ -11,15 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-#: A target's middle angle this close to ±π/2 (rad) is at the gimbal lock of the task's angles.
-GIMBAL = 1e-9
+#: A target's middle angle this close to ±π/2 (rad) is at the gimbal lock of the task's angles (closer than
+#: this, the outer angles' rates are over 1e5 times the rotation's and the 1e-12 closure is out of reach).
+GIMBAL = 1e-5
 
 
 def tait_bryan(R: np.ndarray, i: int, j: int, k: int) -> np.ndarray:
     """``(n, 3)`` angles (a, b, c) of R ``(n, 3, 3)`` = R_i(a)·R_j(b)·R_k(c), (i, j, k) a permutation of the
     axes (what scipy's intrinsic ``as_euler`` gives, b in [−π/2, π/2], without its gimbal-lock warning)."""
     e = 1.0 if (j - i) % 3 == 1 else -1.0              # even permutation of (x, y, z)
-    b = np.arcsin(np.clip(e * R[:, i, k], -1.0, 1.0))
+    b = np.arctan2(e * R[:, i, k], np.hypot(R[:, i, i], R[:, i, j]))     # not arcsin: exact near ±90°
     a = np.arctan2(-e * R[:, j, k], R[:, k, k])
     c = np.arctan2(-e * R[:, i, j], R[:, i, i])
     return np.stack([a, b, c], 1)
@@ -50,6 +51,25 @@ def canonical(names, X: np.ndarray, order: str) -> np.ndarray:
     return X
 
 
+def like(names, X: np.ndarray, ref: np.ndarray, order: str) -> np.ndarray:
+    """``X`` ``(n, len(names))`` written as ``ref`` writes its angles: of X and (a + π, π − b, c + π) (where the
+    middle angle is a task coordinate), the one nearer ``ref``, each angle within π of ``ref``'s."""
+    names = list(names)
+    X, ref = np.array(X, float), np.asarray(ref, float)
+    cols = [i for i, k in enumerate(names) if k.startswith("r")]
+    if "r" + order[1] in names:
+        alt = X.copy()
+        b = names.index("r" + order[1])
+        alt[:, b] = np.pi - X[:, b]
+        for axis in (order[0], order[2]):
+            if "r" + axis in names:
+                alt[:, names.index("r" + axis)] += np.pi
+        off = lambda Y: np.abs(_wrap(Y[:, cols] - ref[:, cols])).sum(1)
+        X = np.where((off(alt) < off(X))[:, None], alt, X)
+    X[:, cols] = ref[:, cols] + _wrap(X[:, cols] - ref[:, cols])
+    return X
+
+
 def locked(names, X: np.ndarray, order: str) -> np.ndarray:
     """``(n,)`` True on the rows of ``X`` ``(n, len(names))`` whose middle angle of ``order`` is at ±90°."""
     names = list(names)
@@ -70,6 +90,6 @@ def gimbal_lock(names, values, order: str) -> str:
     if abs(abs(b) - np.pi / 2) > GIMBAL:
         return ""
     outer = " and ".join("r" + a for a in (order[0], order[2]))
-    return (f"{mid} = {np.degrees(b):+.0f} deg is the gimbal lock of the task's {order} angles ({outer} turn "
-            f"about one axis there and do not fix the orientation); expected |{mid}| ≠ 90 deg, or another "
-            "rotation_order in the YAML's task")
+    return (f"{mid} = {np.degrees(b):+.6g} deg is at the gimbal lock of the task's {order} angles (within "
+            f"{GIMBAL:g} rad of ±90 deg, {outer} turn about one axis and do not fix the orientation); expected "
+            f"|{mid}| ≠ 90 deg, or another rotation_order in the YAML's task")

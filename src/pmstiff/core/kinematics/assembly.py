@@ -212,9 +212,8 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
 
         def attempt(x):
             return lambda q_from: solve(mech, _with_values(mech, q_from, x), free, None, what)
-        metric = np.array([1.0 / mech.length_scale if model_mod.slides(mech.model.joints[mech.model.getJointId(a)])
-                           else 1.0 for a in mech.actuators])
-        return attempts(mech, q, start, values, np.zeros(n, bool), attempt, what, on_invalid, metric)
+        turns = ~actuator_slides(mech)                   # a revolute actuator's way: the short way round
+        return attempts(mech, q, start, values, turns, attempt, what, on_invalid)
     if mech.task is None:
         raise InputError(f"{mech.description.source}: no key task; expected task: {{coordinates: "
                          "[...]}} to assemble from task coordinates")
@@ -237,7 +236,7 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     if locked:
         if on_invalid == "nan":
             return np.full(mech.model.nq, np.nan)
-        raise InputError(f"task {target}: {locked}")
+        raise InputError(f"task: {locked}")
     goal = np.array([target[k] for k in names])
     angles = np.array([k not in ("x", "y", "z") for k in names])
     values = mech.task_values(q)
@@ -247,6 +246,11 @@ def assemble(mech, actuators, task, q0, on_invalid: str = "raise") -> np.ndarray
     def attempt(x):
         return lambda q_from: solve(mech, q_from, free, dict(zip(names, x)), what)
     return attempts(mech, q, start, goal, angles, attempt, what, on_invalid)
+
+
+def actuator_slides(mech) -> np.ndarray:
+    """``(n_act,)`` True on the prismatic actuators (``name_mot`` order)."""
+    return np.array([model_mod.slides(mech.model.joints[mech.model.getJointId(a)]) for a in mech.actuators], bool)
 
 
 def check_task_keys(mech, task) -> None:
@@ -283,7 +287,7 @@ MAX_STEP = 0.1
 MAX_STEPS = 100
 
 
-def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str, metric=None) -> np.ndarray:
+def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
     """The configuration at ``goal`` (task or actuator values): from ``q0`` directly where it is within
     :data:`MAX_STEP` of ``start``, else by continuation (and directly if that does not get there).
 
@@ -291,14 +295,13 @@ def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str,
     the straight line from ``start`` (``q0``'s values; angles the short way round) to ``goal``, each step
     from the last solved configuration, doubling a step that converges (up to :data:`MAX_STEP`, or a
     :data:`MAX_STEPS`-th of the way) and halving one that does not, down to :data:`MIN_SHARE` of the way
-    (or of the largest step). ``metric``:
-    the values' scale to radians (default: 1 on ``angles``, 1 / machine size on lengths). A large step
+    (or of the largest step), measured in radians (lengths divided by the machine's size). A large step
     from ``q0`` may land on another assembly branch (another working mode of a limb): a pose far off is
     reached in steps.
     """
     way = goal - start
     way[angles] = (way[angles] + np.pi) % (2 * np.pi) - np.pi
-    metric = np.where(angles, 1.0, 1.0 / mech.length_scale) if metric is None else metric
+    metric = np.where(angles, 1.0, 1.0 / mech.length_scale)
     longest = max(MAX_STEP / max(float(np.linalg.norm(way * metric)), 1e-300), 1.0 / MAX_STEPS)  # of the way
     first = None
     if longest >= 1.0:

@@ -329,8 +329,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
         free[mech.actuator_v] = False
         slots = [model_mod.joint_values(model, a, 0.0)[0] for a in mech.actuators]
         nqs = [model.joints[model.getJointId(a)].nq for a in mech.actuators]
-        lengths = np.array([model.joints[model.getJointId(a)].shortname().startswith("JointModelP")
-                            for a in mech.actuators])
+        lengths = assembly.actuator_slides(mech)
         x0 = mech.actuator_values(start)
 
         def solve_at(V, Q0):
@@ -370,6 +369,7 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
         step at a time (a first wave from a far start, a scattered batch: a step straight from the source may
         land on another assembly branch); one that stalls on the way, as a single pose (halving its steps)."""
         way = X[idx] - X_src
+        way[:, ~lengths] = (way[:, ~lengths] + np.pi) % (2 * np.pi) - np.pi          # angles the short way round
         k = np.clip(np.ceil(np.linalg.norm(way * metric, axis=1) / assembly.MAX_STEP), 1, assembly.MAX_STEPS)
         Q, ok = Q_src.copy(), np.ones(len(idx), bool)
         for j in range(1, int(k.max()) + 1):
@@ -378,11 +378,13 @@ def assemble_batch(mech, actuators, task, q0, on_invalid: str, on_wave=None, rea
                 break
             Qn, okn = solve_at(X_src[live] + (j / k[live])[:, None] * way[live], Q[live])
             Q[live[okn]], ok[live[~okn]] = Qn[okn], False
-        for r in np.flatnonzero(~ok):
-            values = dict(zip(names, X[idx[r]].tolist()))
-            Q[r] = assembly.assemble(mech, None, values, Q_src[r], "nan") if what == "task" else \
-                assembly.assemble(mech, X[idx[r]], None, Q_src[r], "nan")
-            ok[r] = np.isfinite(Q[r]).all()
+        for r in np.flatnonzero(~ok):               # from the source, then from the start as a single pose
+            for q_from in (Q_src[r], start):
+                Q[r] = assembly.assemble(mech, None, dict(zip(names, X[idx[r]].tolist())), q_from, "nan") \
+                    if what == "task" else assembly.assemble(mech, X[idx[r]], None, q_from, "nan")
+                ok[r] = np.isfinite(Q[r]).all()
+                if ok[r]:
+                    break
         return Q, ok
 
     Q_ok, solved, _ = continuation(X, start, x0, metric, lambda idx, Q0: solve_at(X[idx], Q0), _secant(mech, len(X)),

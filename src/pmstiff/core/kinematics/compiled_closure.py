@@ -287,7 +287,7 @@ def task_rows(K, kt, idx, target, want_J, S, err, jac, r0):
         R = Rf[kt]
         a0, a1, a2 = K.order[0], K.order[1], K.order[2]
         e = 1.0 if (a1 - a0) % 3 == 1 else -1.0
-        b = np.arcsin(min(max(e * R[a0, a2], -1.0), 1.0))
+        b = np.arctan2(e * R[a0, a2], np.hypot(R[a0, a0], R[a0, a1]))       # not arcsin: exact near ±90°
         a = np.arctan2(-e * R[a1, a2], R[a2, a2])
         g = np.arctan2(-e * R[a0, a1], R[a0, a0])
         values[3 + a0], values[3 + a1], values[3 + a2] = a, b, g

@@ -28,6 +28,7 @@ from ...checks import flag
 from ...errors import ConvergenceError, InputError, SingularPoseError
 from ..description.sidecar import TASK_COORDINATES
 from ..kinematics import motions, tool
+from ..kinematics.angles import canonical, like
 from ..kinematics.batch_assembly import task_values_batch
 from ..loads import entry as loads
 from ..spatial.screws import shift_twist, shift_wrench, twist_shift_matrix
@@ -166,7 +167,9 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
     rows = [TASK_COORDINATES.index(c) for c in names]
     y_nom = tool_coordinates(mech, *tool.pose(mech.linkage, q_nom)[:2])
     G = command_jacobian(mech, q_nom)
-    c = np.column_stack([task[k] for k in names])
+    order = mech.task.rotation_order
+    given = np.column_stack([task[k] for k in names])
+    c = canonical(names, given, order)         # as the rates of G are taken (the middle angle within ±90°)
     q = q_nom.copy()
 
     def step(idx: np.ndarray, e_ctrl: np.ndarray) -> None:
@@ -224,5 +227,6 @@ def compensate(mech, path, wrenches, gravity=None, tol: float = 1e-9, nonlinear:
             step(todo, e[~done][:, rows])
     actuators = np.array([mech.actuator_values(qi) for qi in q])
     forces = actuator_forces(mech, q, shift_wrench(w, -tool.pose(mech.linkage, q)[2]), gravity)
+    c = like(names, c, given, order)           # the commands as the path writes its angles
     return Compensation({k: c[:, j].copy() for j, k in enumerate(names)}, actuators, q, tuple(names), before,
                         after, it, "nonlinear" if nonlinear else "linear", float(tol), forces, elements)

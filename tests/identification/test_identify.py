@@ -602,3 +602,15 @@ def test_the_plan_says_which_parameters_its_records_cannot_tell_as_identify_does
     res = identify(m, plan.records.with_measurements(predict(m, plan.records)), names, noise=NOISE)
     assert list(np.isinf(plan.relative)) == list(~res.determined) == [False, False, False, True, True]
     np.testing.assert_allclose(plan.relative[:3], (res.std_error / res.estimate)[:3], rtol=1e-6)
+
+
+def test_records_with_no_load_and_a_displacement_are_named(m, rec):
+    """Two of the records lose their wrench (a column left blank): the fit said only that the model misses a
+    compliance."""
+    from pmstiff.identification import predict
+    y = predict(m, rec)
+    wrench = rec.wrench.copy()
+    wrench[[3, 7]] = 0.0
+    r = records(m, q=rec.q, wrench=wrench, targets=rec.targets, displacement=y)
+    with pytest.warns(PmStiffWarning, match=r"records \[3, 7\] have a zero load and measured displacements"):
+        identify(m, r, ACT)

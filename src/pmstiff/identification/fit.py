@@ -251,6 +251,11 @@ def identify(m, records: Records, parameters, noise: float | None = None, *,
         raise InputError(f"every one of the {len(records)} records has a zero load: nothing loads the machine, so "
                          "the displacements say nothing of its stiffness; expected the wrench each record applied "
                          "(N, N·m at o, base axes)")
+    unloaded = np.flatnonzero(~np.any(records.wrench, axis=1) & np.any(y_meas, axis=1))
+    if unloaded.size:
+        warnings.warn(f"records {unloaded.tolist()} have a zero load and measured displacements (up to "
+                      f"{np.abs(y_meas[unloaded]).max():.3g} m | rad): the model gives them none; expected each "
+                      "record's wrench, loaded minus unloaded", PmStiffWarning, stacklevel=2)
     if M < L + 1:
         raise InputError(f"{len(records)} record(s) give {M} measured numbers for {L} parameters; expected more "
                          f"measurements than parameters (at least {L + 1})")

@@ -287,7 +287,7 @@ MAX_STEP = 0.1
 MAX_STEPS = 100
 
 
-def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str) -> np.ndarray:
+def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str, max_step: float = MAX_STEP) -> np.ndarray:
     """The configuration at ``goal`` (task or actuator values): from ``q0`` directly where it is within
     :data:`MAX_STEP` of ``start``, else by continuation (and directly if that does not get there).
 
@@ -297,12 +297,12 @@ def attempts(mech, q0, start, goal, angles, attempt, what: str, on_invalid: str)
     :data:`MAX_STEPS`-th of the way) and halving one that does not, down to :data:`MIN_SHARE` of the way
     (or of the largest step), measured in radians (lengths divided by the machine's size). A large step
     from ``q0`` may land on another assembly branch (another working mode of a limb): a pose far off is
-    reached in steps.
+    reached in steps (``max_step``: inf where the branch does not matter, as whether a limb reaches).
     """
     way = goal - start
     way[angles] = (way[angles] + np.pi) % (2 * np.pi) - np.pi
     metric = np.where(angles, 1.0, 1.0 / mech.length_scale)
-    longest = max(MAX_STEP / max(float(np.linalg.norm(way * metric)), 1e-300), 1.0 / MAX_STEPS)  # of the way
+    longest = max(max_step / max(float(np.linalg.norm(way * metric)), 1e-300), 1.0 / MAX_STEPS)  # of the way
     first = None
     if longest >= 1.0:
         try:

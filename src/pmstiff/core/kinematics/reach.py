@@ -39,7 +39,7 @@ def out_of_reach(mech, q: np.ndarray, task: dict) -> str:
         def attempt(x):
             return lambda q_from: assembly.solve(mech, q_from, free, dict(zip(names, x)), "", closures)
         try:
-            assembly.attempts(mech, q, start, goal, angles, attempt, "", "raise")
+            assembly.attempts(mech, q, start, goal, angles, attempt, "", "raise", np.inf)   # any branch
         except ConvergenceError:
             return False
         return True

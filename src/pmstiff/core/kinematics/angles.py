@@ -43,12 +43,19 @@ def canonical(names, X: np.ndarray, order: str) -> np.ndarray:
     b = _wrap(rows[:, names.index(mid)])
     past = np.abs(b) > np.pi / 2
     if past.any():
-        rows[past, names.index(mid)] = np.where(b[past] > 0, np.pi, -np.pi) - b[past]
-        for axis in (order[0], order[2]):
-            if "r" + axis in names:
-                c = names.index("r" + axis)
-                rows[past, c] = _wrap(rows[past, c] + np.pi)
+        rows[past] = _other(names, rows[past], order)
     return X
+
+
+def _other(names, X: np.ndarray, order: str) -> np.ndarray:
+    """The other triple of the same rotation, (a + π, π − b, c + π), on the rows ``X`` ``(n, len(names))``, angles
+    wrapped to (−π, π] (the middle angle a task coordinate)."""
+    Y = np.array(X, float)
+    for axis in order:
+        if "r" + axis in names:
+            c = names.index("r" + axis)
+            Y[:, c] = _wrap(np.pi - Y[:, c] if axis == order[1] else Y[:, c] + np.pi)
+    return Y
 
 
 def like(names, X: np.ndarray, ref: np.ndarray, order: str) -> np.ndarray:
@@ -58,12 +65,7 @@ def like(names, X: np.ndarray, ref: np.ndarray, order: str) -> np.ndarray:
     X, ref = np.array(X, float), np.asarray(ref, float)
     cols = [i for i, k in enumerate(names) if k.startswith("r")]
     if "r" + order[1] in names:
-        alt = X.copy()
-        b = names.index("r" + order[1])
-        alt[:, b] = np.pi - X[:, b]
-        for axis in (order[0], order[2]):
-            if "r" + axis in names:
-                alt[:, names.index("r" + axis)] += np.pi
+        alt = _other(names, X, order)
         off = lambda Y: np.abs(_wrap(Y[:, cols] - ref[:, cols])).sum(1)
         X = np.where((off(alt) < off(X))[:, None], alt, X)
     X[:, cols] = ref[:, cols] + _wrap(X[:, cols] - ref[:, cols])
